@@ -1,0 +1,61 @@
+"""One exception hierarchy for the whole library, rooted at :class:`WbcModesError`.
+
+Every error names the offending value and what was expected, so that a user reading only the
+message knows what to change.  Subclasses also derive from the matching built-in exception
+(``ValueError``, ``RuntimeError``) where that helps callers that already catch those.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "WbcModesError",
+    "ParameterError",
+    "EnergyOutOfRangeError",
+    "ConvergenceError",
+    "ManifoldFileError",
+    "PlanningError",
+    "InfeasibleGaitError",
+    "RobotDescriptionError",
+    "QPError",
+    "SimulationError",
+]
+
+
+class WbcModesError(Exception):
+    """Root of every error raised by ``wbc_modes`` (and by ``robots`` / ``sim``)."""
+
+
+class ParameterError(WbcModesError, ValueError):
+    """A parameter or input has a bad value (non-finite, wrong sign, wrong shape, unknown name)."""
+
+
+class EnergyOutOfRangeError(ParameterError):
+    """An energy lies outside the range an eigenmanifold or planner was computed for."""
+
+
+class ConvergenceError(WbcModesError, RuntimeError):
+    """A Newton iteration (shooting, continuation, root finding) did not converge."""
+
+
+class ManifoldFileError(WbcModesError, ValueError):
+    """A saved eigenmanifold cannot be loaded: bad file, or made for other parameters."""
+
+
+class PlanningError(WbcModesError, ValueError):
+    """A gait cannot be planned for the requested energy, direction or friction."""
+
+
+class InfeasibleGaitError(PlanningError):
+    """No part of the requested modal orbit satisfies the ground-reaction-force constraints."""
+
+
+class RobotDescriptionError(WbcModesError, ValueError):
+    """A robot description is unknown, incomplete or inconsistent with its URDF."""
+
+
+class QPError(WbcModesError, RuntimeError):
+    """The torque QP could not be built or solved."""
+
+
+class SimulationError(WbcModesError, RuntimeError):
+    """A simulation could not be set up or stepped."""
