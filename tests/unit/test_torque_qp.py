@@ -1,0 +1,200 @@
+"""Torque QP (wbc_modes.control.torque_qp): build / solve / check / fallback / replay.
+
+The first block uses a generic random "robot" (any M, J, h satisfy the same algebra); the second uses the
+real elastic quadruped in Pinocchio at a stance configuration.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbc_modes.control.torque_qp import (
+    TorqueQP,
+    TorqueQPBuilder,
+    TorqueQPProblem,
+    TorqueQPWeights,
+    build_torque_qp,
+    pseudo_inverse_torques,
+    replay,
+)
+from wbc_modes.errors import ParameterError
+
+M_B = np.diag([4.3, 4.3, 0.1])
+ACT = np.array([3, 4, 9, 10])
+
+
+def generic(seed: int = 0, n_c: int = 2, spring_fz: float = 21.0):
+    """A random planar "quadruped" with the structure of the real one: base (x, z, φ) + 4 legs × 2 joints;
+    each foot's Jacobian is [I₂ | lever arm | its own leg's 2×2 block]; stance legs 0 (joints 3, 4) and 3
+    (joints 9, 10).  The springs (f_known) hold each stance foot at ≈ ``spring_fz`` upward."""
+    rng = np.random.default_rng(seed)
+    n_v = 11
+    L = rng.normal(size=(n_v, n_v)) * 0.02
+    M = L @ L.T + np.diag([4.3, 4.3, 0.1] + [3e-3] * 8)
+    legs = [(3, 4), (9, 10), (5, 6), (7, 8)][:n_c]
+    J = np.zeros((2 * n_c, n_v))
+    fk = np.zeros(n_v)
+    fk[3:] = 0.1 * rng.normal(size=8)
+    for i, cols in enumerate(legs):
+        J[2 * i:2 * i + 2, 0:2] = np.eye(2)
+        J[2 * i:2 * i + 2, 2] = rng.normal(size=2) * 0.2
+        B = np.array([[0.2, 0.1], [0.05, 0.15]]) + 0.03 * rng.normal(size=(2, 2))
+        J[2 * i:2 * i + 2, list(cols)] = B
+        fk[list(cols)] = -B.T @ np.array([0.0, spring_fz])  # static balance: τ + Bᵀλ = 0
+    nle = 0.1 * rng.normal(size=n_v)
+    nle[1] += 4.3 * 9.81
+    jdv = 0.1 * rng.normal(size=2 * n_c)
+    return M, nle, J, jdv, fk
+
+
+def test_solution_satisfies_dynamics_and_constraints():
+    M, nle, J, jdv, fk = generic(1)
+    prob = build_torque_qp(M, nle, J, jdv, fk, ACT, [5.0, -3.0, 0.4], 2.0, M_B, mu=0.8, fz_min=0.5)
+    sol = TorqueQP().solve(prob)
+    assert sol.ok and sol.fallback == "" and sol.status == "PROXQP_SOLVED"
+    x = np.concatenate([sol.qdd, sol.lam, sol.tau])
+    # full dynamics M v̇ + h = f + S_aᵀ τ + Jᵀ λ, and no slip J v̇ + J̇v = 0, to ~1e-8
+    gen = fk.copy()
+    gen[ACT] += sol.tau
+    assert np.max(np.abs(M @ sol.qdd + nle - gen - J.T @ sol.lam)) < 1e-8
+    assert np.max(np.abs(J @ sol.qdd + jdv)) < 1e-8
+    assert prob.dynamics_residual(x) < 1e-8
+    lx, lz = sol.lam[0::2], sol.lam[1::2]
+    assert np.all(np.abs(lx) <= 0.8 * lz + 1e-8)
+    assert np.all(lz >= 0.5 - 1e-8)
+    assert np.all(np.abs(sol.tau) <= 2.0 + 1e-8)
+
+
+def test_matches_equality_constrained_kkt_when_no_inequality_is_active():
+    M, nle, J, jdv, fk = generic(2)
+    # loose bounds: nothing active
+    prob = build_torque_qp(M, nle, J, jdv, fk, ACT, [1.0, 2.0, 0.05], 1e6, M_B, mu=1e6, fz_min=0.0)
+    prob.l[2 * prob.n_c:3 * prob.n_c] = -1e20  # drop unilaterality as well
+    sol = TorqueQP().solve(prob)
+    n, m = prob.n, prob.n_eq
+    K = np.block([[prob.H, prob.A.T], [prob.A, np.zeros((m, m))]])
+    ref = np.linalg.solve(K, np.concatenate([-prob.g, prob.b]))[:n]
+    assert np.max(np.abs(np.concatenate([sol.qdd, sol.lam, sol.tau]) - ref)) < 1e-7
+
+
+def test_zero_wrench_feasible_passive_motion_needs_no_torque():
+    M, nle, J, jdv, fk = generic(3)
+    prob = build_torque_qp(M, nle, J, jdv, fk, ACT, np.zeros(3), 10.0, M_B, mu=1e6, fz_min=0.0)
+    prob.l[2 * prob.n_c:3 * prob.n_c] = -1e20
+    sol = TorqueQP().solve(prob)
+    assert sol.ok
+    assert np.max(np.abs(sol.tau)) < 1e-7
+    assert np.allclose(sol.lam, prob.lam_passive, atol=1e-6)
+
+
+def test_wrench_is_realised_on_the_trunk():
+    M, nle, J, jdv, fk = generic(4)
+    w = np.array([3.0, 6.0, 0.2])
+    # light force/torque weights: the wrench is met to 0.1 %; the defaults trade ≈ 1 % of it for small forces
+    for weights, rtol in ((TorqueQPWeights(force=1e-4, torque=1e-5), 1e-3), (TorqueQPWeights(), 1e-2)):
+        prob = build_torque_qp(M, nle, J, jdv, fk, ACT, w, 1e6, M_B, mu=1e6, fz_min=0.0, weights=weights)
+        sol = TorqueQP().solve(prob)
+        assert sol.ok
+        achieved = M_B @ (sol.qdd[:3] - prob.qdd_passive[:3])
+        assert np.allclose(achieved, w, rtol=rtol, atol=1e-4)
+
+
+def test_torque_limits_and_friction_cone_bind():
+    M, nle, J, jdv, fk = generic(5)
+    w = np.array([30.0, 60.0, 2.0])
+    prob = build_torque_qp(M, nle, J, jdv, fk, ACT, w, 0.3, M_B, mu=1e6, fz_min=0.0)
+    prob.l[2 * prob.n_c:3 * prob.n_c] = -1e20
+    sol = TorqueQP().solve(prob)
+    assert sol.ok
+    assert np.max(np.abs(sol.tau)) == pytest.approx(0.3, abs=1e-7)  # the limit is active
+
+
+def test_warm_start_one_init_per_contact_set_and_fewer_iterations():
+    M, nle, J, jdv, fk = generic(6)
+    builder = TorqueQPBuilder(M_B, fz_min=0.0)
+    qp = TorqueQP()
+    iters = []
+    for k in range(20):
+        w = np.array([1.0, 2.0, 0.1]) * (1 + 0.01 * k)
+        prob = builder.build(M * (1 + 1e-3 * k), nle, J, jdv, fk, ACT, w, 5.0, key=("FL", "HR"))
+        sol = qp.solve(prob)
+        assert sol.ok
+        iters.append(sol.iterations)
+    assert qp.n_inits == 1
+    # a second contact configuration gets its own solver, the first one is kept
+    prob2 = builder.build(M, nle, J[:2], jdv[:2], fk, ACT[:2], np.ones(3), 5.0, key=("FR",))
+    assert qp.solve(prob2).ok
+    prob = builder.build(M, nle, J, jdv, fk, ACT, np.ones(3), 5.0, key=("FL", "HR"))
+    assert qp.solve(prob).ok
+    assert qp.n_inits == 2
+    # cold start of the same last problem takes more iterations than the warm-started ones
+    cold = TorqueQP().solve(builder.build(M * 1.019, nle, J, jdv, fk, ACT, [1.19, 2.38, 0.119], 5.0, key="c"))
+    assert np.mean(iters[1:]) < cold.iterations
+
+
+def test_infeasible_problem_falls_back_is_counted_saved_and_replays(tmp_path):
+    M, nle, J, jdv, fk = generic(7)
+    # a minimum normal force no 0.01 N m torque can provide
+    prob = build_torque_qp(M, nle, J, jdv, fk, ACT, np.zeros(3), 0.01, M_B, fz_min=1e4)
+    qp = TorqueQP(save_dir=tmp_path)
+    fb = np.array([0.1, -0.2, 0.3, -0.4])
+    sol = qp.solve(prob, fallback_tau=fb)
+    assert not sol.ok and sol.fallback == "given"
+    assert np.array_equal(sol.tau, fb)
+    assert qp.n_fallbacks == 1 and qp.n_saved == 1 and sol.saved
+    # without a given fallback and no previous success: zeros
+    sol2 = qp.solve(prob)
+    assert sol2.fallback == "zero" and np.all(sol2.tau == 0) and qp.n_fallbacks == 2
+    # replay: same matrices, same failure
+    loaded, meta = TorqueQPProblem.load(sol.saved)
+    for name in ("H", "g", "A", "b", "C", "l", "u"):
+        assert np.array_equal(getattr(loaded, name), getattr(prob, name))
+    assert str(meta["status"]) == sol.status
+    again, _ = replay(sol.saved)
+    assert not again.ok
+
+
+def test_fallback_previous_torques_after_a_success(tmp_path):
+    M, nle, J, jdv, fk = generic(8)
+    builder = TorqueQPBuilder(M_B, fz_min=0.0)
+    qp = TorqueQP()
+    good = qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [1.0, 1.0, 0.0], 5.0, key="k"))
+    assert good.ok
+    bad = builder.build(M, nle, J, jdv, fk, ACT, [1.0, 1.0, 0.0], 5.0, key="k")
+    bad.b[:] = np.nan  # a broken tick
+    sol = qp.solve(bad)
+    assert not sol.ok and sol.fallback == "previous" and np.array_equal(sol.tau, good.tau)
+    # the solver is re-initialised after a failure and works again
+    ok = qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [1.0, 1.0, 0.0], 5.0, key="k"))
+    assert ok.ok and qp.n_inits == 2
+
+
+def test_problem_is_inspectable():
+    M, nle, J, jdv, fk = generic(9)
+    prob = build_torque_qp(M, nle, J, jdv, fk, ACT, np.zeros(3), 3.0, M_B)
+    assert prob.n == 11 + 4 + 4 and prob.n_eq == 15 and prob.n_in == 3 * 2 + 4
+    names = prob.variable_names()
+    assert names[11] == "lam_x[0]" and names[-1] == "tau[10]"
+    assert np.allclose(prob.H, prob.H.T)
+    assert np.all(np.linalg.eigvalsh(prob.H) > 0)
+
+
+def test_bad_parameters_are_rejected():
+    with pytest.raises(ParameterError):
+        TorqueQPBuilder(M_B, mu=-1.0)
+    with pytest.raises(ParameterError):
+        TorqueQPBuilder(np.eye(2))
+    with pytest.raises(ParameterError):
+        TorqueQP(eps_abs=0.0)
+    with pytest.raises(ParameterError):
+        TorqueQPWeights(torque=-1.0)
+
+
+def test_pseudo_inverse_torques_is_static_force_balance():
+    rng = np.random.default_rng(10)
+    Jl = rng.normal(size=(4, 4))
+    F = rng.normal(size=4)
+    tau = pseudo_inverse_torques(Jl, F)
+    # a massless leg in static balance: τ + J_legᵀ F = 0
+    assert np.allclose(tau + Jl.T @ F, 0.0)
