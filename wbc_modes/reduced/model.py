@@ -221,37 +221,40 @@ class ReducedModel:
 
         Used by the variational equations of the shooting method and by :meth:`linearize`.
         """
+        return self.spring_gradient_and_stiffness(x_b, feet)[1]
+
+    def spring_gradient_and_stiffness(
+        self, x_b: ArrayLike, feet: ArrayLike | None = None
+    ) -> tuple[Array, Array]:
+        """``(∂U_k/∂x_b, ∂²U_k/∂x_b²)`` from one evaluation of the leg geometry (shooting hot path)."""
         g = self.legs(x_b, feet)
-        dalpha, dr = self._leg_gradients(g)
         k = self.params
-        r2 = g.r**2
-        r3 = r2 * g.r
-        r4 = r2 * r2
-        sx, sz = g.sx, g.sz
-        # second derivatives of α(s) and r(s) with respect to s = (s_x, s_z)
-        a_xx, a_xz, a_zz = 2 * sx * sz / r4, (sz**2 - sx**2) / r4, -2 * sx * sz / r4
-        r_xx, r_xz, r_zz = sz**2 / r3, -sx * sz / r3, sx**2 / r3
-        w_a = k.k_alpha * g.alpha
-        w_r = k.k_r * (g.r - k.r0)
-        # weighted second derivative in s, then pulled back through S = ds/dx_b = [[1,0,dsx],[0,1,dsz]]
-        Axx, Axz, Azz = w_a * a_xx + w_r * r_xx, w_a * a_xz + w_r * r_xz, w_a * a_zz + w_r * r_zz
+        sx, sz, r = g.sx, g.sz, g.r
+        ir2 = 1.0 / (r * r)
+        ir = r * ir2
+        ux, uz = sx * ir, sz * ir  # ∂r/∂s
+        ax, az = -sz * ir2, sx * ir2  # ∂α/∂s
+        w_a = k.k_alpha * g.alpha  # -τ_k [N m]
+        w_r = k.k_r * (r - k.r0)  # -f_k [N]
+        # ∂²(U)/∂s² per leg: Gauss-Newton part k ∇∇^T plus curvature w ∂²(α, r)/∂s²
+        c2 = 2.0 * ax * az  # ∂²α/∂s_z² = -∂²α/∂s_x² = -2 s_x s_z / r^4
+        Axx = k.k_alpha * ax * ax + k.k_r * ux * ux - w_a * c2 + w_r * uz * uz * ir
+        Azz = k.k_alpha * az * az + k.k_r * uz * uz + w_a * c2 + w_r * ux * ux * ir
+        Axz = k.k_alpha * ax * az + k.k_r * ux * uz + w_a * (ax * ax - az * az) - w_r * ux * uz * ir
+        gx = w_a * ax + w_r * ux  # ∂U/∂s_x per leg
+        gz = w_a * az + w_r * uz
         dx, dz = g.dsx_dphi, g.dsz_dphi
-        grad_sx = w_a * (-sz / r2) + w_r * (sx / g.r)  # Σ w ∂(.)/∂s_x
-        grad_sz = w_a * (sx / r2) + w_r * (sz / g.r)
         K = np.empty(sx.shape[:-1] + (3, 3))
-        K[..., 0, 0] = np.sum(Axx, -1)
-        K[..., 0, 1] = K[..., 1, 0] = np.sum(Axz, -1)
-        K[..., 1, 1] = np.sum(Azz, -1)
-        K[..., 0, 2] = K[..., 2, 0] = np.sum(Axx * dx + Axz * dz, -1)
-        K[..., 1, 2] = K[..., 2, 1] = np.sum(Axz * dx + Azz * dz, -1)
-        K[..., 2, 2] = np.sum(
-            Axx * dx**2 + 2 * Axz * dx * dz + Azz * dz**2 + grad_sx * g.d2sx_dphi2 + grad_sz * g.d2sz_dphi2,
-            -1,
-        )
-        # Gauss-Newton part: k ∇α∇α^T + k ∇r∇r^T
-        K += k.k_alpha * np.einsum("...li,...lj->...ij", dalpha, dalpha)
-        K += k.k_r * np.einsum("...li,...lj->...ij", dr, dr)
-        return K
+        K[..., 0, 0] = Axx.sum(-1)
+        K[..., 0, 1] = K[..., 1, 0] = Axz.sum(-1)
+        K[..., 1, 1] = Azz.sum(-1)
+        K[..., 0, 2] = K[..., 2, 0] = (Axx * dx + Axz * dz).sum(-1)
+        K[..., 1, 2] = K[..., 2, 1] = (Axz * dx + Azz * dz).sum(-1)
+        K[..., 2, 2] = (
+            Axx * dx * dx + 2.0 * Axz * dx * dz + Azz * dz * dz + gx * g.d2sx_dphi2 + gz * g.d2sz_dphi2
+        ).sum(-1)
+        grad = np.stack([gx.sum(-1), gz.sum(-1), (gx * dx + gz * dz).sum(-1)], axis=-1)
+        return grad, K
 
     # ------------------------------------------------------------------ forces, energy, dynamics
     def grf(self, x_b: ArrayLike, u_p: ArrayLike | None = None, feet: ArrayLike | None = None) -> Array:
