@@ -1,0 +1,614 @@
+"""The run loop: build a scenario from a :class:`ScenarioConfig`, step it to the end, feed every frame
+to the recorder and to the simulator's own in-memory log, and write a JSON summary — on a normal end,
+on a scenario exception and on Ctrl-C alike.
+
+Example:
+    >>> from sim.runner import Runner
+    >>> from sim.scenarios import ScenarioConfig
+    >>> result = Runner(ScenarioConfig("reduced", energy=14.0, duration=5.0),   # doctest: +SKIP
+    ...                 record="logs/reduced.rrd", json_path="logs/reduced.json").run()
+    >>> result.summary["real_time_factor"]                                     # doctest: +SKIP
+
+The JSON summary holds the scenario's own :meth:`~sim.scenarios.base.Scenario.summary` plus
+``scenario``, ``config``, ``ticks``, ``sim_time_s``, ``wall_time_s``, ``setup_time_s``,
+``real_time_factor`` (simulated / wall-clock time of the loop), ``recording``, ``interrupted`` and, after
+a failure, ``error``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from sim.recording import Recorder, check_writable
+from sim.scenarios import Scenario, ScenarioConfig, get_scenario
+from sim.scenarios.base import ChannelSpec
+from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, SimulationError, WbcModesError
+
+__all__ = [
+    "ENERGY_RANGE",
+    "ChannelLog",
+    "SimLog",
+    "RunResult",
+    "Runner",
+    "run_scenario",
+    "resolve_config",
+    "validate_config",
+    "scenario_class",
+    "build_planner",
+    "write_json",
+]
+
+#: Energy range of the swing eigenmanifold studied in the paper (§VI-C) [J]; a scenario class can
+#: override it with an ``energy_range`` attribute (``None``: no check).
+ENERGY_RANGE: tuple[float, float] = (8.8, 20.0)
+
+#: Runs expected to last longer than this [s wall-clock] show a progress bar on a TTY.
+PROGRESS_DELAY_S = 2.0
+
+
+# --------------------------------------------------------------------------------------- config checks
+def _finite(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def scenario_class(name: str) -> type[Scenario]:
+    """The registered scenario class; a registered but unimportable one is a :class:`SimulationError`.
+
+    Raises:
+        ParameterError: ``name`` is not registered.
+        SimulationError: Its module cannot be imported (not written yet, or a missing dependency).
+    """
+    try:
+        return get_scenario(name)
+    except WbcModesError:
+        raise
+    except (ImportError, AttributeError) as exc:
+        raise SimulationError(f"scenario {name!r} is registered but not available: {type(exc).__name__}: {exc}") from None
+
+
+def validate_config(config: ScenarioConfig) -> None:
+    """Check the scenario-independent fields of a config (cheap; no scenario is built).
+
+    Raises:
+        ParameterError: Unknown scenario, non-finite or non-positive duration / speed, non-finite
+            energy, both energy and speed given, direction not ±1.
+        EnergyOutOfRangeError: Energy outside the scenario's energy range.
+    """
+    cls = scenario_class(config.scenario)
+    duration = _finite("duration", config.duration)
+    if duration <= 0.0:
+        raise ParameterError(f"duration must be > 0 s, got {config.duration!r}")
+    if config.direction not in (1, -1):
+        raise ParameterError(f"direction must be +1 (forward) or -1 (backward), got {config.direction!r}")
+    if config.energy is not None and config.speed is not None:
+        raise ParameterError(
+            f"give an energy or a speed, not both (energy={config.energy!r} J, speed={config.speed!r} m/s)"
+        )
+    if config.speed is not None:
+        v = _finite("speed", config.speed)
+        if v <= 0.0:
+            raise ParameterError(f"speed must be > 0 m/s (the direction sets the sign), got {config.speed!r}")
+    if config.energy is not None:
+        e = _finite("energy", config.energy)
+        rng = getattr(cls, "energy_range", ENERGY_RANGE)
+        if rng is not None and not (rng[0] <= e <= rng[1]):
+            raise EnergyOutOfRangeError(
+                f"energy {e:g} J is outside the range of scenario {config.scenario!r}: "
+                f"expected {rng[0]:g} <= E <= {rng[1]:g} J"
+            )
+    if not isinstance(config.seed, (int, np.integer)):
+        raise ParameterError(f"seed must be an integer, got {config.seed!r}")
+
+
+def build_planner(mu: float = 1.0, energy_range: tuple[float, float] = ENERGY_RANGE) -> Any:
+    """The gait planner of the paper's reduced model (Table I) on its swing eigenmanifold.
+
+    Args:
+        mu: Friction coefficient used for the GRF feasibility of the touch-down states (eq. 15).
+        energy_range: Energies the eigenmanifold covers [J].
+
+    Returns:
+        A :class:`wbc_modes.planning.GaitPlanner`.
+
+    Raises:
+        SimulationError: The modes / planning modules are not available.
+    """
+    try:
+        from wbc_modes.modes import compute_eigenmanifold
+        from wbc_modes.params import SagittalParams
+        from wbc_modes.planning import GaitPlanner
+        from wbc_modes.reduced.model import ReducedModel
+    except ImportError as exc:
+        raise SimulationError(f"the gait planner is not available ({exc}); expected wbc_modes.planning") from None
+    model = ReducedModel(SagittalParams.paper())
+    man = compute_eigenmanifold(model, mode="swing", energy_range=tuple(energy_range))
+    return GaitPlanner(model, man, mu=mu)
+
+
+def resolve_config(config: ScenarioConfig, planner_factory: Callable[..., Any] | None = None) -> ScenarioConfig:
+    """Validate a config and turn a requested speed into an energy (planner's inverse map).
+
+    A scenario class may provide ``energy_for_speed(config, speed) -> float`` itself; otherwise the
+    reduced-model planner (:func:`build_planner`, with the class's ``planner_mu``, default 1.0) is used.
+
+    Args:
+        config: What the user asked for.
+        planner_factory: Replaces :func:`build_planner` (tests).
+
+    Returns:
+        A copy of ``config`` with ``energy`` set when a speed was given (``speed`` kept for the record).
+
+    Raises:
+        ParameterError: See :func:`validate_config`; also an unreachable speed.
+    """
+    validate_config(config)
+    if config.speed is None:
+        return config
+    cls = scenario_class(config.scenario)
+    speed = float(config.speed)
+    hook = getattr(cls, "energy_for_speed", None)
+    if callable(hook):
+        energy = float(hook(config, speed))
+    else:
+        rng = getattr(cls, "energy_range", ENERGY_RANGE) or ENERGY_RANGE
+        factory = planner_factory or build_planner
+        planner = factory(mu=getattr(cls, "planner_mu", 1.0), energy_range=tuple(rng))
+        energy = float(planner.energy_for_speed(speed))
+    if not math.isfinite(energy):
+        raise ParameterError(f"speed {speed:g} m/s maps to no finite energy; expected a speed the gait reaches")
+    out = dataclasses.replace(config, energy=energy)
+    out.options = dict(config.options)
+    out.options.setdefault("requested_speed", speed)
+    return out
+
+
+# --------------------------------------------------------------------------------------- in-memory log
+@dataclass
+class ChannelLog:
+    """What the simulator logged on one channel: every frame that held it (``every`` not applied).
+
+    Attributes:
+        spec: The channel's spec.
+        frames: Frame indices.
+        times: Simulated times [s].
+        values: The values (copied), one per frame.
+    """
+
+    spec: ChannelSpec
+    frames: list[int] = field(default_factory=list)
+    times: list[float] = field(default_factory=list)
+    values: list[Any] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def array(self) -> np.ndarray | list[Any]:
+        """Values stacked to an array (``(n,)``, ``(n, k)``...); a list for text / ragged values."""
+        if self.spec.kind == "text":
+            return list(self.values)
+        try:
+            return np.asarray(self.values, dtype=float)
+        except ValueError:
+            return [np.asarray(v, dtype=float) for v in self.values]
+
+    def decimated(self) -> "ChannelLog":
+        """The rows a recorder keeps: frame index a multiple of ``every``; text only on change."""
+        out = ChannelLog(self.spec)
+        last = None
+        for k, t, v in zip(self.frames, self.times, self.values):
+            if k % self.spec.every:
+                continue
+            if self.spec.kind == "text":
+                if v == last:
+                    continue
+                last = v
+            out.frames.append(k)
+            out.times.append(t)
+            out.values.append(v)
+        return out
+
+
+class SimLog:
+    """The simulator's own per-channel log of a run (what the recording is checked against).
+
+    Args:
+        channels: Entity path -> spec, from ``Scenario.channels()``.
+    """
+
+    def __init__(self, channels: Mapping[str, ChannelSpec]) -> None:
+        self.channels = dict(channels)
+        self._logs = {p: ChannelLog(s) for p, s in self.channels.items()}
+        self.frames = 0
+
+    def append(self, frame_index: int, t: float, frame: Mapping[str, Any]) -> None:
+        """Store a copy of every value of one frame."""
+        logs = self._logs
+        for path, value in frame.items():
+            log = logs.get(path)
+            if log is None:
+                raise SimulationError(
+                    f"frame {frame_index} holds {path!r}, which is not a declared channel; "
+                    f"expected one of {sorted(logs)}"
+                )
+            log.frames.append(frame_index)
+            log.times.append(t)
+            log.values.append(value if isinstance(value, str) else np.array(value, dtype=float))
+        self.frames += 1
+
+    def __getitem__(self, path: str) -> ChannelLog:
+        return self._logs[path]
+
+    def __contains__(self, path: object) -> bool:
+        return path in self._logs
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        return iter(self._logs)
+
+    def items(self):  # type: ignore[no-untyped-def]
+        return self._logs.items()
+
+    def dump(self, path: str | os.PathLike[str]) -> Path:
+        """Write the log to a ``.npz`` file: ``<entity>/t``, ``<entity>/frame``, ``<entity>/value``.
+
+        Ragged channels (arrows, points with a varying count) are stored as object arrays.
+        """
+        p = check_writable(path)
+        arrays: dict[str, Any] = {}
+        for ep, log in self._logs.items():
+            key = ep.strip("/")
+            arrays[f"{key}/t"] = np.asarray(log.times, dtype=float)
+            arrays[f"{key}/frame"] = np.asarray(log.frames, dtype=np.int64)
+            val = log.array()
+            if isinstance(val, list):
+                obj = np.empty(len(val), dtype=object)
+                obj[:] = val
+                val = obj
+            arrays[f"{key}/value"] = val
+        np.savez_compressed(p, **arrays)
+        return p
+
+    def plot(self, outdir: str | os.PathLike[str], prefix: str) -> list[Path]:
+        """One PNG per channel group of the scalar / vector channels (``<prefix>_<group>.png``)."""
+        os.environ.setdefault("MPLBACKEND", "Agg")
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        groups: dict[str, list[str]] = {}
+        for ep, spec in self.channels.items():
+            if spec.kind in ("scalar", "vector") and len(self._logs[ep]):
+                groups.setdefault(spec.group or ep.strip("/").split("/")[0], []).append(ep)
+        out = []
+        outdir = Path(outdir)
+        outdir.mkdir(parents=True, exist_ok=True)
+        for g, paths in groups.items():
+            fig, axes = plt.subplots(len(paths), 1, figsize=(8, 2.2 * len(paths) + 0.6), sharex=True,
+                                     squeeze=False)
+            for ax, ep in zip(axes[:, 0], paths):
+                log = self._logs[ep]
+                t = np.asarray(log.times)
+                y = np.asarray(log.values, dtype=float)
+                names = log.spec.names if log.spec.kind == "vector" else (ep.rsplit("/", 1)[-1],)
+                y = y.reshape(len(t), -1)
+                for j in range(y.shape[1]):
+                    ax.plot(t, y[:, j], lw=1.0, label=names[j] if j < len(names) else str(j))
+                ax.set_ylabel(f"{ep.rsplit('/', 1)[-1]}" + (f" [{log.spec.unit}]" if log.spec.unit else ""))
+                ax.legend(loc="upper right", fontsize=7)
+                ax.grid(alpha=0.3)
+            axes[-1, 0].set_xlabel("sim time [s]")
+            fig.suptitle(f"{prefix}: {g}")
+            fig.tight_layout()
+            safe = "".join(c if c.isalnum() or c in "-_" else "_" for c in g)
+            path = outdir / f"{prefix}_{safe}.png"
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+            out.append(path)
+        return out
+
+
+# ---------------------------------------------------------------------------------------------- JSON
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return dataclasses.asdict(obj)
+    if isinstance(obj, (set, tuple)):
+        return list(obj)
+    return repr(obj)
+
+
+def _clean_floats(obj: Any) -> Any:
+    """NaN / inf -> None so the file is strict JSON."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {str(k): _clean_floats(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean_floats(v) for v in obj]
+    return obj
+
+
+def write_json(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
+    """Write ``data`` as strict JSON (numpy values converted, NaN -> null), atomically."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(_clean_floats(json.loads(json.dumps(dict(data), default=_jsonable))), indent=2)
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(text + "\n")
+    os.replace(tmp, p)
+    return p
+
+
+# ---------------------------------------------------------------------------------------------- runner
+@dataclass
+class RunResult:
+    """Outcome of :meth:`Runner.run`.
+
+    Attributes:
+        summary: The JSON summary (also written to ``json_path`` if given).
+        log: The simulator's own log (``None`` if ``keep_log=False``).
+        recording: Path of the ``.rrd`` file, if recorded.
+        json_path: Path of the JSON summary, if written.
+    """
+
+    summary: dict[str, Any]
+    log: SimLog | None
+    recording: Path | None
+    json_path: Path | None
+
+
+class _Progress:
+    """tqdm over simulated time, updated every ~100 frames."""
+
+    def __init__(self, total: float, enabled: bool | None, label: str) -> None:
+        self.bar = None
+        if enabled is False:
+            return
+        if enabled is None and not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()):
+            return
+        try:
+            from tqdm import tqdm
+        except ImportError:  # pragma: no cover
+            return
+        self.bar = tqdm(total=round(total, 3), unit="sim-s", desc=label, leave=False,
+                        delay=0.0 if enabled else PROGRESS_DELAY_S, file=sys.stderr,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} sim-s "
+                                   "[{elapsed}<{remaining}, {rate_fmt}]")
+        self.shown = 0.0
+
+    def update(self, t: float) -> None:
+        if self.bar is not None:
+            t = min(t, self.bar.total)
+            self.bar.update(t - self.shown)
+            self.shown = t
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class Runner:
+    """Run one scenario to its end, recording and summarising it whatever happens.
+
+    Args:
+        scenario: A :class:`ScenarioConfig` (validated, speed turned into an energy, then built with the
+            registry) or an already built :class:`Scenario`.
+        record: ``.rrd`` path to record to (``None``: no recording).
+        json_path: Where to write the JSON summary (``None``: not written).
+        progress: ``True`` always show a progress bar, ``False`` never, ``None`` only on a TTY for runs
+            lasting more than a couple of seconds.
+        keep_log: Keep the simulator's own in-memory log of every channel.
+        flush_every: Rows per channel buffered by the recorder before they are sent.
+        recorder_options: Extra keyword arguments for :class:`~sim.recording.Recorder`.
+
+    Raises:
+        ParameterError: Bad config (before anything runs).
+        OSError: ``record`` or ``json_path`` cannot be written (before anything runs).
+    """
+
+    def __init__(
+        self,
+        scenario: ScenarioConfig | Scenario,
+        *,
+        record: str | os.PathLike[str] | None = None,
+        json_path: str | os.PathLike[str] | None = None,
+        progress: bool | None = None,
+        keep_log: bool = True,
+        flush_every: int = 1000,
+        recorder_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        if isinstance(scenario, Scenario):
+            self.config = scenario.config
+            self._scenario: Scenario | None = scenario
+        elif isinstance(scenario, ScenarioConfig):
+            self.config = resolve_config(scenario)
+            self._scenario = None
+        else:
+            raise ParameterError(f"scenario must be a ScenarioConfig or a Scenario, got {type(scenario).__name__}")
+        self.record = check_writable(record) if record is not None else None
+        self.json_path = check_writable(json_path) if json_path is not None else None
+        self.progress = progress
+        self.keep_log = keep_log
+        self.flush_every = flush_every
+        self.recorder_options = dict(recorder_options or {})
+        self.log: SimLog | None = None
+        self.summary: dict[str, Any] = {}
+        self.scenario: Scenario | None = self._scenario
+
+    def _build(self) -> Scenario:
+        if self._scenario is not None:
+            return self._scenario
+        cls = scenario_class(self.config.scenario)
+        try:
+            return cls(self.config)
+        except WbcModesError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a setup failure of someone else's code
+            raise SimulationError(
+                f"scenario {self.config.scenario!r} could not be set up: {type(exc).__name__}: {exc}"
+            ) from exc
+
+    def run(self) -> RunResult:
+        """Step the scenario until it is over; always flush the recording and write the summary.
+
+        Returns:
+            The :class:`RunResult`.
+
+        Raises:
+            WbcModesError: The scenario raised (a non-library exception is wrapped in
+                :class:`~wbc_modes.errors.SimulationError`); the summary holds ``"error"``.
+            KeyboardInterrupt: Ctrl-C (or SIGTERM); the summary holds ``"interrupted": true``.
+        """
+        t_setup = time.perf_counter()
+        scenario: Scenario | None = None
+        recorder: Recorder | None = None
+        progress: _Progress | None = None
+        restore: Callable[[], None] = lambda: None
+        ticks = 0
+        error: BaseException | None = None
+        interrupted = False
+        setup_time = 0.0
+        t0 = time.perf_counter()
+        try:
+            scenario = self._build()
+            self.scenario = scenario
+            channels = scenario.channels()
+            log = SimLog(channels) if self.keep_log else None
+            self.log = log
+            if self.record is not None:
+                opts = dict(self.recorder_options)
+                opts.setdefault("urdf", scenario.scene_urdf())
+                opts.setdefault("recording_name", f"{scenario.name or self.config.scenario}")
+                opts.setdefault("properties", {"config": dataclasses.asdict(self.config)})
+                recorder = Recorder(self.record, channels, flush_every=self.flush_every, **opts)
+            restore = self._install_sigterm()
+            progress = _Progress(float(self.config.duration), self.progress,
+                                 scenario.name or self.config.scenario)
+            rec_append = recorder.append if recorder is not None else None
+            log_append = log.append if log is not None else None
+            setup_time = time.perf_counter() - t_setup
+            t0 = time.perf_counter()
+            more = True
+            while more:
+                more = scenario.step()
+                t = scenario.time
+                frame = scenario.frame()
+                if log_append is not None:
+                    log_append(ticks, t, frame)
+                if rec_append is not None:
+                    rec_append(ticks, t, frame)
+                ticks += 1
+                if ticks % 100 == 0:
+                    progress.update(t)
+        except KeyboardInterrupt as exc:
+            interrupted = True
+            error = exc
+        except BaseException as exc:  # noqa: BLE001 - recorded, then re-raised below
+            error = exc
+        finally:
+            wall = time.perf_counter() - t0
+            if progress is not None:
+                progress.close()
+            restore()
+            close_error = None
+            if recorder is not None:
+                try:
+                    recorder.close()
+                except Exception as exc:  # noqa: BLE001
+                    close_error = exc
+            self.summary = self._summary(scenario, ticks, wall, setup_time, interrupted, error)
+            if close_error is not None:
+                self.summary["recording_error"] = f"{type(close_error).__name__}: {close_error}"
+            if self.json_path is not None:
+                write_json(self.json_path, self.summary)
+
+        if error is not None:
+            if interrupted:
+                raise error
+            if isinstance(error, WbcModesError):
+                raise error
+            if not isinstance(error, Exception):
+                raise error
+            raise SimulationError(self.summary["error"]) from error
+        return RunResult(self.summary, log, self.record, self.json_path)
+
+    def _summary(self, scenario: Scenario | None, ticks: int, wall: float, setup: float, interrupted: bool,
+                 error: BaseException | None) -> dict[str, Any]:
+        own: dict[str, Any] = {}
+        sim_time = 0.0
+        if scenario is not None:
+            try:
+                own = dict(scenario.summary())
+            except Exception as exc:  # noqa: BLE001
+                own = {"summary_error": f"{type(exc).__name__}: {exc}"}
+            try:
+                sim_time = float(scenario.time)
+            except Exception:  # noqa: BLE001
+                sim_time = float("nan")
+        out: dict[str, Any] = dict(own)
+        out.update(
+            scenario=self.config.scenario,
+            config=dataclasses.asdict(self.config),
+            ticks=ticks,
+            sim_time_s=sim_time,
+            wall_time_s=wall,
+            setup_time_s=setup,
+            real_time_factor=(sim_time / wall) if ticks and wall > 0 and math.isfinite(sim_time) else None,
+            recording=str(self.record) if self.record is not None else None,
+            interrupted=interrupted,
+        )
+        if error is not None and not interrupted:
+            msg = str(error).replace("\n", " ").strip()
+            if isinstance(error, WbcModesError):
+                out["error"] = msg
+            else:
+                out["error"] = (f"scenario {self.config.scenario!r} raised {type(error).__name__} at "
+                                f"t = {sim_time:.4g} s (tick {ticks}): {msg}")
+            out["error_type"] = type(error).__name__
+        return out
+
+    @staticmethod
+    def _install_sigterm() -> Callable[[], None]:
+        """SIGTERM -> KeyboardInterrupt during the run (main thread only), so ``finally`` runs."""
+        if threading.current_thread() is not threading.main_thread():
+            return lambda: None
+        try:
+            previous = signal.getsignal(signal.SIGTERM)
+        except (ValueError, AttributeError):  # pragma: no cover
+            return lambda: None
+        if previous not in (signal.SIG_DFL, None):
+            return lambda: None
+
+        def _handler(signum: int, frame: Any) -> None:
+            raise KeyboardInterrupt(f"signal {signum}")
+
+        signal.signal(signal.SIGTERM, _handler)
+        return lambda: signal.signal(signal.SIGTERM, previous)
+
+
+def run_scenario(config: ScenarioConfig, **kwargs: Any) -> RunResult:
+    """Shortcut for ``Runner(config, **kwargs).run()``."""
+    return Runner(config, **kwargs).run()

@@ -1,0 +1,293 @@
+"""The Rerun recorder: a recording read back from the ``.rrd`` file equals the simulator's own log —
+entity paths and values of every channel kind — after a normal run, a run whose scenario raises
+mid-way, and a run interrupted mid-way (KeyboardInterrupt from the scenario's step).
+
+``FakeScenario`` (also used by ``test_runner.py`` and ``test_cli.py``) is a test double of the
+:class:`~sim.scenarios.base.Scenario` contract whose every value is a known function of the tick, so
+the runner's log can be checked independently of the recorder.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sim.scenarios.base import ChannelSpec, Scenario, ScenarioConfig
+
+FAKE_CHANNELS: dict[str, ChannelSpec] = {
+    "energy/E": ChannelSpec("scalar", unit="J", group="energy"),
+    "energy/E_d": ChannelSpec("scalar", unit="J", group="energy"),
+    "trunk/x_b": ChannelSpec("vector", names=("x", "z", "phi"), unit="m, rad", group="trunk"),
+    "control/u_p": ChannelSpec("vector", names=("alpha_h", "r_h", "alpha_f", "r_f"), unit="N, Nm",
+                               group="control"),
+    "control/qp_status": ChannelSpec("scalar", group="control"),
+    "scene/robot/trunk": ChannelSpec("transform", every=10, group="scene"),
+    "scene/robot/FL_shank": ChannelSpec("transform", every=10, group="scene"),
+    "scene/grf": ChannelSpec("arrows", unit="N", every=5, group="scene"),
+    "scene/com": ChannelSpec("points", unit="m", every=10, group="scene"),
+    "phase": ChannelSpec("text", group="phase"),
+}
+
+
+def fake_values(k: int) -> dict[str, Any]:
+    """The frame of tick ``k`` (pure function of k)."""
+    t = (k + 1) * 1e-3
+    s = math.sin(7.0 * t)
+    n_contacts = (k // 50) % 3  # 0, 1 or 2 feet in contact: ragged arrows
+    grf = np.array([[0.1 * j, 0.0, 0.0, 2.0 * s, 0.0, 40.0 + j + 10.0 * s] for j in range(n_contacts)])
+    half = 0.5 * 0.1 * s
+    frame: dict[str, Any] = {
+        "energy/E": 14.0 + s,
+        "energy/E_d": 14.0,
+        "trunk/x_b": np.array([0.8 * t, 0.2 + 0.02 * s, 0.01 * s]),
+        "control/u_p": np.array([s, -s, 2 * s, 0.5]),
+        "control/qp_status": float(k % 4 == 0),
+        "scene/robot/trunk": np.array([0.8 * t, 0.0, 0.2 + 0.02 * s, 0.0, math.sin(half), 0.0, math.cos(half)]),
+        "scene/robot/FL_shank": np.array([0.8 * t + 0.1, 0.05, 0.1, 0.0, 0.0, 0.0, 1.0]),
+        "scene/grf": grf.reshape(-1, 6),
+        "scene/com": np.array([[0.8 * t, 0.0, 0.2 + 0.02 * s]]),
+        "phase": "stance" if (k // 200) % 2 == 0 else "flight",
+    }
+    if k % 3 == 1:  # a frame may hold only a subset of the channels
+        del frame["control/qp_status"]
+    return frame
+
+
+class FakeScenario(Scenario):
+    """Test double: 1 kHz frames of known values on every channel kind.
+
+    Options: ``fail_at`` (raise ``RuntimeError`` in that tick's step), ``interrupt_at`` (raise
+    ``KeyboardInterrupt``), ``fall_at`` (stop with ``fell = True``), ``sleep`` (busy-wait seconds per step).
+    """
+
+    name = "fake"
+    energy_range = (8.8, 20.0)
+
+    def __init__(self, config: ScenarioConfig) -> None:
+        super().__init__(config)
+        if not (config.duration > 0):
+            raise ValueError("duration")
+        self.k = -1
+        self.n_steps = int(round(config.duration / 1e-3))
+        self.fell = False
+        self.opts = dict(config.options)
+
+    @property
+    def time(self) -> float:
+        return (self.k + 1) * 1e-3
+
+    @property
+    def frame_dt(self) -> float:
+        return 1e-3
+
+    def channels(self) -> dict[str, ChannelSpec]:
+        return dict(FAKE_CHANNELS)
+
+    def step(self) -> bool:
+        nxt = self.k + 1
+        if nxt == self.opts.get("fail_at"):
+            raise RuntimeError(f"boom at tick {nxt}")
+        if nxt == self.opts.get("interrupt_at"):
+            raise KeyboardInterrupt
+        if self.opts.get("sleep"):
+            import time as _time
+
+            end = _time.perf_counter() + float(self.opts["sleep"])
+            while _time.perf_counter() < end:
+                pass
+        self.k = nxt
+        if nxt + 1 == self.opts.get("fall_at"):
+            self.fell = True
+            return False
+        return self.k + 1 < self.n_steps
+
+    def frame(self) -> dict[str, Any]:
+        return fake_values(self.k)
+
+    def summary(self) -> dict[str, Any]:
+        return {"fell": self.fell, "fall_reason": "test fall" if self.fell else None,
+                "mean_energy": 14.0, "energy_d": self.config.energy, "steps": self.k + 1}
+
+
+# ----------------------------------------------------------------------------------------------- helpers
+def assert_recording_matches_log(rrd: Path, log: Any, n_ticks: int) -> None:
+    """Every channel of the runner's log (decimated as the recorder does) equals the .rrd content."""
+    from sim.recording import read_rrd
+
+    data = read_rrd(rrd)
+    for path, chlog in log.items():
+        assert len(chlog) > 0, path
+        assert max(chlog.frames) == n_ticks - 1 or path == "control/qp_status"
+        dec = chlog.decimated()
+        ep = "/" + path.strip("/")
+        assert ep in data, f"{ep} missing from the recording; has {sorted(data)}"
+        ent = data[ep]
+        np.testing.assert_allclose(ent.time, dec.times, atol=1e-9, err_msg=ep)
+        kind = chlog.spec.kind
+        if kind in ("scalar", "vector"):
+            np.testing.assert_allclose(ent.scalars, np.asarray(dec.values), rtol=0, atol=1e-12, err_msg=ep)
+        elif kind == "transform":
+            vals = np.asarray(dec.values)
+            np.testing.assert_allclose(ent["translation"], vals[:, :3], atol=1e-6, err_msg=ep)
+            np.testing.assert_allclose(ent["quaternion"], vals[:, 3:7], atol=1e-6, err_msg=ep)
+        elif kind == "arrows":
+            origins, vectors = ent["origins"], ent["vectors"]
+            assert len(origins) == len(dec.values)
+            for o, v, want in zip(origins, vectors, dec.values):
+                want = np.asarray(want).reshape(-1, 6)
+                if len(want) == 0:
+                    assert o is None or np.size(o) == 0
+                    continue
+                np.testing.assert_allclose(np.reshape(o, (-1, 3)), want[:, :3], atol=1e-5, err_msg=ep)
+                np.testing.assert_allclose(np.reshape(v, (-1, 3)), want[:, 3:], rtol=1e-5, atol=1e-4,
+                                           err_msg=ep)
+        elif kind == "points":
+            pos = np.asarray(ent["positions"]).reshape(len(dec.values), -1, 3)
+            np.testing.assert_allclose(pos, np.asarray(dec.values).reshape(len(dec.values), -1, 3),
+                                       atol=1e-6, err_msg=ep)
+        elif kind == "text":
+            assert list(ent["text"]) == list(dec.values), ep
+
+
+def check_log_against_truth(log: Any, n_ticks: int) -> None:
+    """The runner's own log holds exactly the fake's frames 0..n_ticks-1 (independent of the recorder)."""
+    for path, chlog in log.items():
+        want = [(k, fake_values(k)[path]) for k in range(n_ticks) if path in fake_values(k)]
+        assert chlog.frames == [k for k, _ in want], path
+        for (_, v), got in zip(want, chlog.values):
+            if isinstance(v, str):
+                assert got == v
+            else:
+                np.testing.assert_array_equal(np.asarray(got), np.asarray(v, dtype=float))
+
+
+def run_fake(tmp_path: Path, **options: Any) -> tuple[Any, Path, Any]:
+    from sim.runner import Runner
+
+    cfg = ScenarioConfig("fake", energy=14.0, duration=3.0, options=options)
+    rrd = tmp_path / "fake.rrd"
+    runner = Runner(FakeScenario(cfg), record=rrd, json_path=tmp_path / "fake.json", progress=False,
+                    flush_every=700)
+    return runner, rrd, tmp_path / "fake.json"
+
+
+# ------------------------------------------------------------------------------------------------- tests
+def test_normal_run_recording_equals_log(tmp_path: Path) -> None:
+    runner, rrd, _ = run_fake(tmp_path)
+    result = runner.run()
+    assert result.summary["ticks"] == 3000
+    check_log_against_truth(result.log, 3000)
+    assert_recording_matches_log(rrd, result.log, 3000)
+
+
+def test_scenario_raising_midway_keeps_everything_before(tmp_path: Path) -> None:
+    from wbc_modes.errors import SimulationError, WbcModesError
+
+    runner, rrd, _ = run_fake(tmp_path, fail_at=1234)
+    with pytest.raises(SimulationError, match="boom at tick 1234") as info:
+        runner.run()
+    assert isinstance(info.value, WbcModesError)
+    assert runner.summary["ticks"] == 1234
+    check_log_against_truth(runner.log, 1234)
+    assert_recording_matches_log(rrd, runner.log, 1234)
+
+
+def test_keyboard_interrupt_midway_keeps_everything_before(tmp_path: Path) -> None:
+    runner, rrd, _ = run_fake(tmp_path, interrupt_at=1501)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run()
+    assert runner.summary["interrupted"] is True
+    check_log_against_truth(runner.log, 1501)
+    assert_recording_matches_log(rrd, runner.log, 1501)
+
+
+def test_recorder_writes_blueprint_series_names_and_force_scale(tmp_path: Path) -> None:
+    import rerun.chunk as rc
+
+    from sim.recording import Recorder, read_rrd
+
+    path = tmp_path / "bp.rrd"
+    with Recorder(path, FAKE_CHANNELS, force_scale=0.01) as rec:
+        for k in range(20):
+            rec.append(k, (k + 1) * 1e-3, fake_values(k))
+    reader = rc.RrdReader(str(path))
+    assert len(reader.recordings()) == 1
+    assert len(reader.blueprints()) == 1  # the default layout travels with the file
+    data = read_rrd(path)
+    assert data["/trunk/x_b"].static["names"] == ["x [m, rad]", "z [m, rad]", "phi [m, rad]"]
+    assert data["/energy/E"].static["names"] == ["E [J]"]
+    assert data["/scene/grf"].static["vector_scale"] == pytest.approx([0.01])
+    assert "/scene/robot/trunk/shape" in data  # primitive shape when no URDF
+    assert "/scene/com/trail" in data  # the COM path
+
+
+def test_recorder_is_closed_by_context_manager_and_idempotent(tmp_path: Path) -> None:
+    from sim.recording import Recorder
+    from wbc_modes.errors import SimulationError
+
+    rec = Recorder(tmp_path / "c.rrd", FAKE_CHANNELS)
+    with rec:
+        rec.append(0, 1e-3, fake_values(0))
+    assert rec.closed
+    rec.close()  # second close: no-op
+    with pytest.raises(SimulationError, match="closed"):
+        rec.append(1, 2e-3, fake_values(1))
+
+
+def test_recorder_rejects_undeclared_path_and_bad_shape(tmp_path: Path) -> None:
+    from sim.recording import Recorder
+    from wbc_modes.errors import SimulationError
+
+    with Recorder(tmp_path / "bad.rrd", FAKE_CHANNELS) as rec:
+        with pytest.raises(SimulationError, match="not a declared channel"):
+            rec.append(0, 1e-3, {"nope/x": 1.0})
+        with pytest.raises(SimulationError, match="trunk/x_b"):
+            rec.append(0, 1e-3, {"trunk/x_b": [1.0, 2.0]})
+
+
+def test_recorder_rejects_unwritable_path(tmp_path: Path) -> None:
+    from sim.recording import Recorder
+
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(OSError, match="cannot write"):
+        Recorder(blocker / "sub" / "x.rrd", FAKE_CHANNELS)
+
+
+def test_recorder_attaches_urdf_visuals_to_links(tmp_path: Path) -> None:
+    from sim.recording import Recorder, read_rrd
+
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(
+        """<robot name="r">
+          <material name="grey"><color rgba="0.5 0.5 0.5 1"/></material>
+          <link name="trunk"><visual><origin xyz="0 0 0.01" rpy="0 0 0"/>
+            <geometry><box size="0.33 0.1 0.05"/></geometry><material name="grey"/></visual></link>
+          <link name="FL_shank"><visual><geometry><cylinder radius="0.01" length="0.16"/></geometry></visual>
+            <visual><geometry><sphere radius="0.005"/></geometry></visual></link>
+        </robot>"""
+    )
+    with Recorder(tmp_path / "u.rrd", FAKE_CHANNELS, urdf=urdf) as rec:
+        rec.append(0, 1e-3, fake_values(0))
+    data = read_rrd(tmp_path / "u.rrd")
+    assert data["/scene/robot/trunk/visual_0"].static["half_sizes"][0] == pytest.approx([0.165, 0.05, 0.025])
+    assert "/scene/robot/FL_shank/visual_0" in data and "/scene/robot/FL_shank/visual_1" in data
+
+
+def test_per_frame_cost_is_small(tmp_path: Path) -> None:
+    """Per frame the recorder only writes numpy rows: well under the 1 ms budget of a 1 kHz tick."""
+    import time
+
+    from sim.recording import Recorder
+
+    frames = [fake_values(k) for k in range(2000)]
+    with Recorder(tmp_path / "p.rrd", FAKE_CHANNELS) as rec:
+        t0 = time.perf_counter()
+        for k, fr in enumerate(frames):
+            rec.append(k, (k + 1) * 1e-3, fr)
+        per_frame = (time.perf_counter() - t0) / len(frames)
+    assert per_frame < 200e-6, f"{per_frame * 1e6:.1f} us per frame"
