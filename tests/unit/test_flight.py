@@ -1,0 +1,125 @@
+"""Flight / swing control (wbc_modes.control.flight): leg kinematics, eq. (19), swing schedule."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robots
+from wbc_modes.control.flight import (
+    FlightController,
+    flight_pd,
+    leg_fk,
+    leg_ik,
+    leg_polar,
+    time_to_touchdown,
+)
+from wbc_modes.errors import ParameterError
+
+DESC = robots.load("elastic_quadruped")
+KNEE = np.array([1.0 if DESC.legs[n].knee_points == "backward" else -1.0 for n in DESC.leg_names])
+FRONT = np.array([DESC.legs[n].end == "front" for n in DESC.leg_names])
+Q_FIX = np.array(DESC.q_fix_joints())
+
+
+def make(**kw) -> FlightController:
+    return FlightController(KNEE, FRONT, Q_FIX, **kw)
+
+
+def test_ik_inverts_fk_on_both_knee_branches():
+    rng = np.random.default_rng(0)
+    beta = rng.uniform(-0.8, 0.8, 50)
+    r = rng.uniform(0.08, 0.235, 50)
+    for sign in (-1.0, 1.0):
+        t1, t2 = leg_ik(beta, r, sign)
+        assert np.all(np.sign(t2) == sign)
+        b2, r2 = leg_polar(t1, t2)
+        assert np.allclose(b2, beta, atol=1e-12) and np.allclose(r2, r, atol=1e-12)
+
+
+def test_fk_matches_pinocchio_for_every_leg():
+    pin = pytest.importorskip("pinocchio")
+    model = pin.buildModelFromUrdf(DESC.urdf)
+    data = model.createData()
+    rng = np.random.default_rng(1)
+    q = np.zeros(model.nq)
+    q[1], q[2] = 0.25, 0.1  # pitched trunk: FK is in the trunk frame
+    q[3:] = Q_FIX + rng.normal(scale=0.2, size=8)
+    pin.framesForwardKinematics(model, data, q)
+    R = data.oMf[model.getFrameId(DESC.trunk_frame)].rotation
+    for i, leg in enumerate(DESC.leg_names):
+        hip = data.oMi[model.getJointId(DESC.legs[leg].hip)].translation
+        foot = data.oMf[model.getFrameId(DESC.legs[leg].foot_frame)].translation
+        rel = R.T @ (foot - hip)
+        assert np.allclose(leg_fk(q[3 + 2 * i], q[4 + 2 * i]), rel[[0, 2]], atol=1e-12)
+
+
+def test_q_fix_is_on_the_right_knee_branch():
+    t1, t2 = leg_ik(*leg_polar(Q_FIX[0::2], Q_FIX[1::2]), KNEE)
+    assert np.allclose(np.column_stack([t1, t2]).ravel(), Q_FIX, atol=1e-12)
+
+
+def test_eq19_with_spring_compensation_leaves_a_pure_pd():
+    rng = np.random.default_rng(2)
+    q, qd, qdes, grad = (rng.normal(size=8) for _ in range(4))
+    tau = flight_pd(q, qd, qdes, grad, 4.5, 0.1)
+    net = tau - grad  # the springs add -∂U/∂q
+    assert np.allclose(net, 4.5 * (qdes - q) - 0.1 * qd)
+    # q_des is an equilibrium of motor + spring at rest
+    assert np.allclose(flight_pd(qdes, np.zeros(8), qdes, grad, 4.5, 0.1) - grad, 0.0)
+
+
+def test_paper_gains_are_the_defaults():
+    fc = make()
+    assert np.all(fc.kp == 4.5) and np.all(fc.kv == 0.1)
+
+
+def test_schedule_targets_and_ground_clearance():
+    fc = make(tuck_length=0.11, sweep_length=0.12)
+    p_atk = np.array([0.25, 0.20, 0.25, 0.20])  # [α_h, r_h, α_f, r_f]
+    q = Q_FIX.copy()
+    fc.schedule.set([0, 3], "stance", 0.0)
+    fc.schedule.set([1, 2], "retract", 0.0)
+    tg = fc.targets(q, p_atk, phi=0.0)
+    assert np.allclose(tg.q_des[[0, 1, 6, 7]], q[[0, 1, 6, 7]])  # stance legs untouched
+    assert np.allclose(tg.r[[1, 2]], 0.11)
+    fc.schedule.set([1, 2], "sweep", 0.1)
+    tg = fc.targets(q, p_atk, phi=0.0)
+    assert np.allclose(tg.r[[1, 2]], 0.12) and np.allclose(tg.beta[[1, 2]], 0.25)
+    # a stance trunk at ≈ 0.17 m over the feet: swept feet stay ≥ 4 cm above the ground
+    for i in (1, 2):
+        foot = leg_fk(tg.q_des[2 * i], tg.q_des[2 * i + 1])
+        assert 0.17 + foot[1] > 0.04
+    fc.schedule.set([1, 2], "attack", 0.2)
+    tg = fc.targets(q, p_atk, phi=0.05)
+    assert np.allclose(tg.r[[1, 2]], 0.20)
+    assert np.allclose(tg.beta[[1, 2]], 0.25 - 0.05)  # world attack angle: the pitch is subtracted
+
+
+def test_leg_retraction_aims_ahead_and_converges_at_touchdown():
+    fc = make(retraction_rate=3.0, retraction_max=0.3)
+    p = np.array([0.2, 0.2, 0.3, 0.19])
+    b0, _ = fc.attack_polar(p, 0.0, t_td=0.05)
+    assert np.allclose(b0, np.where(FRONT, 0.3, 0.2) + 0.15)
+    b1, r1 = fc.attack_polar(p, 0.0, t_td=0.0)
+    assert np.allclose(b1, np.where(FRONT, 0.3, 0.2)) and np.allclose(r1, np.where(FRONT, 0.19, 0.2))
+    b2, _ = fc.attack_polar(p, 0.0, t_td=1.0)
+    assert np.allclose(b2 - b1, 0.3)  # clipped
+
+
+def test_time_to_touchdown_is_ballistic():
+    t = time_to_touchdown(0.25, 0.5, 0.2)
+    assert 0.25 + 0.5 * t - 0.5 * 9.81 * t**2 == pytest.approx(0.2, abs=1e-12)
+    assert time_to_touchdown(0.1, -1.0, 0.2) == 0.0
+
+
+def test_bad_parameters():
+    with pytest.raises(ParameterError):
+        make(tuck_length=0.3)
+    with pytest.raises(ParameterError):
+        make(kv=-0.1)
+    with pytest.raises(ParameterError):
+        FlightController(np.zeros(4), FRONT, Q_FIX)
+    fc = make()
+    with pytest.raises(ParameterError):
+        fc.schedule.set([0], "fly", 0.0)

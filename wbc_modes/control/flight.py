@@ -1,0 +1,263 @@
+"""Flight and swing-leg control (paper §VI-B, eq. 19).
+
+Every leg that is not in stance is driven by the joint PD of eq. (19) with spring compensation::
+
+    τ_fly = K_p (q_d - q_fl) - K_v q̇_fl + f_k,       f_k = ∂U_k/∂q_fl                        (19)
+
+so that with the springs' own torque ``-∂U_k/∂q`` the net joint torque is a pure PD and ``q_d`` a stable
+equilibrium (K_p = 4.5 I, K_v = 0.1 I in the paper).  The target ``q_d`` follows a per-leg schedule that
+keeps the feet clear of the ground (the paper's q_fix clears it by only 1-3 cm on this robot):
+
+* ``"retract"`` — the leg has just lifted off: tuck it short (``tuck_length`` ≈ 0.11 m hip-to-foot), at the
+  angle of q_fix (``retract_to_q_fix=True`` uses the paper's q_fix itself);
+* ``"sweep"``   — released on the other pair's touch-down: swing forward at the attack angle but short
+  (``sweep_length`` ≈ 0.12 m) while the other pair is in stance;
+* ``"attack"``  — after the other pair lifts off: extend to the attack configuration
+  q_atk(p_atk) (eq. 15, ``p_atk`` from the planner), attack angle in the world frame (the pitch is
+  subtracted) and advanced by *leg retraction*: ``α_cmd = α_atk + ω_ret · t_TD`` with ``t_TD`` the predicted
+  time to touch-down, so that the leg sweeps backwards as it lands and the foot's horizontal speed at impact is
+  small (ground-speed matching).
+
+Leg kinematics (2-link, planar, in the trunk frame; x forward, z up): the foot relative to the hip is
+``l₁ (sin θ₁, -cos θ₁) + l₂ (sin(θ₁+θ₂), -cos(θ₁+θ₂))`` for hip angle θ₁ and knee angle θ₂ (positive hip
+angle = foot forward).  A leg's polar coordinates (β, r) in the trunk frame are its angle from the trunk's
+downward axis (β > 0: foot ahead of the hip) and the hip-to-foot distance; in the world frame α = β + φ.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import ParameterError
+
+__all__ = [
+    "leg_fk",
+    "leg_ik",
+    "leg_polar",
+    "flight_pd",
+    "SwingSchedule",
+    "FlightController",
+    "FlightTargets",
+    "time_to_touchdown",
+]
+
+Array = NDArray[np.float64]
+
+SWING_MODES = ("retract", "sweep", "attack")
+
+
+def leg_fk(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> Array:
+    """Foot position relative to the hip in the trunk frame, (..., 2) = [x, z] [m]."""
+    t1 = np.asarray(q_hip, dtype=float)
+    t12 = t1 + np.asarray(q_knee, dtype=float)
+    return np.stack([l1 * np.sin(t1) + l2 * np.sin(t12), -l1 * np.cos(t1) - l2 * np.cos(t12)], axis=-1)
+
+
+def leg_polar(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> tuple[Array, Array]:
+    """Trunk-frame polar coordinates (β [rad], r [m]) of the foot relative to the hip."""
+    f = leg_fk(q_hip, q_knee, l1, l2)
+    return np.arctan2(f[..., 0], -f[..., 1]), np.hypot(f[..., 0], f[..., 1])
+
+
+def leg_ik(
+    beta: ArrayLike, r: ArrayLike, knee_sign: ArrayLike, l1: float = 0.12, l2: float = 0.12
+) -> tuple[Array, Array]:
+    """Joint angles (θ₁, θ₂) [rad] putting the foot at trunk-frame polar coordinates (β, r).
+
+    Args:
+        beta: Leg angle from the trunk's downward axis [rad] (β > 0: foot ahead).
+        r: Hip-to-foot distance [m]; clipped to the reachable range [|l₁-l₂|+1e-6, l₁+l₂-1e-6].
+        knee_sign: Sign of θ₂: -1 for knees pointing forward (hind legs), +1 backward (front legs).
+        l1, l2: Thigh and shank lengths [m].
+    """
+    rr = np.clip(np.asarray(r, dtype=float), abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6)
+    c2 = (rr**2 - l1**2 - l2**2) / (2 * l1 * l2)
+    t2 = np.sign(np.asarray(knee_sign, dtype=float)) * np.arccos(np.clip(c2, -1.0, 1.0))
+    # angle of the foot from the thigh direction: atan2(l2 sin θ₂, l1 + l2 cos θ₂)
+    t1 = np.asarray(beta, dtype=float) - np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2))
+    return t1, t2
+
+
+def flight_pd(
+    q: ArrayLike, qd: ArrayLike, q_des: ArrayLike, spring_grad: ArrayLike, kp: ArrayLike, kv: ArrayLike
+) -> Array:
+    """Eq. (19): τ = K_p (q_d - q) - K_v q̇ + ∂U_k/∂q [N m] (diagonal gains, elementwise)."""
+    return (
+        np.asarray(kp) * (np.asarray(q_des) - np.asarray(q))
+        - np.asarray(kv) * np.asarray(qd)
+        + np.asarray(spring_grad)
+    )
+
+
+def time_to_touchdown(z: float, zdot: float, z_td: float, g: float = 9.81, t_max: float = 1.0) -> float:
+    """Ballistic time until the trunk height falls to ``z_td`` [s] (0 if already below and falling).
+
+    Solves ``z + ż t - ½ g t² = z_td`` for the later root; clipped to [0, t_max].
+    """
+    disc = zdot * zdot + 2.0 * g * (z - z_td)
+    if disc <= 0.0:
+        return 0.0 if zdot <= 0.0 else min(zdot / g, t_max)
+    t = (zdot + np.sqrt(disc)) / g
+    return float(np.clip(t, 0.0, t_max))
+
+
+class FlightTargets(NamedTuple):
+    """Targets of the swing legs for one tick.
+
+    Attributes:
+        q_des: Desired joint angles, 8-vector in joint order [rad] (stance legs: their current angles).
+        beta: Commanded trunk-frame leg angle per leg [rad] (4,).
+        r: Commanded leg length per leg [m] (4,).
+    """
+
+    q_des: Array
+    beta: Array
+    r: Array
+
+
+class SwingSchedule:
+    """Per-leg swing mode ("stance", "retract", "sweep", "attack") with the time it was entered."""
+
+    def __init__(self, n_legs: int = 4) -> None:
+        self.mode = ["attack"] * n_legs
+        self.since = np.zeros(n_legs)
+
+    def set(self, legs: Sequence[int], mode: str, t: float) -> None:
+        if mode not in (*SWING_MODES, "stance"):
+            raise ParameterError(f"unknown swing mode {mode!r}; expected one of {(*SWING_MODES, 'stance')}")
+        for i in legs:
+            if self.mode[i] != mode:
+                self.mode[i] = mode
+                self.since[i] = t
+
+
+class FlightController:
+    """Swing / flight leg control: target schedule + eq. (19) PD with spring compensation.
+
+    Legs are indexed 0..3 in the robot's leg order (FL, FR, HL, HR); joint vectors are 8 entries
+    (hip, knee per leg).  Gains may be scheduled with energy: :meth:`set_gains`.
+
+    Args:
+        knee_signs: Sign of the knee angle per leg (4,): -1 knee forward (hind), +1 knee backward (front).
+        is_front: Whether each leg is a front leg (4,) (selects α_f, r_f of p_atk, else α_h, r_h).
+        q_fix: Retracted configuration, 8-vector [rad] (paper: [+1.2, -1.4] hind, [-1.0, +1.6] front).
+        kp: Proportional gain(s) K_p [N m/rad] (paper 4.5), scalar or (8,).
+        kv: Derivative gain(s) K_v [N m s/rad] (paper 0.1; keep ≤ ≈ 0.1 at a 1 ms step), scalar or (8,).
+        tuck_length: Hip-to-foot length of a retracted leg [m].
+        sweep_length: Hip-to-foot length while sweeping forward during the other pair's stance [m].
+        retract_to_q_fix: Retract to the paper's q_fix instead of the short tuck.
+        retraction_rate: Leg-retraction rate ω_ret [rad/s] (0: aim at α_atk directly).
+        retraction_max: Largest angle added by leg retraction [rad].
+        l1, l2: Thigh and shank lengths [m].
+    """
+
+    def __init__(
+        self,
+        knee_signs: ArrayLike,
+        is_front: ArrayLike,
+        q_fix: ArrayLike,
+        kp: ArrayLike = 4.5,
+        kv: ArrayLike = 0.1,
+        tuck_length: float = 0.11,
+        sweep_length: float = 0.12,
+        retract_to_q_fix: bool = False,
+        retraction_rate: float = 0.0,
+        retraction_max: float = 0.3,
+        l1: float = 0.12,
+        l2: float = 0.12,
+    ) -> None:
+        self.knee_signs = np.sign(np.asarray(knee_signs, dtype=float))
+        self.is_front = np.asarray(is_front, dtype=bool)
+        self.q_fix = np.asarray(q_fix, dtype=float)
+        if self.knee_signs.shape != (4,) or self.is_front.shape != (4,) or self.q_fix.shape != (8,):
+            raise ParameterError("knee_signs and is_front need 4 entries, q_fix 8")
+        if np.any(self.knee_signs == 0):
+            raise ParameterError(f"knee_signs must be ±1, got {knee_signs!r}")
+        for name, v in (("tuck_length", tuck_length), ("sweep_length", sweep_length)):
+            if not (abs(l1 - l2) < v < l1 + l2):
+                raise ParameterError(f"{name} must lie in (|l1-l2|, l1+l2) = ({abs(l1 - l2)}, {l1 + l2}) m, got {v}")
+        if retraction_rate < 0 or retraction_max < 0:
+            raise ParameterError("retraction_rate and retraction_max must be >= 0")
+        self.l1, self.l2 = float(l1), float(l2)
+        self.tuck_length = float(tuck_length)
+        self.sweep_length = float(sweep_length)
+        self.retract_to_q_fix = bool(retract_to_q_fix)
+        self.retraction_rate = float(retraction_rate)
+        self.retraction_max = float(retraction_max)
+        self.kp = np.broadcast_to(np.asarray(kp, dtype=float), (8,)).copy()
+        self.kv = np.broadcast_to(np.asarray(kv, dtype=float), (8,)).copy()
+        self._check_gains()
+        self.schedule = SwingSchedule(4)
+        beta_fix, r_fix = leg_polar(self.q_fix[0::2], self.q_fix[1::2], self.l1, self.l2)
+        self.beta_fix: Array = beta_fix
+        self.r_fix: Array = r_fix
+        self._q_des = np.zeros(8)
+        self._beta = np.zeros(4)
+        self._r = np.zeros(4)
+
+    def _check_gains(self) -> None:
+        if not (np.all(np.isfinite(self.kp)) and np.all(self.kp >= 0) and np.all(np.isfinite(self.kv))
+                and np.all(self.kv >= 0)):
+            raise ParameterError(f"flight gains must be finite and >= 0, got kp={self.kp}, kv={self.kv}")
+
+    def set_gains(self, kp: ArrayLike | None = None, kv: ArrayLike | None = None) -> None:
+        """Change K_p / K_v (e.g. scheduled with the energy)."""
+        if kp is not None:
+            self.kp[:] = np.broadcast_to(np.asarray(kp, dtype=float), (8,))
+        if kv is not None:
+            self.kv[:] = np.broadcast_to(np.asarray(kv, dtype=float), (8,))
+        self._check_gains()
+
+    def attack_polar(self, p_atk: ArrayLike, phi: float, t_td: float = 0.0) -> tuple[Array, Array]:
+        """Trunk-frame (β, r) of every leg at the attack configuration, with leg retraction.
+
+        Args:
+            p_atk: [α_h, r_h, α_f, r_f] world-frame attack configuration (eq. 15) [rad, m].
+            phi: Trunk pitch [rad] (subtracted: the attack angle is defined relative to the ground).
+            t_td: Predicted time to touch-down [s] (for leg retraction).
+        """
+        p = np.asarray(p_atk, dtype=float)
+        alpha = np.where(self.is_front, p[2], p[0])
+        r = np.where(self.is_front, p[3], p[1])
+        alpha = alpha + min(self.retraction_rate * max(t_td, 0.0), self.retraction_max)
+        return alpha - phi, r
+
+    def targets(
+        self, q_joints: ArrayLike, p_atk: ArrayLike, phi: float, t_td: float = 0.0
+    ) -> FlightTargets:
+        """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
+
+        Args:
+            q_joints: Current joint angles (8,) [rad].
+            p_atk: World-frame attack configuration [α_h, r_h, α_f, r_f].
+            phi: Trunk pitch [rad].
+            t_td: Predicted time to touch-down [s] (leg retraction).
+        """
+        q = np.asarray(q_joints, dtype=float)
+        beta_atk, r_atk = self.attack_polar(p_atk, phi, t_td)
+        beta, r = self._beta, self._r
+        qd = self._q_des
+        qd[:] = q
+        beta[:], r[:] = leg_polar(q[0::2], q[1::2], self.l1, self.l2)
+        for i, mode in enumerate(self.schedule.mode):
+            if mode == "stance":
+                continue
+            if mode == "retract":
+                if self.retract_to_q_fix:
+                    qd[2 * i:2 * i + 2] = self.q_fix[2 * i:2 * i + 2]
+                    beta[i], r[i] = self.beta_fix[i], self.r_fix[i]
+                    continue
+                beta[i], r[i] = self.beta_fix[i], self.tuck_length
+            elif mode == "sweep":
+                beta[i], r[i] = beta_atk[i], self.sweep_length
+            else:  # attack
+                beta[i], r[i] = beta_atk[i], r_atk[i]
+            qd[2 * i], qd[2 * i + 1] = leg_ik(beta[i], r[i], self.knee_signs[i], self.l1, self.l2)
+        return FlightTargets(qd.copy(), beta.copy(), r.copy())
+
+    def torques(self, q_joints: ArrayLike, qd_joints: ArrayLike, q_des: ArrayLike, spring_grad: ArrayLike) -> Array:
+        """Eq. (19) for all 8 joints: K_p (q_d - q) - K_v q̇ + ∂U_k/∂q [N m] (mask the stance legs yourself)."""
+        return flight_pd(q_joints, qd_joints, q_des, spring_grad, self.kp, self.kv)
