@@ -1,0 +1,17 @@
+"""The full robot: Pinocchio model (:class:`RobotModel`) and joint springs (:class:`JointSprings`, §VI-A)."""
+
+from .model import LumpedInertia, RobotDynamics, RobotModel, TrunkPose
+from .springs import JointSprings, PairGeometry, PairSpring, PlanarLeg, PolynomialFit, planar_legs
+
+__all__ = [
+    "RobotModel",
+    "RobotDynamics",
+    "LumpedInertia",
+    "TrunkPose",
+    "JointSprings",
+    "PairSpring",
+    "PairGeometry",
+    "PlanarLeg",
+    "PolynomialFit",
+    "planar_legs",
+]
