@@ -108,6 +108,7 @@ class Eigenmanifold:
         orbits: list[Orbit],
         settings: ManifoldSettings,
         continuation: dict[str, Any],
+        fit: tuple[Array, dict[str, float]] | None = None,
     ) -> None:
         self.model = model
         self.mode = mode
@@ -130,24 +131,27 @@ class Eigenmanifold:
         s = np.sqrt(np.maximum(self._sol.energy - e_eq, 0.0))
         self._e_eq = e_eq
         self._guess = CubicSpline(s, np.column_stack([self._sol.q0, self._sol.t_half]), axis=0)
-        self._fit()
+        self._fit(fit)
 
     # ------------------------------------------------------------------ fit
-    def _fit(self) -> None:
+    def _fit(self, fit: tuple[Array, dict[str, float]] | None) -> None:
+        """Least-squares polynomial X, Ẋ over all orbit samples (or reuse a saved fit)."""
         m = self.master
-        data = np.concatenate([o.states for o in self._all], axis=0)
         outer = self._all[-1].states
         self._xi_scale = float(np.max(np.abs(outer[:, m])))
         self._rate_scale = float(np.max(np.abs(outer[:, 3 + m])))
-        u, w = data[:, m] / self._xi_scale, data[:, 3 + m] / self._rate_scale
         self._powers = _monomials(self.settings.degree)
-        A = _design(u, w, self._powers)
-        self._coef, *_ = np.linalg.lstsq(A, data, rcond=None)
-        self._coef[:, m] = 0.0
-        self._coef[:, 3 + m] = 0.0
-        err = np.abs(A @ self._coef - data)
-        err[:, m] = err[:, 3 + m] = 0.0
-        self.fit_error: dict[str, float] = {n: float(e) for n, e in zip(STATE_NAMES, err.max(axis=0))}
+        if fit is not None:
+            self._coef, self.fit_error = fit[0], dict(fit[1])
+        else:
+            data = np.concatenate([o.states for o in self._all], axis=0)
+            A = _design(data[:, m] / self._xi_scale, data[:, 3 + m] / self._rate_scale, self._powers)
+            self._coef, *_ = np.linalg.lstsq(A, data, rcond=None)
+            self._coef[:, m] = 0.0
+            self._coef[:, 3 + m] = 0.0
+            err = np.abs(A @ self._coef - data)
+            err[:, m] = err[:, 3 + m] = 0.0
+            self.fit_error = {n: float(e) for n, e in zip(STATE_NAMES, err.max(axis=0))}
         # domain boundary: polar radius of the outermost orbit in the normalised plane
         uo, wo = outer[:, m] / self._xi_scale, outer[:, 3 + m] / self._rate_scale
         th, rho = np.arctan2(wo, uo), np.hypot(uo, wo)
@@ -251,6 +255,7 @@ class Eigenmanifold:
             "energy_range": list(self.energy_range),
             "settings": self.settings.__dict__,
             "continuation": self.continuation,
+            "fit_error": self.fit_error,
         }
         tmp = path.with_name(path.name + ".tmp.npz")
         np.savez_compressed(
@@ -266,6 +271,7 @@ class Eigenmanifold:
             residual=np.array([o.residual for o in self._all]),
             drift=np.array([o.energy_drift for o in self._all]),
             floquet=np.stack([o.floquet for o in self._all]),
+            fit_coef=self._coef,
         )
         os.replace(tmp, path)
         return path
@@ -312,7 +318,7 @@ class Eigenmanifold:
         sol = BrakeSolution(data["q0"], data["t_half"], data["energy"], 0, data["residual_shoot"])
         return cls(
             model, meta["mode"], tuple(meta["energy_range"]), sol, orbits, ManifoldSettings(**meta["settings"]),
-            meta["continuation"],
+            meta["continuation"], fit=(data["fit_coef"], meta["fit_error"]),
         )
 
 
