@@ -92,7 +92,8 @@ def validate_config(config: ScenarioConfig) -> None:
             energy, both energy and speed given, direction not ±1.
         EnergyOutOfRangeError: Energy outside the scenario's energy range.
     """
-    cls = scenario_class(config.scenario)
+    if not isinstance(config.scenario, str) or not config.scenario:
+        raise ParameterError(f"scenario must be a non-empty name, got {config.scenario!r}")
     duration = _finite("duration", config.duration)
     if duration <= 0.0:
         raise ParameterError(f"duration must be > 0 s, got {config.duration!r}")
@@ -106,12 +107,13 @@ def validate_config(config: ScenarioConfig) -> None:
         v = _finite("speed", config.speed)
         if v <= 0.0:
             raise ParameterError(f"speed must be > 0 m/s (the direction sets the sign), got {config.speed!r}")
-    if config.energy is not None:
-        e = _finite("energy", config.energy)
+    energy = _finite("energy", config.energy) if config.energy is not None else None
+    cls = scenario_class(config.scenario)
+    if energy is not None:
         rng = getattr(cls, "energy_range", ENERGY_RANGE)
-        if rng is not None and not (rng[0] <= e <= rng[1]):
+        if rng is not None and not (rng[0] <= energy <= rng[1]):
             raise EnergyOutOfRangeError(
-                f"energy {e:g} J is outside the range of scenario {config.scenario!r}: "
+                f"energy {energy:g} J is outside the range of scenario {config.scenario!r}: "
                 f"expected {rng[0]:g} <= E <= {rng[1]:g} J"
             )
     if not isinstance(config.seed, (int, np.integer)):
@@ -174,6 +176,10 @@ def resolve_config(config: ScenarioConfig, planner_factory: Callable[..., Any] |
         energy = float(planner.energy_for_speed(speed))
     if not math.isfinite(energy):
         raise ParameterError(f"speed {speed:g} m/s maps to no finite energy; expected a speed the gait reaches")
+    try:
+        validate_config(dataclasses.replace(config, energy=energy, speed=None))
+    except EnergyOutOfRangeError as exc:
+        raise EnergyOutOfRangeError(f"speed {speed:g} m/s needs {exc}") from None
     out = dataclasses.replace(config, energy=energy)
     out.options = dict(config.options)
     out.options.setdefault("requested_speed", speed)

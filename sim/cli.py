@@ -1,0 +1,465 @@
+"""``wbc-modes``: compute eigenmanifolds, print the gait table, run scenarios, make the paper's figures.
+
+Run ``wbc-modes --help`` (or ``wbc-modes COMMAND --help``) for the usage; :data:`USAGE` is the text
+the README shows.  Every user error (unknown scenario or robot, non-finite or out-of-range energy /
+speed, unwritable path...) ends with exactly one line ``wbc-modes: error: ...`` on stderr and exit
+code 2; Ctrl-C ends with exit code 130 after the recording and summary are saved.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from wbc_modes.errors import ParameterError, WbcModesError
+
+__all__ = ["main", "build_parser", "USAGE", "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+
+PROG = "wbc-modes"
+EXIT_OK = 0
+#: A step that ran but did not fully succeed (a figure module missing or failing).
+EXIT_FAILED = 1
+#: Bad input or a library error: one line on stderr.
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+DEFAULT_OUTDIR = Path("logs")
+_KNOWN_ROBOTS = ("elastic_quadruped", "solo8")
+
+USAGE = """\
+wbc-modes demo     [--outdir logs] [--duration T]
+        the main job: trot on the full robot (reduced model if the robot scenarios are absent),
+        recorded to logs/<scenario>.rrd, summary logs/<scenario>.json, all figures to logs/
+wbc-modes modes    [--mode swing|vertical|rotational|all] [--energy-range 8.8 20] [--no-plots] [--outdir logs]
+        compute (and cache) the eigenmanifolds, print their report, plot Figs 3-4
+wbc-modes plan     [--energies E ...] [--num 12] [--mu 1.0] [--direction 1|-1] [--json PATH]
+        print the gait table: E, touch-down state, attack angles/lengths, stance/flight time, speed
+wbc-modes run SCENARIO   (reduced | trot | pronk | speed-change | ...)
+        [--energy E | --speed V] [--duration T] [--robot elastic_quadruped|solo8] [--direction 1|-1]
+        [--seed N] [--record logs/NAME.rrd | --no-record] [--json PATH] [--plots] [--dump-log PATH.npz]
+        [--option KEY=VALUE ...] [--progress | --no-progress] [--outdir logs]
+        run one scenario; --speed goes through the planner's inverse map speed -> energy;
+        default recording logs/<scenario>.rrd and summary logs/<scenario>.json
+wbc-modes figures  [--outdir logs] [--only modes,planning,robot]
+        every paper figure at once (Figs 3, 4, 6, 7, 8 and 10, 11, 13, 14) as PNGs
+Open a recording with:  rerun logs/trot.rrd   (viewer of the pinned rerun-sdk 0.41.0)
+Exit codes: 0 ok, 1 partly failed (e.g. a figure module missing), 2 bad input / error, 130 interrupted.
+"""
+
+
+# ------------------------------------------------------------------------------------------- argparse
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors become one line (no usage dump)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sub = self.prog[len(PROG):].strip()
+        hint = f" (see '{PROG} {sub + ' ' if sub else ''}--help')"
+        raise _UsageError(f"{sub + ': ' if sub else ''}{message}{hint}")
+
+
+def _finite_float(name: str) -> Any:
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+        return v
+
+    parse.__name__ = name
+    return parse
+
+
+def _direction(text: str) -> int:
+    if text in ("1", "+1", "forward"):
+        return 1
+    if text in ("-1", "backward"):
+        return -1
+    raise argparse.ArgumentTypeError(f"direction must be 1 (forward) or -1 (backward), got {text!r}")
+
+
+def _option(text: str) -> tuple[str, Any]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"option must look like KEY=VALUE, got {text!r}")
+    key, value = text.split("=", 1)
+    try:
+        parsed = json.loads(value)
+    except json.JSONDecodeError:
+        parsed = value
+    return key.strip(), parsed
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``wbc-modes``."""
+    p = _Parser(prog=PROG, description="Whole-body control of elastic legged robots on their nonlinear modes.",
+                epilog=USAGE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="store_true", help="print versions and exit")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    d = sub.add_parser("demo", help="the main job: run, record, summarise and make every figure")
+    d.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR, help="output folder (default: logs)")
+    d.add_argument("--duration", type=_finite_float("duration"), default=None,
+                   help="simulated time [s] (default: the scenario's)")
+    d.add_argument("--no-figures", action="store_true", help="skip the figures")
+    d.add_argument("--progress", dest="progress", action="store_true", default=None)
+    d.add_argument("--no-progress", dest="progress", action="store_false")
+    d.set_defaults(func=_cmd_demo)
+
+    m = sub.add_parser("modes", help="compute, cache and plot the eigenmanifolds")
+    m.add_argument("--mode", default="swing", help="swing | vertical | rotational | all (default: swing)")
+    m.add_argument("--energy-range", nargs=2, type=_finite_float("energy"), default=None, metavar=("LO", "HI"),
+                   help="energy range [J] (default: 8.8 20)")
+    m.add_argument("--no-cache", action="store_true", help="recompute even if cached")
+    m.add_argument("--no-plots", action="store_true", help="do not plot Figs 3-4")
+    m.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR)
+    m.set_defaults(func=_cmd_modes)
+
+    pl = sub.add_parser("plan", help="print the gait table")
+    pl.add_argument("--energies", nargs="+", type=_finite_float("energy"), default=None, metavar="E",
+                    help="energies [J] (default: --num values spread over the range)")
+    pl.add_argument("--num", type=int, default=12, help="number of energies (default: 12)")
+    pl.add_argument("--mu", type=_finite_float("mu"), default=1.0, help="friction coefficient (default: 1.0)")
+    pl.add_argument("--direction", type=_direction, default=1)
+    pl.add_argument("--json", type=Path, default=None, help="also write the table as JSON")
+    pl.set_defaults(func=_cmd_plan)
+
+    r = sub.add_parser("run", help="run one scenario")
+    r.add_argument("scenario", help="reduced | trot | pronk | speed-change | ...")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--energy", type=float, default=None, help="desired energy E^d [J]")
+    g.add_argument("--speed", type=float, default=None, help="desired speed [m/s] (via the planner)")
+    r.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: 10)")
+    r.add_argument("--robot", default=None, help="robot description (default: elastic_quadruped)")
+    r.add_argument("--direction", type=_direction, default=1)
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--record", type=Path, default=None, help="recording path (default: OUTDIR/<scenario>.rrd)")
+    r.add_argument("--no-record", action="store_true", help="do not record")
+    r.add_argument("--json", type=Path, default=None, help="summary path (default: OUTDIR/<scenario>.json)")
+    r.add_argument("--plots", action="store_true", help="also plot every channel group to OUTDIR")
+    r.add_argument("--dump-log", type=Path, default=None, help="write the in-memory log as .npz")
+    r.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                   help="scenario-specific option (VALUE parsed as JSON if it can be)")
+    r.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR)
+    r.add_argument("--progress", dest="progress", action="store_true", default=None,
+                   help="always show a progress bar (default: on a terminal, for long runs)")
+    r.add_argument("--no-progress", dest="progress", action="store_false")
+    r.set_defaults(func=_cmd_run)
+
+    f = sub.add_parser("figures", help="every paper figure at once")
+    f.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR)
+    f.add_argument("--only", default=None, help="comma-separated subset of: modes,planning,robot")
+    f.set_defaults(func=_cmd_figures)
+    return p
+
+
+# -------------------------------------------------------------------------------------------- helpers
+def _say(*lines: str) -> None:
+    for line in lines:
+        print(line, flush=True)
+
+
+def _check_robot(name: str) -> None:
+    try:
+        import robots
+    except ImportError:
+        known: tuple[str, ...] = _KNOWN_ROBOTS
+    else:
+        try:
+            known = tuple(robots.available())
+        except Exception:  # noqa: BLE001
+            known = _KNOWN_ROBOTS
+    if name not in known:
+        raise ParameterError(f"unknown robot {name!r}; expected one of {sorted(known)}")
+
+
+def _check_outdir(outdir: Path) -> Path:
+    from sim.recording import check_writable
+
+    check_writable(outdir / ".wbc_modes_write_test")
+    return outdir
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool) or v is None:
+        return str(v)
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (list, tuple)) and len(v) <= 6 and all(isinstance(x, (int, float)) for x in v):
+        return "[" + ", ".join(f"{x:.4g}" if isinstance(x, float) else str(x) for x in v) + "]"
+    s = str(v)
+    return s if len(s) <= 70 else s[:67] + "..."
+
+
+def _print_summary(summary: dict[str, Any], extra: dict[str, Any] | None = None) -> None:
+    """A short two-column table: the runner's keys first, then the scenario's scalar results."""
+    first = ["scenario", "sim_time_s", "ticks", "wall_time_s", "real_time_factor", "fell", "fall_reason",
+             "interrupted", "error", "recording"]
+    rows = [(k, summary[k]) for k in first if k in summary and summary[k] is not None]
+    skip = set(first) | {"config", "setup_time_s", "error_type"}
+    for k, v in summary.items():
+        if k in skip or isinstance(v, dict):
+            continue
+        if isinstance(v, (list, tuple)) and len(v) > 6:
+            continue
+        rows.append((k, v))
+    for k, v in (extra or {}).items():
+        rows.append((k, v))
+    width = max(len(k) for k, _ in rows) if rows else 10
+    _say("-" * (width + 30))
+    for k, v in rows[:40]:
+        _say(f"{k:<{width}}  {_fmt(v)}")
+    _say("-" * (width + 30))
+
+
+def _one_line(exc: BaseException) -> str:
+    msg = str(exc).strip() or type(exc).__name__
+    if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in msg:
+        msg = f"{msg}: {exc.filename!s}"
+    return " ".join(msg.split())
+
+
+# ------------------------------------------------------------------------------------------- commands
+def _cmd_run(args: argparse.Namespace) -> int:
+    from sim.recording import check_writable
+    from sim.runner import Runner
+    from sim.scenarios import ScenarioConfig
+
+    name = args.scenario
+    cfg = ScenarioConfig(scenario=name)
+    if args.energy is not None:
+        cfg.energy = args.energy
+    if args.speed is not None:
+        cfg.speed = args.speed
+    if args.duration is not None:
+        cfg.duration = args.duration
+    if args.robot is not None:
+        cfg.robot = args.robot
+    _check_robot(cfg.robot)
+    cfg.direction = args.direction
+    cfg.seed = args.seed
+    cfg.options = dict(args.option)
+    record = None if args.no_record else (args.record or args.outdir / f"{name}.rrd")
+    json_path = args.json or args.outdir / f"{name}.json"
+    if args.plots:
+        _check_outdir(args.outdir)
+    if args.dump_log is not None:
+        check_writable(args.dump_log)
+    # Validation, speed -> energy and path checks all happen here, before anything runs.
+    runner = Runner(cfg, record=record, json_path=json_path, progress=args.progress)
+    if runner.config.energy is not None and args.speed is not None:
+        _say(f"speed {args.speed:g} m/s -> energy {runner.config.energy:.4g} J (planner inverse map)")
+    try:
+        result = runner.run()
+    finally:
+        if runner.summary:
+            _print_summary(runner.summary, {"summary": str(json_path)})
+    if args.dump_log is not None and result.log is not None:
+        _say(f"log: {result.log.dump(args.dump_log)}")
+    if args.plots and result.log is not None:
+        for p in result.log.plot(args.outdir, name):
+            _say(f"plot: {p}")
+    return EXIT_OK
+
+
+def _default_demo_scenario() -> str:
+    try:
+        found = importlib.util.find_spec("sim.scenarios.robot") is not None
+    except (ImportError, ValueError):
+        found = False
+    return "trot" if found else "reduced"
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from sim.runner import Runner
+    from sim.scenarios import ScenarioConfig
+
+    name = _default_demo_scenario()
+    _check_outdir(args.outdir)
+    cfg = ScenarioConfig(scenario=name)
+    if args.duration is not None:
+        cfg.duration = args.duration
+    _say(f"demo: scenario {name!r}" + ("" if name == "trot" else " (sim.scenarios.robot not available yet)"))
+    runner = Runner(cfg, record=args.outdir / f"{name}.rrd", json_path=args.outdir / f"{name}.json",
+                    progress=args.progress)
+    try:
+        runner.run()
+    finally:
+        if runner.summary:
+            _print_summary(runner.summary, {"summary": str(args.outdir / f"{name}.json")})
+    code = EXIT_OK
+    if not args.no_figures:
+        code = _figures(args.outdir, None)
+    _say(f"open the recording with: rerun {args.outdir / (name + '.rrd')}")
+    return code
+
+
+def _figures(outdir: Path, only: str | None) -> int:
+    import sim.figures as figs
+
+    modules = None
+    if only:
+        wanted = [w.strip() for w in only.split(",") if w.strip()]
+        known = {m.rsplit(".", 1)[-1]: m for m in figs.FIGURE_MODULES}
+        bad = [w for w in wanted if w not in known]
+        if bad:
+            raise ParameterError(f"unknown figure group(s) {bad}; expected a subset of {sorted(known)}")
+        modules = tuple(known[w] for w in wanted)
+    _check_outdir(outdir)
+    report = figs.make_all(outdir, modules=modules) if modules else figs.make_all(outdir)
+    for p in report.written:
+        _say(f"figure: {p}")
+    for mod, why in report.problems.items():
+        print(f"{PROG}: figures: {mod}: {why}", file=sys.stderr, flush=True)
+    return EXIT_OK if report.ok else EXIT_FAILED
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    return _figures(args.outdir, args.only)
+
+
+def _cmd_modes(args: argparse.Namespace) -> int:
+    from sim.runner import ENERGY_RANGE
+
+    try:
+        from wbc_modes.modes import MODES, compute_eigenmanifold
+    except ImportError as exc:
+        raise ParameterError(f"the modal analysis (wbc_modes.modes) is not available: {exc}") from None
+    from wbc_modes.params import SagittalParams
+    from wbc_modes.reduced.model import ReducedModel
+
+    modes = tuple(MODES) if args.mode == "all" else (args.mode,)
+    for mode in modes:
+        if mode not in MODES:
+            raise ParameterError(f"unknown mode {mode!r}; expected one of {list(MODES)} or 'all'")
+    rng = tuple(args.energy_range) if args.energy_range else ENERGY_RANGE
+    if not rng[0] < rng[1]:
+        raise ParameterError(f"energy range must be increasing, got {rng[0]:g} .. {rng[1]:g} J")
+    if not args.no_plots:
+        _check_outdir(args.outdir)
+    model = ReducedModel(SagittalParams.paper())
+    for mode in modes:
+        man = compute_eigenmanifold(model, mode=mode, energy_range=rng, cache=not args.no_cache)
+        rep = man.report() if hasattr(man, "report") else {}
+        _say(f"eigenmanifold {mode!r}: {len(man.orbits)} orbits, E in [{man.energy_range[0]:.4g}, "
+             f"{man.energy_range[1]:.4g}] J")
+        for k, v in rep.items():
+            if not isinstance(v, dict):
+                _say(f"  {k}: {_fmt(v)}")
+    if not args.no_plots:
+        return _figures(args.outdir, "modes")
+    return EXIT_OK
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sim.runner import ENERGY_RANGE, build_planner
+
+    if args.num < 1:
+        raise ParameterError(f"--num must be >= 1, got {args.num}")
+    if args.mu <= 0:
+        raise ParameterError(f"--mu must be > 0, got {args.mu:g}")
+    lo, hi = ENERGY_RANGE
+    energies = args.energies if args.energies else list(np.linspace(lo, hi, args.num))
+    for e in energies:
+        if not lo <= e <= hi:
+            from wbc_modes.errors import EnergyOutOfRangeError
+
+            raise EnergyOutOfRangeError(f"energy {e:g} J is outside the planner's range: expected {lo:g} <= E <= {hi:g} J")
+    if args.json is not None:
+        from sim.recording import check_writable
+
+        check_writable(args.json)
+    planner = build_planner(mu=args.mu)
+    head = (f"{'E [J]':>7} {'x_TD':>8} {'z_TD':>7} {'xd_TD':>7} {'zd_TD':>7} {'a_h':>7} {'r_h':>6} "
+            f"{'a_f':>7} {'r_f':>6} {'t_st':>6} {'t_fl':>6} {'v [m/s]':>8}")
+    _say(f"gait table (mu = {args.mu:g}, direction {args.direction:+d}); x, z [m], xd, zd [m/s], "
+         "angles [rad], lengths [m], times [s]", head)
+    rows = []
+    for e in energies:
+        plan = planner.touchdown(float(e), direction=args.direction)
+        x_b = np.asarray(plan.x_b, dtype=float)
+        xd = np.asarray(plan.xdot_b, dtype=float)
+        p = np.asarray(plan.p_atk, dtype=float)
+        row = dict(E=float(e), x_td=float(x_b[0]), z_td=float(x_b[1]), xdot_td=float(xd[0]),
+                   zdot_td=float(xd[1]), alpha_h=float(p[0]), r_h=float(p[1]), alpha_f=float(p[2]),
+                   r_f=float(p[3]), t_stance=float(plan.t_stance), t_flight=float(plan.t_flight),
+                   speed=float(plan.speed))
+        rows.append(row)
+        _say(f"{row['E']:7.3f} {row['x_td']:8.4f} {row['z_td']:7.4f} {row['xdot_td']:7.3f} "
+             f"{row['zdot_td']:7.3f} {row['alpha_h']:7.4f} {row['r_h']:6.4f} {row['alpha_f']:7.4f} "
+             f"{row['r_f']:6.4f} {row['t_stance']:6.3f} {row['t_flight']:6.3f} {row['speed']:8.3f}")
+    if args.json is not None:
+        from sim.runner import write_json
+
+        write_json(args.json, {"mu": args.mu, "direction": args.direction, "rows": rows})
+        _say(f"table: {args.json}")
+    return EXIT_OK
+
+
+def _versions() -> str:
+    from importlib import metadata
+
+    parts = []
+    for pkg in ("wbc_modes", "rerun-sdk", "numpy", "pybullet", "pin", "proxsuite"):
+        try:
+            parts.append(f"{pkg} {metadata.version(pkg)}")
+        except metadata.PackageNotFoundError:
+            parts.append(f"{pkg} (not installed)")
+    return ", ".join(parts)
+
+
+# ----------------------------------------------------------------------------------------------- main
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``wbc-modes``.
+
+    Args:
+        argv: Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns:
+        The exit code: 0 ok, 1 partly failed, 2 bad input or error (one line on stderr), 130 interrupted.
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(list(argv) if argv is not None else None)
+    except _UsageError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr, flush=True)
+        return EXIT_USAGE
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    if args.version:
+        _say(_versions())
+        return EXIT_OK
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; the recording and summary hold everything up to here",
+              file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    except (WbcModesError, OSError) as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr, flush=True)
+        return EXIT_USAGE
+    except Exception as exc:  # noqa: BLE001 - a bug: still one line, traceback on request
+        if os.environ.get("WBC_MODES_DEBUG"):
+            raise
+        print(f"{PROG}: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              "(set WBC_MODES_DEBUG=1 for the traceback)", file=sys.stderr, flush=True)
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
