@@ -316,7 +316,7 @@ def _figures(outdir: Path, only: str | None) -> int:
             raise ParameterError(f"unknown figure group(s) {bad}; expected a subset of {sorted(known)}")
         modules = tuple(known[w] for w in wanted)
     _check_outdir(outdir)
-    report = figs.make_all(outdir, modules=modules) if modules else figs.make_all(outdir)
+    report = figs.make_all(outdir, modules=modules)
     for p in report.written:
         _say(f"figure: {p}")
     for mod, why in report.problems.items():

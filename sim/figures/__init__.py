@@ -55,7 +55,7 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: " + " ".join(str(exc).split())
 
 
-def make_all(outdir: str | os.PathLike[str] = "logs", modules: Sequence[str] = FIGURE_MODULES) -> FigureReport:
+def make_all(outdir: str | os.PathLike[str] = "logs", modules: Sequence[str] | None = None) -> FigureReport:
     """Make every paper figure into ``outdir``.
 
     Args:
@@ -69,6 +69,8 @@ def make_all(outdir: str | os.PathLike[str] = "logs", modules: Sequence[str] = F
         OSError: ``outdir`` cannot be created.
     """
     os.environ.setdefault("MPLBACKEND", "Agg")
+    if modules is None:
+        modules = FIGURE_MODULES
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     report = FigureReport()
