@@ -1,0 +1,44 @@
+"""The public API: every name in ``__all__`` resolves, and every error derives from WbcModesError."""
+
+import importlib
+import inspect
+
+import pytest
+
+import wbc_modes
+from wbc_modes import errors
+
+PUBLIC_MODULES = ["wbc_modes", "wbc_modes.modes", "wbc_modes.errors"]
+
+
+@pytest.mark.parametrize("module", PUBLIC_MODULES)
+def test_every_name_in_all_resolves(module):
+    mod = importlib.import_module(module)
+    missing = [name for name in mod.__all__ if not hasattr(mod, name)]
+    assert not missing, f"{module}.__all__ names missing attributes: {missing}"
+    assert len(set(mod.__all__)) == len(mod.__all__)
+
+
+def test_one_exception_hierarchy():
+    classes = [getattr(errors, n) for n in errors.__all__]
+    assert all(inspect.isclass(c) and issubclass(c, wbc_modes.WbcModesError) for c in classes)
+
+
+def test_library_never_imports_simulator_or_recorder():
+    """The library is simulator- and recorder-agnostic: sim/ adapts pybullet and rerun."""
+    import pathlib
+
+    root = pathlib.Path(wbc_modes.__file__).parent
+    offenders = []
+    for path in root.rglob("*.py"):
+        text = path.read_text()
+        for banned in ("import pybullet", "from pybullet", "import rerun", "from rerun", "import matplotlib"):
+            if banned in text:
+                offenders.append(f"{path.relative_to(root)}: {banned}")
+    assert not offenders, offenders
+
+
+def test_py_typed_marker_ships():
+    import pathlib
+
+    assert (pathlib.Path(wbc_modes.__file__).parent / "py.typed").exists()
