@@ -36,7 +36,7 @@ __all__ = ["Eigenmanifold", "ManifoldSettings", "compute_eigenmanifold", "defaul
 
 Array = NDArray[np.float64]
 
-_FORMAT_VERSION = 1
+_FORMAT_VERSION = 2
 _MASTER = {"swing": 0, "vertical": 1, "rotational": 2}
 
 
@@ -308,6 +308,10 @@ class Eigenmanifold:
             )
             raise ManifoldFileError(f"eigenmanifold file {str(path)!r} was made for other parameters ({diff})")
         model = model if model is not None else ReducedModel(params)
+        missing = {"energy", "period", "times", "states", "residual", "drift", "floquet", "q0", "t_half",
+                   "residual_shoot", "fit_coef"} - set(data)
+        if missing:
+            raise ManifoldFileError(f"eigenmanifold file {str(path)!r} lacks arrays {sorted(missing)}")
         orbits = [
             Orbit(float(e), float(T), t, s, float(r), float(d), fl)
             for e, T, t, s, r, d, fl in zip(
