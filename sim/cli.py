@@ -256,7 +256,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.dump_log is not None:
         check_writable(args.dump_log)
     # Validation, speed -> energy and path checks all happen here, before anything runs.
-    runner = Runner(cfg, record=record, json_path=json_path, progress=args.progress)
+    runner = Runner(cfg, record=record, json_path=json_path, progress=args.progress,
+                    keep_log=bool(args.plots or args.dump_log))
     if runner.config.energy is not None and args.speed is not None:
         _say(f"speed {args.speed:g} m/s -> energy {runner.config.energy:.4g} J (planner inverse map)")
     try:
@@ -291,7 +292,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         cfg.duration = args.duration
     _say(f"demo: scenario {name!r}" + ("" if name == "trot" else " (sim.scenarios.robot not available yet)"))
     runner = Runner(cfg, record=args.outdir / f"{name}.rrd", json_path=args.outdir / f"{name}.json",
-                    progress=args.progress)
+                    progress=args.progress, keep_log=False)
     try:
         runner.run()
     finally:

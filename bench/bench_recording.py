@@ -1,0 +1,192 @@
+"""Cost of recording: real-time factor of a run with the Rerun recorder vs the same run without.
+
+Target (issue 6): the run with recording keeps >= 70 % of the real-time factor of the run without.
+
+Scenarios measured: the real ones that are available (``trot`` on the full robot, ``reduced``), and
+always a synthetic 1 kHz scenario with the full robot's channel layout (11 link transforms and foot
+forces at 100 Hz, ~40 time series at 1 kHz) and a fixed per-tick workload standing in for physics +
+controller (``--load-us``), so the number is comparable across machines and before the robot lands.
+Each configuration is run ``--repeat`` times alternating with / without; the best wall time counts.
+
+Writes the ``"recording"`` section of ``bench/results.json`` (other sections untouched).
+
+Usage::
+
+    .venv/bin/python bench/bench_recording.py [--duration 5] [--repeat 3] [--load-us 500] [--scenario trot ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+
+from sim.runner import Runner  # noqa: E402
+from sim.scenarios import ChannelSpec, Scenario, ScenarioConfig  # noqa: E402
+
+TARGET_RATIO = 0.70
+LINKS = ("trunk", "FL_thigh", "FL_shank", "FR_thigh", "FR_shank", "HL_thigh", "HL_shank", "HR_thigh",
+         "HR_shank", "FL_foot", "HR_foot")
+LEGS = ("FL", "FR", "HL", "HR")
+
+
+class SyntheticRobotScenario(Scenario):
+    """1 kHz stand-in for the full-robot trot: realistic channels, fixed CPU load per tick."""
+
+    name = "synthetic-robot"
+    energy_range = None
+
+    def __init__(self, config: ScenarioConfig) -> None:
+        super().__init__(config)
+        self.load_s = float(config.options.get("load_us", 500.0)) * 1e-6
+        self.k = 0
+        self.n = int(round(config.duration / 1e-3))
+        rng = np.random.default_rng(config.seed)
+        self.A = rng.standard_normal((24, 24)) + 24 * np.eye(24)
+        self.b = rng.standard_normal(24)
+
+    @property
+    def time(self) -> float:
+        return self.k * 1e-3
+
+    @property
+    def frame_dt(self) -> float:
+        return 1e-3
+
+    def channels(self) -> dict[str, ChannelSpec]:
+        ch = {
+            "energy/E": ChannelSpec("scalar", unit="J", group="energy"),
+            "energy/E_d": ChannelSpec("scalar", unit="J", group="energy"),
+            "trunk/x_b": ChannelSpec("vector", names=("x", "z", "phi"), unit="m, rad", group="trunk"),
+            "trunk/xdot_b": ChannelSpec("vector", names=("xd", "zd", "phid"), unit="m/s, rad/s", group="trunk"),
+            "control/u_p": ChannelSpec("vector", names=("ah", "rh", "af", "rf"), group="mode input"),
+            "control/spring_p": ChannelSpec("vector", names=("ah", "rh", "af", "rf"), group="mode input"),
+            "forces/grf": ChannelSpec("vector", names=tuple(f"{l}_{c}" for l in LEGS for c in "xz"), unit="N",
+                                      group="forces"),
+            "control/tau": ChannelSpec("vector", names=tuple(f"{l}_{j}" for l in LEGS for j in ("hip", "knee")),
+                                       unit="N m", group="torques"),
+            "control/qp_status": ChannelSpec("scalar", group="qp"),
+            "control/qp_iterations": ChannelSpec("scalar", group="qp"),
+            "phase": ChannelSpec("text"),
+            "scene/com": ChannelSpec("points", unit="m", every=10),
+            "scene/grf": ChannelSpec("arrows", unit="N", every=10),
+        }
+        for link in LINKS:
+            ch[f"scene/robot/{link}"] = ChannelSpec("transform", every=10)
+        return ch
+
+    def step(self) -> bool:
+        end = time.perf_counter() + self.load_s
+        x = self.b
+        while time.perf_counter() < end:
+            x = np.linalg.solve(self.A, x + self.b)
+        self.k += 1
+        return self.k < self.n
+
+    def frame(self) -> dict[str, Any]:
+        t = self.k * 1e-3
+        s, c = math.sin(6.0 * t), math.cos(6.0 * t)
+        fr: dict[str, Any] = {
+            "energy/E": 14.0 + 0.1 * s, "energy/E_d": 14.0,
+            "trunk/x_b": np.array([t, 0.2 + 0.01 * s, 0.01 * c]),
+            "trunk/xdot_b": np.array([1.0, 0.06 * c, -0.06 * s]),
+            "control/u_p": np.array([s, c, s, c]), "control/spring_p": np.array([4 * s, 4 * c, 4 * s, 4 * c]),
+            "forces/grf": np.full(8, 20.0 + s), "control/tau": np.full(8, 0.5 * c),
+            "control/qp_status": 1.0, "control/qp_iterations": 3.0,
+            "phase": "stance" if s > 0 else "flight",
+        }
+        if self.k % 10 == 0:
+            fr["scene/com"] = np.array([[t, 0.0, 0.2]])
+            fr["scene/grf"] = np.array([[t + 0.16, 0.1, 0.0, 2 * s, 0.0, 30.0], [t - 0.16, -0.1, 0.0, 2 * s, 0.0, 30.0]])
+            for j, link in enumerate(LINKS):
+                fr[f"scene/robot/{link}"] = np.array([t + 0.01 * j, 0.0, 0.2, 0.0, 0.01 * s, 0.0, 1.0])
+        return fr
+
+    def summary(self) -> dict[str, Any]:
+        return {"fell": False}
+
+
+def _run(make: Any, record: Path | None) -> dict[str, Any]:
+    scenario = make()
+    result = Runner(scenario, record=record, progress=False, keep_log=False).run()
+    return {"wall_time_s": result.summary["wall_time_s"], "real_time_factor": result.summary["real_time_factor"],
+            "ticks": result.summary["ticks"]}
+
+
+def measure(label: str, make: Any, repeat: int, tmp: Path) -> dict[str, Any]:
+    """Best-of-``repeat`` wall time without and with recording (alternated to share the noise)."""
+    without, with_rec = [], []
+    rrd = tmp / f"{label}.rrd"
+    for _ in range(repeat):
+        without.append(_run(make, None))
+        with_rec.append(_run(make, rrd))
+    best_wo = min(without, key=lambda r: r["wall_time_s"])
+    best_w = min(with_rec, key=lambda r: r["wall_time_s"])
+    ratio = best_w["real_time_factor"] / best_wo["real_time_factor"]
+    per_tick_us = (best_w["wall_time_s"] - best_wo["wall_time_s"]) / max(best_w["ticks"], 1) * 1e6
+    out = {
+        "ticks": best_w["ticks"],
+        "rtf_without_recording": best_wo["real_time_factor"],
+        "rtf_with_recording": best_w["real_time_factor"],
+        "rtf_ratio": ratio,
+        "recording_overhead_us_per_tick": per_tick_us,
+        "rrd_bytes": rrd.stat().st_size if rrd.exists() else None,
+        "repeat": repeat,
+        "meets_target": bool(ratio >= TARGET_RATIO),
+    }
+    print(f"{label:>16}: RTF {out['rtf_without_recording']:.3f} without, {out['rtf_with_recording']:.3f} with "
+          f"recording -> ratio {ratio:.3f} (target >= {TARGET_RATIO}); +{per_tick_us:.1f} us/tick; "
+          f"{out['rrd_bytes']} B", flush=True)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run (default 5)")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--load-us", type=float, default=500.0, help="synthetic per-tick workload [us]")
+    ap.add_argument("--scenario", action="append", default=None,
+                    help="real scenarios to try (default: trot, reduced; skipped if not available)")
+    ap.add_argument("--no-write", action="store_true", help="do not update bench/results.json")
+    args = ap.parse_args(argv)
+
+    results: dict[str, Any] = {"target_ratio": TARGET_RATIO, "duration_s": args.duration, "scenarios": {},
+                               "skipped": {}}
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        synth_cfg = ScenarioConfig("synthetic-robot", duration=args.duration, options={"load_us": args.load_us})
+        results["scenarios"]["synthetic-robot"] = measure(
+            "synthetic-robot", lambda: SyntheticRobotScenario(synth_cfg), args.repeat, tmp)
+        results["scenarios"]["synthetic-robot"]["load_us_per_tick"] = args.load_us
+        from sim.runner import resolve_config
+        from sim.scenarios import make_scenario
+
+        for name in args.scenario or ["trot", "reduced"]:
+            try:
+                cfg = resolve_config(ScenarioConfig(name, duration=args.duration))
+                make_scenario(cfg)
+            except Exception as exc:  # noqa: BLE001 - reported in the results
+                results["skipped"][name] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+                print(f"{name:>16}: skipped ({results['skipped'][name]})", flush=True)
+                continue
+            results["scenarios"][name] = measure(name, lambda cfg=cfg: make_scenario(cfg), args.repeat, tmp)
+    results["meets_target"] = all(r["meets_target"] for r in results["scenarios"].values())
+    if not args.no_write:
+        from results_io import update_results
+
+        print(f"results: {update_results('recording', results)}")
+    return 0 if results["meets_target"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
