@@ -393,8 +393,9 @@ class PairSpring:
                     G[j, index[tuple(e2)]] += ce * e[j]
         G /= scale[:, None]
         self._poly = (center, scale, full, G, np.concatenate([[0.0], c]))
+        self.fit = None
         qc = self.sample_workspace(n_check, np.random.default_rng(seed + 1), alpha, reach)
-        err = self.torques_polynomial(qc) - self.torques_exact(qc)
+        err = self.torques_polynomial(qc, guard=False) - self.torques_exact(qc)
         self.fit = PolynomialFit(
             degree=degree, n_terms=int(E.shape[0]), max_torque_error=float(np.abs(err).max()),
             rms_torque_error=float(np.sqrt(np.mean(err**2))),
@@ -414,13 +415,32 @@ class PairSpring:
             m = m * pw[..., v, full[:, v]]
         return m
 
-    def torques_polynomial(self, q_pair: ArrayLike) -> Array:
-        """Polynomial approximation of τ_k(q) [N m] (..., 4); fits on first use (degree 7)."""
+    def in_workspace(self, q_pair: ArrayLike) -> NDArray[np.bool_]:
+        """True where p(q) lies inside the fitted workspace box (α and r ranges of both legs)."""
+        if self.fit is None:
+            self.fit_polynomial()
+        assert self.fit is not None
+        p = self.geometry(q_pair).p
+        (a_lo, a_hi), (r_lo, r_hi) = self.fit.workspace
+        al, r = p[..., 0::2], p[..., 1::2]
+        return np.all((al >= a_lo) & (al <= a_hi) & (r >= r_lo) & (r <= r_hi), axis=-1)
+
+    def torques_polynomial(self, q_pair: ArrayLike, guard: bool = True) -> Array:
+        """Polynomial approximation of τ_k(q) [N m] (..., 4); fits on first use (degree 7).
+
+        A polynomial is only valid where it was fitted: with ``guard`` (default) configurations whose
+        p(q) leaves the fitted workspace box use the exact torques instead (e.g. a leg folded in a fall).
+        """
         if self._poly is None:
             self.fit_polynomial()
         assert self._poly is not None
         q = np.asarray(q_pair, dtype=float)
-        return -self._monomials(q) @ self._poly[3].T
+        tau = -self._monomials(q) @ self._poly[3].T
+        if guard:
+            inside = self.in_workspace(q)
+            if not np.all(inside):
+                tau = np.where(inside[..., None], tau, self.torques_exact(q))
+        return tau
 
     def potential_polynomial(self, q_pair: ArrayLike) -> Array:
         """Polynomial potential [J], equal to U_k(p(q)) up to an additive constant."""
@@ -480,6 +500,9 @@ class JointSprings:
             idx = [names.index(j) for leg in (hind, front) for j in desc.legs[leg].joints]
             self.pair_indices.append(np.array(idx))
         self._out = np.zeros(len(names))
+        keys = {(_shape_key(legs[h]), _shape_key(legs[f])) for h, f in desc.diagonal_pairs}
+        self._shared = len(keys) == 1 and (mode == "exact" or all(p._poly is self.pairs[0]._poly for p in self.pairs))
+        self._all_idx = np.stack(self.pair_indices)  # (n_pairs, 4)
 
     @property
     def fit(self) -> PolynomialFit | None:
@@ -493,6 +516,12 @@ class JointSprings:
             raise ParameterError(f"q_joints must be (..., {len(self._out)}) in order {self.desc.joint_names}, "
                                  f"got shape {q.shape}")
         out = np.zeros(q.shape)
+        if self._shared:  # identical pairs (left/right overlap in the plane): one batched evaluation
+            sp = self.pairs[0]
+            qp = q[..., self._all_idx]
+            tp = sp.torques_exact(qp) if self.mode == "exact" else sp.torques_polynomial(qp)
+            out[..., self._all_idx] = tp
+            return out
         for sp, idx in zip(self.pairs, self.pair_indices):
             qp = q[..., idx]
             out[..., idx] = sp.torques_exact(qp) if self.mode == "exact" else sp.torques_polynomial(qp)
