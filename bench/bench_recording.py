@@ -12,7 +12,8 @@ Writes the ``"recording"`` section of ``bench/results.json`` (other sections unt
 
 Usage::
 
-    .venv/bin/python bench/bench_recording.py [--duration 5] [--repeat 3] [--load-us 500] [--scenario trot ...]
+    .venv/bin/python bench/bench_recording.py [--duration 5] [--repeat 3] [--load-us 500] \
+        [--scenario trot ...]
 """
 
 from __future__ import annotations
@@ -31,12 +32,23 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
-from sim.runner import Runner  # noqa: E402
-from sim.scenarios import ChannelSpec, Scenario, ScenarioConfig  # noqa: E402
+from sim.runner import Runner
+from sim.scenarios import ChannelSpec, Scenario, ScenarioConfig
 
 TARGET_RATIO = 0.70
-LINKS = ("trunk", "FL_thigh", "FL_shank", "FR_thigh", "FR_shank", "HL_thigh", "HL_shank", "HR_thigh",
-         "HR_shank", "FL_foot", "HR_foot")
+LINKS = (
+    "trunk",
+    "FL_thigh",
+    "FL_shank",
+    "FR_thigh",
+    "FR_shank",
+    "HL_thigh",
+    "HL_shank",
+    "HR_thigh",
+    "HR_shank",
+    "FL_foot",
+    "HR_foot",
+)
 LEGS = ("FL", "FR", "HL", "HR")
 
 
@@ -68,13 +80,20 @@ class SyntheticRobotScenario(Scenario):
             "energy/E": ChannelSpec("scalar", unit="J", group="energy"),
             "energy/E_d": ChannelSpec("scalar", unit="J", group="energy"),
             "trunk/x_b": ChannelSpec("vector", names=("x", "z", "phi"), unit="m, rad", group="trunk"),
-            "trunk/xdot_b": ChannelSpec("vector", names=("xd", "zd", "phid"), unit="m/s, rad/s", group="trunk"),
+            "trunk/xdot_b": ChannelSpec(
+                "vector", names=("xd", "zd", "phid"), unit="m/s, rad/s", group="trunk"
+            ),
             "control/u_p": ChannelSpec("vector", names=("ah", "rh", "af", "rf"), group="mode input"),
             "control/spring_p": ChannelSpec("vector", names=("ah", "rh", "af", "rf"), group="mode input"),
-            "forces/grf": ChannelSpec("vector", names=tuple(f"{l}_{c}" for l in LEGS for c in "xz"), unit="N",
-                                      group="forces"),
-            "control/tau": ChannelSpec("vector", names=tuple(f"{l}_{j}" for l in LEGS for j in ("hip", "knee")),
-                                       unit="N m", group="torques"),
+            "forces/grf": ChannelSpec(
+                "vector", names=tuple(f"{leg}_{c}" for leg in LEGS for c in "xz"), unit="N", group="forces"
+            ),
+            "control/tau": ChannelSpec(
+                "vector",
+                names=tuple(f"{leg}_{j}" for leg in LEGS for j in ("hip", "knee")),
+                unit="N m",
+                group="torques",
+            ),
             "control/qp_status": ChannelSpec("scalar", group="qp"),
             "control/qp_iterations": ChannelSpec("scalar", group="qp"),
             "phase": ChannelSpec("text"),
@@ -97,17 +116,23 @@ class SyntheticRobotScenario(Scenario):
         t = self.k * 1e-3
         s, c = math.sin(6.0 * t), math.cos(6.0 * t)
         fr: dict[str, Any] = {
-            "energy/E": 14.0 + 0.1 * s, "energy/E_d": 14.0,
+            "energy/E": 14.0 + 0.1 * s,
+            "energy/E_d": 14.0,
             "trunk/x_b": np.array([t, 0.2 + 0.01 * s, 0.01 * c]),
             "trunk/xdot_b": np.array([1.0, 0.06 * c, -0.06 * s]),
-            "control/u_p": np.array([s, c, s, c]), "control/spring_p": np.array([4 * s, 4 * c, 4 * s, 4 * c]),
-            "forces/grf": np.full(8, 20.0 + s), "control/tau": np.full(8, 0.5 * c),
-            "control/qp_status": 1.0, "control/qp_iterations": 3.0,
+            "control/u_p": np.array([s, c, s, c]),
+            "control/spring_p": np.array([4 * s, 4 * c, 4 * s, 4 * c]),
+            "forces/grf": np.full(8, 20.0 + s),
+            "control/tau": np.full(8, 0.5 * c),
+            "control/qp_status": 1.0,
+            "control/qp_iterations": 3.0,
             "phase": "stance" if s > 0 else "flight",
         }
         if self.k % 10 == 0:
             fr["scene/com"] = np.array([[t, 0.0, 0.2]])
-            fr["scene/grf"] = np.array([[t + 0.16, 0.1, 0.0, 2 * s, 0.0, 30.0], [t - 0.16, -0.1, 0.0, 2 * s, 0.0, 30.0]])
+            fr["scene/grf"] = np.array(
+                [[t + 0.16, 0.1, 0.0, 2 * s, 0.0, 30.0], [t - 0.16, -0.1, 0.0, 2 * s, 0.0, 30.0]]
+            )
             for j, link in enumerate(LINKS):
                 fr[f"scene/robot/{link}"] = np.array([t + 0.01 * j, 0.0, 0.2, 0.0, 0.01 * s, 0.0, 1.0])
         return fr
@@ -119,8 +144,11 @@ class SyntheticRobotScenario(Scenario):
 def _run(make: Any, record: Path | None) -> dict[str, Any]:
     scenario = make()
     result = Runner(scenario, record=record, progress=False, keep_log=False).run()
-    return {"wall_time_s": result.summary["wall_time_s"], "real_time_factor": result.summary["real_time_factor"],
-            "ticks": result.summary["ticks"]}
+    return {
+        "wall_time_s": result.summary["wall_time_s"],
+        "real_time_factor": result.summary["real_time_factor"],
+        "ticks": result.summary["ticks"],
+    }
 
 
 def measure(label: str, make: Any, repeat: int, tmp: Path) -> dict[str, Any]:
@@ -144,9 +172,12 @@ def measure(label: str, make: Any, repeat: int, tmp: Path) -> dict[str, Any]:
         "repeat": repeat,
         "meets_target": bool(ratio >= TARGET_RATIO),
     }
-    print(f"{label:>16}: RTF {out['rtf_without_recording']:.3f} without, {out['rtf_with_recording']:.3f} with "
-          f"recording -> ratio {ratio:.3f} (target >= {TARGET_RATIO}); +{per_tick_us:.1f} us/tick; "
-          f"{out['rrd_bytes']} B", flush=True)
+    print(
+        f"{label:>16}: RTF {out['rtf_without_recording']:.3f} without, {out['rtf_with_recording']:.3f} with "
+        f"recording -> ratio {ratio:.3f} (target >= {TARGET_RATIO}); +{per_tick_us:.1f} us/tick; "
+        f"{out['rrd_bytes']} B",
+        flush=True,
+    )
     return out
 
 
@@ -155,18 +186,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run (default 5)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--load-us", type=float, default=500.0, help="synthetic per-tick workload [us]")
-    ap.add_argument("--scenario", action="append", default=None,
-                    help="real scenarios to try (default: trot, reduced; skipped if not available)")
+    ap.add_argument(
+        "--scenario",
+        action="append",
+        default=None,
+        help="real scenarios to try (default: trot, reduced; skipped if not available)",
+    )
     ap.add_argument("--no-write", action="store_true", help="do not update bench/results.json")
     args = ap.parse_args(argv)
 
-    results: dict[str, Any] = {"target_ratio": TARGET_RATIO, "duration_s": args.duration, "scenarios": {},
-                               "skipped": {}}
+    results: dict[str, Any] = {
+        "target_ratio": TARGET_RATIO,
+        "duration_s": args.duration,
+        "scenarios": {},
+        "skipped": {},
+    }
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        synth_cfg = ScenarioConfig("synthetic-robot", duration=args.duration, options={"load_us": args.load_us})
+        synth_cfg = ScenarioConfig(
+            "synthetic-robot", duration=args.duration, options={"load_us": args.load_us}
+        )
         results["scenarios"]["synthetic-robot"] = measure(
-            "synthetic-robot", lambda: SyntheticRobotScenario(synth_cfg), args.repeat, tmp)
+            "synthetic-robot", lambda: SyntheticRobotScenario(synth_cfg), args.repeat, tmp
+        )
         results["scenarios"]["synthetic-robot"]["load_us_per_tick"] = args.load_us
         from sim.runner import resolve_config
         from sim.scenarios import make_scenario

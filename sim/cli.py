@@ -14,12 +14,13 @@ import json
 import math
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from wbc_modes.errors import ParameterError, WbcModesError
 
-__all__ = ["main", "build_parser", "USAGE", "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "USAGE", "build_parser", "main"]
 
 PROG = "wbc-modes"
 EXIT_OK = 0
@@ -62,7 +63,7 @@ class _Parser(argparse.ArgumentParser):
     """ArgumentParser whose errors become one line (no usage dump)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sub = self.prog[len(PROG):].strip()
+        sub = self.prog[len(PROG) :].strip()
         hint = f" (see '{PROG} {sub + ' ' if sub else ''}--help')"
         raise _UsageError(f"{sub + ': ' if sub else ''}{message}{hint}")
 
@@ -102,15 +103,23 @@ def _option(text: str) -> tuple[str, Any]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wbc-modes``."""
-    p = _Parser(prog=PROG, description="Whole-body control of elastic legged robots on their nonlinear modes.",
-                epilog=USAGE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(
+        prog=PROG,
+        description="Whole-body control of elastic legged robots on their nonlinear modes.",
+        epilog=USAGE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--version", action="store_true", help="print versions and exit")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     d = sub.add_parser("demo", help="the main job: run, record, summarise and make every figure")
     d.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR, help="output folder (default: logs)")
-    d.add_argument("--duration", type=_finite_float("duration"), default=None,
-                   help="simulated time [s] (default: the scenario's)")
+    d.add_argument(
+        "--duration",
+        type=_finite_float("duration"),
+        default=None,
+        help="simulated time [s] (default: the scenario's)",
+    )
     d.add_argument("--no-figures", action="store_true", help="skip the figures")
     d.add_argument("--progress", dest="progress", action="store_true", default=None)
     d.add_argument("--no-progress", dest="progress", action="store_false")
@@ -118,16 +127,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     m = sub.add_parser("modes", help="compute, cache and plot the eigenmanifolds")
     m.add_argument("--mode", default="swing", help="swing | vertical | rotational | all (default: swing)")
-    m.add_argument("--energy-range", nargs=2, type=_finite_float("energy"), default=None, metavar=("LO", "HI"),
-                   help="energy range [J] (default: 8.8 20)")
+    m.add_argument(
+        "--energy-range",
+        nargs=2,
+        type=_finite_float("energy"),
+        default=None,
+        metavar=("LO", "HI"),
+        help="energy range [J] (default: 8.8 20)",
+    )
     m.add_argument("--no-cache", action="store_true", help="recompute even if cached")
     m.add_argument("--no-plots", action="store_true", help="do not plot Figs 3-4")
     m.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR)
     m.set_defaults(func=_cmd_modes)
 
     pl = sub.add_parser("plan", help="print the gait table")
-    pl.add_argument("--energies", nargs="+", type=_finite_float("energy"), default=None, metavar="E",
-                    help="energies [J] (default: --num values spread over the range)")
+    pl.add_argument(
+        "--energies",
+        nargs="+",
+        type=_finite_float("energy"),
+        default=None,
+        metavar="E",
+        help="energies [J] (default: --num values spread over the range)",
+    )
     pl.add_argument("--num", type=int, default=12, help="number of energies (default: 12)")
     pl.add_argument("--mu", type=_finite_float("mu"), default=1.0, help="friction coefficient (default: 1.0)")
     pl.add_argument("--direction", type=_direction, default=1)
@@ -143,16 +164,29 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--robot", default=None, help="robot description (default: elastic_quadruped)")
     r.add_argument("--direction", type=_direction, default=1)
     r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--record", type=Path, default=None, help="recording path (default: OUTDIR/<scenario>.rrd)")
+    r.add_argument(
+        "--record", type=Path, default=None, help="recording path (default: OUTDIR/<scenario>.rrd)"
+    )
     r.add_argument("--no-record", action="store_true", help="do not record")
     r.add_argument("--json", type=Path, default=None, help="summary path (default: OUTDIR/<scenario>.json)")
     r.add_argument("--plots", action="store_true", help="also plot every channel group to OUTDIR")
     r.add_argument("--dump-log", type=Path, default=None, help="write the in-memory log as .npz")
-    r.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
-                   help="scenario-specific option (VALUE parsed as JSON if it can be)")
+    r.add_argument(
+        "--option",
+        type=_option,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="scenario-specific option (VALUE parsed as JSON if it can be)",
+    )
     r.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR)
-    r.add_argument("--progress", dest="progress", action="store_true", default=None,
-                   help="always show a progress bar (default: on a terminal, for long runs)")
+    r.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="always show a progress bar (default: on a terminal, for long runs)",
+    )
     r.add_argument("--no-progress", dest="progress", action="store_false")
     r.set_defaults(func=_cmd_run)
 
@@ -203,8 +237,18 @@ def _fmt(v: Any) -> str:
 
 def _print_summary(summary: dict[str, Any], extra: dict[str, Any] | None = None) -> None:
     """A short two-column table: the runner's keys first, then the scenario's scalar results."""
-    first = ["scenario", "sim_time_s", "ticks", "wall_time_s", "real_time_factor", "fell", "fall_reason",
-             "interrupted", "error", "recording"]
+    first = [
+        "scenario",
+        "sim_time_s",
+        "ticks",
+        "wall_time_s",
+        "real_time_factor",
+        "fell",
+        "fall_reason",
+        "interrupted",
+        "error",
+        "recording",
+    ]
     rows = [(k, summary[k]) for k in first if k in summary and summary[k] is not None]
     skip = set(first) | {"config", "setup_time_s", "error_type"}
     for k, v in summary.items():
@@ -256,8 +300,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.dump_log is not None:
         check_writable(args.dump_log)
     # Validation, speed -> energy and path checks all happen here, before anything runs.
-    runner = Runner(cfg, record=record, json_path=json_path, progress=args.progress,
-                    keep_log=bool(args.plots or args.dump_log))
+    runner = Runner(
+        cfg,
+        record=record,
+        json_path=json_path,
+        progress=args.progress,
+        keep_log=bool(args.plots or args.dump_log),
+    )
     if runner.config.energy is not None and args.speed is not None:
         _say(f"speed {args.speed:g} m/s -> energy {runner.config.energy:.4g} J (planner inverse map)")
     try:
@@ -291,8 +340,13 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     if args.duration is not None:
         cfg.duration = args.duration
     _say(f"demo: scenario {name!r}" + ("" if name == "trot" else " (sim.scenarios.robot not available yet)"))
-    runner = Runner(cfg, record=args.outdir / f"{name}.rrd", json_path=args.outdir / f"{name}.json",
-                    progress=args.progress, keep_log=False)
+    runner = Runner(
+        cfg,
+        record=args.outdir / f"{name}.rrd",
+        json_path=args.outdir / f"{name}.json",
+        progress=args.progress,
+        keep_log=False,
+    )
     try:
         runner.run()
     finally:
@@ -352,8 +406,10 @@ def _cmd_modes(args: argparse.Namespace) -> int:
     for mode in modes:
         man = compute_eigenmanifold(model, mode=mode, energy_range=rng, cache=not args.no_cache)
         rep = man.report() if hasattr(man, "report") else {}
-        _say(f"eigenmanifold {mode!r}: {len(man.orbits)} orbits, E in [{man.energy_range[0]:.4g}, "
-             f"{man.energy_range[1]:.4g}] J")
+        _say(
+            f"eigenmanifold {mode!r}: {len(man.orbits)} orbits, E in [{man.energy_range[0]:.4g}, "
+            f"{man.energy_range[1]:.4g}] J"
+        )
         for k, v in rep.items():
             if not isinstance(v, dict):
                 _say(f"  {k}: {_fmt(v)}")
@@ -377,30 +433,49 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if not lo <= e <= hi:
             from wbc_modes.errors import EnergyOutOfRangeError
 
-            raise EnergyOutOfRangeError(f"energy {e:g} J is outside the planner's range: expected {lo:g} <= E <= {hi:g} J")
+            raise EnergyOutOfRangeError(
+                f"energy {e:g} J is outside the planner's range: expected {lo:g} <= E <= {hi:g} J"
+            )
     if args.json is not None:
         from sim.recording import check_writable
 
         check_writable(args.json)
     planner = build_planner(mu=args.mu)
-    head = (f"{'E [J]':>7} {'x_TD':>8} {'z_TD':>7} {'xd_TD':>7} {'zd_TD':>7} {'a_h':>7} {'r_h':>6} "
-            f"{'a_f':>7} {'r_f':>6} {'t_st':>6} {'t_fl':>6} {'v [m/s]':>8}")
-    _say(f"gait table (mu = {args.mu:g}, direction {args.direction:+d}); x, z [m], xd, zd [m/s], "
-         "angles [rad], lengths [m], times [s]", head)
+    head = (
+        f"{'E [J]':>7} {'x_TD':>8} {'z_TD':>7} {'xd_TD':>7} {'zd_TD':>7} {'a_h':>7} {'r_h':>6} "
+        f"{'a_f':>7} {'r_f':>6} {'t_st':>6} {'t_fl':>6} {'v [m/s]':>8}"
+    )
+    _say(
+        f"gait table (mu = {args.mu:g}, direction {args.direction:+d}); x, z [m], xd, zd [m/s], "
+        "angles [rad], lengths [m], times [s]",
+        head,
+    )
     rows = []
     for e in energies:
         plan = planner.touchdown(float(e), direction=args.direction)
         x_b = np.asarray(plan.x_b, dtype=float)
         xd = np.asarray(plan.xdot_b, dtype=float)
         p = np.asarray(plan.p_atk, dtype=float)
-        row = dict(E=float(e), x_td=float(x_b[0]), z_td=float(x_b[1]), xdot_td=float(xd[0]),
-                   zdot_td=float(xd[1]), alpha_h=float(p[0]), r_h=float(p[1]), alpha_f=float(p[2]),
-                   r_f=float(p[3]), t_stance=float(plan.t_stance), t_flight=float(plan.t_flight),
-                   speed=float(plan.speed))
+        row = dict(
+            E=float(e),
+            x_td=float(x_b[0]),
+            z_td=float(x_b[1]),
+            xdot_td=float(xd[0]),
+            zdot_td=float(xd[1]),
+            alpha_h=float(p[0]),
+            r_h=float(p[1]),
+            alpha_f=float(p[2]),
+            r_f=float(p[3]),
+            t_stance=float(plan.t_stance),
+            t_flight=float(plan.t_flight),
+            speed=float(plan.speed),
+        )
         rows.append(row)
-        _say(f"{row['E']:7.3f} {row['x_td']:8.4f} {row['z_td']:7.4f} {row['xdot_td']:7.3f} "
-             f"{row['zdot_td']:7.3f} {row['alpha_h']:7.4f} {row['r_h']:6.4f} {row['alpha_f']:7.4f} "
-             f"{row['r_f']:6.4f} {row['t_stance']:6.3f} {row['t_flight']:6.3f} {row['speed']:8.3f}")
+        _say(
+            f"{row['E']:7.3f} {row['x_td']:8.4f} {row['z_td']:7.4f} {row['xdot_td']:7.3f} "
+            f"{row['zdot_td']:7.3f} {row['alpha_h']:7.4f} {row['r_h']:6.4f} {row['alpha_f']:7.4f} "
+            f"{row['r_f']:6.4f} {row['t_stance']:6.3f} {row['t_flight']:6.3f} {row['speed']:8.3f}"
+        )
     if args.json is not None:
         from sim.runner import write_json
 
@@ -448,17 +523,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; the recording and summary hold everything up to here",
-              file=sys.stderr, flush=True)
+        print(
+            f"{PROG}: interrupted; the recording and summary hold everything up to here",
+            file=sys.stderr,
+            flush=True,
+        )
         return EXIT_INTERRUPTED
     except (WbcModesError, OSError) as exc:
         print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr, flush=True)
         return EXIT_USAGE
-    except Exception as exc:  # noqa: BLE001 - a bug: still one line, traceback on request
+    except Exception as exc:
         if os.environ.get("WBC_MODES_DEBUG"):
             raise
-        print(f"{PROG}: internal error: {type(exc).__name__}: {_one_line(exc)} "
-              "(set WBC_MODES_DEBUG=1 for the traceback)", file=sys.stderr, flush=True)
+        print(
+            f"{PROG}: internal error: {type(exc).__name__}: {_one_line(exc)} "
+            "(set WBC_MODES_DEBUG=1 for the traceback)",
+            file=sys.stderr,
+            flush=True,
+        )
         return EXIT_FAILED
 
 

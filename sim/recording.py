@@ -22,8 +22,10 @@ What each :class:`~sim.scenarios.base.ChannelSpec` kind becomes in the recording
   one strip per point index, sampled every ``trail_dt`` seconds) — the COM path.
 * ``"text"`` -> :class:`rerun.TextLog`, logged only when the text changes.
 
-The time line is ``sim_time`` (a duration, simulated seconds).  ``ChannelSpec.every = n`` keeps the
-frames whose *frame index* is a multiple of ``n``.  A blueprint lays out a 3-D view of the scene next
+The time line is ``sim_time`` (a duration, simulated seconds).  ``ChannelSpec.every = n`` keeps a
+channel's value when at least ``n`` frames have passed since its last kept one (frame indices 0, n,
+2n... when the scenario fills the channel in every frame; a scenario that fills it in only every n-th
+frame, at any offset, has all of them kept).  A blueprint lays out a 3-D view of the scene next
 to one time-series view per ``ChannelSpec.group``.
 
 Open a recording with ``rerun logs/NAME.rrd`` (the viewer ships with ``rerun-sdk``); read it back in
@@ -38,16 +40,17 @@ import math
 import os
 import weakref
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 import numpy as np
 
 from sim.scenarios.base import ChannelSpec
 from wbc_modes.errors import ParameterError, SimulationError
 
-__all__ = ["Recorder", "RrdEntity", "read_rrd", "TIMELINE", "RERUN_VERSION", "check_writable"]
+__all__ = ["RERUN_VERSION", "TIMELINE", "Recorder", "RrdEntity", "check_writable", "read_rrd"]
 
 #: Name of the simulated-time timeline in every recording.
 TIMELINE = "sim_time"
@@ -58,7 +61,7 @@ _SCENE_KINDS = ("transform", "arrows", "points")
 _KINDS = ("scalar", "vector", "transform", "arrows", "points", "text")
 
 # Recorders still open; closed by the atexit hook so that a recording is complete on interpreter exit.
-_OPEN: "weakref.WeakSet[Recorder]" = weakref.WeakSet()
+_OPEN: weakref.WeakSet[Recorder] = weakref.WeakSet()
 
 
 def _close_all_open() -> None:
@@ -105,8 +108,25 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
 class _Column:
     """Preallocated column buffer of one channel (``capacity`` rows, then sent)."""
 
-    __slots__ = ("path", "spec", "every", "cap", "times", "n", "data", "width", "lengths", "m",
-                 "last_text", "texts", "scale", "trail", "trail_dt", "trail_last_t")
+    __slots__ = (
+        "cap",
+        "data",
+        "every",
+        "last_text",
+        "lengths",
+        "m",
+        "n",
+        "next_frame",
+        "path",
+        "scale",
+        "spec",
+        "texts",
+        "times",
+        "trail",
+        "trail_dt",
+        "trail_last_t",
+        "width",
+    )
 
     def __init__(self, path: str, spec: ChannelSpec, cap: int, force_scale: float, trail_dt: float) -> None:
         if spec.kind not in _KINDS:
@@ -116,13 +136,14 @@ class _Column:
         self.path = path
         self.spec = spec
         self.every = int(spec.every)
+        self.next_frame = 0
         self.cap = cap
         self.times = np.empty(cap, dtype=float)
         self.n = 0
         self.m = 0
         self.width = 0
         self.lengths = np.empty(0, dtype=np.int64)
-        self.data = np.empty(0)
+        self.data: np.ndarray[Any, Any] = np.empty(0)
         self.texts: list[str] = []
         self.last_text: str | None = None
         self.scale = 1.0
@@ -134,7 +155,9 @@ class _Column:
             self.data = np.empty(cap, dtype=float)
         elif kind == "vector":
             if not spec.names:
-                raise ParameterError(f"vector channel {path!r} declares no component names; expected names=(...)")
+                raise ParameterError(
+                    f"vector channel {path!r} declares no component names; expected names=(...)"
+                )
             self.data = np.empty((cap, len(spec.names)), dtype=float)
         elif kind == "transform":
             self.data = np.empty((cap, 7), dtype=float)
@@ -166,7 +189,7 @@ class _Column:
                 grown = np.empty((max(2 * self.data.shape[0], m + k), self.width), dtype=float)
                 grown[:m] = self.data[:m]
                 self.data = grown
-            self.data[m:m + k] = rows
+            self.data[m : m + k] = rows
             self.m = m + k
             self.lengths[n] = k
             if kind == "points" and t - self.trail_last_t >= self.trail_dt:
@@ -195,11 +218,12 @@ class _Column:
             cols = rr.TextLog.columns(text=list(self.texts))
             self.texts.clear()
         else:
-            d = self.data[:self.m]
+            d = self.data[: self.m]
             lengths = self.lengths[:n].tolist()
             if kind == "arrows":
-                cols = rr.Arrows3D.columns(origins=d[:, :3].copy(),
-                                           vectors=d[:, 3:6] * self.scale).partition(lengths)
+                cols = rr.Arrows3D.columns(origins=d[:, :3].copy(), vectors=d[:, 3:6] * self.scale).partition(
+                    lengths
+                )
             else:
                 cols = rr.Points3D.columns(positions=d.copy()).partition(lengths)
         rec.send_columns(self.path, indexes=index, columns=cols)
@@ -218,10 +242,20 @@ class _Column:
 # ------------------------------------------------------------------------------------------ URDF visuals
 def _rpy_to_quat(rpy: Iterable[float]) -> list[float]:
     r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = (math.cos(r / 2), math.sin(r / 2), math.cos(p / 2), math.sin(p / 2),
-                              math.cos(y / 2), math.sin(y / 2))
-    return [sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy]
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r / 2),
+        math.sin(r / 2),
+        math.cos(p / 2),
+        math.sin(p / 2),
+        math.cos(y / 2),
+        math.sin(y / 2),
+    )
+    return [
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    ]
 
 
 def _floats(text: str | None, default: Iterable[float]) -> list[float]:
@@ -336,7 +370,7 @@ class Recorder:
         for p, spec in self.channels.items():
             self._cols[p] = _Column(p, spec, int(flush_every), force_scale, trail_dt)
         self._keymap: dict[str, _Column] = {}
-        for p, c in zip(channels, self._cols.values()):
+        for p, c in zip(channels, self._cols.values(), strict=True):
             self._keymap[p] = c
             self._keymap[self._norm(p)] = c
         self.frames = 0
@@ -406,9 +440,13 @@ class Recorder:
                     for k, v in enumerate(vis):
                         self._log_visual(f"{p}/visual_{k}", v)
                 else:
-                    rec.log(f"{p}/shape", rr.Ellipsoids3D(half_sizes=[[0.015, 0.015, 0.015]],
-                                                          colors=[[120, 120, 200]], fill_mode="solid"),
-                            static=True)
+                    rec.log(
+                        f"{p}/shape",
+                        rr.Ellipsoids3D(
+                            half_sizes=[[0.015, 0.015, 0.015]], colors=[[120, 120, 200]], fill_mode="solid"
+                        ),
+                        static=True,
+                    )
                 rec.log(p, rr.TransformAxes3D(0.05), static=True)
             elif spec.kind == "points":
                 rec.log(f"{p}/trail", rr.LineStrips3D.from_fields(radii=[0.002]), static=True)
@@ -418,8 +456,13 @@ class Recorder:
         if properties:
             import json
 
-            rec.log("/run", rr.TextDocument(json.dumps(dict(properties), indent=2, default=str),
-                                            media_type="text/markdown"), static=True)
+            rec.log(
+                "/run",
+                rr.TextDocument(
+                    json.dumps(dict(properties), indent=2, default=str), media_type="text/markdown"
+                ),
+                static=True,
+            )
 
     def _log_visual(self, entity: str, v: Mapping[str, Any]) -> None:
         rr, rec = self._rr, self._rec
@@ -443,7 +486,7 @@ class Recorder:
         """Buffer one frame (only numpy row writes; a full channel buffer is sent).
 
         Args:
-            frame_index: Index of the frame in the run (0, 1, ...); ``ChannelSpec.every`` applies to it.
+            frame_index: Index of the frame in the run (0, 1, ...); ``ChannelSpec.every`` counts these.
             t: Simulated time [s].
             frame: Values keyed by entity path (a subset of the channels).
 
@@ -451,14 +494,17 @@ class Recorder:
             SimulationError: A value has the wrong shape or a path was not declared in the channels.
         """
         if self.closed:
-            raise SimulationError(f"recorder for {str(self.path)!r} is closed; cannot append frame {frame_index}")
+            raise SimulationError(
+                f"recorder for {str(self.path)!r} is closed; cannot append frame {frame_index}"
+            )
         keymap = self._keymap
         path = None
         try:
             for path, value in frame.items():
                 col = keymap[path]
-                if frame_index % col.every:
+                if frame_index < col.next_frame:
                     continue
+                col.next_frame = frame_index + col.every
                 if col.put(t, value):
                     col.send(self._rec, self._rr)
         except KeyError:
@@ -495,10 +541,10 @@ class Recorder:
             except Exception:  # noqa: BLE001
                 pass
 
-    def __enter__(self) -> "Recorder":
+    def __enter__(self) -> Recorder:
         return self
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def __del__(self) -> None:  # pragma: no cover - last resort
@@ -549,7 +595,9 @@ def _rows(arr: Any) -> list[Any]:
         vals = item.values
         if pa.types.is_fixed_size_list(vals.type):
             width = vals.type.list_size
-            out.append(np.asarray(vals.flatten().to_numpy(zero_copy_only=False), dtype=float).reshape(-1, width))
+            out.append(
+                np.asarray(vals.flatten().to_numpy(zero_copy_only=False), dtype=float).reshape(-1, width)
+            )
         elif pa.types.is_string(vals.type) or pa.types.is_large_string(vals.type):
             out.append(vals.to_pylist())
         elif pa.types.is_floating(vals.type) or pa.types.is_integer(vals.type):
@@ -615,15 +663,18 @@ def read_rrd(path: str | os.PathLike[str], timeline: str = TIMELINE) -> dict[str
             for n in names:
                 if n in ch.timeline_names:
                     continue
-                rows = _rows(rb.column(n))
+                static_rows = _rows(rb.column(n))
                 key = n.split(":")[-1]
-                val = rows[-1]
+                val = static_rows[-1]
                 ent.static[key] = val.tolist() if isinstance(val, np.ndarray) else val
             continue
         tcol = rb.column(timeline)
         t = np.asarray(tcol.cast(pa.int64()).to_numpy(zero_copy_only=False), dtype=float) * 1e-9
-        comps = {n.split(":")[-1]: _rows(rb.column(n)) for n in names if n != timeline
-                 and n not in ch.timeline_names}
+        comps = {
+            n.split(":")[-1]: _rows(rb.column(n))
+            for n in names
+            if n != timeline and n not in ch.timeline_names
+        }
         timed.setdefault(ep, []).append((t, comps))
     for ep, parts in timed.items():
         ent = entities[ep]
@@ -640,6 +691,7 @@ def read_rrd(path: str | os.PathLike[str], timeline: str = TIMELINE) -> dict[str
         if scale is not None and "vectors" in ent.components:
             s = float(np.ravel(scale)[0])
             v = ent.components["vectors"]
-            ent.components["vectors"] = (v / s if isinstance(v, np.ndarray)
-                                         else [None if r is None else r / s for r in v])
+            ent.components["vectors"] = (
+                v / s if isinstance(v, np.ndarray) else [None if r is None else r / s for r in v]
+            )
     return entities

@@ -25,9 +25,10 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -39,14 +40,14 @@ from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, SimulationEr
 __all__ = [
     "ENERGY_RANGE",
     "ChannelLog",
-    "SimLog",
     "RunResult",
     "Runner",
-    "run_scenario",
-    "resolve_config",
-    "validate_config",
-    "scenario_class",
+    "SimLog",
     "build_planner",
+    "resolve_config",
+    "run_scenario",
+    "scenario_class",
+    "validate_config",
     "write_json",
 ]
 
@@ -81,7 +82,9 @@ def scenario_class(name: str) -> type[Scenario]:
     except WbcModesError:
         raise
     except (ImportError, AttributeError) as exc:
-        raise SimulationError(f"scenario {name!r} is registered but not available: {type(exc).__name__}: {exc}") from None
+        raise SimulationError(
+            f"scenario {name!r} is registered but not available: {type(exc).__name__}: {exc}"
+        ) from None
 
 
 def validate_config(config: ScenarioConfig) -> None:
@@ -139,13 +142,19 @@ def build_planner(mu: float = 1.0, energy_range: tuple[float, float] = ENERGY_RA
         from wbc_modes.planning import GaitPlanner
         from wbc_modes.reduced.model import ReducedModel
     except ImportError as exc:
-        raise SimulationError(f"the gait planner is not available ({exc}); expected wbc_modes.planning") from None
+        raise SimulationError(
+            f"the gait planner is not available ({exc}); expected wbc_modes.planning"
+        ) from None
     model = ReducedModel(SagittalParams.paper())
-    man = compute_eigenmanifold(model, mode="swing", energy_range=tuple(energy_range))
+    man = compute_eigenmanifold(
+        model, mode="swing", energy_range=(float(energy_range[0]), float(energy_range[1]))
+    )
     return GaitPlanner(model, man, mu=mu)
 
 
-def resolve_config(config: ScenarioConfig, planner_factory: Callable[..., Any] | None = None) -> ScenarioConfig:
+def resolve_config(
+    config: ScenarioConfig, planner_factory: Callable[..., Any] | None = None
+) -> ScenarioConfig:
     """Validate a config and turn a requested speed into an energy (planner's inverse map).
 
     A scenario class may provide ``energy_for_speed(config, speed) -> float`` itself; otherwise the
@@ -175,7 +184,9 @@ def resolve_config(config: ScenarioConfig, planner_factory: Callable[..., Any] |
         planner = factory(mu=getattr(cls, "planner_mu", 1.0), energy_range=tuple(rng))
         energy = float(planner.energy_for_speed(speed))
     if not math.isfinite(energy):
-        raise ParameterError(f"speed {speed:g} m/s maps to no finite energy; expected a speed the gait reaches")
+        raise ParameterError(
+            f"speed {speed:g} m/s maps to no finite energy; expected a speed the gait reaches"
+        )
     try:
         validate_config(dataclasses.replace(config, energy=energy, speed=None))
     except EnergyOutOfRangeError as exc:
@@ -215,13 +226,16 @@ class ChannelLog:
         except ValueError:
             return [np.asarray(v, dtype=float) for v in self.values]
 
-    def decimated(self) -> "ChannelLog":
-        """The rows a recorder keeps: frame index a multiple of ``every``; text only on change."""
+    def decimated(self) -> ChannelLog:
+        """The rows a recorder keeps: ``every`` frames apart at least (see :mod:`sim.recording`); text
+        only on change."""
         out = ChannelLog(self.spec)
         last = None
-        for k, t, v in zip(self.frames, self.times, self.values):
-            if k % self.spec.every:
+        next_frame = 0
+        for k, t, v in zip(self.frames, self.times, self.values, strict=True):
+            if k < next_frame:
                 continue
+            next_frame = k + self.spec.every
             if self.spec.kind == "text":
                 if v == last:
                     continue
@@ -307,9 +321,10 @@ class SimLog:
         outdir = Path(outdir)
         outdir.mkdir(parents=True, exist_ok=True)
         for g, paths in groups.items():
-            fig, axes = plt.subplots(len(paths), 1, figsize=(8, 2.2 * len(paths) + 0.6), sharex=True,
-                                     squeeze=False)
-            for ax, ep in zip(axes[:, 0], paths):
+            fig, axes = plt.subplots(
+                len(paths), 1, figsize=(8, 2.2 * len(paths) + 0.6), sharex=True, squeeze=False
+            )
+            for ax, ep in zip(axes[:, 0], paths, strict=True):
                 log = self._logs[ep]
                 t = np.asarray(log.times)
                 y = np.asarray(log.values, dtype=float)
@@ -369,6 +384,10 @@ def write_json(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
 
 
 # ---------------------------------------------------------------------------------------------- runner
+def _noop() -> None:
+    return None
+
+
 @dataclass
 class RunResult:
     """Outcome of :meth:`Runner.run`.
@@ -399,10 +418,16 @@ class _Progress:
             from tqdm import tqdm
         except ImportError:  # pragma: no cover
             return
-        self.bar = tqdm(total=round(total, 3), unit="sim-s", desc=label, leave=False,
-                        delay=0.0 if enabled else PROGRESS_DELAY_S, file=sys.stderr,
-                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} sim-s "
-                                   "[{elapsed}<{remaining}, {rate_fmt}]")
+        self.bar = tqdm(
+            total=round(total, 3),
+            unit="sim-s",
+            desc=label,
+            leave=False,
+            delay=0.0 if enabled else PROGRESS_DELAY_S,
+            file=sys.stderr,
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} sim-s "
+            "[{elapsed}<{remaining}, {rate_fmt}]",
+        )
         self.shown = 0.0
 
     def update(self, t: float) -> None:
@@ -453,7 +478,9 @@ class Runner:
             self.config = resolve_config(scenario)
             self._scenario = None
         else:
-            raise ParameterError(f"scenario must be a ScenarioConfig or a Scenario, got {type(scenario).__name__}")
+            raise ParameterError(
+                f"scenario must be a ScenarioConfig or a Scenario, got {type(scenario).__name__}"
+            )
         self.record = check_writable(record) if record is not None else None
         self.json_path = check_writable(json_path) if json_path is not None else None
         self.progress = progress
@@ -472,7 +499,7 @@ class Runner:
             return cls(self.config)
         except WbcModesError:
             raise
-        except Exception as exc:  # noqa: BLE001 - a setup failure of someone else's code
+        except Exception as exc:
             raise SimulationError(
                 f"scenario {self.config.scenario!r} could not be set up: {type(exc).__name__}: {exc}"
             ) from exc
@@ -492,7 +519,7 @@ class Runner:
         scenario: Scenario | None = None
         recorder: Recorder | None = None
         progress: _Progress | None = None
-        restore: Callable[[], None] = lambda: None
+        restore: Callable[[], object] = _noop
         ticks = 0
         error: BaseException | None = None
         interrupted = False
@@ -511,8 +538,9 @@ class Runner:
                 opts.setdefault("properties", {"config": dataclasses.asdict(self.config)})
                 recorder = Recorder(self.record, channels, flush_every=self.flush_every, **opts)
             restore = self._install_sigterm()
-            progress = _Progress(float(self.config.duration), self.progress,
-                                 scenario.name or self.config.scenario)
+            progress = _Progress(
+                float(self.config.duration), self.progress, scenario.name or self.config.scenario
+            )
             rec_append = recorder.append if recorder is not None else None
             log_append = log.append if log is not None else None
             setup_time = time.perf_counter() - t_setup
@@ -536,6 +564,7 @@ class Runner:
             error = exc
         finally:
             wall = time.perf_counter() - t0
+            ignore_sigint = self._ignore_sigint()  # a second Ctrl-C must not cut the flush short
             if progress is not None:
                 progress.close()
             restore()
@@ -548,8 +577,11 @@ class Runner:
             self.summary = self._summary(scenario, ticks, wall, setup_time, interrupted, error)
             if close_error is not None:
                 self.summary["recording_error"] = f"{type(close_error).__name__}: {close_error}"
-            if self.json_path is not None:
-                write_json(self.json_path, self.summary)
+            try:
+                if self.json_path is not None:
+                    write_json(self.json_path, self.summary)
+            finally:
+                ignore_sigint()
 
         if error is not None:
             if interrupted:
@@ -561,8 +593,15 @@ class Runner:
             raise SimulationError(self.summary["error"]) from error
         return RunResult(self.summary, log, self.record, self.json_path)
 
-    def _summary(self, scenario: Scenario | None, ticks: int, wall: float, setup: float, interrupted: bool,
-                 error: BaseException | None) -> dict[str, Any]:
+    def _summary(
+        self,
+        scenario: Scenario | None,
+        ticks: int,
+        wall: float,
+        setup: float,
+        interrupted: bool,
+        error: BaseException | None,
+    ) -> dict[str, Any]:
         own: dict[str, Any] = {}
         sim_time = 0.0
         if scenario is not None:
@@ -591,13 +630,26 @@ class Runner:
             if isinstance(error, WbcModesError):
                 out["error"] = msg
             else:
-                out["error"] = (f"scenario {self.config.scenario!r} raised {type(error).__name__} at "
-                                f"t = {sim_time:.4g} s (tick {ticks}): {msg}")
+                out["error"] = (
+                    f"scenario {self.config.scenario!r} raised {type(error).__name__} at "
+                    f"t = {sim_time:.4g} s (tick {ticks}): {msg}"
+                )
             out["error_type"] = type(error).__name__
         return out
 
     @staticmethod
-    def _install_sigterm() -> Callable[[], None]:
+    def _ignore_sigint() -> Callable[[], object]:
+        """Ignore SIGINT until the returned function is called (main thread only)."""
+        if threading.current_thread() is not threading.main_thread():
+            return lambda: None
+        try:
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        except (ValueError, OSError):  # pragma: no cover
+            return lambda: None
+        return lambda: signal.signal(signal.SIGINT, previous)
+
+    @staticmethod
+    def _install_sigterm() -> Callable[[], object]:
         """SIGTERM -> KeyboardInterrupt during the run (main thread only), so ``finally`` runs."""
         if threading.current_thread() is not threading.main_thread():
             return lambda: None

@@ -21,9 +21,9 @@ from __future__ import annotations
 import importlib
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 __all__ = ["FIGURE_MODULES", "FigureReport", "make_all", "make_figures"]
 
@@ -80,7 +80,9 @@ def make_all(outdir: str | os.PathLike[str] = "logs", modules: Sequence[str] | N
             mod = importlib.import_module(name)
         except ModuleNotFoundError as exc:
             missing = exc.name or "?"
-            why = "not written yet (module missing)" if missing == name else f"cannot import: {_one_line(exc)}"
+            why = (
+                "not written yet (module missing)" if missing == name else f"cannot import: {_one_line(exc)}"
+            )
             report.problems[name] = why
             continue
         except Exception as exc:  # noqa: BLE001 - reported

@@ -5,7 +5,6 @@ reporting missing modules, and the plan table."""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -20,8 +19,8 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 sys.path.insert(0, str(HERE))
 
-from sim import cli  # noqa: E402
-from sim.scenarios import SCENARIOS  # noqa: E402
+from sim import cli
+from sim.scenarios import SCENARIOS
 
 
 @pytest.fixture
@@ -68,30 +67,40 @@ def assert_one_error_line(err: str, *needles: str) -> None:
         (["plan", "--num", "0"], ["--num must be >= 1"]),
     ],
 )
-def test_bad_input_is_one_line_exit_2(argv: list[str], needles: list[str], fake_registered: str,
-                                      capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    code, out, err = run_main(argv + (["--outdir", str(tmp_path)] if argv[:1] == ["run"] and len(argv) > 1
-                                      else []), capsys)
+def test_bad_input_is_one_line_exit_2(
+    argv: list[str],
+    needles: list[str],
+    fake_registered: str,
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+) -> None:
+    code, out, err = run_main(
+        argv + (["--outdir", str(tmp_path)] if argv[:1] == ["run"] and len(argv) > 1 else []), capsys
+    )
     assert code == 2, (code, err)
     assert_one_error_line(err, *needles)
     assert not list(tmp_path.glob("*.rrd")), "nothing may run on bad input"
 
 
 @pytest.mark.parametrize("flag", ["--record", "--json", "--dump-log"])
-def test_unwritable_paths_fail_before_running(flag: str, fake_registered: str, tmp_path: Path,
-                                              capsys: pytest.CaptureFixture[str]) -> None:
+def test_unwritable_paths_fail_before_running(
+    flag: str, fake_registered: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("")
     bad = blocker / "sub" / "x.out"
-    code, out, err = run_main(["run", "fake", "--energy", "14", "--duration", "0.05", "--outdir",
-                               str(tmp_path), flag, str(bad)], capsys)
+    code, out, err = run_main(
+        ["run", "fake", "--energy", "14", "--duration", "0.05", "--outdir", str(tmp_path), flag, str(bad)],
+        capsys,
+    )
     assert code == 2
     assert_one_error_line(err, "cannot write", str(bad))
     assert "real_time_factor" not in out  # nothing ran
 
 
-def test_unavailable_scenario_module_is_one_line(monkeypatch: pytest.MonkeyPatch,
-                                                 capsys: pytest.CaptureFixture[str]) -> None:
+def test_unavailable_scenario_module_is_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     monkeypatch.setitem(SCENARIOS, "ghost", "sim.scenarios.does_not_exist:Ghost")
     code, _, err = run_main(["run", "ghost", "--no-record"], capsys)
     assert code == 2
@@ -100,10 +109,13 @@ def test_unavailable_scenario_module_is_one_line(monkeypatch: pytest.MonkeyPatch
 
 def test_subprocess_entry_point_bad_input() -> None:
     """Through a real process: exit code 2, one line on stderr, no traceback."""
-    for argv, needle in ((["run", "nope"], "unknown scenario 'nope'"),
-                         (["run", "reduced", "--energy", "nan"], "energy must be finite, got nan")):
-        proc = subprocess.run([sys.executable, "-m", "sim.cli", *argv], cwd=REPO, capture_output=True,
-                              text=True, timeout=120)
+    for argv, needle in (
+        (["run", "nope"], "unknown scenario 'nope'"),
+        (["run", "reduced", "--energy", "nan"], "energy must be finite, got nan"),
+    ):
+        proc = subprocess.run(
+            [sys.executable, "-m", "sim.cli", *argv], cwd=REPO, capture_output=True, text=True, timeout=120
+        )
         assert proc.returncode == 2, proc.stderr
         assert_one_error_line(proc.stderr, needle)
 
@@ -116,13 +128,29 @@ def test_help_and_version(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 # -------------------------------------------------------------------------------------------------- runs
-def test_run_records_summarises_and_plots(fake_registered: str, tmp_path: Path,
-                                          capsys: pytest.CaptureFixture[str]) -> None:
+def test_run_records_summarises_and_plots(
+    fake_registered: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     from sim.recording import read_rrd
 
-    code, out, err = run_main(["run", "fake", "--energy", "14", "--duration", "0.4", "--outdir", str(tmp_path),
-                               "--plots", "--dump-log", str(tmp_path / "log.npz"), "--option", "sleep=0"],
-                              capsys)
+    code, out, err = run_main(
+        [
+            "run",
+            "fake",
+            "--energy",
+            "14",
+            "--duration",
+            "0.4",
+            "--outdir",
+            str(tmp_path),
+            "--plots",
+            "--dump-log",
+            str(tmp_path / "log.npz"),
+            "--option",
+            "sleep=0",
+        ],
+        capsys,
+    )
     assert code == 0, err
     summary = json.loads((tmp_path / "fake.json").read_text())
     assert summary["ticks"] == 400 and summary["real_time_factor"] > 0
@@ -135,31 +163,50 @@ def test_run_records_summarises_and_plots(fake_registered: str, tmp_path: Path,
 
 
 def test_run_no_record(fake_registered: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    code, _, err = run_main(["run", "fake", "--duration", "0.1", "--no-record", "--outdir", str(tmp_path),
-                             "--json", str(tmp_path / "s.json")], capsys)
+    code, _, err = run_main(
+        [
+            "run",
+            "fake",
+            "--duration",
+            "0.1",
+            "--no-record",
+            "--outdir",
+            str(tmp_path),
+            "--json",
+            str(tmp_path / "s.json"),
+        ],
+        capsys,
+    )
     assert code == 0, err
     assert not list(tmp_path.glob("*.rrd"))
     assert json.loads((tmp_path / "s.json").read_text())["recording"] is None
 
 
-def test_run_with_speed_uses_the_inverse_map(fake_registered: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                             capsys: pytest.CaptureFixture[str]) -> None:
+def test_run_with_speed_uses_the_inverse_map(
+    fake_registered: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     from test_recording import FakeScenario
 
-    monkeypatch.setattr(FakeScenario, "energy_for_speed", staticmethod(lambda config, v: 10.0 + 4.0 * v),
-                        raising=False)
-    code, out, err = run_main(["run", "fake", "--speed", "1.0", "--duration", "0.05", "--no-record",
-                               "--outdir", str(tmp_path)], capsys)
+    monkeypatch.setattr(
+        FakeScenario, "energy_for_speed", staticmethod(lambda config, v: 10.0 + 4.0 * v), raising=False
+    )
+    code, out, err = run_main(
+        ["run", "fake", "--speed", "1.0", "--duration", "0.05", "--no-record", "--outdir", str(tmp_path)],
+        capsys,
+    )
     assert code == 0, err
     assert "speed 1 m/s -> energy 14 J" in out
     assert json.loads((tmp_path / "fake.json").read_text())["config"]["energy"] == pytest.approx(14.0)
 
 
-def test_scenario_failing_midway(fake_registered: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_scenario_failing_midway(
+    fake_registered: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     from sim.recording import read_rrd
 
-    code, out, err = run_main(["run", "fake", "--duration", "1", "--outdir", str(tmp_path), "--option",
-                               "fail_at=345"], capsys)
+    code, out, err = run_main(
+        ["run", "fake", "--duration", "1", "--outdir", str(tmp_path), "--option", "fail_at=345"], capsys
+    )
     assert code == 2
     assert_one_error_line(err, "RuntimeError", "boom at tick 345")
     assert json.loads((tmp_path / "fake.json").read_text())["ticks"] == 345
@@ -177,8 +224,9 @@ def _spawn_fake_run(tmp_path: Path, duration: float) -> subprocess.Popen[str]:
         sys.exit(main(["run", "fake", "--duration", "{duration}", "--outdir", {str(tmp_path)!r},
                        "--option", "sleep=0.0002", "--no-progress"]))
     """)
-    return subprocess.Popen([sys.executable, "-c", code], cwd=REPO, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", code], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -210,23 +258,32 @@ def _write_module(root: Path, name: str, body: str) -> None:
     (root / f"{name}.py").write_text(textwrap.dedent(body))
 
 
-def test_figures_reports_missing_modules(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                         capsys: pytest.CaptureFixture[str]) -> None:
+def test_figures_reports_missing_modules(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     import sim.figures as figs
 
     mods = tmp_path / "mods"
     mods.mkdir()
-    _write_module(mods, "wbcfig_ok", """
+    _write_module(
+        mods,
+        "wbcfig_ok",
+        """
         from pathlib import Path
         import matplotlib.pyplot as plt
         def make_figures(outdir):
             fig = plt.figure(); plt.plot([0, 1], [0, 1]); p = Path(outdir) / "fig_ok.png"
             fig.savefig(p); return [p]
-    """)
-    _write_module(mods, "wbcfig_raises", """
+    """,
+    )
+    _write_module(
+        mods,
+        "wbcfig_raises",
+        """
         def make_figures(outdir):
             raise RuntimeError("no data")
-    """)
+    """,
+    )
     monkeypatch.syspath_prepend(str(mods))
     monkeypatch.setattr(figs, "FIGURE_MODULES", ("wbcfig_ok", "wbcfig_missing", "wbcfig_raises"))
     out_dir = tmp_path / "logs"
@@ -245,16 +302,19 @@ def test_demo_falls_back_to_the_reduced_scenario(monkeypatch: pytest.MonkeyPatch
     import importlib.util
 
     real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec",
-                        lambda name, *a: None if name == "sim.scenarios.robot" else real(name, *a))
+    monkeypatch.setattr(
+        importlib.util,
+        "find_spec",
+        lambda name, *a: None if name == "sim.scenarios.robot" else real(name, *a),
+    )
     assert cli._default_demo_scenario() == "reduced"
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: object())
     assert cli._default_demo_scenario() == "trot"
 
 
-def test_demo_runs_records_and_makes_figures(fake_registered: str, tmp_path: Path,
-                                             monkeypatch: pytest.MonkeyPatch,
-                                             capsys: pytest.CaptureFixture[str]) -> None:
+def test_demo_runs_records_and_makes_figures(
+    fake_registered: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     import sim.figures as figs
 
     monkeypatch.setattr(cli, "_default_demo_scenario", lambda: "fake")
@@ -266,17 +326,23 @@ def test_demo_runs_records_and_makes_figures(fake_registered: str, tmp_path: Pat
 
 
 # --------------------------------------------------------------------------------------------------- plan
-def test_plan_prints_the_gait_table(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                    capsys: pytest.CaptureFixture[str]) -> None:
+def test_plan_prints_the_gait_table(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     import types
 
     import sim.runner
 
     class Planner:
         def touchdown(self, energy: float, direction: int = 1) -> Any:
-            return types.SimpleNamespace(x_b=[-0.05 * direction, 0.17, 0.0], xdot_b=[0.1 * energy, -0.2, 0.0],
-                                         p_atk=[0.1, 0.2, 0.1, 0.2], speed=0.1 * energy, t_stance=0.2,
-                                         t_flight=0.05)
+            return types.SimpleNamespace(
+                x_b=[-0.05 * direction, 0.17, 0.0],
+                xdot_b=[0.1 * energy, -0.2, 0.0],
+                p_atk=[0.1, 0.2, 0.1, 0.2],
+                speed=0.1 * energy,
+                t_stance=0.2,
+                t_flight=0.05,
+            )
 
     monkeypatch.setattr(sim.runner, "build_planner", lambda mu=1.0, energy_range=None: Planner())
     js = tmp_path / "plan.json"

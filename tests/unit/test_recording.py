@@ -22,13 +22,15 @@ FAKE_CHANNELS: dict[str, ChannelSpec] = {
     "energy/E": ChannelSpec("scalar", unit="J", group="energy"),
     "energy/E_d": ChannelSpec("scalar", unit="J", group="energy"),
     "trunk/x_b": ChannelSpec("vector", names=("x", "z", "phi"), unit="m, rad", group="trunk"),
-    "control/u_p": ChannelSpec("vector", names=("alpha_h", "r_h", "alpha_f", "r_f"), unit="N, Nm",
-                               group="control"),
+    "control/u_p": ChannelSpec(
+        "vector", names=("alpha_h", "r_h", "alpha_f", "r_f"), unit="N, Nm", group="control"
+    ),
     "control/qp_status": ChannelSpec("scalar", group="control"),
     "scene/robot/trunk": ChannelSpec("transform", every=10, group="scene"),
     "scene/robot/FL_shank": ChannelSpec("transform", every=10, group="scene"),
     "scene/grf": ChannelSpec("arrows", unit="N", every=5, group="scene"),
     "scene/com": ChannelSpec("points", unit="m", every=10, group="scene"),
+    "scene/feet": ChannelSpec("points", unit="m", every=10, group="scene"),  # filled every 10th frame only
     "phase": ChannelSpec("text", group="phase"),
 }
 
@@ -46,12 +48,16 @@ def fake_values(k: int) -> dict[str, Any]:
         "trunk/x_b": np.array([0.8 * t, 0.2 + 0.02 * s, 0.01 * s]),
         "control/u_p": np.array([s, -s, 2 * s, 0.5]),
         "control/qp_status": float(k % 4 == 0),
-        "scene/robot/trunk": np.array([0.8 * t, 0.0, 0.2 + 0.02 * s, 0.0, math.sin(half), 0.0, math.cos(half)]),
+        "scene/robot/trunk": np.array(
+            [0.8 * t, 0.0, 0.2 + 0.02 * s, 0.0, math.sin(half), 0.0, math.cos(half)]
+        ),
         "scene/robot/FL_shank": np.array([0.8 * t + 0.1, 0.05, 0.1, 0.0, 0.0, 0.0, 1.0]),
         "scene/grf": grf.reshape(-1, 6),
         "scene/com": np.array([[0.8 * t, 0.0, 0.2 + 0.02 * s]]),
         "phase": "stance" if (k // 200) % 2 == 0 else "flight",
     }
+    if k % 10 == 7:  # a scenario computing the scene only every 10th frame, at an offset
+        frame["scene/feet"] = np.array([[0.8 * t + 0.16, 0.0, 0.0], [0.8 * t - 0.16, 0.0, 0.01 * s]])
     if k % 3 == 1:  # a frame may hold only a subset of the channels
         del frame["control/qp_status"]
     return frame
@@ -109,8 +115,13 @@ class FakeScenario(Scenario):
         return fake_values(self.k)
 
     def summary(self) -> dict[str, Any]:
-        return {"fell": self.fell, "fall_reason": "test fall" if self.fell else None,
-                "mean_energy": 14.0, "energy_d": self.config.energy, "steps": self.k + 1}
+        return {
+            "fell": self.fell,
+            "fall_reason": "test fall" if self.fell else None,
+            "mean_energy": 14.0,
+            "energy_d": self.config.energy,
+            "steps": self.k + 1,
+        }
 
 
 # ----------------------------------------------------------------------------------------------- helpers
@@ -121,7 +132,7 @@ def assert_recording_matches_log(rrd: Path, log: Any, n_ticks: int) -> None:
     data = read_rrd(rrd)
     for path, chlog in log.items():
         assert len(chlog) > 0, path
-        assert max(chlog.frames) == n_ticks - 1 or path == "control/qp_status"
+        assert max(chlog.frames) >= n_ticks - 10
         dec = chlog.decimated()
         ep = "/" + path.strip("/")
         assert ep in data, f"{ep} missing from the recording; has {sorted(data)}"
@@ -137,18 +148,20 @@ def assert_recording_matches_log(rrd: Path, log: Any, n_ticks: int) -> None:
         elif kind == "arrows":
             origins, vectors = ent["origins"], ent["vectors"]
             assert len(origins) == len(dec.values)
-            for o, v, want in zip(origins, vectors, dec.values):
+            for o, v, want in zip(origins, vectors, dec.values, strict=True):
                 want = np.asarray(want).reshape(-1, 6)
                 if len(want) == 0:
                     assert o is None or np.size(o) == 0
                     continue
                 np.testing.assert_allclose(np.reshape(o, (-1, 3)), want[:, :3], atol=1e-5, err_msg=ep)
-                np.testing.assert_allclose(np.reshape(v, (-1, 3)), want[:, 3:], rtol=1e-5, atol=1e-4,
-                                           err_msg=ep)
+                np.testing.assert_allclose(
+                    np.reshape(v, (-1, 3)), want[:, 3:], rtol=1e-5, atol=1e-4, err_msg=ep
+                )
         elif kind == "points":
             pos = np.asarray(ent["positions"]).reshape(len(dec.values), -1, 3)
-            np.testing.assert_allclose(pos, np.asarray(dec.values).reshape(len(dec.values), -1, 3),
-                                       atol=1e-6, err_msg=ep)
+            np.testing.assert_allclose(
+                pos, np.asarray(dec.values).reshape(len(dec.values), -1, 3), atol=1e-6, err_msg=ep
+            )
         elif kind == "text":
             assert list(ent["text"]) == list(dec.values), ep
 
@@ -158,7 +171,7 @@ def check_log_against_truth(log: Any, n_ticks: int) -> None:
     for path, chlog in log.items():
         want = [(k, fake_values(k)[path]) for k in range(n_ticks) if path in fake_values(k)]
         assert chlog.frames == [k for k, _ in want], path
-        for (_, v), got in zip(want, chlog.values):
+        for (_, v), got in zip(want, chlog.values, strict=True):
             if isinstance(v, str):
                 assert got == v
             else:
@@ -170,8 +183,9 @@ def run_fake(tmp_path: Path, **options: Any) -> tuple[Any, Path, Any]:
 
     cfg = ScenarioConfig("fake", energy=14.0, duration=3.0, options=options)
     rrd = tmp_path / "fake.rrd"
-    runner = Runner(FakeScenario(cfg), record=rrd, json_path=tmp_path / "fake.json", progress=False,
-                    flush_every=700)
+    runner = Runner(
+        FakeScenario(cfg), record=rrd, json_path=tmp_path / "fake.json", progress=False, flush_every=700
+    )
     return runner, rrd, tmp_path / "fake.json"
 
 
@@ -182,6 +196,23 @@ def test_normal_run_recording_equals_log(tmp_path: Path) -> None:
     assert result.summary["ticks"] == 3000
     check_log_against_truth(result.log, 3000)
     assert_recording_matches_log(rrd, result.log, 3000)
+
+
+def test_every_decimates_the_scene_channels(tmp_path: Path) -> None:
+    """Independent of the log's own decimation: which frames each 3-D channel keeps."""
+    from sim.recording import read_rrd
+
+    runner, rrd, _ = run_fake(tmp_path)
+    runner.run()
+    data = read_rrd(rrd)
+    np.testing.assert_allclose(
+        data["/scene/robot/trunk"].time, (np.arange(0, 3000, 10) + 1) * 1e-3, atol=1e-9
+    )
+    np.testing.assert_allclose(data["/scene/grf"].time, (np.arange(0, 3000, 5) + 1) * 1e-3, atol=1e-9)
+    # filled only at frames 7, 17, 27...: all of them are kept
+    np.testing.assert_allclose(data["/scene/feet"].time, (np.arange(7, 3000, 10) + 1) * 1e-3, atol=1e-9)
+    assert len(data["/energy/E"].time) == 3000
+    assert list(data["/phase"]["text"]) == ["stance", "flight"] * 7 + ["stance"]
 
 
 def test_scenario_raising_midway_keeps_everything_before(tmp_path: Path) -> None:

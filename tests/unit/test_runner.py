@@ -14,11 +14,11 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from test_recording import FAKE_CHANNELS, FakeScenario, check_log_against_truth  # noqa: E402
+from test_recording import FAKE_CHANNELS, FakeScenario, check_log_against_truth
 
-from sim.runner import Runner, SimLog, resolve_config, validate_config, write_json  # noqa: E402
-from sim.scenarios import SCENARIOS, ScenarioConfig  # noqa: E402
-from wbc_modes.errors import (  # noqa: E402
+from sim.runner import Runner, SimLog, resolve_config, validate_config, write_json
+from sim.scenarios import SCENARIOS, ScenarioConfig
+from wbc_modes.errors import (
     EnergyOutOfRangeError,
     ParameterError,
     PlanningError,
@@ -64,7 +64,9 @@ def test_scenario_exception_writes_error_and_reraises_as_library_error(tmp_path:
     assert isinstance(info.value.__cause__, RuntimeError)
     data = json.loads(js.read_text())
     assert data["ticks"] == 77
-    assert "RuntimeError" in data["error"] and "boom at tick 77" in data["error"] and "tick 77" in data["error"]
+    assert (
+        "RuntimeError" in data["error"] and "boom at tick 77" in data["error"] and "tick 77" in data["error"]
+    )
     assert data["interrupted"] is False
 
 
@@ -97,8 +99,9 @@ def test_a_fall_is_a_normal_end(tmp_path: Path) -> None:
     assert result.summary["fall_reason"] == "test fall"
 
 
-def test_setup_failure_is_a_simulation_error_with_summary(tmp_path: Path, fake_registered: str,
-                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+def test_setup_failure_is_a_simulation_error_with_summary(
+    tmp_path: Path, fake_registered: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     def broken_init(self: FakeScenario, config: ScenarioConfig) -> None:
         raise ValueError("no URDF")
 
@@ -197,7 +200,9 @@ def test_no_progress_bar_off_a_tty(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_write_json_is_strict(tmp_path: Path) -> None:
-    p = write_json(tmp_path / "a.json", {"x": np.float64(1.5), "nan": math.nan, "arr": np.arange(3), "p": tmp_path})
+    p = write_json(
+        tmp_path / "a.json", {"x": np.float64(1.5), "nan": math.nan, "arr": np.arange(3), "p": tmp_path}
+    )
     text = p.read_text()
     assert "NaN" not in text
     assert json.loads(text) == {"x": 1.5, "nan": None, "arr": [0, 1, 2], "p": str(tmp_path)}
