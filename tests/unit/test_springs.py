@@ -1,0 +1,206 @@
+"""Joint springs U_k(q) per diagonal pair (§VI-A, issue 4 item 3): analytic torques, the double-support
+wrench equals the reduced model's, the per-leg alternative is not equivalent, polynomial approximation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robots
+from wbc_modes.errors import ParameterError
+from wbc_modes.params import SagittalParams
+from wbc_modes.reduced.model import ReducedModel
+from wbc_modes.robot import JointSprings, RobotModel
+
+RNG = np.random.default_rng(7)
+
+
+@pytest.fixture(scope="module", params=["elastic_quadruped", "solo8"])
+def setup(request):
+    desc = robots.load(request.param)
+    return desc, RobotModel(desc), JointSprings(desc)
+
+
+@pytest.fixture(scope="module")
+def eq_poly():
+    return JointSprings(robots.load("elastic_quadruped"), mode="polynomial")
+
+
+def _workspace(sp, n=6):
+    L = sum(sp.hind.lengths)
+    return sp.sample_workspace(n, RNG, (-0.5, 0.5), (0.6 * L, 0.92 * L))
+
+
+def test_torques_are_minus_the_gradient_fd(setup):
+    _, _, springs = setup
+    eps = 1e-6
+    for sp in springs.pairs:
+        for q in _workspace(sp):
+            fd = np.array([-(sp.potential_exact(q + eps * e) - sp.potential_exact(q - eps * e)) / (2 * eps)
+                           for e in np.eye(4)])
+            assert sp.torques_exact(q) == pytest.approx(fd, abs=1e-7)
+
+
+def test_dp_dq_fd(setup):
+    _, _, springs = setup
+    sp, eps = springs.pairs[0], 1e-6
+    for q in _workspace(sp):
+        fd = np.column_stack([(sp.geometry(q + eps * e).p - sp.geometry(q - eps * e).p) / (2 * eps)
+                              for e in np.eye(4)])
+        assert sp.geometry(q).dp_dq == pytest.approx(fd, abs=1e-8)
+
+
+def test_full_vector_torques_and_potential(setup):
+    desc, _, springs = setup
+    q = RNG.uniform(-1, 1, 8)
+    q[desc.leg_joint_indices(["HR", "HL"])] = np.tile(desc.q_fix_pair[:2], 2)
+    q[desc.leg_joint_indices(["FL", "FR"])] = np.tile(desc.q_fix_pair[2:], 2)
+    q += RNG.uniform(-0.1, 0.1, 8)
+    tau = springs.torques(q)
+    eps = 1e-6
+    fd = np.array([-(springs.potential(q + eps * e) - springs.potential(q - eps * e)) / (2 * eps) for e in np.eye(8)])
+    assert tau == pytest.approx(fd, abs=1e-7)
+    # each pair's torques only load that pair's joints
+    for (h, f), sp in zip(desc.diagonal_pairs, springs.pairs):
+        idx = desc.leg_joint_indices([h, f])
+        assert tau[idx] == pytest.approx(sp.torques_exact(q[idx]))
+    assert springs.torques(np.stack([q, q])).shape == (2, 8)
+
+
+def _pair_in_double_support(robot, desc, pair, xb, feet_x):
+    q = robot.stance_configuration(xb, dict(zip(pair, feet_x)), legs=list(pair))
+    feet = robot.foot_positions(q, list(pair))  # (hind, front) foot centres, at height foot_radius
+    return q, feet
+
+
+def test_p_of_q_is_eq5_h_of_xb_in_double_support(setup):
+    desc, robot, springs = setup
+    red = springs.reduced
+    for _ in range(5):
+        xb = np.array([RNG.uniform(-0.05, 0.05), RNG.uniform(0.55, 0.8) * 2 * springs.params.r0 / 2,
+                       RNG.uniform(-0.25, 0.25)])
+        pair = desc.diagonal_pairs[RNG.integers(2)]
+        q, feet = _pair_in_double_support(robot, desc, pair, xb, xb[0] + np.array([-1, 1]) * robot.hip_offset
+                                          + RNG.uniform(-0.04, 0.04, 2))
+        g = springs.pair_geometry(q[3:], pair)
+        assert g.p == pytest.approx(red.h(xb, feet=feet), abs=1e-12)
+        assert g.phi == pytest.approx(xb[2], abs=1e-12)  # the pitch comes from the joints themselves
+
+
+def test_double_support_spring_wrench_equals_reduced_model(setup):
+    """Pair torques mapped through the contact-constrained kinematics = ReducedModel.spring_force_xb.
+
+    With both feet fixed, J_b ẋ_b + J_q q̇_pair = 0, so q̇_pair = -J_q^{-1} J_b ẋ_b and the joint
+    torques τ_k exert on the trunk the generalised force F_b = -(J_q^{-1} J_b)^T τ_k (virtual work).
+    J comes from Pinocchio, τ_k from the springs, the reference from the reduced model.
+    """
+    desc, robot, springs = setup
+    red = springs.reduced
+    r0 = springs.params.r0
+    for _ in range(6):
+        xb = np.array([RNG.uniform(-0.06, 0.06), RNG.uniform(0.7, 0.95) * r0, RNG.uniform(-0.2, 0.2)])
+        for k, pair in enumerate(desc.diagonal_pairs):
+            feet_x = xb[0] + np.array([-1, 1]) * robot.hip_offset + RNG.uniform(-0.04, 0.04, 2)
+            q, feet = _pair_in_double_support(robot, desc, pair, xb, feet_x)
+            J = robot.contact_jacobian(q, list(pair))
+            cols = robot.leg_indices(list(pair))
+            Jb, Jq = J[:, :3], J[:, cols]
+            tau = springs.torques(q[3:])[np.array(cols) - 3]
+            F_b = -np.linalg.solve(Jq, Jb).T @ tau
+            assert F_b == pytest.approx(red.spring_force_xb(xb, feet=feet), rel=1e-9, abs=1e-9)
+
+
+def test_pronking_two_pairs_act_as_twice_the_potential():
+    desc = robots.load("elastic_quadruped")
+    robot, springs = RobotModel(desc), JointSprings(desc)
+    xb = np.array([0.02, 0.18, 0.05])
+    q = robot.stance_configuration(xb)  # all four feet down, left = right
+    J = robot.contact_jacobian(q)
+    Jb, Jq = J[:, :3], J[:, 3:]
+    F_b = -np.linalg.solve(Jq, Jb).T @ springs.torques(q[3:])
+    feet = robot.foot_positions(q, ["HL", "FL"])
+    red2 = ReducedModel(robot.sagittal_params(pairs_in_stance=2))
+    assert F_b == pytest.approx(red2.spring_force_xb(xb, feet=feet), rel=1e-9)
+    assert F_b == pytest.approx(2 * springs.reduced.spring_force_xb(xb, feet=feet), rel=1e-9)
+
+
+def test_per_leg_trunk_relative_spring_is_not_equivalent():
+    """α measured from the trunk adds a pitch torque ≈ 2 k_α α that the reduced model does not have."""
+    desc = robots.load("elastic_quadruped")
+    robot, springs = RobotModel(desc), JointSprings(desc)
+    k_a, k_r, r0 = 10.0, 650.0, 0.21
+    red = springs.reduced
+    alpha = 0.4  # roughly the 10 J attack angle
+    z = 0.19
+    xb = np.array([0.0, z, 0.0])
+    pair = ("HR", "FL")
+    feet_x = np.array([-1, 1]) * robot.hip_offset + (z - desc.foot_radius) * np.tan(alpha)  # legs at α
+    q, feet = _pair_in_double_support(robot, desc, pair, xb, feet_x)
+    p = red.h(xb, feet=feet)
+    assert p[[0, 2]] == pytest.approx([alpha, alpha], abs=1e-3)
+
+    def per_leg_U(qp):  # α from the trunk normal, r the leg length: ½k_α α_T² + ½k_r (r - r0)² per leg
+        U = 0.0
+        for leg, qq in ((robot.legs[pair[0]], qp[:2]), (robot.legs[pair[1]], qp[2:])):
+            f, _ = leg.fk(qq)
+            s = np.array(leg.hip) - f
+            U += 0.5 * k_a * np.arctan2(s[0], s[1]) ** 2 + 0.5 * k_r * (np.hypot(*s) - r0) ** 2
+        return U
+
+    cols = robot.leg_indices(list(pair))
+    qp = q[cols]
+    eps = 1e-6
+    tau_leg = np.array([-(per_leg_U(qp + eps * e) - per_leg_U(qp - eps * e)) / (2 * eps) for e in np.eye(4)])
+    J = robot.contact_jacobian(q, list(pair))
+    T = -np.linalg.solve(J[:, cols], J[:, :3]).T
+    F_pair, F_leg = T @ springs.torques(q[3:])[np.array(cols) - 3], T @ tau_leg
+    assert F_pair[2] == pytest.approx(0.0, abs=1e-9)  # pitch decoupling of §III-B
+    assert abs(F_leg[2]) == pytest.approx(2 * k_a * alpha, rel=0.05)  # ≈ 8 N m
+    assert F_leg[:2] == pytest.approx(F_pair[:2], rel=1e-6)
+
+
+def test_polynomial_fit_quality(eq_poly):
+    fit = eq_poly.fit
+    assert fit is not None and fit.degree == 7 and fit.n_terms == 329
+    print(f"\npolynomial springs: degree {fit.degree} potential ({fit.degree - 1} torques), max |Δτ| = "
+          f"{fit.max_torque_error:.3g} N m, rms {fit.rms_torque_error:.3g} N m, max |τ| = {fit.max_torque:.3g} N m "
+          f"over α ∈ {fit.workspace[0]}, r ∈ {tuple(round(r, 4) for r in fit.workspace[1])}")
+    assert fit.max_torque_error < 0.5
+    assert fit.rms_torque_error < 0.02
+    # a fresh realistic sample: q_fix, the standing pose and stance / attack configurations
+    desc = robots.load("elastic_quadruped")
+    robot = RobotModel(desc)
+    exact = JointSprings(desc)
+    qs = [np.array(desc.q_fix_joints()), robot.stance_configuration(np.array([0.0, 0.19, 0.0]))[3:]]
+    for x in (-0.08, 0.0, 0.08):
+        qs.append(robot.stance_configuration(np.array([x, 0.17, 0.0]), legs=["HR", "FL"])[3:])
+    err = np.abs(eq_poly.torques(np.array(qs)) - exact.torques(np.array(qs))).max()
+    assert err < 0.1
+
+
+def test_polynomial_is_conservative_and_guarded(eq_poly):
+    sp = eq_poly.pairs[0]
+    q = _workspace(sp, 1)[0]
+    eps = 1e-6
+    fd = np.array([-(sp.potential_polynomial(q + eps * e) - sp.potential_polynomial(q - eps * e)) / (2 * eps)
+                   for e in np.eye(4)])
+    assert sp.torques_polynomial(q) == pytest.approx(fd, abs=1e-6)
+    # far outside the fitted workspace the guard falls back to the exact torques
+    q_out = np.array([1.3, -2.7, -1.3, 2.7])  # both legs folded: r ≈ 0.05, far below the fitted range
+    assert not sp.in_workspace(q_out)
+    assert sp.torques_polynomial(q_out) == pytest.approx(sp.torques_exact(q_out))
+    assert not np.allclose(sp.torques_polynomial(q_out, guard=False), sp.torques_exact(q_out), atol=0.5)
+
+
+def test_modes_and_errors():
+    desc = robots.load("elastic_quadruped")
+    with pytest.raises(ParameterError, match="'exact' or 'polynomial'"):
+        JointSprings(desc, mode="cubic")  # type: ignore[arg-type]
+    s = JointSprings(desc, k_alpha=12.0, k_r=700.0, r0=0.2)
+    assert (s.params.k_alpha, s.params.k_r, s.params.r0) == (12.0, 700.0, 0.2)
+    s2 = JointSprings(desc, params=SagittalParams.paper())
+    assert s2.params == SagittalParams.paper() and s2.fit is None
+    with pytest.raises(ParameterError, match=r"\(\.\.\., 8\)"):
+        s.torques(np.zeros(7))
+    with pytest.raises(ParameterError, match="unknown diagonal pair"):
+        s.pair_geometry(np.zeros(8), ("FL", "HR"))
