@@ -427,8 +427,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise ParameterError(f"--num must be >= 1, got {args.num}")
     if args.mu <= 0:
         raise ParameterError(f"--mu must be > 0, got {args.mu:g}")
+    from wbc_modes.errors import PlanningError
+
     lo, hi = ENERGY_RANGE
-    energies = args.energies if args.energies else list(np.linspace(lo, hi, args.num))
+    energies = list(args.energies or [])
     for e in energies:
         if not lo <= e <= hi:
             from wbc_modes.errors import EnergyOutOfRangeError
@@ -441,6 +443,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
         check_writable(args.json)
     planner = build_planner(mu=args.mu)
+    if not energies:  # spread over the energies where a gait (with a flight phase) exists
+        g_lo, g_hi = getattr(planner, "gait_energy_range", ENERGY_RANGE)
+        energies = [float(e) for e in np.linspace(g_lo, g_hi, args.num)]
     head = (
         f"{'E [J]':>7} {'x_TD':>8} {'z_TD':>7} {'xd_TD':>7} {'zd_TD':>7} {'a_h':>7} {'r_h':>6} "
         f"{'a_f':>7} {'r_f':>6} {'t_st':>6} {'t_fl':>6} {'v [m/s]':>8}"
@@ -450,9 +455,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         "angles [rad], lengths [m], times [s]",
         head,
     )
-    rows = []
+    rows: list[dict[str, Any]] = []
     for e in energies:
-        plan = planner.touchdown(float(e), direction=args.direction)
+        try:
+            plan = planner.touchdown(float(e), direction=args.direction)
+        except PlanningError as exc:  # one energy without a gait: say why, go on with the others
+            rows.append({"E": float(e), "error": _one_line(exc)})
+            _say(f"{float(e):7.3f}  no gait: {_one_line(exc)}")
+            continue
         x_b = np.asarray(plan.x_b, dtype=float)
         xd = np.asarray(plan.xdot_b, dtype=float)
         p = np.asarray(plan.p_atk, dtype=float)
@@ -481,7 +491,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
         write_json(args.json, {"mu": args.mu, "direction": args.direction, "rows": rows})
         _say(f"table: {args.json}")
-    return EXIT_OK
+    return EXIT_OK if any("error" not in r for r in rows) else EXIT_FAILED
 
 
 def _versions() -> str:

@@ -363,6 +363,14 @@ class Recorder:
             raise ParameterError(f"flush_every must be an integer >= 1, got {flush_every!r}")
         if not (math.isfinite(force_scale) and force_scale > 0):
             raise ParameterError(f"force_scale must be finite and > 0 [m/N], got {force_scale!r}")
+        if rr.__version__ != RERUN_VERSION:
+            import warnings
+
+            warnings.warn(
+                f"rerun-sdk {rr.__version__} is installed but recordings are pinned to {RERUN_VERSION} "
+                "(.rrd files migrate only forward)",
+                stacklevel=2,
+            )
         self._rr = rr
         self.path = check_writable(path)
         self.channels: dict[str, ChannelSpec] = {self._norm(p): s for p, s in channels.items()}
@@ -453,6 +461,7 @@ class Recorder:
             elif spec.kind == "arrows":
                 col = self._cols[p]
                 rec.log(p, rr.AnyValues(vector_scale=col.scale, unit=spec.unit or ""), static=True)
+        properties = {"rerun_sdk": rr.__version__, **dict(properties or {})}
         if properties:
             import json
 

@@ -333,8 +333,14 @@ def test_plan_prints_the_gait_table(
 
     import sim.runner
 
+    from wbc_modes.errors import PlanningError
+
     class Planner:
+        gait_energy_range = (9.0, 20.0)
+
         def touchdown(self, energy: float, direction: int = 1) -> Any:
+            if energy < 9.0:
+                raise PlanningError(f"no flight phase at E^d = {energy} J; gaits exist for E^d in [9, 20] J")
             return types.SimpleNamespace(
                 x_b=[-0.05 * direction, 0.17, 0.0],
                 xdot_b=[0.1 * energy, -0.2, 0.0],
@@ -351,3 +357,9 @@ def test_plan_prints_the_gait_table(
     assert "E [J]" in out and "v [m/s]" in out and "14.000" in out
     rows = json.loads(js.read_text())["rows"]
     assert [r["E"] for r in rows] == [10.0, 14.0] and rows[1]["speed"] == pytest.approx(1.4)
+    # one energy without a gait: its row says why, the others are printed
+    code, out, err = run_main(["plan", "--energies", "8.9", "14"], capsys)
+    assert code == 0 and "8.900  no gait: no flight phase at E^d = 8.9 J" in out and "14.000" in out
+    # default energies: spread over the planner's gait range
+    code, out, err = run_main(["plan", "--num", "3"], capsys)
+    assert code == 0 and " 9.000 " in out and "14.500" in out and "20.000" in out
