@@ -403,6 +403,12 @@ def _cmd_modes(args: argparse.Namespace) -> int:
     if not args.no_plots:
         _check_outdir(args.outdir)
     model = ReducedModel(SagittalParams.paper())
+    try:
+        from wbc_modes.modes import default_cache_dir
+
+        _say(f"cache: {default_cache_dir()}")
+    except ImportError:  # pragma: no cover
+        pass
     for mode in modes:
         man = compute_eigenmanifold(model, mode=mode, energy_range=rng, cache=not args.no_cache)
         rep = man.report() if hasattr(man, "report") else {}

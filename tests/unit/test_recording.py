@@ -125,14 +125,20 @@ class FakeScenario(Scenario):
 
 
 # ----------------------------------------------------------------------------------------------- helpers
-def assert_recording_matches_log(rrd: Path, log: Any, n_ticks: int) -> None:
+def assert_recording_matches_log(
+    rrd: Path, log: Any, n_ticks: int, *, every_channel_filled: bool = True
+) -> None:
     """Every channel of the runner's log (decimated as the recorder does) equals the .rrd content."""
     from sim.recording import read_rrd
 
     data = read_rrd(rrd)
     for path, chlog in log.items():
+        if not every_channel_filled and len(chlog) == 0:
+            assert "/" + path.strip("/") not in data or len(data["/" + path.strip("/")].time) == 0
+            continue
         assert len(chlog) > 0, path
-        assert max(chlog.frames) >= n_ticks - 10
+        if every_channel_filled:
+            assert max(chlog.frames) >= n_ticks - 10
         dec = chlog.decimated()
         ep = "/" + path.strip("/")
         assert ep in data, f"{ep} missing from the recording; has {sorted(data)}"

@@ -206,3 +206,21 @@ def test_write_json_is_strict(tmp_path: Path) -> None:
     text = p.read_text()
     assert "NaN" not in text
     assert json.loads(text) == {"x": 1.5, "nan": None, "arr": [0, 1, 2], "p": str(tmp_path)}
+
+
+@pytest.mark.parametrize("name, duration", [("reduced", 1.0), ("trot", 0.3)])
+def test_real_scenario_recording_equals_its_log(name: str, duration: float, tmp_path: Path) -> None:
+    """The same read-back check on the real scenarios, once they exist (skipped until then)."""
+    import importlib.util
+
+    from test_recording import assert_recording_matches_log
+
+    module = SCENARIOS[name].split(":")[0]
+    if importlib.util.find_spec(module) is None:
+        pytest.skip(f"{module} not written yet")
+    rrd = tmp_path / f"{name}.rrd"
+    result = Runner(ScenarioConfig(name, duration=duration), record=rrd, progress=False).run()
+    assert result.summary["ticks"] > 0
+    assert result.summary["real_time_factor"] > 0
+    ticks = result.summary["ticks"]
+    assert_recording_matches_log(rrd, result.log, ticks, every_channel_filled=False)
