@@ -22,6 +22,8 @@ What each :class:`~sim.scenarios.base.ChannelSpec` kind becomes in the recording
   one strip per point index, sampled every ``trail_dt`` seconds) — the COM path.
 * ``"text"`` -> :class:`rerun.TextLog`, logged only when the text changes.
 
+A ``None`` value is logged as NaN (scalar, vector, transform) or as no arrows / points.
+
 The time line is ``sim_time`` (a duration, simulated seconds).  ``ChannelSpec.every = n`` keeps a
 channel's value when at least ``n`` frames have passed since its last kept one (frame indices 0, n,
 2n... when the scenario fills the channel in every frame; a scenario that fills it in only every n-th
@@ -174,7 +176,7 @@ class _Column:
         kind = self.spec.kind
         n = self.n
         if kind == "scalar" or kind == "vector" or kind == "transform":
-            self.data[n] = value
+            self.data[n] = math.nan if value is None else value
         elif kind == "text":
             s = str(value)
             if s == self.last_text:
@@ -182,7 +184,7 @@ class _Column:
             self.last_text = s
             self.texts.append(s)
         else:
-            rows = np.asarray(value, dtype=float).reshape(-1, self.width)
+            rows = np.asarray([] if value is None else value, dtype=float).reshape(-1, self.width)
             k = rows.shape[0]
             m = self.m
             if m + k > self.data.shape[0]:
