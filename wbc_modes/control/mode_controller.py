@@ -1,0 +1,258 @@
+"""Double-support mode controller, eqs. (16)–(18) (paper §V-B).
+
+The controller has two layers:
+
+1. a **trunk wrench** in trunk coordinates x_b (the right-hand side ``H^T u_p`` of eq. 7)::
+
+       w = u_st + u_in
+       u_st = -M_b (K (x_b - X(ξ, ξ̇)) + D (ẋ_b - Ẋ(ξ, ξ̇)))        eq. (17), stabilises the mode
+       u_in = γ M_b Ẋ(ξ, ξ̇) (E^d - E_st(x_b, ẋ_b))                 eq. (17), regulates the energy
+
+   with ξ = π(x_b) = x (relative to the feet midpoint), ξ̇ = ẋ and E_st of eq. (18).  The paper prints
+   u_st with a plus sign; with eq. (7)'s convention (``M_b ẍ_b = … + w``) that would *destabilise* the
+   mode, so the minus sign is used (a test checks the error decays).  ``u_in`` injects power
+   ``ẋ_b^T u_in ≈ γ Ẋ^T M_b Ẋ (E^d - E)``, of the sign of the energy error.
+
+2. the **distribution** of that wrench to the legs, eq. (16): ``u_p = H_W^{+T} w``, the u_p with
+   ``H^T u_p = w`` exactly that minimises ``F_u^T A F_u`` where ``F_u = J_xp^{-T} u_p`` is the
+   controller's share of the GRF (eq. 8) and ``A = diag(1, 1e-3, 1, 1e-3)`` weights tangential forces
+   by 1 and normal ones by 1e-3 ("minimises the tangential forces").  With ``W = J_xp^{-1} A J_xp^{-T}``
+   this is ``u_p = W^{-1} H (H^T W^{-1} H)^{-1} w``.
+
+On the mode at E^d (x_b = X, ẋ_b = Ẋ, E_st = E^d) both terms vanish, so u_p = 0 exactly: the oscillation
+is passive.  The full-robot whole-body controller uses :attr:`ModeCommand.wrench` and realises it with a
+torque QP instead of the pseudo-inverse.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import EnergyOutOfRangeError, ParameterError
+from ..reduced.model import ReducedModel
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..modes import Eigenmanifold
+
+__all__ = ["ModeController", "ModeCommand", "weighted_distribution", "PAPER_GAINS"]
+
+Array = NDArray[np.float64]
+
+#: The paper's gains (§VI-C): K = 10 I, D = diag(13, 13, 30), γ = 10, A = diag(1, 1e-3, 1, 1e-3).
+PAPER_GAINS = {
+    "K": np.diag([10.0, 10.0, 10.0]),
+    "D": np.diag([13.0, 13.0, 30.0]),
+    "gamma": 10.0,
+    "A": np.diag([1.0, 1e-3, 1.0, 1e-3]),
+}
+
+
+class ModeCommand(NamedTuple):
+    """One evaluation of the mode controller.
+
+    Attributes:
+        u_p: Leg actuation in p space [τ_h, f_h, τ_f, f_f] (4,) [N m, N, N m, N], eq. (16).
+        wrench: Trunk wrench w = u_st + u_in in x_b coordinates (3,) [N, N, N m]; ``H^T u_p = w``.
+        u_st: Mode-stabilising part (3,), eq. (17).
+        u_in: Energy-injecting part (3,), eq. (17).
+        energy: Stance energy E_st (eq. 18) [J].
+        energy_target: E^d [J].
+        X: Manifold configuration X(ξ, ξ̇) (3,) in the manifold frame (feet midpoint at x = 0).
+        Xdot: Manifold velocity Ẋ(ξ, ξ̇) (3,).
+        xi: Master variable ξ = x - x_mid [m].
+        xi_dot: Its rate [m/s].
+        grf_u: Controller share of the GRF, ``J_xp^{-T} u_p`` (4,) [N].
+    """
+
+    u_p: Array
+    wrench: Array
+    u_st: Array
+    u_in: Array
+    energy: float
+    energy_target: float
+    X: Array
+    Xdot: Array
+    xi: float
+    xi_dot: float
+    grf_u: Array
+
+
+def _gain_matrix(value: ArrayLike, name: str, n: int) -> Array:
+    """Scalar, (n,) diagonal or (n, n) matrix -> symmetric positive definite (n, n), else ParameterError."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, a ({n},) diagonal or a ({n}, {n}) matrix, got {value!r}") from None
+    if arr.ndim == 0:
+        arr = float(arr) * np.eye(n)
+    elif arr.shape == (n,):
+        arr = np.diag(arr)
+    elif arr.shape != (n, n):
+        raise ParameterError(f"{name} must be a scalar, ({n},) or ({n}, {n}), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
+    if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-12):
+        raise ParameterError(f"{name} must be symmetric, got {arr.tolist()}")
+    eig = np.linalg.eigvalsh(arr)
+    if eig.min() <= 0.0:
+        raise ParameterError(f"{name} must be positive definite, got {arr.tolist()} (smallest eigenvalue {eig.min():.4g})")
+    return arr
+
+
+def weighted_distribution(H: ArrayLike, J_xp: ArrayLike, wrench: ArrayLike, A: ArrayLike) -> Array:
+    """Weighted pseudo-inverse of eq. (16): ``u_p = H_W^{+T} w = W^{-1} H (H^T W^{-1} H)^{-1} w``.
+
+    The minimiser of ``F_u^T A F_u`` (``F_u = J_xp^{-T} u_p``) subject to ``H^T u_p = w``, with
+    ``W = J_xp^{-1} A J_xp^{-T}`` (so ``W^{-1} = J_xp^T A^{-1} J_xp``).
+
+    Args:
+        H: Jacobian of eq. (6) (4, 3).
+        J_xp: Jacobian of eq. (8) (4, 4).
+        wrench: Desired trunk wrench w (3,).
+        A: GRF weight (4, 4), symmetric positive definite.
+
+    Raises:
+        ParameterError: singular configuration (a leg of zero length or the legs aligned).
+    """
+    Hm = np.asarray(H, dtype=float)
+    J = np.asarray(J_xp, dtype=float)
+    W_inv = J.T @ np.linalg.solve(np.asarray(A, dtype=float), J)
+    G = W_inv @ Hm  # (4, 3)
+    S = Hm.T @ G  # (3, 3) = H^T W^{-1} H
+    try:
+        lam = np.linalg.solve(S, np.asarray(wrench, dtype=float))
+    except np.linalg.LinAlgError:
+        raise ParameterError("H^T W^{-1} H is singular: the legs cannot produce an arbitrary trunk wrench here") from None
+    return G @ lam
+
+
+class ModeController:
+    """Stabilises the swing mode at a desired energy during double support, eqs. (16)–(18).
+
+    Args:
+        model: The reduced model (M_b, h, H, J_xp, energy).
+        manifold: The swing eigenmanifold (X, Ẋ, retraction).
+        energy_target: E^d [J]; inside the manifold's energy range.
+        K: Proportional gain (scalar, (3,) diagonal or (3, 3) SPD) [1/s²] (paper: 10 I).
+        D: Derivative gain, same forms [1/s] (paper: diag(13, 13, 30)).
+        gamma: Energy gain γ > 0 [1/(J s)] (paper: 10).
+        A: GRF weight of the pseudo-inverse, (4,) diagonal or (4, 4) SPD (paper: diag(1, 1e-3, 1, 1e-3)).
+
+    Raises:
+        ParameterError: a gain with the wrong shape, not finite, or not positive definite.
+        EnergyOutOfRangeError: E^d outside the manifold's energy range.
+    """
+
+    def __init__(
+        self,
+        model: ReducedModel,
+        manifold: "Eigenmanifold",
+        energy_target: float,
+        *,
+        K: ArrayLike = PAPER_GAINS["K"],
+        D: ArrayLike = PAPER_GAINS["D"],
+        gamma: float = PAPER_GAINS["gamma"],
+        A: ArrayLike = PAPER_GAINS["A"],
+    ) -> None:
+        self.model = model
+        self.manifold = manifold
+        self.K = _gain_matrix(K, "K", 3)
+        self.D = _gain_matrix(D, "D", 3)
+        self.A = _gain_matrix(A, "A", 4)
+        try:
+            g = float(gamma)
+        except (TypeError, ValueError):
+            raise ParameterError(f"gamma must be a real number > 0, got {gamma!r}") from None
+        if not math.isfinite(g) or g <= 0.0:
+            raise ParameterError(f"gamma must be finite and > 0, got {gamma!r}")
+        self.gamma = g
+        self._MK = model.M_b @ self.K
+        self._MD = model.M_b @ self.D
+        self._energy_target = 0.0
+        self.energy_target = energy_target
+
+    @property
+    def energy_target(self) -> float:
+        """E^d [J] (settable; validated against the manifold's range)."""
+        return self._energy_target
+
+    @energy_target.setter
+    def energy_target(self, value: float) -> None:
+        try:
+            e = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(f"energy_target must be a real number [J], got {value!r}") from None
+        lo, hi = self.manifold.energy_range
+        if not math.isfinite(e) or not (lo - 1e-9 <= e <= hi + 1e-9):
+            raise EnergyOutOfRangeError(f"energy_target {value!r} J is outside the manifold's range [{lo:.6g}, {hi:.6g}] J")
+        self._energy_target = e
+
+    @staticmethod
+    def _frame(feet: ArrayLike | None, model: ReducedModel) -> tuple[Array, Array]:
+        """Feet (2, 2) and the manifold frame's origin offset (feet midpoint) as an x_b offset (3,)."""
+        f = model.default_feet if feet is None else np.asarray(feet, dtype=float)
+        if f.shape != (2, 2):
+            raise ParameterError(f"feet must be [[x_hind, z_hind], [x_front, z_front]] (2, 2), got {f.shape}")
+        mid = 0.5 * (f[0] + f[1])
+        return f, np.array([mid[0], mid[1], 0.0])
+
+    def wrench(
+        self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None = None, energy_target: float | None = None
+    ) -> tuple[Array, Array, Array, float, Array, Array]:
+        """The trunk wrench of eq. (17): returns ``(w, u_st, u_in, E_st, X, Xdot)``.
+
+        Args:
+            x_b: Trunk configuration [x, z, φ] (3,) in the world.
+            xdot_b: Trunk velocity (3,).
+            feet: Stance feet ``[[x_h, z_h], [x_f, z_f]]`` in the world (default ``(∓a, 0)``); x_b is
+                expressed relative to their midpoint for the manifold (its frame).
+            energy_target: Override of E^d for this call [J].
+        """
+        q = np.asarray(x_b, dtype=float)
+        v = np.asarray(xdot_b, dtype=float)
+        f, off = self._frame(feet, self.model)
+        q_rel = q - off
+        e_d = self._energy_target if energy_target is None else float(energy_target)
+        xi = float(self.manifold.retraction(q_rel))
+        xi_dot = float(v[0])
+        S = np.asarray(self.manifold.state(xi, xi_dot), dtype=float) if hasattr(self.manifold, "state") else None
+        if S is not None:
+            X, Xd = S[:3], S[3:]
+        else:  # pragma: no cover - manifolds exposing only X / Xdot
+            X = np.asarray(self.manifold.X(xi, xi_dot), dtype=float)
+            Xd = np.asarray(self.manifold.Xdot(xi, xi_dot), dtype=float)
+        energy = float(self.model.energy(q_rel, v, f - off[:2]))
+        u_st = -(self._MK @ (q_rel - X) + self._MD @ (v - Xd))
+        u_in = self.gamma * (self.model.M_b @ Xd) * (e_d - energy)
+        return u_st + u_in, u_st, u_in, energy, X, Xd
+
+    def __call__(
+        self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None = None, energy_target: float | None = None
+    ) -> ModeCommand:
+        """Evaluate eqs. (16)–(18) at one double-support state; see :meth:`wrench` for the arguments."""
+        w, u_st, u_in, energy, X, Xd = self.wrench(x_b, xdot_b, feet, energy_target)
+        q = np.asarray(x_b, dtype=float)
+        f, _ = self._frame(feet, self.model)
+        Hm = self.model.H(q, f)
+        J = self.model.J_xp(self.model.h(q, f))
+        u_p = weighted_distribution(Hm, J, w, self.A)
+        grf_u = np.linalg.solve(J.T, u_p)
+        return ModeCommand(
+            u_p=u_p,
+            wrench=w,
+            u_st=u_st,
+            u_in=u_in,
+            energy=energy,
+            energy_target=self._energy_target if energy_target is None else float(energy_target),
+            X=X,
+            Xdot=Xd,
+            xi=float(X[0]),
+            xi_dot=float(Xd[0]),
+            grf_u=grf_u,
+        )
+
+    compute = __call__

@@ -1,0 +1,475 @@
+"""Gait planning from the swing eigenmanifold: touch-down state, attack configuration, speed (paper §IV).
+
+Eq. (15) picks, on the modal orbit of energy E^d, the touch-down (TD) state where the ground-reaction
+forces (GRF) the springs produce become feasible for both feet — ``F_z >= 0`` and ``|F_x| <= μ F_z``
+— with ``ż < 0`` (the trunk lands while falling).  The legs are then held in flight at the attack
+configuration ``p_atk = h(x_b,TD)`` (eq. 5), so that the next touch-down lands exactly on the mode, and
+the double-support phase ends at the mirror image of the TD state (take-off, TO), where the orbit leaves
+the feasible set.
+
+Direction of travel and the paper's ``s_x``
+-------------------------------------------
+For Table I the swing mode's CoM path is **U-shaped**: z is highest at the turning points and lowest at
+x = 0 (x measured from the midpoint of the feet).  ``ż < 0`` therefore happens on the half of the
+swing that approaches x = 0, so a gait towards +x (``direction = +1``, ẋ > 0) touches down **behind**
+the feet midpoint (``x_TD < 0``) and takes off in front of it (``x_TO = -x_TD > 0``).  The paper's
+``s_x = sign(x_TD)`` is thus ``-direction`` for this mode; :attr:`GaitPlan.s_x` reports it.  The public
+``direction`` argument always means the direction of travel (+1: towards +x).
+
+Planning is exact: it re-integrates the Newton-refined orbit of :meth:`Eigenmanifold.orbit` and locates
+the boundary of the feasible set by root finding.  Polynomial approximations x_TD(E), z_TD(E) (Fig. 6)
+are fitted on the manifold's stored orbits; ``speed(E)`` (Fig. 7) and its inverse are exact.
+
+Feasible gaits need the turning points of the orbit to be *infeasible* (otherwise the feasible arc is
+the whole orbit and "where feasibility begins" is the turning point itself: zero vertical speed, no
+flight phase).  For Table I and μ = 1 this holds above E ≈ 9.3 J; :attr:`GaitPlanner.gait_energy_range`
+gives the exact bound, and planning below it raises :class:`~wbc_modes.errors.InfeasibleGaitError`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, NamedTuple, Sequence
+
+import numpy as np
+from numpy.polynomial import Polynomial
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from .errors import EnergyOutOfRangeError, InfeasibleGaitError, ParameterError, PlanningError
+from .reduced.model import ReducedModel
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .modes import Eigenmanifold, Orbit
+
+__all__ = ["GaitPlanner", "GaitPlan", "TouchdownFit", "grf_margin"]
+
+Array = NDArray[np.float64]
+
+
+class GaitPlan(NamedTuple):
+    """The periodic hybrid gait planned for one energy and direction (eq. 15, Figs. 6–7).
+
+    Coordinates are the manifold's frame: feet at ``(∓a, 0)``, x measured from their midpoint.
+
+    Attributes:
+        energy: Desired energy E^d [J] (stance energy, eq. 18).
+        direction: Direction of travel (+1 towards +x, -1 towards -x).
+        mu: Friction coefficient used for feasibility.
+        s_x: The paper's ``s_x = sign(x_TD)`` (``-direction`` for a U-shaped mode).
+        x_b: Touch-down configuration [x, z, φ] (3,) [m, m, rad].
+        xdot_b: Touch-down velocity [ẋ, ż, φ̇] (3,) [m/s, m/s, rad/s].
+        p_atk: Attack configuration h(x_b) = [α_h, r_h, α_f, r_f] (4,) [rad, m, rad, m].
+        x_b_takeoff: Take-off configuration (mirror image of the TD one) (3,).
+        xdot_b_takeoff: Take-off velocity (3,).
+        grf_touchdown: Spring GRF at touch-down [F_x,h, F_z,h, F_x,f, F_z,f] (4,) [N].
+        t_stance: Double-support duration [s] (along the orbit, TD to TO).
+        t_flight: Flight duration [s] (ballistic, TO height = TD height): ``-2 ż_TD / g``.
+        stride: Distance travelled per stride, ``|x_TO - x_TD| + |ẋ_TD| t_flight`` [m].
+        speed: Average forward speed of the periodic gait, ``stride / (t_stance + t_flight)`` [m/s] (>= 0).
+        velocity: Signed average velocity, ``direction * speed`` [m/s].
+        symmetry_error: max |exit state − mirrored TD state| found by integration (a self-check).
+    """
+
+    energy: float
+    direction: int
+    mu: float
+    s_x: int
+    x_b: Array
+    xdot_b: Array
+    p_atk: Array
+    x_b_takeoff: Array
+    xdot_b_takeoff: Array
+    grf_touchdown: Array
+    t_stance: float
+    t_flight: float
+    stride: float
+    speed: float
+    velocity: float
+    symmetry_error: float
+
+    @property
+    def r_atk(self) -> float:
+        """Attack leg length [m] (both legs are parallel and equally long on the mode: φ = 0)."""
+        return float(max(self.p_atk[1], self.p_atk[3]))
+
+    @property
+    def alpha_atk(self) -> float:
+        """Attack angle of the hind leg [rad] (equal to the front one on the mode)."""
+        return float(self.p_atk[0])
+
+    @property
+    def period(self) -> float:
+        """Stride duration t_stance + t_flight [s]."""
+        return self.t_stance + self.t_flight
+
+
+class TouchdownFit(NamedTuple):
+    """Polynomial approximations of the touch-down state as functions of energy (Fig. 6).
+
+    Attributes:
+        energies: Energies of the fitted samples (the manifold's orbits in the gait range) [J].
+        x_td, z_td: Exact touch-down x and z at those energies [m].
+        alpha_atk, r_atk: Exact attack angle [rad] and length [m] at those energies.
+        speed: Exact average speed at those energies [m/s] (Fig. 7).
+        x_poly, z_poly: Fitted polynomials (``numpy.polynomial.Polynomial``, call them with E in J).
+        degree: Polynomial degree.
+        max_error_x, max_error_z: Max |fit − exact| over the samples [m].
+        check_energies: Energies between the samples where the fit was checked against exact plans [J].
+        check_error_x, check_error_z: Max |fit − exact| at those check energies [m].
+        direction: Direction of travel the samples were planned for.
+    """
+
+    energies: Array
+    x_td: Array
+    z_td: Array
+    alpha_atk: Array
+    r_atk: Array
+    speed: Array
+    x_poly: Polynomial
+    z_poly: Polynomial
+    degree: int
+    max_error_x: float
+    max_error_z: float
+    check_energies: Array
+    check_error_x: float
+    check_error_z: float
+    direction: int
+
+
+def grf_margin(grf: ArrayLike, mu: float) -> Array:
+    """Feasibility margin of spring GRFs, ``min_i min(F_z,i, μ F_z,i − |F_x,i|)`` [N] (eq. 15's constraints).
+
+    ``>= 0`` iff both feet push (``F_z >= 0``) inside the friction cone (``|F_x| <= μ F_z``).
+
+    Args:
+        grf: ``[F_x,h, F_z,h, F_x,f, F_z,f]`` (..., 4) [N], e.g. from :meth:`ReducedModel.grf`.
+        mu: Friction coefficient (> 0).
+    """
+    F = np.asarray(grf, dtype=float)
+    fx, fz = F[..., 0::2], F[..., 1::2]
+    return np.min(np.minimum(fz, mu * fz - np.abs(fx)), axis=-1)
+
+
+class GaitPlanner:
+    """Plans the touch-down state and attack configuration of the modal gait, eq. (15).
+
+    Args:
+        model: The reduced model.
+        manifold: Its swing eigenmanifold (``compute_eigenmanifold(model, mode="swing")``).
+        mu: Friction coefficient between feet and ground (> 0, finite); the paper uses 1.0 for the reduced
+            model and 0.8 as a safety margin on the full robot.
+        fit_degree: Degree of the polynomial approximations x_TD(E), z_TD(E) (Fig. 6).
+        rtol: Relative tolerance of the orbit re-integration.
+
+    Raises:
+        ParameterError: invalid μ, degree or tolerance, or a manifold of another mode.
+    """
+
+    def __init__(
+        self,
+        model: ReducedModel,
+        manifold: "Eigenmanifold",
+        mu: float = 1.0,
+        *,
+        fit_degree: int = 5,
+        rtol: float = 1e-11,
+    ) -> None:
+        try:
+            mu_f = float(mu)
+        except (TypeError, ValueError):
+            raise ParameterError(f"mu must be a real number > 0, got {mu!r}") from None
+        if not math.isfinite(mu_f) or mu_f <= 0.0:
+            raise ParameterError(f"mu must be finite and > 0, got {mu!r}")
+        if int(fit_degree) != fit_degree or not 1 <= int(fit_degree) <= 12:
+            raise ParameterError(f"fit_degree must be an integer in [1, 12], got {fit_degree!r}")
+        if not (0.0 < float(rtol) < 1e-3):
+            raise ParameterError(f"rtol must be in (0, 1e-3), got {rtol!r}")
+        mode = getattr(manifold, "mode", "swing")
+        if mode != "swing":
+            raise ParameterError(f"GaitPlanner needs the swing eigenmanifold, got mode {mode!r}")
+        self.model = model
+        self.manifold = manifold
+        self.mu = mu_f
+        self.fit_degree = int(fit_degree)
+        self.rtol = float(rtol)
+        self._plans: dict[tuple[float, int], GaitPlan] = {}
+        self._fits: dict[int, TouchdownFit] = {}
+        self._gait_lo: float | None = None
+        self._table: tuple[Array, Array] | None = None
+
+    def __repr__(self) -> str:
+        return f"GaitPlanner(mu={self.mu}, energy_range={self.energy_range})"
+
+    # ------------------------------------------------------------------ ranges and validation
+    @property
+    def energy_range(self) -> tuple[float, float]:
+        """The manifold's energy range [J]."""
+        lo, hi = self.manifold.energy_range
+        return float(lo), float(hi)
+
+    @property
+    def gait_energy_range(self) -> tuple[float, float]:
+        """Energies [J] with a feasible gait with flight phase: ``(E*, E_max)``.
+
+        ``E*`` is where the orbit's turning point reaches the friction cone's boundary (bisection on the
+        exact orbits to 1e-6 J); below it the whole orbit is feasible and no flight phase exists.
+        """
+        if self._gait_lo is None:
+            self._gait_lo = self._find_gait_threshold()
+        return self._gait_lo, self.energy_range[1]
+
+    def _check_energy(self, energy: float) -> float:
+        try:
+            e = float(energy)
+        except (TypeError, ValueError):
+            raise ParameterError(f"energy must be a real number [J], got {energy!r}") from None
+        lo, hi = self.energy_range
+        if not math.isfinite(e) or not (lo - 1e-9 <= e <= hi + 1e-9):
+            raise EnergyOutOfRangeError(
+                f"desired energy E^d = {energy!r} J is outside the eigenmanifold's range [{lo:.6g}, {hi:.6g}] J"
+            )
+        return min(max(e, lo), hi)
+
+    @staticmethod
+    def _check_direction(direction: int) -> int:
+        if direction not in (1, -1) or isinstance(direction, bool):
+            raise ParameterError(f"direction must be +1 (towards +x) or -1 (towards -x), got {direction!r}")
+        return int(direction)
+
+    # ------------------------------------------------------------------ orbit geometry
+    def _integrate(self, orbit: "Orbit"):  # type: ignore[no-untyped-def]
+        """Dense re-integration of one full period from the turning point (double support, eq. 7)."""
+        model = self.model
+
+        def rhs(_t: float, y: Array) -> Array:
+            return np.concatenate([y[3:], model.accel_double_support(y[:3])])
+
+        sol = solve_ivp(
+            rhs, (0.0, float(orbit.period)), np.asarray(orbit.states[0], dtype=float), method="DOP853",
+            rtol=self.rtol, atol=self.rtol * 1e-2, dense_output=True,
+        )
+        if not sol.success:  # pragma: no cover - DOP853 on a smooth system
+            raise PlanningError(f"re-integration of the {orbit.energy:.6g} J orbit failed: {sol.message}")
+        return sol.sol
+
+    def _margin_of(self, y: Array) -> Array:
+        return grf_margin(self.model.grf(np.asarray(y)[..., :3]), self.mu)
+
+    def _turning_margin(self, energy: float) -> float:
+        orb = self.manifold.orbit(energy)
+        return float(self._margin_of(orb.states[0]))
+
+    def _find_gait_threshold(self) -> float:
+        lo, hi = self.energy_range
+        orbits = self.manifold.orbits
+        margins = np.array([float(self._margin_of(o.states[0])) for o in orbits])
+        if margins[-1] >= 0.0:
+            raise InfeasibleGaitError(
+                f"no feasible gait with flight phase for mu = {self.mu}: the turning points of every orbit up to "
+                f"{hi:.6g} J satisfy the GRF constraints, so the feasible arc never begins with ż < 0"
+            )
+        if margins[0] < 0.0:
+            return lo
+        k = int(np.argmax(margins < 0.0))
+        e_a, e_b = orbits[k - 1].energy, orbits[k].energy
+        return float(brentq(self._turning_margin, e_a, e_b, xtol=1e-6))
+
+    # ------------------------------------------------------------------ eq. (15)
+    def touchdown(self, energy: float, direction: int = 1) -> GaitPlan:
+        """The touch-down state, attack configuration and gait timing for E^d and a direction, eq. (15).
+
+        Args:
+            energy: Desired energy E^d [J], inside the manifold's range.
+            direction: +1 to travel towards +x, -1 towards -x.
+
+        Returns:
+            The :class:`GaitPlan` (cached per energy and direction).
+
+        Raises:
+            EnergyOutOfRangeError: E^d outside the manifold's range.
+            ParameterError: invalid direction.
+            InfeasibleGaitError: no feasible arc entered with ż < 0 for this μ (e.g. E^d below
+                :attr:`gait_energy_range`, where the whole orbit is feasible and there is no flight).
+        """
+        e = self._check_energy(energy)
+        d = self._check_direction(direction)
+        key = (round(e, 12), d)
+        if key not in self._plans:
+            self._plans[key] = self._plan(e, d)
+        return self._plans[key]
+
+    def _plan(self, energy: float, direction: int) -> GaitPlan:
+        model, mu = self.model, self.mu
+        orb = self.manifold.orbit(energy)
+        T = float(orb.period)
+        sol = self._integrate(orb)
+        n = 1200
+        ts = np.linspace(0.0, T, n + 1)
+        Y = sol(ts).T
+        marg = self._margin_of(Y)
+        if np.all(marg >= 0.0):
+            raise InfeasibleGaitError(
+                f"E^d = {energy:.6g} J, mu = {mu}: the whole orbit satisfies the GRF constraints, so the feasible "
+                "arc begins at the turning point (ż = 0, no flight phase); feasible gaits exist for E^d in "
+                f"[{self.gait_energy_range[0]:.6g}, {self.energy_range[1]:.6g}] J"
+            )
+        if np.all(marg < 0.0):
+            raise InfeasibleGaitError(
+                f"E^d = {energy:.6g} J, mu = {mu}: no point of the orbit satisfies |F_x| <= mu F_z, F_z >= 0"
+            )
+
+        def g(t: float) -> float:
+            return float(self._margin_of(sol(t)))
+
+        entry = exit_ = None
+        for i in range(n):
+            if marg[i] < 0.0 <= marg[i + 1]:  # the orbit enters the feasible set
+                t_in = brentq(g, ts[i], ts[i + 1], xtol=1e-14)
+                y_in = sol(t_in)
+                if y_in[4] < 0.0 and np.sign(y_in[3]) == direction:
+                    entry = (t_in, y_in)
+                    # the first exit after the entry (wrapping around the period)
+                    for j in list(range(i + 1, n)) + list(range(0, i)):
+                        if marg[j] >= 0.0 > marg[j + 1]:
+                            t_out = brentq(g, ts[j], ts[j + 1], xtol=1e-14)
+                            if t_out < t_in:
+                                t_out += T
+                            exit_ = (t_out, sol(t_out % T))
+                            break
+                    break
+        if entry is None or exit_ is None:
+            raise InfeasibleGaitError(
+                f"E^d = {energy:.6g} J, mu = {mu}, direction {direction:+d}: the orbit never enters the feasible "
+                "set with ż < 0 while moving in that direction"
+            )
+        t_in, y_in = entry
+        t_out, y_out = exit_
+        x_b, xdot_b = y_in[:3].copy(), y_in[3:].copy()
+        mirror = np.array([-1.0, 1.0, -1.0])  # (x, z, φ) -> (-x, z, -φ) with time reversal
+        x_to = mirror * x_b
+        xdot_to = -mirror * xdot_b
+        symmetry_error = float(np.max(np.abs(np.concatenate([x_to, xdot_to]) - y_out)))
+        g_acc = model.params.g
+        t_flight = -2.0 * xdot_b[1] / g_acc
+        t_stance = t_out - t_in
+        stride = abs(x_to[0] - x_b[0]) + abs(xdot_b[0]) * t_flight
+        speed = stride / (t_stance + t_flight)
+        return GaitPlan(
+            energy=float(energy),
+            direction=direction,
+            mu=mu,
+            s_x=int(np.sign(x_b[0])),
+            x_b=x_b,
+            xdot_b=xdot_b,
+            p_atk=model.h(x_b),
+            x_b_takeoff=x_to,
+            xdot_b_takeoff=xdot_to,
+            grf_touchdown=model.grf(x_b),
+            t_stance=float(t_stance),
+            t_flight=float(t_flight),
+            stride=float(stride),
+            speed=float(speed),
+            velocity=float(direction * speed),
+            symmetry_error=symmetry_error,
+        )
+
+    # ------------------------------------------------------------------ Figs. 6–7
+    def _orbit_table(self) -> tuple[Array, list[GaitPlan]]:
+        lo = self.gait_energy_range[0]
+        energies, plans = [], []
+        for o in self.manifold.orbits:
+            if o.energy < lo:
+                continue
+            try:
+                plans.append(self.touchdown(o.energy, 1))
+                energies.append(o.energy)
+            except InfeasibleGaitError:
+                continue
+        if len(energies) < 2:
+            raise InfeasibleGaitError(f"fewer than two feasible orbits in the gait range for mu = {self.mu}")
+        return np.array(energies), plans
+
+    def fit(self, direction: int = 1, n_check: int = 4) -> TouchdownFit:
+        """Polynomial approximations x_TD(E), z_TD(E) over the gait range and their error (Fig. 6).
+
+        Args:
+            direction: Direction of travel of the fitted touch-down states (x_TD flips sign with it).
+            n_check: Energies between the samples (midpoints of the widest gaps) where the fit is also
+                checked against exact plans (each costs one orbit refinement).
+        """
+        d = self._check_direction(direction)
+        if d not in self._fits:
+            E, plans = self._orbit_table()
+            x = np.array([p.x_b[0] for p in plans]) * d
+            z = np.array([p.x_b[1] for p in plans])
+            px = Polynomial.fit(E, x, self.fit_degree)
+            pz = Polynomial.fit(E, z, self.fit_degree)
+            mids = 0.5 * (E[1:] + E[:-1])
+            idx = np.linspace(0, len(mids) - 1, max(0, int(n_check))).round().astype(int) if n_check > 0 else []
+            check_e = np.array([mids[i] for i in idx])
+            cx = [abs(px(e) - self.touchdown(e, d).x_b[0]) for e in check_e]
+            cz = [abs(pz(e) - self.touchdown(e, d).x_b[1]) for e in check_e]
+            self._fits[d] = TouchdownFit(
+                energies=E,
+                x_td=x,
+                z_td=z,
+                alpha_atk=np.array([p.p_atk[0] for p in plans]) * d,
+                r_atk=np.array([p.r_atk for p in plans]),
+                speed=np.array([p.speed for p in plans]),
+                x_poly=px,
+                z_poly=pz,
+                degree=self.fit_degree,
+                max_error_x=float(np.max(np.abs(px(E) - x))),
+                max_error_z=float(np.max(np.abs(pz(E) - z))),
+                check_energies=check_e,
+                check_error_x=float(max(cx, default=0.0)),
+                check_error_z=float(max(cz, default=0.0)),
+                direction=d,
+            )
+        return self._fits[d]
+
+    def x_td(self, energy: ArrayLike, direction: int = 1) -> Array:
+        """Polynomial approximation of the touch-down x(E^d) [m] (Fig. 6); see :meth:`fit`."""
+        return np.asarray(self.fit(direction).x_poly(np.asarray(energy, dtype=float)))
+
+    def z_td(self, energy: ArrayLike, direction: int = 1) -> Array:
+        """Polynomial approximation of the touch-down z(E^d) [m] (Fig. 6); see :meth:`fit`."""
+        return np.asarray(self.fit(direction).z_poly(np.asarray(energy, dtype=float)))
+
+    def speed(self, energy: float | Sequence[float] | Array) -> float | Array:
+        """Average forward speed [m/s] of the planned gait at E^d (Fig. 7), exact (scalar or array)."""
+        e = np.asarray(energy, dtype=float)
+        if e.ndim == 0:
+            return self.touchdown(float(e), 1).speed
+        return np.array([self.touchdown(float(v), 1).speed for v in e.ravel()]).reshape(e.shape)
+
+    def energy_for_speed(self, speed: float) -> float:
+        """Inverse of :meth:`speed`: the energy E^d [J] whose gait has average speed ``speed`` [m/s].
+
+        Raises:
+            ParameterError: ``speed`` is not a finite number > 0.
+            PlanningError: ``speed`` outside the range the gait range covers, or speed not monotonic.
+        """
+        try:
+            v = float(speed)
+        except (TypeError, ValueError):
+            raise ParameterError(f"speed must be a real number [m/s], got {speed!r}") from None
+        if not math.isfinite(v) or v <= 0.0:
+            raise ParameterError(f"speed must be finite and > 0 [m/s] (the direction is separate), got {speed!r}")
+        E, plans = self._orbit_table()
+        s = np.array([p.speed for p in plans])
+        if np.any(np.diff(s) <= 0.0):
+            raise PlanningError("the gait speed is not monotonic in energy on this manifold: no unique inverse")
+        if not (s[0] <= v <= s[-1]):
+            raise PlanningError(
+                f"speed {v:.6g} m/s is outside the speeds the gait range reaches, [{s[0]:.6g}, {s[-1]:.6g}] m/s "
+                f"(E^d in [{E[0]:.6g}, {E[-1]:.6g}] J)"
+            )
+        k = int(np.clip(np.searchsorted(s, v), 1, len(s) - 1))
+        if s[k - 1] == v:
+            return float(E[k - 1])
+        if s[k] == v:
+            return float(E[k])
+        return float(brentq(lambda e: self.touchdown(e, 1).speed - v, E[k - 1], E[k], xtol=1e-6))
