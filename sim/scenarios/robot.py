@@ -1,0 +1,425 @@
+"""Full-robot scenarios: the elastic quadruped trotting and pronking in PyBullet at 1 kHz (paper §VI).
+
+``trot`` (E^d = 10 J default), ``pronk`` and ``speed-change`` (10 → 14 J at half time, or
+``options["energy_switch"] = (t_switch, E_2)``).  Every run starts at z = 0.25 m, x = φ = 0, at rest, with
+the first stance group at its attack configuration and the other legs tucked.
+
+Options (``ScenarioConfig.options``):
+    springs (bool, default True): False runs the **baseline** robot without springs (k = 0); the same QP
+        then also produces the wrench the springs would have given (``-∂U_k/∂x_b``), so it tracks the
+        same modal motion.
+    controller (dict): overrides of :class:`wbc_modes.control.controller.WholeBodyController` arguments.
+    energy_switch ((t, E)): speed-change time [s] and second energy [J].
+    qp_save_dir (str): where failing QPs are saved.
+
+Summary keys: those of the reduced scenario (``scenario, energy_target, duration, strides, fell, fall_reason,
+mean_speed, energy_error_rel, max_abs_pitch_deg, u_p_to_spring_ratio, wall_time_s``) plus
+``energy_rms_error_rel, spring_to_motor_torque_rms, qp_fallbacks, ticks, real_time_factor,
+cost_of_transport`` and details (see :meth:`RobotScenario.summary`).  Metrics skip the first
+``transient`` seconds (2 s; the whole run if it is shorter than 4 s).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from functools import lru_cache
+from typing import Any, ClassVar
+
+import numpy as np
+
+from wbc_modes.errors import ParameterError
+
+from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
+
+__all__ = ["RobotScenario", "TrotScenario", "PronkScenario", "SpeedChangeScenario", "build_controller",
+           "gain_schedule", "TRANSIENT"]
+
+#: Metrics ignore this initial transient [s] (paper: "after the small initial transient").
+TRANSIENT = 2.0
+
+#: Default start: z = 0.25 m, x = φ = 0, at rest (§VI-C).
+Z0 = 0.25
+
+#: Start-up: the first touch-down from rest uses the plan of this energy [J] and E^d then ramps to the
+#: target by :data:`RAMP_PER_STRIDE` [J] at every touch-down (also for a speed change).  From rest at
+#: z = 0.25 m the robot has ≈ 13.5 J; landing with zero forward speed on the 14 J attack angle (≈ 32°)
+#: splays the legs and the trunk hits the ground, the 10 J one (≈ 22°) lands fine.
+START_ENERGY = 10.0
+RAMP_PER_STRIDE = 1.0
+
+
+def gain_schedule(energy: float) -> dict[str, float]:
+    """Flight settings scheduled with the energy (interpolated between 10 J and 14 J, clamped).
+
+    Leg retraction matters most at high speed (foot speed at impact ∝ ẋ); the PD gains stay the paper's.
+    """
+    s = float(np.clip((energy - 10.0) / 4.0, 0.0, 1.0))
+    return {
+        "retraction_rate": 2.0 + s * 3.0,  # [rad/s]
+        "retraction_max": 0.25,  # [rad]
+    }
+
+
+@lru_cache(maxsize=4)
+def _reduced(pairs_in_stance: int, mu: float):  # type: ignore[no-untyped-def]
+    """Reduced model, swing eigenmanifold and planner (cached per process)."""
+    from wbc_modes.modes import compute_eigenmanifold
+    from wbc_modes.params import SagittalParams
+    from wbc_modes.planning import GaitPlanner
+    from wbc_modes.reduced.model import ReducedModel
+
+    p = SagittalParams.paper()
+    if pairs_in_stance == 2:  # pronk: both diagonal pairs in parallel -> doubled potential (§VI-A)
+        p = SagittalParams(m=p.m, I_b=p.I_b, k_alpha=2 * p.k_alpha, k_r=2 * p.k_r, a=p.a, r0=p.r0, g=p.g)
+    model = ReducedModel(p)
+    man = compute_eigenmanifold(model, mode="swing", energy_range=(8.8, 20.0))
+    return model, man, GaitPlanner(model, man, mu=mu)
+
+
+def build_controller(desc: Any, robot: Any, springs: Any, gait: str, energy: float, direction: int = 1,
+                     mu: float = 0.8, **overrides: Any):  # type: ignore[no-untyped-def]
+    """The :class:`WholeBodyController` of a scenario (paper gains, clearance / timing settings)."""
+    from wbc_modes.control.controller import WholeBodyController
+    from wbc_modes.control.mode_controller import ModeController
+
+    model, man, planner = _reduced(2 if gait == "pronk" else 1, mu)
+    mc_kw = {k: overrides.pop(k) for k in ("K", "D", "gamma", "A") if k in overrides}
+    mode = ModeController(model, man, energy, **mc_kw)
+    kw: dict[str, Any] = dict(gait=gait, energy=energy, direction=direction, mu=mu, gain_schedule=gain_schedule)
+    kw.update(overrides)
+    return WholeBodyController(robot, springs, mode, planner, **kw)
+
+
+class RobotScenario(Scenario):
+    """Base of the full-robot scenarios (see the module docstring)."""
+
+    name: ClassVar[str] = ""
+    gait: ClassVar[str] = "trot"
+    default_energy: ClassVar[float] = 10.0
+    energy_range: ClassVar[tuple[float, float]] = (8.8, 20.0)
+
+    def __init__(self, config: ScenarioConfig) -> None:
+        super().__init__(config)
+        import robots
+        from sim.world import PyBulletWorld
+        from wbc_modes.control.flight import leg_ik
+        from wbc_modes.robot.model import RobotModel
+        from wbc_modes.robot.springs import JointSprings
+
+        opts = dict(config.options or {})
+        self.energy = float(config.energy if config.energy is not None else self.default_energy)
+        lo, hi = self.energy_range
+        if not lo <= self.energy <= hi:
+            raise ParameterError(f"energy {self.energy} J outside [{lo}, {hi}] J")
+        self.duration = float(config.duration)
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise ParameterError(f"duration must be > 0 s, got {config.duration!r}")
+        self.with_springs = bool(opts.pop("springs", True))
+        self.energy_switch = opts.pop("energy_switch", None)
+        ctrl_over = dict(opts.pop("controller", {}) or {})
+        qp_dir = opts.pop("qp_save_dir", None)
+        self.start_energy = float(opts.pop("start_energy", min(self.energy, START_ENERGY)))
+        self.ramp_per_stride = float(opts.pop("ramp_per_stride", RAMP_PER_STRIDE))
+        if self.ramp_per_stride <= 0:
+            raise ParameterError(f"ramp_per_stride must be > 0 J, got {self.ramp_per_stride}")
+        if opts:
+            raise ParameterError(f"unknown options {sorted(opts)} for scenario {self.name!r}")
+        self.desc = robots.load(config.robot)
+        self.robot = RobotModel(self.desc)
+        self.springs = JointSprings(self.desc, mode="exact") if self.with_springs else None
+        self.world = PyBulletWorld(self.desc, dt=1e-3, springs=self.springs)
+        if qp_dir is not None:
+            ctrl_over.setdefault("qp_save_dir", qp_dir)
+        if not self.with_springs:
+            ctrl_over.setdefault("emulate_springs", JointSprings(self.desc, mode="exact"))
+        self.ctrl = build_controller(self.desc, self.robot, self.springs, self.gait, self.start_energy,
+                                     int(config.direction), **ctrl_over)
+        self._target = self.energy  # E^d the ramp is heading for
+        # initial state: z = 0.25 m, at rest; first group at q_atk, the others tucked
+        c = self.ctrl
+        qj = np.array(self.desc.q_fix_joints(), dtype=float)
+        first = [c._leg_idx[l] for l in c.fsm.scheduled]
+        beta_atk, r_atk = c.flight.attack_polar(c.p_atk, 0.0, 0.0)
+        for i in range(4):
+            if i in first:
+                b, r = beta_atk[i], r_atk[i]
+            else:
+                b, r = c.flight.beta_fix[i], c.flight.tuck_length
+            qj[2 * i], qj[2 * i + 1] = leg_ik(b, r, c.flight.knee_signs[i], c.l1, c.l2)
+        q0 = np.concatenate([[0.0, Z0, 0.0], qj])
+        self.world.reset(q0, np.zeros(11))
+        self.dt = self.world.dt
+        self.n_total = int(round(self.duration / self.dt))
+        n = self.n_total + 1
+        self._k = 0
+        self._fell = False
+        self._fall_reason = ""
+        self._t = 0.0
+        # per-tick logs (preallocated)
+        self.log_t = np.zeros(n)
+        self.log_xb = np.zeros((n, 3))
+        self.log_vb = np.zeros((n, 3))
+        self.log_E = np.zeros(n)
+        self.log_Ed = np.zeros(n)
+        self.log_stance = np.zeros(n, dtype=np.int8)  # 0 flight, 1+ group index + 1
+        self.log_tau_m = np.zeros((n, 8))
+        self.log_tau_k = np.zeros((n, 8))
+        self.log_tau_f = np.zeros((n, 8))
+        self.log_stance_mask = np.zeros((n, 8), dtype=bool)
+        self.log_ff = np.zeros((n, 4, 2))
+        self.log_wrench = np.zeros((n, 3))
+        self.log_up = np.zeros((n, 4))
+        self.log_fk = np.zeros((n, 4))
+        self.log_qp_ok = np.ones(n, dtype=bool)
+        self.log_qp_time = np.zeros(n)
+        self.log_tick_time = np.zeros(n)
+        self.log_power = np.zeros(n)  # motor mechanical power Σ τ q̇ [W]
+        self.log_abs_power = np.zeros(n)  # Σ |τ q̇| [W]
+        self.n_touchdowns = 0
+        self.events: list[tuple[float, str, tuple[str, ...]]] = []
+        self._last_out = None
+        self._wall0 = time.perf_counter()
+        self._wall = 0.0
+
+    # ------------------------------------------------------------------ Scenario API
+    @property
+    def time(self) -> float:
+        return self._t
+
+    @property
+    def frame_dt(self) -> float:
+        return self.dt
+
+    def scene_urdf(self) -> str | None:
+        return self.desc.urdf
+
+    def channels(self) -> dict[str, ChannelSpec]:
+        legs = tuple(self.desc.leg_names)
+        joints = tuple(self.desc.joint_names)
+        return {
+            "trunk/x_b": ChannelSpec("vector", ("x", "z", "phi"), "m, m, rad", group="trunk"),
+            "trunk/xdot_b": ChannelSpec("vector", ("xdot", "zdot", "phidot"), "m/s, m/s, rad/s", group="trunk"),
+            "energy/E": ChannelSpec("scalar", unit="J", group="energy"),
+            "energy/E_d": ChannelSpec("scalar", unit="J", group="energy"),
+            "phase": ChannelSpec("text", group="state"),
+            "torques/motor": ChannelSpec("vector", joints, "N m", group="torques"),
+            "torques/spring": ChannelSpec("vector", joints, "N m", group="torques"),
+            "torques/friction": ChannelSpec("vector", joints, "N m", group="torques"),
+            "control/wrench": ChannelSpec("vector", ("x", "z", "phi"), "N, N, N m", group="control"),
+            "control/u_p": ChannelSpec("vector", ("tau_h", "f_h", "tau_f", "f_f"), "N m, N", group="control"),
+            "forces/fz": ChannelSpec("vector", legs, "N", group="forces"),
+            "forces/fx": ChannelSpec("vector", legs, "N", group="forces"),
+            "qp/ok": ChannelSpec("scalar", group="qp"),
+            "qp/solve_time": ChannelSpec("scalar", unit="s", group="qp"),
+        }
+
+    def _fall_check(self, st: Any) -> str:
+        q = st.q
+        if not np.all(np.isfinite(q)):
+            return "non-finite state"
+        if st.body_contact:
+            return "trunk or knee touched the ground"
+        if q[1] < 0.08:
+            return f"trunk too low (z = {q[1]:.3f} m)"
+        if abs(q[2]) > 0.6:
+            return f"pitch too large ({math.degrees(q[2]):.1f} deg)"
+        return ""
+
+    def _energy_at(self, t: float) -> float | None:
+        if self.energy_switch is None:
+            return None
+        ts, e2 = self.energy_switch
+        return float(e2) if t >= float(ts) else None
+
+    def step(self) -> bool:
+        if self._fell or self._k >= self.n_total:
+            return False
+        st = self.world.read()
+        reason = self._fall_check(st)
+        if reason:
+            self._fell, self._fall_reason = True, reason
+            return False
+        e_new = self._energy_at(st.t)
+        if e_new is not None:
+            self._target = e_new
+        out = self.ctrl.step(st)
+        if out.event == "touchdown" or (e_new is not None and self._target < self.ctrl.energy_target):
+            cur = self.ctrl.energy_target
+            if abs(self._target - cur) > 1e-12:
+                step = float(np.clip(self._target - cur, -self.ramp_per_stride, self.ramp_per_stride))
+                self.ctrl.set_energy(cur + step)
+        self.world.apply(out.tau)
+        k = self._k
+        self.log_t[k] = st.t
+        self.log_xb[k] = st.q[:3]
+        self.log_vb[k] = st.v[:3]
+        self.log_E[k] = out.energy
+        self.log_Ed[k] = out.energy_target
+        if out.stance_legs:
+            self.log_stance[k] = 1 + self.ctrl.groups.index(tuple(out.stance_legs))
+            for l in out.stance_legs:
+                i = self.ctrl._leg_idx[l]
+                self.log_stance_mask[k, 2 * i:2 * i + 2] = True
+        self.log_tau_m[k] = out.tau_motor
+        self.log_tau_k[k] = out.tau_spring
+        self.log_tau_f[k] = out.tau_friction
+        self.log_ff[k] = out.foot_forces
+        self.log_wrench[k] = out.wrench
+        self.log_up[k] = out.u_p
+        self.log_fk[k] = out.f_k
+        self.log_qp_ok[k] = out.qp_ok
+        self.log_qp_time[k] = out.qp_solve_time
+        self.log_tick_time[k] = out.tick_time
+        pw = out.tau_motor * st.v[3:]
+        self.log_power[k] = float(pw.sum())
+        self.log_abs_power[k] = float(np.abs(pw).sum())
+        if out.event:
+            self.events.append((st.t, out.event, tuple(out.stance_legs) if out.event == "touchdown" else ()))
+            if out.event == "touchdown":
+                self.n_touchdowns += 1
+        self._last_out = out
+        self._k += 1
+        self._t = self.world.t
+        self._wall = time.perf_counter() - self._wall0
+        return self._k < self.n_total
+
+    def frame(self) -> Frame:
+        out = self._last_out
+        if out is None:
+            return {}
+        return {
+            "trunk/x_b": out.x_b,
+            "trunk/xdot_b": out.xdot_b,
+            "energy/E": out.energy,
+            "energy/E_d": out.energy_target,
+            "phase": out.phase if not out.stance_legs else "stance " + "+".join(out.stance_legs),
+            "torques/motor": out.tau_motor,
+            "torques/spring": out.tau_spring,
+            "torques/friction": out.tau_friction,
+            "control/wrench": out.wrench,
+            "control/u_p": out.u_p,
+            "forces/fz": out.foot_forces[:, 1],
+            "forces/fx": out.foot_forces[:, 0],
+            "qp/ok": float(out.qp_ok),
+            "qp/solve_time": out.qp_solve_time,
+        }
+
+    # ------------------------------------------------------------------ metrics
+    def _window(self) -> np.ndarray:
+        n = self._k
+        t = self.log_t[:n]
+        t_end = t[-1] if n else 0.0
+        start = TRANSIENT if t_end >= 2 * TRANSIENT else 0.0
+        return np.nonzero(t >= start)[0]
+
+    def summary(self) -> dict[str, Any]:
+        n = self._k
+        idx = self._window()
+        out: dict[str, Any] = {
+            "scenario": self.name,
+            "gait": self.gait,
+            "springs": self.with_springs,
+            "energy_target": self.energy,
+            "duration": self.duration,
+            "sim_time": float(self.log_t[n - 1] + self.dt) if n else 0.0,
+            "strides": int(self.n_touchdowns),
+            "fell": bool(self._fell),
+            "fall_reason": self._fall_reason or None,
+            "ticks": int(n),
+            "wall_time_s": float(self._wall),
+            "real_time_factor": float(n * self.dt / self._wall) if self._wall > 0 else None,
+        }
+        if self.energy_switch is not None:
+            out["energy_switch"] = [float(self.energy_switch[0]), float(self.energy_switch[1])]
+        if n < 2 or idx.size < 2:
+            return out
+        t = self.log_t[idx]
+        xb = self.log_xb[idx]
+        T = t[-1] - t[0]
+        out["metrics_from_s"] = float(t[0])
+        out["mean_speed"] = float((xb[-1, 0] - xb[0, 0]) / T) if T > 0 else 0.0
+        out["max_abs_pitch_deg"] = float(np.degrees(np.max(np.abs(xb[:, 2]))))
+        E, Ed = self.log_E[idx], self.log_Ed[idx]
+        err = (E - Ed) / Ed
+        out["energy_error_rel"] = float(np.mean(np.abs(err)))
+        out["energy_rms_error_rel"] = float(np.sqrt(np.mean(err**2)))
+        st = self.log_stance[idx] > 0
+        if np.any(st):
+            es = err[st]
+            out["energy_rms_error_rel_stance"] = float(np.sqrt(np.mean(es**2)))
+        mask = self.log_stance_mask[idx]
+        if np.any(mask):
+            tm = self.log_tau_m[idx][mask]
+            tk = self.log_tau_k[idx][mask]
+            rm = float(np.sqrt(np.mean(tm**2)))
+            rk = float(np.sqrt(np.mean(tk**2)))
+            out["stance_motor_torque_rms"] = rm
+            out["stance_spring_torque_rms"] = rk
+            out["spring_to_motor_torque_rms"] = rk / rm if rm > 0 else None
+            up = self.log_up[idx][st]
+            fk = self.log_fk[idx][st]
+            nf = float(np.sqrt(np.mean(np.sum(fk**2, axis=1))))
+            out["u_p_to_spring_ratio"] = float(np.sqrt(np.mean(np.sum(up**2, axis=1)))) / nf if nf > 0 else None
+        qp_fail = ~self.log_qp_ok[:n]
+        out["qp_fallbacks"] = int(qp_fail.sum())
+        out["qp_fallback_fraction"] = float(qp_fail.sum() / n)
+        out["qp_solves"] = int(self.ctrl.qp.n_solves)
+        qt = self.log_qp_time[:n][self.log_stance[:n] > 0]
+        if qt.size:
+            out["qp_solve_time_mean_s"] = float(qt.mean())
+            out["qp_solve_time_max_s"] = float(qt.max())
+        out["controller_tick_time_mean_s"] = float(self.log_tick_time[:n].mean())
+        dist = abs(xb[-1, 0] - xb[0, 0])
+        work_pos = float(np.sum(np.maximum(self.log_power[idx], 0.0)) * self.dt)
+        work_abs = float(np.sum(self.log_abs_power[idx]) * self.dt)
+        mg = self.robot.total_mass * 9.81
+        out["distance_m"] = float(dist)
+        out["motor_positive_work_J"] = work_pos
+        out["motor_abs_work_J"] = work_abs
+        if dist > 0.05:
+            out["motor_work_per_distance_J_per_m"] = work_abs / dist
+            out["cost_of_transport"] = work_abs / (mg * dist)
+        else:
+            out["motor_work_per_distance_J_per_m"] = None
+            out["cost_of_transport"] = None
+        # per-stance durations
+        tds = [e[0] for e in self.events if e[1] == "touchdown"]
+        tos = [e[0] for e in self.events if e[1] == "takeoff"]
+        durs = []
+        for a in tds:
+            later = [b for b in tos if b > a]
+            if later and a >= t[0]:
+                durs.append(later[0] - a)
+        if durs:
+            out["stance_duration_mean_s"] = float(np.mean(durs))
+        # foot slip during stance: horizontal travel of stance feet
+        return out
+
+
+class TrotScenario(RobotScenario):
+    """Trot: diagonal pairs FL+HR and FR+HL alternate (§VI-C; E^d = 10 J ≈ 0.5 m/s, 14 J ≈ 1.1 m/s)."""
+
+    name: ClassVar[str] = "trot"
+    gait: ClassVar[str] = "trot"
+
+
+class PronkScenario(RobotScenario):
+    """Pronk: all four legs together on the doubled-potential mode (open research, see the README)."""
+
+    name: ClassVar[str] = "pronk"
+    gait: ClassVar[str] = "pronk"
+
+
+class SpeedChangeScenario(RobotScenario):
+    """Trot whose E^d switches from 10 J to 14 J half-way (``options["energy_switch"] = (t, E_2)``)."""
+
+    name: ClassVar[str] = "speed-change"
+    gait: ClassVar[str] = "trot"
+
+    def __init__(self, config: ScenarioConfig) -> None:
+        opts = dict(config.options or {})
+        if "energy_switch" not in opts:
+            opts["energy_switch"] = (0.5 * float(config.duration), 14.0)
+        cfg = ScenarioConfig(**{**config.__dict__, "options": opts})
+        super().__init__(cfg)
