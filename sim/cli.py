@@ -156,21 +156,42 @@ def build_parser() -> argparse.ArgumentParser:
     pl.set_defaults(func=_cmd_plan)
 
     r = sub.add_parser("run", help="run one scenario")
-    r.add_argument("scenario", help="reduced | trot | pronk | speed-change | ...")
+    from sim.scenarios import SCENARIOS
+
+    r.add_argument("scenario", help=" | ".join(SCENARIOS))
     g = r.add_mutually_exclusive_group()
-    g.add_argument("--energy", type=float, default=None, help="desired energy E^d [J]")
-    g.add_argument("--speed", type=float, default=None, help="desired speed [m/s] (via the planner)")
-    r.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: 10)")
-    r.add_argument("--robot", default=None, help="robot description (default: elastic_quadruped)")
-    r.add_argument("--direction", type=_direction, default=1)
-    r.add_argument("--seed", type=int, default=0)
-    r.add_argument(
-        "--record", type=Path, default=None, help="recording path (default: OUTDIR/<scenario>.rrd)"
+    g.add_argument("--energy", type=float, default=None, metavar="E", help="desired energy E^d [J]")
+    g.add_argument(
+        "--speed", type=float, default=None, metavar="V", help="desired speed [m/s] (planner's inverse map)"
     )
-    r.add_argument("--no-record", action="store_true", help="do not record")
-    r.add_argument("--json", type=Path, default=None, help="summary path (default: OUTDIR/<scenario>.json)")
+    r.add_argument(
+        "--duration", type=float, default=None, metavar="T", help="simulated time [s] (default: 10)"
+    )
+    r.add_argument(
+        "--robot", default=None, metavar="NAME", help="robot description (default: elastic_quadruped)"
+    )
+    r.add_argument(
+        "--direction", type=_direction, default=1, metavar="1|-1", help="forward (1) or backward (-1)"
+    )
+    r.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default: 0)")
+    rec = r.add_mutually_exclusive_group()
+    rec.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        metavar="PATH.rrd",
+        help="recording path (default: OUTDIR/<scenario>.rrd)",
+    )
+    rec.add_argument("--no-record", action="store_true", help="do not record")
+    r.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="summary path (default: OUTDIR/<scenario>.json)",
+    )
     r.add_argument("--plots", action="store_true", help="also plot every channel group to OUTDIR")
-    r.add_argument("--dump-log", type=Path, default=None, help="write the in-memory log as .npz")
+    r.add_argument("--dump-log", type=Path, default=None, metavar="PATH.npz", help="write the in-memory log")
     r.add_argument(
         "--option",
         type=_option,
@@ -179,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="scenario-specific option (VALUE parsed as JSON if it can be)",
     )
-    r.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR)
+    r.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR, help="output folder (default: logs)")
     r.add_argument(
         "--progress",
         dest="progress",
