@@ -172,11 +172,24 @@ def _static_equilibrium(robot: RobotModel, springs: JointSprings, feet_x: dict, 
     """Full-model static equilibrium x_b with the feet fixed where they are: g(q) = S^T τ_k(q) + J^T λ.
 
     The joint rows give each leg's contact force, λ = J_q^{-T} (g_q - τ_k); the base rows then read
-    g_b = J_b^T λ, three equations in x_b solved by Newton.
+    g_b = J_b^T λ, three equations in x_b solved by Newton.  J is the Jacobian of the contact points (the
+    bottom of the foot spheres): the friction force's 5 mm lever about the foot centre shifts z by 0.02 mm.
     """
+    rho = robot.desc.foot_radius
+
+    def contact_point_jacobian(q):
+        # the ground force acts at the sphere's lowest point, rho below the foot centre: v_c = v_f + ω × r
+        pin.computeJointJacobians(robot.model, robot.data, q)
+        pin.updateFramePlacements(robot.model, robot.data)
+        rows = []
+        for leg in robot.desc.leg_names:
+            Jf = pin.getFrameJacobian(robot.model, robot.data, robot.foot_frame_ids[leg], pin.LOCAL_WORLD_ALIGNED)
+            rows += [Jf[0] - rho * Jf[4], Jf[2]]
+        return np.array(rows)
+
     def residual(xb):
         q = robot.stance_configuration(xb, feet_x)
-        J = robot.contact_jacobian(q)
+        J = contact_point_jacobian(q)
         g = robot.gravity(q)
         lam = np.linalg.solve(J[:, 3:].T, g[3:] - springs.torques(q[3:]))
         return g[:3] - J[:, :3].T @ lam
@@ -224,7 +237,7 @@ def test_passive_standing_settles_at_the_predicted_height(world, eq):
     # the contact spring's F/k, plus up to Bullet's contact slop of 1e-5 m (it creeps back over seconds)
     f_over_k = s.foot_forces[0, 1] / 1e6
     assert f_over_k - 2e-6 < penetration < f_over_k + 1.2e-5
-    assert z == pytest.approx(z_full, abs=5e-5)
+    assert z == pytest.approx(z_full, abs=1e-5)
     assert z_red[4.53] < z < z_red[3.794]
     assert z == pytest.approx(z_red[4.3], abs=1e-3)
     assert abs(s.q[2]) < 1e-4 and abs(s.q[0]) < 1e-4
