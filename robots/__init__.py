@@ -19,13 +19,14 @@ import os
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from wbc_modes.errors import RobotDescriptionError
 
-__all__ = ["RobotDescription", "LegDescription", "load", "available", "example_robot_data_dir"]
+__all__ = ["LegDescription", "RobotDescription", "available", "example_robot_data_dir", "load"]
 
 HERE = Path(__file__).resolve().parent
 LEG_NAMES: tuple[str, ...] = ("FL", "FR", "HL", "HR")

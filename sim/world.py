@@ -124,7 +124,7 @@ class PyBulletWorld:
         gui: Open the PyBullet GUI instead of DIRECT.
     """
 
-    def __init__(self, desc: "RobotDescription", dt: float = 1e-3,
+    def __init__(self, desc: RobotDescription, dt: float = 1e-3,
                  springs: Literal["exact", "polynomial"] | JointSprings | None = "exact",
                  k_alpha: float | None = None, k_r: float | None = None, r0: float | None = None,
                  q0: ArrayLike | None = None, v0: ArrayLike | None = None,
@@ -310,7 +310,7 @@ class PyBulletWorld:
                 pass
             self._cid = -1
 
-    def __enter__(self) -> "PyBulletWorld":
+    def __enter__(self) -> PyBulletWorld:
         return self
 
     def __exit__(self, *exc: object) -> None:

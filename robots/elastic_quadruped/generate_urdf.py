@@ -25,9 +25,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tomllib
 from pathlib import Path
 from typing import Any
+
+import tomllib
 
 HERE = Path(__file__).resolve().parent
 PARAMETERS = HERE / "parameters.toml"
@@ -146,11 +147,11 @@ def build_urdf(p: dict[str, Any]) -> str:
          _massless_link("base_z_link"),
          _joint("base_pitch", "revolute", "base_z_link", "trunk", (0, 0, 0), AXIS,
                 tuple(base["pitch_limits"]), 0.0, 100.0),
-         f'  <link name="trunk">\n{_inertial(tr["mass"], tr["ixx"], tr["iyy"], tr["izz"])}'
-         f'    <visual>\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n      <geometry>{box}</geometry>\n'
-         f'      <material name="trunk"><color rgba="0.7 0.7 0.7 1"/></material>\n    </visual>\n'
-         f'    <collision>\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n      <geometry>{box}</geometry>\n'
-         f"    </collision>\n  </link>\n"]
+         (f'  <link name="trunk">\n{_inertial(tr["mass"], tr["ixx"], tr["iyy"], tr["izz"])}'
+          f'    <visual>\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n      <geometry>{box}</geometry>\n'
+          f'      <material name="trunk"><color rgba="0.7 0.7 0.7 1"/></material>\n    </visual>\n'
+          f'    <collision>\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n      <geometry>{box}</geometry>\n'
+          f"    </collision>\n  </link>\n")]
     for name, (end, side) in LEGS.items():
         s.append(_leg(name, end, side, p))
     s.append("</robot>\n")

@@ -4,14 +4,14 @@ from .model import LumpedInertia, RobotDynamics, RobotModel, TrunkPose
 from .springs import JointSprings, PairGeometry, PairSpring, PlanarLeg, PolynomialFit, planar_legs
 
 __all__ = [
-    "RobotModel",
-    "RobotDynamics",
-    "LumpedInertia",
-    "TrunkPose",
     "JointSprings",
-    "PairSpring",
+    "LumpedInertia",
     "PairGeometry",
+    "PairSpring",
     "PlanarLeg",
     "PolynomialFit",
+    "RobotDynamics",
+    "RobotModel",
+    "TrunkPose",
     "planar_legs",
 ]

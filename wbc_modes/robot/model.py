@@ -15,7 +15,8 @@ and ``λ`` the ground reaction forces ``[F_x, F_z]`` per foot in the world frame
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Iterable, NamedTuple, Sequence
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -28,7 +29,7 @@ from .springs import PlanarLeg, planar_legs
 if TYPE_CHECKING:  # pragma: no cover
     from robots import RobotDescription
 
-__all__ = ["RobotModel", "RobotDynamics", "LumpedInertia", "TrunkPose"]
+__all__ = ["LumpedInertia", "RobotDynamics", "RobotModel", "TrunkPose"]
 
 Array = NDArray[np.float64]
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -104,7 +105,7 @@ class RobotModel:
         total_mass: Total mass [kg].
     """
 
-    def __init__(self, desc: "RobotDescription") -> None:
+    def __init__(self, desc: RobotDescription) -> None:
         self.desc = desc
         try:
             self.model = pin.buildModelFromUrdf(desc.urdf)

@@ -52,11 +52,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from robots import RobotDescription
 
 __all__ = [
-    "PlanarLeg",
+    "JointSprings",
     "PairGeometry",
     "PairSpring",
+    "PlanarLeg",
     "PolynomialFit",
-    "JointSprings",
     "planar_legs",
 ]
 
@@ -152,7 +152,7 @@ class PlanarLeg:
         return (out + np.pi) % (2 * np.pi) - np.pi
 
 
-def planar_legs(desc: "RobotDescription") -> dict[str, PlanarLeg]:
+def planar_legs(desc: RobotDescription) -> dict[str, PlanarLeg]:
     """Sagittal leg kinematics of ``desc`` measured on its URDF with Pinocchio at q = 0.
 
     The hip, knee and foot positions are expressed in the trunk frame (x, z components; the lateral
@@ -294,7 +294,7 @@ class PairSpring:
         gh = np.stack([sh[..., 1], -sh[..., 0]], axis=-1) / (rh**2)[..., None]
         gf = np.stack([sf[..., 1], -sf[..., 0]], axis=-1) / (rf**2)[..., None]
         b = np.stack([-d[..., 1], d[..., 0]], axis=-1) / np.sum(d * d, axis=-1)[..., None]
-        vJ = lambda v, J: np.einsum("...i,...ij->...j", v, J)  # noqa: E731
+        vJ = lambda v, J: np.einsum("...i,...ij->...j", v, J)
         D = np.zeros(q.shape[:-1] + (4, 4))
         D[..., 0, 0:2] = vJ(gh + b, Jh)
         D[..., 0, 2:4] = -vJ(b, Jf)
@@ -465,7 +465,7 @@ class JointSprings:
         params: Full reduced-model parameters instead of ``k_alpha, k_r, r0`` (only k_α, k_r, r0 are used).
     """
 
-    def __init__(self, desc: "RobotDescription", k_alpha: float | None = None, k_r: float | None = None,
+    def __init__(self, desc: RobotDescription, k_alpha: float | None = None, k_r: float | None = None,
                  r0: float | None = None, mode: SpringMode = "exact", degree: int = 7,
                  params: SagittalParams | None = None) -> None:
         if mode not in ("exact", "polynomial"):
