@@ -10,7 +10,8 @@ Set-up (paper §VI and Fig. 9, with Bullet's conventions made explicit):
   link get ``lateralFriction = 1`` (product 1); rolling / spinning friction 0, restitution 0;
 * contact stiffness 1e6 N/m and damping 10 N s/m.  Bullet combines stiffnesses in series
   (1/k = 1/k_A + 1/k_B) and adds dampings, so the robot links get (1e6, 10) and the ground (1e30, 0):
-  the combined values are (1e6, 10);
+  the combined values are (1e6, 10).  A static foot load F then penetrates by F/k plus up to Bullet's
+  contact slop (1e-5 m): ≈ 0.02 mm when standing;
 * every joint's default velocity motor is disabled (``VELOCITY_CONTROL`` with zero force), including
   the planar-base joints, which are therefore free;
 * motor torques, the joint springs (:class:`wbc_modes.robot.springs.JointSprings`, the code the

@@ -96,6 +96,10 @@ def test_world_settings(world, eq):
         assert 1 / (1 / info[9] + 1 / g[9]) == pytest.approx(1e6)  # stiffnesses in series
         assert info[5] == 0.0 and info[6] == 0.0 and info[7] == 0.0  # restitution, rolling, spinning
     assert world.dt == 1e-3 and world.config.joint_friction == 0.025
+    # no self-collision: standing, the overlapping left / right legs do not touch each other
+    world.reset(world.default_q0())
+    world.apply(np.zeros(8), steps=5)
+    assert pb.getContactPoints(bodyA=body, bodyB=body, physicsClientId=cid) == ()
     assert pb.getPhysicsEngineParameters(physicsClientId=cid)["fixedTimeStep"] == pytest.approx(1e-3)
 
 

@@ -486,7 +486,7 @@ class JointSprings:
         names = desc.joint_names
         self.pairs: list[PairSpring] = []
         self.pair_indices: list[Array] = []
-        fitted: dict[tuple[PlanarLeg, PlanarLeg], PairSpring] = {}
+        fitted: dict[tuple[tuple, tuple], PairSpring] = {}
         for hind, front in desc.diagonal_pairs:
             sp = PairSpring(legs[hind], legs[front], self.reduced)
             key = (_shape_key(legs[hind]), _shape_key(legs[front]))
@@ -530,7 +530,10 @@ class JointSprings:
     def potential(self, q_joints: ArrayLike) -> Array:
         """Total spring potential Σ_pairs U_k(p_pair(q)) [J] (exact; eq. 10)."""
         q = np.asarray(q_joints, dtype=float)
-        return sum(sp.potential_exact(q[..., idx]) for sp, idx in zip(self.pairs, self.pair_indices))
+        total = np.zeros(q.shape[:-1])
+        for sp, idx in zip(self.pairs, self.pair_indices):
+            total = total + sp.potential_exact(q[..., idx])
+        return total
 
     def pair_geometry(self, q_joints: ArrayLike, pair: int | tuple[str, str]) -> PairGeometry:
         """Closed-chain coordinates of one pair (index, or (hind, front) names)."""
