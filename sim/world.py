@@ -221,7 +221,10 @@ class PyBulletWorld:
             pb.resetJointState(self.body, j, float(qi), float(vi), physicsClientId=self._cid)
         self._t = float(t)
         self._tau_motor[:] = 0.0
+        pb.performCollisionDetection(physicsClientId=self._cid)
         self._fetch()
+        self._forces[:] = 0.0  # no force has acted yet (Bullet would report the previous step's)
+        self._contact[:] = False
         self._tau_spring[:] = self.spring_torques(self._q)
 
     def _fetch(self) -> None:
@@ -234,8 +237,9 @@ class PyBulletWorld:
         self._body_contact = False
         for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.ground, physicsClientId=cid):
             k = self._foot_link.get(cp[3])
-            if k is None:
-                self._body_contact = True
+            if k is None:  # trunk or knee: only a real touch counts (Bullet also lists near points)
+                if cp[9] > 0.0 or cp[8] < 0.0:
+                    self._body_contact = True
                 continue
             # contactNormalOnB points from the ground (B) to the robot (A): the force on the robot is
             # normalForce * n; lateralFriction{1,2} are signed magnitudes along lateralFrictionDir{1,2}

@@ -31,6 +31,24 @@ def _workspace(sp, n=6):
     return sp.sample_workspace(n, RNG, (-0.5, 0.5), (0.6 * L, 0.92 * L))
 
 
+def test_planar_leg_fk_jacobian_fd_and_ik_branches(setup):
+    desc, _, springs = setup
+    eps = 1e-7
+    for leg in (springs.pairs[0].hind, springs.pairs[0].front):
+        for _ in range(4):
+            q = RNG.uniform(-1.5, 1.5, 2)
+            _, J = leg.fk(q)
+            fd = np.column_stack([(leg.fk(q + eps * e)[0] - leg.fk(q - eps * e)[0]) / (2 * eps) for e in np.eye(2)])
+            assert J == pytest.approx(fd, abs=1e-8)
+        L = sum(leg.lengths)
+        foot = np.array([leg.hip[0] + 0.03, leg.hip[1] - 0.7 * L])
+        q = leg.ik(foot)
+        assert leg.fk(q)[0] == pytest.approx(foot, abs=1e-12)
+        assert (leg.sigma * q[1] < 0) == leg.knee_forward  # the documented knee branch
+        with pytest.raises(ParameterError, match="out of reach"):
+            leg.ik(np.array([leg.hip[0], leg.hip[1] - 1.1 * L]))
+
+
 def test_torques_are_minus_the_gradient_fd(setup):
     _, _, springs = setup
     eps = 1e-6

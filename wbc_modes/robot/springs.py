@@ -293,7 +293,8 @@ class PairSpring:
         # gradients with respect to s (of atan2(s_x, s_z)) and d (of β)
         gh = np.stack([sh[..., 1], -sh[..., 0]], axis=-1) / (rh**2)[..., None]
         gf = np.stack([sf[..., 1], -sf[..., 0]], axis=-1) / (rf**2)[..., None]
-        b = np.stack([-d[..., 1], d[..., 0]], axis=-1) / np.sum(d * d, axis=-1)[..., None]
+        # (the feet never coincide in practice: |d| > 0 unless both legs reach to the same point)
+        b = np.stack([-d[..., 1], d[..., 0]], axis=-1) / np.maximum(np.sum(d * d, axis=-1), 1e-12)[..., None]
         vJ = lambda v, J: np.einsum("...i,...ij->...j", v, J)
         D = np.zeros(q.shape[:-1] + (4, 4))
         D[..., 0, 0:2] = vJ(gh + b, Jh)
