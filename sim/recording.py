@@ -15,6 +15,11 @@ What each :class:`~sim.scenarios.base.ChannelSpec` kind becomes in the recording
   visual geometry: from the scenario's URDF (box, cylinder, sphere, mesh) when the link name (the
   channel's ``names[0]`` or else the last path component) is found there, a small ellipsoid otherwise.
   Transform channels must not be nested inside each other (the poses are world poses).
+* a ``"vector"`` channel whose path ends in ``/q`` and whose names are joints of the scenario's URDF
+  (e.g. ``"state/q"`` with names ``("base_x", "base_z", "base_pitch", "FL_hip", ...)``) additionally
+  *moves the URDF's links*: batched forward kinematics (:class:`UrdfKinematics`) once per sent batch
+  gives every link's world pose, logged as ``<urdf_root>/<link>`` (default ``/scene/robot/<link>``)
+  every ``urdf_every``-th row, with the link's URDF visuals attached statically.
 * ``"arrows"`` -> :class:`rerun.Arrows3D`; vectors with unit ``"N"`` are drawn scaled by
   ``force_scale`` [m/N] (stored statically on the entity as ``vector_scale``; :func:`read_rrd`
   undoes it).
@@ -128,6 +133,7 @@ class _Column:
         "trail_dt",
         "trail_last_t",
         "width",
+        "on_send",
     )
 
     def __init__(self, path: str, spec: ChannelSpec, cap: int, force_scale: float, trail_dt: float) -> None:
@@ -152,6 +158,7 @@ class _Column:
         self.trail: list[list[np.ndarray]] = []
         self.trail_dt = trail_dt
         self.trail_last_t = -math.inf
+        self.on_send: Any = None
         kind = spec.kind
         if kind == "scalar":
             self.data = np.empty(cap, dtype=float)
@@ -229,6 +236,8 @@ class _Column:
             else:
                 cols = rr.Points3D.columns(positions=d.copy()).partition(lengths)
         rec.send_columns(self.path, indexes=index, columns=cols)
+        if self.on_send is not None:
+            self.on_send(self.times[:n], self.data[:n])
         if kind == "points" and self.trail:
             strips = [np.asarray(s) for s in self.trail if len(s) >= 2]
             if strips:
@@ -316,6 +325,120 @@ def _urdf_visuals(urdf: str | os.PathLike[str]) -> dict[str, list[dict[str, Any]
     return out
 
 
+def _rpy_matrix(rpy: Iterable[float]) -> np.ndarray:
+    r, p, y = (float(v) for v in rpy)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+class UrdfKinematics:
+    """Batched forward kinematics of a URDF tree (fixed, revolute, continuous and prismatic joints).
+
+    Used by :class:`Recorder` to move the URDF's links from joint states: world pose of every link for
+    a batch of joint configurations, in numpy, once per batch (not per frame).
+
+    Args:
+        urdf: URDF file.
+
+    Raises:
+        SimulationError: The file cannot be read or is not a tree.
+    """
+
+    def __init__(self, urdf: str | os.PathLike[str]) -> None:
+        try:
+            root = ET.parse(str(urdf)).getroot()
+        except (OSError, ET.ParseError) as exc:
+            raise SimulationError(f"cannot read the scene URDF {str(urdf)!r}: {exc}") from None
+        self.links = [lk.get("name", "") for lk in root.findall("link")]
+        joints = []
+        for j in root.findall("joint"):
+            origin = j.find("origin")
+            xyz = _floats(origin.get("xyz") if origin is not None else None, (0, 0, 0))
+            rpy = _floats(origin.get("rpy") if origin is not None else None, (0, 0, 0))
+            axis_el = j.find("axis")
+            axis = np.array(_floats(axis_el.get("xyz") if axis_el is not None else None, (1, 0, 0)))
+            norm = float(np.linalg.norm(axis))
+            T = np.eye(4)
+            T[:3, :3] = _rpy_matrix(rpy)
+            T[:3, 3] = xyz
+            parent, child = j.find("parent"), j.find("child")
+            if parent is None or child is None:
+                raise SimulationError(
+                    f"URDF {str(urdf)!r}: joint {j.get('name')!r} lacks a parent or child link"
+                )
+            joints.append(
+                {
+                    "name": j.get("name", ""),
+                    "type": j.get("type", "fixed"),
+                    "parent": parent.get("link", ""),
+                    "child": child.get("link", ""),
+                    "origin": T,
+                    "axis": axis / norm if norm > 0 else np.array([1.0, 0.0, 0.0]),
+                }
+            )
+        children = {j["child"] for j in joints}
+        roots = [lk for lk in self.links if lk not in children]
+        if len(roots) != 1:
+            raise SimulationError(f"URDF {str(urdf)!r} is not a tree with one root link: roots {roots}")
+        self.root = roots[0]
+        order: list[dict[str, Any]] = []
+        frontier = [self.root]
+        by_parent: dict[str, list[dict[str, Any]]] = {}
+        for j in joints:
+            by_parent.setdefault(j["parent"], []).append(j)
+        while frontier:
+            link = frontier.pop(0)
+            for j in by_parent.get(link, []):
+                order.append(j)
+                frontier.append(j["child"])
+        self.joints = order
+        self.movable = tuple(j["name"] for j in order if j["type"] in ("revolute", "continuous", "prismatic"))
+
+    def link_poses(self, joint_names: Iterable[str], q: np.ndarray) -> dict[str, np.ndarray]:
+        """World poses ``(n, 7)`` = ``[px, py, pz, qx, qy, qz, qw]`` of every link.
+
+        Args:
+            joint_names: Names of the columns of ``q`` (joints not named stay at 0).
+            q: Joint positions ``(n, len(joint_names))`` [rad or m].
+        """
+        from scipy.spatial.transform import Rotation
+
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        n = q.shape[0]
+        col = {name: i for i, name in enumerate(joint_names)}
+        world: dict[str, np.ndarray] = {self.root: np.broadcast_to(np.eye(4), (n, 4, 4))}
+        for j in self.joints:
+            T = world[j["parent"]] @ j["origin"]
+            i = col.get(j["name"])
+            if i is not None and j["type"] in ("revolute", "continuous"):
+                theta = q[:, i]
+                k = j["axis"]
+                K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+                s, c = np.sin(theta)[:, None, None], np.cos(theta)[:, None, None]
+                M = np.zeros((n, 4, 4))
+                M[:, :3, :3] = np.eye(3) + s * K + (1 - c) * (K @ K)
+                M[:, 3, 3] = 1.0
+                T = T @ M
+            elif i is not None and j["type"] == "prismatic":
+                M = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+                M[:, :3, 3] = q[:, i : i + 1] * j["axis"]
+                T = T @ M
+            world[j["child"]] = T
+        out = {}
+        for link, T in world.items():
+            pose = np.empty((n, 7))
+            pose[:, :3] = T[:, :3, 3]
+            pose[:, 3:] = Rotation.from_matrix(T[:, :3, :3]).as_quat()
+            out[link] = pose
+        return out
+
+
 # ---------------------------------------------------------------------------------------------- recorder
 class Recorder:
     """Buffered, columnar Rerun recorder writing one ``.rrd`` file.
@@ -340,6 +463,8 @@ class Recorder:
         force_scale: Display scale of ``"N"``-unit arrows [m/N].
         trail_dt: Sampling period of the point trails [s].
         properties: Extra JSON-able values stored statically under ``/run`` (config, versions).
+        urdf_every: Keep every n-th joint-state row for the URDF links (see the module docstring).
+        urdf_root: Entity path under which the URDF-driven links are logged.
 
     Raises:
         ParameterError: A channel spec is invalid.
@@ -358,6 +483,8 @@ class Recorder:
         force_scale: float = 0.005,
         trail_dt: float = 0.01,
         properties: Mapping[str, Any] | None = None,
+        urdf_every: int = 10,
+        urdf_root: str = "scene/robot",
     ) -> None:
         import rerun as rr
 
@@ -385,6 +512,13 @@ class Recorder:
             self._keymap[self._norm(p)] = c
         self.frames = 0
         self.closed = False
+        self._kin: UrdfKinematics | None = None
+        self._q_col: _Column | None = None
+        self._q_rows = 0
+        self._urdf_every = max(1, int(urdf_every))
+        self.urdf_root = self._norm(urdf_root)
+        if urdf:
+            self._setup_urdf_driver(urdf)
         self._rec = rr.RecordingStream(application_id)
         try:
             self._rec.save(str(self.path), default_blueprint=self.blueprint())
@@ -399,12 +533,58 @@ class Recorder:
     def _norm(path: str) -> str:
         return "/" + str(path).strip("/")
 
+    def _setup_urdf_driver(self, urdf: str | os.PathLike[str]) -> None:
+        """Find the joint-state channel (a vector ``.../q`` whose names are URDF joints) to move the links."""
+        candidates = [
+            c
+            for c in self._cols.values()
+            if c.spec.kind == "vector" and c.path.rsplit("/", 1)[-1] == "q" and c.spec.names
+        ]
+        if not candidates:
+            return
+        try:
+            kin = UrdfKinematics(urdf)
+        except SimulationError as exc:
+            import warnings
+
+            warnings.warn(f"links not moved by the joint states: {exc}", stacklevel=3)
+            return
+        movable = set(kin.movable)
+        for col in candidates:
+            if set(col.spec.names) <= movable:
+                self._kin = kin
+                self._q_col = col
+                col.on_send = self._send_urdf_links
+                return
+
+    def _send_urdf_links(self, times: np.ndarray, q: np.ndarray) -> None:
+        """Link poses from a batch of joint states, sent as one Transform3D column per link."""
+        kin, col, rr = self._kin, self._q_col, self._rr
+        assert kin is not None and col is not None
+        idx = np.arange(self._q_rows, self._q_rows + len(times))
+        self._q_rows += len(times)
+        sel = idx % self._urdf_every == 0
+        if not sel.any():
+            return
+        t = times[sel].copy()
+        poses = kin.link_poses(col.spec.names, q[sel])
+        for link, pose in poses.items():
+            if link == kin.root:
+                continue
+            self._rec.send_columns(
+                f"{self.urdf_root}/{link}",
+                indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                columns=rr.Transform3D.columns(translation=pose[:, :3], quaternion=pose[:, 3:]),
+            )
+
     # ----------------------------------------------------------------------------------------- layout
     def blueprint(self) -> Any:
         """The default layout: a 3-D view of the scene, one time-series view per channel group."""
         import rerun.blueprint as rrb
 
         scene = [p for p, s in self.channels.items() if s.kind in _SCENE_KINDS]
+        if self._kin is not None:
+            scene.append(self.urdf_root)
         groups: dict[str, list[str]] = {}
         texts = []
         for p, s in self.channels.items():
@@ -436,6 +616,10 @@ class Recorder:
         rr, rec = self._rr, self._rec
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         visuals = _urdf_visuals(urdf) if urdf else {}
+        if self._kin is not None:
+            for link, vis in visuals.items():
+                for k, v in enumerate(vis):
+                    self._log_visual(f"{self.urdf_root}/{link}/visual_{k}", v)
         for p, spec in self.channels.items():
             if spec.kind in ("scalar", "vector"):
                 last = p.rsplit("/", 1)[-1]

@@ -328,3 +328,60 @@ def test_per_frame_cost_is_small(tmp_path: Path) -> None:
             rec.append(k, (k + 1) * 1e-3, fr)
         per_frame = (time.perf_counter() - t0) / len(frames)
     assert per_frame < 200e-6, f"{per_frame * 1e6:.1f} us per frame"
+
+
+PLANAR_URDF = """<robot name="planar">
+  <link name="world"/>
+  <joint name="base_x" type="prismatic"><parent link="world"/><child link="bx"/><axis xyz="1 0 0"/></joint>
+  <link name="bx"/>
+  <joint name="base_z" type="prismatic"><parent link="bx"/><child link="bz"/><axis xyz="0 0 1"/></joint>
+  <link name="bz"/>
+  <joint name="base_pitch" type="revolute"><parent link="bz"/><child link="trunk"/>
+    <axis xyz="0 -1 0"/></joint>
+  <link name="trunk"><visual><geometry><box size="0.3 0.1 0.04"/></geometry></visual></link>
+  <joint name="hip_fixed" type="fixed"><parent link="trunk"/><child link="shoulder"/>
+    <origin xyz="0.1 0 0" rpy="0 0 0"/></joint>
+  <link name="shoulder"/>
+  <joint name="hip" type="revolute"><parent link="shoulder"/><child link="thigh"/><axis xyz="0 -1 0"/></joint>
+  <link name="thigh"><visual><origin xyz="0 0 -0.1"/>
+    <geometry><cylinder radius="0.01" length="0.2"/></geometry>
+    </visual></link>
+  <joint name="foot_fixed" type="fixed"><parent link="thigh"/><child link="foot"/>
+    <origin xyz="0 0 -0.2" rpy="0 0 0"/></joint>
+  <link name="foot"><visual><geometry><sphere radius="0.01"/></geometry></visual></link>
+</robot>"""
+
+
+def _rot_y(a: float) -> np.ndarray:
+    return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
+
+
+def test_urdf_links_are_moved_by_the_joint_states(tmp_path: Path) -> None:
+    """A vector channel ``.../q`` named by URDF joints moves the URDF's links (batched forward kinematics)."""
+    from sim.recording import Recorder, read_rrd
+
+    urdf = tmp_path / "planar.urdf"
+    urdf.write_text(PLANAR_URDF)
+    channels = {
+        "joints/q": ChannelSpec("vector", names=("base_x", "base_z", "base_pitch", "hip"), unit="m, rad")
+    }
+    qs = [np.array([0.01 * k, 0.2 + 0.001 * k, 0.02 * k, -0.03 * k]) for k in range(250)]
+    with Recorder(tmp_path / "urdf.rrd", channels, urdf=urdf, urdf_every=10, flush_every=64) as rec:
+        for k, q in enumerate(qs):
+            rec.append(k, (k + 1) * 1e-3, {"joints/q": q})
+    data = read_rrd(tmp_path / "urdf.rrd")
+    foot, trunk = data["/scene/robot/foot"], data["/scene/robot/trunk"]
+    np.testing.assert_allclose(foot.time, (np.arange(0, 250, 10) + 1) * 1e-3, atol=1e-9)
+    for row, k in enumerate(range(0, 250, 10)):
+        x, z, phi, qh = qs[k]
+        want_trunk = np.array([x, 0.0, z])
+        want_foot = (
+            want_trunk + _rot_y(-phi) @ np.array([0.1, 0, 0]) + _rot_y(-(phi + qh)) @ np.array([0, 0, -0.2])
+        )
+        np.testing.assert_allclose(trunk["translation"][row], want_trunk, atol=1e-6)
+        np.testing.assert_allclose(foot["translation"][row], want_foot, atol=1e-6)
+        qx, qy, qz, qw = foot["quaternion"][row]
+        assert abs(abs(qw) - math.cos((phi + qh) / 2)) < 1e-6 and abs(qx) < 1e-6 and abs(qz) < 1e-6
+    assert data["/scene/robot/trunk/visual_0"].static["half_sizes"][0] == pytest.approx([0.15, 0.05, 0.02])
+    assert "/scene/robot/thigh/visual_0" in data and "/scene/robot/foot/visual_0" in data
+    assert len(data["/joints/q"].time) == 250
