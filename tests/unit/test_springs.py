@@ -57,6 +57,7 @@ def test_torques_are_minus_the_gradient_fd(setup):
             fd = np.array([-(sp.potential_exact(q + eps * e) - sp.potential_exact(q - eps * e)) / (2 * eps)
                            for e in np.eye(4)])
             assert sp.torques_exact(q) == pytest.approx(fd, abs=1e-7)
+            assert sp.torques_exact(q) == pytest.approx(sp.torques_from_geometry(q), abs=1e-12)
 
 
 def test_dp_dq_fd(setup):

@@ -310,10 +310,53 @@ class PairSpring:
         return self.model.potential_p(self.geometry(q_pair).p)
 
     def torques_exact(self, q_pair: ArrayLike) -> Array:
-        """τ_k = -∂U_k(p(q))/∂q = (∂p/∂q)^T f_k(p) [N m] (..., 4), eqs. (10)-(11) by the chain rule."""
+        """τ_k = -∂U_k(p(q))/∂q = (∂p/∂q)^T f_k(p) [N m] (..., 4), eqs. (10)-(11) by the chain rule.
+
+        Same result as ``dp_dq^T f_k`` from :meth:`geometry`, written out component-wise (no matrices) so
+        that one evaluation costs tens of microseconds in the 1 kHz simulation loop.
+        """
+        q = np.asarray(q_pair, dtype=float)
+        if q.shape[-1:] != (4,):
+            raise ParameterError(f"q_pair must be (..., 4) = [hind hip, hind knee, front hip, front knee], got {q.shape}")
+        legs = []
+        for leg, q1, q2 in ((self.hind, q[..., 0], q[..., 1]), (self.front, q[..., 2], q[..., 3])):
+            sg = leg.sigma
+            t1, t12 = sg * q1, sg * (q1 + q2)
+            c1, s1, c12, s12 = np.cos(t1), np.sin(t1), np.cos(t12), np.sin(t12)
+            a1x, a1z = c1 * leg.u1[0] - s1 * leg.u1[1], s1 * leg.u1[0] + c1 * leg.u1[1]
+            a2x, a2z = c12 * leg.u2[0] - s12 * leg.u2[1], s12 * leg.u2[0] + c12 * leg.u2[1]
+            # foot = hip + a1 + a2; s = hip - foot; J columns σ perp(a1 + a2), σ perp(a2)
+            legs.append((leg.hip[0] + a1x + a2x, leg.hip[1] + a1z + a2z, -(a1x + a2x), -(a1z + a2z),
+                         sg, a1x + a2x, a1z + a2z, a2x, a2z))
+        fhx, fhz, shx, shz, sgh, Ah_x, Ah_z, Bh_x, Bh_z = legs[0]
+        ffx, ffz, sfx, sfz, sgf, Af_x, Af_z, Bf_x, Bf_z = legs[1]
+        dx, dz = ffx - fhx, ffz - fhz
+        d2 = np.maximum(dx * dx + dz * dz, 1e-12)
+        beta = np.arctan2(dz, dx)
+        rh2, rf2 = shx * shx + shz * shz, sfx * sfx + sfz * sfz
+        rh, rf = np.sqrt(rh2), np.sqrt(rf2)
+        k = self.model.params
+        f_ah = -k.k_alpha * (-np.arctan2(shx, shz) - beta)  # spring forces of eq. (10)-(11)
+        f_af = -k.k_alpha * (-np.arctan2(sfx, sfz) - beta)
+        f_rh = -k.k_r * (rh - k.r0)
+        f_rf = -k.k_r * (rf - k.r0)
+        bx, bz = -dz / d2, dx / d2  # ∂β/∂d
+        # w = Σ f_i ∂p_i/∂foot, per foot; then τ = J^T w
+        whx = f_ah * (shz / rh2 + bx) + f_af * bx - f_rh * shx / rh
+        whz = f_ah * (-shx / rh2 + bz) + f_af * bz - f_rh * shz / rh
+        wfx = -f_ah * bx + f_af * (sfz / rf2 - bx) - f_rf * sfx / rf
+        wfz = -f_ah * bz + f_af * (-sfx / rf2 - bz) - f_rf * sfz / rf
+        out = np.empty(q.shape)
+        out[..., 0] = sgh * (-Ah_z * whx + Ah_x * whz)
+        out[..., 1] = sgh * (-Bh_z * whx + Bh_x * whz)
+        out[..., 2] = sgf * (-Af_z * wfx + Af_x * wfz)
+        out[..., 3] = sgf * (-Bf_z * wfx + Bf_x * wfz)
+        return out
+
+    def torques_from_geometry(self, q_pair: ArrayLike) -> Array:
+        """Reference form of :meth:`torques_exact`: ``(∂p/∂q)^T f_k(p)`` with the matrices of :meth:`geometry`."""
         g = self.geometry(q_pair)
-        fk = self.model.spring_forces_p(g.p)
-        return np.einsum("...ij,...i->...j", g.dp_dq, fk)
+        return np.einsum("...ij,...i->...j", g.dp_dq, self.model.spring_forces_p(g.p))
 
     # ------------------------------------------------------------------ polynomial
     def configuration(self, p: ArrayLike) -> Array:
