@@ -5,7 +5,8 @@ Target (issue 6): the run with recording keeps >= 70 % of the real-time factor o
 Scenarios measured: the real ones that are available (``trot`` on the full robot, ``reduced``), and
 always a synthetic 1 kHz scenario with the full robot's channel layout (11 link transforms and foot
 forces at 100 Hz, ~40 time series at 1 kHz) and a fixed per-tick workload standing in for physics +
-controller (``--load-us``), so the number is comparable across machines and before the robot lands.
+controller (``--load-us``), plus a joint-state channel moving the elastic quadruped's URDF links
+(forward kinematics in the recorder), so the number is comparable across machines and before the robot lands.
 Each configuration is run ``--repeat`` times alternating with / without; the best wall time counts.
 
 Writes the ``"recording"`` section of ``bench/results.json`` (other sections untouched).
@@ -50,6 +51,8 @@ LINKS = (
     "HR_foot",
 )
 LEGS = ("FL", "FR", "HL", "HR")
+URDF = HERE.parent / "robots" / "elastic_quadruped" / "elastic_quadruped.urdf"
+JOINTS = ("base_x", "base_z", "base_pitch", *(f"{leg}_{j}" for leg in LEGS for j in ("hip", "knee")))
 
 
 class SyntheticRobotScenario(Scenario):
@@ -101,8 +104,13 @@ class SyntheticRobotScenario(Scenario):
             "scene/grf": ChannelSpec("arrows", unit="N", every=10),
         }
         for link in LINKS:
-            ch[f"scene/robot/{link}"] = ChannelSpec("transform", every=10)
+            ch[f"scene/links/{link}"] = ChannelSpec("transform", every=10)
+        ch["state/q"] = ChannelSpec("vector", names=JOINTS, unit="m, rad", group="joints")
         return ch
+
+    def scene_urdf(self) -> str | None:
+        """The elastic quadruped's URDF: its links are moved by ``state/q`` (batched FK in the recorder)."""
+        return str(URDF) if URDF.is_file() else None
 
     def step(self) -> bool:
         end = time.perf_counter() + self.load_s
@@ -127,6 +135,7 @@ class SyntheticRobotScenario(Scenario):
             "control/qp_status": 1.0,
             "control/qp_iterations": 3.0,
             "phase": "stance" if s > 0 else "flight",
+            "state/q": np.array([t, 0.2 + 0.01 * s, 0.01 * c, *([0.6 * s, -1.2 * c] * 4)]),
         }
         if self.k % 10 == 0:
             fr["scene/com"] = np.array([[t, 0.0, 0.2]])
@@ -134,7 +143,7 @@ class SyntheticRobotScenario(Scenario):
                 [[t + 0.16, 0.1, 0.0, 2 * s, 0.0, 30.0], [t - 0.16, -0.1, 0.0, 2 * s, 0.0, 30.0]]
             )
             for j, link in enumerate(LINKS):
-                fr[f"scene/robot/{link}"] = np.array([t + 0.01 * j, 0.0, 0.2, 0.0, 0.01 * s, 0.0, 1.0])
+                fr[f"scene/links/{link}"] = np.array([t + 0.01 * j, 0.0, 0.2, 0.0, 0.01 * s, 0.0, 1.0])
         return fr
 
     def summary(self) -> dict[str, Any]:
