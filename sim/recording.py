@@ -515,6 +515,7 @@ class Recorder:
         self._kin: UrdfKinematics | None = None
         self._q_col: _Column | None = None
         self._q_rows = 0
+        self._urdf_drawn: set[str] = set()
         self._urdf_every = max(1, int(urdf_every))
         self.urdf_root = self._norm(urdf_root)
         if urdf:
@@ -569,7 +570,7 @@ class Recorder:
         t = times[sel].copy()
         poses = kin.link_poses(col.spec.names, q[sel])
         for link, pose in poses.items():
-            if link == kin.root:
+            if link == kin.root or (self._urdf_drawn and link not in self._urdf_drawn):
                 continue
             self._rec.send_columns(
                 f"{self.urdf_root}/{link}",
@@ -617,6 +618,7 @@ class Recorder:
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         visuals = _urdf_visuals(urdf) if urdf else {}
         if self._kin is not None:
+            self._urdf_drawn = {link for link, vis in visuals.items() if vis}
             for link, vis in visuals.items():
                 for k, v in enumerate(vis):
                     self._log_visual(f"{self.urdf_root}/{link}/visual_{k}", v)
