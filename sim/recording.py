@@ -439,6 +439,14 @@ class UrdfKinematics:
         return out
 
 
+def _units(unit: str, n: int) -> list[str]:
+    """One unit per component: ``"m, m, rad"`` for 3 names, ``"N m, N"`` cycled for 4, else all of it."""
+    parts = [u.strip() for u in unit.split(",")] if unit else [""]
+    if len(parts) > 1 and n % len(parts) == 0:
+        return [parts[i % len(parts)] for i in range(n)]
+    return [unit.strip()] * n
+
+
 # ---------------------------------------------------------------------------------------------- recorder
 class Recorder:
     """Buffered, columnar Rerun recorder writing one ``.rrd`` file.
@@ -626,8 +634,10 @@ class Recorder:
             if spec.kind in ("scalar", "vector"):
                 last = p.rsplit("/", 1)[-1]
                 names = list(spec.names) if spec.kind == "vector" else [last]
-                if spec.unit:
-                    names = [f"{n} [{spec.unit}]" for n in names]
+                names = [
+                    f"{n} [{u}]" if u else n
+                    for n, u in zip(names, _units(spec.unit, len(names)), strict=True)
+                ]
                 rec.log(p, rr.SeriesLines(names=names), static=True)
             elif spec.kind == "transform":
                 link = spec.names[0] if spec.names else p.rsplit("/", 1)[-1]

@@ -256,6 +256,8 @@ def test_recorder_writes_blueprint_series_names_and_force_scale(tmp_path: Path) 
     assert len(reader.blueprints()) == 1  # the default layout travels with the file
     data = read_rrd(path)
     assert data["/trunk/x_b"].static["names"] == ["x [m, rad]", "z [m, rad]", "phi [m, rad]"]
+    assert data["/control/u_p"].static["names"] == ["alpha_h [N]", "r_h [Nm]", "alpha_f [N]", "r_f [Nm]"]
+    assert data["/control/qp_status"].static["names"] == ["qp_status"]
     assert data["/energy/E"].static["names"] == ["E [J]"]
     assert data["/scene/grf"].static["vector_scale"] == pytest.approx([0.01])
     assert "/scene/robot/trunk/shape" in data  # primitive shape when no URDF
