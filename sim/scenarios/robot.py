@@ -53,11 +53,15 @@ def gain_schedule(energy: float) -> dict[str, float]:
     """Flight settings scheduled with the energy (interpolated between 10 J and 14 J, clamped).
 
     Leg retraction matters most at high speed (foot speed at impact ∝ ẋ); the PD gains stay the paper's.
+    From 12 J up the swing targets are rate-limited to 10 rad/s: at 14 J the reaction of a fast tuck
+    pitched the trunk by ≈ 1° in flight (max |φ| 1.55° → 1.35°), while at 10 J the limit made the gait
+    slightly worse (0.87° → 0.98°, energy RMS 0.8 % → 1.5 %) and is off.
     """
     s = float(np.clip((energy - 10.0) / 4.0, 0.0, 1.0))
     return {
         "retraction_rate": 2.0 + s * 3.0,  # [rad/s]
         "retraction_max": 0.25,  # [rad]
+        "target_rate": 10.0 if energy >= 12.0 - 1e-9 else float("inf"),  # [rad/s]
     }
 
 

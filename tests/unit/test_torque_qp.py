@@ -198,3 +198,57 @@ def test_pseudo_inverse_torques_is_static_force_balance():
     tau = pseudo_inverse_torques(Jl, F)
     # a massless leg in static balance: τ + J_legᵀ F = 0
     assert np.allclose(tau + Jl.T @ F, 0.0)
+
+
+# ---------------------------------------------------------------------------------------------- real robot
+def _robot_problem(wrench, fz_min=8.0, mu=0.8):
+    import robots
+    from wbc_modes.robot.model import RobotModel
+    from wbc_modes.robot.springs import JointSprings
+
+    desc = robots.load("elastic_quadruped")
+    robot = RobotModel(desc)
+    springs = JointSprings(desc)
+    # trunk low and pitched, FL + HR on the ground behind / ahead of the hips, moving forward
+    q = robot.stance_configuration(np.array([0.02, 0.165, 0.01]), feet_x={"HR": -0.2, "FL": 0.13},
+                                   legs=("FL", "HR"))
+    v = np.zeros(11)
+    v[:3] = [0.8, -0.3, 0.1]
+    feet = ("HR", "FL")
+    dyn = robot.compute(q, v, feet)
+    act = np.array(robot.leg_indices(list(feet)))
+    f_known = np.zeros(11)
+    f_known[3:] = springs.torques(q[3:]) - 0.025 * v[3:]
+    swing = np.setdiff1d(np.arange(3, 11), act)
+    f_known[swing] += 0.5  # some swing-leg torques
+    tmax = np.array(desc.torque_limit_vector())[act - 3]
+    prob = build_torque_qp(dyn.M, dyn.h, dyn.J, dyn.Jdot_v, f_known, act, wrench, tmax, np.diag([4.3, 4.3, 0.1]),
+                           mu=mu, fz_min=fz_min, key=feet)
+    return prob, dyn, f_known, act
+
+
+def test_real_robot_qp_satisfies_full_dynamics_cone_and_limits():
+    prob, dyn, f_known, act = _robot_problem(np.array([4.0, -6.0, 0.3]))
+    sol = TorqueQP().solve(prob)
+    assert sol.ok
+    gen = f_known.copy()
+    gen[act] += sol.tau
+    assert np.max(np.abs(dyn.M @ sol.qdd + dyn.h - gen - dyn.J.T @ sol.lam)) < 1e-8
+    assert np.max(np.abs(dyn.J @ sol.qdd + dyn.Jdot_v)) < 1e-8
+    fx, fz = sol.lam[0::2], sol.lam[1::2]
+    assert np.all(np.abs(fx) <= 0.8 * fz + 1e-8) and np.all(fz >= 8.0 - 1e-8)
+    assert np.all(np.abs(sol.tau) <= 10.0 + 1e-8)
+    achieved = np.diag([4.3, 4.3, 0.1]) @ (sol.qdd[:3] - prob.qdd_passive[:3])
+    assert np.allclose(achieved, [4.0, -6.0, 0.3], rtol=2e-2, atol=0.05)
+
+
+def test_real_robot_qp_enforces_the_cone_on_the_total_force():
+    # a large backward wrench: the spring + controller force would slide; the QP keeps |F_x| <= μ F_z
+    prob, dyn, f_known, act = _robot_problem(np.array([-60.0, 0.0, 0.0]))
+    sol = TorqueQP().solve(prob)
+    assert sol.ok
+    fx, fz = sol.lam[0::2], sol.lam[1::2]
+    assert np.max(np.abs(fx) - 0.8 * fz) > -1e-6  # a cone face is active
+    assert np.all(np.abs(fx) <= 0.8 * fz + 1e-8)
+    achieved = np.diag([4.3, 4.3, 0.1]) @ (sol.qdd[:3] - prob.qdd_passive[:3])
+    assert achieved[0] > -60.0 + 1.0  # so the wrench is not fully met

@@ -151,6 +151,7 @@ class WholeBodyController:
         tuck_length, sweep_length: Swing leg lengths [m] (see :mod:`wbc_modes.control.flight`).
         retract_to_q_fix: Retract to the paper's q_fix instead of tucking.
         retraction_rate, retraction_max: Leg retraction [rad/s], [rad].
+        target_rate: Largest speed of the swing targets [rad/s] (``inf``: step targets).
         gain_schedule: Optional ``f(E^d) -> dict`` of flight settings (``kp``, ``kv``, ``retraction_rate``,
             ``retraction_max``, ``tuck_length``, ``sweep_length``) applied whenever E^d changes.
         initial_group: Stance group scheduled first.
@@ -190,6 +191,7 @@ class WholeBodyController:
         retract_to_q_fix: bool = False,
         retraction_rate: float = 0.0,
         retraction_max: float = 0.3,
+        target_rate: float = np.inf,
         gain_schedule: Callable[[float], Mapping[str, float]] | None = None,
         initial_group: int = 0,
         emulate_springs: "JointSprings | None" = None,
@@ -230,7 +232,7 @@ class WholeBodyController:
         self.flight = FlightController(
             knee, self._is_front, desc.q_fix_joints(), kp=kp, kv=kv, tuck_length=tuck_length,
             sweep_length=sweep_length, retract_to_q_fix=retract_to_q_fix, retraction_rate=retraction_rate,
-            retraction_max=retraction_max, l1=l1, l2=l2,
+            retraction_max=retraction_max, l1=l1, l2=l2, target_rate=target_rate,
         )
         self.tau_limits = np.array(desc.torque_limit_vector() if tau_limits is None else tau_limits, dtype=float)
         if self.tau_limits.shape != (8,) or np.any(self.tau_limits <= 0):
@@ -290,7 +292,7 @@ class WholeBodyController:
         if self.gain_schedule is not None:
             s = dict(self.gain_schedule(self.mode.energy_target))
             self.flight.set_gains(s.pop("kp", None), s.pop("kv", None))
-            for k in ("retraction_rate", "retraction_max", "tuck_length", "sweep_length"):
+            for k in ("retraction_rate", "retraction_max", "tuck_length", "sweep_length", "target_rate"):
                 if k in s:
                     setattr(self.flight, k, float(s.pop(k)))
             if s:
@@ -402,7 +404,7 @@ class WholeBodyController:
         tau_fric = -self.joint_friction * vj
         # ---- swing legs: eq. (19)
         t_td = time_to_touchdown(q[1], v[1], self.z_td, self.g_acc) if not stance else 0.0
-        tg = self.flight.targets(qj, self.p_atk, q[2], t_td)
+        tg = self.flight.targets(qj, self.p_atk, q[2], t_td, t)
         tau_fly = self.flight.torques(qj, vj, tg.q_des, -tau_spring)  # f_k = ∂U/∂q = -τ_spring
         swing_mask = np.ones(8, dtype=bool)
         for l in stance:

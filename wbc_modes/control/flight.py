@@ -152,6 +152,9 @@ class FlightController:
         retraction_rate: Leg-retraction rate ω_ret [rad/s] (0: aim at α_atk directly).
         retraction_max: Largest angle added by leg retraction [rad].
         l1, l2: Thigh and shank lengths [m].
+        target_rate: Largest speed of the commanded joint targets [rad/s] (``inf``: step targets).  The
+            targets of a leg move towards its mode's target at most this fast, so a retraction does not
+            kick the trunk (the reaction of a fast tuck pitches it nose-down by ≈ 1° in flight).
     """
 
     def __init__(
@@ -168,7 +171,13 @@ class FlightController:
         retraction_max: float = 0.3,
         l1: float = 0.12,
         l2: float = 0.12,
+        target_rate: float = np.inf,
     ) -> None:
+        if not target_rate > 0:
+            raise ParameterError(f"target_rate must be > 0 [rad/s], got {target_rate!r}")
+        self.target_rate = float(target_rate)
+        self._q_cmd: Array | None = None
+        self._t_last: float | None = None
         self.knee_signs = np.sign(np.asarray(knee_signs, dtype=float))
         self.is_front = np.asarray(is_front, dtype=bool)
         self.q_fix = np.asarray(q_fix, dtype=float)
@@ -226,7 +235,7 @@ class FlightController:
         return alpha - phi, r
 
     def targets(
-        self, q_joints: ArrayLike, p_atk: ArrayLike, phi: float, t_td: float = 0.0
+        self, q_joints: ArrayLike, p_atk: ArrayLike, phi: float, t_td: float = 0.0, t: float | None = None
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
@@ -235,6 +244,7 @@ class FlightController:
             p_atk: World-frame attack configuration [α_h, r_h, α_f, r_f].
             phi: Trunk pitch [rad].
             t_td: Predicted time to touch-down [s] (leg retraction).
+            t: Time [s] (needed for a finite ``target_rate``; the mode targets are returned unfiltered if None).
         """
         q = np.asarray(q_joints, dtype=float)
         beta_atk, r_atk = self.attack_polar(p_atk, phi, t_td)
@@ -256,6 +266,17 @@ class FlightController:
             else:  # attack
                 beta[i], r[i] = beta_atk[i], r_atk[i]
             qd[2 * i], qd[2 * i + 1] = leg_ik(beta[i], r[i], self.knee_signs[i], self.l1, self.l2)
+        if np.isfinite(self.target_rate) and t is not None:
+            if self._q_cmd is None or self._t_last is None:
+                self._q_cmd = q.copy()
+                self._t_last = float(t)
+            step = self.target_rate * max(float(t) - self._t_last, 0.0)
+            self._t_last = float(t)
+            cmd = self._q_cmd
+            stance = np.repeat(np.array([m == "stance" for m in self.schedule.mode]), 2)
+            cmd[stance] = q[stance]
+            cmd[~stance] += np.clip(qd[~stance] - cmd[~stance], -step, step)
+            qd[:] = cmd
         return FlightTargets(qd.copy(), beta.copy(), r.copy())
 
     def torques(self, q_joints: ArrayLike, qd_joints: ArrayLike, q_des: ArrayLike, spring_grad: ArrayLike) -> Array:

@@ -1,0 +1,179 @@
+"""WholeBodyController (wbc_modes.control.controller): one tick, logged terms that add up, phases, QP on the
+real robot model, and the same spring / friction torques the PyBullet world applies."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import robots
+from wbc_modes.control.controller import ControlOutput, WholeBodyController
+from wbc_modes.control.mode_controller import ModeController
+from wbc_modes.errors import ParameterError
+from wbc_modes.planning import GaitPlanner
+from wbc_modes.robot.model import RobotModel
+from wbc_modes.robot.springs import JointSprings
+
+DESC = robots.load("elastic_quadruped")
+
+
+@pytest.fixture(scope="module")
+def parts(model, swing_manifold):  # noqa: ANN001 - conftest fixtures
+    robot = RobotModel(DESC)
+    springs = JointSprings(DESC, mode="exact")
+    planner = GaitPlanner(model, swing_manifold, mu=0.8)
+    return robot, springs, model, swing_manifold, planner
+
+
+def make(parts, **kw) -> WholeBodyController:  # noqa: ANN001
+    robot, springs, model, man, planner = parts
+    mode = ModeController(model, man, kw.pop("energy", 10.0))
+    return WholeBodyController(robot, springs, mode, planner, energy=mode.energy_target, **kw)
+
+
+def state(t, q, v=None, fz=None):  # noqa: ANN001, ANN201
+    ff = np.zeros((4, 2))
+    if fz is not None:
+        ff[:, 1] = fz
+    return SimpleNamespace(t=t, q=np.asarray(q, float), v=np.zeros(11) if v is None else np.asarray(v, float),
+                           foot_forces=ff)
+
+
+def stance_state(parts, group=("FL", "HR"), v=None):  # noqa: ANN001, ANN201
+    robot = parts[0]
+    q = robot.stance_configuration(np.array([0.0, 0.17, 0.0]),
+                                   feet_x={"HR": -0.165 + 0.03, "FL": 0.165 + 0.03}, legs=group)
+    return q
+
+
+def check_sums(out: ControlOutput) -> None:
+    assert np.array_equal(out.tau, out.tau_motor)
+    assert np.allclose(out.tau_total, out.tau_motor + out.tau_spring + out.tau_friction, atol=0, rtol=0)
+    assert np.allclose(out.tau_motor, out.tau_stance + out.tau_swing, atol=0, rtol=0)
+    assert np.all((out.tau_stance == 0) | (out.tau_swing == 0))  # disjoint legs
+    assert np.allclose(out.wrench, out.u_st + out.u_in, atol=1e-12)
+
+
+def test_flight_tick_terms_add_up_and_follow_eq19(parts):
+    c = make(parts)
+    q = stance_state(parts)
+    q[1] = 0.25
+    rng = np.random.default_rng(0)
+    v = np.concatenate([[0.3, -0.2, 0.1], rng.normal(scale=0.5, size=8)])
+    out = c.step(state(0.0, q, v))
+    check_sums(out)
+    assert out.phase == "flight" and out.stance_legs == () and out.qp_ok
+    assert np.all(out.wrench == 0)
+    springs = parts[1]
+    assert np.allclose(out.tau_spring, springs.torques(q[3:]))
+    assert np.allclose(out.tau_friction, -0.025 * v[3:])
+    # eq. (19) with spring compensation: motor + spring = K_p (q_d - q) - K_v q̇ (inside the torque limits)
+    pd = 4.5 * (out.q_des - q[3:]) - 0.1 * v[3:]
+    inside = np.abs(out.tau_swing) < 10.0 - 1e-9
+    assert np.allclose((out.tau_swing + out.tau_spring)[inside], pd[inside], atol=1e-12)
+
+
+def test_touchdown_needs_dwell_then_stance_qp_realises_full_dynamics(parts):
+    c = make(parts, touchdown_dwell=0.002, force_threshold=5.0)
+    q = stance_state(parts)
+    v = np.zeros(11)
+    v[0] = 0.5
+    fz = np.array([20.0, 0.0, 0.0, 20.0])  # FL and HR loaded
+    o1 = c.step(state(0.000, q, v, fz))
+    o2 = c.step(state(0.001, q, v, fz))
+    o3 = c.step(state(0.002, q, v, fz))
+    assert o1.phase == o2.phase == "flight"
+    assert o3.event == "touchdown" and o3.phase == "stance" and o3.stance_legs == ("FL", "HR")
+    check_sums(o3)
+    assert o3.qp_ok and o3.qp_fallback == ""
+    # stance legs get QP torques, the other pair eq. (19); the other pair was released to sweep
+    st = np.array([0, 1, 6, 7])
+    assert np.all(o3.tau_swing[st] == 0) and np.all(o3.tau_stance[[2, 3, 4, 5]] == 0)
+    assert [c.flight.schedule.mode[i] for i in (1, 2)] == ["sweep", "sweep"]
+    # the QP's solution satisfies eq. (1) with the springs, friction and swing torques, and the cone
+    robot = parts[0]
+    dyn = robot.compute(q, v, ("HR", "FL"))
+    lam = np.concatenate([o3.grf_qp[3], o3.grf_qp[0]])  # HR, FL
+    gen = np.zeros(11)
+    gen[3:] = o3.tau_total
+    # v̇ from the no-slip dynamics with these torques
+    K = np.block([[dyn.M, -dyn.J.T], [dyn.J, np.zeros((4, 4))]])
+    sol = np.linalg.solve(K, np.concatenate([gen - dyn.h, -dyn.Jdot_v]))
+    assert np.allclose(sol[11:], lam, atol=1e-6)
+    fx, fzq = lam[0::2], lam[1::2]
+    assert np.all(np.abs(fx) <= 0.8 * fzq + 1e-7) and np.all(fzq >= 8.0 - 1e-7)
+    assert np.all(np.abs(o3.tau) <= 10.0 + 1e-9)
+
+
+def test_takeoff_blocked_after_touchdown_and_needs_a_low_force_dwell(parts):
+    c = make(parts, touchdown_dwell=0.0, takeoff_block=0.03, takeoff_dwell=0.003, stretch_margin=None)
+    q = stance_state(parts)
+    hi = np.array([20.0, 0.0, 0.0, 20.0])
+    lo = np.array([1.0, 0.0, 0.0, 20.0])
+    assert c.step(state(0.0, q, fz=hi)).event == "touchdown"
+    t = 0.001
+    # the impact bounce: a force drop inside the block does nothing
+    for _ in range(20):
+        assert c.step(state(t, q, fz=lo)).phase == "stance"
+        t += 0.001
+    c.step(state(t, q, fz=hi))
+    t = 0.05
+    # after the block: a single low sample is not enough, the dwell is
+    assert c.step(state(t, q, fz=lo)).phase == "stance"
+    assert c.step(state(t + 0.001, q, fz=hi)).phase == "stance"
+    evs = [c.step(state(t + 0.002 + 0.001 * k, q, fz=lo)).event for k in range(5)]
+    assert "takeoff" in evs and evs.index("takeoff") == 3  # low at +2, +3, +4, +5 ms: dwell 3 ms
+    # the lifted pair retracts, the next pair extends to the attack configuration
+    assert [c.flight.schedule.mode[i] for i in (0, 3)] == ["retract", "retract"]
+    assert [c.flight.schedule.mode[i] for i in (1, 2)] == ["attack", "attack"]
+    assert c.fsm.scheduled == ("FR", "HL")
+
+
+def test_infeasible_stance_qp_falls_back_to_the_pseudo_inverse(parts, tmp_path):
+    # a minimum normal force far above the robot's weight cannot be met: fallback, counted, saved
+    c = make(parts, touchdown_dwell=0.0, fz_min=500.0, qp_save_dir=str(tmp_path))
+    q = stance_state(parts)
+    out = c.step(state(0.0, q, fz=np.array([20.0, 0.0, 0.0, 20.0])))
+    assert out.phase == "stance" and not out.qp_ok and out.qp_fallback == "given"
+    check_sums(out)
+    assert c.qp.n_fallbacks == 1 and len(c.qp.saved_paths) == 1
+    from wbc_modes.control.torque_qp import replay
+
+    again, meta = replay(c.qp.saved_paths[0])
+    assert not again.ok  # the saved problem reproduces the failure
+    assert str(meta["status"]).startswith("PROXQP_") and str(meta["status"]) != "PROXQP_SOLVED"
+
+
+def test_logged_spring_and_friction_torques_are_what_the_world_applies(parts):
+    from sim.world import PyBulletWorld
+
+    robot, springs = parts[0], parts[1]
+    c = make(parts)
+    with PyBulletWorld(DESC, springs=springs) as world:
+        q0 = stance_state(parts)
+        q0[1] = 0.25
+        v0 = np.zeros(11)
+        v0[3:] = 0.7
+        world.reset(q0, v0)
+        for _ in range(5):
+            st = world.read()
+            out = c.step(st)
+            world.apply(out.tau)
+            after = world.read()
+            assert np.allclose(after.tau_spring, out.tau_spring, atol=1e-12)
+            assert np.allclose(after.tau_motor, out.tau_motor, atol=1e-12)
+            assert np.allclose(after.tau_motor + after.tau_spring - 0.025 * st.v[3:], out.tau_total, atol=1e-12)
+
+
+def test_bad_arguments(parts):
+    with pytest.raises(ParameterError):
+        make(parts, gait="gallop")
+    with pytest.raises(ParameterError):
+        make(parts, force_source="magic")
+    with pytest.raises(ParameterError):
+        make(parts, takeoff_block=-1.0)
+    robot, springs, model, man, planner = parts
+    with pytest.raises(ParameterError):
+        WholeBodyController(robot, springs, ModeController(model, man, 10.0), planner, emulate_springs=springs)
