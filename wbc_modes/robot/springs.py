@@ -42,6 +42,7 @@ from itertools import product
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, RobotDescriptionError
@@ -391,7 +392,7 @@ class PairSpring:
                       rng.uniform(*reach, n)], axis=-1)
         return self.configuration(p)
 
-    def fit_polynomial(self, degree: int = 7, n_fit: int = 6000, n_check: int = 4000,
+    def fit_polynomial(self, degree: int = 7, n_fit: int = 4000, n_check: int = 4000,
                        alpha: tuple[float, float] = (-0.55, 0.55), reach: tuple[float, float] | None = None,
                        seed: int = 0) -> PolynomialFit:
         """Fit a degree-``degree`` polynomial potential to the exact torques (least squares on ∇U).
@@ -424,7 +425,7 @@ class PairSpring:
                 m *= pw[:, v, Ej[:, v]]
             rows.append(m * coef / scale[j])
         A = np.concatenate(rows, axis=0)
-        c, *_ = np.linalg.lstsq(A, -tau.T.reshape(-1), rcond=None)
+        c = scipy.linalg.lstsq(A, -tau.T.reshape(-1), lapack_driver="gelsy")[0]  # QR: faster than SVD
         # gradient coefficients in the same basis (plus constant) for fast evaluation
         full = np.vstack([np.zeros((1, 4), dtype=np.int64), E])
         index = {tuple(e): i for i, e in enumerate(full)}
@@ -535,10 +536,15 @@ class JointSprings:
             sp = PairSpring(legs[hind], legs[front], self.reduced)
             key = (_shape_key(legs[hind]), _shape_key(legs[front]))
             if mode == "polynomial":
+                ck = (key, params.k_alpha, params.k_r, params.r0, degree)
                 if key in fitted:  # left and right pairs are identical in the plane: share the fit
                     sp._poly, sp.fit = fitted[key]._poly, fitted[key].fit
+                elif ck in _FIT_CACHE:  # the same fit made earlier in this process
+                    sp._poly, sp.fit = _FIT_CACHE[ck]
+                    fitted[key] = sp
                 else:
                     sp.fit_polynomial(degree=degree)
+                    _FIT_CACHE[ck] = (sp._poly, sp.fit)
                     fitted[key] = sp
             self.pairs.append(sp)
             idx = [names.index(j) for leg in (hind, front) for j in desc.legs[leg].joints]
@@ -593,6 +599,10 @@ class JointSprings:
         if tuple(pair) not in pairs:
             raise ParameterError(f"unknown diagonal pair {pair!r}; pairs (hind, front) are {pairs}")
         return pairs.index(tuple(pair))
+
+
+#: Polynomial fits by (pair geometry, k_alpha, k_r, r0, degree): fitting takes about a second.
+_FIT_CACHE: dict[tuple, tuple] = {}
 
 
 def _shape_key(leg: PlanarLeg) -> tuple:
