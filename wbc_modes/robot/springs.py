@@ -28,9 +28,13 @@ the hips stand ``foot_radius`` higher than the reduced model's (use ``feet`` at 
 ``ReducedModel`` calls to compare exactly).
 
 Two implementations, selectable: ``mode="exact"`` (the closed form above with its analytic gradient) and
-``mode="polynomial"`` (a multivariate polynomial potential of degree 7 in the pair's joints, fitted by
-least squares to the exact torques over the pair's workspace; its torques, the analytic gradient, are
-6th-degree polynomials and remain conservative).
+``mode="polynomial"`` (a multivariate polynomial potential of degree 7 in the pair's four joints, fitted by
+least squares to the exact torques over the pair's workspace: both legs' α in [-0.55, 0.55] rad relative
+to the feet line and r in [0.58, 0.94] (l_thigh + l_shank), which holds the stance, attack and q_fix
+configurations; its torques, the analytic gradient, are 6th-degree polynomials and stay conservative).
+For the elastic quadruped the max torque error on fresh workspace samples is about 0.27 N m (rms
+0.012 N m, max torque 9.1 N m); degree 6 / 8 potentials give about 0.49 / 0.18 N m.  Outside the fitted
+workspace a polynomial is meaningless, so by default the exact torques are used there (``guard``).
 """
 
 from __future__ import annotations
