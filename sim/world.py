@@ -115,7 +115,7 @@ class PyBulletWorld:
     """A PyBullet (DIRECT) simulation of one robot description on flat ground.
 
     Args:
-        desc: Robot description (``robots.load(...)``).
+        desc: Robot description (``robots.load(...)``) or a robot name.
         dt: Time step [s].
         springs: "exact" / "polynomial" (joint springs of §VI-A with the description's constants, or
             ``k_alpha, k_r, r0`` if given), a ready :class:`JointSprings`, or None for no springs (k = 0).
@@ -125,7 +125,7 @@ class PyBulletWorld:
         gui: Open the PyBullet GUI instead of DIRECT.
     """
 
-    def __init__(self, desc: RobotDescription, dt: float = 1e-3,
+    def __init__(self, desc: RobotDescription | str, dt: float = 1e-3,
                  springs: Literal["exact", "polynomial"] | JointSprings | None = "exact",
                  k_alpha: float | None = None, k_r: float | None = None, r0: float | None = None,
                  q0: ArrayLike | None = None, v0: ArrayLike | None = None,
@@ -134,8 +134,8 @@ class PyBulletWorld:
             raise ParameterError(f"dt must be a positive time step [s], got {dt!r}")
         cfg = config or WorldConfig()
         self.config = WorldConfig(**{**cfg.__dict__, "dt": float(dt)})
-        self.desc = desc
         self.robot = RobotModel(desc)
+        self.desc = desc = self.robot.desc
         if isinstance(springs, str):
             self.springs: JointSprings | None = JointSprings(desc, k_alpha, k_r, r0, mode=springs)  # type: ignore[arg-type]
         elif springs is None or isinstance(springs, JointSprings):

@@ -94,7 +94,7 @@ class RobotModel:
     """Pinocchio model of a planar-base robot description.
 
     Args:
-        desc: A robot description (``robots.load("elastic_quadruped")``).
+        desc: A robot description (``robots.load("elastic_quadruped")``) or a robot name.
 
     Attributes:
         desc: The description.
@@ -105,7 +105,11 @@ class RobotModel:
         total_mass: Total mass [kg].
     """
 
-    def __init__(self, desc: RobotDescription) -> None:
+    def __init__(self, desc: RobotDescription | str) -> None:
+        if isinstance(desc, str):  # a robot name: robots.load(name)
+            import robots
+
+            desc = robots.load(desc)
         self.desc = desc
         try:
             self.model = pin.buildModelFromUrdf(desc.urdf)
