@@ -32,7 +32,7 @@ def _workspace(sp, n=6):
 
 
 def test_planar_leg_fk_jacobian_fd_and_ik_branches(setup):
-    desc, _, springs = setup
+    _, _, springs = setup
     eps = 1e-7
     for leg in (springs.pairs[0].hind, springs.pairs[0].front):
         for _ in range(4):
