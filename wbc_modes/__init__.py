@@ -1,10 +1,52 @@
-"""wbc_modes: whole-body control of elastic legged robots on their nonlinear modes."""
+"""wbc_modes: whole-body control of elastic legged robots on their nonlinear modes.
+
+The reduced model, the modal analysis and the errors import eagerly; the full-robot names (which load
+Pinocchio and ProxQP) and the controllers import on first use.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 from .errors import *  # noqa: F401,F403
 from .errors import __all__ as _errors_all
 from .modes import Eigenmanifold, ManifoldSettings, Orbit, compute_eigenmanifold
 from .params import SagittalParams
 from .reduced.model import LinearModes, ReducedModel
+
+#: name -> module, imported on first attribute access (PEP 562)
+_LAZY = {
+    # gait planning and control (paper §IV–V)
+    "GaitPlanner": ".planning",
+    "GaitPlan": ".planning",
+    "TouchdownFit": ".planning",
+    "ModeController": ".control.mode_controller",
+    "ModeCommand": ".control.mode_controller",
+    "ContactStateMachine": ".control.state_machine",
+    "ContactEvent": ".control.state_machine",
+    "HybridSimulator": ".reduced.hybrid",
+    "FlightController": ".control.flight",
+    "TorqueQP": ".control.torque_qp",
+    "TorqueQPBuilder": ".control.torque_qp",
+    "TorqueQPProblem": ".control.torque_qp",
+    "TorqueQPSolution": ".control.torque_qp",
+    "TorqueQPWeights": ".control.torque_qp",
+    "build_torque_qp": ".control.torque_qp",
+    "solve_torque_qp": ".control.torque_qp",
+    "WholeBodyController": ".control.controller",
+    "ControlOutput": ".control.controller",
+    # the full robot (paper §VI)
+    "RobotModel": ".robot.model",
+    "RobotDynamics": ".robot.model",
+    "LumpedInertia": ".robot.model",
+    "TrunkPose": ".robot.model",
+    "JointSprings": ".robot.springs",
+    "PairSpring": ".robot.springs",
+    "PairGeometry": ".robot.springs",
+    "PlanarLeg": ".robot.springs",
+    "PolynomialFit": ".robot.springs",
+}
 
 __all__ = [
     *_errors_all,
@@ -15,4 +57,17 @@ __all__ = [
     "ManifoldSettings",
     "Orbit",
     "compute_eigenmanifold",
+    *_LAZY,
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'wbc_modes' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -8,7 +8,16 @@ import pytest
 import wbc_modes
 from wbc_modes import errors
 
-PUBLIC_MODULES = ["wbc_modes", "wbc_modes.modes", "wbc_modes.errors"]
+PUBLIC_MODULES = [
+    "wbc_modes",
+    "wbc_modes.modes",
+    "wbc_modes.errors",
+    "wbc_modes.robot",
+    "wbc_modes.control",
+    "robots",
+    "sim",
+    "sim.scenarios",
+]
 
 
 @pytest.mark.parametrize("module", PUBLIC_MODULES)
@@ -42,3 +51,12 @@ def test_py_typed_marker_ships():
     import pathlib
 
     assert (pathlib.Path(wbc_modes.__file__).parent / "py.typed").exists()
+
+
+def test_importing_the_library_does_not_load_the_full_robot_stack():
+    import subprocess
+    import sys
+
+    code = "import sys, wbc_modes; print('pinocchio' in sys.modules, 'pybullet' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"]
