@@ -190,6 +190,32 @@ def measure(label: str, make: Any, repeat: int, tmp: Path) -> dict[str, Any]:
     return out
 
 
+def recorder_cost(duration: float, tmp: Path) -> dict[str, float]:
+    """Recorder cost alone [us per frame] on prebuilt synthetic frames (less noisy than RTF ratios)."""
+    from sim.recording import Recorder
+
+    sc = SyntheticRobotScenario(ScenarioConfig("synthetic-robot", duration=duration, options={"load_us": 0}))
+    frames = []
+    while True:
+        more = sc.step()
+        frames.append((sc.k, sc.time, sc.frame()))
+        if not more:
+            break
+    out = {}
+    for label, urdf in (("no_urdf", None), ("urdf_links_from_q", sc.scene_urdf())):
+        best = math.inf
+        for _ in range(3):
+            with Recorder(tmp / "cost.rrd", sc.channels(), urdf=urdf) as rec:
+                t0 = time.perf_counter()
+                for k, t, fr in frames:
+                    rec.append(k, t, fr)
+                rec.flush()
+                best = min(best, time.perf_counter() - t0)
+        out[f"us_per_frame_{label}"] = best / len(frames) * 1e6
+    print(f"{'recorder alone':>16}: " + ", ".join(f"{k} {v:.1f}" for k, v in out.items()), flush=True)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run (default 5)")
@@ -219,6 +245,7 @@ def main(argv: list[str] | None = None) -> int:
             "synthetic-robot", lambda: SyntheticRobotScenario(synth_cfg), args.repeat, tmp
         )
         results["scenarios"]["synthetic-robot"]["load_us_per_tick"] = args.load_us
+        results["recorder_alone"] = recorder_cost(min(args.duration, 3.0), tmp)
         from sim.runner import resolve_config
         from sim.scenarios import make_scenario
 
