@@ -56,12 +56,18 @@ def gain_schedule(energy: float) -> dict[str, float]:
     From 12 J up the swing targets are rate-limited to 10 rad/s: at 14 J the reaction of a fast tuck
     pitched the trunk by ≈ 1° in flight (max |φ| 1.55° → 1.35°), while at 10 J the limit made the gait
     slightly worse (0.87° → 0.98°, energy RMS 0.8 % → 1.5 %) and is off.
+    Swing legs: the swing pair's springs are compressed whenever its legs are short (U_k ≈ 6.5 J at a
+    0.11 m tuck), and the motors do that work every stride; at 10 J a 0.15 m tuck / sweep clears the ground
+    and cuts the cost of transport from 2.2 to 1.2 with the same gait, at 14 J (the trunk sits lower) it
+    scuffs (max |φ| 2–4°, spring/motor torque 2.3), so the lengths shrink to 0.11 / 0.12 m at 14 J.
     """
     s = float(np.clip((energy - 10.0) / 4.0, 0.0, 1.0))
     return {
         "retraction_rate": 2.0 + s * 3.0,  # [rad/s]
         "retraction_max": 0.25,  # [rad]
         "target_rate": 10.0 if energy >= 12.0 - 1e-9 else float("inf"),  # [rad/s]
+        "tuck_length": 0.15 - 0.04 * s,  # [m]
+        "sweep_length": 0.15 - 0.03 * s,  # [m]
     }
 
 
@@ -180,6 +186,7 @@ class RobotScenario(Scenario):
         self.log_tick_time = np.zeros(n)
         self.log_power = np.zeros(n)  # motor mechanical power Σ τ q̇ [W]
         self.log_abs_power = np.zeros(n)  # Σ |τ q̇| [W]
+        self.log_abs_power_stance = np.zeros(n)  # the stance legs' share of Σ |τ q̇| [W]
         self.n_touchdowns = 0
         self.events: list[tuple[float, str, tuple[str, ...]]] = []
         self._last_out = None
@@ -278,6 +285,7 @@ class RobotScenario(Scenario):
         pw = out.tau_motor * st.v[3:]
         self.log_power[k] = float(pw.sum())
         self.log_abs_power[k] = float(np.abs(pw).sum())
+        self.log_abs_power_stance[k] = float(np.abs(pw[self.log_stance_mask[k]]).sum())
         if out.event:
             self.events.append((st.t, out.event, tuple(out.stance_legs) if out.event == "touchdown" else ()))
             if out.event == "touchdown":
@@ -381,12 +389,26 @@ class RobotScenario(Scenario):
         out["distance_m"] = float(dist)
         out["motor_positive_work_J"] = work_pos
         out["motor_abs_work_J"] = work_abs
+        work_st = float(np.sum(self.log_abs_power_stance[idx]) * self.dt)
+        out["motor_abs_work_stance_J"] = work_st
+        out["motor_abs_work_swing_J"] = work_abs - work_st
         if dist > 0.05:
             out["motor_work_per_distance_J_per_m"] = work_abs / dist
             out["cost_of_transport"] = work_abs / (mg * dist)
+            out["cost_of_transport_positive_work"] = work_pos / (mg * dist)
+            out["cost_of_transport_stance"] = work_st / (mg * dist)
+            out["cost_of_transport_swing"] = (work_abs - work_st) / (mg * dist)
         else:
             out["motor_work_per_distance_J_per_m"] = None
             out["cost_of_transport"] = None
+        if self.energy_switch is not None:
+            ts = float(self.energy_switch[0])
+            t_all, x_all = self.log_t[:n], self.log_xb[:n, 0]
+            for name, a, b in (("speed_before_switch", TRANSIENT, ts), ("speed_after_switch", ts + TRANSIENT,
+                                                                        t_all[-1])):
+                sel = np.nonzero((t_all >= a) & (t_all <= b))[0]
+                if sel.size > 1 and t_all[sel[-1]] > t_all[sel[0]]:
+                    out[name] = float((x_all[sel[-1]] - x_all[sel[0]]) / (t_all[sel[-1]] - t_all[sel[0]]))
         # per-stance durations
         tds = [e[0] for e in self.events if e[1] == "touchdown"]
         tos = [e[0] for e in self.events if e[1] == "takeoff"]

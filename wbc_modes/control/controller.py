@@ -155,6 +155,18 @@ class WholeBodyController:
         gain_schedule: Optional ``f(E^d) -> dict`` of flight settings (``kp``, ``kv``, ``retraction_rate``,
             ``retraction_max``, ``tuck_length``, ``sweep_length``) applied whenever E^d changes.
         initial_group: Stance group scheduled first.
+        contact_rule: How the state machine sees the feet.  "per_foot" (the paper's rule, trot): touch-down
+            when every scheduled foot is loaded, take-off when one is unloaded.  "per_end" (pronk): each foot
+            reports the largest force of its end (hind / front) at touch-down, and the largest force of the
+            whole group at take-off, so one foot landing late or lifting early does not switch the phase.
+        takeoff_phase: Also take off when the trunk reaches the planned take-off point of the mode,
+            ``s (x - x_mid) >= s x_TO - takeoff_phase_margin`` with ż > 0 (s: direction; the mirror of the
+            touch-down state, eq. 15) — the take-off "from the phase of the trunk's motion on the mode".
+        takeoff_phase_margin: See ``takeoff_phase`` [m].
+        takeoff_feasibility: Also take off (with ż > 0) when the *passive* ground forces of the last tick
+            (springs and gravity alone, the QP's λ_p) leave the feasible set ``λ_z >= f_z,min``,
+            ``|λ_x| <= μ λ_z`` at some foot: eq. (15)'s definition of the take-off point (the mode leaves the
+            feasible arc), measured on the full robot.  Default: on for the pronk.
         emulate_springs: Baseline without physical springs (``springs=None``): these springs' reduced-model
             wrench ``-∂U_k/∂x_b`` is added to the QP's trunk wrench so that the motors track the same modal
             motion, and their potential is used for the energy.
@@ -195,6 +207,10 @@ class WholeBodyController:
         gain_schedule: Callable[[float], Mapping[str, float]] | None = None,
         initial_group: int = 0,
         emulate_springs: "JointSprings | None" = None,
+        contact_rule: str | None = None,
+        takeoff_phase: bool | None = None,
+        takeoff_phase_margin: float = 0.0,
+        takeoff_feasibility: bool | None = None,
     ) -> None:
         if gait not in GAITS:
             raise ParameterError(f"gait must be one of {GAITS}, got {gait!r}")
@@ -243,6 +259,16 @@ class WholeBodyController:
             initial_phase="flight", initial_group=initial_group,
         )
         self._use_stretch = stretch_margin is not None
+        if contact_rule is None:
+            contact_rule = "per_end" if gait == "pronk" else "per_foot"
+        if contact_rule not in ("per_foot", "per_end"):
+            raise ParameterError(f"contact_rule must be 'per_foot' or 'per_end', got {contact_rule!r}")
+        self.contact_rule = contact_rule
+        self.takeoff_phase = False if takeoff_phase is None else bool(takeoff_phase)
+        self.takeoff_feasibility = (gait == "pronk") if takeoff_feasibility is None else bool(takeoff_feasibility)
+        self._passive_margin = np.inf  # feasibility margin of the last stance tick's passive forces [N]
+        self._mu, self._fz_min = float(mu), float(fz_min)
+        self.takeoff_phase_margin = float(takeoff_phase_margin)
         self.builder = TorqueQPBuilder(mode_controller.model.M_b, mu=mu, fz_min=fz_min, weights=qp_weights)
         self.qp = TorqueQP(eps_abs=qp_eps_abs, residual_tol=qp_residual_tol, save_dir=qp_save_dir)
         self.reduced = mode_controller.model
@@ -317,6 +343,13 @@ class WholeBodyController:
         _, r = leg_polar(qj[0::2], qj[1::2], self.l1, self.l2)
         return r
 
+    def _foot_x(self, q: Array, leg: str) -> float:
+        """World x of a foot centre from the planar leg kinematics [m]."""
+        i = self._leg_idx[leg]
+        f, _ = self.robot.legs[leg].fk(q[3 + 2 * i:5 + 2 * i])
+        c, s = math.cos(q[2]), math.sin(q[2])
+        return float(q[0] + c * f[0] - s * f[1])
+
     def _estimate_forces(self, q: Array) -> Array:
         """Ground force on each foot from the joint torques of the previous tick (massless-leg statics)."""
         phi = q[2]
@@ -364,6 +397,10 @@ class WholeBodyController:
             self.reset(t)
         self.ticks += 1
         fz = {leg: float(forces[i, 1]) for i, leg in enumerate(self.legs)}
+        if self.contact_rule == "per_end":
+            f_end = {e: max(float(forces[i, 1]) for i, l in enumerate(self.legs) if self.desc.legs[l].end == e)
+                     for e in ("hind", "front")}
+            f_all = max(f_end.values())
         r_legs = self._leg_lengths(qj)
         # ---- phase estimate (Fig. 5) with the take-off dwell on low force
         event = ""
@@ -379,11 +416,15 @@ class WholeBodyController:
             # the force rule only after the dwell; the stretch rule at once
             force_ok = self._below_since is not None and (t - self._below_since) >= self.takeoff_dwell - 1e-12
             fz_sm = fz if force_ok else {l: max(fz[l], fsm.force_threshold) for l in fz}
+            if (self.takeoff_feasibility and v[1] > 0.0 and self._passive_margin < 0.0
+                    and t - fsm.t_phase_start >= self.takeoff_block - 1e-12):
+                fz_sm = {l: 0.0 for l in fz}  # the springs alone would leave the feasible set: take off
             ev = fsm.update(t, fz_sm, lengths)
         else:
             ev = fsm.update(t, fz, None)
         if ev is not None:
             event = ev.kind
+            self._passive_margin = np.inf
             self._below_since = None
             g = ev.legs
             idx = [self._leg_idx[l] for l in g]
@@ -441,6 +482,9 @@ class WholeBodyController:
             F_ctrl = np.concatenate([np.tile(cmd.grf_u[0:2] / nh, nh), np.tile(cmd.grf_u[2:4] / nh, nh)])
             J_legs = dyn.J[:, act]
             fb = pseudo_inverse_torques(J_legs, F_ctrl)
+            lp = prob.lam_passive
+            self._passive_margin = float(np.min(np.minimum(lp[1::2] - self._fz_min,
+                                                           self._mu * lp[1::2] - np.abs(lp[0::2]))))
             sol = self.qp.solve(prob, fallback_tau=np.clip(fb, -self.tau_limits[act - 3], self.tau_limits[act - 3]))
             tau_stance[act - 3] = sol.tau
             for k, l in enumerate(feet_legs):

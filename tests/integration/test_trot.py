@@ -1,0 +1,99 @@
+"""Trotting on the full robot in PyBullet (paper §VI-C, issue acceptance criteria).
+
+Default suite: 4.5 s runs at 10 J and 14 J (the metrics skip the first 2 s) checked against the same
+criteria as the full runs, and the runner's JSON summary.  ``-m slow``: the full 20 s runs, the speed change
+and the baseline without springs.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sim.scenarios import ScenarioConfig, make_scenario
+
+REQUIRED_KEYS = {
+    # the reduced scenario's keys
+    "scenario", "energy_target", "duration", "strides", "fell", "fall_reason", "mean_speed", "energy_error_rel",
+    "max_abs_pitch_deg", "u_p_to_spring_ratio", "wall_time_s",
+    # the full robot's
+    "energy_rms_error_rel", "spring_to_motor_torque_rms", "qp_fallbacks", "ticks", "real_time_factor",
+    "cost_of_transport",
+}
+
+SPEED = {10.0: (0.35, 0.8), 14.0: (0.8, 1.5)}
+
+
+def run(name: str, energy: float, duration: float, **options) -> dict:  # noqa: ANN003
+    sc = make_scenario(ScenarioConfig(name, energy=energy, duration=duration, options=options))
+    while sc.step():
+        pass
+    return sc.summary()
+
+
+def check_acceptance(s: dict, energy: float, duration: float) -> None:
+    assert not s["fell"], s["fall_reason"]
+    assert s["ticks"] == round(duration * 1000)
+    lo, hi = SPEED[energy]
+    assert lo <= s["mean_speed"] <= hi
+    assert s["max_abs_pitch_deg"] <= 1.5
+    assert s["energy_rms_error_rel"] <= 0.05
+    assert s["spring_to_motor_torque_rms"] >= 3.0
+    assert s["qp_fallbacks"] <= 0.01 * s["ticks"]
+
+
+@pytest.fixture(scope="module")
+def short_runs() -> dict[float, dict]:
+    return {e: run("trot", e, 4.5) for e in (10.0, 14.0)}
+
+
+@pytest.mark.parametrize("energy", [10.0, 14.0])
+def test_short_trot_meets_the_acceptance_criteria(short_runs, energy):  # noqa: ANN001
+    s = short_runs[energy]
+    check_acceptance(s, energy, 4.5)
+    assert s["strides"] >= 12
+    assert REQUIRED_KEYS <= set(s)
+
+
+def test_faster_at_higher_energy(short_runs):  # noqa: ANN001
+    assert short_runs[14.0]["mean_speed"] > short_runs[10.0]["mean_speed"] + 0.3
+
+
+def test_runner_writes_the_summary_keys(tmp_path):  # noqa: ANN001
+    from sim.runner import Runner
+
+    path = tmp_path / "trot.json"
+    Runner(ScenarioConfig("trot", energy=14.0, duration=0.5), json_path=path, progress=False).run()
+    s = json.loads(path.read_text())
+    assert REQUIRED_KEYS <= set(s)
+    assert s["ticks"] == 500 and s["scenario"] == "trot" and s["real_time_factor"] > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("energy", [10.0, 14.0])
+def test_trot_20s(energy):  # noqa: ANN001
+    s = run("trot", energy, 20.0)
+    check_acceptance(s, energy, 20.0)
+
+
+@pytest.mark.slow
+def test_speed_change_10_to_14():
+    s = run("speed-change", 10.0, 20.0)
+    assert not s["fell"], s["fall_reason"]
+    assert s["speed_after_switch"] > s["speed_before_switch"] + 0.3
+    assert SPEED[10.0][0] <= s["speed_before_switch"] <= SPEED[10.0][1]
+    assert SPEED[14.0][0] <= s["speed_after_switch"] <= SPEED[14.0][1]
+    assert s["qp_fallbacks"] <= 0.01 * s["ticks"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("energy", [10.0, 14.0])
+def test_baseline_without_springs_tracks_the_same_gait_with_more_stance_work(energy):  # noqa: ANN001
+    elastic = run("trot", energy, 8.0)
+    rigid = run("trot", energy, 8.0, springs=False)
+    assert not rigid["fell"], rigid["fall_reason"]
+    lo, hi = SPEED[energy]
+    assert lo <= rigid["mean_speed"] <= hi
+    # the springs do the stance work: the stance legs' motors work far less on the elastic robot
+    assert elastic["cost_of_transport_stance"] < 0.5 * rigid["cost_of_transport_stance"]
