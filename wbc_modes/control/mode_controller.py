@@ -201,7 +201,13 @@ class ModeController:
         return f, np.array([mid[0], mid[1], 0.0])
 
     def wrench(
-        self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None = None, energy_target: float | None = None
+        self,
+        x_b: ArrayLike,
+        xdot_b: ArrayLike,
+        feet: ArrayLike | None = None,
+        energy_target: float | None = None,
+        *,
+        p: ArrayLike | None = None,
     ) -> tuple[Array, Array, Array, float, Array, Array]:
         """The trunk wrench of eq. (17): returns ``(w, u_st, u_in, E_st, X, Xdot)``.
 
@@ -211,6 +217,7 @@ class ModeController:
             feet: Stance feet ``[[x_h, z_h], [x_f, z_f]]`` in the world (default ``(∓a, 0)``); x_b is
                 expressed relative to their midpoint for the manifold (its frame).
             energy_target: Override of E^d for this call [J].
+            p: Precomputed leg coordinates h(x_b, feet) (4,) (saves a recomputation).
         """
         q = np.asarray(x_b, dtype=float)
         v = np.asarray(xdot_b, dtype=float)
@@ -225,20 +232,37 @@ class ModeController:
         else:  # pragma: no cover - manifolds exposing only X / Xdot
             X = np.asarray(self.manifold.X(xi, xi_dot), dtype=float)
             Xd = np.asarray(self.manifold.Xdot(xi, xi_dot), dtype=float)
-        energy = float(self.model.energy(q_rel, v, f - off[:2]))
+        if p is None:
+            energy = float(self.model.energy(q_rel, v, f - off[:2]))
+        else:
+            prm = self.model.params
+            kin = 0.5 * (prm.m * (v[0] ** 2 + v[1] ** 2) + prm.I_b * v[2] ** 2)
+            energy = float(kin + prm.m * prm.g * q_rel[1] + self.model.potential_p(np.asarray(p, dtype=float)))
         u_st = -(self._MK @ (q_rel - X) + self._MD @ (v - Xd))
         u_in = self.gamma * (self.model.M_b @ Xd) * (e_d - energy)
         return u_st + u_in, u_st, u_in, energy, X, Xd
 
     def __call__(
-        self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None = None, energy_target: float | None = None
+        self,
+        x_b: ArrayLike,
+        xdot_b: ArrayLike,
+        feet: ArrayLike | None = None,
+        energy_target: float | None = None,
+        *,
+        p: ArrayLike | None = None,
+        H: ArrayLike | None = None,
     ) -> ModeCommand:
-        """Evaluate eqs. (16)–(18) at one double-support state; see :meth:`wrench` for the arguments."""
-        w, u_st, u_in, energy, X, Xd = self.wrench(x_b, xdot_b, feet, energy_target)
+        """Evaluate eqs. (16)–(18) at one double-support state; see :meth:`wrench` for the arguments.
+
+        ``p`` = h(x_b, feet) and ``H`` = H(x_b, feet) may be passed when already computed (a simulator's
+        inner loop); they must match ``x_b`` and ``feet``.
+        """
         q = np.asarray(x_b, dtype=float)
         f, _ = self._frame(feet, self.model)
-        Hm = self.model.H(q, f)
-        J = self.model.J_xp(self.model.h(q, f))
+        pp = self.model.h(q, f) if p is None else np.asarray(p, dtype=float)
+        w, u_st, u_in, energy, X, Xd = self.wrench(q, xdot_b, f, energy_target, p=pp)
+        Hm = self.model.H(q, f) if H is None else np.asarray(H, dtype=float)
+        J = self.model.J_xp(pp)
         u_p = weighted_distribution(Hm, J, w, self.A)
         grf_u = np.linalg.solve(J.T, u_p)
         return ModeCommand(

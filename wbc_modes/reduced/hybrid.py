@@ -202,6 +202,49 @@ def _pos(value: float, name: str, allow_zero: bool = False) -> float:
     return v
 
 
+def _leg_terms(q: Array, feet: Array, a: float) -> tuple[Array, Array, Array]:
+    """p = h(x_b, feet) (eq. 5), H = ∂h/∂x_b (eq. 6) and J_xp(p) (eq. 8) for one state, in scalar maths.
+
+    The same quantities as :meth:`ReducedModel.h`, :meth:`~ReducedModel.H`, :meth:`~ReducedModel.J_xp`
+    (a test checks they agree), about 5x faster for a single state in the integrator's inner loop.
+    """
+    x, z, phi = float(q[0]), float(q[1]), float(q[2])
+    c, s = math.cos(phi), math.sin(phi)
+    p = np.empty(4)
+    H = np.zeros((4, 3))
+    J = np.zeros((4, 4))
+    for i, sg in enumerate((-1.0, 1.0)):
+        sx = x + sg * a * c - feet[i, 0]
+        sz = z + sg * a * s - feet[i, 1]
+        r2 = sx * sx + sz * sz
+        r = math.sqrt(r2)
+        al = -math.atan2(sx, sz)
+        dsx, dsz = -sg * a * s, sg * a * c
+        da_x, da_z = -sz / r2, sx / r2
+        dr_x, dr_z = sx / r, sz / r
+        k = 2 * i
+        p[k], p[k + 1] = al, r
+        H[k, 0], H[k, 1], H[k, 2] = da_x, da_z, da_x * dsx + da_z * dsz
+        H[k + 1, 0], H[k + 1, 1], H[k + 1, 2] = dr_x, dr_z, dr_x * dsx + dr_z * dsz
+        ca, sa = math.cos(al), math.sin(al)
+        J[k, k], J[k, k + 1] = -r * ca, -sa
+        J[k + 1, k], J[k + 1, k + 1] = -r * sa, ca
+    return p, H, J
+
+
+def _grf_blocks(J: Array, gen: Array) -> Array:
+    """``J_xp^{-T} gen`` for the block-diagonal J_xp (two 2x2 blocks), eq. (8)."""
+    out = np.empty(4)
+    for k in (0, 2):
+        a11, a12, a21, a22 = J[k, k], J[k, k + 1], J[k + 1, k], J[k + 1, k + 1]
+        det = a11 * a22 - a12 * a21
+        g0, g1 = gen[k], gen[k + 1]
+        # solve [[a11, a21], [a12, a22]] F = g  (the transpose of the block)
+        out[k] = (a22 * g0 - a21 * g1) / det
+        out[k + 1] = (-a12 * g0 + a11 * g1) / det
+    return out
+
+
 class _Ev:
     """A terminal solve_ivp event with a tag."""
 
@@ -270,7 +313,7 @@ class HybridSimulator:
         rtol: float = 1e-10,
         atol: float = 1e-11,
         horizon: float = 0.25,
-        max_step: float = 2.5e-3,
+        max_step: float = 5e-3,
         touchdown_tol: float = 1e-12,
         event_bias: float = 1e-9,
     ) -> None:
@@ -326,6 +369,7 @@ class HybridSimulator:
         self._recent: list[float] = []
         self.n_rhs = 0
         self._started = False
+        self._m_inv = np.diag(model.M_b_inv).copy()
 
     # ------------------------------------------------------------------ set-up
     def reset(
@@ -383,6 +427,18 @@ class HybridSimulator:
         self._started = True
         self._seg = None
         self._record_now()
+        reason = self._fall_now()
+        if reason is not None:
+            self._fall(reason)
+
+    def _fall_now(self) -> str | None:
+        """A fall condition that already holds (the events only see crossings)."""
+        y = self._y
+        if y[1] < self.z_min:
+            return "trunk_low"
+        if abs(y[2]) > self.pitch_max:
+            return "pitch"
+        return None
 
     def schedule_energy(self, t: float, energy: float) -> None:
         """Switch E^d to ``energy`` [J] at time ``t`` [s]: the stance controller at once, the attack
@@ -431,19 +487,17 @@ class HybridSimulator:
         m = self.model
         q, v = y[:3], y[3:]
         feet = np.where(self._contact[:, None], self._feet, self._airborne_feet(y))
-        p = m.h(q, feet)
+        p, Hm, J = _leg_terms(q, feet, m.params.a)
         fk = m.spring_forces_p(p)
         u = np.zeros(4)
         stance = bool(self._contact.all() and self.sm.in_stance)
         if stance:
-            u = self.controller(q, v, feet).u_p
+            u = self.controller(q, v, feet, p=p, H=Hm).u_p
         mask = np.repeat(self._contact, 2).astype(float)
         gen = (fk + u) * mask
         if self._contact.any():
-            Hm = m.H(q, feet)
-            acc = (Hm.T @ gen - m.gravity_force) * np.diag(m.M_b_inv)
-            J = m.J_xp(p)
-            grf = np.linalg.solve(J.T, gen)
+            acc = (Hm.T @ gen - m.gravity_force) * self._m_inv
+            grf = _grf_blocks(J, gen)
         else:
             acc = m.accel_flight()
             grf = np.zeros(4)
@@ -762,7 +816,7 @@ class HybridSimulator:
         """``(t_start, t_end)`` of every mode-controlled stance (state-machine touch-down to take-off)."""
         out, start = [], None
         for e in self.events:
-            if e.kind == "stance" or (e.kind == "stance" and start is None):
+            if e.kind == "stance":
                 start = e.t
             elif e.kind == "takeoff" and start is not None:
                 out.append((start, e.t))
