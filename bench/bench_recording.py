@@ -7,7 +7,10 @@ always a synthetic 1 kHz scenario with the full robot's channel layout (11 link 
 forces at 100 Hz, ~40 time series at 1 kHz) and a fixed per-tick workload standing in for physics +
 controller (``--load-us``), plus a joint-state channel moving the elastic quadruped's URDF links
 (forward kinematics in the recorder), so the number is comparable across machines and before the robot lands.
-Each configuration is run ``--repeat`` times alternating with / without; the best wall time counts.
+Each configuration is run ``--repeat`` times alternating with / without; the best time counts.  The
+verdict uses CPU time of the whole process (all threads, so rerun's encoder and writer threads are
+charged to the recording): on a shared machine wall-clock RTF ratios swing with other jobs; the
+wall-clock ratio is reported next to it.
 
 Writes the ``"recording"`` section of ``bench/results.json`` (other sections untouched).
 
@@ -69,6 +72,13 @@ class SyntheticRobotScenario(Scenario):
         rng = np.random.default_rng(config.seed)
         self.A = rng.standard_normal((24, 24)) + 24 * np.eye(24)
         self.b = rng.standard_normal(24)
+        # Fixed work per tick (not a wall-clock wait), calibrated once, so CPU time is comparable.
+        n_cal = 2000
+        t0 = time.process_time()
+        for _ in range(n_cal):
+            np.linalg.solve(self.A, self.b)
+        per_solve = max((time.process_time() - t0) / n_cal, 1e-7)
+        self.n_solves = max(0, round(self.load_s / per_solve)) if self.load_s > 0 else 0
 
     @property
     def time(self) -> float:
@@ -113,9 +123,8 @@ class SyntheticRobotScenario(Scenario):
         return str(URDF) if URDF.is_file() else None
 
     def step(self) -> bool:
-        end = time.perf_counter() + self.load_s
         x = self.b
-        while time.perf_counter() < end:
+        for _ in range(self.n_solves):
             x = np.linalg.solve(self.A, x + self.b)
         self.k += 1
         return self.k < self.n
@@ -152,10 +161,14 @@ class SyntheticRobotScenario(Scenario):
 
 def _run(make: Any, record: Path | None) -> dict[str, Any]:
     scenario = make()
+    cpu0 = time.process_time()  # all threads of the process: rerun's encoder / writer threads count too
     result = Runner(scenario, record=record, progress=False, keep_log=False).run()
+    cpu = time.process_time() - cpu0
     return {
         "wall_time_s": result.summary["wall_time_s"],
         "real_time_factor": result.summary["real_time_factor"],
+        "cpu_time_s": cpu,
+        "cpu_real_time_factor": result.summary["sim_time_s"] / cpu if cpu > 0 else None,
         "ticks": result.summary["ticks"],
     }
 
@@ -171,7 +184,14 @@ def measure(label: str, make: Any, repeat: int, tmp: Path) -> dict[str, Any]:
     best_w = min(with_rec, key=lambda r: r["wall_time_s"])
     ratio = best_w["real_time_factor"] / best_wo["real_time_factor"]
     per_tick_us = (best_w["wall_time_s"] - best_wo["wall_time_s"]) / max(best_w["ticks"], 1) * 1e6
+    cpu_wo = min(r["cpu_time_s"] for r in without)
+    cpu_w = min(r["cpu_time_s"] for r in with_rec)
+    cpu_ratio = cpu_wo / cpu_w
     out = {
+        "cpu_rtf_without_recording": min(without, key=lambda r: r["cpu_time_s"])["cpu_real_time_factor"],
+        "cpu_rtf_with_recording": min(with_rec, key=lambda r: r["cpu_time_s"])["cpu_real_time_factor"],
+        "cpu_rtf_ratio": cpu_ratio,
+        "recording_cpu_us_per_tick": (cpu_w - cpu_wo) / max(best_w["ticks"], 1) * 1e6,
         "ticks": best_w["ticks"],
         "rtf_without_recording": best_wo["real_time_factor"],
         "rtf_with_recording": best_w["real_time_factor"],
@@ -179,12 +199,15 @@ def measure(label: str, make: Any, repeat: int, tmp: Path) -> dict[str, Any]:
         "recording_overhead_us_per_tick": per_tick_us,
         "rrd_bytes": rrd.stat().st_size if rrd.exists() else None,
         "repeat": repeat,
-        "meets_target": bool(ratio >= TARGET_RATIO),
+        # Judged on CPU time (process, all threads): wall-clock ratios swing with other jobs on a
+        # shared machine; the wall-clock verdict is kept next to it.
+        "meets_target": bool(cpu_ratio >= TARGET_RATIO),
+        "meets_target_wall": bool(ratio >= TARGET_RATIO),
     }
     print(
         f"{label:>16}: RTF {out['rtf_without_recording']:.3f} without, {out['rtf_with_recording']:.3f} with "
-        f"recording -> ratio {ratio:.3f} (target >= {TARGET_RATIO}); +{per_tick_us:.1f} us/tick; "
-        f"{out['rrd_bytes']} B",
+        f"recording -> ratio {ratio:.3f}; CPU-time ratio {cpu_ratio:.3f} (target >= {TARGET_RATIO}); "
+        f"+{out['recording_cpu_us_per_tick']:.1f} us CPU/tick; {out['rrd_bytes']} B",
         flush=True,
     )
     return out
