@@ -10,6 +10,9 @@ Options (``ScenarioConfig.options``):
         same modal motion.
     controller (dict): overrides of :class:`wbc_modes.control.controller.WholeBodyController` arguments.
     energy_switch ((t, E)): speed-change time [s] and second energy [J].
+    start ("rest" | "touchdown"): start at rest at z = 0.25 m (the paper's) or 5 mm above the planned
+        touch-down state of E^d with its velocity (for the pronk experiments).
+    start_energy, ramp_per_stride: the start-up ramp (see :data:`START_ENERGY`).
     qp_save_dir (str): where failing QPs are saved.
 
 Summary keys: those of the reduced scenario (``scenario, energy_target, duration, strides, fell, fall_reason,
@@ -97,6 +100,8 @@ def build_controller(desc: Any, robot: Any, springs: Any, gait: str, energy: flo
     mc_kw = {k: overrides.pop(k) for k in ("K", "D", "gamma", "A") if k in overrides}
     mode = ModeController(model, man, energy, **mc_kw)
     kw: dict[str, Any] = dict(gait=gait, energy=energy, direction=direction, mu=mu, gain_schedule=gain_schedule)
+    if gait == "pronk":  # four legs at different lengths: the r_atk stretch rule misfires (issue notes)
+        kw["stretch_margin"] = None
     kw.update(overrides)
     return WholeBodyController(robot, springs, mode, planner, **kw)
 
@@ -129,7 +134,11 @@ class RobotScenario(Scenario):
         self.energy_switch = opts.pop("energy_switch", None)
         ctrl_over = dict(opts.pop("controller", {}) or {})
         qp_dir = opts.pop("qp_save_dir", None)
-        self.start_energy = float(opts.pop("start_energy", min(self.energy, START_ENERGY)))
+        self.start = str(opts.pop("start", "rest"))
+        if self.start not in ("rest", "touchdown"):
+            raise ParameterError(f"option start must be 'rest' or 'touchdown', got {self.start!r}")
+        default_start = min(self.energy, START_ENERGY) if self.start == "rest" else self.energy
+        self.start_energy = float(opts.pop("start_energy", default_start))
         self.ramp_per_stride = float(opts.pop("ramp_per_stride", RAMP_PER_STRIDE))
         if self.ramp_per_stride <= 0:
             raise ParameterError(f"ramp_per_stride must be > 0 J, got {self.ramp_per_stride}")
@@ -157,8 +166,16 @@ class RobotScenario(Scenario):
             else:
                 b, r = c.flight.beta_fix[i], c.flight.tuck_length
             qj[2 * i], qj[2 * i + 1] = leg_ik(b, r, c.flight.knee_signs[i], c.l1, c.l2)
-        q0 = np.concatenate([[0.0, Z0, 0.0], qj])
-        self.world.reset(q0, np.zeros(11))
+        if self.start == "rest":
+            q0 = np.concatenate([[0.0, Z0, 0.0], qj])
+            v0 = np.zeros(11)
+        else:  # "touchdown": 5 mm above the planned touch-down state, with its velocity (eq. 15)
+            plan = c.plan
+            q0 = np.concatenate([[0.0, plan.x_b[1] + self.desc.foot_radius + 0.005, 0.0], qj])
+            v0 = np.zeros(11)
+            v0[:3] = plan.xdot_b
+            v0[1] = -math.sqrt(plan.xdot_b[1] ** 2 + 2 * 9.81 * 0.005)
+        self.world.reset(q0, v0)
         self.dt = self.world.dt
         self.n_total = int(round(self.duration / self.dt))
         n = self.n_total + 1

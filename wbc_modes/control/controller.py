@@ -17,7 +17,9 @@ and planner built on that model), and the wrench is shared by the four feet thro
 Swing schedule (the clearance / timing lessons of the prototypes, see :mod:`wbc_modes.control.flight`):
 legs that lift off retract (tuck short); on the other group's touch-down they are released to sweep forward
 short at the attack angle; on the other group's take-off they extend to the attack configuration.  In a
-pronk every leg goes to the attack configuration at take-off.
+pronk every leg sweeps short at the attack angle from take-off to the apex (ż <= 0), then extends to the
+attack configuration (extending at once scuffs the hind feet: the trunk is below the touch-down height at
+take-off).
 
 Every threshold and gain is a constructor argument; arrays are preallocated and the constant matrices
 (the QP's Hessian and inequalities per contact set) built once.  :meth:`WholeBodyController.step` returns a
@@ -434,11 +436,15 @@ class WholeBodyController:
                 rel = [i for i in others if self.flight.schedule.mode[i] == "retract"]
                 self.flight.schedule.set(rel, "sweep", t)  # release the next group toward q_atk
             else:  # take-off
-                if self.gait == "pronk":
-                    self.flight.schedule.set(idx, "attack", t)
+                if self.gait == "pronk":  # short at the attack angle until the apex, then extend
+                    self.flight.schedule.set(idx, "sweep", t)
                 else:
                     self.flight.schedule.set(idx, "retract", t)
-                self._set_flight_schedule(t)
+                    self._set_flight_schedule(t)
+        if self.gait == "pronk" and not fsm.in_stance and v[1] <= 0.0:
+            sw = [i for i in range(4) if self.flight.schedule.mode[i] == "sweep"]
+            if sw:
+                self.flight.schedule.set(sw, "attack", t)
         stance = fsm.scheduled if fsm.in_stance else ()
         # ---- known torques
         tau_spring = self.springs.torques(qj) if self.springs is not None else self._zeros8.copy()
