@@ -79,7 +79,16 @@ def _close_all_open() -> None:
             pass
 
 
-atexit.register(_close_all_open)
+_ATEXIT_REGISTERED = False
+
+
+def _register_atexit() -> None:
+    """Register the close-at-exit hook *after* rerun is imported: atexit runs hooks last-in first-out,
+    so ours then runs before rerun's own shutdown hook and can still flush."""
+    global _ATEXIT_REGISTERED
+    if not _ATEXIT_REGISTERED:
+        atexit.register(_close_all_open)
+        _ATEXIT_REGISTERED = True
 
 
 def check_writable(path: str | os.PathLike[str]) -> Path:
@@ -496,6 +505,7 @@ class Recorder:
     ) -> None:
         import rerun as rr
 
+        _register_atexit()
         if int(flush_every) < 1:
             raise ParameterError(f"flush_every must be an integer >= 1, got {flush_every!r}")
         if not (math.isfinite(force_scale) and force_scale > 0):

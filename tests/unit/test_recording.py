@@ -387,3 +387,27 @@ def test_urdf_links_are_moved_by_the_joint_states(tmp_path: Path) -> None:
     assert data["/scene/robot/trunk/visual_0"].static["half_sizes"][0] == pytest.approx([0.15, 0.05, 0.02])
     assert "/scene/robot/thigh/visual_0" in data and "/scene/robot/foot/visual_0" in data
     assert len(data["/joints/q"].time) == 250
+
+
+def test_recorder_left_open_is_closed_at_exit(tmp_path: Path) -> None:
+    """A recorder never closed by its user is flushed and finalised by the atexit hook."""
+    import subprocess
+    import sys
+    import textwrap
+
+    from sim.recording import read_rrd
+
+    path = tmp_path / "atexit.rrd"
+    code = textwrap.dedent(f"""
+        from sim.recording import Recorder
+        from sim.scenarios.base import ChannelSpec
+        rec = Recorder({str(path)!r}, {{"energy/E": ChannelSpec("scalar", unit="J")}}, flush_every=1000)
+        for k in range(123):
+            rec.append(k, (k + 1) * 1e-3, {{"energy/E": float(k)}})
+        # no close(): 123 rows are still in the buffer when the interpreter exits
+    """)
+    repo = Path(__file__).resolve().parents[2]
+    proc = subprocess.run([sys.executable, "-c", code], cwd=repo, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    data = read_rrd(path)
+    np.testing.assert_array_equal(data["/energy/E"].scalars, np.arange(123.0))
