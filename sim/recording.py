@@ -365,7 +365,7 @@ class UrdfKinematics:
         except (OSError, ET.ParseError) as exc:
             raise SimulationError(f"cannot read the scene URDF {str(urdf)!r}: {exc}") from None
         self.links = [lk.get("name", "") for lk in root.findall("link")]
-        joints = []
+        joints: list[dict[str, Any]] = []
         for j in root.findall("joint"):
             origin = j.find("origin")
             xyz = _floats(origin.get("xyz") if origin is not None else None, (0, 0, 0))
@@ -391,7 +391,7 @@ class UrdfKinematics:
                     "axis": axis / norm if norm > 0 else np.array([1.0, 0.0, 0.0]),
                 }
             )
-        children = {j["child"] for j in joints}
+        children = {jd["child"] for jd in joints}
         roots = [lk for lk in self.links if lk not in children]
         if len(roots) != 1:
             raise SimulationError(f"URDF {str(urdf)!r} is not a tree with one root link: roots {roots}")
@@ -399,15 +399,17 @@ class UrdfKinematics:
         order: list[dict[str, Any]] = []
         frontier = [self.root]
         by_parent: dict[str, list[dict[str, Any]]] = {}
-        for j in joints:
-            by_parent.setdefault(j["parent"], []).append(j)
+        for jd in joints:
+            by_parent.setdefault(jd["parent"], []).append(jd)
         while frontier:
             link = frontier.pop(0)
-            for j in by_parent.get(link, []):
-                order.append(j)
-                frontier.append(j["child"])
+            for jd in by_parent.get(link, []):
+                order.append(jd)
+                frontier.append(jd["child"])
         self.joints = order
-        self.movable = tuple(j["name"] for j in order if j["type"] in ("revolute", "continuous", "prismatic"))
+        self.movable = tuple(
+            jd["name"] for jd in order if jd["type"] in ("revolute", "continuous", "prismatic")
+        )
 
     def link_poses(self, joint_names: Iterable[str], q: np.ndarray) -> dict[str, np.ndarray]:
         """World poses ``(n, 7)`` = ``[px, py, pz, qx, qy, qz, qw]`` of every link.
@@ -651,9 +653,9 @@ class Recorder:
                 rec.log(p, rr.SeriesLines(names=names), static=True)
             elif spec.kind == "transform":
                 link = spec.names[0] if spec.names else p.rsplit("/", 1)[-1]
-                vis = visuals.get(link)
-                if vis:
-                    for k, v in enumerate(vis):
+                link_vis = visuals.get(link)
+                if link_vis:
+                    for k, v in enumerate(link_vis):
                         self._log_visual(f"{p}/visual_{k}", v)
                 else:
                     rec.log(
