@@ -1,0 +1,184 @@
+"""The reduced-model scenario (paper Fig. 8 and §V-C) through the Scenario contract, the runner and the CLI.
+
+The default suite runs the full Fig. 8 case (E^d = 14 J, 6 s = 21 strides, ~5 s wall), the 10 J run
+backwards, and the 10 -> 14 J switch; the longer both-directions runs are marked ``slow``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.scenarios import ScenarioConfig, get_scenario, make_scenario
+from sim.scenarios.base import Scenario
+from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, WbcModesError
+
+REQUIRED_KEYS = {
+    "scenario", "energy_target", "duration", "strides", "fell", "fall_reason", "mean_speed", "energy_error_rel",
+    "max_abs_pitch_deg", "u_p_to_spring_ratio", "wall_time_s",
+}
+
+TRANSIENT = 5  # strides allowed for convergence (issue: "after at most 5 strides")
+
+
+def _run(energy, duration, direction=1, **options):
+    sc = make_scenario(ScenarioConfig("reduced", energy=energy, duration=duration, direction=direction,
+                                      options=options))
+    frames = []
+    while sc.step():
+        frames.append(sc.frame())
+    frames.append(sc.frame())
+    return sc, frames
+
+
+def _check_converged(sc, energy, t_from=0.0):
+    """The issue's claims after the transient: at every touch-down |E - E^d| <= 1 % E^d and |φ| <= 1e-3 rad;
+    in every stance max ‖u_p‖ / ‖f_k‖ <= 5 % and (overall) decreasing."""
+    sim = sc.sim
+    strides = [s for s in sim.stride_metrics() if s["t"] > t_from]
+    assert len(strides) > TRANSIENT + 3
+    conv = strides[TRANSIENT:]
+    for s in conv:
+        assert s["energy_target"] == energy
+        assert s["energy_error_rel"] <= 0.01, s
+        assert abs(s["pitch"]) <= 1e-3, s
+    ratios = np.array([s["u_p_to_spring_ratio"] for s in conv if not math.isnan(s["u_p_to_spring_ratio"])])
+    assert len(ratios) >= 3 and np.all(ratios <= 0.05), ratios
+    return ratios
+
+
+@pytest.fixture(scope="module")
+def fig8():
+    return _run(14.0, 6.0)
+
+
+def test_fig8_converges_and_does_not_fall(fig8):
+    sc, _ = fig8
+    summ = sc.summary()
+    assert summ["fell"] is False and summ["fall_reason"] is None
+    assert summ["strides"] >= 20
+    ratios = _check_converged(sc, 14.0)
+    assert ratios[-1] < 0.2 * ratios[0]  # still decreasing
+    assert np.all(np.diff(ratios[:6]) < 0.0)
+    # the transient is real: the first touch-down is off the target and pitched run-up
+    first = sc.sim.stride_metrics()[0]
+    assert first["energy_error_rel"] > 0.01
+    assert summ["mean_speed"] == pytest.approx(sc.planner.speed(14.0), rel=0.05)
+    assert summ["energy_error_rel"] <= 0.01
+    assert summ["max_abs_pitch_deg"] <= math.degrees(1e-3)
+    assert summ["u_p_to_spring_ratio"] <= 0.05
+
+
+def test_fig8_frames_follow_the_channel_contract(fig8):
+    sc, frames = fig8
+    ch = sc.channels()
+    kinds = {"scalar", "vector", "transform", "arrows", "points", "text"}
+    assert all(spec.kind in kinds for spec in ch.values())
+    for fr in frames[::250]:
+        assert set(fr) <= set(ch)
+        for path, value in fr.items():
+            spec = ch[path]
+            if spec.kind == "scalar":
+                assert isinstance(value, float) and math.isfinite(value)
+            elif spec.kind == "vector":
+                assert np.shape(value) == (len(spec.names),)
+            elif spec.kind == "transform":
+                assert np.shape(value) == (7,) and np.linalg.norm(value[3:]) == pytest.approx(1.0)
+            elif spec.kind == "arrows":
+                assert np.shape(value)[1] == 6
+            elif spec.kind == "points":
+                assert np.shape(value)[1] == 3
+            elif spec.kind == "text":
+                assert value in ("flight", "single-hind", "single-front", "double", "stance")
+    assert {fr["contact/phase"] for fr in frames} >= {"flight", "stance"}
+    assert sc.time == pytest.approx(6.0) and sc.frame_dt == pytest.approx(2e-3)
+    assert ch["scene/trunk"].every > 1
+
+
+def test_summary_keys_and_json(fig8):
+    sc, _ = fig8
+    summ = sc.summary()
+    assert REQUIRED_KEYS <= set(summ)
+    assert summ["scenario"] == "reduced" and summ["energy_target"] == 14.0 and summ["duration"] == 6.0
+    json.dumps(summ, allow_nan=False)
+
+
+def test_energy_10_backwards():
+    sc, _ = _run(10.0, 3.5, direction=-1)
+    summ = sc.summary()
+    assert not summ["fell"]
+    _check_converged(sc, 10.0)
+    assert summ["mean_speed"] > 0.0  # along the direction of travel
+    assert summ["mean_speed"] == pytest.approx(sc.planner.speed(10.0), rel=0.05)
+    assert sc.sim.touchdowns[-1].x_b[0] < -1.5
+
+
+def test_energy_switch_10_to_14():
+    sc, _ = _run(10.0, 6.0, energy_switch=[2.0, 14.0])
+    summ = sc.summary()
+    assert not summ["fell"] and summ["energy_target"] == 14.0
+    before = [s for s in sc.sim.stride_metrics() if s["t"] < 2.0][TRANSIENT:]
+    assert all(s["energy_error_rel"] <= 0.01 and s["energy_target"] == 10.0 for s in before)
+    _check_converged(sc, 14.0, t_from=2.0)
+    assert summ["mean_speed"] == pytest.approx(sc.planner.speed(14.0), rel=0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("energy, direction", [(14.0, -1), (10.0, 1), (17.0, 1)])
+def test_long_runs_both_directions(energy, direction):
+    sc, _ = _run(energy, 10.0, direction=direction)
+    summ = sc.summary()
+    assert not summ["fell"] and summ["strides"] >= 30
+    ratios = _check_converged(sc, energy)
+    assert ratios[-1] <= ratios[0]
+    assert summ["mean_speed"] == pytest.approx(sc.planner.speed(energy), rel=0.05)
+
+
+def test_registry_and_options_validation():
+    cls = get_scenario("reduced")
+    assert issubclass(cls, Scenario) and cls.name == "reduced"
+    with pytest.raises(ParameterError, match="unknown option"):
+        make_scenario(ScenarioConfig("reduced", energy=14.0, duration=1.0, options={"bogus": 1}))
+    with pytest.raises(ParameterError, match="energy_switch"):
+        make_scenario(ScenarioConfig("reduced", energy=14.0, duration=1.0, options={"energy_switch": [1.0]}))
+    with pytest.raises(EnergyOutOfRangeError):
+        make_scenario(ScenarioConfig("reduced", energy=30.0, duration=1.0))
+    with pytest.raises(WbcModesError):
+        make_scenario(ScenarioConfig("reduced", energy=9.0, duration=1.0))  # no flight phase below ~9.2 J
+
+
+def test_fall_is_reported_in_the_summary():
+    sc, _ = _run(14.0, 1.0, initial_state=[0.0, 0.25, 0.0, 0.0, -5.0, 0.0], start="flight")
+    summ = sc.summary()
+    assert summ["fell"] is True and summ["fall_reason"] == "trunk_low"
+    assert sc.time < 1.0
+    json.dumps(summ, allow_nan=False)
+
+
+def test_reduced_scenario_never_imports_pybullet():
+    code = (
+        "import sys\n"
+        "from sim.scenarios import get_scenario\n"
+        "get_scenario('reduced')\n"
+        "import sim.scenarios.reduced, wbc_modes.reduced.hybrid, wbc_modes.planning\n"
+        "assert 'pybullet' not in sys.modules, 'pybullet imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[2])
+
+
+def test_cli_run_reduced_writes_the_json_summary(tmp_path):
+    pytest.importorskip("sim.cli")
+    out = tmp_path / "reduced.json"
+    cmd = [sys.executable, "-m", "sim.cli", "run", "reduced", "--energy", "14", "--duration", "1.5",
+           "--json", str(out), "--outdir", str(tmp_path), "--no-record", "--no-progress"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[2], timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summ = json.loads(out.read_text())
+    assert REQUIRED_KEYS <= set(summ)
+    assert summ["fell"] is False and summ["strides"] >= 4 and summ["energy_target"] == 14.0
