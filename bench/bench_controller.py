@@ -18,7 +18,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from results_io import update_results  # noqa: E402
+from results_io import update_results
 
 
 def stats(x: np.ndarray) -> dict[str, float]:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["make_figures", "run_for_figures", "plot_run"]
+__all__ = ["make_figures", "plot_run", "run_for_figures"]
 
 
 def run_for_figures(duration: float = 12.0, scenario: str = "speed-change", energy: float = 10.0) -> Any:

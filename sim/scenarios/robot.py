@@ -35,8 +35,15 @@ from wbc_modes.errors import ParameterError
 
 from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
 
-__all__ = ["RobotScenario", "TrotScenario", "PronkScenario", "SpeedChangeScenario", "build_controller",
-           "gain_schedule", "TRANSIENT"]
+__all__ = [
+    "TRANSIENT",
+    "PronkScenario",
+    "RobotScenario",
+    "SpeedChangeScenario",
+    "TrotScenario",
+    "build_controller",
+    "gain_schedule",
+]
 
 #: Metrics ignore this initial transient [s] (paper: "after the small initial transient").
 TRANSIENT = 2.0
@@ -99,7 +106,8 @@ def build_controller(desc: Any, robot: Any, springs: Any, gait: str, energy: flo
     model, man, planner = _reduced(2 if gait == "pronk" else 1, mu)
     mc_kw = {k: overrides.pop(k) for k in ("K", "D", "gamma", "A") if k in overrides}
     mode = ModeController(model, man, energy, **mc_kw)
-    kw: dict[str, Any] = dict(gait=gait, energy=energy, direction=direction, mu=mu, gain_schedule=gain_schedule)
+    kw: dict[str, Any] = {"gait": gait, "energy": energy, "direction": direction, "mu": mu,
+                          "gain_schedule": gain_schedule}
     if gait == "pronk":  # four legs at different lengths: the r_atk stretch rule misfires (issue notes)
         kw["stretch_margin"] = None
     kw.update(overrides)
@@ -177,7 +185,7 @@ class RobotScenario(Scenario):
             v0[1] = -math.sqrt(plan.xdot_b[1] ** 2 + 2 * 9.81 * 0.005)
         self.world.reset(q0, v0)
         self.dt = self.world.dt
-        self.n_total = int(round(self.duration / self.dt))
+        self.n_total = round(self.duration / self.dt)
         n = self.n_total + 1
         self._k = 0
         self._fell = False

@@ -14,7 +14,7 @@ import pytest
 from sim.scenarios import ScenarioConfig, make_scenario
 
 
-def run(energy: float, duration: float, **options) -> dict:  # noqa: ANN003
+def run(energy: float, duration: float, **options) -> dict:
     sc = make_scenario(ScenarioConfig("pronk", energy=energy, duration=duration, options=options))
     while sc.step():
         pass
@@ -32,7 +32,7 @@ def test_short_pronk_at_14J_moves_forward_without_falling():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("energy", [10.0, 14.0])
-def test_pronk_10s_without_a_fall(energy):  # noqa: ANN001
+def test_pronk_10s_without_a_fall(energy):
     s = run(energy, 10.0)
     assert not s["fell"], s["fall_reason"]
     assert s["qp_fallbacks"] <= 0.01 * s["ticks"]

@@ -25,7 +25,7 @@ REQUIRED_KEYS = {
 SPEED = {10.0: (0.35, 0.8), 14.0: (0.8, 1.5)}
 
 
-def run(name: str, energy: float, duration: float, **options) -> dict:  # noqa: ANN003
+def run(name: str, energy: float, duration: float, **options) -> dict:
     sc = make_scenario(ScenarioConfig(name, energy=energy, duration=duration, options=options))
     while sc.step():
         pass
@@ -49,18 +49,18 @@ def short_runs() -> dict[float, dict]:
 
 
 @pytest.mark.parametrize("energy", [10.0, 14.0])
-def test_short_trot_meets_the_acceptance_criteria(short_runs, energy):  # noqa: ANN001
+def test_short_trot_meets_the_acceptance_criteria(short_runs, energy):
     s = short_runs[energy]
     check_acceptance(s, energy, 4.5)
     assert s["strides"] >= 12
     assert REQUIRED_KEYS <= set(s)
 
 
-def test_faster_at_higher_energy(short_runs):  # noqa: ANN001
+def test_faster_at_higher_energy(short_runs):
     assert short_runs[14.0]["mean_speed"] > short_runs[10.0]["mean_speed"] + 0.3
 
 
-def test_runner_writes_the_summary_keys(tmp_path):  # noqa: ANN001
+def test_runner_writes_the_summary_keys(tmp_path):
     from sim.runner import Runner
 
     path = tmp_path / "trot.json"
@@ -72,7 +72,7 @@ def test_runner_writes_the_summary_keys(tmp_path):  # noqa: ANN001
 
 @pytest.mark.slow
 @pytest.mark.parametrize("energy", [10.0, 14.0])
-def test_trot_20s(energy):  # noqa: ANN001
+def test_trot_20s(energy):
     s = run("trot", energy, 20.0)
     check_acceptance(s, energy, 20.0)
 
@@ -89,7 +89,7 @@ def test_speed_change_10_to_14():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("energy", [10.0, 14.0])
-def test_baseline_without_springs_tracks_the_same_gait_with_more_stance_work(energy):  # noqa: ANN001
+def test_baseline_without_springs_tracks_the_same_gait_with_more_stance_work(energy):
     elastic = run("trot", energy, 8.0)
     rigid = run("trot", energy, 8.0, springs=False)
     assert not rigid["fell"], rigid["fall_reason"]

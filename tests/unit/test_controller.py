@@ -20,20 +20,20 @@ DESC = robots.load("elastic_quadruped")
 
 
 @pytest.fixture(scope="module")
-def parts(model, swing_manifold):  # noqa: ANN001 - conftest fixtures
+def parts(model, swing_manifold):
     robot = RobotModel(DESC)
     springs = JointSprings(DESC, mode="exact")
     planner = GaitPlanner(model, swing_manifold, mu=0.8)
     return robot, springs, model, swing_manifold, planner
 
 
-def make(parts, **kw) -> WholeBodyController:  # noqa: ANN001
+def make(parts, **kw) -> WholeBodyController:
     robot, springs, model, man, planner = parts
     mode = ModeController(model, man, kw.pop("energy", 10.0))
     return WholeBodyController(robot, springs, mode, planner, energy=mode.energy_target, **kw)
 
 
-def state(t, q, v=None, fz=None):  # noqa: ANN001, ANN201
+def state(t, q, v=None, fz=None):
     ff = np.zeros((4, 2))
     if fz is not None:
         ff[:, 1] = fz
@@ -41,7 +41,7 @@ def state(t, q, v=None, fz=None):  # noqa: ANN001, ANN201
                            foot_forces=ff)
 
 
-def stance_state(parts, group=("FL", "HR"), v=None):  # noqa: ANN001, ANN201
+def stance_state(parts, group=("FL", "HR"), v=None):
     robot = parts[0]
     q = robot.stance_configuration(np.array([0.0, 0.17, 0.0]),
                                    feet_x={"HR": -0.165 + 0.03, "FL": 0.165 + 0.03}, legs=group)
@@ -149,7 +149,7 @@ def test_infeasible_stance_qp_falls_back_to_the_pseudo_inverse(parts, tmp_path):
 def test_logged_spring_and_friction_torques_are_what_the_world_applies(parts):
     from sim.world import PyBulletWorld
 
-    robot, springs = parts[0], parts[1]
+    springs = parts[1]
     c = make(parts)
     with PyBulletWorld(DESC, springs=springs) as world:
         q0 = stance_state(parts)

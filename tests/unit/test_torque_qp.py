@@ -244,7 +244,7 @@ def test_real_robot_qp_satisfies_full_dynamics_cone_and_limits():
 
 def test_real_robot_qp_enforces_the_cone_on_the_total_force():
     # a large backward wrench: the spring + controller force would slide; the QP keeps |F_x| <= μ F_z
-    prob, dyn, f_known, act = _robot_problem(np.array([-60.0, 0.0, 0.0]))
+    prob, _, _, _ = _robot_problem(np.array([-60.0, 0.0, 0.0]))
     sol = TorqueQP().solve(prob)
     assert sol.ok
     fx, fz = sol.lam[0::2], sol.lam[1::2]

@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING, Callable, Mapping, NamedTuple, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,7 +48,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..robot.model import RobotModel
     from ..robot.springs import JointSprings
 
-__all__ = ["WholeBodyController", "ControlOutput", "GAITS"]
+__all__ = ["GAITS", "ControlOutput", "WholeBodyController"]
 
 Array = NDArray[np.float64]
 
@@ -176,10 +177,10 @@ class WholeBodyController:
 
     def __init__(
         self,
-        robot: "RobotModel",
-        springs: "JointSprings | None",
+        robot: RobotModel,
+        springs: JointSprings | None,
         mode_controller: ModeController,
-        planner: "GaitPlanner",
+        planner: GaitPlanner,
         *,
         gait: str = "trot",
         energy: float = 10.0,
@@ -208,7 +209,7 @@ class WholeBodyController:
         target_rate: float = np.inf,
         gain_schedule: Callable[[float], Mapping[str, float]] | None = None,
         initial_group: int = 0,
-        emulate_springs: "JointSprings | None" = None,
+        emulate_springs: JointSprings | None = None,
         contact_rule: str | None = None,
         takeoff_phase: bool | None = None,
         takeoff_phase_margin: float = 0.0,
@@ -418,11 +419,21 @@ class WholeBodyController:
             # the force rule only after the dwell; the stretch rule at once
             force_ok = self._below_since is not None and (t - self._below_since) >= self.takeoff_dwell - 1e-12
             fz_sm = fz if force_ok else {l: max(fz[l], fsm.force_threshold) for l in fz}
+            if self.contact_rule == "per_end":
+                fz_sm = {l: (f_all if force_ok else max(f_all, fsm.force_threshold)) for l in fz}
+            if self.takeoff_phase and v[1] > 0.0:
+                feet_x = [self._foot_x(q, l) for l in fsm.scheduled]
+                xi = q[0] - 0.5 * (min(feet_x) + max(feet_x))
+                d = self.direction
+                if d * xi >= d * float(self.plan.x_b_takeoff[0]) - self.takeoff_phase_margin:
+                    fz_sm = {l: 0.0 for l in fz}  # the trunk reached the planned take-off point
             if (self.takeoff_feasibility and v[1] > 0.0 and self._passive_margin < 0.0
                     and t - fsm.t_phase_start >= self.takeoff_block - 1e-12):
                 fz_sm = {l: 0.0 for l in fz}  # the springs alone would leave the feasible set: take off
             ev = fsm.update(t, fz_sm, lengths)
         else:
+            if self.contact_rule == "per_end":
+                fz = {l: f_end[self.desc.legs[l].end] for l in fz}
             ev = fsm.update(t, fz, None)
         if ev is not None:
             event = ev.kind

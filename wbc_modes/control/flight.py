@@ -26,7 +26,8 @@ downward axis (β > 0: foot ahead of the hip) and the hip-to-foot distance; in t
 
 from __future__ import annotations
 
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,13 +35,13 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ParameterError
 
 __all__ = [
+    "FlightController",
+    "FlightTargets",
+    "SwingSchedule",
+    "flight_pd",
     "leg_fk",
     "leg_ik",
     "leg_polar",
-    "flight_pd",
-    "SwingSchedule",
-    "FlightController",
-    "FlightTargets",
     "time_to_touchdown",
 ]
 

@@ -46,9 +46,10 @@ Fallback (in this order):
 from __future__ import annotations
 
 import time
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Hashable, NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,15 +57,15 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ParameterError, QPError
 
 __all__ = [
-    "TorqueQPWeights",
-    "TorqueQPProblem",
-    "TorqueQPBuilder",
-    "TorqueQPSolution",
     "TorqueQP",
+    "TorqueQPBuilder",
+    "TorqueQPProblem",
+    "TorqueQPSolution",
+    "TorqueQPWeights",
     "build_torque_qp",
-    "solve_torque_qp",
     "pseudo_inverse_torques",
     "replay",
+    "solve_torque_qp",
 ]
 
 Array = NDArray[np.float64]
@@ -195,7 +196,7 @@ class TorqueQPProblem:
         xx = np.asarray(x, dtype=float)
         return float(0.5 * xx @ self.H @ xx + self.g @ xx)
 
-    def copy(self) -> "TorqueQPProblem":
+    def copy(self) -> TorqueQPProblem:
         """Deep copy (the builder reuses its buffers every tick)."""
         kw = {}
         for f in fields(self):
@@ -221,7 +222,7 @@ class TorqueQPProblem:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> tuple["TorqueQPProblem", dict[str, object]]:
+    def load(cls, path: str | Path) -> tuple[TorqueQPProblem, dict[str, object]]:
         """Read a problem written by :meth:`save`; returns ``(problem, metadata)``."""
         try:
             with np.load(Path(path), allow_pickle=False) as z:
@@ -572,7 +573,7 @@ class TorqueQP:
             status = qp.results.info.status.name
             iters = int(qp.results.info.iter)
             x = np.array(qp.results.x)
-        except Exception as exc:  # a solver exception is a failed solve, handled by the fallback
+        except Exception as exc:  # noqa: BLE001 - a solver exception is a failed solve: the fallback handles it
             status = f"EXCEPTION: {exc}"
             self._qps.pop(key, None)
         dt = time.perf_counter() - t0
