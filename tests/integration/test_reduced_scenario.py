@@ -182,3 +182,13 @@ def test_cli_run_reduced_writes_the_json_summary(tmp_path):
     summ = json.loads(out.read_text())
     assert REQUIRED_KEYS <= set(summ)
     assert summ["fell"] is False and summ["strides"] >= 4 and summ["energy_target"] == 14.0
+
+
+def test_planning_figures_are_written(tmp_path):
+    from sim.figures.planning import make_figures
+
+    paths = make_figures(tmp_path, duration=1.0)
+    assert [p.name for p in paths] == ["fig6_touchdown.png", "fig7_speed.png", "fig8_reduced_simulation.png"]
+    for p in paths:
+        assert p.is_file() and p.stat().st_size > 20_000
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
