@@ -133,9 +133,10 @@ def fig8_simulation(sc: Any, path: Path) -> Path:
     ax.set_ylabel("z [m]")
     ax.legend(fontsize=7, loc="upper right")
     summ = sc.summary()
+    speed = "n/a (run too short)" if summ["mean_speed"] is None else f"{summ['mean_speed']:.3f} m/s"
     ax.set_title(
         f"Fig. 8 — reduced model, E^d = {summ['energy_target']:g} J, start z = 0.15 m, φ = 0.2 rad, ẋ = 1 m/s: "
-        f"{summ['strides']} strides, speed {summ['mean_speed']:.3f} m/s (planned {summ['planned_speed']:.3f})",
+        f"{summ['strides']} strides, speed after the transient {speed} (planned {summ['planned_speed']:.3f} m/s)",
         fontsize=9,
     )
 
