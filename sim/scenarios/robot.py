@@ -10,6 +10,8 @@ Options (``ScenarioConfig.options``):
         same modal motion.
     controller (dict): overrides of :class:`wbc_modes.control.controller.WholeBodyController` arguments.
     energy_switch ((t, E)): speed-change time [s] and second energy [J].
+    baseline (bool, default False): also run the robot without springs in lockstep and report its work,
+        cost of transport and the ratios baseline / elastic in the summary (``baseline_no_springs``).
     start ("rest" | "touchdown"): start at rest at z = 0.25 m (the paper's) or 5 mm above the planned
         touch-down state of E^d with its velocity (for the pronk experiments).
     start_energy, ramp_per_stride: the start-up ramp (see :data:`START_ENERGY`).
@@ -139,6 +141,7 @@ class RobotScenario(Scenario):
         if not (math.isfinite(self.duration) and self.duration > 0):
             raise ParameterError(f"duration must be > 0 s, got {config.duration!r}")
         self.with_springs = bool(opts.pop("springs", True))
+        want_baseline = bool(opts.pop("baseline", False))
         self.energy_switch = opts.pop("energy_switch", None)
         ctrl_over = dict(opts.pop("controller", {}) or {})
         qp_dir = opts.pop("qp_save_dir", None)
@@ -215,6 +218,12 @@ class RobotScenario(Scenario):
         self.n_touchdowns = 0
         self.events: list[tuple[float, str, tuple[str, ...]]] = []
         self._last_out = None
+        self.baseline: RobotScenario | None = None
+        if want_baseline:
+            if not self.with_springs:
+                raise ParameterError("option baseline needs the elastic robot (springs=True)")
+            bopts = {**dict(config.options or {}), "springs": False, "baseline": False}
+            self.baseline = type(self)(ScenarioConfig(**{**config.__dict__, "options": bopts}))
         self._wall0 = time.perf_counter()
         self._wall = 0.0
 
@@ -269,6 +278,8 @@ class RobotScenario(Scenario):
         return float(e2) if t >= float(ts) else None
 
     def step(self) -> bool:
+        if self.baseline is not None:  # the robot without springs, in lockstep
+            self.baseline.step()
         if self._fell or self._k >= self.n_total:
             return False
         st = self.world.read()
@@ -444,7 +455,17 @@ class RobotScenario(Scenario):
                 durs.append(later[0] - a)
         if durs:
             out["stance_duration_mean_s"] = float(np.mean(durs))
-        # foot slip during stance: horizontal travel of stance feet
+        if self.baseline is not None:
+            b = self.baseline.summary()
+            keys = ("fell", "fall_reason", "mean_speed", "max_abs_pitch_deg", "energy_rms_error_rel",
+                    "stance_motor_torque_rms", "qp_fallbacks", "motor_abs_work_J", "motor_positive_work_J",
+                    "motor_work_per_distance_J_per_m", "cost_of_transport", "cost_of_transport_positive_work",
+                    "cost_of_transport_stance", "cost_of_transport_swing")
+            out["baseline_no_springs"] = {k: b.get(k) for k in keys}
+            ce, cb = out.get("cost_of_transport"), b.get("cost_of_transport")
+            out["cot_ratio_baseline_to_elastic"] = (cb / ce) if ce and cb else None
+            se, sb = out.get("cost_of_transport_stance"), b.get("cost_of_transport_stance")
+            out["stance_cot_ratio_baseline_to_elastic"] = (sb / se) if se and sb else None
         return out
 
 
