@@ -29,7 +29,8 @@ gives the exact bound, and planning below it raises :class:`~wbc_modes.errors.In
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.polynomial import Polynomial
@@ -43,7 +44,7 @@ from .reduced.model import ReducedModel
 if TYPE_CHECKING:  # pragma: no cover
     from .modes import Eigenmanifold, Orbit
 
-__all__ = ["GaitPlanner", "GaitPlan", "TouchdownFit", "grf_margin"]
+__all__ = ["GaitPlan", "GaitPlanner", "TouchdownFit", "grf_margin"]
 
 Array = NDArray[np.float64]
 
@@ -170,7 +171,7 @@ class GaitPlanner:
     def __init__(
         self,
         model: ReducedModel,
-        manifold: "Eigenmanifold",
+        manifold: Eigenmanifold,
         mu: float = 1.0,
         *,
         fit_degree: int = 5,
@@ -239,7 +240,7 @@ class GaitPlanner:
         return int(direction)
 
     # ------------------------------------------------------------------ orbit geometry
-    def _integrate(self, orbit: "Orbit"):  # type: ignore[no-untyped-def]
+    def _integrate(self, orbit: Orbit):  # type: ignore[no-untyped-def]
         """Dense re-integration of one full period from the turning point (double support, eq. 7)."""
         model = self.model
 
@@ -331,7 +332,7 @@ class GaitPlanner:
                 if y_in[4] < 0.0 and np.sign(y_in[3]) == direction:
                     entry = (t_in, y_in)
                     # the first exit after the entry (wrapping around the period)
-                    for j in list(range(i + 1, n)) + list(range(0, i)):
+                    for j in list(range(i + 1, n)) + list(range(i)):
                         if marg[j] >= 0.0 > marg[j + 1]:
                             t_out = brentq(g, ts[j], ts[j + 1], xtol=1e-14)
                             if t_out < t_in:

@@ -15,10 +15,10 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-__all__ = ["make_figures", "fig6_touchdown", "fig7_speed", "fig8_simulation", "run_fig8"]
+__all__ = ["fig6_touchdown", "fig7_speed", "fig8_simulation", "make_figures", "run_fig8"]
 
 
 def _planner(mu: float = 1.0) -> Any:

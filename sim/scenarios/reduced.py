@@ -43,7 +43,7 @@ from wbc_modes.errors import ParameterError
 
 from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
 
-__all__ = ["ReducedScenario", "FIG8_INITIAL_STATE", "reduced_summary"]
+__all__ = ["FIG8_INITIAL_STATE", "ReducedScenario", "reduced_summary"]
 
 #: Fig. 8's initial state (ẋ is multiplied by the direction): x, z, φ, ẋ, ż, φ̇.
 FIG8_INITIAL_STATE = (0.0, 0.15, 0.2, 1.0, 0.0, 0.0)
@@ -143,7 +143,7 @@ class ReducedScenario(Scenario):
 
     def __init__(self, config: ScenarioConfig) -> None:
         super().__init__(config)
-        from wbc_modes.control import ModeController, PAPER_GAINS
+        from wbc_modes.control import PAPER_GAINS, ModeController
         from wbc_modes.modes import compute_eigenmanifold
         from wbc_modes.params import SagittalParams
         from wbc_modes.planning import GaitPlanner

@@ -177,7 +177,7 @@ def test_cli_run_reduced_writes_the_json_summary(tmp_path):
     out = tmp_path / "reduced.json"
     cmd = [sys.executable, "-m", "sim.cli", "run", "reduced", "--energy", "14", "--duration", "1.5",
            "--json", str(out), "--outdir", str(tmp_path), "--no-record", "--no-progress"]
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[2], timeout=300)
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=Path(__file__).resolve().parents[2], timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     summ = json.loads(out.read_text())
     assert REQUIRED_KEYS <= set(summ)

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from wbc_modes.control import ContactStateMachine, ModeController
-from wbc_modes.errors import ParameterError, SimulationError
+from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, SimulationError
 from wbc_modes.planning import GaitPlanner
 from wbc_modes.reduced.hybrid import PHASES, HybridSimulator, _grf_blocks, _leg_terms
 
@@ -185,7 +185,7 @@ def test_energy_switch_is_applied(model, swing_manifold, planner):
     assert len(ev) == 1 and ev[0].t == pytest.approx(0.3) and sim.controller.energy_target == 14.0
     H = sim.history.arrays()
     assert np.all(H["energy_target"][H["t"] < 0.3] == 12.0) and np.all(H["energy_target"][H["t"] > 0.3] == 14.0)
-    with pytest.raises(Exception):
+    with pytest.raises(EnergyOutOfRangeError):
         sim.schedule_energy(1.0, 40.0)
 
 

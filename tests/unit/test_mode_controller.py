@@ -58,7 +58,7 @@ def test_wrench_is_realised_exactly_and_optimally(model, ctl):
         J = model.J_xp(model.h(q))
         np.testing.assert_allclose(cmd.grf_u, np.linalg.solve(J.T, cmd.u_p), atol=1e-9)
 
-        def cost(u):
+        def cost(u, J=J):
             F = np.linalg.solve(J.T, u)
             return float(F @ A @ F)
 

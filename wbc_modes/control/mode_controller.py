@@ -38,7 +38,7 @@ from ..reduced.model import ReducedModel
 if TYPE_CHECKING:  # pragma: no cover
     from ..modes import Eigenmanifold
 
-__all__ = ["ModeController", "ModeCommand", "weighted_distribution", "PAPER_GAINS"]
+__all__ = ["PAPER_GAINS", "ModeCommand", "ModeController", "weighted_distribution"]
 
 Array = NDArray[np.float64]
 
@@ -150,7 +150,7 @@ class ModeController:
     def __init__(
         self,
         model: ReducedModel,
-        manifold: "Eigenmanifold",
+        manifold: Eigenmanifold,
         energy_target: float,
         *,
         K: ArrayLike = PAPER_GAINS["K"],

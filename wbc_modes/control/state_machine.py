@@ -19,11 +19,12 @@ by the event-located hybrid simulator, which calls ``update`` exactly at the thr
 from __future__ import annotations
 
 import math
-from typing import Mapping, NamedTuple, Sequence
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
 from ..errors import ParameterError
 
-__all__ = ["ContactStateMachine", "ContactEvent", "PHASES"]
+__all__ = ["PHASES", "ContactEvent", "ContactStateMachine"]
 
 PHASES = ("flight", "stance")
 

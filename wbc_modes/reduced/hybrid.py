@@ -45,9 +45,11 @@ transitions within ``zeno_window`` set ``fell`` / ``fall_reason`` and stop the r
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -61,7 +63,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..control.mode_controller import ModeController
     from ..planning import GaitPlan, GaitPlanner
 
-__all__ = ["HybridSimulator", "HybridEvent", "TouchdownRecord", "Instant", "HybridHistory", "LEGS", "PHASES"]
+__all__ = ["LEGS", "PHASES", "HybridEvent", "HybridHistory", "HybridSimulator", "Instant", "TouchdownRecord"]
 
 Array = NDArray[np.float64]
 
@@ -297,8 +299,8 @@ class HybridSimulator:
     def __init__(
         self,
         model: ReducedModel,
-        planner: "GaitPlanner",
-        controller: "ModeController",
+        planner: GaitPlanner,
+        controller: ModeController,
         energy_target: float,
         direction: int = 1,
         *,
@@ -548,15 +550,15 @@ class HybridSimulator:
         cond_holds = self.sm.next_deadline() is not None and self.sm.phase == "flight"
         for i, leg in enumerate(LEGS):
             if not self._contact[i]:
-                zf = (lambda i: lambda t, y: self._eval(t, y)["feet"][i, 1])(i)
+                zf = functools.partial(self._foot_z, i=i)
                 if self._armed[i]:
                     evs.append(_Ev(zf, -1.0, "foot-touchdown", i))
                 else:
                     evs.append(_Ev(zf, 1.0, "arm", i))
                     evs.append(_Ev(lambda t, y, i=i: self._hip_vz(y, i), -1.0, "short-touchdown", i))
                 continue
-            fz = (lambda i: lambda t, y: self._eval(t, y)["grf"][2 * i + 1])(i)
-            r = (lambda i: lambda t, y: self._eval(t, y)["p"][2 * i + 1])(i)
+            fz = functools.partial(self._normal_force, i=i)
+            r = functools.partial(self._leg_length, i=i)
             r_atk = self.sm.attack_length(leg)
             if stance:
                 evs.append(_Ev(lambda t, y, fz=fz: fz(t, y) - (dz - b), -1.0, "sm", i))
@@ -573,6 +575,15 @@ class HybridSimulator:
                 else:
                     evs.append(_Ev(lambda t, y, fz=fz: fz(t, y) - (dz + b), 1.0, "sm", i))
         return evs
+
+    def _foot_z(self, t: float, y: Array, i: int) -> float:
+        return float(self._eval(t, y)["feet"][i, 1])
+
+    def _normal_force(self, t: float, y: Array, i: int) -> float:
+        return float(self._eval(t, y)["grf"][2 * i + 1])
+
+    def _leg_length(self, t: float, y: Array, i: int) -> float:
+        return float(self._eval(t, y)["p"][2 * i + 1])
 
     def _forces_lengths(self, t: float, y: Array) -> tuple[dict[str, float], dict[str, float]]:
         ev = self._eval(t, y)
@@ -689,7 +700,7 @@ class HybridSimulator:
         """Apply the discrete transition that ended a segment at the current time."""
         self._recent = [t for t in self._recent if t > self._t - self.zeno_window] + [self._t]
         if len(self._recent) > self.zeno_events:
-            self._fall("zeno: too many transitions within %.3g s" % self.zeno_window)
+            self._fall(f"zeno: too many transitions within {self.zeno_window:.3g} s")
             return
         if tag.startswith("fall:"):
             self._fall(tag[5:])
@@ -804,7 +815,7 @@ class HybridSimulator:
         d = _pos(duration, "duration")
         dt = _pos(record_dt, "record_dt")
         t_end = self._t + d
-        n = int(math.ceil(d / dt - 1e-9))
+        n = math.ceil(d / dt - 1e-9)
         t0 = self._t
         for k in range(1, n + 1):
             if not self.advance_to(min(t0 + k * dt, t_end)):
