@@ -53,6 +53,11 @@ TRANSIENT = 2.0
 #: Default start: z = 0.25 m, x = φ = 0, at rest (§VI-C).
 Z0 = 0.25
 
+#: Fall detection: the trunk or a knee touches the ground, the trunk is lower than this [m] or pitched more
+#: than :data:`FALL_PITCH` [rad].
+FALL_Z = 0.08
+FALL_PITCH = 0.6
+
 #: Start-up: the first touch-down from rest uses the plan of this energy [J] and E^d then ramps to the
 #: target by :data:`RAMP_PER_STRIDE` [J] at every touch-down (also for a speed change).  From rest at
 #: z = 0.25 m the robot has ≈ 13.5 J; landing with zero forward speed on the 14 J attack angle (≈ 32°)
@@ -265,9 +270,9 @@ class RobotScenario(Scenario):
             return "non-finite state"
         if st.body_contact:
             return "trunk or knee touched the ground"
-        if q[1] < 0.08:
+        if q[1] < FALL_Z:
             return f"trunk too low (z = {q[1]:.3f} m)"
-        if abs(q[2]) > 0.6:
+        if abs(q[2]) > FALL_PITCH:
             return f"pitch too large ({math.degrees(q[2]):.1f} deg)"
         return ""
 

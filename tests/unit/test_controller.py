@@ -177,3 +177,18 @@ def test_bad_arguments(parts):
     robot, springs, model, man, planner = parts
     with pytest.raises(ParameterError):
         WholeBodyController(robot, springs, ModeController(model, man, 10.0), planner, emulate_springs=springs)
+
+
+def test_joint_torque_force_estimate_inverts_the_massless_leg_statics(parts):
+    c = make(parts, force_source="joint_torque")
+    q = stance_state(parts)
+    q[2] = 0.05  # pitched trunk: the estimate rotates the leg Jacobians into the world frame
+    rng = np.random.default_rng(3)
+    lam = np.column_stack([rng.uniform(-5, 5, 4), rng.uniform(5, 40, 4)])  # [F_x, F_z] per leg
+    tau = np.zeros(8)
+    R = np.array([[np.cos(q[2]), -np.sin(q[2])], [np.sin(q[2]), np.cos(q[2])]])
+    for i, leg in enumerate(DESC.leg_names):
+        _, J = parts[0].legs[leg].fk(q[3 + 2 * i:5 + 2 * i])
+        tau[2 * i:2 * i + 2] = -(R @ J).T @ lam[i]  # static balance τ + J_wᵀ λ = 0
+    c._tau_prev_total[:] = tau
+    assert np.allclose(c._estimate_forces(q), lam, atol=1e-9)
