@@ -22,7 +22,7 @@ are fitted on the manifold's stored orbits; ``speed(E)`` (Fig. 7) and its invers
 
 Feasible gaits need the turning points of the orbit to be *infeasible* (otherwise the feasible arc is
 the whole orbit and "where feasibility begins" is the turning point itself: zero vertical speed, no
-flight phase).  For Table I and μ = 1 this holds above E ≈ 9.3 J; :attr:`GaitPlanner.gait_energy_range`
+flight phase).  For Table I and μ = 1 this holds above E* ≈ 9.22 J; :attr:`GaitPlanner.gait_energy_range`
 gives the exact bound, and planning below it raises :class:`~wbc_modes.errors.InfeasibleGaitError`.
 """
 
