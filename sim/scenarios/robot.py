@@ -171,6 +171,7 @@ class RobotScenario(Scenario):
         self.ctrl = build_controller(self.desc, self.robot, self.springs, self.gait, self.start_energy,
                                      int(config.direction), **ctrl_over)
         self._target = self.energy  # E^d the ramp is heading for
+        self.ctrl.prepare_energies(self._ramp_energies())  # plan now: no 1 s re-planning inside the loop
         # initial state: z = 0.25 m, at rest; first group at q_atk, the others tucked
         c = self.ctrl
         qj = np.array(self.desc.q_fix_joints(), dtype=float)
@@ -275,6 +276,16 @@ class RobotScenario(Scenario):
         if abs(q[2]) > FALL_PITCH:
             return f"pitch too large ({math.degrees(q[2]):.1f} deg)"
         return ""
+
+    def _ramp_energies(self) -> list[float]:
+        """Every E^d the start-up ramp and the speed change will visit [J] (same arithmetic as :meth:`step`)."""
+        out, cur = [], self.start_energy
+        targets = [self.energy] + ([float(self.energy_switch[1])] if self.energy_switch is not None else [])
+        for tgt in targets:
+            while abs(tgt - cur) > 1e-12:
+                cur = cur + float(np.clip(tgt - cur, -self.ramp_per_stride, self.ramp_per_stride))
+                out.append(cur)
+        return out
 
     def _energy_at(self, t: float) -> float | None:
         if self.energy_switch is None:

@@ -309,8 +309,20 @@ class WholeBodyController:
         """E^d [J]."""
         return self.mode.energy_target
 
+    def prepare_energies(self, energies: Sequence[float]) -> None:
+        """Plan (eq. 15) every energy that :meth:`set_energy` will be given, before the run.
+
+        Planning a new energy refines its orbit (≈ 1 s); the planner caches the plans, so a later
+        :meth:`set_energy` inside the 1 kHz loop costs microseconds.
+        """
+        for e in energies:
+            self.planner.touchdown(float(e), self.direction)
+
     def set_energy(self, energy: float) -> None:
-        """Change E^d [J]: re-plans the attack configuration and applies the gain schedule."""
+        """Change E^d [J]: re-plans the attack configuration and applies the gain schedule.
+
+        A not yet planned energy costs ≈ 1 s here (see :meth:`prepare_energies`).
+        """
         self.mode.energy_target = energy
         self.plan = self.planner.touchdown(self.mode.energy_target, self.direction)
         self.p_atk = np.asarray(self.plan.p_atk, dtype=float).copy()
