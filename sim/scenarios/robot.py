@@ -105,8 +105,13 @@ def _reduced(pairs_in_stance: int, mu: float):  # type: ignore[no-untyped-def]
 
 
 def build_controller(desc: Any, robot: Any, springs: Any, gait: str, energy: float, direction: int = 1,
-                     mu: float = 0.8, **overrides: Any):  # type: ignore[no-untyped-def]
-    """The :class:`WholeBodyController` of a scenario (paper gains, clearance / timing settings)."""
+                     planner_mu: float = 0.8, **overrides: Any):  # type: ignore[no-untyped-def]
+    """The :class:`WholeBodyController` of a scenario (paper gains, clearance / timing settings).
+
+    ``planner_mu`` is the friction margin of the attack-configuration planning (eq. 15, §VI-A: 0.8); the
+    QP's cone uses the same value unless ``mu`` is overridden (e.g. ``mu=50`` switches the cone off).
+    """
+    mu = planner_mu
     from wbc_modes.control.controller import WholeBodyController
     from wbc_modes.control.mode_controller import ModeController
 
@@ -223,6 +228,9 @@ class RobotScenario(Scenario):
         self.log_abs_power_stance = np.zeros(n)  # the stance legs' share of Σ |τ q̇| [W]
         self.n_touchdowns = 0
         self.events: list[tuple[float, str, tuple[str, ...]]] = []
+        self.slips: list[tuple[float, float]] = []  # (take-off time, max stance-foot slip [m])
+        self._td_feet: np.ndarray | None = None
+        self._td_legs: tuple[str, ...] = ()
         self._last_out = None
         self.baseline: RobotScenario | None = None
         if want_baseline:
@@ -342,6 +350,12 @@ class RobotScenario(Scenario):
             self.events.append((st.t, out.event, tuple(out.stance_legs) if out.event == "touchdown" else ()))
             if out.event == "touchdown":
                 self.n_touchdowns += 1
+                self._td_legs = tuple(out.stance_legs)
+                self._td_feet = self.robot.foot_positions(st.q, self._td_legs)[:, 0].copy()
+            elif self._td_feet is not None:  # take-off: how far the stance feet slid [m]
+                x_to = self.robot.foot_positions(st.q, self._td_legs)[:, 0]
+                self.slips.append((st.t, float(np.max(np.abs(x_to - self._td_feet)))))
+                self._td_feet = None
         self._last_out = out
         self._k += 1
         self._t = self.world.t
@@ -471,6 +485,11 @@ class RobotScenario(Scenario):
                 durs.append(later[0] - a)
         if durs:
             out["stance_duration_mean_s"] = float(np.mean(durs))
+        sl = [d for (tt, d) in self.slips if tt >= t[0]]
+        if sl:  # horizontal travel of the stance feet between touch-down and take-off (includes the foot
+            # sphere's rolling, r Δθ ≈ 5 mm x the shank's rotation in rad, so ≈ 4-5 mm is "no slip")
+            out["stance_foot_slip_mean_mm"] = float(1e3 * np.mean(sl))
+            out["stance_foot_slip_max_mm"] = float(1e3 * np.max(sl))
         if self.baseline is not None:
             b = self.baseline.summary()
             keys = ("fell", "fall_reason", "mean_speed", "max_abs_pitch_deg", "energy_rms_error_rel",
