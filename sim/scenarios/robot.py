@@ -179,7 +179,7 @@ class RobotScenario(Scenario):
         self.ctrl.prepare_energies(self._ramp_energies())  # plan now: no 1 s re-planning inside the loop
         # initial state: z = 0.25 m, at rest; first group at q_atk, the others tucked
         c = self.ctrl
-        qj = np.array(self.desc.q_fix_joints(), dtype=float)
+        qj = np.array(self.desc.q_fix_joints(), dtype=np.float64)
         first = [c._leg_idx[l] for l in c.fsm.scheduled]
         beta_atk, r_atk = c.flight.attack_polar(c.p_atk, 0.0, 0.0)
         for i in range(4):

@@ -253,7 +253,7 @@ class WholeBodyController:
             sweep_length=sweep_length, retract_to_q_fix=retract_to_q_fix, retraction_rate=retraction_rate,
             retraction_max=retraction_max, l1=l1, l2=l2, target_rate=target_rate,
         )
-        self.tau_limits = np.array(desc.torque_limit_vector() if tau_limits is None else tau_limits, dtype=float)
+        self.tau_limits = np.array(desc.torque_limit_vector() if tau_limits is None else tau_limits, dtype=np.float64)
         if self.tau_limits.shape != (8,) or np.any(self.tau_limits <= 0):
             raise ParameterError(f"tau_limits must be 8 positive values [N m], got {tau_limits!r}")
         self.fsm = ContactStateMachine(
@@ -325,7 +325,7 @@ class WholeBodyController:
         """
         self.mode.energy_target = energy
         self.plan = self.planner.touchdown(self.mode.energy_target, self.direction)
-        self.p_atk = np.asarray(self.plan.p_atk, dtype=float).copy()
+        self.p_atk = np.asarray(self.plan.p_atk, dtype=np.float64).copy()
         self.fsm.set_attack_length(float(self.plan.r_atk))
         # trunk height at touch-down over the foot centres (manifold frame: feet at z = 0)
         self.z_td = float(self.plan.x_b[1]) + self.foot_radius
@@ -401,11 +401,11 @@ class WholeBodyController:
         """
         t0 = time.perf_counter()
         t = float(state.t)  # type: ignore[attr-defined]
-        q = np.asarray(state.q, dtype=float)  # type: ignore[attr-defined]
-        v = np.asarray(state.v, dtype=float)  # type: ignore[attr-defined]
+        q = np.asarray(state.q, dtype=np.float64)  # type: ignore[attr-defined]
+        v = np.asarray(state.v, dtype=np.float64)  # type: ignore[attr-defined]
         qj, vj = q[3:], v[3:]
         if self.force_source == "sensor":
-            forces = np.asarray(state.foot_forces, dtype=float)  # type: ignore[attr-defined]
+            forces = np.asarray(state.foot_forces, dtype=np.float64)  # type: ignore[attr-defined]
         else:
             forces = self._estimate_forces(q)
         if self.ticks == 0:

@@ -52,8 +52,8 @@ SWING_MODES = ("retract", "sweep", "attack")
 
 def leg_fk(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> Array:
     """Foot position relative to the hip in the trunk frame, (..., 2) = [x, z] [m]."""
-    t1 = np.asarray(q_hip, dtype=float)
-    t12 = t1 + np.asarray(q_knee, dtype=float)
+    t1 = np.asarray(q_hip, dtype=np.float64)
+    t12 = t1 + np.asarray(q_knee, dtype=np.float64)
     return np.stack([l1 * np.sin(t1) + l2 * np.sin(t12), -l1 * np.cos(t1) - l2 * np.cos(t12)], axis=-1)
 
 
@@ -74,11 +74,11 @@ def leg_ik(
         knee_sign: Sign of θ₂: -1 for knees pointing forward (hind legs), +1 backward (front legs).
         l1, l2: Thigh and shank lengths [m].
     """
-    rr = np.clip(np.asarray(r, dtype=float), abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6)
+    rr = np.clip(np.asarray(r, dtype=np.float64), abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6)
     c2 = (rr**2 - l1**2 - l2**2) / (2 * l1 * l2)
-    t2 = np.sign(np.asarray(knee_sign, dtype=float)) * np.arccos(np.clip(c2, -1.0, 1.0))
+    t2 = np.sign(np.asarray(knee_sign, dtype=np.float64)) * np.arccos(np.clip(c2, -1.0, 1.0))
     # angle of the foot from the thigh direction: atan2(l2 sin θ₂, l1 + l2 cos θ₂)
-    t1 = np.asarray(beta, dtype=float) - np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2))
+    t1 = np.asarray(beta, dtype=np.float64) - np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2))
     return t1, t2
 
 
@@ -179,9 +179,9 @@ class FlightController:
         self.target_rate = float(target_rate)
         self._q_cmd: Array | None = None
         self._t_last: float | None = None
-        self.knee_signs = np.sign(np.asarray(knee_signs, dtype=float))
+        self.knee_signs = np.sign(np.asarray(knee_signs, dtype=np.float64))
         self.is_front = np.asarray(is_front, dtype=bool)
-        self.q_fix = np.asarray(q_fix, dtype=float)
+        self.q_fix = np.asarray(q_fix, dtype=np.float64)
         if self.knee_signs.shape != (4,) or self.is_front.shape != (4,) or self.q_fix.shape != (8,):
             raise ParameterError("knee_signs and is_front need 4 entries, q_fix 8")
         if np.any(self.knee_signs == 0):
@@ -197,8 +197,8 @@ class FlightController:
         self.retract_to_q_fix = bool(retract_to_q_fix)
         self.retraction_rate = float(retraction_rate)
         self.retraction_max = float(retraction_max)
-        self.kp = np.broadcast_to(np.asarray(kp, dtype=float), (8,)).copy()
-        self.kv = np.broadcast_to(np.asarray(kv, dtype=float), (8,)).copy()
+        self.kp = np.broadcast_to(np.asarray(kp, dtype=np.float64), (8,)).copy()
+        self.kv = np.broadcast_to(np.asarray(kv, dtype=np.float64), (8,)).copy()
         self._check_gains()
         self.schedule = SwingSchedule(4)
         beta_fix, r_fix = leg_polar(self.q_fix[0::2], self.q_fix[1::2], self.l1, self.l2)
@@ -216,9 +216,9 @@ class FlightController:
     def set_gains(self, kp: ArrayLike | None = None, kv: ArrayLike | None = None) -> None:
         """Change K_p / K_v (e.g. scheduled with the energy)."""
         if kp is not None:
-            self.kp[:] = np.broadcast_to(np.asarray(kp, dtype=float), (8,))
+            self.kp[:] = np.broadcast_to(np.asarray(kp, dtype=np.float64), (8,))
         if kv is not None:
-            self.kv[:] = np.broadcast_to(np.asarray(kv, dtype=float), (8,))
+            self.kv[:] = np.broadcast_to(np.asarray(kv, dtype=np.float64), (8,))
         self._check_gains()
 
     def attack_polar(self, p_atk: ArrayLike, phi: float, t_td: float = 0.0) -> tuple[Array, Array]:
@@ -229,7 +229,7 @@ class FlightController:
             phi: Trunk pitch [rad] (subtracted: the attack angle is defined relative to the ground).
             t_td: Predicted time to touch-down [s] (for leg retraction).
         """
-        p = np.asarray(p_atk, dtype=float)
+        p = np.asarray(p_atk, dtype=np.float64)
         alpha = np.where(self.is_front, p[2], p[0])
         r = np.where(self.is_front, p[3], p[1])
         alpha = alpha + min(self.retraction_rate * max(t_td, 0.0), self.retraction_max)
@@ -247,7 +247,7 @@ class FlightController:
             t_td: Predicted time to touch-down [s] (leg retraction).
             t: Time [s] (needed for a finite ``target_rate``; the mode targets are returned unfiltered if None).
         """
-        q = np.asarray(q_joints, dtype=float)
+        q = np.asarray(q_joints, dtype=np.float64)
         beta_atk, r_atk = self.attack_polar(p_atk, phi, t_td)
         beta, r = self._beta, self._r
         qd = self._q_des

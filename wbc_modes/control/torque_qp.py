@@ -49,7 +49,7 @@ import time
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -170,7 +170,7 @@ class TorqueQPProblem:
 
     def split(self, x: ArrayLike) -> tuple[Array, Array, Array]:
         """``(v̇, λ, τ)`` views of a solution vector."""
-        xx = np.asarray(x, dtype=float)
+        xx = np.asarray(x, dtype=np.float64)
         return xx[self.sl_qdd], xx[self.sl_lam], xx[self.sl_tau]
 
     def variable_names(self) -> list[str]:
@@ -184,21 +184,21 @@ class TorqueQPProblem:
     # ------------------------------------------------------------------ checks
     def dynamics_residual(self, x: ArrayLike) -> float:
         """max |A x - b|: full dynamics (eq. 1) and no-slip rows [N, N m, m/s²]."""
-        return float(np.max(np.abs(self.A @ np.asarray(x, dtype=float) - self.b), initial=0.0))
+        return float(np.max(np.abs(self.A @ np.asarray(x, dtype=np.float64) - self.b), initial=0.0))
 
     def inequality_violation(self, x: ArrayLike) -> float:
         """Largest violation of l <= C x <= u (0 when feasible) [N, N m]."""
-        cx = self.C @ np.asarray(x, dtype=float)
+        cx = self.C @ np.asarray(x, dtype=np.float64)
         return float(max(np.max(self.l - cx, initial=0.0), np.max(cx - self.u, initial=0.0), 0.0))
 
     def cost(self, x: ArrayLike) -> float:
         """Objective value ½xᵀHx + gᵀx."""
-        xx = np.asarray(x, dtype=float)
+        xx = np.asarray(x, dtype=np.float64)
         return float(0.5 * xx @ self.H @ xx + self.g @ xx)
 
     def copy(self) -> TorqueQPProblem:
         """Deep copy (the builder reuses its buffers every tick)."""
-        kw = {}
+        kw: dict[str, Any] = {}
         for f in fields(self):
             v = getattr(self, f.name)
             kw[f.name] = v.copy() if isinstance(v, np.ndarray) else v
@@ -209,7 +209,7 @@ class TorqueQPProblem:
         """Write the problem (and optional scalar/array metadata, e.g. the failed status) to ``path`` (.npz)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        data: dict[str, object] = {}
+        data: dict[str, Any] = {}
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == "key":
@@ -226,7 +226,7 @@ class TorqueQPProblem:
         """Read a problem written by :meth:`save`; returns ``(problem, metadata)``."""
         try:
             with np.load(Path(path), allow_pickle=False) as z:
-                kw: dict[str, object] = {}
+                kw: dict[str, Any] = {}
                 for f in fields(cls):
                     v = z[f.name]
                     if f.name in ("n_v", "n_c", "n_a"):
@@ -238,7 +238,7 @@ class TorqueQPProblem:
                     elif f.name == "actuated_idx":
                         kw[f.name] = np.asarray(v, dtype=int)
                     else:
-                        kw[f.name] = np.asarray(v, dtype=float)
+                        kw[f.name] = np.asarray(v, dtype=np.float64)
                 meta = {k[5:]: z[k][()] for k in z.files if k.startswith("meta_")}
         except (OSError, KeyError, ValueError) as exc:
             raise QPError(f"cannot load a torque QP from {str(path)!r}: {exc}") from exc
@@ -271,7 +271,7 @@ class TorqueQPBuilder:
         fz_max: float = np.inf,
         weights: TorqueQPWeights | None = None,
     ) -> None:
-        Mb = np.asarray(M_b, dtype=float)
+        Mb = np.asarray(M_b, dtype=np.float64)
         if Mb.shape != (3, 3) or not np.all(np.isfinite(Mb)):
             raise ParameterError(f"M_b must be a finite (3, 3) matrix, got shape {Mb.shape}")
         if not (np.isfinite(mu) and mu > 0):
@@ -304,7 +304,7 @@ class TorqueQPBuilder:
         H[np.ix_(bi, bi)] += self.M_b.T @ self._WM
         H[np.arange(n_v), np.arange(n_v)] += w.qdd
         ia = np.arange(n_v, n_v + 2 * n_c)
-        H[ia, ia] += w.force * np.tile(np.asarray(w.force_axes, dtype=float), n_c)
+        H[ia, ia] += w.force * np.tile(np.asarray(w.force_axes, dtype=np.float64), n_c)
         it = np.arange(n_v + 2 * n_c, n)
         H[it, it] += w.torque
         A = np.zeros((n_eq, n))
@@ -364,8 +364,8 @@ class TorqueQPBuilder:
         Returns:
             The problem, in buffers reused by the next call with the same ``key`` (use ``.copy()`` to keep it).
         """
-        M = np.asarray(M, dtype=float)
-        J = np.asarray(J, dtype=float)
+        M = np.asarray(M, dtype=np.float64)
+        J = np.asarray(J, dtype=np.float64)
         n_v = M.shape[0]
         if M.shape != (n_v, n_v) or J.ndim != 2 or J.shape[1] != n_v or J.shape[0] % 2:
             raise ParameterError(f"M must be (n_v, n_v) and J (2 n_c, n_v); got M {M.shape}, J {J.shape}")
@@ -374,15 +374,15 @@ class TorqueQPBuilder:
         if key is None:
             key = (n_c, tuple(int(i) for i in act))
         prob = self._cache.get(key)
-        tmax = np.broadcast_to(np.asarray(tau_max, dtype=float), act.shape)
+        tmax = np.broadcast_to(np.asarray(tau_max, dtype=np.float64), act.shape)
         if prob is None or prob.n_v != n_v or prob.n_c != n_c or not np.array_equal(prob.actuated_idx, act):
             prob = self._allocate(key, n_v, n_c, act, np.array(tmax))
         elif not np.array_equal(prob.tau_max, tmax):
             prob.tau_max[:] = tmax
             prob.l[3 * n_c:] = -tmax
             prob.u[3 * n_c:] = tmax
-        rhs_dyn = np.asarray(f_known, dtype=float) - np.asarray(nle, dtype=float)
-        jdv = np.asarray(Jdot_v, dtype=float)
+        rhs_dyn = np.asarray(f_known, dtype=np.float64) - np.asarray(nle, dtype=np.float64)
+        jdv = np.asarray(Jdot_v, dtype=np.float64)
         nl = 2 * n_c
         # equalities (eq. 1 + no slip); the -S_aᵀ block is constant
         A = prob.A
@@ -404,7 +404,7 @@ class TorqueQPBuilder:
             sol = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
         prob.qdd_passive[:] = sol[:n_v]
         prob.lam_passive[:] = sol[n_v:]
-        w = np.asarray(wrench, dtype=float)
+        w = np.asarray(wrench, dtype=np.float64)
         prob.wrench[:] = w
         # linear cost: task target M_b v̇_b,p + w, force target λ_p
         g = prob.g
@@ -515,7 +515,7 @@ class TorqueQP:
         self.save_dir = Path(save_dir) if save_dir is not None else None
         self.max_saved = int(max_saved)
         self.preconditioner = bool(preconditioner)
-        self._qps: dict[Hashable, tuple[object, tuple[int, int, int]]] = {}
+        self._qps: dict[Hashable, tuple[Any, tuple[int, int, int]]] = {}
         self._last_tau: dict[Hashable, Array] = {}
         #: Counters: solves, fallbacks, inits (ProxQP objects created / re-initialised), saved problems.
         self.n_solves = 0
@@ -584,7 +584,7 @@ class TorqueQP:
         else:
             res = viol = float("inf")
         ok = status == "PROXQP_SOLVED" and res <= self.residual_tol and viol <= self.ineq_tol
-        if ok:
+        if ok and x is not None:
             qdd, lam, tau = problem.split(x)
             tau = tau.copy()
             self._last_tau[key] = tau
@@ -593,7 +593,7 @@ class TorqueQP:
         self.n_fallbacks += 1
         self._qps.pop(key, None)
         if fallback_tau is not None:
-            tau, which = np.array(fallback_tau, dtype=float).reshape(problem.n_a), "given"
+            tau, which = np.array(fallback_tau, dtype=np.float64).reshape(problem.n_a), "given"
         elif key in self._last_tau:
             tau, which = self._last_tau[key].copy(), "previous"
         else:
@@ -646,4 +646,4 @@ def pseudo_inverse_torques(J_feet_legs: ArrayLike, F_ctrl: ArrayLike) -> Array:
     Returns:
         Motor torques (n_a,) [N m].
     """
-    return -np.asarray(J_feet_legs, dtype=float).T @ np.asarray(F_ctrl, dtype=float)
+    return -np.asarray(J_feet_legs, dtype=np.float64).T @ np.asarray(F_ctrl, dtype=np.float64)
