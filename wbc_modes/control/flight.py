@@ -253,20 +253,23 @@ class FlightController:
         qd = self._q_des
         qd[:] = q
         beta[:], r[:] = leg_polar(q[0::2], q[1::2], self.l1, self.l2)
-        for i, mode in enumerate(self.schedule.mode):
-            if mode == "stance":
-                continue
-            if mode == "retract":
-                if self.retract_to_q_fix:
-                    qd[2 * i:2 * i + 2] = self.q_fix[2 * i:2 * i + 2]
-                    beta[i], r[i] = self.beta_fix[i], self.r_fix[i]
-                    continue
-                beta[i], r[i] = self.beta_fix[i], self.tuck_length
-            elif mode == "sweep":
-                beta[i], r[i] = beta_atk[i], self.sweep_length
-            else:  # attack
-                beta[i], r[i] = beta_atk[i], r_atk[i]
-            qd[2 * i], qd[2 * i + 1] = leg_ik(beta[i], r[i], self.knee_signs[i], self.l1, self.l2)
+        modes = self.schedule.mode
+        ret = np.array([m == "retract" for m in modes])
+        swe = np.array([m == "sweep" for m in modes])
+        atk = np.array([m == "attack" for m in modes])
+        swing = ret | swe | atk
+        beta[ret], r[ret] = self.beta_fix[ret], self.tuck_length
+        beta[swe], r[swe] = beta_atk[swe], self.sweep_length
+        beta[atk], r[atk] = beta_atk[atk], r_atk[atk]
+        if self.retract_to_q_fix:
+            beta[ret], r[ret] = self.beta_fix[ret], self.r_fix[ret]
+        t1, t2 = leg_ik(beta, r, self.knee_signs, self.l1, self.l2)  # all legs at once
+        sw2 = np.repeat(swing, 2)
+        ik = np.column_stack([t1, t2]).ravel()
+        qd[sw2] = ik[sw2]
+        if self.retract_to_q_fix:
+            r2 = np.repeat(ret, 2)
+            qd[r2] = self.q_fix[r2]
         if np.isfinite(self.target_rate) and t is not None:
             if self._q_cmd is None or self._t_last is None:
                 self._q_cmd = q.copy()
