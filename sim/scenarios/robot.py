@@ -21,7 +21,21 @@ Summary keys: those of the reduced scenario (``scenario, energy_target, duration
 mean_speed, energy_error_rel, max_abs_pitch_deg, u_p_to_spring_ratio, wall_time_s``) plus
 ``energy_rms_error_rel, spring_to_motor_torque_rms, qp_fallbacks, ticks, real_time_factor,
 cost_of_transport`` and details (see :meth:`RobotScenario.summary`).  Metrics skip the first
-``transient`` seconds (2 s; the whole run if it is shorter than 4 s).
+``transient`` seconds (2 s; the whole run if it is shorter than 4 s):
+
+* ``mean_speed`` — (x(T) − x(t₀)) / (T − t₀) [m/s]; ``max_abs_pitch_deg`` — max |φ| [deg];
+* ``energy_error_rel`` / ``energy_rms_error_rel`` — mean |E − E^d| / E^d and its RMS over every tick, with E
+  the controller's energy (eq. 18 in stance; ½ẋ_bᵀM_bẋ_b + m g z + U_k(p_atk) in flight); ``*_stance``: stance
+  ticks only;
+* ``spring_to_motor_torque_rms`` — RMS spring torque / RMS motor torque of the stance legs' joints over the
+  stance ticks (Fig. 13); ``u_p_to_spring_ratio`` — RMS ‖u_p‖ / RMS ‖f_k(h(x_b))‖ in p space (eq. 16);
+* ``cost_of_transport`` — Σ_ticks Σ_joints |τ_motor q̇| dt / (m_total g distance) (the springs are passive and
+  not counted); ``cost_of_transport_positive_work`` counts only positive motor power, ``*_stance`` /
+  ``*_swing`` split the absolute work by the legs' phase; ``motor_work_per_distance_J_per_m`` the same
+  absolute work per metre;
+* ``qp_fallbacks`` — ticks whose QP failed its checks (the pseudo-inverse torques were applied);
+* ``stance_foot_slip_*_mm`` — horizontal travel of the stance feet from touch-down to take-off (includes the
+  5 mm foot sphere rolling: ≈ 4–5 mm is no slip).
 """
 
 from __future__ import annotations

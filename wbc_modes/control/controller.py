@@ -21,6 +21,13 @@ pronk every leg sweeps short at the attack angle from take-off to the apex (ż <
 attack configuration (extending at once scuffs the hind feet: the trunk is below the touch-down height at
 take-off).
 
+Phase detection (Fig. 5, §V-A, on the foot sensors or on forces estimated from the joint torques).  Trot,
+the paper's rule with the prototypes' timing fixes: touch-down when both feet of the scheduled pair carry
+more than δ_z for ``touchdown_dwell``; take-off when one of them stays below δ_z for ``takeoff_dwell`` or a
+leg stretches past r_atk, never within ``takeoff_block`` of the touch-down (the impact bounce).  Pronk: the
+forces are taken per end (hind / front), and the take-off also fires when the springs' own ground forces
+(the QP's passive solution) leave the feasible set — eq. (15)'s take-off point measured on the robot.
+
 Every threshold and gain is a constructor argument; arrays are preallocated and the constant matrices
 (the QP's Hessian and inequalities per contact set) built once.  :meth:`WholeBodyController.step` returns a
 :class:`ControlOutput` whose terms add up: ``tau_total = tau_motor + tau_spring + tau_friction`` (what the
