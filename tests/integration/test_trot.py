@@ -97,3 +97,15 @@ def test_baseline_without_springs_tracks_the_same_gait_with_more_stance_work(ene
     assert lo <= rigid["mean_speed"] <= hi
     # the springs do the stance work: the stance legs' motors work far less on the elastic robot
     assert elastic["cost_of_transport_stance"] < 0.5 * rigid["cost_of_transport_stance"]
+
+
+def test_figures_10_11_13_14_from_a_short_run(tmp_path):  # noqa: ANN001
+    from sim.figures.robot import plot_run
+
+    sc = make_scenario(ScenarioConfig("trot", energy=10.0, duration=1.5))
+    while sc.step():
+        pass
+    paths = plot_run(sc, tmp_path)
+    assert [p.name for p in paths] == ["fig10_trunk.png", "fig11_energy.png", "fig13_torques.png", "fig14_grf.png"]
+    for p in paths:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
