@@ -99,7 +99,7 @@ def test_baseline_without_springs_tracks_the_same_gait_with_more_stance_work(ene
     assert elastic["cost_of_transport_stance"] < 0.5 * rigid["cost_of_transport_stance"]
 
 
-def test_figures_10_11_13_14_from_a_short_run(tmp_path):  # noqa: ANN001
+def test_figures_10_11_13_14_from_a_short_run(tmp_path):
     from sim.figures.robot import plot_run
 
     sc = make_scenario(ScenarioConfig("trot", energy=10.0, duration=1.5))
