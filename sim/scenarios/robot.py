@@ -15,7 +15,8 @@ Options (``ScenarioConfig.options``):
     start ("rest" | "touchdown"): start at rest at z = 0.25 m (the paper's) or 5 mm above the planned
         touch-down state of E^d with its velocity (for the pronk experiments).
     start_energy, ramp_per_stride: the start-up ramp (see :data:`START_ENERGY`).
-    qp_save_dir (str): where failing QPs are saved.
+    qp_save_dir (str | None): where failing QPs are saved for :func:`wbc_modes.control.torque_qp.replay`
+        (default ``logs/qp_failures``; ``None``: not saved).
 
 Summary keys: those of the reduced scenario (``scenario, energy_target, duration, strides, fell, fall_reason,
 mean_speed, energy_error_rel, max_abs_pitch_deg, u_p_to_spring_ratio, wall_time_s``) plus
@@ -41,8 +42,10 @@ cost_of_transport`` and details (see :meth:`RobotScenario.summary`).  Metrics sk
 from __future__ import annotations
 
 import math
+import os
 import time
 from functools import lru_cache
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -70,6 +73,9 @@ Z0 = 0.25
 #: Fall detection: the trunk or a knee touches the ground, the trunk is lower than this [m] or pitched more
 #: than :data:`FALL_PITCH` [rad].
 FALL_Z = 0.08
+
+#: Default folder of the failing torque QPs (replay them with ``wbc_modes.control.torque_qp.replay``).
+QP_FAILURE_DIR = "logs/qp_failures"
 FALL_PITCH = 0.6
 
 #: Start-up: the first touch-down from rest uses the plan of this energy [J] and E^d then ramps to the
@@ -168,7 +174,7 @@ class RobotScenario(Scenario):
         want_baseline = bool(opts.pop("baseline", False))
         self.energy_switch = opts.pop("energy_switch", None)
         ctrl_over = dict(opts.pop("controller", {}) or {})
-        qp_dir = opts.pop("qp_save_dir", None)
+        qp_dir = opts.pop("qp_save_dir", QP_FAILURE_DIR)
         self.start = str(opts.pop("start", "rest"))
         if self.start not in ("rest", "touchdown"):
             raise ParameterError(f"option start must be 'rest' or 'touchdown', got {self.start!r}")
@@ -183,8 +189,10 @@ class RobotScenario(Scenario):
         self.robot = RobotModel(self.desc)
         self.springs = JointSprings(self.desc, mode="exact") if self.with_springs else None
         self.world = PyBulletWorld(self.desc, dt=1e-3, springs=self.springs)
-        if qp_dir is not None:
-            ctrl_over.setdefault("qp_save_dir", qp_dir)
+        if qp_dir is not None:  # one folder per run (created on the first failure only)
+            tag = f"{self.name}_{self.energy:g}J{'' if self.with_springs else '_nosprings'}"
+            run_dir = f"{tag}_{time.strftime('%Y%m%d-%H%M%S')}_{os.getpid()}_{id(self) % 10000:04d}"
+            ctrl_over.setdefault("qp_save_dir", str(Path(qp_dir) / run_dir))
         if not self.with_springs:
             ctrl_over.setdefault("emulate_springs", JointSprings(self.desc, mode="exact"))
         self.ctrl = build_controller(self.desc, self.robot, self.springs, self.gait, self.start_energy,
@@ -457,6 +465,7 @@ class RobotScenario(Scenario):
         out["qp_fallbacks"] = int(qp_fail.sum())
         out["qp_fallback_fraction"] = float(qp_fail.sum() / n)
         out["qp_solves"] = int(self.ctrl.qp.n_solves)
+        out["qp_saved_failures"] = [str(p) for p in self.ctrl.qp.saved_paths]
         qt = self.log_qp_time[:n][self.log_stance[:n] > 0]
         if qt.size:
             out["qp_solve_time_mean_s"] = float(qt.mean())
