@@ -66,6 +66,7 @@ __all__ = [
 
 #: Metrics ignore this initial transient [s] (paper: "after the small initial transient").
 TRANSIENT = 2.0
+SCENE_EVERY = 10  # 3-D scene every 10th frame (100 Hz at 1 kHz)
 
 #: Default start: z = 0.25 m, x = φ = 0, at rest (§VI-C).
 Z0 = 0.25
@@ -254,6 +255,7 @@ class RobotScenario(Scenario):
         self._td_feet: np.ndarray | None = None
         self._td_legs: tuple[str, ...] = ()
         self._last_out = None
+        self._last_q: np.ndarray | None = None
         self.baseline: RobotScenario | None = None
         if want_baseline:
             if not self.with_springs:
@@ -293,6 +295,10 @@ class RobotScenario(Scenario):
             "forces/fx": ChannelSpec("vector", legs, "N", group="forces"),
             "qp/ok": ChannelSpec("scalar", group="qp"),
             "qp/solve_time": ChannelSpec("scalar", unit="s", group="qp"),
+            # 3-D scene: the URDF's links follow the joint states; ground forces at the feet; the CoM path
+            "state/q": ChannelSpec("vector", tuple(self.desc.all_joint_names), "m, m, rad", group="state"),
+            "scene/grf": ChannelSpec("arrows", unit="N", every=SCENE_EVERY, group="scene"),
+            "scene/com": ChannelSpec("points", unit="m", every=SCENE_EVERY, group="scene"),
         }
 
     def _fall_check(self, st: Any) -> str:
@@ -379,6 +385,7 @@ class RobotScenario(Scenario):
                 self.slips.append((st.t, float(np.max(np.abs(x_to - self._td_feet)))))
                 self._td_feet = None
         self._last_out = out
+        self._last_q = st.q.copy()
         self._k += 1
         self._t = self.world.t
         self._wall = time.perf_counter() - self._wall0
@@ -403,6 +410,21 @@ class RobotScenario(Scenario):
             "forces/fx": out.foot_forces[:, 0],
             "qp/ok": float(out.qp_ok),
             "qp/solve_time": out.qp_solve_time,
+            "state/q": self._last_q,
+            **self._scene(),
+        }
+
+    def _scene(self) -> dict[str, np.ndarray]:
+        """The 3-D scene every ``SCENE_EVERY``-th frame (forward kinematics only then)."""
+        if (self._k - 1) % SCENE_EVERY or self._last_q is None:
+            return {}
+        q = self._last_q
+        feet = self.robot.foot_points(q, self.desc.leg_names)
+        forces = np.zeros_like(feet)
+        forces[:, [0, 2]] = self._last_out.foot_forces
+        return {
+            "scene/grf": np.concatenate([feet, forces], axis=1),
+            "scene/com": np.array([[q[0], 0.0, q[1]]]),
         }
 
     # ------------------------------------------------------------------ metrics

@@ -210,17 +210,19 @@ def test_write_json_is_strict(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("name, duration", [("reduced", 1.0), ("trot", 0.3)])
 def test_real_scenario_recording_equals_its_log(name: str, duration: float, tmp_path: Path) -> None:
-    """The same read-back check on the real scenarios, once they exist (skipped until then)."""
-    import importlib.util
-
+    """The same read-back check on the real scenarios."""
     from test_recording import assert_recording_matches_log
 
-    module = SCENARIOS[name].split(":")[0]
-    if importlib.util.find_spec(module) is None:
-        pytest.skip(f"{module} not written yet")
     rrd = tmp_path / f"{name}.rrd"
     result = Runner(ScenarioConfig(name, duration=duration), record=rrd, progress=False).run()
     assert result.summary["ticks"] > 0
     assert result.summary["real_time_factor"] > 0
     ticks = result.summary["ticks"]
     assert_recording_matches_log(rrd, result.log, ticks, every_channel_filled=False)
+    if name == "trot":  # the robot in 3-D: URDF links moved by the joint states, forces at the feet, CoM
+        from sim.recording import read_rrd
+
+        entities = read_rrd(rrd)
+        for link in ("trunk", "FL_thigh", "HR_shank"):
+            assert f"/scene/robot/{link}" in entities, sorted(entities)
+        assert "/scene/grf" in entities and "/scene/com/trail" in entities

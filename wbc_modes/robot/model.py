@@ -219,6 +219,12 @@ class RobotModel:
         pin.framesForwardKinematics(self.model, self.data, self._q(q))
         return np.array([self.data.oMf[self.foot_frame_ids[f]].translation[_XZ] for f in fs])
 
+    def foot_points(self, q: ArrayLike, feet: Iterable[str] | None = None) -> Array:
+        """Foot-centre positions in 3-D (n, 3) [m], world [x, y, z] (y: the legs' lateral offsets; for drawing)."""
+        fs = self.feet_of(feet)
+        pin.framesForwardKinematics(self.model, self.data, self._q(q))
+        return np.array([self.data.oMf[self.foot_frame_ids[f]].translation for f in fs])
+
     def foot_velocities(self, q: ArrayLike, v: ArrayLike, feet: Iterable[str] | None = None) -> Array:
         """Foot-centre velocities (n, 2) [m/s], world [ẋ, ż]."""
         fs = self.feet_of(feet)
