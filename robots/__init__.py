@@ -17,7 +17,6 @@ import hashlib
 import json
 import os
 import sys
-import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -280,7 +279,9 @@ def _solo8_urdf(directory: Path, d: Mapping[str, Any]) -> Path:
     rel = str(_require(d, "urdf_source", str(directory / "description.json"))).split(":", 1)[1]
     text = planar_wrapper_urdf(src_dir / rel, str(d["trunk_frame"]), src_dir)
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
-    cache = Path(os.environ.get("WBC_MODES_CACHE", Path(tempfile.gettempdir()) / "wbc_modes"))
+    from wbc_modes.modes import default_cache_dir
+
+    cache = default_cache_dir() / "urdf"  # the project's one cache folder ($WBC_MODES_CACHE)
     cache.mkdir(parents=True, exist_ok=True)
     path = cache / f"solo8_planar_{digest}.urdf"
     if not path.exists():
