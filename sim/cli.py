@@ -35,8 +35,8 @@ _KNOWN_ROBOTS = ("elastic_quadruped", "solo8")
 
 USAGE = """\
 wbc-modes demo     [--outdir logs] [--duration T]
-        the main job: trot on the full robot (reduced model if the robot scenarios are absent),
-        recorded to logs/<scenario>.rrd, summary logs/<scenario>.json, all figures to logs/
+        the main job: a 20 s trot at 14 J on the full robot, recorded to logs/trot.rrd,
+        summary logs/trot.json, all figures to logs/
 wbc-modes modes    [--mode swing|vertical|rotational|all] [--energy-range 8.8 20] [--no-plots] [--outdir logs]
         compute (and cache) the eigenmanifolds, print their report, plot Figs 3-4
 wbc-modes plan     [--energies E ...] [--num 12] [--mu 1.0] [--direction 1|-1] [--json PATH]
@@ -343,24 +343,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _default_demo_scenario() -> str:
-    try:
-        found = importlib.util.find_spec("sim.scenarios.robot") is not None
-    except (ImportError, ValueError):
-        found = False
-    return "trot" if found else "reduced"
+#: The main job: the paper's fast trot on the full robot (§VI-C).
+DEMO = {"scenario": "trot", "energy": 14.0, "duration": 20.0}
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     from sim.runner import Runner
     from sim.scenarios import ScenarioConfig
 
-    name = _default_demo_scenario()
+    name = str(DEMO["scenario"])
     _check_outdir(args.outdir)
-    cfg = ScenarioConfig(scenario=name)
+    cfg = ScenarioConfig(scenario=name, energy=float(DEMO["energy"]), duration=float(DEMO["duration"]))
     if args.duration is not None:
         cfg.duration = args.duration
-    _say(f"demo: scenario {name!r}" + ("" if name == "trot" else " (sim.scenarios.robot not available yet)"))
+    _say(f"demo: {name} at {cfg.energy:g} J for {cfg.duration:g} s")
     runner = Runner(
         cfg,
         record=args.outdir / f"{name}.rrd",

@@ -298,18 +298,8 @@ def test_figures_reports_missing_modules(
         figs.make_figures(out_dir)
 
 
-def test_demo_falls_back_to_the_reduced_scenario(monkeypatch: pytest.MonkeyPatch) -> None:
-    import importlib.util
-
-    real = importlib.util.find_spec
-    monkeypatch.setattr(
-        importlib.util,
-        "find_spec",
-        lambda name, *a: None if name == "sim.scenarios.robot" else real(name, *a),
-    )
-    assert cli._default_demo_scenario() == "reduced"
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: object())
-    assert cli._default_demo_scenario() == "trot"
+def test_demo_is_the_fast_trot_on_the_full_robot() -> None:
+    assert cli.DEMO == {"scenario": "trot", "energy": 14.0, "duration": 20.0}
 
 
 def test_demo_runs_records_and_makes_figures(
@@ -317,7 +307,7 @@ def test_demo_runs_records_and_makes_figures(
 ) -> None:
     import sim.figures as figs
 
-    monkeypatch.setattr(cli, "_default_demo_scenario", lambda: "fake")
+    monkeypatch.setattr(cli, "DEMO", {"scenario": "fake", "energy": 14.0, "duration": 1.0})
     monkeypatch.setattr(figs, "FIGURE_MODULES", ())
     code, out, err = run_main(["demo", "--outdir", str(tmp_path), "--duration", "0.2"], capsys)
     assert code == 0, err
