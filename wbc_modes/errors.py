@@ -8,16 +8,16 @@ message knows what to change.  Subclasses also derive from the matching built-in
 from __future__ import annotations
 
 __all__ = [
-    "WbcModesError",
-    "ParameterError",
-    "EnergyOutOfRangeError",
     "ConvergenceError",
-    "ManifoldFileError",
-    "PlanningError",
+    "EnergyOutOfRangeError",
     "InfeasibleGaitError",
-    "RobotDescriptionError",
+    "ManifoldFileError",
+    "ParameterError",
+    "PlanningError",
     "QPError",
+    "RobotDescriptionError",
     "SimulationError",
+    "WbcModesError",
 ]
 
 

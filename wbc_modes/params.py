@@ -7,7 +7,7 @@ from dataclasses import dataclass, fields
 
 from .errors import ParameterError
 
-__all__ = ["SagittalParams", "GRAVITY"]
+__all__ = ["GRAVITY", "SagittalParams"]
 
 GRAVITY = 9.81  # [m/s^2]
 
@@ -38,7 +38,7 @@ class SagittalParams:
     g: float = GRAVITY
 
     @classmethod
-    def paper(cls) -> "SagittalParams":
+    def paper(cls) -> SagittalParams:
         """Table I: m = 4.3 kg, I_b = 0.1 kg m^2, k_α = 10 N m/rad, k_r = 650 N/m, a = 16.5 cm, r0 = 21 cm."""
         return cls(m=4.3, I_b=0.1, k_alpha=10.0, k_r=650.0, a=0.165, r0=0.21)
 

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from ._validate import positive
 from .errors import EnergyOutOfRangeError, InfeasibleGaitError, ParameterError, PlanningError
 from .reduced.model import ReducedModel
 
@@ -177,12 +178,7 @@ class GaitPlanner:
         fit_degree: int = 5,
         rtol: float = 1e-11,
     ) -> None:
-        try:
-            mu_f = float(mu)
-        except (TypeError, ValueError):
-            raise ParameterError(f"mu must be a real number > 0, got {mu!r}") from None
-        if not math.isfinite(mu_f) or mu_f <= 0.0:
-            raise ParameterError(f"mu must be finite and > 0, got {mu!r}")
+        mu_f = positive(mu, "mu")
         if int(fit_degree) != fit_degree or not 1 <= int(fit_degree) <= 12:
             raise ParameterError(f"fit_degree must be an integer in [1, 12], got {fit_degree!r}")
         if not (0.0 < float(rtol) < 1e-3):

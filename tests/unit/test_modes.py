@@ -6,8 +6,8 @@ from scipy.integrate import solve_ivp
 
 from wbc_modes import (
     ConvergenceError,
-    EnergyOutOfRangeError,
     Eigenmanifold,
+    EnergyOutOfRangeError,
     ManifoldFileError,
     ParameterError,
     ReducedModel,

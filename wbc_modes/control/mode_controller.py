@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import positive
 from ..errors import EnergyOutOfRangeError, ParameterError
 from ..reduced.model import ReducedModel
 
@@ -163,13 +164,7 @@ class ModeController:
         self.K = _gain_matrix(K, "K", 3)
         self.D = _gain_matrix(D, "D", 3)
         self.A = _gain_matrix(A, "A", 4)
-        try:
-            g = float(gamma)
-        except (TypeError, ValueError):
-            raise ParameterError(f"gamma must be a real number > 0, got {gamma!r}") from None
-        if not math.isfinite(g) or g <= 0.0:
-            raise ParameterError(f"gamma must be finite and > 0, got {gamma!r}")
-        self.gamma = g
+        self.gamma = positive(gamma, "gamma")
         self._MK = model.M_b @ self.K
         self._MD = model.M_b @ self.D
         self._energy_target = 0.0

@@ -18,10 +18,10 @@ by the event-located hybrid simulator, which calls ``update`` exactly at the thr
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from typing import NamedTuple
 
+from .._validate import positive
 from ..errors import ParameterError
 
 __all__ = ["PHASES", "ContactEvent", "ContactStateMachine"]
@@ -49,16 +49,6 @@ class ContactEvent(NamedTuple):
     legs: tuple[str, ...]
     reason: str
     trigger_legs: tuple[str, ...] = ()
-
-
-def _positive(value: float, name: str, allow_zero: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        raise ParameterError(f"{name} must be finite and {'>= 0' if allow_zero else '> 0'}, got {value!r}")
-    return v
 
 
 class ContactStateMachine:
@@ -100,10 +90,10 @@ class ContactStateMachine:
                 raise ParameterError(f"a stance group lists a leg twice: {g!r}")
         self.schedule: tuple[tuple[str, ...], ...] = groups
         self.legs: tuple[str, ...] = tuple(dict.fromkeys(leg for g in groups for leg in g))
-        self.force_threshold = _positive(force_threshold, "force_threshold")
-        self.dwell_time = _positive(dwell_time, "dwell_time", allow_zero=True)
-        self.stretch_margin = _positive(stretch_margin, "stretch_margin", allow_zero=True)
-        self.min_stance_time = _positive(min_stance_time, "min_stance_time", allow_zero=True)
+        self.force_threshold = positive(force_threshold, "force_threshold")
+        self.dwell_time = positive(dwell_time, "dwell_time", allow_zero=True)
+        self.stretch_margin = positive(stretch_margin, "stretch_margin", allow_zero=True)
+        self.min_stance_time = positive(min_stance_time, "min_stance_time", allow_zero=True)
         if initial_phase not in PHASES:
             raise ParameterError(f"initial_phase must be one of {PHASES}, got {initial_phase!r}")
         if not (isinstance(initial_group, int) and 0 <= initial_group < len(groups)):
@@ -143,9 +133,9 @@ class ContactStateMachine:
             for leg, r in attack_length.items():
                 if leg not in self.legs:
                     raise ParameterError(f"unknown leg {leg!r} in attack_length; legs are {self.legs}")
-                self._r_atk[leg] = _positive(r, f"attack_length[{leg!r}]")
+                self._r_atk[leg] = positive(r, f"attack_length[{leg!r}]")
         else:
-            r = _positive(attack_length, "attack_length")
+            r = positive(attack_length, "attack_length")
             self._r_atk = {leg: r for leg in self.legs}
 
     def reset(self, phase: str, t: float = 0.0, group_index: int | None = None) -> None:

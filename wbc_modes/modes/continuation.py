@@ -21,7 +21,7 @@ from ..errors import ParameterError
 from ..reduced.model import ReducedModel
 from .shooting import solve_brake_orbits
 
-__all__ = ["ContinuationResult", "continue_mode", "MODES"]
+__all__ = ["MODES", "ContinuationResult", "continue_mode"]
 
 Array = NDArray[np.float64]
 

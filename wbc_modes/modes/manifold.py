@@ -29,7 +29,7 @@ from scipy.interpolate import CubicSpline
 from ..errors import EnergyOutOfRangeError, ManifoldFileError, ParameterError
 from ..params import SagittalParams
 from ..reduced.model import ReducedModel
-from .continuation import MODES, ContinuationResult, continue_mode
+from .continuation import MODES, continue_mode
 from .shooting import STATE_NAMES, BrakeSolution, Orbit, full_period, solve_brake_orbits, steps_for
 
 __all__ = ["Eigenmanifold", "ManifoldSettings", "compute_eigenmanifold", "default_cache_dir"]
@@ -277,7 +277,7 @@ class Eigenmanifold:
         return path
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str], model: ReducedModel | None = None) -> "Eigenmanifold":
+    def load(cls, path: str | os.PathLike[str], model: ReducedModel | None = None) -> Eigenmanifold:
         """Load a saved manifold.
 
         Args:
@@ -422,7 +422,7 @@ def compute_eigenmanifold(
         "reached": cont.reached,
         "reason": cont.reason,
         "stages": cont.stages,
-        "coarse_orbits": int(len(cont.s)),
+        "coarse_orbits": len(cont.s),
         "coarse_steps_per_half_period": n_coarse,
         "steps_per_half_period": n_half,
         "newton_iterations_final": int(sol.iterations),

@@ -30,7 +30,7 @@ from scipy.integrate._ivp import dop853_coefficients as _dop
 from ..errors import ConvergenceError
 from ..reduced.model import ReducedModel
 
-__all__ = ["Orbit", "BrakeSolution", "integrate", "solve_brake_orbits", "full_period", "STATE_NAMES"]
+__all__ = ["STATE_NAMES", "BrakeSolution", "Orbit", "full_period", "integrate", "solve_brake_orbits"]
 
 Array = NDArray[np.float64]
 

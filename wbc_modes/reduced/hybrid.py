@@ -55,6 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from .._validate import positive
 from ..control.state_machine import ContactStateMachine
 from ..errors import ParameterError, SimulationError
 from .model import ReducedModel
@@ -194,16 +195,6 @@ class HybridHistory:
         }
 
 
-def _pos(value: float, name: str, allow_zero: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        raise ParameterError(f"{name} must be finite and {'>= 0' if allow_zero else '> 0'}, got {value!r}")
-    return v
-
-
 def _leg_terms(q: Array, feet: Array, a: float) -> tuple[Array, Array, Array]:
     """p = h(x_b, feet) (eq. 5), H = ∂h/∂x_b (eq. 6) and J_xp(p) (eq. 8) for one state, in scalar maths.
 
@@ -325,21 +316,21 @@ class HybridSimulator:
         self.planner = planner
         self.controller = controller
         self.direction = int(direction)
-        self.z_min = _pos(z_min, "z_min")
-        self.pitch_max = _pos(pitch_max, "pitch_max")
-        self.min_short_ratio = _pos(min_short_ratio, "min_short_ratio")
+        self.z_min = positive(z_min, "z_min")
+        self.pitch_max = positive(pitch_max, "pitch_max")
+        self.min_short_ratio = positive(min_short_ratio, "min_short_ratio")
         if self.min_short_ratio >= 1.0:
             raise ParameterError(f"min_short_ratio must be in (0, 1), got {min_short_ratio!r}")
         if int(zeno_events) != zeno_events or zeno_events < 2:
             raise ParameterError(f"zeno_events must be an integer >= 2, got {zeno_events!r}")
         self.zeno_events = int(zeno_events)
-        self.zeno_window = _pos(zeno_window, "zeno_window")
-        self.rtol = _pos(rtol, "rtol")
-        self.atol = _pos(atol, "atol")
-        self.horizon = _pos(horizon, "horizon")
-        self.max_step = _pos(max_step, "max_step")
-        self.event_bias = _pos(event_bias, "event_bias", allow_zero=True)
-        self.touchdown_tol = _pos(touchdown_tol, "touchdown_tol", allow_zero=True)
+        self.zeno_window = positive(zeno_window, "zeno_window")
+        self.rtol = positive(rtol, "rtol")
+        self.atol = positive(atol, "atol")
+        self.horizon = positive(horizon, "horizon")
+        self.max_step = positive(max_step, "max_step")
+        self.event_bias = positive(event_bias, "event_bias", allow_zero=True)
+        self.touchdown_tol = positive(touchdown_tol, "touchdown_tol", allow_zero=True)
         if state_machine is None:
             state_machine = ContactStateMachine(
                 [LEGS], force_threshold=force_threshold, dwell_time=dwell_time, initial_phase="flight"
@@ -812,8 +803,8 @@ class HybridSimulator:
 
     def run(self, duration: float, record_dt: float = 2e-3) -> bool:
         """Advance by ``duration`` [s] in steps of ``record_dt`` (one history row each); ``False`` on a fall."""
-        d = _pos(duration, "duration")
-        dt = _pos(record_dt, "record_dt")
+        d = positive(duration, "duration")
+        dt = positive(record_dt, "record_dt")
         t_end = self._t + d
         n = math.ceil(d / dt - 1e-9)
         t0 = self._t

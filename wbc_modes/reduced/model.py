@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ParameterError
 from ..params import SagittalParams
 
-__all__ = ["ReducedModel", "LinearModes", "LegGeometry"]
+__all__ = ["LegGeometry", "LinearModes", "ReducedModel"]
 
 Array = NDArray[np.float64]
 
