@@ -546,9 +546,13 @@ class Runner:
             setup_time = time.perf_counter() - t_setup
             t0 = time.perf_counter()
             more = True
+            t_last = -math.inf
             while more:
                 more = scenario.step()
                 t = scenario.time
+                if not more and t <= t_last:
+                    break  # the run ended without advancing (e.g. a fall detected before the tick): no new frame
+                t_last = t
                 frame = scenario.frame()
                 if log_append is not None:
                     log_append(ticks, t, frame)

@@ -11,6 +11,7 @@ __all__ = [
     "ConvergenceError",
     "EnergyOutOfRangeError",
     "InfeasibleGaitError",
+    "NumericalError",
     "ManifoldFileError",
     "ParameterError",
     "PlanningError",
@@ -47,6 +48,13 @@ class PlanningError(WbcModesError, ValueError):
 
 class InfeasibleGaitError(PlanningError):
     """No part of the requested modal orbit satisfies the ground-reaction-force constraints."""
+
+
+class NumericalError(WbcModesError, ArithmeticError):
+    """A computation failed at a run-time state (e.g. a singular leg configuration), not because of user input.
+
+    Controllers catch it inside the control loop and fall back (see ``WholeBodyController``).
+    """
 
 
 class RobotDescriptionError(WbcModesError, ValueError):

@@ -23,7 +23,6 @@ import abc
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, Mapping
 
-import numpy as np
 
 __all__ = ["ChannelSpec", "ScenarioConfig", "Scenario", "Frame"]
 
@@ -105,7 +104,11 @@ class Scenario(abc.ABC):
 
     @abc.abstractmethod
     def step(self) -> bool:
-        """Advance by one frame; ``False`` once the run is over (duration reached, or a fall)."""
+        """Advance by one frame; ``False`` once the run is over (duration reached, or a fall).
+
+        A call that returns ``False`` without advancing :attr:`time` produced no new frame (the runner
+        then logs nothing for it).
+        """
 
     @abc.abstractmethod
     def frame(self) -> Frame:
@@ -118,7 +121,3 @@ class Scenario(abc.ABC):
     def scene_urdf(self) -> str | None:
         """Path of a URDF whose links the ``"transform"`` channels move (``None``: primitive shapes)."""
         return None
-
-    @staticmethod
-    def as_float_array(x: Any) -> np.ndarray:
-        return np.asarray(x, dtype=float)

@@ -226,3 +226,20 @@ def test_real_scenario_recording_equals_its_log(name: str, duration: float, tmp_
         for link in ("trunk", "FL_thigh", "HR_shank"):
             assert f"/scene/robot/{link}" in entities, sorted(entities)
         assert "/scene/grf" in entities and "/scene/com/trail" in entities
+
+
+def test_a_fall_detected_before_the_tick_logs_no_extra_frame(tmp_path: Path) -> None:
+    """Like the robot scenarios: ``step()`` sees the fall and returns False without advancing time."""
+    from test_recording import FakeScenario
+
+    class FallsBeforeTick(FakeScenario):
+        def step(self) -> bool:
+            if self.k + 1 == 30:  # the fall is seen in the state read at the start of tick 30
+                self.fell = True
+                return False
+            return super().step()
+
+    result = Runner(FallsBeforeTick(_cfg()), progress=False).run()
+    assert result.summary["fell"] is True
+    assert result.summary["ticks"] == 30  # frames 0..29, the last one not repeated
+    assert result.log.frames == 30

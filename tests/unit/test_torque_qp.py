@@ -252,3 +252,23 @@ def test_real_robot_qp_enforces_the_cone_on_the_total_force():
     assert np.all(np.abs(fx) <= 0.8 * fz + 1e-8)
     achieved = np.diag([4.3, 4.3, 0.1]) @ (sol.qdd[:3] - prob.qdd_passive[:3])
     assert achieved[0] > -60.0 + 1.0  # so the wrench is not fully met
+
+
+def test_changed_torque_limits_reach_the_warm_started_solver():
+    """A new tau_max for an existing contact set must change the solver's bounds, not only the problem's."""
+    rng = np.random.default_rng(3)
+    n_v, n_a = 5, 2
+    L = rng.normal(size=(n_v, n_v))
+    M = L @ L.T + n_v * np.eye(n_v)
+    J = np.zeros((2, n_v))
+    J[0, 0] = J[1, 1] = 1.0
+    args = dict(M=M, nle=np.zeros(n_v), J=J, Jdot_v=np.zeros(2), f_known=np.zeros(n_v),
+                actuated_idx=np.array([3, 4]), wrench=np.array([5.0, 40.0, 2.0]))
+    builder = TorqueQPBuilder(M_b=np.diag([4.3, 4.3, 0.1]), mu=0.8, fz_min=0.0)
+    qp = TorqueQP()
+    first = qp.solve(builder.build(tau_max=np.array([100.0, 100.0]), **args))
+    assert first.ok
+    tight = qp.solve(builder.build(tau_max=np.array([0.5, 0.5]), **args))
+    assert tight.ok, tight.reason  # solved within the new bounds (no fallback, no re-init needed)
+    assert np.all(np.abs(tight.tau) <= 0.5 + 1e-7)
+    assert qp.n_fallbacks == 0

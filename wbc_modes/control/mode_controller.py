@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._validate import positive
-from ..errors import EnergyOutOfRangeError, ParameterError
+from ..errors import EnergyOutOfRangeError, NumericalError, ParameterError
 from ..reduced.model import ReducedModel
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -104,7 +104,9 @@ def _gain_matrix(value: ArrayLike, name: str, n: int) -> Array:
     return arr
 
 
-def weighted_distribution(H: ArrayLike, J_xp: ArrayLike, wrench: ArrayLike, A: ArrayLike) -> Array:
+def weighted_distribution(
+    H: ArrayLike, J_xp: ArrayLike, wrench: ArrayLike, A: ArrayLike | None = None, *, A_inv: ArrayLike | None = None
+) -> Array:
     """Weighted pseudo-inverse of eq. (16): ``u_p = H_W^{+T} w = W^{-1} H (H^T W^{-1} H)^{-1} w``.
 
     The minimiser of ``F_u^T A F_u`` (``F_u = J_xp^{-T} u_p``) subject to ``H^T u_p = w``, with
@@ -115,19 +117,26 @@ def weighted_distribution(H: ArrayLike, J_xp: ArrayLike, wrench: ArrayLike, A: A
         J_xp: Jacobian of eq. (8) (4, 4).
         wrench: Desired trunk wrench w (3,).
         A: GRF weight (4, 4), symmetric positive definite.
+        A_inv: Its inverse, if already known (the controller computes it once); replaces ``A``.
 
     Raises:
-        ParameterError: singular configuration (a leg of zero length or the legs aligned).
+        NumericalError: singular configuration (a leg of zero length or the legs aligned).
     """
     Hm = np.asarray(H, dtype=float)
     J = np.asarray(J_xp, dtype=float)
-    W_inv = J.T @ np.linalg.solve(np.asarray(A, dtype=float), J)
+    if A_inv is None:
+        if A is None:
+            raise ParameterError("weighted_distribution needs A or A_inv")
+        A_inv = np.linalg.inv(np.asarray(A, dtype=float))
+    W_inv = J.T @ np.asarray(A_inv) @ J
     G = W_inv @ Hm  # (4, 3)
     S = Hm.T @ G  # (3, 3) = H^T W^{-1} H
     try:
         lam = np.linalg.solve(S, np.asarray(wrench, dtype=float))
     except np.linalg.LinAlgError:
-        raise ParameterError("H^T W^{-1} H is singular: the legs cannot produce an arbitrary trunk wrench here") from None
+        raise NumericalError(
+            "H^T W^{-1} H is singular: the legs cannot produce an arbitrary trunk wrench here"
+        ) from None
     return G @ lam
 
 
@@ -164,6 +173,7 @@ class ModeController:
         self.K = _gain_matrix(K, "K", 3)
         self.D = _gain_matrix(D, "D", 3)
         self.A = _gain_matrix(A, "A", 4)
+        self._A_inv = np.linalg.inv(self.A)
         self.gamma = positive(gamma, "gamma")
         self._MK = model.M_b @ self.K
         self._MD = model.M_b @ self.D
@@ -227,12 +237,8 @@ class ModeController:
         else:  # pragma: no cover - manifolds exposing only X / Xdot
             X = np.asarray(self.manifold.X(xi, xi_dot), dtype=float)
             Xd = np.asarray(self.manifold.Xdot(xi, xi_dot), dtype=float)
-        if p is None:
-            energy = float(self.model.energy(q_rel, v, f - off[:2]))
-        else:
-            prm = self.model.params
-            kin = 0.5 * (prm.m * (v[0] ** 2 + v[1] ** 2) + prm.I_b * v[2] ** 2)
-            energy = float(kin + prm.m * prm.g * q_rel[1] + self.model.potential_p(np.asarray(p, dtype=float)))
+        pp = self.model.h(q_rel, f - off[:2]) if p is None else np.asarray(p, dtype=float)
+        energy = float(self.model.flight_energy(q_rel, v) + self.model.potential_p(pp))  # eq. (18)
         u_st = -(self._MK @ (q_rel - X) + self._MD @ (v - Xd))
         u_in = self.gamma * (self.model.M_b @ Xd) * (e_d - energy)
         return u_st + u_in, u_st, u_in, energy, X, Xd
@@ -258,8 +264,11 @@ class ModeController:
         w, u_st, u_in, energy, X, Xd = self.wrench(q, xdot_b, f, energy_target, p=pp)
         Hm = self.model.H(q, f) if H is None else np.asarray(H, dtype=float)
         J = self.model.J_xp(pp)
-        u_p = weighted_distribution(Hm, J, w, self.A)
-        grf_u = np.linalg.solve(J.T, u_p)
+        u_p = weighted_distribution(Hm, J, w, A_inv=self._A_inv)
+        try:
+            grf_u = np.linalg.solve(J.T, u_p)
+        except np.linalg.LinAlgError:
+            raise NumericalError(f"J_xp is singular at p = {pp.tolist()} (a leg of zero length)") from None
         return ModeCommand(
             u_p=u_p,
             wrench=w,
@@ -274,4 +283,3 @@ class ModeController:
             grf_u=grf_u,
         )
 
-    compute = __call__

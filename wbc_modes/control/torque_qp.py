@@ -515,7 +515,7 @@ class TorqueQP:
         self.save_dir = Path(save_dir) if save_dir is not None else None
         self.max_saved = int(max_saved)
         self.preconditioner = bool(preconditioner)
-        self._qps: dict[Hashable, tuple[Any, tuple[int, int, int]]] = {}
+        self._qps: dict[Hashable, tuple[Any, tuple[int, int, int], Array]] = {}  # solver, dims, [l, u] it holds
         self._last_tau: dict[Hashable, Array] = {}
         #: Counters: solves, fallbacks, inits (ProxQP objects created / re-initialised), saved problems.
         self.n_solves = 0
@@ -565,10 +565,14 @@ class TorqueQP:
         try:
             if entry is None or entry[1] != dims:
                 qp = self._new_qp(problem)
-                self._qps[key] = (qp, dims)
+                self._qps[key] = (qp, dims, np.concatenate([problem.l, problem.u]))
             else:
-                qp = entry[0]
-                qp.update(g=problem.g, A=problem.A, b=problem.b)
+                qp, _, bounds = entry
+                if np.array_equal(bounds[: problem.n_in], problem.l) and np.array_equal(bounds[problem.n_in:], problem.u):
+                    qp.update(g=problem.g, A=problem.A, b=problem.b)
+                else:  # e.g. new torque limits for this contact set: the solver must see them
+                    qp.update(g=problem.g, A=problem.A, b=problem.b, l=problem.l, u=problem.u)
+                    bounds[: problem.n_in], bounds[problem.n_in:] = problem.l, problem.u
             qp.solve()
             status = qp.results.info.status.name
             iters = int(qp.results.info.iter)

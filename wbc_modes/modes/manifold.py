@@ -73,12 +73,17 @@ class ManifoldSettings:
                 raise ParameterError(f"ManifoldSettings.{name} must be finite and > 0, got {value!r}")
 
 
-def _monomials(degree: int) -> list[tuple[int, int]]:
-    return [(i, d - i) for d in range(degree + 1) for i in range(d + 1)]
+def _monomials(degree: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Exponents (i, j) of the monomials u^i w^j with i + j <= degree, as two index arrays."""
+    pairs = [(i, d - i) for d in range(degree + 1) for i in range(d + 1)]
+    return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
 
-def _design(u: Array, w: Array, powers: list[tuple[int, int]]) -> Array:
-    return np.stack([u**i * w**j for i, j in powers], axis=-1)
+def _design(u: Array, w: Array, powers: tuple[NDArray[np.intp], NDArray[np.intp]]) -> Array:
+    """Design matrix (..., n_monomials): every power of u and w once, then one gather (1 kHz hot path)."""
+    i, j = powers
+    k = np.arange(int(max(i.max(), j.max())) + 1)
+    return (np.asarray(u)[..., None] ** k)[..., i] * (np.asarray(w)[..., None] ** k)[..., j]
 
 
 class Eigenmanifold:
