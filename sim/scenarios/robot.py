@@ -62,6 +62,7 @@ __all__ = [
     "TrotScenario",
     "build_controller",
     "gain_schedule",
+    "pronk_gain_schedule",
 ]
 
 #: Metrics ignore this initial transient [s] (paper: "after the small initial transient").
@@ -109,6 +110,38 @@ def gain_schedule(energy: float) -> dict[str, float]:
     }
 
 
+#: Pronk: below this E^d [J] the planned flight is shorter than ≈ 45 ms (doubled model: 23 ms at 10 J,
+#: 38 ms at 11 J, 51 ms at 12 J, 73 ms at 14 J) and :func:`pronk_gain_schedule` uses the short-flight rules.
+PRONK_SHORT_FLIGHT_ENERGY = 11.5
+
+
+def pronk_gain_schedule(energy: float) -> dict[str, Any]:
+    """Flight settings of the pronk, scheduled with the energy (step at :data:`PRONK_SHORT_FLIGHT_ENERGY`).
+
+    All four legs swing together, so they must travel from -α_atk to +α_atk within the flight itself.
+    Above the threshold (14 J: 73 ms of flight) the trot's :func:`gain_schedule` with the paper's PD
+    gains (eq. 19: K_p = 4.5, K_v = 0.1) works: short sweep until the apex, then extend.
+    Below it (10 J: 23 ms of flight, the trunk rises < 1 mm) that schedule stalls the gait (measured at
+    10 J: 0.12 m/s, stance cut to 30–40 ms): the paper's gains get the legs only about half-way to α_atk, the
+    legs extend at the apex while still swinging, and the feet strike the ground ahead of the hips, brake
+    the trunk and kick it into a long hop.  The short-flight rules (measured 10 J: 0.72 m/s, 11 J: 0.93 m/s):
+
+    * stiffer swing PD (K_p = 30 N m/rad, K_v = 0.2 N m s/rad; ≈ 20 ms to swing the 0.4 rad), no leg
+      retraction and no target rate limit;
+    * sweep only slightly shortened (0.18 m: enough to clear the ground under the hip), and each leg is
+      extended once it is within ``extend_angle_tol`` = 0.05 rad of its attack angle (not at the apex);
+    * the attack length is cut to what reaches the ground from the hips' current height
+      (``fit_attack_length`` = 0): the robot runs ≈ 3–4 mm lower than the reduced model's orbit, and the full
+      r_atk would strike the ground with the foot still swinging.
+    """
+    if energy < PRONK_SHORT_FLIGHT_ENERGY:
+        return {
+            "kp": 30.0, "kv": 0.2, "retraction_rate": 0.0, "retraction_max": 0.25, "target_rate": float("inf"),
+            "tuck_length": 0.15, "sweep_length": 0.18, "extend_angle_tol": 0.05, "fit_attack_length": 0.0,
+        }
+    return {**gain_schedule(energy), "kp": 4.5, "kv": 0.1, "extend_angle_tol": None, "fit_attack_length": None}
+
+
 @lru_cache(maxsize=4)
 def _reduced(pairs_in_stance: int, mu: float):  # type: ignore[no-untyped-def]
     """Reduced model, swing eigenmanifold and planner (cached per process)."""
@@ -143,6 +176,7 @@ def build_controller(desc: Any, robot: Any, springs: Any, gait: str, energy: flo
                           "gain_schedule": gain_schedule}
     if gait == "pronk":  # four legs at different lengths: the r_atk stretch rule misfires (issue notes)
         kw["stretch_margin"] = None
+        kw["gain_schedule"] = pronk_gain_schedule
     kw.update(overrides)
     return WholeBodyController(robot, springs, mode, planner, **kw)
 
@@ -179,7 +213,7 @@ class RobotScenario(Scenario):
         self.start = str(opts.pop("start", "rest"))
         if self.start not in ("rest", "touchdown"):
             raise ParameterError(f"option start must be 'rest' or 'touchdown', got {self.start!r}")
-        default_start = min(self.energy, START_ENERGY) if self.start == "rest" else self.energy
+        default_start = self._default_start_energy() if self.start == "rest" else self.energy
         self.start_energy = float(opts.pop("start_energy", default_start))
         self.ramp_per_stride = float(opts.pop("ramp_per_stride", RAMP_PER_STRIDE))
         if self.ramp_per_stride <= 0:
@@ -312,6 +346,10 @@ class RobotScenario(Scenario):
         if abs(q[2]) > FALL_PITCH:
             return f"pitch too large ({math.degrees(q[2]):.1f} deg)"
         return ""
+
+    def _default_start_energy(self) -> float:
+        """E^d of the first touch-down from rest [J] (:data:`START_ENERGY`, or the target if lower)."""
+        return min(self.energy, START_ENERGY)
 
     def _ramp_energies(self) -> list[float]:
         """Every E^d the start-up ramp and the speed change will visit [J] (same arithmetic as :meth:`step`)."""
@@ -561,6 +599,18 @@ class PronkScenario(RobotScenario):
 
     name: ClassVar[str] = "pronk"
     gait: ClassVar[str] = "pronk"
+
+    def _default_start_energy(self) -> float:
+        """The start-up ramp stays on one side of :data:`PRONK_SHORT_FLIGHT_ENERGY` (one flight regime).
+
+        Targets below it start at :data:`START_ENERGY` (or the target if lower); targets above it start at
+        the threshold itself (doubled springs: 11.5 J lands from rest at a 14° attack angle).  Measured:
+        14 J ramped from 10 J through the short-flight rules fell at ≈ 1 s (the switch of the swing rules
+        while the gait is still building up), from 11.5 J it pronks like before (1.02 m/s).
+        """
+        if self.energy < PRONK_SHORT_FLIGHT_ENERGY:
+            return min(self.energy, START_ENERGY)
+        return max(min(self.energy, START_ENERGY), PRONK_SHORT_FLIGHT_ENERGY)
 
 
 class SpeedChangeScenario(RobotScenario):

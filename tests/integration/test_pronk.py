@@ -1,10 +1,12 @@
 """Pronking on the full robot (all four legs together; the doubled-potential reduced model).
 
-Pronking is the open research part of the issue.  What works (measured): from rest at 14 J (E^d ramps from
-10 J) the robot pronks forward at ≈ 1.0 m/s without falling; at 10 J it does not fall but stalls into a
-near-standing rocking at ≈ 0.1 m/s (the planned 10 J pronk has only 23 ms of flight and lands at
-0.11 m/s; the impacts and the joint friction take out more than the controller puts in).  The 10 J speed
-target is therefore an expected failure, kept as a strict xfail so a fix shows up.
+Measured (10 s runs from rest): at 10 J the robot pronks at 0.72 m/s (planner, doubled model: 0.717 m/s),
+max |φ| 1.06°, energy RMS error 2.7 %, spring/motor torque 4.2; at 14 J (ramped from 11.5 J) at 1.02 m/s
+(planner 1.38 m/s), max |φ| 1.9°, energy RMS error 10 % (stance 1.5 %).  Below 11.5 J the planned flight is
+shorter than ≈ 45 ms (23 ms at 10 J) and the pronk uses the short-flight swing rules of
+:func:`sim.scenarios.robot.pronk_gain_schedule` (stiffer swing PD, extension on reaching the attack angle,
+attack length fitted to the hips' height); with the paper's flight PD the 10 J pronk stalled into a
+near-standing rocking at ≈ 0.12 m/s.
 """
 
 from __future__ import annotations
@@ -30,6 +32,17 @@ def test_short_pronk_at_14J_moves_forward_without_falling():
     assert s["energy_rms_error_rel_stance"] <= 0.05
 
 
+def test_short_pronk_at_10J_pronks_at_the_planned_speed():
+    s = run(10.0, 4.5)
+    assert not s["fell"], s["fall_reason"]
+    assert s["strides"] >= 25
+    assert 0.35 <= s["mean_speed"] <= 1.0  # planner: 0.717 m/s
+    assert s["max_abs_pitch_deg"] <= 1.5
+    assert s["energy_rms_error_rel"] <= 0.05
+    assert s["spring_to_motor_torque_rms"] >= 3.0
+    assert s["qp_fallbacks"] <= 0.01 * s["ticks"]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("energy", [10.0, 14.0])
 def test_pronk_10s_without_a_fall(energy):
@@ -39,7 +52,25 @@ def test_pronk_10s_without_a_fall(energy):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="open: the 10 J pronk stalls at ≈ 0.1 m/s (near-standing rocking)")
 def test_pronk_at_10J_reaches_its_planned_speed():
+    from sim.scenarios.robot import _reduced
+
+    planned = _reduced(2, 0.8)[2].touchdown(10.0, 1).speed
     s = run(10.0, 10.0)
+    assert not s["fell"], s["fall_reason"]
     assert s["mean_speed"] >= 0.35
+    assert abs(s["mean_speed"] - planned) <= 0.15 * planned
+    assert s["max_abs_pitch_deg"] <= 1.5
+    assert s["energy_rms_error_rel"] <= 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("energy", [9.5, 11.0])
+def test_short_flight_pronk_tracks_the_planner_speed(energy):
+    from sim.scenarios.robot import _reduced
+
+    planned = _reduced(2, 0.8)[2].touchdown(energy, 1).speed
+    s = run(energy, 6.0)
+    assert not s["fell"], s["fall_reason"]
+    assert abs(s["mean_speed"] - planned) <= 0.15 * planned
+    assert s["max_abs_pitch_deg"] <= 1.5

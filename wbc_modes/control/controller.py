@@ -19,7 +19,9 @@ legs that lift off retract (tuck short); on the other group's touch-down they ar
 short at the attack angle; on the other group's take-off they extend to the attack configuration.  In a
 pronk every leg sweeps short at the attack angle from take-off to the apex (ż <= 0), then extends to the
 attack configuration (extending at once scuffs the hind feet: the trunk is below the touch-down height at
-take-off).
+take-off).  Short flights (≈ 20–40 ms, the low-energy pronk): each leg extends once it has swung to within
+``extend_angle_tol`` of its attack angle, to an attack length fitted to the hips' height
+(``fit_attack_length``), both scheduled with E^d by the scenario.
 
 Phase detection (Fig. 5, §V-A, on the foot sensors or on forces estimated from the joint torques).  Trot,
 the paper's rule with the prototypes' timing fixes: touch-down when both feet of the scheduled pair carry
@@ -177,6 +179,15 @@ class WholeBodyController:
             (springs and gravity alone, the QP's λ_p) leave the feasible set ``λ_z >= f_z,min``,
             ``|λ_x| <= μ λ_z`` at some foot: eq. (15)'s definition of the take-off point (the mode leaves the
             feasible arc), measured on the full robot.  Default: on for the pronk.
+        extend_angle_tol: Pronk flight: extend each leg from the short sweep to the attack configuration once its
+            world-frame angle is within this of α_atk [rad] (``None``: all legs at the apex, ż <= 0).  With a
+            planned flight of ≈ 20 ms the apex comes before the legs have swung forward, and extending there
+            makes the feet strike the ground ahead of the hips.
+        fit_attack_length: Pronk flight: cut each end's attack length to what reaches the ground from the hips'
+            current height plus this [m], ``r = min(r_atk, (z_hip - ρ_foot + d) / cos α_atk)`` (``None``: r_atk).
+            The robot runs a few mm lower than the reduced model's orbit; with almost no flight the full r_atk
+            strikes the ground with the foot still swinging.
+            ``gain_schedule`` may also set ``kp``, ``kv``, ``extend_angle_tol`` and ``fit_attack_length``.
         emulate_springs: Baseline without physical springs (``springs=None``): these springs' reduced-model
             wrench ``-∂U_k/∂x_b`` is added to the QP's trunk wrench so that the motors track the same modal
             motion, and their potential is used for the energy.
@@ -221,6 +232,8 @@ class WholeBodyController:
         takeoff_phase: bool | None = None,
         takeoff_phase_margin: float = 0.0,
         takeoff_feasibility: bool | None = None,
+        extend_angle_tol: float | None = None,
+        fit_attack_length: float | None = None,
     ) -> None:
         if gait not in GAITS:
             raise ParameterError(f"gait must be one of {GAITS}, got {gait!r}")
@@ -279,6 +292,13 @@ class WholeBodyController:
         self._passive_margin = np.inf  # feasibility margin of the last stance tick's passive forces [N]
         self._mu, self._fz_min = float(mu), float(fz_min)
         self.takeoff_phase_margin = float(takeoff_phase_margin)
+        if extend_angle_tol is not None and not (math.isfinite(extend_angle_tol) and extend_angle_tol >= 0):
+            raise ParameterError(f"extend_angle_tol must be finite and >= 0 (or None), got {extend_angle_tol!r}")
+        self.extend_angle_tol = None if extend_angle_tol is None else float(extend_angle_tol)
+        if fit_attack_length is not None and not math.isfinite(fit_attack_length):
+            raise ParameterError(f"fit_attack_length must be finite (or None), got {fit_attack_length!r}")
+        self.fit_attack_length = None if fit_attack_length is None else float(fit_attack_length)
+        self._p_cmd = np.zeros(4)
         self.builder = TorqueQPBuilder(mode_controller.model.M_b, mu=mu, fz_min=fz_min, weights=qp_weights)
         self.qp = TorqueQP(eps_abs=qp_eps_abs, residual_tol=qp_residual_tol, save_dir=qp_save_dir)
         self.reduced = mode_controller.model
@@ -343,6 +363,10 @@ class WholeBodyController:
             for k in ("retraction_rate", "retraction_max", "tuck_length", "sweep_length", "target_rate"):
                 if k in s:
                     setattr(self.flight, k, float(s.pop(k)))
+            for k in ("extend_angle_tol", "fit_attack_length"):  # pronk flight rules (None: off)
+                if k in s:
+                    val = s.pop(k)
+                    setattr(self, k, None if val is None else float(val))
             if s:
                 raise ParameterError(f"unknown gain_schedule keys {sorted(s)}")
 
@@ -364,6 +388,35 @@ class WholeBodyController:
     def _leg_lengths(self, qj: Array) -> Array:
         _, r = leg_polar(qj[0::2], qj[1::2], self.l1, self.l2)
         return r
+
+    def _fitted_attack(self, q: Array) -> Array:
+        """p_atk with each end's leg length cut to reach the ground from the hips' current height.
+
+        ``r_e = min(r_atk,e, (z_hip,e - ρ + d) / cos α_atk,e)`` with ρ the foot radius and d =
+        ``fit_attack_length`` [m]: when the trunk runs lower than the reduced model's orbit (leg masses,
+        motors), the feet land at the attack angle without striking the ground while still swinging.
+        """
+        p = self._p_cmd
+        p[:] = self.p_atk
+        c, s = math.cos(q[2]), math.sin(q[2])
+        for k, front in ((1, False), (3, True)):
+            i = int(np.argmax(self._is_front == front))
+            hx, hz = self._hip_xz[i]
+            z_hip = q[1] + s * hx + c * hz
+            ca = math.cos(p[k - 1])
+            if ca > 1e-6:
+                p[k] = min(p[k], (z_hip - self.foot_radius + self.fit_attack_length) / ca)
+        return p
+
+    def _foot_rel_x(self, qj: Array, i: int) -> float:
+        """Trunk-frame x of leg i's foot relative to its hip [m] (planar 2-link kinematics)."""
+        t1, t2 = qj[2 * i], qj[2 * i + 1]
+        return self.l1 * math.sin(t1) + self.l2 * math.sin(t1 + t2)
+
+    def _foot_rel_z(self, qj: Array, i: int) -> float:
+        """Trunk-frame z of leg i's foot relative to its hip [m]."""
+        t1, t2 = qj[2 * i], qj[2 * i + 1]
+        return -self.l1 * math.cos(t1) - self.l2 * math.cos(t1 + t2)
 
     def _foot_x(self, q: Array, leg: str) -> float:
         """World x of a foot centre from the planar leg kinematics [m]."""
@@ -471,8 +524,19 @@ class WholeBodyController:
                 else:
                     self.flight.schedule.set(idx, "retract", t)
                     self._set_flight_schedule(t)
-        if self.gait == "pronk" and not fsm.in_stance and v[1] <= 0.0:
-            sw = [i for i in range(4) if self.flight.schedule.mode[i] == "sweep"]
+        if self.gait == "pronk" and not fsm.in_stance:
+            modes = self.flight.schedule.mode
+            if self.extend_angle_tol is None:  # extend at the apex
+                sw = [i for i in range(4) if modes[i] == "sweep"] if v[1] <= 0.0 else []
+            else:  # extend each leg once it has swung to within extend_angle_tol of its attack angle
+                sw = []
+                for i in range(4):
+                    if modes[i] != "sweep":
+                        continue
+                    a_atk = float(self.p_atk[2] if self._is_front[i] else self.p_atk[0])
+                    b_i = math.atan2(self._foot_rel_x(qj, i), -self._foot_rel_z(qj, i))
+                    if math.copysign(1.0, a_atk) * (b_i + q[2] - a_atk) >= -self.extend_angle_tol:
+                        sw.append(i)
             if sw:
                 self.flight.schedule.set(sw, "attack", t)
         stance = fsm.scheduled if fsm.in_stance else ()
@@ -481,7 +545,10 @@ class WholeBodyController:
         tau_fric = -self.joint_friction * vj
         # ---- swing legs: eq. (19)
         t_td = time_to_touchdown(q[1], v[1], self.z_td, self.g_acc) if not stance else 0.0
-        tg = self.flight.targets(qj, self.p_atk, q[2], t_td, t)
+        p_fly = self.p_atk
+        if self.fit_attack_length is not None and not stance:
+            p_fly = self._fitted_attack(q)
+        tg = self.flight.targets(qj, p_fly, q[2], t_td, t)
         tau_fly = self.flight.torques(qj, vj, tg.q_des, -tau_spring)  # f_k = ∂U/∂q = -τ_spring
         swing_mask = np.ones(8, dtype=bool)
         for l in stance:
