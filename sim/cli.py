@@ -9,7 +9,6 @@ code 2; Ctrl-C ends with exit code 130 after the recording and summary are saved
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import os

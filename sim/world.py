@@ -304,7 +304,6 @@ class PyBulletWorld:
         if not np.all(np.isfinite(self._q)):
             raise SimulationError(f"simulation diverged at t = {self._t:.4f} s: q = {self._q}")
 
-    step = apply
 
     def close(self) -> None:
         """Disconnect from PyBullet (idempotent)."""

@@ -173,7 +173,6 @@ def test_reduced_scenario_never_imports_pybullet():
 
 
 def test_cli_run_reduced_writes_the_json_summary(tmp_path):
-    pytest.importorskip("sim.cli")
     out = tmp_path / "reduced.json"
     cmd = [sys.executable, "-m", "sim.cli", "run", "reduced", "--energy", "14", "--duration", "1.5",
            "--json", str(out), "--outdir", str(tmp_path), "--no-record", "--no-progress"]

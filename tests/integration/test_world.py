@@ -5,7 +5,6 @@ Numbers reported by ``pytest -s``: mass-matrix / inverse-dynamics mismatch, pass
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pinocchio as pin
@@ -282,7 +281,7 @@ def test_solo8_stands_on_its_springs():
     assert s.foot_forces[:, 1].sum() == pytest.approx(2.1778 * G, rel=2e-2)
 
 
-def test_torque_limits_errors_and_speed(world):
+def test_torque_limits_and_errors(world):  # the tick time is measured in bench/bench_controller.py
     world.reset(world.default_q0())
     world.apply(np.full(8, 100.0))
     assert world.read().tau_motor == pytest.approx(np.full(8, 10.0))
@@ -290,13 +289,4 @@ def test_torque_limits_errors_and_speed(world):
         world.apply(np.zeros(7))
     with pytest.raises(ParameterError, match="q and v must have shape"):
         world.reset(np.zeros(5))
-    world.reset(world.default_q0())
-    n = 500
-    t0 = time.perf_counter()
-    for _ in range(n):
-        world.read()
-        world.apply(np.zeros(8))
-    per_tick = (time.perf_counter() - t0) / n
-    print(f"\nworld tick (read + apply with exact springs): {per_tick * 1e6:.0f} us")
-    assert per_tick < 2e-3
     assert WorldConfig().contact_stiffness == 1e6

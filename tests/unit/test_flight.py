@@ -38,7 +38,7 @@ def test_ik_inverts_fk_on_both_knee_branches():
 
 
 def test_fk_matches_pinocchio_for_every_leg():
-    pin = pytest.importorskip("pinocchio")
+    import pinocchio as pin
     model = pin.buildModelFromUrdf(DESC.urdf)
     data = model.createData()
     rng = np.random.default_rng(1)

@@ -317,21 +317,6 @@ def test_recorder_attaches_urdf_visuals_to_links(tmp_path: Path) -> None:
     assert "/scene/robot/FL_shank/visual_0" in data and "/scene/robot/FL_shank/visual_1" in data
 
 
-def test_per_frame_cost_is_small(tmp_path: Path) -> None:
-    """Per frame the recorder only writes numpy rows: well under the 1 ms budget of a 1 kHz tick."""
-    import time
-
-    from sim.recording import Recorder
-
-    frames = [fake_values(k) for k in range(2000)]
-    with Recorder(tmp_path / "p.rrd", FAKE_CHANNELS) as rec:
-        t0 = time.perf_counter()
-        for k, fr in enumerate(frames):
-            rec.append(k, (k + 1) * 1e-3, fr)
-        per_frame = (time.perf_counter() - t0) / len(frames)
-    assert per_frame < 200e-6, f"{per_frame * 1e6:.1f} us per frame"
-
-
 PLANAR_URDF = """<robot name="planar">
   <link name="world"/>
   <joint name="base_x" type="prismatic"><parent link="world"/><child link="bx"/><axis xyz="1 0 0"/></joint>

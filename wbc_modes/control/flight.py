@@ -32,6 +32,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import positive
 from ..errors import ParameterError
 
 __all__ = [
@@ -174,9 +175,7 @@ class FlightController:
         l2: float = 0.12,
         target_rate: float = np.inf,
     ) -> None:
-        if not target_rate > 0:
-            raise ParameterError(f"target_rate must be > 0 [rad/s], got {target_rate!r}")
-        self.target_rate = float(target_rate)
+        self.target_rate = float(target_rate) if target_rate == np.inf else positive(target_rate, "target_rate [rad/s]")
         self._q_cmd: Array | None = None
         self._t_last: float | None = None
         self.knee_signs = np.sign(np.asarray(knee_signs, dtype=np.float64))
@@ -189,8 +188,8 @@ class FlightController:
         for name, v in (("tuck_length", tuck_length), ("sweep_length", sweep_length)):
             if not (abs(l1 - l2) < v < l1 + l2):
                 raise ParameterError(f"{name} must lie in (|l1-l2|, l1+l2) = ({abs(l1 - l2)}, {l1 + l2}) m, got {v}")
-        if retraction_rate < 0 or retraction_max < 0:
-            raise ParameterError("retraction_rate and retraction_max must be >= 0")
+        positive(retraction_rate, "retraction_rate [rad/s]", allow_zero=True)
+        positive(retraction_max, "retraction_max [rad]", allow_zero=True)
         self.l1, self.l2 = float(l1), float(l2)
         self.tuck_length = float(tuck_length)
         self.sweep_length = float(sweep_length)

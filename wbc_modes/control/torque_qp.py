@@ -54,6 +54,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import positive
 from ..errors import ParameterError, QPError
 
 __all__ = [
@@ -274,10 +275,8 @@ class TorqueQPBuilder:
         Mb = np.asarray(M_b, dtype=np.float64)
         if Mb.shape != (3, 3) or not np.all(np.isfinite(Mb)):
             raise ParameterError(f"M_b must be a finite (3, 3) matrix, got shape {Mb.shape}")
-        if not (np.isfinite(mu) and mu > 0):
-            raise ParameterError(f"mu must be finite and > 0, got {mu!r}")
-        if not (np.isfinite(fz_min) and fz_min >= 0):
-            raise ParameterError(f"fz_min must be finite and >= 0 [N], got {fz_min!r}")
+        mu = positive(mu, "mu")
+        fz_min = positive(fz_min, "fz_min [N]", allow_zero=True)
         if not fz_max > fz_min:
             raise ParameterError(f"fz_max must exceed fz_min = {fz_min} [N], got {fz_max!r}")
         self.M_b = Mb
@@ -503,8 +502,7 @@ class TorqueQP:
         import proxsuite  # local: importing the package should not require the solver
 
         for name, v in (("eps_abs", eps_abs), ("residual_tol", residual_tol), ("ineq_tol", ineq_tol)):
-            if not (np.isfinite(v) and v > 0):
-                raise ParameterError(f"TorqueQP.{name} must be finite and > 0, got {v!r}")
+            positive(v, f"TorqueQP.{name}")
         if int(max_iter) < 1:
             raise ParameterError(f"TorqueQP.max_iter must be >= 1, got {max_iter!r}")
         self._proxsuite = proxsuite

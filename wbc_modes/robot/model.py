@@ -131,7 +131,6 @@ class RobotModel:
         #: Pinocchio index of each entry of q (map by name; Pinocchio orders sibling branches itself).
         self.pin_index = np.array(idx, dtype=int)
         self._identity = bool(np.all(self.pin_index == np.arange(self.nq)))
-        self._inv = np.argsort(self.pin_index)  # user index of each Pinocchio coordinate
         self.trunk_frame_id = self._frame(desc.trunk_frame)
         self.foot_frame_ids = {leg: self._frame(desc.legs[leg].foot_frame) for leg in desc.leg_names}
         self.legs: dict[str, PlanarLeg] = planar_legs(desc)

@@ -553,7 +553,7 @@ class JointSprings:
             self.pairs.append(sp)
             idx = [names.index(j) for leg in (hind, front) for j in desc.legs[leg].joints]
             self.pair_indices.append(np.array(idx))
-        self._out = np.zeros(len(names))
+        self._n_joints = len(names)
         keys = {(_shape_key(legs[h]), _shape_key(legs[f])) for h, f in desc.diagonal_pairs}
         self._shared = len(keys) == 1 and (mode == "exact" or all(p._poly is self.pairs[0]._poly for p in self.pairs))
         self._all_idx = np.stack(self.pair_indices)  # (n_pairs, 4)
@@ -566,8 +566,8 @@ class JointSprings:
     def torques(self, q_joints: ArrayLike) -> Array:
         """τ_k = -∂U_k(q)/∂q [N m] for the 8 joints (..., 8), summed over the diagonal pairs."""
         q = np.asarray(q_joints, dtype=float)
-        if q.shape[-1:] != (len(self._out),):
-            raise ParameterError(f"q_joints must be (..., {len(self._out)}) in order {self.desc.joint_names}, "
+        if q.shape[-1:] != (self._n_joints,):
+            raise ParameterError(f"q_joints must be (..., {self._n_joints}) in order {self.desc.joint_names}, "
                                  f"got shape {q.shape}")
         out = np.zeros(q.shape)
         if self._shared:  # identical pairs (left/right overlap in the plane): one batched evaluation
