@@ -119,8 +119,13 @@ def pronk_gain_schedule(energy: float) -> dict[str, Any]:
     """Flight settings of the pronk, scheduled with the energy (step at :data:`PRONK_SHORT_FLIGHT_ENERGY`).
 
     All four legs swing together, so they must travel from -α_atk to +α_atk within the flight itself.
-    Above the threshold (14 J: 73 ms of flight) the trot's :func:`gain_schedule` with the paper's PD
-    gains (eq. 19: K_p = 4.5, K_v = 0.1) works: short sweep until the apex, then extend.
+    Above the threshold (14 J: 73 ms of flight): the trot's :func:`gain_schedule` (tuck / sweep lengths, leg
+    retraction; short sweep until the apex, then extend) with a stiffer swing PD than the paper's 4.5
+    (K_p = 7 N m/rad up to 12 J, rising to 10 from 13 J; K_v = 0.1) and swing targets rate-limited to
+    15 rad/s.  Measured at 14 J (10 s): with the paper's gains the legs reach p_atk late, the trunk lands ≈ 3 cm
+    below the planned height and the gait runs at 1.02 m/s, energy RMS error 10 %; with these 1.32 m/s
+    (planner 1.38), energy RMS error 3.7 %, max |φ| 1.56°.  At 12 J K_p = 10 pitched the trunk by 8.6°, 7 gives
+    1.49°.
     Below it (10 J: 23 ms of flight, the trunk rises < 1 mm) that schedule stalls the gait (measured at
     10 J: 0.12 m/s, stance cut to 30–40 ms): the paper's gains get the legs only about half-way to α_atk, the
     legs extend at the apex while still swinging, and the feet strike the ground ahead of the hips, brake
@@ -139,7 +144,9 @@ def pronk_gain_schedule(energy: float) -> dict[str, Any]:
             "kp": 30.0, "kv": 0.2, "retraction_rate": 0.0, "retraction_max": 0.25, "target_rate": float("inf"),
             "tuck_length": 0.15, "sweep_length": 0.18, "extend_angle_tol": 0.05, "fit_attack_length": 0.0,
         }
-    return {**gain_schedule(energy), "kp": 4.5, "kv": 0.1, "extend_angle_tol": None, "fit_attack_length": None}
+    kp = 7.0 + 3.0 * float(np.clip(energy - 12.0, 0.0, 1.0))
+    return {**gain_schedule(energy), "kp": kp, "kv": 0.1, "target_rate": 15.0, "extend_angle_tol": None,
+            "fit_attack_length": None}
 
 
 @lru_cache(maxsize=4)

@@ -1,8 +1,8 @@
 """Pronking on the full robot (all four legs together; the doubled-potential reduced model).
 
 Measured (10 s runs from rest): at 10 J the robot pronks at 0.72 m/s (planner, doubled model: 0.717 m/s),
-max |φ| 1.06°, energy RMS error 2.7 %, spring/motor torque 4.2; at 14 J (ramped from 11.5 J) at 1.02 m/s
-(planner 1.38 m/s), max |φ| 1.9°, energy RMS error 10 % (stance 1.5 %).  Below 11.5 J the planned flight is
+max |φ| 1.06°, energy RMS error 2.7 %, spring/motor torque 4.2; at 14 J (ramped from 11.5 J) at 1.32 m/s
+(planner 1.38 m/s), max |φ| 1.56°, energy RMS error 3.7 % (stance 1.0 %), spring/motor torque 6.4.  Below 11.5 J the planned flight is
 shorter than ≈ 45 ms (23 ms at 10 J) and the pronk uses the short-flight swing rules of
 :func:`sim.scenarios.robot.pronk_gain_schedule` (stiffer swing PD, extension on reaching the attack angle,
 attack length fitted to the hips' height); with the paper's flight PD the 10 J pronk stalled into a
@@ -62,6 +62,19 @@ def test_pronk_at_10J_reaches_its_planned_speed():
     assert abs(s["mean_speed"] - planned) <= 0.15 * planned
     assert s["max_abs_pitch_deg"] <= 1.5
     assert s["energy_rms_error_rel"] <= 0.05
+
+
+@pytest.mark.slow
+def test_pronk_at_14J_tracks_its_energy_and_planned_speed():
+    from sim.scenarios.robot import _reduced
+
+    planned = _reduced(2, 0.8)[2].touchdown(14.0, 1).speed
+    s = run(14.0, 10.0)
+    assert not s["fell"], s["fall_reason"]
+    assert abs(s["mean_speed"] - planned) <= 0.15 * planned
+    assert s["max_abs_pitch_deg"] <= 2.0
+    assert s["energy_rms_error_rel"] <= 0.05
+    assert s["spring_to_motor_torque_rms"] >= 3.0
 
 
 @pytest.mark.slow
