@@ -1,0 +1,91 @@
+"""Pronk flight rules of the WholeBodyController (short flights): extension on reaching the attack angle,
+attack length fitted to the hips' height, and the scenario's pronk gain schedule."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import robots
+from sim.scenarios.robot import PRONK_SHORT_FLIGHT_ENERGY, pronk_gain_schedule
+from wbc_modes.control.controller import WholeBodyController
+from wbc_modes.control.flight import leg_ik
+from wbc_modes.control.mode_controller import ModeController
+from wbc_modes.errors import ParameterError
+from wbc_modes.planning import GaitPlanner
+from wbc_modes.robot.model import RobotModel
+from wbc_modes.robot.springs import JointSprings
+
+DESC = robots.load("elastic_quadruped")
+
+
+@pytest.fixture(scope="module")
+def parts(model, swing_manifold):
+    return RobotModel(DESC), JointSprings(DESC, mode="exact"), model, swing_manifold, GaitPlanner(model, swing_manifold)
+
+
+def make(parts, **kw) -> WholeBodyController:
+    robot, springs, model, man, planner = parts
+    mode = ModeController(model, man, 10.0)
+    kw.setdefault("stretch_margin", None)
+    return WholeBodyController(robot, springs, mode, planner, gait="pronk", energy=10.0, **kw)
+
+
+def flight_state(c: WholeBodyController, beta: float, z: float, zdot: float, t: float = 0.0):
+    """All legs at trunk-frame angle β and length 0.18 m, trunk at height z, pitch 0, no contact."""
+    q = np.zeros(11)
+    q[1] = z
+    for i in range(4):
+        q[3 + 2 * i], q[4 + 2 * i] = leg_ik(beta, 0.18, c.flight.knee_signs[i], c.l1, c.l2)
+    v = np.zeros(11)
+    v[1] = zdot
+    return SimpleNamespace(t=t, q=q, v=v, foot_forces=np.zeros((4, 2)))
+
+
+def test_arguments_are_validated(parts):
+    with pytest.raises(ParameterError):
+        make(parts, extend_angle_tol=-0.1)
+    with pytest.raises(ParameterError):
+        make(parts, fit_attack_length=math.nan)
+
+
+def test_fitted_attack_length_reaches_the_ground_from_the_hips(parts):
+    c = make(parts, fit_attack_length=0.0)
+    a = c.p_atk[0]
+    z = 0.18  # lower than the plan's touch-down height: the fitted length is shorter than r_atk
+    q = np.zeros(11)
+    q[1] = z
+    p = c._fitted_attack(q)
+    hip_z = z + c._hip_xz[0, 1]
+    assert p[1] == pytest.approx(min(c.p_atk[1], (hip_z - c.foot_radius) / math.cos(a)))
+    assert p[1] < c.p_atk[1] and p[3] < c.p_atk[3]
+    assert p[0] == c.p_atk[0] and p[2] == c.p_atk[2]  # angles unchanged
+    q[1] = 0.30  # high above the ground: r_atk itself
+    assert np.allclose(c._fitted_attack(q), c.p_atk)
+
+
+def test_legs_extend_on_reaching_the_attack_angle_not_at_the_apex(parts):
+    for tol, beta, zdot, expect in ((0.05, -0.1, -0.2, "sweep"),  # past the apex, still swinging: wait
+                                    (0.05, None, 0.2, "attack"),  # at α_atk before the apex: extend
+                                    (None, None, 0.2, "sweep"),  # apex rule: wait for ż <= 0
+                                    (None, -0.1, -0.2, "attack")):
+        c = make(parts, extend_angle_tol=tol)
+        b = c.p_atk[0] if beta is None else beta
+        c.step(flight_state(c, b, 0.25, zdot, 0.0))
+        c.flight.schedule.set(range(4), "sweep", 0.0)
+        c.step(flight_state(c, b, 0.25, zdot, 0.001))
+        assert c.flight.schedule.mode == [expect] * 4, (tol, beta, zdot)
+
+
+def test_pronk_gain_schedule_is_accepted_and_switches_regime(parts):
+    lo, hi = pronk_gain_schedule(10.0), pronk_gain_schedule(14.0)
+    assert lo["extend_angle_tol"] is not None and lo["fit_attack_length"] is not None and lo["kp"] > hi["kp"]
+    assert hi["extend_angle_tol"] is None and hi["fit_attack_length"] is None
+    assert pronk_gain_schedule(PRONK_SHORT_FLIGHT_ENERGY)["extend_angle_tol"] is None
+    c = make(parts, gain_schedule=pronk_gain_schedule)
+    assert c.extend_angle_tol == lo["extend_angle_tol"] and np.all(c.flight.kp == lo["kp"])
+    c.set_energy(14.0)
+    assert c.extend_angle_tol is None and c.fit_attack_length is None and np.all(c.flight.kp == hi["kp"])
