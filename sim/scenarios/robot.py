@@ -129,20 +129,27 @@ def pronk_gain_schedule(energy: float) -> dict[str, Any]:
     Below it (10 J: 23 ms of flight, the trunk rises < 1 mm) that schedule stalls the gait (measured at
     10 J: 0.12 m/s, stance cut to 30–40 ms): the paper's gains get the legs only about half-way to α_atk, the
     legs extend at the apex while still swinging, and the feet strike the ground ahead of the hips, brake
-    the trunk and kick it into a long hop.  The short-flight rules (measured 10 J: 0.72 m/s, 11 J: 0.93 m/s):
+    the trunk and kick it into a long hop.  The short-flight rules (measured, 10 s: 9.5 J 0.60 m/s, 10 J
+    0.71 m/s, 11 J 0.92 m/s; planner 0.57, 0.72, 0.94 m/s):
 
     * stiffer swing PD (K_p = 30 N m/rad, K_v = 0.2 N m s/rad; ≈ 20 ms to swing the 0.4 rad), no leg
       retraction and no target rate limit;
-    * sweep only slightly shortened (0.18 m: enough to clear the ground under the hip), and each leg is
-      extended once it is within ``extend_angle_tol`` = 0.05 rad of its attack angle (not at the apex);
+    * sweep shortened to 0.17 m (clears the ground under the hip; 0.19 m scuffs and stalls; 0.16–0.18 m all
+      pronk: shorter legs leave the stance to the springs (spring/motor torque 5.8 at 0.16 m, 4.2 at 0.18 m)
+      but the swing motors compress the springs every stride (cost of transport 2.7 vs 1.2), 0.17 m: 5.0,
+      1.8), and each leg is extended once it is within
+      ``extend_angle_tol`` = 0.05 rad of its attack angle (not at the apex; 0.03–0.08 rad all work);
     * the attack length is cut to what reaches the ground from the hips' current height
       (``fit_attack_length`` = 0): the robot runs ≈ 3–4 mm lower than the reduced model's orbit, and the full
-      r_atk would strike the ground with the foot still swinging.
+      r_atk would strike the ground with the foot still swinging (measured at 10 J: ±1 mm works, aiming
+      2 mm above the ground stalls the gait).
+
+    K_p from 20 to 40 N m/rad gives the same gait (10 J: 0.71–0.73 m/s).
     """
     if energy < PRONK_SHORT_FLIGHT_ENERGY:
         return {
             "kp": 30.0, "kv": 0.2, "retraction_rate": 0.0, "retraction_max": 0.25, "target_rate": float("inf"),
-            "tuck_length": 0.15, "sweep_length": 0.18, "extend_angle_tol": 0.05, "fit_attack_length": 0.0,
+            "tuck_length": 0.15, "sweep_length": 0.17, "extend_angle_tol": 0.05, "fit_attack_length": 0.0,
         }
     kp = 7.0 + 3.0 * float(np.clip(energy - 12.0, 0.0, 1.0))
     return {**gain_schedule(energy), "kp": kp, "kv": 0.1, "target_rate": 15.0, "extend_angle_tol": None,

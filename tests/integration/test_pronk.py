@@ -1,7 +1,7 @@
 """Pronking on the full robot (all four legs together; the doubled-potential reduced model).
 
-Measured (10 s runs from rest): at 10 J the robot pronks at 0.72 m/s (planner, doubled model: 0.717 m/s),
-max |φ| 1.06°, energy RMS error 2.7 %, spring/motor torque 4.2; at 14 J (ramped from 11.5 J) at 1.32 m/s
+Measured (10 s runs from rest): at 10 J the robot pronks at 0.71 m/s (planner, doubled model: 0.717 m/s),
+max |φ| 1.01°, energy RMS error 2.6 %, spring/motor torque 5.0; at 14 J (ramped from 11.5 J) at 1.32 m/s
 (planner 1.38 m/s), max |φ| 1.56°, energy RMS error 3.7 % (stance 1.0 %), spring/motor torque 6.4.  Below 11.5 J the planned flight is
 shorter than ≈ 45 ms (23 ms at 10 J) and the pronk uses the short-flight swing rules of
 :func:`sim.scenarios.robot.pronk_gain_schedule` (stiffer swing PD, extension on reaching the attack angle,
