@@ -299,6 +299,7 @@ class WholeBodyController:
             raise ParameterError(f"fit_attack_length must be finite (or None), got {fit_attack_length!r}")
         self.fit_attack_length = None if fit_attack_length is None else float(fit_attack_length)
         self._p_cmd = np.zeros(4)
+        self._end_leg = (int(np.argmin(self._is_front)), int(np.argmax(self._is_front)))  # a hind, a front leg
         self.builder = TorqueQPBuilder(mode_controller.model.M_b, mu=mu, fz_min=fz_min, weights=qp_weights)
         self.qp = TorqueQP(eps_abs=qp_eps_abs, residual_tol=qp_residual_tol, save_dir=qp_save_dir)
         self.reduced = mode_controller.model
@@ -399,8 +400,7 @@ class WholeBodyController:
         p = self._p_cmd
         p[:] = self.p_atk
         c, s = math.cos(q[2]), math.sin(q[2])
-        for k, front in ((1, False), (3, True)):
-            i = int(np.argmax(self._is_front == front))
+        for k, i in ((1, self._end_leg[0]), (3, self._end_leg[1])):
             hx, hz = self._hip_xz[i]
             z_hip = q[1] + s * hx + c * hz
             ca = math.cos(p[k - 1])
