@@ -109,3 +109,16 @@ def test_figures_10_11_13_14_from_a_short_run(tmp_path):
     assert [p.name for p in paths] == ["fig10_trunk.png", "fig11_energy.png", "fig13_torques.png", "fig14_grf.png"]
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("gait", ["trot", "pronk"])
+def test_backward_at_14J_mirrors_forward(gait):
+    """direction = -1: the planner mirrors the attack angles and leg retraction aims ahead along -x."""
+    sc = make_scenario(ScenarioConfig(gait, energy=14.0, duration=4.5, direction=-1))
+    while sc.step():
+        pass
+    s = sc.summary()
+    assert not s["fell"], s["fall_reason"]
+    assert -1.5 <= s["mean_speed"] <= -0.8
+    # the trot's acceptance bound; the pronk has none in the issue (forward: 1.56 deg over 10 s)
+    assert s["max_abs_pitch_deg"] <= (1.5 if gait == "trot" else 2.0)

@@ -105,6 +105,9 @@ def test_leg_retraction_aims_ahead_and_converges_at_touchdown():
     assert np.allclose(b1, np.where(FRONT, 0.3, 0.2)) and np.allclose(r1, np.where(FRONT, 0.19, 0.2))
     b2, _ = fc.attack_polar(p, 0.0, t_td=1.0)
     assert np.allclose(b2 - b1, 0.3)  # clipped
+    # travelling towards -x the attack angles are negative: "ahead" is then more negative
+    bm, _ = fc.attack_polar(-p * np.array([1, 0, 1, 0]) + p * np.array([0, 1, 0, 1]), 0.0, t_td=0.05)
+    assert np.allclose(bm, -(np.where(FRONT, 0.3, 0.2) + 0.15))
 
 
 def test_time_to_touchdown_is_ballistic():

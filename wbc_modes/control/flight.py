@@ -231,7 +231,8 @@ class FlightController:
         p = np.asarray(p_atk, dtype=np.float64)
         alpha = np.where(self.is_front, p[2], p[0])
         r = np.where(self.is_front, p[3], p[1])
-        alpha = alpha + min(self.retraction_rate * max(t_td, 0.0), self.retraction_max)
+        # aim ahead in the direction of travel (the sign of α_atk): the leg then sweeps back onto it
+        alpha = alpha + np.sign(alpha) * min(self.retraction_rate * max(t_td, 0.0), self.retraction_max)
         return alpha - phi, r
 
     def targets(
