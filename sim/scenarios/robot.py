@@ -244,6 +244,7 @@ class RobotScenario(Scenario):
             ctrl_over.setdefault("qp_save_dir", str(Path(qp_dir) / run_dir))
         if not self.with_springs:
             ctrl_over.setdefault("emulate_springs", JointSprings(self.desc, mode="exact"))
+        ctrl_over.setdefault("joint_friction", self.world.config.joint_friction)  # one value for plant and model
         self.ctrl = build_controller(self.desc, self.robot, self.springs, self.gait, self.start_energy,
                                      int(config.direction), **ctrl_over)
         self._target = self.energy  # E^d the ramp is heading for

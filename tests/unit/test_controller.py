@@ -192,3 +192,17 @@ def test_joint_torque_force_estimate_inverts_the_massless_leg_statics(parts):
         tau[2 * i:2 * i + 2] = -(R @ J).T @ lam[i]  # static balance τ + J_wᵀ λ = 0
     c._tau_prev_total[:] = tau
     assert np.allclose(c._estimate_forces(q), lam, atol=1e-9)
+
+
+def test_reset_forgets_the_previous_run(parts):
+    """A controller reused for a second run from t = 0 must not keep the first run's state (e.g. the swing
+    targets' rate limiter, which would otherwise freeze until the old clock is reached)."""
+    q0 = np.concatenate([[0.0, 0.25, 0.0], DESC.q_fix_joints()])
+    c = make(parts, target_rate=10.0)
+    for k in range(50):
+        c.step(state(20.0 + 1e-3 * k, q0))
+    assert c.ticks == 50 and c.flight._t_last == pytest.approx(20.049)
+    c.reset(0.0)
+    assert c.ticks == 0 and c.flight._t_last is None
+    out = [c.step(state(1e-3 * k, q0)) for k in range(100)]
+    assert np.max(np.abs(out[-1].q_des - out[0].q_des)) > 0.05  # the targets move again

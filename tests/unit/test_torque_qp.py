@@ -191,15 +191,6 @@ def test_bad_parameters_are_rejected():
         TorqueQPWeights(torque=-1.0)
 
 
-def test_pseudo_inverse_torques_is_static_force_balance():
-    rng = np.random.default_rng(10)
-    Jl = rng.normal(size=(4, 4))
-    F = rng.normal(size=4)
-    tau = pseudo_inverse_torques(Jl, F)
-    # a massless leg in static balance: τ + J_legᵀ F = 0
-    assert np.allclose(tau + Jl.T @ F, 0.0)
-
-
 # ---------------------------------------------------------------------------------------------- real robot
 def _robot_problem(wrench, fz_min=8.0, mu=0.8):
     import robots
@@ -272,3 +263,28 @@ def test_changed_torque_limits_reach_the_warm_started_solver():
     assert tight.ok, tight.reason  # solved within the new bounds (no fallback, no re-init needed)
     assert np.all(np.abs(tight.tau) <= 0.5 + 1e-7)
     assert qp.n_fallbacks == 0
+
+
+def test_pseudo_inverse_torques_realise_the_trunk_wrench_on_the_real_robot():
+    """§VI-C: τ_st = J_pqᵀ u_p gives the trunk the reduced model's wrench Hᵀ u_p (virtual work over the
+    admissible motions, feet fixed on the ground: Φᵀ τ = Hᵀ u_p with Φ = ∂q_legs/∂x_b by finite differences)."""
+    import robots
+    from wbc_modes import JointSprings, ReducedModel, RobotModel
+
+    desc = robots.load("elastic_quadruped")
+    robot, springs, red = RobotModel(desc), JointSprings(desc), ReducedModel()
+    pair = ("HR", "FL")
+    legs = 3 + springs.pair_indices[springs._pair_index(pair)]  # [hind hip, hind knee, front hip, front knee]
+    feet_x = {"HR": -0.15, "FL": 0.18}
+    u_p = np.array([0.3, -2.0, 0.5, 4.0])
+    for x_b in ([0.02, 0.17, 0.0], [-0.03, 0.16, 0.05]):
+        x_b = np.asarray(x_b)
+        q = robot.stance_configuration(x_b, feet_x, pair)
+        geo = springs.pair_geometry(q[3:], pair)
+        tau = pseudo_inverse_torques(geo.dp_dq, u_p)
+        eps = 1e-6
+        Phi = np.stack([(robot.stance_configuration(x_b + eps * e, feet_x, pair)[legs]
+                         - robot.stance_configuration(x_b - eps * e, feet_x, pair)[legs]) / (2 * eps)
+                        for e in np.eye(3)], axis=-1)
+        feet = robot.foot_positions(q, pair)
+        np.testing.assert_allclose(Phi.T @ tau, red.H(x_b, feet).T @ u_p, atol=1e-6)

@@ -317,6 +317,13 @@ class WholeBodyController:
                 raise ParameterError(f"stance group {g} needs as many hind as front legs")
             self._group_hind[g], self._group_front[g] = hind, front
             self._group_act[g] = np.array(robot.leg_indices(list(g)), dtype=int)
+        # closed-chain pair geometry (J_pq) for the pseudo-inverse fallback, also without springs (k = 0)
+        if springs is None and emulate_springs is None:
+            from ..robot.springs import JointSprings as _Springs
+
+            self._geometry = _Springs(desc)
+        else:
+            self._geometry = springs if springs is not None else emulate_springs
         # spring pairs used for the energy: the pairs whose legs are in a group
         self._pairs_of_group = {}
         for g in self.groups:
@@ -372,10 +379,19 @@ class WholeBodyController:
                 raise ParameterError(f"unknown gain_schedule keys {sorted(s)}")
 
     def reset(self, t: float = 0.0) -> None:
-        """Start in flight with the first group at the attack configuration and the others retracted."""
+        """Start in flight with the first group at the attack configuration and the others retracted.
+
+        Clears every run-dependent state (rate limiter, take-off dwell, previous torques, tick count), so a
+        controller can be reused for a new run from ``t``.
+        """
         self.fsm.reset("flight", t, group_index=self.fsm.group_index)
+        self.flight.reset()
         self._set_flight_schedule(t, initial=True)
         self.qp.reset()
+        self._passive_margin = np.inf
+        self._tau_prev_total[:] = 0.0
+        self._below_since = None
+        self.ticks = 0
 
     def _set_flight_schedule(self, t: float, initial: bool = False) -> None:
         sched = self.fsm.scheduled
@@ -581,14 +597,10 @@ class WholeBodyController:
             fk_gen[3:] = tau_spring + tau_fric + tau_swing
             prob = self.builder.build(dyn.M, dyn.h, dyn.J, dyn.Jdot_v, fk_gen, act, wrench,
                                       self.tau_limits[act - 3], key=feet_legs)
-            # fallback: the paper's pseudo-inverse τ = J_pqᵀ u_p, the controller GRF shared by the legs of a side
-            F_ctrl = np.concatenate([np.tile(cmd.grf_u[0:2] / nh, nh), np.tile(cmd.grf_u[2:4] / nh, nh)])
-            J_legs = dyn.J[:, act]
-            fb = pseudo_inverse_torques(J_legs, F_ctrl)
             lp = prob.lam_passive
             self._passive_margin = float(np.min(np.minimum(lp[1::2] - self._fz_min,
                                                            self._mu * lp[1::2] - np.abs(lp[0::2]))))
-            sol = self.qp.solve(prob, fallback_tau=np.clip(fb, -self.tau_limits[act - 3], self.tau_limits[act - 3]))
+            sol = self.qp.solve(prob, fallback_tau=lambda: self._pseudo_inverse(qj, u_p, stance, act))
             tau_stance[act - 3] = sol.tau
             for k, l in enumerate(feet_legs):
                 grf_qp[self._leg_idx[l]] = sol.lam[2 * k:2 * k + 2]
@@ -610,6 +622,20 @@ class WholeBodyController:
             foot_forces=np.array(forces), grf_qp=grf_qp, qp_ok=qp_ok, qp_fallback=qp_fb, qp_solve_time=qp_time,
             qp_iterations=qp_it, q_des=tg.q_des, p_atk=self.p_atk.copy(), tick_time=time.perf_counter() - t0,
         )
+
+    def _pseudo_inverse(self, qj: Array, u_p: Array, stance: tuple[str, ...], act: Array) -> Array:
+        """The QP's fallback, the paper's τ_st = J_pqᵀ u_p (§VI-C, eq. 16), clipped to the torque limits.
+
+        Each diagonal pair in stance carries an equal share of u_p through its own closed-chain Jacobian
+        J_pq = ∂p/∂q (two pairs in the pronk); computed only when a QP fails.
+        """
+        pairs = self._pairs_of_group[stance]
+        tau8 = np.zeros(8)
+        for k in pairs:
+            geo = self._geometry.pair_geometry(qj, k)
+            tau8[self._geometry.pair_indices[k]] += pseudo_inverse_torques(geo.dp_dq, u_p / len(pairs))
+        lim = self.tau_limits[act - 3]
+        return np.clip(tau8[act - 3], -lim, lim)
 
     def _group_act_ordered(self, feet_legs: Sequence[str]) -> Array:
         key = ("act",) + tuple(feet_legs)

@@ -220,6 +220,11 @@ class FlightController:
             self.kv[:] = np.broadcast_to(np.asarray(kv, dtype=np.float64), (8,))
         self._check_gains()
 
+    def reset(self) -> None:
+        """Forget the rate limiter's state (a new run starts from the measured joint angles)."""
+        self._q_cmd = None
+        self._t_last = None
+
     def attack_polar(self, p_atk: ArrayLike, phi: float, t_td: float = 0.0) -> tuple[Array, Array]:
         """Trunk-frame (β, r) of every leg at the attack configuration, with leg retraction.
 

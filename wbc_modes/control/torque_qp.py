@@ -37,8 +37,8 @@ result (solver status, dynamics residual, constraint violation) and on failure r
 counts it and saves the problem to an ``.npz`` that :func:`replay` re-solves.
 
 Fallback (in this order):
-  1. ``fallback_tau`` given by the caller — the controller passes the paper's weighted pseudo-inverse torques
-     ``τ_st = J_pqᵀ u_p`` (§VI-C, :func:`pseudo_inverse_torques`);
+  1. ``fallback_tau`` given by the caller (or a function computing it on a failure) — the controller passes the
+     paper's weighted pseudo-inverse torques ``τ_st = J_pqᵀ u_p`` (§VI-C, :func:`pseudo_inverse_torques`);
   2. otherwise the last accepted torques of the same contact configuration;
   3. otherwise zeros (passive).
 """
@@ -46,7 +46,7 @@ Fallback (in this order):
 from __future__ import annotations
 
 import time
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -543,12 +543,15 @@ class TorqueQP:
         self.n_inits += 1
         return qp
 
-    def solve(self, problem: TorqueQPProblem, fallback_tau: ArrayLike | None = None) -> TorqueQPSolution:
+    def solve(
+        self, problem: TorqueQPProblem, fallback_tau: ArrayLike | Callable[[], ArrayLike] | None = None
+    ) -> TorqueQPSolution:
         """Solve ``problem`` (warm-started per ``problem.key``) and check the result.
 
         Args:
             problem: Built by :class:`TorqueQPBuilder`.
-            fallback_tau: Torques to use if the QP fails (the paper's pseudo-inverse; see module docstring).
+            fallback_tau: Torques to use if the QP fails (the paper's pseudo-inverse; see module docstring), or a
+                function computing them, called only on a failure.
 
         Returns:
             The solution; on failure ``ok=False`` and ``tau`` holds the fallback.
@@ -594,6 +597,8 @@ class TorqueQP:
         # ---- failure: fallback, count, save, and re-initialise this key's solver next time
         self.n_fallbacks += 1
         self._qps.pop(key, None)
+        if callable(fallback_tau):
+            fallback_tau = fallback_tau()
         if fallback_tau is not None:
             tau, which = np.array(fallback_tau, dtype=np.float64).reshape(problem.n_a), "given"
         elif key in self._last_tau:
@@ -633,19 +638,19 @@ def replay(path: str | Path, **kwargs: object) -> tuple[TorqueQPSolution, dict[s
     return TorqueQP(**kwargs).solve(problem), meta  # type: ignore[arg-type]
 
 
-def pseudo_inverse_torques(J_feet_legs: ArrayLike, F_ctrl: ArrayLike) -> Array:
-    """The paper's stance torques τ_st = J_pqᵀ u_p (§VI-C), written through the foot Jacobian.
+def pseudo_inverse_torques(dp_dq: ArrayLike, u_p: ArrayLike) -> Array:
+    """The paper's stance torques τ_st = J_pqᵀ u_p (§VI-C), with ṗ = J_pq q̇_st.
 
-    With ṗ = J_pq q̇_st, ṡ = J_xp ṗ (eq. 8) and s the hip-minus-foot vector, J_pq = -J_xp⁻¹ J_c,legs, so
-    ``J_pqᵀ u_p = -J_c,legsᵀ J_xp⁻ᵀ u_p = -J_c,legsᵀ F_ctrl`` where ``F_ctrl = J_xp⁻ᵀ u_p`` is the controller part
-    of the ground reaction forces (eq. 8).
+    ``J_pq = ∂p/∂q`` is the closed-chain Jacobian of a diagonal pair's leg coordinates p = [α_h, r_h, α_f, r_f]
+    (relative to the ground through both feet, :meth:`wbc_modes.JointSprings.pair_geometry`).  On the motions
+    the contact admits (feet fixed) these torques give the trunk exactly the reduced model's wrench Hᵀ u_p
+    (eq. 7); a test checks it by finite differences on the robot.
 
     Args:
-        J_feet_legs: Planar foot Jacobians (world x, z rows per foot) restricted to the stance-leg joints
-            (2 n_c, n_a).
-        F_ctrl: Controller ground-reaction forces on the robot [N] (2 n_c,).
+        dp_dq: J_pq (4, n_a) over the pair's joints [hind hip, hind knee, front hip, front knee].
+        u_p: Reduced-model leg actuation (4,) [N m, N, N m, N] (eq. 16).
 
     Returns:
         Motor torques (n_a,) [N m].
     """
-    return -np.asarray(J_feet_legs, dtype=np.float64).T @ np.asarray(F_ctrl, dtype=np.float64)
+    return np.asarray(dp_dq, dtype=np.float64).T @ np.asarray(u_p, dtype=np.float64)
