@@ -202,10 +202,19 @@ class RobotScenario(Scenario):
     gait: ClassVar[str] = "trot"
     default_energy: ClassVar[float] = 10.0
     energy_range: ClassVar[tuple[float, float]] = (8.8, 20.0)
+    #: Robots the gait controller and its reduced model (Table I, §VI-A) are made for.
+    robots_supported: ClassVar[tuple[str, ...]] = ("elastic_quadruped",)
 
     def __init__(self, config: ScenarioConfig) -> None:
         super().__init__(config)
         import robots
+
+        if config.robot not in self.robots_supported:
+            raise ParameterError(
+                f"robot {config.robot!r} has no gait controller: the {self.name} scenario is made for "
+                f"{list(self.robots_supported)} (its reduced model is the paper's Table I); other robots load "
+                "for modelling and simulation (robots.load, RobotModel, JointSprings, PyBulletWorld)"
+            )
         from sim.world import PyBulletWorld
         from wbc_modes.control.flight import leg_ik
         from wbc_modes.robot.model import RobotModel

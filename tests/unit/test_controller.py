@@ -206,3 +206,18 @@ def test_reset_forgets_the_previous_run(parts):
     assert c.ticks == 0 and c.flight._t_last is None
     out = [c.step(state(1e-3 * k, q0)) for k in range(100)]
     assert np.max(np.abs(out[-1].q_des - out[0].q_des)) > 0.05  # the targets move again
+
+
+def test_legs_the_swing_kinematics_cannot_drive_are_refused(parts):
+    """Solo8's hip axes point the other way (sigma = -1): the controller says so instead of mirroring."""
+    _, _, model, man, planner = parts
+    solo = RobotModel(robots.load("solo8"))
+    with pytest.raises(ParameterError, match=r"robot 'solo8' leg FL has sigma = -1"):
+        WholeBodyController(solo, None, ModeController(model, man, 10.0), planner, energy=10.0)
+
+
+def test_scenarios_refuse_robots_without_a_gait_controller():
+    from sim.scenarios import ScenarioConfig, make_scenario
+
+    with pytest.raises(ParameterError, match=r"robot 'solo8' has no gait controller"):
+        make_scenario(ScenarioConfig("trot", robot="solo8", duration=1.0))

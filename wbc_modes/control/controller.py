@@ -266,6 +266,14 @@ class WholeBodyController:
         self._is_front = np.array([desc.legs[n].end == "front" for n in self.legs])
         knee = np.array([1.0 if desc.legs[n].knee_points == "backward" else -1.0 for n in self.legs])
         l1, l2 = robot.legs[self.legs[0]].lengths
+        for name in self.legs:  # the swing kinematics (flight.leg_fk / leg_ik) assume this leg design
+            leg = robot.legs[name]
+            if leg.sigma != 1.0 or leg.u1 != (0.0, -l1) or leg.u2 != (0.0, -l2):
+                raise ParameterError(
+                    f"WholeBodyController needs straight legs hanging along -z with hip axes along -y and equal "
+                    f"links ({l1} m, {l2} m); robot {robot.desc.name!r} leg {name} has sigma = {leg.sigma}, "
+                    f"u1 = {leg.u1}, u2 = {leg.u2}"
+                )
         self.l1, self.l2 = l1, l2
         self._hip_xz = np.array([robot.legs[n].hip for n in self.legs])  # trunk frame (4, 2)
         self.flight = FlightController(
