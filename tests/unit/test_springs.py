@@ -223,3 +223,16 @@ def test_modes_and_errors():
         s.torques(np.zeros(7))
     with pytest.raises(ParameterError, match="unknown diagonal pair"):
         s.pair_geometry(np.zeros(8), ("FL", "HR"))
+
+
+def test_coordinates_equal_the_geometry_without_its_jacobian():
+    import robots
+    from wbc_modes.robot.springs import JointSprings
+
+    rng = np.random.default_rng(5)
+    for name in ("elastic_quadruped", "solo8"):
+        springs = JointSprings(robots.load(name))
+        for sp in springs.pairs:
+            q = rng.uniform(-1.0, 1.0, size=(7, 4))
+            np.testing.assert_allclose(sp.coordinates(q), sp.geometry(q).p, atol=1e-14)
+            np.testing.assert_allclose(sp.hind.foot(q[:, :2]), sp.hind.fk(q[:, :2])[0], atol=1e-15)

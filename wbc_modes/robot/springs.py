@@ -106,6 +106,16 @@ class PlanarLeg:
         """(thigh, shank) lengths [m]."""
         return math.hypot(*self.u1), math.hypot(*self.u2)
 
+    def foot(self, q: ArrayLike) -> Array:
+        """Foot position in the trunk frame (..., 2) [m] for ``q = [hip, knee]`` (no Jacobian: cheaper)."""
+        qq = np.asarray(q, dtype=float)
+        s = self.sigma
+        c1, s1 = _rot(s * qq[..., 0])
+        c12, s12 = _rot(s * (qq[..., 0] + qq[..., 1]))
+        a1x, a1z = _apply(c1, s1, np.asarray(self.u1))
+        a2x, a2z = _apply(c12, s12, np.asarray(self.u2))
+        return np.stack([self.hip[0] + a1x + a2x, self.hip[1] + a1z + a2z], axis=-1)
+
     def fk(self, q: ArrayLike) -> tuple[Array, Array]:
         """Foot position in the trunk frame and its Jacobian for ``q = [hip, knee]`` (..., 2).
 
@@ -310,9 +320,19 @@ class PairSpring:
         D[..., 3, 2:4] = -vJ(sf / rf[..., None], Jf)
         return PairGeometry(p, D, -beta, np.stack([fh, ff], axis=-2))
 
+    def coordinates(self, q_pair: ArrayLike) -> Array:
+        """p(q) = [α_h, r_h, α_f, r_f] only (..., 4): :meth:`geometry` without the Jacobian (eq. 5)."""
+        q = np.asarray(q_pair, dtype=float)
+        fh, ff = self.hind.foot(q[..., 0:2]), self.front.foot(q[..., 2:4])
+        sh, sf = np.asarray(self.hind.hip) - fh, np.asarray(self.front.hip) - ff
+        d = ff - fh
+        beta = np.arctan2(d[..., 1], d[..., 0])  # the ground line through both feet, in the trunk frame
+        return np.stack([-np.arctan2(sh[..., 0], sh[..., 1]) - beta, np.hypot(sh[..., 0], sh[..., 1]),
+                         -np.arctan2(sf[..., 0], sf[..., 1]) - beta, np.hypot(sf[..., 0], sf[..., 1])], axis=-1)
+
     def potential_exact(self, q_pair: ArrayLike) -> Array:
         """U_k(p(q)) [J], eq. (10)."""
-        return self.model.potential_p(self.geometry(q_pair).p)
+        return self.model.potential_p(self.coordinates(q_pair))
 
     def torques_exact(self, q_pair: ArrayLike) -> Array:
         """τ_k = -∂U_k(p(q))/∂q = (∂p/∂q)^T f_k(p) [N m] (..., 4), eqs. (10)-(11) by the chain rule.
