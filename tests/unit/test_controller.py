@@ -221,3 +221,24 @@ def test_scenarios_refuse_robots_without_a_gait_controller():
 
     with pytest.raises(ParameterError, match=r"robot 'solo8' has no gait controller"):
         make_scenario(ScenarioConfig("trot", robot="solo8", duration=1.0))
+
+
+def test_pronk_takeoff_dwell_watches_the_force_the_rule_uses():
+    """Per-end contact (pronk): one foot lifting early must not start the take-off dwell, or a single tick
+    in which every foot reads low (an impact bounce) would end the stance at once."""
+    from sim.scenarios.robot import build_controller
+
+    robot, springs = RobotModel(DESC), JointSprings(DESC)
+    c = build_controller(DESC, robot, springs, "pronk", 12.0, takeoff_feasibility=False, touchdown_dwell=0.0,
+                         takeoff_block=0.0, takeoff_dwell=0.003, qp_save_dir=None, gain_schedule=None)
+    q = robot.stance_configuration(np.array([0.0, 0.17, 0.0]))
+    fl = c.legs.index("FL")
+    loaded, one_low, all_low = np.full(4, 30.0), np.full(4, 30.0), np.full(4, 1.0)
+    one_low[fl] = 1.0
+    assert c.step(state(0.0, q, fz=loaded)).event == "touchdown"
+    for k in range(1, 6):
+        assert c.step(state(1e-3 * k, q, fz=one_low)).phase == "stance"
+    assert c.step(state(6e-3, q, fz=all_low)).phase == "stance"  # one low tick: not yet (dwell 3 ms)
+    for k in range(7, 10):
+        out = c.step(state(1e-3 * k, q, fz=all_low))
+    assert out.phase == "flight"  # low for the whole dwell: take-off

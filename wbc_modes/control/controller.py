@@ -505,7 +505,10 @@ class WholeBodyController:
         event = ""
         fsm = self.fsm
         if fsm.in_stance:
-            low = any(fz[l] < fsm.force_threshold for l in fsm.scheduled)
+            if self.contact_rule == "per_end":  # the dwell watches the same force the take-off rule uses
+                low = f_all < fsm.force_threshold
+            else:
+                low = any(fz[l] < fsm.force_threshold for l in fsm.scheduled)
             if low:
                 if self._below_since is None:
                     self._below_since = t
