@@ -242,3 +242,20 @@ def test_pronk_takeoff_dwell_watches_the_force_the_rule_uses():
     for k in range(7, 10):
         out = c.step(state(1e-3 * k, q, fz=all_low))
     assert out.phase == "flight"  # low for the whole dwell: take-off
+
+
+def test_a_singular_leg_geometry_in_stance_asks_no_wrench_and_is_counted(parts):
+    from wbc_modes.errors import NumericalError
+
+    c = make(parts, touchdown_dwell=0.0)
+
+    class Singular(type(c.mode)):  # the same mode controller, whose evaluation hits a singular geometry
+        def __call__(self, *args, **kwargs):
+            raise NumericalError("H^T W^-1 H is singular")
+
+    c.mode.__class__ = Singular
+    out = c.step(state(0.0, stance_state(parts), fz=np.array([20.0, 0.0, 0.0, 20.0])))
+    assert out.phase == "stance" and out.qp_ok
+    assert np.all(out.wrench == 0.0) and np.all(out.u_p == 0.0)
+    assert c.n_mode_failures == 1
+    check_sums(out)

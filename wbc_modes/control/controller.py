@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import ParameterError
+from ..errors import NumericalError, ParameterError
 from .flight import FlightController, leg_polar, time_to_touchdown
 from .mode_controller import ModeController
 from .state_machine import ContactStateMachine
@@ -342,7 +342,7 @@ class WholeBodyController:
         self._tau_prev_total = np.zeros(8)
         self._est_forces = np.zeros((4, 2))
         self._below_since: float | None = None
-        self._energy = 0.0
+        self.n_mode_failures = 0  # stance ticks whose mode controller hit a singular leg geometry
         self.ticks = 0
         self.set_energy(energy)
 
@@ -400,6 +400,7 @@ class WholeBodyController:
         self._tau_prev_total[:] = 0.0
         self._below_since = None
         self.ticks = 0
+        self.n_mode_failures = 0
 
     def _set_flight_schedule(self, t: float, initial: bool = False) -> None:
         sched = self.fsm.scheduled
@@ -595,9 +596,11 @@ class WholeBodyController:
             fh = dyn.foot_pos[:nh].mean(axis=0)
             ff = dyn.foot_pos[nh:].mean(axis=0)
             feet = np.array([fh, ff])
-            cmd = self.mode(q[:3], v[:3], feet)
-            wrench, u_st, u_in, u_p = cmd.wrench, cmd.u_st, cmd.u_in, cmd.u_p
-            self._energy = cmd.energy
+            try:
+                cmd = self.mode(q[:3], v[:3], feet)
+                wrench, u_st, u_in, u_p = cmd.wrench, cmd.u_st, cmd.u_in, cmd.u_p
+            except NumericalError:  # singular leg geometry: ask nothing of the legs this tick (counted)
+                self.n_mode_failures += 1
             p_now = self.reduced.h(q[:3], feet)
             f_k = self.reduced.spring_forces_p(p_now)
             if self.emulate_springs is not None:  # baseline: the motors also provide the springs' wrench
