@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     while sc.step():
         pass
     wall = time.perf_counter() - t0
-    n = sc._k
+    n = sc.ticks
     tick = sc.log_tick_time[:n]
     stance = sc.log_stance[:n] > 0
     qp = sc.log_qp_time[:n][stance]

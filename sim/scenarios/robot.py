@@ -261,7 +261,7 @@ class RobotScenario(Scenario):
         # initial state: z = 0.25 m, at rest; first group at q_atk, the others tucked
         c = self.ctrl
         qj = np.array(self.desc.q_fix_joints(), dtype=np.float64)
-        first = [c._leg_idx[l] for l in c.fsm.scheduled]
+        first = [c.leg_index(l) for l in c.fsm.scheduled]
         beta_atk, r_atk = c.flight.attack_polar(c.p_atk, 0.0, 0.0)
         for i in range(4):
             if i in first:
@@ -327,6 +327,11 @@ class RobotScenario(Scenario):
     @property
     def time(self) -> float:
         return self._t
+
+    @property
+    def ticks(self) -> int:
+        """Control ticks simulated so far (rows filled in the per-tick logs)."""
+        return self._k
 
     @property
     def frame_dt(self) -> float:
@@ -405,7 +410,7 @@ class RobotScenario(Scenario):
         if e_new is not None:
             self._target = e_new
         out = self.ctrl.step(st)
-        if out.event == "touchdown" or (e_new is not None and self._target < self.ctrl.energy_target):
+        if out.event == "touchdown":  # E^d moves towards its target by at most ramp_per_stride per stride
             cur = self.ctrl.energy_target
             if abs(self._target - cur) > 1e-12:
                 step = float(np.clip(self._target - cur, -self.ramp_per_stride, self.ramp_per_stride))
@@ -420,7 +425,7 @@ class RobotScenario(Scenario):
         if out.stance_legs:
             self.log_stance[k] = 1 + self.ctrl.groups.index(tuple(out.stance_legs))
             for l in out.stance_legs:
-                i = self.ctrl._leg_idx[l]
+                i = self.ctrl.leg_index(l)
                 self.log_stance_mask[k, 2 * i:2 * i + 2] = True
         self.log_tau_m[k] = out.tau_motor
         self.log_tau_k[k] = out.tau_spring

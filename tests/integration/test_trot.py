@@ -122,3 +122,20 @@ def test_backward_at_14J_mirrors_forward(gait):
     assert -1.5 <= s["mean_speed"] <= -0.8
     # the trot's acceptance bound; the pronk has none in the issue (forward: 1.56 deg over 10 s)
     assert s["max_abs_pitch_deg"] <= (1.5 if gait == "trot" else 2.0)
+
+
+def test_energy_decrease_ramps_per_stride():
+    """A switch to a lower E^d moves it by at most ramp_per_stride (1 J) per touch-down, as documented."""
+    import numpy as np
+
+    sc = make_scenario(ScenarioConfig("trot", energy=14.0, duration=5.0, options={"energy_switch": [3.0, 10.0]}))
+    while sc.step():
+        pass
+    s = sc.summary()
+    assert not s["fell"], s["fall_reason"]
+    t, ed = sc.log_t[: sc.ticks], sc.log_Ed[: sc.ticks]
+    after = t >= 3.0
+    changes = t[after][1:][np.diff(ed[after]) != 0]
+    assert np.allclose(np.diff(ed[after])[np.diff(ed[after]) != 0], -1.0)  # 14 -> 13 -> 12 -> 11 -> 10
+    assert len(changes) == 4 and np.all(np.diff(changes) > 0.1)  # one step per stride, not per tick
+    assert ed[-1] == 10.0

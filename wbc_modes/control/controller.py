@@ -637,6 +637,10 @@ class WholeBodyController:
             qp_iterations=qp_it, q_des=tg.q_des, p_atk=self.p_atk.copy(), tick_time=time.perf_counter() - t0,
         )
 
+    def leg_index(self, leg: str) -> int:
+        """Index of ``leg`` in the controller's leg order (rows of ``foot_forces``, pairs of the joint vector)."""
+        return self._leg_idx[leg]
+
     def _pseudo_inverse(self, qj: Array, u_p: Array, stance: tuple[str, ...], act: Array) -> Array:
         """The QP's fallback, the paper's τ_st = J_pqᵀ u_p (§VI-C, eq. 16), clipped to the torque limits.
 
