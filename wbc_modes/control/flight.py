@@ -52,14 +52,15 @@ SWING_MODES = ("retract", "sweep", "attack")
 
 
 def leg_fk(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> Array:
-    """Foot position relative to the hip in the trunk frame, (..., 2) = [x, z] [m]."""
+    """Foot position relative to the hip in the trunk frame, (..., 2) = [x, z] [m] (the legs of eq. 5)."""
     t1 = np.asarray(q_hip, dtype=np.float64)
     t12 = t1 + np.asarray(q_knee, dtype=np.float64)
     return np.stack([l1 * np.sin(t1) + l2 * np.sin(t12), -l1 * np.cos(t1) - l2 * np.cos(t12)], axis=-1)
 
 
 def leg_polar(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> tuple[Array, Array]:
-    """Trunk-frame polar coordinates (β [rad], r [m]) of the foot relative to the hip."""
+    """Trunk-frame polar coordinates (β [rad], r [m]) of the foot relative to the hip (eq. 5's α, r before
+    the pitch is subtracted)."""
     f = leg_fk(q_hip, q_knee, l1, l2)
     return np.arctan2(f[..., 0], -f[..., 1]), np.hypot(f[..., 0], f[..., 1])
 
@@ -95,7 +96,7 @@ def flight_pd(
 
 
 def time_to_touchdown(z: float, zdot: float, z_td: float, g: float = 9.81, t_max: float = 1.0) -> float:
-    """Ballistic time until the trunk height falls to ``z_td`` [s] (0 if already below and falling).
+    """Ballistic time until the trunk height falls to ``z_td`` [s] (flight, eq. 9; 0 if already below and falling).
 
     Solves ``z + ż t - ½ g t² = z_td`` for the later root; clipped to [0, t_max].
     """

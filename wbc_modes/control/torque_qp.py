@@ -346,7 +346,8 @@ class TorqueQPBuilder:
         tau_max: ArrayLike,
         key: Hashable = None,
     ) -> TorqueQPProblem:
-        """Fill the QP of one tick.
+        """Fill the QP of one tick: eq. (1) dynamics and no-slip equalities, the friction cone, the trunk-wrench
+        objective of eq. (16) (see the module docstring).
 
         Args:
             M: Joint-space inertia M(q) (n_v, n_v).

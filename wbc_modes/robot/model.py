@@ -261,7 +261,7 @@ class RobotModel:
         return TrunkPose(x_b, xdot_b, T.homogeneous.copy())
 
     def compute(self, q: ArrayLike, v: ArrayLike, feet: Iterable[str] | None = None) -> RobotDynamics:
-        """M, h, g, J_c, J̇_c v, foot positions and velocities in one pass (for a 1 kHz controller)."""
+        """M, h, g, J_c, J̇_c v of eq. (1), foot positions and velocities in one pass (for a 1 kHz controller)."""
         fs = self.feet_of(feet)
         qp, vp = self._q(q), self._q(v, "v")
         m, d = self.model, self.data

@@ -584,7 +584,7 @@ class JointSprings:
         return self.pairs[0].fit
 
     def torques(self, q_joints: ArrayLike) -> Array:
-        """τ_k = -∂U_k(q)/∂q [N m] for the 8 joints (..., 8), summed over the diagonal pairs."""
+        """τ_k = -∂U_k(q)/∂q [N m] for the 8 joints (..., 8), summed over the diagonal pairs (eqs. 10-11, §VI-A)."""
         q = np.asarray(q_joints, dtype=float)
         if q.shape[-1:] != (self._n_joints,):
             raise ParameterError(f"q_joints must be (..., {self._n_joints}) in order {self.desc.joint_names}, "
