@@ -248,7 +248,7 @@ def test_real_robot_qp_enforces_the_cone_on_the_total_force():
 def test_changed_torque_limits_reach_the_warm_started_solver():
     """A new tau_max for an existing contact set must change the solver's bounds, not only the problem's."""
     rng = np.random.default_rng(3)
-    n_v, n_a = 5, 2
+    n_v = 5
     L = rng.normal(size=(n_v, n_v))
     M = L @ L.T + n_v * np.eye(n_v)
     J = np.zeros((2, n_v))
