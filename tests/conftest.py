@@ -3,7 +3,10 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 
 import matplotlib
 import pytest
@@ -13,9 +16,10 @@ matplotlib.use("Agg")
 from wbc_modes import ReducedModel, SagittalParams, compute_eigenmanifold  # noqa: E402
 
 
-@pytest.fixture(scope="session", autouse=True)
-def _private_cache(tmp_path_factory: pytest.TempPathFactory) -> None:
-    os.environ["WBC_MODES_CACHE"] = str(tmp_path_factory.mktemp("wbc_modes_cache"))
+# set before any test module is imported (some load robots at import time), removed at exit
+_CACHE = tempfile.mkdtemp(prefix="wbc_modes_test_cache_")
+os.environ["WBC_MODES_CACHE"] = _CACHE
+atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")

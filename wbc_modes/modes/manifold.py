@@ -262,7 +262,7 @@ class Eigenmanifold:
             "continuation": self.continuation,
             "fit_error": self.fit_error,
         }
-        tmp = path.with_name(path.name + ".tmp.npz")
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp.npz")  # concurrent writers never share a tmp file
         np.savez_compressed(
             tmp,
             meta=np.array(json.dumps(meta)),
