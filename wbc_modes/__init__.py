@@ -25,7 +25,6 @@ _LAZY = {
     "ModeCommand": ".control.mode_controller",
     "ContactStateMachine": ".control.state_machine",
     "ContactEvent": ".control.state_machine",
-    "HybridSimulator": ".reduced.hybrid",
     "FlightController": ".control.flight",
     "TorqueQP": ".control.torque_qp",
     "TorqueQPBuilder": ".control.torque_qp",

@@ -21,7 +21,7 @@ Options (``config.options``; unknown keys are an error):
 * ``mu`` (planner friction, default 1.0), ``force_threshold`` δ_z [N] (default 1.0), ``dwell_time`` [s]
   (default 0.002), ``K``, ``D``, ``gamma`` (mode-controller gains, default the paper's).
 * Fall thresholds ``z_min`` [m], ``pitch_max`` [rad], ``min_short_ratio`` (see
-  :class:`~wbc_modes.reduced.hybrid.HybridSimulator`).
+  :class:`~sim.hybrid.HybridSimulator`).
 
 Summary (:meth:`ReducedScenario.summary`): ``energy_error_rel`` is the largest ``|E_TD − E^d| / E^d`` over
 the last ``n_last`` (3) stride touch-downs, with ``E_TD`` the hybrid energy at the first foot contact
@@ -77,7 +77,7 @@ def _parse_switches(value: Any) -> list[tuple[float, float]]:
 
 def reduced_summary(sim: Any, planner: Any, direction: int, transient_strides: int = 5, n_last: int = 3,
                     switches: list[tuple[float, float]] | None = None) -> dict[str, Any]:
-    """Gait statistics of a :class:`~wbc_modes.reduced.hybrid.HybridSimulator` run (module docstring)."""
+    """Gait statistics of a :class:`~sim.hybrid.HybridSimulator` run (module docstring)."""
     tds = sim.touchdowns
     t_change = max([t for t, _ in (switches or []) if t <= sim.t], default=0.0)
     after = [td for td in tds if td.t > t_change]
@@ -143,11 +143,11 @@ class ReducedScenario(Scenario):
 
     def __init__(self, config: ScenarioConfig) -> None:
         super().__init__(config)
+        from sim.hybrid import HybridSimulator
         from wbc_modes.control import PAPER_GAINS, ModeController
         from wbc_modes.modes import compute_eigenmanifold
         from wbc_modes.params import SagittalParams
         from wbc_modes.planning import GaitPlanner
-        from wbc_modes.reduced.hybrid import HybridSimulator
         from wbc_modes.reduced.model import ReducedModel
 
         t_setup = time.perf_counter()

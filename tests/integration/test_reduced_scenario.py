@@ -166,7 +166,7 @@ def test_reduced_scenario_never_imports_pybullet():
         "import sys\n"
         "from sim.scenarios import get_scenario\n"
         "get_scenario('reduced')\n"
-        "import sim.scenarios.reduced, wbc_modes.reduced.hybrid, wbc_modes.planning\n"
+        "import sim.scenarios.reduced, sim.hybrid, wbc_modes.planning\n"
         "assert 'pybullet' not in sys.modules, 'pybullet imported'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[2])
@@ -191,3 +191,63 @@ def test_planning_figures_are_written(tmp_path):
     for p in paths:
         assert p.is_file() and p.stat().st_size > 20_000
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ------------------------------------------------------------------ the recorded reference behaviour
+_FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
+
+
+def _reference_recorder():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("record_hybrid_reference", _FIXTURES / "record_hybrid_reference.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def reference():
+    meta = json.loads((_FIXTURES / "hybrid_reference.json").read_text())
+    with np.load(_FIXTURES / "hybrid_reference.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    return meta, arrays
+
+
+@pytest.mark.parametrize("case", ["fig8_14J", "switch_10_14J", "backward_10J"])
+def test_simulator_reproduces_the_recorded_reference(reference, case):
+    """The simulator against the scipy ``solve_ivp`` one it replaced (tests/fixtures/record_hybrid_reference.py),
+    10 s per case, every 2 ms frame.
+
+    Both integrate with DOP853 at rtol 1e-10 / atol 1e-11 and the same step-size control, so the
+    trajectories differ only by rounding (summation order in the stages, the controller's polynomial and
+    3x3 solve): the frame states to 1e-8 (m, rad, m/s, rad/s), the events to the same sequence with their
+    times within 1e-9 s (the brief: <= 1e-6 s), the touch-down energies and the Fig. 8 summary to 1e-9.
+    """
+    from sim.hybrid import PHASES, HybridSimulator
+
+    meta, ref = reference
+    rec_ref = meta["cases"][case]
+    rr = _reference_recorder()
+    energy, direction, duration, switches = rr.CASES[case]
+    arrays, rec = rr.run_case(HybridSimulator, PHASES, energy, direction, duration, [tuple(s) for s in switches])
+    np.testing.assert_array_equal(arrays["t"], ref[f"{case}/t"])
+    ev_new = [(e["kind"], e["leg"], e["detail"], e["phase"]) for e in rec["events"]]
+    ev_ref = [(e["kind"], e["leg"], e["detail"], e["phase"]) for e in rec_ref["events"]]
+    assert ev_new == ev_ref
+    np.testing.assert_allclose(arrays["event_t"], ref[f"{case}/event_t"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(arrays["event_state"], ref[f"{case}/event_state"], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(arrays["event_energy"], ref[f"{case}/event_energy"], rtol=0, atol=1e-8)
+    np.testing.assert_array_equal(arrays["phase"], ref[f"{case}/phase"])
+    np.testing.assert_allclose(arrays["state"], ref[f"{case}/state"], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(arrays["energy"], ref[f"{case}/energy"], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(arrays["u_p"], ref[f"{case}/u_p"], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(arrays["grf"], ref[f"{case}/grf"], rtol=0, atol=1e-6)
+    assert len(rec["stride_metrics"]) == len(rec_ref["stride_metrics"])
+    for new, old in zip(rec["stride_metrics"], rec_ref["stride_metrics"]):
+        for key in ("t", "energy", "energy_error_rel", "pitch", "x", "u_p_to_spring_ratio"):
+            assert new[key] == pytest.approx(old[key], rel=0, abs=1e-9, nan_ok=True), key
+    for key in ("strides", "fell", "converged_strides"):
+        assert rec["summary"][key] == rec_ref["summary"][key]
+    for key in ("mean_speed", "energy_error_rel", "max_abs_pitch_deg", "u_p_to_spring_ratio", "max_friction_ratio"):
+        assert rec["summary"][key] == pytest.approx(rec_ref["summary"][key], rel=0, abs=1e-9), key

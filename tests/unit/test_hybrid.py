@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from sim.hybrid import PHASES, HybridSimulator
+from sim.hybrid.dynamics import grf_blocks, leg_terms
 from wbc_modes.control import ContactStateMachine, ModeController
 from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, SimulationError
 from wbc_modes.planning import GaitPlanner
-from wbc_modes.reduced.hybrid import PHASES, HybridSimulator, _grf_blocks, _leg_terms
 
 
 @pytest.fixture(scope="module")
@@ -47,12 +48,12 @@ def test_fast_leg_terms_match_the_model(model):
     for _ in range(20):
         q = np.array([rng.uniform(-0.2, 0.2), rng.uniform(0.1, 0.25), rng.uniform(-0.4, 0.4)])
         feet = np.array([[rng.uniform(-0.4, 0.0), 0.0], [rng.uniform(0.0, 0.4), rng.uniform(-0.01, 0.01)]])
-        p, H, J = _leg_terms(q, feet, model.params.a)
+        p, H, J = leg_terms(q, feet, model.params.a)
         np.testing.assert_allclose(p, model.h(q, feet), atol=1e-14)
         np.testing.assert_allclose(H, model.H(q, feet), atol=1e-12)
         np.testing.assert_allclose(J, model.J_xp(p), atol=1e-14)
         u = rng.normal(size=4)
-        np.testing.assert_allclose(_grf_blocks(J, model.spring_forces_p(p) + u), model.grf(q, u, feet), atol=1e-10)
+        np.testing.assert_allclose(grf_blocks(J, model.spring_forces_p(p) + u), model.grf(q, u, feet), atol=1e-10)
 
 
 def test_nominal_gait_is_reproduced(model, swing_manifold, planner, plan):

@@ -11,13 +11,14 @@ Phases (``phase`` strings) and their dynamics, on massless legs:
   with passive legs, ``u_p = 0``.
 * ``"stance"`` — both feet pinned and the mode controller active: eq. (7) with ``u_p`` of eqs. (16)–(18).
 
-Transitions are located as events of ``scipy.integrate.solve_ivp`` (DOP853, tight tolerances):
+Transitions are located as events of ``scipy.integrate.solve_ivp`` (DOP853, tight tolerances;
+the event functions are listed by :func:`~sim.hybrid.events.event_specs`):
 
 * touch-down of a foot: ``z_foot = z ∓ a sin φ − r_atk cos α_atk`` crosses 0 downwards (Fig. 2); the
   foot is pinned where it touched (foot positions update at every touch-down);
 * lift-off of a passive contact leg: its normal force would turn negative (``F_z = 0``), or it stretches
   past ``r_atk`` (the flight controller retracts it);
-* take-off from stance: the :class:`~wbc_modes.control.ContactStateMachine` rule (a normal force below
+* take-off from stance: the :class:`~wbc_modes.control.state_machine.ContactStateMachine` rule (a normal force below
   δ_z or a leg longer than r_atk); both stance legs lift together;
 * touch-down of the state machine: both normal forces above δ_z for the dwell time (a deadline).
 
@@ -45,211 +46,44 @@ transitions within ``zeno_window`` set ``fell`` / ``fall_reason`` and stop the r
 
 from __future__ import annotations
 
-import functools
+from __future__ import annotations
+
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from .._validate import positive
-from ..control.state_machine import ContactStateMachine
-from ..errors import ParameterError, SimulationError
-from .model import ReducedModel
+from wbc_modes.control.state_machine import ContactStateMachine
+from wbc_modes.errors import ParameterError, SimulationError
+from wbc_modes.reduced.model import ReducedModel
+
+from . import history as _hist
+from .dynamics import grf_blocks, leg_terms
+from .events import LEGS, PHASES, EventSpec, HybridEvent, Quantity, TouchdownRecord, event_specs
+from .history import HybridHistory, Instant
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..control.mode_controller import ModeController
-    from ..planning import GaitPlan, GaitPlanner
+    from wbc_modes.control.mode_controller import ModeController
+    from wbc_modes.planning import GaitPlan, GaitPlanner
 
-__all__ = ["LEGS", "PHASES", "HybridEvent", "HybridHistory", "HybridSimulator", "Instant", "TouchdownRecord"]
+__all__ = ["HybridSimulator"]
 
 Array = NDArray[np.float64]
 
-LEGS = ("hind", "front")
-PHASES = ("flight", "single-hind", "single-front", "double", "stance")
-_SIGMA = np.array([-1.0, 1.0])  # hind hip at -a along the trunk, front at +a
+_SIGMA = (-1.0, 1.0)  # hind hip at -a along the trunk, front at +a
 
 
-class HybridEvent(NamedTuple):
-    """One discrete transition.
-
-    Attributes:
-        t: Time [s].
-        kind: ``"foot-touchdown"``, ``"foot-liftoff"``, ``"arm"``, ``"stance"`` (state-machine touch-down),
-            ``"takeoff"`` (state-machine take-off), ``"energy-target"``, ``"fall"``.
-        leg: ``"hind"``, ``"front"`` or ``None``.
-        detail: Reason (e.g. ``"force"``, ``"stretch"``, a fall reason, the new energy).
-        phase: Phase after the transition.
-        x_b: Trunk configuration (3,).
-        xdot_b: Trunk velocity (3,).
-        energy: Hybrid energy after the transition [J].
-    """
-
-    t: float
-    kind: str
-    leg: str | None
-    detail: str
-    phase: str
-    x_b: Array
-    xdot_b: Array
-    energy: float
-
-
-class TouchdownRecord(NamedTuple):
-    """The first foot contact after a flight phase (one per stride).
-
-    Attributes:
-        index: Stride number (0, 1, ...).
-        t: Time [s].
-        x_b: Trunk configuration in the world (3,).
-        xdot_b: Trunk velocity (3,).
-        energy: Hybrid energy (= flight energy + U_k(p_atk)) [J].
-        energy_target: E^d at that time [J].
-        leg: The foot that touched first (``"both"`` if simultaneous within 1e-9 s is not resolved: the
-            event that fired first is named).
-    """
-
-    index: int
-    t: float
-    x_b: Array
-    xdot_b: Array
-    energy: float
-    energy_target: float
-    leg: str
-
-
-class Instant(NamedTuple):
-    """Everything about the simulator at one time.
-
-    Attributes:
-        t: Time [s].
-        x_b, xdot_b: Trunk state (3,), (3,).
-        phase: One of :data:`PHASES`.
-        contact: Per leg (hind, front) whether its foot is on the ground (2,).
-        feet: Foot positions in the world (2, 2) (airborne feet at the attack configuration).
-        p: Leg coordinates [α_h, r_h, α_f, r_f] (4,).
-        u_p: Mode-controller input (4,) (zero outside ``"stance"``).
-        f_k: Spring forces f_k(p) of both legs (4,) (airborne legs: at p_atk, held by the actuators).
-        grf: Ground reaction forces on the robot [F_x,h, F_z,h, F_x,f, F_z,f] (4,) (zero for airborne feet).
-        energy: Hybrid energy [J] (module docstring).
-        energy_target: E^d [J].
-    """
-
-    t: float
-    x_b: Array
-    xdot_b: Array
-    phase: str
-    contact: NDArray[np.bool_]
-    feet: Array
-    p: Array
-    u_p: Array
-    f_k: Array
-    grf: Array
-    energy: float
-    energy_target: float
-
-
-@dataclass
-class HybridHistory:
-    """Recorded histories (one row per recorded instant; events add a row before and after)."""
-
-    t: list[float] = field(default_factory=list)
-    state: list[Array] = field(default_factory=list)
-    phase: list[str] = field(default_factory=list)
-    contact: list[NDArray[np.bool_]] = field(default_factory=list)
-    feet: list[Array] = field(default_factory=list)
-    u_p: list[Array] = field(default_factory=list)
-    f_k: list[Array] = field(default_factory=list)
-    grf: list[Array] = field(default_factory=list)
-    energy: list[float] = field(default_factory=list)
-    energy_target: list[float] = field(default_factory=list)
-
-    def append(self, ins: Instant) -> None:
-        self.t.append(ins.t)
-        self.state.append(np.concatenate([ins.x_b, ins.xdot_b]))
-        self.phase.append(ins.phase)
-        self.contact.append(ins.contact.copy())
-        self.feet.append(ins.feet.copy())
-        self.u_p.append(ins.u_p.copy())
-        self.f_k.append(ins.f_k.copy())
-        self.grf.append(ins.grf.copy())
-        self.energy.append(ins.energy)
-        self.energy_target.append(ins.energy_target)
-
-    def arrays(self) -> dict[str, Any]:
-        """The histories as numpy arrays (``phase`` as an object array of strings)."""
-        return {
-            "t": np.asarray(self.t, dtype=float),
-            "state": np.asarray(self.state, dtype=float).reshape(-1, 6),
-            "phase": np.asarray(self.phase, dtype=object),
-            "contact": np.asarray(self.contact, dtype=bool).reshape(-1, 2),
-            "feet": np.asarray(self.feet, dtype=float).reshape(-1, 2, 2),
-            "u_p": np.asarray(self.u_p, dtype=float).reshape(-1, 4),
-            "f_k": np.asarray(self.f_k, dtype=float).reshape(-1, 4),
-            "grf": np.asarray(self.grf, dtype=float).reshape(-1, 4),
-            "energy": np.asarray(self.energy, dtype=float),
-            "energy_target": np.asarray(self.energy_target, dtype=float),
-        }
-
-
-def _leg_terms(q: Array, feet: Array, a: float) -> tuple[Array, Array, Array]:
-    """p = h(x_b, feet) (eq. 5), H = ∂h/∂x_b (eq. 6) and J_xp(p) (eq. 8) for one state, in scalar maths.
-
-    The same quantities as :meth:`ReducedModel.h`, :meth:`~ReducedModel.H`, :meth:`~ReducedModel.J_xp`
-    (a test checks they agree), about 5x faster for a single state in the integrator's inner loop.
-    """
-    x, z, phi = float(q[0]), float(q[1]), float(q[2])
-    c, s = math.cos(phi), math.sin(phi)
-    p = np.empty(4)
-    H = np.zeros((4, 3))
-    J = np.zeros((4, 4))
-    for i, sg in enumerate((-1.0, 1.0)):
-        sx = x + sg * a * c - feet[i, 0]
-        sz = z + sg * a * s - feet[i, 1]
-        r2 = sx * sx + sz * sz
-        r = math.sqrt(r2)
-        al = -math.atan2(sx, sz)
-        dsx, dsz = -sg * a * s, sg * a * c
-        da_x, da_z = -sz / r2, sx / r2
-        dr_x, dr_z = sx / r, sz / r
-        k = 2 * i
-        p[k], p[k + 1] = al, r
-        H[k, 0], H[k, 1], H[k, 2] = da_x, da_z, da_x * dsx + da_z * dsz
-        H[k + 1, 0], H[k + 1, 1], H[k + 1, 2] = dr_x, dr_z, dr_x * dsx + dr_z * dsz
-        ca, sa = math.cos(al), math.sin(al)
-        J[k, k], J[k, k + 1] = -r * ca, -sa
-        J[k + 1, k], J[k + 1, k + 1] = -r * sa, ca
-    return p, H, J
-
-
-def _grf_blocks(J: Array, gen: Array) -> Array:
-    """``J_xp^{-T} gen`` for the block-diagonal J_xp (two 2x2 blocks), eq. (8)."""
-    out = np.empty(4)
-    for k in (0, 2):
-        a11, a12, a21, a22 = J[k, k], J[k, k + 1], J[k + 1, k], J[k + 1, k + 1]
-        det = a11 * a22 - a12 * a21
-        g0, g1 = gen[k], gen[k + 1]
-        # solve [[a11, a21], [a12, a22]] F = g  (the transpose of the block)
-        out[k] = (a22 * g0 - a21 * g1) / det
-        out[k + 1] = (-a12 * g0 + a11 * g1) / det
-    return out
-
-
-class _Ev:
-    """A terminal solve_ivp event with a tag."""
-
-    def __init__(self, fn: Callable[[float, Array], float], direction: float, tag: str, leg: int | None = None):
-        self.fn = fn
-        self.direction = direction
-        self.terminal = True
-        self.tag = tag
-        self.leg = leg
-
-    def __call__(self, t: float, y: Array) -> float:
-        return self.fn(t, y)
+def positive(value: object, name: str, allow_zero: bool = False) -> float:
+    """``value`` as a finite float > 0 (>= 0 with ``allow_zero``), else :class:`ParameterError`."""
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
+        raise ParameterError(f"{name} must be finite and {'>= 0' if allow_zero else '> 0'}, got {value!r}")
+    return v
 
 
 class HybridSimulator:
@@ -356,7 +190,7 @@ class HybridSimulator:
         self._feet = model.default_feet.copy()
         self._seg: Any = None
         self._seg_t1 = 0.0
-        self._seg_end: tuple[str, _Ev | None] = ("none", None)
+        self._seg_end: tuple[str, EventSpec | None] = ("none", None)
         self._cache_key: bytes | None = None
         self._cache_val: dict[str, Any] = {}
         self._recent: list[float] = []
@@ -480,7 +314,7 @@ class HybridSimulator:
         m = self.model
         q, v = y[:3], y[3:]
         feet = np.where(self._contact[:, None], self._feet, self._airborne_feet(y))
-        p, Hm, J = _leg_terms(q, feet, m.params.a)
+        p, Hm, J = leg_terms(q, feet, m.params.a)
         fk = m.spring_forces_p(p)
         u = np.zeros(4)
         stance = bool(self._contact.all() and self.sm.in_stance)
@@ -490,7 +324,7 @@ class HybridSimulator:
         gen = (fk + u) * mask
         if self._contact.any():
             acc = (Hm.T @ gen - m.gravity_force) * self._m_inv
-            grf = _grf_blocks(J, gen)
+            grf = grf_blocks(J, gen)
         else:
             acc = m.accel_flight()
             grf = np.zeros(4)
@@ -529,52 +363,35 @@ class HybridSimulator:
             self.history.append(self.instant())
 
     # ------------------------------------------------------------------ events
-    def _events(self) -> list[_Ev]:
-        evs: list[_Ev] = [
-            _Ev(lambda t, y: y[1] - self.z_min, -1.0, "fall:trunk_low"),
-            _Ev(lambda t, y: y[2] - self.pitch_max, 1.0, "fall:pitch"),
-            _Ev(lambda t, y: y[2] + self.pitch_max, -1.0, "fall:pitch"),
-        ]
-        b = self.event_bias
-        dz = self.sm.force_threshold
-        stance = bool(self._contact.all() and self.sm.in_stance)
-        cond_holds = self.sm.next_deadline() is not None and self.sm.phase == "flight"
-        for i, leg in enumerate(LEGS):
-            if not self._contact[i]:
-                zf = functools.partial(self._foot_z, i=i)
-                if self._armed[i]:
-                    evs.append(_Ev(zf, -1.0, "foot-touchdown", i))
-                else:
-                    evs.append(_Ev(zf, 1.0, "arm", i))
-                    evs.append(_Ev(lambda t, y, i=i: self._hip_vz(y, i), -1.0, "short-touchdown", i))
-                continue
-            fz = functools.partial(self._normal_force, i=i)
-            r = functools.partial(self._leg_length, i=i)
-            r_atk = self.sm.attack_length(leg)
-            if stance:
-                evs.append(_Ev(lambda t, y, fz=fz: fz(t, y) - (dz - b), -1.0, "sm", i))
-                if r_atk is not None:
-                    lim = r_atk + self.sm.stretch_margin + b
-                    evs.append(_Ev(lambda t, y, r=r, lim=lim: r(t, y) - lim, 1.0, "sm", i))
-                continue
-            evs.append(_Ev(fz, -1.0, "foot-liftoff:force", i))
-            lim_p = self.plan.r_atk + b
-            evs.append(_Ev(lambda t, y, r=r, lim=lim_p: r(t, y) - lim, 1.0, "foot-liftoff:stretch", i))
-            if self._contact.all():
-                if cond_holds:
-                    evs.append(_Ev(lambda t, y, fz=fz: fz(t, y) - (dz - b), -1.0, "sm", i))
-                else:
-                    evs.append(_Ev(lambda t, y, fz=fz: fz(t, y) - (dz + b), 1.0, "sm", i))
-        return evs
+    def _event_specs(self) -> list[EventSpec]:
+        sm = self.sm
+        return event_specs(
+            contact=self._contact, armed=self._armed,
+            sm_stance=bool(self._contact.all() and sm.in_stance),
+            sm_condition_holds=sm.next_deadline() is not None and sm.phase == "flight",
+            z_min=self.z_min, pitch_max=self.pitch_max, force_threshold=sm.force_threshold,
+            attack_lengths=(sm.attack_length(LEGS[0]), sm.attack_length(LEGS[1])),
+            stretch_margin=sm.stretch_margin, r_atk=float(self.plan.r_atk), event_bias=self.event_bias,
+        )
 
-    def _foot_z(self, t: float, y: Array, i: int) -> float:
-        return float(self._eval(t, y)["feet"][i, 1])
-
-    def _normal_force(self, t: float, y: Array, i: int) -> float:
-        return float(self._eval(t, y)["grf"][2 * i + 1])
-
-    def _leg_length(self, t: float, y: Array, i: int) -> float:
-        return float(self._eval(t, y)["p"][2 * i + 1])
+    def _event_value(self, spec: EventSpec, y: Array) -> float:
+        """``quantity(y) - offset`` of one event (:class:`~sim.hybrid.events.Quantity`)."""
+        q, i = spec.quantity, spec.leg
+        if q == Quantity.TRUNK_Z:
+            v = float(y[1])
+        elif q == Quantity.PITCH:
+            v = float(y[2])
+        elif q == Quantity.HIP_VZ:
+            v = self._hip_vz(y, i)
+        else:
+            ev = self._eval(0.0, y)
+            if q == Quantity.FOOT_Z:
+                v = float(ev["feet"][i, 1])
+            elif q == Quantity.NORMAL_FORCE:
+                v = float(ev["grf"][2 * i + 1])
+            else:
+                v = float(ev["p"][2 * i + 1])
+        return v - spec.offset
 
     def _forces_lengths(self, t: float, y: Array) -> tuple[dict[str, float], dict[str, float]]:
         ev = self._eval(t, y)
@@ -687,7 +504,7 @@ class HybridSimulator:
             self._cache_key = None
             self._log_event("energy-target", None, f"{e:g}")
 
-    def _transition(self, tag: str, ev: _Ev | None) -> None:
+    def _transition(self, tag: str, ev: EventSpec | None) -> None:
         """Apply the discrete transition that ended a segment at the current time."""
         self._recent = [t for t in self._recent if t > self._t - self.zeno_window] + [self._t]
         if len(self._recent) > self.zeno_events:
@@ -696,7 +513,7 @@ class HybridSimulator:
         if tag.startswith("fall:"):
             self._fall(tag[5:])
             return
-        leg = None if ev is None else ev.leg
+        leg = None if ev is None or ev.leg < 0 else ev.leg
         if tag in ("foot-touchdown", "short-touchdown") and leg is not None:
             self._touchdown(leg, short=tag == "short-touchdown")
             if self.fell:
@@ -723,7 +540,12 @@ class HybridSimulator:
             t1, end_tag = max(deadline, t0), "deadline"
         if self._schedule and self._schedule[0][0] < t1:
             t1, end_tag = max(self._schedule[0][0], t0), "schedule"
-        evs = self._events()
+        specs = self._event_specs()
+        evs = []
+        for spec in specs:
+            fn = lambda t, y, spec=spec: self._event_value(spec, y)  # noqa: E731
+            fn.terminal, fn.direction = True, spec.direction  # type: ignore[attr-defined]
+            evs.append(fn)
         if t1 <= t0:
             self._seg, self._seg_t1, self._seg_end = None, t0, (end_tag, None)
             return
@@ -735,7 +557,7 @@ class HybridSimulator:
             raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         if sol.status == 1:
             k = next(i for i, te in enumerate(sol.t_events) if len(te))
-            self._seg_end = (evs[k].tag, evs[k])
+            self._seg_end = (specs[k].tag, specs[k])
             self._seg_t1 = float(sol.t_events[k][0])
             self._seg_y1 = np.asarray(sol.y_events[k][0], dtype=float)
         else:
@@ -816,41 +638,9 @@ class HybridSimulator:
     # ------------------------------------------------------------------ analysis
     def stances(self) -> list[tuple[float, float]]:
         """``(t_start, t_end)`` of every mode-controlled stance (state-machine touch-down to take-off)."""
-        out, start = [], None
-        for e in self.events:
-            if e.kind == "stance":
-                start = e.t
-            elif e.kind == "takeoff" and start is not None:
-                out.append((start, e.t))
-                start = None
-        return out
+        return _hist.stances(self.events)
 
     def stride_metrics(self) -> list[dict[str, float]]:
         """Per stride (touch-down k): time, energy error, pitch and the ratio max ‖u_p‖ / ‖f_k‖ of the stance
         that follows (NaN if it has not ended)."""
-        H = self.history.arrays()
-        t = H["t"]
-        stance_int = self.stances()
-        out = []
-        for td in self.touchdowns:
-            nxt = [s for s in stance_int if s[0] >= td.t - 1e-12]
-            ratio = float("nan")
-            if nxt:
-                s0, s1 = nxt[0]
-                sel = (t > s0 + 1e-12) & (t < s1 - 1e-12) & (H["phase"] == "stance")
-                if np.any(sel):
-                    ratio = float(
-                        np.max(np.linalg.norm(H["u_p"][sel], axis=1) / np.linalg.norm(H["f_k"][sel], axis=1))
-                    )
-            out.append(
-                {
-                    "t": td.t,
-                    "energy": td.energy,
-                    "energy_target": td.energy_target,
-                    "energy_error_rel": abs(td.energy - td.energy_target) / td.energy_target,
-                    "pitch": float(td.x_b[2]),
-                    "x": float(td.x_b[0]),
-                    "u_p_to_spring_ratio": ratio,
-                }
-            )
-        return out
+        return _hist.stride_metrics(self.history, self.events, self.touchdowns)
