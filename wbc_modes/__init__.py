@@ -43,8 +43,10 @@ _LAZY = {
     "JointSprings": ".robot.springs",
     "PairSpring": ".robot.springs",
     "PairGeometry": ".robot.springs",
-    "PlanarLeg": ".robot.springs",
-    "PolynomialFit": ".robot.springs",
+    "PlanarLeg": ".robot.kinematics",
+    "LegsKinematics": ".robot.kinematics",
+    "planar_legs": ".robot.kinematics",
+    "PolynomialFit": ".robot.spring_fit",
 }
 
 __all__ = [

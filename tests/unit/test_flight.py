@@ -6,15 +6,9 @@ import numpy as np
 import pytest
 
 import robots
-from wbc_modes.control.flight import (
-    FlightController,
-    flight_pd,
-    leg_fk,
-    leg_ik,
-    leg_polar,
-    time_to_touchdown,
-)
+from wbc_modes.control.flight import FlightController, flight_pd, time_to_touchdown
 from wbc_modes.errors import ParameterError
+from wbc_modes.robot.kinematics import leg_fk, leg_ik, leg_polar
 
 DESC = robots.load("elastic_quadruped")
 KNEE = np.array([1.0 if DESC.legs[n].knee_points == "backward" else -1.0 for n in DESC.leg_names])

@@ -12,7 +12,7 @@ import pytest
 
 import robots
 from wbc_modes.errors import RobotDescriptionError
-from wbc_modes.robot.springs import planar_legs
+from wbc_modes.robot.kinematics import planar_legs
 
 ROOT = Path(robots.__file__).resolve().parent
 

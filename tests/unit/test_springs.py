@@ -15,6 +15,50 @@ from wbc_modes.robot import JointSprings, RobotModel
 RNG = np.random.default_rng(7)
 
 
+#: JointSprings.torques / .potential of commit e5e38dc (before the scalar kernel) at the standing pose, a
+#: perturbed q_fix and a random configuration: (q (3, 8) [rad], τ (3, 8) [N m], U (3,) [J]).
+REFERENCE = {
+    "elastic_quadruped": (
+        [
+            [-0.6906480685579224, 1.3812961371158448, -0.6906480685579224, 1.3812961371158448,
+             0.6906480685579224, -1.3812961371158452, 0.6906480685579224, -1.3812961371158452],
+            [-0.9648337324037437, 1.5428646402476516, -1.0381095938236617, 1.6598932193549667,
+             1.2991604197730933, -1.4715536369439897, 1.1157451067523998, -1.463835237260629],
+            [-0.33684745994555776, -0.792913800703084, 0.21302235729535246, 0.2803380331770673,
+             -0.9470743686038985, 0.1577545224619934, -1.188888856011874, -0.0837139214188265],
+        ],
+        [
+            [-8.410780489584518e-16, -1.2422218941779268, -8.410780489584518e-16, -1.2422218941779268,
+             6.59223335670138e-16, 1.2422218941779282, 6.59223335670138e-16, 1.2422218941779282],
+            [1.4984386654195598, -0.5298227219024699, 1.0965599582175511, -0.33161031844728284,
+             -8.212500662708274, -0.9953519748264894, -4.641422352736846, 0.0236034401735965],
+            [9.46246588288335, 5.882192548520459, -5.1883170545090636, -2.3644032344011636,
+             6.75501775643967, 3.590250548332605, 2.6043731390703813, 1.1078530904896833],
+        ],
+        [0.8124999999999988, 4.788462079230387, 11.45859272879044],
+    ),
+    "solo8": (
+        [
+            [0.8795472901215273, -1.7590945802430538, 0.8795472901215273, -1.7590945802430538,
+             -0.8795472901215269, 1.7590945802430538, -0.8795472901215269, 1.7590945802430538],
+            [1.0951244395257076, -1.5401143123097008, 1.0193644733408238, -1.6349300689834556,
+             -1.258731217722894, 1.388545113418567, -1.2443917200515968, 1.4749915680252448],
+            [-0.6884223702384774, -0.5418119897873267, 0.7372367675228599, -0.5559232176600518,
+             -0.5566491130376897, -1.0298837178476237, -0.0786988468191816, -0.5659069441428756],
+        ],
+        [
+            [-2.040851148208009e-15, 3.7474705282363465, -2.040851148208009e-15, 3.7474705282363465,
+             -0.0, -3.747470528236346, -0.0, -3.747470528236346],
+            [-0.882078052432242, 0.9810885252539976, -0.46084313055684856, 1.4192407394806577,
+             4.43084157354418, -0.06479612712789973, 3.7735116924377015, -0.6639534594714187],
+            [1.977163762438633, 0.2387917148044667, -30.981799244588768, -18.516073225772903,
+             30.65548405584258, 6.199267930120088, 1.16800327870441, 0.47002623262806525],
+        ],
+        [4.620800000000001, 3.7919337732245753, 22.60120733115962],
+    ),
+}
+
+
 @pytest.fixture(scope="module", params=["elastic_quadruped", "solo8"])
 def setup(request):
     desc = robots.load(request.param)
@@ -236,3 +280,64 @@ def test_coordinates_equal_the_geometry_without_its_jacobian():
             q = rng.uniform(-1.0, 1.0, size=(7, 4))
             np.testing.assert_allclose(sp.coordinates(q), sp.geometry(q).p, atol=1e-14)
             np.testing.assert_allclose(sp.hind.foot(q[:, :2]), sp.hind.fk(q[:, :2])[0], atol=1e-15)
+
+
+# ---------------------------------------------------------------------- the scalar kernel (1 kHz path)
+def _close(a, ref):
+    """Equal to 1e-12 relative to the magnitude of the reference (entries near 0 cancel to ~1e-16)."""
+    ref = np.asarray(ref, dtype=float)
+    np.testing.assert_allclose(a, ref, rtol=1e-12, atol=1e-12 * max(np.abs(ref).max(), 1.0))
+
+
+@pytest.mark.parametrize("name", list(REFERENCE))
+def test_torques_and_potential_equal_the_recorded_reference(name):
+    springs = JointSprings(robots.load(name))
+    Q, T, U = (np.array(x) for x in REFERENCE[name])
+    for q, t, u in zip(Q, T, U):  # one configuration: the scalar kernel
+        _close(springs.torques(q), t)
+        _close(springs.potential(q), u)
+        tau, pot = springs.torques_and_potential(q)
+        _close(tau, t)
+        _close(pot, u)
+    _close(springs.torques(Q), T)  # a batch: the vectorised numpy form
+    _close(springs.potential(Q), U)
+
+
+def test_scalar_kernel_equals_the_vectorised_pair_springs(setup):
+    desc, robot, springs = setup
+    rng = np.random.default_rng(3)
+    qs = [robot.stance_configuration(np.array([x, 0.9 * springs.params.r0, phi]))[3:]
+          for x, phi in ((0.0, 0.0), (0.03, 0.1), (-0.04, -0.15))]
+    qs += list(np.array(desc.q_fix_joints()) + rng.uniform(-0.3, 0.3, (10, 8)))
+    qs += list(rng.uniform(-2.0, 2.0, (10, 8)))
+    for q in qs:
+        tau, pot = springs.torques_and_potential(q)
+        for sp, idx in zip(springs.pairs, springs.pair_indices):
+            _close(tau[idx], sp.torques_exact(q[idx]))
+            _close(springs.torques(q)[idx], sp.torques_from_geometry(q[idx]))
+        ref_u = sum(sp.potential_exact(q[idx]) for sp, idx in zip(springs.pairs, springs.pair_indices))
+        _close(pot, ref_u)
+        _close(springs.potential(q), ref_u)
+        assert isinstance(springs.torques(q), np.ndarray) and springs.torques(q).shape == (8,)
+        assert np.ndim(springs.potential(q)) == 0
+
+
+def test_scalar_kernel_falls_back_on_values_it_cannot_evaluate():
+    """math.cos(inf) raises: the single-configuration path then gives the numpy form's nan."""
+    springs = JointSprings(robots.load("elastic_quadruped"))
+    q = np.array(robots.load("elastic_quadruped").q_fix_joints())
+    q[0] = np.inf
+    with np.errstate(invalid="ignore"):
+        tau, pot = springs.torques_and_potential(q)
+        ref = springs.torques(q[None])[0]
+        ref_u = springs.potential(q[None])[0]
+    np.testing.assert_array_equal(tau, ref)
+    assert np.isnan(tau[[0, 1, 6, 7]]).all() and np.isfinite(tau[[2, 3, 4, 5]]).all()
+    assert np.isnan(pot) and np.isnan(ref_u)
+
+
+def test_polynomial_mode_single_and_batched_agree(eq_poly):
+    q = np.array(robots.load("elastic_quadruped").q_fix_joints())
+    tau, pot = eq_poly.torques_and_potential(q)
+    np.testing.assert_array_equal(tau, eq_poly.torques(q[None])[0])
+    _close(pot, JointSprings(robots.load("elastic_quadruped")).potential(q))  # the potential is always exact

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import positive
 from ..errors import ParameterError
+from ..robot.kinematics import leg_fk, leg_ik, leg_polar  # re-exported (flight.leg_* names)
 
 __all__ = [
     "FlightController",
@@ -49,39 +50,6 @@ __all__ = [
 Array = NDArray[np.float64]
 
 SWING_MODES = ("retract", "sweep", "attack")
-
-
-def leg_fk(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> Array:
-    """Foot position relative to the hip in the trunk frame, (..., 2) = [x, z] [m] (the legs of eq. 5)."""
-    t1 = np.asarray(q_hip, dtype=np.float64)
-    t12 = t1 + np.asarray(q_knee, dtype=np.float64)
-    return np.stack([l1 * np.sin(t1) + l2 * np.sin(t12), -l1 * np.cos(t1) - l2 * np.cos(t12)], axis=-1)
-
-
-def leg_polar(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> tuple[Array, Array]:
-    """Trunk-frame polar coordinates (β [rad], r [m]) of the foot relative to the hip (eq. 5's α, r before
-    the pitch is subtracted)."""
-    f = leg_fk(q_hip, q_knee, l1, l2)
-    return np.arctan2(f[..., 0], -f[..., 1]), np.hypot(f[..., 0], f[..., 1])
-
-
-def leg_ik(
-    beta: ArrayLike, r: ArrayLike, knee_sign: ArrayLike, l1: float = 0.12, l2: float = 0.12
-) -> tuple[Array, Array]:
-    """Joint angles (θ₁, θ₂) [rad] putting the foot at trunk-frame polar coordinates (β, r).
-
-    Args:
-        beta: Leg angle from the trunk's downward axis [rad] (β > 0: foot ahead).
-        r: Hip-to-foot distance [m]; clipped to the reachable range [|l₁-l₂|+1e-6, l₁+l₂-1e-6].
-        knee_sign: Sign of θ₂: -1 for knees pointing forward (hind legs), +1 backward (front legs).
-        l1, l2: Thigh and shank lengths [m].
-    """
-    rr = np.clip(np.asarray(r, dtype=np.float64), abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6)
-    c2 = (rr**2 - l1**2 - l2**2) / (2 * l1 * l2)
-    t2 = np.sign(np.asarray(knee_sign, dtype=np.float64)) * np.arccos(np.clip(c2, -1.0, 1.0))
-    # angle of the foot from the thigh direction: atan2(l2 sin θ₂, l1 + l2 cos θ₂)
-    t1 = np.asarray(beta, dtype=np.float64) - np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2))
-    return t1, t2
 
 
 def flight_pd(

@@ -1,17 +1,56 @@
-"""The full robot: Pinocchio model (:class:`RobotModel`) and joint springs (:class:`JointSprings`, §VI-A)."""
+"""The full robot: Pinocchio model (:class:`RobotModel`), leg kinematics and joint springs (§VI-A).
 
-from .model import LumpedInertia, RobotDynamics, RobotModel, TrunkPose
-from .springs import JointSprings, PairGeometry, PairSpring, PlanarLeg, PolynomialFit, planar_legs
+Names import on first use (PEP 562), so that the light :mod:`wbc_modes.robot.kinematics` can be imported
+(e.g. by the flight controller) without loading Pinocchio.
+"""
 
-__all__ = [
-    "JointSprings",
-    "LumpedInertia",
-    "PairGeometry",
-    "PairSpring",
-    "PlanarLeg",
-    "PolynomialFit",
-    "RobotDynamics",
-    "RobotModel",
-    "TrunkPose",
-    "planar_legs",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: name -> submodule, imported on first attribute access
+_LAZY = {
+    "LumpedInertia": ".model",
+    "RobotDynamics": ".model",
+    "RobotModel": ".model",
+    "TrunkPose": ".model",
+    "LegsKinematics": ".kinematics",
+    "PlanarLeg": ".kinematics",
+    "leg_fk": ".kinematics",
+    "leg_ik": ".kinematics",
+    "leg_jacobian": ".kinematics",
+    "leg_polar": ".kinematics",
+    "leg_polar_jacobian": ".kinematics",
+    "legs_fk": ".kinematics",
+    "legs_jacobian": ".kinematics",
+    "legs_kinematics": ".kinematics",
+    "legs_polar": ".kinematics",
+    "legs_polar_jacobian": ".kinematics",
+    "pair_configuration": ".kinematics",
+    "pair_polar": ".kinematics",
+    "planar_legs": ".kinematics",
+    "polar_jacobian": ".kinematics",
+    "JointSprings": ".springs",
+    "PairConstants": ".springs",
+    "PairGeometry": ".springs",
+    "PairSpring": ".springs",
+    "pair_spring_scalar": ".springs",
+    "PolynomialCoefficients": ".spring_fit",
+    "PolynomialFit": ".spring_fit",
+    "fit_pair_polynomial": ".spring_fit",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'wbc_modes.robot' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

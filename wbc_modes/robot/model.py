@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, RobotDescriptionError
 from ..params import GRAVITY, SagittalParams
-from .springs import PlanarLeg, planar_legs
+from .kinematics import PlanarLeg, planar_legs
 
 if TYPE_CHECKING:  # pragma: no cover
     from robots import RobotDescription
@@ -101,7 +101,7 @@ class RobotModel:
         model, data: Pinocchio model and data (fixed base at the URDF root ``planar_world``).
         nq, nv: 11, 11.
         joint_names: Names of the entries of ``q`` (base joints, then ``desc.joint_names``).
-        legs: Sagittal 2-link kinematics per leg (:class:`~wbc_modes.robot.springs.PlanarLeg`).
+        legs: Sagittal 2-link kinematics per leg (:class:`~wbc_modes.robot.kinematics.PlanarLeg`).
         total_mass: Total mass [kg].
     """
 
