@@ -6,7 +6,8 @@ Scenarios measured: the real ones that are available (``trot`` on the full robot
 always a synthetic 1 kHz scenario with the full robot's channel layout (11 link transforms and foot
 forces at 100 Hz, ~40 time series at 1 kHz) and a fixed per-tick workload standing in for physics +
 controller (``--load-us``), plus a joint-state channel moving the elastic quadruped's URDF links
-(forward kinematics in the recorder), so the number is comparable across machines and before the robot lands.
+(Pinocchio forward kinematics in the recorder, once per sent batch), so the number is comparable
+across machines and before the robot lands.
 Each configuration is run ``--repeat`` times alternating with / without; the best time counts.  The
 verdict uses CPU time of the whole process (all threads, so rerun's encoder and writer threads are
 charged to the recording): on a shared machine wall-clock RTF ratios swing with other jobs; the
@@ -119,7 +120,7 @@ class SyntheticRobotScenario(Scenario):
         return ch
 
     def scene_urdf(self) -> str | None:
-        """The elastic quadruped's URDF: its links are moved by ``state/q`` (batched FK in the recorder)."""
+        """The elastic quadruped's URDF: its links are moved by ``state/q`` (Pinocchio FK per sent batch)."""
         return str(URDF) if URDF.is_file() else None
 
     def step(self) -> bool:

@@ -306,30 +306,54 @@ def test_recorder_attaches_urdf_visuals_to_links(tmp_path: Path) -> None:
           <material name="grey"><color rgba="0.5 0.5 0.5 1"/></material>
           <link name="trunk"><visual><origin xyz="0 0 0.01" rpy="0 0 0"/>
             <geometry><box size="0.33 0.1 0.05"/></geometry><material name="grey"/></visual></link>
+          <joint name="knee" type="fixed"><parent link="trunk"/><child link="FL_shank"/></joint>
           <link name="FL_shank"><visual><geometry><cylinder radius="0.01" length="0.16"/></geometry></visual>
-            <visual><geometry><sphere radius="0.005"/></geometry></visual></link>
+            <visual><origin xyz="0 0 -0.08"/><geometry><sphere radius="0.005"/></geometry></visual></link>
         </robot>"""
     )
     with Recorder(tmp_path / "u.rrd", FAKE_CHANNELS, urdf=urdf) as rec:
         rec.append(0, 1e-3, fake_values(0))
     data = read_rrd(tmp_path / "u.rrd")
-    assert data["/scene/robot/trunk/visual_0"].static["half_sizes"][0] == pytest.approx([0.165, 0.05, 0.025])
-    assert "/scene/robot/FL_shank/visual_0" in data and "/scene/robot/FL_shank/visual_1" in data
+    trunk = data["/scene/robot/trunk/visual_0"].static
+    assert trunk["half_sizes"][0] == pytest.approx([0.165, 0.05, 0.025])
+    assert trunk["translation"][0] == pytest.approx([0.0, 0.0, 0.01])
+    assert trunk["colors"] == [0x808080FF]  # the named material's rgba 0.5 0.5 0.5 1
+    shank = data["/scene/robot/FL_shank/visual_0"].static
+    assert shank["radii"] == pytest.approx([0.01]) and shank["lengths"] == pytest.approx([0.16])
+    foot = data["/scene/robot/FL_shank/visual_1"].static
+    assert foot["half_sizes"][0] == pytest.approx([0.005] * 3)
+    assert foot["translation"][0] == pytest.approx([0.0, 0.0, -0.08])
+    assert "/scene/robot/FL_shank/shape" not in data  # no stand-in ellipsoid when the URDF has shapes
+
+
+def test_recorder_rejects_a_urdf_pinocchio_cannot_load(tmp_path: Path) -> None:
+    from sim.recording import Recorder
+    from wbc_modes.errors import SimulationError
+
+    urdf = tmp_path / "two_roots.urdf"
+    urdf.write_text('<robot name="r"><link name="a"/><link name="b"/></robot>')
+    with pytest.raises(SimulationError, match="two_roots.urdf"):
+        Recorder(tmp_path / "x.rrd", FAKE_CHANNELS, urdf=urdf)
+    with pytest.raises(SimulationError, match="no such file"):
+        Recorder(tmp_path / "x.rrd", FAKE_CHANNELS, urdf=tmp_path / "missing.urdf")
 
 
 PLANAR_URDF = """<robot name="planar">
   <link name="world"/>
-  <joint name="base_x" type="prismatic"><parent link="world"/><child link="bx"/><axis xyz="1 0 0"/></joint>
+  <joint name="base_x" type="prismatic"><parent link="world"/><child link="bx"/><axis xyz="1 0 0"/>
+    <limit lower="-10" upper="10" effort="0" velocity="10"/></joint>
   <link name="bx"/>
-  <joint name="base_z" type="prismatic"><parent link="bx"/><child link="bz"/><axis xyz="0 0 1"/></joint>
+  <joint name="base_z" type="prismatic"><parent link="bx"/><child link="bz"/><axis xyz="0 0 1"/>
+    <limit lower="-10" upper="10" effort="0" velocity="10"/></joint>
   <link name="bz"/>
   <joint name="base_pitch" type="revolute"><parent link="bz"/><child link="trunk"/>
-    <axis xyz="0 -1 0"/></joint>
+    <axis xyz="0 -1 0"/><limit lower="-7" upper="7" effort="0" velocity="10"/></joint>
   <link name="trunk"><visual><geometry><box size="0.3 0.1 0.04"/></geometry></visual></link>
   <joint name="hip_fixed" type="fixed"><parent link="trunk"/><child link="shoulder"/>
     <origin xyz="0.1 0 0" rpy="0 0 0"/></joint>
   <link name="shoulder"/>
-  <joint name="hip" type="revolute"><parent link="shoulder"/><child link="thigh"/><axis xyz="0 -1 0"/></joint>
+  <joint name="hip" type="revolute"><parent link="shoulder"/><child link="thigh"/><axis xyz="0 -1 0"/>
+    <limit lower="-7" upper="7" effort="0" velocity="10"/></joint>
   <link name="thigh"><visual><origin xyz="0 0 -0.1"/>
     <geometry><cylinder radius="0.01" length="0.2"/></geometry>
     </visual></link>
@@ -396,3 +420,84 @@ def test_recorder_left_open_is_closed_at_exit(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     data = read_rrd(path)
     np.testing.assert_array_equal(data["/energy/E"].scalars, np.arange(123.0))
+
+
+def _f32_tol(x: np.ndarray) -> np.ndarray:
+    """1e-9 beyond the float32 rounding a .rrd applies (rerun stores translations and quaternions as f32)."""
+    return 1e-9 + np.spacing(np.abs(np.asarray(x)).astype(np.float32)).astype(float)
+
+
+def _canonical(quat: np.ndarray) -> np.ndarray:
+    """Quaternions ``[..., 4]`` (x, y, z, w) with w >= 0 (q and -q are the same rotation)."""
+    return np.where(quat[..., 3:4] < 0, -quat, quat)
+
+
+def test_robot_link_poses_equal_pinocchio_and_pybullet(tmp_path: Path) -> None:
+    """The link transforms read back from the .rrd are the world poses of the links at the recorded q:
+    Pinocchio's frame placements (to the float32 the file stores) and PyBullet's link frames (PyBullet
+    computes them in float32 itself: ~1e-8 m from Pinocchio here, hence 1e-7)."""
+    import pinocchio as pin
+    import pybullet as pb
+
+    import robots
+    from sim.recording import Recorder, read_rrd
+    from sim.recording.scene import UrdfScene
+    from sim.world import PyBulletWorld
+
+    desc = robots.load("elastic_quadruped")
+    names = tuple(desc.all_joint_names)
+    rng = np.random.default_rng(3)
+    base = np.array([0.3, 0.25, 0.2, 0.4, -0.9, -0.3, 0.7, 0.5, -1.1, 0.1, 0.6])
+    qs = base + rng.uniform(-0.4, 0.4, size=(9, len(names)))
+    channels = {"state/q": ChannelSpec("vector", names=names, unit="m, m, rad")}
+    with Recorder(tmp_path / "robot.rrd", channels, urdf=desc.urdf, urdf_every=1, flush_every=4) as rec:
+        for k, q in enumerate(qs):
+            rec.append(k, (k + 1) * 1e-3, {"state/q": q})
+    data = read_rrd(tmp_path / "robot.rrd")
+
+    model = pin.buildModelFromUrdf(desc.urdf)
+    pdata = model.createData()
+    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY and f.name != "planar_world"]
+    drawn = [link for link in links if f"/scene/robot/{link}" in data]
+    # every link with a visual in the URDF is drawn: trunk, and per leg shoulder, thigh, shank, foot
+    assert len(drawn) == 17 and "trunk" in drawn and "HR_foot" in drawn
+    want = {link: np.empty((len(qs), 7)) for link in drawn}
+    for k, q in enumerate(qs):
+        qp = np.zeros(model.nq)
+        for name, v in zip(names, q, strict=True):
+            qp[model.joints[model.getJointId(name)].idx_q] = v
+        pin.framesForwardKinematics(model, pdata, qp)
+        for link in drawn:
+            M = pdata.oMf[model.getFrameId(link)]
+            want[link][k] = np.r_[M.translation, pin.Quaternion(M.rotation).coeffs()]
+
+    with PyBulletWorld(desc, springs=None) as world:
+        cid = world._cid
+        index = {
+            pb.getJointInfo(world.body, i, physicsClientId=cid)[12].decode(): i
+            for i in range(pb.getNumJoints(world.body, physicsClientId=cid))
+        }
+        bullet = {link: np.empty((len(qs), 7)) for link in drawn}
+        for k, q in enumerate(qs):
+            world.reset(q)
+            for link in drawn:
+                s = pb.getLinkState(
+                    world.body, index[link], computeForwardKinematics=True, physicsClientId=cid
+                )
+                bullet[link][k] = np.r_[s[4], s[5]]
+
+    scene = UrdfScene(desc.urdf)
+    poses = scene.link_poses(names, qs)  # the recorder's float64 poses, before storage
+    for link in drawn:
+        ent = data[f"/scene/robot/{link}"]
+        np.testing.assert_allclose(ent.time, (np.arange(len(qs)) + 1) * 1e-3, atol=1e-9)
+        got = np.c_[ent["translation"], _canonical(ent["quaternion"])]
+        ref = np.c_[want[link][:, :3], _canonical(want[link][:, 3:])]
+        assert np.all(np.abs(got - ref) <= _f32_tol(ref)), link
+        ours = poses[:, scene.links.index(link)]
+        np.testing.assert_allclose(
+            np.c_[ours[:, :3], _canonical(ours[:, 3:])], ref, rtol=0, atol=1e-12, err_msg=link
+        )
+        pyb = np.c_[bullet[link][:, :3], _canonical(bullet[link][:, 3:])]
+        np.testing.assert_allclose(got, pyb, rtol=0, atol=1e-7, err_msg=link)
+        np.testing.assert_allclose(ref, pyb, rtol=0, atol=1e-7, err_msg=link)
