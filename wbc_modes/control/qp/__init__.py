@@ -1,0 +1,79 @@
+"""The torque QP on the full rigid-body dynamics, as composable tasks and constraints (paper §V-B remark,
+§VI-A, eqs. 1, 16-17).
+
+The mode controller (eq. 16) asks for a generalised force ``w = u_st + u_in`` on the trunk coordinates
+``x_b = [x, z, φ]`` *on top of* what gravity and the springs already do.  On the full robot the stance legs'
+motors realise it through a QP over ``x = [v̇ (n_v), λ (2 n_c), τ (n_a)]`` (:class:`QPLayout`), solved with
+proxsuite's dense ProxQP.
+
+* :mod:`~wbc_modes.control.qp.tasks`: objective terms (:class:`Task` and the paper's four);
+* :mod:`~wbc_modes.control.qp.constraints`: rows (:class:`Constraint`: dynamics, no slip, friction cone,
+  normal-force and torque limits);
+* :class:`QPStack`: named items, ``build(QPInputs) -> TorqueQPProblem`` (inspectable, savable) separate from
+  ``solve(problem) -> TorqueQPSolution`` (warm-started :class:`TorqueQP`, checks, fallback, saved failures
+  that :func:`replay` re-solves);
+* :func:`default_stack`: the paper's QP, configured by :class:`QPSettings` / :class:`TorqueQPWeights`.
+
+Example::
+
+    stack = default_stack(M_b, mu=0.8, fz_min=8.0)
+    problem = stack.build(QPInputs(M, h, J, Jdot_v, f_known, actuated_idx, wrench, tau_max, key=("HR", "FL")))
+    solution = stack.solve(problem, fallback_tau=tau_pinv)
+"""
+
+from .constraints import (
+    Constraint,
+    DynamicsConstraint,
+    EqualityConstraint,
+    FrictionCone,
+    InequalityConstraint,
+    NoSlipConstraint,
+    NormalForceLimits,
+    RowBlock,
+    TorqueLimits,
+)
+from .layout import NO_BOUND, QPLayout
+from .problem import PassiveSolution, QPInputs, TorqueQPProblem, solve_passive
+from .settings import QPSettings, TorqueQPWeights
+from .solver import TorqueQP, TorqueQPSolution, pseudo_inverse_torques, replay, solve_torque_qp
+from .stack import QPStack, build_torque_qp, default_stack
+from .tasks import (
+    AccelerationRegularizationTask,
+    ContactForceTask,
+    Task,
+    TorqueRegularizationTask,
+    TrunkWrenchTask,
+)
+
+__all__ = [
+    "NO_BOUND",
+    "AccelerationRegularizationTask",
+    "Constraint",
+    "ContactForceTask",
+    "DynamicsConstraint",
+    "EqualityConstraint",
+    "FrictionCone",
+    "InequalityConstraint",
+    "NoSlipConstraint",
+    "NormalForceLimits",
+    "PassiveSolution",
+    "QPInputs",
+    "QPLayout",
+    "QPSettings",
+    "QPStack",
+    "RowBlock",
+    "Task",
+    "TorqueLimits",
+    "TorqueQP",
+    "TorqueQPProblem",
+    "TorqueQPSolution",
+    "TorqueQPWeights",
+    "TorqueRegularizationTask",
+    "TrunkWrenchTask",
+    "build_torque_qp",
+    "default_stack",
+    "pseudo_inverse_torques",
+    "replay",
+    "solve_passive",
+    "solve_torque_qp",
+]

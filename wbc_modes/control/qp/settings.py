@@ -1,0 +1,85 @@
+"""Settings of the default torque-QP stack: objective weights and solver tolerances (§VI-A, eq. 16)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..._validate import positive
+from ...errors import ParameterError
+
+__all__ = ["QPSettings", "TorqueQPWeights"]
+
+
+@dataclass(frozen=True)
+class TorqueQPWeights:
+    """Objective weights of the default torque QP (all >= 0).
+
+    Attributes:
+        task: Per-axis weight of the trunk-wrench error [1/N², 1/N², 1/(N m)²] for (x, z, φ).
+        force: Weight of the controller part of the contact forces, w_f [1/N²].
+        force_axes: The paper's A-weighting per foot (tangential, normal), eq. (16): (1, 1e-3).
+        torque: Weight of the motor torques, w_τ [1/(N m)²].
+        qdd: Regularisation of the accelerations, w_q̈ (keeps the Hessian positive definite).
+    """
+
+    task: tuple[float, float, float] = (1.0, 1.0, 100.0)
+    force: float = 1e-2
+    force_axes: tuple[float, float] = (1.0, 1e-3)
+    torque: float = 1e-3
+    qdd: float = 1e-8
+
+    def __post_init__(self) -> None:
+        vals = [*self.task, self.force, *self.force_axes, self.torque, self.qdd]
+        if len(self.task) != 3 or len(self.force_axes) != 2:
+            raise ParameterError("TorqueQPWeights.task needs 3 entries and force_axes 2")
+        if not all(np.isfinite(v) and v >= 0 for v in vals):
+            raise ParameterError(f"TorqueQPWeights must be finite and >= 0, got {self!r}")
+
+
+@dataclass(frozen=True)
+class QPSettings:
+    """Everything :func:`~wbc_modes.control.qp.default_stack` needs besides the trunk inertia.
+
+    Attributes:
+        mu: Friction coefficient of the linearised cone (§VI-A planning margin: 0.8).
+        fz_min: Minimum normal force of every stance foot [N] (≥ 0).
+        fz_max: Maximum normal force [N] (``inf``: none; > fz_min).
+        weights: Objective weights.
+        eps_abs: ProxQP absolute tolerance (> 0).
+        residual_tol: Accept a solution only if its dynamics residual ≤ this [N, N m] (> 0).
+        ineq_tol: ... and its inequality violation ≤ this [N, N m] (> 0).
+        max_iter: ProxQP iteration limit (≥ 1).
+        save_dir: Directory for failing problems (``None``: do not save).
+        max_saved: Save at most this many failing problems per solver (≥ 0).
+    """
+
+    mu: float = 0.8
+    fz_min: float = 8.0
+    fz_max: float = math.inf
+    weights: TorqueQPWeights = field(default_factory=TorqueQPWeights)
+    eps_abs: float = 1e-9
+    residual_tol: float = 1e-6
+    ineq_tol: float = 1e-6
+    max_iter: int = 1000
+    save_dir: str | Path | None = None
+    max_saved: int = 20
+
+    def __post_init__(self) -> None:
+        positive(self.mu, "QPSettings.mu")
+        positive(self.fz_min, "QPSettings.fz_min [N]", allow_zero=True)
+        if not float(self.fz_max) > float(self.fz_min):
+            raise ParameterError(f"QPSettings.fz_max must exceed fz_min = {self.fz_min} [N], got {self.fz_max!r}")
+        if not isinstance(self.weights, TorqueQPWeights):
+            raise ParameterError(f"QPSettings.weights must be a TorqueQPWeights, got {self.weights!r}")
+        for name in ("eps_abs", "residual_tol", "ineq_tol"):
+            positive(getattr(self, name), f"QPSettings.{name}")
+        for name, lo in (("max_iter", 1), ("max_saved", 0)):
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
+                raise ParameterError(f"QPSettings.{name} must be an integer >= {lo}, got {v!r}")
+        if self.save_dir is not None and not isinstance(self.save_dir, (str, Path)):
+            raise ParameterError(f"QPSettings.save_dir must be a path or None, got {self.save_dir!r}")

@@ -1,0 +1,261 @@
+"""Solving the torque QP with proxsuite's dense ProxQP: warm-started per contact set, checked, with a fallback.
+
+:class:`TorqueQP` solves :class:`~wbc_modes.control.qp.TorqueQPProblem` s with one ProxQP object per contact
+configuration (``init`` once, then ``update`` + warm-started ``solve``), checks every result (solver status,
+dynamics residual of eq. 1, constraint violation) and on failure returns a documented fallback, counts it and
+saves the problem to an ``.npz`` that :func:`replay` re-solves.
+
+Fallback (in this order):
+  1. ``fallback_tau`` given by the caller (or a function computing it on a failure) — the controller passes the
+     paper's weighted pseudo-inverse torques ``τ_st = J_pqᵀ u_p`` (§VI-C, :func:`pseudo_inverse_torques`);
+  2. otherwise the last accepted torques of the same contact configuration;
+  3. otherwise zeros (passive).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Collection, Hashable
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..._validate import positive
+from ...errors import ParameterError
+from .problem import TorqueQPProblem
+
+__all__ = ["TorqueQP", "TorqueQPSolution", "pseudo_inverse_torques", "replay", "solve_torque_qp"]
+
+Array = NDArray[np.float64]
+
+
+class TorqueQPSolution(NamedTuple):
+    """Result of one torque-QP solve (always usable: on failure it holds the fallback torques).
+
+    Attributes:
+        tau: Motor torques of the QP-controlled joints [N m] (n_a,).
+        qdd: Generalised accelerations of the QP solution (passive ones on fallback) (n_v,).
+        lam: Contact forces on the robot [N] (2 n_c,) (passive ones on fallback).
+        ok: The QP solution passed every check.
+        fallback: Which fallback was used: "" (none), "given", "previous" or "zero".
+        status: ProxQP status name.
+        dyn_residual: max |A x - b| of the QP solution [N, N m].
+        ineq_violation: Largest inequality violation of the QP solution [N, N m].
+        iterations: ProxQP iterations.
+        solve_time: Wall time of update + solve [s].
+        saved: Path of the saved failing problem ("" if none).
+    """
+
+    tau: Array
+    qdd: Array
+    lam: Array
+    ok: bool
+    fallback: str
+    status: str
+    dyn_residual: float
+    ineq_violation: float
+    iterations: int
+    solve_time: float
+    saved: str
+
+
+class TorqueQP:
+    """Solves :class:`TorqueQPProblem` s with proxsuite's dense ProxQP, one warm-started solver per contact set.
+
+    For each new ``problem.key`` a ``proxqp.dense.QP`` is created, its settings (tolerances and
+    ``WARM_START_WITH_PREVIOUS_RESULT``) set *before* ``init`` (changing them between ``init`` and the first
+    ``solve`` crashes proxsuite 0.8), and ``init`` called once; later ticks call ``update(g, A, b)`` (the
+    Hessian and the inequality matrix are constant per key unless ``varying`` says otherwise) and ``solve``,
+    starting from the previous result.
+
+    Args:
+        eps_abs: ProxQP absolute tolerance.
+        max_iter: ProxQP iteration limit.
+        residual_tol: Accept a solution only if its dynamics residual ≤ this [N, N m].
+        ineq_tol: ... and its inequality violation ≤ this [N, N m].
+        save_dir: Directory for failing problems (``None``: do not save).
+        max_saved: Save at most this many failing problems per solver.
+        preconditioner: Let ProxQP equilibrate the problem (Ruiz).  Off by default: on these problems
+            (inertias from 3e-4 to 4 kg) the equilibrated problem took ~1000× more iterations.
+    """
+
+    def __init__(
+        self,
+        eps_abs: float = 1e-9,
+        max_iter: int = 1000,
+        residual_tol: float = 1e-6,
+        ineq_tol: float = 1e-6,
+        save_dir: str | Path | None = None,
+        max_saved: int = 20,
+        preconditioner: bool = False,
+    ) -> None:
+        import proxsuite  # local: importing the package should not require the solver
+
+        for name, v in (("eps_abs", eps_abs), ("residual_tol", residual_tol), ("ineq_tol", ineq_tol)):
+            positive(v, f"TorqueQP.{name}")
+        if int(max_iter) < 1:
+            raise ParameterError(f"TorqueQP.max_iter must be >= 1, got {max_iter!r}")
+        self._proxsuite = proxsuite
+        self.eps_abs = float(eps_abs)
+        self.max_iter = int(max_iter)
+        self.residual_tol = float(residual_tol)
+        self.ineq_tol = float(ineq_tol)
+        self.save_dir = Path(save_dir) if save_dir is not None else None
+        self.max_saved = int(max_saved)
+        self.preconditioner = bool(preconditioner)
+        self._qps: dict[Hashable, tuple[Any, tuple[int, int, int], Array]] = {}  # solver, dims, [l, u] it holds
+        self._last_tau: dict[Hashable, Array] = {}
+        #: Counters: solves, fallbacks, inits (ProxQP objects created / re-initialised), saved problems.
+        self.n_solves = 0
+        self.n_fallbacks = 0
+        self.n_inits = 0
+        self.n_saved = 0
+        self.saved_paths: list[Path] = []
+
+    def reset(self) -> None:
+        """Forget every solver and warm start (counters are kept)."""
+        self._qps.clear()
+        self._last_tau.clear()
+
+    def _new_qp(self, problem: TorqueQPProblem):
+        ps = self._proxsuite
+        qp = ps.proxqp.dense.QP(problem.n, problem.n_eq, problem.n_in)
+        s = qp.settings
+        s.eps_abs = self.eps_abs
+        s.eps_rel = 0.0
+        s.max_iter = self.max_iter
+        s.initial_guess = ps.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT  # before init (proxsuite 0.8)
+        s.verbose = False
+        qp.init(
+            problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u,
+            compute_preconditioner=self.preconditioner,
+        )
+        self.n_inits += 1
+        return qp
+
+    def solve(
+        self,
+        problem: TorqueQPProblem,
+        fallback_tau: ArrayLike | Callable[[], ArrayLike] | None = None,
+        *,
+        varying: Collection[str] = (),
+    ) -> TorqueQPSolution:
+        """Solve ``problem`` (warm-started per ``problem.key``) and check the result.
+
+        Args:
+            problem: Built by :meth:`QPStack.build` (or loaded).
+            fallback_tau: Torques to use if the QP fails (the paper's pseudo-inverse; see module docstring), or a
+                function computing them, called only on a failure.
+            varying: Which of ``"H"``, ``"C"`` change from tick to tick for one key (the solver then passes
+                them to ``update``; by default they are taken as constant per key, as the default stack's are).
+                ``g``, ``A``, ``b`` are always updated and ``l``, ``u`` whenever they changed.
+
+        Returns:
+            The solution; on failure ``ok=False`` and ``tau`` holds the fallback.
+        """
+        t0 = time.perf_counter()
+        key = problem.key
+        entry = self._qps.get(key)
+        dims = (problem.n, problem.n_eq, problem.n_in)
+        status = "PROXQP_NOT_RUN"
+        iters = 0
+        x = None
+        try:
+            if entry is None or entry[1] != dims:
+                qp = self._new_qp(problem)
+                self._qps[key] = (qp, dims, np.concatenate([problem.l, problem.u]))
+            else:
+                qp, _, bounds = entry
+                extra: dict[str, Array] = {}
+                if varying:
+                    if "H" in varying:
+                        extra["H"] = problem.H
+                    if "C" in varying:
+                        extra["C"] = problem.C
+                if np.array_equal(bounds[: problem.n_in], problem.l) and np.array_equal(bounds[problem.n_in:], problem.u):
+                    qp.update(g=problem.g, A=problem.A, b=problem.b, **extra)
+                else:  # e.g. new torque limits for this contact set: the solver must see them
+                    qp.update(g=problem.g, A=problem.A, b=problem.b, l=problem.l, u=problem.u, **extra)
+                    bounds[: problem.n_in], bounds[problem.n_in:] = problem.l, problem.u
+            qp.solve()
+            status = qp.results.info.status.name
+            iters = int(qp.results.info.iter)
+            x = np.array(qp.results.x)
+        except Exception as exc:  # noqa: BLE001 - a solver exception is a failed solve: the fallback handles it
+            status = f"EXCEPTION: {exc}"
+            self._qps.pop(key, None)
+        dt = time.perf_counter() - t0
+        self.n_solves += 1
+        if x is not None and x.shape == (problem.n,) and np.all(np.isfinite(x)):
+            res = problem.dynamics_residual(x)
+            viol = problem.inequality_violation(x)
+        else:
+            res = viol = float("inf")
+        ok = status == "PROXQP_SOLVED" and res <= self.residual_tol and viol <= self.ineq_tol
+        if ok and x is not None:
+            qdd, lam, tau = problem.split(x)
+            tau = tau.copy()
+            self._last_tau[key] = tau
+            return TorqueQPSolution(tau, qdd.copy(), lam.copy(), True, "", status, res, viol, iters, dt, "")
+        # ---- failure: fallback, count, save, and re-initialise this key's solver next time
+        self.n_fallbacks += 1
+        self._qps.pop(key, None)
+        if callable(fallback_tau):
+            fallback_tau = fallback_tau()
+        if fallback_tau is not None:
+            tau, which = np.array(fallback_tau, dtype=np.float64).reshape(problem.n_a), "given"
+        elif key in self._last_tau:
+            tau, which = self._last_tau[key].copy(), "previous"
+        else:
+            tau, which = np.zeros(problem.n_a), "zero"
+        saved = ""
+        if self.save_dir is not None and self.n_saved < self.max_saved:
+            path = self.save_dir / f"torque_qp_fail_{self.n_fallbacks:05d}.npz"
+            problem.save(path, status=status, dyn_residual=res, ineq_violation=viol)
+            self.n_saved += 1
+            self.saved_paths.append(path)
+            saved = str(path)
+        return TorqueQPSolution(
+            tau, problem.qdd_passive.copy(), problem.lam_passive.copy(), False, which, status, res, viol, iters,
+            dt, saved,
+        )
+
+
+def solve_torque_qp(problem: TorqueQPProblem, **kwargs: object) -> TorqueQPSolution:
+    """Solve one problem with a fresh :class:`TorqueQP` (keyword arguments go to its constructor)."""
+    return TorqueQP(**kwargs).solve(problem)  # type: ignore[arg-type]
+
+
+def replay(path: str | Path, **kwargs: object) -> tuple[TorqueQPSolution, dict[str, object]]:
+    """Re-solve a problem saved by :class:`TorqueQP` (cold, with a fresh solver).
+
+    Args:
+        path: The ``.npz`` file.
+        **kwargs: :class:`TorqueQP` settings (e.g. a looser ``eps_abs`` to investigate).
+
+    Returns:
+        ``(solution, metadata)`` where the metadata holds the status and residuals recorded at failure time.
+    """
+    problem, meta = TorqueQPProblem.load(path)
+    kwargs.setdefault("save_dir", None)
+    return TorqueQP(**kwargs).solve(problem), meta  # type: ignore[arg-type]
+
+
+def pseudo_inverse_torques(dp_dq: ArrayLike, u_p: ArrayLike) -> Array:
+    """The paper's stance torques τ_st = J_pqᵀ u_p (§VI-C), with ṗ = J_pq q̇_st.
+
+    ``J_pq = ∂p/∂q`` is the closed-chain Jacobian of a diagonal pair's leg coordinates p = [α_h, r_h, α_f, r_f]
+    (relative to the ground through both feet, :meth:`wbc_modes.JointSprings.pair_geometry`).  On the motions
+    the contact admits (feet fixed) these torques give the trunk exactly the reduced model's wrench Hᵀ u_p
+    (eq. 7); a test checks it by finite differences on the robot.
+
+    Args:
+        dp_dq: J_pq (4, n_a) over the pair's joints [hind hip, hind knee, front hip, front knee].
+        u_p: Reduced-model leg actuation (4,) [N m, N, N m, N] (eq. 16).
+
+    Returns:
+        Motor torques (n_a,) [N m].
+    """
+    return np.asarray(dp_dq, dtype=np.float64).T @ np.asarray(u_p, dtype=np.float64)
