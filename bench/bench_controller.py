@@ -58,9 +58,9 @@ def main(argv: list[str] | None = None) -> int:
         "controller_tick_stance": stats(tick[stance]),
         "controller_tick_flight": stats(tick[~stance]),
         "qp_solve": stats(qp),
-        "qp_inits": int(sc.ctrl.qp.n_inits),
-        "qp_solves": int(sc.ctrl.qp.n_solves),
-        "qp_fallbacks": int(sc.ctrl.qp.n_fallbacks),
+        "qp_inits": int(sc.ctrl.qp.solver.n_inits),
+        "qp_solves": int(sc.ctrl.qp.solver.n_solves),
+        "qp_fallbacks": int(sc.ctrl.qp.solver.n_fallbacks),
         "fell": bool(s["fell"]),
         "note": "tick = controller.step only (phase, mode controller, QP build + solve); RTF includes PyBullet",
     }

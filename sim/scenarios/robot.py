@@ -52,6 +52,8 @@ import numpy as np
 
 from wbc_modes.errors import ParameterError
 
+from wbc_modes.control.presets import PRONK_SHORT_FLIGHT_ENERGY
+
 from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
 
 __all__ = [
@@ -60,9 +62,8 @@ __all__ = [
     "RobotScenario",
     "SpeedChangeScenario",
     "TrotScenario",
+    "PLANNER_MU",
     "build_controller",
-    "gain_schedule",
-    "pronk_gain_schedule",
 ]
 
 #: Metrics ignore this initial transient [s] (paper: "after the small initial transient").
@@ -88,111 +89,24 @@ START_ENERGY = 10.0
 RAMP_PER_STRIDE = 1.0
 
 
-def gain_schedule(energy: float) -> dict[str, float]:
-    """Flight settings scheduled with the energy (interpolated between 10 J and 14 J, clamped).
+#: Friction coefficient of the gait planning (eq. 15) and of the QP's cone on the full robot (§VI-A margin).
+PLANNER_MU = 0.8
 
-    Leg retraction matters most at high speed (foot speed at impact ∝ ẋ); the PD gains stay the paper's.
-    From 12 J up the swing targets are rate-limited to 10 rad/s: at 14 J the reaction of a fast tuck
-    pitched the trunk by ≈ 1° in flight (max |φ| 1.55° → 1.35°), while at 10 J the limit made the gait
-    slightly worse (0.87° → 0.98°, energy RMS 0.8 % → 1.5 %) and is off.
-    Swing legs: the swing pair's springs are compressed whenever its legs are short (U_k ≈ 6.5 J at a
-    0.11 m tuck), and the motors do that work every stride; at 10 J a 0.15 m tuck / sweep clears the ground
-    and cuts the cost of transport from 2.2 to 1.2 with the same gait, at 14 J (the trunk sits lower) it
-    scuffs (max |φ| 2–4°, spring/motor torque 2.3), so the lengths shrink to 0.11 / 0.12 m at 14 J.
+
+def build_controller(robot: Any, springs: Any, gait: str, energy: float, direction: int = 1,
+                     overrides: dict[str, Any] | None = None, emulate_springs: Any = None) -> Any:
+    """The :class:`~wbc_modes.control.controller.WholeBodyController` of a scenario: the gait's preset
+    (:mod:`wbc_modes.control.presets`) with ``overrides`` (:func:`wbc_modes.control.settings.with_overrides`)
+    on the paper robot's gait library at μ = :data:`PLANNER_MU` (an overridden ``mu`` changes the QP's cone only).
     """
-    s = float(np.clip((energy - 10.0) / 4.0, 0.0, 1.0))
-    return {
-        "retraction_rate": 2.0 + s * 3.0,  # [rad/s]
-        "retraction_max": 0.25,  # [rad]
-        "target_rate": 10.0 if energy >= 12.0 - 1e-9 else float("inf"),  # [rad/s]
-        "tuck_length": 0.15 - 0.04 * s,  # [m]
-        "sweep_length": 0.15 - 0.03 * s,  # [m]
-    }
-
-
-#: Pronk: below this E^d [J] the planned flight is shorter than ≈ 45 ms (doubled model: 23 ms at 10 J,
-#: 38 ms at 11 J, 51 ms at 12 J, 73 ms at 14 J) and :func:`pronk_gain_schedule` uses the short-flight rules.
-PRONK_SHORT_FLIGHT_ENERGY = 11.5
-
-
-def pronk_gain_schedule(energy: float) -> dict[str, Any]:
-    """Flight settings of the pronk, scheduled with the energy (step at :data:`PRONK_SHORT_FLIGHT_ENERGY`).
-
-    All four legs swing together, so they must travel from -α_atk to +α_atk within the flight itself.
-    Above the threshold (14 J: 73 ms of flight): the trot's :func:`gain_schedule` (tuck / sweep lengths, leg
-    retraction; short sweep until the apex, then extend) with a stiffer swing PD than the paper's 4.5
-    (K_p = 7 N m/rad up to 12 J, rising to 10 from 13 J; K_v = 0.1) and swing targets rate-limited to
-    15 rad/s.  Measured at 14 J (10 s): with the paper's gains the legs reach p_atk late, the trunk lands ≈ 3 cm
-    below the planned height and the gait runs at 1.02 m/s, energy RMS error 10 %; with these 1.32 m/s
-    (planner 1.38), energy RMS error 3.7 %, max |φ| 1.56°.  At 12 J K_p = 10 pitched the trunk by 8.6°, 7 gives
-    1.49°.
-    Below it (10 J: 23 ms of flight, the trunk rises < 1 mm) that schedule stalls the gait (measured at
-    10 J: 0.12 m/s, stance cut to 30–40 ms): the paper's gains get the legs only about half-way to α_atk, the
-    legs extend at the apex while still swinging, and the feet strike the ground ahead of the hips, brake
-    the trunk and kick it into a long hop.  The short-flight rules (measured, 10 s: 9.5 J 0.60 m/s, 10 J
-    0.71 m/s, 11 J 0.92 m/s; planner 0.57, 0.72, 0.94 m/s):
-
-    * stiffer swing PD (K_p = 30 N m/rad, K_v = 0.2 N m s/rad; ≈ 20 ms to swing the 0.4 rad), no leg
-      retraction and no target rate limit;
-    * sweep shortened to 0.17 m (clears the ground under the hip; 0.19 m scuffs and stalls; 0.16–0.18 m all
-      pronk: shorter legs leave the stance to the springs (spring/motor torque 5.8 at 0.16 m, 4.2 at 0.18 m)
-      but the swing motors compress the springs every stride (cost of transport 2.7 vs 1.2), 0.17 m: 5.0,
-      1.8), and each leg is extended once it is within
-      ``extend_angle_tol`` = 0.05 rad of its attack angle (not at the apex; 0.03–0.08 rad all work);
-    * the attack length is cut to what reaches the ground from the hips' current height
-      (``fit_attack_length`` = 0): the robot runs ≈ 3–4 mm lower than the reduced model's orbit, and the full
-      r_atk would strike the ground with the foot still swinging (measured at 10 J: ±1 mm works, aiming
-      2 mm above the ground stalls the gait).
-
-    K_p from 20 to 40 N m/rad gives the same gait (10 J: 0.71–0.73 m/s).
-    """
-    if energy < PRONK_SHORT_FLIGHT_ENERGY:
-        return {
-            "kp": 30.0, "kv": 0.2, "retraction_rate": 0.0, "retraction_max": 0.25, "target_rate": float("inf"),
-            "tuck_length": 0.15, "sweep_length": 0.17, "extend_angle_tol": 0.05, "fit_attack_length": 0.0,
-        }
-    kp = 7.0 + 3.0 * float(np.clip(energy - 12.0, 0.0, 1.0))
-    return {**gain_schedule(energy), "kp": kp, "kv": 0.1, "target_rate": 15.0, "extend_angle_tol": None,
-            "fit_attack_length": None}
-
-
-@lru_cache(maxsize=4)
-def _reduced(pairs_in_stance: int, mu: float):  # type: ignore[no-untyped-def]
-    """Reduced model, swing eigenmanifold and planner (cached per process)."""
-    from wbc_modes.modes import compute_eigenmanifold
-    from wbc_modes.params import SagittalParams
-    from wbc_modes.planning import GaitPlanner
-    from wbc_modes.reduced.model import ReducedModel
-
-    p = SagittalParams.paper()
-    if pairs_in_stance == 2:  # pronk: both diagonal pairs in parallel -> doubled potential (§VI-A)
-        p = SagittalParams(m=p.m, I_b=p.I_b, k_alpha=2 * p.k_alpha, k_r=2 * p.k_r, a=p.a, r0=p.r0, g=p.g)
-    model = ReducedModel(p)
-    man = compute_eigenmanifold(model, mode="swing", energy_range=(8.8, 20.0))
-    return model, man, GaitPlanner(model, man, mu=mu)
-
-
-def build_controller(desc: Any, robot: Any, springs: Any, gait: str, energy: float, direction: int = 1,
-                     planner_mu: float = 0.8, **overrides: Any):  # type: ignore[no-untyped-def]
-    """The :class:`WholeBodyController` of a scenario (paper gains, clearance / timing settings).
-
-    ``planner_mu`` is the friction margin of the attack-configuration planning (eq. 15, §VI-A: 0.8); the
-    QP's cone uses the same value unless ``mu`` is overridden (e.g. ``mu=50`` switches the cone off).
-    """
-    mu = planner_mu
+    from wbc_modes.control import presets
     from wbc_modes.control.controller import WholeBodyController
-    from wbc_modes.control.mode_controller import ModeController
+    from wbc_modes.control.settings import with_overrides
+    from wbc_modes.gaits import paper_library
 
-    model, man, planner = _reduced(2 if gait == "pronk" else 1, mu)
-    mc_kw = {k: overrides.pop(k) for k in ("K", "D", "gamma", "A") if k in overrides}
-    mode = ModeController(model, man, energy, **mc_kw)
-    kw: dict[str, Any] = {"gait": gait, "energy": energy, "direction": direction, "mu": mu,
-                          "gain_schedule": gain_schedule}
-    if gait == "pronk":  # four legs at different lengths: the r_atk stretch rule misfires (issue notes)
-        kw["stretch_margin"] = None
-        kw["gain_schedule"] = pronk_gain_schedule
-    kw.update(overrides)
-    return WholeBodyController(robot, springs, mode, planner, **kw)
+    settings = with_overrides(presets.preset(gait), dict(overrides or {}))
+    return WholeBodyController(robot, springs, settings, paper_library(PLANNER_MU), energy=energy,
+                               direction=direction, emulate_springs=emulate_springs)
 
 
 class RobotScenario(Scenario):
@@ -205,6 +119,13 @@ class RobotScenario(Scenario):
     #: Robots the gait controller and its reduced model (Table I, §VI-A) are made for.
     robots_supported: ClassVar[tuple[str, ...]] = ("elastic_quadruped",)
 
+    @classmethod
+    def energy_for_speed(cls, config: ScenarioConfig, speed: float) -> float:
+        """E^d [J] of ``speed`` [m/s] from the same gait library (model, μ) the controller plans with."""
+        from wbc_modes.gaits import paper_library
+
+        return paper_library(PLANNER_MU).energy_for_speed(cls.gait, speed)
+
     def __init__(self, config: ScenarioConfig) -> None:
         super().__init__(config)
         import robots
@@ -216,7 +137,7 @@ class RobotScenario(Scenario):
                 "for modelling and simulation (robots.load, RobotModel, JointSprings, PyBulletWorld)"
             )
         from sim.world import PyBulletWorld
-        from wbc_modes.control.flight import leg_ik
+        from wbc_modes.control.settings import EnergySchedule
         from wbc_modes.robot.model import RobotModel
         from wbc_modes.robot.springs import JointSprings
 
@@ -238,6 +159,7 @@ class RobotScenario(Scenario):
             raise ParameterError(f"option start must be 'rest' or 'touchdown', got {self.start!r}")
         default_start = self._default_start_energy() if self.start == "rest" else self.energy
         self.start_energy = float(opts.pop("start_energy", default_start))
+        self.requested_speed = opts.pop("requested_speed", None)  # [m/s] the CLI's --speed, kept for the record
         self.ramp_per_stride = float(opts.pop("ramp_per_stride", RAMP_PER_STRIDE))
         if self.ramp_per_stride <= 0:
             raise ParameterError(f"ramp_per_stride must be > 0 J, got {self.ramp_per_stride}")
@@ -251,38 +173,26 @@ class RobotScenario(Scenario):
             tag = f"{self.name}_{self.energy:g}J{'' if self.with_springs else '_nosprings'}"
             run_dir = f"{tag}_{time.strftime('%Y%m%d-%H%M%S')}_{os.getpid()}_{id(self) % 10000:04d}"
             ctrl_over.setdefault("qp_save_dir", str(Path(qp_dir) / run_dir))
-        if not self.with_springs:
-            ctrl_over.setdefault("emulate_springs", JointSprings(self.desc, mode="exact"))
+        else:
+            ctrl_over.setdefault("qp_save_dir", None)
+        emulate = None if self.with_springs else JointSprings(self.desc, mode="exact")
         ctrl_over.setdefault("joint_friction", self.world.config.joint_friction)  # one value for plant and model
-        self.ctrl = build_controller(self.desc, self.robot, self.springs, self.gait, self.start_energy,
-                                     int(config.direction), **ctrl_over)
-        self._target = self.energy  # E^d the ramp is heading for
-        self.ctrl.prepare_energies(self._ramp_energies())  # plan now: no 1 s re-planning inside the loop
-        # initial state: z = 0.25 m, at rest; first group at q_atk, the others tucked
-        c = self.ctrl
-        qj = np.array(self.desc.q_fix_joints(), dtype=np.float64)
-        first = [c.leg_index(l) for l in c.fsm.scheduled]
-        beta_atk, r_atk = c.flight.attack_polar(c.p_atk, 0.0, 0.0)
-        for i in range(4):
-            if i in first:
-                b, r = beta_atk[i], r_atk[i]
-            else:
-                b, r = c.flight.beta_fix[i], c.flight.tuck_length
-            qj[2 * i], qj[2 * i + 1] = leg_ik(b, r, c.flight.knee_signs[i], c.l1, c.l2)
+        self.ctrl = build_controller(self.robot, self.springs, self.gait, self.start_energy, int(config.direction),
+                                     ctrl_over, emulate)
+        self.ctrl.set_target(self.energy, self.ramp_per_stride)  # E^d ramps there, one step per touch-down
+        if self.energy_switch is not None:  # plan the speed change's energies now, not inside the loop
+            self.ctrl.prepare_energies(EnergySchedule(self.ramp_per_stride).path(self.energy, float(self.energy_switch[1])))
+        # initial state: at rest at z = 0.25 m, or 5 mm above the planned touch-down state (eq. 15)
         if self.start == "rest":
-            q0 = np.concatenate([[0.0, Z0, 0.0], qj])
-            v0 = np.zeros(11)
-        else:  # "touchdown": 5 mm above the planned touch-down state, with its velocity (eq. 15)
-            plan = c.plan
-            q0 = np.concatenate([[0.0, plan.x_b[1] + self.desc.foot_radius + 0.005, 0.0], qj])
-            v0 = np.zeros(11)
-            v0[:3] = plan.xdot_b
-            v0[1] = -math.sqrt(plan.xdot_b[1] ** 2 + 2 * 9.81 * 0.005)
+            q0, v0 = self.ctrl.initial_configuration(Z0), np.zeros(self.robot.nv)
+        else:
+            q0, v0 = self.ctrl.touchdown_state(0.005)
         self.world.reset(q0, v0)
         self.dt = self.world.dt
         self.n_total = round(self.duration / self.dt)
         n = self.n_total + 1
         self._k = 0
+        self._switched = False
         self._fell = False
         self._fall_reason = ""
         self._t = 0.0
@@ -380,22 +290,6 @@ class RobotScenario(Scenario):
         """E^d of the first touch-down from rest [J] (:data:`START_ENERGY`, or the target if lower)."""
         return min(self.energy, START_ENERGY)
 
-    def _ramp_energies(self) -> list[float]:
-        """Every E^d the start-up ramp and the speed change will visit [J] (same arithmetic as :meth:`step`)."""
-        out, cur = [], self.start_energy
-        targets = [self.energy] + ([float(self.energy_switch[1])] if self.energy_switch is not None else [])
-        for tgt in targets:
-            while abs(tgt - cur) > 1e-12:
-                cur = cur + float(np.clip(tgt - cur, -self.ramp_per_stride, self.ramp_per_stride))
-                out.append(cur)
-        return out
-
-    def _energy_at(self, t: float) -> float | None:
-        if self.energy_switch is None:
-            return None
-        ts, e2 = self.energy_switch
-        return float(e2) if t >= float(ts) else None
-
     def step(self) -> bool:
         if self.baseline is not None:  # the robot without springs, in lockstep
             self.baseline.step()
@@ -406,15 +300,10 @@ class RobotScenario(Scenario):
         if reason:
             self._fell, self._fall_reason = True, reason
             return False
-        e_new = self._energy_at(st.t)
-        if e_new is not None:
-            self._target = e_new
+        if self.energy_switch is not None and not self._switched and st.t >= float(self.energy_switch[0]):
+            self.ctrl.set_target(float(self.energy_switch[1]))  # the speed change: a new target, once
+            self._switched = True
         out = self.ctrl.step(st)
-        if out.event == "touchdown":  # E^d moves towards its target by at most ramp_per_stride per stride
-            cur = self.ctrl.energy_target
-            if abs(self._target - cur) > 1e-12:
-                step = float(np.clip(self._target - cur, -self.ramp_per_stride, self.ramp_per_stride))
-                self.ctrl.set_energy(cur + step)
         self.world.apply(out.tau)
         k = self._k
         self.log_t[k] = st.t
@@ -510,6 +399,7 @@ class RobotScenario(Scenario):
             "gait": self.gait,
             "springs": self.with_springs,
             "energy_target": self.energy,
+            "requested_speed": None if self.requested_speed is None else float(self.requested_speed),
             "duration": self.duration,
             "sim_time": float(self.log_t[n - 1] + self.dt) if n else 0.0,
             "strides": int(self.n_touchdowns),
@@ -553,8 +443,8 @@ class RobotScenario(Scenario):
         qp_fail = ~self.log_qp_ok[:n]
         out["qp_fallbacks"] = int(qp_fail.sum())
         out["qp_fallback_fraction"] = float(qp_fail.sum() / n)
-        out["qp_solves"] = int(self.ctrl.qp.n_solves)
-        out["qp_saved_failures"] = [str(p) for p in self.ctrl.qp.saved_paths]
+        out["qp_solves"] = int(self.ctrl.qp.solver.n_solves)
+        out["qp_saved_failures"] = [str(p) for p in self.ctrl.qp.solver.saved_paths]
         qt = self.log_qp_time[:n][self.log_stance[:n] > 0]
         if qt.size:
             out["qp_solve_time_mean_s"] = float(qt.mean())

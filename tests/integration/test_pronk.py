@@ -53,9 +53,9 @@ def test_pronk_10s_without_a_fall(energy):
 
 @pytest.mark.slow
 def test_pronk_at_10J_reaches_its_planned_speed():
-    from sim.scenarios.robot import _reduced
+    from wbc_modes.gaits import paper_library
 
-    planned = _reduced(2, 0.8)[2].touchdown(10.0, 1).speed
+    planned = paper_library(0.8).planner("pronk").touchdown(10.0, 1).speed
     s = run(10.0, 10.0)
     assert not s["fell"], s["fall_reason"]
     assert s["mean_speed"] >= 0.35
@@ -66,9 +66,9 @@ def test_pronk_at_10J_reaches_its_planned_speed():
 
 @pytest.mark.slow
 def test_pronk_at_14J_tracks_its_energy_and_planned_speed():
-    from sim.scenarios.robot import _reduced
+    from wbc_modes.gaits import paper_library
 
-    planned = _reduced(2, 0.8)[2].touchdown(14.0, 1).speed
+    planned = paper_library(0.8).planner("pronk").touchdown(14.0, 1).speed
     s = run(14.0, 10.0)
     assert not s["fell"], s["fall_reason"]
     assert abs(s["mean_speed"] - planned) <= 0.15 * planned
@@ -80,9 +80,9 @@ def test_pronk_at_14J_tracks_its_energy_and_planned_speed():
 @pytest.mark.slow
 @pytest.mark.parametrize("energy", [9.5, 11.0])
 def test_short_flight_pronk_tracks_the_planner_speed(energy):
-    from sim.scenarios.robot import _reduced
+    from wbc_modes.gaits import paper_library
 
-    planned = _reduced(2, 0.8)[2].touchdown(energy, 1).speed
+    planned = paper_library(0.8).planner("pronk").touchdown(energy, 1).speed
     s = run(energy, 6.0)
     assert not s["fell"], s["fall_reason"]
     assert abs(s["mean_speed"] - planned) <= 0.15 * planned

@@ -353,3 +353,21 @@ def test_plan_prints_the_gait_table(
     # default energies: spread over the planner's gait range
     code, out, err = run_main(["plan", "--num", "3"], capsys)
     assert code == 0 and " 9.000 " in out and "14.500" in out and "20.000" in out
+
+
+def test_run_trot_with_speed_plans_with_the_controllers_gait_library(tmp_path):
+    """Regression: ``wbc-modes run trot --speed 0.7`` (as the README shows it) exited 2 with "unknown options
+    ['requested_speed']", and its speed → energy map used μ = 1.0 and the single-pair model while the
+    controller plans with μ = 0.8 (0.7 m/s → 10.08 J instead of 9.94 J)."""
+    from wbc_modes.gaits import paper_library
+
+    out = tmp_path / "trot.json"
+    rc = cli.main(["run", "trot", "--speed", "0.7", "--duration", "0.05", "--no-record", "--no-progress",
+               "--outdir", str(tmp_path), "--json", str(out)])
+    assert rc == 0
+    s = json.loads(out.read_text())
+    expected = paper_library(0.8).energy_for_speed("trot", 0.7)
+    assert s["energy_target"] == pytest.approx(expected, abs=1e-9)
+    assert s["energy_target"] == pytest.approx(9.94, abs=0.005)  # not the μ = 1.0 map's 10.08 J
+    assert s["requested_speed"] == 0.7
+    assert paper_library(0.8).planner("trot").speed(s["energy_target"]) == pytest.approx(0.7, abs=1e-6)

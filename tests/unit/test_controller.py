@@ -10,9 +10,10 @@ import pytest
 
 import robots
 from wbc_modes.control.controller import ControlOutput, WholeBodyController
-from wbc_modes.control.mode_controller import ModeController
+from wbc_modes.control.presets import preset
+from wbc_modes.control.settings import with_overrides
 from wbc_modes.errors import ParameterError
-from wbc_modes.planning import GaitPlanner
+from wbc_modes.gaits import GaitLibrary
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings
 
@@ -20,17 +21,16 @@ DESC = robots.load("elastic_quadruped")
 
 
 @pytest.fixture(scope="module")
-def parts(model, swing_manifold):
+def parts(model):
     robot = RobotModel(DESC)
     springs = JointSprings(DESC, mode="exact")
-    planner = GaitPlanner(model, swing_manifold, mu=0.8)
-    return robot, springs, model, swing_manifold, planner
+    return robot, springs, GaitLibrary(model.params, mu=0.8)
 
 
-def make(parts, **kw) -> WholeBodyController:
-    robot, springs, model, man, planner = parts
-    mode = ModeController(model, man, kw.pop("energy", 10.0))
-    return WholeBodyController(robot, springs, mode, planner, energy=mode.energy_target, **kw)
+def make(parts, gait: str = "trot", energy: float = 10.0, **overrides) -> WholeBodyController:
+    """The gait's preset with ``overrides`` (flat setting names, as ``--option controller={...}``)."""
+    robot, springs, lib = parts
+    return WholeBodyController(robot, springs, with_overrides(preset(gait), overrides), lib, energy=energy)
 
 
 def state(t, q, v=None, fz=None):
@@ -128,7 +128,7 @@ def test_takeoff_blocked_after_touchdown_and_needs_a_low_force_dwell(parts):
     # the lifted pair retracts, the next pair extends to the attack configuration
     assert [c.flight.schedule.mode[i] for i in (0, 3)] == ["retract", "retract"]
     assert [c.flight.schedule.mode[i] for i in (1, 2)] == ["attack", "attack"]
-    assert c.fsm.scheduled == ("FR", "HL")
+    assert c.phase.scheduled == ("FR", "HL")
 
 
 def test_infeasible_stance_qp_falls_back_to_the_pseudo_inverse(parts, tmp_path):
@@ -138,10 +138,10 @@ def test_infeasible_stance_qp_falls_back_to_the_pseudo_inverse(parts, tmp_path):
     out = c.step(state(0.0, q, fz=np.array([20.0, 0.0, 0.0, 20.0])))
     assert out.phase == "stance" and not out.qp_ok and out.qp_fallback == "given"
     check_sums(out)
-    assert c.qp.n_fallbacks == 1 and len(c.qp.saved_paths) == 1
-    from wbc_modes.control.torque_qp import replay
+    assert c.qp.solver.n_fallbacks == 1 and len(c.qp.solver.saved_paths) == 1
+    from wbc_modes.control.qp import replay
 
-    again, meta = replay(c.qp.saved_paths[0])
+    again, meta = replay(c.qp.solver.saved_paths[0])
     assert not again.ok  # the saved problem reproduces the failure
     assert str(meta["status"]).startswith("PROXQP_") and str(meta["status"]) != "PROXQP_SOLVED"
 
@@ -174,9 +174,11 @@ def test_bad_arguments(parts):
         make(parts, force_source="magic")
     with pytest.raises(ParameterError):
         make(parts, takeoff_block=-1.0)
-    robot, springs, model, man, planner = parts
+    with pytest.raises(ParameterError, match="unknown controller setting 'kpp'"):
+        make(parts, kpp=3.0)
+    robot, springs, lib = parts
     with pytest.raises(ParameterError):
-        WholeBodyController(robot, springs, ModeController(model, man, 10.0), planner, emulate_springs=springs)
+        WholeBodyController(robot, springs, None, lib, emulate_springs=springs)
 
 
 def test_joint_torque_force_estimate_inverts_the_massless_leg_statics(parts):
@@ -210,10 +212,9 @@ def test_reset_forgets_the_previous_run(parts):
 
 def test_legs_the_swing_kinematics_cannot_drive_are_refused(parts):
     """Solo8's hip axes point the other way (sigma = -1): the controller says so instead of mirroring."""
-    _, _, model, man, planner = parts
     solo = RobotModel(robots.load("solo8"))
     with pytest.raises(ParameterError, match=r"robot 'solo8' leg FL has sigma = -1"):
-        WholeBodyController(solo, None, ModeController(model, man, 10.0), planner, energy=10.0)
+        WholeBodyController(solo, None, None, parts[2], energy=10.0)
 
 
 def test_scenarios_refuse_robots_without_a_gait_controller():
@@ -229,8 +230,9 @@ def test_pronk_takeoff_dwell_watches_the_force_the_rule_uses():
     from sim.scenarios.robot import build_controller
 
     robot, springs = RobotModel(DESC), JointSprings(DESC)
-    c = build_controller(DESC, robot, springs, "pronk", 12.0, takeoff_feasibility=False, touchdown_dwell=0.0,
-                         takeoff_block=0.0, takeoff_dwell=0.003, qp_save_dir=None, gain_schedule=None)
+    c = build_controller(robot, springs, "pronk", 12.0, overrides=dict(
+        takeoff_feasibility=False, touchdown_dwell=0.0, takeoff_block=0.0, takeoff_dwell=0.003, qp_save_dir=None,
+        swing_schedule=None))
     q = robot.stance_configuration(np.array([0.0, 0.17, 0.0]))
     fl = c.legs.index("FL")
     loaded, one_low, all_low = np.full(4, 30.0), np.full(4, 30.0), np.full(4, 1.0)

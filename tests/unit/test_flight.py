@@ -7,6 +7,7 @@ import pytest
 
 import robots
 from wbc_modes.control.flight import FlightController, flight_pd, time_to_touchdown
+from wbc_modes.control.settings import SwingSettings
 from wbc_modes.errors import ParameterError
 from wbc_modes.robot.kinematics import leg_fk, leg_ik, leg_polar
 
@@ -17,7 +18,7 @@ Q_FIX = np.array(DESC.q_fix_joints())
 
 
 def make(**kw) -> FlightController:
-    return FlightController(KNEE, FRONT, Q_FIX, **kw)
+    return FlightController(KNEE, FRONT, Q_FIX, SwingSettings(**kw))
 
 
 def test_ik_inverts_fk_on_both_knee_branches():

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import robots
-from sim.scenarios.robot import PRONK_SHORT_FLIGHT_ENERGY, pronk_gain_schedule
 from wbc_modes.control.controller import WholeBodyController
-from wbc_modes.control.flight import leg_ik
-from wbc_modes.control.mode_controller import ModeController
+from wbc_modes.control.presets import PRONK_SHORT_FLIGHT_ENERGY, preset, pronk_swing
+from wbc_modes.control.settings import with_overrides
 from wbc_modes.errors import ParameterError
-from wbc_modes.planning import GaitPlanner
+from wbc_modes.gaits import GaitLibrary
+from wbc_modes.robot.kinematics import leg_ik
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings
 
@@ -23,15 +23,14 @@ DESC = robots.load("elastic_quadruped")
 
 
 @pytest.fixture(scope="module")
-def parts(model, swing_manifold):
-    return RobotModel(DESC), JointSprings(DESC, mode="exact"), model, swing_manifold, GaitPlanner(model, swing_manifold)
+def parts(model):
+    return RobotModel(DESC), JointSprings(DESC, mode="exact"), GaitLibrary(model.params, mu=0.8)
 
 
-def make(parts, **kw) -> WholeBodyController:
-    robot, springs, model, man, planner = parts
-    mode = ModeController(model, man, 10.0)
-    kw.setdefault("stretch_margin", None)
-    return WholeBodyController(robot, springs, mode, planner, gait="pronk", energy=10.0, **kw)
+def make(parts, **overrides) -> WholeBodyController:
+    """The pronk preset at 10 J with ``overrides`` (held fixed over the swing schedule)."""
+    robot, springs, lib = parts
+    return WholeBodyController(robot, springs, with_overrides(preset("pronk"), overrides), lib, energy=10.0)
 
 
 def flight_state(c: WholeBodyController, beta: float, z: float, zdot: float, t: float = 0.0):
@@ -56,15 +55,15 @@ def test_fitted_attack_length_reaches_the_ground_from_the_hips(parts):
     c = make(parts, fit_attack_length=0.0)
     a = c.p_atk[0]
     z = 0.18  # lower than the plan's touch-down height: the fitted length is shorter than r_atk
-    q = np.zeros(11)
-    q[1] = z
-    p = c._fitted_attack(q)
-    hip_z = z + c._hip_xz[0, 1]
-    assert p[1] == pytest.approx(min(c.p_atk[1], (hip_z - c.foot_radius) / math.cos(a)))
+    hips = (z + c._hip_xz[0, 1], z + c._hip_xz[0, 1])  # level trunk: both hips at the same height
+    p = c.flight.fitted_attack(c.p_atk, hips, c.foot_radius, np.zeros(4))
+    assert p[1] == pytest.approx(min(c.p_atk[1], (hips[0] - c.foot_radius) / math.cos(a)))
     assert p[1] < c.p_atk[1] and p[3] < c.p_atk[3]
     assert p[0] == c.p_atk[0] and p[2] == c.p_atk[2]  # angles unchanged
-    q[1] = 0.30  # high above the ground: r_atk itself
-    assert np.allclose(c._fitted_attack(q), c.p_atk)
+    high = (0.30 + c._hip_xz[0, 1],) * 2  # high above the ground: r_atk itself
+    assert np.allclose(c.flight.fitted_attack(c.p_atk, high, c.foot_radius, np.zeros(4)), c.p_atk)
+    c = make(parts, fit_attack_length=None)  # off: the plan's r_atk at any height
+    assert np.array_equal(c.flight.fitted_attack(c.p_atk, hips, c.foot_radius, np.zeros(4)), c.p_atk)
 
 
 def test_legs_extend_on_reaching_the_attack_angle_not_at_the_apex(parts):
@@ -80,12 +79,17 @@ def test_legs_extend_on_reaching_the_attack_angle_not_at_the_apex(parts):
         assert c.flight.schedule.mode == [expect] * 4, (tol, beta, zdot)
 
 
-def test_pronk_gain_schedule_is_accepted_and_switches_regime(parts):
-    lo, hi = pronk_gain_schedule(10.0), pronk_gain_schedule(14.0)
-    assert lo["extend_angle_tol"] is not None and lo["fit_attack_length"] is not None and lo["kp"] > hi["kp"]
-    assert hi["extend_angle_tol"] is None and hi["fit_attack_length"] is None
-    assert pronk_gain_schedule(PRONK_SHORT_FLIGHT_ENERGY)["extend_angle_tol"] is None
-    c = make(parts, gain_schedule=pronk_gain_schedule)
-    assert c.extend_angle_tol == lo["extend_angle_tol"] and np.all(c.flight.kp == lo["kp"])
-    c.set_energy(14.0)
-    assert c.extend_angle_tol is None and c.fit_attack_length is None and np.all(c.flight.kp == hi["kp"])
+def test_pronk_swing_schedule_switches_regime_at_a_touchdown(parts):
+    lo, hi = pronk_swing(10.0), pronk_swing(14.0)
+    assert lo.extend_angle_tol is not None and lo.fit_attack_length is not None and lo.kp > hi.kp
+    assert hi.extend_angle_tol is None and hi.fit_attack_length is None
+    assert pronk_swing(PRONK_SHORT_FLIGHT_ENERGY).extend_angle_tol is None
+    c = make(parts)
+    assert c.flight.settings == lo and np.all(c.flight.kp == lo.kp)
+    c.set_target(14.0, ramp_per_stride=10.0)
+    assert c.energy_target == 10.0 and c.target == 14.0  # a target, not yet E^d
+    st = flight_state(c, c.p_atk[0], 0.25, -0.1)
+    st.foot_forces[:, 1] = 30.0  # every foot loaded: touch-down after the 2 ms dwell
+    events = [c.step(SimpleNamespace(**{**st.__dict__, "t": 1e-3 * k})).event for k in range(3)]
+    assert events == ["", "", "touchdown"]
+    assert c.energy_target == 14.0 and c.flight.settings == hi and np.all(c.flight.kp == hi.kp)

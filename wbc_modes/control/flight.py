@@ -12,7 +12,8 @@ keeps the feet clear of the ground (the paper's q_fix clears it by only 1-3 cm o
   angle of q_fix (``retract_to_q_fix=True`` uses the paper's q_fix itself);
 * ``"sweep"``   — released on the other pair's touch-down: swing forward at the attack angle but short
   (``sweep_length`` ≈ 0.12 m) while the other pair is in stance;
-* ``"attack"``  — after the other pair lifts off: extend to the attack configuration
+* ``"attack"``  — after the other pair lifts off (pronk: once a leg has swung to within ``extend_angle_tol``
+  of its attack angle, or at the apex): extend to the attack configuration
   q_atk(p_atk) (eq. 15, ``p_atk`` from the planner), attack angle in the world frame (the pitch is
   subtracted) and advanced by *leg retraction*: ``α_cmd = α_atk + ω_ret · t_TD`` with ``t_TD`` the predicted
   time to touch-down, so that the leg sweeps backwards as it lands and the foot's horizontal speed at impact is
@@ -26,15 +27,16 @@ downward axis (β > 0: foot ahead of the hip) and the hip-to-foot distance; in t
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._validate import positive
 from ..errors import ParameterError
 from ..robot.kinematics import leg_fk, leg_ik, leg_polar  # re-exported (flight.leg_* names)
+from .settings import SwingSettings
 
 __all__ = [
     "FlightController",
@@ -109,23 +111,16 @@ class FlightController:
     """Swing / flight leg control: target schedule + eq. (19) PD with spring compensation.
 
     Legs are indexed 0..3 in the robot's leg order (FL, FR, HL, HR); joint vectors are 8 entries
-    (hip, knee per leg).  Gains may be scheduled with energy: :meth:`set_gains`.
+    (hip, knee per leg).  The settings (gains, lengths, retraction, rate limit, pronk flight rules) are one
+    frozen :class:`~wbc_modes.control.settings.SwingSettings`, replaced as a whole by :meth:`apply` (e.g. by
+    an energy schedule).
 
     Args:
         knee_signs: Sign of the knee angle per leg (4,): -1 knee forward (hind), +1 knee backward (front).
         is_front: Whether each leg is a front leg (4,) (selects α_f, r_f of p_atk, else α_h, r_h).
         q_fix: Retracted configuration, 8-vector [rad] (paper: [+1.2, -1.4] hind, [-1.0, +1.6] front).
-        kp: Proportional gain(s) K_p [N m/rad] (paper 4.5), scalar or (8,).
-        kv: Derivative gain(s) K_v [N m s/rad] (paper 0.1; keep ≤ ≈ 0.1 at a 1 ms step), scalar or (8,).
-        tuck_length: Hip-to-foot length of a retracted leg [m].
-        sweep_length: Hip-to-foot length while sweeping forward during the other pair's stance [m].
-        retract_to_q_fix: Retract to the paper's q_fix instead of the short tuck.
-        retraction_rate: Leg-retraction rate ω_ret [rad/s] (0: aim at α_atk directly).
-        retraction_max: Largest angle added by leg retraction [rad].
+        settings: Swing settings (default: the paper's gains K_p = 4.5, K_v = 0.1).
         l1, l2: Thigh and shank lengths [m].
-        target_rate: Largest speed of the commanded joint targets [rad/s] (``inf``: step targets).  The
-            targets of a leg move towards its mode's target at most this fast, so a retraction does not
-            kick the trunk (the reaction of a fast tuck pitches it nose-down by ≈ 1° in flight).
     """
 
     def __init__(
@@ -133,20 +128,10 @@ class FlightController:
         knee_signs: ArrayLike,
         is_front: ArrayLike,
         q_fix: ArrayLike,
-        kp: ArrayLike = 4.5,
-        kv: ArrayLike = 0.1,
-        tuck_length: float = 0.11,
-        sweep_length: float = 0.12,
-        retract_to_q_fix: bool = False,
-        retraction_rate: float = 0.0,
-        retraction_max: float = 0.3,
+        settings: SwingSettings | None = None,
         l1: float = 0.12,
         l2: float = 0.12,
-        target_rate: float = np.inf,
     ) -> None:
-        self.target_rate = float(target_rate) if target_rate == np.inf else positive(target_rate, "target_rate [rad/s]")
-        self._q_cmd: Array | None = None
-        self._t_last: float | None = None
         self.knee_signs = np.sign(np.asarray(knee_signs, dtype=np.float64))
         self.is_front = np.asarray(is_front, dtype=bool)
         self.q_fix = np.asarray(q_fix, dtype=np.float64)
@@ -154,20 +139,13 @@ class FlightController:
             raise ParameterError("knee_signs and is_front need 4 entries, q_fix 8")
         if np.any(self.knee_signs == 0):
             raise ParameterError(f"knee_signs must be ±1, got {knee_signs!r}")
-        for name, v in (("tuck_length", tuck_length), ("sweep_length", sweep_length)):
-            if not (abs(l1 - l2) < v < l1 + l2):
-                raise ParameterError(f"{name} must lie in (|l1-l2|, l1+l2) = ({abs(l1 - l2)}, {l1 + l2}) m, got {v}")
-        positive(retraction_rate, "retraction_rate [rad/s]", allow_zero=True)
-        positive(retraction_max, "retraction_max [rad]", allow_zero=True)
         self.l1, self.l2 = float(l1), float(l2)
-        self.tuck_length = float(tuck_length)
-        self.sweep_length = float(sweep_length)
-        self.retract_to_q_fix = bool(retract_to_q_fix)
-        self.retraction_rate = float(retraction_rate)
-        self.retraction_max = float(retraction_max)
-        self.kp = np.broadcast_to(np.asarray(kp, dtype=np.float64), (8,)).copy()
-        self.kv = np.broadcast_to(np.asarray(kv, dtype=np.float64), (8,)).copy()
-        self._check_gains()
+        self.kp = np.zeros(8)
+        self.kv = np.zeros(8)
+        self.settings = SwingSettings()
+        self.apply(settings if settings is not None else SwingSettings())
+        self._q_cmd: Array | None = None
+        self._t_last: float | None = None
         self.schedule = SwingSchedule(4)
         beta_fix, r_fix = leg_polar(self.q_fix[0::2], self.q_fix[1::2], self.l1, self.l2)
         self.beta_fix: Array = beta_fix
@@ -176,18 +154,22 @@ class FlightController:
         self._beta = np.zeros(4)
         self._r = np.zeros(4)
 
-    def _check_gains(self) -> None:
-        if not (np.all(np.isfinite(self.kp)) and np.all(self.kp >= 0) and np.all(np.isfinite(self.kv))
-                and np.all(self.kv >= 0)):
-            raise ParameterError(f"flight gains must be finite and >= 0, got kp={self.kp}, kv={self.kv}")
+    def apply(self, settings: SwingSettings) -> None:
+        """Use ``settings`` from now on (checked against the leg's reach).
 
-    def set_gains(self, kp: ArrayLike | None = None, kv: ArrayLike | None = None) -> None:
-        """Change K_p / K_v (e.g. scheduled with the energy)."""
-        if kp is not None:
-            self.kp[:] = np.broadcast_to(np.asarray(kp, dtype=np.float64), (8,))
-        if kv is not None:
-            self.kv[:] = np.broadcast_to(np.asarray(kv, dtype=np.float64), (8,))
-        self._check_gains()
+        Raises:
+            ParameterError: not a :class:`SwingSettings`, or a tuck / sweep length the leg cannot reach.
+        """
+        if not isinstance(settings, SwingSettings):
+            raise ParameterError(f"FlightController.apply needs SwingSettings, got {type(settings).__name__}")
+        lo, hi = abs(self.l1 - self.l2), self.l1 + self.l2
+        for name in ("tuck_length", "sweep_length"):
+            v = getattr(settings, name)
+            if not lo < v < hi:
+                raise ParameterError(f"SwingSettings.{name} must lie in (|l1-l2|, l1+l2) = ({lo}, {hi}) m, got {v}")
+        self.settings = settings
+        self.kp[:] = settings.kp
+        self.kv[:] = settings.kv
 
     def reset(self) -> None:
         """Forget the rate limiter's state (a new run starts from the measured joint angles)."""
@@ -202,15 +184,71 @@ class FlightController:
             phi: Trunk pitch [rad] (subtracted: the attack angle is defined relative to the ground).
             t_td: Predicted time to touch-down [s] (for leg retraction).
         """
+        s = self.settings
         p = np.asarray(p_atk, dtype=np.float64)
         alpha = np.where(self.is_front, p[2], p[0])
         r = np.where(self.is_front, p[3], p[1])
         # aim ahead in the direction of travel (the sign of α_atk): the leg then sweeps back onto it
-        alpha = alpha + np.sign(alpha) * min(self.retraction_rate * max(t_td, 0.0), self.retraction_max)
+        alpha = alpha + np.sign(alpha) * min(s.retraction_rate * max(t_td, 0.0), s.retraction_max)
         return alpha - phi, r
 
+    def ready_to_extend(self, beta: Array, phi: float, zdot: float, p_atk: Array) -> list[int]:
+        """Pronk flight: the sweeping legs to extend to the attack configuration now.
+
+        With ``extend_angle_tol`` set, each leg once its world-frame angle β + φ is within that of its attack
+        angle (short flights: the apex comes before the legs have swung forward, and extending there strikes
+        the ground ahead of the hips); otherwise every sweeping leg at the apex (ż <= 0).
+
+        Args:
+            beta: Trunk-frame leg angles (4,) [rad].
+            phi: Trunk pitch [rad].
+            zdot: Trunk vertical velocity [m/s].
+            p_atk: Attack configuration [α_h, r_h, α_f, r_f].
+        """
+        modes = self.schedule.mode
+        sweeping = [i for i in range(4) if modes[i] == "sweep"]
+        tol = self.settings.extend_angle_tol
+        if tol is None:
+            return sweeping if zdot <= 0.0 else []
+        out = []
+        for i in sweeping:
+            a_atk = float(p_atk[2] if self.is_front[i] else p_atk[0])
+            if math.copysign(1.0, a_atk) * (beta[i] + phi - a_atk) >= -tol:
+                out.append(i)
+        return out
+
+    def fitted_attack(self, p_atk: Array, z_hips: tuple[float, float], foot_radius: float, out: Array) -> Array:
+        """p_atk with each end's leg length cut to reach the ground from the hips' current height.
+
+        ``r_e = min(r_atk,e, (z_hip,e - ρ + d) / cos α_atk,e)`` with ρ the foot radius and d =
+        ``fit_attack_length`` [m] (unchanged if that setting is ``None``): when the trunk runs lower than the
+        reduced model's orbit (leg masses, motors), the feet then land at the attack angle without striking
+        the ground while still swinging.
+
+        Args:
+            p_atk: Planned attack configuration (4,).
+            z_hips: World heights of a hind and a front hip [m].
+            foot_radius: ρ [m].
+            out: Buffer (4,) for the result.
+        """
+        out[:] = p_atk
+        d = self.settings.fit_attack_length
+        if d is None:
+            return out
+        for k, z_hip in ((1, z_hips[0]), (3, z_hips[1])):
+            ca = math.cos(out[k - 1])
+            if ca > 1e-6:
+                out[k] = min(out[k], (z_hip - foot_radius + d) / ca)
+        return out
+
     def targets(
-        self, q_joints: ArrayLike, p_atk: ArrayLike, phi: float, t_td: float = 0.0, t: float | None = None
+        self,
+        q_joints: ArrayLike,
+        p_atk: ArrayLike,
+        phi: float,
+        t_td: float = 0.0,
+        t: float | None = None,
+        polar: tuple[Array, Array] | None = None,
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
@@ -220,35 +258,39 @@ class FlightController:
             phi: Trunk pitch [rad].
             t_td: Predicted time to touch-down [s] (leg retraction).
             t: Time [s] (needed for a finite ``target_rate``; the mode targets are returned unfiltered if None).
+            polar: The legs' trunk-frame (β, r) at ``q_joints`` if already computed this tick.
         """
+        st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
         beta_atk, r_atk = self.attack_polar(p_atk, phi, t_td)
         beta, r = self._beta, self._r
         qd = self._q_des
         qd[:] = q
-        beta[:], r[:] = leg_polar(q[0::2], q[1::2], self.l1, self.l2)
+        if polar is None:
+            polar = leg_polar(q[0::2], q[1::2], self.l1, self.l2)
+        beta[:], r[:] = polar
         modes = self.schedule.mode
         ret = np.array([m == "retract" for m in modes])
         swe = np.array([m == "sweep" for m in modes])
         atk = np.array([m == "attack" for m in modes])
         swing = ret | swe | atk
-        beta[ret], r[ret] = self.beta_fix[ret], self.tuck_length
-        beta[swe], r[swe] = beta_atk[swe], self.sweep_length
+        beta[ret], r[ret] = self.beta_fix[ret], st.tuck_length
+        beta[swe], r[swe] = beta_atk[swe], st.sweep_length
         beta[atk], r[atk] = beta_atk[atk], r_atk[atk]
-        if self.retract_to_q_fix:
+        if st.retract_to_q_fix:
             beta[ret], r[ret] = self.beta_fix[ret], self.r_fix[ret]
         t1, t2 = leg_ik(beta, r, self.knee_signs, self.l1, self.l2)  # all legs at once
         sw2 = np.repeat(swing, 2)
         ik = np.column_stack([t1, t2]).ravel()
         qd[sw2] = ik[sw2]
-        if self.retract_to_q_fix:
+        if st.retract_to_q_fix:
             r2 = np.repeat(ret, 2)
             qd[r2] = self.q_fix[r2]
-        if np.isfinite(self.target_rate) and t is not None:
+        if math.isfinite(st.target_rate) and t is not None:
             if self._q_cmd is None or self._t_last is None:
                 self._q_cmd = q.copy()
                 self._t_last = float(t)
-            step = self.target_rate * max(float(t) - self._t_last, 0.0)
+            step = st.target_rate * max(float(t) - self._t_last, 0.0)
             self._t_last = float(t)
             cmd = self._q_cmd
             stance = np.repeat(np.array([m == "stance" for m in self.schedule.mode]), 2)

@@ -211,16 +211,29 @@ class ContactStateMachine:
             else:
                 self._cond_since = None
             return None
-        if t - self.t_phase_start < self.min_stance_time - _T_EPS:
-            return None
         trig = self.takeoff_triggers(normal_forces, leg_lengths)
         if trig is None:
+            return None
+        return self.takeoff(t, trig[0], trig[1])
+
+    def takeoff(self, t: float, reason: str, trigger_legs: Sequence[str] = ()) -> ContactEvent | None:
+        """Lift the stance group off at ``t`` for a reason decided outside (a take-off rule of the caller).
+
+        Respects ``min_stance_time`` (returns ``None`` before it has passed) and does nothing in flight.
+
+        Args:
+            t: Time [s].
+            reason: Why (e.g. ``"force"``, ``"stretch"``, ``"phase"``, ``"feasibility"``).
+            trigger_legs: The legs that triggered it.
+        """
+        t = float(t)
+        if self.phase != "stance" or t - self.t_phase_start < self.min_stance_time - _T_EPS:
             return None
         legs = self.scheduled
         self.phase = "flight"
         self.t_phase_start = t
         self._cond_since = None
         self.group_index = (self.group_index + 1) % len(self.schedule)
-        ev = ContactEvent("takeoff", t, legs, trig[0], trig[1])
+        ev = ContactEvent("takeoff", t, legs, str(reason), tuple(trigger_legs))
         self.events.append(ev)
         return ev

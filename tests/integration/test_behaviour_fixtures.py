@@ -1,0 +1,70 @@
+"""Refactors keep behaviour: closed-loop runs against the fixtures recorded on e5e38dc, before the stack refactor
+(tests/fixtures/record_baseline.py).
+
+* The 2 s trots at 10 and 14 J compute the same thing: every tick's q, v, motor torques and energy agree to
+  1e-6 (measured: ≤ 4e-12 — the arithmetic is the same up to rounding).
+* The 2 s pronk at 14 J agrees to 1e-6 up to its first take-off, which now comes **one tick earlier**, and that
+  is the one intended difference: the feasibility take-off rule (eq. 15 on the robot) reads the passive ground
+  forces of *this* tick instead of the previous tick's QP (a back-flow across ticks removed).  After that
+  the trajectories part (a hybrid system), so the pronk is compared by its 10 s summary (slow test).
+* The full-length summaries (20 s trots at 10 / 14 J, 10 s pronks at 10 / 14 J) stay within 3 % (speed, energy
+  RMS error, spring/motor torque ratio), max pitch within ±0.1°, no QP fallback.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+FIX = Path(__file__).resolve().parents[1] / "fixtures"
+sys.path.insert(0, str(FIX))
+from record_baseline import SUMMARIES, TRAJECTORIES, trajectory  # noqa: E402
+
+REF = np.load(FIX / "baseline_trajectories.npz")
+SUMMARY_REF = json.loads((FIX / "baseline_summaries.json").read_text())["runs"]
+
+
+def _first_transition(stance: np.ndarray, n: int) -> int:
+    """Index of the n-th phase change (1 = first touch-down, 2 = first take-off)."""
+    return int(np.nonzero(np.diff(stance))[0][n - 1] + 1)
+
+
+@pytest.mark.parametrize("key", [k for k, s, *_ in TRAJECTORIES if s == "trot"])
+def test_trot_trajectory_is_unchanged(key):
+    _, scen, energy, dur = next(t for t in TRAJECTORIES if t[0] == key)
+    got = trajectory(scen, energy, dur)
+    for name in ("q", "v", "tau", "energy", "stance"):
+        ref = REF[f"{key}/{name}"]
+        assert got[name].shape == ref.shape, name
+        assert np.max(np.abs(got[name] - ref)) <= 1e-6, name
+
+
+def test_pronk_trajectory_is_unchanged_up_to_its_first_takeoff_one_tick_earlier():
+    got = trajectory("pronk", 14.0, 2.0)
+    ref_st = REF["pronk_14J/stance"]
+    td, to_ref = _first_transition(ref_st, 1), _first_transition(ref_st, 2)
+    to_new = _first_transition(got["stance"], 2)
+    assert _first_transition(got["stance"], 1) == td
+    assert to_new == to_ref - 1  # this tick's passive forces instead of the previous tick's
+    for name in ("q", "v", "tau", "energy"):
+        ref = REF[f"pronk_14J/{name}"]
+        assert np.max(np.abs(got[name][:to_new] - ref[:to_new])) <= 1e-6, name
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", [s[0] for s in SUMMARIES])
+def test_full_run_summaries_within_3_percent(key, tmp_path):
+    _, scen, energy, dur = next(s for s in SUMMARIES if s[0] == key)
+    path = tmp_path / "s.json"
+    subprocess.run([sys.executable, "-m", "sim.cli", "run", scen, "--energy", str(energy), "--duration", str(dur),
+                    "--no-record", "--no-progress", "--json", str(path)], check=True, capture_output=True)
+    got, ref = json.loads(path.read_text()), SUMMARY_REF[key]
+    assert not got["fell"] and got["qp_fallbacks"] == 0
+    for name in ("mean_speed", "energy_rms_error_rel", "spring_to_motor_torque_rms"):
+        assert got[name] == pytest.approx(ref[name], rel=0.03), name
+    assert abs(got["max_abs_pitch_deg"] - ref["max_abs_pitch_deg"]) <= 0.1

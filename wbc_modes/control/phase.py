@@ -1,0 +1,301 @@
+"""Contact / phase estimation of the full robot (paper Fig. 5, §V-A) with explicit take-off rules.
+
+The :class:`~wbc_modes.control.state_machine.ContactStateMachine` keeps the phase and the stance-group
+schedule and decides the touch-downs (every scheduled foot loaded above δ_z for a dwell).  Whether a stance
+ends is decided by **take-off rules**, small objects that each look at this tick's measurements
+(:class:`PhaseInputs`) and answer with the legs that trigger, or ``None``:
+
+* :class:`ForceTakeoff` — a scheduled foot (per-end rule: the whole group) stays below δ_z for a dwell;
+* :class:`StretchTakeoff` — a stance leg is longer than the planned r_atk plus a margin;
+* :class:`PhaseTakeoff` — the trunk reached the planned take-off point of the mode (eq. 15, mirror of the
+  touch-down state) while rising;
+* :class:`FeasibilityTakeoff` — the passive ground forces of this tick (springs, gravity, friction; no motor)
+  leave the feasible set while rising: eq. (15)'s take-off point measured on the robot.
+
+Rules are added and removed by name at run time (``est.add_rule(rule)``, ``est.remove_rule("stretch")``,
+``est.rule_names``).  The first rule that fires (in the order they were added) names the event's reason; no
+take-off happens within ``takeoff_block`` of a touch-down.  Contact rules: ``"per_foot"`` (the paper's) uses
+each foot's normal force; ``"per_end"`` (pronk) gives each foot the largest force of its end (hind / front)
+for the touch-down and of the whole group for the take-off, so one foot landing late or lifting early does
+not switch the phase.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import NamedTuple, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ParameterError
+from .settings import ContactSettings
+from .state_machine import ContactEvent, ContactStateMachine
+
+__all__ = [
+    "FeasibilityTakeoff",
+    "ForceTakeoff",
+    "PhaseEstimator",
+    "PhaseInputs",
+    "PhaseTakeoff",
+    "StretchTakeoff",
+    "TakeoffRule",
+]
+
+Array = NDArray[np.float64]
+
+
+class PhaseInputs(NamedTuple):
+    """What the phase rules may look at in one tick (legs in the controller's order).
+
+    Attributes:
+        t: Time [s].
+        fz: Normal force per foot [N] (4,) (measured or estimated).
+        r: Hip-to-foot length per leg [m] (4,).
+        x_b: Trunk pose [x, z, φ] (3,).
+        xdot_b: Trunk twist (3,).
+        feet_x: World x of every foot centre [m] (4,).
+        passive_margin: Feasibility margin of this tick's passive ground forces [N] (``inf`` when not
+            computed), ``min_i min(λ_z,i - f_z,min, μ λ_z,i - |λ_x,i|)``.
+        r_atk: Planned attack length r_atk [m] (eq. 15).
+        x_takeoff: Planned take-off x of the trunk relative to the feet's midpoint [m] (eq. 15).
+        direction: Direction of travel (+1 / -1).
+    """
+
+    t: float
+    fz: Array
+    r: Array
+    x_b: Array
+    xdot_b: Array
+    feet_x: Array
+    passive_margin: float
+    r_atk: float
+    x_takeoff: float
+    direction: int
+
+
+class TakeoffRule(Protocol):
+    """A take-off rule: ``rule(inputs, stance_idx, t_stance) -> trigger legs (indices) or None``."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Forget the rule's state (called at every phase transition)."""
+
+    def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
+        """Indices of the legs that trigger a take-off now, or ``None``.
+
+        Args:
+            inp: This tick's measurements.
+            stance: Indices of the stance legs.
+            t_stance: Time since the touch-down [s].
+        """
+
+
+class ForceTakeoff:
+    """A stance foot (per-end rule: every foot of the group) stays below δ_z for ``dwell`` [s]."""
+
+    name = "force"
+
+    def __init__(self, threshold: float, dwell: float, per_end: bool = False) -> None:
+        self.threshold = float(threshold)
+        self.dwell = float(dwell)
+        self.per_end = bool(per_end)
+        self._below_since: float | None = None
+
+    def reset(self) -> None:
+        self._below_since = None
+
+    def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
+        f = inp.fz[list(stance)]
+        low = bool(np.max(f) < self.threshold) if self.per_end else bool(np.any(f < self.threshold))
+        if not low:
+            self._below_since = None
+            return None
+        if self._below_since is None:
+            self._below_since = inp.t
+        if inp.t - self._below_since < self.dwell - 1e-12:
+            return None
+        return tuple(stance) if self.per_end else tuple(i for i, fi in zip(stance, f) if fi < self.threshold)
+
+
+class StretchTakeoff:
+    """A stance leg is longer than r_atk + ``margin`` [m] (fires at once)."""
+
+    name = "stretch"
+
+    def __init__(self, margin: float = 0.0) -> None:
+        self.margin = float(margin)
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
+        long = tuple(i for i in stance if inp.r[i] > inp.r_atk + self.margin)
+        return long or None
+
+
+class PhaseTakeoff:
+    """The trunk reached the planned take-off point, ``s (x - x_mid) >= s x_TO - margin``, with ż > 0."""
+
+    name = "phase"
+
+    def __init__(self, margin: float = 0.0) -> None:
+        self.margin = float(margin)
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
+        if inp.xdot_b[1] <= 0.0:
+            return None
+        fx = inp.feet_x[list(stance)]
+        xi = inp.x_b[0] - 0.5 * (float(fx.min()) + float(fx.max()))
+        d = inp.direction
+        return tuple(stance) if d * xi >= d * inp.x_takeoff - self.margin else None
+
+
+class FeasibilityTakeoff:
+    """The passive ground forces left the feasible set (``passive_margin < 0``) with ż > 0, at least
+    ``block`` [s] after the touch-down."""
+
+    name = "feasibility"
+    needs_passive = True
+
+    def __init__(self, block: float = 0.0) -> None:
+        self.block = float(block)
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
+        if inp.xdot_b[1] > 0.0 and inp.passive_margin < 0.0 and t_stance >= self.block - 1e-12:
+            return tuple(stance)
+        return None
+
+
+class PhaseEstimator:
+    """Stance / flight of a gait's leg groups from foot forces and take-off rules (see the module docstring).
+
+    Args:
+        groups: Stance groups in schedule order (leg names).
+        legs: All legs in the controller's order (the index space of :class:`PhaseInputs`).
+        ends: ``"hind"`` / ``"front"`` per leg (for the per-end rule).
+        settings: Thresholds, dwells and which rules run.
+        initial_group: Index of the group scheduled first.
+    """
+
+    def __init__(
+        self,
+        groups: Sequence[Sequence[str]],
+        legs: Sequence[str],
+        ends: Sequence[str],
+        settings: ContactSettings,
+        initial_group: int = 0,
+    ) -> None:
+        self.legs = tuple(legs)
+        self.settings = settings
+        self.fsm = ContactStateMachine(
+            groups, force_threshold=settings.force_threshold, dwell_time=settings.touchdown_dwell,
+            min_stance_time=settings.takeoff_block, initial_phase="flight", initial_group=initial_group,
+        )
+        idx = {leg: i for i, leg in enumerate(self.legs)}
+        unknown = [leg for g in self.fsm.schedule for leg in g if leg not in idx]
+        if unknown:
+            raise ParameterError(f"stance groups name legs {unknown} that are not in {self.legs}")
+        self._group_idx = [tuple(idx[leg] for leg in g) for g in self.fsm.schedule]
+        ends_a = np.array(list(ends))
+        self._end_masks = [ends_a == "hind", ends_a == "front"]
+        self.per_end = settings.contact_rule == "per_end"
+        self._rules: dict[str, TakeoffRule] = {}
+        self.add_rule(ForceTakeoff(settings.force_threshold, settings.takeoff_dwell, self.per_end))
+        if settings.takeoff_phase:
+            self.add_rule(PhaseTakeoff(settings.takeoff_phase_margin))
+        if settings.takeoff_feasibility:
+            self.add_rule(FeasibilityTakeoff(settings.takeoff_block))
+        if settings.stretch_margin is not None:
+            self.add_rule(StretchTakeoff(settings.stretch_margin))
+        self._fz_view = np.zeros(len(self.legs))
+
+    # ------------------------------------------------------------------ rules
+    @property
+    def rule_names(self) -> tuple[str, ...]:
+        """Names of the take-off rules, in evaluation order."""
+        return tuple(self._rules)
+
+    def add_rule(self, rule: TakeoffRule) -> None:
+        """Add a take-off rule (evaluated after the existing ones); its ``name`` must be new."""
+        name = getattr(rule, "name", None)
+        if not isinstance(name, str) or not name:
+            raise ParameterError(f"a take-off rule needs a non-empty string name, got {name!r}")
+        if name in self._rules:
+            raise ParameterError(f"a take-off rule named {name!r} exists already; rules: {self.rule_names}")
+        self._rules[name] = rule
+
+    def remove_rule(self, name: str) -> TakeoffRule:
+        """Remove and return the rule called ``name``."""
+        if name not in self._rules:
+            raise ParameterError(f"no take-off rule named {name!r}; rules: {self.rule_names}")
+        return self._rules.pop(name)
+
+    @property
+    def needs_passive(self) -> bool:
+        """A rule reads ``passive_margin`` (the controller then computes it in stance)."""
+        return any(getattr(r, "needs_passive", False) for r in self._rules.values())
+
+    # ------------------------------------------------------------------ state
+    @property
+    def in_stance(self) -> bool:
+        return self.fsm.in_stance
+
+    @property
+    def phase(self) -> str:
+        return self.fsm.phase
+
+    @property
+    def scheduled(self) -> tuple[str, ...]:
+        """The stance group scheduled now (in stance: the legs in stance)."""
+        return self.fsm.scheduled
+
+    @property
+    def scheduled_idx(self) -> tuple[int, ...]:
+        """Indices of the scheduled group's legs."""
+        return self._group_idx[self.fsm.group_index]
+
+    def reset(self, t: float = 0.0) -> None:
+        """Start in flight with the current group scheduled; clears every rule's state."""
+        self.fsm.reset("flight", t, group_index=self.fsm.group_index)
+        for r in self._rules.values():
+            r.reset()
+
+    def update(self, inp: PhaseInputs) -> ContactEvent | None:
+        """Advance by one tick; returns the transition, if any."""
+        fsm = self.fsm
+        if fsm.in_stance:
+            stance = self.scheduled_idx
+            t_stance = inp.t - fsm.t_phase_start
+            fired = [(name, rule(inp, stance, t_stance)) for name, rule in self._rules.items()]
+            ev = None
+            for name, legs in fired:
+                if legs is not None:
+                    ev = fsm.takeoff(inp.t, name, tuple(self.legs[i] for i in legs))
+                    break
+        else:
+            fz = self._fz_view
+            if self.per_end:
+                for m in self._end_masks:
+                    fz[m] = float(np.max(inp.fz[m]))
+            else:
+                fz[:] = inp.fz
+            ev = fsm.update(inp.t, {leg: float(fz[i]) for i, leg in enumerate(self.legs)}, None)
+        if ev is not None:
+            for r in self._rules.values():
+                r.reset()
+        return ev
+
+
+def passive_margin(lam: Array, mu: float, fz_min: float) -> float:
+    """Feasibility margin of planar contact forces ``[λ_x,1, λ_z,1, ...]`` [N] (< 0: outside the set)."""
+    lx, lz = lam[0::2], lam[1::2]
+    return float(np.min(np.minimum(lz - fz_min, mu * lz - np.abs(lx)))) if lam.size else math.inf

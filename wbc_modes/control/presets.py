@@ -1,0 +1,102 @@
+"""Trot and pronk presets of the whole-body controller (the settings measured on the elastic quadruped).
+
+``trot()`` and ``pronk()`` return :class:`~wbc_modes.control.settings.ControllerSettings`; their swing schedules
+(:func:`trot_swing`, :func:`pronk_swing`) give the swing settings of each desired energy.  The rationale of
+each number is the measurement noted next to it (10 s / 20 s runs on the paper's robot, §VI).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from .qp import QPSettings
+from .settings import ContactSettings, ControllerSettings, SwingSettings
+
+__all__ = ["PRONK_SHORT_FLIGHT_ENERGY", "PRESETS", "preset", "pronk", "pronk_swing", "trot", "trot_swing"]
+
+#: Pronk: below this E^d [J] the planned flight is shorter than ≈ 45 ms (doubled model: 23 ms at 10 J,
+#: 38 ms at 11 J, 51 ms at 12 J, 73 ms at 14 J) and :func:`pronk_swing` uses the short-flight rules.
+PRONK_SHORT_FLIGHT_ENERGY = 11.5  # [J]
+
+
+def trot_swing(energy: float) -> SwingSettings:
+    """Trot swing settings at E^d (interpolated between 10 J and 14 J, clamped); paper PD gains.
+
+    * Leg retraction grows with speed (foot speed at impact ∝ ẋ): 2 → 5 rad/s, at most 0.25 rad.
+    * From 12 J the swing targets are rate-limited to 10 rad/s: at 14 J the reaction of a fast tuck pitched
+      the trunk by ≈ 1° in flight (max |φ| 1.55° → 1.35°); at 10 J the limit made the gait slightly worse
+      (0.87° → 0.98°, energy RMS 0.8 % → 1.5 %) and is off.
+    * Tuck / sweep lengths 0.15 m at 10 J (the swing pair's springs are compressed whenever its legs are short,
+      ≈ 6.5 J at 0.11 m; 0.15 m clears the ground and cuts the cost of transport 2.2 → 1.2), shrinking to
+      0.11 / 0.12 m at 14 J, where the trunk sits lower and 0.15 m scuffs (max |φ| 2–4°).
+    """
+    s = float(np.clip((energy - 10.0) / 4.0, 0.0, 1.0))
+    return SwingSettings(
+        retraction_rate=2.0 + s * 3.0,  # [rad/s]
+        retraction_max=0.25,  # [rad]
+        target_rate=10.0 if energy >= 12.0 - 1e-9 else math.inf,  # [rad/s]
+        tuck_length=0.15 - 0.04 * s,  # [m]
+        sweep_length=0.15 - 0.03 * s,  # [m]
+    )
+
+
+def pronk_swing(energy: float) -> SwingSettings:
+    """Pronk swing settings at E^d (two regimes, split at :data:`PRONK_SHORT_FLIGHT_ENERGY`).
+
+    All four legs swing together, so they travel from -α_atk to +α_atk within the flight itself.
+
+    Long flights (above the threshold; 14 J: 73 ms): the trot's lengths and retraction, a stiffer swing PD than
+    the paper's (K_p = 7 N m/rad up to 12 J rising to 10 from 13 J, K_v = 0.1), targets rate-limited to
+    15 rad/s, short sweep until the apex, then extend.  Measured at 14 J (10 s): with the paper's gains the legs
+    reach p_atk late and the gait runs at 1.02 m/s, energy RMS error 10 %; with these 1.32 m/s (planner 1.38),
+    3.7 %, max |φ| 1.56°.  At 12 J K_p = 10 pitched the trunk by 8.6°, 7 gives 1.49°.
+
+    Short flights (below; 10 J: 23 ms, the trunk rises < 1 mm): the long-flight rules stall the gait
+    (0.12 m/s at 10 J).  Instead K_p = 30, K_v = 0.2 (≈ 20 ms to swing 0.4 rad; 20–40 give the same gait),
+    no retraction or rate limit, a 0.17 m sweep (0.16–0.18 m pronk; 0.19 m scuffs), each leg extended once
+    within 0.05 rad of its attack angle (0.03–0.08 rad work) to an attack length fitted to the hips' height
+    (the robot runs 3–4 mm below the reduced orbit; ±1 mm works).  Measured (10 s): 9.5 J 0.60 m/s, 10 J
+    0.71 m/s, 11 J 0.92 m/s; planner 0.57, 0.72, 0.94 m/s.
+    """
+    if energy < PRONK_SHORT_FLIGHT_ENERGY:
+        return SwingSettings(kp=30.0, kv=0.2, retraction_rate=0.0, retraction_max=0.25, target_rate=math.inf,
+                             tuck_length=0.15, sweep_length=0.17, extend_angle_tol=0.05, fit_attack_length=0.0)
+    kp = 7.0 + 3.0 * float(np.clip(energy - 12.0, 0.0, 1.0))
+    return replace(trot_swing(energy), kp=kp, kv=0.1, target_rate=15.0)
+
+
+def trot() -> ControllerSettings:
+    """The trot: the paper's per-foot phase rule with the stretch rule, μ = 0.8 (§VI-A margin)."""
+    return ControllerSettings(
+        gait="trot",
+        contact=ContactSettings(contact_rule="per_foot", stretch_margin=0.0),
+        swing_schedule=trot_swing,
+        qp=QPSettings(mu=0.8),
+    )
+
+
+def pronk() -> ControllerSettings:
+    """The pronk: per-end forces, no stretch rule (four legs at different lengths misfire it), and the
+    take-off when the passive ground forces leave the feasible set (eq. 15 on the robot)."""
+    return ControllerSettings(
+        gait="pronk",
+        contact=ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True),
+        swing_schedule=pronk_swing,
+        qp=QPSettings(mu=0.8),
+    )
+
+
+#: Preset factories by gait name.
+PRESETS = {"trot": trot, "pronk": pronk}
+
+
+def preset(gait: str) -> ControllerSettings:
+    """The preset of ``gait`` (``"trot"`` or ``"pronk"``)."""
+    from ..errors import ParameterError
+
+    if gait not in PRESETS:
+        raise ParameterError(f"no preset for gait {gait!r}; expected one of {sorted(PRESETS)}")
+    return PRESETS[gait]()

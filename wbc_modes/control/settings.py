@@ -1,0 +1,336 @@
+"""Typed, frozen settings of the whole-body controller, grouped by concern and validated on construction.
+
+Every threshold and gain of the controller lives here (like Gymnasium's configs): nothing is set on a running
+controller field by field.  A schedule (the swing settings as a function of E^d) returns a *new*
+:class:`SwingSettings`; :func:`dataclasses.replace` derives variants::
+
+    from dataclasses import replace
+    s = presets.trot()                                   # ControllerSettings
+    s = replace(s, contact=replace(s.contact, force_threshold=8.0))
+
+Groups:
+
+* :class:`ContactSettings` — phase detection (Fig. 5, §V-A): thresholds, dwells and which take-off rules run;
+* :class:`SwingSettings` — eq. (19) PD gains and the swing schedule's lengths, retraction and rate limits;
+* :class:`EnergySchedule` — how E^d moves towards a new target (per stride);
+* ``QPSettings`` (:mod:`wbc_modes.control.qp`) — friction cone, force and torque bounds, weights, solver;
+* :class:`ControllerSettings` — all of the above plus the gait, the mode-controller gains and the joints'
+  viscous friction.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Literal
+
+import numpy as np
+
+from ..errors import ParameterError
+from .mode_controller import PAPER_GAINS
+from .qp import QPSettings
+
+__all__ = [
+    "ContactSettings",
+    "with_overrides",
+    "ControllerSettings",
+    "EnergySchedule",
+    "ModeGains",
+    "SwingSchedule",
+    "SwingSettings",
+]
+
+ContactRule = Literal["per_foot", "per_end"]
+ForceSource = Literal["sensor", "joint_torque"]
+
+
+def _nonneg(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+            raise ParameterError(f"{type(obj).__name__}.{name} must be finite and >= 0, got {v!r}")
+
+
+def _positive(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+            raise ParameterError(f"{type(obj).__name__}.{name} must be finite and > 0, got {v!r}")
+
+
+def _optional_nonneg(obj: object, *names: str) -> None:
+    for name in names:
+        if getattr(obj, name) is not None:
+            _nonneg(obj, name)
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """Contact / phase detection (Fig. 5, §V-A) and the take-off rules that run.
+
+    Attributes:
+        force_threshold: δ_z [N]: a foot (or an end) is loaded above it.
+        touchdown_dwell: Time all scheduled forces must exceed δ_z before a touch-down [s].
+        takeoff_block: No take-off for this long after a touch-down (the impact bounce) [s].
+        takeoff_dwell: A force must stay below δ_z this long to trigger a take-off [s].
+        stretch_margin: Take-off when a stance leg is longer than r_atk + this [m] (``None``: no stretch rule).
+        force_source: ``"sensor"`` (the simulator's foot sensors) or ``"joint_torque"`` (forces estimated from
+            the previous tick's joint torques through the massless-leg statics λ = -J_legᵀ⁻¹ τ_leg).
+        contact_rule: ``"per_foot"`` (the paper's, trot: touch-down when every scheduled foot is loaded,
+            take-off when one is unloaded) or ``"per_end"`` (pronk: the largest force of each end, hind /
+            front, at touch-down and of the whole group at take-off).
+        takeoff_phase: Also take off when the trunk reaches the planned take-off point of the mode with ż > 0
+            (the mirror of the touch-down state, eq. 15).
+        takeoff_phase_margin: Distance before that point where the phase rule fires [m].
+        takeoff_feasibility: Also take off (ż > 0) when the *passive* ground forces of this tick (springs,
+            gravity and friction alone, τ_motor = 0) leave the feasible set λ_z >= f_z,min, |λ_x| <= μ λ_z:
+            eq. (15)'s take-off point measured on the full robot.
+    """
+
+    force_threshold: float = 5.0  # [N]
+    touchdown_dwell: float = 0.002  # [s]
+    takeoff_block: float = 0.03  # [s]
+    takeoff_dwell: float = 0.003  # [s]
+    stretch_margin: float | None = 0.0  # [m]
+    force_source: ForceSource = "sensor"
+    contact_rule: ContactRule = "per_foot"
+    takeoff_phase: bool = False
+    takeoff_phase_margin: float = 0.0  # [m]
+    takeoff_feasibility: bool = False
+
+    def __post_init__(self) -> None:
+        _positive(self, "force_threshold")
+        _nonneg(self, "touchdown_dwell", "takeoff_block", "takeoff_dwell")
+        _optional_nonneg(self, "stretch_margin")
+        if not (isinstance(self.takeoff_phase_margin, (int, float)) and math.isfinite(self.takeoff_phase_margin)):
+            raise ParameterError(f"ContactSettings.takeoff_phase_margin must be finite, got {self.takeoff_phase_margin!r}")
+        if self.force_source not in ("sensor", "joint_torque"):
+            raise ParameterError(f"ContactSettings.force_source must be 'sensor' or 'joint_torque', got {self.force_source!r}")
+        if self.contact_rule not in ("per_foot", "per_end"):
+            raise ParameterError(f"ContactSettings.contact_rule must be 'per_foot' or 'per_end', got {self.contact_rule!r}")
+
+
+@dataclass(frozen=True)
+class SwingSettings:
+    """Swing / flight legs: eq. (19) PD and the target schedule (see :mod:`wbc_modes.control.flight`).
+
+    Attributes:
+        kp: K_p of eq. (19) [N m/rad] (paper 4.5).
+        kv: K_v of eq. (19) [N m s/rad] (paper 0.1; keep ≤ ≈ 0.1 at a 1 ms step with the paper's K_p).
+        tuck_length: Hip-to-foot length of a retracted leg [m].
+        sweep_length: Hip-to-foot length while sweeping forward during the other group's stance [m].
+        retract_to_q_fix: Retract to the paper's q_fix instead of the short tuck.
+        retraction_rate: Leg retraction ω_ret [rad/s] (0: aim at α_atk directly).
+        retraction_max: Largest angle added by leg retraction [rad].
+        target_rate: Largest speed of the swing targets [rad/s] (``inf``: step targets).
+        extend_angle_tol: Pronk flight: extend each leg from the short sweep to the attack configuration once
+            its world-frame angle is within this of α_atk [rad] (``None``: all legs at the apex, ż <= 0).
+        fit_attack_length: Pronk flight: cut each end's attack length to what reaches the ground from the
+            hips' current height plus this [m] (``None``: the planned r_atk).
+    """
+
+    kp: float = 4.5  # [N m/rad]
+    kv: float = 0.1  # [N m s/rad]
+    tuck_length: float = 0.11  # [m]
+    sweep_length: float = 0.12  # [m]
+    retract_to_q_fix: bool = False
+    retraction_rate: float = 0.0  # [rad/s]
+    retraction_max: float = 0.3  # [rad]
+    target_rate: float = math.inf  # [rad/s]
+    extend_angle_tol: float | None = None  # [rad]
+    fit_attack_length: float | None = None  # [m]
+
+    def __post_init__(self) -> None:
+        _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
+        _positive(self, "tuck_length", "sweep_length")
+        if not (isinstance(self.target_rate, (int, float)) and self.target_rate > 0 and not math.isnan(self.target_rate)):
+            raise ParameterError(f"SwingSettings.target_rate must be > 0 (inf: no limit) [rad/s], got {self.target_rate!r}")
+        _optional_nonneg(self, "extend_angle_tol")
+        if self.fit_attack_length is not None and not (
+            isinstance(self.fit_attack_length, (int, float)) and math.isfinite(self.fit_attack_length)
+        ):
+            raise ParameterError(f"SwingSettings.fit_attack_length must be finite or None [m], got {self.fit_attack_length!r}")
+
+
+#: A schedule of the swing settings with the desired energy: ``f(E^d [J]) -> SwingSettings``.
+SwingSchedule = Callable[[float], SwingSettings]
+
+
+@dataclass(frozen=True)
+class EnergySchedule:
+    """How E^d follows a new target.
+
+    Attributes:
+        ramp_per_stride: E^d moves towards the target by at most this at every touch-down [J].
+    """
+
+    ramp_per_stride: float = 1.0  # [J]
+
+    def __post_init__(self) -> None:
+        _positive(self, "ramp_per_stride")
+
+    def next_energy(self, current: float, target: float) -> float:
+        """E^d after one more touch-down [J]."""
+        return current + float(np.clip(target - current, -self.ramp_per_stride, self.ramp_per_stride))
+
+    def path(self, current: float, target: float) -> list[float]:
+        """Every E^d the ramp visits from ``current`` to ``target`` (``target`` last) [J]."""
+        out: list[float] = []
+        while abs(target - current) > 1e-12:
+            current = self.next_energy(current, target)
+            out.append(current)
+        return out
+
+
+@dataclass(frozen=True)
+class ModeGains:
+    """Gains of the mode controller, eqs. (16)–(17) (paper §VI-C: K = 10 I, D = diag(13, 13, 30), γ = 10,
+    A = diag(1, 1e-3, 1, 1e-3)).
+
+    Attributes:
+        K: Proportional gain: a scalar, the 3 diagonal entries, or a (3, 3) nested tuple [1/s²].
+        D: Derivative gain, same forms [1/s].
+        gamma: Energy-injection gain γ [1/(J s)].
+        A: GRF weight of the pseudo-inverse: 4 diagonal entries or a (4, 4) nested tuple.
+    """
+
+    K: Any = (10.0, 10.0, 10.0)
+    D: Any = (13.0, 13.0, 30.0)
+    gamma: float = PAPER_GAINS["gamma"]
+    A: Any = (1.0, 1e-3, 1.0, 1e-3)
+
+    def __post_init__(self) -> None:
+        from .mode_controller import _gain_matrix  # validates shape, finiteness, definiteness
+
+        for name, n in (("K", 3), ("D", 3), ("A", 4)):
+            m = _gain_matrix(getattr(self, name), f"ModeGains.{name}", n)
+            object.__setattr__(self, name, tuple(map(tuple, m.tolist())))
+        _positive(self, "gamma")
+
+    def as_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of :class:`~wbc_modes.control.mode_controller.ModeController`."""
+        return {"K": np.array(self.K), "D": np.array(self.D), "gamma": self.gamma, "A": np.array(self.A)}
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """Everything the whole-body controller is configured with (see the module docstring).
+
+    Attributes:
+        gait: ``"trot"`` or ``"pronk"``.
+        contact: Phase detection.
+        swing: Swing settings used when no ``swing_schedule`` is given.
+        swing_schedule: ``f(E^d) -> SwingSettings``, applied whenever E^d changes (``None``: ``swing`` always).
+        energy: How E^d follows a new target.
+        qp: Torque-QP settings (μ of the cone, f_z,min, weights, solver tolerances, failure folder).
+        mode: Mode-controller gains.
+        joint_friction: Viscous joint friction b of the plant [N m s/rad] (paper 0.025), known to the QP.
+        tau_limits: Motor torque limits (8,) [N m] (``None``: the robot description's).
+        initial_group: Index of the stance group scheduled first.
+    """
+
+    gait: str = "trot"
+    contact: ContactSettings = field(default_factory=ContactSettings)
+    swing: SwingSettings = field(default_factory=SwingSettings)
+    swing_schedule: SwingSchedule | None = None
+    energy: EnergySchedule = field(default_factory=EnergySchedule)
+    qp: QPSettings = field(default_factory=QPSettings)
+    mode: ModeGains = field(default_factory=ModeGains)
+    joint_friction: float = 0.025  # [N m s/rad]
+    tau_limits: tuple[float, ...] | None = None  # [N m]
+    initial_group: int = 0
+
+    def __post_init__(self) -> None:
+        if self.gait not in ("trot", "pronk"):
+            raise ParameterError(f"ControllerSettings.gait must be 'trot' or 'pronk', got {self.gait!r}")
+        for name, cls in (("contact", ContactSettings), ("swing", SwingSettings), ("energy", EnergySchedule),
+                          ("qp", QPSettings), ("mode", ModeGains)):
+            if not isinstance(getattr(self, name), cls):
+                raise ParameterError(
+                    f"ControllerSettings.{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}"
+                )
+        if self.swing_schedule is not None and not callable(self.swing_schedule):
+            raise ParameterError(f"ControllerSettings.swing_schedule must be callable or None, got {self.swing_schedule!r}")
+        _nonneg(self, "joint_friction")
+        if self.tau_limits is not None:
+            lim = np.asarray(self.tau_limits, dtype=np.float64)
+            if lim.shape != (8,) or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
+                raise ParameterError(f"ControllerSettings.tau_limits must be 8 positive values [N m], got {self.tau_limits!r}")
+            object.__setattr__(self, "tau_limits", tuple(float(x) for x in lim))
+        if not isinstance(self.initial_group, int) or self.initial_group < 0:
+            raise ParameterError(f"ControllerSettings.initial_group must be an index >= 0, got {self.initial_group!r}")
+
+    def swing_for(self, energy: float) -> SwingSettings:
+        """The swing settings at E^d = ``energy`` [J] (the schedule's, or the fixed ones)."""
+        if self.swing_schedule is None:
+            return self.swing
+        s = self.swing_schedule(float(energy))
+        if not isinstance(s, SwingSettings):
+            raise ParameterError(f"swing_schedule({energy!r}) must return SwingSettings, got {type(s).__name__}")
+        return s
+
+
+def _field_names(cls: type) -> set[str]:
+    return {f.name for f in fields(cls)}
+
+
+def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> ControllerSettings:
+    """A copy of ``settings`` with some values changed, by group or by field name.
+
+    Keys: a group (``"contact"``, ``"swing"``, ``"qp"``, ``"mode"``, ``"energy"``) with a dict of its fields;
+    a field of one of those groups (``force_threshold``, ``kp``, ``mu``, ``K``, ``ramp_per_stride``, ...);
+    ``fz_min``/``mu``/``save_dir``/... of the QP (``qp_save_dir`` too); a top-level field (``joint_friction``,
+    ``tau_limits``, ``initial_group``, ``swing_schedule`` — ``None`` switches the schedule off).  Swing fields
+    apply on top of the schedule: the overridden values hold at every energy.
+
+    Raises:
+        ParameterError: an unknown key (named, with the known ones) or a value a group's validation refuses.
+    """
+    groups: dict[str, type] = {"contact": ContactSettings, "swing": SwingSettings, "qp": QPSettings,
+                               "mode": ModeGains, "energy": EnergySchedule}
+    per_group: dict[str, dict[str, Any]] = {g: {} for g in groups}
+    top: dict[str, Any] = {}
+    top_fields = _field_names(ControllerSettings) - set(groups)
+    for key, value in dict(overrides).items():
+        if key in groups:
+            if not isinstance(value, dict):
+                raise ParameterError(f"override {key!r} must be a dict of {groups[key].__name__} fields, got {value!r}")
+            per_group[key].update(value)
+            continue
+        name = "save_dir" if key == "qp_save_dir" else key
+        owners = [g for g, cls in groups.items() if name in _field_names(cls)]
+        if key in top_fields:
+            top[key] = value
+        elif owners:
+            per_group[owners[0]][name] = value
+        else:
+            known = sorted(top_fields | set(groups) | set().union(*(_field_names(c) for c in groups.values())))
+            raise ParameterError(f"unknown controller setting {key!r}; expected one of {known}")
+    new: dict[str, Any] = dict(top)
+    for g, vals in per_group.items():
+        if vals:
+            unknown = sorted(set(vals) - _field_names(groups[g]))
+            if unknown:
+                raise ParameterError(f"unknown {groups[g].__name__} fields {unknown}")
+            new[g] = replace(getattr(settings, g), **vals)
+    out = replace(settings, **new)
+    swing_over = per_group["swing"]
+    base = out.swing_schedule
+    if swing_over and base is not None:
+        out = replace(out, swing_schedule=_Overridden(base, swing_over))
+    return out
+
+
+class _Overridden:
+    """A swing schedule with some fields held fixed (see :func:`with_overrides`)."""
+
+    def __init__(self, base: SwingSchedule, values: dict[str, Any]) -> None:
+        self.base, self.values = base, dict(values)
+        replace(base(10.0), **self.values)  # validate now
+
+    def __call__(self, energy: float) -> SwingSettings:
+        return replace(self.base(energy), **self.values)
+
+    def __repr__(self) -> str:
+        return f"{getattr(self.base, '__name__', self.base)!r} with {self.values}"

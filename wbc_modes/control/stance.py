@@ -1,0 +1,169 @@
+"""The stance side of a tick: mode-controller wrench (eqs. 16–18) realised by the torque QP on the full robot.
+
+For the stance group of the tick: the robot's terms (Pinocchio: M, h, contact Jacobians, J̇v of the stance
+feet, hind feet first), the reduced model's view of them (feet midpoints per end, p = h(x_b), f_k), the
+mode controller's wrench, the QP's inputs (known forces: springs, friction, the swing legs' motors), the
+solve, and — on a failed QP — the paper's fallback τ_st = J_pqᵀ u_p (§VI-C) through each pair's closed
+chain.  The energy E_st of eq. (18) over the stance feet is computed here too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import NumericalError, ParameterError
+from .phase import passive_margin
+from .qp import QPInputs, pseudo_inverse_torques, solve_passive
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..robot.model import RobotDynamics, RobotModel
+    from ..robot.springs import JointSprings
+    from .mode_controller import ModeController
+    from .qp import QPStack
+    from .tick import TickState
+
+__all__ = ["StanceController", "StanceResult"]
+
+Array = NDArray[np.float64]
+
+
+class StanceResult(NamedTuple):
+    """What the stance side of one tick computed (see :class:`~wbc_modes.control.tick.ControlOutput`)."""
+
+    tau_stance: Array
+    wrench: Array
+    u_st: Array
+    u_in: Array
+    u_p: Array
+    f_k: Array
+    grf_qp: Array
+    qp_ok: bool
+    qp_fallback: str
+    qp_solve_time: float
+    qp_iterations: int
+    energy: float
+
+
+class StanceController:
+    """Mode controller + torque QP for the stance groups of one gait.
+
+    Args:
+        robot: Pinocchio model of the robot.
+        groups: Stance groups (leg names).
+        mode: Mode controller on the gait's reduced model (eqs. 16–18).
+        qp: The torque-QP stack (tasks + constraints + warm-started ProxQP).
+        tau_limits: Motor torque limits (8,) [N m].
+        energy_springs: Springs whose potential enters the energy (the robot's, or the emulated ones).
+        geometry: Pair geometry for the fallback's J_pq (any :class:`JointSprings` of the description).
+        emulate_springs: Baseline without physical springs: their reduced-model wrench is added to the QP's.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        groups: Sequence[tuple[str, ...]],
+        mode: ModeController,
+        qp: QPStack,
+        tau_limits: Array,
+        energy_springs: JointSprings | None,
+        geometry: JointSprings,
+        emulate_springs: JointSprings | None = None,
+    ) -> None:
+        desc = robot.desc
+        self.robot = robot
+        self.mode = mode
+        self.reduced = mode.model
+        self.qp = qp
+        self.tau_limits = tau_limits
+        self.energy_springs = energy_springs
+        self.geometry = geometry
+        self.emulate_springs = emulate_springs
+        self.m_b = float(self.reduced.params.m)
+        self.g_acc = float(self.reduced.params.g)
+        self._legs: dict[tuple[str, ...], tuple[tuple[str, ...], int, Array, list[int]]] = {}
+        for g in groups:
+            hind = tuple(l for l in g if desc.legs[l].end == "hind")
+            front = tuple(l for l in g if desc.legs[l].end == "front")
+            if not hind or not front or len(hind) != len(front):
+                raise ParameterError(f"stance group {g} needs as many hind as front legs")
+            feet = hind + front  # reduced-model order: hind legs first
+            act = np.array(robot.leg_indices(list(feet)), dtype=int)
+            pairs = [k for k, pr in enumerate(desc.diagonal_pairs) if set(pr) <= set(g)]
+            self._legs[tuple(g)] = (feet, len(hind), act, pairs)
+        self._f_known = np.zeros(robot.nv)
+        self._leg_idx = {leg: i for i, leg in enumerate(desc.leg_names)}
+        self.n_mode_failures = 0  # stance ticks whose mode controller hit a singular leg geometry
+
+    def feet_of(self, group: tuple[str, ...]) -> tuple[str, ...]:
+        """The group's feet in the QP's order (hind legs first)."""
+        return self._legs[group][0]
+
+    def terms(self, tick: TickState, group: tuple[str, ...]) -> RobotDynamics:
+        """Pinocchio terms (M, h, J_c, J̇_c v, foot positions) of the group's feet at this tick."""
+        return self.robot.compute(tick.q, tick.v, self._legs[group][0])
+
+    def passive_margin(self, tick: TickState, dyn: RobotDynamics, mu: float, fz_min: float) -> float:
+        """Feasibility margin of this tick's passive ground forces (springs, gravity, friction; no motor) [N]."""
+        f = self._f_known
+        f[:3] = 0.0
+        f[3:] = tick.tau_spring + tick.tau_friction
+        sol = solve_passive(dyn.M, dyn.h, dyn.J, dyn.Jdot_v, f)
+        return passive_margin(sol[dyn.M.shape[0]:], mu, fz_min)
+
+    def energy(self, tick: TickState, group: tuple[str, ...], feet_z: float) -> float:
+        """E_st of eq. (18): ½ ẋ_bᵀ M_b ẋ_b + m g (z - z_feet) + U_k of the group's pairs [J]."""
+        vb = tick.v[:3]
+        e = 0.5 * float(vb @ self.reduced.M_b @ vb) + self.m_b * self.g_acc * (tick.q[1] - feet_z)
+        spr = self.energy_springs
+        if spr is not None:
+            for k in self._legs[group][3]:
+                e += float(spr.pairs[k].potential_exact(tick.qj[spr.pair_indices[k]]))
+        return e
+
+    def __call__(self, tick: TickState, group: tuple[str, ...], dyn: RobotDynamics, tau_swing: Array) -> StanceResult:
+        """The stance legs' torques of one tick (mode wrench → QP → τ), with the energy."""
+        feet_legs, nh, act, _ = self._legs[group]
+        q, v = tick.q, tick.v
+        feet = np.array([dyn.foot_pos[:nh].mean(axis=0), dyn.foot_pos[nh:].mean(axis=0)])
+        z3 = np.zeros(3)
+        wrench, u_st, u_in, u_p = z3, z3, z3, np.zeros(4)
+        try:
+            cmd = self.mode(q[:3], v[:3], feet)
+            wrench, u_st, u_in, u_p = cmd.wrench, cmd.u_st, cmd.u_in, cmd.u_p
+        except NumericalError:  # singular leg geometry: ask nothing of the legs this tick (counted)
+            self.n_mode_failures += 1
+        f_k = self.reduced.spring_forces_p(self.reduced.h(q[:3], feet))
+        if self.emulate_springs is not None:  # baseline: the motors also provide the springs' wrench
+            wrench = wrench + self.reduced.spring_force_xb(q[:3], feet)
+        f = self._f_known
+        f[:3] = 0.0
+        f[3:] = tick.tau_spring + tick.tau_friction + tau_swing
+        prob = self.qp.build(QPInputs(dyn.M, dyn.h, dyn.J, dyn.Jdot_v, f, act, wrench, self.tau_limits[act - 3],
+                                      key=feet_legs))
+        sol = self.qp.solve(prob, fallback_tau=lambda: self._pseudo_inverse(tick.qj, u_p, group, act))
+        tau_stance = np.zeros(8)
+        tau_stance[act - 3] = sol.tau
+        grf = np.zeros((4, 2))
+        for k, leg in enumerate(feet_legs):
+            grf[self._leg_idx[leg]] = sol.lam[2 * k:2 * k + 2]
+        energy = self.energy(tick, group, float(feet[:, 1].mean()))
+        return StanceResult(tau_stance, np.array(wrench), np.array(u_st), np.array(u_in), np.array(u_p), f_k, grf,
+                            sol.ok, sol.fallback, sol.solve_time, sol.iterations, energy)
+
+    def _pseudo_inverse(self, qj: Array, u_p: Array, group: tuple[str, ...], act: Array) -> Array:
+        """The QP's fallback, the paper's τ_st = J_pqᵀ u_p (§VI-C, eq. 16), clipped to the torque limits.
+
+        Each diagonal pair in stance carries an equal share of u_p through its own closed-chain Jacobian
+        J_pq = ∂p/∂q (two pairs in the pronk); computed only when a QP fails.
+        """
+        pairs = self._legs[group][3]
+        tau8 = np.zeros(8)
+        for k in pairs:
+            geo = self.geometry.pair_geometry(qj, k)
+            tau8[self.geometry.pair_indices[k]] += pseudo_inverse_torques(geo.dp_dq, u_p / len(pairs))
+        lim = self.tau_limits[act - 3]
+        return np.clip(tau8[act - 3], -lim, lim)
