@@ -1,4 +1,4 @@
-"""Torque QP (wbc_modes.control.torque_qp): build / solve / check / fallback / replay.
+"""Torque QP (wbc_modes.control.qp, default stack): build / solve / check / fallback / replay.
 
 The first block uses a generic random "robot" (any M, J, h satisfy the same algebra); the second uses the
 real elastic quadruped in Pinocchio at a stance configuration.
@@ -9,12 +9,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc_modes.control.torque_qp import (
+from wbc_modes.control.qp import (
+    QPInputs,
     TorqueQP,
-    TorqueQPBuilder,
     TorqueQPProblem,
     TorqueQPWeights,
     build_torque_qp,
+    default_stack,
     pseudo_inverse_torques,
     replay,
 )
@@ -22,6 +23,16 @@ from wbc_modes.errors import ParameterError
 
 M_B = np.diag([4.3, 4.3, 0.1])
 ACT = np.array([3, 4, 9, 10])
+
+
+class Builder:
+    """The default stack behind the positional build arguments of these tests."""
+
+    def __init__(self, M_b, **settings):
+        self.stack = default_stack(M_b, **settings)
+
+    def build(self, M, nle, J, jdv, fk, act, wrench, tau_max, key=None):
+        return self.stack.build(QPInputs(M, nle, J, jdv, fk, act, wrench, tau_max, key))
 
 
 def generic(seed: int = 0, n_c: int = 2, spring_fz: float = 21.0):
@@ -112,7 +123,7 @@ def test_torque_limits_and_friction_cone_bind():
 
 def test_warm_start_one_init_per_contact_set_and_fewer_iterations():
     M, nle, J, jdv, fk = generic(6)
-    builder = TorqueQPBuilder(M_B, fz_min=0.0)
+    builder = Builder(M_B, fz_min=0.0)
     qp = TorqueQP()
     iters = []
     for k in range(20):
@@ -157,7 +168,7 @@ def test_infeasible_problem_falls_back_is_counted_saved_and_replays(tmp_path):
 
 def test_fallback_previous_torques_after_a_success(tmp_path):
     M, nle, J, jdv, fk = generic(8)
-    builder = TorqueQPBuilder(M_B, fz_min=0.0)
+    builder = Builder(M_B, fz_min=0.0)
     qp = TorqueQP()
     good = qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [1.0, 1.0, 0.0], 5.0, key="k"))
     assert good.ok
@@ -182,9 +193,9 @@ def test_problem_is_inspectable():
 
 def test_bad_parameters_are_rejected():
     with pytest.raises(ParameterError):
-        TorqueQPBuilder(M_B, mu=-1.0)
+        default_stack(M_B, mu=-1.0)
     with pytest.raises(ParameterError):
-        TorqueQPBuilder(np.eye(2))
+        default_stack(np.eye(2))
     with pytest.raises(ParameterError):
         TorqueQP(eps_abs=0.0)
     with pytest.raises(ParameterError):
@@ -253,14 +264,14 @@ def test_changed_torque_limits_reach_the_warm_started_solver():
     M = L @ L.T + n_v * np.eye(n_v)
     J = np.zeros((2, n_v))
     J[0, 0] = J[1, 1] = 1.0
-    args = dict(M=M, nle=np.zeros(n_v), J=J, Jdot_v=np.zeros(2), f_known=np.zeros(n_v),
+    args = dict(M=M, h=np.zeros(n_v), J=J, Jdot_v=np.zeros(2), f_known=np.zeros(n_v),
                 actuated_idx=np.array([3, 4]), wrench=np.array([5.0, 40.0, 2.0]))
-    builder = TorqueQPBuilder(M_b=np.diag([4.3, 4.3, 0.1]), mu=0.8, fz_min=0.0)
+    stack = default_stack(np.diag([4.3, 4.3, 0.1]), mu=0.8, fz_min=0.0)
     qp = TorqueQP()
-    first = qp.solve(builder.build(tau_max=np.array([100.0, 100.0]), **args))
+    first = qp.solve(stack.build(QPInputs(tau_max=np.array([100.0, 100.0]), **args)))
     assert first.ok
-    tight = qp.solve(builder.build(tau_max=np.array([0.5, 0.5]), **args))
-    assert tight.ok, tight.reason  # solved within the new bounds (no fallback, no re-init needed)
+    tight = qp.solve(stack.build(QPInputs(tau_max=np.array([0.5, 0.5]), **args)))
+    assert tight.ok, tight.status  # solved within the new bounds (no fallback, no re-init needed)
     assert np.all(np.abs(tight.tau) <= 0.5 + 1e-7)
     assert qp.n_fallbacks == 0
 
