@@ -137,6 +137,10 @@ def test_duplicate_and_unknown_names_are_refused_clearly():
         stack.add("friction_cone")  # type: ignore[arg-type]
     stack.add(FrictionCone(0.5, name="second_cone"))  # another name is fine
     assert stack.names[-1] == "second_cone"
+    old = stack.replace(FrictionCone(0.3))  # same name, same place
+    assert old.mu == 0.8 and stack["friction_cone"].mu == 0.3 and stack.names.index("friction_cone") == 6
+    with pytest.raises(ParameterError, match="'cone'"):
+        stack.replace(FrictionCone(0.3, name="cone"))
 
 
 def test_bad_parameters_name_the_value():

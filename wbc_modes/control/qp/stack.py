@@ -111,9 +111,9 @@ class QPStack:
 
     def replace(self, item: Item) -> Item:
         """Put ``item`` in place of the item with the same name (same position); returns the old one."""
-        old = self[item.name]
         if not isinstance(item, (Task, Constraint)):
             raise ParameterError(f"a QPStack holds Task and Constraint objects, got {item!r}")
+        old = self[item.name]
         self._items[item.name] = item
         self._refresh()
         return old
