@@ -1,12 +1,12 @@
 """Refactors keep behaviour: closed-loop runs against the fixtures recorded on e5e38dc, before the stack refactor
 (tests/fixtures/record_baseline.py).
 
-* The 2 s trots at 10 and 14 J compute the same thing: every tick's q, v, motor torques and energy agree to
-  1e-6 (measured: ≤ 4e-12 — the arithmetic is the same up to rounding).
-* The 2 s pronk at 14 J agrees to 1e-6 up to its first take-off, which now comes **one tick earlier**, and that
-  is the one intended difference: the feasibility take-off rule (eq. 15 on the robot) reads the passive ground
-  forces of *this* tick instead of the previous tick's QP (a back-flow across ticks removed).  After that
-  the trajectories part (a hybrid system), so the pronk is compared by its 10 s summary (slow test).
+* The 2 s trots at 10 and 14 J and the 2 s pronk at 14 J compute the same thing: every tick's q, v, motor
+  torques, energy and phase agree to 1e-6 (measured: ≤ 4e-12 — the arithmetic is the same up to rounding).
+  The pronk's feasibility take-off rule (eq. 15 on the robot) now reads the passive ground forces as an input of
+  the phase estimator instead of the previous tick's QP internals; with its one-tick lag (the preset's
+  ``feasibility_lag_ticks = 1``) it fires on the same ticks.  :func:`test_acting_at_once_is_one_tick_earlier`
+  shows what the lag does.
 * The full-length summaries (20 s trots at 10 / 14 J, 10 s pronks at 10 / 14 J) stay within 3 % (speed, energy
   RMS error, spring/motor torque ratio), max pitch within ±0.1°, no QP fallback.
 """
@@ -34,8 +34,8 @@ def _first_transition(stance: np.ndarray, n: int) -> int:
     return int(np.nonzero(np.diff(stance))[0][n - 1] + 1)
 
 
-@pytest.mark.parametrize("key", [k for k, s, *_ in TRAJECTORIES if s == "trot"])
-def test_trot_trajectory_is_unchanged(key):
+@pytest.mark.parametrize("key", [t[0] for t in TRAJECTORIES])
+def test_trajectory_is_unchanged(key):
     _, scen, energy, dur = next(t for t in TRAJECTORIES if t[0] == key)
     got = trajectory(scen, energy, dur)
     for name in ("q", "v", "tau", "energy", "stance"):
@@ -44,13 +44,15 @@ def test_trot_trajectory_is_unchanged(key):
         assert np.max(np.abs(got[name] - ref)) <= 1e-6, name
 
 
-def test_pronk_trajectory_is_unchanged_up_to_its_first_takeoff_one_tick_earlier():
-    got = trajectory("pronk", 14.0, 2.0)
+def test_acting_at_once_is_one_tick_earlier():
+    """Without the lag the feasibility rule ends the first pronk stance one tick earlier, and the run is the
+    same until then."""
+    got = trajectory("pronk", 14.0, 0.4, {"controller": {"feasibility_lag_ticks": 0}})
     ref_st = REF["pronk_14J/stance"]
     td, to_ref = _first_transition(ref_st, 1), _first_transition(ref_st, 2)
     to_new = _first_transition(got["stance"], 2)
     assert _first_transition(got["stance"], 1) == td
-    assert to_new == to_ref - 1  # this tick's passive forces instead of the previous tick's
+    assert to_new == to_ref - 1
     for name in ("q", "v", "tau", "energy"):
         ref = REF[f"pronk_14J/{name}"]
         assert np.max(np.abs(got[name][:to_new] - ref[:to_new])) <= 1e-6, name

@@ -158,19 +158,30 @@ class PhaseTakeoff:
 
 class FeasibilityTakeoff:
     """The passive ground forces left the feasible set (``passive_margin < 0``) with ż > 0, at least
-    ``block`` [s] after the touch-down."""
+    ``block`` [s] after the touch-down.
+
+    With ``lag_ticks = 1`` (the pronk preset, as it was measured) the rule acts on the margin of the previous
+    stance tick, i.e. the take-off comes one tick after the forces left the set; 0 acts at once.  The rule
+    computes nothing itself: the margin is an input of this tick (:class:`PhaseInputs`).
+    """
 
     name = "feasibility"
     needs_passive = True
 
-    def __init__(self, block: float = 0.0) -> None:
+    def __init__(self, block: float = 0.0, lag_ticks: int = 1) -> None:
+        if lag_ticks not in (0, 1):
+            raise ParameterError(f"FeasibilityTakeoff.lag_ticks must be 0 or 1, got {lag_ticks!r}")
         self.block = float(block)
+        self.lag_ticks = int(lag_ticks)
+        self._prev = math.inf
 
     def reset(self) -> None:
-        pass
+        self._prev = math.inf
 
     def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
-        if inp.xdot_b[1] > 0.0 and inp.passive_margin < 0.0 and t_stance >= self.block - 1e-12:
+        margin = self._prev if self.lag_ticks else inp.passive_margin
+        self._prev = inp.passive_margin
+        if inp.xdot_b[1] > 0.0 and margin < 0.0 and t_stance >= self.block - 1e-12:
             return tuple(stance)
         return None
 
@@ -213,7 +224,7 @@ class PhaseEstimator:
         if settings.takeoff_phase:
             self.add_rule(PhaseTakeoff(settings.takeoff_phase_margin))
         if settings.takeoff_feasibility:
-            self.add_rule(FeasibilityTakeoff(settings.takeoff_block))
+            self.add_rule(FeasibilityTakeoff(settings.takeoff_block, settings.feasibility_lag_ticks))
         if settings.stretch_margin is not None:
             self.add_rule(StretchTakeoff(settings.stretch_margin))
         self._fz_view = np.zeros(len(self.legs))

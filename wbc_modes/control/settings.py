@@ -86,6 +86,9 @@ class ContactSettings:
         takeoff_feasibility: Also take off (ż > 0) when the *passive* ground forces of this tick (springs,
             gravity and friction alone, τ_motor = 0) leave the feasible set λ_z >= f_z,min, |λ_x| <= μ λ_z:
             eq. (15)'s take-off point measured on the full robot.
+        feasibility_lag_ticks: 1: the feasibility rule acts on the previous stance tick's margin (one tick of
+            confirmation; the pronk preset was measured so: acting at once changed the 10 s pronks by up to
+            6 % in spring/motor torque ratio and 0.14° in max pitch), 0: on this tick's.
     """
 
     force_threshold: float = 5.0  # [N]
@@ -98,9 +101,12 @@ class ContactSettings:
     takeoff_phase: bool = False
     takeoff_phase_margin: float = 0.0  # [m]
     takeoff_feasibility: bool = False
+    feasibility_lag_ticks: int = 1
 
     def __post_init__(self) -> None:
         _positive(self, "force_threshold")
+        if self.feasibility_lag_ticks not in (0, 1) or isinstance(self.feasibility_lag_ticks, bool):
+            raise ParameterError(f"ContactSettings.feasibility_lag_ticks must be 0 or 1, got {self.feasibility_lag_ticks!r}")
         _nonneg(self, "touchdown_dwell", "takeoff_block", "takeoff_dwell")
         _optional_nonneg(self, "stretch_margin")
         if not (isinstance(self.takeoff_phase_margin, (int, float)) and math.isfinite(self.takeoff_phase_margin)):
