@@ -32,7 +32,6 @@ _LAZY = {
     "QPSettings": ".control.qp",
     "default_stack": ".control.qp",
     "TorqueQP": ".control.qp",
-    "TorqueQPBuilder": ".control.torque_qp",  # compatibility shim over default_stack
     "TorqueQPProblem": ".control.qp",
     "TorqueQPSolution": ".control.qp",
     "TorqueQPWeights": ".control.qp",

@@ -300,18 +300,3 @@ def test_pseudo_inverse_torques_realise_the_trunk_wrench_on_the_real_robot():
         feet = robot.foot_positions(q, pair)
         np.testing.assert_allclose(Phi.T @ tau, red.H(x_b, feet).T @ u_p, atol=1e-6)
 
-
-def test_compatibility_builder_gives_the_default_stacks_problem():
-    """wbc_modes.control.torque_qp.TorqueQPBuilder (a shim for the controller; delete with it) = default stack."""
-    from wbc_modes.control.torque_qp import TorqueQPBuilder
-
-    M, nle, J, jdv, fk = generic(10)
-    weights = TorqueQPWeights(task=(2.0, 1.0, 50.0))
-    old = TorqueQPBuilder(M_B, mu=0.7, fz_min=1.0, fz_max=90.0, weights=weights)
-    stack = default_stack(M_B, mu=0.7, fz_min=1.0, fz_max=90.0, weights=weights)
-    for k in range(2):  # first tick and cached second tick of one key
-        p = old.build(M, nle, J, jdv, fk * (1 + k), ACT, [1.0, 2.0, 0.1], 4.0 + k, key="k")
-        q = stack.build(QPInputs(M, nle, J, jdv, fk * (1 + k), ACT, [1.0, 2.0, 0.1], 4.0 + k, key="k"))
-        for name in ("H", "g", "A", "b", "C", "l", "u", "qdd_passive", "lam_passive", "tau_max"):
-            assert np.array_equal(getattr(p, name), getattr(q, name)), name
-    assert np.all(p.u[2 * 2:3 * 2] == 90.0) and np.all(p.u[3 * 2:] == 5.0)
