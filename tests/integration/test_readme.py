@@ -31,6 +31,42 @@ def test_full_robot_example_runs():
     ns: dict = {}
     exec(python_blocks()[1], ns)
     q = ns["world"].read().q
-    assert 1.5 < q[0] < 2.5  # "x ≈ 1.9 m": the start-up from rest ramps 10 -> 14 J
+    # "x ≈ 3.3 m": the controller ramps E^d from the start-up 10 J to the 14 J target by 1 J per stride, also
+    # in this bare loop (before the controller owned its schedule only the scenario's step() did: x ≈ 1.9 m)
+    assert 2.8 < q[0] < 3.8
     assert abs(q[2]) < np.radians(3)
     ns["world"].close()
+
+
+def _block_with(text: str) -> str:
+    return next(b for b in python_blocks() if text in b)
+
+
+def test_user_defined_qp_task_example_runs_and_does_what_it_says():
+    """The README's own task (under 30 lines) joins the stack by name, changes the stance torques the way it
+    says (less hip torque), and leaves by name."""
+    code = _block_with("class HipTorqueTask(Task)")
+    task_src = code[:code.index("sc = make_scenario")]
+    assert len(task_src.strip().splitlines()) < 30
+    ns: dict = {}
+    exec(code, ns)
+    sc = ns["sc"]
+    assert "hip_torque" not in sc.ctrl.qp.names and sc.ctrl.qp.names[-1] == "torque_limits"
+    assert not sc.summary()["fell"] and sc.summary()["qp_fallbacks"] == 0
+
+    def stance_hip_rms(with_task: bool) -> float:
+        from sim.scenarios import ScenarioConfig, make_scenario
+
+        s = make_scenario(ScenarioConfig("trot", energy=14.0, duration=1.0, options={"qp_save_dir": None}))
+        if with_task:
+            s.ctrl.qp.add(ns["HipTorqueTask"](weight=1.0))
+        hips = []
+        while s.step():
+            out = s._last_out
+            if out.stance_legs:
+                hips.append(out.tau_stance[0::2][out.tau_stance[0::2] != 0.0])
+        return float(np.sqrt(np.mean(np.concatenate(hips) ** 2)))
+
+    # measured 1.006 vs 1.038 N m: the trot stance QP has one redundant direction besides the wrench (the
+    # internal force between the two feet), so a regulariser can only move the torques along it
+    assert stance_hip_rms(True) < 0.99 * stance_hip_rms(False)
