@@ -52,14 +52,15 @@ class Instant(NamedTuple):
     energy_target: float
 
 
-#: Column slices of one history row.
+#: Column slices of one history row; columns 7–31 are the output vector of
+#: :func:`sim.hybrid.kernel.evaluate` (trunk acceleration, feet, p, f_k, u_p, GRF, energy), written in place.
 COLUMNS = {
-    "t": slice(0, 1), "state": slice(1, 7), "phase": slice(7, 8), "contact": slice(8, 10), "feet": slice(10, 14),
-    "p": slice(14, 18), "u_p": slice(18, 22), "f_k": slice(22, 26), "grf": slice(26, 30), "energy": slice(30, 31),
-    "energy_target": slice(31, 32),
+    "t": slice(0, 1), "state": slice(1, 7), "acc": slice(7, 10), "feet": slice(10, 14), "p": slice(14, 18),
+    "f_k": slice(18, 22), "u_p": slice(22, 26), "grf": slice(26, 30), "energy": slice(30, 31), "phase": slice(31, 32),
+    "contact": slice(32, 34), "energy_target": slice(34, 35),
 }
 #: Width of one history row.
-ROW = 32
+ROW = 35
 
 
 class HybridHistory:
@@ -93,11 +94,12 @@ class HybridHistory:
         row = self.next_row()
         row[0] = ins.t
         row[1:4], row[4:7] = ins.x_b, ins.xdot_b
-        row[7] = PHASES.index(ins.phase)
-        row[8:10] = ins.contact
+        row[7:10] = np.nan  # the acceleration is not part of an Instant
         row[10:14] = np.asarray(ins.feet).ravel()
-        row[14:18], row[18:22], row[22:26], row[26:30] = ins.p, ins.u_p, ins.f_k, ins.grf
-        row[30], row[31] = ins.energy, ins.energy_target
+        row[14:18], row[18:22], row[22:26], row[26:30] = ins.p, ins.f_k, ins.u_p, ins.grf
+        row[30], row[31] = ins.energy, PHASES.index(ins.phase)
+        row[32:34] = ins.contact
+        row[34] = ins.energy_target
 
     def __getattr__(self, name: str) -> Any:
         if name in COLUMNS:
@@ -110,15 +112,15 @@ class HybridHistory:
         return {
             "t": b[:, 0].copy(),
             "state": b[:, 1:7].copy(),
-            "phase": np.asarray(PHASES, dtype=object)[b[:, 7].astype(np.intp)],
-            "contact": b[:, 8:10] > 0.5,
+            "phase": np.asarray(PHASES, dtype=object)[b[:, 31].astype(np.intp)],
+            "contact": b[:, 32:34] > 0.5,
             "feet": b[:, 10:14].reshape(-1, 2, 2).copy(),
             "p": b[:, 14:18].copy(),
-            "u_p": b[:, 18:22].copy(),
-            "f_k": b[:, 22:26].copy(),
+            "u_p": b[:, 22:26].copy(),
+            "f_k": b[:, 18:22].copy(),
             "grf": b[:, 26:30].copy(),
             "energy": b[:, 30].copy(),
-            "energy_target": b[:, 31].copy(),
+            "energy_target": b[:, 34].copy(),
         }
 
 

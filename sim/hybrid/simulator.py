@@ -11,25 +11,10 @@ Phases (``phase`` strings) and their dynamics, on massless legs:
   with passive legs, ``u_p = 0``.
 * ``"stance"`` — both feet pinned and the mode controller active: eq. (7) with ``u_p`` of eqs. (16)–(18).
 
-Transitions are located as events of ``scipy.integrate.solve_ivp`` (DOP853, tight tolerances;
-the event functions are listed by :func:`~sim.hybrid.events.event_specs`):
-
-* touch-down of a foot: ``z_foot = z ∓ a sin φ − r_atk cos α_atk`` crosses 0 downwards (Fig. 2); the
-  foot is pinned where it touched (foot positions update at every touch-down);
-* lift-off of a passive contact leg: its normal force would turn negative (``F_z = 0``), or it stretches
-  past ``r_atk`` (the flight controller retracts it);
-* take-off from stance: the :class:`~wbc_modes.control.state_machine.ContactStateMachine` rule (a normal force below
-  δ_z or a leg longer than r_atk); both stance legs lift together;
-* touch-down of the state machine: both normal forces above δ_z for the dwell time (a deadline).
-
-Event thresholds are offset by ``event_bias`` (1e-9 of the unit) so that at a located event the state
-machine's strict comparisons see the crossed side.  A leg that lifts off is put at ``p_atk`` at once
-(massless); if its foot would then be below the ground (the trunk lower than the nominal take-off height)
-the leg stays retracted ("unarmed") until the foot at ``p_atk`` clears the ground ("arm" event).  If its
-hip starts descending before that, the flight controller extends the leg along ``α_atk`` only as far as
-the ground, and it touches down *short*: length ``ρ = z_hip / cos α_atk < r_atk`` (event
-``"foot-touchdown"`` with detail ``"short"``; the energy jumps by ``U_k(α_atk, ρ) − U_k(p_atk)`` there).
-A short touch-down with ``ρ < min_short_ratio · r_atk`` is a fall (``"foot_penetration"``).
+The continuous dynamics run compiled (:mod:`sim.hybrid.kernel`: eqs. 5–9 and the mode controller of
+eqs. 16–18 on plain floats) and are integrated by :mod:`sim.hybrid.dop853`, scipy's ``solve_ivp`` DOP853
+with dense output and terminal events re-done on preallocated arrays (rtol 1e-10, atol 1e-11 by default),
+one segment ahead at a time; the discrete transitions are in :mod:`sim.hybrid.transitions`.
 
 Energy bookkeeping.  The recorded energy is ``½ ẋ_b^T M_b ẋ_b + m g z + U_k(p)`` with ``p`` the legs'
 actual configuration: ``h(x_b)`` for a leg on the ground, ``p_atk`` for a leg in the air — i.e. the spring
@@ -46,23 +31,21 @@ transitions within ``zeno_window`` set ``fell`` / ``fall_reason`` and stop the r
 
 from __future__ import annotations
 
-from __future__ import annotations
-
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
 from wbc_modes.control.state_machine import ContactStateMachine
 from wbc_modes.errors import ParameterError, SimulationError
 from wbc_modes.reduced.model import ReducedModel
 
 from . import history as _hist
-from .dynamics import grf_blocks, leg_terms
-from .events import LEGS, PHASES, EventSpec, HybridEvent, Quantity, TouchdownRecord, event_specs
-from .history import HybridHistory, Instant
+from . import dop853, kernel
+from .events import LEGS, PHASES, EventSpec, HybridEvent, TouchdownRecord
+from .history import ROW, HybridHistory, Instant
+from .transitions import TransitionsMixin
 
 if TYPE_CHECKING:  # pragma: no cover
     from wbc_modes.control.mode_controller import ModeController
@@ -71,9 +54,6 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["HybridSimulator"]
 
 Array = NDArray[np.float64]
-
-_SIGMA = (-1.0, 1.0)  # hind hip at -a along the trunk, front at +a
-
 
 def positive(value: object, name: str, allow_zero: bool = False) -> float:
     """``value`` as a finite float > 0 (>= 0 with ``allow_zero``), else :class:`ParameterError`."""
@@ -86,7 +66,7 @@ def positive(value: object, name: str, allow_zero: bool = False) -> float:
     return v
 
 
-class HybridSimulator:
+class HybridSimulator(TransitionsMixin):
     """Event-located simulation of the closed-loop reduced model (module docstring).
 
     Args:
@@ -188,15 +168,26 @@ class HybridSimulator:
         self._contact = np.array([False, False])
         self._armed = np.array([True, True])
         self._feet = model.default_feet.copy()
-        self._seg: Any = None
+        self._seg = False  # a segment (possibly of zero length) is integrated ahead, its end not yet applied
+        self._seg_n = 0
         self._seg_t1 = 0.0
+        self._seg_y1 = np.zeros(6)
         self._seg_end: tuple[str, EventSpec | None] = ("none", None)
-        self._cache_key: bytes | None = None
-        self._cache_val: dict[str, Any] = {}
         self._recent: list[float] = []
-        self.n_rhs = 0
         self._started = False
-        self._m_inv = np.diag(model.M_b_inv).copy()
+        # compiled dynamics and controller (kernel.py): parameters + mode, output and step buffers
+        self._par = kernel.pack(model, controller)
+        mismatch = kernel.controller_mismatch(model, controller, self._par)
+        if not mismatch < 1e-9:
+            raise SimulationError(
+                f"the compiled mode controller (sim/hybrid/kernel.py) disagrees with {type(controller).__name__} "
+                f"by {mismatch:.3g} (relative): eqs. (16)-(18) changed in one of them"
+            )
+        self._dirty = True
+        self._out = np.empty(kernel.N_OUT)
+        self._scratch = np.empty(ROW)
+        self._count = np.zeros(1, dtype=np.int64)
+        self._alloc(512)
 
     # ------------------------------------------------------------------ set-up
     def reset(
@@ -250,9 +241,9 @@ class HybridSimulator:
             self._feet = f.copy()
             self._contact[:] = True
             self.sm.reset("stance" if start == "stance" else "flight", self._t)
-        self._cache_key = None
+        self._mode_changed()
         self._started = True
-        self._seg = None
+        self._seg = False
         self._record_now()
         reason = self._fall_now()
         if reason is not None:
@@ -274,7 +265,7 @@ class HybridSimulator:
         del plan
         self._schedule.append((float(t), float(energy)))
         self._schedule.sort()
-        if self._seg is not None and float(t) < self._seg_t1:
+        if self._seg and float(t) < self._seg_t1:
             self._truncate()
 
     def set_energy_target(self, energy: float) -> None:
@@ -282,256 +273,79 @@ class HybridSimulator:
         self.schedule_energy(self._t, energy)
         self._apply_due_schedule()
 
-    # ------------------------------------------------------------------ geometry and forces
-    def _hips(self, y: Array) -> Array:
-        a = self.model.params.a
-        c, s = math.cos(y[2]), math.sin(y[2])
-        return np.array([[y[0] - a * c, y[1] - a * s], [y[0] + a * c, y[1] + a * s]])
+    @property
+    def n_rhs(self) -> int:
+        """Right-hand-side evaluations so far (integration steps, event location, records)."""
+        return int(self._count[0])
 
-    def _p_atk(self) -> Array:
-        return self.plan.p_atk
+    def _alloc(self, cap: int) -> None:
+        """Step buffers of a segment for ``cap`` steps (dop853.py)."""
+        self._ts = np.empty(cap + 1)
+        self._Y = np.empty((cap + 1, 6))
+        self._F = np.empty((cap, 7, 6))
+        self._Hd = np.empty(cap)
 
-    def _airborne_feet(self, y: Array) -> Array:
-        p = self._p_atk()
-        hips = self._hips(y)
-        al, r = p[0::2], p[1::2]
-        return hips + np.stack([r * np.sin(al), -r * np.cos(al)], axis=-1)
+    def _sync(self) -> np.ndarray:
+        """The kernel's parameters with the current discrete mode written in."""
+        if self._dirty:
+            kernel.set_mode(self._par, self._contact, bool(self._contact.all() and self.sm.in_stance), self._feet,
+                            self.plan.p_atk, float(self.controller.energy_target))
+            self._dirty = False
+        return self._par
 
-    def _phase(self) -> str:
-        c = self._contact
-        if c[0] and c[1]:
-            return "stance" if self.sm.in_stance else "double"
-        if c[0]:
-            return "single-hind"
-        if c[1]:
-            return "single-front"
-        return "flight"
+    def _eval(self, y: Array) -> Array:
+        """:func:`kernel.evaluate` at ``y`` in the current mode (a view of the shared output vector)."""
+        self._dirty = True  # the mode may have changed since the last call (transitions are rare)
+        kernel.evaluate(np.ascontiguousarray(y, dtype=float), self._sync(), self._out)
+        self._count[0] += 1
+        return self._out
 
-    def _eval(self, t: float, y: Array) -> dict[str, Any]:
-        key = y.tobytes() + np.float64(t).tobytes()
-        if key == self._cache_key:
-            return self._cache_val
-        m = self.model
-        q, v = y[:3], y[3:]
-        feet = np.where(self._contact[:, None], self._feet, self._airborne_feet(y))
-        p, Hm, J = leg_terms(q, feet, m.params.a)
-        fk = m.spring_forces_p(p)
-        u = np.zeros(4)
-        stance = bool(self._contact.all() and self.sm.in_stance)
-        if stance:
-            u = self.controller(q, v, feet, p=p, H=Hm).u_p
-        mask = np.repeat(self._contact, 2).astype(float)
-        gen = (fk + u) * mask
-        if self._contact.any():
-            acc = (Hm.T @ gen - m.gravity_force) * self._m_inv
-            grf = grf_blocks(J, gen)
-        else:
-            acc = m.accel_flight()
-            grf = np.zeros(4)
-        out = {"acc": acc, "feet": feet, "p": p, "fk": fk, "u": u, "grf": grf}
-        self._cache_key, self._cache_val = key, out
-        self.n_rhs += 1
-        return out
-
-    def _rhs(self, t: float, y: Array) -> Array:
-        return np.concatenate([y[3:], self._eval(t, y)["acc"]])
-
-    def _energy(self, y: Array, feet: Array) -> float:
-        return float(self.model.energy(y[:3], y[3:], feet))
+    def _row_now(self) -> Array:
+        """The history row at the current time (the last recorded one if it is current)."""
+        last = self.history.last_row() if self.record else None
+        if last is not None and self._row_valid:
+            return last
+        row = self._scratch
+        kernel.record(self._t, self._y, self._sync(), PHASES.index(self._phase()), float(self.controller.energy_target),
+                      row)
+        return row
 
     def instant(self) -> Instant:
         """The simulator's values at the current time."""
-        y = self._y
-        ev = self._eval(self._t, y)
+        r = self._row_now()
         return Instant(
             t=self._t,
-            x_b=y[:3].copy(),
-            xdot_b=y[3:].copy(),
-            phase=self._phase(),
-            contact=self._contact.copy(),
-            feet=ev["feet"].copy(),
-            p=ev["p"].copy(),
-            u_p=ev["u"].copy(),
-            f_k=ev["fk"].copy(),
-            grf=ev["grf"].copy(),
-            energy=self._energy(y, ev["feet"]),
-            energy_target=self.controller.energy_target,
+            x_b=r[1:4].copy(),
+            xdot_b=r[4:7].copy(),
+            phase=PHASES[int(r[31])],
+            contact=r[32:34] > 0.5,
+            feet=r[10:14].reshape(2, 2).copy(),
+            p=r[14:18].copy(),
+            u_p=r[22:26].copy(),
+            f_k=r[18:22].copy(),
+            grf=r[26:30].copy(),
+            energy=float(r[30]),
+            energy_target=float(r[34]),
         )
 
     def _record_now(self) -> None:
         if self.record:
-            self.history.append(self.instant())
+            row = self.history.next_row()
+            kernel.record(self._t, self._y, self._sync(), PHASES.index(self._phase()),
+                          float(self.controller.energy_target), row)
+            self._row_valid = True
 
-    # ------------------------------------------------------------------ events
-    def _event_specs(self) -> list[EventSpec]:
-        sm = self.sm
-        return event_specs(
-            contact=self._contact, armed=self._armed,
-            sm_stance=bool(self._contact.all() and sm.in_stance),
-            sm_condition_holds=sm.next_deadline() is not None and sm.phase == "flight",
-            z_min=self.z_min, pitch_max=self.pitch_max, force_threshold=sm.force_threshold,
-            attack_lengths=(sm.attack_length(LEGS[0]), sm.attack_length(LEGS[1])),
-            stretch_margin=sm.stretch_margin, r_atk=float(self.plan.r_atk), event_bias=self.event_bias,
-        )
-
-    def _event_value(self, spec: EventSpec, y: Array) -> float:
-        """``quantity(y) - offset`` of one event (:class:`~sim.hybrid.events.Quantity`)."""
-        q, i = spec.quantity, spec.leg
-        if q == Quantity.TRUNK_Z:
-            v = float(y[1])
-        elif q == Quantity.PITCH:
-            v = float(y[2])
-        elif q == Quantity.HIP_VZ:
-            v = self._hip_vz(y, i)
-        else:
-            ev = self._eval(0.0, y)
-            if q == Quantity.FOOT_Z:
-                v = float(ev["feet"][i, 1])
-            elif q == Quantity.NORMAL_FORCE:
-                v = float(ev["grf"][2 * i + 1])
-            else:
-                v = float(ev["p"][2 * i + 1])
-        return v - spec.offset
-
-    def _forces_lengths(self, t: float, y: Array) -> tuple[dict[str, float], dict[str, float]]:
-        ev = self._eval(t, y)
-        forces = {leg: float(ev["grf"][2 * i + 1]) if self._contact[i] else 0.0 for i, leg in enumerate(LEGS)}
-        lengths = {leg: float(ev["p"][2 * i + 1]) for i, leg in enumerate(LEGS)}
-        return forces, lengths
-
-    def _log_event(self, kind: str, leg: int | None, detail: str) -> None:
-        y = self._y
-        self._cache_key = None
-        ev = self._eval(self._t, y)
-        self.events.append(
-            HybridEvent(self._t, kind, None if leg is None else LEGS[leg], detail, self._phase(), y[:3].copy(),
-                        y[3:].copy(), self._energy(y, ev["feet"]))
-        )
-
-    def _fall(self, reason: str) -> None:
-        self.fell = True
-        self.fall_reason = reason
-        self._log_event("fall", None, reason)
-        self._record_now()
-
-    def _lift(self, i: int) -> None:
-        self._contact[i] = False
-        self._cache_key = None
-        zf = self._airborne_feet(self._y)[i, 1]
-        self._armed[i] = bool(zf > 0.0)
-
-    def _hip_vz(self, y: Array, i: int) -> float:
-        """Vertical velocity of hip ``i`` [m/s]."""
-        return float(y[4] + _SIGMA[i] * self.model.params.a * math.cos(y[2]) * y[5])
-
-    def _touchdown(self, i: int, short: bool) -> None:
-        was_flight = not self._contact.any()
-        hips = self._hips(self._y)
-        if short:
-            al = float(self.plan.p_atk[2 * i])
-            rho = hips[i, 1] / math.cos(al)
-            if hips[i, 1] <= 0.0 or rho < self.min_short_ratio * self.plan.p_atk[2 * i + 1]:
-                self._fall(f"foot_penetration: the {LEGS[i]} leg would need length {rho:.4g} m to touch down")
-                return
-            foot = hips[i] + rho * np.array([math.sin(al), -math.cos(al)])
-        else:
-            foot = self._airborne_feet(self._y)[i]
-        foot[1] = 0.0
-        self._feet[i] = foot
-        self._contact[i] = True
-        self._armed[i] = True
-        self._cache_key = None
-        self._log_event("foot-touchdown", i, "short" if short else "")
-        if was_flight:
-            self.touchdowns.append(
-                TouchdownRecord(len(self.touchdowns), self._t, self._y[:3].copy(), self._y[3:].copy(),
-                                self.events[-1].energy, self.controller.energy_target, LEGS[i])
-            )
-
-    def _settle(self) -> None:
-        """Apply the transitions that hold at the current instant until nothing changes: short
-        touch-downs of unarmed legs whose hip descends, and the state machine."""
-        for _ in range(6):
-            changed = False
-            for i in range(2):
-                if self._contact[i]:
-                    continue
-                zf = float(self._airborne_feet(self._y)[i, 1])
-                vz = self._hip_vz(self._y, i)  # the foot of a leg held at p_atk moves with its hip
-                if not self._armed[i]:
-                    if zf >= 0.0:
-                        self._armed[i] = True
-                        self._log_event("arm", i, "")
-                    elif vz <= 0.0:
-                        self._touchdown(i, short=True)
-                        if self.fell:
-                            return
-                        changed = True
-                        continue
-                if self._armed[i] and zf <= self.touchdown_tol and vz < 0.0:
-                    self._touchdown(i, short=False)  # on the ground and descending: touch down now
-                    changed = True
-            changed |= self._update_sm()
-            if not changed:
-                return
-
-    def _update_sm(self) -> bool:
-        """Feed the state machine the current forces and lengths once; True if it made a transition."""
-        self._cache_key = None
-        forces, lengths = self._forces_lengths(self._t, self._y)
-        ev = self.sm.update(self._t, forces, lengths)
-        if ev is None:
-            return False
-        if ev.kind == "touchdown":
-            self._log_event("stance", None, ev.reason)
-        else:
-            for i in range(2):
-                if self._contact[i]:
-                    self._lift(i)
-            if self._pending_plan is not None:
-                self.plan, self._pending_plan = self._pending_plan, None
-                self.sm.set_attack_length(self.plan.r_atk)
-                for i in range(2):
-                    self._lift(i)  # re-arm with the new attack configuration
-            self._log_event("takeoff", None, ev.reason + ":" + ",".join(ev.trigger_legs))
-        return True
-
-    def _apply_due_schedule(self) -> None:
-        while self._schedule and self._schedule[0][0] <= self._t + 1e-12:
-            _, e = self._schedule.pop(0)
-            self.controller.energy_target = e
-            self._pending_plan = self.planner.touchdown(e, self.direction)
-            self._cache_key = None
-            self._log_event("energy-target", None, f"{e:g}")
-
-    def _transition(self, tag: str, ev: EventSpec | None) -> None:
-        """Apply the discrete transition that ended a segment at the current time."""
-        self._recent = [t for t in self._recent if t > self._t - self.zeno_window] + [self._t]
-        if len(self._recent) > self.zeno_events:
-            self._fall(f"zeno: too many transitions within {self.zeno_window:.3g} s")
-            return
-        if tag.startswith("fall:"):
-            self._fall(tag[5:])
-            return
-        leg = None if ev is None or ev.leg < 0 else ev.leg
-        if tag in ("foot-touchdown", "short-touchdown") and leg is not None:
-            self._touchdown(leg, short=tag == "short-touchdown")
-            if self.fell:
-                return
-        elif tag == "arm" and leg is not None:
-            self._armed[leg] = True
-            self._log_event("arm", leg, "")
-        elif tag.startswith("foot-liftoff") and leg is not None:
-            self._lift(leg)
-            self._log_event("foot-liftoff", leg, tag.split(":", 1)[1])
-        self._apply_due_schedule()
-        self._settle()
+    def _mode_changed(self) -> None:
+        """The discrete mode or the state changed outside a segment: re-sync the kernel, re-record."""
+        self._dirty = True
+        self._row_valid = False
 
     def _truncate(self) -> None:
         """Drop the look-ahead beyond the current time (an input changed)."""
-        self._seg = None
+        self._seg = False
 
     def _new_segment(self) -> None:
+        """Integrate ahead from the current time to the next event, deadline, schedule entry or horizon."""
         t0 = self._t
         t1 = t0 + self.horizon
         deadline = self.sm.next_deadline()
@@ -541,30 +355,29 @@ class HybridSimulator:
         if self._schedule and self._schedule[0][0] < t1:
             t1, end_tag = max(self._schedule[0][0], t0), "schedule"
         specs = self._event_specs()
-        evs = []
-        for spec in specs:
-            fn = lambda t, y, spec=spec: self._event_value(spec, y)  # noqa: E731
-            fn.terminal, fn.direction = True, spec.direction  # type: ignore[attr-defined]
-            evs.append(fn)
         if t1 <= t0:
-            self._seg, self._seg_t1, self._seg_end = None, t0, (end_tag, None)
+            self._seg, self._seg_n, self._seg_t1, self._seg_end = True, 0, t0, (end_tag, None)
+            self._seg_y1 = self._y.copy()
             return
-        sol = solve_ivp(
-            self._rhs, (t0, t1), self._y, method="DOP853", rtol=self.rtol, atol=self.atol, events=evs,
-            dense_output=True, max_step=self.max_step,
-        )
-        if sol.status == -1:
-            raise SimulationError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
-        if sol.status == 1:
-            k = next(i for i, te in enumerate(sol.t_events) if len(te))
-            self._seg_end = (specs[k].tag, specs[k])
-            self._seg_t1 = float(sol.t_events[k][0])
-            self._seg_y1 = np.asarray(sol.y_events[k][0], dtype=float)
-        else:
-            self._seg_end = (end_tag, None)
-            self._seg_t1 = float(sol.t[-1])
-            self._seg_y1 = sol.y[:, -1].copy()
-        self._seg = sol.sol
+        self._dirty = True
+        par = self._sync()
+        ev_q = np.array([e.quantity for e in specs], dtype=np.int64)
+        ev_leg = np.array([e.leg for e in specs], dtype=np.int64)
+        ev_off = np.array([e.offset for e in specs], dtype=float)
+        ev_dir = np.array([e.direction for e in specs], dtype=float)
+        while True:
+            status, n, k = dop853.integrate(t0, t1, self._y, par, ev_q, ev_leg, ev_off, ev_dir, self.rtol, self.atol,
+                                            self.max_step, self._ts, self._Y, self._F, self._Hd, self._count)
+            if status != dop853.FULL:
+                break
+            self._alloc(2 * len(self._Hd))  # start the segment again with room for twice the steps
+        if status == dop853.FAILED:
+            raise SimulationError(f"integration failed at t = {self._ts[n]:.6g} s: the step size became too small")
+        self._seg_n = n
+        self._seg_t1 = float(self._ts[n])
+        self._seg_y1 = self._Y[n].copy()
+        self._seg_end = (specs[k].tag, specs[k]) if status == dop853.TERMINATED else (end_tag, None)
+        self._seg = True
 
     # ------------------------------------------------------------------ public stepping
     @property
@@ -585,7 +398,7 @@ class HybridSimulator:
     @property
     def feet(self) -> Array:
         """Current foot positions (2, 2) (airborne feet at the attack configuration)."""
-        return self._eval(self._t, self._y)["feet"].copy()
+        return self._eval(self._y)[kernel.OUT["feet"]].reshape(2, 2).copy()
 
     def advance_to(self, t: float) -> bool:
         """Integrate up to time ``t`` [s], applying every transition on the way.
@@ -598,15 +411,15 @@ class HybridSimulator:
         t = float(t)
         guard = 0
         while not self.fell and self._t < t:
-            if self._seg is None:
+            if not self._seg:
                 self._new_segment()
             if self._seg_t1 <= t:
                 self._t = self._seg_t1
-                self._y = self._seg_y1.copy() if self._seg is not None else self._y
-                self._cache_key = None
+                self._y = self._seg_y1.copy()
+                self._row_valid = False
                 tag, ev = self._seg_end
-                self._seg = None
-                if tag in ("horizon",):
+                self._seg = False
+                if tag == "horizon":
                     continue
                 self._record_now()
                 self._transition(tag, ev)
@@ -617,8 +430,8 @@ class HybridSimulator:
                     raise SimulationError("hybrid simulator made no progress")
             else:
                 self._t = t
-                self._y = np.asarray(self._seg(t), dtype=float)
-                self._cache_key = None
+                dop853.sample(t, self._ts, self._Y, self._F, self._Hd, self._seg_n, self._y)
+                self._row_valid = False
         if not self.fell:
             self._record_now()
         return not self.fell

@@ -251,13 +251,16 @@ class ReducedScenario(Scenario):
         ins = self.sim.instant()
         q = ins.x_b
         a = self.model.params.a
-        c, s = math.cos(q[2]), math.sin(q[2])
-        hips = np.array([[q[0] - a * c, 0.0, q[1] - a * s], [q[0] + a * c, 0.0, q[1] + a * s]])
-        feet3 = np.column_stack([ins.feet[:, 0], np.zeros(2), ins.feet[:, 1]])
-        F = ins.grf.reshape(2, 2) * self.arrow_scale
-        arrows = np.column_stack([feet3, F[:, 0], np.zeros(2), F[:, 1]])
-        nf = float(np.linalg.norm(ins.f_k))
-        ratio = float(np.linalg.norm(ins.u_p) / nf) if (ins.phase == "stance" and nf > 0.0) else 0.0
+        x, z, phi = float(q[0]), float(q[1]), float(q[2])
+        c, s = math.cos(phi), math.sin(phi)
+        hips = np.array([[x - a * c, 0.0, z - a * s], [x + a * c, 0.0, z + a * s]])
+        (fxh, fzh), (fxf, fzf) = ins.feet.tolist()
+        feet3 = np.array([[fxh, 0.0, fzh], [fxf, 0.0, fzf]])
+        k = self.arrow_scale
+        g = ins.grf.tolist()
+        arrows = np.array([[fxh, 0.0, fzh, g[0] * k, 0.0, g[1] * k], [fxf, 0.0, fzf, g[2] * k, 0.0, g[3] * k]])
+        nf = math.sqrt(sum(v * v for v in ins.f_k.tolist()))
+        ratio = math.sqrt(sum(v * v for v in ins.u_p.tolist())) / nf if (ins.phase == "stance" and nf > 0.0) else 0.0
         return {
             "trunk/state": np.concatenate([ins.x_b, ins.xdot_b]),
             "energy/E": ins.energy,
@@ -267,7 +270,7 @@ class ReducedScenario(Scenario):
             "control/f_k": ins.f_k,
             "control/u_p_to_spring_ratio": ratio,
             "forces/grf": ins.grf,
-            "scene/trunk": np.array([q[0], 0.0, q[1], *_quat_pitch(float(q[2]))]),
+            "scene/trunk": np.array([x, 0.0, z, *_quat_pitch(phi)]),
             "scene/feet": feet3,
             "scene/hips": hips,
             "scene/grf": arrows,

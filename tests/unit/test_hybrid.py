@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from sim.hybrid import PHASES, HybridSimulator
-from sim.hybrid.dynamics import grf_blocks, leg_terms
+from sim.hybrid import PHASES, HybridSimulator, kernel
 from wbc_modes.control import ContactStateMachine, ModeController
 from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, SimulationError
 from wbc_modes.planning import GaitPlanner
@@ -43,17 +42,42 @@ def _intervals(H, phase):
     return out
 
 
-def test_fast_leg_terms_match_the_model(model):
+def test_kernel_matches_the_model_and_the_mode_controller(model, swing_manifold, plan):
+    """The compiled right-hand side (sim/hybrid/kernel.py) against ReducedModel (eqs. 5-9) and ModeController
+    (eqs. 16-18) at random states, in every contact mode."""
+    ctl = ModeController(model, swing_manifold, 14.0)
+    par = kernel.pack(model, ctl)
+    out = np.empty(kernel.N_OUT)
+    o = kernel.OUT
     rng = np.random.default_rng(0)
+    a = model.params.a
     for _ in range(20):
-        q = np.array([rng.uniform(-0.2, 0.2), rng.uniform(0.1, 0.25), rng.uniform(-0.4, 0.4)])
-        feet = np.array([[rng.uniform(-0.4, 0.0), 0.0], [rng.uniform(0.0, 0.4), rng.uniform(-0.01, 0.01)]])
-        p, H, J = leg_terms(q, feet, model.params.a)
-        np.testing.assert_allclose(p, model.h(q, feet), atol=1e-14)
-        np.testing.assert_allclose(H, model.H(q, feet), atol=1e-12)
-        np.testing.assert_allclose(J, model.J_xp(p), atol=1e-14)
-        u = rng.normal(size=4)
-        np.testing.assert_allclose(grf_blocks(J, model.spring_forces_p(p) + u), model.grf(q, u, feet), atol=1e-10)
+        q = np.array([rng.uniform(-0.1, 0.1), rng.uniform(0.14, 0.22), rng.uniform(-0.3, 0.3)])
+        v = rng.normal(size=3)
+        pinned = np.array([[q[0] - a + rng.uniform(-0.1, 0.1), 0.0], [q[0] + a + rng.uniform(-0.1, 0.1), 0.0]])
+        for contact, stance in (((1, 1), True), ((1, 1), False), ((1, 0), False), ((0, 1), False), ((0, 0), False)):
+            c = np.array(contact, dtype=bool)
+            kernel.set_mode(par, c, stance, pinned, plan.p_atk, 14.0)
+            assert kernel.evaluate(np.concatenate([q, v]), par, out)
+            hips = np.array([[q[0] - a * np.cos(q[2]), q[1] - a * np.sin(q[2])],
+                             [q[0] + a * np.cos(q[2]), q[1] + a * np.sin(q[2])]])
+            air = hips + np.stack([plan.p_atk[1::2] * np.sin(plan.p_atk[0::2]),
+                                   -plan.p_atk[1::2] * np.cos(plan.p_atk[0::2])], axis=-1)
+            feet = np.where(c[:, None], pinned, air)
+            np.testing.assert_allclose(out[o["feet"]], feet.ravel(), atol=1e-14)
+            p = model.h(q, feet)
+            np.testing.assert_allclose(out[o["p"]], p, atol=1e-13)
+            np.testing.assert_allclose(out[o["f_k"]], model.spring_forces_p(p), atol=1e-9)
+            u = ctl(q, v, feet).u_p if stance else np.zeros(4)
+            np.testing.assert_allclose(out[o["u_p"]], u, rtol=1e-9, atol=1e-9)
+            gen = (model.spring_forces_p(p) + u) * np.repeat(c, 2)
+            grf = model.grf(q, gen - model.spring_forces_p(p), feet) * np.repeat(c, 2)
+            np.testing.assert_allclose(out[o["grf"]], grf, rtol=1e-9, atol=1e-9)
+            acc = (model.H(q, feet).T @ gen - model.gravity_force) @ model.M_b_inv if c.any() else model.accel_flight()
+            np.testing.assert_allclose(out[o["acc"]], acc, rtol=1e-9, atol=1e-9)
+            if c.all():
+                np.testing.assert_allclose(out[o["acc"]], model.accel_double_support(q, u, feet), rtol=1e-9, atol=1e-9)
+            assert out[o["energy"]] == pytest.approx(float(model.energy(q, v, feet)), rel=1e-13)
 
 
 def test_nominal_gait_is_reproduced(model, swing_manifold, planner, plan):
