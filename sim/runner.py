@@ -36,6 +36,7 @@ from sim.recording import Recorder, check_writable
 from sim.scenarios import Scenario, ScenarioConfig, get_scenario
 from sim.scenarios.base import ChannelSpec
 from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, SimulationError, WbcModesError
+from wbc_modes.gaits import DEFAULT_ENERGY_RANGE
 
 __all__ = [
     "ENERGY_RANGE",
@@ -53,7 +54,7 @@ __all__ = [
 
 #: Energy range of the swing eigenmanifold studied in the paper (§VI-C) [J]; a scenario class can
 #: override it with an ``energy_range`` attribute (``None``: no check).
-ENERGY_RANGE: tuple[float, float] = (8.8, 20.0)
+ENERGY_RANGE: tuple[float, float] = DEFAULT_ENERGY_RANGE
 
 #: Runs expected to last longer than this [s wall-clock] show a progress bar on a TTY.
 PROGRESS_DELAY_S = 2.0
@@ -124,32 +125,18 @@ def validate_config(config: ScenarioConfig) -> None:
 
 
 def build_planner(mu: float = 1.0, energy_range: tuple[float, float] = ENERGY_RANGE) -> Any:
-    """The gait planner of the paper's reduced model (Table I) on its swing eigenmanifold.
+    """The trot planner of the paper's reduced model (Table I) from its gait library.
 
     Args:
         mu: Friction coefficient used for the GRF feasibility of the touch-down states (eq. 15).
         energy_range: Energies the eigenmanifold covers [J].
 
     Returns:
-        A :class:`wbc_modes.planning.GaitPlanner`.
-
-    Raises:
-        SimulationError: The modes / planning modules are not available.
+        A :class:`wbc_modes.planning.GaitPlanner` (the one :func:`wbc_modes.gaits.paper_library` holds).
     """
-    try:
-        from wbc_modes.modes import compute_eigenmanifold
-        from wbc_modes.params import SagittalParams
-        from wbc_modes.planning import GaitPlanner
-        from wbc_modes.reduced.model import ReducedModel
-    except ImportError as exc:
-        raise SimulationError(
-            f"the gait planner is not available ({exc}); expected wbc_modes.planning"
-        ) from None
-    model = ReducedModel(SagittalParams.paper())
-    man = compute_eigenmanifold(
-        model, mode="swing", energy_range=(float(energy_range[0]), float(energy_range[1]))
-    )
-    return GaitPlanner(model, man, mu=mu)
+    from wbc_modes.gaits import paper_library
+
+    return paper_library(float(mu), (float(energy_range[0]), float(energy_range[1]))).planner("trot")
 
 
 def resolve_config(

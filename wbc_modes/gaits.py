@@ -125,7 +125,7 @@ class GaitLibrary:
         return float(self.planner(gait).energy_for_speed(speed))
 
 
-@lru_cache(maxsize=4)
-def paper_library(mu: float = 0.8) -> GaitLibrary:
-    """The paper's robot (Table I) at friction μ, one instance per process and μ."""
-    return GaitLibrary(SagittalParams.paper(), mu=mu)
+@lru_cache(maxsize=8)
+def paper_library(mu: float = 0.8, energy_range: tuple[float, float] = DEFAULT_ENERGY_RANGE) -> GaitLibrary:
+    """The paper's robot (Table I) at friction μ, one instance per process, μ and energy range."""
+    return GaitLibrary(SagittalParams.paper(), mu=mu, energy_range=(float(energy_range[0]), float(energy_range[1])))

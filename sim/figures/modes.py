@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from wbc_modes import Eigenmanifold, ReducedModel, compute_eigenmanifold  # noqa: E402
+from wbc_modes import Eigenmanifold, ReducedModel  # noqa: E402
 
 __all__ = ["make_figures", "fig3_manifold", "fig4_com_paths", "feasibility_margin", "feasibility_border"]
 
@@ -120,5 +120,9 @@ def make_figures(outdir: str | Path = "logs", manifold: Eigenmanifold | None = N
     """Write Fig. 3 and Fig. 4 as PNGs into ``outdir`` and return their paths."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    man = manifold or compute_eigenmanifold(ReducedModel(), mode="swing", energy_range=(8.8, 20.0))
+    if manifold is None:
+        from wbc_modes.gaits import paper_library
+
+        manifold = paper_library()["trot"].manifold
+    man = manifold
     return [fig3_manifold(man, out / "fig3_eigenmanifold.png"), fig4_com_paths(man, out / "fig4_com_paths.png")]

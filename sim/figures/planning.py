@@ -22,14 +22,9 @@ __all__ = ["fig6_touchdown", "fig7_speed", "fig8_simulation", "make_figures", "r
 
 
 def _planner(mu: float = 1.0) -> Any:
-    from wbc_modes.modes import compute_eigenmanifold
-    from wbc_modes.params import SagittalParams
-    from wbc_modes.planning import GaitPlanner
-    from wbc_modes.reduced.model import ReducedModel
+    from wbc_modes.gaits import paper_library
 
-    model = ReducedModel(SagittalParams.paper())
-    man = compute_eigenmanifold(model, mode="swing", energy_range=(8.8, 20.0))
-    return GaitPlanner(model, man, mu=mu)
+    return paper_library(mu).planner("trot")
 
 
 def fig6_touchdown(planner: Any, path: Path) -> Path:

@@ -40,6 +40,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from wbc_modes.errors import ParameterError
+from wbc_modes.gaits import DEFAULT_ENERGY_RANGE
 
 from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
 
@@ -137,7 +138,7 @@ class ReducedScenario(Scenario):
     """
 
     name: ClassVar[str] = "reduced"
-    energy_range: ClassVar[tuple[float, float]] = (8.8, 20.0)
+    energy_range: ClassVar[tuple[float, float]] = DEFAULT_ENERGY_RANGE
     planner_mu: ClassVar[float] = 1.0
     default_energy: ClassVar[float] = 14.0
 
@@ -145,10 +146,7 @@ class ReducedScenario(Scenario):
         super().__init__(config)
         from sim.hybrid import HybridSimulator
         from wbc_modes.control import PAPER_GAINS, ModeController
-        from wbc_modes.modes import compute_eigenmanifold
-        from wbc_modes.params import SagittalParams
-        from wbc_modes.planning import GaitPlanner
-        from wbc_modes.reduced.model import ReducedModel
+        from wbc_modes.gaits import paper_library
 
         t_setup = time.perf_counter()
         opts = dict(config.options or {})
@@ -185,9 +183,8 @@ class ReducedScenario(Scenario):
             init = init.copy()
             init[3] *= self.direction
 
-        self.model = ReducedModel(SagittalParams.paper())
-        self.manifold = compute_eigenmanifold(self.model, mode="swing", energy_range=self.energy_range)
-        self.planner = GaitPlanner(self.model, self.manifold, mu=float(opts.get("mu", self.planner_mu)))
+        trot = paper_library(float(opts.get("mu", self.planner_mu)), self.energy_range)["trot"]  # Table I, one pair
+        self.model, self.manifold, self.planner = trot.model, trot.manifold, trot.planner
         self.controller = ModeController(
             self.model, self.manifold, e0,
             K=opts.get("K", PAPER_GAINS["K"]), D=opts.get("D", PAPER_GAINS["D"]),
