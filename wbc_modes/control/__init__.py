@@ -1,8 +1,15 @@
-"""Controllers: the double-support mode controller (eqs. 16–18) and the contact state machine (Fig. 5).
+"""The whole-body-control stack (paper §V–VI) and its parts.
 
-The flight / swing controller (eq. 19) lives in :mod:`wbc_modes.control.flight`; import it from its module.
-The torque QP (eq. 1, §VI-A) is the package :mod:`wbc_modes.control.qp` (tasks, constraints, ``QPStack``); its
-main names are re-exported here.
+* :mod:`~wbc_modes.control.controller` — ``WholeBodyController``: the tick as a one-way pipeline;
+* :mod:`~wbc_modes.control.settings`, :mod:`~wbc_modes.control.presets` — typed frozen settings, trot / pronk;
+* :mod:`~wbc_modes.control.phase` — ``PhaseEstimator`` with take-off rules as objects (Fig. 5);
+* :mod:`~wbc_modes.control.mode_controller` — ``ModeController``, eqs. (16)–(18);
+* :mod:`~wbc_modes.control.stance` — the mode wrench realised by the torque QP;
+* :mod:`~wbc_modes.control.flight` — eq. (19) and the swing schedule;
+* :mod:`~wbc_modes.control.qp` — the torque QP (eq. 1, §VI-A) as tasks and constraints (``QPStack``); its main
+  names are re-exported here.
+
+Import the controller, settings, presets and phase estimator from their modules.
 """
 
 from .mode_controller import PAPER_GAINS, ModeCommand, ModeController, weighted_distribution

@@ -34,11 +34,12 @@ from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
 from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule
-from .stance import StanceController
+from .stance import StanceController, StanceResult
+from .state_machine import ContactEvent
 from .tick import ControlOutput, RobotState, TickState
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..robot.model import RobotModel
+    from ..robot.model import RobotDynamics, RobotModel
     from ..robot.springs import JointSprings
 
 __all__ = ["GAITS", "ControlOutput", "WholeBodyController"]
@@ -130,6 +131,7 @@ class WholeBodyController:
         self._zeros8 = np.zeros(8)
         self._p_cmd = np.zeros(4)
         self._tau_prev_total = np.zeros(8)
+        self._dyn: RobotDynamics | None = None  # this tick's stance terms, computed once
         self.ticks = 0
         self._apply_energy(float(energy))
 
@@ -267,7 +269,7 @@ class WholeBodyController:
         return TickState(float(state.t), q, v, qj, vj, forces, beta, r, tau_spring,
                          -self.settings.joint_friction * vj)
 
-    def _update_phase(self, tick: TickState):  # type: ignore[no-untyped-def]
+    def _update_phase(self, tick: TickState) -> ContactEvent | None:
         """Touch-down / take-off of this tick; the stance terms are computed once and kept for the QP."""
         est = self.phase
         self._dyn = None
@@ -320,7 +322,10 @@ class WholeBodyController:
             swing_mask[2 * i:2 * i + 2] = False
         return tg.q_des, np.where(swing_mask, np.clip(tau_fly, -self.tau_limits, self.tau_limits), 0.0)
 
-    def _output(self, tick, ev, stance, st, tau_stance, tau_swing, tau_motor, tau_total, energy, q_des, t0):  # type: ignore[no-untyped-def]
+    def _output(self, tick: TickState, ev: ContactEvent | None, stance: tuple[str, ...], st: StanceResult | None,
+                tau_stance: Array, tau_swing: Array, tau_motor: Array, tau_total: Array, energy: float,
+                q_des: Array, t0: float) -> ControlOutput:
+        """The tick's :class:`ControlOutput` (zeros for the stance terms in flight)."""
         z3 = np.zeros(3)
         return ControlOutput(
             t=tick.t, tau=tau_motor.copy(), tau_motor=tau_motor, tau_stance=np.array(tau_stance), tau_swing=tau_swing,
