@@ -261,3 +261,22 @@ def test_a_singular_leg_geometry_in_stance_asks_no_wrench_and_is_counted(parts):
     assert np.all(out.wrench == 0.0) and np.all(out.u_p == 0.0)
     assert c.n_mode_failures == 1
     check_sums(out)
+
+
+def test_stance_energy_uses_the_exact_pair_potential(parts):
+    """E_st (eq. 18) of the stance side: kinetic + gravity + U_k of the group's pairs by ``potential_exact``."""
+    from wbc_modes.control.tick import TickState
+
+    c = make(parts)
+    rng = np.random.default_rng(2)
+    for group in c.groups:
+        for _ in range(5):
+            q = stance_state(parts, group) + np.concatenate([[0.0, 0.0, 0.0], rng.normal(scale=0.05, size=8)])
+            v = rng.normal(scale=0.5, size=11)
+            z4 = np.zeros(4)
+            tick = TickState(0.0, q, v, q[3:], v[3:], np.zeros((4, 2)), z4, z4, np.zeros(8), np.zeros(8))
+            spr, st = c.springs, c.stance
+            pairs = [k for k, pr in enumerate(DESC.diagonal_pairs) if set(pr) <= set(group)]
+            expected = (0.5 * v[:3] @ c.reduced.M_b @ v[:3] + st.m_b * st.g_acc * (q[1] - 0.02)
+                        + sum(float(spr.pairs[k].potential_exact(q[3:][spr.pair_indices[k]])) for k in pairs))
+            assert st.energy(tick, group, 0.02) == pytest.approx(expected, rel=0, abs=1e-12)

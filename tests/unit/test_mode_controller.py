@@ -188,3 +188,33 @@ def test_energy_target_validation(model, swing_manifold, ctl):
         c.energy_target = 1.0
     np.testing.assert_allclose(c.K, PAPER_GAINS["K"])
     np.testing.assert_allclose(c.D, PAPER_GAINS["D"])
+
+
+def test_float_path_equals_the_general_path(model, swing_manifold):
+    """__call__'s float path (eqs. 16–18 in math, Cholesky and per-leg 2x2 solves) equals the numpy path."""
+    fast = ModeController(model, swing_manifold, 14.0)
+    general = ModeController(model, swing_manifold, 14.0)
+    general._fast = False
+    assert fast._fast
+    rng = np.random.default_rng(5)
+    for q, v in _off_mode_states(200, seed=5):
+        feet = np.array([[-0.2, 0.0], [0.2, 0.0]]) + rng.normal(scale=0.03, size=(2, 2))
+        for f in (None, feet):
+            a, b = fast(q, v, f), general(q, v, f)
+            for name in a._fields:
+                x, y = np.asarray(getattr(a, name), float), np.asarray(getattr(b, name), float)
+                np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * (1.0 + np.abs(y).max()), err_msg=name)
+    e = fast(q, v, feet, energy_target=12.0)
+    assert e.energy_target == 12.0 and e.energy == pytest.approx(general(q, v, feet).energy, abs=1e-12)
+
+
+def test_coupled_A_takes_the_general_path_and_stays_optimal(model, swing_manifold):
+    A = np.diag([1.0, 1e-3, 1.0, 1e-3])
+    A[0, 2] = A[2, 0] = 0.1  # couples the legs: no per-leg blocks
+    c = ModeController(model, swing_manifold, 14.0, A=A)
+    assert not c._fast
+    q, v = _off_mode_states(1)[0]
+    cmd = c(q, v)
+    np.testing.assert_allclose(cmd.u_p, weighted_distribution(model.H(q), model.J_xp(model.h(q)), cmd.wrench, A),
+                               atol=1e-10)
+    np.testing.assert_allclose(cmd.p, model.h(q), atol=1e-15)

@@ -220,3 +220,20 @@ def test_incomplete_continuation_raises_unless_partial(model, monkeypatch):
         compute_eigenmanifold(model, "swing", (8.3, 20.0), cache=False)
     man = compute_eigenmanifold(model, "swing", (8.3, 20.0), cache=False, allow_partial=True)
     assert man.energy_range[1] < 20.0 and not man.continuation["complete"]
+
+
+def test_point_evaluator_equals_state_inside_and_outside_the_domain(swing_manifold):
+    """The 1 kHz path (clamp in math, two small products) equals the batch polynomial to rounding."""
+    man = swing_manifold
+    rng = np.random.default_rng(3)
+    xi = rng.uniform(-1.6, 1.6, 400) * man._xi_scale
+    rate = rng.uniform(-1.6, 1.6, 400) * man._rate_scale
+    ref = man.state(xi, rate)
+    got = np.array([man.state_at(a, b) for a, b in zip(xi, rate)])
+    inside = man.in_domain(xi, rate)
+    assert 50 < inside.sum() < 350  # both branches of the clamp are exercised
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+    for th in man._bound_th[1:4]:  # exactly on boundary knots (np.interp's end and knot rules)
+        u, w = np.cos(th) * 2.0, np.sin(th) * 2.0
+        np.testing.assert_allclose(man.state_at(u * man._xi_scale, w * man._rate_scale),
+                                   man.state(u * man._xi_scale, w * man._rate_scale), rtol=0, atol=1e-12)

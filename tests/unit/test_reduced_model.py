@@ -143,3 +143,16 @@ def test_batch_broadcasting(model):
 def test_other_parameters():
     m = ReducedModel(SagittalParams(m=3.0, I_b=0.05, k_alpha=8.0, k_r=500.0, a=0.15, r0=0.2))
     assert m.equilibrium()[1] == pytest.approx(0.2 - 3.0 * 9.81 / 1000.0)
+
+
+def test_float_leg_terms_equal_h_and_H(model):
+    """The controller's float path (one trigonometry for eqs. 5 and 6) equals h and H on random states."""
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        q = np.array([rng.uniform(-0.15, 0.15), rng.uniform(0.1, 0.24), rng.uniform(-0.5, 0.5)])
+        feet = np.array([[-0.2, 0.0], [0.2, 0.0]]) + rng.normal(scale=0.04, size=(2, 2))
+        p, H = model.leg_terms(*q.tolist(), tuple(feet.ravel().tolist()))
+        np.testing.assert_allclose(p, model.h(q, feet), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(np.reshape(H, (4, 3)), model.H(q, feet), rtol=0, atol=1e-12)
+    with pytest.raises(ZeroDivisionError):  # a hip exactly at its foot: the caller takes the numpy path
+        model.leg_terms(0.0, 0.0, 0.0, (-model.params.a, 0.0, 1.0, 0.0))

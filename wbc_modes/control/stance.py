@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import NumericalError, ParameterError
+from ..robot.springs import pair_spring_scalar
 from .phase import passive_margin
 from .qp import QPInputs, pseudo_inverse_torques, solve_passive
 
@@ -96,6 +97,12 @@ class StanceController:
             self._legs[tuple(g)] = (feet, len(hind), act, pairs)
         self._f_known = np.zeros(robot.nv)
         self._leg_idx = {leg: i for i, leg in enumerate(desc.leg_names)}
+        # per group: motor columns in the 8 joints, the feet's rows of the (4, 2) GRF
+        self._group_consts = {g: (act - 3, [self._leg_idx[leg] for leg in feet])
+                              for g, (feet, _, act, _) in self._legs.items()}
+        self._Mb_diag = tuple(float(m) for m in np.diag(self.reduced.M_b))
+        self._pair_idx = ([tuple(int(i) for i in idx) for idx in energy_springs.pair_indices]
+                          if energy_springs is not None else [])
         self.n_mode_failures = 0  # stance ticks whose mode controller hit a singular leg geometry
 
     def feet_of(self, group: tuple[str, ...]) -> tuple[str, ...]:
@@ -115,43 +122,64 @@ class StanceController:
         return passive_margin(sol[dyn.M.shape[0]:], mu, fz_min)
 
     def energy(self, tick: TickState, group: tuple[str, ...], feet_z: float) -> float:
-        """E_st of eq. (18): ½ ẋ_bᵀ M_b ẋ_b + m g (z - z_feet) + U_k of the group's pairs [J]."""
-        vb = tick.v[:3]
-        e = 0.5 * float(vb @ self.reduced.M_b @ vb) + self.m_b * self.g_acc * (tick.q[1] - feet_z)
+        """E_st of eq. (18): ½ ẋ_bᵀ M_b ẋ_b + m g (z - z_feet) + U_k of the group's pairs [J].
+
+        U_k of each pair (eq. 10 through the closed chain) by the springs' scalar kernel
+        (:func:`~wbc_modes.robot.springs.pair_spring_scalar`, the closed form of ``potential_exact``);
+        ``potential_exact`` where the kernel cannot evaluate it (non-finite angles, a foot at its hip).
+        """
+        v0, v1, v2 = tick.v[:3].tolist()
+        m0, m1, m2 = self._Mb_diag
+        e = 0.5 * (v0 * m0 * v0 + v1 * m1 * v1 + v2 * m2 * v2) + self.m_b * self.g_acc * (float(tick.q[1]) - feet_z)
         spr = self.energy_springs
         if spr is not None:
+            qj = tick.qj.tolist()
             for k in self._legs[group][3]:
-                e += float(spr.pairs[k].potential_exact(tick.qj[spr.pair_indices[k]]))
+                i0, i1, i2, i3 = self._pair_idx[k]
+                try:
+                    e += pair_spring_scalar(qj[i0], qj[i1], qj[i2], qj[i3], spr.pairs[k].constants, False)[4]
+                except (ValueError, ZeroDivisionError):
+                    e += float(spr.pairs[k].potential_exact(tick.qj[spr.pair_indices[k]]))
         return e
 
     def __call__(self, tick: TickState, group: tuple[str, ...], dyn: RobotDynamics, tau_swing: Array) -> StanceResult:
-        """The stance legs' torques of one tick (mode wrench → QP → τ), with the energy."""
+        """The stance legs' torques of one tick (mode wrench → QP → τ), with the energy.
+
+        p = h(x_b) of eq. (5) is computed once, by the mode controller, and reused for f_k (eqs. 10–11).
+        """
         feet_legs, nh, act, _ = self._legs[group]
+        cols, foot_rows = self._group_consts[group]
         q, v = tick.q, tick.v
-        feet = np.array([dyn.foot_pos[:nh].mean(axis=0), dyn.foot_pos[nh:].mean(axis=0)])
-        z3 = np.zeros(3)
-        wrench, u_st, u_in, u_p = z3, z3, z3, np.zeros(4)
+        fp = dyn.foot_pos.tolist()
+        if nh == 1:
+            (xh, zh), (xf, zf) = fp
+        else:  # the mean of each end's feet (numpy's mean: sum, then divide)
+            xh, zh = sum(r[0] for r in fp[:nh]) / nh, sum(r[1] for r in fp[:nh]) / nh
+            xf, zf = sum(r[0] for r in fp[nh:]) / nh, sum(r[1] for r in fp[nh:]) / nh
+        feet = np.array([[xh, zh], [xf, zf]])
         try:
             cmd = self.mode(q[:3], v[:3], feet)
             wrench, u_st, u_in, u_p = cmd.wrench, cmd.u_st, cmd.u_in, cmd.u_p
+            p = cmd.p if cmd.p is not None else self.reduced.h(q[:3], feet)
         except NumericalError:  # singular leg geometry: ask nothing of the legs this tick (counted)
             self.n_mode_failures += 1
-        f_k = self.reduced.spring_forces_p(self.reduced.h(q[:3], feet))
+            wrench, u_st, u_in, u_p = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(4)
+            p = self.reduced.h(q[:3], feet)
+        f_k = self.reduced.spring_forces_p(p)
         if self.emulate_springs is not None:  # baseline: the motors also provide the springs' wrench
             wrench = wrench + self.reduced.spring_force_xb(q[:3], feet)
         f = self._f_known
         f[:3] = 0.0
         f[3:] = tick.tau_spring + tick.tau_friction + tau_swing
-        prob = self.qp.build(QPInputs(dyn.M, dyn.h, dyn.J, dyn.Jdot_v, f, act, wrench, self.tau_limits[act - 3],
+        prob = self.qp.build(QPInputs(dyn.M, dyn.h, dyn.J, dyn.Jdot_v, f, act, wrench, self.tau_limits[cols],
                                       key=feet_legs))
         sol = self.qp.solve(prob, fallback_tau=lambda: self._pseudo_inverse(tick.qj, u_p, group, act))
         tau_stance = np.zeros(8)
-        tau_stance[act - 3] = sol.tau
+        tau_stance[cols] = sol.tau
         grf = np.zeros((4, 2))
-        for k, leg in enumerate(feet_legs):
-            grf[self._leg_idx[leg]] = sol.lam[2 * k:2 * k + 2]
-        energy = self.energy(tick, group, float(feet[:, 1].mean()))
-        return StanceResult(tau_stance, np.array(wrench), np.array(u_st), np.array(u_in), np.array(u_p), f_k, grf,
+        grf[foot_rows] = np.reshape(sol.lam[:2 * len(feet_legs)], (len(feet_legs), 2))
+        energy = self.energy(tick, group, 0.5 * (zh + zf))
+        return StanceResult(tau_stance, wrench, u_st, u_in, u_p, f_k, grf,
                             sol.ok, sol.fallback, sol.solve_time, sol.iterations, energy)
 
     def _pseudo_inverse(self, qj: Array, u_p: Array, group: tuple[str, ...], act: Array) -> Array:

@@ -30,6 +30,7 @@ from ..errors import EnergyOutOfRangeError, ManifoldFileError, ParameterError
 from ..params import SagittalParams
 from ..reduced.model import ReducedModel
 from .continuation import MODES, continue_mode
+from .polynomial import PointEvaluator, design, monomials
 from .shooting import STATE_NAMES, BrakeSolution, Orbit, full_period, solve_brake_orbits, steps_for
 
 __all__ = ["Eigenmanifold", "ManifoldSettings", "compute_eigenmanifold", "default_cache_dir"]
@@ -73,17 +74,7 @@ class ManifoldSettings:
                 raise ParameterError(f"ManifoldSettings.{name} must be finite and > 0, got {value!r}")
 
 
-def _monomials(degree: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """Exponents (i, j) of the monomials u^i w^j with i + j <= degree, as two index arrays."""
-    pairs = [(i, d - i) for d in range(degree + 1) for i in range(d + 1)]
-    return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
-
-
-def _design(u: Array, w: Array, powers: tuple[NDArray[np.intp], NDArray[np.intp]]) -> Array:
-    """Design matrix (..., n_monomials): every power of u and w once, then one gather (1 kHz hot path)."""
-    i, j = powers
-    k = np.arange(int(max(i.max(), j.max())) + 1)
-    return (np.asarray(u)[..., None] ** k)[..., i] * (np.asarray(w)[..., None] ** k)[..., j]
+_monomials, _design = monomials, design  # the fit's design matrix (wbc_modes.modes.polynomial)
 
 
 class Eigenmanifold:
@@ -164,6 +155,8 @@ class Eigenmanifold:
         th, rho = th[idx], rho[idx]
         self._bound_th = np.concatenate([th[-1:] - 2 * np.pi, th, th[:1] + 2 * np.pi])
         self._bound_rho = np.concatenate([rho[-1:], rho, rho[:1]])
+        self._point = PointEvaluator(self._coef, self._powers, self._xi_scale, self._rate_scale, self._bound_th,
+                                     self._bound_rho, m)
 
     def _normalise(self, xi: ArrayLike, xi_dot: ArrayLike) -> tuple[Array, Array, Array]:
         u = np.asarray(xi, dtype=float) / self._xi_scale
@@ -186,6 +179,11 @@ class Eigenmanifold:
         out[..., m] = np.asarray(xi, dtype=float) * np.ones_like(u)
         out[..., 3 + m] = np.asarray(xi_dot, dtype=float) * np.ones_like(u)
         return out
+
+    def state_at(self, xi: float, xi_dot: float) -> list[float]:
+        """:meth:`state` at one finite point as six floats ``[X, Ẋ]`` (the 1 kHz controller's path; equal up to
+        rounding, :class:`~wbc_modes.modes.polynomial.PointEvaluator`)."""
+        return self._point(float(xi), float(xi_dot))
 
     def X(self, xi: ArrayLike, xi_dot: ArrayLike) -> Array:
         """Configuration on the manifold X(ξ, ξ̇) = [x, z, φ] (..., 3), eq. (13); X's master entry is ξ."""

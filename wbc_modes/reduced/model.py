@@ -14,6 +14,7 @@ batch ``(..., 3)`` and broadcasts.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -126,6 +127,39 @@ class ReducedModel:
         """Leg polar coordinates p = h(x_b) = [α_h, r_h, α_f, r_f], eq. (5)."""
         g = self.legs(x_b, feet)
         return np.stack([g.alpha[..., 0], g.r[..., 0], g.alpha[..., 1], g.r[..., 1]], axis=-1)
+
+    def leg_terms(self, x: float, z: float, phi: float, feet: tuple[float, float, float, float]
+                  ) -> tuple[list[float], list[float]]:
+        """``(p, H)`` = h(x_b) of eq. (5) and H(x_b) = ∂h/∂x_b of eq. (6) at one state, in floats.
+
+        The same formulas as :meth:`h` and :meth:`H` (one trigonometry for both) for the 1 kHz controller,
+        where numpy on 3- and 4-vectors costs a microsecond per operation; equal up to rounding (tested).
+
+        Args:
+            x, z, phi: Trunk configuration [m, m, rad].
+            feet: ``(x_hind, z_hind, x_front, z_front)`` [m].
+
+        Returns:
+            ``p = [α_h, r_h, α_f, r_f]`` [rad, m, rad, m] and H (4, 3) row-major as 12 floats.
+
+        Raises:
+            ZeroDivisionError: A hip exactly at its foot (r = 0; :meth:`H` gives inf / nan there).
+        """
+        ca = self.params.a
+        c, s = math.cos(phi), math.sin(phi)
+        p: list[float] = []
+        H: list[float] = []
+        for sign, fx, fz in ((-1.0, feet[0], feet[1]), (1.0, feet[2], feet[3])):
+            cs = sign * ca
+            sx, sz = x + cs * c - fx, z + cs * s - fz  # foot-to-hip vector [m]
+            dx, dz = -cs * s, cs * c  # its pitch derivative
+            r = math.hypot(sx, sz)
+            r2 = r * r
+            da_x, da_z = -sz / r2, sx / r2  # ∂α/∂s
+            dr_x, dr_z = sx / r, sz / r  # ∂r/∂s
+            p += (-math.atan2(sx, sz), r)
+            H += (da_x, da_z, da_x * dx + da_z * dz, dr_x, dr_z, dr_x * dx + dr_z * dz)
+        return p, H
 
     @staticmethod
     def _leg_gradients(g: LegGeometry) -> tuple[Array, Array]:
