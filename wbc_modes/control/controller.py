@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ..gaits import GaitLibrary, paper_library
-from ..robot.kinematics import leg_ik, leg_polar
+from ..robot.kinematics import leg_ik, leg_polar_scalar
 from .flight import FlightController, time_to_touchdown
 from .mode_controller import ModeController
 from .phase import PhaseEstimator, PhaseInputs
@@ -110,6 +110,8 @@ class WholeBodyController:
         knee = np.array([1.0 if desc.legs[n].knee_points == "backward" else -1.0 for n in self.legs])
         self.l1, self.l2 = self._check_legs(robot)
         self._hip_xz = np.array([robot.legs[n].hip for n in self.legs])  # trunk frame (4, 2)
+        self._hip_l = [(float(h[0]), float(h[1])) for h in self._hip_xz]
+        self._swing_masks: dict[tuple[str, ...], Array] = {}  # 1 on the swing legs' joints, per stance group
         self._end_leg = (int(np.argmin(is_front)), int(np.argmax(is_front)))  # a hind, a front leg
         self.foot_radius = float(desc.foot_radius)
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
@@ -264,7 +266,9 @@ class WholeBodyController:
             forces = np.asarray(state.foot_forces, dtype=np.float64)
         else:
             forces = self._estimate_forces(q)
-        beta, r = leg_polar(qj[0::2], qj[1::2], self.l1, self.l2)
+        ql = qj.tolist()
+        pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], self.l1, self.l2) for i in range(4)]
+        beta, r = np.array([b for b, _ in pol]), np.array([rr for _, rr in pol])
         tau_spring = self.springs.torques(qj) if self.springs is not None else self._zeros8.copy()
         return TickState(float(state.t), q, v, qj, vj, forces, beta, r, tau_spring,
                          -self.settings.joint_friction * vj)
@@ -278,10 +282,7 @@ class WholeBodyController:
             self._dyn = self.stance.terms(tick, est.scheduled)
             margin = self.stance.passive_margin(tick, self._dyn, self.settings.qp.mu, self.settings.qp.fz_min)
         q = tick.q
-        c, s = math.cos(q[2]), math.sin(q[2])
-        fx = tick.r * np.sin(tick.beta) + self._hip_xz[:, 0]  # trunk-frame foot x
-        fz = -tick.r * np.cos(tick.beta) + self._hip_xz[:, 1]
-        ev = est.update(PhaseInputs(tick.t, tick.forces[:, 1], tick.r, q[:3], tick.v[:3], q[0] + c * fx - s * fz,
+        ev = est.update(PhaseInputs(tick.t, tick.forces[:, 1], tick.r, q[:3], tick.v[:3], self._feet_x(tick),
                                     margin, float(self.plan.r_atk), float(self.plan.x_b_takeoff[0]), self.direction))
         if ev is not None:
             self._dyn = None
@@ -291,6 +292,17 @@ class WholeBodyController:
             if ext:
                 self.flight.schedule.set(ext, "attack", tick.t)
         return ev
+
+    def _feet_x(self, tick: TickState) -> Array:
+        """World x of every foot centre [m] from the legs' polar coordinates and the hips (trunk frame)."""
+        phi = float(tick.q[2])
+        c, s = math.cos(phi), math.sin(phi)
+        x0 = float(tick.q[0])
+        out = []
+        for (hx, hz), b, r in zip(self._hip_l, tick.beta.tolist(), tick.r.tolist()):
+            fx, fz = hx + r * math.sin(b), hz - r * math.cos(b)  # trunk frame
+            out.append(x0 + c * fx - s * fz)
+        return np.array(out)
 
     def _on_event(self, kind: str, idx: list[int], t: float) -> None:
         """The swing schedule's reaction to a phase transition of the legs ``idx``."""
@@ -316,11 +328,14 @@ class WholeBodyController:
             p_fly = self.flight.fitted_attack(self.p_atk, (hz[0], hz[1]), self.foot_radius, self._p_cmd)
         tg = self.flight.targets(tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r))
         tau_fly = self.flight.torques(tick.qj, tick.vj, tg.q_des, -tick.tau_spring)  # f_k = ∂U/∂q = -τ_spring
-        swing_mask = np.ones(8, dtype=bool)
-        for leg in stance:
-            i = self._leg_idx[leg]
-            swing_mask[2 * i:2 * i + 2] = False
-        return tg.q_des, np.where(swing_mask, np.clip(tau_fly, -self.tau_limits, self.tau_limits), 0.0)
+        mask = self._swing_masks.get(stance)
+        if mask is None:
+            mask = np.ones(8)
+            for leg in stance:
+                i = self._leg_idx[leg]
+                mask[2 * i:2 * i + 2] = 0.0
+            self._swing_masks[stance] = mask
+        return tg.q_des, np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
 
     def _output(self, tick: TickState, ev: ContactEvent | None, stance: tuple[str, ...], st: StanceResult | None,
                 tau_stance: Array, tau_swing: Array, tau_motor: Array, tau_total: Array, energy: float,

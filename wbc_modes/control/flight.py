@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
-from ..robot.kinematics import leg_fk, leg_ik, leg_polar  # re-exported (flight.leg_* names)
+from ..robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar  # noqa: F401 (leg_fk, leg_ik re-exported)
 from .settings import SwingSettings
 
 __all__ = [
@@ -70,11 +70,11 @@ def time_to_touchdown(z: float, zdot: float, z_td: float, g: float = 9.81, t_max
 
     Solves ``z + ż t - ½ g t² = z_td`` for the later root; clipped to [0, t_max].
     """
+    z, zdot = float(z), float(zdot)
     disc = zdot * zdot + 2.0 * g * (z - z_td)
     if disc <= 0.0:
         return 0.0 if zdot <= 0.0 else min(zdot / g, t_max)
-    t = (zdot + np.sqrt(disc)) / g
-    return float(np.clip(t, 0.0, t_max))
+    return min(max((zdot + math.sqrt(disc)) / g, 0.0), t_max)
 
 
 class FlightTargets(NamedTuple):
@@ -150,9 +150,11 @@ class FlightController:
         beta_fix, r_fix = leg_polar(self.q_fix[0::2], self.q_fix[1::2], self.l1, self.l2)
         self.beta_fix: Array = beta_fix
         self.r_fix: Array = r_fix
-        self._q_des = np.zeros(8)
-        self._beta = np.zeros(4)
-        self._r = np.zeros(4)
+        # plain-float copies for the per-leg loop of targets()
+        self._beta_fix_l, self._r_fix_l = self.beta_fix.tolist(), self.r_fix.tolist()
+        self._q_fix_l = self.q_fix.tolist()
+        self._front_l = [bool(f) for f in self.is_front]
+        self._knee_l = self.knee_signs.tolist()
 
     def apply(self, settings: SwingSettings) -> None:
         """Use ``settings`` from now on (checked against the leg's reach).
@@ -252,6 +254,8 @@ class FlightController:
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
+        Per leg on plain floats (four legs: cheaper than numpy on 4-vectors in the 1 kHz loop).
+
         Args:
             q_joints: Current joint angles (8,) [rad].
             p_atk: World-frame attack configuration [α_h, r_h, α_f, r_f].
@@ -262,30 +266,32 @@ class FlightController:
         """
         st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
-        beta_atk, r_atk = self.attack_polar(p_atk, phi, t_td)
-        beta, r = self._beta, self._r
-        qd = self._q_des
-        qd[:] = q
+        ql = q.tolist()
+        pa = [float(x) for x in p_atk]
         if polar is None:
-            polar = leg_polar(q[0::2], q[1::2], self.l1, self.l2)
-        beta[:], r[:] = polar
+            pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], self.l1, self.l2) for i in range(4)]
+            bl, rl = [b for b, _ in pol], [r for _, r in pol]
+        else:
+            bl, rl = polar[0].tolist(), polar[1].tolist()
+        ret = min(st.retraction_rate * max(t_td, 0.0), st.retraction_max)  # leg retraction (aims ahead)
+        qd = list(ql)
         modes = self.schedule.mode
-        ret = np.array([m == "retract" for m in modes])
-        swe = np.array([m == "sweep" for m in modes])
-        atk = np.array([m == "attack" for m in modes])
-        swing = ret | swe | atk
-        beta[ret], r[ret] = self.beta_fix[ret], st.tuck_length
-        beta[swe], r[swe] = beta_atk[swe], st.sweep_length
-        beta[atk], r[atk] = beta_atk[atk], r_atk[atk]
-        if st.retract_to_q_fix:
-            beta[ret], r[ret] = self.beta_fix[ret], self.r_fix[ret]
-        t1, t2 = leg_ik(beta, r, self.knee_signs, self.l1, self.l2)  # all legs at once
-        sw2 = np.repeat(swing, 2)
-        ik = np.column_stack([t1, t2]).ravel()
-        qd[sw2] = ik[sw2]
-        if st.retract_to_q_fix:
-            r2 = np.repeat(ret, 2)
-            qd[r2] = self.q_fix[r2]
+        for i in range(4):
+            mode = modes[i]
+            if mode == "stance":
+                continue
+            if mode == "retract":
+                if st.retract_to_q_fix:
+                    bl[i], rl[i] = self._beta_fix_l[i], self._r_fix_l[i]
+                    qd[2 * i], qd[2 * i + 1] = self._q_fix_l[2 * i], self._q_fix_l[2 * i + 1]
+                    continue
+                bl[i], rl[i] = self._beta_fix_l[i], st.tuck_length
+            else:
+                a, r_a = (pa[2], pa[3]) if self._front_l[i] else (pa[0], pa[1])
+                sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+                bl[i] = (a + sgn * ret) - phi
+                rl[i] = st.sweep_length if mode == "sweep" else r_a
+            qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], self._knee_l[i], self.l1, self.l2)
         if math.isfinite(st.target_rate) and t is not None:
             if self._q_cmd is None or self._t_last is None:
                 self._q_cmd = q.copy()
@@ -293,12 +299,14 @@ class FlightController:
             step = st.target_rate * max(float(t) - self._t_last, 0.0)
             self._t_last = float(t)
             cmd = self._q_cmd
-            stance = np.repeat(np.array([m == "stance" for m in self.schedule.mode]), 2)
-            cmd[stance] = q[stance]
-            cmd[~stance] += np.clip(qd[~stance] - cmd[~stance], -step, step)
-            qd[:] = cmd
-        return FlightTargets(qd.copy(), beta.copy(), r.copy())
+            for j in range(8):
+                if modes[j // 2] == "stance":
+                    cmd[j] = ql[j]
+                else:
+                    cmd[j] += min(max(qd[j] - cmd[j], -step), step)
+            qd = cmd.tolist()
+        return FlightTargets(np.array(qd), np.array(bl), np.array(rl))
 
-    def torques(self, q_joints: ArrayLike, qd_joints: ArrayLike, q_des: ArrayLike, spring_grad: ArrayLike) -> Array:
+    def torques(self, q_joints: Array, qd_joints: Array, q_des: Array, spring_grad: Array) -> Array:
         """Eq. (19) for all 8 joints: K_p (q_d - q) - K_v q̇ + ∂U_k/∂q [N m] (mask the stance legs yourself)."""
-        return flight_pd(q_joints, qd_joints, q_des, spring_grad, self.kp, self.kv)
+        return self.kp * (q_des - q_joints) - self.kv * qd_joints + spring_grad

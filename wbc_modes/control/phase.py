@@ -216,8 +216,7 @@ class PhaseEstimator:
         if unknown:
             raise ParameterError(f"stance groups name legs {unknown} that are not in {self.legs}")
         self._group_idx = [tuple(idx[leg] for leg in g) for g in self.fsm.schedule]
-        ends_a = np.array(list(ends))
-        self._end_masks = [ends_a == "hind", ends_a == "front"]
+        self._ends = tuple(ends)
         self.per_end = settings.contact_rule == "per_end"
         self._rules: dict[str, TakeoffRule] = {}
         self.add_rule(ForceTakeoff(settings.force_threshold, settings.takeoff_dwell, self.per_end))
@@ -227,7 +226,6 @@ class PhaseEstimator:
             self.add_rule(FeasibilityTakeoff(settings.takeoff_block, settings.feasibility_lag_ticks))
         if settings.stretch_margin is not None:
             self.add_rule(StretchTakeoff(settings.stretch_margin))
-        self._fz_view = np.zeros(len(self.legs))
 
     # ------------------------------------------------------------------ rules
     @property
@@ -293,13 +291,11 @@ class PhaseEstimator:
                     ev = fsm.takeoff(inp.t, name, tuple(self.legs[i] for i in legs))
                     break
         else:
-            fz = self._fz_view
+            fl = inp.fz.tolist()
             if self.per_end:
-                for m in self._end_masks:
-                    fz[m] = float(np.max(inp.fz[m]))
-            else:
-                fz[:] = inp.fz
-            ev = fsm.update(inp.t, {leg: float(fz[i]) for i, leg in enumerate(self.legs)}, None)
+                f_end = {e: max(f for f, e2 in zip(fl, self._ends) if e2 == e) for e in ("hind", "front")}
+                fl = [f_end[e] for e in self._ends]
+            ev = fsm.update(inp.t, dict(zip(self.legs, fl)), None)
         if ev is not None:
             for r in self._rules.values():
                 r.reset()

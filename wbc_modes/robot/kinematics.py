@@ -320,6 +320,22 @@ def leg_ik(
     return t1, t2
 
 
+def leg_polar_scalar(t1: float, t2: float, l1: float = 0.12, l2: float = 0.12) -> tuple[float, float]:
+    """:func:`leg_polar` of one leg on plain floats (the 1 kHz loop's form: no small-array overhead)."""
+    t12 = t1 + t2
+    fx = l1 * math.sin(t1) + l2 * math.sin(t12)
+    fz = -l1 * math.cos(t1) - l2 * math.cos(t12)
+    return math.atan2(fx, -fz), math.hypot(fx, fz)
+
+
+def leg_ik_scalar(beta: float, r: float, knee_sign: float, l1: float = 0.12, l2: float = 0.12) -> tuple[float, float]:
+    """:func:`leg_ik` of one leg on plain floats (same clipping of r to the reachable range)."""
+    rr = min(max(r, abs(l1 - l2) + 1e-6), l1 + l2 - 1e-6)
+    c2 = min(max((rr * rr - l1 * l1 - l2 * l2) / (2 * l1 * l2), -1.0), 1.0)
+    t2 = math.copysign(math.acos(c2), knee_sign) if knee_sign != 0.0 else 0.0
+    return beta - math.atan2(l2 * math.sin(t2), l1 + l2 * math.cos(t2)), t2
+
+
 def leg_jacobian(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> Array:
     """∂f/∂[θ₁, θ₂] (..., 2, 2) [m/rad] of :func:`leg_fk`: columns ``perp(f)`` and ``l₂ (cos θ₁₂, sin θ₁₂)``."""
     return _straight(np.asarray(q_hip, dtype=np.float64), np.asarray(q_knee, dtype=np.float64), l1, l2).jacobian

@@ -1,0 +1,145 @@
+"""PhaseEstimator (wbc_modes.control.phase): touch-down, take-off rules as objects, added / removed by name."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wbc_modes.control.phase import (
+    FeasibilityTakeoff,
+    ForceTakeoff,
+    PhaseEstimator,
+    PhaseInputs,
+    PhaseTakeoff,
+    StretchTakeoff,
+    passive_margin,
+)
+from wbc_modes.control.settings import ContactSettings
+from wbc_modes.errors import ParameterError
+
+LEGS = ("FL", "FR", "HL", "HR")
+ENDS = ("front", "front", "hind", "hind")
+TROT = (("FL", "HR"), ("FR", "HL"))
+PRONK = (LEGS,)
+
+
+def inp(t, fz, r=0.2, xz=(0.0, 0.2, 0.0), v=(0.0, 0.0, 0.0), feet_x=(0.2, 0.2, -0.1, -0.1), margin=math.inf,
+        r_atk=0.21, x_to=0.05, direction=1) -> PhaseInputs:
+    return PhaseInputs(t, np.asarray(fz, float), np.full(4, r) if np.isscalar(r) else np.asarray(r, float),
+                       np.asarray(xz, float), np.asarray(v, float), np.asarray(feet_x, float), margin, r_atk, x_to,
+                       direction)
+
+
+def landed(est: PhaseEstimator, t0: float = 0.0) -> float:
+    """Drive a touch-down of the scheduled group (dwell of the settings); returns the touch-down time."""
+    t = t0
+    while True:
+        ev = est.update(inp(t, [30.0] * 4))
+        if ev is not None:
+            assert ev.kind == "touchdown"
+            return t
+        t += 1e-3
+
+
+def test_default_rules_follow_the_settings():
+    assert PhaseEstimator(TROT, LEGS, ENDS, ContactSettings()).rule_names == ("force", "stretch")
+    s = ContactSettings(stretch_margin=None, takeoff_feasibility=True, takeoff_phase=True, contact_rule="per_end")
+    assert PhaseEstimator(PRONK, LEGS, ENDS, s).rule_names == ("force", "phase", "feasibility")
+
+
+def test_touchdown_needs_every_scheduled_foot_for_the_dwell_then_force_takeoff_after_its_dwell():
+    est = PhaseEstimator(TROT, LEGS, ENDS, ContactSettings(touchdown_dwell=0.002, takeoff_block=0.01,
+                                                           takeoff_dwell=0.003))
+    assert est.scheduled == ("FL", "HR")
+    assert est.update(inp(0.0, [30, 0, 0, 0])) is None  # HR not loaded
+    t_td = landed(est, 0.001)
+    assert t_td == pytest.approx(0.003) and est.in_stance
+    low = [30, 0, 0, 1.0]  # HR unloaded
+    events = [est.update(inp(t_td + 1e-3 * k, low)) for k in range(1, 15)]
+    kinds = [(k, e.reason, e.trigger_legs) for k, e in enumerate(events, 1) if e is not None]
+    assert kinds == [(10, "force", ("HR",))]  # the block (10 ms) is longer than the dwell (3 ms)
+    assert est.scheduled == ("FR", "HL") and not est.in_stance
+
+
+def test_stretch_fires_at_once_and_names_the_leg():
+    est = PhaseEstimator(TROT, LEGS, ENDS, ContactSettings(touchdown_dwell=0.0, takeoff_block=0.0))
+    t = landed(est)
+    ev = est.update(inp(t + 1e-3, [30] * 4, r=[0.215, 0.2, 0.2, 0.2], r_atk=0.21))
+    assert ev is not None and ev.reason == "stretch" and ev.trigger_legs == ("FL",)
+
+
+def test_per_end_rule_ignores_one_foot_lifting_early():
+    s = ContactSettings(contact_rule="per_end", stretch_margin=None, touchdown_dwell=0.0, takeoff_block=0.0,
+                        takeoff_dwell=0.0)
+    est = PhaseEstimator(PRONK, LEGS, ENDS, s)
+    assert est.update(inp(0.0, [30, 0, 30, 0])) is not None  # one foot per end loaded: the end is down
+    assert est.update(inp(1e-3, [1, 30, 30, 30])) is None  # FL lifted: its end still carries
+    ev = est.update(inp(2e-3, [1, 1, 1, 1]))
+    assert ev is not None and ev.reason == "force" and set(ev.trigger_legs) == set(LEGS)
+
+
+def test_phase_rule_fires_at_the_planned_takeoff_point_while_rising():
+    rule = PhaseTakeoff(margin=0.0)
+    feet = (0.2, 0.2, -0.1, -0.1)  # midpoint of the stance feet FL, HR: 0.05
+    assert rule(inp(0, [30] * 4, xz=(0.10, 0.2, 0), v=(1, 0.1, 0), feet_x=feet, x_to=0.04), (0, 3), 0.1) == (0, 3)
+    assert rule(inp(0, [30] * 4, xz=(0.08, 0.2, 0), v=(1, 0.1, 0), feet_x=feet, x_to=0.04), (0, 3), 0.1) is None
+    assert rule(inp(0, [30] * 4, xz=(0.10, 0.2, 0), v=(1, -0.1, 0), feet_x=feet, x_to=0.04), (0, 3), 0.1) is None
+    # backwards: the point lies at -x_TO
+    assert rule(inp(0, [30] * 4, xz=(0.0, 0.2, 0), v=(-1, 0.1, 0), feet_x=feet, x_to=-0.04, direction=-1),
+                (0, 3), 0.1) == (0, 3)
+
+
+def test_feasibility_rule_lags_one_tick_and_respects_the_block():
+    rule = FeasibilityTakeoff(block=0.01, lag_ticks=1)
+    up = (0.0, 0.1, 0.0)
+    assert rule(inp(0, [30] * 4, v=up, margin=-1.0), (0, 1, 2, 3), 0.02) is None  # seen now, acts next tick
+    assert rule(inp(0, [30] * 4, v=up, margin=2.0), (0, 1, 2, 3), 0.021) == (0, 1, 2, 3)
+    rule.reset()
+    assert rule(inp(0, [30] * 4, v=up, margin=-1.0), (0, 1, 2, 3), 0.02) is None
+    assert rule(inp(0, [30] * 4, v=(0, -0.1, 0), margin=-1.0), (0, 1, 2, 3), 0.021) is None  # falling
+    now = FeasibilityTakeoff(block=0.01, lag_ticks=0)
+    assert now(inp(0, [30] * 4, v=up, margin=-1.0), (0,), 0.005) is None  # within the block
+    assert now(inp(0, [30] * 4, v=up, margin=-1.0), (0,), 0.02) == (0,)
+    with pytest.raises(ParameterError):
+        FeasibilityTakeoff(lag_ticks=2)
+
+
+def test_passive_margin_is_the_distance_to_the_cone_and_the_minimum_force():
+    lam = np.array([1.0, 20.0, -9.0, 10.0])  # foot 2: |λx| = 9 > μ λz - ... with μ = 0.8: 8 - 9 = -1
+    assert passive_margin(lam, 0.8, 8.0) == pytest.approx(-1.0)
+    assert passive_margin(np.array([0.0, 20.0]), 0.8, 8.0) == pytest.approx(12.0)
+    assert passive_margin(np.zeros(0), 0.8, 8.0) == math.inf
+
+
+class StopAt:
+    """A user rule: take off at a given time (e.g. a scripted experiment)."""
+
+    name = "clock"
+
+    def __init__(self, t: float) -> None:
+        self.t = t
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, inp, stance, t_stance):
+        return tuple(stance) if inp.t >= self.t else None
+
+
+def test_rules_are_added_and_removed_by_name_at_run_time():
+    est = PhaseEstimator(TROT, LEGS, ENDS, ContactSettings(touchdown_dwell=0.0, takeoff_block=0.0))
+    est.add_rule(StopAt(0.005))
+    assert est.rule_names == ("force", "stretch", "clock")
+    with pytest.raises(ParameterError, match="exists already"):
+        est.add_rule(StopAt(0.0))
+    t = landed(est)
+    evs = [est.update(inp(t + 1e-3 * k, [30] * 4)) for k in range(1, 8)]
+    fired = [e for e in evs if e is not None]
+    assert fired[0].reason == "clock" and fired[0].t == pytest.approx(0.005)  # then the next pair lands
+    assert isinstance(est.remove_rule("stretch"), StretchTakeoff)
+    with pytest.raises(ParameterError, match="no take-off rule named 'stretch'"):
+        est.remove_rule("stretch")
+    assert est.rule_names == ("force", "clock")
+    assert isinstance(est.remove_rule("force"), ForceTakeoff)

@@ -1,0 +1,126 @@
+"""Controller settings, presets and the gait library: validated on construction, no setattr at run time."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from wbc_modes.control import presets
+from wbc_modes.control.qp import QPSettings
+from wbc_modes.control.settings import (
+    ContactSettings,
+    ControllerSettings,
+    EnergySchedule,
+    ModeGains,
+    SwingSettings,
+    with_overrides,
+)
+from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, PlanningError
+from wbc_modes.gaits import GaitLibrary, paper_library
+
+
+@pytest.mark.parametrize("cls, field, bad", [
+    (ContactSettings, "force_threshold", 0.0), (ContactSettings, "takeoff_dwell", -1e-3),
+    (ContactSettings, "stretch_margin", math.nan), (ContactSettings, "contact_rule", "per_leg"),
+    (ContactSettings, "force_source", "magic"), (ContactSettings, "feasibility_lag_ticks", 3),
+    (SwingSettings, "kp", -1.0), (SwingSettings, "tuck_length", 0.0), (SwingSettings, "target_rate", 0.0),
+    (SwingSettings, "extend_angle_tol", -0.1), (SwingSettings, "fit_attack_length", math.inf),
+    (EnergySchedule, "ramp_per_stride", 0.0), (ModeGains, "gamma", -1.0), (ModeGains, "K", (1.0, -1.0, 1.0)),
+    (ControllerSettings, "gait", "gallop"), (ControllerSettings, "tau_limits", (1.0,) * 7),
+    (ControllerSettings, "joint_friction", -0.1), (ControllerSettings, "qp", {"mu": 0.8}),
+])
+def test_bad_values_are_refused_by_name(cls, field, bad):
+    with pytest.raises(ParameterError, match=field):
+        cls(**{field: bad})
+
+
+def test_settings_are_frozen():
+    s = presets.trot()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.contact.force_threshold = 1.0  # type: ignore[misc]
+
+
+def test_mode_gains_accept_scalar_diagonal_or_matrix():
+    assert ModeGains(K=10.0).K == ModeGains(K=(10.0, 10.0, 10.0)).K == ModeGains(K=np.eye(3) * 10).K
+    assert np.allclose(ModeGains().as_kwargs()["D"], np.diag([13.0, 13.0, 30.0]))
+
+
+def test_energy_schedule_ramps_per_stride_both_ways():
+    e = EnergySchedule(1.0)
+    assert e.path(10.0, 12.5) == [11.0, 12.0, 12.5]
+    assert e.path(14.0, 12.0) == [13.0, 12.0]
+    assert e.next_energy(10.0, 10.0) == 10.0
+
+
+def test_presets_keep_the_measured_numbers():
+    t, p = presets.trot(), presets.pronk()
+    assert (t.contact.contact_rule, t.contact.stretch_margin, t.contact.takeoff_feasibility) == ("per_foot", 0.0, False)
+    assert (p.contact.contact_rule, p.contact.stretch_margin, p.contact.takeoff_feasibility) == ("per_end", None, True)
+    assert t.qp.mu == p.qp.mu == 0.8 and t.qp.fz_min == 8.0
+    lo, hi = presets.trot_swing(10.0), presets.trot_swing(14.0)
+    assert (lo.tuck_length, lo.sweep_length, lo.target_rate) == (0.15, 0.15, math.inf)
+    assert (hi.tuck_length, hi.sweep_length, hi.target_rate, hi.retraction_rate) == pytest.approx((0.11, 0.12, 10, 5))
+    assert presets.trot_swing(20.0) == hi  # clamped outside 10–14 J
+    assert presets.pronk_swing(10.0).kp == 30.0 and presets.pronk_swing(14.0).kp == 10.0
+    with pytest.raises(ParameterError, match="no preset for gait 'bound'"):
+        presets.preset("bound")
+
+
+def test_overrides_by_field_or_group_and_over_the_schedule():
+    s = with_overrides(presets.trot(), {"fz_min": 5.0, "force_threshold": 7.0, "kp": 6.0, "K": 12.0,
+                                        "qp_save_dir": None, "energy": {"ramp_per_stride": 0.5}})
+    assert s.qp.fz_min == 5.0 and s.contact.force_threshold == 7.0 and s.energy.ramp_per_stride == 0.5
+    assert s.mode.K == ModeGains(K=12.0).K
+    assert s.swing_for(10.0).kp == 6.0 and s.swing_for(14.0).kp == 6.0  # held over the schedule
+    assert s.swing_for(14.0).tuck_length == presets.trot_swing(14.0).tuck_length  # the rest still scheduled
+    off = with_overrides(presets.trot(), {"swing_schedule": None, "tuck_length": 0.13})
+    assert off.swing_schedule is None and off.swing_for(14.0).tuck_length == 0.13
+    with pytest.raises(ParameterError, match="unknown controller setting 'gain'"):
+        with_overrides(presets.trot(), {"gain": 1.0})
+    with pytest.raises(ParameterError, match="kp"):
+        with_overrides(presets.trot(), {"kp": -1.0})
+    with pytest.raises(ParameterError, match="contact"):
+        with_overrides(presets.trot(), {"contact": 3.0})
+
+
+def test_swing_schedule_must_return_swing_settings():
+    s = ControllerSettings(swing_schedule=lambda e: {"kp": 1.0})  # type: ignore[arg-type, return-value]
+    with pytest.raises(ParameterError, match="must return SwingSettings"):
+        s.swing_for(10.0)
+
+
+def test_gait_library_owns_one_model_per_gait_and_one_mu(model):
+    lib = GaitLibrary(model.params, mu=0.8)
+    trot, pronk = lib["trot"], lib["pronk"]
+    assert lib["trot"] is trot  # built once
+    assert trot.planner.mu == pronk.planner.mu == 0.8
+    assert pronk.model.params.k_alpha == 2 * trot.model.params.k_alpha  # both pairs in parallel (§VI-A)
+    assert pronk.model.params.k_r == 2 * trot.model.params.k_r and pronk.model.params.m == trot.model.params.m
+    with pytest.raises(ParameterError, match="unknown gait 'canter'"):
+        lib["canter"]
+    with pytest.raises(ParameterError):
+        GaitLibrary(model.params, mu=-1.0)
+    with pytest.raises(ParameterError):
+        GaitLibrary(model.params, energy_range=(20.0, 10.0))
+
+
+def test_speed_to_energy_map_is_the_planners_inverse():
+    lib = paper_library(0.8)
+    e = lib.energy_for_speed("trot", 0.7)
+    assert lib.planner("trot").speed(e) == pytest.approx(0.7, abs=1e-6)
+    assert e == pytest.approx(9.94, abs=0.005)  # μ = 0.8 (with μ = 1.0 it would be 10.08 J)
+    assert paper_library(1.0).energy_for_speed("trot", 0.7) == pytest.approx(10.08, abs=0.005)
+    with pytest.raises((PlanningError, EnergyOutOfRangeError)):
+        lib.energy_for_speed("trot", 5.0)
+    with pytest.raises(ParameterError):
+        lib.energy_for_speed("trot", -1.0)
+
+
+def test_qp_settings_reach_the_stack():
+    from wbc_modes.control.qp import default_stack
+
+    stack = default_stack(np.diag([4.3, 4.3, 0.1]), QPSettings(mu=0.6, fz_min=3.0))
+    assert stack["friction_cone"].mu == 0.6 and stack["normal_force"].fz_min == 3.0
