@@ -31,7 +31,7 @@ One tick::
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import pybullet as pb
@@ -123,13 +123,15 @@ class PyBulletWorld:
         q0, v0: Initial state (default: standing on four feet at the springs' rest length).
         config: Other physical settings (:class:`WorldConfig`); ``dt`` overrides ``config.dt``.
         gui: Open the PyBullet GUI instead of DIRECT.
+        terrain: Uneven ground instead of the plane: an object with ``build(client_id) -> body_id`` (e.g.
+            :class:`sim.terrain.Terrain`); its body gets the plane's contact settings.
     """
 
     def __init__(self, desc: RobotDescription | str, dt: float = 1e-3,
                  springs: Literal["exact", "polynomial"] | JointSprings | None = "exact",
                  k_alpha: float | None = None, k_r: float | None = None, r0: float | None = None,
                  q0: ArrayLike | None = None, v0: ArrayLike | None = None,
-                 config: WorldConfig | None = None, gui: bool = False) -> None:
+                 config: WorldConfig | None = None, gui: bool = False, terrain: Any = None) -> None:
         if not (np.isfinite(dt) and dt > 0):
             raise ParameterError(f"dt must be a positive time step [s], got {dt!r}")
         cfg = config or WorldConfig()
@@ -142,6 +144,8 @@ class PyBulletWorld:
             self.springs = springs
         else:
             raise ParameterError(f"springs must be 'exact', 'polynomial', a JointSprings or None, got {springs!r}")
+        self.terrain = terrain
+        self._impulse: list[float] | None = None
         self._cid = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self._cid < 0:
             raise SimulationError("cannot connect to PyBullet")
@@ -159,8 +163,11 @@ class PyBulletWorld:
         pb.setGravity(0, 0, -c.gravity, physicsClientId=cid)
         pb.setPhysicsEngineParameter(fixedTimeStep=c.dt, numSubSteps=0, numSolverIterations=c.solver_iterations,
                                      deterministicOverlappingPairs=1, physicsClientId=cid)
-        plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)
-        self.ground = pb.createMultiBody(0, plane, physicsClientId=cid)
+        if self.terrain is None:
+            plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)
+            self.ground = pb.createMultiBody(0, plane, physicsClientId=cid)
+        else:
+            self.ground = int(self.terrain.build(cid))
         pb.changeDynamics(self.ground, -1, lateralFriction=1.0, rollingFriction=0.0, spinningFriction=0.0,
                           restitution=0.0, contactStiffness=1e30, contactDamping=0.0, physicsClientId=cid)
         try:
@@ -182,6 +189,9 @@ class PyBulletWorld:
         #: PyBullet joint index of each entry of q (mapped by name).
         self.joint_indices = [by_name[j] for j in self.robot.joint_names]
         self._act = self.joint_indices[3:]
+        self._link_by_name = link_by_name
+        #: PyBullet link index of the trunk (the child of the pitch joint).
+        self.trunk_link = self.joint_indices[2]
         feet = self.desc.leg_names
         self._foot_link = {link_by_name[self.desc.legs[leg].foot_link]: k for k, leg in enumerate(feet)}
         mu = float(cfg.mu)
@@ -298,12 +308,72 @@ class PyBulletWorld:
             total = self._tau_motor + self._tau_spring - b * self._v[3:]
             pb.setJointMotorControlArray(self.body, self._act, pb.TORQUE_CONTROL, forces=total.tolist(),
                                          physicsClientId=self._cid)
+            if self._impulse is not None:
+                self._push()
             pb.stepSimulation(physicsClientId=self._cid)
             self._t += self.config.dt
             self._fetch()
         if not np.all(np.isfinite(self._q)):
             raise SimulationError(f"simulation diverged at t = {self._t:.4f} s: q = {self._q}")
 
+    # ------------------------------------------------------------------ disturbance hooks
+    def apply_impulse(self, impulse: ArrayLike, point: ArrayLike | None = None) -> None:
+        """Push the trunk with ``impulse`` = [J_x, J_z] [N s] (world frame) during the next physics step.
+
+        Applied as the force J / dt at ``point`` (world [x, z] [m]; default: the trunk link's CoM).
+        """
+        j = np.asarray(impulse, dtype=float)
+        if j.shape != (2,) or not np.all(np.isfinite(j)):
+            raise ParameterError(f"impulse must be a finite [J_x, J_z] [N s], got {impulse!r}")
+        pt = None if point is None else np.asarray(point, dtype=float)
+        if pt is not None and (pt.shape != (2,) or not np.all(np.isfinite(pt))):
+            raise ParameterError(f"point must be a finite world [x, z] [m], got {point!r}")
+        self._impulse = [float(j[0]), float(j[1])] + ([] if pt is None else [float(pt[0]), float(pt[1])])
+
+    def _push(self) -> None:
+        jx, jz, *pt = self._impulse  # type: ignore[misc]
+        self._impulse = None
+        pos = [pt[0], 0.0, pt[1]] if pt else self.link_com(self.trunk_link).tolist()
+        dt = self.config.dt
+        pb.applyExternalForce(self.body, self.trunk_link, [jx / dt, 0.0, jz / dt], pos, pb.WORLD_FRAME,
+                              physicsClientId=self._cid)
+
+    def has_link(self, name: str) -> bool:
+        """Whether the URDF has a link ``name``."""
+        return name in self._link_by_name
+
+    def link_index(self, link: str | int) -> int:
+        """PyBullet index of the link ``link`` (a name or an index)."""
+        if isinstance(link, (int, np.integer)):
+            return int(link)
+        try:
+            return self._link_by_name[link]
+        except KeyError:
+            raise ParameterError(f"unknown link {link!r}; expected one of {sorted(self._link_by_name)}") from None
+
+    def link_com(self, link: str | int) -> Array:
+        """World position [x, y, z] [m] of a link's CoM."""
+        return np.array(pb.getLinkState(self.body, self.link_index(link), physicsClientId=self._cid)[0])
+
+    def link_dynamics(self, link: str | int) -> tuple[float, Array]:
+        """PyBullet's (mass [kg], local inertia diagonal [kg m^2]) of a link."""
+        info = pb.getDynamicsInfo(self.body, self.link_index(link), physicsClientId=self._cid)
+        return float(info[0]), np.array(info[2], dtype=float)
+
+    def set_link_dynamics(self, link: str | int, mass: float | None = None,
+                          inertia: ArrayLike | None = None) -> None:
+        """Change a link's mass [kg] and / or local inertia diagonal [kg m^2] in the plant only."""
+        kw: dict[str, Any] = {}
+        if mass is not None:
+            if not (np.isfinite(mass) and mass > 0):
+                raise ParameterError(f"mass of link {link!r} must be > 0 kg, got {mass!r}")
+            kw["mass"] = float(mass)
+        if inertia is not None:
+            d = np.asarray(inertia, dtype=float)
+            if d.shape != (3,) or not np.all(np.isfinite(d)) or np.any(d < 0):
+                raise ParameterError(f"inertia of link {link!r} must be a diagonal of 3 values >= 0, got {inertia!r}")
+            kw["localInertiaDiagonal"] = d.tolist()
+        pb.changeDynamics(self.body, self.link_index(link), physicsClientId=self._cid, **kw)
 
     def close(self) -> None:
         """Disconnect from PyBullet (idempotent)."""
