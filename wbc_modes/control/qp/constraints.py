@@ -115,15 +115,18 @@ class InequalityConstraint(Constraint):
     equality = False
 
 
-def _filled(block_shape: tuple[int, int], fill: object, layout: QPLayout, inputs: QPInputs, m: int,
-            equality: bool) -> tuple[Array, ...]:
-    """Allocate a block and let ``fill`` write it (the built-ins' :meth:`Constraint.rows`)."""
-    blk = RowBlock(np.zeros(block_shape), np.zeros(m), None if equality else np.zeros(m))
-    fill(blk, layout, inputs, True)  # type: ignore[operator]
-    return (blk.matrix, blk.lo) if equality else (blk.matrix, blk.lo, blk.hi)
+class _FilledRows:
+    """For built-ins that write their rows with ``fill``: ``rows()`` allocates a block and lets ``fill`` write it."""
+
+    def rows(self, layout: QPLayout, inputs: QPInputs) -> tuple[Array, ...]:
+        m = self.n_rows(layout)  # type: ignore[attr-defined]
+        equality = self.equality  # type: ignore[attr-defined]
+        blk = RowBlock(np.zeros((m, layout.n)), np.zeros(m), None if equality else np.zeros(m))
+        self.fill(blk, layout, inputs, True)  # type: ignore[attr-defined]
+        return (blk.matrix, blk.lo) if equality else (blk.matrix, blk.lo, blk.hi)
 
 
-class DynamicsConstraint(EqualityConstraint):
+class DynamicsConstraint(_FilledRows, EqualityConstraint):
     """The full rigid-body dynamics, eq. (1): ``M v̇ - J_cᵀ λ - S_aᵀ τ = f_known - h`` (n_v rows) [N, N m].
 
     ``-S_aᵀ`` (the controlled joints' columns) is constant per key; ``M``, ``J_c`` and the right side are
@@ -135,9 +138,6 @@ class DynamicsConstraint(EqualityConstraint):
 
     def n_rows(self, layout: QPLayout) -> int:
         return layout.n_v
-
-    def rows(self, layout: QPLayout, inputs: QPInputs) -> tuple[Array, ...]:
-        return _filled((layout.n_v, layout.n), self.fill, layout, inputs, layout.n_v, True)
 
     def fill(self, block: RowBlock, layout: QPLayout, inputs: QPInputs, first: bool) -> None:
         n_v = layout.n_v
@@ -151,7 +151,7 @@ class DynamicsConstraint(EqualityConstraint):
         block.lo[:] = np.asarray(inputs.f_known, dtype=np.float64) - np.asarray(inputs.h, dtype=np.float64)
 
 
-class NoSlipConstraint(EqualityConstraint):
+class NoSlipConstraint(_FilledRows, EqualityConstraint):
     """Stance feet do not accelerate: ``J_c v̇ = -J̇_c v`` (2 n_c rows) [m/s²]."""
 
     def __init__(self, name: str = "no_slip") -> None:
@@ -159,9 +159,6 @@ class NoSlipConstraint(EqualityConstraint):
 
     def n_rows(self, layout: QPLayout) -> int:
         return layout.n_lam
-
-    def rows(self, layout: QPLayout, inputs: QPInputs) -> tuple[Array, ...]:
-        return _filled((layout.n_lam, layout.n), self.fill, layout, inputs, layout.n_lam, True)
 
     def fill(self, block: RowBlock, layout: QPLayout, inputs: QPInputs, first: bool) -> None:
         if first:
@@ -233,7 +230,7 @@ class NormalForceLimits(InequalityConstraint):
         return f"NormalForceLimits(fz_min={self.fz_min}, fz_max={self.fz_max}, name={self.name!r})"
 
 
-class TorqueLimits(InequalityConstraint):
+class TorqueLimits(_FilledRows, InequalityConstraint):
     """``-τ_max <= τ <= τ_max`` per controlled joint (1 row each) [N m], with ``τ_max = inputs.tau_max``.
 
     The matrix is constant; the bounds are taken from the inputs every tick (a new ``tau_max`` for a known
@@ -247,9 +244,6 @@ class TorqueLimits(InequalityConstraint):
 
     def n_rows(self, layout: QPLayout) -> int:
         return layout.n_a
-
-    def rows(self, layout: QPLayout, inputs: QPInputs) -> tuple[Array, ...]:
-        return _filled((layout.n_a, layout.n), self.fill, layout, inputs, layout.n_a, False)
 
     def fill(self, block: RowBlock, layout: QPLayout, inputs: QPInputs, first: bool) -> None:
         tmax = np.asarray(inputs.tau_max, dtype=np.float64)

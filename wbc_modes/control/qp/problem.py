@@ -8,6 +8,8 @@ replayable).
 
 from __future__ import annotations
 
+import functools
+
 from collections.abc import Hashable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -137,9 +139,9 @@ class TorqueQPProblem:
     tau_max: Array = field(default_factory=lambda: np.zeros(0))
 
     # ------------------------------------------------------------------ layout
-    @property
+    @functools.cached_property
     def layout(self) -> QPLayout:
-        """The layout of x."""
+        """The layout of x (built once per problem object)."""
         return QPLayout(self.n_v, self.n_c, self.n_a)
 
     @property
@@ -159,18 +161,18 @@ class TorqueQPProblem:
 
     @property
     def sl_qdd(self) -> slice:
-        """Columns of v̇."""
-        return slice(0, self.n_v)
+        """Columns of v̇ (:attr:`QPLayout.sl_qdd`)."""
+        return self.layout.sl_qdd
 
     @property
     def sl_lam(self) -> slice:
-        """Columns of λ."""
-        return slice(self.n_v, self.n_v + 2 * self.n_c)
+        """Columns of λ (:attr:`QPLayout.sl_lam`)."""
+        return self.layout.sl_lam
 
     @property
     def sl_tau(self) -> slice:
-        """Columns of τ."""
-        return slice(self.n_v + 2 * self.n_c, self.n)
+        """Columns of τ (:attr:`QPLayout.sl_tau`)."""
+        return self.layout.sl_tau
 
     def split(self, x: ArrayLike) -> tuple[Array, Array, Array]:
         """``(v̇, λ, τ)`` views of a solution vector."""

@@ -114,7 +114,16 @@ def _weight(value: object, name: str) -> float:
     return positive(value, name, allow_zero=True)
 
 
-class TrunkWrenchTask(Task):
+class _GradientByAdd(Task):
+    """Tasks that write their gradient in place (:meth:`add_gradient`); :meth:`gradient` wraps it."""
+
+    def gradient(self, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> Array:
+        g = np.zeros(layout.n)
+        self.add_gradient(g, layout, inputs, passive)
+        return g
+
+
+class TrunkWrenchTask(_GradientByAdd):
     """``½‖M_b (v̇_b - v̇_b,p) - w‖²_W``: give the trunk the mode controller's wrench (eqs. 16-17).
 
     The wrench ``w = u_st + u_in`` acts *on top of* the passive motion, through the lumped trunk inertia:
@@ -153,17 +162,13 @@ class TrunkWrenchTask(Task):
         H[np.ix_(self.base_idx, self.base_idx)] += self._MtWM
         return H
 
-    def gradient(self, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> Array:
-        g = np.zeros(layout.n)
-        self.add_gradient(g, layout, inputs, passive)
-        return g
 
     def add_gradient(self, g: Array, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> None:
         target = self.M_b @ passive.qdd[self._base] + np.asarray(inputs.wrench, dtype=np.float64)
         g[self._base] += -self.M_b.T @ (self.weights * target)
 
 
-class ContactForceTask(Task):
+class ContactForceTask(_GradientByAdd):
     """``½ w_f (λ - λ_p)ᵀ A (λ - λ_p)``: small controller contact forces, the paper's A-weighting (eq. 16).
 
     ``A = diag(a_t, a_n)`` per foot, as in eq. (16)'s weight ``W = J_xp⁻¹ A J_xp⁻ᵀ``: tangential controller
@@ -197,10 +202,6 @@ class ContactForceTask(Task):
         H[ia, ia] += self.diagonal(layout.n_c)
         return H
 
-    def gradient(self, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> Array:
-        g = np.zeros(layout.n)
-        self.add_gradient(g, layout, inputs, passive)
-        return g
 
     def add_gradient(self, g: Array, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> None:
         g[layout.sl_lam] += -self.diagonal(layout.n_c) * passive.lam
