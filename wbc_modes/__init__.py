@@ -6,9 +6,7 @@ Pinocchio and ProxQP) and the controllers import on first use.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
+from ._lazy import lazy_attributes
 from .errors import *  # noqa: F401,F403
 from .errors import __all__ as _errors_all
 from .modes import Eigenmanifold, ManifoldSettings, Orbit, compute_eigenmanifold
@@ -77,13 +75,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'wbc_modes' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())

@@ -120,32 +120,34 @@ class ForceTakeoff:
         return tuple(stance) if self.per_end else tuple(i for i, fi in zip(stance, f) if fi < self.threshold)
 
 
-class StretchTakeoff:
-    """A stance leg is longer than r_atk + ``margin`` [m] (fires at once)."""
+class _MarginRule:
+    """A stateless rule with a margin [m]."""
 
-    name = "stretch"
+    name = ""
 
     def __init__(self, margin: float = 0.0) -> None:
+        if not math.isfinite(margin):
+            raise ParameterError(f"{type(self).__name__} margin must be finite [m], got {margin!r}")
         self.margin = float(margin)
 
     def reset(self) -> None:
-        pass
+        """Nothing to forget."""
+
+
+class StretchTakeoff(_MarginRule):
+    """A stance leg is longer than r_atk + ``margin`` [m] (fires at once)."""
+
+    name = "stretch"
 
     def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
         long = tuple(i for i in stance if inp.r[i] > inp.r_atk + self.margin)
         return long or None
 
 
-class PhaseTakeoff:
+class PhaseTakeoff(_MarginRule):
     """The trunk reached the planned take-off point, ``s (x - x_mid) >= s x_TO - margin``, with ż > 0."""
 
     name = "phase"
-
-    def __init__(self, margin: float = 0.0) -> None:
-        self.margin = float(margin)
-
-    def reset(self) -> None:
-        pass
 
     def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
         if inp.xdot_b[1] <= 0.0:
