@@ -327,16 +327,9 @@ class ModeController:
         u_in = self.gamma * (self.model.M_b @ Xd) * (e_d - energy)
         return u_st + u_in, u_st, u_in, energy, X, Xd
 
-    def __call__(
-        self,
-        x_b: ArrayLike,
-        xdot_b: ArrayLike,
-        feet: ArrayLike | None = None,
-        energy_target: float | None = None,
-        *,
-        p: ArrayLike | None = None,
-        H: ArrayLike | None = None,
-    ) -> ModeCommand:
+    def __call__(self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None = None,
+                 energy_target: float | None = None, *, p: ArrayLike | None = None,
+                 H: ArrayLike | None = None) -> ModeCommand:
         """Evaluate eqs. (16)–(18) at one double-support state; see :meth:`wrench` for the arguments.
 
         ``p`` = h(x_b, feet) and ``H`` = H(x_b, feet) may be passed when already computed (a simulator's

@@ -258,10 +258,12 @@ class PhaseEstimator:
     # ------------------------------------------------------------------ state
     @property
     def in_stance(self) -> bool:
+        """The scheduled group is in stance."""
         return self.fsm.in_stance
 
     @property
     def phase(self) -> str:
+        """``"stance"`` or ``"flight"``."""
         return self.fsm.phase
 
     @property

@@ -159,16 +159,8 @@ def steps_for(model: ReducedModel, t_end: float, steps_per_radian: float) -> int
     return max(8, int(np.ceil(w_max * t_end * steps_per_radian)))
 
 
-def solve_brake_orbits(
-    model: ReducedModel,
-    energy: Array,
-    q0_guess: Array,
-    t_half_guess: Array,
-    n_steps: int,
-    tol: float = 1e-12,
-    max_iter: int = 12,
-    raise_on_failure: bool = True,
-) -> BrakeSolution:
+def solve_brake_orbits(model: ReducedModel, energy: Array, q0_guess: Array, t_half_guess: Array, n_steps: int,
+                       tol: float = 1e-12, max_iter: int = 12, raise_on_failure: bool = True) -> BrakeSolution:
     """Newton's method on the brake-orbit shooting conditions for a batch of energies.
 
     Conditions (see the module docstring): ``v(t_h; q0) = 0`` and ``(E(q0) - E*) / E* = 0``.

@@ -159,25 +159,11 @@ class TorqueQPProblem:
         """Number of inequality rows."""
         return self.C.shape[0]
 
-    @property
-    def sl_qdd(self) -> slice:
-        """Columns of v̇ (:attr:`QPLayout.sl_qdd`)."""
-        return self.layout.sl_qdd
-
-    @property
-    def sl_lam(self) -> slice:
-        """Columns of λ (:attr:`QPLayout.sl_lam`)."""
-        return self.layout.sl_lam
-
-    @property
-    def sl_tau(self) -> slice:
-        """Columns of τ (:attr:`QPLayout.sl_tau`)."""
-        return self.layout.sl_tau
-
     def split(self, x: ArrayLike) -> tuple[Array, Array, Array]:
         """``(v̇, λ, τ)`` views of a solution vector."""
         xx = np.asarray(x, dtype=np.float64)
-        return xx[self.sl_qdd], xx[self.sl_lam], xx[self.sl_tau]
+        lay = self.layout
+        return xx[lay.sl_qdd], xx[lay.sl_lam], xx[lay.sl_tau]
 
     def variable_names(self) -> list[str]:
         """Human-readable names of the decision variables, in order."""
