@@ -18,25 +18,46 @@ Options (``ScenarioConfig.options``):
     qp_save_dir (str | None): where failing QPs are saved for :func:`wbc_modes.control.torque_qp.replay`
         (default ``logs/qp_failures``; ``None``: not saved).
 
-Summary keys: those of the reduced scenario (``scenario, energy_target, duration, strides, fell, fall_reason,
-mean_speed, energy_error_rel, max_abs_pitch_deg, u_p_to_spring_ratio, wall_time_s``) plus
-``energy_rms_error_rel, spring_to_motor_torque_rms, qp_fallbacks, ticks, real_time_factor,
-cost_of_transport`` and details (see :meth:`RobotScenario.summary`).  Metrics skip the first
-``transient`` seconds (2 s; the whole run if it is shorter than 4 s):
+Per-tick log: :attr:`RobotScenario.log`, a :class:`sim.metrics.TickLog` with the columns of
+:func:`tick_columns` (the former ``log_*`` arrays remain as read-only views of its columns); the summary is
+assembled from the functions of :mod:`sim.metrics` on it.
 
-* ``mean_speed`` — (x(T) − x(t₀)) / (T − t₀) [m/s]; ``max_abs_pitch_deg`` — max |φ| [deg];
+Summary keys (:meth:`RobotScenario.summary`; *new* marks the keys added with :mod:`sim.metrics`).  Always:
+``scenario, gait, springs, energy_target, planned_speed`` (*new*: the planner's speed at ``energy_target``
+[m/s]), ``requested_speed, duration, sim_time, strides, fell, fall_reason, ticks, wall_time_s,
+real_time_factor`` and ``energy_switch`` for a speed change.  With at least 2 ticks in the metrics window
+(the ticks after the first :data:`TRANSIENT` = 2 s; the whole run if it is shorter than 4 s), over that window
+unless said otherwise:
+
+* ``metrics_from_s``; ``mean_speed`` — (x(T) − x(t₀)) / (T − t₀) [m/s]; ``max_abs_pitch_deg`` — max |φ| [deg];
 * ``energy_error_rel`` / ``energy_rms_error_rel`` — mean |E − E^d| / E^d and its RMS over every tick, with E
-  the controller's energy (eq. 18 in stance; ½ẋ_bᵀM_bẋ_b + m g z + U_k(p_atk) in flight); ``*_stance``: stance
-  ticks only;
-* ``spring_to_motor_torque_rms`` — RMS spring torque / RMS motor torque of the stance legs' joints over the
-  stance ticks (Fig. 13); ``u_p_to_spring_ratio`` — RMS ‖u_p‖ / RMS ‖f_k(h(x_b))‖ in p space (eq. 16);
-* ``cost_of_transport`` — Σ_ticks Σ_joints |τ_motor q̇| dt / (m_total g distance) (the springs are passive and
-  not counted); ``cost_of_transport_positive_work`` counts only positive motor power, ``*_stance`` /
-  ``*_swing`` split the absolute work by the legs' phase; ``motor_work_per_distance_J_per_m`` the same
-  absolute work per metre;
-* ``qp_fallbacks`` — ticks whose QP failed its checks (the pseudo-inverse torques were applied);
-* ``stance_foot_slip_*_mm`` — horizontal travel of the stance feet from touch-down to take-off (includes the
-  5 mm foot sphere rolling: ≈ 4–5 mm is no slip).
+  the controller's energy (eq. 18 in stance; ½ẋ_bᵀM_bẋ_b + m g z + U_k(p_atk) in flight);
+  ``energy_rms_error_rel_stance``: stance ticks only;
+* ``stance_motor_torque_rms``, ``stance_spring_torque_rms`` [N m] and their ratio ``spring_to_motor_torque_rms``
+  — the stance legs' joints over the stance ticks (Fig. 13); ``u_p_to_spring_ratio`` — RMS ‖u_p‖ / RMS
+  ‖f_k(h(x_b))‖ in p space (eq. 16);
+* ``wrench_error_rms_N`` (*new*) — RMS over the stance ticks of ‖(Δw_x, Δw_z)‖, Δw = delivered − commanded
+  trunk wrench [N]; ``wrench_error_rms_Nm`` (*new*) the same for the pitch moment [N m].  Commanded: the mode
+  controller's w (``ControlOutput.wrench``); delivered: ``M_b (v̇_b − v̇_b,p)`` of the applied stance torques with
+  the stance feet fixed (:func:`sim.metrics.delivered_wrench`; for a solved QP its solution's, to 1e-8 N);
+* ``wrench_bound_active_fraction`` (*new*) — fraction of the stance ticks with a solved QP on which the friction
+  cone or the minimum normal force binds on a stance foot (``|λ_x| ≥ μ λ_z − 1e-6`` or ``λ_z ≤ f_z,min + 1e-6``,
+  ``ControlOutput.grf_qp`` against ``ctrl.settings.qp``);
+* over every tick: ``qp_fallbacks`` — ticks whose QP failed its checks (the pseudo-inverse torques were
+  applied), ``qp_fallback_fraction``, ``qp_solves``, ``qp_saved_failures``, ``qp_solve_time_mean_s`` /
+  ``_max_s`` (stance ticks), ``controller_tick_time_mean_s``, ``controller_tick_time_median_s`` (*new*, the
+  controller's ``tick_time``), ``physics_step_time_median_s`` (*new*, the wall time of ``world.apply``) [s];
+* ``distance_m``; ``motor_positive_work_J``, ``motor_abs_work_J`` = ``motor_abs_work_stance_J`` +
+  ``motor_abs_work_swing_J`` (split by the legs' phase); over more than 5 cm: ``cost_of_transport`` —
+  Σ_ticks Σ_joints |τ_motor q̇| dt / (m_total g distance) (the springs are passive and not counted),
+  ``cost_of_transport_positive_work`` (only positive motor power), ``cost_of_transport_stance`` / ``_swing``,
+  ``motor_work_per_distance_J_per_m`` (the absolute work per metre; it and ``cost_of_transport`` are ``None``
+  over a shorter distance);
+* speed change: ``speed_before_switch`` (from 2 s to the switch) and ``speed_after_switch`` (from 2 s after it);
+* ``stance_duration_mean_s``; ``stance_foot_slip_mean_mm`` / ``_max_mm`` — horizontal travel of the stance feet
+  from touch-down to take-off (includes the 5 mm foot sphere rolling: ≈ 4–5 mm is no slip);
+* with ``baseline``: ``baseline_no_springs`` (:data:`sim.metrics.BASELINE_KEYS` of the robot without springs),
+  ``cot_ratio_baseline_to_elastic``, ``stance_cot_ratio_baseline_to_elastic``.
 """
 
 from __future__ import annotations
@@ -50,10 +71,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from wbc_modes.errors import ParameterError
+from wbc_modes.errors import NumericalError, ParameterError
 
 from wbc_modes.control.presets import PRONK_SHORT_FLIGHT_ENERGY
 
+from .. import metrics as mx
+from ..metrics import ColumnSpec, TickLog
 from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
 
 __all__ = [
@@ -64,6 +87,7 @@ __all__ = [
     "TrotScenario",
     "PLANNER_MU",
     "build_controller",
+    "tick_columns",
 ]
 
 #: Metrics ignore this initial transient [s] (paper: "after the small initial transient").
@@ -91,6 +115,53 @@ RAMP_PER_STRIDE = 1.0
 
 #: Friction coefficient of the gait planning (eq. 15) and of the QP's cone on the full robot (§VI-A margin).
 PLANNER_MU = 0.8
+
+
+def tick_columns(nv: int, n_joints: int = 8, n_legs: int = 4) -> dict[str, ColumnSpec]:
+    """The per-tick log of a full-robot run (:class:`~sim.metrics.TickLog` columns: name → (shape, dtype)).
+
+    Args:
+        nv: Generalised velocities of the robot (3 trunk + joints).
+        n_joints: Actuated joints (2 per leg).
+        n_legs: Legs, in the description's order (rows of the force columns).
+    """
+    f8 = np.float64
+    return {
+        "t": ((), f8),  # [s] time of the state
+        "q": ((nv,), f8),  # [m, m, rad] generalised coordinates; x_b = q[:3]
+        "xdot_b": ((3,), f8),  # [m/s, m/s, rad/s]
+        "E": ((), f8),  # [J] the controller's energy (eq. 18 in stance)
+        "E_d": ((), f8),  # [J]
+        "stance": ((), np.int8),  # 0 flight, 1 + index of the stance group in ctrl.groups
+        "stance_joints": ((n_joints,), bool),  # joints of the stance legs
+        "stance_feet": ((n_legs,), bool),  # the stance legs
+        "tau_motor": ((n_joints,), f8),  # [N m]
+        "tau_stance": ((n_joints,), f8),  # [N m] the stance legs' share (QP or fallback)
+        "tau_spring": ((n_joints,), f8),  # [N m]
+        "tau_friction": ((n_joints,), f8),  # [N m]
+        "foot_forces": ((n_legs, 2), f8),  # [N] measured / estimated [F_x, F_z]
+        "grf_qp": ((n_legs, 2), f8),  # [N] the QP's contact forces (0 off stance)
+        "wrench": ((3,), f8),  # [N, N, N m] commanded trunk wrench w
+        "wrench_delivered": ((3,), f8),  # [N, N, N m] M_b Δv̇_b of tau_stance; filled by summary() (NaN: not yet)
+        "u_p": ((4,), f8),  # [N m, N, N m, N] eq. (16)
+        "f_k": ((4,), f8),  # [N m, N, N m, N]
+        "qp_ok": ((), bool),
+        "qp_solve_time": ((), f8),  # [s]
+        "tick_time": ((), f8),  # [s] the controller's tick
+        "physics_time": ((), f8),  # [s] world.apply (one physics step)
+        "power": ((), f8),  # [W] motor mechanical power Σ τ q̇
+        "abs_power": ((), f8),  # [W] Σ |τ q̇|
+        "abs_power_stance": ((), f8),  # [W] the stance legs' share of Σ |τ q̇|
+    }
+
+
+def _log_column(name: str, cols: Any = None) -> property:
+    """A read-only ``log_*`` attribute: the whole preallocated column ``name`` of ``self.log`` (``cols``: a slice)."""
+    def get(self: RobotScenario) -> np.ndarray:
+        col = self.log.column(name)
+        return col if cols is None else col[:, cols]
+
+    return property(get, doc=f"``self.log.column({name!r})`` (the per-tick log; rows ``[:self.ticks]`` filled).")
 
 
 def build_controller(robot: Any, springs: Any, gait: str, energy: float, direction: int = 1,
@@ -196,27 +267,10 @@ class RobotScenario(Scenario):
         self._fell = False
         self._fall_reason = ""
         self._t = 0.0
-        # per-tick logs (preallocated)
-        self.log_t = np.zeros(n)
-        self.log_xb = np.zeros((n, 3))
-        self.log_vb = np.zeros((n, 3))
-        self.log_E = np.zeros(n)
-        self.log_Ed = np.zeros(n)
-        self.log_stance = np.zeros(n, dtype=np.int8)  # 0 flight, 1+ group index + 1
-        self.log_tau_m = np.zeros((n, 8))
-        self.log_tau_k = np.zeros((n, 8))
-        self.log_tau_f = np.zeros((n, 8))
-        self.log_stance_mask = np.zeros((n, 8), dtype=bool)
-        self.log_ff = np.zeros((n, 4, 2))
-        self.log_wrench = np.zeros((n, 3))
-        self.log_up = np.zeros((n, 4))
-        self.log_fk = np.zeros((n, 4))
-        self.log_qp_ok = np.ones(n, dtype=bool)
-        self.log_qp_time = np.zeros(n)
-        self.log_tick_time = np.zeros(n)
-        self.log_power = np.zeros(n)  # motor mechanical power Σ τ q̇ [W]
-        self.log_abs_power = np.zeros(n)  # Σ |τ q̇| [W]
-        self.log_abs_power_stance = np.zeros(n)  # the stance legs' share of Σ |τ q̇| [W]
+        # per-tick logs (preallocated, one row per tick; see tick_columns)
+        self.log = TickLog(tick_columns(self.robot.nv, len(self.desc.joint_names), len(self.desc.leg_names)), n,
+                           fill={"qp_ok": True, "wrench_delivered": np.nan})
+        self._n_delivered = 0  # rows of log["wrench_delivered"] computed so far (lazily, by summary())
         self.n_touchdowns = 0
         self.events: list[tuple[float, str, tuple[str, ...]]] = []
         self.slips: list[tuple[float, float]] = []  # (take-off time, max stance-foot slip [m])
@@ -242,6 +296,28 @@ class RobotScenario(Scenario):
     def ticks(self) -> int:
         """Control ticks simulated so far (rows filled in the per-tick logs)."""
         return self._k
+
+    # the per-tick log under its former attribute names (figures, benchmarks, tests read these)
+    log_t = _log_column("t")
+    log_xb = _log_column("q", slice(0, 3))
+    log_vb = _log_column("xdot_b")
+    log_E = _log_column("E")
+    log_Ed = _log_column("E_d")
+    log_stance = _log_column("stance")
+    log_tau_m = _log_column("tau_motor")
+    log_tau_k = _log_column("tau_spring")
+    log_tau_f = _log_column("tau_friction")
+    log_stance_mask = _log_column("stance_joints")
+    log_ff = _log_column("foot_forces")
+    log_wrench = _log_column("wrench")
+    log_up = _log_column("u_p")
+    log_fk = _log_column("f_k")
+    log_qp_ok = _log_column("qp_ok")
+    log_qp_time = _log_column("qp_solve_time")
+    log_tick_time = _log_column("tick_time")
+    log_power = _log_column("power")
+    log_abs_power = _log_column("abs_power")
+    log_abs_power_stance = _log_column("abs_power_stance")
 
     @property
     def frame_dt(self) -> float:
@@ -304,32 +380,10 @@ class RobotScenario(Scenario):
             self.ctrl.set_target(float(self.energy_switch[1]))  # the speed change: a new target, once
             self._switched = True
         out = self.ctrl.step(st)
+        t_apply = time.perf_counter()
         self.world.apply(out.tau)
-        k = self._k
-        self.log_t[k] = st.t
-        self.log_xb[k] = st.q[:3]
-        self.log_vb[k] = st.v[:3]
-        self.log_E[k] = out.energy
-        self.log_Ed[k] = out.energy_target
-        if out.stance_legs:
-            self.log_stance[k] = 1 + self.ctrl.groups.index(tuple(out.stance_legs))
-            for l in out.stance_legs:
-                i = self.ctrl.leg_index(l)
-                self.log_stance_mask[k, 2 * i:2 * i + 2] = True
-        self.log_tau_m[k] = out.tau_motor
-        self.log_tau_k[k] = out.tau_spring
-        self.log_tau_f[k] = out.tau_friction
-        self.log_ff[k] = out.foot_forces
-        self.log_wrench[k] = out.wrench
-        self.log_up[k] = out.u_p
-        self.log_fk[k] = out.f_k
-        self.log_qp_ok[k] = out.qp_ok
-        self.log_qp_time[k] = out.qp_solve_time
-        self.log_tick_time[k] = out.tick_time
-        pw = out.tau_motor * st.v[3:]
-        self.log_power[k] = float(pw.sum())
-        self.log_abs_power[k] = float(np.abs(pw).sum())
-        self.log_abs_power_stance[k] = float(np.abs(pw[self.log_stance_mask[k]]).sum())
+        physics_time = time.perf_counter() - t_apply
+        self._log_tick(st, out, physics_time)
         if out.event:
             self.events.append((st.t, out.event, tuple(out.stance_legs) if out.event == "touchdown" else ()))
             if out.event == "touchdown":
@@ -346,6 +400,28 @@ class RobotScenario(Scenario):
         self._t = self.world.t
         self._wall = time.perf_counter() - self._wall0
         return self._k < self.n_total
+
+    def _log_tick(self, st: Any, out: Any, physics_time: float) -> None:
+        """Append this tick's row to :attr:`log` (state ``st``, controller output ``out``, physics wall time [s])."""
+        n_legs = len(self.desc.leg_names)
+        feet = np.zeros(n_legs, dtype=bool)
+        joints = np.zeros(2 * n_legs, dtype=bool)
+        group = 0
+        if out.stance_legs:
+            group = 1 + self.ctrl.groups.index(tuple(out.stance_legs))
+            for leg in out.stance_legs:
+                i = self.ctrl.leg_index(leg)
+                feet[i] = True
+                joints[2 * i:2 * i + 2] = True
+        pw = out.tau_motor * st.v[3:]
+        self.log.append(
+            t=st.t, q=st.q, xdot_b=st.v[:3], E=out.energy, E_d=out.energy_target, stance=group,
+            stance_joints=joints, stance_feet=feet, tau_motor=out.tau_motor, tau_stance=out.tau_stance,
+            tau_spring=out.tau_spring, tau_friction=out.tau_friction, foot_forces=out.foot_forces, grf_qp=out.grf_qp,
+            wrench=out.wrench, u_p=out.u_p, f_k=out.f_k, qp_ok=out.qp_ok, qp_solve_time=out.qp_solve_time,
+            tick_time=out.tick_time, physics_time=physics_time, power=float(pw.sum()),
+            abs_power=float(np.abs(pw).sum()), abs_power_stance=float(np.abs(pw[joints]).sum()),
+        )
 
     def frame(self) -> Frame:
         out = self._last_out
@@ -385,23 +461,45 @@ class RobotScenario(Scenario):
 
     # ------------------------------------------------------------------ metrics
     def _window(self) -> np.ndarray:
-        n = self._k
-        t = self.log_t[:n]
-        t_end = t[-1] if n else 0.0
-        start = TRANSIENT if t_end >= 2 * TRANSIENT else 0.0
-        return np.nonzero(t >= start)[0]
+        """Rows of the metrics window (after :data:`TRANSIENT`, or all if the run is shorter than twice it)."""
+        return mx.metrics_window(self.log["t"], TRANSIENT)
+
+    def _delivered_wrenches(self) -> np.ndarray:
+        """``log["wrench_delivered"]`` of the rows so far, computed for the new stance rows (NaN elsewhere).
+
+        The trunk wrench the stance torques add to the passive motion with the stance feet fixed
+        (:func:`sim.metrics.delivered_wrench` on M(q) and the stance feet's J_c(q) of each row); for a solved QP
+        this is ``M_b (v̇_b − v̇_b,p)`` of its solution.  Computed here, not in :meth:`step`, so the tick is not
+        slowed by a metric.
+        """
+        log, n = self.log, len(self.log)
+        col = log.column("wrench_delivered")
+        tau = np.zeros(self.robot.nv)
+        M_b = self.ctrl.reduced.M_b
+        for k in np.nonzero(log.column("stance")[self._n_delivered:n])[0] + self._n_delivered:
+            q = log.column("q")[k]
+            legs = self.ctrl.groups[int(log.column("stance")[k]) - 1]
+            tau[3:] = log.column("tau_stance")[k]
+            try:
+                col[k] = mx.delivered_wrench(self.robot.mass_matrix(q), self.robot.contact_jacobian(q, legs), tau, M_b)
+            except NumericalError:  # a singular contact system: left NaN, not counted
+                pass
+        self._n_delivered = n
+        return col[:n]
 
     def summary(self) -> dict[str, Any]:
-        n = self._k
+        """The run's metrics (see the module docstring); valid at any time, also after a fall."""
+        log, n = self.log, len(self.log)
         idx = self._window()
         out: dict[str, Any] = {
             "scenario": self.name,
             "gait": self.gait,
             "springs": self.with_springs,
             "energy_target": self.energy,
+            "planned_speed": float(self.ctrl.planner.speed(self.energy)),
             "requested_speed": None if self.requested_speed is None else float(self.requested_speed),
             "duration": self.duration,
-            "sim_time": float(self.log_t[n - 1] + self.dt) if n else 0.0,
+            "sim_time": float(log["t"][n - 1] + self.dt) if n else 0.0,
             "strides": int(self.n_touchdowns),
             "fell": bool(self._fell),
             "fall_reason": self._fall_reason or None,
@@ -413,96 +511,41 @@ class RobotScenario(Scenario):
             out["energy_switch"] = [float(self.energy_switch[0]), float(self.energy_switch[1])]
         if n < 2 or idx.size < 2:
             return out
-        t = self.log_t[idx]
-        xb = self.log_xb[idx]
-        T = t[-1] - t[0]
+        t, xb = log["t"][idx], log["q"][idx, :3]
+        stance = log["stance"][idx] > 0
         out["metrics_from_s"] = float(t[0])
-        out["mean_speed"] = float((xb[-1, 0] - xb[0, 0]) / T) if T > 0 else 0.0
-        out["max_abs_pitch_deg"] = float(np.degrees(np.max(np.abs(xb[:, 2]))))
-        E, Ed = self.log_E[idx], self.log_Ed[idx]
-        err = (E - Ed) / Ed
-        out["energy_error_rel"] = float(np.mean(np.abs(err)))
-        out["energy_rms_error_rel"] = float(np.sqrt(np.mean(err**2)))
-        st = self.log_stance[idx] > 0
-        if np.any(st):
-            es = err[st]
-            out["energy_rms_error_rel_stance"] = float(np.sqrt(np.mean(es**2)))
-        mask = self.log_stance_mask[idx]
-        if np.any(mask):
-            tm = self.log_tau_m[idx][mask]
-            tk = self.log_tau_k[idx][mask]
-            rm = float(np.sqrt(np.mean(tm**2)))
-            rk = float(np.sqrt(np.mean(tk**2)))
-            out["stance_motor_torque_rms"] = rm
-            out["stance_spring_torque_rms"] = rk
-            out["spring_to_motor_torque_rms"] = rk / rm if rm > 0 else None
-            up = self.log_up[idx][st]
-            fk = self.log_fk[idx][st]
-            nf = float(np.sqrt(np.mean(np.sum(fk**2, axis=1))))
-            out["u_p_to_spring_ratio"] = float(np.sqrt(np.mean(np.sum(up**2, axis=1)))) / nf if nf > 0 else None
-        qp_fail = ~self.log_qp_ok[:n]
-        out["qp_fallbacks"] = int(qp_fail.sum())
-        out["qp_fallback_fraction"] = float(qp_fail.sum() / n)
-        out["qp_solves"] = int(self.ctrl.qp.solver.n_solves)
-        out["qp_saved_failures"] = [str(p) for p in self.ctrl.qp.solver.saved_paths]
-        qt = self.log_qp_time[:n][self.log_stance[:n] > 0]
-        if qt.size:
-            out["qp_solve_time_mean_s"] = float(qt.mean())
-            out["qp_solve_time_max_s"] = float(qt.max())
-        out["controller_tick_time_mean_s"] = float(self.log_tick_time[:n].mean())
-        dist = abs(xb[-1, 0] - xb[0, 0])
-        work_pos = float(np.sum(np.maximum(self.log_power[idx], 0.0)) * self.dt)
-        work_abs = float(np.sum(self.log_abs_power[idx]) * self.dt)
-        mg = self.robot.total_mass * 9.81
-        out["distance_m"] = float(dist)
-        out["motor_positive_work_J"] = work_pos
-        out["motor_abs_work_J"] = work_abs
-        work_st = float(np.sum(self.log_abs_power_stance[idx]) * self.dt)
-        out["motor_abs_work_stance_J"] = work_st
-        out["motor_abs_work_swing_J"] = work_abs - work_st
-        if dist > 0.05:
-            out["motor_work_per_distance_J_per_m"] = work_abs / dist
-            out["cost_of_transport"] = work_abs / (mg * dist)
-            out["cost_of_transport_positive_work"] = work_pos / (mg * dist)
-            out["cost_of_transport_stance"] = work_st / (mg * dist)
-            out["cost_of_transport_swing"] = (work_abs - work_st) / (mg * dist)
-        else:
-            out["motor_work_per_distance_J_per_m"] = None
-            out["cost_of_transport"] = None
+        out["mean_speed"] = mx.mean_speed(t, xb[:, 0])
+        out["max_abs_pitch_deg"] = mx.max_abs_pitch_deg(xb[:, 2])
+        out.update(mx.energy_errors(log["E"][idx], log["E_d"][idx], stance))
+        out.update(mx.torque_ratios(log["tau_motor"][idx], log["tau_spring"][idx], log["stance_joints"][idx],
+                                    log["u_p"][idx], log["f_k"][idx], stance))
+        if np.any(stance):
+            w_del = self._delivered_wrenches()[idx][stance]
+            ok = np.all(np.isfinite(w_del), axis=1)
+            if np.any(ok):
+                out.update(mx.wrench_errors(w_del[ok], log["wrench"][idx][stance][ok]))
+            solved = log["qp_ok"][idx] & stance  # the QP's own contact forces (a fallback's are the passive ones)
+            qp = self.ctrl.settings.qp
+            out.update(mx.bound_active_fraction(log["grf_qp"][idx][solved], log["stance_feet"][idx][solved],
+                                                qp.mu, qp.fz_min))
+        out.update(mx.qp_statistics(log["qp_ok"], log["qp_solve_time"], log["stance"] > 0,
+                                    int(self.ctrl.qp.solver.n_solves),
+                                    [str(p) for p in self.ctrl.qp.solver.saved_paths]))
+        out.update(mx.tick_timings(log["tick_time"], log["physics_time"]))
+        out.update(mx.motor_work(xb[:, 0], log["power"][idx], log["abs_power"][idx], log["abs_power_stance"][idx],
+                                 self.dt, self.robot.total_mass * 9.81))
         if self.energy_switch is not None:
             ts = float(self.energy_switch[0])
-            t_all, x_all = self.log_t[:n], self.log_xb[:n, 0]
+            t_all, x_all = log["t"], log["q"][:, 0]
             for name, a, b in (("speed_before_switch", TRANSIENT, ts), ("speed_after_switch", ts + TRANSIENT,
                                                                         t_all[-1])):
-                sel = np.nonzero((t_all >= a) & (t_all <= b))[0]
-                if sel.size > 1 and t_all[sel[-1]] > t_all[sel[0]]:
-                    out[name] = float((x_all[sel[-1]] - x_all[sel[0]]) / (t_all[sel[-1]] - t_all[sel[0]]))
-        # per-stance durations
-        tds = [e[0] for e in self.events if e[1] == "touchdown"]
-        tos = [e[0] for e in self.events if e[1] == "takeoff"]
-        durs = []
-        for a in tds:
-            later = [b for b in tos if b > a]
-            if later and a >= t[0]:
-                durs.append(later[0] - a)
-        if durs:
-            out["stance_duration_mean_s"] = float(np.mean(durs))
-        sl = [d for (tt, d) in self.slips if tt >= t[0]]
-        if sl:  # horizontal travel of the stance feet between touch-down and take-off (includes the foot
-            # sphere's rolling, r Δθ ≈ 5 mm x the shank's rotation in rad, so ≈ 4-5 mm is "no slip")
-            out["stance_foot_slip_mean_mm"] = float(1e3 * np.mean(sl))
-            out["stance_foot_slip_max_mm"] = float(1e3 * np.max(sl))
+                v = mx.speed_between(t_all, x_all, a, b)
+                if v is not None:
+                    out[name] = v
+        out.update(mx.stance_duration_mean(self.events, t[0]))
+        out.update(mx.foot_slip(self.slips, t[0]))
         if self.baseline is not None:
-            b = self.baseline.summary()
-            keys = ("fell", "fall_reason", "mean_speed", "max_abs_pitch_deg", "energy_rms_error_rel",
-                    "stance_motor_torque_rms", "qp_fallbacks", "motor_abs_work_J", "motor_positive_work_J",
-                    "motor_work_per_distance_J_per_m", "cost_of_transport", "cost_of_transport_positive_work",
-                    "cost_of_transport_stance", "cost_of_transport_swing")
-            out["baseline_no_springs"] = {k: b.get(k) for k in keys}
-            ce, cb = out.get("cost_of_transport"), b.get("cost_of_transport")
-            out["cot_ratio_baseline_to_elastic"] = (cb / ce) if ce and cb else None
-            se, sb = out.get("cost_of_transport_stance"), b.get("cost_of_transport_stance")
-            out["stance_cot_ratio_baseline_to_elastic"] = (sb / se) if se and sb else None
+            out.update(mx.baseline_comparison(out, self.baseline.summary()))
         return out
 
 

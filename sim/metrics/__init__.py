@@ -1,0 +1,64 @@
+"""Per-tick logs of a run and the metrics computed from them (pure functions, unit-tested on synthetic data).
+
+* :mod:`sim.metrics.log` — :class:`TickLog`: preallocated columns declared once (name → ``(shape, dtype)``), one
+  row per control tick (``append(**values)``, ``log[name]`` the rows so far, ``row(k)`` views);
+* :mod:`sim.metrics.run` — speed, pitch, energy errors, torque ratios, QP statistics, tick timings, motor work
+  and cost of transport, stance durations, foot slip, the baseline comparison;
+* :mod:`sim.metrics.wrench` — delivered vs commanded trunk wrench, binding contact-force bounds.
+
+Each metric function takes plain arrays (columns of a log over the rows the caller selected, or the event list)
+and returns its summary entries as a dict; :meth:`sim.scenarios.robot.RobotScenario.summary` assembles them.
+Example::
+
+    log = TickLog({"t": ((), np.float64), "x_b": ((3,), np.float64)}, n=1000)
+    log.append(t=0.0, x_b=[0.0, 0.25, 0.0])
+    ...
+    idx = metrics_window(log["t"], 2.0)
+    speed = mean_speed(log["t"][idx], log["x_b"][idx, 0])
+"""
+
+from __future__ import annotations
+
+from .log import ColumnSpec, TickLog
+from .run import (
+    BASELINE_KEYS,
+    MIN_COT_DISTANCE,
+    baseline_comparison,
+    energy_errors,
+    foot_slip,
+    max_abs_pitch_deg,
+    mean_speed,
+    metrics_window,
+    motor_work,
+    qp_statistics,
+    speed_between,
+    stance_duration_mean,
+    stance_durations,
+    tick_timings,
+    torque_ratios,
+)
+from .wrench import bound_active, bound_active_fraction, delivered_wrench, wrench_errors
+
+__all__ = [
+    "BASELINE_KEYS",
+    "MIN_COT_DISTANCE",
+    "ColumnSpec",
+    "TickLog",
+    "baseline_comparison",
+    "bound_active",
+    "bound_active_fraction",
+    "delivered_wrench",
+    "energy_errors",
+    "foot_slip",
+    "max_abs_pitch_deg",
+    "mean_speed",
+    "metrics_window",
+    "motor_work",
+    "qp_statistics",
+    "speed_between",
+    "stance_duration_mean",
+    "stance_durations",
+    "tick_timings",
+    "torque_ratios",
+    "wrench_errors",
+]
