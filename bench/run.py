@@ -1,4 +1,5 @@
-"""Run every benchmark (bench/bench_*.py); each merges its own section into bench/results.json."""
+"""Run every benchmark (bench/bench_*.py, each merges its own section into bench/results.json), then the
+headline section ``summary`` and the README's performance table (bench/summary.py --readme)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,9 @@ for script in sorted(here.glob("bench_*.py")):
     print(f"== {script.name}", flush=True)
     if subprocess.call([sys.executable, str(script)]) != 0:
         failed.append(script.name)
+print("== summary", flush=True)
+if subprocess.call([sys.executable, str(here / "summary.py"), "--readme"]) != 0:
+    failed.append("summary.py")
 if failed:
     print(f"failed: {failed}")
     sys.exit(1)

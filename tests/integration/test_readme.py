@@ -70,3 +70,15 @@ def test_user_defined_qp_task_example_runs_and_does_what_it_says():
     # measured 1.006 vs 1.038 N m: the trot stance QP has one redundant direction besides the wrench (the
     # internal force between the two feet), so a regulariser can only move the torques along it
     assert stance_hip_rms(True) < 0.99 * stance_hip_rms(False)
+
+
+def test_performance_table_is_rendered_from_the_benchmark_results():
+    import json
+    import sys
+
+    sys.path.insert(0, str(README.parents[0] / "bench"))
+    from summary import RESULTS, readme_table, render
+
+    results = json.loads(RESULTS.read_text())
+    assert "summary" in results, "run `make bench` (bench/summary.py --readme) after the benchmarks"
+    assert readme_table(README.read_text()) == render(results["summary"])

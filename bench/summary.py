@@ -1,0 +1,108 @@
+"""The benchmark headline: one flat section ``"summary"`` of bench/results.json and the README's table.
+
+Every key comes from a benchmark's own section (written in the same ``make bench`` run, on the machine named in
+``machine``); a missing section leaves its keys ``None``.  The README's performance table is rendered from
+this section (``python bench/summary.py --readme`` rewrites it between its markers; a test checks they agree).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from results_io import RESULTS, machine, update_results  # noqa: E402
+
+README = HERE.parent / "README.md"
+MARK = ("<!-- bench:start -->", "<!-- bench:end -->")
+
+#: key -> (section, path in the section, target, unit, what).  Targets are those of the project's speed issue.
+KEYS: dict[str, tuple[str, tuple[str, ...], str, str, str]] = {
+    "controller_tick_stance_median_us": ("controller", ("controller_tick_stance_median_us",), "≤ 100", "µs",
+                                         "controller tick, stance (median)"),
+    "controller_tick_flight_median_us": ("controller", ("controller_tick_flight_median_us",), "≤ 40", "µs",
+                                         "controller tick, flight (median)"),
+    "controller_tick_p99_us": ("controller", ("controller_tick_p99_us",), "≤ 300", "µs", "controller tick p99"),
+    "physics_step_median_us": ("closed_loop", ("physics_step_median_us",), "", "µs",
+                               "PyBullet step alone (zero torques)"),
+    "controller_over_physics": ("closed_loop", ("controller_over_physics",), "", "×",
+                                "controller tick / physics step (closed loop)"),
+    "spring_torques_us": ("springs", ("spring_torques_us",), "≤ 10", "µs", "plant-side spring torques"),
+    "proxqp_over_daqp": ("qp", ("proxqp_over_daqp",), "≤ 1", "×", "our QP solve / DAQP on recorded QPs"),
+    "rtf_no_record": ("closed_loop", ("rtf_no_record",), "≥ 6", "×", "real-time factor, 20 s trot 14 J"),
+    "rtf_record": ("closed_loop", ("rtf_record",), "≥ 0.8 rtf_no_record", "", "… with a Rerun recording"),
+    "wall_over_bare": ("closed_loop", ("wall_over_bare",), "≤ 3", "×", "wall time over a bare PyBullet loop"),
+    "reduced_rtf": ("reduced", ("reduced_rtf",), "≥ 50", "×", "reduced hybrid model (Fig. 8), 10 s at 14 J"),
+    "eigenmanifold_s": ("modes", ("swing_family_compute_s", "median"), "≤ 2", "s",
+                        "swing eigenmanifold (60 orbits, median of 5)"),
+    "startup_s": ("closed_loop", ("startup_s",), "≤ 1", "s", "`wbc-modes run trot` start-up, warm cache"),
+}
+
+
+def _get(d: Any, path: tuple[str, ...]) -> Any:
+    for p in path:
+        if not isinstance(d, dict) or p not in d:
+            return None
+        d = d[p]
+    return d
+
+
+def collect(results: dict[str, Any]) -> dict[str, Any]:
+    """The flat headline keys from the benchmarks' sections (plus the tick's per-stage breakdown)."""
+    out: dict[str, Any] = {k: _get(results.get(sec), path) for k, (sec, path, *_rest) in KEYS.items()}
+    out["tick_stage_us"] = _get(results.get("controller"), ("tick_stage_us",))
+    return out
+
+
+def render(summary: dict[str, Any]) -> str:
+    """The README's performance table (markdown) for a summary section."""
+    m = summary.get("machine", {})
+    lines = [MARK[0], "",
+             f"Measured by `make bench` on {m.get('cpus', '?')} cores, {m.get('machine', '?')}, Python "
+             f"{m.get('python', '?')}, {m.get('date', '?')} (bench/results.json, section `summary`):", "",
+             "| quantity | measured | target |", "|---|---|---|"]
+    for k, (_sec, _path, target, unit, what) in KEYS.items():
+        v = summary.get(k)
+        val = "—" if v is None else (f"{v:.3g} {unit}" if isinstance(v, (int, float)) else str(v))
+        tgt = f"{target} {unit}".strip() if target else ""
+        lines.append(f"| {what} (`{k}`) | {val} | {tgt} |")
+    stages = summary.get("tick_stage_us") or {}
+    if stages:
+        parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items() if k != "total" and v)
+        lines += ["", f"Stance tick by stage [µs, median]: {parts}."]
+    lines += ["", MARK[1]]
+    return "\n".join(lines)
+
+
+def readme_table(text: str) -> str | None:
+    """The table currently between the markers of ``text`` (``None`` if there are none)."""
+    m = re.search(re.escape(MARK[0]) + r".*?" + re.escape(MARK[1]), text, flags=re.S)
+    return m.group(0) if m else None
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--readme", action="store_true", help="also rewrite the README's table")
+    args = ap.parse_args()
+    results = json.loads(RESULTS.read_text())
+    summary = collect(results)
+    update_results("summary", summary)
+    summary["machine"] = machine()
+    if args.readme:
+        text = README.read_text()
+        old = readme_table(text)
+        if old is None:
+            raise SystemExit(f"{README}: no {MARK[0]} ... {MARK[1]} markers")
+        results = json.loads(RESULTS.read_text())
+        README.write_text(text.replace(old, render(results["summary"])))
+    print(json.dumps({k: v for k, v in summary.items() if k != "tick_stage_us"}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
