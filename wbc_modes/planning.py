@@ -28,19 +28,22 @@ gives the exact bound, and planning below it raises :class:`~wbc_modes.errors.In
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.polynomial import Polynomial
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from ._validate import positive
 from .errors import EnergyOutOfRangeError, InfeasibleGaitError, ParameterError, PlanningError
 from .gait_plan import GaitPlan, TouchdownFit, grf_margin
+from .modes.manifold import default_cache_dir
 from .reduced.model import ReducedModel
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -49,6 +52,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["GaitPlan", "GaitPlanner", "TouchdownFit", "grf_margin"]
 
 Array = NDArray[np.float64]
+
+_PLAN_FORMAT = 1  # bump when GaitPlan or the planning changes
 
 
 class GaitPlanner:
@@ -61,6 +66,8 @@ class GaitPlanner:
             model and 0.8 as a safety margin on the full robot.
         fit_degree: Degree of the polynomial approximations x_TD(E), z_TD(E) (Fig. 6).
         rtol: Relative tolerance of the orbit re-integration.
+        cache: Keep plans on disk next to the manifold cache (:func:`~wbc_modes.modes.manifold.default_cache_dir`,
+            ``plans/``), keyed by the model, manifold, μ, tolerance, energy and direction.
 
     Raises:
         ParameterError: invalid μ, degree or tolerance, or a manifold of another mode.
@@ -74,6 +81,7 @@ class GaitPlanner:
         *,
         fit_degree: int = 5,
         rtol: float = 1e-11,
+        cache: bool = True,
     ) -> None:
         mu_f = positive(mu, "mu")
         if int(fit_degree) != fit_degree or not 1 <= int(fit_degree) <= 12:
@@ -88,6 +96,7 @@ class GaitPlanner:
         self.mu = mu_f
         self.fit_degree = int(fit_degree)
         self.rtol = float(rtol)
+        self.cache = bool(cache)
         self._plans: dict[tuple[float, int], GaitPlan] = {}
         self._fits: dict[int, TouchdownFit] = {}
         self._gait_lo: float | None = None
@@ -135,6 +144,8 @@ class GaitPlanner:
     # ------------------------------------------------------------------ orbit geometry
     def _integrate(self, orbit: Orbit):  # type: ignore[no-untyped-def]
         """Dense re-integration of one full period from the turning point (double support, eq. 7)."""
+        from scipy.integrate import solve_ivp  # slow to import: only when a plan is computed
+
         model = self.model
 
         def rhs(_t: float, y: Array) -> Array:
@@ -156,6 +167,7 @@ class GaitPlanner:
         return float(self._margin_of(orb.states[0]))
 
     def _find_gait_threshold(self) -> float:
+        from scipy.optimize import brentq
         lo, hi = self.energy_range
         orbits = self.manifold.orbits
         margins = np.array([float(self._margin_of(o.states[0])) for o in orbits])
@@ -191,10 +203,43 @@ class GaitPlanner:
         d = self._check_direction(direction)
         key = (round(e, 12), d)
         if key not in self._plans:
-            self._plans[key] = self._plan(e, d)
+            self._plans[key] = self._cached_plan(e, d)
         return self._plans[key]
 
+    def _plan_path(self, energy: float, direction: int) -> Path | None:
+        """Disk-cache file of one plan (keyed by everything the plan depends on), or ``None`` if disabled."""
+        if not self.cache:
+            return None
+        m = self.manifold
+        blob = json.dumps({"v": _PLAN_FORMAT, "p": self.model.params.as_dict(), "r": list(m.energy_range),
+                           "s": getattr(getattr(m, "settings", None), "__dict__", None), "mu": self.mu,
+                           "rtol": self.rtol, "e": repr(float(energy)), "d": direction}, sort_keys=True)
+        key = hashlib.sha256(blob.encode()).hexdigest()[:20]
+        return default_cache_dir() / "plans" / f"plan_{key}.json"
+
+    def _cached_plan(self, energy: float, direction: int) -> GaitPlan:
+        """:meth:`_plan` through the disk cache (≈ 0.5 s to compute, ≈ 0.2 ms to load; exact round trip)."""
+        path = self._plan_path(energy, direction)
+        if path is not None and path.is_file():
+            try:
+                raw = json.loads(path.read_text())
+                return GaitPlan(**{k: (np.array(v) if isinstance(v, list) else v) for k, v in raw.items()})
+            except (OSError, ValueError, TypeError):
+                pass  # a damaged file: plan again and overwrite it
+        plan = self._plan(energy, direction)
+        if path is not None:
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = path.with_suffix(f".{os.getpid()}.tmp")
+                tmp.write_text(json.dumps({k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                                           for k, v in plan._asdict().items()}))
+                os.replace(tmp, path)
+            except OSError:
+                pass  # a read-only cache only costs time
+        return plan
+
     def _plan(self, energy: float, direction: int) -> GaitPlan:
+        from scipy.optimize import brentq
         model, mu = self.model, self.mu
         orb = self.manifold.orbit(energy)
         T = float(orb.period)
@@ -346,6 +391,7 @@ class GaitPlanner:
             ParameterError: ``speed`` is not a finite number > 0.
             PlanningError: ``speed`` outside the range the gait range covers, or speed not monotonic.
         """
+        from scipy.optimize import brentq
         try:
             v = float(speed)
         except (TypeError, ValueError):

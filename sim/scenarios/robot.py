@@ -65,15 +65,14 @@ from __future__ import annotations
 import math
 import os
 import time
-from functools import lru_cache
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 
-from wbc_modes.errors import NumericalError, ParameterError
-
 from wbc_modes.control.presets import PRONK_SHORT_FLIGHT_ENERGY
+from wbc_modes.errors import NumericalError, ParameterError
+from wbc_modes.gaits import DEFAULT_ENERGY_RANGE
 
 from .. import metrics as mx
 from ..metrics import ColumnSpec, TickLog
@@ -186,7 +185,7 @@ class RobotScenario(Scenario):
     name: ClassVar[str] = ""
     gait: ClassVar[str] = "trot"
     default_energy: ClassVar[float] = 10.0
-    energy_range: ClassVar[tuple[float, float]] = (8.8, 20.0)
+    energy_range: ClassVar[tuple[float, float]] = DEFAULT_ENERGY_RANGE
     #: Robots the gait controller and its reduced model (Table I, §VI-A) are made for.
     robots_supported: ClassVar[tuple[str, ...]] = ("elastic_quadruped",)
 

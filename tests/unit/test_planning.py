@@ -152,3 +152,27 @@ def test_errors_are_library_errors(planner):
     assert issubclass(InfeasibleGaitError, PlanningError) and issubclass(PlanningError, WbcModesError)
     with pytest.raises(WbcModesError):
         planner.touchdown(30.0)
+
+
+def test_plans_round_trip_through_the_disk_cache_exactly(model, swing_manifold, tmp_path, monkeypatch):
+    """Plans are kept on disk (start-up: ≈ 0.5 s per energy otherwise); a loaded plan is the computed one to
+    the last bit, a damaged file is planned again, ``cache=False`` writes nothing."""
+    from wbc_modes.planning import GaitPlanner
+
+    monkeypatch.setenv("WBC_MODES_CACHE", str(tmp_path))
+    fresh = GaitPlanner(model, swing_manifold, mu=0.8).touchdown(12.5, -1)
+    files = list((tmp_path / "plans").glob("plan_*.json"))
+    assert len(files) == 1
+    loaded = GaitPlanner(model, swing_manifold, mu=0.8).touchdown(12.5, -1)
+    for name in fresh._fields:
+        a, b = getattr(fresh, name), getattr(loaded, name)
+        assert type(a) is type(b) and np.array_equal(a, b), name
+    files[0].write_text("{not json")
+    again = GaitPlanner(model, swing_manifold, mu=0.8).touchdown(12.5, -1)
+    assert np.array_equal(again.p_atk, fresh.p_atk)
+    GaitPlanner(model, swing_manifold, mu=0.7).touchdown(12.5, -1)  # another μ: another file
+    assert len(list((tmp_path / "plans").glob("plan_*.json"))) == 2
+    off = tmp_path / "off"
+    monkeypatch.setenv("WBC_MODES_CACHE", str(off))
+    GaitPlanner(model, swing_manifold, mu=0.8, cache=False).touchdown(12.5, -1)
+    assert not off.exists()

@@ -24,7 +24,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import CubicSpline
 
 from ..errors import EnergyOutOfRangeError, ManifoldFileError, ParameterError
 from ..params import SagittalParams
@@ -124,10 +123,20 @@ class Eigenmanifold:
         self._all = all_orbits
         self._refined: dict[float, Orbit] = {}
         e_eq = float(model.energy(model.equilibrium(), np.zeros(3)))
-        s = np.sqrt(np.maximum(self._sol.energy - e_eq, 0.0))
         self._e_eq = e_eq
-        self._guess = CubicSpline(s, np.column_stack([self._sol.q0, self._sol.t_half]), axis=0)
+        self._guess_spline: Any = None  # the Newton guess of orbit(E): a spline in s, built on first use
         self._fit(fit)
+
+    def _guess(self, s: Any) -> Array:
+        """Initial guess [q0 (3), t_half] of the orbit at s = sqrt(E - E_eq): cubic spline through the solved
+        orbits (scipy.interpolate loads on first use: a manifold loaded from the cache may never need it)."""
+        if self._guess_spline is None:
+            from scipy.interpolate import CubicSpline
+
+            sol = self._sol
+            knots = np.sqrt(np.maximum(sol.energy - self._e_eq, 0.0))
+            self._guess_spline = CubicSpline(knots, np.column_stack([sol.q0, sol.t_half]), axis=0)
+        return np.asarray(self._guess_spline(s))
 
     # ------------------------------------------------------------------ fit
     def _fit(self, fit: tuple[Array, dict[str, float]] | None) -> None:
@@ -416,6 +425,8 @@ def compute_eigenmanifold(
             np.linspace(e_lo, e_hi, settings.n_orbits),
         ]
     )
+    from scipy.interpolate import CubicSpline  # slow to import: only when a manifold is computed
+
     guess = CubicSpline(cont.s, np.column_stack([cont.q0, cont.t_half]), axis=0)(np.sqrt(energies - e_eq))
     n_half = max(8, int(np.ceil(w_max * float(np.max(guess[:, 3])) * settings.steps_per_radian)))
     sol = solve_brake_orbits(model, energies, guess[:, :3], guess[:, 3], n_half, tol=settings.tol)

@@ -21,11 +21,12 @@ scipy's adaptive DOP853 at tight tolerances.
 
 from __future__ import annotations
 
+import functools
+
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from ..errors import ConvergenceError
 from ..reduced.model import ReducedModel
@@ -36,9 +37,14 @@ Array = NDArray[np.float64]
 
 STATE_NAMES = ("x", "z", "phi", "xdot", "zdot", "phidot")
 
-_A = np.ascontiguousarray(_dop.A[: _dop.N_STAGES, : _dop.N_STAGES])
-_B = np.ascontiguousarray(_dop.B)
-_NS = _dop.N_STAGES
+@functools.cache
+def _tableau() -> tuple[Array, Array, int]:
+    """DOP853's Butcher tableau (A, b, stages) from scipy, loaded on first use (scipy.integrate is slow to
+    import, and a run that loads its manifold from the cache never integrates)."""
+    from scipy.integrate._ivp import dop853_coefficients as dop
+
+    n = dop.N_STAGES
+    return np.ascontiguousarray(dop.A[:n, :n]), np.ascontiguousarray(dop.B), n
 
 
 class Orbit(NamedTuple):
@@ -129,6 +135,7 @@ def integrate(
     Y = np.array(Y0, dtype=float)
     V = np.array(V0, dtype=float)
     h = (np.asarray(t_end, dtype=float) / n_steps)[:, None, None]
+    _A, _B, _NS = _tableau()
     KY = np.empty((_NS,) + Y.shape)
     KV = np.empty((_NS,) + Y.shape)
     Ys = Vs = None
