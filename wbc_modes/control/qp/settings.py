@@ -55,6 +55,8 @@ class QPSettings:
         max_iter: ProxQP iteration limit (≥ 1).
         save_dir: Directory for failing problems (``None``: do not save).
         max_saved: Save at most this many failing problems per solver (≥ 0).
+        reduce: Solve the QP with its equalities eliminated (:mod:`~wbc_modes.control.qp.reduce`, the n_a
+            torques as variables) instead of the full problem.
     """
 
     mu: float = 0.8
@@ -67,6 +69,7 @@ class QPSettings:
     max_iter: int = 1000
     save_dir: str | Path | None = None
     max_saved: int = 20
+    reduce: bool = False
 
     def __post_init__(self) -> None:
         positive(self.mu, "QPSettings.mu")
@@ -81,5 +84,7 @@ class QPSettings:
             v = getattr(self, name)
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
                 raise ParameterError(f"QPSettings.{name} must be an integer >= {lo}, got {v!r}")
+        if not isinstance(self.reduce, (bool, np.bool_)):
+            raise ParameterError(f"QPSettings.reduce must be a bool, got {self.reduce!r}")
         if self.save_dir is not None and not isinstance(self.save_dir, (str, Path)):
             raise ParameterError(f"QPSettings.save_dir must be a path or None, got {self.save_dir!r}")

@@ -5,6 +5,12 @@ configuration (``init`` once, then ``update`` + warm-started ``solve``), checks 
 dynamics residual of eq. 1, constraint violation) and on failure returns a documented fallback, counts it and
 saves the problem to an ``.npz`` that :func:`replay` re-solves.
 
+With ``reduce=True`` the equalities are eliminated first (:mod:`~wbc_modes.control.qp.reduce`): ProxQP solves
+the small inequality-only QP in ``y`` (the default stack: the n_a torques instead of n_v + 2 n_c + n_a
+variables with n_v + 2 n_c equalities) and ``x = x0 + T y`` is mapped back.  Everything else is unchanged:
+the checks run on the full ``x`` against the full problem, failures save the full problem, the same
+tolerances apply (to the reduced QP's residuals).
+
 Fallback (in this order):
   1. ``fallback_tau`` given by the caller (or a function computing it on a failure) — the controller passes the
      paper's weighted pseudo-inverse torques ``τ_st = J_pqᵀ u_p`` (§VI-C, :func:`pseudo_inverse_torques`);
@@ -25,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..._validate import positive
 from ...errors import ParameterError
 from .problem import TorqueQPProblem
+from .reduce import EqualityElimination, elimination_kind
 
 __all__ = ["TorqueQP", "TorqueQPSolution", "pseudo_inverse_torques", "replay", "solve_torque_qp"]
 
@@ -79,6 +86,8 @@ class TorqueQP:
         max_saved: Save at most this many failing problems per solver.
         preconditioner: Let ProxQP equilibrate the problem (Ruiz).  Off by default: on these problems
             (inertias from 3e-4 to 4 kg) the equilibrated problem took ~1000× more iterations.
+        reduce: Eliminate the equalities and solve the reduced QP (module docstring); problems without
+            equalities, or whose equalities are rank-deficient at a tick, are solved in full.
     """
 
     def __init__(
@@ -90,6 +99,7 @@ class TorqueQP:
         save_dir: str | Path | None = None,
         max_saved: int = 20,
         preconditioner: bool = False,
+        reduce: bool = False,
     ) -> None:
         import proxsuite  # local: importing the package should not require the solver
 
@@ -105,9 +115,13 @@ class TorqueQP:
         self.save_dir = Path(save_dir) if save_dir is not None else None
         self.max_saved = int(max_saved)
         self.preconditioner = bool(preconditioner)
+        self.reduce = bool(reduce)
         self._qps: dict[Hashable, tuple[Any, tuple[int, int, int], Array]] = {}  # solver, dims, [l, u] it holds
+        self._reduced: dict[Hashable, tuple[Any, EqualityElimination]] = {}  # reduced solver, its workspace
         self._last_tau: dict[Hashable, Array] = {}
-        #: Counters: solves, fallbacks, inits (ProxQP objects created / re-initialised), saved problems.
+        #: Counters: solves, fallbacks, inits (ProxQP objects created / re-initialised), saved problems, and
+        #: solves done on the reduced QP.
+        self.n_reduced = 0
         self.n_solves = 0
         self.n_fallbacks = 0
         self.n_inits = 0
@@ -117,23 +131,84 @@ class TorqueQP:
     def reset(self) -> None:
         """Forget every solver and warm start (counters are kept)."""
         self._qps.clear()
+        self._reduced.clear()
         self._last_tau.clear()
 
-    def _new_qp(self, problem: TorqueQPProblem):
+    def _forget(self, key: Hashable) -> None:
+        """Drop the key's solvers (re-initialised on its next solve)."""
+        self._qps.pop(key, None)
+        self._reduced.pop(key, None)
+
+    def _configured(self, n: int, n_eq: int, n_in: int) -> Any:
+        """A ProxQP dense QP with this solver's settings (set before ``init``: proxsuite 0.8)."""
         ps = self._proxsuite
-        qp = ps.proxqp.dense.QP(problem.n, problem.n_eq, problem.n_in)
+        qp = ps.proxqp.dense.QP(n, n_eq, n_in)
         s = qp.settings
         s.eps_abs = self.eps_abs
         s.eps_rel = 0.0
         s.max_iter = self.max_iter
-        s.initial_guess = ps.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT  # before init (proxsuite 0.8)
+        s.initial_guess = ps.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         s.verbose = False
+        self.n_inits += 1
+        return qp
+
+    def _new_qp(self, problem: TorqueQPProblem) -> Any:
+        qp = self._configured(problem.n, problem.n_eq, problem.n_in)
         qp.init(
             problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u,
             compute_preconditioner=self.preconditioner,
         )
-        self.n_inits += 1
         return qp
+
+    def _solve_full(self, problem: TorqueQPProblem, varying: Collection[str]) -> Any:
+        """Update (or create) the key's full ProxQP and solve; returns the solver."""
+        key = problem.key
+        entry = self._qps.get(key)
+        dims = (problem.n, problem.n_eq, problem.n_in)
+        if entry is None or entry[1] != dims:
+            qp = self._new_qp(problem)
+            self._qps[key] = (qp, dims, np.concatenate([problem.l, problem.u]))
+        else:
+            qp, _, bounds = entry
+            extra: dict[str, Array] = {}
+            if varying:
+                if "H" in varying:
+                    extra["H"] = problem.H
+                if "C" in varying:
+                    extra["C"] = problem.C
+            if np.array_equal(bounds[: problem.n_in], problem.l) and np.array_equal(bounds[problem.n_in:], problem.u):
+                qp.update(g=problem.g, A=problem.A, b=problem.b, **extra)
+            else:  # e.g. new torque limits for this contact set: the solver must see them
+                qp.update(g=problem.g, A=problem.A, b=problem.b, l=problem.l, u=problem.u, **extra)
+                bounds[: problem.n_in], bounds[problem.n_in:] = problem.l, problem.u
+        qp.solve()
+        return qp
+
+    def _solve_reduced(self, problem: TorqueQPProblem) -> tuple[Any, EqualityElimination] | None:
+        """Eliminate the equalities, update (or create) the key's reduced ProxQP and solve.
+
+        Returns:
+            ``(solver, workspace)``, or ``None`` if this problem cannot be reduced (then solve it in full).
+        """
+        key = problem.key
+        entry = self._reduced.get(key)
+        dims = (problem.n, problem.n_eq, problem.n_in)
+        if entry is not None and entry[1].dims == dims:
+            qp, el = entry
+            if not el.reduce(problem):
+                return None
+            qp.update(H=el.H, g=el.g, C=el.C, l=el.l, u=el.u)
+        else:
+            if not elimination_kind(problem):
+                return None
+            el = EqualityElimination(problem)
+            if not el.reduce(problem):
+                return None
+            qp = self._configured(el.n_y, 0, problem.n_in)
+            qp.init(el.H, el.g, None, None, el.C, el.l, el.u, compute_preconditioner=self.preconditioner)
+            self._reduced[key] = (qp, el)
+        qp.solve()
+        return qp, el
 
     def solve(
         self,
@@ -150,42 +225,34 @@ class TorqueQP:
                 function computing them, called only on a failure.
             varying: Which of ``"H"``, ``"C"`` change from tick to tick for one key (the solver then passes
                 them to ``update``; by default they are taken as constant per key, as the default stack's are).
-                ``g``, ``A``, ``b`` are always updated and ``l``, ``u`` whenever they changed.
+                ``g``, ``A``, ``b`` are always updated and ``l``, ``u`` whenever they changed.  (The reduced QP
+                depends on every matrix: it is always updated in full.)
 
         Returns:
             The solution; on failure ``ok=False`` and ``tau`` holds the fallback.
         """
         t0 = time.perf_counter()
         key = problem.key
-        entry = self._qps.get(key)
-        dims = (problem.n, problem.n_eq, problem.n_in)
         status = "PROXQP_NOT_RUN"
         iters = 0
         x = None
         try:
-            if entry is None or entry[1] != dims:
-                qp = self._new_qp(problem)
-                self._qps[key] = (qp, dims, np.concatenate([problem.l, problem.u]))
+            red = self._solve_reduced(problem) if self.reduce else None
+            if red is not None:
+                qp, el = red
+                res_ = qp.results
+                x = el.expand(res_.x).copy()
+                self.n_reduced += 1
             else:
-                qp, _, bounds = entry
-                extra: dict[str, Array] = {}
-                if varying:
-                    if "H" in varying:
-                        extra["H"] = problem.H
-                    if "C" in varying:
-                        extra["C"] = problem.C
-                if np.array_equal(bounds[: problem.n_in], problem.l) and np.array_equal(bounds[problem.n_in:], problem.u):
-                    qp.update(g=problem.g, A=problem.A, b=problem.b, **extra)
-                else:  # e.g. new torque limits for this contact set: the solver must see them
-                    qp.update(g=problem.g, A=problem.A, b=problem.b, l=problem.l, u=problem.u, **extra)
-                    bounds[: problem.n_in], bounds[problem.n_in:] = problem.l, problem.u
-            qp.solve()
-            status = qp.results.info.status.name
-            iters = int(qp.results.info.iter)
-            x = np.array(qp.results.x)
+                qp = self._solve_full(problem, varying)
+                res_ = qp.results
+                x = np.array(res_.x)
+            info = res_.info
+            status = info.status.name
+            iters = int(info.iter)
         except Exception as exc:  # noqa: BLE001 - a solver exception is a failed solve: the fallback handles it
             status = f"EXCEPTION: {exc}"
-            self._qps.pop(key, None)
+            self._forget(key)
         dt = time.perf_counter() - t0
         self.n_solves += 1
         if x is not None and x.shape == (problem.n,) and np.all(np.isfinite(x)):
@@ -201,7 +268,7 @@ class TorqueQP:
             return TorqueQPSolution(tau, qdd.copy(), lam.copy(), True, "", status, res, viol, iters, dt, "")
         # ---- failure: fallback, count, save, and re-initialise this key's solver next time
         self.n_fallbacks += 1
-        self._qps.pop(key, None)
+        self._forget(key)
         if callable(fallback_tau):
             fallback_tau = fallback_tau()
         if fallback_tau is not None:

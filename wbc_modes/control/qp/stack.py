@@ -315,7 +315,8 @@ def default_stack(M_b: ArrayLike, settings: QPSettings | None = None, *, base_id
     w = s.weights
     if solver is None:
         solver = functools.partial(TorqueQP, eps_abs=s.eps_abs, max_iter=s.max_iter, residual_tol=s.residual_tol,
-                                   ineq_tol=s.ineq_tol, save_dir=s.save_dir, max_saved=s.max_saved)
+                                   ineq_tol=s.ineq_tol, save_dir=s.save_dir, max_saved=s.max_saved,
+                                   reduce=s.reduce)
     return QPStack([
         TrunkWrenchTask(M_b, base_idx, w.task),
         AccelerationRegularizationTask(w.qdd),
