@@ -1,8 +1,12 @@
-"""Robot descriptions: one URDF plus the metadata a controller needs, loaded by name.
+"""Robot descriptions: one URDF plus the metadata a controller needs, loaded by name or from a path.
 
 >>> import robots
 >>> desc = robots.load("elastic_quadruped")     # or "solo8"
 >>> desc.urdf                                   # path of the URDF (same file for Pinocchio and PyBullet)
+
+A user's robot needs no change to the package: ``robots.load("path/to/my_robot")`` loads a folder holding a
+``description.json`` (or the path of such a JSON file) whose ``urdf`` is relative to that folder.
+:func:`generate_elastic_quadruped` writes one for a variant of the paper's robot from a parameters file.
 
 Every description has the same planar base: the URDF root is fixed to the world and followed by three
 joints ``base_x`` (prismatic +x), ``base_z`` (prismatic +z) and ``base_pitch`` (revolute about -y), so
@@ -25,7 +29,8 @@ from typing import Any
 
 from wbc_modes.errors import RobotDescriptionError
 
-__all__ = ["LegDescription", "RobotDescription", "available", "example_robot_data_dir", "load"]
+__all__ = ["LegDescription", "RobotDescription", "available", "example_robot_data_dir",
+           "generate_elastic_quadruped", "load"]
 
 HERE = Path(__file__).resolve().parent
 LEG_NAMES: tuple[str, ...] = ("FL", "FR", "HL", "HR")
@@ -159,8 +164,8 @@ def _require(d: Mapping[str, Any], key: str, where: str) -> Any:
     return d[key]
 
 
-def _parse(d: Mapping[str, Any], urdf: Path, directory: Path) -> RobotDescription:
-    where = str(directory / "description.json")
+def _parse(d: Mapping[str, Any], urdf: Path, directory: Path, source: Path | None = None) -> RobotDescription:
+    where = str(source if source is not None else directory / "description.json")
     legs_raw = _require(d, "legs", where)
     if sorted(legs_raw) != sorted(LEG_NAMES):
         raise RobotDescriptionError(f"{where}: legs must be {list(LEG_NAMES)}, got {sorted(legs_raw)}")
@@ -296,31 +301,87 @@ def available() -> tuple[str, ...]:
     return tuple(sorted(p.name for p in HERE.iterdir() if (p / "description.json").is_file()))
 
 
-_CACHE: dict[str, RobotDescription] = {}
+_CACHE: dict[Any, RobotDescription] = {}
 
 
-def load(name: str) -> RobotDescription:
-    """Load a robot description by name ("elastic_quadruped" or "solo8").
+def _description_file(robot: str) -> Path:
+    """The description file of a name (the package's folders) or of a folder / JSON file path."""
+    known = available()
+    if robot in known:
+        return HERE / robot / "description.json"
+    path = Path(robot).expanduser()
+    if not (path.exists() or os.sep in robot or "/" in robot or robot.endswith(".json")):
+        raise RobotDescriptionError(f"unknown robot {robot!r}; known robots: {list(known)}, or give the path of a "
+                                    "folder holding description.json (or of the JSON file)")
+    file = path / "description.json" if path.is_dir() else path
+    if not file.is_file():
+        raise RobotDescriptionError(f"robot {robot!r}: no description file {file} (a path must be a folder holding "
+                                    f"description.json or the JSON file itself; known robot names: {list(known)})")
+    return file.resolve()
+
+
+def load(robot: str | os.PathLike[str]) -> RobotDescription:
+    """Load a robot description by name ("elastic_quadruped" or "solo8") or from a path.
+
+    Args:
+        robot: A name of :func:`available`, or a folder holding ``description.json``, or a description JSON
+            file.  The file's ``urdf`` is relative to its folder (or absolute); or ``urdf_source`` names an
+            example-robot-data URDF to wrap with the planar base (as Solo8).
 
     Raises:
-        RobotDescriptionError: unknown name (the message lists the known ones) or inconsistent files.
+        RobotDescriptionError: unknown name, missing or unreadable files, or files inconsistent with the URDF.
     """
-    if name in _CACHE:
-        return _CACHE[name]
-    known = available()
-    if name not in known:
-        raise RobotDescriptionError(f"unknown robot {name!r}; known robots: {list(known)}")
-    directory = HERE / name
-    with open(directory / "description.json") as fh:
-        d = json.load(fh)
+    name = os.fspath(robot)
+    if not isinstance(name, str) or not name:
+        raise RobotDescriptionError(f"robot must be a name or a path, got {robot!r}")
+    file = _description_file(name)
+    key = (str(file), file.stat().st_mtime_ns)  # a regenerated description is reloaded
+    if key in _CACHE:
+        return _CACHE[key]
+    directory = file.parent
+    try:
+        with open(file) as fh:
+            d = json.load(fh)
+    except (OSError, ValueError) as exc:
+        raise RobotDescriptionError(f"cannot read robot description {file}: {exc}") from exc
+    if not isinstance(d, dict):
+        raise RobotDescriptionError(f"{file}: a robot description must be a JSON object")
     if "urdf" in d:
-        urdf = directory / d["urdf"]
+        urdf = directory / str(d["urdf"])
     elif str(d.get("urdf_source", "")).startswith("example-robot-data:"):
         urdf = _solo8_urdf(directory, d)
     else:
-        raise RobotDescriptionError(f"{directory / 'description.json'}: needs 'urdf' or 'urdf_source'")
+        raise RobotDescriptionError(f"{file}: needs 'urdf' or 'urdf_source'")
     if not urdf.is_file():
         raise RobotDescriptionError(f"robot {name!r}: URDF {urdf} does not exist")
-    desc = _parse(d, urdf, directory)
-    _CACHE[name] = desc
+    desc = _parse(d, urdf, directory, file)
+    _CACHE[key] = desc
     return desc
+
+
+def generate_elastic_quadruped(parameters: str | os.PathLike[str], out_dir: str | os.PathLike[str],
+                               name: str | None = None) -> Path:
+    """Write a variant of the paper's robot (URDF + ``description.json``) into a folder :func:`load` reads.
+
+    Runs ``robots/elastic_quadruped/generate_urdf.py`` (:func:`write_robot` there) on a user's parameters file:
+    a TOML file with any subset of the tables of the package's ``parameters.toml`` (missing keys keep the
+    paper robot's values) and an optional ``[springs]`` table (k_alpha, k_r, r0).
+
+    Args:
+        parameters: The user's parameters file.
+        out_dir: Folder to write (created).
+        name: Robot name (default: ``[robot] name`` of the file, else ``"<folder name>"``).
+
+    Returns:
+        The folder, for ``robots.load(folder)``.
+
+    Raises:
+        RobotDescriptionError: unreadable or invalid parameters.
+    """
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("_eq_generate_urdf", HERE / "elastic_quadruped" / "generate_urdf.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.write_robot(Path(parameters), Path(out_dir), name=name)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "ConvergenceError",
+    "DesignInfeasibleError",
     "EnergyOutOfRangeError",
     "InfeasibleGaitError",
     "NumericalError",
@@ -67,3 +68,22 @@ class QPError(WbcModesError, RuntimeError):
 
 class SimulationError(WbcModesError, RuntimeError):
     """A simulation could not be set up or stepped."""
+
+
+class DesignInfeasibleError(WbcModesError, ValueError):
+    """No spring design (k_α, k_r, r0) meets a design request (:mod:`wbc_modes.design`, paper §III).
+
+    Attributes:
+        constraint: Name of the binding constraint at the best design found (e.g. ``"spring_torque"``).
+        margin: Its margin in its own units (negative: violated by that much).
+        units: The units of ``margin``.
+        evaluation: The best design's full evaluation (a ``DesignEvaluation``), or None.
+    """
+
+    def __init__(self, message: str, constraint: str = "", margin: float = float("nan"), units: str = "",
+                 evaluation: object | None = None) -> None:
+        super().__init__(message)
+        self.constraint = constraint
+        self.margin = margin
+        self.units = units
+        self.evaluation = evaluation
