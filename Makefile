@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all bench figures clean
+.PHONY: demo test test-all bench figures robustness clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,12 @@ bench: $(STAMP)
 
 figures: $(STAMP)
 	$(VENV)/bin/wbc-modes figures
+
+# The robustness report (docs/robustness.md + heat maps in docs/robustness/); a re-run resumes the sweep.
+# ROBUSTNESS_SPEC=docs/robustness_sweep_reduced.toml for the reduced grid the committed report was made with.
+ROBUSTNESS_SPEC ?= docs/robustness_sweep.toml
+robustness: $(STAMP)
+	$(VENV)/bin/wbc-modes sweep $(ROBUSTNESS_SPEC) --out docs/robustness --report docs/robustness.md
 
 clean:
 	rm -rf $(VENV) logs/* .pytest_cache

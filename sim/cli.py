@@ -48,6 +48,10 @@ wbc-modes run SCENARIO   (reduced | trot | pronk | speed-change | ...)
         default recording logs/<scenario>.rrd and summary logs/<scenario>.json
 wbc-modes figures  [--outdir logs] [--only modes,planning,robot]
         every paper figure at once (Figs 3, 4, 6, 7, 8 and 10, 11, 13, 14) as PNGs
+wbc-modes sweep SPEC.toml|SPEC.json  [--out DIR] [--workers N] [--dask ADDRESS|local] [--report PATH.md]
+        [--no-progress]
+        a robustness grid (scenario x energy x disturbance x seed) on local processes or Dask; writes
+        DIR/sweep.json (a re-run resumes it), DIR/sweep.md and success heat maps DIR/<condition>.png
 Open a recording with:  rerun logs/trot.rrd   (viewer of the pinned rerun-sdk 0.41.0)
 Exit codes: 0 ok, 1 partly failed (e.g. a figure module missing), 2 bad input / error, 130 interrupted.
 """
@@ -214,7 +218,29 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR)
     f.add_argument("--only", default=None, help="comma-separated subset of: modes,planning,robot")
     f.set_defaults(func=_cmd_figures)
+
+    sw = sub.add_parser("sweep", help="a robustness grid of disturbed runs (local processes or Dask)")
+    sw.add_argument("spec", type=Path, help="sweep spec (.toml or .json)")
+    sw.add_argument("--out", type=Path, default=None, help="output folder (default: logs/sweep_<spec name>)")
+    sw.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                    help="local worker processes (default: the spec's, else the CPU count)")
+    sw.add_argument("--dask", default=None, metavar="ADDRESS|local",
+                    help="run on a Dask scheduler at ADDRESS, or on a LocalCluster ('local')")
+    sw.add_argument("--report", type=Path, default=None, metavar="PATH.md", help="also write the report here")
+    sw.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show a bar")
+    sw.add_argument("--no-progress", dest="progress", action="store_false")
+    sw.set_defaults(func=_cmd_sweep)
     return p
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return v
 
 
 # -------------------------------------------------------------------------------------------- helpers
@@ -339,6 +365,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.plots and result.log is not None:
         for p in result.log.plot(args.outdir, name):
             _say(f"plot: {p}")
+    return EXIT_OK
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from sim.sweep import load_spec, run_sweep
+
+    spec = load_spec(args.spec)
+    out = args.out or DEFAULT_OUTDIR / f"sweep_{args.spec.stem}"
+    _check_outdir(out)
+    result = run_sweep(spec, out, workers=args.workers, dask=args.dask, progress=args.progress,
+                       report=args.report)
+    rows = result["rows"]
+    ok = sum(bool(r.get("success")) for r in rows)
+    err = sum(r.get("status") == "error" for r in rows)
+    _say(f"sweep: {len(rows)} runs ({result['ran']} run now), {ok} without a fall, {err} errors",
+         f"results: {result['json']}", f"table: {result['markdown']}",
+         *(f"figure: {p}" for p in result["figures"]),
+         *([f"report: {result['report']}"] if result.get("report") else []))
     return EXIT_OK
 
 

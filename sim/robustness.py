@@ -8,19 +8,27 @@ A run has *recovered* from a push at the first time t_r ≥ t_push from which, f
 with ⟨·⟩ the mean over the trailing window [max(t − ``window``, t_push), t] (post-push samples only).  The
 window takes out the oscillation within a stride (the nominal pronk's |E − E^d| reaches 3 % within a
 stance, its |φ| 1.6°); the thresholds are those of the issue (2 % of E^d, 1.5°).
+
+The sweep report (:func:`write_report`: markdown tables and success heat maps of :mod:`sim.sweep` rows) is
+here too.
 """
 
 from __future__ import annotations
 
+import json
 import math
-from collections.abc import Sequence
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from wbc_modes.errors import ParameterError
 
-__all__ = ["ENERGY_TOL", "HOLD", "PITCH_TOL_DEG", "WINDOW", "recovery_time", "recovery_times"]
+__all__ = ["ENERGY_TOL", "HOLD", "PITCH_TOL_DEG", "WINDOW", "heatmap", "markdown", "recovery_time", "recovery_times",
+           "write_report"]
 
 ENERGY_TOL = 0.02  # fraction of E^d
 PITCH_TOL_DEG = 1.5  # [deg]
@@ -85,3 +93,183 @@ def recovery_times(t: ArrayLike, E: ArrayLike, E_d: ArrayLike, pitch: ArrayLike,
     pts = sorted(float(p) for p in push_times)
     return [recovery_time(t, E, E_d, pitch, p, pts[i + 1] if i + 1 < len(pts) else None, **kw)
             for i, p in enumerate(pts)]
+
+
+# ---------------------------------------------------------------------------------------------- sweep report
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, dict):
+        return ", ".join(f"{k}={_fmt(x)}" for k, x in v.items())
+    return str(v)
+
+
+def _groups(rows: Sequence[Mapping[str, Any]], cond: Mapping[str, Any]) -> list[tuple[tuple, list]]:
+    """Rows of one condition grouped by (scenario, energy, axis values...) over the seeds, in grid order."""
+    out: dict[tuple, list] = {}
+    names = list(cond["axes"])
+    for r in rows:
+        if r.get("condition") != cond["name"]:
+            continue
+        key = (r["scenario"], r["energy"], *(json.dumps((r.get("axes") or {}).get(n)) for n in names))
+        out.setdefault(key, []).append(r)
+    return list(out.items())
+
+
+def _stats(rs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    n = len(rs)
+    ok = sum(bool(r.get("success")) for r in rs)
+    rec = [r["recovery_time_s"] for r in rs if r.get("recovery_time_s") is not None]
+    pushed = [r for r in rs if r.get("success") and r.get("pushes")]
+    reasons: dict[str, int] = {}
+    for r in rs:
+        if not r.get("success"):
+            why = r.get("fall_reason") or r.get("error") or r.get("status")
+            t = r.get("fall_time_s")
+            key = f"{why}{f' (t = {t:.2f} s)' if isinstance(t, (int, float)) and len(rs) == 1 else ''}"
+            reasons[key] = reasons.get(key, 0) + 1
+    return {"n": n, "ok": ok, "rate": ok / n if n else float("nan"), "rec": rec, "n_pushed": len(pushed),
+            "errors": sum(r.get("status") == "error" for r in rs), "reasons": reasons}
+
+
+def _extremes(cond: Mapping[str, Any], groups: list[tuple[tuple, list]], bar: float) -> list[str]:
+    """Per scenario / energy and numeric axis: the largest |value| (or the range) at which the bar holds."""
+    names = list(cond["axes"])
+    lines = []
+    by_se: dict[tuple, list] = {}
+    for key, rs in groups:
+        by_se.setdefault(key[:2], []).append((key, rs))
+    for (scen, energy), items in by_se.items():
+        parts = []
+        for i, n in enumerate(names):
+            vals = sorted({json.loads(k[2 + i]) for k, _ in items if isinstance(json.loads(k[2 + i]), (int, float))})
+            if len(vals) < 2:
+                continue
+            held = [v for v in vals if _stats([r for k, rs in items if json.loads(k[2 + i]) == v for r in rs])["rate"]
+                    >= bar]
+            if held:
+                parts.append(f"`{n}` held at {', '.join(_fmt(float(v)) for v in held)} of {', '.join(_fmt(float(v)) for v in vals)}")
+            else:
+                parts.append(f"`{n}`: no value held")
+        if parts:
+            lines.append(f"- {scen} {energy:g} J: " + "; ".join(parts))
+    return lines
+
+
+def heatmap(cond: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
+    """Success rate over two dimensions of a condition (its ``heatmap``, else its varying axes / energy),
+    one panel per scenario; ``None`` if the condition varies along fewer than one dimension."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rs = [r for r in rows if r.get("condition") == cond["name"]]
+    if not rs:
+        return None
+    dims = cond.get("heatmap") or [n for n in cond["axes"] if len(cond["axes"][n]) > 1][:2]
+    if len(dims) < 2 and len(cond["energies"]) > 1:
+        dims = [*dims, "energy"]
+    if not dims:
+        return None
+    if len(dims) == 1:
+        dims = [dims[0], "energy"]
+
+    def val(r: Mapping[str, Any], d: str) -> Any:
+        return r["energy"] if d == "energy" else (r.get("axes") or {}).get(d)
+
+    xs = cond["energies"] if dims[0] == "energy" else cond["axes"][dims[0]]
+    ys = cond["energies"] if dims[1] == "energy" else cond["axes"][dims[1]]
+    scen = list(cond["scenarios"])
+    fig, axs = plt.subplots(1, len(scen), figsize=(1.2 + 0.9 * len(xs) * len(scen), 1.2 + 0.6 * len(ys)),
+                            squeeze=False)
+    for ax, sc in zip(axs[0], scen):
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for i, y in enumerate(ys):
+            for j, x in enumerate(xs):
+                sel = [r for r in rs if r["scenario"] == sc and val(r, dims[0]) == x and val(r, dims[1]) == y]
+                if sel:
+                    grid[i, j] = _stats(sel)["rate"]
+        im = ax.imshow(grid, vmin=0, vmax=1, cmap="RdYlGn", origin="lower", aspect="auto")
+        for i in range(len(ys)):
+            for j in range(len(xs)):
+                if np.isfinite(grid[i, j]):
+                    ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", fontsize=8)
+        ax.set_xticks(range(len(xs)), [_fmt(x) for x in xs], fontsize=7)
+        ax.set_yticks(range(len(ys)), [_fmt(y) for y in ys], fontsize=7)
+        ax.set_xlabel(dims[0])
+        ax.set_ylabel(dims[1])
+        ax.set_title(f"{sc}: success [%]", fontsize=9)
+    fig.colorbar(im, ax=axs[0].tolist(), shrink=0.8)
+    fig.suptitle(str(cond.get("label", cond["name"])), fontsize=10)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures: Mapping[str, str]) -> str:
+    """The report: the grid, per condition its bar verdict, the extremes survived and a table per group."""
+    n_ok = sum(bool(r.get("success")) for r in rows)
+    lines = [f"# {spec.get('name', 'sweep')}", ""]
+    if spec.get("description"):
+        lines += [str(spec["description"]).strip(), ""]
+    lines += [f"{len(rows)} runs, {n_ok} without a fall ({100 * n_ok / max(len(rows), 1):.0f} %), "
+              f"{sum(r.get('status') == 'error' for r in rows)} errors.  Success = no fall in the run's duration; "
+              "recovery time: from the push until |⟨E − E^d⟩| ≤ 2 % E^d and RMS φ ≤ 1.5° hold for 1 s "
+              f"(windows of {WINDOW:g} s, `sim/robustness.py`).", "",
+              "| condition | runs | success | bar | verdict |", "|---|---|---|---|---|"]
+    for c in spec["conditions"]:
+        st = _stats([r for r in rows if r.get("condition") == c["name"]])
+        worst = min((_stats(rs)["rate"] for _, rs in _groups(rows, c)), default=float("nan"))
+        bar = c.get("bar")
+        verdict = "" if bar is None else ("**met**" if worst >= bar else
+                                          f"**missed** (worst cell {100 * worst:.0f} % < {100 * bar:.0f} %)")
+        lines.append(f"| {c.get('label', c['name'])} | {st['n']} | {100 * st['rate']:.0f} % | "
+                     f"{'' if bar is None else f'{100 * bar:.0f} % per cell'} | {verdict} |")
+    lines.append("")
+    for c in spec["conditions"]:
+        groups = _groups(rows, c)
+        lines += [f"## {c.get('label', c['name'])}", "",
+                  f"`{c['name']}`: {', '.join(c['scenarios'])} at {', '.join(_fmt(e) for e in c['energies'])} J, "
+                  f"{c['duration']:g} s, seeds {c['seeds']}; fixed {_fmt(c['fixed']) or '-'}; "
+                  f"axes {', '.join(f'`{k}` ∈ {v}' for k, v in c['axes'].items()) or '-'}.", ""]
+        if c["name"] in figures:
+            lines += [f"![{c['name']}]({figures[c['name']]})", ""]
+        ext = _extremes(c, groups, c.get("bar") if c.get("bar") is not None else 1.0)
+        if ext:
+            lines += ["Values at which the bar holds (per cell):", "", *ext, ""]
+        names = list(c["axes"])
+        lines += ["| scenario | E [J] | " + " | ".join(names) + " | runs | success | recovery [s] median / max "
+                  "| falls / errors |", "|---" * (len(names) + 6) + "|"]
+        for key, rs in groups:
+            s = _stats(rs)
+            rec = (f"{np.median(s['rec']):.2f} / {max(s['rec']):.2f} ({len(s['rec'])}/{s['n_pushed']})"
+                   if s["rec"] else ("never" if s["n_pushed"] else "-"))
+            why = "; ".join(f"{k} ×{v}" if v > 1 else k for k, v in s["reasons"].items()) or "-"
+            lines.append(f"| {key[0]} | {key[1]:g} | " + " | ".join(_fmt(json.loads(k)) for k in key[2:]) +
+                         f" | {s['n']} | {100 * s['rate']:.0f} % | {rec} | {why} |")
+        lines.append("")
+    notes = spec.get("notes")
+    if notes and Path(notes).exists():
+        lines += [Path(notes).read_text().strip(), ""]
+    return "\n".join(lines)
+
+
+def write_report(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], outdir: Path,
+                 report: Path | None = None) -> dict[str, Any]:
+    """Heat maps ``outdir/<condition>.png`` and the markdown ``outdir/sweep.md`` (and ``report`` if given,
+    with figure paths relative to it)."""
+    figs: dict[str, Path] = {}
+    for c in spec["conditions"]:
+        p = heatmap(c, rows, outdir / f"{c['name']}.png")
+        if p is not None:
+            figs[c["name"]] = p
+    md = outdir / "sweep.md"
+    md.write_text(markdown(spec, rows, {k: p.name for k, p in figs.items()}) + "\n")
+    out: dict[str, Any] = {"markdown": md, "figures": list(figs.values())}
+    if report is not None:
+        rel = {k: os.path.relpath(p, report.parent) for k, p in figs.items()}
+        report.write_text(markdown(spec, rows, rel) + "\n")
+        out["report"] = report
+    return out

@@ -17,6 +17,11 @@ Options (``ScenarioConfig.options``):
     start_energy, ramp_per_stride: the start-up ramp (see :data:`START_ENERGY`).
     qp_save_dir (str | None): where failing QPs are saved for :func:`wbc_modes.control.torque_qp.replay`
         (default ``logs/qp_failures``; ``None``: not saved).
+    disturbances (dict): pushes, model mismatch, ground / terrain, sensing and actuation, applied in the
+        simulator only (:mod:`sim.disturbances`, :class:`sim.plant.DisturbedPlant`); the summary then holds
+        ``disturbance``, ``pushes_applied``, ``recovery_times_s`` and ``recovery_time_s`` (:mod:`sim.robustness`).
+        A simulation failure (NaN) or a controller failure (QP / numerical error) ends the run like a fall,
+        with its reason in ``fall_reason``.
 
 Per-tick log: :attr:`RobotScenario.log`, a :class:`sim.metrics.TickLog` with the columns of
 :func:`tick_columns` (the former ``log_*`` arrays remain as read-only views of its columns); the summary is
@@ -71,7 +76,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from wbc_modes.control.presets import PRONK_SHORT_FLIGHT_ENERGY
-from wbc_modes.errors import NumericalError, ParameterError
+from wbc_modes.errors import NumericalError, ParameterError, QPError, SimulationError
 from wbc_modes.gaits import DEFAULT_ENERGY_RANGE
 
 from .. import metrics as mx
@@ -231,6 +236,10 @@ class RobotScenario(Scenario):
         self.start_energy = float(opts.pop("start_energy", default_start))
         self.requested_speed = opts.pop("requested_speed", None)  # [m/s] the CLI's --speed, kept for the record
         self.ramp_per_stride = float(opts.pop("ramp_per_stride", RAMP_PER_STRIDE))
+        from sim.disturbances import Disturbances
+        from sim.plant import DisturbedPlant
+
+        self.disturbances = Disturbances.from_options(opts.pop("disturbances", None))
         if self.ramp_per_stride <= 0:
             raise ParameterError(f"ramp_per_stride must be > 0 J, got {self.ramp_per_stride}")
         if opts:
@@ -238,7 +247,9 @@ class RobotScenario(Scenario):
         self.desc = robots.load(config.robot)
         self.robot = RobotModel(self.desc)
         self.springs = JointSprings(self.desc, mode="exact") if self.with_springs else None
-        self.world = PyBulletWorld(self.desc, dt=1e-3, springs=self.springs)
+        self.plant = DisturbedPlant(self.disturbances, self.desc, int(config.seed))  # the simulator's side only
+        self.world = PyBulletWorld(self.desc, dt=1e-3, **self.plant.world_kwargs(self.springs))
+        self.plant.attach(self.world)
         if qp_dir is not None:  # one folder per run (created on the first failure only)
             tag = f"{self.name}_{self.energy:g}J{'' if self.with_springs else '_nosprings'}"
             run_dir = f"{tag}_{time.strftime('%Y%m%d-%H%M%S')}_{os.getpid()}_{id(self) % 10000:04d}"
@@ -246,7 +257,7 @@ class RobotScenario(Scenario):
         else:
             ctrl_over.setdefault("qp_save_dir", None)
         emulate = None if self.with_springs else JointSprings(self.desc, mode="exact")
-        ctrl_over.setdefault("joint_friction", self.world.config.joint_friction)  # one value for plant and model
+        ctrl_over.setdefault("joint_friction", self.plant.nominal_joint_friction())  # the model's (nominal) value
         self.ctrl = build_controller(self.robot, self.springs, self.gait, self.start_energy, int(config.direction),
                                      ctrl_over, emulate)
         self.ctrl.set_target(self.energy, self.ramp_per_stride)  # E^d ramps there, one step per touch-down
@@ -264,6 +275,7 @@ class RobotScenario(Scenario):
         self._k = 0
         self._switched = False
         self._fell = False
+        self._touchdown = False  # a touch-down at the previous tick (the push schedule's phase clock)
         self._fall_reason = ""
         self._t = 0.0
         # per-tick logs (preallocated, one row per tick; see tick_columns)
@@ -355,8 +367,9 @@ class RobotScenario(Scenario):
             return "non-finite state"
         if st.body_contact:
             return "trunk or knee touched the ground"
-        if q[1] < FALL_Z:
-            return f"trunk too low (z = {q[1]:.3f} m)"
+        z = q[1] - self.plant.ground_height(q[0]) if self.plant.terrain is not None else q[1]
+        if z < FALL_Z:
+            return f"trunk too low (z = {z:.3f} m above the ground)"
         if abs(q[2]) > FALL_PITCH:
             return f"pitch too large ({math.degrees(q[2]):.1f} deg)"
         return ""
@@ -378,10 +391,24 @@ class RobotScenario(Scenario):
         if self.energy_switch is not None and not self._switched and st.t >= float(self.energy_switch[0]):
             self.ctrl.set_target(float(self.energy_switch[1]))  # the speed change: a new target, once
             self._switched = True
-        out = self.ctrl.step(st)
+        plant = self.plant
+        try:
+            out = self.ctrl.step(plant.sense(st) if plant.active else st)
+        except (QPError, NumericalError) as exc:  # ends the run like a fall, with its reason
+            self._fell, self._fall_reason = True, f"controller failed: {type(exc).__name__}: {exc}"
+            return False
         t_apply = time.perf_counter()
-        self.world.apply(out.tau)
+        try:
+            if plant.active:
+                plant.before_step(self.world, st.t, self._touchdown)
+                self.world.apply(plant.actuate(out.tau))
+            else:
+                self.world.apply(out.tau)
+        except SimulationError as exc:
+            self._fell, self._fall_reason = True, f"simulation failed: {exc}"
+            return False
         physics_time = time.perf_counter() - t_apply
+        self._touchdown = out.event == "touchdown"
         self._log_tick(st, out, physics_time)
         if out.event:
             self.events.append((st.t, out.event, tuple(out.stance_legs) if out.event == "touchdown" else ()))
@@ -508,6 +535,7 @@ class RobotScenario(Scenario):
         }
         if self.energy_switch is not None:
             out["energy_switch"] = [float(self.energy_switch[0]), float(self.energy_switch[1])]
+        out.update(self.plant.summary(log["t"], log["E"], log["E_d"], log["q"][:, 2]))
         if n < 2 or idx.size < 2:
             return out
         t, xb = log["t"][idx], log["q"][idx, :3]

@@ -1,0 +1,90 @@
+"""Disturbed full-robot runs: a pushed trot recovers; a fall, a simulation NaN and a QP failure each end the
+run cleanly with its reason in the summary and the recording flushed."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sim.recording import read_rrd
+from sim.runner import Runner
+from sim.scenarios import ScenarioConfig
+from sim.scenarios.robot import TrotScenario
+from wbc_modes.errors import ParameterError, QPError
+
+
+def _trot(duration: float, disturbances: dict | None = None, **kw: Any) -> TrotScenario:
+    opts = {"qp_save_dir": None, **({"disturbances": disturbances} if disturbances is not None else {})}
+    return TrotScenario(ScenarioConfig("trot", energy=10.0, duration=duration, options=opts, **kw))
+
+
+def test_pushed_trot_recovers() -> None:
+    sc = _trot(3.0, {"push": {"impulse_x": 1.0, "t": 1.5}})
+    s = Runner(sc, progress=False, keep_log=False).run().summary
+    assert s["fell"] is False and s["fall_reason"] is None
+    assert s["disturbance"] == {"pushes": [{"impulse_x": 1.0, "impulse_z": 0.0, "t": 1.5, "phase": None}]}
+    assert [p["t"] for p in s["pushes_applied"]] == [pytest.approx(1.5)]
+    assert s["recovery_time_s"] is not None and 0.0 <= s["recovery_time_s"] <= 0.5
+    assert s["recovery_times_s"] == [s["recovery_time_s"]]
+
+
+def test_undisturbed_run_reports_no_recovery() -> None:
+    s = Runner(_trot(0.2), progress=False, keep_log=False).run().summary
+    assert s["disturbance"] == {} and s["recovery_time_s"] is None
+
+
+def test_bad_disturbance_option_is_a_parameter_error() -> None:
+    with pytest.raises(ParameterError, match=r"disturbances\.ground\.mu"):
+        _trot(0.2, {"ground": {"mu": float("nan")}})
+
+
+def _check_flushed(rrd: Path, js: Path, reason: str) -> dict:
+    s = json.loads(js.read_text())
+    assert s["fell"] is True and reason in s["fall_reason"]
+    assert "error" not in s  # ended cleanly, not by an exception
+    rec = read_rrd(rrd)
+    t = rec["/energy/E"].time
+    assert t.size == s["ticks"] and t[-1] == pytest.approx(s["sim_time_s"], abs=1e-9)
+    return s
+
+
+def test_a_big_push_is_a_fall_with_its_reason(tmp_path: Path) -> None:
+    sc = _trot(3.0, {"push": {"impulse_x": -15.0, "t": 1.0}})
+    Runner(sc, record=tmp_path / "r.rrd", json_path=tmp_path / "r.json", progress=False).run()
+    s = _check_flushed(tmp_path / "r.rrd", tmp_path / "r.json", "pitch too large")
+    assert 1.0 < s["sim_time_s"] < 1.5 and s["recovery_time_s"] is None
+
+
+def test_simulation_nan_ends_the_run_cleanly(tmp_path: Path) -> None:
+    sc = _trot(1.0)
+    step = sc.ctrl.step
+
+    def nan_after(st: Any) -> Any:  # the controller emits a NaN torque from 0.3 s on
+        out = step(st)
+        if st.t >= 0.3:
+            out.tau[:] = np.nan
+        return out
+
+    sc.ctrl.step = nan_after  # type: ignore[method-assign]
+    Runner(sc, record=tmp_path / "n.rrd", json_path=tmp_path / "n.json", progress=False).run()
+    s = _check_flushed(tmp_path / "n.rrd", tmp_path / "n.json", "non-finite")
+    assert s["sim_time_s"] == pytest.approx(0.301, abs=1e-3)
+
+
+def test_qp_failure_ends_the_run_cleanly(tmp_path: Path) -> None:
+    sc = _trot(1.0)
+    step = sc.ctrl.step
+
+    def fail_after(st: Any) -> Any:
+        if st.t >= 0.2:
+            raise QPError("solver returned status 'primal infeasible' (injected)")
+        return step(st)
+
+    sc.ctrl.step = fail_after  # type: ignore[method-assign]
+    Runner(sc, record=tmp_path / "q.rrd", json_path=tmp_path / "q.json", progress=False).run()
+    s = _check_flushed(tmp_path / "q.rrd", tmp_path / "q.json", "QPError")
+    assert "primal infeasible" in s["fall_reason"] and s["sim_time_s"] == pytest.approx(0.2, abs=1.5e-3)

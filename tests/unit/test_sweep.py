@@ -1,0 +1,118 @@
+"""Sweep specs (validation), expansion, execution on the local pool and on a Dask LocalCluster, resume, CLI."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from sim.cli import main
+from sim.sweep import expand, load_spec, nest, parse_spec, run_sweep
+from wbc_modes.errors import ParameterError
+
+BASE = {"duration": 0.3, "seeds": [0], "scenarios": ["trot"], "energies": [10.0]}
+#: Two 0.3 s runs: a heavier plant trunk (runs) and a negative factor (an error row, not a lost sweep).
+TINY = {**BASE, "name": "tiny", "conditions": [{"name": "mass", "axes": {"mismatch.trunk_mass": [1.1, -1.0]},
+                                                 "fixed": {"sensing.latency_ms": 1.0}}]}
+
+
+@pytest.mark.parametrize("spec, needle", [
+    ({**TINY, "colour": "red"}, "'colour'"),
+    ({k: v for k, v in TINY.items() if k != "seeds"}, "'seeds'"),
+    ({**TINY, "energies": []}, "energies"),
+    ({**TINY, "energies": [float("nan")]}, "nan"),
+    ({**TINY, "seeds": [0.5]}, "0.5"),
+    ({**TINY, "duration": -1.0}, "duration"),
+    ({**TINY, "scenarios": ["walk"]}, "'walk'"),
+    ({**TINY, "conditions": []}, "conditions"),
+    ({**TINY, "conditions": [{"name": "a"}, {"name": "a"}]}, "unique"),
+    ({**TINY, "conditions": [{"name": "a", "axes": {"push.impulse_x": 1.0}}]}, "push.impulse_x"),
+    ({**TINY, "conditions": [{"name": "a", "axes": {"push..x": [1.0]}}]}, "'push..x'"),
+    ({**TINY, "conditions": [{"name": "a", "heatmap": ["x", "energy"]}]}, "heatmap"),
+    ({**TINY, "conditions": [{"name": "a", "bar": 1.5}]}, "bar"),
+    ({**TINY, "conditions": [{"name": "a", "speed": 1.0}]}, "'speed'"),
+])
+def test_bad_specs_name_the_problem(spec: dict, needle: str) -> None:
+    with pytest.raises(ParameterError) as exc:
+        parse_spec(spec)
+    assert needle in str(exc.value)
+
+
+def test_malformed_files(tmp_path: Path) -> None:
+    bad_toml = tmp_path / "s.toml"
+    bad_toml.write_text("duration = [\n")
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        load_spec(bad_toml)
+    bad_json = tmp_path / "s.json"
+    bad_json.write_text("{'duration': 1}")
+    with pytest.raises(ParameterError, match="not valid JSON"):
+        load_spec(bad_json)
+    with pytest.raises(ParameterError, match="cannot read"):
+        load_spec(tmp_path / "missing.toml")
+
+
+def test_toml_spec_expands_with_stable_ids(tmp_path: Path) -> None:
+    p = tmp_path / "s.toml"
+    p.write_text('duration = 1.0\nseeds = [0, 1]\nscenarios = ["trot", "pronk"]\nenergies = [10.0]\n'
+                 '[[conditions]]\nname = "push"\naxes = { "push.impulse_x" = [1.0, 2.0] }\n'
+                 'fixed = { "push.t" = 0.5 }\nenergies = [10, 14]\n')
+    spec = load_spec(p)
+    runs = expand(spec)
+    assert len(runs) == 2 * 2 * 2 * 2  # scenarios x energies x impulses x seeds
+    assert len({r["id"] for r in runs}) == len(runs)
+    assert [r["id"] for r in expand(load_spec(p))] == [r["id"] for r in runs]
+    assert nest(runs[0]["flat"]) == {"push": {"t": 0.5, "impulse_x": 1.0}}
+    with pytest.raises(ParameterError, match="already has the value"):
+        nest({"push": 1.0, "push.t": 2.0})
+
+
+def _core(rows: list[dict]) -> list[dict]:
+    """Rows without the wall time, floats to 1e-9 (the controller's QP is not bit-reproducible run to run)."""
+    return [{k: (pytest.approx(v, rel=1e-9) if isinstance(v, float) else v) for k, v in r.items()
+             if k != "wall_time_s"} for r in rows]
+
+
+def test_tiny_grid_local_and_dask_resume(tmp_path: Path) -> None:
+    spec = parse_spec(TINY)
+    local = run_sweep(spec, tmp_path / "local", workers=2, progress=False)
+    rows = local["rows"]
+    assert [r["status"] for r in rows] == ["ok", "error"]
+    assert rows[0]["disturbance"] == {"mismatch": {"trunk_mass": 1.1}, "sensing": {"latency_ms": 1.0}}
+    assert "disturbances.mismatch.trunk_mass" in rows[1]["error"] and "-1.0" in rows[1]["error"]
+    assert local["markdown"].read_text().count("| trot | 10 |") == 2
+    assert [p.name for p in local["figures"]] == ["mass.png"]
+    saved = json.loads(local["json"].read_text())
+    assert [r["id"] for r in saved["rows"]] == [r["id"] for r in rows]
+
+    dask = run_sweep(spec, tmp_path / "dask", dask="local", workers=2, progress=False)
+    assert _core(dask["rows"]) == _core(rows)
+
+    # resume: nothing left to run; then one row removed from the JSON is run again, the other kept
+    assert run_sweep(spec, tmp_path / "local", workers=1, progress=False)["ran"] == 0
+    saved["rows"] = saved["rows"][1:]
+    local["json"].write_text(json.dumps(saved))
+    again = run_sweep(spec, tmp_path / "local", workers=1, progress=False)
+    assert again["ran"] == 1
+    assert again["rows"][1] == rows[1]  # the kept row is the stored one
+    assert _core(again["rows"]) == _core(rows)
+
+
+def test_resume_from_a_corrupt_json_is_an_error(tmp_path: Path) -> None:
+    (tmp_path / "sweep.json").write_text("[1, 2")
+    with pytest.raises(ParameterError, match="cannot resume"):
+        run_sweep(parse_spec(TINY), tmp_path, workers=1, progress=False)
+
+
+def test_cli_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = tmp_path / "s.json"
+    spec.write_text(json.dumps({**TINY, "energies": [30.0]}))  # out of range: error rows, a finished sweep
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "sweep: 2 runs (2 run now), 0 without a fall, 2 errors" in out
+    rows = json.loads((tmp_path / "o" / "sweep.json").read_text())["rows"]
+    assert all("30" in r["error"] for r in rows)
+    spec.write_text(json.dumps({**TINY, "seeds": "all"}))
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("wbc-modes: error:") and "'all'" in err[0]
