@@ -1,0 +1,433 @@
+"""The checker of the spring design tool (:mod:`wbc_modes.design`): every constraint of one design (§III–IV).
+
+The robot fixes the reduced model's geometry (m, I_b, a and the legs' workspace, :class:`SagittalGeometry`);
+the springs are free.  A design is checked by the planner of §IV on the swing eigenmanifold (eq. 13) of the
+candidate's reduced model, for trotting (one diagonal pair in stance, §VI-A).  Constraints, each with a
+margin in its units and a dimensionless *normalised* margin (>= 0 iff satisfied):
+
+==================== ======================================================================== =========
+name                 condition                                                                normalised
+==================== ======================================================================== =========
+stability_support    2 k_r r0 / (m g) >= f (radial springs carry the weight, §III-C)          ratio/f - 1
+stability_swing      k_α / (m g z_eq / 2) >= f (positive swing stiffness K_xx, §III-C)        ratio/f - 1
+speed_low            slowest gait speed v(E*) <= v_min (the planner's gait range, eq. 15)     /v_min
+speed_high           fastest computed gait speed >= v_max                                     1 or < 0
+speed_monotonic      dv/dE > 0 over the operating energies (E ↔ v invertible, Fig. 7)         1 or < 0
+gait_range           some orbit's turning point leaves the friction cone (gait with flight)   1 or < 0
+touchdown_load       per-foot F_z at touch-down >= λ m g / 2 (feasible at μ, eq. 15)          /(1 - λ)
+reach, fold          r_min <= r <= r_max at attack and in stance (:class:`LegWorkspace`)      /width
+leg_angle            |α| within the workspace's angle range at attack and in stance           /α_lim
+spring_torque        |τ_k| <= τ_max at attack and stance configurations (pair springs, §VI-A) 1 - ratio
+retract_torque       |τ_k| <= τ_max at the retracted q_fix the flight PD holds (eq. 19)       1 - ratio
+pitch_decoupling     max |φ| along the swing orbits <= tol (§III-B)                           1 - ratio
+==================== ======================================================================== =========
+
+The operating energies are [E(v_min), E(v_max)] of the candidate's speed map; both walking directions are
+checked (the mirror image of the +x gait).  ``accuracy="search"`` uses a coarse manifold and interpolates the
+constraint quantities between its orbits; ``"full"`` the full manifold and exact plans (eq. 15).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from ._validate import positive
+from .errors import ConvergenceError, InfeasibleGaitError, ParameterError
+from .modes import ManifoldSettings, compute_eigenmanifold
+from .params import SagittalGeometry
+from .planning import GaitPlan, GaitPlanner, grf_margin
+from .reduced.model import ReducedModel
+
+if TYPE_CHECKING:  # pragma: no cover
+    from robots import RobotDescription
+
+    from .robot.model import RobotModel
+
+__all__ = ["ConstraintMargin", "DesignChecker", "DesignEvaluation", "DesignSettings", "SpeedMap"]
+
+_COARSE = ManifoldSettings(n_orbits=12, n_interior=2, degree=4)  # the planner does not use the fit
+
+
+@dataclass(frozen=True)
+class DesignSettings:
+    """Margins, accuracy and search budget of the design tool.
+
+    Attributes:
+        stability_factor: f, both stability ratios must reach it (1 is the bare condition).
+        min_touchdown_load: λ, per-foot F_z at touch-down as a fraction of m g / 2.
+        phi_tol: Largest |φ| along the swing orbits accepted as decoupled [rad].
+        energy_budget: Manifolds span E_eq .. E_eq + budget · ½ m v_max² [J] (doubled, up to twice, while the
+            fastest gait computed is slower than v_max).
+        search_manifold, final_manifold: Manifold settings of the search and of the final check.
+        n_check: Exactly planned energies over the operating range in the final check.
+        n_stance: Samples of each stance arc.
+        softmin: Temperature of the optimiser's smooth minimum of the normalised margins.
+        grid: Grid points per search variable (grid³ evaluations).
+        max_evaluations: Search evaluations in all (grid + Nelder–Mead).
+        bounds: Search box of (ρ_α, sag / r_max, r0 / r_max).
+    """
+
+    stability_factor: float = 1.5
+    min_touchdown_load: float = 0.25
+    phi_tol: float = 1e-6  # [rad]
+    energy_budget: float = 2.5
+    search_manifold: ManifoldSettings = _COARSE
+    final_manifold: ManifoldSettings = field(default_factory=ManifoldSettings)
+    n_check: int = 5
+    n_stance: int = 40
+    softmin: float = 0.02
+    grid: int = 2
+    max_evaluations: int = 24
+    bounds: tuple[tuple[float, float], ...] = ((1.2, 6.0), (0.04, 0.35), (0.55, 1.0))
+
+
+@dataclass(frozen=True)
+class ConstraintMargin:
+    """One constraint of a design: ``margin = limit - value`` (upper bound) or ``value - limit`` (lower bound)."""
+
+    name: str
+    value: float
+    limit: float
+    units: str
+    margin: float
+    normalized: float
+    description: str
+
+    @property
+    def satisfied(self) -> bool:
+        """True iff the normalised margin is >= 0."""
+        return bool(self.normalized >= 0.0)
+
+
+def _c(name: str, value: float, limit: float, units: str, upper: bool, scale: float, text: str,
+       passed: bool | None = None) -> ConstraintMargin:
+    """A constraint; ``passed`` makes it pass/fail (normalised 1 when it holds, the scaled margin otherwise)."""
+    margin = (limit - value) if upper else (value - limit)
+    norm = margin / scale if math.isfinite(margin) else -1.0
+    if passed is not None:
+        norm = 1.0 if passed else min(norm, -1e-3)
+    return ConstraintMargin(name, float(value), float(limit), units, float(margin), float(norm), text)
+
+
+@dataclass(frozen=True)
+class SpeedMap:
+    """The gait's average speed against its energy (Fig. 7), from the lowest gait energy E* upwards.
+
+    Attributes:
+        energies: E^d [J], increasing.
+        speeds: Average forward speed [m/s] at those energies.
+    """
+
+    energies: tuple[float, ...]
+    speeds: tuple[float, ...]
+
+    def speed_at(self, energy: float) -> float:
+        """Speed [m/s] at ``energy`` [J] (linear interpolation of the table)."""
+        return float(np.interp(energy, self.energies, self.speeds))
+
+    def energy_for(self, speed: float) -> float:
+        """Energy [J] of the first table interval reaching ``speed`` [m/s] (linear); nan if never reached."""
+        e, v = np.asarray(self.energies), np.asarray(self.speeds)
+        k = np.nonzero(v >= speed)[0]
+        if not len(k):
+            return math.nan
+        i = int(k[0])
+        if i == 0:
+            return float(e[0])
+        return float(e[i - 1] + (speed - v[i - 1]) * (e[i] - e[i - 1]) / (v[i] - v[i - 1]))
+
+
+@dataclass(frozen=True)
+class DesignEvaluation:
+    """Every constraint of one spring design (:meth:`SpringDesigner.evaluate`).
+
+    Attributes:
+        k_alpha, k_r, r0: The design [N m/rad, N/m, m].
+        constraints: The constraints evaluated (the stability ones only, if there is no stable equilibrium).
+        speed_map: E ↔ v table, or None.
+        operating_energies: (E(v_min), E(v_max)) [J], or None.
+        accuracy: ``"search"`` or ``"full"``.
+    """
+
+    k_alpha: float
+    k_r: float
+    r0: float
+    constraints: tuple[ConstraintMargin, ...]
+    speed_map: SpeedMap | None
+    operating_energies: tuple[float, float] | None
+    accuracy: str
+
+    @property
+    def score(self) -> float:
+        """The objective: the smallest normalised margin (>= 0 iff every constraint holds)."""
+        return min(c.normalized for c in self.constraints)
+
+    @property
+    def feasible(self) -> bool:
+        """True iff every constraint holds."""
+        return self.score >= 0.0
+
+    @property
+    def binding(self) -> ConstraintMargin:
+        """The constraint with the smallest normalised margin."""
+        return min(self.constraints, key=lambda c: c.normalized)
+
+    def margins(self) -> dict[str, float]:
+        """Name -> normalised margin."""
+        return {c.name: c.normalized for c in self.constraints}
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-able form."""
+        d = asdict(self)
+        d.update(score=self.score, feasible=self.feasible, binding=self.binding.name)
+        return d
+
+
+def _robot_model(robot: RobotModel | RobotDescription | str | os.PathLike[str]) -> RobotModel:
+    from .robot.model import RobotModel
+
+    if isinstance(robot, RobotModel):
+        return robot
+    if isinstance(robot, (str, os.PathLike)):
+        import robots
+
+        robot = robots.load(robot)
+    return RobotModel(robot)
+
+
+class DesignChecker:
+    """The constraints of spring designs for one robot, speed range and μ, with an evaluation cache.
+
+    Args:
+        robot: A RobotModel, a RobotDescription, or a robot name / folder path (``robots.load``).
+        speeds: (v_min, v_max) [m/s], 0 < v_min < v_max.
+        mu: Friction coefficient of the planning (eq. 15; the paper uses 0.8 on the full robot, §VI-A).
+        settings: Margins, accuracy, budget.
+
+    Raises:
+        ParameterError: bad speeds or μ.
+    """
+
+    def __init__(self, robot: RobotModel | RobotDescription | str | os.PathLike[str], speeds: tuple[float, float],
+                 mu: float = 0.8, settings: DesignSettings | None = None) -> None:
+        try:
+            v_min, v_max = (float(v) for v in speeds)
+        except (TypeError, ValueError):
+            raise ParameterError(f"speeds must be (v_min, v_max) in m/s, got {speeds!r}") from None
+        positive(v_min, "v_min")
+        if not (math.isfinite(v_max) and v_max > v_min):
+            raise ParameterError(f"speeds must satisfy 0 < v_min < v_max (finite), got {speeds!r}")
+        self.v_min, self.v_max, self.mu = v_min, v_max, positive(mu, "mu")
+        self.settings = settings or DesignSettings()
+        self.robot = _robot_model(robot)
+        self.desc = self.robot.desc
+        self.geometry = SagittalGeometry.from_robot(self.robot)
+        self._limits = np.array(self.desc.torque_limit_vector())  # [N m], desc.joint_names order
+        self._cache: dict[tuple[float, float, float, str], DesignEvaluation] = {}
+
+    # ------------------------------------------------------------------ parametrisation of the search
+    # ------------------------------------------------------------------ evaluation
+    def evaluate(self, k_alpha: float, k_r: float, r0: float, accuracy: str = "full") -> DesignEvaluation:
+        """Every constraint of the design (k_α [N m/rad], k_r [N/m], r0 [m]), cached.
+
+        Args:
+            accuracy: ``"full"`` (final manifold, exact plans at the operating energies) or ``"search"``
+                (coarse manifold, quantities interpolated between its orbits).
+        """
+        if accuracy not in ("full", "search"):
+            raise ParameterError(f"accuracy must be 'full' or 'search', got {accuracy!r}")
+        key = (round(float(k_alpha), 9), round(float(k_r), 6), round(float(r0), 9), accuracy)
+        if key not in self._cache:
+            self._cache[key] = self._evaluate(float(k_alpha), float(k_r), float(r0), accuracy == "full")
+        return self._cache[key]
+
+    def _evaluate(self, k_alpha: float, k_r: float, r0: float, full: bool) -> DesignEvaluation:
+        S, G = self.settings, self.geometry
+        sup, swing = G.stability_ratios(k_alpha, k_r, r0)
+        f = S.stability_factor
+        cons = [_c("stability_support", sup, f, "1", False, f, "2 k_r r0 / (m g): springs carry the weight"),
+                _c("stability_swing", swing, f, "1", False, f, "k_alpha / (m g z_eq / 2): swing stiffness > 0")]
+        done = lambda sm=None, op=None: DesignEvaluation(k_alpha, k_r, r0, tuple(cons), sm, op,
+                                                         "full" if full else "search")
+        if min(sup, swing) <= 1.0:
+            return done()
+        model = ReducedModel(G.params(k_alpha, k_r, r0))
+        e_eq = float(model.energy(model.equilibrium(), np.zeros(3)))
+        budget = S.energy_budget
+        for _ in range(3):
+            d_e = max(budget * 0.5 * G.m * self.v_max**2, 0.5)
+            try:
+                man = compute_eigenmanifold(model, "swing", (e_eq + 0.01 * d_e, e_eq + d_e), allow_partial=True,
+                                            settings=S.final_manifold if full else S.search_manifold)
+            except ConvergenceError:
+                cons.append(_c("gait_range", math.inf, 0.0, "N", True, 1.0, "no swing mode computed"))
+                return done()
+            planner = GaitPlanner(model, man, mu=self.mu, rtol=1e-11 if full else 1e-8)
+            table, marg = self._table(planner, full)
+            if not table or table[-1][1].speed >= 1.05 * self.v_max or not man.continuation["complete"]:
+                break  # extend the range only for a gait that is too slow on a complete manifold
+            budget *= 2.0
+        cons.append(_c("gait_range", float(marg[-1]), 0.0, "N", True, 0.5 * G.m * G.g,
+                       "GRF margin at the top orbit's turning point: < 0 for a gait with flight (eq. 15)",
+                       passed=len(table) >= 2))
+        if len(table) < 2:
+            return done()
+        e_star, v_star = self._slowest(planner, marg, full)
+        smap = SpeedMap((e_star, *(e for e, _ in table)), (v_star, *(p.speed for _, p in table)))
+        v_top = smap.speeds[-1]
+        e_a = smap.energy_for(self.v_min) if self.v_min >= v_star else e_star
+        e_b = smap.energy_for(self.v_max) if self.v_max <= v_top else smap.energies[-1]
+        if full:  # exact inverse speed map (the planner's speed(E), as GaitPlanner.energy_for_speed)
+            e_a, e_b = (self._exact_energy(planner, smap, v, e) for v, e in ((self.v_min, e_a), (self.v_max, e_b)))
+        cons += [_c("speed_low", v_star, self.v_min, "m/s", True, self.v_min, "slowest gait speed v(E*)"),
+                 _c("speed_high", v_top, self.v_max, "m/s", False, self.v_max, "fastest computed gait speed",
+                    passed=v_top >= self.v_max)]  # how much faster it could go: bounded by the other constraints
+        inside = [i for i, e in enumerate(smap.energies) if e_a <= e <= e_b]
+        lo, hi = max(0, (inside[0] if inside else 0) - 1), min(len(smap.energies), (inside[-1] if inside else 0) + 2)
+        slope = np.diff(smap.speeds[lo:hi]) / np.diff(smap.energies[lo:hi])
+        s_min = float(slope.min()) if len(slope) else 0.0
+        cons.append(_c("speed_monotonic", s_min, 0.0, "m/s/J", False, float(np.abs(slope).max(initial=1e-9)),
+                       "min dv/dE over the operating energies", passed=s_min > 0.0))
+        springs = self._springs(k_alpha, k_r, r0)
+        if full:
+            quant = [self._exact_quantities(model, planner, float(e), springs)
+                     for e in np.linspace(e_a, e_b, max(2, S.n_check))]
+        else:
+            quant = self._interpolated(model, table, springs, e_a, e_b)
+        cons += self._gait_constraints(quant, model, r0, springs)
+        phi = max(float(np.max(np.abs(o.states[:, 2]))) for o in man.orbits)
+        cons.append(_c("pitch_decoupling", phi, S.phi_tol, "rad", True, S.phi_tol, "max |phi| along the orbits"))
+        return done(smap, (float(e_a), float(e_b)))
+
+    def _table(self, planner: GaitPlanner, full: bool) -> tuple[list[tuple[float, GaitPlan]], np.ndarray]:
+        """(E, plan) at the manifold's orbits above the lowest gait energy (up to the first clearly faster than
+        v_max), and the GRF margin (eq. 15) at every orbit's turning point [N]."""
+        model, out = planner.model, []
+        marg = np.array([float(grf_margin(model.grf(o.states[0, :3]), self.mu)) for o in planner.manifold.orbits])
+        for o, mg in zip(planner.manifold.orbits, marg):
+            if mg >= 0.0:
+                continue
+            try:
+                out.append((o.energy, planner.touchdown(o.energy)))
+            except InfeasibleGaitError:
+                continue
+            if out[-1][1].speed > 1.1 * self.v_max and len(out) >= 3:
+                break
+        return out, marg
+
+    def _slowest(self, planner: GaitPlanner, m: np.ndarray, full: bool) -> tuple[float, float]:
+        """(E*, v(E*)): the lowest gait energy, where the orbit's turning point reaches the friction cone (eq. 15).
+
+        At E* the feasible arc is the whole half-orbit from one turning point (at rest) to the other, so the
+        gait has no flight and ``v(E*) = 2 x_amp / (T / 2)`` (x_amp: |x| at the turning point, T: period).
+        Full accuracy: E* of :attr:`GaitPlanner.gait_energy_range` and its refined orbit; search: E* and the
+        orbit's amplitude and period interpolated between the manifold's orbits.
+        """
+        orbits = planner.manifold.orbits
+        k = int(np.argmax(m < 0.0))
+        if full or k == 0:
+            e_star = planner.gait_energy_range[0] if full else orbits[0].energy
+            o = planner.manifold.orbit(e_star)
+            return e_star, 4.0 * abs(float(o.states[0, 0])) / float(o.period)
+        j = slice(max(0, k - 2), min(len(orbits), k + 2))  # quadratic in E through the nearest orbits
+        es = np.array([o.energy for o in orbits[j]])
+        e_star = float(np.interp(0.0, [m[k], m[k - 1]], [orbits[k].energy, orbits[k - 1].energy]))
+        if len(es) >= 3:
+            roots = np.roots(np.polyfit(es - es.mean(), m[j], 2)) + es.mean()
+            near = [float(r.real) for r in roots if abs(r.imag) < 1e-12 and es[0] <= r.real <= es[-1]]
+            e_star = min(near, key=lambda r: abs(r - e_star)) if near else e_star
+        amp = np.polyval(np.polyfit(es, [abs(o.states[0, 0]) for o in orbits[j]], min(2, len(es) - 1)), e_star)
+        period = np.polyval(np.polyfit(es, [o.period for o in orbits[j]], min(2, len(es) - 1)), e_star)
+        return e_star, 4.0 * float(amp) / float(period)
+
+    @staticmethod
+    def _exact_energy(planner: GaitPlanner, smap: SpeedMap, v: float, guess: float) -> float:
+        e, s = np.asarray(smap.energies), np.asarray(smap.speeds)
+        i = int(np.searchsorted(e, guess))
+        if not 1 <= i < len(e) or not (s[i - 1] <= v <= s[i]):
+            return guess
+        lo = e[i - 1] + (1e-4 if i == 1 else 0.0)
+        f = lambda x: planner.touchdown(x).speed - v
+        return float(brentq(f, lo, e[i], xtol=1e-5)) if f(lo) < 0.0 < f(e[i]) else guess
+
+    def _springs(self, k_alpha: float, k_r: float, r0: float):  # type: ignore[no-untyped-def]
+        from .robot.springs import JointSprings
+
+        return JointSprings(self.desc, k_alpha=k_alpha, k_r=k_r, r0=r0)
+
+    def _exact_quantities(self, model: ReducedModel, planner: GaitPlanner, e: float, springs: Any
+                          ) -> dict[str, float] | None:
+        try:
+            return self._quantities(model, planner.touchdown(e), springs)
+        except InfeasibleGaitError:
+            return None
+
+    def _quantities(self, model: ReducedModel, plan: GaitPlan, springs: Any) -> dict[str, float]:
+        """Leg lengths and angles, touch-down load and spring torques along one stance (both directions)."""
+        sol = solve_ivp(lambda _t, y: np.concatenate([y[3:], model.accel_double_support(y[:3])]),
+                        (0.0, plan.t_stance), np.concatenate([plan.x_b, plan.xdot_b]), rtol=1e-9, atol=1e-11,
+                        t_eval=np.linspace(0.0, plan.t_stance, self.settings.n_stance))
+        P = model.h(sol.y[:3].T)  # (n, 4) from touch-down (= attack configuration) to take-off
+        P = np.concatenate([P, P[:, [2, 3, 0, 1]] * np.array([-1.0, 1.0, -1.0, 1.0])])  # and walking towards -x
+        ws = self.geometry.workspace
+        r = P[:, [1, 3]]
+        Pc = P.copy()
+        Pc[:, [1, 3]] = np.clip(r, ws.r_min + 1e-9, ws.r_max - 1e-9)
+        ratio, worst = 0.0, (0.0, 1.0)
+        for sp, idx in zip(springs.pairs, springs.pair_indices):
+            tau = np.abs(sp.torques_exact(sp.configuration(Pc)))
+            rr = tau / self._limits[idx]
+            j = np.unravel_index(int(np.argmax(rr)), rr.shape)
+            if rr[j] > ratio:
+                ratio, worst = float(rr[j]), (float(tau[j]), float(self._limits[idx][j[1]]))
+        return {"r_max": float(r.max()), "r_min": float(r.min()), "alpha": float(np.abs(P[:, [0, 2]]).max()),
+                "fz": float(np.min(plan.grf_touchdown[1::2])), "torque_ratio": ratio, "torque": worst[0],
+                "torque_limit": worst[1]}
+
+    def _interpolated(self, model: ReducedModel, table: list, springs: Any, e_a: float, e_b: float) -> list:
+        """Search accuracy: the quantities at the orbits in [e_a, e_b], and interpolated at e_a and e_b."""
+        es = np.array([e for e, _ in table])
+        i0 = max(0, int(np.searchsorted(es, e_a)) - 1)
+        i1 = min(len(es), int(np.searchsorted(es, e_b, side="right")) + 1)
+        rows = [self._quantities(model, table[i][1], springs) for i in range(i0, i1)]
+        es = es[i0:i1]
+        out = [rows[i] for i in range(len(rows)) if e_a < es[i] < e_b]
+        for e in (e_a, e_b):
+            out.append({k: float(np.interp(e, es, [q[k] for q in rows])) for k in rows[0]})
+        return out
+
+    def _gait_constraints(self, quant: list, model: ReducedModel, r0: float, springs: Any) -> list[ConstraintMargin]:
+        S, G = self.settings, self.geometry
+        ws = G.workspace
+        width = ws.r_max - ws.r_min
+        ok = [q for q in quant if q is not None]
+        w_foot = 0.5 * G.m * G.g
+        lam = S.min_touchdown_load
+        fz = min(q["fz"] for q in ok) if len(ok) == len(quant) else 0.0  # a missing plan: no feasible touch-down
+        z_eq = model.params.z_eq
+        r_hi, r_lo = max([q["r_max"] for q in ok] + [z_eq]), min([q["r_min"] for q in ok] + [z_eq])
+        a_lim = min(ws.alpha_max, -ws.alpha_min)
+        alpha = max(q["alpha"] for q in ok) if ok else math.inf
+        tq = max(ok, key=lambda q: q["torque_ratio"]) if ok else {"torque_ratio": math.inf, "torque": math.inf,
+                                                                  "torque_limit": 1.0}
+        tau_fix = np.abs(springs.torques(np.array(self.desc.q_fix_joints())))
+        jf = int(np.argmax(tau_fix / self._limits))
+        return [
+            _c("touchdown_load", fz, lam * w_foot, "N", False, (1.0 - lam) * w_foot, "min per-foot F_z at touch-down"),
+            _c("reach", r_hi, ws.r_max, "m", True, width, "longest leg at attack / in stance / standing"),
+            _c("fold", r_lo, ws.r_min, "m", False, width, "shortest leg in stance / standing"),
+            _c("leg_angle", alpha, a_lim, "rad", True, a_lim, "largest |alpha| at attack / in stance"),
+            _c("spring_torque", tq["torque"], tq["torque_limit"], "N m", True, tq["torque_limit"],
+               "largest |tau_k| / tau_max at attack and stance configurations"),
+            _c("retract_torque", float(tau_fix[jf]), float(self._limits[jf]), "N m", True, float(self._limits[jf]),
+               "largest |tau_k| at the retracted q_fix"),
+        ]
+
+    # ------------------------------------------------------------------ search
