@@ -4,6 +4,8 @@
   row per control tick (``append(**values)``, ``log[name]`` the rows so far, ``row(k)`` views);
 * :mod:`sim.metrics.run` — speed, pitch, energy errors, torque ratios, QP statistics, tick timings, motor work
   and cost of transport, stance durations, foot slip, the baseline comparison;
+* :mod:`sim.metrics.energy` — |work|, per-joint positive work and an electrical estimate (copper losses with
+  stated :class:`MotorConstants`), split stance / swing / flight; power per leg;
 * :mod:`sim.metrics.wrench` — delivered vs commanded trunk wrench, binding contact-force bounds.
 
 Each metric function takes plain arrays (columns of a log over the rows the caller selected, or the event list)
@@ -19,6 +21,7 @@ Example::
 
 from __future__ import annotations
 
+from .energy import DEFAULT_MOTOR, ENERGY_KEYS, MotorConstants, energy_accounting, leg_power
 from .log import ColumnSpec, TickLog
 from .run import (
     BASELINE_KEYS,
@@ -41,15 +44,20 @@ from .wrench import bound_active, bound_active_fraction, delivered_wrench, wrenc
 
 __all__ = [
     "BASELINE_KEYS",
+    "DEFAULT_MOTOR",
+    "ENERGY_KEYS",
     "MIN_COT_DISTANCE",
     "ColumnSpec",
+    "MotorConstants",
     "TickLog",
     "baseline_comparison",
     "bound_active",
     "bound_active_fraction",
     "delivered_wrench",
+    "energy_accounting",
     "energy_errors",
     "foot_slip",
+    "leg_power",
     "max_abs_pitch_deg",
     "mean_speed",
     "metrics_window",

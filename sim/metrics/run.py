@@ -37,7 +37,11 @@ MIN_COT_DISTANCE = 0.05
 BASELINE_KEYS = ("fell", "fall_reason", "mean_speed", "max_abs_pitch_deg", "energy_rms_error_rel",
                  "stance_motor_torque_rms", "qp_fallbacks", "motor_abs_work_J", "motor_positive_work_J",
                  "motor_work_per_distance_J_per_m", "cost_of_transport", "cost_of_transport_positive_work",
-                 "cost_of_transport_stance", "cost_of_transport_swing")
+                 "cost_of_transport_stance", "cost_of_transport_swing", "cost_of_transport_flight",
+                 "cost_of_transport_positive_work_joints", "cost_of_transport_positive_work_stance",
+                 "cost_of_transport_positive_work_swing", "cost_of_transport_electrical",
+                 "cost_of_transport_electrical_stance", "cost_of_transport_electrical_swing",
+                 "cost_of_transport_electrical_flight", "swing_share")
 
 
 # ---------------------------------------------------------------------------------------------- windows, speed
@@ -279,13 +283,18 @@ def baseline_comparison(elastic: Mapping[str, Any], baseline: Mapping[str, Any])
 
     Returns:
         ``baseline_no_springs`` (:data:`BASELINE_KEYS` of ``baseline``, ``None`` if absent),
-        ``cot_ratio_baseline_to_elastic`` and ``stance_cot_ratio_baseline_to_elastic`` (``None`` unless both are
-        non-zero numbers).
+        ``cot_ratio_baseline_to_elastic``, ``stance_cot_ratio_baseline_to_elastic``,
+        ``positive_cot_ratio_baseline_to_elastic`` (per-joint positive work) and
+        ``electrical_cot_ratio_baseline_to_elastic`` (``None`` unless both are non-zero numbers).
     """
-    ce, cb = elastic.get("cost_of_transport"), baseline.get("cost_of_transport")
-    se, sb = elastic.get("cost_of_transport_stance"), baseline.get("cost_of_transport_stance")
+    def ratio(key: str) -> float | None:
+        e, b = elastic.get(key), baseline.get(key)
+        return (b / e) if e and b else None
+
     return {
         "baseline_no_springs": {k: baseline.get(k) for k in BASELINE_KEYS},
-        "cot_ratio_baseline_to_elastic": (cb / ce) if ce and cb else None,
-        "stance_cot_ratio_baseline_to_elastic": (sb / se) if se and sb else None,
+        "cot_ratio_baseline_to_elastic": ratio("cost_of_transport"),
+        "stance_cot_ratio_baseline_to_elastic": ratio("cost_of_transport_stance"),
+        "positive_cot_ratio_baseline_to_elastic": ratio("cost_of_transport_positive_work_joints"),
+        "electrical_cot_ratio_baseline_to_elastic": ratio("cost_of_transport_electrical"),
     }

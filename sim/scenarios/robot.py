@@ -58,11 +58,17 @@ unless said otherwise:
   ``cost_of_transport_positive_work`` (only positive motor power), ``cost_of_transport_stance`` / ``_swing``,
   ``motor_work_per_distance_J_per_m`` (the absolute work per metre; it and ``cost_of_transport`` are ``None``
   over a shorter distance);
+* energy accounting (:mod:`sim.metrics.energy`, motors :data:`sim.metrics.DEFAULT_MOTOR`): per-joint positive
+  work, an electrical estimate (τ q̇ + R τ²/k_t², no regeneration) and |work| in flight, split stance / swing /
+  flight — ``cost_of_transport_electrical`` (+ ``_stance``, ``_swing``, ``_flight``),
+  ``cost_of_transport_positive_work_joints`` (+ ``_stance``, ``_swing``), ``cost_of_transport_flight``,
+  ``swing_share``, the works in J (:data:`sim.metrics.ENERGY_KEYS`);
 * speed change: ``speed_before_switch`` (from 2 s to the switch) and ``speed_after_switch`` (from 2 s after it);
 * ``stance_duration_mean_s``; ``stance_foot_slip_mean_mm`` / ``_max_mm`` — horizontal travel of the stance feet
   from touch-down to take-off (includes the 5 mm foot sphere rolling: ≈ 4–5 mm is no slip);
 * with ``baseline``: ``baseline_no_springs`` (:data:`sim.metrics.BASELINE_KEYS` of the robot without springs),
-  ``cot_ratio_baseline_to_elastic``, ``stance_cot_ratio_baseline_to_elastic``.
+  ``cot_ratio_baseline_to_elastic``, ``stance_cot_ratio_baseline_to_elastic``,
+  ``positive_cot_ratio_baseline_to_elastic``, ``electrical_cot_ratio_baseline_to_elastic``.
 """
 
 from __future__ import annotations
@@ -156,6 +162,7 @@ def tick_columns(nv: int, n_joints: int = 8, n_legs: int = 4) -> dict[str, Colum
         "power": ((), f8),  # [W] motor mechanical power Σ τ q̇
         "abs_power": ((), f8),  # [W] Σ |τ q̇|
         "abs_power_stance": ((), f8),  # [W] the stance legs' share of Σ |τ q̇|
+        "joint_power": ((n_joints,), f8),  # [W] τ_motor q̇ per joint (energy accounting)
     }
 
 
@@ -446,7 +453,7 @@ class RobotScenario(Scenario):
             tau_spring=out.tau_spring, tau_friction=out.tau_friction, foot_forces=out.foot_forces, grf_qp=out.grf_qp,
             wrench=out.wrench, u_p=out.u_p, f_k=out.f_k, qp_ok=out.qp_ok, qp_solve_time=out.qp_solve_time,
             tick_time=out.tick_time, physics_time=physics_time, power=float(pw.sum()),
-            abs_power=float(np.abs(pw).sum()), abs_power_stance=float(np.abs(pw[joints]).sum()),
+            abs_power=float(np.abs(pw).sum()), abs_power_stance=float(np.abs(pw[joints]).sum()), joint_power=pw,
         )
 
     def frame(self) -> Frame:
@@ -561,6 +568,8 @@ class RobotScenario(Scenario):
         out.update(mx.tick_timings(log["tick_time"], log["physics_time"]))
         out.update(mx.motor_work(xb[:, 0], log["power"][idx], log["abs_power"][idx], log["abs_power_stance"][idx],
                                  self.dt, self.robot.total_mass * 9.81))
+        out.update(mx.energy_accounting(xb[:, 0], log["tau_motor"][idx], log["joint_power"][idx],
+                                        log["stance_joints"][idx], ~stance, self.dt, self.robot.total_mass * 9.81))
         if self.energy_switch is not None:
             ts = float(self.energy_switch[0])
             t_all, x_all = log["t"], log["q"][:, 0]
