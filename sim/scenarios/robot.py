@@ -9,6 +9,9 @@ Options (``ScenarioConfig.options``):
         then also produces the wrench the springs would have given (``-∂U_k/∂x_b``), so it tracks the
         same modal motion.
     controller (dict): overrides of :class:`wbc_modes.control.controller.WholeBodyController` arguments.
+    preset (str, default "default"): the controller preset variant (:data:`wbc_modes.control.presets.VARIANTS`):
+        ``"default"``, ``"paper_anchors"`` (the measured 10 / 14 J schedules) or ``"physics"`` (swing settings
+        from each energy's plan and the robot, :mod:`wbc_modes.control.swing_design`).
     energy_switch ((t, E)): speed-change time [s] and second energy [J].
     baseline (bool, default False): also run the robot without springs in lockstep and report its work,
         cost of transport and the ratios baseline / elastic in the summary (``baseline_no_springs``).
@@ -176,7 +179,8 @@ def _log_column(name: str, cols: Any = None) -> property:
 
 
 def build_controller(robot: Any, springs: Any, gait: str, energy: float, direction: int = 1,
-                     overrides: dict[str, Any] | None = None, emulate_springs: Any = None) -> Any:
+                     overrides: dict[str, Any] | None = None, emulate_springs: Any = None,
+                     preset: str = "default") -> Any:
     """The :class:`~wbc_modes.control.controller.WholeBodyController` of a scenario: the gait's preset
     (:mod:`wbc_modes.control.presets`) with ``overrides`` (:func:`wbc_modes.control.settings.with_overrides`)
     on the paper robot's gait library at μ = :data:`PLANNER_MU` (an overridden ``mu`` changes the QP's cone only).
@@ -186,7 +190,7 @@ def build_controller(robot: Any, springs: Any, gait: str, energy: float, directi
     from wbc_modes.control.settings import with_overrides
     from wbc_modes.gaits import paper_library
 
-    settings = with_overrides(presets.preset(gait), dict(overrides or {}))
+    settings = with_overrides(presets.preset(gait, preset), dict(overrides or {}))
     return WholeBodyController(robot, springs, settings, paper_library(PLANNER_MU), energy=energy,
                                direction=direction, emulate_springs=emulate_springs)
 
@@ -235,6 +239,7 @@ class RobotScenario(Scenario):
         want_baseline = bool(opts.pop("baseline", False))
         self.energy_switch = opts.pop("energy_switch", None)
         ctrl_over = dict(opts.pop("controller", {}) or {})
+        self.preset = str(opts.pop("preset", "default"))
         qp_dir = opts.pop("qp_save_dir", QP_FAILURE_DIR)
         self.start = str(opts.pop("start", "rest"))
         if self.start not in ("rest", "touchdown"):
@@ -266,7 +271,7 @@ class RobotScenario(Scenario):
         emulate = None if self.with_springs else JointSprings(self.desc, mode="exact")
         ctrl_over.setdefault("joint_friction", self.plant.nominal_joint_friction())  # the model's (nominal) value
         self.ctrl = build_controller(self.robot, self.springs, self.gait, self.start_energy, int(config.direction),
-                                     ctrl_over, emulate)
+                                     ctrl_over, emulate, self.preset)
         self.ctrl.set_target(self.energy, self.ramp_per_stride)  # E^d ramps there, one step per touch-down
         if self.energy_switch is not None:  # plan the speed change's energies now, not inside the loop
             self.ctrl.prepare_energies(EnergySchedule(self.ramp_per_stride).path(self.energy, float(self.energy_switch[1])))
@@ -606,7 +611,7 @@ class PronkScenario(RobotScenario):
         14 J ramped from 10 J through the short-flight rules fell at ≈ 1 s (the switch of the swing rules
         while the gait is still building up), from 11.5 J it pronks like before (1.02 m/s).
         """
-        if self.energy < PRONK_SHORT_FLIGHT_ENERGY:
+        if self.energy < PRONK_SHORT_FLIGHT_ENERGY or self.preset == "physics":  # physics: one rule set
             return min(self.energy, START_ENERGY)
         return max(min(self.energy, START_ENERGY), PRONK_SHORT_FLIGHT_ENERGY)
 

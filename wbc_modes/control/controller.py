@@ -288,7 +288,9 @@ class WholeBodyController:
             self._dyn = None
             self._on_event(ev.kind, [self._leg_idx[leg] for leg in ev.legs], tick.t)
         if not est.in_stance and self.gait == "pronk":
-            ext = self.flight.ready_to_extend(tick.beta, q[2], tick.v[1], self.p_atk)
+            t_td = (time_to_touchdown(q[1], tick.v[1], self.z_td, self.stance.g_acc)
+                    if self.flight.settings.extend_lead_time is not None else math.inf)
+            ext = self.flight.ready_to_extend(tick.beta, q[2], tick.v[1], self.p_atk, t_td)
             if ext:
                 self.flight.schedule.set(ext, "attack", tick.t)
         return ev
@@ -326,8 +328,12 @@ class WholeBodyController:
             c, s = math.cos(q[2]), math.sin(q[2])
             hz = [q[1] + s * self._hip_xz[i, 0] + c * self._hip_xz[i, 1] for i in self._end_leg]
             p_fly = self.flight.fitted_attack(self.p_atk, (hz[0], hz[1]), self.foot_radius, self._p_cmd)
-        tg = self.flight.targets(tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r))
-        tau_fly = self.flight.torques(tick.qj, tick.vj, tg.q_des, -tick.tau_spring)  # f_k = ∂U/∂q = -τ_spring
+        fs = self.flight.settings
+        hips = None
+        if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
+            c, s = math.cos(q[2]), math.sin(q[2])
+            hips = [q[1] + s * hx + c * hz - self.foot_radius for hx, hz in self._hip_l]
+        tg = self.flight.targets(tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips)
         mask = self._swing_masks.get(stance)
         if mask is None:
             mask = np.ones(8)
@@ -335,6 +341,13 @@ class WholeBodyController:
                 i = self._leg_idx[leg]
                 mask[2 * i:2 * i + 2] = 0.0
             self._swing_masks[stance] = mask
+        f_k = -tick.tau_spring  # f_k = ∂U/∂q = -τ_spring at the measured q (eq. 19)
+        if fs.spring_feedforward == "target" and self.springs is not None:  # ∂U/∂q at the swing legs' targets
+            sw = mask > 0
+            q_ff = tick.qj.copy()
+            q_ff[sw] = tg.q_des[sw]
+            f_k = np.where(sw, -self.springs.torques(q_ff), f_k)
+        tau_fly = self.flight.torques(tick.qj, tick.vj, tg.q_des, f_k)
         return tg.q_des, np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
 
     def _output(self, tick: TickState, ev: ContactEvent | None, stance: tuple[str, ...], st: StanceResult | None,

@@ -194,24 +194,30 @@ class FlightController:
         alpha = alpha + np.sign(alpha) * min(s.retraction_rate * max(t_td, 0.0), s.retraction_max)
         return alpha - phi, r
 
-    def ready_to_extend(self, beta: Array, phi: float, zdot: float, p_atk: Array) -> list[int]:
+    def ready_to_extend(self, beta: Array, phi: float, zdot: float, p_atk: Array, t_td: float = math.inf) -> list[int]:
         """Pronk flight: the sweeping legs to extend to the attack configuration now.
 
         With ``extend_angle_tol`` set, each leg once its world-frame angle β + φ is within that of its attack
         angle (short flights: the apex comes before the legs have swung forward, and extending there strikes
-        the ground ahead of the hips); otherwise every sweeping leg at the apex (ż <= 0).
+        the ground ahead of the hips); with ``extend_lead_time`` set, only once the predicted time to
+        touch-down is at most that (both rules: both must hold); with neither, every sweeping leg at the apex
+        (ż <= 0).
 
         Args:
             beta: Trunk-frame leg angles (4,) [rad].
             phi: Trunk pitch [rad].
             zdot: Trunk vertical velocity [m/s].
             p_atk: Attack configuration [α_h, r_h, α_f, r_f].
+            t_td: Predicted time to touch-down [s].
         """
         modes = self.schedule.mode
         sweeping = [i for i in range(4) if modes[i] == "sweep"]
         tol = self.settings.extend_angle_tol
+        lead = self.settings.extend_lead_time
+        if lead is not None and t_td > lead:
+            return []
         if tol is None:
-            return sweeping if zdot <= 0.0 else []
+            return sweeping if (lead is not None or zdot <= 0.0) else []
         out = []
         for i in sweeping:
             a_atk = float(p_atk[2] if self.is_front[i] else p_atk[0])
@@ -251,6 +257,7 @@ class FlightController:
         t_td: float = 0.0,
         t: float | None = None,
         polar: tuple[Array, Array] | None = None,
+        hip_heights: Sequence[float] | None = None,
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
@@ -263,6 +270,8 @@ class FlightController:
             t_td: Predicted time to touch-down [s] (leg retraction).
             t: Time [s] (needed for a finite ``target_rate``; the mode targets are returned unfiltered if None).
             polar: The legs' trunk-frame (β, r) at ``q_joints`` if already computed this tick.
+            hip_heights: Each hip's height over the ground minus the foot radius (4,) [m] (needed with
+                ``clearance`` set: retract / sweep lengths ``(z_hip − ρ − c) / cos α`` at the leg's world angle).
         """
         st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
@@ -276,9 +285,23 @@ class FlightController:
         ret = min(st.retraction_rate * max(t_td, 0.0), st.retraction_max)  # leg retraction (aims ahead)
         qd = list(ql)
         modes = self.schedule.mode
+        clear = st.clearance if hip_heights is not None else None
+        r_lo = abs(self.l1 - self.l2) + 0.02
         for i in range(4):
             mode = modes[i]
             if mode == "stance":
+                continue
+            if clear is not None and mode != "attack":  # as long as the ground allows (eq. 19's targets)
+                r_a = pa[3] if self._front_l[i] else pa[1]
+                r_c = (hip_heights[i] - clear) / max(math.cos(bl[i] + phi), 0.2)
+                r_clear = min(max(r_c, r_lo), r_a)
+                if mode == "retract":
+                    bl[i], rl[i] = self._beta_fix_l[i], r_clear
+                else:
+                    a = pa[2] if self._front_l[i] else pa[0]
+                    sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+                    bl[i], rl[i] = (a + sgn * ret) - phi, r_clear
+                qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], self._knee_l[i], self.l1, self.l2)
                 continue
             if mode == "retract":
                 if st.retract_to_q_fix:

@@ -14,8 +14,23 @@ import numpy as np
 
 from .qp import QPSettings
 from .settings import ContactSettings, ControllerSettings, SwingSettings
+from .swing_design import SwingDesign
 
-__all__ = ["PRONK_SHORT_FLIGHT_ENERGY", "PRESETS", "preset", "pronk", "pronk_swing", "trot", "trot_swing"]
+__all__ = [
+    "PRESETS",
+    "PRONK_SHORT_FLIGHT_ENERGY",
+    "PhysicsSwingSchedule",
+    "VARIANTS",
+    "preset",
+    "pronk",
+    "pronk_paper_anchors",
+    "pronk_physics",
+    "pronk_swing",
+    "trot",
+    "trot_paper_anchors",
+    "trot_physics",
+    "trot_swing",
+]
 
 #: Pronk: below this E^d [J] the planned flight is shorter than ≈ 45 ms (doubled model: 23 ms at 10 J,
 #: 38 ms at 11 J, 51 ms at 12 J, 73 ms at 14 J) and :func:`pronk_swing` uses the short-flight rules.
@@ -89,14 +104,80 @@ def pronk() -> ControllerSettings:
     )
 
 
+class PhysicsSwingSchedule:
+    """``E^d -> SwingSettings`` from the plan of each energy and the robot's geometry
+    (:func:`wbc_modes.control.swing_design.swing_settings_from_plan`; no constants keyed to energies).
+
+    The plans come from the paper robot's gait library at the QP's μ (the one the scenarios plan with), the leg
+    inertia from its Pinocchio model; both are built on the first call and the settings cached per energy.
+
+    Args:
+        gait: ``"trot"`` or ``"pronk"``.
+        design: The chosen clearance, damping and factors.
+        mu: Friction coefficient of the plans.
+        overrides: SwingSettings fields set on top of the design (e.g. ``{"clearance": 0.02}``: C's
+            clearance-following lengths, ``{"spring_feedforward": "target"}``).
+    """
+
+    def __init__(self, gait: str, design: SwingDesign | None = None, mu: float = 0.8,
+                 overrides: dict[str, object] | None = None) -> None:
+        self.gait, self.design, self.mu = gait, design if design is not None else SwingDesign(), float(mu)
+        self.overrides = dict(overrides or {})
+        self._cache: dict[float, SwingSettings] = {}
+        self._lib: object = None
+        self._geometry: object = None
+        replace(SwingSettings(), **self.overrides)  # validate now
+
+    def __call__(self, energy: float) -> SwingSettings:
+        key = round(float(energy), 9)
+        if key not in self._cache:
+            from ..gaits import paper_library
+            from ..robot.model import RobotModel
+            from .swing_design import SwingGeometry, swing_settings_from_plan
+
+            if self._lib is None:
+                self._lib = paper_library(self.mu)
+                self._geometry = SwingGeometry.of(RobotModel("elastic_quadruped"))
+            gm = self._lib[self.gait]  # type: ignore[index]
+            s = swing_settings_from_plan(gm.planner.touchdown(key), gm.model, self._geometry, self.gait,  # type: ignore[arg-type]
+                                         self.design)
+            self._cache[key] = replace(s, **self.overrides)
+        return self._cache[key]
+
+    def __repr__(self) -> str:
+        return f"PhysicsSwingSchedule({self.gait!r}, {self.design!r}, overrides={self.overrides})"
+
+
+def trot_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
+    """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`), else as :func:`trot`."""
+    return replace(trot(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides))
+
+
+def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
+    """The pronk with its swing settings from physics (one extension rule for short and long flights)."""
+    return replace(pronk(), swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides))
+
+
+#: The measured presets under their own name (they interpolate constants between 10 J and 14 J).
+trot_paper_anchors = trot
+pronk_paper_anchors = pronk
+
 #: Preset factories by gait name.
 PRESETS = {"trot": trot, "pronk": pronk}
+#: Preset factories by gait and variant: ``"default"`` (what :data:`PRESETS` gives), ``"paper_anchors"`` (the
+#: measured 10 / 14 J schedules) and ``"physics"`` (:func:`trot_physics` / :func:`pronk_physics`).
+VARIANTS = {
+    "trot": {"default": trot, "paper_anchors": trot_paper_anchors, "physics": trot_physics},
+    "pronk": {"default": pronk, "paper_anchors": pronk_paper_anchors, "physics": pronk_physics},
+}
 
 
-def preset(gait: str) -> ControllerSettings:
-    """The preset of ``gait`` (``"trot"`` or ``"pronk"``)."""
+def preset(gait: str, variant: str = "default") -> ControllerSettings:
+    """The preset of ``gait`` (``"trot"`` or ``"pronk"``) in ``variant`` (see :data:`VARIANTS`)."""
     from ..errors import ParameterError
 
     if gait not in PRESETS:
         raise ParameterError(f"no preset for gait {gait!r}; expected one of {sorted(PRESETS)}")
-    return PRESETS[gait]()
+    if variant not in VARIANTS[gait]:
+        raise ParameterError(f"no preset variant {variant!r} for {gait!r}; expected one of {sorted(VARIANTS[gait])}")
+    return VARIANTS[gait][variant]()

@@ -134,6 +134,15 @@ class SwingSettings:
             its world-frame angle is within this of α_atk [rad] (``None``: all legs at the apex, ż <= 0).
         fit_attack_length: Pronk flight: cut each end's attack length to what reaches the ground from the
             hips' current height plus this [m] (``None``: the planned r_atk).
+        extend_lead_time: Pronk flight: extend a sweeping leg only once the predicted time to touch-down is at
+            most this [s] (its extension time; with ``extend_angle_tol`` both must hold; ``None``: no time rule).
+        clearance: Retract / sweep lengths follow the ground: each swing leg is commanded the longest length
+            whose foot clears the ground by this [m] at the leg's current world angle and hip height,
+            ``(z_hip − ρ − c) / cos α``, between the reach's lower end and the attack length (``None``: the fixed
+            ``tuck_length`` / ``sweep_length``).
+        spring_feedforward: ``"measured"`` (eq. 19 as printed: f_k = ∂U_k/∂q at the measured q, the springs
+            cancelled) or ``"target"`` (f_k at the target q_d: only the static spring torque of the target is fed
+            forward, the springs' own pull towards it is left to help the PD).
     """
 
     kp: float = 4.5  # [N m/rad]
@@ -146,9 +155,16 @@ class SwingSettings:
     target_rate: float = math.inf  # [rad/s]
     extend_angle_tol: float | None = None  # [rad]
     fit_attack_length: float | None = None  # [m]
+    extend_lead_time: float | None = None  # [s]
+    clearance: float | None = None  # [m]
+    spring_feedforward: Literal["measured", "target"] = "measured"
 
     def __post_init__(self) -> None:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
+        _optional_nonneg(self, "extend_lead_time")
+        _optional_nonneg(self, "clearance")
+        if self.spring_feedforward not in ("measured", "target"):
+            raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
         _positive(self, "tuck_length", "sweep_length")
         if not (isinstance(self.target_rate, (int, float)) and self.target_rate > 0 and not math.isnan(self.target_rate)):
             raise ParameterError(f"SwingSettings.target_rate must be > 0 (inf: no limit) [rad/s], got {self.target_rate!r}")

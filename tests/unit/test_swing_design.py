@@ -1,0 +1,157 @@
+"""wbc_modes.control.swing_design: swing settings from the plan and the robot (no energy anchors), the spring
+bound of the swing, the physics presets, and the flight controller's new rules (clearance lengths, time-based
+pronk extension, spring feed-forward at the target)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wbc_modes.control import presets
+from wbc_modes.control.flight import FlightController
+from wbc_modes.control.settings import SwingSettings
+from wbc_modes.control.swing_design import (
+    SwingDesign,
+    SwingGeometry,
+    clearance_length,
+    stance_hip_heights,
+    swing_settings_from_plan,
+    swing_spring_bound,
+)
+from wbc_modes.errors import ParameterError
+from wbc_modes.gaits import paper_library
+
+ENERGIES = np.arange(9.5, 20.01, 0.5)
+
+
+@pytest.fixture(scope="module")
+def lib():
+    return paper_library(0.8)
+
+
+@pytest.fixture(scope="module")
+def geometry():
+    from wbc_modes.robot.model import RobotModel
+
+    return SwingGeometry.of(RobotModel("elastic_quadruped"))
+
+
+def test_geometry_from_pinocchio(geometry):
+    # thigh 0.124 kg, shank 0.060 kg on 0.12 m links: the leg's inertia about the hip is a few 1e-3 kg m²
+    assert 1.5e-3 < geometry.leg_inertia < 4e-3
+    assert geometry.l1 == geometry.l2 == 0.12 and geometry.hip_x == pytest.approx(0.165)
+    assert geometry.tau_max == 10.0
+    with pytest.raises(ParameterError):
+        SwingGeometry(0.12, 0.12, 0.165, 0.005, 0.0, 10.0)
+
+
+def test_hip_heights_follow_the_planned_stance(lib):
+    gm = lib["trot"]
+    plan = gm.planner.touchdown(14.0)
+    t, zh = stance_hip_heights(gm.model, plan)
+    assert t[-1] == pytest.approx(plan.t_stance)
+    # starts at the touch-down height, ends at the (mirrored) take-off height, dips in between
+    assert zh[0].mean() == pytest.approx(plan.x_b[1], abs=2e-3)
+    assert zh[-1].mean() == pytest.approx(plan.x_b_takeoff[1], abs=2e-3)
+    assert zh.min() < plan.x_b[1] - 0.01
+
+
+def test_clearance_length():
+    assert clearance_length(0.18, 0.0, 0.02) == pytest.approx(0.16)
+    assert clearance_length(0.18, 0.5, 0.02) == pytest.approx(0.16 / math.cos(0.5))
+
+
+@pytest.mark.parametrize("gait", ["trot", "pronk"])
+def test_settings_vary_smoothly_and_monotonically_over_the_range(lib, geometry, gait):
+    """No regime switch: every setting is a continuous, monotonic function of E^d over 9.5–20 J."""
+    gm = lib[gait]
+    rows = [swing_settings_from_plan(gm.planner.touchdown(e), gm.model, geometry, gait) for e in ENERGIES]
+    for name in ("sweep_length", "tuck_length", "retraction_rate", "retraction_max"):
+        v = np.array([getattr(s, name) for s in rows])
+        d = np.diff(v)
+        assert np.all(d <= 1e-12) or np.all(d >= -1e-12), name  # monotonic
+        assert np.max(np.abs(d)) < 0.2 * np.max(np.abs(v)), name  # no jump between 0.5 J steps
+    kp = np.array([s.kp for s in rows])
+    assert np.max(np.abs(np.diff(kp))) < 0.25 * kp.max()
+    lo = abs(geometry.l1 - geometry.l2)
+    for s, e in zip(rows, ENERGIES):
+        plan = gm.planner.touchdown(e)
+        assert lo < s.sweep_length <= plan.r_atk + 1e-12 and lo < s.tuck_length <= plan.r_atk + 1e-12
+        assert s.kp * 2 * plan.alpha_atk <= geometry.tau_max + 1e-9  # the PD does not saturate over the swing
+    if gait == "pronk":
+        assert all(s.extend_lead_time is not None and s.fit_attack_length == 0.0 for s in rows)
+
+
+def test_trot_lengths_clear_the_lowest_hip(lib, geometry):
+    gm = lib["trot"]
+    c = 0.03
+    plan = gm.planner.touchdown(16.0)
+    s = swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(clearance=c))
+    _, zh = stance_hip_heights(gm.model, plan)
+    assert zh.min() - s.sweep_length == pytest.approx(c)  # the foot under the lowest hip clears by c
+    with pytest.raises(ParameterError):
+        swing_settings_from_plan(plan, gm.model, geometry, "gallop")
+    with pytest.raises(ParameterError):
+        SwingDesign(retraction_match=1.5)
+
+
+def test_spring_bound(lib):
+    gm = lib["trot"]
+    plan = gm.planner.touchdown(14.0)
+    b = swing_spring_bound(gm.model, plan, 650.0, 0.21, 4.53, clearance=0.02)
+    expect = 650.0 * ((0.21 - b.r_min) ** 2 - (0.21 - b.r_takeoff) ** 2)  # two legs × ½ k_r Δ(r0 − r)²
+    assert b.energy_per_stride == pytest.approx(expect)
+    assert b.cot == pytest.approx(expect / (4.53 * 9.81 * plan.stride)) and b.cot_abs == pytest.approx(2 * b.cot)
+    # more clearance, more spring energy
+    assert swing_spring_bound(gm.model, plan, 650.0, 0.21, 4.53, clearance=0.03).energy_per_stride > expect
+
+
+def test_physics_presets_have_no_energy_anchor():
+    for make in (presets.trot_physics, presets.pronk_physics):
+        s = make()
+        a, b = s.swing_for(11.49), s.swing_for(11.51)  # where the measured pronk preset switched rules
+        assert abs(a.kp - b.kp) < 0.05 * a.kp and abs(a.sweep_length - b.sweep_length) < 1e-3
+    assert presets.preset("trot", "physics").swing_schedule is not None
+    assert presets.preset("pronk", "paper_anchors").swing_schedule is presets.pronk_swing
+    with pytest.raises(ParameterError):
+        presets.preset("trot", "nope")
+    s = presets.trot_physics(clearance=0.02).swing_for(14.0)
+    assert s.clearance == 0.02
+    with pytest.raises(ParameterError):
+        presets.trot_physics(spring_feedforward="sometimes")
+
+
+def _flight(settings: SwingSettings) -> FlightController:
+    return FlightController([1, 1, -1, -1], [True, True, False, False], [-1.0, 1.6, -1.0, 1.6, 1.2, -1.4, 1.2, -1.4],
+                            settings)
+
+
+def test_clearance_lengths_follow_the_hips():
+    fc = _flight(SwingSettings(clearance=0.02))
+    fc.schedule.set([0, 1, 2, 3], "sweep", 0.0)
+    q = np.array([-0.3, 0.8, -0.3, 0.8, 0.3, -0.8, 0.3, -0.8])
+    p_atk = np.array([0.4, 0.19, 0.4, 0.19])
+    low = fc.targets(q, p_atk, 0.0, hip_heights=[0.15] * 4)
+    high = fc.targets(q, p_atk, 0.0, hip_heights=[0.175] * 4)
+    _, r_now = fc.targets(q, p_atk, 0.0).beta, fc.targets(q, p_atk, 0.0).r
+    beta_now = np.array([fc.targets(q, p_atk, 0.0).beta])  # noqa: F841 (same angles)
+    assert np.all(low.r < high.r) and np.all(high.r <= 0.19 + 1e-12)
+    from wbc_modes.robot.kinematics import leg_polar
+    b, _ = leg_polar(q[0::2], q[1::2])
+    np.testing.assert_allclose(low.r, np.minimum((0.15 - 0.02) / np.cos(b), 0.19), rtol=1e-12)
+    assert np.all(r_now == 0.12)  # without hip heights: the fixed sweep length
+
+
+def test_time_rule_of_the_pronk_extension():
+    fc = _flight(SwingSettings(extend_lead_time=0.03))
+    fc.schedule.set([0, 1, 2, 3], "sweep", 0.0)
+    beta = np.zeros(4)
+    p = np.array([0.3, 0.19, 0.3, 0.19])
+    assert fc.ready_to_extend(beta, 0.0, 0.5, p, t_td=0.05) == []
+    assert fc.ready_to_extend(beta, 0.0, 0.5, p, t_td=0.02) == [0, 1, 2, 3]  # rising, but touch-down is near
+    both = _flight(SwingSettings(extend_lead_time=0.03, extend_angle_tol=0.05))
+    both.schedule.set([0, 1, 2, 3], "sweep", 0.0)
+    assert both.ready_to_extend(np.array([0.28, 0.0, 0.28, 0.0]), 0.0, 0.5, p, t_td=0.02) == [0, 2]
+    assert both.ready_to_extend(np.array([0.28, 0.0, 0.28, 0.0]), 0.0, 0.5, p, t_td=0.04) == []

@@ -1,0 +1,281 @@
+"""Swing settings from physics: the plan of each energy and the robot's geometry (paper §VI-B, eq. 19).
+
+Instead of constants keyed to energies, every :class:`~wbc_modes.control.settings.SwingSettings` entry follows
+from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the legs:
+
+* **Hip heights.**  The reduced model's stance (eq. 7) is integrated from the planned touch-down state over
+  t_stance (:func:`stance_hip_heights`); the swing legs' hips ride at these heights while the other group is in
+  stance, and at ≈ the take-off height in flight.  On the full robot the trunk stands a foot radius ρ higher
+  and a foot's lowest point is ``z_hip − r cos α − ρ``, so a foot clears the ground by c at
+  ``r ≤ (z_red − c) / cos α`` with z_red the reduced model's hip height.
+* **Lengths.**  The swing leg passes under its hip (α = 0) during the other group's stance at the lowest hip
+  height: ``sweep_length = z_red,min − c``; the tuck passes under the hip in the flight after lift-off at the
+  take-off height: ``tuck_length = z_TO − c`` (both at most the attack length: a leg is never commanded longer
+  than it lands).  The clearance c is the one number chosen (default :data:`DEFAULT_CLEARANCE`).
+* **Retraction** (ground-speed matching): a leg sweeping back at ω lands with the foot's horizontal speed
+  ``ẋ − ω r cos α``; ``retraction_rate = κ ẋ_TD / (r_atk cos α_atk)`` with κ the matched fraction, and the lead
+  ``retraction_max`` is what the leg covers at that rate within its response time 1/ω_n (it cannot follow a
+  faster target anyway).
+* **PD gains** from the leg's inertia (Pinocchio: the largest eigenvalue I_leg of the swing leg's 2 × 2
+  joint-space inertia at the attack configuration) and the time the motion has, T (trot: the sweep over the
+  other pair's stance, t_stance; pronk: the whole swing within the flight, t_flight): the closed-loop leg's
+  natural period equals T, ``ω_n = 2π / T``, ``K_p = I_leg ω_n²``, ``K_v = 2 ζ I_leg ω_n`` (ζ = 0.7), with
+  K_p at most ``τ_max / Δq`` (the torque limit over the swing's angle 2 α_atk: the PD does not saturate);
+* **Rate limit**: the targets move no faster than twice the swing's mean rate, ``2 · 2 α_atk / T`` (a smooth
+  minimum-jerk swing peaks at 1.875 × its mean rate);
+* **Pronk extension**: extend a leg from the sweep to the attack configuration when the predicted time to
+  touch-down equals its extension time ``t_ext = π / ω_n`` (half a natural period), and only once it has
+  swung to within ``extend_angle_tol`` = 0.1 α_atk of α_atk (its last tenth; short flights: the time rule holds
+  from lift-off and the angle rule decides; long flights: the time rule does), with the attack length fitted
+  to the hips' height; one rule for all flights.
+* **Following the ground** (``SwingSettings.clearance``): instead of fixed tuck / sweep lengths each swing
+  leg is commanded at every tick the longest length that clears the ground by c from its hip's current height
+  at its current angle — the radial springs are compressed only as far and for as long as the clearance needs
+  (measured: trot 14 J CoT 1.31 → 1.02, 10 J 1.38 → 1.13, 6 s runs).
+
+:func:`swing_spring_bound` is the physics bound of the swing's spring work: the energy the swing pair's
+radial springs must take to shorten the legs from their take-off length to the shortest length the clearance
+needs (:func:`clearance_length` at α = 0), per stride, and its cost-of-transport equivalent.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ParameterError
+from .settings import SwingSettings
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..gait_plan import GaitPlan
+    from ..reduced.model import ReducedModel
+    from ..robot.model import RobotModel
+
+__all__ = [
+    "DEFAULT_CLEARANCE",
+    "SwingBound",
+    "SwingDesign",
+    "SwingGeometry",
+    "clearance_length",
+    "stance_hip_heights",
+    "swing_settings_from_plan",
+    "swing_spring_bound",
+]
+
+Array = NDArray[np.float64]
+
+#: Foot clearance of the swing legs over the ground [m] (the foot sphere's lowest point).
+DEFAULT_CLEARANCE = 0.02
+
+
+@dataclass(frozen=True)
+class SwingGeometry:
+    """What the swing design needs of the robot.
+
+    Attributes:
+        l1, l2: Thigh and shank lengths [m].
+        hip_x: Half the hip spacing a [m].
+        foot_radius: ρ [m].
+        leg_inertia: Largest eigenvalue of a swing leg's 2 × 2 joint-space inertia at a typical swing
+            configuration [kg m²].
+        tau_max: Smallest joint torque limit [N m].
+    """
+
+    l1: float  # [m]
+    l2: float  # [m]
+    hip_x: float  # [m]
+    foot_radius: float  # [m]
+    leg_inertia: float  # [kg m²]
+    tau_max: float  # [N m]
+
+    def __post_init__(self) -> None:
+        for name in ("l1", "l2", "hip_x", "leg_inertia", "tau_max"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"SwingGeometry.{name} must be finite and > 0, got {v!r}")
+        if not (math.isfinite(self.foot_radius) and self.foot_radius >= 0):
+            raise ParameterError(f"SwingGeometry.foot_radius must be >= 0, got {self.foot_radius!r}")
+
+    @classmethod
+    def of(cls, robot: RobotModel, alpha: float = 0.4, r: float = 0.19) -> SwingGeometry:
+        """From a Pinocchio robot model: leg inertia of the first leg at polar (α, r) (trunk level)."""
+        desc = robot.desc
+        leg = desc.leg_names[0]
+        l1, l2 = robot.legs[leg].lengths
+        q = np.concatenate([[0.0, 0.3, 0.0], np.array(desc.q_fix_joints(), dtype=np.float64)])
+        i = list(desc.joint_names).index(desc.legs[leg].hip)
+        q[3 + i:5 + i] = robot.leg_configuration(leg, alpha, r)
+        M = robot.mass_matrix(q)[3 + i:5 + i, 3 + i:5 + i]
+        lim = desc.torque_limit_vector()
+        return cls(l1=float(l1), l2=float(l2), hip_x=float(robot.hip_offset), foot_radius=float(desc.foot_radius),
+                   leg_inertia=float(np.linalg.eigvalsh(M)[-1]), tau_max=float(np.min(lim)))
+
+
+@dataclass(frozen=True)
+class SwingDesign:
+    """The few chosen numbers of the physics design (everything else follows from the plan).
+
+    Attributes:
+        clearance: Foot clearance c [m].
+        zeta: Damping ratio of the swing PD.
+        retraction_match: κ, the fraction of the touch-down speed matched by leg retraction.
+        rate_factor: Rate limit over the swing's mean rate.
+        min_length_margin: Commanded lengths stay this far above |l1 − l2| (reach) [m].
+        extend_fraction: Pronk: a leg extends only in the last this fraction of its swing (within
+            ``extend_fraction · α_atk`` of the attack angle; an extended leg short of α_atk strikes the ground).
+        follow_ground: Retract / sweep lengths follow the ground at every tick (``SwingSettings.clearance`` = c:
+            the springs are compressed only as far and as long as the clearance needs) instead of the fixed
+            tuck / sweep lengths (which then remain the fallback).
+    """
+
+    clearance: float = DEFAULT_CLEARANCE  # [m]
+    zeta: float = 0.7
+    retraction_match: float = 0.7
+    rate_factor: float = 2.0
+    min_length_margin: float = 0.02  # [m]
+    extend_fraction: float = 0.1
+    follow_ground: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("clearance", "zeta", "rate_factor", "min_length_margin", "extend_fraction"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"SwingDesign.{name} must be finite and > 0, got {v!r}")
+        if not 0.0 <= self.retraction_match <= 1.0:
+            raise ParameterError(f"SwingDesign.retraction_match must lie in [0, 1], got {self.retraction_match!r}")
+
+
+def stance_hip_heights(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tuple[Array, Array]:
+    """Reduced-model hip heights over the planned stance (eq. 7 integrated from the touch-down state, RK4).
+
+    Args:
+        model: The reduced model of the gait (its potential carries the trunk).
+        plan: The gait plan (touch-down state, t_stance).
+        n: RK4 steps over t_stance.
+
+    Returns:
+        ``(t, z_hips)``: times (n + 1,) [s] and hind / front hip heights (n + 1, 2) [m], feet at z = 0.
+    """
+    dt = plan.t_stance / n
+    y = np.concatenate([plan.x_b, plan.xdot_b]).astype(np.float64)
+
+    def f(s: Array) -> Array:
+        return np.concatenate([s[3:], model.accel_double_support(s[:3])])
+
+    a = model.params.a
+    out = np.empty((n + 1, 2))
+    for k in range(n + 1):
+        z, phi = y[1], y[2]
+        out[k] = (z - a * math.sin(phi), z + a * math.sin(phi))
+        if k < n:
+            k1 = f(y)
+            k2 = f(y + 0.5 * dt * k1)
+            k3 = f(y + 0.5 * dt * k2)
+            k4 = f(y + dt * k3)
+            y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return np.linspace(0.0, plan.t_stance, n + 1), out
+
+
+def clearance_length(z_hip_red: float, alpha: float, clearance: float) -> float:
+    """Longest leg whose foot clears the ground by ``clearance`` at world angle α [m]: (z − c) / cos α.
+
+    Args:
+        z_hip_red: Hip height of the reduced model (feet centres at z = 0; the full robot's minus ρ) [m].
+        alpha: Leg angle from the vertical [rad].
+        clearance: c [m].
+    """
+    return (z_hip_red - clearance) / max(math.cos(alpha), 1e-6)
+
+
+class SwingBound(NamedTuple):
+    """The least radial spring energy the swing pair must take to clear the ground (per stride).
+
+    Attributes:
+        r_takeoff: Leg length at take-off [m] (the planned attack length; mirror state).
+        r_min: Shortest length the clearance needs: the lowest hip height over the other pair's stance minus c [m].
+        energy_per_stride: ΔU_k of the pair, both legs shortened from r_takeoff to r_min [J] (one pair swings per
+            stride of the trot; both pairs, i.e. twice, in the pronk's flight).
+        cot: Its cost-of-transport equivalent ΔU / (m_total g · stride).
+        cot_abs: The |work| equivalent if the motors also absorb the spring's return (2 ΔU).
+    """
+
+    r_takeoff: float
+    r_min: float
+    energy_per_stride: float
+    cot: float
+    cot_abs: float
+
+
+def swing_spring_bound(model: ReducedModel, plan: GaitPlan, k_r: float, r0: float, total_mass: float,
+                       clearance: float = DEFAULT_CLEARANCE, pairs: int = 1, g: float = 9.81) -> SwingBound:
+    """The physics bound of the swing's spring work (see :class:`SwingBound`).
+
+    Args:
+        model: Reduced model of the gait (hip heights over the stance).
+        plan: Gait plan of the energy.
+        k_r: Radial stiffness of one leg of a pair [N/m]; r0 its rest length [m].
+        total_mass: The robot's mass [kg].
+        clearance: Foot clearance c [m].
+        pairs: Swinging pairs per stride (trot 1; pronk 2, the flight's swing of all four legs).
+        g: Gravity [m/s²].
+    """
+    _, zh = stance_hip_heights(model, plan)
+    z_min = float(np.min(zh)) if pairs == 1 else float(plan.x_b_takeoff[1])
+    r_to = float(plan.r_atk)
+    r_min = min(r_to, clearance_length(z_min, 0.0, clearance))
+    dU = pairs * 2 * 0.5 * k_r * ((r0 - r_min) ** 2 - (r0 - r_to) ** 2)
+    w = total_mass * g * plan.stride
+    return SwingBound(r_to, r_min, float(dU), float(dU / w), float(2 * dU / w))
+
+
+def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: SwingGeometry, gait: str = "trot",
+                             design: SwingDesign | None = None) -> SwingSettings:
+    """The swing settings of one energy from its plan and the robot (see the module docstring).
+
+    Args:
+        plan: Gait plan of E^d (eq. 15).
+        model: Reduced model of the gait (trot: one pair's potential; pronk: the doubled one).
+        geometry: The robot's legs.
+        gait: ``"trot"`` or ``"pronk"``.
+        design: The chosen clearance, damping and factors (default :class:`SwingDesign`).
+
+    Raises:
+        ParameterError: an unknown gait.
+    """
+    d = design if design is not None else SwingDesign()
+    if gait not in ("trot", "pronk"):
+        raise ParameterError(f"gait must be 'trot' or 'pronk', got {gait!r}")
+    c = d.clearance
+    r_atk, a_atk = float(plan.r_atk), abs(float(plan.alpha_atk))
+    lo = abs(geometry.l1 - geometry.l2) + d.min_length_margin
+    z_to = float(plan.x_b_takeoff[1])
+    if gait == "trot":
+        _, zh = stance_hip_heights(model, plan)
+        sweep = clearance_length(float(np.min(zh)), 0.0, c)
+        T = plan.t_stance
+    else:  # all legs swing within the flight, hips at ≈ the take-off height
+        sweep = clearance_length(z_to, 0.0, c)
+        T = plan.t_flight
+    tuck = clearance_length(z_to, 0.0, c)
+    sweep = float(np.clip(sweep, lo, r_atk))
+    tuck = float(np.clip(tuck, lo, r_atk))
+    I = geometry.leg_inertia
+    wn = 2.0 * math.pi / T
+    dq = 2.0 * a_atk
+    kp = min(I * wn * wn, geometry.tau_max / max(dq, 1e-3))
+    wn_eff = math.sqrt(kp / I)
+    kv = 2.0 * d.zeta * I * wn_eff
+    omega = d.retraction_match * abs(float(plan.xdot_b[0])) / (r_atk * math.cos(a_atk))
+    ret_max = omega / wn_eff
+    rate = d.rate_factor * dq / T
+    kw: dict[str, object] = {}
+    if gait == "pronk":
+        kw = {"extend_lead_time": math.pi / wn_eff, "extend_angle_tol": d.extend_fraction * a_atk,
+              "fit_attack_length": 0.0}
+    return SwingSettings(kp=kp, kv=kv, tuck_length=tuck, sweep_length=sweep, retraction_rate=omega,
+                         retraction_max=ret_max, target_rate=rate,
+                         clearance=c if d.follow_ground else None, **kw)  # type: ignore[arg-type]
