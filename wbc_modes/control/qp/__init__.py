@@ -21,59 +21,14 @@ Example::
     solution = stack.solve(problem, fallback_tau=tau_pinv)
 """
 
-from .constraints import (
-    Constraint,
-    DynamicsConstraint,
-    EqualityConstraint,
-    FrictionCone,
-    InequalityConstraint,
-    NoSlipConstraint,
-    NormalForceLimits,
-    RowBlock,
-    TorqueLimits,
-)
-from .layout import NO_BOUND, QPLayout
-from .problem import PassiveSolution, QPInputs, TorqueQPProblem, solve_passive
-from .settings import QPSettings, TorqueQPWeights
-from .solver import TorqueQP, TorqueQPSolution, pseudo_inverse_torques, replay, solve_torque_qp
-from .stack import QPStack, build_torque_qp, default_stack
-from .tasks import (
-    AccelerationRegularizationTask,
-    ContactForceTask,
-    Task,
-    TorqueRegularizationTask,
-    TrunkWrenchTask,
-)
+from . import constraints, layout, problem, settings, solver, stack, tasks
+from .constraints import *  # noqa: F403 - the package re-exports its modules' public names
+from .layout import *  # noqa: F403
+from .problem import *  # noqa: F403
+from .settings import *  # noqa: F403
+from .solver import *  # noqa: F403
+from .stack import *  # noqa: F403
+from .tasks import *  # noqa: F403
 
-__all__ = [
-    "NO_BOUND",
-    "AccelerationRegularizationTask",
-    "Constraint",
-    "ContactForceTask",
-    "DynamicsConstraint",
-    "EqualityConstraint",
-    "FrictionCone",
-    "InequalityConstraint",
-    "NoSlipConstraint",
-    "NormalForceLimits",
-    "PassiveSolution",
-    "QPInputs",
-    "QPLayout",
-    "QPSettings",
-    "QPStack",
-    "RowBlock",
-    "Task",
-    "TorqueLimits",
-    "TorqueQP",
-    "TorqueQPProblem",
-    "TorqueQPSolution",
-    "TorqueQPWeights",
-    "TorqueRegularizationTask",
-    "TrunkWrenchTask",
-    "build_torque_qp",
-    "default_stack",
-    "pseudo_inverse_torques",
-    "replay",
-    "solve_passive",
-    "solve_torque_qp",
-]
+__all__ = sorted({*constraints.__all__, *layout.__all__, *problem.__all__, *settings.__all__, *solver.__all__,
+                  *stack.__all__, *tasks.__all__})
