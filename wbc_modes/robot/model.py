@@ -137,6 +137,7 @@ class RobotModel:
         self.total_mass = float(pin.computeTotalMass(self.model))
         self.gravity_acc = GRAVITY
         self._zeros = np.zeros(self.nv)
+        self._lower = np.tril_indices(self.nv, -1)  # strictly lower triangle (M is symmetric)
 
     def __repr__(self) -> str:
         return f"RobotModel({self.desc.name!r}, nv={self.nv}, mass={self.total_mass:.4g} kg)"
@@ -195,8 +196,8 @@ class RobotModel:
     # ------------------------------------------------------------------ dynamics (eq. 1)
     def mass_matrix(self, q: ArrayLike) -> Array:
         """Joint-space inertia M(q) (nv, nv) of eq. (1) (CRBA, symmetrised)."""
-        M = pin.crba(self.model, self.data, self._q(q))
-        M = np.triu(M) + np.triu(M, 1).T
+        M = pin.crba(self.model, self.data, self._q(q)).copy()  # CRBA fills the upper triangle
+        M[self._lower] = M.T[self._lower]
         return M if self._identity else M[np.ix_(self.pin_index, self.pin_index)]
 
     def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> Array:
@@ -265,8 +266,8 @@ class RobotModel:
         fs = self.feet_of(feet)
         qp, vp = self._q(q), self._q(v, "v")
         m, d = self.model, self.data
-        M = pin.crba(m, d, qp)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = pin.crba(m, d, qp).copy()  # CRBA fills the upper triangle
+        M[self._lower] = M.T[self._lower]
         h = pin.nonLinearEffects(m, d, qp, vp).copy()
         g = pin.computeGeneralizedGravity(m, d, qp).copy()
         pin.forwardKinematics(m, d, qp, vp, self._zeros)
