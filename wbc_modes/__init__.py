@@ -60,6 +60,17 @@ _LAZY = {
     "LegsKinematics": ".robot.kinematics",
     "planar_legs": ".robot.kinematics",
     "PolynomialFit": ".robot.spring_fit",
+    # the reduced model from a robot, and the spring design (paper §III)
+    "LegWorkspace": ".params",
+    "SagittalGeometry": ".params",
+    "SpringDesigner": ".design",
+    "SpringDesign": ".design",
+    "DesignSettings": ".design",
+    "DesignEvaluation": ".design",
+    "ConstraintMargin": ".design",
+    "SpeedMap": ".design",
+    "design_springs": ".design",
+    "evaluate_design": ".design",
 }
 
 __all__ = [

@@ -103,9 +103,17 @@ class SpringDesigner(DesignChecker):
 
 
     def _objective(self, ev: DesignEvaluation) -> float:
+        """To minimise: minus the smooth minimum of the normalised margins, plus 10³ per unchecked stage.
+
+        An evaluation stops early without a stable equilibrium (2 stages unchecked) or without a gait
+        (1 stage: no workspace, torque, ... constraints), so it must rank below every fully checked design,
+        however violated those are (e.g. torque limits far too low).
+        """
         n = np.array([c.normalized for c in ev.constraints])
         t = self.settings.softmin
-        return float(-(n.min() - t * math.log(np.sum(np.exp(-(n - n.min()) / t)))))
+        names = {c.name for c in ev.constraints}
+        stages = 0 if ev.speed_map is not None else (1 if "gait_range" in names else 2)
+        return float(-(n.min() - t * math.log(np.sum(np.exp(-(n - n.min()) / t)))) + 1e3 * stages)
 
     def design(self, reference: bool = True) -> SpringDesign:
         """Search the springs (grid, then Nelder–Mead), check the best at full accuracy.

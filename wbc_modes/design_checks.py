@@ -11,7 +11,7 @@ name                 condition                                                  
 stability_support    2 k_r r0 / (m g) >= f (radial springs carry the weight, §III-C)          ratio/f - 1
 stability_swing      k_α / (m g z_eq / 2) >= f (positive swing stiffness K_xx, §III-C)        ratio/f - 1
 speed_low            slowest gait speed v(E*) <= v_min (the planner's gait range, eq. 15)     /v_min
-speed_high           fastest computed gait speed >= v_max                                     1 or < 0
+speed_high           fastest gait speed up to E_eq + cap · m g r_max >= v_max               1 or < 0
 speed_monotonic      dv/dE > 0 over the operating energies (E ↔ v invertible, Fig. 7)         1 or < 0
 gait_range           some orbit's turning point leaves the friction cone (gait with flight)   1 or < 0
 touchdown_load       per-foot F_z at touch-down >= λ m g / 2 (feasible at μ, eq. 15)          /(1 - λ)
@@ -64,7 +64,9 @@ class DesignSettings:
         min_touchdown_load: λ, per-foot F_z at touch-down as a fraction of m g / 2.
         phi_tol: Largest |φ| along the swing orbits accepted as decoupled [rad].
         energy_budget: Manifolds span E_eq .. E_eq + budget · ½ m v_max² [J] (doubled, up to twice, while the
-            fastest gait computed is slower than v_max).
+            fastest gait computed is slower than v_max) ...
+        energy_cap: ... but at most E_eq + cap · m g r_max [J] (lifting the trunk by `cap` leg lengths: the
+            swing orbits beyond leave any leg's workspace, and their continuation breaks down).
         search_manifold, final_manifold: Manifold settings of the search and of the final check.
         n_check: Exactly planned energies over the operating range in the final check.
         n_stance: Samples of each stance arc.
@@ -78,6 +80,7 @@ class DesignSettings:
     min_touchdown_load: float = 0.25
     phi_tol: float = 1e-6  # [rad]
     energy_budget: float = 2.5
+    energy_cap: float = 3.0
     search_manifold: ManifoldSettings = _COARSE
     final_manifold: ManifoldSettings = field(default_factory=ManifoldSettings)
     n_check: int = 5
@@ -260,18 +263,20 @@ class DesignChecker:
             return done()
         model = ReducedModel(G.params(k_alpha, k_r, r0))
         e_eq = float(model.energy(model.equilibrium(), np.zeros(3)))
-        budget = S.energy_budget
+        budget, cap = S.energy_budget, S.energy_cap * G.m * G.g * G.workspace.r_max
         for _ in range(3):
-            d_e = max(budget * 0.5 * G.m * self.v_max**2, 0.5)
+            d_e = min(max(budget * 0.5 * G.m * self.v_max**2, 0.5), cap)
             try:
                 man = compute_eigenmanifold(model, "swing", (e_eq + 0.01 * d_e, e_eq + d_e), allow_partial=True,
                                             settings=S.final_manifold if full else S.search_manifold)
-            except ConvergenceError:
-                cons.append(_c("gait_range", math.inf, 0.0, "N", True, 1.0, "no swing mode computed"))
+            except (ConvergenceError, ValueError) as exc:  # the continuation broke down (ValueError: see report)
+                cons.append(_c("gait_range", math.inf, 0.0, "N", True, 1.0,
+                               f"no swing mode computed: {' '.join(str(exc).split())[:120]}"))
                 return done()
             planner = GaitPlanner(model, man, mu=self.mu, rtol=1e-11 if full else 1e-8)
             table, marg = self._table(planner, full)
-            if not table or table[-1][1].speed >= 1.05 * self.v_max or not man.continuation["complete"]:
+            if (not table or table[-1][1].speed >= 1.05 * self.v_max or not man.continuation["complete"]
+                    or d_e >= cap):
                 break  # extend the range only for a gait that is too slow on a complete manifold
             budget *= 2.0
         cons.append(_c("gait_range", float(marg[-1]), 0.0, "N", True, 0.5 * G.m * G.g,
@@ -279,15 +284,19 @@ class DesignChecker:
                        passed=len(table) >= 2))
         if len(table) < 2:
             return done()
-        e_star, v_star = self._slowest(planner, marg, full)
-        smap = SpeedMap((e_star, *(e for e, _ in table)), (v_star, *(p.speed for _, p in table)))
+        rows = [(e, p.speed) for e, p in table]
+        star = self._slowest(planner, marg, full)
+        if star is not None and star[0] < rows[0][0]:
+            rows.insert(0, star)
+        smap = SpeedMap(tuple(e for e, _ in rows), tuple(v for _, v in rows))
+        e_star, v_star = rows[0]
         v_top = smap.speeds[-1]
         e_a = smap.energy_for(self.v_min) if self.v_min >= v_star else e_star
         e_b = smap.energy_for(self.v_max) if self.v_max <= v_top else smap.energies[-1]
         if full:  # exact inverse speed map (the planner's speed(E), as GaitPlanner.energy_for_speed)
             e_a, e_b = (self._exact_energy(planner, smap, v, e) for v, e in ((self.v_min, e_a), (self.v_max, e_b)))
         cons += [_c("speed_low", v_star, self.v_min, "m/s", True, self.v_min, "slowest gait speed v(E*)"),
-                 _c("speed_high", v_top, self.v_max, "m/s", False, self.v_max, "fastest computed gait speed",
+                 _c("speed_high", v_top, self.v_max, "m/s", False, self.v_max, "fastest gait speed up to the energy cap",
                     passed=v_top >= self.v_max)]  # how much faster it could go: bounded by the other constraints
         inside = [i for i, e in enumerate(smap.energies) if e_a <= e <= e_b]
         lo, hi = max(0, (inside[0] if inside else 0) - 1), min(len(smap.energies), (inside[-1] if inside else 0) + 2)
@@ -322,18 +331,21 @@ class DesignChecker:
                 break
         return out, marg
 
-    def _slowest(self, planner: GaitPlanner, m: np.ndarray, full: bool) -> tuple[float, float]:
+    def _slowest(self, planner: GaitPlanner, m: np.ndarray, full: bool) -> tuple[float, float] | None:
         """(E*, v(E*)): the lowest gait energy, where the orbit's turning point reaches the friction cone (eq. 15).
 
         At E* the feasible arc is the whole half-orbit from one turning point (at rest) to the other, so the
         gait has no flight and ``v(E*) = 2 x_amp / (T / 2)`` (x_amp: |x| at the turning point, T: period).
         Full accuracy: E* of :attr:`GaitPlanner.gait_energy_range` and its refined orbit; search: E* and the
-        orbit's amplitude and period interpolated between the manifold's orbits.
+        orbit's amplitude and period interpolated between the manifold's orbits.  None if E* lies below the
+        manifold (its lowest orbit already has a flight phase: the slowest speed is then that orbit's).
         """
         orbits = planner.manifold.orbits
         k = int(np.argmax(m < 0.0))
-        if full or k == 0:
-            e_star = planner.gait_energy_range[0] if full else orbits[0].energy
+        if k == 0:
+            return None
+        if full:
+            e_star = planner.gait_energy_range[0]
             o = planner.manifold.orbit(e_star)
             return e_star, 4.0 * abs(float(o.states[0, 0])) / float(o.period)
         j = slice(max(0, k - 2), min(len(orbits), k + 2))  # quadratic in E through the nearest orbits
@@ -355,7 +367,10 @@ class DesignChecker:
             return guess
         lo = e[i - 1] + (1e-4 if i == 1 else 0.0)
         f = lambda x: planner.touchdown(x).speed - v
-        return float(brentq(f, lo, e[i], xtol=1e-5)) if f(lo) < 0.0 < f(e[i]) else guess
+        try:
+            return float(brentq(f, lo, e[i], xtol=1e-5)) if f(lo) < 0.0 < f(e[i]) else guess
+        except InfeasibleGaitError:  # no plan just above E* (the feasible arc is entered with ż >= 0)
+            return guess
 
     def _springs(self, k_alpha: float, k_r: float, r0: float):  # type: ignore[no-untyped-def]
         from .robot.springs import JointSprings
