@@ -1,0 +1,44 @@
+"""Render docs/range.md's table and docs/range/fig_range.png from run summaries (JSON, one per run).
+
+Usage: ``.venv/bin/python docs/range/make_range.py RUN.json ...`` (the runs: ``wbc-modes run trot|pronk --energy E
+--duration 20 --option preset=physics --option baseline=true --json RUN.json``); prints the markdown table.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from sim.figures.energy import plot_range  # noqa: E402
+
+
+def _f(v, fmt):
+    return "–" if v is None else format(v, fmt)
+
+
+def table(rows):
+    head = ("| gait | E^d [J] | fell | max abs φ [°] | energy RMS [%] | speed / planned [m/s] | ratio | "
+            "CoT elastic / rigid | swing CoT elastic / rigid | electrical CoT elastic / rigid |\n"
+            "|---|---|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for r in sorted(rows, key=lambda r: (r["gait"], r["energy_target"])):
+        b = r.get("baseline_no_springs") or {}
+        v, vp = r.get("mean_speed"), r.get("planned_speed")
+        fell = f"yes ({r['sim_time']:.1f} s)" if r["fell"] else "no"
+        lines.append(
+            f"| {r['gait']} | {r['energy_target']:g} | {fell} | {_f(r.get('max_abs_pitch_deg'), '.2f')} | "
+            f"{_f(100 * r['energy_rms_error_rel'] if r.get('energy_rms_error_rel') is not None else None, '.1f')} | "
+            f"{_f(v, '.3f')} / {vp:.3f} | {_f(v / vp if v is not None else None, '.2f')} | "
+            f"{_f(r.get('cost_of_transport'), '.2f')} / {_f(b.get('cost_of_transport'), '.2f')} | "
+            f"{_f(r.get('cost_of_transport_swing'), '.2f')} / {_f(b.get('cost_of_transport_swing'), '.2f')} | "
+            f"{_f(r.get('cost_of_transport_electrical'), '.1f')} / {_f(b.get('cost_of_transport_electrical'), '.1f')} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    rows = [json.loads(Path(p).read_text()) for p in sys.argv[1:]]
+    plot_range(rows, Path(__file__).resolve().parent / "fig_range.png")
+    print(table(rows))

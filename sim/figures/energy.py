@@ -1,0 +1,167 @@
+"""Energy figures (Agg backend, PNGs): motor power per leg over one stride, elastic vs rigid, and the range
+sweep (speed vs the planner's, pitch, energy error, cost of transport elastic / rigid against E^d).
+
+Usage::
+
+    .venv/bin/python -m sim.figures.energy leg-power --gait trot --energy 14 --preset physics --out docs/
+    .venv/bin/python -m sim.figures.energy range RUN.json ... --out docs/fig_range.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["last_stride", "plot_leg_power", "plot_range", "run_leg_power"]
+
+
+def last_stride(t: np.ndarray, stance: np.ndarray) -> tuple[int, int]:
+    """Rows ``[a, b)`` of the last complete stride: from a touch-down of the first group to its next one.
+
+    Args:
+        t: Times [s].
+        stance: 0 flight, 1 + group index in stance.
+
+    Raises:
+        ValueError: fewer than two touch-downs of the first group.
+    """
+    st = np.asarray(stance)
+    td = np.flatnonzero((st[1:] == 1) & (st[:-1] != 1)) + 1
+    if td.size < 2:
+        raise ValueError("fewer than two touch-downs of the first stance group: no complete stride")
+    return int(td[-2]), int(td[-1])
+
+
+def plot_leg_power(elastic: Any, rigid: Any, path: str | Path, title: str = "") -> Path:
+    """Mechanical and electrical motor power of each leg over the last full stride, elastic vs rigid.
+
+    Args:
+        elastic, rigid: Robot scenarios after a run (their ``log`` has ``tau_motor``, ``joint_power``, ``stance``).
+        path: PNG to write.
+        title: Figure title.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sim.metrics.energy import leg_power
+
+    legs = list(elastic.desc.leg_names)
+    fig, axes = plt.subplots(2, len(legs), figsize=(3.2 * len(legs), 5.2), sharex=True, sharey="row")
+    for sc, style, label in ((elastic, "-", "elastic"), (rigid, "--", "rigid")):
+        log = sc.log
+        a, b = last_stride(log["t"], log["stance"])
+        t = log["t"][a:b] - log["t"][a]
+        mech, elec = leg_power(log["tau_motor"][a:b], log["joint_power"][a:b])
+        for j, leg in enumerate(legs):
+            axes[0, j].plot(t, mech[:, j], style, lw=1.2, label=label)
+            axes[1, j].plot(t, elec[:, j], style, lw=1.2, label=label)
+            axes[0, j].set_title(leg)
+            sw = log["stance_feet"][a:b, j]
+            for ax in axes[:, j]:
+                ax.fill_between(t, 0, 1, where=sw, transform=ax.get_xaxis_transform(), color="0.9", lw=0)
+    axes[0, 0].set_ylabel("τ q̇ per leg [W]")
+    axes[1, 0].set_ylabel("electrical per leg [W]")
+    for ax in axes[1]:
+        ax.set_xlabel("time in stride [s]")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(title or "motor power per leg over one stride (grey: the leg in stance)")
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def run_leg_power(gait: str, energy: float, preset: str, outdir: str | Path, duration: float = 4.0) -> Path:
+    """Run ``gait`` at ``energy`` with the rigid robot in lockstep and plot :func:`plot_leg_power`."""
+    from sim.scenarios import ScenarioConfig, make_scenario
+
+    sc = make_scenario(ScenarioConfig(gait, energy=energy, duration=duration,
+                                      options={"qp_save_dir": None, "baseline": True, "preset": preset}))
+    while sc.step():
+        pass
+    name = f"fig_leg_power_{gait}_{energy:g}J_{preset}.png"
+    return plot_leg_power(sc, sc.baseline, Path(outdir) / name,
+                          f"{gait} {energy:g} J ({preset} preset): motor power per leg, elastic vs rigid")
+
+
+def plot_range(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
+    """Speed vs the planner's, max |φ|, energy RMS error and CoT (elastic / rigid) against E^d, per gait.
+
+    Args:
+        rows: Run summaries (``gait``, ``energy_target``, ``planned_speed``, ``mean_speed``, ``fell``, ...).
+        path: PNG to write.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 4, figsize=(15, 3.6))
+    for gait, color in (("trot", "C0"), ("pronk", "C1")):
+        rs = sorted((r for r in rows if r.get("gait") == gait), key=lambda r: r["energy_target"])
+        if not rs:
+            continue
+        E = np.array([r["energy_target"] for r in rs])
+        ok = np.array([not r["fell"] for r in rs])
+
+        def col(key: str, src: str | None = None) -> np.ndarray:
+            return np.array([float((r.get(src) or {}).get(key) if src else r.get(key)) if
+                             ((r.get(src) or {}).get(key) if src else r.get(key)) is not None else np.nan
+                             for r in rs])
+
+        axes[0].plot(E, col("planned_speed"), ":", color=color)
+        axes[0].plot(E, col("mean_speed"), "o-", color=color, label=gait)
+        axes[0].plot(E[~ok], col("mean_speed")[~ok], "x", color="r", ms=9)
+        axes[1].plot(E, col("max_abs_pitch_deg"), "o-", color=color)
+        axes[2].plot(E, 100 * col("energy_rms_error_rel"), "o-", color=color)
+        axes[3].plot(E, col("cost_of_transport"), "o-", color=color, label=f"{gait} elastic")
+        axes[3].plot(E, col("cost_of_transport", "baseline_no_springs"), "s--", color=color, label=f"{gait} rigid")
+    axes[0].set_ylabel("mean speed [m/s] (dotted: planner)")
+    axes[1].set_ylabel("max |φ| after 2 s [deg]")
+    axes[2].set_ylabel("energy RMS error [%]")
+    axes[3].set_ylabel("cost of transport (|work|)")
+    for ax in axes:
+        ax.set_xlabel("E^d [J]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[3].legend(fontsize=7)
+    fig.suptitle("the range with the physics preset (x: fell)")
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``leg-power`` or ``range`` (see the module docstring)."""
+    p = argparse.ArgumentParser(prog="python -m sim.figures.energy")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    lp = sub.add_parser("leg-power")
+    lp.add_argument("--gait", default="trot")
+    lp.add_argument("--energy", type=float, default=14.0)
+    lp.add_argument("--preset", default="default")
+    lp.add_argument("--duration", type=float, default=4.0)
+    lp.add_argument("--out", type=Path, default=Path("logs"))
+    rg = sub.add_parser("range")
+    rg.add_argument("runs", nargs="+", type=Path)
+    rg.add_argument("--out", type=Path, default=Path("logs/fig_range.png"))
+    a = p.parse_args(argv)
+    if a.cmd == "leg-power":
+        print(run_leg_power(a.gait, a.energy, a.preset, a.out, a.duration))
+    else:
+        print(plot_range([json.loads(f.read_text()) for f in a.runs], a.out))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

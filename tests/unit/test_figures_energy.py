@@ -1,0 +1,37 @@
+"""sim.figures.energy on synthetic logs: the last complete stride and the PNGs written."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from sim.figures.energy import last_stride, plot_leg_power, plot_range
+
+
+def test_last_stride():
+    st = np.array([0, 1, 1, 0, 2, 2, 0, 1, 1, 0, 2, 0, 1])
+    assert last_stride(np.arange(st.size) * 1e-3, st) == (7, 12)
+    with pytest.raises(ValueError):
+        last_stride(np.arange(4), np.array([0, 1, 1, 0]))
+
+
+def _fake(scale: float):
+    n = 300
+    st = np.where((np.arange(n) // 50) % 2 == 0, 1, 2).astype(np.int8)
+    st[::50] = 0
+    log = {"t": np.arange(n) * 1e-3, "stance": st, "tau_motor": scale * np.ones((n, 8)),
+           "joint_power": scale * np.sin(np.arange(n))[:, None] * np.ones((1, 8)),
+           "stance_feet": np.repeat((st == 1)[:, None], 4, axis=1)}
+    return SimpleNamespace(log=log, desc=SimpleNamespace(leg_names=("FL", "FR", "HL", "HR")))
+
+
+def test_pngs_are_written(tmp_path):
+    p = plot_leg_power(_fake(1.0), _fake(0.5), tmp_path / "lp.png")
+    assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = [{"gait": g, "energy_target": e, "planned_speed": 0.1 * e, "mean_speed": 0.09 * e, "fell": e > 12,
+             "max_abs_pitch_deg": 1.0, "energy_rms_error_rel": 0.01, "cost_of_transport": 1.0,
+             "baseline_no_springs": {"cost_of_transport": 0.8}} for g in ("trot", "pronk") for e in (10.0, 12.0, 14.0)]
+    q = plot_range(rows, tmp_path / "range.png")
+    assert q.stat().st_size > 10_000
