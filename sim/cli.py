@@ -41,13 +41,16 @@ wbc-modes modes    [--mode swing|vertical|rotational|all] [--energy-range 8.8 20
 wbc-modes plan     [--energies E ...] [--num 12] [--mu 1.0] [--direction 1|-1] [--json PATH]
         print the gait table: E, touch-down state, attack angles/lengths, stance/flight time, speed
 wbc-modes run SCENARIO   (reduced | trot | pronk | speed-change | ...)
-        [--energy E | --speed V] [--duration T] [--robot elastic_quadruped|solo8] [--direction 1|-1]
+        [--energy E | --speed V] [--duration T] [--robot NAME|PATH] [--direction 1|-1]
         [--seed N] [--record logs/NAME.rrd | --no-record] [--json PATH] [--plots] [--dump-log PATH.npz]
         [--option KEY=VALUE ...] [--progress | --no-progress] [--outdir logs]
         run one scenario; --speed goes through the planner's inverse map speed -> energy;
         default recording logs/<scenario>.rrd and summary logs/<scenario>.json
 wbc-modes figures  [--outdir logs] [--only modes,planning,robot]
         every paper figure at once (Figs 3, 4, 6, 7, 8 and 10, 11, 13, 14) as PNGs
+wbc-modes design   --robot NAME|PATH --speeds VMIN VMAX [--mu 0.8] [--json PATH] [--plot PATH.png]
+        choose the springs k_alpha, k_r, r0 for a speed range (paper §III): constraint margins, speed map,
+        the description's own springs as the reference; an impossible request names the binding constraint
 wbc-modes sweep SPEC.toml|SPEC.json  [--out DIR] [--workers N] [--dask ADDRESS|local] [--report PATH.md]
         [--no-progress]
         a robustness grid (scenario x energy x disturbance x seed) on local processes or Dask; writes
@@ -171,7 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--duration", type=float, default=None, metavar="T", help="simulated time [s] (default: 10)"
     )
     r.add_argument(
-        "--robot", default=None, metavar="NAME", help="robot description (default: elastic_quadruped)"
+        "--robot", default=None, metavar="NAME|PATH",
+        help="robot description: a name, or a folder with description.json (default: elastic_quadruped)",
     )
     r.add_argument(
         "--direction", type=_direction, default=1, metavar="1|-1", help="forward (1) or backward (-1)"
@@ -219,6 +223,16 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--only", default=None, help="comma-separated subset of: modes,planning,robot")
     f.set_defaults(func=_cmd_figures)
 
+    ds = sub.add_parser("design", help="choose the springs k_alpha, k_r, r0 for a speed range (paper §III)")
+    ds.add_argument("--robot", required=True, metavar="NAME|PATH",
+                    help="robot name, or a folder with description.json / the JSON file")
+    ds.add_argument("--speeds", nargs=2, type=_finite_float("speed"), required=True, metavar=("VMIN", "VMAX"),
+                    help="speed range [m/s] the gait must span")
+    ds.add_argument("--mu", type=_finite_float("mu"), default=0.8, help="friction coefficient (default: 0.8)")
+    ds.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the result as JSON")
+    ds.add_argument("--plot", type=Path, default=None, metavar="PATH.png", help="speed maps and margins figure")
+    ds.set_defaults(func=_cmd_design)
+
     sw = sub.add_parser("sweep", help="a robustness grid of disturbed runs (local processes or Dask)")
     sw.add_argument("spec", type=Path, help="sweep spec (.toml or .json)")
     sw.add_argument("--out", type=Path, default=None, help="output folder (default: logs/sweep_<spec name>)")
@@ -250,17 +264,24 @@ def _say(*lines: str) -> None:
 
 
 def _check_robot(name: str) -> None:
+    """A known robot name, or a folder / description file that ``robots.load`` reads (else one-line error)."""
     try:
         import robots
     except ImportError:
         known: tuple[str, ...] = _KNOWN_ROBOTS
+        robots = None  # type: ignore[assignment]
     else:
         try:
             known = tuple(robots.available())
         except Exception:  # noqa: BLE001
             known = _KNOWN_ROBOTS
-    if name not in known:
-        raise ParameterError(f"unknown robot {name!r}; expected one of {sorted(known)}")
+    if name in known:
+        return
+    if robots is not None and (os.sep in name or "/" in name or name.endswith(".json") or Path(name).exists()):
+        robots.load(name)  # RobotDescriptionError names what is wrong with the path
+        return
+    raise ParameterError(f"unknown robot {name!r}; expected one of {sorted(known)} or a path to a folder holding "
+                         "description.json")
 
 
 def _check_outdir(outdir: Path) -> Path:
@@ -383,6 +404,54 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
          f"results: {result['json']}", f"table: {result['markdown']}",
          *(f"figure: {p}" for p in result["figures"]),
          *([f"report: {result['report']}"] if result.get("report") else []))
+    return EXIT_OK
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    from sim.recording import check_writable
+    from wbc_modes.errors import DesignInfeasibleError
+
+    _check_robot(args.robot)
+    v_min, v_max = args.speeds
+    if not 0.0 < v_min < v_max:
+        raise ParameterError(f"--speeds must satisfy 0 < VMIN < VMAX [m/s], got {v_min:g} {v_max:g}")
+    if args.mu <= 0.0:
+        raise ParameterError(f"--mu must be > 0, got {args.mu:g}")
+    for path in (args.json, args.plot):
+        if path is not None:
+            check_writable(path)
+    from sim.runner import write_json
+    from wbc_modes.design import design_springs
+
+    _say(f"designing springs for {args.robot} at {v_min:g}-{v_max:g} m/s, mu = {args.mu:g} (a minute or two)")
+    try:
+        res = design_springs(args.robot, (v_min, v_max), args.mu)
+    except DesignInfeasibleError as exc:
+        if args.json is not None and exc.evaluation is not None:
+            write_json(args.json, {"error": str(exc), "constraint": exc.constraint,
+                                   "evaluation": exc.evaluation.as_dict()})  # type: ignore[attr-defined]
+        raise
+    ref = res.reference
+    _say(f"design: k_alpha = {res.k_alpha:.4g} N m/rad, k_r = {res.k_r:.4g} N/m, r0 = {res.r0:.4g} m, score "
+         f"{res.score:.3f} (binding: {res.evaluation.binding.name}; {res.n_evaluations} search evaluations)")
+    if ref is not None:
+        _say(f"reference (the description's springs): k_alpha = {ref.k_alpha:.4g}, k_r = {ref.k_r:.4g}, "
+             f"r0 = {ref.r0:.4g}, score {ref.score:.3f} (binding: {ref.binding.name})")
+    refm = {} if ref is None else {c.name: c for c in ref.constraints}
+    _say(f"{'constraint':<18} {'value':>10} {'limit':>10} {'units':<6} {'margin':>8} {'ref':>8}")
+    for c in res.evaluation.constraints:
+        r = refm.get(c.name)
+        _say(f"{c.name:<18} {c.value:10.4g} {c.limit:10.4g} {c.units:<6} {c.normalized:8.3f} "
+             f"{(f'{r.normalized:8.3f}' if r is not None else '       -')}")
+    if res.evaluation.operating_energies is not None:
+        e_a, e_b = res.evaluation.operating_energies
+        _say(f"operating energies: {e_a:.4g} - {e_b:.4g} J (speed map E -> v in the JSON)")
+    if args.json is not None:
+        _say(f"result: {write_json(args.json, res.as_dict())}")
+    if args.plot is not None:
+        from sim.figures.design import plot_design
+
+        _say(f"figure: {plot_design(res, args.plot)}")
     return EXIT_OK
 
 
