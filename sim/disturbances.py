@@ -38,8 +38,20 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbc_modes.errors import ParameterError
 
-__all__ = ["Actuator", "Disturbances", "Ground", "ModelMismatch", "NOISE_CHANNELS", "Push", "PushSchedule",
-           "REALISTIC_NOISE", "Sensing", "Sensor", "apply_mismatch", "real"]
+__all__ = [
+    "NOISE_CHANNELS",
+    "REALISTIC_NOISE",
+    "Actuator",
+    "Disturbances",
+    "Ground",
+    "ModelMismatch",
+    "Push",
+    "PushSchedule",
+    "Sensing",
+    "Sensor",
+    "apply_mismatch",
+    "real",
+]
 
 Array = NDArray[np.float64]
 
@@ -236,7 +248,7 @@ class Sensing:
         if abs(n - round(n)) > 1e-6:
             raise ParameterError(f"disturbances.sensing.latency_ms must be a multiple of the time step "
                                  f"{dt * 1e3:g} ms, got {self.latency_ms!r}")
-        return int(round(n))
+        return round(n)
 
 
 @dataclass(frozen=True)
@@ -309,6 +321,7 @@ class PushSchedule:
         self._at: list[float | None] = [p.t if p.phase is None else None for p in pushes]
         self._done = [False] * len(pushes)
         self._tds: list[float] = []
+        self._period: float | None = None  # [s] the step period measured for the last phase push
         #: What was applied: one dict per push (time [s], impulses [N s], phase, step period [s]).
         self.applied: list[dict[str, Any]] = []
 

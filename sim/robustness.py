@@ -147,10 +147,9 @@ def _extremes(cond: Mapping[str, Any], groups: list[tuple[tuple, list]], bar: fl
                 continue
             held = [v for v in vals if _stats([r for k, rs in items if json.loads(k[2 + i]) == v for r in rs])["rate"]
                     >= bar]
-            if held:
-                parts.append(f"`{n}` held at {', '.join(_fmt(float(v)) for v in held)} of {', '.join(_fmt(float(v)) for v in vals)}")
-            else:
-                parts.append(f"`{n}`: no value held")
+            failed = [v for v in vals if v not in held]
+            parts.append(f"`{n}` held at {', '.join(_fmt(float(v)) for v in held) or 'none'}; "
+                         f"missed at {', '.join(_fmt(float(v)) for v in failed) or 'none'}")
         if parts:
             lines.append(f"- {scen} {energy:g} J: " + "; ".join(parts))
     return lines
@@ -201,7 +200,7 @@ def heatmap(cond: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], path: Pa
         ax.set_ylabel(dims[1])
         ax.set_title(f"{sc}: success [%]", fontsize=9)
     fig.colorbar(im, ax=axs[0].tolist(), shrink=0.8)
-    fig.suptitle(str(cond.get("label", cond["name"])), fontsize=10)
+    fig.suptitle(str(cond.get("label", cond["name"])), fontsize=10, y=1.06)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -214,26 +213,31 @@ def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures
     lines = [f"# {spec.get('name', 'sweep')}", ""]
     if spec.get("description"):
         lines += [str(spec["description"]).strip(), ""]
-    lines += [f"{len(rows)} runs, {n_ok} without a fall ({100 * n_ok / max(len(rows), 1):.0f} %), "
-              f"{sum(r.get('status') == 'error' for r in rows)} errors.  Success = no fall in the run's duration; "
-              "recovery time: from the push until |⟨E − E^d⟩| ≤ 2 % E^d and RMS φ ≤ 1.5° hold for 1 s "
-              f"(windows of {WINDOW:g} s, `sim/robustness.py`).", "",
-              "| condition | runs | success | bar | verdict |", "|---|---|---|---|---|"]
+    lines += [(f"{len(rows)} runs, {n_ok} without a fall ({100 * n_ok / max(len(rows), 1):.0f} %), "
+               f"{sum(r.get('status') == 'error' for r in rows)} errors.  Success = no fall in the run's duration; "
+               "recovery time: from the push until |⟨E − E^d⟩| ≤ 2 % E^d and RMS φ ≤ 1.5° hold for 1 s "
+               f"(windows of {WINDOW:g} s, `sim/robustness.py`)."), "",
+              "| condition | runs (within the bar) | success | bar | verdict |", "|---|---|---|---|---|"]
     for c in spec["conditions"]:
         st = _stats([r for r in rows if r.get("condition") == c["name"]])
-        worst = min((_stats(rs)["rate"] for _, rs in _groups(rows, c)), default=float("nan"))
+        bv = c.get("bar_values")
+        cells = [rs for key, rs in _groups(rows, c) if bv is None or json.loads(key[2]) in bv]
+        st = _stats([r for rs in cells for r in rs]) if bv is not None else st
+        worst = min((_stats(rs)["rate"] for rs in cells), default=float("nan"))
         bar = c.get("bar")
         verdict = "" if bar is None else ("**met**" if worst >= bar else
-                                          f"**missed** (worst cell {100 * worst:.0f} % < {100 * bar:.0f} %)")
+                                          f"**missed** (worst cell {100 * worst:.0f} % < {100 * bar:.0f} %; "
+                                          f"all cells {100 * st['rate']:.0f} %)")
+        scope = "" if bv is None else f" at {', '.join(_fmt(v) for v in bv)}"
         lines.append(f"| {c.get('label', c['name'])} | {st['n']} | {100 * st['rate']:.0f} % | "
-                     f"{'' if bar is None else f'{100 * bar:.0f} % per cell'} | {verdict} |")
+                     f"{'' if bar is None else f'{100 * bar:.0f} % per cell{scope}'} | {verdict} |")
     lines.append("")
     for c in spec["conditions"]:
         groups = _groups(rows, c)
         lines += [f"## {c.get('label', c['name'])}", "",
-                  f"`{c['name']}`: {', '.join(c['scenarios'])} at {', '.join(_fmt(e) for e in c['energies'])} J, "
-                  f"{c['duration']:g} s, seeds {c['seeds']}; fixed {_fmt(c['fixed']) or '-'}; "
-                  f"axes {', '.join(f'`{k}` ∈ {v}' for k, v in c['axes'].items()) or '-'}.", ""]
+                  (f"`{c['name']}`: {', '.join(c['scenarios'])} at {', '.join(_fmt(e) for e in c['energies'])} J, "
+                   f"{c['duration']:g} s, seeds {c['seeds']}; fixed {_fmt(c['fixed']) or '-'}; "
+                   f"axes {', '.join(f'`{k}` ∈ {v}' for k, v in c['axes'].items()) or '-'}."), ""]
         if c["name"] in figures:
             lines += [f"![{c['name']}]({figures[c['name']]})", ""]
         ext = _extremes(c, groups, c.get("bar") if c.get("bar") is not None else 1.0)

@@ -28,7 +28,6 @@ import json
 import math
 import os
 import sys
-import tomllib
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures import as_completed as cf_as_completed
@@ -37,12 +36,15 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+import tomllib
+
 from wbc_modes.errors import ParameterError
 
 __all__ = ["expand", "load_spec", "nest", "parse_spec", "run_one", "run_sweep"]
 
 TOP_KEYS = ("name", "description", "notes", "duration", "seeds", "scenarios", "energies", "conditions", "workers")
-COND_KEYS = ("name", "axes", "fixed", "duration", "seeds", "scenarios", "energies", "heatmap", "bar", "label")
+COND_KEYS = ("name", "axes", "fixed", "duration", "seeds", "scenarios", "energies", "heatmap", "bar", "bar_values",
+             "label")
 ROW_KEYS = ("mean_speed", "max_abs_pitch_deg", "energy_error_rel", "qp_fallbacks", "strides", "sim_time")
 
 
@@ -127,9 +129,12 @@ def parse_spec(data: Any, source: str = "spec") -> dict[str, Any]:
         bar = c.get("bar")
         if bar is not None and (isinstance(bar, bool) or not isinstance(bar, (int, float)) or not 0 <= bar <= 1):
             raise ParameterError(f"{where}.bar must be a success rate in [0, 1], got {bar!r}")
+        bv = c.get("bar_values")
+        if bv is not None and (not isinstance(bv, list) or not bv or not axes):
+            raise ParameterError(f"{where}.bar_values must be a non-empty list of values of the first axis, got {bv!r}")
         own = _common(c, where, required=False)
         cond = {"name": name, "label": str(c.get("label", name)), "axes": dict(axes), "fixed": dict(fixed),
-                "heatmap": hm, "bar": bar,
+                "heatmap": hm, "bar": bar, "bar_values": bv,
                 **{k: own.get(k, base[k]) for k in ("duration", "seeds", "scenarios", "energies")}}
         unknown = sorted(set(cond["scenarios"]) - set(SCENARIOS))
         if unknown:
@@ -230,7 +235,7 @@ def run_one(run: Mapping[str, Any]) -> dict[str, Any]:
                    **{k: s.get(k) for k in ROW_KEYS})
         if s.get("fell"):
             row["fall_time_s"] = s.get("sim_time")
-    except BaseException as exc:  # noqa: BLE001 - never raise out of a worker
+    except BaseException as exc:
         if isinstance(exc, KeyboardInterrupt):
             raise
         row["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
@@ -324,8 +329,8 @@ def run_sweep(spec: Mapping[str, Any], out: str | os.PathLike[str], *, workers: 
     Returns:
         ``{"json": path, "markdown": path, "figures": [...], "rows": [...], "ran": n}``.
     """
-    from sim.runner import write_json
     from sim.robustness import write_report
+    from sim.runner import write_json
 
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)

@@ -43,8 +43,8 @@ class Terrain:
         self._hs: np.ndarray | None = None
         if self.kind == "heightfield":
             cell = float(ground.cell)
-            n_back = int(math.ceil(2.0 / cell))
-            n = n_back + int(math.ceil((self.x0 + self.length) / cell)) + 1
+            n_back = math.ceil(2.0 / cell)
+            n = n_back + math.ceil((self.x0 + self.length) / cell) + 1
             self._xs = -n_back * cell + cell * np.arange(n)
             rough = self._xs >= self.x0 - 1e-12
             h = np.zeros(n)

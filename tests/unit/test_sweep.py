@@ -116,3 +116,20 @@ def test_cli_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("wbc-modes: error:") and "'all'" in err[0]
+
+
+def test_report_verdict_within_the_bar_and_extremes() -> None:
+    from sim.robustness import markdown
+
+    spec = parse_spec({**BASE, "conditions": [{"name": "lat", "axes": {"sensing.latency_ms": [1.0, 3.0]},
+                                               "bar": 1.0, "bar_values": [1.0]}]})
+    rows = [{"condition": "lat", "scenario": "trot", "energy": 10.0, "axes": {"sensing.latency_ms": v},
+             "success": ok, "status": "ok" if ok else "fell", "fall_reason": None if ok else "pitch too large",
+             "fall_time_s": None if ok else 0.9} for v, ok in ((1.0, True), (3.0, False))]
+    md = markdown(spec, rows, {})
+    assert "| lat | 1 | 100 % | 100 % per cell at 1 | **met** |" in md
+    assert "held at 1; missed at 3" in md and "pitch too large (t = 0.90 s)" in md
+    rows[0]["success"] = False
+    assert "**missed** (worst cell 0 % < 100 %; all cells 0 %)" in markdown(spec, rows, {})
+    with pytest.raises(ParameterError, match="bar_values"):
+        parse_spec({**BASE, "conditions": [{"name": "a", "bar": 1.0, "bar_values": 1.0}]})
