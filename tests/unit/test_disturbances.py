@@ -8,7 +8,7 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from sim.disturbances import (REALISTIC_NOISE, Actuator, Disturbances, PushSchedule, Sensor, apply_mismatch)
+from sim.disturbances import REALISTIC_NOISE, Actuator, Disturbances, PushSchedule, Sensor, apply_mismatch
 from sim.robustness import recovery_time, recovery_times
 from sim.terrain import Terrain
 from sim.world import PyBulletWorld, WorldConfig
