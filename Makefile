@@ -24,6 +24,7 @@ test-all: $(STAMP)
 	$(PY) -m pytest -q
 
 bench: $(STAMP)
+	$(PY) -m pip install --quiet -e ".[sim,test,bench]"
 	$(PY) bench/run.py
 
 figures: $(STAMP)
