@@ -392,12 +392,7 @@ class GaitPlanner:
             PlanningError: ``speed`` outside the range the gait range covers, or speed not monotonic.
         """
         from scipy.optimize import brentq
-        try:
-            v = float(speed)
-        except (TypeError, ValueError):
-            raise ParameterError(f"speed must be a real number [m/s], got {speed!r}") from None
-        if not math.isfinite(v) or v <= 0.0:
-            raise ParameterError(f"speed must be finite and > 0 [m/s] (the direction is separate), got {speed!r}")
+        v = positive(speed, "speed [m/s] (the direction is separate)")
         E, plans = self._orbit_table()
         s = np.array([p.speed for p in plans])
         if np.any(np.diff(s) <= 0.0):
