@@ -235,7 +235,6 @@ class DesignChecker:
         self._limits = np.array(self.desc.torque_limit_vector())  # [N m], desc.joint_names order
         self._cache: dict[tuple[float, float, float, str], DesignEvaluation] = {}
 
-    # ------------------------------------------------------------------ parametrisation of the search
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, k_alpha: float, k_r: float, r0: float, accuracy: str = "full") -> DesignEvaluation:
         """Every constraint of the design (k_α [N m/rad], k_r [N/m], r0 [m]), cached.
@@ -291,13 +290,15 @@ class DesignChecker:
         smap = SpeedMap(tuple(e for e, _ in rows), tuple(v for _, v in rows))
         e_star, v_star = rows[0]
         v_top = smap.speeds[-1]
-        e_a = smap.energy_for(self.v_min) if self.v_min >= v_star else e_star
-        e_b = smap.energy_for(self.v_max) if self.v_max <= v_top else smap.energies[-1]
+        e_top = smap.energies[-1]  # outside the speeds reached, the operating range ends at the table's ends
+        e_a = e_star if self.v_min < v_star else (e_top if self.v_min > v_top else smap.energy_for(self.v_min))
+        e_b = smap.energy_for(self.v_max) if self.v_max <= v_top else e_top
         if full:  # exact inverse speed map (the planner's speed(E), as GaitPlanner.energy_for_speed)
             e_a, e_b = (self._exact_energy(planner, smap, v, e) for v, e in ((self.v_min, e_a), (self.v_max, e_b)))
         cons += [_c("speed_low", v_star, self.v_min, "m/s", True, self.v_min, "slowest gait speed v(E*)"),
-                 _c("speed_high", v_top, self.v_max, "m/s", False, self.v_max, "fastest gait speed up to the energy cap",
-                    passed=v_top >= self.v_max)]  # how much faster it could go: bounded by the other constraints
+                 _c("speed_high", v_top, self.v_max, "m/s", False, self.v_max,
+                    f"fastest gait speed computed, E <= {man.energy_range[1]:.4g} J (energy cap E_eq + "
+                    f"{S.energy_cap:g} m g r_max = {e_eq + cap:.4g} J)", passed=v_top >= self.v_max)]
         inside = [i for i, e in enumerate(smap.energies) if e_a <= e <= e_b]
         lo, hi = max(0, (inside[0] if inside else 0) - 1), min(len(smap.energies), (inside[-1] if inside else 0) + 2)
         slope = np.diff(smap.speeds[lo:hi]) / np.diff(smap.energies[lo:hi])

@@ -6,8 +6,8 @@ about their common CoM, which sits 6.9 mm below the hip line; Table I rounds to 
 shoulders' hip_x, exactly Table I's).  Locking every link instead adds the shanks: m = 4.53 kg.
 
 Design: the paper's robot for 0.5–1.1 m/s at μ = 0.8, Table I's springs checked by the same checker as the
-reference.  The full search takes about a minute or two on a loaded machine: those tests are ``slow``; the
-fast ones check the checker against independent computations and the error paths with a small budget.
+reference (the design takes about a minute).  The impossible requests run the full search to its end
+(minutes): ``slow``; a one-point search checks the same error path quickly.
 """
 
 from __future__ import annotations
@@ -42,9 +42,15 @@ def eq() -> RobotModel:
 
 
 @pytest.fixture(scope="module")
-def table_i(eq):
+def designer(eq) -> SpringDesigner:
+    """The paper robot's design problem (its evaluation cache is shared by the tests below)."""
+    return SpringDesigner(eq, SPEEDS, MU)
+
+
+@pytest.fixture(scope="module")
+def table_i(designer):
     """Table I's springs (the description's) checked at full accuracy."""
-    return evaluate_design(eq, 10.0, 650.0, 0.21, SPEEDS, MU)
+    return designer.evaluate(10.0, 650.0, 0.21)
 
 
 # ---------------------------------------------------------------------------------------------- item 3
@@ -142,6 +148,7 @@ def test_unstable_springs_are_reported_by_the_stability_condition(eq):
     assert not ev.feasible and ev.binding.name == "stability_swing" and ev.binding.value < 1.0
     assert ev.speed_map is None and ev.operating_energies is None
     assert d.evaluate(3.0, 650.0, 0.21, accuracy="search") is ev  # cached
+    assert evaluate_design(eq, 3.0, 650.0, 0.21, SPEEDS, MU, accuracy="search").constraints == ev.constraints
     with pytest.raises(ParameterError, match="accuracy"):
         d.evaluate(10.0, 650.0, 0.21, accuracy="coarse")
 
@@ -172,16 +179,16 @@ def test_too_weak_motors_raise_with_the_torque_named(eq):
 
 # ---------------------------------------------------------------------------------------------- the search
 @pytest.fixture(scope="module")
-def paper_design(eq):
-    return design_springs(eq, SPEEDS, MU)
+def paper_design(designer):
+    """The design for 0.5-1.1 m/s at mu = 0.8 (about a minute: the search's manifolds are computed once)."""
+    return designer.design()
 
 
-@pytest.mark.slow
 def test_design_for_the_paper_robot_is_at_least_as_good_as_table_i(paper_design, table_i, tmp_path):
     res = paper_design
     assert res.reference is not None
     assert (res.reference.k_alpha, res.reference.k_r, res.reference.r0) == (10.0, 650.0, 0.21)
-    assert res.reference.score == pytest.approx(table_i.score)
+    assert res.reference is table_i  # the same checker, the same evaluation
     assert res.evaluation.accuracy == "full" and {c.name for c in res.evaluation.constraints} == NAMES
     assert all(c.satisfied for c in res.evaluation.constraints)
     assert res.score >= res.reference.score
@@ -196,7 +203,6 @@ def test_design_for_the_paper_robot_is_at_least_as_good_as_table_i(paper_design,
     assert png.stat().st_size > 10_000
 
 
-@pytest.mark.slow
 def test_cli_design_writes_json_and_figure(paper_design, monkeypatch, tmp_path, capsys):
     from sim.cli import main
     from wbc_modes import design
@@ -235,14 +241,12 @@ def test_too_weak_motors_raise_after_the_full_search(eq):
 
 
 def test_design_runs_on_a_user_variant(tmp_path):
-    """The tool on a generated variant (item 6): a heavier trunk and longer shanks, small search budget."""
+    """The tool on a generated variant (item 6): a heavier trunk and longer shanks, a one-point search."""
     (tmp_path / "v.toml").write_text("[trunk]\nmass = 1.5\n[shank]\nlength = 0.14\n")
     folder = robots.generate_elastic_quadruped(tmp_path / "v.toml", tmp_path / "variant")
-    d = SpringDesigner(str(folder), (0.5, 1.0), MU, dataclasses.replace(QUICK, max_evaluations=3))
+    d = SpringDesigner(str(folder), (0.5, 1.0), MU, QUICK)
     assert d.geometry.m == pytest.approx(1.5 + 4 * (0.636 + 0.124)) and d.geometry.workspace.r_max == pytest.approx(0.26)
-    try:
-        res = d.design(reference=False)
-    except DesignInfeasibleError as exc:  # a small budget may not find one; then it says why
-        assert exc.evaluation.accuracy == "full" and exc.constraint == exc.evaluation.binding.name
-    else:
-        assert res.evaluation.feasible and res.geometry.m == d.geometry.m and res.n_evaluations == 3
+    res = d.design(reference=False)  # the centre of the search box already works for this robot
+    assert res.n_evaluations == 1 and res.reference is None and res.geometry == d.geometry
+    assert res.evaluation.feasible and {c.name for c in res.evaluation.constraints} == NAMES
+    assert res.r0 == pytest.approx(0.775 * 0.26)  # the box centre in r0 / r_max
