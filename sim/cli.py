@@ -438,11 +438,12 @@ def _cmd_design(args: argparse.Namespace) -> int:
         _say(f"reference (the description's springs): k_alpha = {ref.k_alpha:.4g}, k_r = {ref.k_r:.4g}, "
              f"r0 = {ref.r0:.4g}, score {ref.score:.3f} (binding: {ref.binding.name})")
     refm = {} if ref is None else {c.name: c for c in ref.constraints}
-    _say(f"{'constraint':<18} {'value':>10} {'limit':>10} {'units':<6} {'margin':>8} {'ref':>8}")
+    _say("normalised margins (>= 0: satisfied; the score is the smallest), raw margin in the constraint's units:",
+         f"{'constraint':<18} {'value':>10} {'limit':>10} {'margin':>10} {'units':<6} {'norm.':>7} {'ref':>7}")
     for c in res.evaluation.constraints:
         r = refm.get(c.name)
-        _say(f"{c.name:<18} {c.value:10.4g} {c.limit:10.4g} {c.units:<6} {c.normalized:8.3f} "
-             f"{(f'{r.normalized:8.3f}' if r is not None else '       -')}")
+        _say(f"{c.name:<18} {c.value:10.4g} {c.limit:10.4g} {c.margin:10.4g} {c.units:<6} {c.normalized:7.3f} "
+             f"{(f'{r.normalized:7.3f}' if r is not None else '      -')}")
     if res.evaluation.operating_energies is not None:
         e_a, e_b = res.evaluation.operating_energies
         _say(f"operating energies: {e_a:.4g} - {e_b:.4g} J (speed map E -> v in the JSON)")
