@@ -53,6 +53,22 @@ def _get(d: Any, path: tuple[str, ...]) -> Any:
     return d
 
 
+def _status(value: Any, target: str) -> str:
+    """``met`` / ``missed ×r`` for numeric targets of the form ``≤ x`` / ``≥ x`` (``""`` otherwise)."""
+    if not isinstance(value, (int, float)) or not target:
+        return ""
+    op, _, num = target.partition(" ")
+    try:
+        x = float(num.split()[0])
+    except (ValueError, IndexError):
+        return ""
+    if op == "≤":
+        return "met" if value <= x else f"missed ×{value / x:.2g}"
+    if op == "≥":
+        return "met" if value >= x else f"missed ×{x / value:.2g}" if value > 0 else "missed"
+    return ""
+
+
 def collect(results: dict[str, Any]) -> dict[str, Any]:
     """The flat headline keys from the benchmarks' sections (plus the tick's per-stage breakdown)."""
     out: dict[str, Any] = {k: _get(results.get(sec), path) for k, (sec, path, *_rest) in KEYS.items()}
@@ -66,12 +82,16 @@ def render(summary: dict[str, Any]) -> str:
     lines = [MARK[0], "",
              f"Measured by `make bench` on {m.get('cpus', '?')} cores, {m.get('machine', '?')}, Python "
              f"{m.get('python', '?')}, {m.get('date', '?')} (bench/results.json, section `summary`):", "",
-             "| quantity | measured | target |", "|---|---|---|"]
+             "| quantity | measured | target | status |", "|---|---|---|---|"]
     for k, (_sec, _path, target, unit, what) in KEYS.items():
         v = summary.get(k)
         val = "—" if v is None else (f"{v:.3g} {unit}" if isinstance(v, (int, float)) else str(v))
         tgt = f"{target} {unit}".strip() if target else ""
-        lines.append(f"| {what} (`{k}`) | {val} | {tgt} |")
+        if k == "rtf_record" and isinstance(v, (int, float)) and summary.get("rtf_no_record"):
+            status = "met" if v >= 0.8 * summary["rtf_no_record"] else "missed"
+        else:
+            status = _status(v, target)
+        lines.append(f"| {what} (`{k}`) | {val} | {tgt} | {status} |")
     stages = summary.get("tick_stage_us") or {}
     if stages:
         parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items() if k != "total" and v)
