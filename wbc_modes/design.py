@@ -54,7 +54,7 @@ class SpringDesign:
         geometry: The robot's reduced-model geometry used.
         request: v_min, v_max [m/s], μ.
         objective: What was optimised.
-        n_evaluations: Search evaluations made.
+        n_evaluations: Objective calls of the search (grid + Nelder–Mead; repeated points are cached).
     """
 
     k_alpha: float
@@ -100,7 +100,6 @@ class SpringDesigner(DesignChecker):
         w, r_max = g.m * g.g, g.workspace.r_max
         rho, sag, r0 = math.exp(y[0]), math.exp(y[1]) * r_max, y[2] * r_max
         return rho * 0.5 * w * (r0 - sag), w / (2.0 * sag), r0
-
 
     def _objective(self, ev: DesignEvaluation) -> float:
         """To minimise: minus the smooth minimum of the normalised margins, plus 10³ per unchecked stage.
