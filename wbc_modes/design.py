@@ -84,14 +84,7 @@ class SpringDesign:
 class SpringDesigner(DesignChecker):
     """The design problem of one robot, speed range and μ: the checker plus the search (:meth:`design`).
 
-    Args:
-        robot: A RobotModel, a RobotDescription, or a robot name / folder path (``robots.load``).
-        speeds: (v_min, v_max) [m/s], 0 < v_min < v_max.
-        mu: Friction coefficient of the planning (eq. 15; the paper uses 0.8 on the full robot, §VI-A).
-        settings: Margins, accuracy, budget.
-
-    Raises:
-        ParameterError: bad speeds or μ.
+    Constructed like :class:`~wbc_modes.design_checks.DesignChecker` (robot, speeds, μ, settings).
     """
 
     def from_search(self, y: np.ndarray) -> tuple[float, float, float]:

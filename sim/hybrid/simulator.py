@@ -37,12 +37,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wbc_modes._validate import positive
 from wbc_modes.control.state_machine import ContactStateMachine
 from wbc_modes.errors import ParameterError, SimulationError
 from wbc_modes.reduced.model import ReducedModel
 
-from . import history as _hist
 from . import dop853, kernel
+from . import history as _hist
 from .events import LEGS, PHASES, EventSpec, HybridEvent, TouchdownRecord
 from .history import ROW, HybridHistory, Instant
 from .transitions import TransitionsMixin
@@ -54,17 +55,6 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["HybridSimulator"]
 
 Array = NDArray[np.float64]
-
-def positive(value: object, name: str, allow_zero: bool = False) -> float:
-    """``value`` as a finite float > 0 (>= 0 with ``allow_zero``), else :class:`ParameterError`."""
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        raise ParameterError(f"{name} must be finite and {'>= 0' if allow_zero else '> 0'}, got {value!r}")
-    return v
-
 
 class HybridSimulator(TransitionsMixin):
     """Event-located simulation of the closed-loop reduced model (module docstring).
