@@ -34,7 +34,10 @@ KEYS: dict[str, tuple[str, tuple[str, ...], str, str, str]] = {
     "controller_over_physics": ("closed_loop", ("controller_over_physics",), "", "×",
                                 "controller tick / physics step (closed loop)"),
     "spring_torques_us": ("springs", ("spring_torques_us",), "≤ 10", "µs", "plant-side spring torques"),
-    "proxqp_over_daqp": ("qp", ("proxqp_over_daqp",), "≤ 1", "×", "our QP solve / DAQP on recorded QPs"),
+    "proxqp_over_daqp": ("qp", ("proxqp_full_over_daqp",), "≤ 1", "×",
+                         "our QP solve (default, full) / DAQP on recorded QPs"),
+    "proxqp_reduced_over_daqp": ("qp", ("proxqp_over_daqp",), "≤ 1", "×",
+                                 "… with the reduced solve (`QPSettings(reduce=True)`)"),
     "rtf_no_record": ("closed_loop", ("rtf_no_record",), "≥ 6", "×", "real-time factor, 20 s trot 14 J"),
     "rtf_record": ("closed_loop", ("rtf_record",), "≥ 0.8 rtf_no_record", "", "… with a Rerun recording"),
     "wall_over_bare": ("closed_loop", ("wall_over_bare",), "≤ 3", "×", "wall time over a bare PyBullet loop"),
@@ -73,6 +76,7 @@ def collect(results: dict[str, Any]) -> dict[str, Any]:
     """The flat headline keys from the benchmarks' sections (plus the tick's per-stage breakdown)."""
     out: dict[str, Any] = {k: _get(results.get(sec), path) for k, (sec, path, *_rest) in KEYS.items()}
     out["tick_stage_us"] = _get(results.get("controller"), ("tick_stage_us",))
+    out["status"] = {k: _status(out[k], KEYS[k][2]) for k in KEYS if _status(out[k], KEYS[k][2])}
     return out
 
 
@@ -93,6 +97,7 @@ def render(summary: dict[str, Any]) -> str:
             status = _status(v, target)
         lines.append(f"| {what} (`{k}`) | {val} | {tgt} | {status} |")
     stages = summary.get("tick_stage_us") or {}
+    # (the status column is recomputed here from the values; the JSON carries the same under "status")
     if stages:
         parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items() if k != "total" and v)
         lines += ["", f"Stance tick by stage [µs, median]: {parts}."]
@@ -121,7 +126,7 @@ def main() -> None:
             raise SystemExit(f"{README}: no {MARK[0]} ... {MARK[1]} markers")
         results = json.loads(RESULTS.read_text())
         README.write_text(text.replace(old, render(results["summary"])))
-    print(json.dumps({k: v for k, v in summary.items() if k != "tick_stage_us"}, indent=1))
+    print(json.dumps({k: v for k, v in summary.items() if k not in ("tick_stage_us", "status")}, indent=1))
 
 
 if __name__ == "__main__":
