@@ -61,8 +61,10 @@ def _status(value: Any, target: str) -> str:
     if not isinstance(value, (int, float)) or not target:
         return ""
     op, _, num = target.partition(" ")
+    if len(num.split()) != 1:
+        return ""  # a target relative to another key (rtf_record)
     try:
-        x = float(num.split()[0])
+        x = float(num)
     except (ValueError, IndexError):
         return ""
     if op == "≤":
@@ -77,6 +79,9 @@ def collect(results: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {k: _get(results.get(sec), path) for k, (sec, path, *_rest) in KEYS.items()}
     out["tick_stage_us"] = _get(results.get("controller"), ("tick_stage_us",))
     out["status"] = {k: _status(out[k], KEYS[k][2]) for k in KEYS if _status(out[k], KEYS[k][2])}
+    rec, plain = out.get("rtf_record"), out.get("rtf_no_record")
+    if isinstance(rec, (int, float)) and isinstance(plain, (int, float)):
+        out["status"]["rtf_record"] = "met" if rec >= 0.8 * plain else "missed"
     return out
 
 
@@ -91,13 +96,9 @@ def render(summary: dict[str, Any]) -> str:
         v = summary.get(k)
         val = "—" if v is None else (f"{v:.3g} {unit}" if isinstance(v, (int, float)) else str(v))
         tgt = f"{target} {unit}".strip() if target else ""
-        if k == "rtf_record" and isinstance(v, (int, float)) and summary.get("rtf_no_record"):
-            status = "met" if v >= 0.8 * summary["rtf_no_record"] else "missed"
-        else:
-            status = _status(v, target)
+        status = (summary.get("status") or {}).get(k) or _status(v, target)
         lines.append(f"| {what} (`{k}`) | {val} | {tgt} | {status} |")
     stages = summary.get("tick_stage_us") or {}
-    # (the status column is recomputed here from the values; the JSON carries the same under "status")
     if stages:
         parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items() if k != "total" and v)
         lines += ["", f"Stance tick by stage [µs, median]: {parts}."]
