@@ -11,6 +11,8 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ._save import save_figure
+
 if TYPE_CHECKING:  # pragma: no cover
     from wbc_modes.design import DesignEvaluation, SpringDesign
 
@@ -78,10 +80,4 @@ def plot_design(result: SpringDesign, path: str | os.PathLike[str]) -> Path:
     bx.set_title(f"constraints (binding: {result.evaluation.binding.name})")
     bx.legend(fontsize=8)
     bx.grid(alpha=0.3, axis="x")
-    fig.suptitle(f"spring design for {result.request['v_min']:g}-{result.request['v_max']:g} m/s")
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, f"spring design for {result.request['v_min']:g}-{result.request['v_max']:g} m/s")

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from ._save import save_figure
+
 __all__ = ["last_stride", "plot_leg_power", "plot_range", "run_leg_power"]
 
 
@@ -71,13 +73,7 @@ def plot_leg_power(elastic: Any, rigid: Any, path: str | Path, title: str = "") 
     for ax in axes[1]:
         ax.set_xlabel("time in stride [s]")
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle(title or "motor power per leg over one stride (grey: the leg in stance)")
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, title or "motor power per leg over one stride (grey: the leg in stance)")
 
 
 def run_leg_power(gait: str, energy: float, preset: str, outdir: str | Path, duration: float = 4.0) -> Path:
@@ -134,13 +130,7 @@ def plot_range(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     axes[3].legend(fontsize=7)
-    fig.suptitle("the range with the physics preset (x: fell)")
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, "the range with the physics preset (x: fell)")
 
 
 def main(argv: Sequence[str] | None = None) -> None:

@@ -21,52 +21,10 @@ Example::
 
 from __future__ import annotations
 
-from .energy import DEFAULT_MOTOR, ENERGY_KEYS, MotorConstants, energy_accounting, leg_power
-from .log import ColumnSpec, TickLog
-from .run import (
-    BASELINE_KEYS,
-    MIN_COT_DISTANCE,
-    baseline_comparison,
-    energy_errors,
-    foot_slip,
-    max_abs_pitch_deg,
-    mean_speed,
-    metrics_window,
-    motor_work,
-    qp_statistics,
-    speed_between,
-    stance_duration_mean,
-    stance_durations,
-    tick_timings,
-    torque_ratios,
-)
-from .wrench import bound_active, bound_active_fraction, delivered_wrench, wrench_errors
+from . import energy, log, run, wrench
+from .energy import *  # noqa: F403 - the package re-exports its modules' public names
+from .log import *  # noqa: F403
+from .run import *  # noqa: F403
+from .wrench import *  # noqa: F403
 
-__all__ = [
-    "BASELINE_KEYS",
-    "DEFAULT_MOTOR",
-    "ENERGY_KEYS",
-    "MIN_COT_DISTANCE",
-    "ColumnSpec",
-    "MotorConstants",
-    "TickLog",
-    "baseline_comparison",
-    "bound_active",
-    "bound_active_fraction",
-    "delivered_wrench",
-    "energy_accounting",
-    "energy_errors",
-    "foot_slip",
-    "leg_power",
-    "max_abs_pitch_deg",
-    "mean_speed",
-    "metrics_window",
-    "motor_work",
-    "qp_statistics",
-    "speed_between",
-    "stance_duration_mean",
-    "stance_durations",
-    "tick_timings",
-    "torque_ratios",
-    "wrench_errors",
-]
+__all__ = sorted({*energy.__all__, *log.__all__, *run.__all__, *wrench.__all__})

@@ -85,22 +85,20 @@ def test_second_tick_of_a_key_reproduces_the_builder_with_new_torque_limits():
 
 
 # ---------------------------------------------------------------------------------------------- a user task
-class JointAccelerationTask(Task):
-    """½ k (v̇_j - a)²: a user-defined task, as in the tasks module docstring."""
+def _docstring_task() -> type:
+    """The user task of the tasks module's docstring, run as written (so the documented example is tested)."""
+    import textwrap
 
-    def __init__(self, joint: int, target: float, weight: float, name: str = "joint_acc") -> None:
-        super().__init__(name)
-        self.joint, self.target, self.weight = joint, target, weight
+    import wbc_modes.control.qp.tasks as tasks_mod
 
-    def hessian(self, layout, inputs, passive):
-        H = np.zeros((layout.n, layout.n))
-        H[self.joint, self.joint] = self.weight
-        return H
+    doc = tasks_mod.__doc__
+    src = doc[doc.index("class JointAccelerationTask"):].split('"""')[0]
+    ns: dict = {"Task": Task, "np": np}
+    exec(textwrap.dedent(src), ns)
+    return ns["JointAccelerationTask"]
 
-    def gradient(self, layout, inputs, passive):
-        g = np.zeros(layout.n)
-        g[self.joint] = -self.weight * self.target
-        return g
+
+JointAccelerationTask = _docstring_task()
 
 
 def test_add_remove_and_names_at_run_time():
