@@ -103,7 +103,8 @@ def test_touchdown_needs_dwell_then_stance_qp_realises_full_dynamics(parts):
     sol = np.linalg.solve(K, np.concatenate([gen - dyn.h, -dyn.Jdot_v]))
     assert np.allclose(sol[11:], lam, atol=1e-6)
     fx, fzq = lam[0::2], lam[1::2]
-    assert np.all(np.abs(fx) <= 0.8 * fzq + 1e-7) and np.all(fzq >= 8.0 - 1e-7)
+    fz_min = c.settings.qp.fz_min  # [N] (the contact threshold δ_z in the presets)
+    assert np.all(np.abs(fx) <= 0.8 * fzq + 1e-7) and np.all(fzq >= fz_min - 1e-7)
     assert np.all(np.abs(o3.tau) <= 10.0 + 1e-9)
 
 

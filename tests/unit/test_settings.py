@@ -59,7 +59,9 @@ def test_presets_keep_the_measured_numbers():
     t, p = presets.trot(), presets.pronk()
     assert (t.contact.contact_rule, t.contact.stretch_margin, t.contact.takeoff_feasibility) == ("per_foot", 0.0, False)
     assert (p.contact.contact_rule, p.contact.stretch_margin, p.contact.takeoff_feasibility) == ("per_end", None, True)
-    assert t.qp.mu == p.qp.mu == 0.8 and t.qp.fz_min == 8.0
+    assert t.qp.mu == p.qp.mu == 0.8
+    assert t.qp.fz_min == t.contact.force_threshold == 5.0 and p.qp.fz_min == p.contact.force_threshold  # δ_z
+    assert presets.preset("trot", "paper_anchors").qp.fz_min == 8.0  # the fixtures' settings
     lo, hi = presets.trot_swing(10.0), presets.trot_swing(14.0)
     assert (lo.tuck_length, lo.sweep_length, lo.target_rate) == (0.15, 0.15, math.inf)
     assert (hi.tuck_length, hi.sweep_length, hi.target_rate, hi.retraction_rate) == pytest.approx((0.11, 0.12, 10, 5))
@@ -70,9 +72,9 @@ def test_presets_keep_the_measured_numbers():
 
 
 def test_overrides_by_field_or_group_and_over_the_schedule():
-    s = with_overrides(presets.trot(), {"fz_min": 5.0, "force_threshold": 7.0, "kp": 6.0, "K": 12.0,
+    s = with_overrides(presets.trot(), {"fz_min": 6.0, "force_threshold": 7.0, "kp": 6.0, "K": 12.0,
                                         "qp_save_dir": None, "energy": {"ramp_per_stride": 0.5}})
-    assert s.qp.fz_min == 5.0 and s.contact.force_threshold == 7.0 and s.energy.ramp_per_stride == 0.5
+    assert s.qp.fz_min == 6.0 and s.contact.force_threshold == 7.0 and s.energy.ramp_per_stride == 0.5
     assert s.mode.K == ModeGains(K=12.0).K
     assert s.swing_for(10.0).kp == 6.0 and s.swing_for(14.0).kp == 6.0  # held over the schedule
     assert s.swing_for(14.0).tuck_length == presets.trot_swing(14.0).tuck_length  # the rest still scheduled

@@ -83,25 +83,31 @@ def pronk_swing(energy: float) -> SwingSettings:
     return replace(trot_swing(energy), kp=kp, kv=0.1, target_rate=15.0)
 
 
+def _qp_for(contact: ContactSettings) -> QPSettings:
+    """The QP's bounds from the contact settings: μ = 0.8 (§VI-A margin) and a minimum normal force equal to the
+    contact threshold δ_z.
+
+    A foot counts as loaded above δ_z, and the planned touch-down lies where the springs' normal force rises
+    from zero (eq. 15), so demanding more than δ_z makes the stance motors push the trunk while the feet load
+    and unload.  Measured (8 s runs; 8 N was the former constant): trot 10 J wrench error RMS 4.5 → 0.17 N,
+    max |φ| 0.92° → 0.56°, CoT 1.22 → 1.10, speed 0.68 → 0.75 m/s (planner 0.71); trot 14 J 3.7 → 0.44 N,
+    1.44° → 1.12°, CoT 1.48 → 1.40, 1.25 → 1.29 m/s (planner 1.29); energy RMS error unchanged (0.7 %, 1.3 %);
+    the pronks unchanged (their normal force bound did not bind).
+    """
+    return QPSettings(mu=0.8, fz_min=contact.force_threshold)
+
+
 def trot() -> ControllerSettings:
-    """The trot: the paper's per-foot phase rule with the stretch rule, μ = 0.8 (§VI-A margin)."""
-    return ControllerSettings(
-        gait="trot",
-        contact=ContactSettings(contact_rule="per_foot", stretch_margin=0.0),
-        swing_schedule=trot_swing,
-        qp=QPSettings(mu=0.8),
-    )
+    """The trot: the paper's per-foot phase rule with the stretch rule; QP bounds from the contact threshold."""
+    contact = ContactSettings(contact_rule="per_foot", stretch_margin=0.0)
+    return ControllerSettings(gait="trot", contact=contact, swing_schedule=trot_swing, qp=_qp_for(contact))
 
 
 def pronk() -> ControllerSettings:
     """The pronk: per-end forces, no stretch rule (four legs at different lengths misfire it), and the
     take-off when the passive ground forces leave the feasible set (eq. 15 on the robot)."""
-    return ControllerSettings(
-        gait="pronk",
-        contact=ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True),
-        swing_schedule=pronk_swing,
-        qp=QPSettings(mu=0.8),
-    )
+    contact = ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True)
+    return ControllerSettings(gait="pronk", contact=contact, swing_schedule=pronk_swing, qp=_qp_for(contact))
 
 
 class PhysicsSwingSchedule:
@@ -158,9 +164,15 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     return replace(pronk(), swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides))
 
 
-#: The measured presets under their own name (they interpolate constants between 10 J and 14 J).
-trot_paper_anchors = trot
-pronk_paper_anchors = pronk
+def trot_paper_anchors() -> ControllerSettings:
+    """The trot as measured before the QP bounds followed the contact threshold (f_z,min = 8 N): the reference
+    of the behaviour fixtures (tests/fixtures/record_baseline.py)."""
+    return replace(trot(), qp=QPSettings(mu=0.8, fz_min=8.0))
+
+
+def pronk_paper_anchors() -> ControllerSettings:
+    """The pronk as measured before the QP bounds followed the contact threshold (f_z,min = 8 N)."""
+    return replace(pronk(), qp=QPSettings(mu=0.8, fz_min=8.0))
 
 #: Preset factories by gait name.
 PRESETS = {"trot": trot, "pronk": pronk}
