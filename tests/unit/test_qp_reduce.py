@@ -184,7 +184,7 @@ def test_broken_tick_falls_back_to_previous_torques_then_recovers():
     sol = qp.solve(bad)
     assert not sol.ok and sol.fallback == "previous" and np.array_equal(sol.tau, good.tau)
     again = qp.solve(stack.build(generic_inputs(8)))
-    assert again.ok and qp.n_inits == 2
+    assert again.ok and qp.n_inits == 3 and qp.n_cold_retries == 1  # the broken tick was retried once cold
     np.testing.assert_allclose(again.tau, good.tau, atol=1e-9)
 
 

@@ -178,7 +178,7 @@ def test_fallback_previous_torques_after_a_success(tmp_path):
     assert not sol.ok and sol.fallback == "previous" and np.array_equal(sol.tau, good.tau)
     # the solver is re-initialised after a failure and works again
     ok = qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [1.0, 1.0, 0.0], 5.0, key="k"))
-    assert ok.ok and qp.n_inits == 2
+    assert ok.ok and qp.n_inits == 3 and qp.n_cold_retries == 1  # the broken tick was retried once cold
 
 
 def test_problem_is_inspectable():
@@ -300,3 +300,23 @@ def test_pseudo_inverse_torques_realise_the_trunk_wrench_on_the_real_robot():
         feet = robot.foot_positions(q, pair)
         np.testing.assert_allclose(Phi.T @ tau, red.H(x_b, feet).T @ u_p, atol=1e-6)
 
+
+
+def test_a_misled_warm_start_is_retried_cold_before_falling_back():
+    """ProxQP warm-started from a distant previous solution can call a feasible QP primal infeasible (seen once
+    in a 20 s speed change); the solver then solves it again from a fresh solver instead of falling back."""
+
+    class Misled(TorqueQP):
+        def _attempt(self, problem, varying):
+            x, status, iters = super()._attempt(problem, varying)
+            if self.n_solves == 1 and self.n_cold_retries == 0:  # the second solve's warm attempt "fails"
+                return x, "PROXQP_PRIMAL_INFEASIBLE", iters
+            return x, status, iters
+
+    M, nle, J, jdv, fk = generic(11)
+    builder = Builder(M_B, fz_min=0.0)
+    qp = Misled()
+    first = qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [1.0, 1.0, 0.0], 5.0, key="k"))
+    second = qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [2.0, 0.5, 0.0], 5.0, key="k"))
+    assert first.ok and second.ok and second.fallback == ""
+    assert qp.n_cold_retries == 1 and qp.n_fallbacks == 0 and qp.n_inits == 2

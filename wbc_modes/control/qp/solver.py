@@ -124,6 +124,7 @@ class TorqueQP:
         self.n_reduced = 0
         self.n_solves = 0
         self.n_fallbacks = 0
+        self.n_cold_retries = 0  # failed warm solves solved again from a fresh solver
         self.n_inits = 0
         self.n_saved = 0
         self.saved_paths: list[Path] = []
@@ -210,6 +211,33 @@ class TorqueQP:
         qp.solve()
         return qp, el
 
+    def _attempt(self, problem: TorqueQPProblem, varying: Collection[str]) -> tuple[Array | None, str, int]:
+        """One ProxQP solve (warm if this key has a solver): ``(x or None, status name, iterations)``."""
+        try:
+            red = self._solve_reduced(problem) if self.reduce else None
+            if red is not None:
+                qp, el = red
+                res_ = qp.results
+                x = el.expand(res_.x).copy()
+                self.n_reduced += 1
+            else:
+                qp = self._solve_full(problem, varying)
+                res_ = qp.results
+                x = np.array(res_.x)
+            return x, res_.info.status.name, int(res_.info.iter)
+        except Exception as exc:  # noqa: BLE001 - a solver exception is a failed solve: the fallback handles it
+            self._forget(problem.key)
+            return None, f"EXCEPTION: {exc}", 0
+
+    def _check(self, problem: TorqueQPProblem, x: Array | None, status: str) -> tuple[float, float, bool]:
+        """``(dynamics residual, inequality violation, accepted)`` of a solution on the full problem."""
+        if x is not None and x.shape == (problem.n,) and np.all(np.isfinite(x)):
+            res = problem.dynamics_residual(x)
+            viol = problem.inequality_violation(x)
+        else:
+            res = viol = float("inf")
+        return res, viol, status == "PROXQP_SOLVED" and res <= self.residual_tol and viol <= self.ineq_tol
+
     def solve(
         self,
         problem: TorqueQPProblem,
@@ -229,38 +257,23 @@ class TorqueQP:
                 depends on every matrix: it is always updated in full.)
 
         Returns:
-            The solution; on failure ``ok=False`` and ``tau`` holds the fallback.
+            The solution; on failure ``ok=False`` and ``tau`` holds the fallback.  A warm-started solve that
+            fails its checks is tried once more from a fresh (cold) solver before falling back
+            (:attr:`n_cold_retries` counts them): ProxQP warm-started from a distant previous solution can
+            report a feasible problem as primal infeasible.
         """
         t0 = time.perf_counter()
         key = problem.key
-        status = "PROXQP_NOT_RUN"
-        iters = 0
-        x = None
-        try:
-            red = self._solve_reduced(problem) if self.reduce else None
-            if red is not None:
-                qp, el = red
-                res_ = qp.results
-                x = el.expand(res_.x).copy()
-                self.n_reduced += 1
-            else:
-                qp = self._solve_full(problem, varying)
-                res_ = qp.results
-                x = np.array(res_.x)
-            info = res_.info
-            status = info.status.name
-            iters = int(info.iter)
-        except Exception as exc:  # noqa: BLE001 - a solver exception is a failed solve: the fallback handles it
-            status = f"EXCEPTION: {exc}"
+        warm = key in (self._reduced if self.reduce else self._qps)
+        x, status, iters = self._attempt(problem, varying)
+        res, viol, ok = self._check(problem, x, status)
+        if not ok and warm:  # a warm start can mislead ProxQP (e.g. "primal infeasible"): once more, cold
             self._forget(key)
+            self.n_cold_retries += 1
+            x, status, iters = self._attempt(problem, varying)
+            res, viol, ok = self._check(problem, x, status)
         dt = time.perf_counter() - t0
         self.n_solves += 1
-        if x is not None and x.shape == (problem.n,) and np.all(np.isfinite(x)):
-            res = problem.dynamics_residual(x)
-            viol = problem.inequality_violation(x)
-        else:
-            res = viol = float("inf")
-        ok = status == "PROXQP_SOLVED" and res <= self.residual_tol and viol <= self.ineq_tol
         if ok and x is not None:
             qdd, lam, tau = problem.split(x)
             tau = tau.copy()
