@@ -211,11 +211,30 @@ def test_reset_forgets_the_previous_run(parts):
     assert np.max(np.abs(out[-1].q_des - out[0].q_des)) > 0.05  # the targets move again
 
 
-def test_legs_the_swing_kinematics_cannot_drive_are_refused(parts):
-    """Solo8's hip axes point the other way (sigma = -1): the controller says so instead of mirroring."""
+def test_legs_whose_joints_turn_the_other_way_are_driven_through_joint_signs(parts):
+    """Solo8's hip axes point along +y (sigma = -1): the swing kinematics run on sign-flipped joint angles, and
+    the commanded joint angles put each foot where the swing schedule says (checked through Pinocchio)."""
+    from wbc_modes.robot.kinematics import leg_polar
+
     solo = RobotModel(robots.load("solo8"))
-    with pytest.raises(ParameterError, match=r"robot 'solo8' leg FL has sigma = -1"):
-        WholeBodyController(solo, None, None, parts[2], energy=10.0)
+    c = WholeBodyController(solo, None, None, parts[2], energy=10.0)
+    assert np.all(c._jsign == -1.0)
+    q0 = c.initial_configuration(0.3)
+    first = c.phase.scheduled_idx
+    beta_atk, r_atk = c.flight.attack_polar(c.p_atk, 0.0, 0.0)
+    for i, leg in enumerate(c.legs):
+        foot, _ = solo.legs[leg].fk(q0[3 + 2 * i:5 + 2 * i])  # trunk frame, Pinocchio's own joint convention
+        rel = foot - np.asarray(solo.legs[leg].hip)
+        beta, r = np.arctan2(rel[0], -rel[1]), np.hypot(*rel)
+        want = (beta_atk[i], r_atk[i]) if i in first else (c.flight.beta_fix[i], c.flight.settings.tuck_length)
+        assert (beta, r) == pytest.approx(want, abs=1e-9), leg
+    out = c.step(state(0.0, q0))  # a flight tick: the swing targets, in the robot's joint angles
+    for i, leg in enumerate(c.legs):
+        b, r = leg_polar(-out.q_des[2 * i], -out.q_des[2 * i + 1], c.l1, c.l2)
+        foot, _ = solo.legs[leg].fk(out.q_des[2 * i:2 * i + 2])
+        rel = foot - np.asarray(solo.legs[leg].hip)
+        assert (np.arctan2(rel[0], -rel[1]), np.hypot(*rel)) == pytest.approx((b, r), abs=1e-9)
+    check_sums(out)
 
 
 def test_scenarios_refuse_robots_without_a_gait_controller():

@@ -109,13 +109,17 @@ class WholeBodyController:
         is_front = np.array([desc.legs[n].end == "front" for n in self.legs])
         knee = np.array([1.0 if desc.legs[n].knee_points == "backward" else -1.0 for n in self.legs])
         self.l1, self.l2 = self._check_legs(robot)
+        #: Joint signs between the robot's joint angles and the swing kinematics' (hip axes along -y): +1, or -1
+        #: for a robot whose joints turn about +y (Solo's); q_swing = jsign q, τ = jsign τ_swing.
+        self._jsign = np.repeat([float(robot.legs[n].sigma) for n in self.legs], 2)
         self._hip_xz = np.array([robot.legs[n].hip for n in self.legs])  # trunk frame (4, 2)
         self._hip_l = [(float(h[0]), float(h[1])) for h in self._hip_xz]
         self._swing_masks: dict[tuple[str, ...], Array] = {}  # 1 on the swing legs' joints, per stance group
         self._end_leg = (int(np.argmin(is_front)), int(np.argmax(is_front)))  # a hind, a front leg
         self.foot_radius = float(desc.foot_radius)
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
-        self.flight = FlightController(knee, is_front, desc.q_fix_joints(), s.swing_for(energy), l1=self.l1, l2=self.l2)
+        self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
+                                       s.swing_for(energy), l1=self.l1, l2=self.l2)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group)
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
@@ -142,9 +146,9 @@ class WholeBodyController:
         l1, l2 = robot.legs[self.legs[0]].lengths
         for name in self.legs:
             leg = robot.legs[name]
-            if leg.sigma != 1.0 or leg.u1 != (0.0, -l1) or leg.u2 != (0.0, -l2):
+            if leg.sigma not in (1.0, -1.0) or leg.u1 != (0.0, -l1) or leg.u2 != (0.0, -l2):
                 raise ParameterError(
-                    f"WholeBodyController needs straight legs hanging along -z with hip axes along -y and equal "
+                    f"WholeBodyController needs straight legs hanging along -z with hip axes along ±y and equal "
                     f"links ({l1} m, {l2} m); robot {robot.desc.name!r} leg {name} has sigma = {leg.sigma}, "
                     f"u1 = {leg.u1}, u2 = {leg.u2}"
                 )
@@ -213,14 +217,14 @@ class WholeBodyController:
     def initial_configuration(self, z0: float) -> Array:
         """Start pose (11,): trunk at (0, ``z0``, 0), the first group at its attack configuration, the other
         legs tucked (the swing schedule's start)."""
-        qj = np.array(self.desc.q_fix_joints(), dtype=np.float64)
-        first = set(self.phase.scheduled_idx)
         fl = self.flight
+        qj = fl.q_fix.copy()  # the swing kinematics' joint angles
+        first = set(self.phase.scheduled_idx)
         beta_atk, r_atk = fl.attack_polar(self.p_atk, 0.0, 0.0)
         for i in range(4):
             b, r = (beta_atk[i], r_atk[i]) if i in first else (fl.beta_fix[i], fl.settings.tuck_length)
             qj[2 * i], qj[2 * i + 1] = leg_ik(b, r, fl.knee_signs[i], self.l1, self.l2)
-        return np.concatenate([[0.0, float(z0), 0.0], qj])
+        return np.concatenate([[0.0, float(z0), 0.0], self._jsign * qj])
 
     def touchdown_state(self, clearance: float = 0.005) -> tuple[Array, Array]:
         """``(q0, v0)`` ``clearance`` [m] above the planned touch-down state of E^d, falling onto it (eq. 15)."""
@@ -266,7 +270,7 @@ class WholeBodyController:
             forces = np.asarray(state.foot_forces, dtype=np.float64)
         else:
             forces = self._estimate_forces(q)
-        ql = qj.tolist()
+        ql = (self._jsign * qj).tolist()
         pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], self.l1, self.l2) for i in range(4)]
         beta, r = np.array([b for b, _ in pol]), np.array([rr for _, rr in pol])
         tau_spring = self.springs.torques(qj) if self.springs is not None else self._zeros8.copy()
@@ -333,7 +337,9 @@ class WholeBodyController:
         if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
             c, s = math.cos(q[2]), math.sin(q[2])
             hips = [q[1] + s * hx + c * hz - self.foot_radius for hx, hz in self._hip_l]
-        tg = self.flight.targets(tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips)
+        js = self._jsign
+        tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips)
+        q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)
         mask = self._swing_masks.get(stance)
         if mask is None:
             mask = np.ones(8)
@@ -345,10 +351,10 @@ class WholeBodyController:
         if fs.spring_feedforward == "target" and self.springs is not None:  # ∂U/∂q at the swing legs' targets
             sw = mask > 0
             q_ff = tick.qj.copy()
-            q_ff[sw] = tg.q_des[sw]
+            q_ff[sw] = q_des[sw]
             f_k = np.where(sw, -self.springs.torques(q_ff), f_k)
-        tau_fly = self.flight.torques(tick.qj, tick.vj, tg.q_des, f_k)
-        return tg.q_des, np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
+        tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
+        return q_des, np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
 
     def _output(self, tick: TickState, ev: ContactEvent | None, stance: tuple[str, ...], st: StanceResult | None,
                 tau_stance: Array, tau_swing: Array, tau_motor: Array, tau_total: Array, energy: float,
