@@ -349,6 +349,16 @@ def run_sweep(spec: Mapping[str, Any], out: str | os.PathLike[str], *, workers: 
         write_json(path, {"spec": dict(spec), "rows": rows})
 
     ran = 0
+
+    def record(run: Mapping[str, Any], row: dict[str, Any]) -> None:  # a finished run: kept, saved, counted
+        nonlocal ran
+        ran += 1
+        done[str(run["id"])] = row
+        save()
+        if bar is not None:
+            bar.update(1)
+
+    bar = None
     if todo:
         backend: Any = _Dask(dask, n_workers) if dask else _Local(min(n_workers, len(todo)))
         bar = _bar(len(todo), progress)
@@ -364,11 +374,7 @@ def run_sweep(spec: Mapping[str, Any], out: str | os.PathLike[str], *, workers: 
                     continue
                 except Exception as exc:  # noqa: BLE001 - e.g. a Dask worker lost
                     row = _error_row(run, f"{type(exc).__name__}: {exc}")
-                ran += 1
-                done[str(run["id"])] = row
-                save()
-                if bar is not None:
-                    bar.update(1)
+                record(run, row)
             for run in crashed:  # one at a time in a fresh pool, so a crashing run is found alone
                 backend.restart()
                 try:
@@ -377,11 +383,7 @@ def run_sweep(spec: Mapping[str, Any], out: str | os.PathLike[str], *, workers: 
                     row = _error_row(run, f"worker process crashed: {exc}")
                 except Exception as exc:  # noqa: BLE001
                     row = _error_row(run, f"{type(exc).__name__}: {exc}")
-                ran += 1
-                done[str(run["id"])] = row
-                save()
-                if bar is not None:
-                    bar.update(1)
+                record(run, row)
         finally:
             if bar is not None:
                 bar.close()
