@@ -9,7 +9,8 @@ Merges the section ``"closed_loop"`` into bench/results.json:
 * ``wall_over_bare``: that run's wall time over the bare loop's;
 * ``controller_over_physics``: median controller tick / median physics step of the closed loop;
 * ``startup_s``: ``wbc-modes run trot --duration 0.01`` as a subprocess with a warm manifold cache (interpreter,
-  imports, robot, controller, first ticks), median of 3; ``startup_first_s``: the first of those calls.
+  imports, robot, controller, first ticks), median of 3; ``startup_first_s``: the first of those calls;
+  ``startup_cold_cache_s``: the same with an empty cache (a fresh machine's first run: manifold and plans computed).
 
     .venv/bin/python bench/bench_closed_loop.py [--duration 20]
 """
@@ -17,6 +18,7 @@ Merges the section ``"closed_loop"`` into bench/results.json:
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -71,14 +73,16 @@ def closed_loop(duration: float, record: bool) -> dict[str, float]:
             "physics_step_time_median_s": s.get("physics_step_time_median_s")}
 
 
-def startup(n: int = 3) -> list[float]:
-    """Wall time of ``wbc-modes run trot --duration 0.01`` as a fresh process [s], ``n`` times."""
+def startup(n: int = 3, cache_dir: str | None = None) -> list[float]:
+    """Wall time of ``wbc-modes run trot --duration 0.01`` as a fresh process [s], ``n`` times (``cache_dir``:
+    the manifold / plan cache to use, e.g. an empty one for a fresh machine's first run)."""
     out = []
     exe = str(Path(sys.executable).with_name("wbc-modes"))
+    env = dict(os.environ, **({"WBC_MODES_CACHE": cache_dir} if cache_dir else {}))
     for _ in range(n):
         t0 = time.perf_counter()
         subprocess.run([exe, "run", "trot", "--energy", "14", "--duration", "0.01", "--no-record", "--no-progress",
-                        "--outdir", tempfile.gettempdir()], check=True, capture_output=True)
+                        "--outdir", tempfile.gettempdir()], check=True, capture_output=True, env=env)
         out.append(time.perf_counter() - t0)
     return out
 
@@ -91,6 +95,8 @@ def main() -> None:
     plain = closed_loop(args.duration, record=False)
     rec = closed_loop(args.duration, record=True)
     st = startup()
+    with tempfile.TemporaryDirectory() as empty:
+        cold = startup(1, empty)[0]  # a fresh machine: the manifold and the plans are computed first
     tick = plain["controller_tick_time_median_s"]
     phys = plain["physics_step_time_median_s"]
     data = {
@@ -107,6 +113,7 @@ def main() -> None:
         "wall_over_bare": plain["wall_time_s"] / bare["wall_time_s"],
         "startup_s": float(np.median(st)),
         "startup_first_s": st[0],
+        "startup_cold_cache_s": cold,
         "targets": {"rtf_no_record": ">= 6", "recording_cost": "<= 0.2", "wall_over_bare": "<= 3",
                     "startup_s": "<= 1"},
     }

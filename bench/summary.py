@@ -45,6 +45,8 @@ KEYS: dict[str, tuple[str, tuple[str, ...], str, str, str]] = {
     "eigenmanifold_s": ("modes", ("swing_family_compute_s", "median"), "≤ 2", "s",
                         "swing eigenmanifold (60 orbits, median of 5)"),
     "startup_s": ("closed_loop", ("startup_s",), "≤ 1", "s", "`wbc-modes run trot` start-up, warm cache"),
+    "startup_cold_cache_s": ("closed_loop", ("startup_cold_cache_s",), "", "s",
+                             "… first run on a fresh machine (empty cache: manifold + plans computed)"),
 }
 
 
