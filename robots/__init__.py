@@ -86,6 +86,13 @@ class RobotDescription:
         springs: Default spring constants {"k_alpha" [N m/rad], "k_r" [N/m], "r0" [m]}.
         total_mass: Expected total mass [kg] (checked against the URDF by the tests).
         base_pitch_sign: +1: q[2] is the pitch φ with φ > 0 nose up.
+        reduced_model: Published reduced-model values that replace the ones computed through Pinocchio
+            (``{"m": kg, "I_b": kg m²}``, both optional; the paper's robot: Table I's rounded 4.3 kg, 0.1 kg m²),
+            ``{}``: everything from the URDF (:meth:`wbc_modes.params.SagittalGeometry.from_robot`).
+        gait: The gait energies of this robot and its springs (all optional; ``wbc-modes design`` proposes
+            them): ``energy_range`` [E_min, E_max] of the swing eigenmanifold [J], ``default_energy`` E^d of a
+            run without ``--energy`` / ``--speed`` [J] (also the start-up ramp's first plan),
+            ``ramp_per_stride`` [J], ``start_height`` of the trunk at rest at t = 0 [m].
         directory: Folder of the description files.
         comment: Free-text notes from the description file.
     """
@@ -104,6 +111,8 @@ class RobotDescription:
     springs: Mapping[str, float]
     total_mass: float
     base_pitch_sign: int = 1
+    reduced_model: Mapping[str, float] = field(default_factory=dict)
+    gait: Mapping[str, Any] = field(default_factory=dict)
     directory: str = ""
     comment: str = field(default="", repr=False)
 
@@ -211,11 +220,61 @@ def _parse(d: Mapping[str, Any], urdf: Path, directory: Path, source: Path | Non
         springs={k: float(v) for k, v in _require(d, "springs", where).items()},
         total_mass=float(_require(d, "total_mass", where)),
         base_pitch_sign=int(d.get("base_pitch_sign", 1)),
+        reduced_model=_reduced_model(d.get("reduced_model", {}), where),
+        gait=_gait_block(d.get("gait", {}), where),
         directory=str(directory),
         comment=str(d.get("comment", "")),
     )
     _check_against_urdf(desc)
     return desc
+
+
+def _finite_positive(v: Any, where: str) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise RobotDescriptionError(f"{where} must be a number, got {v!r}") from None
+    if not (x == x and abs(x) != float("inf") and x > 0):
+        raise RobotDescriptionError(f"{where} must be finite and > 0, got {v!r}")
+    return x
+
+
+def _reduced_model(d: Any, where: str) -> dict[str, float]:
+    """The optional ``reduced_model`` block: published m [kg], I_b [kg m²] (validated)."""
+    if not isinstance(d, Mapping):
+        raise RobotDescriptionError(f"{where}: reduced_model must be an object {{'m': kg, 'I_b': kg m^2}}, got {d!r}")
+    unknown = sorted(set(d) - {"m", "I_b"})
+    if unknown:
+        raise RobotDescriptionError(f"{where}: unknown reduced_model keys {unknown}; expected 'm', 'I_b'")
+    return {k: _finite_positive(v, f"{where} reduced_model.{k}") for k, v in d.items()}
+
+
+def _gait_block(d: Any, where: str) -> dict[str, Any]:
+    """The optional ``gait`` block (see :class:`RobotDescription`), validated."""
+    keys = {"energy_range", "default_energy", "ramp_per_stride", "start_height"}
+    if not isinstance(d, Mapping):
+        raise RobotDescriptionError(f"{where}: gait must be an object with keys {sorted(keys)}, got {d!r}")
+    unknown = sorted(set(d) - keys)
+    if unknown:
+        raise RobotDescriptionError(f"{where}: unknown gait keys {unknown}; expected some of {sorted(keys)}")
+    out: dict[str, Any] = {}
+    if "energy_range" in d:
+        er = d["energy_range"]
+        if not (isinstance(er, (list, tuple)) and len(er) == 2):
+            raise RobotDescriptionError(f"{where}: gait.energy_range must be [E_min, E_max] [J], got {er!r}")
+        lo, hi = (_finite_positive(v, f"{where} gait.energy_range") for v in er)
+        if not lo < hi:
+            raise RobotDescriptionError(f"{where}: gait.energy_range needs E_min < E_max, got {er!r}")
+        out["energy_range"] = (lo, hi)
+    for k in ("default_energy", "ramp_per_stride", "start_height"):
+        if k in d:
+            out[k] = _finite_positive(d[k], f"{where} gait.{k}")
+    if "default_energy" in out and "energy_range" in out:
+        lo, hi = out["energy_range"]
+        if not lo <= out["default_energy"] <= hi:
+            raise RobotDescriptionError(f"{where}: gait.default_energy {out['default_energy']} J outside "
+                                        f"energy_range [{lo}, {hi}] J")
+    return out
 
 
 def _check_against_urdf(desc: RobotDescription) -> None:

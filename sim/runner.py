@@ -113,7 +113,8 @@ def validate_config(config: ScenarioConfig) -> None:
     energy = _finite("energy", config.energy) if config.energy is not None else None
     cls = scenario_class(config.scenario)
     if energy is not None:
-        rng = getattr(cls, "energy_range", ENERGY_RANGE)
+        hook = getattr(cls, "energy_range_for", None)  # robot-dependent ranges (the full-robot scenarios)
+        rng = hook(config) if callable(hook) else getattr(cls, "energy_range", ENERGY_RANGE)
         if rng is not None and not (rng[0] <= energy <= rng[1]):
             raise EnergyOutOfRangeError(
                 f"energy {energy:g} J is outside the range of scenario {config.scenario!r}: "

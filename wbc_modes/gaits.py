@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from functools import lru_cache
-from typing import NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from ._validate import positive
 from .errors import ParameterError
@@ -32,7 +32,13 @@ from .params import SagittalParams
 from .planning import GaitPlanner
 from .reduced.model import ReducedModel
 
-__all__ = ["DEFAULT_ENERGY_RANGE", "GAIT_PAIRS", "GaitLibrary", "GaitModel", "paper_library"]
+if TYPE_CHECKING:  # pragma: no cover
+    from robots import RobotDescription
+
+    from .robot.model import RobotModel
+
+__all__ = ["DEFAULT_ENERGY_RANGE", "GAIT_PAIRS", "GaitDefaults", "GaitLibrary", "GaitModel", "gait_defaults",
+           "library_for", "paper_library", "reduced_params"]
 
 #: Energies the swing eigenmanifold is computed over [J] (paper §VI-C studies 10–14 J).
 DEFAULT_ENERGY_RANGE = (8.8, 20.0)
@@ -125,7 +131,87 @@ class GaitLibrary:
         return float(self.planner(gait).energy_for_speed(speed))
 
 
-@lru_cache(maxsize=8)
 def paper_library(mu: float = 0.8, energy_range: tuple[float, float] = DEFAULT_ENERGY_RANGE) -> GaitLibrary:
     """The paper's robot (Table I) at friction μ, one instance per process, μ and energy range."""
-    return GaitLibrary(SagittalParams.paper(), mu=mu, energy_range=(float(energy_range[0]), float(energy_range[1])))
+    return _paper_library(float(mu), (float(energy_range[0]), float(energy_range[1])))
+
+
+@lru_cache(maxsize=8)
+def _paper_library(mu: float, energy_range: tuple[float, float]) -> GaitLibrary:
+    return GaitLibrary(SagittalParams.paper(), mu=mu, energy_range=energy_range)
+
+
+class GaitDefaults(NamedTuple):
+    """A robot's gait energies and start (its description's ``gait`` block, else the fallbacks below).
+
+    Attributes:
+        energy_range: Energies of the swing eigenmanifolds [J]; fallback ``E_eq + (0.07, 1.33) m g r0`` (the
+            paper robot's 8.8–20 J as multiples of the trunk's weight times the springs' rest length).
+        default_energy: E^d of a run without an energy or speed, and the start-up ramp's first plan [J];
+            fallback the middle of ``energy_range``.
+        ramp_per_stride: E^d's step per touch-down towards a new target [J]; fallback a tenth of the range.
+        start_height: Trunk height of the start at rest [m]; fallback ``r0 + ρ + 4 cm`` (a leg at its rest
+            length 4 cm above the ground; the paper robot: 0.255 m against its 0.25 m).
+    """
+
+    energy_range: tuple[float, float]
+    default_energy: float
+    ramp_per_stride: float
+    start_height: float
+
+
+def _description(robot: RobotModel | RobotDescription | str) -> RobotDescription:
+    import robots
+
+    if isinstance(robot, str):
+        return robots.load(robot)
+    return getattr(robot, "desc", robot)  # type: ignore[return-value]
+
+
+def reduced_params(robot: RobotModel | RobotDescription | str) -> SagittalParams:
+    """One diagonal pair's reduced-model parameters of a robot (eqs. 5–12): its geometry through Pinocchio
+    (:meth:`SagittalParams.from_robot`, §VI-A lumping), its description's springs, and the published values of
+    its ``reduced_model`` block where it has one (Table I's rounded m and I_b for the paper's robot)."""
+    from .robot.model import RobotModel
+
+    desc = _description(robot)
+    model = robot if isinstance(robot, RobotModel) else RobotModel(desc)
+    p = SagittalParams.from_robot(model)
+    return replace(p, **{k: float(v) for k, v in desc.reduced_model.items()}) if desc.reduced_model else p
+
+
+def gait_defaults(robot: RobotModel | RobotDescription | str, params: SagittalParams | None = None) -> GaitDefaults:
+    """The robot's :class:`GaitDefaults`: its description's ``gait`` block, fallbacks for what it leaves out."""
+    desc = _description(robot)
+    p = params if params is not None else reduced_params(robot)
+    g: dict[str, Any] = dict(desc.gait)
+    if "energy_range" in g:
+        lo, hi = (float(v) for v in g["energy_range"])
+    else:
+        model = ReducedModel(p)
+        e_eq = float(model.energy(model.equilibrium(), [0.0, 0.0, 0.0]))
+        w = p.m * p.g * p.r0
+        lo, hi = e_eq + 0.07 * w, e_eq + 1.33 * w
+    return GaitDefaults(
+        energy_range=(lo, hi),
+        default_energy=float(g.get("default_energy", 0.5 * (lo + hi))),
+        ramp_per_stride=float(g.get("ramp_per_stride", 0.1 * (hi - lo))),
+        start_height=float(g.get("start_height", p.r0 + float(desc.foot_radius) + 0.04)),
+    )
+
+
+_LIBRARIES: dict[tuple[Any, ...], GaitLibrary] = {}
+
+
+def library_for(robot: RobotModel | RobotDescription | str, mu: float = 0.8) -> GaitLibrary:
+    """The gait library of a robot at friction μ: :func:`reduced_params` over :func:`gait_defaults`'s energies,
+    one instance per process and (parameters, μ, range).  The paper's robot gets :func:`paper_library`'s."""
+    params = reduced_params(robot)
+    er = gait_defaults(robot, params).energy_range
+    if params == SagittalParams.paper():
+        return paper_library(float(mu), er)
+    key = (tuple(sorted(params.as_dict().items())), float(mu), er)
+    lib = _LIBRARIES.get(key)
+    if lib is None:
+        lib = _LIBRARIES[key] = GaitLibrary(params, mu=float(mu), energy_range=er)
+    return lib

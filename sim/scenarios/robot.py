@@ -4,6 +4,11 @@
 ``options["energy_switch"] = (t_switch, E_2)``).  Every run starts at z = 0.25 m, x = φ = 0, at rest, with
 the first stance group at its attack configuration and the other legs tucked.
 
+Any robot description runs (``ScenarioConfig.robot``: a name or a path): its reduced model, gait library,
+default and start-up energies, ramp and start height come from the description
+(:func:`wbc_modes.gaits.library_for`, :func:`wbc_modes.gaits.gait_defaults`; the numbers above are the paper
+robot's), and the presets' forces are scaled to its weight (:func:`wbc_modes.control.presets.for_robot`).
+
 Options (``ScenarioConfig.options``):
     springs (bool, default True): False runs the **baseline** robot without springs (k = 0); the same QP
         then also produces the wrench the springs would have given (``-∂U_k/∂x_b``), so it tracks the
@@ -17,7 +22,8 @@ Options (``ScenarioConfig.options``):
         cost of transport and the ratios baseline / elastic in the summary (``baseline_no_springs``).
     start ("rest" | "touchdown"): start at rest at z = 0.25 m (the paper's) or 5 mm above the planned
         touch-down state of E^d with its velocity (for the pronk experiments).
-    start_energy, ramp_per_stride: the start-up ramp (see :data:`START_ENERGY`).
+    start_energy, ramp_per_stride: the start-up ramp (default: the robot's ``default_energy`` and
+        ``ramp_per_stride``, :func:`wbc_modes.gaits.gait_defaults`).
     qp_save_dir (str | None): where failing QPs are saved for :func:`wbc_modes.control.torque_qp.replay`
         (default ``logs/qp_failures``; ``None``: not saved).
     disturbances (dict): pushes, model mismatch, ground / terrain, sensing and actuation, applied in the
@@ -60,7 +66,8 @@ __all__ = [
 
 SCENE_EVERY = 10  # 3-D scene every 10th frame (100 Hz at 1 kHz)
 
-#: Default start: z = 0.25 m, x = φ = 0, at rest (§VI-C).
+#: Default start of the paper's robot: z = 0.25 m, x = φ = 0, at rest (§VI-C; other robots: their
+#: description's ``start_height``, :func:`wbc_modes.gaits.gait_defaults`).
 Z0 = 0.25
 
 #: Fall detection: the trunk or a knee touches the ground, the trunk is lower than this [m] or pitched more
@@ -71,10 +78,11 @@ FALL_Z = 0.08
 QP_FAILURE_DIR = "logs/qp_failures"
 FALL_PITCH = 0.6
 
-#: Start-up: the first touch-down from rest uses the plan of this energy [J] and E^d then ramps to the
-#: target by :data:`RAMP_PER_STRIDE` [J] at every touch-down (also for a speed change).  From rest at
-#: z = 0.25 m the robot has ≈ 13.5 J; landing with zero forward speed on the 14 J attack angle (≈ 32°)
-#: splays the legs and the trunk hits the ground, the 10 J one (≈ 22°) lands fine.
+#: Start-up of the paper's robot (its description's ``default_energy`` and ``ramp_per_stride``): the first
+#: touch-down from rest uses the plan of this energy [J] and E^d then ramps to the target by
+#: :data:`RAMP_PER_STRIDE` [J] at every touch-down (also for a speed change).  From rest at z = 0.25 m the
+#: robot has ≈ 13.5 J; landing with zero forward speed on the 14 J attack angle (≈ 32°) splays the legs and
+#: the trunk hits the ground, the 10 J one (≈ 22°) lands fine.
 START_ENERGY = 10.0
 RAMP_PER_STRIDE = 1.0
 
@@ -86,17 +94,18 @@ PLANNER_MU = 0.8
 def build_controller(robot: Any, springs: Any, gait: str, energy: float, direction: int = 1,
                      overrides: dict[str, Any] | None = None, emulate_springs: Any = None,
                      preset: str = "default") -> Any:
-    """The :class:`~wbc_modes.control.controller.WholeBodyController` of a scenario: the gait's preset
-    (:mod:`wbc_modes.control.presets`) with ``overrides`` (:func:`wbc_modes.control.settings.with_overrides`)
-    on the paper robot's gait library at μ = :data:`PLANNER_MU` (an overridden ``mu`` changes the QP's cone only).
+    """The :class:`~wbc_modes.control.controller.WholeBodyController` of a scenario: the gait's preset made for
+    the robot (:func:`wbc_modes.control.presets.preset`) with ``overrides``
+    (:func:`wbc_modes.control.settings.with_overrides`) on the robot's gait library at μ = :data:`PLANNER_MU`
+    (:func:`wbc_modes.gaits.library_for`; an overridden ``mu`` changes the QP's cone only).
     """
     from wbc_modes.control import presets
     from wbc_modes.control.controller import WholeBodyController
     from wbc_modes.control.settings import with_overrides
-    from wbc_modes.gaits import paper_library
+    from wbc_modes.gaits import library_for
 
-    settings = with_overrides(presets.preset(gait, preset), dict(overrides or {}))
-    return WholeBodyController(robot, springs, settings, paper_library(PLANNER_MU), energy=energy,
+    settings = with_overrides(presets.preset(gait, preset, robot), dict(overrides or {}))
+    return WholeBodyController(robot, springs, settings, library_for(robot, PLANNER_MU), energy=energy,
                                direction=direction, emulate_springs=emulate_springs)
 
 
@@ -105,38 +114,42 @@ class RobotScenario(RobotSummaryMixin, Scenario):
 
     name: ClassVar[str] = ""
     gait: ClassVar[str] = "trot"
+    #: The paper robot's energies (other robots: :meth:`energy_range_for`, their description's).
     default_energy: ClassVar[float] = 10.0
     energy_range: ClassVar[tuple[float, float]] = DEFAULT_ENERGY_RANGE
-    #: Robots the gait controller and its reduced model (Table I, §VI-A) are made for.
-    robots_supported: ClassVar[tuple[str, ...]] = ("elastic_quadruped",)
 
     @classmethod
     def energy_for_speed(cls, config: ScenarioConfig, speed: float) -> float:
         """E^d [J] of ``speed`` [m/s] from the same gait library (model, μ) the controller plans with."""
-        from wbc_modes.gaits import paper_library
+        from wbc_modes.gaits import library_for
 
-        return paper_library(PLANNER_MU).energy_for_speed(cls.gait, speed)
+        return library_for(config.robot, PLANNER_MU).energy_for_speed(cls.gait, speed)
+
+    @classmethod
+    def energy_range_for(cls, config: ScenarioConfig) -> tuple[float, float]:
+        """E^d range [J] of ``config.robot`` (:func:`wbc_modes.gaits.gait_defaults`)."""
+        from wbc_modes.gaits import gait_defaults
+
+        return gait_defaults(config.robot).energy_range
 
     def __init__(self, config: ScenarioConfig) -> None:
         super().__init__(config)
         import robots
 
-        if config.robot not in self.robots_supported:
-            raise ParameterError(
-                f"robot {config.robot!r} has no gait controller: the {self.name} scenario is made for "
-                f"{list(self.robots_supported)} (its reduced model is the paper's Table I); other robots load "
-                "for modelling and simulation (robots.load, RobotModel, JointSprings, PyBulletWorld)"
-            )
         from sim.world import PyBulletWorld
+        from wbc_modes.gaits import gait_defaults
         from wbc_modes.control.settings import EnergySchedule
         from wbc_modes.robot.model import RobotModel
         from wbc_modes.robot.springs import JointSprings
 
         opts = dict(config.options or {})
-        self.energy = float(config.energy if config.energy is not None else self.default_energy)
-        lo, hi = self.energy_range
+        self.desc = robots.load(config.robot)
+        self.robot = RobotModel(self.desc)
+        self.gait_defaults = gait_defaults(self.robot)
+        self.energy = float(config.energy if config.energy is not None else self.gait_defaults.default_energy)
+        lo, hi = self.gait_defaults.energy_range
         if not lo <= self.energy <= hi:
-            raise ParameterError(f"energy {self.energy} J outside [{lo}, {hi}] J")
+            raise ParameterError(f"energy {self.energy} J outside [{lo}, {hi}] J of robot {self.desc.name!r}")
         self.duration = float(config.duration)
         if not (math.isfinite(self.duration) and self.duration > 0):
             raise ParameterError(f"duration must be > 0 s, got {config.duration!r}")
@@ -152,7 +165,7 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         default_start = self._default_start_energy() if self.start == "rest" else self.energy
         self.start_energy = float(opts.pop("start_energy", default_start))
         self.requested_speed = opts.pop("requested_speed", None)  # [m/s] the CLI's --speed, kept for the record
-        self.ramp_per_stride = float(opts.pop("ramp_per_stride", RAMP_PER_STRIDE))
+        self.ramp_per_stride = float(opts.pop("ramp_per_stride", self.gait_defaults.ramp_per_stride))
         from sim.disturbances import Disturbances
         from sim.plant import DisturbedPlant
 
@@ -161,8 +174,6 @@ class RobotScenario(RobotSummaryMixin, Scenario):
             raise ParameterError(f"ramp_per_stride must be > 0 J, got {self.ramp_per_stride}")
         if opts:
             raise ParameterError(f"unknown options {sorted(opts)} for scenario {self.name!r}")
-        self.desc = robots.load(config.robot)
-        self.robot = RobotModel(self.desc)
         self.springs = JointSprings(self.desc, mode="exact") if self.with_springs else None
         self.plant = DisturbedPlant(self.disturbances, self.desc, int(config.seed))  # the simulator's side only
         self.world = PyBulletWorld(self.desc, dt=1e-3, **self.plant.world_kwargs(self.springs))
@@ -180,9 +191,10 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         self.ctrl.set_target(self.energy, self.ramp_per_stride)  # E^d ramps there, one step per touch-down
         if self.energy_switch is not None:  # plan the speed change's energies now, not inside the loop
             self.ctrl.prepare_energies(EnergySchedule(self.ramp_per_stride).path(self.energy, float(self.energy_switch[1])))
-        # initial state: at rest at z = 0.25 m, or 5 mm above the planned touch-down state (eq. 15)
+        # initial state: at rest at the start height (z = 0.25 m for the paper's robot), or 5 mm above the
+        # planned touch-down state (eq. 15)
         if self.start == "rest":
-            q0, v0 = self.ctrl.initial_configuration(Z0), np.zeros(self.robot.nv)
+            q0, v0 = self.ctrl.initial_configuration(self.gait_defaults.start_height), np.zeros(self.robot.nv)
         else:
             q0, v0 = self.ctrl.touchdown_state(0.005)
         self.world.reset(q0, v0)
@@ -292,8 +304,9 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         return ""
 
     def _default_start_energy(self) -> float:
-        """E^d of the first touch-down from rest [J] (:data:`START_ENERGY`, or the target if lower)."""
-        return min(self.energy, START_ENERGY)
+        """E^d of the first touch-down from rest [J] (the robot's ``default_energy``, :data:`START_ENERGY` for
+        the paper's robot, or the target if lower)."""
+        return min(self.energy, self.gait_defaults.default_energy)
 
     def step(self) -> bool:
         if self.baseline is not None:  # the robot without springs, in lockstep
@@ -423,9 +436,10 @@ class PronkScenario(RobotScenario):
         14 J ramped from 10 J through the short-flight rules fell at ≈ 1 s (the switch of the swing rules
         while the gait is still building up), from 11.5 J it pronks like before (1.02 m/s).
         """
+        start = min(self.energy, self.gait_defaults.default_energy)
         if self.energy < PRONK_SHORT_FLIGHT_ENERGY or self.preset == "physics":  # physics: one rule set
-            return min(self.energy, START_ENERGY)
-        return max(min(self.energy, START_ENERGY), PRONK_SHORT_FLIGHT_ENERGY)
+            return start
+        return max(start, PRONK_SHORT_FLIGHT_ENERGY)
 
 
 class SpeedChangeScenario(RobotScenario):

@@ -14,6 +14,7 @@ from wbc_modes.control.presets import preset
 from wbc_modes.control.settings import with_overrides
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary
+from wbc_modes.params import SagittalParams
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings
 
@@ -237,11 +238,24 @@ def test_legs_whose_joints_turn_the_other_way_are_driven_through_joint_signs(par
     check_sums(out)
 
 
-def test_scenarios_refuse_robots_without_a_gait_controller():
+def test_scenarios_run_any_robot_on_its_own_gait_library_and_weight():
+    """Solo8's scenario plans on Solo8's reduced model (through Pinocchio) and its description's energies; the
+    presets' forces scale with its weight; the paper's robot keeps Table I and 5 N exactly."""
     from sim.scenarios import ScenarioConfig, make_scenario
+    from wbc_modes.gaits import library_for, paper_library
 
-    with pytest.raises(ParameterError, match=r"robot 'solo8' has no gait controller"):
-        make_scenario(ScenarioConfig("trot", robot="solo8", duration=1.0))
+    sc = make_scenario(ScenarioConfig("trot", robot="solo8", duration=0.01, options={"qp_save_dir": None}))
+    lib = library_for("solo8")
+    assert sc.ctrl.gaits is lib and sc.energy == 4.9 and lib.energy_range == (4.45, 5.6)
+    geo = SagittalParams.from_robot(sc.robot)
+    assert lib.params.m == pytest.approx(geo.m) and lib.params.k_r == sc.desc.springs["k_r"]
+    w = sc.robot.total_mass * 9.81
+    assert sc.ctrl.settings.contact.force_threshold == pytest.approx(5.0 * w / (4.53 * 9.81), rel=1e-12)
+    assert sc.ctrl.settings.qp.fz_min == sc.ctrl.settings.contact.force_threshold
+    with pytest.raises(ParameterError, match=r"energy 10.0 J outside \[4.45, 5.6\] J of robot 'solo8'"):
+        make_scenario(ScenarioConfig("trot", robot="solo8", energy=10.0, duration=0.01))
+    paper = make_scenario(ScenarioConfig("trot", duration=0.01, options={"qp_save_dir": None}))
+    assert paper.ctrl.gaits is paper_library(0.8) and paper.ctrl.settings.contact.force_threshold == 5.0
 
 
 def test_pronk_takeoff_dwell_watches_the_force_the_rule_uses():

@@ -14,6 +14,9 @@ from wbc_modes.robot import JointSprings, RobotModel
 
 RNG = np.random.default_rng(7)
 
+#: The description springs the reference was recorded with (Solo8's were illustrative then; it now has designed ones).
+RECORDED_SPRINGS = {"elastic_quadruped": {}, "solo8": {"k_alpha": 5.0, "k_r": 400.0, "r0": 0.28}}
+
 
 #: JointSprings.torques / .potential of commit e5e38dc (before the scalar kernel) at the standing pose, a
 #: perturbed q_fix and a random configuration: (q (3, 8) [rad], τ (3, 8) [N m], U (3,) [J]).
@@ -291,7 +294,7 @@ def _close(a, ref):
 
 @pytest.mark.parametrize("name", list(REFERENCE))
 def test_torques_and_potential_equal_the_recorded_reference(name):
-    springs = JointSprings(robots.load(name))
+    springs = JointSprings(robots.load(name), **RECORDED_SPRINGS[name])
     Q, T, U = (np.array(x) for x in REFERENCE[name])
     for q, t, u in zip(Q, T, U):  # one configuration: the scalar kernel
         _close(springs.torques(q), t)

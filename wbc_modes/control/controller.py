@@ -20,20 +20,21 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
-from ..gaits import GaitLibrary, paper_library
+from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
 from .flight import FlightController, time_to_touchdown
 from .mode_controller import ModeController
 from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
 from .qp import default_stack
-from .settings import ControllerSettings, EnergySchedule
+from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .stance import StanceController, StanceResult
 from .state_machine import ContactEvent
 from .tick import ControlOutput, RobotState, TickState
@@ -57,7 +58,8 @@ class WholeBodyController:
         springs: The joint springs the robot carries (``None``: a robot without springs, k = 0).
         settings: Controller settings (default: the trot preset, :func:`wbc_modes.control.presets.trot`).
         gaits: Gait library providing the reduced model, manifold and planner of ``settings.gait``
-            (default: the paper's robot at the QP's μ).
+            (default: :func:`~wbc_modes.gaits.library_for` the robot at the QP's μ).  A swing schedule that
+            follows from physics (``bind``) is bound to this robot and library (:func:`bind_schedule`).
         energy: Initial E^d [J] (also the initial target).
         direction: Direction of travel (+1 towards +x).
         emulate_springs: Baseline without physical springs (``springs=None``): these springs' reduced-model
@@ -90,14 +92,15 @@ class WholeBodyController:
             raise ParameterError(f"direction must be +1 or -1, got {direction!r}")
         if emulate_springs is not None and springs is not None:
             raise ParameterError("emulate_springs is for a robot without springs (springs=None)")
-        self.settings = s
         self.robot = robot
         self.desc = desc = robot.desc
         self.springs = springs
         self.emulate_springs = emulate_springs
         self.gait = s.gait
         self.direction = int(direction)
-        self.gaits = gaits if gaits is not None else paper_library(s.qp.mu)
+        self.gaits = gaits if gaits is not None else library_for(robot, s.qp.mu)
+        bound = bind_schedule(s.swing_schedule, robot, self.gaits)  # physics schedules: this robot's plans, legs
+        self.settings = s = s if bound is s.swing_schedule else replace(s, swing_schedule=bound)
         gm = self.gaits[s.gait]
         self.planner = gm.planner
         self.reduced = gm.model
@@ -337,6 +340,10 @@ class WholeBodyController:
         if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
             c, s = math.cos(q[2]), math.sin(q[2])
             hips = [q[1] + s * hx + c * hz - self.foot_radius for hx, hz in self._hip_l]
+            lead = fs.clearance_lead_time
+            if lead > 0.0:  # where the descending hips will be one response time ahead
+                v = tick.v
+                hips = [h + lead * min(v[1] + v[2] * (c * hx - s * hz), 0.0) for h, (hx, hz) in zip(hips, self._hip_l)]
         js = self._jsign
         tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips)
         q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)

@@ -20,7 +20,9 @@ __all__ = [
     "PRESETS",
     "PRONK_SHORT_FLIGHT_ENERGY",
     "PhysicsSwingSchedule",
+    "PAPER_WEIGHT",
     "VARIANTS",
+    "for_robot",
     "preset",
     "pronk",
     "pronk_paper_anchors",
@@ -114,8 +116,9 @@ class PhysicsSwingSchedule:
     """``E^d -> SwingSettings`` from the plan of each energy and the robot's geometry
     (:func:`wbc_modes.control.swing_design.swing_settings_from_plan`; no constants keyed to energies).
 
-    The plans come from the paper robot's gait library at the QP's μ (the one the scenarios plan with), the leg
-    inertia from its Pinocchio model; both are built on the first call and the settings cached per energy.
+    The plans come from a gait library, the leg inertia from a robot's Pinocchio model: the paper robot's (at
+    the QP's μ) until :meth:`bind` gives another (the controller binds its schedule to its own robot); both are
+    built on the first call and the settings cached per energy.
 
     Args:
         gait: ``"trot"`` or ``"pronk"``.
@@ -123,16 +126,23 @@ class PhysicsSwingSchedule:
         mu: Friction coefficient of the plans.
         overrides: SwingSettings fields set on top of the design (e.g. ``{"clearance": 0.02}``: C's
             clearance-following lengths, ``{"spring_feedforward": "target"}``).
+        robot: The :class:`~wbc_modes.robot.model.RobotModel` whose legs set the gains (default: the paper's).
+        gaits: The :class:`~wbc_modes.gaits.GaitLibrary` whose plans set the lengths (default: the paper's).
     """
 
     def __init__(self, gait: str, design: SwingDesign | None = None, mu: float = 0.8,
-                 overrides: dict[str, object] | None = None) -> None:
+                 overrides: dict[str, object] | None = None, robot: object = None, gaits: object = None) -> None:
         self.gait, self.design, self.mu = gait, design if design is not None else SwingDesign(), float(mu)
         self.overrides = dict(overrides or {})
         self._cache: dict[float, SwingSettings] = {}
-        self._lib: object = None
+        self._robot, self._lib = robot, gaits
         self._geometry: object = None
         replace(SwingSettings(), **self.overrides)  # validate now
+
+    def bind(self, robot: object, gaits: object) -> PhysicsSwingSchedule:
+        """The same design for another robot and gait library (the whole-body controller binds its schedule to
+        its own robot and library: the plans and legs the settings follow from are then that robot's)."""
+        return PhysicsSwingSchedule(self.gait, self.design, self.mu, self.overrides, robot=robot, gaits=gaits)
 
     def __call__(self, energy: float) -> SwingSettings:
         key = round(float(energy), 9)
@@ -141,9 +151,11 @@ class PhysicsSwingSchedule:
             from ..robot.model import RobotModel
             from .swing_design import SwingGeometry, swing_settings_from_plan
 
-            if self._lib is None:
-                self._lib = paper_library(self.mu)
-                self._geometry = SwingGeometry.of(RobotModel("elastic_quadruped"))
+            if self._geometry is None:  # unbound: the paper's robot and library
+                if self._lib is None:
+                    self._lib = paper_library(self.mu)
+                self._geometry = SwingGeometry.of(self._robot if self._robot is not None  # type: ignore[arg-type]
+                                                  else RobotModel("elastic_quadruped"))
             gm = self._lib[self.gait]  # type: ignore[index]
             s = swing_settings_from_plan(gm.planner.touchdown(key), gm.model, self._geometry, self.gait,  # type: ignore[arg-type]
                                          self.design)
@@ -151,7 +163,8 @@ class PhysicsSwingSchedule:
         return self._cache[key]
 
     def __repr__(self) -> str:
-        return f"PhysicsSwingSchedule({self.gait!r}, {self.design!r}, overrides={self.overrides})"
+        robot = getattr(getattr(self._robot, "desc", None), "name", "elastic_quadruped")
+        return f"PhysicsSwingSchedule({self.gait!r}, {self.design!r}, overrides={self.overrides}, robot={robot!r})"
 
 
 def trot_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
@@ -184,12 +197,37 @@ VARIANTS = {
 }
 
 
-def preset(gait: str, variant: str = "default") -> ControllerSettings:
-    """The preset of ``gait`` (``"trot"`` or ``"pronk"``) in ``variant`` (see :data:`VARIANTS`)."""
+def preset(gait: str, variant: str = "default", robot: object = None) -> ControllerSettings:
+    """The preset of ``gait`` (``"trot"`` or ``"pronk"``) in ``variant`` (see :data:`VARIANTS`), made for
+    ``robot`` (a :class:`~wbc_modes.robot.model.RobotModel`; ``None``: the paper's robot) by :func:`for_robot`."""
     from ..errors import ParameterError
 
     if gait not in PRESETS:
         raise ParameterError(f"no preset for gait {gait!r}; expected one of {sorted(PRESETS)}")
     if variant not in VARIANTS[gait]:
         raise ParameterError(f"no preset variant {variant!r} for {gait!r}; expected one of {sorted(VARIANTS[gait])}")
-    return VARIANTS[gait][variant]()
+    s = VARIANTS[gait][variant]()
+    return s if robot is None else for_robot(s, robot)
+
+
+#: The presets' force thresholds are set for the paper's robot, of this weight [N] (4.53 kg).
+PAPER_WEIGHT = 4.53 * 9.81
+
+
+def for_robot(settings: ControllerSettings, robot: object) -> ControllerSettings:
+    """``settings`` (measured on the paper's robot) scaled to another robot's weight: the contact threshold δ_z
+    and the QP's normal-force bounds are forces that the presets set against the paper robot's weight
+    (:data:`PAPER_WEIGHT`; δ_z = 5 N is 11 % of it), so they scale by ``m g / PAPER_WEIGHT`` (≈ 1 for the
+    paper's robot: its URDF's 4.53 kg).  Times, gains in 1/s², angles and lengths stay.
+
+    Args:
+        settings: Controller settings.
+        robot: A :class:`~wbc_modes.robot.model.RobotModel` (its total mass and gravity).
+    """
+    scale = float(robot.total_mass) * float(robot.gravity_acc) / PAPER_WEIGHT  # type: ignore[attr-defined]
+    if abs(scale - 1.0) < 1e-9:
+        return settings
+    c, q = settings.contact, settings.qp
+    fz_max = q.fz_max * scale if math.isfinite(q.fz_max) else q.fz_max
+    return replace(settings, contact=replace(c, force_threshold=c.force_threshold * scale),
+                   qp=replace(q, fz_min=q.fz_min * scale, fz_max=fz_max))

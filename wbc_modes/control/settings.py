@@ -39,6 +39,7 @@ __all__ = [
     "ModeGains",
     "SwingSchedule",
     "SwingSettings",
+    "bind_schedule",
 ]
 
 ContactRule = Literal["per_foot", "per_end"]
@@ -140,6 +141,9 @@ class SwingSettings:
             whose foot clears the ground by this [m] at the leg's current world angle and hip height,
             ``(z_hip − ρ − c) / cos α``, between the reach's lower end and the attack length (``None``: the fixed
             ``tuck_length`` / ``sweep_length``).
+        clearance_lead_time: With ``clearance``: the hip heights the lengths clear from are predicted this far
+            ahead while the hips descend, ``z_hip + τ · min(ż_hip, 0)`` [s] (the PD's response time: a leg
+            shortened only as the hip comes down reaches its length too late and its foot strikes the ground).
         spring_feedforward: ``"measured"`` (eq. 19 as printed: f_k = ∂U_k/∂q at the measured q, the springs
             cancelled) or ``"target"`` (f_k at the target q_d: only the static spring torque of the target is fed
             forward, the springs' own pull towards it is left to help the PD).
@@ -157,12 +161,14 @@ class SwingSettings:
     fit_attack_length: float | None = None  # [m]
     extend_lead_time: float | None = None  # [s]
     clearance: float | None = None  # [m]
+    clearance_lead_time: float = 0.0  # [s]
     spring_feedforward: Literal["measured", "target"] = "measured"
 
     def __post_init__(self) -> None:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
         _optional_nonneg(self, "extend_lead_time")
         _optional_nonneg(self, "clearance")
+        _nonneg(self, "clearance_lead_time")
         if self.spring_feedforward not in ("measured", "target"):
             raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
         _positive(self, "tuck_length", "sweep_length")
@@ -349,10 +355,27 @@ class _Overridden:
 
     def __init__(self, base: SwingSchedule, values: dict[str, Any]) -> None:
         self.base, self.values = base, dict(values)
-        replace(base(10.0), **self.values)  # validate now
+        replace(SwingSettings(), **self.values)  # validate now
 
     def __call__(self, energy: float) -> SwingSettings:
         return replace(self.base(energy), **self.values)
+
+    def bind(self, robot: Any, gaits: Any) -> _Overridden:
+        """The same overrides on the base schedule bound to a robot (see :func:`bind_schedule`)."""
+        return _Overridden(bind_schedule(self.base, robot, gaits), self.values)
+
+
+def bind_schedule(schedule: SwingSchedule | None, robot: Any, gaits: Any) -> SwingSchedule | None:
+    """``schedule`` made for a robot: a schedule with a ``bind(robot, gaits)`` method (the physics one, whose
+    settings follow from the robot's plans and legs) returns its bound copy; any other schedule is returned as is.
+
+    Args:
+        schedule: A swing schedule or None.
+        robot: The controller's :class:`~wbc_modes.robot.model.RobotModel`.
+        gaits: The controller's :class:`~wbc_modes.gaits.GaitLibrary`.
+    """
+    bind = getattr(schedule, "bind", None)
+    return bind(robot, gaits) if callable(bind) else schedule
 
     def __repr__(self) -> str:
         return f"{getattr(self.base, '__name__', self.base)!r} with {self.values}"

@@ -57,6 +57,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "DEFAULT_CLEARANCE",
+    "SWING_REACH_FRACTION",
     "SwingBound",
     "SwingDesign",
     "SwingGeometry",
@@ -70,6 +71,10 @@ Array = NDArray[np.float64]
 
 #: Foot clearance of the swing legs over the ground [m] (the foot sphere's lowest point).
 DEFAULT_CLEARANCE = 0.02
+
+#: Hip-to-foot length of the typical swing configuration the leg inertia is taken at, over the leg's reach
+#: (0.19 m of the paper robot's 0.24 m: about its attack lengths, 0.19–0.20 m at 9.5–14 J).
+SWING_REACH_FRACTION = 0.19 / 0.24
 
 
 @dataclass(frozen=True)
@@ -101,11 +106,16 @@ class SwingGeometry:
             raise ParameterError(f"SwingGeometry.foot_radius must be >= 0, got {self.foot_radius!r}")
 
     @classmethod
-    def of(cls, robot: RobotModel, alpha: float = 0.4, r: float = 0.19) -> SwingGeometry:
-        """From a Pinocchio robot model: leg inertia of the first leg at polar (α, r) (trunk level)."""
+    def of(cls, robot: RobotModel, alpha: float = 0.4, r: float | None = None) -> SwingGeometry:
+        """From a Pinocchio robot model: leg inertia of the first leg at polar (α, r) (trunk level).
+
+        ``r`` defaults to :data:`SWING_REACH_FRACTION` of the leg's reach l1 + l2 (0.19 m on the paper's robot).
+        """
         desc = robot.desc
         leg = desc.leg_names[0]
         l1, l2 = robot.legs[leg].lengths
+        if r is None:
+            r = SWING_REACH_FRACTION * float(l1 + l2)
         q = np.concatenate([[0.0, 0.3, 0.0], np.array(desc.q_fix_joints(), dtype=np.float64)])
         i = list(desc.joint_names).index(desc.legs[leg].hip)
         q[3 + i:5 + i] = robot.leg_configuration(leg, alpha, r)
