@@ -1,7 +1,9 @@
 """Render docs/range.md's table and docs/range/fig_range.png from run summaries (JSON, one per run).
 
-Usage: ``.venv/bin/python docs/range/make_range.py RUN.json ...`` (the runs: ``wbc-modes run trot|pronk --energy E
---duration 20 --option preset=physics --option baseline=true --json RUN.json``); prints the markdown table.
+Usage: ``.venv/bin/python docs/range/make_range.py RUN.json ... [--default RUN.json ...] [--no-figure]`` (the runs:
+``wbc-modes run trot|pronk --energy E --duration 20 --option preset=physics --option baseline=true --json RUN.json``);
+prints the markdown table.  ``--default``: summaries of ``--option preset=default`` runs; a second table then puts
+them beside the physics runs of the same gait and energy (max |φ|, energy RMS, speed / planned, CoT).
 """
 
 from __future__ import annotations
@@ -38,7 +40,40 @@ def table(rows):
     return "\n".join(lines)
 
 
+def compare(default_rows, physics_rows):
+    """Markdown table: each default-preset run beside the physics run of the same gait and E^d."""
+    phys = {(r["gait"], r["energy_target"]): r for r in physics_rows}
+    lines = ["| gait | E^d [J] | preset | fell | max abs φ [°] | energy RMS [%] | speed / planned [m/s] | ratio | "
+             "CoT elastic / rigid | swing CoT |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for d in sorted(default_rows, key=lambda r: (r["gait"], r["energy_target"])):
+        for name, r in (("default", d), ("physics", phys.get((d["gait"], d["energy_target"])))):
+            if r is None:
+                continue
+            b = r.get("baseline_no_springs") or {}
+            v, vp = r.get("mean_speed"), r.get("planned_speed")
+            fell = f"yes ({r['sim_time']:.1f} s)" if r["fell"] else "no"
+            rms = r.get("energy_rms_error_rel")
+            lines.append(
+                f"| {r['gait']} | {r['energy_target']:g} | {name} | {fell} | {_f(r.get('max_abs_pitch_deg'), '.2f')} | "
+                f"{_f(100 * rms if rms is not None else None, '.1f')} | {_f(v, '.3f')} / {vp:.3f} | "
+                f"{_f(v / vp if v is not None else None, '.3f')} | {_f(r.get('cost_of_transport'), '.2f')} / "
+                f"{_f(b.get('cost_of_transport'), '.2f')} | {_f(r.get('cost_of_transport_swing'), '.2f')} |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
-    rows = [json.loads(Path(p).read_text()) for p in sys.argv[1:]]
-    plot_range(rows, Path(__file__).resolve().parent / "fig_range.png")
+    args = sys.argv[1:]
+    figure = "--no-figure" not in args
+    args = [a for a in args if a != "--no-figure"]
+    defaults = []
+    if "--default" in args:
+        k = args.index("--default")
+        args, defaults = args[:k], args[k + 1:]
+    rows = [json.loads(Path(p).read_text()) for p in args]
+    if figure:
+        plot_range(rows, Path(__file__).resolve().parent / "fig_range.png")
     print(table(rows))
+    if defaults:
+        print()
+        print(compare([json.loads(Path(p).read_text()) for p in defaults], rows))
