@@ -122,10 +122,13 @@ class SpringDesigner(DesignChecker):
         cells = [(np.arange(n) + 0.5) / n * (h - l) + l for l, h in zip(lo, hi)]
         grid = [np.array(p) for p in np.stack(np.meshgrid(*cells, indexing="ij"), -1).reshape(-1, 3)]
         count = [0]
+        seen: dict[tuple[float, float, float], float] = {}  # every design the search scored
 
         def f(y: np.ndarray) -> float:
             count[0] += 1
-            return self._objective(self.evaluate(*self.from_search(np.clip(y, lo, hi)), accuracy="search"))
+            x = self.from_search(np.clip(y, lo, hi))
+            seen[x] = self._objective(self.evaluate(*x, accuracy="search"))
+            return seen[x]
 
         vals = [f(y) for y in grid]
         y0 = grid[int(np.argmin(vals))]
@@ -137,7 +140,10 @@ class SpringDesigner(DesignChecker):
             res = minimize(f, y0, method="Nelder-Mead", bounds=list(zip(lo, hi)),
                            options={"maxfev": budget, "initial_simplex": simplex, "xatol": 1e-3, "fatol": 1e-4})
             y0 = res.x if res.fun <= min(vals) else y0
-        k_alpha, k_r, r0 = self.from_search(np.clip(y0, lo, hi))
+        # the search's coarse manifolds can misjudge a design: the best few are re-checked at full accuracy
+        best = self.from_search(np.clip(y0, lo, hi))
+        ranked = [best] + [x for x in sorted(seen, key=seen.__getitem__) if x != best][:max(0, S.n_final - 1)]
+        k_alpha, k_r, r0 = max(ranked, key=lambda x: self.evaluate(*x).score)
         ev = self.evaluate(k_alpha, k_r, r0)
         ref = None
         if reference:

@@ -17,8 +17,12 @@ gait_range           some orbit's turning point leaves the friction cone (gait w
 touchdown_load       per-foot F_z at touch-down >= λ m g / 2 (feasible at μ, eq. 15)          /(1 - λ)
 reach, fold          r_min <= r <= r_max at attack and in stance (:class:`LegWorkspace`)      /width
 leg_angle            |α| within the workspace's angle range at attack and in stance           /α_lim
-spring_torque        |τ_k| <= τ_max at attack and stance configurations (pair springs, §VI-A) 1 - ratio
+spring_torque        |τ_k| <= τ_max at the attack configurations, which the flight PD holds     1 - ratio
+                     (eq. 19; in stance the springs carry the trunk and the motors add only the
+                     mode controller's correction, so stance spring torques may exceed τ_max: Fig. 13)
 retract_torque       |τ_k| <= τ_max at the retracted q_fix the flight PD holds (eq. 19)       1 - ratio
+swing_torque         |τ_k| <= f_sw τ_max of a swing pair under its hips at the length clearing  f_sw - ratio
+                     the ground by c from the lowest stance hip height (eq. 19 holds it there)
 pitch_decoupling     max |φ| along the swing orbits <= tol (§III-B)                           1 - ratio
 ==================== ======================================================================== =========
 
@@ -31,7 +35,6 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -39,8 +42,9 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ._validate import positive
+from .design_types import ConstraintMargin, DesignEvaluation, DesignSettings, SpeedMap, _c
 from .errors import ConvergenceError, InfeasibleGaitError, ParameterError
-from .modes import ManifoldSettings, compute_eigenmanifold
+from .modes import compute_eigenmanifold
 from .params import SagittalGeometry
 from .planning import GaitPlan, GaitPlanner, grf_margin
 from .reduced.model import ReducedModel
@@ -51,147 +55,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from .robot.model import RobotModel
 
 __all__ = ["ConstraintMargin", "DesignChecker", "DesignEvaluation", "DesignSettings", "SpeedMap"]
-
-_COARSE = ManifoldSettings(n_orbits=12, n_interior=2, degree=4)  # the planner does not use the fit
-
-
-@dataclass(frozen=True)
-class DesignSettings:
-    """Margins, accuracy and search budget of the design tool.
-
-    Attributes:
-        stability_factor: f, both stability ratios must reach it (1 is the bare condition).
-        min_touchdown_load: λ, per-foot F_z at touch-down as a fraction of m g / 2.
-        phi_tol: Largest |φ| along the swing orbits accepted as decoupled [rad].
-        energy_budget: Manifolds span E_eq .. E_eq + budget · ½ m v_max² [J] (doubled, up to twice, while the
-            fastest gait computed is slower than v_max) ...
-        energy_cap: ... but at most E_eq + cap · m g r_max [J] (lifting the trunk by `cap` leg lengths: the
-            swing orbits beyond leave any leg's workspace, and their continuation breaks down).
-        search_manifold, final_manifold: Manifold settings of the search and of the final check.
-        n_check: Exactly planned energies over the operating range in the final check.
-        n_stance: Samples of each stance arc.
-        softmin: Temperature of the optimiser's smooth minimum of the normalised margins.
-        grid: Grid points per search variable (grid³ evaluations).
-        max_evaluations: Search evaluations in all (grid + Nelder–Mead).
-        bounds: Search box of (ρ_α, sag / r_max, r0 / r_max).
-    """
-
-    stability_factor: float = 1.5
-    min_touchdown_load: float = 0.25
-    phi_tol: float = 1e-6  # [rad]
-    energy_budget: float = 2.5
-    energy_cap: float = 3.0
-    search_manifold: ManifoldSettings = _COARSE
-    final_manifold: ManifoldSettings = field(default_factory=ManifoldSettings)
-    n_check: int = 5
-    n_stance: int = 40
-    softmin: float = 0.02
-    grid: int = 2
-    max_evaluations: int = 24
-    bounds: tuple[tuple[float, float], ...] = ((1.2, 6.0), (0.04, 0.35), (0.55, 1.0))
-
-
-@dataclass(frozen=True)
-class ConstraintMargin:
-    """One constraint of a design: ``margin = limit - value`` (upper bound) or ``value - limit`` (lower bound)."""
-
-    name: str
-    value: float
-    limit: float
-    units: str
-    margin: float
-    normalized: float
-    description: str
-
-    @property
-    def satisfied(self) -> bool:
-        """True iff the normalised margin is >= 0."""
-        return bool(self.normalized >= 0.0)
-
-
-def _c(name: str, value: float, limit: float, units: str, upper: bool, scale: float, text: str,
-       passed: bool | None = None) -> ConstraintMargin:
-    """A constraint; ``passed`` makes it pass/fail (normalised 1 when it holds, the scaled margin otherwise)."""
-    margin = (limit - value) if upper else (value - limit)
-    norm = margin / scale if math.isfinite(margin) else -1.0
-    if passed is not None:
-        norm = 1.0 if passed else min(norm, -1e-3)
-    return ConstraintMargin(name, float(value), float(limit), units, float(margin), float(norm), text)
-
-
-@dataclass(frozen=True)
-class SpeedMap:
-    """The gait's average speed against its energy (Fig. 7), from the lowest gait energy E* upwards.
-
-    Attributes:
-        energies: E^d [J], increasing.
-        speeds: Average forward speed [m/s] at those energies.
-    """
-
-    energies: tuple[float, ...]
-    speeds: tuple[float, ...]
-
-    def speed_at(self, energy: float) -> float:
-        """Speed [m/s] at ``energy`` [J] (linear interpolation of the table)."""
-        return float(np.interp(energy, self.energies, self.speeds))
-
-    def energy_for(self, speed: float) -> float:
-        """Energy [J] of the first table interval reaching ``speed`` [m/s] (linear); nan if never reached."""
-        e, v = np.asarray(self.energies), np.asarray(self.speeds)
-        k = np.nonzero(v >= speed)[0]
-        if not len(k):
-            return math.nan
-        i = int(k[0])
-        if i == 0:
-            return float(e[0])
-        return float(e[i - 1] + (speed - v[i - 1]) * (e[i] - e[i - 1]) / (v[i] - v[i - 1]))
-
-
-@dataclass(frozen=True)
-class DesignEvaluation:
-    """Every constraint of one spring design (:meth:`SpringDesigner.evaluate`).
-
-    Attributes:
-        k_alpha, k_r, r0: The design [N m/rad, N/m, m].
-        constraints: The constraints evaluated (the stability ones only, if there is no stable equilibrium).
-        speed_map: E ↔ v table, or None.
-        operating_energies: (E(v_min), E(v_max)) [J], or None.
-        accuracy: ``"search"`` or ``"full"``.
-    """
-
-    k_alpha: float
-    k_r: float
-    r0: float
-    constraints: tuple[ConstraintMargin, ...]
-    speed_map: SpeedMap | None
-    operating_energies: tuple[float, float] | None
-    accuracy: str
-
-    @property
-    def score(self) -> float:
-        """The objective: the smallest normalised margin (>= 0 iff every constraint holds)."""
-        return min(c.normalized for c in self.constraints)
-
-    @property
-    def feasible(self) -> bool:
-        """True iff every constraint holds."""
-        return self.score >= 0.0
-
-    @property
-    def binding(self) -> ConstraintMargin:
-        """The constraint with the smallest normalised margin."""
-        return min(self.constraints, key=lambda c: c.normalized)
-
-    def margins(self) -> dict[str, float]:
-        """Name -> normalised margin."""
-        return {c.name: c.normalized for c in self.constraints}
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-able form."""
-        d = asdict(self)
-        d.update(score=self.score, feasible=self.feasible, binding=self.binding.name)
-        return d
-
 
 def _robot_model(robot: RobotModel | RobotDescription | str | os.PathLike[str]) -> RobotModel:
     from .robot.model import RobotModel
@@ -397,15 +260,27 @@ class DesignChecker:
         Pc = P.copy()
         Pc[:, [1, 3]] = np.clip(r, ws.r_min + 1e-9, ws.r_max - 1e-9)
         ratio, worst = 0.0, (0.0, 1.0)
-        for sp, idx in zip(springs.pairs, springs.pair_indices):
-            tau = np.abs(sp.torques_exact(sp.configuration(Pc)))
+        n = len(P) // 2
+        for sp, idx in zip(springs.pairs, springs.pair_indices):  # the attack configurations, both directions
+            tau = np.abs(sp.torques_exact(sp.configuration(Pc[[0, n]])))
             rr = tau / self._limits[idx]
             j = np.unravel_index(int(np.argmax(rr)), rr.shape)
             if rr[j] > ratio:
                 ratio, worst = float(rr[j]), (float(tau[j]), float(self._limits[idx][j[1]]))
+        # the swing pair passes under its hips (α = 0) at the lowest hip height of the other pair's stance,
+        # shortened to clear the ground by c (wbc_modes.control.swing_design.clearance_length)
+        z_hip = float(np.min(P[:n, [1, 3]] * np.cos(P[:n, [0, 2]])))
+        r_sw = float(np.clip(z_hip - self.settings.swing_clearance, ws.r_min + 1e-9, ws.r_max - 1e-9))
+        sw_ratio, sw = 0.0, (0.0, 1.0)
+        for sp, idx in zip(springs.pairs, springs.pair_indices):
+            tau = np.abs(sp.torques_exact(sp.configuration(np.array([0.0, r_sw, 0.0, r_sw]))))
+            j = int(np.argmax(tau / self._limits[idx]))
+            if tau[j] / self._limits[idx][j] > sw_ratio:
+                sw_ratio, sw = float(tau[j] / self._limits[idx][j]), (float(tau[j]), float(self._limits[idx][j]))
         return {"r_max": float(r.max()), "r_min": float(r.min()), "alpha": float(np.abs(P[:, [0, 2]]).max()),
                 "fz": float(np.min(plan.grf_touchdown[1::2])), "torque_ratio": ratio, "torque": worst[0],
-                "torque_limit": worst[1]}
+                "torque_limit": worst[1], "swing_ratio": sw_ratio, "swing_torque": sw[0], "swing_limit": sw[1],
+                "swing_length": r_sw}
 
     def _interpolated(self, model: ReducedModel, table: list, springs: Any, e_a: float, e_b: float) -> list:
         """Search accuracy: the quantities at the orbits in [e_a, e_b], and interpolated at e_a and e_b."""
@@ -433,6 +308,9 @@ class DesignChecker:
         alpha = max(q["alpha"] for q in ok) if ok else math.inf
         tq = max(ok, key=lambda q: q["torque_ratio"]) if ok else {"torque_ratio": math.inf, "torque": math.inf,
                                                                   "torque_limit": 1.0}
+        sw = max(ok, key=lambda q: q["swing_ratio"]) if ok else {"swing_torque": math.inf, "swing_limit": 1.0,
+                                                                 "swing_length": math.nan}
+        f_sw = S.swing_torque_fraction
         tau_fix = np.abs(springs.torques(np.array(self.desc.q_fix_joints())))
         jf = int(np.argmax(tau_fix / self._limits))
         return [
@@ -441,9 +319,12 @@ class DesignChecker:
             _c("fold", r_lo, ws.r_min, "m", False, width, "shortest leg in stance / standing"),
             _c("leg_angle", alpha, a_lim, "rad", True, a_lim, "largest |alpha| at attack / in stance"),
             _c("spring_torque", tq["torque"], tq["torque_limit"], "N m", True, tq["torque_limit"],
-               "largest |tau_k| / tau_max at attack and stance configurations"),
+               "largest |tau_k| / tau_max at the attack configurations (held by the motors in flight)"),
             _c("retract_torque", float(tau_fix[jf]), float(self._limits[jf]), "N m", True, float(self._limits[jf]),
                "largest |tau_k| at the retracted q_fix"),
+            _c("swing_torque", sw["swing_torque"], f_sw * sw["swing_limit"], "N m", True, sw["swing_limit"],
+               f"largest |tau_k| of a swing pair shortened to clear the ground by {S.swing_clearance:g} m "
+               f"(r = {sw['swing_length']:.3f} m under the hips) <= {f_sw:g} tau_max"),
         ]
 
     # ------------------------------------------------------------------ search

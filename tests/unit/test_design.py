@@ -33,7 +33,8 @@ MU = 0.8
 #: Small-budget settings for the error paths: one grid point, a lighter final manifold.
 QUICK = DesignSettings(grid=1, max_evaluations=1, final_manifold=ManifoldSettings(n_orbits=20, n_interior=4))
 NAMES = {"stability_support", "stability_swing", "gait_range", "speed_low", "speed_high", "speed_monotonic",
-         "touchdown_load", "reach", "fold", "leg_angle", "spring_torque", "retract_torque", "pitch_decoupling"}
+         "touchdown_load", "reach", "fold", "leg_angle", "spring_torque", "retract_torque", "swing_torque",
+         "pitch_decoupling"}
 
 
 @pytest.fixture(scope="module")
@@ -129,11 +130,18 @@ def test_table_i_by_the_checker_matches_the_planner_and_the_springs(eq, table_i)
     assert planner.speed(e_b) == pytest.approx(SPEEDS[1], abs=1e-4)
     assert ev.speed_map.speed_at(12.0) == pytest.approx(planner.speed(12.0), abs=0.01)
     assert m["speed_low"].value == pytest.approx(planner.speed(planner.gait_energy_range[0] + 1e-4), abs=0.01)
-    # spring torque: at least the pair springs' torque at the attack configuration of the fastest gait
+    # spring torque: the pair springs' torque at the attack configurations (the fastest gait's is the largest)
     plan = planner.touchdown(e_b)
     springs = JointSprings(eq.desc)
     tau = np.abs(springs.pairs[0].torques_exact(springs.pairs[0].configuration(plan.p_atk)))
-    assert tau.max() <= m["spring_torque"].value + 1e-9 and m["spring_torque"].value < 1.2 * tau.max()
+    assert m["spring_torque"].value == pytest.approx(tau.max(), rel=1e-6)
+    # swing torque: the pair under its hips at the lowest stance hip height minus the clearance (from the
+    # planner's own stance integration, wbc_modes.control.swing_design.stance_hip_heights)
+    from wbc_modes.control.swing_design import stance_hip_heights
+
+    z_min = min(float(stance_hip_heights(planner.model, planner.touchdown(e))[1].min()) for e in (e_a, e_b))
+    tau_sw = np.abs(springs.pairs[0].torques_exact(springs.pairs[0].configuration([0.0, z_min - 0.02, 0.0, z_min - 0.02])))
+    assert m["swing_torque"].value == pytest.approx(tau_sw.max(), rel=2e-2) and m["swing_torque"].limit == 8.0
     assert m["reach"].value == pytest.approx(plan.r_atk, abs=2e-3)  # the longest leg is the attack one
     assert m["touchdown_load"].value == pytest.approx(min(planner.touchdown(e_a).grf_touchdown[1::2]), rel=1e-6)
     q_fix = np.abs(springs.torques(eq.desc.q_fix_joints())).max()
