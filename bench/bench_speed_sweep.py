@@ -15,6 +15,7 @@ Writes its own JSON (``bench/data/speed_sweep.json``, not bench/results.json) an
 ``docs/range/fig_speed_sweep.png`` (:func:`sim.figures.speed_sweep.plot_speed_sweep`).
 
     .venv/bin/python bench/bench_speed_sweep.py [--duration 6] [--quick] [--gaits trot pronk]
+        [--controller '{"trot": {"swing": {"retraction_rate": 0, "retraction_max": 0}}}' --out X.json --figure X.png]
 
 ``--quick`` (or ``WBC_BENCH_QUICK=1``): a few energies only (9.5, 10, 12, 14, 16 J), written to
 ``bench/data/speed_sweep_quick.json`` and ``bench/data/fig_speed_sweep_quick.png`` (the full sweep's files stay).
@@ -24,6 +25,8 @@ One simulation at a time (≈ 2.5 s wall per 6 s run on the 2-core machine; the 
 from __future__ import annotations
 
 import argparse
+import itertools
+import json
 import math
 import os
 import subprocess
@@ -39,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from results_io import update_results  # noqa: E402
+from results_io import update_results
 
 OUT = ROOT / "bench" / "data" / "speed_sweep.json"
 FIGURE = ROOT / "docs" / "range" / "fig_speed_sweep.png"
@@ -61,7 +64,7 @@ def energies(quick: bool = False) -> list[float]:
 
 
 def measure(gait: str, energy: float, duration: float, preset: str = "physics",
-            transient: float | None = None) -> dict[str, Any]:
+            transient: float | None = None, controller: dict[str, Any] | None = None) -> dict[str, Any]:
     """One run from rest; speed (and max |φ|, energy RMS) over ``t ≥ max(transient, t_reach)`` (see the docstring).
 
     Args:
@@ -70,6 +73,7 @@ def measure(gait: str, energy: float, duration: float, preset: str = "physics",
         duration: Simulated time [s].
         preset: Controller preset variant (scenario option ``preset``).
         transient: Start of the window at the earliest [s] (default: the summary's ``TRANSIENT``, 2 s).
+        controller: Controller overrides (scenario option ``controller``, e.g. ``{"swing": {"kp": 5.0}}``).
     """
     from sim.metrics import speed_between
     from sim.scenarios import ScenarioConfig, make_scenario
@@ -77,8 +81,10 @@ def measure(gait: str, energy: float, duration: float, preset: str = "physics",
 
     transient = TRANSIENT if transient is None else float(transient)
     t_wall = time.perf_counter()
-    sc = make_scenario(ScenarioConfig(gait, energy=energy, duration=duration,
-                                      options={"preset": preset, "qp_save_dir": None}))
+    options: dict[str, Any] = {"preset": preset, "qp_save_dir": None}
+    if controller:
+        options["controller"] = controller
+    sc = make_scenario(ScenarioConfig(gait, energy=energy, duration=duration, options=options))
     while sc.step():
         pass
     s = sc.summary()
@@ -88,7 +94,7 @@ def measure(gait: str, energy: float, duration: float, preset: str = "physics",
     t_reach = float(t[reached[0]]) if reached.size else None
     t0 = max(transient, t_reach) if t_reach is not None else None
     row: dict[str, Any] = {
-        "gait": gait, "energy": energy, "preset": preset, "duration": duration,
+        "gait": gait, "energy": energy, "preset": preset, "duration": duration, "controller": controller or None,
         "planned_speed": s["planned_speed"], "fell": bool(s["fell"]), "fall_reason": s.get("fall_reason"),
         "sim_time": s["sim_time"], "strides": s["strides"], "t_reach": t_reach, "window_from_s": t0,
         "summary_mean_speed": s.get("mean_speed"), "wall_s": time.perf_counter() - t_wall,
@@ -111,7 +117,7 @@ def analyse(rows: list[dict[str, Any]], tolerance: float = TOLERANCE) -> dict[st
     rows = sorted(rows, key=lambda r: r["energy"])
     ok = [r for r in rows if not r["fell"] and r["speed"] is not None]
     drops = [{"from": a["energy"], "to": b["energy"], "speed_from": a["speed"], "speed_to": b["speed"]}
-             for a, b in zip(ok, ok[1:]) if not b["speed"] > a["speed"]]
+             for a, b in itertools.pairwise(ok) if not b["speed"] > a["speed"]]
     ratios = [r["ratio"] for r in ok]
     outside = [{"energy": r["energy"], "ratio": r["ratio"]} for r in ok if abs(r["ratio"] - 1.0) > tolerance]
     falls = [{"energy": r["energy"], "t": r["sim_time"], "reason": r["fall_reason"]} for r in rows if r["fell"]]
@@ -157,12 +163,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--gaits", nargs="+", default=["trot", "pronk"], choices=["trot", "pronk"])
     ap.add_argument("--preset", default="physics")
     ap.add_argument("--energies", type=float, nargs="+", help="explicit E^d list [J] (overrides --quick)")
+    ap.add_argument("--controller", type=json.loads, default={},
+                    help='controller overrides per gait, JSON: {"trot": {"swing": {...}}, "pronk": {...}} '
+                         "(a variant's measurement: then also give --out and --figure)")
     ap.add_argument("--out", type=Path, help="JSON to write (default bench/data/speed_sweep[_quick].json)")
     ap.add_argument("--figure", type=Path, help="PNG to write (default docs/range/fig_speed_sweep.png; quick: "
                                                 "bench/data/fig_speed_sweep_quick.png)")
     args = ap.parse_args(argv)
     es = args.energies or energies(args.quick)
-    partial = args.quick or bool(args.energies)
+    partial = args.quick or bool(args.energies) or bool(args.controller)
     out = args.out or (OUT_QUICK if partial else OUT)
     fig = args.figure or (FIGURE_QUICK if partial else FIGURE)
     t_start = time.perf_counter()
@@ -170,21 +179,21 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for gait in args.gaits:
         for e in es:
             try:
-                r = measure(gait, e, args.duration, args.preset)
+                r = measure(gait, e, args.duration, args.preset, controller=args.controller.get(gait))
             except Exception as exc:  # noqa: BLE001 - a crashed run is recorded, the sweep goes on
                 traceback.print_exc()
                 r = {"gait": gait, "energy": e, "preset": args.preset, "duration": args.duration, "fell": True,
                      "fall_reason": f"crashed: {type(exc).__name__}: {exc}", "sim_time": 0.0, "speed": None,
                      "ratio": None, "planned_speed": None}
             rows.append(r)
+            fell = f"FELL {r['sim_time']:.2f} s" if r["fell"] else ""
             print(f"{gait:5s} {e:6.2f} J  v {_fmt(r['speed'], '.3f')} / {_fmt(r['planned_speed'], '.3f')} m/s  "
-                  f"ratio {_fmt(r['ratio'], '.3f')}  {'FELL %.2f s' % r['sim_time'] if r['fell'] else ''}",
-                  flush=True)
+                  f"ratio {_fmt(r['ratio'], '.3f')}  {fell}", flush=True)
     report = {g: analyse([r for r in rows if r["gait"] == g]) for g in args.gaits}
     data = {
         "description": "trot / pronk from rest, E^d sweep; speed over t >= max(2 s, t_reach) (bench_speed_sweep.py)",
         "preset": args.preset, "duration_s": args.duration, "energies": es, "quick": partial,
-        "tolerance": TOLERANCE, "git_head": _git_head(), "wall_time_s": time.perf_counter() - t_start,
+        "controller": args.controller or None, "tolerance": TOLERANCE, "git_head": _git_head(), "wall_time_s": time.perf_counter() - t_start,
         "report": report, "runs": rows,
     }
     update_results("speed_sweep", data, path=out)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from sim.figures.energy import plot_range  # noqa: E402
+from sim.figures.energy import plot_range  # after the path insert
 
 
 def _f(v, fmt):
@@ -43,8 +43,8 @@ def table(rows):
 def compare(default_rows, physics_rows):
     """Markdown table: each default-preset run beside the physics run of the same gait and E^d."""
     phys = {(r["gait"], r["energy_target"]): r for r in physics_rows}
-    lines = ["| gait | E^d [J] | preset | fell | max abs φ [°] | energy RMS [%] | speed / planned [m/s] | ratio | "
-             "CoT elastic / rigid | swing CoT |",
+    lines = [("| gait | E^d [J] | preset | fell | max abs φ [°] | energy RMS [%] | speed / planned [m/s] | ratio | "
+              "CoT elastic / rigid | swing CoT |"),
              "|---|---|---|---|---|---|---|---|---|---|"]
     for d in sorted(default_rows, key=lambda r: (r["gait"], r["energy_target"])):
         for name, r in (("default", d), ("physics", phys.get((d["gait"], d["energy_target"])))):

@@ -8,6 +8,8 @@ over the window must increase strictly with E^d and lie within 10 % of the plann
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -49,8 +51,8 @@ def test_speed_increases_with_energy_and_follows_the_planner(sweep):
         assert s["metrics_from_s"] >= TRANSIENT
     v = [s["mean_speed"] for s in runs]
     vp = [s["planned_speed"] for s in runs]
-    assert all(b > a for a, b in zip(vp, vp[1:]))  # the planner's curve itself rises
-    assert all(b > a for a, b in zip(v, v[1:])), (gait, list(zip(ENERGIES[gait], v)))
+    assert all(b > a for a, b in itertools.pairwise(vp))  # the planner's curve itself rises
+    assert all(b > a for a, b in itertools.pairwise(v)), (gait, list(zip(ENERGIES[gait], v)))
     for s in runs:
         ratio = s["mean_speed"] / s["planned_speed"]
         assert abs(ratio - 1.0) <= TOLERANCE, (gait, s["energy_target"], ratio)
