@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import sys
 import xml.etree.ElementTree as ET
@@ -234,7 +235,7 @@ def _finite_positive(v: Any, where: str) -> float:
         x = float(v)
     except (TypeError, ValueError):
         raise RobotDescriptionError(f"{where} must be a number, got {v!r}") from None
-    if not (x == x and abs(x) != float("inf") and x > 0):
+    if not (math.isfinite(x) and x > 0):
         raise RobotDescriptionError(f"{where} must be finite and > 0, got {v!r}")
     return x
 

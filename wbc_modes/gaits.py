@@ -148,8 +148,10 @@ class GaitDefaults(NamedTuple):
         energy_range: Energies of the swing eigenmanifolds [J]; fallback ``E_eq + (0.07, 1.33) m g r0`` (the
             paper robot's 8.8–20 J as multiples of the trunk's weight times the springs' rest length).
         default_energy: E^d of a run without an energy or speed, and the start-up ramp's first plan [J];
-            fallback the middle of ``energy_range``.
-        ramp_per_stride: E^d's step per touch-down towards a new target [J]; fallback a tenth of the range.
+            fallback ``E_eq + 0.2 m g r0`` (a slow gait just above the lowest with flight; the paper robot: 9.94 J
+            against its 10 J).
+        ramp_per_stride: E^d's step per touch-down towards a new target [J]; fallback ``0.11 m g r0`` (the paper
+            robot: 0.97 J against its 1 J).
         start_height: Trunk height of the start at rest [m]; fallback ``r0 + ρ + 4 cm`` (a leg at its rest
             length 4 cm above the ground; the paper robot: 0.255 m against its 0.25 m).
     """
@@ -185,17 +187,14 @@ def gait_defaults(robot: RobotModel | RobotDescription | str, params: SagittalPa
     desc = _description(robot)
     p = params if params is not None else reduced_params(robot)
     g: dict[str, Any] = dict(desc.gait)
-    if "energy_range" in g:
-        lo, hi = (float(v) for v in g["energy_range"])
-    else:
-        model = ReducedModel(p)
-        e_eq = float(model.energy(model.equilibrium(), [0.0, 0.0, 0.0]))
-        w = p.m * p.g * p.r0
-        lo, hi = e_eq + 0.07 * w, e_eq + 1.33 * w
+    model = ReducedModel(p)
+    e_eq = float(model.energy(model.equilibrium(), [0.0, 0.0, 0.0]))
+    w = p.m * p.g * p.r0  # [J]
+    lo, hi = (float(v) for v in g["energy_range"]) if "energy_range" in g else (e_eq + 0.07 * w, e_eq + 1.33 * w)
     return GaitDefaults(
         energy_range=(lo, hi),
-        default_energy=float(g.get("default_energy", 0.5 * (lo + hi))),
-        ramp_per_stride=float(g.get("ramp_per_stride", 0.1 * (hi - lo))),
+        default_energy=float(g.get("default_energy", min(max(e_eq + 0.2 * w, lo), hi))),
+        ramp_per_stride=float(g.get("ramp_per_stride", 0.11 * w)),
         start_height=float(g.get("start_height", p.r0 + float(desc.foot_radius) + 0.04)),
     )
 

@@ -15,8 +15,9 @@ Options (``ScenarioConfig.options``):
         same modal motion.
     controller (dict): overrides of :class:`wbc_modes.control.controller.WholeBodyController` arguments.
     preset (str, default "default"): the controller preset variant (:data:`wbc_modes.control.presets.VARIANTS`):
-        ``"default"``, ``"paper_anchors"`` (the measured 10 / 14 J schedules) or ``"physics"`` (swing settings
-        from each energy's plan and the robot, :mod:`wbc_modes.control.swing_design`).
+        ``"default"`` = ``"physics"`` (swing settings from each energy's plan and the robot,
+        :mod:`wbc_modes.control.swing_design`), ``"anchored"`` (the schedules measured at 10 / 14 J on the paper's
+        robot) or ``"paper_anchors"`` (those with f_z,min = 8 N: the behaviour fixtures).
     energy_switch ((t, E)): speed-change time [s] and second energy [J].
     baseline (bool, default False): also run the robot without springs in lockstep and report its work,
         cost of transport and the ratios baseline / elastic in the summary (``baseline_no_springs``).
@@ -54,12 +55,12 @@ from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
 from .robot_summary import TRANSIENT, RobotSummaryMixin, _log_column, tick_columns
 
 __all__ = [
+    "PLANNER_MU",
     "TRANSIENT",
     "PronkScenario",
     "RobotScenario",
     "SpeedChangeScenario",
     "TrotScenario",
-    "PLANNER_MU",
     "build_controller",
     "tick_columns",
 ]
@@ -135,10 +136,9 @@ class RobotScenario(RobotSummaryMixin, Scenario):
     def __init__(self, config: ScenarioConfig) -> None:
         super().__init__(config)
         import robots
-
         from sim.world import PyBulletWorld
-        from wbc_modes.gaits import gait_defaults
         from wbc_modes.control.settings import EnergySchedule
+        from wbc_modes.gaits import gait_defaults
         from wbc_modes.robot.model import RobotModel
         from wbc_modes.robot.springs import JointSprings
 
@@ -437,8 +437,8 @@ class PronkScenario(RobotScenario):
         while the gait is still building up), from 11.5 J it pronks like before (1.02 m/s).
         """
         start = min(self.energy, self.gait_defaults.default_energy)
-        if self.energy < PRONK_SHORT_FLIGHT_ENERGY or self.preset == "physics":  # physics: one rule set
-            return start
+        if self.energy < PRONK_SHORT_FLIGHT_ENERGY or self.preset not in ("anchored", "paper_anchors"):
+            return start  # the physics presets: one rule set
         return max(start, PRONK_SHORT_FLIGHT_ENERGY)
 
 

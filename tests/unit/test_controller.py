@@ -70,8 +70,11 @@ def test_flight_tick_terms_add_up_and_follow_eq19(parts):
     springs = parts[1]
     assert np.allclose(out.tau_spring, springs.torques(q[3:]))
     assert np.allclose(out.tau_friction, -0.025 * v[3:])
-    # eq. (19) with spring compensation: motor + spring = K_p (q_d - q) - K_v q̇ (inside the torque limits)
-    pd = 4.5 * (out.q_des - q[3:]) - 0.1 * v[3:]
+    # eq. (19) with spring compensation: motor + spring = K_p (q_d - q) - K_v q̇ (inside the torque limits), the
+    # gains of this energy's swing settings
+    sw = c.settings.swing_for(10.0)
+    assert np.all(c.flight.kp == sw.kp) and np.all(c.flight.kv == sw.kv)
+    pd = sw.kp * (out.q_des - q[3:]) - sw.kv * v[3:]
     inside = np.abs(out.tau_swing) < 10.0 - 1e-9
     assert np.allclose((out.tau_swing + out.tau_spring)[inside], pd[inside], atol=1e-12)
 

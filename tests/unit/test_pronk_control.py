@@ -28,9 +28,11 @@ def parts(model):
 
 
 def make(parts, **overrides) -> WholeBodyController:
-    """The pronk preset at 10 J with ``overrides`` (held fixed over the swing schedule)."""
+    """The anchored pronk preset (the rules measured at 10 / 14 J, :func:`presets.pronk_anchored`) at 10 J with
+    ``overrides`` (held fixed over the swing schedule)."""
     robot, springs, lib = parts
-    return WholeBodyController(robot, springs, with_overrides(preset("pronk"), overrides), lib, energy=10.0)
+    return WholeBodyController(robot, springs, with_overrides(preset("pronk", "anchored"), overrides), lib,
+                               energy=10.0)
 
 
 def flight_state(c: WholeBodyController, beta: float, z: float, zdot: float, t: float = 0.0):

@@ -72,13 +72,16 @@ def test_presets_keep_the_measured_numbers():
 
 
 def test_overrides_by_field_or_group_and_over_the_schedule():
-    s = with_overrides(presets.trot(), {"fz_min": 6.0, "force_threshold": 7.0, "kp": 6.0, "K": 12.0,
+    s = with_overrides(presets.trot_anchored(), {"fz_min": 6.0, "force_threshold": 7.0, "kp": 6.0, "K": 12.0,
                                         "qp_save_dir": None, "energy": {"ramp_per_stride": 0.5}})
     assert s.qp.fz_min == 6.0 and s.contact.force_threshold == 7.0 and s.energy.ramp_per_stride == 0.5
     assert s.mode.K == ModeGains(K=12.0).K
     assert s.swing_for(10.0).kp == 6.0 and s.swing_for(14.0).kp == 6.0  # held over the schedule
     assert s.swing_for(14.0).tuck_length == presets.trot_swing(14.0).tuck_length  # the rest still scheduled
     off = with_overrides(presets.trot(), {"swing_schedule": None, "tuck_length": 0.13})
+    phys = with_overrides(presets.trot(), {"kp": 6.0})  # the default (physics) schedule, kp held
+    assert phys.swing_for(14.0).kp == 6.0
+    assert phys.swing_for(14.0).sweep_length == presets.trot().swing_for(14.0).sweep_length
     assert off.swing_schedule is None and off.swing_for(14.0).tuck_length == 0.13
     with pytest.raises(ParameterError, match="unknown controller setting 'gain'"):
         with_overrides(presets.trot(), {"gain": 1.0})

@@ -72,7 +72,7 @@ def test_settings_vary_smoothly_and_monotonically_over_the_range(lib, geometry, 
         v = np.array([getattr(s, name) for s in rows])
         d = np.diff(v)
         assert np.all(d <= 1e-12) or np.all(d >= -1e-12), name  # monotonic
-        assert np.max(np.abs(d)) < 0.2 * np.max(np.abs(v)), name  # no jump between 0.5 J steps
+        assert not np.any(v) or np.max(np.abs(d)) < 0.2 * np.max(np.abs(v)), name  # no jump between 0.5 J steps
     kp = np.array([s.kp for s in rows])
     assert np.max(np.abs(np.diff(kp))) < 0.25 * kp.max()
     lo = abs(geometry.l1 - geometry.l2)
@@ -82,6 +82,9 @@ def test_settings_vary_smoothly_and_monotonically_over_the_range(lib, geometry, 
         assert s.kp * 2 * plan.alpha_atk <= geometry.tau_max + 1e-9  # the PD does not saturate over the swing
     if gait == "pronk":
         assert all(s.extend_lead_time is not None and s.fit_attack_length == 0.0 for s in rows)
+        assert all(s.retraction_rate > 0.0 for s in rows)
+    else:  # the trot lands on its plan without leg retraction (RETRACTION_MATCH)
+        assert all(s.retraction_rate == 0.0 and s.retraction_max == 0.0 for s in rows)
 
 
 def test_trot_lengths_clear_the_lowest_hip(lib, geometry):
@@ -114,6 +117,9 @@ def test_physics_presets_have_no_energy_anchor():
         a, b = s.swing_for(11.49), s.swing_for(11.51)  # where the measured pronk preset switched rules
         assert abs(a.kp - b.kp) < 0.05 * a.kp and abs(a.sweep_length - b.sweep_length) < 1e-3
     assert presets.preset("trot", "physics").swing_schedule is not None
+    for gait in ("trot", "pronk"):  # the defaults are the physics presets
+        assert isinstance(presets.preset(gait).swing_schedule, presets.PhysicsSwingSchedule)
+        assert presets.preset(gait, "anchored").swing_schedule in (presets.trot_swing, presets.pronk_swing)
     assert presets.preset("pronk", "paper_anchors").swing_schedule is presets.pronk_swing
     with pytest.raises(ParameterError):
         presets.preset("trot", "nope")

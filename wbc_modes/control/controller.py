@@ -122,7 +122,7 @@ class WholeBodyController:
         self.foot_radius = float(desc.foot_radius)
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
-                                       s.swing_for(energy), l1=self.l1, l2=self.l2)
+                                       s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group)
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())

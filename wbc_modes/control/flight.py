@@ -121,6 +121,10 @@ class FlightController:
         q_fix: Retracted configuration, 8-vector [rad] (paper: [+1.2, -1.4] hind, [-1.0, +1.6] front).
         settings: Swing settings (default: the paper's gains K_p = 4.5, K_v = 0.1).
         l1, l2: Thigh and shank lengths [m].
+        direction: Direction of travel (+1 towards +x): the retraction angle of q_fix is set for walking
+            towards +x and mirrored (β_fix → −β_fix) for −1 in the retraction targets (the start pose keeps
+            q_fix), so that a lifted leg retracts the same way relative to its motion (measured: the backward trot at 14 J with the ground-following lengths pitched over
+            at ≈ 0.9 s with q_fix's angles, ran at −1.35 m/s, max |φ| 0.98° with them mirrored).
     """
 
     def __init__(
@@ -131,7 +135,10 @@ class FlightController:
         settings: SwingSettings | None = None,
         l1: float = 0.12,
         l2: float = 0.12,
+        direction: int = 1,
     ) -> None:
+        if direction not in (1, -1) or isinstance(direction, bool):
+            raise ParameterError(f"direction must be +1 or -1, got {direction!r}")
         self.knee_signs = np.sign(np.asarray(knee_signs, dtype=np.float64))
         self.is_front = np.asarray(is_front, dtype=bool)
         self.q_fix = np.asarray(q_fix, dtype=np.float64)
@@ -148,10 +155,10 @@ class FlightController:
         self._t_last: float | None = None
         self.schedule = SwingSchedule(4)
         beta_fix, r_fix = leg_polar(self.q_fix[0::2], self.q_fix[1::2], self.l1, self.l2)
-        self.beta_fix: Array = beta_fix
+        self.beta_fix: Array = beta_fix  # the start pose's tuck (WholeBodyController.initial_configuration)
         self.r_fix: Array = r_fix
-        # plain-float copies for the per-leg loop of targets()
-        self._beta_fix_l, self._r_fix_l = self.beta_fix.tolist(), self.r_fix.tolist()
+        # plain-float copies for the per-leg loop of targets(): retraction mirrored for walking towards -x
+        self._beta_fix_l, self._r_fix_l = (float(direction) * self.beta_fix).tolist(), self.r_fix.tolist()
         self._q_fix_l = self.q_fix.tolist()
         self._front_l = [bool(f) for f in self.is_front]
         self._knee_l = self.knee_signs.tolist()

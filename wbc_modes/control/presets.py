@@ -1,8 +1,11 @@
-"""Trot and pronk presets of the whole-body controller (the settings measured on the elastic quadruped).
+"""Trot and pronk presets of the whole-body controller.
 
-``trot()`` and ``pronk()`` return :class:`~wbc_modes.control.settings.ControllerSettings`; their swing schedules
-(:func:`trot_swing`, :func:`pronk_swing`) give the swing settings of each desired energy.  The rationale of
-each number is the measurement noted next to it (10 s / 20 s runs on the paper's robot, §VI).
+``trot()`` and ``pronk()`` — the defaults — take their swing settings from physics: each energy's plan and the
+robot's legs (:class:`PhysicsSwingSchedule`, :mod:`wbc_modes.control.swing_design`; no constant keyed to an
+energy, the same rules for any robot).  ``trot_anchored()`` / ``pronk_anchored()`` keep the schedules measured on
+the paper's robot at 10 J and 14 J (:func:`trot_swing`, :func:`pronk_swing`; the rationale of each number is the
+measurement noted next to it), ``*_paper_anchors()`` those with the former f_z,min = 8 N (the behaviour fixtures).
+:func:`preset` picks one by name and scales its forces to a robot (:func:`for_robot`).
 """
 
 from __future__ import annotations
@@ -17,18 +20,20 @@ from .settings import ContactSettings, ControllerSettings, SwingSettings
 from .swing_design import SwingDesign
 
 __all__ = [
+    "PAPER_WEIGHT",
     "PRESETS",
     "PRONK_SHORT_FLIGHT_ENERGY",
-    "PhysicsSwingSchedule",
-    "PAPER_WEIGHT",
     "VARIANTS",
+    "PhysicsSwingSchedule",
     "for_robot",
     "preset",
     "pronk",
+    "pronk_anchored",
     "pronk_paper_anchors",
     "pronk_physics",
     "pronk_swing",
     "trot",
+    "trot_anchored",
     "trot_paper_anchors",
     "trot_physics",
     "trot_swing",
@@ -99,15 +104,17 @@ def _qp_for(contact: ContactSettings) -> QPSettings:
     return QPSettings(mu=0.8, fz_min=contact.force_threshold)
 
 
-def trot() -> ControllerSettings:
-    """The trot: the paper's per-foot phase rule with the stretch rule; QP bounds from the contact threshold."""
+def trot_anchored() -> ControllerSettings:
+    """The trot with the swing schedule measured at 10 / 14 J (:func:`trot_swing`): the paper's per-foot phase
+    rule with the stretch rule; QP bounds from the contact threshold."""
     contact = ContactSettings(contact_rule="per_foot", stretch_margin=0.0)
     return ControllerSettings(gait="trot", contact=contact, swing_schedule=trot_swing, qp=_qp_for(contact))
 
 
-def pronk() -> ControllerSettings:
-    """The pronk: per-end forces, no stretch rule (four legs at different lengths misfire it), and the
-    take-off when the passive ground forces leave the feasible set (eq. 15 on the robot)."""
+def pronk_anchored() -> ControllerSettings:
+    """The pronk with the swing schedule measured at 10 / 14 J (:func:`pronk_swing`, two regimes): per-end forces,
+    no stretch rule (four legs at different lengths misfire it), and the take-off when the passive ground forces
+    leave the feasible set (eq. 15 on the robot)."""
     contact = ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True)
     return ControllerSettings(gait="pronk", contact=contact, swing_schedule=pronk_swing, qp=_qp_for(contact))
 
@@ -168,32 +175,45 @@ class PhysicsSwingSchedule:
 
 
 def trot_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
-    """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`), else as :func:`trot`."""
-    return replace(trot(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides))
+    """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`, ``design`` and SwingSettings
+    ``overrides``), its contact and QP settings as :func:`trot_anchored`."""
+    return replace(trot_anchored(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides))
 
 
 def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
     """The pronk with its swing settings from physics (one extension rule for short and long flights)."""
-    return replace(pronk(), swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides))
+    return replace(pronk_anchored(), swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides))
+
+
+def trot() -> ControllerSettings:
+    """The default trot: :func:`trot_physics` with the default :class:`~wbc_modes.control.swing_design.SwingDesign`."""
+    return trot_physics()
+
+
+def pronk() -> ControllerSettings:
+    """The default pronk: :func:`pronk_physics` with the default design."""
+    return pronk_physics()
 
 
 def trot_paper_anchors() -> ControllerSettings:
-    """The trot as measured before the QP bounds followed the contact threshold (f_z,min = 8 N): the reference
-    of the behaviour fixtures (tests/fixtures/record_baseline.py)."""
-    return replace(trot(), qp=QPSettings(mu=0.8, fz_min=8.0))
+    """The anchored trot as measured before the QP bounds followed the contact threshold (f_z,min = 8 N): the
+    reference of the behaviour fixtures (tests/fixtures/record_baseline.py)."""
+    return replace(trot_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0))
 
 
 def pronk_paper_anchors() -> ControllerSettings:
-    """The pronk as measured before the QP bounds followed the contact threshold (f_z,min = 8 N)."""
-    return replace(pronk(), qp=QPSettings(mu=0.8, fz_min=8.0))
+    """The anchored pronk as measured before the QP bounds followed the contact threshold (f_z,min = 8 N)."""
+    return replace(pronk_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0))
 
-#: Preset factories by gait name.
+#: Preset factories by gait name (the defaults).
 PRESETS = {"trot": trot, "pronk": pronk}
-#: Preset factories by gait and variant: ``"default"`` (what :data:`PRESETS` gives), ``"paper_anchors"`` (the
-#: measured 10 / 14 J schedules) and ``"physics"`` (:func:`trot_physics` / :func:`pronk_physics`).
+#: Preset factories by gait and variant: ``"default"`` and ``"physics"`` (swing settings from physics: what
+#: :data:`PRESETS` gives), ``"anchored"`` (the schedules measured at 10 / 14 J on the paper's robot) and
+#: ``"paper_anchors"`` (those with f_z,min = 8 N, the behaviour fixtures').
 VARIANTS = {
-    "trot": {"default": trot, "paper_anchors": trot_paper_anchors, "physics": trot_physics},
-    "pronk": {"default": pronk, "paper_anchors": pronk_paper_anchors, "physics": pronk_physics},
+    "trot": {"default": trot, "physics": trot_physics, "anchored": trot_anchored, "paper_anchors": trot_paper_anchors},
+    "pronk": {"default": pronk, "physics": pronk_physics, "anchored": pronk_anchored,
+              "paper_anchors": pronk_paper_anchors},
 }
 
 

@@ -33,13 +33,13 @@ from .qp import QPSettings
 
 __all__ = [
     "ContactSettings",
-    "with_overrides",
     "ControllerSettings",
     "EnergySchedule",
     "ModeGains",
     "SwingSchedule",
     "SwingSettings",
     "bind_schedule",
+    "with_overrides",
 ]
 
 ContactRule = Literal["per_foot", "per_end"]

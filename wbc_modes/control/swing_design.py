@@ -15,7 +15,8 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
 * **Retraction** (ground-speed matching): a leg sweeping back at ω lands with the foot's horizontal speed
   ``ẋ − ω r cos α``; ``retraction_rate = κ ẋ_TD / (r_atk cos α_atk)`` with κ the matched fraction, and the lead
   ``retraction_max`` is what the leg covers at that rate within its response time 1/ω_n (it cannot follow a
-  faster target anyway).
+  faster target anyway).  κ = 0.7 for the pronk, 0 for the trot (:data:`RETRACTION_MATCH`: a retracting trot
+  leg lands early and short).
 * **PD gains** from the leg's inertia (Pinocchio: the largest eigenvalue I_leg of the swing leg's 2 × 2
   joint-space inertia at the attack configuration) and the time the motion has, T (trot: the sweep over the
   other pair's stance, t_stance; pronk: the whole swing within the flight, t_flight): the closed-loop leg's
@@ -27,7 +28,11 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   touch-down equals its extension time ``t_ext = π / ω_n`` (half a natural period), and only once it has
   swung to within ``extend_angle_tol`` = 0.1 α_atk of α_atk (its last tenth; short flights: the time rule holds
   from lift-off and the angle rule decides; long flights: the time rule does), with the attack length fitted
-  to the hips' height; one rule for all flights.
+  to the hips' height plus ``attack_fit_margin`` (default 0; one rule for all flights).  Measured (10–20 s):
+  a 5 mm margin lifts the 10 J speed from 0.89 to 0.93 of the planner's and the 16–19 J energy RMS from
+  5.0–5.5 % to 4.5–4.9 %, but the legs then land compressed off the plan and the stance motors correct for
+  it: the stance spring / motor torque falls from 4.8 to 2.85 at 14 J (2.5–3.6 over 13–16 J), below the
+  springs-carry-the-stance bar of 3 (Fig. 13); so 0 is the default.
 * **Following the ground** (``SwingSettings.clearance``): instead of fixed tuck / sweep lengths each swing
   leg is commanded at every tick the longest length that clears the ground by c from its hip's current height
   at its current angle — the radial springs are compressed only as far and for as long as the clearance needs
@@ -57,6 +62,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "DEFAULT_CLEARANCE",
+    "RETRACTION_MATCH",
     "SWING_REACH_FRACTION",
     "SwingBound",
     "SwingDesign",
@@ -71,6 +77,12 @@ Array = NDArray[np.float64]
 
 #: Foot clearance of the swing legs over the ground [m] (the foot sphere's lowest point).
 DEFAULT_CLEARANCE = 0.02
+
+#: κ of each gait (ground-speed matching by leg retraction).  Measured (20 s, docs/range.md): the trot lands
+#: early with retraction (κ = 0.7: 20 J legs at 0.635 rad / 0.187 m against the plan's 0.707 rad / 0.200 m,
+#: max |φ| 3.52° at 18 J, 4.46° at 20 J); without it 1.37° / 2.51° and 9.5–18 J meet every target.  The
+#: pronk's legs swing within the flight and keep κ = 0.7.
+RETRACTION_MATCH = {"trot": 0.0, "pronk": 0.7}
 
 #: Hip-to-foot length of the typical swing configuration the leg inertia is taken at, over the leg's reach
 #: (0.19 m of the paper robot's 0.24 m: about its attack lengths, 0.19–0.20 m at 9.5–14 J).
@@ -132,7 +144,10 @@ class SwingDesign:
     Attributes:
         clearance: Foot clearance c [m].
         zeta: Damping ratio of the swing PD.
-        retraction_match: κ, the fraction of the touch-down speed matched by leg retraction.
+        retraction_match: κ, the fraction of the touch-down speed matched by leg retraction; ``None``: the
+            gait's (:data:`RETRACTION_MATCH`).
+        attack_fit_margin: Pronk: each end's attack length is fitted to reach this far below the ground from
+            the hips' current height (``SwingSettings.fit_attack_length``) [m].
         rate_factor: Rate limit over the swing's mean rate.
         min_length_margin: Commanded lengths stay this far above |l1 − l2| (reach) [m].
         extend_fraction: Pronk: a leg extends only in the last this fraction of its swing (within
@@ -144,7 +159,8 @@ class SwingDesign:
 
     clearance: float = DEFAULT_CLEARANCE  # [m]
     zeta: float = 0.7
-    retraction_match: float = 0.7
+    retraction_match: float | None = None
+    attack_fit_margin: float = 0.0  # [m]
     rate_factor: float = 2.0
     min_length_margin: float = 0.02  # [m]
     extend_fraction: float = 0.1
@@ -155,7 +171,9 @@ class SwingDesign:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"SwingDesign.{name} must be finite and > 0, got {v!r}")
-        if not 0.0 <= self.retraction_match <= 1.0:
+        if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
+            raise ParameterError(f"SwingDesign.attack_fit_margin must be finite [m], got {self.attack_fit_margin!r}")
+        if self.retraction_match is not None and not 0.0 <= self.retraction_match <= 1.0:
             raise ParameterError(f"SwingDesign.retraction_match must lie in [0, 1], got {self.retraction_match!r}")
 
 
@@ -279,13 +297,14 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
     kp = min(I * wn * wn, geometry.tau_max / max(dq, 1e-3))
     wn_eff = math.sqrt(kp / I)
     kv = 2.0 * d.zeta * I * wn_eff
-    omega = d.retraction_match * abs(float(plan.xdot_b[0])) / (r_atk * math.cos(a_atk))
+    kappa = RETRACTION_MATCH[gait] if d.retraction_match is None else d.retraction_match
+    omega = kappa * abs(float(plan.xdot_b[0])) / (r_atk * math.cos(a_atk))
     ret_max = omega / wn_eff
     rate = d.rate_factor * dq / T
     kw: dict[str, object] = {}
     if gait == "pronk":
         kw = {"extend_lead_time": math.pi / wn_eff, "extend_angle_tol": d.extend_fraction * a_atk,
-              "fit_attack_length": 0.0}
+              "fit_attack_length": d.attack_fit_margin}
     return SwingSettings(kp=kp, kv=kv, tuck_length=tuck, sweep_length=sweep, retraction_rate=omega,
                          retraction_max=ret_max, target_rate=rate,
                          clearance=c if d.follow_ground else None, **kw)  # type: ignore[arg-type]
