@@ -82,3 +82,17 @@ def test_performance_table_is_rendered_from_the_benchmark_results():
     results = json.loads(RESULTS.read_text())
     assert "summary" in results, "run `make bench` (bench/summary.py --readme) after the benchmarks"
     assert readme_table(README.read_text()) == render(results["summary"])
+
+
+def test_bring_your_own_robot_example_runs_and_says_what_it_measures(tmp_path, monkeypatch):
+    """The README's user robot: generated from a parameters file into the working folder, its own speed map,
+    and the numbers its comment states (10 s trot)."""
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(_block_with("generate_elastic_quadruped"), ns)
+    s = ns["s"]
+    assert (tmp_path / "my_robot" / "description.json").is_file()
+    assert ns["energy"] == pytest.approx(9.93, abs=0.01)
+    assert not s["fell"] and s["qp_fallbacks"] == 0
+    assert s["mean_speed"] == pytest.approx(0.84, abs=0.01) and s["planned_speed"] == pytest.approx(0.90, abs=0.01)
+    assert s["max_abs_pitch_deg"] < 0.35 and s["energy_rms_error_rel"] == pytest.approx(0.008, abs=0.001)
