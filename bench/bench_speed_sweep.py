@@ -1,10 +1,11 @@
-"""Speed sweep benchmark: measured vs planned speed of trot and pronk, ``preset=physics``, E^d 9.5–20 J in 0.25 J.
+"""Speed sweep benchmark: measured vs planned speed of trot and pronk, the default preset, E^d 9.5–20 J in 0.25 J.
 
 Issue 11 item 1: a sweep of E^d over the whole range gives a speed curve that is monotonic and within 10 % of the
 planner's.  Every energy is one short run from rest (the scenario's start-up ramp 10 J → E^d at 1 J per
 touch-down).  The speed is measured from ``t₀ = max(2 s, t_reach)`` to the end, with ``t_reach`` the first tick
-whose E^d equals the target (the ramp has finished; the summary's own window starts at 2 s, which is before
-the end of the ramp above ≈ 17 J).  Per run: measured speed, planned speed (``summary["planned_speed"]``),
+whose E^d equals the target (the ramp has finished; the summary's own window starts at 2 s, which can be
+before the end of the ramp at high energies: at 70ee2db the trot's 20 J ramp ended at 2.24 s, at f2036e0 every
+ramp ends by 1.65 s).  Per run: measured speed, planned speed (``summary["planned_speed"]``),
 ratio, fell / fall time, max |φ| and energy RMS error over the same window, t_reach.
 
 Per gait the report holds: ``monotonic`` (speed strictly increasing with E^d over the non-falling runs) and,
@@ -14,12 +15,15 @@ where not, the pairs of neighbouring energies where it drops; ``ratio_min`` / ``
 Writes its own JSON (``bench/data/speed_sweep.json``, not bench/results.json) and the figure
 ``docs/range/fig_speed_sweep.png`` (:func:`sim.figures.speed_sweep.plot_speed_sweep`).
 
-    .venv/bin/python bench/bench_speed_sweep.py [--duration 6] [--quick] [--gaits trot pronk]
-        [--controller '{"trot": {"swing": {"retraction_rate": 0, "retraction_max": 0}}}' --out X.json --figure X.png]
+    .venv/bin/python bench/bench_speed_sweep.py [--duration 6] [--quick] [--gaits trot pronk] [--preset default]
+        [--controller '{"pronk": {"swing": {"fit_attack_length": 0.005}}}' --out X.json --figure X.png]
 
+``--preset``: the scenario's ``preset`` option (default ``default``, the physics-derived swing settings since
+commit f2036e0; ``anchored``: the schedules measured at 10 / 14 J; a non-default preset's sweep also needs
+``--out`` / ``--figure``, else it is written to the quick files).
 ``--quick`` (or ``WBC_BENCH_QUICK=1``): a few energies only (9.5, 10, 12, 14, 16 J), written to
 ``bench/data/speed_sweep_quick.json`` and ``bench/data/fig_speed_sweep_quick.png`` (the full sweep's files stay).
-One simulation at a time (≈ 2.5 s wall per 6 s run on the 2-core machine; the full sweep ≈ 4 min).
+One simulation at a time (≈ 3.4 s wall per 6 s run on the 2-core machine; the full sweep ≈ 5 min).
 """
 
 from __future__ import annotations
@@ -63,7 +67,7 @@ def energies(quick: bool = False) -> list[float]:
     return [round(E_MIN + k * E_STEP, 4) for k in range(n + 1)]
 
 
-def measure(gait: str, energy: float, duration: float, preset: str = "physics",
+def measure(gait: str, energy: float, duration: float, preset: str = "default",
             transient: float | None = None, controller: dict[str, Any] | None = None) -> dict[str, Any]:
     """One run from rest; speed (and max |φ|, energy RMS) over ``t ≥ max(transient, t_reach)`` (see the docstring).
 
@@ -161,7 +165,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--quick", action="store_true", default=os.environ.get("WBC_BENCH_QUICK", "") not in ("", "0"),
                     help=f"only E^d in {QUICK_ENERGIES} (also WBC_BENCH_QUICK=1)")
     ap.add_argument("--gaits", nargs="+", default=["trot", "pronk"], choices=["trot", "pronk"])
-    ap.add_argument("--preset", default="physics")
+    ap.add_argument("--preset", default="default", help="scenario preset (default: default)")
     ap.add_argument("--energies", type=float, nargs="+", help="explicit E^d list [J] (overrides --quick)")
     ap.add_argument("--controller", type=json.loads, default={},
                     help='controller overrides per gait, JSON: {"trot": {"swing": {...}}, "pronk": {...}} '
@@ -171,7 +175,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                                                 "bench/data/fig_speed_sweep_quick.png)")
     args = ap.parse_args(argv)
     es = args.energies or energies(args.quick)
-    partial = args.quick or bool(args.energies) or bool(args.controller)
+    partial = args.quick or bool(args.energies) or bool(args.controller) or args.preset != "default"
     out = args.out or (OUT_QUICK if partial else OUT)
     fig = args.figure or (FIGURE_QUICK if partial else FIGURE)
     t_start = time.perf_counter()
