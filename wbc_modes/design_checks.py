@@ -16,6 +16,7 @@ speed_monotonic      dv/dE > 0 over the operating energies (E ↔ v invertible, 
 gait_range           some orbit's turning point leaves the friction cone (gait with flight)   1 or < 0
 touchdown_load       per-foot F_z at touch-down >= λ m g / 2 (feasible at μ, eq. 15)          /(1 - λ)
 reach, fold          r_min <= r <= r_max at attack and in stance (:class:`LegWorkspace`)      /width
+knee_clearance       the knees stay c_knee above the ground at attack and in stance            /c_knee
 leg_angle            |α| within the workspace's angle range at attack and in stance           /α_lim
 spring_torque        |τ_k| <= τ_max at the attack configurations, which the flight PD holds     1 - ratio
                      (eq. 19; in stance the springs carry the trunk and the motors add only the
@@ -277,10 +278,22 @@ class DesignChecker:
             j = int(np.argmax(tau / self._limits[idx]))
             if tau[j] / self._limits[idx][j] > sw_ratio:
                 sw_ratio, sw = float(tau[j] / self._limits[idx][j]), (float(tau[j]), float(self._limits[idx][j]))
+        knee = min(self._knee_height(leg, P[:, [2 * k, 2 * k + 1]]) for k, leg in enumerate(
+            (springs.pairs[0].hind, springs.pairs[0].front)))
         return {"r_max": float(r.max()), "r_min": float(r.min()), "alpha": float(np.abs(P[:, [0, 2]]).max()),
+                "knee": knee,
                 "fz": float(np.min(plan.grf_touchdown[1::2])), "torque_ratio": ratio, "torque": worst[0],
                 "torque_limit": worst[1], "swing_ratio": sw_ratio, "swing_torque": sw[0], "swing_limit": sw[1],
                 "swing_length": r_sw}
+
+    def _knee_height(self, leg: Any, polar: np.ndarray) -> float:
+        """Lowest knee height over the ground [m] of ``leg`` at world polar (α, r) (n, 2) of a foot on the ground,
+        trunk level (the swing orbits do not pitch, §III-B); the foot centre is ρ above the ground."""
+        a, r = polar[:, 0], np.clip(polar[:, 1], self.geometry.workspace.r_min + 1e-9, self.geometry.workspace.r_max - 1e-9)
+        hip = np.asarray(leg.hip)
+        foot = hip + np.stack([r * np.sin(a), -r * np.cos(a)], axis=-1)
+        knee = leg.knee(leg.ik(foot))
+        return float(np.min(knee[:, 1] - foot[:, 1])) + float(self.desc.foot_radius)
 
     def _interpolated(self, model: ReducedModel, table: list, springs: Any, e_a: float, e_b: float) -> list:
         """Search accuracy: the quantities at the orbits in [e_a, e_b], and interpolated at e_a and e_b."""
@@ -305,6 +318,7 @@ class DesignChecker:
         z_eq = model.params.z_eq
         r_hi, r_lo = max([q["r_max"] for q in ok] + [z_eq]), min([q["r_min"] for q in ok] + [z_eq])
         a_lim = min(ws.alpha_max, -ws.alpha_min)
+        knee = min(q["knee"] for q in ok) if ok else -math.inf
         alpha = max(q["alpha"] for q in ok) if ok else math.inf
         tq = max(ok, key=lambda q: q["torque_ratio"]) if ok else {"torque_ratio": math.inf, "torque": math.inf,
                                                                   "torque_limit": 1.0}
@@ -318,6 +332,8 @@ class DesignChecker:
             _c("reach", r_hi, ws.r_max, "m", True, width, "longest leg at attack / in stance / standing"),
             _c("fold", r_lo, ws.r_min, "m", False, width, "shortest leg in stance / standing"),
             _c("leg_angle", alpha, a_lim, "rad", True, a_lim, "largest |alpha| at attack / in stance"),
+            _c("knee_clearance", knee, S.knee_clearance, "m", False, max(S.knee_clearance, 1e-3),
+               "lowest knee (joint centre) over the ground at attack / in stance"),
             _c("spring_torque", tq["torque"], tq["torque_limit"], "N m", True, tq["torque_limit"],
                "largest |tau_k| / tau_max at the attack configurations (held by the motors in flight)"),
             _c("retract_torque", float(tau_fix[jf]), float(self._limits[jf]), "N m", True, float(self._limits[jf]),

@@ -22,6 +22,8 @@ class DesignSettings:
 
     Attributes:
         swing_clearance: c, the swing legs' foot clearance [m] (the controller's, ``SwingDesign.clearance``).
+        knee_clearance: c_knee, the lowest knee joint centre over the ground at attack and in stance [m] (the
+            knee's collision shape plus a margin; the elastic quadruped's knee sphere is 1 cm).
         swing_torque_fraction: The swing pair's spring torque at the length the clearance needs may use at most
             this fraction of τ_max (the rest moves the leg: eq. 19's PD).
         stability_factor: f, both stability ratios must reach it (1 is the bare condition).
@@ -42,6 +44,7 @@ class DesignSettings:
     """
 
     swing_clearance: float = 0.02  # [m]
+    knee_clearance: float = 0.02  # [m]
     swing_torque_fraction: float = 0.8
     stability_factor: float = 1.5
     min_touchdown_load: float = 0.25

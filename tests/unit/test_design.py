@@ -33,7 +33,8 @@ MU = 0.8
 #: Small-budget settings for the error paths: one grid point, a lighter final manifold.
 QUICK = DesignSettings(grid=1, max_evaluations=1, final_manifold=ManifoldSettings(n_orbits=20, n_interior=4))
 NAMES = {"stability_support", "stability_swing", "gait_range", "speed_low", "speed_high", "speed_monotonic",
-         "touchdown_load", "reach", "fold", "leg_angle", "spring_torque", "retract_torque", "swing_torque",
+         "touchdown_load", "reach", "fold", "leg_angle", "knee_clearance", "spring_torque", "retract_torque",
+         "swing_torque",
          "pitch_decoupling"}
 
 
@@ -142,6 +143,19 @@ def test_table_i_by_the_checker_matches_the_planner_and_the_springs(eq, table_i)
     z_min = min(float(stance_hip_heights(planner.model, planner.touchdown(e))[1].min()) for e in (e_a, e_b))
     tau_sw = np.abs(springs.pairs[0].torques_exact(springs.pairs[0].configuration([0.0, z_min - 0.02, 0.0, z_min - 0.02])))
     assert m["swing_torque"].value == pytest.approx(tau_sw.max(), rel=2e-2) and m["swing_torque"].limit == 8.0
+    # knee clearance: at most the knee joints' height (Pinocchio) of the stance pair at the attack configuration
+    import pinocchio as pin
+
+    rho = eq.desc.foot_radius
+    x_b = np.array([0.0, plan.x_b[1] + rho, 0.0])  # the full robot stands ρ higher than the reduced model
+    a_h, r_h, a_f, r_f = plan.p_atk
+    pair = eq.desc.diagonal_pairs[0]
+    feet = {pair[0]: -eq.hip_offset + r_h * np.sin(a_h), pair[1]: eq.hip_offset + r_f * np.sin(a_f)}
+    q = eq.stance_configuration(x_b, feet_x=feet, legs=pair)
+    pin.forwardKinematics(eq.model, eq.data, q)
+    knees = [float(eq.data.oMi[eq.model.getJointId(eq.desc.legs[n].knee)].translation[2]) for n in pair]
+    assert np.allclose(eq.foot_positions(q, pair)[:, 1], rho)  # the feet stand on the ground
+    assert 0.0 < m["knee_clearance"].value <= min(knees) + 1e-9 and m["knee_clearance"].value > 0.5 * min(knees)
     assert m["reach"].value == pytest.approx(plan.r_atk, abs=2e-3)  # the longest leg is the attack one
     assert m["touchdown_load"].value == pytest.approx(min(planner.touchdown(e_a).grf_touchdown[1::2]), rel=1e-6)
     q_fix = np.abs(springs.torques(eq.desc.q_fix_joints())).max()
@@ -258,3 +272,12 @@ def test_design_runs_on_a_user_variant(tmp_path):
     assert res.n_evaluations == 1 and res.reference is None and res.geometry == d.geometry
     assert res.evaluation.feasible and {c.name for c in res.evaluation.constraints} == NAMES
     assert res.r0 == pytest.approx(0.775 * 0.26)  # the box centre in r0 / r_max
+
+
+@pytest.mark.slow
+def test_solo8_has_no_design_its_motors_can_hold():
+    """Solo8's 2.7 N m motors cannot hold legs against springs that carry its trunk (README, "Bring your own
+    robot"): the search ends on a torque constraint, the swing pair's at its clearance length."""
+    with pytest.raises(DesignInfeasibleError) as e:
+        design_springs("solo8", (0.36, 0.6), MU, reference=False)
+    assert e.value.constraint in ("swing_torque", "spring_torque", "retract_torque") and e.value.units == "N m"

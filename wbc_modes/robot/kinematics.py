@@ -120,6 +120,13 @@ class PlanarLeg:
         a2x, a2z = _apply(c12, s12, np.asarray(self.u2))
         return np.stack([self.hip[0] + a1x + a2x, self.hip[1] + a1z + a2z], axis=-1)
 
+    def knee(self, q: ArrayLike) -> Array:
+        """Knee position in the trunk frame (..., 2) [m] for ``q = [hip, knee]``: ``hip + R(σ q_hip) u1``."""
+        qq = np.asarray(q, dtype=float)
+        c1, s1 = _rot(self.sigma * qq[..., 0])
+        a1x, a1z = _apply(c1, s1, np.asarray(self.u1))
+        return np.stack([self.hip[0] + a1x, self.hip[1] + a1z], axis=-1)
+
     def fk(self, q: ArrayLike) -> tuple[Array, Array]:
         """Foot position in the trunk frame and its Jacobian for ``q = [hip, knee]`` (..., 2).
 
