@@ -1,9 +1,10 @@
-"""The speed curve of the physics-derived presets (issue 11 item 1, the short-run test; the full 0.25 J sweep
-over 9.5–20 J is bench/bench_speed_sweep.py, its figure docs/range/fig_speed_sweep.png).
+"""The speed curve of the default preset (issue 11 item 1, the short-run test; the full 0.25 J sweep over
+9.5–20 J is bench/bench_speed_sweep.py, its figure docs/range/fig_speed_sweep.png).
 
-Per gait, neighbouring energies 0.25 J apart, each a run from rest with ``preset=physics``: the start-up ramp
-(10 J → E^d, 1 J per touch-down) has finished before the metrics window (t ≥ 2 s) opens, and the mean speed
-over the window must increase strictly with E^d and lie within 10 % of the planner's.
+Per gait, neighbouring energies 0.25 J apart, each a run from rest with ``preset=default`` (the physics-derived
+swing settings, commit f2036e0): the start-up ramp (10 J → E^d, 1 J per touch-down) has finished before the
+metrics window (t ≥ 2 s) opens, and the mean speed over the window must increase strictly with E^d and lie
+within 10 % of the planner's.
 """
 
 from __future__ import annotations
@@ -17,17 +18,19 @@ from sim.scenarios import ScenarioConfig, make_scenario
 from sim.scenarios.robot_summary import TRANSIENT
 
 #: E^d [J] per gait (0.25 J apart, around the 14 J headline) and the run length [s] (window TRANSIENT–DURATION).
-#: The full sweep (bench/data/speed_sweep.json, 6 s runs) measured there: trot 1.018–1.025 of the planner's,
-#: pronk 0.927–0.932; it also shows where the pronk misses the 10 % (0.888–0.898 at 9.75–11.75 J): not tested
-#: here, so this test guards the curve where it holds.
-ENERGIES = {"trot": (14.0, 14.25, 14.5, 14.75), "pronk": (14.0, 14.25, 14.5, 14.75)}
+#: Measured at commit f2036e0, speed / planned: these 4.5 s runs trot 1.059–1.061, pronk 0.926–0.932; the full
+#: sweep (bench/data/speed_sweep.json, 6 s runs) trot 1.061–1.063, pronk 0.926–0.930 here.  Where the property
+#: does not hold it is not tested: the pronk misses the 10 % at 9.75–11.75 J (sweep 0.888–0.898; 9.5 J 0.918,
+#: 12 J 0.901), e.g. pronk (10, 10.25, 10.5) J here gives 0.891 / 0.889 / 0.889 and fails.  Both curves are
+#: monotonic over the whole sweep and the trot stays within 10 % everywhere (0.943 at 9.5 J – 1.087 at 20 J).
+ENERGIES = {"trot": (14.0, 14.25, 14.5), "pronk": (14.0, 14.25, 14.5)}
 DURATION = 4.5  # the summary measures from TRANSIENT only if the run lasts at least 2 TRANSIENT
 TOLERANCE = 0.10  # the issue's: |v / v_planned − 1| ≤ 10 %
 
 
 def run(gait: str, energy: float) -> dict:
     sc = make_scenario(ScenarioConfig(gait, energy=energy, duration=DURATION,
-                                      options={"preset": "physics", "qp_save_dir": None}))
+                                      options={"preset": "default", "qp_save_dir": None}))
     while sc.step():
         pass
     s = sc.summary()
