@@ -1,9 +1,10 @@
 """Render docs/range.md's table and docs/range/fig_range.png from run summaries (JSON, one per run).
 
-Usage: ``.venv/bin/python docs/range/make_range.py RUN.json ... [--default RUN.json ...] [--no-figure]`` (the runs:
-``wbc-modes run trot|pronk --energy E --duration 20 --option preset=physics --option baseline=true --json RUN.json``);
-prints the markdown table.  ``--default``: summaries of ``--option preset=default`` runs; a second table then puts
-them beside the physics runs of the same gait and energy (max |φ|, energy RMS, speed / planned, CoT).
+Usage: ``.venv/bin/python docs/range/make_range.py RUN.json ... [--anchored RUN.json ...] [--no-figure]`` (the runs:
+``wbc-modes run trot|pronk --energy E --duration 20 --option preset=default --option baseline=true --json RUN.json``);
+prints the markdown table.  ``--anchored``: summaries of ``--option preset=anchored`` runs (the schedules measured
+at 10 / 14 J); a second table then puts each beside the default run of the same gait and energy (max |φ|, energy
+RMS, speed / planned, CoT).
 """
 
 from __future__ import annotations
@@ -40,14 +41,14 @@ def table(rows):
     return "\n".join(lines)
 
 
-def compare(default_rows, physics_rows):
-    """Markdown table: each default-preset run beside the physics run of the same gait and E^d."""
-    phys = {(r["gait"], r["energy_target"]): r for r in physics_rows}
+def compare(anchored_rows, default_rows):
+    """Markdown table: each anchored-preset run beside the default run of the same gait and E^d."""
+    dflt = {(r["gait"], r["energy_target"]): r for r in default_rows}
     lines = [("| gait | E^d [J] | preset | fell | max abs φ [°] | energy RMS [%] | speed / planned [m/s] | ratio | "
               "CoT elastic / rigid | swing CoT |"),
              "|---|---|---|---|---|---|---|---|---|---|"]
-    for d in sorted(default_rows, key=lambda r: (r["gait"], r["energy_target"])):
-        for name, r in (("default", d), ("physics", phys.get((d["gait"], d["energy_target"])))):
+    for a in sorted(anchored_rows, key=lambda r: (r["gait"], r["energy_target"])):
+        for name, r in (("default", dflt.get((a["gait"], a["energy_target"]))), ("anchored", a)):
             if r is None:
                 continue
             b = r.get("baseline_no_springs") or {}
@@ -66,14 +67,14 @@ if __name__ == "__main__":
     args = sys.argv[1:]
     figure = "--no-figure" not in args
     args = [a for a in args if a != "--no-figure"]
-    defaults = []
-    if "--default" in args:
-        k = args.index("--default")
-        args, defaults = args[:k], args[k + 1:]
+    anchored = []
+    if "--anchored" in args:
+        k = args.index("--anchored")
+        args, anchored = args[:k], args[k + 1:]
     rows = [json.loads(Path(p).read_text()) for p in args]
     if figure:
         plot_range(rows, Path(__file__).resolve().parent / "fig_range.png")
     print(table(rows))
-    if defaults:
+    if anchored:
         print()
-        print(compare([json.loads(Path(p).read_text()) for p in defaults], rows))
+        print(compare([json.loads(Path(p).read_text()) for p in anchored], rows))
