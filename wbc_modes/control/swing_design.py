@@ -34,9 +34,14 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   it: the stance spring / motor torque falls from 4.8 to 2.85 at 14 J (2.5–3.6 over 13–16 J), below the
   springs-carry-the-stance bar of 3 (Fig. 13); so 0 is the default.
 * **Following the ground** (``SwingSettings.clearance``): instead of fixed tuck / sweep lengths each swing
-  leg is commanded at every tick the longest length that clears the ground by c from its hip's current height
+  leg is commanded at every tick the longest length that clears the ground by c from its hip's height
   at its current angle — the radial springs are compressed only as far and for as long as the clearance needs
-  (measured: trot 14 J CoT 1.31 → 1.02, 10 J 1.38 → 1.13, 6 s runs).
+  (measured: trot 14 J CoT 1.31 → 1.02, 10 J 1.38 → 1.13, 6 s runs).  The 2 cm are the least robust choice:
+  under a 10 % softer k_α (plant only) the 14 J trot falls in the start-up ramp (1.1 s); with c = 3 cm it
+  trots (max |φ| 3.1°, 5 s; 10 J 1.1°) at a higher cost of transport (10 J 1.16 → 1.60, 14 J 0.96 → 1.16).
+  ``predict_hips`` (off by default) instead clears the ground from where the descending hips will be one
+  PD response time 1/ω_n ahead: it also survives that mismatch (2.7°) but raises the nominal 14 J pitch from
+  0.87° to 1.81° (5 s), and shorter leads (8–12 ms) fall again.
 
 :func:`swing_spring_bound` is the physics bound of the swing's spring work: the energy the swing pair's
 radial springs must take to shorten the legs from their take-off length to the shortest length the clearance
@@ -155,6 +160,8 @@ class SwingDesign:
         follow_ground: Retract / sweep lengths follow the ground at every tick (``SwingSettings.clearance`` = c:
             the springs are compressed only as far and as long as the clearance needs) instead of the fixed
             tuck / sweep lengths (which then remain the fallback).
+        predict_hips: With ``follow_ground``: the lengths clear the ground from where the descending hips will be
+            one PD response time 1/ω_n ahead (``SwingSettings.clearance_lead_time``), not from where they are.
     """
 
     clearance: float = DEFAULT_CLEARANCE  # [m]
@@ -165,6 +172,7 @@ class SwingDesign:
     min_length_margin: float = 0.02  # [m]
     extend_fraction: float = 0.1
     follow_ground: bool = True
+    predict_hips: bool = False
 
     def __post_init__(self) -> None:
         for name in ("clearance", "zeta", "rate_factor", "min_length_margin", "extend_fraction"):
@@ -307,4 +315,6 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
               "fit_attack_length": d.attack_fit_margin}
     return SwingSettings(kp=kp, kv=kv, tuck_length=tuck, sweep_length=sweep, retraction_rate=omega,
                          retraction_max=ret_max, target_rate=rate,
-                         clearance=c if d.follow_ground else None, **kw)  # type: ignore[arg-type]
+                         clearance=c if d.follow_ground else None,
+                         clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
+                         **kw)  # type: ignore[arg-type]
