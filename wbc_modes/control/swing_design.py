@@ -83,10 +83,11 @@ Array = NDArray[np.float64]
 #: Foot clearance of the swing legs over the ground [m] (the foot sphere's lowest point).
 DEFAULT_CLEARANCE = 0.02
 
-#: κ of each gait (ground-speed matching by leg retraction).  Measured (20 s, docs/range.md): the trot lands
-#: early with retraction (κ = 0.7: 20 J legs at 0.635 rad / 0.187 m against the plan's 0.707 rad / 0.200 m,
-#: max |φ| 3.52° at 18 J, 4.46° at 20 J); without it 1.37° / 2.51° and 9.5–18 J meet every target.  The
-#: pronk's legs swing within the flight and keep κ = 0.7.
+#: κ of each gait (ground-speed matching by leg retraction).  Measured (20 s, docs/range.md): with κ = 0.7 the
+#: trot pitches more from 14 J on (max |φ| 3.52° at 18 J, 4.46° at 20 J); without retraction 1.37° / 2.51°
+#: and 9.5–18 J meet every target (its legs still land short and flat at 20 J: 0.664 rad / 0.187 m against
+#: the plan's 0.707 rad / 0.200 m).  The pronk's legs swing within the flight and keep κ = 0.7 (without it
+#: the pronk fell at 19 J and pitched by 17° at 17 J, 10 s).
 RETRACTION_MATCH = {"trot": 0.0, "pronk": 0.7}
 
 #: Hip-to-foot length of the typical swing configuration the leg inertia is taken at, over the leg's reach
