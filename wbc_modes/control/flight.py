@@ -153,6 +153,8 @@ class FlightController:
         self.apply(settings if settings is not None else SwingSettings())
         self._q_cmd: Array | None = None
         self._t_last: float | None = None
+        #: Rate of the rate-limited swing targets q̇_d (8,) [rad/s] (0 on stance legs and without a rate limit).
+        self.v_des = np.zeros(8)
         self.schedule = SwingSchedule(4)
         beta_fix, r_fix = leg_polar(self.q_fix[0::2], self.q_fix[1::2], self.l1, self.l2)
         self.beta_fix: Array = beta_fix  # the start pose's tuck (WholeBodyController.initial_configuration)
@@ -184,6 +186,7 @@ class FlightController:
         """Forget the rate limiter's state (a new run starts from the measured joint angles)."""
         self._q_cmd = None
         self._t_last = None
+        self.v_des[:] = 0.0
 
     def attack_polar(self, p_atk: ArrayLike, phi: float, t_td: float = 0.0) -> tuple[Array, Array]:
         """Trunk-frame (β, r) of every leg at the attack configuration, with leg retraction.
@@ -326,17 +329,26 @@ class FlightController:
             if self._q_cmd is None or self._t_last is None:
                 self._q_cmd = q.copy()
                 self._t_last = float(t)
-            step = st.target_rate * max(float(t) - self._t_last, 0.0)
+            dt = max(float(t) - self._t_last, 0.0)
+            step = st.target_rate * dt
             self._t_last = float(t)
             cmd = self._q_cmd
+            vd = self.v_des
             for j in range(8):
                 if modes[j // 2] == "stance":
                     cmd[j] = ql[j]
+                    vd[j] = 0.0
                 else:
-                    cmd[j] += min(max(qd[j] - cmd[j], -step), step)
+                    dq = min(max(qd[j] - cmd[j], -step), step)
+                    cmd[j] += dq
+                    vd[j] = dq / dt if dt > 0.0 else 0.0
             qd = cmd.tolist()
         return FlightTargets(np.array(qd), np.array(bl), np.array(rl))
 
     def torques(self, q_joints: Array, qd_joints: Array, q_des: Array, spring_grad: Array) -> Array:
-        """Eq. (19) for all 8 joints: K_p (q_d - q) - K_v q̇ + ∂U_k/∂q [N m] (mask the stance legs yourself)."""
+        """Eq. (19) for all 8 joints: K_p (q_d - q) - K_v q̇ + ∂U_k/∂q [N m] (mask the stance legs yourself);
+        with ``SwingSettings.velocity_feedforward`` the damping acts on the tracking error, K_v (q̇_d - q̇), q̇_d
+        the rate of the (rate-limited) targets."""
+        if self.settings.velocity_feedforward:
+            return self.kp * (q_des - q_joints) + self.kv * (self.v_des - qd_joints) + spring_grad
         return self.kp * (q_des - q_joints) - self.kv * qd_joints + spring_grad

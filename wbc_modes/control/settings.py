@@ -144,6 +144,8 @@ class SwingSettings:
         clearance_lead_time: With ``clearance``: the hip heights the lengths clear from are predicted this far
             ahead while the hips descend, ``z_hip + τ · min(ż_hip, 0)`` [s] (the PD's response time: a leg
             shortened only as the hip comes down reaches its length too late and its foot strikes the ground).
+        velocity_feedforward: Damp the tracking error, K_v (q̇_d − q̇), instead of eq. (19)'s −K_v q̇ (which lags a
+            moving target by ≈ 2 ζ q̇_d / ω_n); q̇_d is the rate of the rate-limited targets (``target_rate``).
         spring_feedforward: ``"measured"`` (eq. 19 as printed: f_k = ∂U_k/∂q at the measured q, the springs
             cancelled) or ``"target"`` (f_k at the target q_d: only the static spring torque of the target is fed
             forward, the springs' own pull towards it is left to help the PD).
@@ -162,6 +164,7 @@ class SwingSettings:
     extend_lead_time: float | None = None  # [s]
     clearance: float | None = None  # [m]
     clearance_lead_time: float = 0.0  # [s]
+    velocity_feedforward: bool = False
     spring_feedforward: Literal["measured", "target"] = "measured"
 
     def __post_init__(self) -> None:
