@@ -67,10 +67,6 @@ __all__ = [
 
 SCENE_EVERY = 10  # 3-D scene every 10th frame (100 Hz at 1 kHz)
 
-#: Default start of the paper's robot: z = 0.25 m, x = φ = 0, at rest (§VI-C; other robots: their
-#: description's ``start_height``, :func:`wbc_modes.gaits.gait_defaults`).
-Z0 = 0.25
-
 #: Fall detection: the trunk or a knee touches the ground, the trunk is lower than this [m] or pitched more
 #: than :data:`FALL_PITCH` [rad].
 FALL_Z = 0.08
@@ -79,13 +75,12 @@ FALL_Z = 0.08
 QP_FAILURE_DIR = "logs/qp_failures"
 FALL_PITCH = 0.6
 
-#: Start-up of the paper's robot (its description's ``default_energy`` and ``ramp_per_stride``): the first
-#: touch-down from rest uses the plan of this energy [J] and E^d then ramps to the target by
-#: :data:`RAMP_PER_STRIDE` [J] at every touch-down (also for a speed change).  From rest at z = 0.25 m the
-#: robot has ≈ 13.5 J; landing with zero forward speed on the 14 J attack angle (≈ 32°) splays the legs and
-#: the trunk hits the ground, the 10 J one (≈ 22°) lands fine.
-START_ENERGY = 10.0
-RAMP_PER_STRIDE = 1.0
+#: The start-up (from the robot description's ``gait`` block, :func:`wbc_modes.gaits.gait_defaults`; the
+#: paper's robot: ``robots/elastic_quadruped/description.json``): the robot starts at rest at ``start_height``
+#: (0.25 m, §VI-C), its first touch-down uses the plan of ``default_energy`` (10 J) and E^d then ramps to the
+#: target by ``ramp_per_stride`` (1 J) at every touch-down (also for a speed change).  From rest at 0.25 m the
+#: paper's robot has ≈ 13.5 J; landing with zero forward speed on the 14 J attack angle (≈ 32°) splays the
+#: legs and the trunk hits the ground, the 10 J one (≈ 22°) lands fine.
 
 
 #: Friction coefficient of the gait planning (eq. 15) and of the QP's cone on the full robot (§VI-A margin).
@@ -304,8 +299,7 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         return ""
 
     def _default_start_energy(self) -> float:
-        """E^d of the first touch-down from rest [J] (the robot's ``default_energy``, :data:`START_ENERGY` for
-        the paper's robot, or the target if lower)."""
+        """E^d of the first touch-down from rest [J] (the robot's ``default_energy``, or the target if lower)."""
         return min(self.energy, self.gait_defaults.default_energy)
 
     def step(self) -> bool:
@@ -431,7 +425,7 @@ class PronkScenario(RobotScenario):
     def _default_start_energy(self) -> float:
         """The start-up ramp stays on one side of :data:`PRONK_SHORT_FLIGHT_ENERGY` (one flight regime).
 
-        Targets below it start at :data:`START_ENERGY` (or the target if lower); targets above it start at
+        Targets below it start at the robot's ``default_energy`` (or the target if lower); targets above it start at
         the threshold itself (doubled springs: 11.5 J lands from rest at a 14° attack angle).  Measured:
         14 J ramped from 10 J through the short-flight rules fell at ≈ 1 s (the switch of the swing rules
         while the gait is still building up), from 11.5 J it pronks like before (1.02 m/s).
