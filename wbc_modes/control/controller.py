@@ -344,8 +344,12 @@ class WholeBodyController:
             if lead > 0.0:  # where the descending hips will be one response time ahead
                 v = tick.v
                 hips = [h + lead * min(v[1] + v[2] * (c * hx - s * hz), 0.0) for h, (hx, hz) in zip(hips, self._hip_l)]
+        scuff = None
+        if hips is not None and fs.scuff_clearance > 0.0:  # swing feet that touch the ground (the scuff reflex)
+            scuff = (tick.forces[:, 1] > self.settings.contact.force_threshold).tolist()
         js = self._jsign
-        tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips)
+        tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
+                                 scuffing=scuff)
         q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)
         mask = self._swing_masks.get(stance)
         if mask is None:

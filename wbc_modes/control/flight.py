@@ -268,6 +268,7 @@ class FlightController:
         t: float | None = None,
         polar: tuple[Array, Array] | None = None,
         hip_heights: Sequence[float] | None = None,
+        scuffing: Sequence[bool] | None = None,
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
@@ -282,6 +283,9 @@ class FlightController:
             polar: The legs' trunk-frame (β, r) at ``q_joints`` if already computed this tick.
             hip_heights: Each hip's height over the ground minus the foot radius (4,) [m] (needed with
                 ``clearance`` set: retract / sweep lengths ``(z_hip − ρ − c) / cos α`` at the leg's world angle).
+            scuffing: Per leg, whether its foot senses a ground force now (4,) (with ``clearance`` and
+                ``scuff_clearance`` set: a retracting / sweeping leg that scuffs clears the ground by
+                ``clearance + scuff_clearance`` this tick).
         """
         st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
@@ -303,7 +307,8 @@ class FlightController:
                 continue
             if clear is not None and mode != "attack":  # as long as the ground allows (eq. 19's targets)
                 r_a = pa[3] if self._front_l[i] else pa[1]
-                r_c = (hip_heights[i] - clear) / max(math.cos(bl[i] + phi), 0.2)
+                c_i = clear + st.scuff_clearance if (scuffing is not None and scuffing[i]) else clear
+                r_c = (hip_heights[i] - c_i) / max(math.cos(bl[i] + phi), 0.2)
                 r_clear = min(max(r_c, r_lo), r_a)
                 if mode == "retract":
                     bl[i], rl[i] = self._beta_fix_l[i], r_clear

@@ -144,6 +144,11 @@ class SwingSettings:
         clearance_lead_time: With ``clearance``: the hip heights the lengths clear from are predicted this far
             ahead while the hips descend, ``z_hip + τ · min(ż_hip, 0)`` [s] (the PD's response time: a leg
             shortened only as the hip comes down reaches its length too late and its foot strikes the ground).
+        scuff_clearance: With ``clearance``: a retracting / sweeping leg whose foot senses a ground force above
+            ``ContactSettings.force_threshold`` (a scuff: its foot touched the ground while swinging, e.g. under a
+            softer spring, a heavier trunk or higher ground than the model's) clears the ground by ``clearance`` +
+            this while it stays loaded [m] (0: no reflex).  It never acts while the feet clear the ground, so
+            it costs nothing on the nominal gait.
         velocity_feedforward: Damp the tracking error, K_v (q̇_d − q̇), instead of eq. (19)'s −K_v q̇ (which lags a
             moving target by ≈ 2 ζ q̇_d / ω_n); q̇_d is the rate of the rate-limited targets (``target_rate``).
         spring_feedforward: ``"measured"`` (eq. 19 as printed: f_k = ∂U_k/∂q at the measured q, the springs
@@ -164,6 +169,7 @@ class SwingSettings:
     extend_lead_time: float | None = None  # [s]
     clearance: float | None = None  # [m]
     clearance_lead_time: float = 0.0  # [s]
+    scuff_clearance: float = 0.0  # [m]
     velocity_feedforward: bool = False
     spring_feedforward: Literal["measured", "target"] = "measured"
 
@@ -171,7 +177,7 @@ class SwingSettings:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
         _optional_nonneg(self, "extend_lead_time")
         _optional_nonneg(self, "clearance")
-        _nonneg(self, "clearance_lead_time")
+        _nonneg(self, "clearance_lead_time", "scuff_clearance")
         if self.spring_feedforward not in ("measured", "target"):
             raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
         _positive(self, "tuck_length", "sweep_length")

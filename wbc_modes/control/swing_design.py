@@ -163,6 +163,9 @@ class SwingDesign:
             tuck / sweep lengths (which then remain the fallback).
         predict_hips: With ``follow_ground``: the lengths clear the ground from where the descending hips will be
             one PD response time 1/ω_n ahead (``SwingSettings.clearance_lead_time``), not from where they are.
+        scuff_factor: With ``follow_ground``: a swing foot that touches the ground clears it by
+            ``(1 + scuff_factor) c`` while it stays loaded (``SwingSettings.scuff_clearance = scuff_factor · c``;
+            0: no reflex).
     """
 
     clearance: float = DEFAULT_CLEARANCE  # [m]
@@ -174,12 +177,15 @@ class SwingDesign:
     extend_fraction: float = 0.1
     follow_ground: bool = True
     predict_hips: bool = False
+    scuff_factor: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("clearance", "zeta", "rate_factor", "min_length_margin", "extend_fraction"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"SwingDesign.{name} must be finite and > 0, got {v!r}")
+        if not (isinstance(self.scuff_factor, (int, float)) and math.isfinite(self.scuff_factor) and self.scuff_factor >= 0):
+            raise ParameterError(f"SwingDesign.scuff_factor must be finite and >= 0, got {self.scuff_factor!r}")
         if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
             raise ParameterError(f"SwingDesign.attack_fit_margin must be finite [m], got {self.attack_fit_margin!r}")
         if self.retraction_match is not None and not 0.0 <= self.retraction_match <= 1.0:
@@ -318,4 +324,5 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
                          retraction_max=ret_max, target_rate=rate,
                          clearance=c if d.follow_ground else None,
                          clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
+                         scuff_clearance=d.scuff_factor * c if d.follow_ground else 0.0,
                          **kw)  # type: ignore[arg-type]
