@@ -88,3 +88,18 @@ def test_qp_failure_ends_the_run_cleanly(tmp_path: Path) -> None:
     Runner(sc, record=tmp_path / "q.rrd", json_path=tmp_path / "q.json", progress=False).run()
     s = _check_flushed(tmp_path / "q.rrd", tmp_path / "q.json", "QPError")
     assert "primal infeasible" in s["fall_reason"] and s["sim_time_s"] == pytest.approx(0.2, abs=1.5e-3)
+
+
+def test_scuff_reflex_carries_the_14J_trot_over_a_stiffer_radial_spring() -> None:
+    """k_r x 1.1 on the plant only: the swing legs cannot shorten as far as the nominal spring compensation
+    expects and a foot drags on the ground; with the scuff reflex (the default) the trot runs on, without it
+    (``scuff_clearance = 0``) it pitches over (measured: at 0.87 s)."""
+    out = {}
+    for reflex in (True, False):
+        opts: dict[str, Any] = {"qp_save_dir": None, "disturbances": {"mismatch": {"k_r": 1.1}}}
+        if not reflex:
+            opts["controller"] = {"scuff_clearance": 0.0}
+        sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=3.0, options=opts))
+        out[reflex] = Runner(sc, progress=False, keep_log=False).run().summary
+    assert out[True]["fell"] is False and out[True]["mean_speed"] > 0.9 * out[True]["planned_speed"]
+    assert out[False]["fell"] is True and "pitch" in out[False]["fall_reason"]

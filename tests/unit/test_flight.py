@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -146,3 +148,36 @@ def test_velocity_feedforward_damps_the_tracking_error_of_the_rate_limited_targe
     assert np.allclose(back._beta_fix_l, -np.asarray(fwd._beta_fix_l)) and np.allclose(back.beta_fix, fwd.beta_fix)
     with pytest.raises(ParameterError):
         FlightController(KNEE, FRONT, Q_FIX, SwingSettings(), direction=2)
+
+
+def test_scuff_reflex_raises_the_clearance_of_a_loaded_swing_foot_only():
+    """A retracting / sweeping leg whose foot senses the ground is commanded ``clearance + scuff_clearance``:
+    its length shrinks by ``scuff_clearance / cos α``; attack and stance legs, and unloaded feet, are unchanged."""
+    c, extra = 0.02, 0.02
+    def flight(**kw: float) -> FlightController:
+        fc = make(clearance=c, **kw)
+        fc.schedule.set([0], "stance", 0.0)
+        fc.schedule.set([1], "retract", 0.0)
+        fc.schedule.set([2], "sweep", 0.0)
+        fc.schedule.set([3], "attack", 0.0)
+        return fc
+
+    fc = flight(scuff_clearance=extra)
+    p_atk = np.array([0.25, 0.20, 0.25, 0.20])
+    q = Q_FIX.copy()
+    hips = [0.16, 0.16, 0.16, 0.16]
+    free = fc.targets(q, p_atk, phi=0.0, hip_heights=hips)
+    same = fc.targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False] * 4)
+    assert np.allclose(same.q_des, free.q_des)
+    hit = fc.targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[True] * 4)
+    beta_now, _ = leg_polar(q[0::2], q[1::2])  # the clearance is taken at the leg's current angle
+    for i in (1, 2):
+        ca = math.cos(beta_now[i])
+        assert free.r[i] == pytest.approx((0.16 - c) / ca)
+        assert hit.r[i] == pytest.approx((0.16 - c - extra) / ca)
+    assert np.allclose(hit.q_des[[0, 1, 6, 7]], free.q_des[[0, 1, 6, 7]])  # stance and attack legs
+    assert hit.r[3] == pytest.approx(0.20)
+    off = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[True] * 4)
+    assert np.allclose(off.q_des, free.q_des)  # scuff_clearance = 0: no reflex
+    with pytest.raises(ParameterError, match="scuff_clearance"):
+        make(scuff_clearance=-0.01)

@@ -98,6 +98,13 @@ def test_trot_lengths_clear_the_lowest_hip(lib, geometry):
         swing_settings_from_plan(plan, gm.model, geometry, "gallop")
     with pytest.raises(ParameterError):
         SwingDesign(retraction_match=1.5)
+    assert s.scuff_clearance == pytest.approx(c)  # the scuff reflex doubles the clearance (scuff_factor = 1)
+    off = swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(clearance=c, scuff_factor=0.0))
+    assert off.scuff_clearance == 0.0
+    fixed = swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(follow_ground=False))
+    assert fixed.clearance is None and fixed.scuff_clearance == 0.0
+    with pytest.raises(ParameterError, match="scuff_factor"):
+        SwingDesign(scuff_factor=-1.0)
 
 
 def test_spring_bound(lib):
