@@ -103,3 +103,17 @@ def test_scuff_reflex_carries_the_14J_trot_over_a_stiffer_radial_spring() -> Non
         out[reflex] = Runner(sc, progress=False, keep_log=False).run().summary
     assert out[True]["fell"] is False and out[True]["mean_speed"] > 0.9 * out[True]["planned_speed"]
     assert out[False]["fell"] is True and "pitch" in out[False]["fall_reason"]
+
+
+def test_ground_estimate_carries_the_14J_trot_up_a_slope() -> None:
+    """A 3° slope from x = 1 m: with the ground measured from the stance feet (the default, ``"plane"``) the
+    swing legs clear the slope and the trot climbs it; assuming level ground at z = 0 (``"flat"``, the
+    paper's) the rising ground eats the clearance and the trot pitches over (measured: at 1.9 s)."""
+    out = {}
+    for ground in ("plane", "flat"):
+        opts: dict[str, Any] = {"qp_save_dir": None, "controller": {"ground": ground},
+                                "disturbances": {"ground": {"terrain": "slope", "slope_deg": 3.0}}}
+        sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=3.5, options=opts))
+        out[ground] = Runner(sc, progress=False, keep_log=False).run().summary
+    assert out["plane"]["fell"] is False and out["plane"]["distance_m"] > 2.0  # well onto the slope
+    assert out["flat"]["fell"] is True

@@ -22,9 +22,13 @@ from wbc_modes.errors import NumericalError, ParameterError
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "robot_summaries.json"
 #: (scenario, energy [J], duration [s], options) of the fixture's runs.
+#: The controller as recorded: level ground at z = 0 and no scuff reflex (both added to the defaults since, on
+#: purpose: measured in wbc_modes.control.ground and wbc_modes.control.swing_design); the fixture checks the
+#: metrics, not the controller.
+AS_RECORDED = {"controller": {"ground": "flat", "scuff_clearance": 0.0}}
 FIXTURE_RUNS = {
-    "trot_14J_baseline_1.5s": ("trot", 14.0, 1.5, {"baseline": True}),
-    "pronk_14J_1s": ("pronk", 14.0, 1.0, {}),
+    "trot_14J_baseline_1.5s": ("trot", 14.0, 1.5, {"baseline": True, **AS_RECORDED}),
+    "pronk_14J_1s": ("pronk", 14.0, 1.0, dict(AS_RECORDED)),
 }
 #: Wall-clock entries, not compared.
 TIMING = re.compile(r"wall_time_s|real_time_factor|_time_")

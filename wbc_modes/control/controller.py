@@ -30,6 +30,7 @@ from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
 from .flight import FlightController, time_to_touchdown
+from .ground import GroundEstimate
 from .mode_controller import ModeController
 from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
@@ -118,8 +119,12 @@ class WholeBodyController:
         self._hip_xz = np.array([robot.legs[n].hip for n in self.legs])  # trunk frame (4, 2)
         self._hip_l = [(float(h[0]), float(h[1])) for h in self._hip_xz]
         self._swing_masks: dict[tuple[str, ...], Array] = {}  # 1 on the swing legs' joints, per stance group
+        #: hind feet of each stance group (its feet are in the QP's order, hind first)
+        self._n_hind = {g: sum(desc.legs[n].end == "hind" for n in g) for g in self.groups}
         self._end_leg = (int(np.argmin(is_front)), int(np.argmax(is_front)))  # a hind, a front leg
         self.foot_radius = float(desc.foot_radius)
+        #: The ground under the robot from its stance feet (``settings.ground``; ``"flat"``: z = 0).
+        self.ground = GroundEstimate(s.ground, self.foot_radius)
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
@@ -213,6 +218,7 @@ class WholeBodyController:
         self.flight.schedule.set(idx, "attack", t)
         self.flight.schedule.set([i for i in range(4) if i not in idx], "retract", t)
         self.qp.reset()
+        self.ground.reset(0.0)
         self._tau_prev_total[:] = 0.0
         self.ticks = 0
         self.stance.n_mode_failures = 0
@@ -250,13 +256,15 @@ class WholeBodyController:
         stance = self.phase.scheduled if self.phase.in_stance else ()
         q_des, tau_swing = self._swing(tick, stance)
         if stance:
-            st = self.stance(tick, stance, self._dyn or self.stance.terms(tick, stance), tau_swing)
+            dyn = self._dyn or self.stance.terms(tick, stance)
+            st = self.stance(tick, stance, dyn, tau_swing)
             tau_stance, energy = st.tau_stance, st.energy
+            self.ground.update(dyn.foot_pos, self._n_hind[stance])  # the stance feet: the ground from next tick
         else:  # flight: the reduced model's legs are at p_atk, so its energy is E_flight + U_k(p_atk)
             st, tau_stance = None, self._zeros8
             vb = tick.v[:3]
-            energy = (0.5 * float(vb @ self.reduced.M_b @ vb)
-                      + self.stance.m_b * self.stance.g_acc * (tick.q[1] - self.foot_radius) + self._U_atk)
+            z_over = tick.q[1] - self.foot_radius - self.ground.height(tick.q[0])  # over the estimated ground
+            energy = 0.5 * float(vb @ self.reduced.M_b @ vb) + self.stance.m_b * self.stance.g_acc * z_over + self._U_atk
         tau_motor = tau_stance + tau_swing
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction
         self._tau_prev_total[:] = tau_total
@@ -295,7 +303,7 @@ class WholeBodyController:
             self._dyn = None
             self._on_event(ev.kind, [self._leg_idx[leg] for leg in ev.legs], tick.t)
         if not est.in_stance and self.gait == "pronk":
-            t_td = (time_to_touchdown(q[1], tick.v[1], self.z_td, self.stance.g_acc)
+            t_td = (time_to_touchdown(q[1], tick.v[1], self.z_td + self.ground.height(q[0]), self.stance.g_acc)
                     if self.flight.settings.extend_lead_time is not None else math.inf)
             ext = self.flight.ready_to_extend(tick.beta, q[2], tick.v[1], self.p_atk, t_td)
             if ext:
@@ -331,15 +339,18 @@ class WholeBodyController:
         if stance:
             t_td, p_fly = 0.0, self.p_atk
         else:
-            t_td = time_to_touchdown(q[1], tick.v[1], self.z_td, self.stance.g_acc)
+            gr = self.ground
+            t_td = time_to_touchdown(q[1], tick.v[1], self.z_td + gr.height(q[0]), self.stance.g_acc)
             c, s = math.cos(q[2]), math.sin(q[2])
-            hz = [q[1] + s * self._hip_xz[i, 0] + c * self._hip_xz[i, 1] for i in self._end_leg]
+            hz = [q[1] + s * self._hip_xz[i, 0] + c * self._hip_xz[i, 1]
+                  - gr.height(q[0] + c * self._hip_xz[i, 0] - s * self._hip_xz[i, 1]) for i in self._end_leg]
             p_fly = self.flight.fitted_attack(self.p_atk, (hz[0], hz[1]), self.foot_radius, self._p_cmd)
         fs = self.flight.settings
         hips = None
         if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
             c, s = math.cos(q[2]), math.sin(q[2])
-            hips = [q[1] + s * hx + c * hz - self.foot_radius for hx, hz in self._hip_l]
+            gr = self.ground
+            hips = [q[1] + s * hx + c * hz - self.foot_radius - gr.height(q[0] + c * hx - s * hz) for hx, hz in self._hip_l]
             lead = fs.clearance_lead_time
             if lead > 0.0:  # where the descending hips will be one response time ahead
                 v = tick.v

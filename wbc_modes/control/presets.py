@@ -4,7 +4,8 @@
 robot's legs (:class:`PhysicsSwingSchedule`, :mod:`wbc_modes.control.swing_design`; no constant keyed to an
 energy, the same rules for any robot).  ``trot_anchored()`` / ``pronk_anchored()`` keep the schedules measured on
 the paper's robot at 10 J and 14 J (:func:`trot_swing`, :func:`pronk_swing`; the rationale of each number is the
-measurement noted next to it), ``*_paper_anchors()`` those with the former f_z,min = 8 N (the behaviour fixtures).
+measurement noted next to it), ``*_paper_anchors()`` those with the former f_z,min = 8 N on flat ground (the
+behaviour fixtures).  Every other preset measures the ground from its stance feet (``ControllerSettings.ground``).
 :func:`preset` picks one by name and scales its forces to a robot (:func:`for_robot`).
 """
 
@@ -196,14 +197,16 @@ def pronk() -> ControllerSettings:
 
 
 def trot_paper_anchors() -> ControllerSettings:
-    """The anchored trot as measured before the QP bounds followed the contact threshold (f_z,min = 8 N): the
+    """The anchored trot as measured before the QP bounds followed the contact threshold (f_z,min = 8 N) and
+    before the ground was estimated from the stance feet (``ground="flat"``: z = 0, the paper's): the
     reference of the behaviour fixtures (tests/fixtures/record_baseline.py)."""
-    return replace(trot_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0))
+    return replace(trot_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0), ground="flat")
 
 
 def pronk_paper_anchors() -> ControllerSettings:
-    """The anchored pronk as measured before the QP bounds followed the contact threshold (f_z,min = 8 N)."""
-    return replace(pronk_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0))
+    """The anchored pronk as measured before the QP bounds followed the contact threshold (f_z,min = 8 N), on
+    flat ground (``ground="flat"``)."""
+    return replace(pronk_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0), ground="flat")
 
 #: Preset factories by gait name (the defaults).
 PRESETS = {"trot": trot, "pronk": pronk}

@@ -265,6 +265,9 @@ class ControllerSettings:
         joint_friction: Viscous joint friction b of the plant [N m s/rad] (paper 0.025), known to the QP.
         tau_limits: Motor torque limits (8,) [N m] (``None``: the robot description's).
         initial_group: Index of the stance group scheduled first.
+        ground: The ground the controller measures its heights from (:mod:`wbc_modes.control.ground`):
+            ``"plane"`` (the line through the last stance's hind and front feet), ``"height"`` (their mean
+            height) or ``"flat"`` (z = 0, the paper's).
     """
 
     gait: str = "trot"
@@ -277,6 +280,7 @@ class ControllerSettings:
     joint_friction: float = 0.025  # [N m s/rad]
     tau_limits: tuple[float, ...] | None = None  # [N m]
     initial_group: int = 0
+    ground: str = "plane"
 
     def __post_init__(self) -> None:
         if self.gait not in ("trot", "pronk"):
@@ -295,6 +299,10 @@ class ControllerSettings:
             if lim.shape != (8,) or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
                 raise ParameterError(f"ControllerSettings.tau_limits must be 8 positive values [N m], got {self.tau_limits!r}")
             object.__setattr__(self, "tau_limits", tuple(float(x) for x in lim))
+        from .ground import GROUND_MODELS
+
+        if self.ground not in GROUND_MODELS:
+            raise ParameterError(f"ControllerSettings.ground must be one of {GROUND_MODELS}, got {self.ground!r}")
         if not isinstance(self.initial_group, int) or self.initial_group < 0:
             raise ParameterError(f"ControllerSettings.initial_group must be an index >= 0, got {self.initial_group!r}")
 
