@@ -119,12 +119,10 @@ class WholeBodyController:
         self._hip_xz = np.array([robot.legs[n].hip for n in self.legs])  # trunk frame (4, 2)
         self._hip_l = [(float(h[0]), float(h[1])) for h in self._hip_xz]
         self._swing_masks: dict[tuple[str, ...], Array] = {}  # 1 on the swing legs' joints, per stance group
-        #: hind feet of each stance group (its feet are in the QP's order, hind first)
-        self._n_hind = {g: sum(desc.legs[n].end == "hind" for n in g) for g in self.groups}
         self._end_leg = (int(np.argmin(is_front)), int(np.argmax(is_front)))  # a hind, a front leg
         self.foot_radius = float(desc.foot_radius)
         #: The ground under the robot from its stance feet (``settings.ground``; ``"flat"``: z = 0).
-        self.ground = GroundEstimate(s.ground, self.foot_radius)
+        self.ground = GroundEstimate(s.ground, self.foot_radius, s.ground_stances)
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
@@ -259,7 +257,7 @@ class WholeBodyController:
             dyn = self._dyn or self.stance.terms(tick, stance)
             st = self.stance(tick, stance, dyn, tau_swing)
             tau_stance, energy = st.tau_stance, st.energy
-            self.ground.update(dyn.foot_pos, self._n_hind[stance])  # the stance feet: the ground from next tick
+            self.ground.update(dyn.foot_pos, self.phase.phase_start)  # the stance feet: the ground from next tick
         else:  # flight: the reduced model's legs are at p_atk, so its energy is E_flight + U_k(p_atk)
             st, tau_stance = None, self._zeros8
             vb = tick.v[:3]

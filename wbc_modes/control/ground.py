@@ -8,15 +8,19 @@ z = 0 by the ground the stance feet measured (the controller's own kinematics, n
 
 * ``"flat"`` — z = 0 everywhere (the paper's assumption);
 * ``"height"`` — the mean height of the last stance's feet;
-* ``"plane"`` — the line through the last stance's hind and front feet, ``z_g(x) = z_0 + s (x − x_0)``, so a
-  slope is followed ahead of the feet (both ends must stand at least :data:`MIN_BASE` apart along x, else the
-  height only).
+* ``"plane"`` — the least-squares line ``z_g(x) = z_0 + s (x − x_0)`` through the footholds of the last two
+  stances (a trot: four feet on two diagonals; a pronk: eight), so a slope is followed ahead of the feet
+  (the footholds must spread at least :data:`MIN_BASE` along x, else the height only).  Measured (5 s runs,
+  the reduced robustness grid): the line through one stance's two feet alone follows the slopes as well but
+  turns a rough ground's bumps into slopes (±5 mm over 0.4 m: ±1.4°) and lost runs on a height field that
+  the flat ground survived (trot 10 J at 5 mm RMS, trot 14 J at 2 mm).
 
 The estimate is updated on every stance tick (the stance feet do not move) and kept through the flight.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from typing import Literal
 
 import numpy as np
@@ -24,13 +28,15 @@ from numpy.typing import ArrayLike
 
 from ..errors import ParameterError
 
-__all__ = ["GROUND_MODELS", "MIN_BASE", "GroundEstimate", "GroundModel"]
+__all__ = ["GROUND_MODELS", "MIN_BASE", "STANCES", "GroundEstimate", "GroundModel"]
 
 GroundModel = Literal["flat", "height", "plane"]
 GROUND_MODELS: tuple[str, ...] = ("flat", "height", "plane")
 
-#: Shortest hind-to-front distance along x of the stance feet from which a slope is estimated [m].
+#: Shortest spread along x of the footholds from which a slope is estimated [m].
 MIN_BASE = 0.05
+#: Stances whose footholds the plane is fitted to (default).
+STANCES = 2
 
 
 class GroundEstimate:
@@ -39,47 +45,64 @@ class GroundEstimate:
     Args:
         model: ``"flat"``, ``"height"`` or ``"plane"``.
         foot_radius: ρ: a foot's centre stands ρ over the ground [m].
+        stances: How many stances' footholds the plane is fitted to (this one and the ones before).
 
     Raises:
         ParameterError: an unknown model or a negative foot radius.
     """
 
-    def __init__(self, model: GroundModel = "plane", foot_radius: float = 0.0) -> None:
+    def __init__(self, model: GroundModel = "plane", foot_radius: float = 0.0, stances: int = STANCES) -> None:
         if model not in GROUND_MODELS:
             raise ParameterError(f"ground model must be one of {GROUND_MODELS}, got {model!r}")
         if not (np.isfinite(foot_radius) and foot_radius >= 0.0):
             raise ParameterError(f"foot_radius must be finite and >= 0 [m], got {foot_radius!r}")
+        if isinstance(stances, bool) or not isinstance(stances, int) or stances < 1:
+            raise ParameterError(f"stances must be an integer >= 1, got {stances!r}")
         self.model = model
+        self.stances = stances
         self.foot_radius = float(foot_radius)
         self.z0 = 0.0  # [m] ground height at x0
         self.x0 = 0.0  # [m]
         self.slope = 0.0  # dz/dx
+        self._cur = np.zeros((0, 2))  # ground points (x, z_g) of this stance [m]
+        self._stance: object = None  # the stance whose feet are self._cur
+        self._prev: deque[np.ndarray] = deque(maxlen=stances - 1)  # ground points of the stances before [m]
 
     def reset(self, z0: float = 0.0) -> None:
         """Level ground at height ``z0`` [m] (a run's start: the ground the robot starts over)."""
         self.z0, self.x0, self.slope = float(z0), 0.0, 0.0
+        self._stance = None
+        self._prev.clear()
+        self._cur = np.zeros((0, 2))
 
-    def update(self, feet: ArrayLike, n_hind: int) -> None:
+    def update(self, feet: ArrayLike, stance: object = None) -> None:
         """Measure the ground under the stance feet.
 
         Args:
-            feet: World (x, z) of the stance feet's centres (n, 2) [m], the hind feet first.
-            n_hind: How many of them are hind feet (the rest are front feet).
+            feet: World (x, z) of the stance feet's centres (n, 2) [m].
+            stance: Which stance this is (e.g. the touch-down's time): feet of a new stance push the previous
+                stance's back to the two kept (``None``: every call is the same stance).
         """
         if self.model == "flat":
             return
         f = np.asarray(feet, dtype=np.float64)
-        if not np.all(np.isfinite(f)):  # a non-finite state: keep the last estimate
+        if f.ndim != 2 or f.shape[1] != 2 or not np.all(np.isfinite(f)):  # a non-finite state: keep the estimate
             return
-        z = f[:, 1] - self.foot_radius
-        if self.model == "plane" and 0 < n_hind < len(f):
-            xh, zh = float(np.mean(f[:n_hind, 0])), float(np.mean(z[:n_hind]))
-            xf, zf = float(np.mean(f[n_hind:, 0])), float(np.mean(z[n_hind:]))
-            if abs(xf - xh) >= MIN_BASE:
-                self.x0, self.z0 = 0.5 * (xh + xf), 0.5 * (zh + zf)
-                self.slope = (zf - zh) / (xf - xh)
+        pts = np.column_stack([f[:, 0], f[:, 1] - self.foot_radius])
+        if stance != self._stance and self._stance is not None and self.stances > 1:
+            self._prev.append(self._cur)
+        self._stance, self._cur = stance, pts
+        if self.model == "plane":
+            allp = np.vstack([*self._prev, pts])
+            x, z = allp[:, 0], allp[:, 1]
+            xm = float(np.mean(x))
+            dx = x - xm
+            sxx = float(dx @ dx)
+            if float(np.max(x) - np.min(x)) >= MIN_BASE and sxx > 0.0:
+                self.x0, self.z0 = xm, float(np.mean(z))
+                self.slope = float(dx @ (z - self.z0)) / sxx
                 return
-        self.x0, self.z0, self.slope = float(np.mean(f[:, 0])), float(np.mean(z)), 0.0
+        self.x0, self.z0, self.slope = float(np.mean(pts[:, 0])), float(np.mean(pts[:, 1])), 0.0
 
     def height(self, x: float) -> float:
         """z_g(x) [m]."""

@@ -267,6 +267,11 @@ class PhaseEstimator:
         return self.fsm.phase
 
     @property
+    def phase_start(self) -> float:
+        """Time the current phase began [s] (in stance: the touch-down's)."""
+        return self.fsm.t_phase_start
+
+    @property
     def scheduled(self) -> tuple[str, ...]:
         """The stance group scheduled now (in stance: the legs in stance)."""
         return self.fsm.scheduled

@@ -268,6 +268,7 @@ class ControllerSettings:
         ground: The ground the controller measures its heights from (:mod:`wbc_modes.control.ground`):
             ``"plane"`` (the line through the last stance's hind and front feet), ``"height"`` (their mean
             height) or ``"flat"`` (z = 0, the paper's).
+        ground_stances: How many stances' footholds the ``"plane"`` is fitted to (this one and the ones before).
     """
 
     gait: str = "trot"
@@ -281,6 +282,7 @@ class ControllerSettings:
     tau_limits: tuple[float, ...] | None = None  # [N m]
     initial_group: int = 0
     ground: str = "plane"
+    ground_stances: int = 2
 
     def __post_init__(self) -> None:
         if self.gait not in ("trot", "pronk"):
@@ -303,6 +305,8 @@ class ControllerSettings:
 
         if self.ground not in GROUND_MODELS:
             raise ParameterError(f"ControllerSettings.ground must be one of {GROUND_MODELS}, got {self.ground!r}")
+        if isinstance(self.ground_stances, bool) or not isinstance(self.ground_stances, int) or self.ground_stances < 1:
+            raise ParameterError(f"ControllerSettings.ground_stances must be an integer >= 1, got {self.ground_stances!r}")
         if not isinstance(self.initial_group, int) or self.initial_group < 0:
             raise ParameterError(f"ControllerSettings.initial_group must be an index >= 0, got {self.initial_group!r}")
 

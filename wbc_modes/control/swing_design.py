@@ -42,6 +42,18 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   ``predict_hips`` (off by default) instead clears the ground from where the descending hips will be one
   PD response time 1/ω_n ahead: it also survives that mismatch (2.7°) but raises the nominal 14 J pitch from
   0.87° to 1.81° (5 s), and shorter leads (8–12 ms) fall again.
+* **Scuff reflex** (``SwingSettings.scuff_clearance`` = ``scuff_factor`` · c, factor 1): the soft swing PD
+  (ω_n = 2π/T) lags the ground-following target by ≈ 2ζ/ω_n (≈ 30 ms at 14 J), so the designed 2 cm shrink to
+  ≈ 3 mm under the front feet when the hips are lowest (measured, trot 14 J); a plant that differs from the
+  model then drags a swing foot (k_r × 1.1: a front foot stays on the ground through the other pair's stance,
+  the trot pitches over at 0.87 s).  A retracting / sweeping foot that senses a ground force clears the ground
+  by 2c while it stays loaded.  It never fires on the nominal gaits (trot 10 / 14 / 18 J, pronk 10 / 14 J:
+  the same numbers, 5 s) and the trot at 14 J then holds k_α × 0.9 (2.7°), k_r × 1.1 (3.4°), a 40 % heavier
+  trunk (1.0°), 0.7 × the torque limit (1.5°) and a 2 mm height field (2.4°), 5 s each.  Measured and not
+  taken: a velocity feed-forward (``velocity_feedforward``) or a lead on the hips (``predict_hips``, any lead)
+  also hold those but raise the nominal 14 J CoT by 40–60 % and its pitch to 1.3–1.9°; 2× stiffer swing gains
+  raise the 14 J pitch to 2.0° and its CoT to 1.42; fixed physics lengths (``follow_ground=False``) hold every
+  one and a 1 cm step at a CoT of 1.35 (14 J) / 1.36 (10 J).
 
 :func:`swing_spring_bound` is the physics bound of the swing's spring work: the energy the swing pair's
 radial springs must take to shorten the legs from their take-off length to the shortest length the clearance
