@@ -117,3 +117,17 @@ def test_ground_estimate_carries_the_14J_trot_up_a_slope() -> None:
         out[ground] = Runner(sc, progress=False, keep_log=False).run().summary
     assert out["plane"]["fell"] is False and out["plane"]["distance_m"] > 2.0  # well onto the slope
     assert out["flat"]["fell"] is True
+
+
+def test_swing_observer_carries_the_14J_trot_over_longer_springs() -> None:
+    """r0 x 1.05 on the plant only: the swing legs' springs push them longer than the model's; with the
+    disturbance observer (opt-in, ``observer_time_constant`` = 10 ms) the trot runs on, without it (the
+    default) it pitches over (measured: at 1.55 s)."""
+    out = {}
+    for t_o in (0.01, 0.0):
+        opts: dict[str, Any] = {"qp_save_dir": None, "controller": {"observer_time_constant": t_o},
+                                "disturbances": {"mismatch": {"r0": 1.05}}}
+        sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=4.0, options=opts))  # metrics after 2 s
+        out[t_o] = Runner(sc, progress=False, keep_log=False).run().summary
+    assert out[0.01]["fell"] is False and out[0.01]["mean_speed"] > 0.9 * out[0.01]["planned_speed"]
+    assert out[0.0]["fell"] is True

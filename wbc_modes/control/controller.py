@@ -32,6 +32,7 @@ from ..robot.kinematics import leg_ik, leg_polar_scalar
 from .flight import FlightController, time_to_touchdown
 from .ground import GroundEstimate
 from .mode_controller import ModeController
+from .observer import SwingDisturbanceObserver
 from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
 from .qp import default_stack
@@ -124,6 +125,8 @@ class WholeBodyController:
         #: The ground under the robot from its stance feet (``settings.ground``; ``"flat"``: z = 0).
         self.ground = GroundEstimate(s.ground, self.foot_radius, s.ground_stances)
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
+        #: Swing-leg disturbance observer (``SwingSettings.observer_time_constant``; built on first use).
+        self.observer: SwingDisturbanceObserver | None = None
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
@@ -217,6 +220,8 @@ class WholeBodyController:
         self.flight.schedule.set([i for i in range(4) if i not in idx], "retract", t)
         self.qp.reset()
         self.ground.reset(0.0)
+        if self.observer is not None:
+            self.observer.reset()
         self._tau_prev_total[:] = 0.0
         self.ticks = 0
         self.stance.n_mode_failures = 0
@@ -266,6 +271,12 @@ class WholeBodyController:
         tau_motor = tau_stance + tau_swing
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction
         self._tau_prev_total[:] = tau_total
+        if self.observer is not None:  # this tick's terms for the next tick's estimate
+            if stance:
+                M, h = dyn.M, dyn.h
+            else:
+                M, h = self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v)
+            self.observer.record(tick.t, tick.v, M, h, tau_total)
         out = self._output(tick, ev, stance, st, tau_stance, tau_swing, tau_motor, tau_total, energy, q_des, t0)
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:
             self._apply_energy(self._schedule.next_energy(self.energy_target, self._target))
@@ -374,6 +385,15 @@ class WholeBodyController:
             q_ff[sw] = q_des[sw]
             f_k = np.where(sw, -self.springs.torques(q_ff), f_k)
         tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
+        T_o = fs.observer_time_constant
+        if T_o > 0.0:  # minus the torque the model does not explain, on swing legs with unloaded feet
+            obs = self.observer
+            if obs is None or obs.time_constant != T_o:
+                self.observer = obs = SwingDisturbanceObserver(8, T_o, self.tau_limits)
+            free = np.repeat(tick.forces[:, 1] <= self.settings.contact.force_threshold, 2)
+            tau_fly = tau_fly - obs.update(tick.t, tick.v, (mask > 0) & free)
+        elif self.observer is not None:
+            self.observer = None
         return q_des, np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
 
     def _output(self, tick: TickState, ev: ContactEvent | None, stance: tuple[str, ...], st: StanceResult | None,

@@ -149,6 +149,9 @@ class SwingSettings:
             softer spring, a heavier trunk or higher ground than the model's) clears the ground by ``clearance`` +
             this while it stays loaded [m] (0: no reflex).  It never acts while the feet clear the ground, so
             it costs nothing on the nominal gait.
+        observer_time_constant: T_o of the swing legs' disturbance observer [s] (:mod:`wbc_modes.control.observer`:
+            the joint torque the model does not explain, from the whole robot's dynamics, subtracted from eq. (19)
+            on swing legs with unloaded feet; 0: off).
         velocity_feedforward: Damp the tracking error, K_v (q̇_d − q̇), instead of eq. (19)'s −K_v q̇ (which lags a
             moving target by ≈ 2 ζ q̇_d / ω_n); q̇_d is the rate of the rate-limited targets (``target_rate``).
         spring_feedforward: ``"measured"`` (eq. 19 as printed: f_k = ∂U_k/∂q at the measured q, the springs
@@ -170,6 +173,7 @@ class SwingSettings:
     clearance: float | None = None  # [m]
     clearance_lead_time: float = 0.0  # [s]
     scuff_clearance: float = 0.0  # [m]
+    observer_time_constant: float = 0.0  # [s]
     velocity_feedforward: bool = False
     spring_feedforward: Literal["measured", "target"] = "measured"
 
@@ -177,7 +181,7 @@ class SwingSettings:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
         _optional_nonneg(self, "extend_lead_time")
         _optional_nonneg(self, "clearance")
-        _nonneg(self, "clearance_lead_time", "scuff_clearance")
+        _nonneg(self, "clearance_lead_time", "scuff_clearance", "observer_time_constant")
         if self.spring_feedforward not in ("measured", "target"):
             raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
         _positive(self, "tuck_length", "sweep_length")

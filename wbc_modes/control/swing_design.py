@@ -54,6 +54,11 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   also hold those but raise the nominal 14 J CoT by 40–60 % and its pitch to 1.3–1.9°; 2× stiffer swing gains
   raise the 14 J pitch to 2.0° and its CoT to 1.42; fixed physics lengths (``follow_ground=False``) hold every
   one and a 1 cm step at a CoT of 1.35 (14 J) / 1.36 (10 J).
+* **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.observer`;
+  opt-in, 0 here): the swing torque minus the joint torque the model does not explain.  Measured at 14 J
+  (5 s, T_o = 10 ms): the trot then holds r0 × 1.05 (4.6°) and × 1.1 (3.8°), which it does not without it,
+  but with a 2 ms actuation delay it falls at 1.3 s (the delayed torques look like a disturbance; T_o = 30 ms:
+  3.5 s, 60 ms: runs but no longer holds r0 × 1.05), so it is not the default.
 
 :func:`swing_spring_bound` is the physics bound of the swing's spring work: the energy the swing pair's
 radial springs must take to shorten the legs from their take-off length to the shortest length the clearance
