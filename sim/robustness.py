@@ -116,6 +116,10 @@ def _groups(rows: Sequence[Mapping[str, Any]], cond: Mapping[str, Any]) -> list[
     return list(out.items())
 
 
+#: The note of a run that did not fall but never landed in stance (it counts as a success: success = no fall).
+NO_GAIT = "no fall, but no touch-down in the run (no gait)"
+
+
 def _stats(rs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     n = len(rs)
     ok = sum(bool(r.get("success")) for r in rs)
@@ -128,6 +132,8 @@ def _stats(rs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             t = r.get("fall_time_s")
             key = f"{why}{f' (t = {t:.2f} s)' if isinstance(t, (int, float)) and len(rs) == 1 else ''}"
             reasons[key] = reasons.get(key, 0) + 1
+        elif r.get("strides") == 0:  # a success by the bar's definition (no fall), but no gait either
+            reasons[NO_GAIT] = reasons.get(NO_GAIT, 0) + 1
     return {"n": n, "ok": ok, "rate": ok / n if n else float("nan"), "rec": rec, "n_pushed": len(pushed),
             "errors": sum(r.get("status") == "error" for r in rs), "reasons": reasons}
 

@@ -129,6 +129,9 @@ def test_report_verdict_within_the_bar_and_extremes() -> None:
     md = markdown(spec, rows, {})
     assert "| lat | 1 | 100 % | 100 % per cell at 1 | **met** |" in md
     assert "held at 1; missed at 3" in md and "pitch too large (t = 0.90 s)" in md
+    rows[0]["strides"] = 0  # no fall, but it never landed in stance: still a success, and said so
+    md = markdown(spec, rows, {})
+    assert "| lat | 1 | 100 % | 100 % per cell at 1 | **met** |" in md and "no touch-down in the run (no gait)" in md
     rows[0]["success"] = False
     assert "**missed** (worst cell 0 % < 100 %; all cells 0 %)" in markdown(spec, rows, {})
     with pytest.raises(ParameterError, match="bar_values"):
