@@ -21,14 +21,24 @@ from sim.metrics import TickLog
 from wbc_modes.errors import NumericalError, ParameterError
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "robot_summaries.json"
+
+
+def _as_recorded(gait: str) -> dict:
+    """The controller as recorded: level ground at z = 0, no scuff reflex and the swing damping without the
+    one-tick delay bound (delay_ticks = 0 lets every recorded K_v through) — all three added to the defaults
+    since, on purpose (measured in wbc_modes.control.ground and wbc_modes.control.swing_design); the fixture
+    checks the metrics, not the controller."""
+    from wbc_modes.control.presets import PhysicsSwingSchedule
+    from wbc_modes.control.swing_design import SwingDesign
+
+    return {"controller": {"ground": "flat", "scuff_clearance": 0.0,
+                           "swing_schedule": PhysicsSwingSchedule(gait, SwingDesign(delay_ticks=0))}}
+
+
 #: (scenario, energy [J], duration [s], options) of the fixture's runs.
-#: The controller as recorded: level ground at z = 0 and no scuff reflex (both added to the defaults since, on
-#: purpose: measured in wbc_modes.control.ground and wbc_modes.control.swing_design); the fixture checks the
-#: metrics, not the controller.
-AS_RECORDED = {"controller": {"ground": "flat", "scuff_clearance": 0.0}}
 FIXTURE_RUNS = {
-    "trot_14J_baseline_1.5s": ("trot", 14.0, 1.5, {"baseline": True, **AS_RECORDED}),
-    "pronk_14J_1s": ("pronk", 14.0, 1.0, dict(AS_RECORDED)),
+    "trot_14J_baseline_1.5s": ("trot", 14.0, 1.5, {"baseline": True, **_as_recorded("trot")}),
+    "pronk_14J_1s": ("pronk", 14.0, 1.0, _as_recorded("pronk")),
 }
 #: Wall-clock entries, not compared.
 TIMING = re.compile(r"wall_time_s|real_time_factor|_time_")

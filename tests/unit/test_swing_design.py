@@ -168,3 +168,41 @@ def test_time_rule_of_the_pronk_extension():
     both.schedule.set([0, 1, 2, 3], "sweep", 0.0)
     assert both.ready_to_extend(np.array([0.28, 0.0, 0.28, 0.0]), 0.0, 0.5, p, t_td=0.02) == [0, 2]
     assert both.ready_to_extend(np.array([0.28, 0.0, 0.28, 0.0]), 0.0, 0.5, p, t_td=0.04) == []
+
+
+def test_damping_bound_is_the_delayed_recurrence_stability_limit():
+    """e_{k+1} = e_k − a e_{k−n}: decays just below a_n = 2 sin(π / (2 (2n + 1))), grows just above (simulated,
+    independent of the closed form)."""
+    from wbc_modes.control.swing_design import damping_bound
+
+    def peak_after(a: float, n: int, steps: int = 4000) -> float:
+        e = [1.0] * (n + 1)
+        for _ in range(steps):
+            e.append(e[-1] - a * e[-1 - n])
+        return max(abs(x) for x in e[-200:])
+
+    for n in (0, 1, 2, 3):
+        a_n = damping_bound(1.0, 1.0, n)  # I = Δt = 1: the bound is a itself
+        assert peak_after(0.98 * a_n, n) < 1e-3 and peak_after(1.02 * a_n, n) > 1.0
+    assert damping_bound(1.7e-4, 1e-3, 1) == pytest.approx(0.17)  # a_1 = 1: K_v ≤ I / Δt
+
+
+def test_pronk_damping_is_capped_by_the_legs_fastest_mode(lib, geometry):
+    """K_v of every swing setting stays within damping_bound(I_min, Δt, 1); the pronk's short flights would
+    ask for more (ζ = 0.7 at ω_n = 2π / t_flight), the trot's stay below it."""
+    from wbc_modes.control.swing_design import damping_bound
+
+    cap = damping_bound(geometry.leg_inertia_min, 1e-3, 1)
+    assert geometry.leg_inertia_min < geometry.leg_inertia
+    pr = swing_settings_from_plan(lib["pronk"].planner.touchdown(10.0), lib["pronk"].model, geometry, "pronk")
+    assert pr.kv == pytest.approx(cap)
+    free = swing_settings_from_plan(lib["pronk"].planner.touchdown(10.0), lib["pronk"].model, geometry, "pronk",
+                                    SwingDesign(delay_ticks=0))
+    assert free.kv > pr.kv  # a = 2 lets the uncapped value through
+    for e in (9.5, 14.0, 20.0):
+        tr = swing_settings_from_plan(lib["trot"].planner.touchdown(e), lib["trot"].model, geometry, "trot")
+        assert tr.kv < cap
+    with pytest.raises(ParameterError, match="delay_ticks"):
+        SwingDesign(delay_ticks=-1)
+    with pytest.raises(ParameterError, match="control_period"):
+        SwingDesign(control_period=0.0)

@@ -21,7 +21,8 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   joint-space inertia at the attack configuration) and the time the motion has, T (trot: the sweep over the
   other pair's stance, t_stance; pronk: the whole swing within the flight, t_flight): the closed-loop leg's
   natural period equals T, ``ω_n = 2π / T``, ``K_p = I_leg ω_n²``, ``K_v = 2 ζ I_leg ω_n`` (ζ = 0.7), with
-  K_p at most ``τ_max / Δq`` (the torque limit over the swing's angle 2 α_atk: the PD does not saturate);
+  K_p at most ``τ_max / Δq`` (the torque limit over the swing's angle 2 α_atk: the PD does not saturate) and
+  K_v at most :func:`damping_bound` of the leg's fastest mode (``I_min / Δt``: stable with one tick of delay);
 * **Rate limit**: the targets move no faster than twice the swing's mean rate, ``2 · 2 α_atk / T`` (a smooth
   minimum-jerk swing peaks at 1.875 × its mean rate);
 * **Pronk extension**: extend a leg from the sweep to the attack configuration when the predicted time to
@@ -90,6 +91,7 @@ __all__ = [
     "SwingDesign",
     "SwingGeometry",
     "clearance_length",
+    "damping_bound",
     "stance_hip_heights",
     "swing_settings_from_plan",
     "swing_spring_bound",
@@ -107,6 +109,9 @@ DEFAULT_CLEARANCE = 0.02
 #: the pronk fell at 19 J and pitched by 17° at 17 J, 10 s).
 RETRACTION_MATCH = {"trot": 0.0, "pronk": 0.7}
 
+#: Commanded swing lengths stay this far inside the leg's reach, |l1 − l2| + margin ≤ r ≤ l1 + l2 − margin [m].
+LENGTH_MARGIN = 0.02
+
 #: Hip-to-foot length of the typical swing configuration the leg inertia is taken at, over the leg's reach
 #: (0.19 m of the paper robot's 0.24 m: about its attack lengths, 0.19–0.20 m at 9.5–14 J).
 SWING_REACH_FRACTION = 0.19 / 0.24
@@ -123,6 +128,10 @@ class SwingGeometry:
         leg_inertia: Largest eigenvalue of a swing leg's 2 × 2 joint-space inertia at a typical swing
             configuration [kg m²].
         tau_max: Smallest joint torque limit [N m].
+        leg_inertia_min: Smallest eigenvalue of the leg's joint-space inertia at its longest swing length, the
+            reach minus :data:`LENGTH_MARGIN` (the leg's fastest mode, mostly the knee; it shrinks as the leg
+            stretches: on the paper's robot 3.2e-4 kg m² at 0.10 m, 2.3e-4 at 0.19 m, 1.7e-4 at 0.22 m)
+            [kg m²]; ``None``: ``leg_inertia``.
     """
 
     l1: float  # [m]
@@ -131,9 +140,12 @@ class SwingGeometry:
     foot_radius: float  # [m]
     leg_inertia: float  # [kg m²]
     tau_max: float  # [N m]
+    leg_inertia_min: float | None = None  # [kg m²]
 
     def __post_init__(self) -> None:
-        for name in ("l1", "l2", "hip_x", "leg_inertia", "tau_max"):
+        if self.leg_inertia_min is None:
+            object.__setattr__(self, "leg_inertia_min", self.leg_inertia)
+        for name in ("l1", "l2", "hip_x", "leg_inertia", "tau_max", "leg_inertia_min"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"SwingGeometry.{name} must be finite and > 0, got {v!r}")
@@ -144,7 +156,8 @@ class SwingGeometry:
     def of(cls, robot: RobotModel, alpha: float = 0.4, r: float | None = None) -> SwingGeometry:
         """From a Pinocchio robot model: leg inertia of the first leg at polar (α, r) (trunk level).
 
-        ``r`` defaults to :data:`SWING_REACH_FRACTION` of the leg's reach l1 + l2 (0.19 m on the paper's robot).
+        ``r`` defaults to :data:`SWING_REACH_FRACTION` of the leg's reach l1 + l2 (0.19 m on the paper's robot);
+        the smallest eigenvalue is taken at the reach minus :data:`LENGTH_MARGIN`.
         """
         desc = robot.desc
         leg = desc.leg_names[0]
@@ -155,9 +168,12 @@ class SwingGeometry:
         i = list(desc.joint_names).index(desc.legs[leg].hip)
         q[3 + i:5 + i] = robot.leg_configuration(leg, alpha, r)
         M = robot.mass_matrix(q)[3 + i:5 + i, 3 + i:5 + i]
+        q[3 + i:5 + i] = robot.leg_configuration(leg, alpha, float(l1 + l2) - LENGTH_MARGIN)
+        M_long = robot.mass_matrix(q)[3 + i:5 + i, 3 + i:5 + i]
         lim = desc.torque_limit_vector()
         return cls(l1=float(l1), l2=float(l2), hip_x=float(robot.hip_offset), foot_radius=float(desc.foot_radius),
-                   leg_inertia=float(np.linalg.eigvalsh(M)[-1]), tau_max=float(np.min(lim)))
+                   leg_inertia=float(np.linalg.eigvalsh(M)[-1]), tau_max=float(np.min(lim)),
+                   leg_inertia_min=float(np.linalg.eigvalsh(M_long)[0]))
 
 
 @dataclass(frozen=True)
@@ -180,6 +196,10 @@ class SwingDesign:
             tuck / sweep lengths (which then remain the fallback).
         predict_hips: With ``follow_ground``: the lengths clear the ground from where the descending hips will be
             one PD response time 1/ω_n ahead (``SwingSettings.clearance_lead_time``), not from where they are.
+        control_period: Δt of the controller's tick [s] (the damping bound below).
+        delay_ticks: Ticks of delay the swing PD's damping must tolerate: K_v ≤ a_n I_min / Δt with
+            a_n = 2 sin(π / (2 (2n + 1))) (n = 1: a = 1), the stability bound of explicit damping delayed by n
+            ticks on the leg's fastest mode (:func:`damping_bound`).
         scuff_factor: With ``follow_ground``: a swing foot that touches the ground clears it by
             ``(1 + scuff_factor) c`` while it stays loaded (``SwingSettings.scuff_clearance = scuff_factor · c``;
             0: no reflex).
@@ -190,17 +210,24 @@ class SwingDesign:
     retraction_match: float | None = None
     attack_fit_margin: float = 0.0  # [m]
     rate_factor: float = 2.0
-    min_length_margin: float = 0.02  # [m]
+    min_length_margin: float = LENGTH_MARGIN  # [m]
     extend_fraction: float = 0.1
     follow_ground: bool = True
     predict_hips: bool = False
     scuff_factor: float = 1.0
+    control_period: float = 1e-3  # [s]
+    delay_ticks: int = 1
 
     def __post_init__(self) -> None:
         for name in ("clearance", "zeta", "rate_factor", "min_length_margin", "extend_fraction"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"SwingDesign.{name} must be finite and > 0, got {v!r}")
+        if not (isinstance(self.control_period, (int, float)) and math.isfinite(self.control_period)
+                and self.control_period > 0):
+            raise ParameterError(f"SwingDesign.control_period must be finite and > 0 [s], got {self.control_period!r}")
+        if isinstance(self.delay_ticks, bool) or not isinstance(self.delay_ticks, int) or self.delay_ticks < 0:
+            raise ParameterError(f"SwingDesign.delay_ticks must be an integer >= 0, got {self.delay_ticks!r}")
         if not (isinstance(self.scuff_factor, (int, float)) and math.isfinite(self.scuff_factor) and self.scuff_factor >= 0):
             raise ParameterError(f"SwingDesign.scuff_factor must be finite and >= 0, got {self.scuff_factor!r}")
         if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
@@ -238,6 +265,23 @@ def stance_hip_heights(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tup
             k4 = f(y + dt * k3)
             y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     return np.linspace(0.0, plan.t_stance, n + 1), out
+
+
+def damping_bound(inertia: float, dt: float, delay_ticks: int = 1) -> float:
+    """Largest joint damping K_v [N m s/rad] that stays stable on a mode of ``inertia`` [kg m²] sampled at
+    ``dt`` [s] and applied ``delay_ticks`` ticks late: a velocity error obeys e_{k+1} = e_k − a e_{k−n},
+    a = K_v Δt / I, which decays iff a < 2 sin(π / (2 (2n + 1))) (n = 0: 2, n = 1: 1, n = 2: 0.618).
+
+    Measured on the paper's robot (I_min = 1.7e-4 kg m², Δt = 1 ms): the pronk's flight PD at 10–14 J had
+    K_v = 0.27–0.34 (a = 1.6–2.0) and chattered at the torque limit from the first tick under 1 ms of
+    actuation latency, never landing in stance (0 touch-downs in 5 s); capped at n = 1 (K_v ≤ 0.167) it runs
+    with 1 ms, and undisturbed its speed rises to 0.95–0.97 of the planner's at 9.5–12 J (from 0.89–0.92) and
+    its energy RMS falls below 5 % up to 17 J (20 s runs, docs/range.md), at a higher CoT (10 J 1.04 → 1.51,
+    14 J 0.79 → 1.03, 17 J 0.72 → 0.78).  n = 2 on both gaits (K_v ≤ 0.103) lets the trot hold 3 ms but the
+    pronk still falls at 2 ms and costs 1.4–1.9 (5 s), so n = 1.  The trot's K_v (0.11–0.16) is within it.
+    """
+    n = int(delay_ticks)
+    return 2.0 * math.sin(math.pi / (2.0 * (2 * n + 1))) * float(inertia) / float(dt)
 
 
 def clearance_length(z_hip_red: float, alpha: float, clearance: float) -> float:
@@ -328,7 +372,7 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
     dq = 2.0 * a_atk
     kp = min(I * wn * wn, geometry.tau_max / max(dq, 1e-3))
     wn_eff = math.sqrt(kp / I)
-    kv = 2.0 * d.zeta * I * wn_eff
+    kv = min(2.0 * d.zeta * I * wn_eff, damping_bound(geometry.leg_inertia_min, d.control_period, d.delay_ticks))
     kappa = RETRACTION_MATCH[gait] if d.retraction_match is None else d.retraction_match
     omega = kappa * abs(float(plan.xdot_b[0])) / (r_atk * math.cos(a_atk))
     ret_max = omega / wn_eff
