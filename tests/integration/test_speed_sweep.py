@@ -17,13 +17,13 @@ import pytest
 from sim.scenarios import ScenarioConfig, make_scenario
 from sim.scenarios.robot_summary import TRANSIENT
 
-#: E^d [J] per gait (0.25 J apart, around the 14 J headline) and the run length [s] (window TRANSIENT–DURATION).
-#: Measured at commit f2036e0, speed / planned: these 4.5 s runs trot 1.059–1.061, pronk 0.926–0.932; the full
-#: sweep (bench/data/speed_sweep.json, 6 s runs) trot 1.061–1.063, pronk 0.926–0.930 here.  Where the property
-#: does not hold it is not tested: the pronk misses the 10 % at 9.75–11.75 J (sweep 0.888–0.898; 9.5 J 0.918,
-#: 12 J 0.901), e.g. pronk (10, 10.25, 10.5) J here gives 0.891 / 0.889 / 0.889 and fails.  Both curves are
-#: monotonic over the whole sweep and the trot stays within 10 % everywhere (0.943 at 9.5 J – 1.087 at 20 J).
-ENERGIES = {"trot": (14.0, 14.25, 14.5), "pronk": (14.0, 14.25, 14.5)}
+#: E^d [J] per case (0.25 J apart) and the run length [s] (window TRANSIENT–DURATION).  Measured at commit f2036e0,
+#: speed / planned: these 4.5 s runs trot 1.059–1.061 at 14–14.5 J; the full sweep (bench/data/speed_sweep.json,
+#: 6 s runs) is monotonic for both gaits and the trot stays within 10 % everywhere (0.943 at 9.5 J – 1.087 at 20 J).
+#: The pronk at 10–10.5 J, 0.891 / 0.889 / 0.889 of the planner's up to 8bbe863 (out of the band; the sweep:
+#: 0.888–0.898 at 9.75–11.75 J), runs at 0.965 / 0.958 / 0.950 since the swing damping bound (4d7d876), and
+#: its 14–14.5 J at 0.95–0.96.
+ENERGIES = {"trot": (14.0, 14.25, 14.5), "pronk": (14.0, 14.25, 14.5), "pronk_low": (10.0, 10.25, 10.5)}
 DURATION = 4.5  # the summary measures from TRANSIENT only if the run lasts at least 2 TRANSIENT
 TOLERANCE = 0.10  # the issue's: |v / v_planned − 1| ≤ 10 %
 
@@ -42,8 +42,8 @@ def run(gait: str, energy: float) -> dict:
 
 @pytest.fixture(scope="module", params=sorted(ENERGIES))
 def sweep(request) -> tuple[str, list[dict]]:
-    gait = request.param
-    return gait, [run(gait, e) for e in ENERGIES[gait]]
+    case = request.param
+    return case, [run(case.split("_")[0], e) for e in ENERGIES[case]]
 
 
 def test_speed_increases_with_energy_and_follows_the_planner(sweep):
