@@ -20,6 +20,7 @@ The estimate is updated on every stance tick (the stance feet do not move) and k
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import Literal
 
@@ -64,45 +65,50 @@ class GroundEstimate:
         self.z0 = 0.0  # [m] ground height at x0
         self.x0 = 0.0  # [m]
         self.slope = 0.0  # dz/dx
-        self._cur = np.zeros((0, 2))  # ground points (x, z_g) of this stance [m]
+        self._cur: list[tuple[float, float]] = []  # ground points (x, z_g) of this stance [m]
         self._stance: object = None  # the stance whose feet are self._cur
-        self._prev: deque[np.ndarray] = deque(maxlen=stances - 1)  # ground points of the stances before [m]
+        self._prev: deque[list[tuple[float, float]]] = deque(maxlen=stances - 1)  # those of the stances before
 
     def reset(self, z0: float = 0.0) -> None:
         """Level ground at height ``z0`` [m] (a run's start: the ground the robot starts over)."""
         self.z0, self.x0, self.slope = float(z0), 0.0, 0.0
         self._stance = None
         self._prev.clear()
-        self._cur = np.zeros((0, 2))
+        self._cur = []
 
     def update(self, feet: ArrayLike, stance: object = None) -> None:
-        """Measure the ground under the stance feet.
+        """Measure the ground under the stance feet (plain floats: a handful of points, every stance tick).
 
         Args:
             feet: World (x, z) of the stance feet's centres (n, 2) [m].
             stance: Which stance this is (e.g. the touch-down's time): feet of a new stance push the previous
-                stance's back to the two kept (``None``: every call is the same stance).
+                stance's back to the ones kept (``None``: every call is the same stance).
         """
         if self.model == "flat":
             return
         f = np.asarray(feet, dtype=np.float64)
-        if f.ndim != 2 or f.shape[1] != 2 or not np.all(np.isfinite(f)):  # a non-finite state: keep the estimate
+        if f.ndim != 2 or f.shape[1] != 2:
             return
-        pts = np.column_stack([f[:, 0], f[:, 1] - self.foot_radius])
+        rho = self.foot_radius
+        pts = [(float(x), float(z) - rho) for x, z in f.tolist()]
+        if not all(math.isfinite(x) and math.isfinite(z) for x, z in pts):  # a non-finite state: keep the estimate
+            return
         if stance != self._stance and self._stance is not None and self.stances > 1:
             self._prev.append(self._cur)
         self._stance, self._cur = stance, pts
         if self.model == "plane":
-            allp = np.vstack([*self._prev, pts])
-            x, z = allp[:, 0], allp[:, 1]
-            xm = float(np.mean(x))
-            dx = x - xm
-            sxx = float(dx @ dx)
-            if float(np.max(x) - np.min(x)) >= MIN_BASE and sxx > 0.0:
-                self.x0, self.z0 = xm, float(np.mean(z))
-                self.slope = float(dx @ (z - self.z0)) / sxx
+            allp = [p for old in self._prev for p in old] + pts
+            n = len(allp)
+            xm = sum(x for x, _ in allp) / n
+            zm = sum(z for _, z in allp) / n
+            sxx = sum((x - xm) * (x - xm) for x, _ in allp)
+            spread = max(x for x, _ in allp) - min(x for x, _ in allp)
+            if spread >= MIN_BASE and sxx > 0.0:
+                self.x0, self.z0 = xm, zm
+                self.slope = sum((x - xm) * (z - zm) for x, z in allp) / sxx
                 return
-        self.x0, self.z0, self.slope = float(np.mean(pts[:, 0])), float(np.mean(pts[:, 1])), 0.0
+        n = len(pts)
+        self.x0, self.z0, self.slope = sum(x for x, _ in pts) / n, sum(z for _, z in pts) / n, 0.0
 
     def height(self, x: float) -> float:
         """z_g(x) [m]."""
