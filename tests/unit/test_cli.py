@@ -215,8 +215,11 @@ def test_scenario_failing_midway(
 
 
 def _spawn_fake_run(tmp_path: Path, duration: float) -> subprocess.Popen[str]:
+    # the child handles SIGINT like a foreground run even when the suite runs in the background (a shell
+    # without job control starts background commands with SIGINT ignored, and children inherit that)
     code = textwrap.dedent(f"""
-        import sys
+        import signal, sys
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         sys.path.insert(0, {str(HERE)!r})
         from sim.scenarios import SCENARIOS
         SCENARIOS["fake"] = "test_recording:FakeScenario"
