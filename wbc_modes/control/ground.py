@@ -86,29 +86,44 @@ class GroundEstimate:
         """
         if self.model == "flat":
             return
-        f = np.asarray(feet, dtype=np.float64)
+        f = feet if isinstance(feet, np.ndarray) else np.asarray(feet, dtype=np.float64)
         if f.ndim != 2 or f.shape[1] != 2:
             return
         rho = self.foot_radius
-        pts = [(float(x), float(z) - rho) for x, z in f.tolist()]
-        if not all(math.isfinite(x) and math.isfinite(z) for x, z in pts):  # a non-finite state: keep the estimate
-            return
+        pts = []
+        for x, z in f.tolist():
+            if not (math.isfinite(x) and math.isfinite(z)):  # a non-finite state: keep the estimate
+                return
+            pts.append((float(x), float(z) - rho))
         if stance != self._stance and self._stance is not None and self.stances > 1:
             self._prev.append(self._cur)
         self._stance, self._cur = stance, pts
+        # sums in one pass each (left to right, as sum() adds): the same floats as separate sums
         if self.model == "plane":
-            allp = [p for old in self._prev for p in old] + pts
+            allp = [p for old in self._prev for p in old] + pts if self._prev else pts
+            sx = sz = 0.0
+            lo = hi = allp[0][0]
+            for x, z in allp:
+                sx += x
+                sz += z
+                lo = min(lo, x)
+                hi = max(hi, x)
             n = len(allp)
-            xm = sum(x for x, _ in allp) / n
-            zm = sum(z for _, z in allp) / n
-            sxx = sum((x - xm) * (x - xm) for x, _ in allp)
-            spread = max(x for x, _ in allp) - min(x for x, _ in allp)
-            if spread >= MIN_BASE and sxx > 0.0:
-                self.x0, self.z0 = xm, zm
-                self.slope = sum((x - xm) * (z - zm) for x, z in allp) / sxx
+            xm, zm = sx / n, sz / n
+            sxx = sxz = 0.0
+            for x, z in allp:
+                dx = x - xm
+                sxx += dx * dx
+                sxz += dx * (z - zm)
+            if hi - lo >= MIN_BASE and sxx > 0.0:
+                self.x0, self.z0, self.slope = xm, zm, sxz / sxx
                 return
         n = len(pts)
-        self.x0, self.z0, self.slope = sum(x for x, _ in pts) / n, sum(z for _, z in pts) / n, 0.0
+        sx = sz = 0.0
+        for x, z in pts:
+            sx += x
+            sz += z
+        self.x0, self.z0, self.slope = sx / n, sz / n, 0.0
 
     def height(self, x: float) -> float:
         """z_g(x) [m]."""
