@@ -95,4 +95,4 @@ def test_bring_your_own_robot_example_runs_and_says_what_it_measures(tmp_path, m
     assert ns["energy"] == pytest.approx(9.93, abs=0.01)
     assert not s["fell"] and s["qp_fallbacks"] == 0
     assert s["mean_speed"] == pytest.approx(0.84, abs=0.01) and s["planned_speed"] == pytest.approx(0.90, abs=0.01)
-    assert s["max_abs_pitch_deg"] < 0.35 and s["energy_rms_error_rel"] == pytest.approx(0.008, abs=0.001)
+    assert s["max_abs_pitch_deg"] < 0.35 and s["energy_rms_error_rel"] == pytest.approx(0.005, abs=0.001)

@@ -24,14 +24,15 @@ FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "robot_summaries.js
 
 
 def _as_recorded(gait: str) -> dict:
-    """The controller as recorded: level ground at z = 0, no scuff reflex and the swing damping without the
-    one-tick delay bound (delay_ticks = 0 lets every recorded K_v through) — all three added to the defaults
-    since, on purpose (measured in wbc_modes.control.ground and wbc_modes.control.swing_design); the fixture
-    checks the metrics, not the controller."""
+    """The controller as recorded: level ground at z = 0, no scuff reflex, the swing damping without the
+    one-tick delay bound (delay_ticks = 0 lets every recorded K_v through) and the trunk-based flight energy —
+    all four added to the defaults since, on purpose (measured in wbc_modes.control.ground,
+    wbc_modes.control.swing_design and wbc_modes.control.flight_energy); the fixture checks the metrics, not
+    the controller."""
     from wbc_modes.control.presets import PhysicsSwingSchedule
     from wbc_modes.control.swing_design import SwingDesign
 
-    return {"controller": {"ground": "flat", "scuff_clearance": 0.0,
+    return {"controller": {"ground": "flat", "scuff_clearance": 0.0, "flight_energy": "trunk",
                            "swing_schedule": PhysicsSwingSchedule(gait, SwingDesign(delay_ticks=0))}}
 
 

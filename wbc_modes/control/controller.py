@@ -30,6 +30,7 @@ from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
 from .flight import FlightController, time_to_touchdown
+from .flight_energy import FlightEnergy
 from .ground import GroundEstimate
 from .mode_controller import ModeController
 from .observer import SwingDisturbanceObserver
@@ -141,6 +142,8 @@ class WholeBodyController:
             geometry = springs if springs is not None else emulate_springs
         self.stance = StanceController(robot, self.groups, self.mode, self.qp, self.tau_limits,
                                        springs if springs is not None else emulate_springs, geometry, emulate_springs)
+        #: The energy reported in flight (``settings.flight_energy``).
+        self.flight_energy = FlightEnergy(s.flight_energy, self.stance.m_b, self.stance.g_acc)
         self._schedule = s.energy
         self._target = float(energy)
         self._zeros8 = np.zeros(8)
@@ -220,6 +223,7 @@ class WholeBodyController:
         self.flight.schedule.set([i for i in range(4) if i not in idx], "retract", t)
         self.qp.reset()
         self.ground.reset(0.0)
+        self.flight_energy.end_flight()
         if self.observer is not None:
             self.observer.reset()
         self._tau_prev_total[:] = 0.0
@@ -263,11 +267,15 @@ class WholeBodyController:
             st = self.stance(tick, stance, dyn, tau_swing)
             tau_stance, energy = st.tau_stance, st.energy
             self.ground.update(dyn.foot_pos, self.phase.phase_start)  # the stance feet: the ground from next tick
+            self.flight_energy.end_flight()
         else:  # flight: the reduced model's legs are at p_atk, so its energy is E_flight + U_k(p_atk)
             st, tau_stance = None, self._zeros8
             vb = tick.v[:3]
             z_over = tick.q[1] - self.foot_radius - self.ground.height(tick.q[0])  # over the estimated ground
             energy = 0.5 * float(vb @ self.reduced.M_b @ vb) + self.stance.m_b * self.stance.g_acc * z_over + self._U_atk
+            if self.flight_energy.uses_com:  # carried along the ballistic centre of mass
+                _, z_c, vx_c, vz_c = self.robot.center_of_mass(tick.q, tick.v)
+                energy = self.flight_energy(energy, z_c, vx_c, vz_c)
         tau_motor = tau_stance + tau_swing
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction
         self._tau_prev_total[:] = tau_total

@@ -198,15 +198,18 @@ def pronk() -> ControllerSettings:
 
 def trot_paper_anchors() -> ControllerSettings:
     """The anchored trot as measured before the QP bounds followed the contact threshold (f_z,min = 8 N) and
-    before the ground was estimated from the stance feet (``ground="flat"``: z = 0, the paper's): the
-    reference of the behaviour fixtures (tests/fixtures/record_baseline.py)."""
-    return replace(trot_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0), ground="flat")
+    before the ground was estimated from the stance feet (``ground="flat"``: z = 0, the paper's) and before the
+    flight energy followed the centre of mass (``flight_energy="trunk"``): the reference of the behaviour
+    fixtures (tests/fixtures/record_baseline.py)."""
+    return replace(trot_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0), ground="flat",
+                   flight_energy="trunk")
 
 
 def pronk_paper_anchors() -> ControllerSettings:
     """The anchored pronk as measured before the QP bounds followed the contact threshold (f_z,min = 8 N), on
-    flat ground (``ground="flat"``)."""
-    return replace(pronk_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0), ground="flat")
+    flat ground (``ground="flat"``), flight energy from the trunk (``flight_energy="trunk"``)."""
+    return replace(pronk_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0), ground="flat",
+                   flight_energy="trunk")
 
 #: Preset factories by gait name (the defaults).
 PRESETS = {"trot": trot, "pronk": pronk}

@@ -273,6 +273,11 @@ class ControllerSettings:
             ``"plane"`` (the line through the last stance's hind and front feet), ``"height"`` (their mean
             height) or ``"flat"`` (z = 0, the paper's).
         ground_stances: How many stances' footholds the ``"plane"`` is fitted to (this one and the ones before).
+        flight_energy: The reduced model's energy the controller reports in flight
+            (:mod:`wbc_modes.control.flight_energy`): ``"com"`` (the take-off value carried along the robot's
+            ballistic centre of mass, conserved as the robot's is) or ``"trunk"`` (the trunk's height and speed
+            with the legs at the attack configuration, which the swinging legs move).  Only reported: no control
+            law reads it.
     """
 
     gait: str = "trot"
@@ -287,6 +292,7 @@ class ControllerSettings:
     initial_group: int = 0
     ground: str = "plane"
     ground_stances: int = 2
+    flight_energy: str = "com"
 
     def __post_init__(self) -> None:
         if self.gait not in ("trot", "pronk"):
@@ -311,6 +317,11 @@ class ControllerSettings:
             raise ParameterError(f"ControllerSettings.ground must be one of {GROUND_MODELS}, got {self.ground!r}")
         if isinstance(self.ground_stances, bool) or not isinstance(self.ground_stances, int) or self.ground_stances < 1:
             raise ParameterError(f"ControllerSettings.ground_stances must be an integer >= 1, got {self.ground_stances!r}")
+        from .flight_energy import FLIGHT_ENERGY_MODELS
+
+        if self.flight_energy not in FLIGHT_ENERGY_MODELS:
+            raise ParameterError(
+                f"ControllerSettings.flight_energy must be one of {FLIGHT_ENERGY_MODELS}, got {self.flight_energy!r}")
         if not isinstance(self.initial_group, int) or self.initial_group < 0:
             raise ParameterError(f"ControllerSettings.initial_group must be an index >= 0, got {self.initial_group!r}")
 

@@ -232,6 +232,12 @@ class RobotModel:
         return np.array([pin.getFrameVelocity(self.model, self.data, self.foot_frame_ids[f], _LWA).linear[_XZ]
                          for f in fs])
 
+    def center_of_mass(self, q: ArrayLike, v: ArrayLike) -> tuple[float, float, float, float]:
+        """The whole robot's centre of mass ``(x, z, ẋ, ż)`` [m, m/s], world frame (Pinocchio)."""
+        pin.centerOfMass(self.model, self.data, self._q(q), self._q(v, "v"))
+        c, vc = self.data.com[0], self.data.vcom[0]
+        return float(c[0]), float(c[2]), float(vc[0]), float(vc[2])
+
     def contact_jacobian(self, q: ArrayLike, feet: Iterable[str] | None = None) -> Array:
         """Contact Jacobian J_c (2n, nv): rows [x, z] of each foot's world-frame velocity (eq. 1)."""
         fs = self.feet_of(feet)
