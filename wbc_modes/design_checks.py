@@ -237,6 +237,34 @@ class DesignChecker:
         except InfeasibleGaitError:  # no plan just above E* (the feasible arc is entered with ż >= 0)
             return guess
 
+    def gait_limits(self, planner: GaitPlanner, energies: Any, k_alpha: float, k_r: float, r0: float,
+                    direction: int = 1) -> list[tuple[float, tuple[ConstraintMargin, ...]]]:
+        """The per-energy gait constraints of a design along an existing planner's gaits: which limit binds where.
+
+        For each energy the constraints ``touchdown_load`` … ``swing_torque`` of the table above evaluated on that
+        energy's plan alone (eq. 15; one walking direction), e.g. the spring torque the motors hold at its attack
+        configuration.  ``planner`` may be the trot's (one pair's model) or the pronk's (both pairs in parallel):
+        each diagonal pair's springs hold their own legs either way.
+
+        Args:
+            planner: The gait's planner (its reduced model integrates the stance).
+            energies: E^d values [J] within the planner's range.
+            k_alpha, k_r, r0: The design's springs [N m/rad, N/m, m].
+            direction: +1 / -1.
+
+        Returns:
+            ``[(E, constraints), ...]``; an energy without a feasible plan raises.
+
+        Raises:
+            InfeasibleGaitError, EnergyOutOfRangeError: from the planner.
+        """
+        springs = self._springs(k_alpha, k_r, r0)
+        out = []
+        for e in np.atleast_1d(np.asarray(energies, dtype=np.float64)):
+            quant = self._quantities(planner.model, planner.touchdown(float(e), direction), springs)
+            out.append((float(e), tuple(self._gait_constraints([quant], planner.model, r0, springs))))
+        return out
+
     def _springs(self, k_alpha: float, k_r: float, r0: float):  # type: ignore[no-untyped-def]
         from .robot.springs import JointSprings
 

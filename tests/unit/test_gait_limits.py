@@ -1,0 +1,76 @@
+"""Which limit binds along the gaits' range (DesignChecker.gait_limits, issue 11 item 2): the spring torque the
+motors hold at the attack configuration against finite differences of the pair potential, the trot's top energies
+past the hips' torque limit, the pronk inside every limit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbc_modes.design_checks import DesignChecker
+from wbc_modes.gaits import GaitLibrary
+from wbc_modes.robot.model import RobotModel
+from wbc_modes.robot.springs import JointSprings
+
+TABLE_I = (10.0, 650.0, 0.21)  # k_α [N m/rad], k_r [N/m], r0 [m]
+GAIT_CONSTRAINTS = {"touchdown_load", "reach", "fold", "leg_angle", "knee_clearance", "spring_torque",
+                    "retract_torque", "swing_torque"}
+
+
+@pytest.fixture(scope="module")
+def setup(model):
+    robot = RobotModel("elastic_quadruped")
+    return DesignChecker(robot, (0.5, 1.9), mu=0.8), GaitLibrary(model.params, mu=0.8), robot
+
+
+def _fd_attack_torque(robot, plan) -> float:
+    """max |∂U/∂q| over both pairs at the attack configuration, by central differences of the potential."""
+    springs = JointSprings(robot.desc, *TABLE_I)
+    worst, h = 0.0, 1e-6
+    for pair in springs.pairs:
+        q = pair.configuration(plan.p_atk)
+        for j in range(4):
+            dq = np.zeros(4)
+            dq[j] = h
+            worst = max(worst, abs(float(pair.potential_exact(q + dq) - pair.potential_exact(q - dq))) / (2 * h))
+    return worst
+
+
+def test_attack_torque_matches_the_potential_and_binds_at_the_trots_top_energies(setup):
+    checker, lib, robot = setup
+    planner = lib["trot"].planner
+    rows = dict(checker.gait_limits(planner, [14.0, 20.0], *TABLE_I))
+    assert set(rows) == {14.0, 20.0}
+    for e, cons in rows.items():
+        assert {c.name for c in cons} == GAIT_CONSTRAINTS
+        tq = next(c for c in cons if c.name == "spring_torque")
+        assert tq.value == pytest.approx(_fd_attack_torque(robot, planner.touchdown(e)), rel=1e-6)
+        assert tq.limit == 10.0  # [N m] the description's hip and knee limits
+    by_name = {e: {c.name: c for c in cons} for e, cons in rows.items()}
+    assert by_name[14.0]["spring_torque"].satisfied  # 8.9 N m
+    assert not by_name[20.0]["spring_torque"].satisfied  # 12.6 N m: the hind hips cannot hold the attack
+    assert min(by_name[20.0].values(), key=lambda c: c.normalized).name == "spring_torque"
+    # what else binds there is a torque too: the swing pair held short (8.0 N m against 0.8 τ_max)
+    assert {n for n, c in by_name[20.0].items() if not c.satisfied} <= {"spring_torque", "swing_torque"}
+
+
+def test_the_pronk_stays_inside_every_limit_up_to_20_j(setup):
+    checker, lib, _ = setup
+    (e, cons), = checker.gait_limits(lib["pronk"].planner, 20.0, *TABLE_I)
+    assert e == 20.0 and all(c.satisfied for c in cons), [c for c in cons if not c.satisfied]
+
+
+def test_the_range_limits_table_of_the_docs(capsys):
+    """docs/range/make_limits.py (docs/range.md's "Limits" table) runs and marks the trot from 16 J."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "docs" / "range" / "make_limits.py"
+    spec = importlib.util.spec_from_file_location("make_limits", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.main(["--energies", "15", "16", "20"])
+    rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith(("| trot", "| pronk"))]
+    assert len(rows) == 6
+    violated = {tuple(r.split("|")[1:3]) for r in rows if "violated" in r}
+    assert violated == {(" trot ", " 16 "), (" trot ", " 20 ")}
