@@ -60,17 +60,16 @@ def test_the_pronk_stays_inside_every_limit_up_to_20_j(setup):
     assert e == 20.0 and all(c.satisfied for c in cons), [c for c in cons if not c.satisfied]
 
 
-def test_the_range_limits_table_of_the_docs(capsys):
-    """docs/range/make_limits.py (docs/range.md's "Limits" table) runs and marks the trot from 16 J."""
-    import importlib.util
+def test_the_range_limits_table_of_the_docs():
+    """``python docs/range/make_limits.py`` (the README's command; docs/range.md's table) marks the trot from 16 J."""
+    import subprocess
+    import sys
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[2] / "docs" / "range" / "make_limits.py"
-    spec = importlib.util.spec_from_file_location("make_limits", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    mod.main(["--energies", "15", "16", "20"])
-    rows = [r for r in capsys.readouterr().out.splitlines() if r.startswith(("| trot", "| pronk"))]
-    assert len(rows) == 6
-    violated = {tuple(r.split("|")[1:3]) for r in rows if "violated" in r}
-    assert violated == {(" trot ", " 16 "), (" trot ", " 20 ")}
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "docs/range/make_limits.py"], cwd=root, capture_output=True, text=True,
+                         check=True, timeout=600).stdout
+    rows = [r.split("|") for r in out.splitlines() if r.startswith(("| trot", "| pronk"))]
+    assert len(rows) == 24  # 9.5 J and every integer energy 10-20 J, both gaits
+    violated = {(r[1].strip(), float(r[2])) for r in rows if "violated" in r[-2]}
+    assert violated == {("trot", e) for e in (16.0, 17.0, 18.0, 19.0, 20.0)}
