@@ -218,3 +218,18 @@ def test_coupled_A_takes_the_general_path_and_stays_optimal(model, swing_manifol
     np.testing.assert_allclose(cmd.u_p, weighted_distribution(model.H(q), model.J_xp(model.h(q)), cmd.wrench, A),
                                atol=1e-10)
     np.testing.assert_allclose(cmd.p, model.h(q), atol=1e-15)
+
+
+def test_set_damping_equals_a_controller_built_with_that_gain(model, swing_manifold):
+    """set_damping (the per-energy pitch damping) changes both paths exactly like constructing with D."""
+    D = np.diag([13.0, 13.0, 55.0])
+    changed = ModeController(model, swing_manifold, 14.0)
+    changed.set_damping(D)
+    built = ModeController(model, swing_manifold, 14.0, D=D)
+    for fast in (True, False):
+        changed._fast = built._fast = fast
+        for q, v in _off_mode_states(20, seed=7):
+            a, b = changed(q, v), built(q, v)
+            np.testing.assert_array_equal(a.wrench, b.wrench)
+    with pytest.raises(ParameterError, match="D"):
+        changed.set_damping(np.diag([13.0, 13.0, -1.0]))

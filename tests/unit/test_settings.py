@@ -129,3 +129,38 @@ def test_qp_settings_reach_the_stack():
 
     stack = default_stack(np.diag([4.3, 4.3, 0.1]), QPSettings(mu=0.6, fz_min=3.0))
     assert stack["friction_cone"].mu == 0.6 and stack["normal_force"].fz_min == 3.0
+
+
+def test_pitch_damping_follows_the_planned_stance(model):
+    """ModeGains.pitch_rate_decay: D_φφ = ln(1/ρ) / t_stance(E^d) on the controller, at start and after each E^d
+    change; the physics presets use ρ = 0.01 (the paper's 30 s⁻¹ on its 14 J trot), the anchored ones a fixed D."""
+    import math
+
+    import robots
+    from wbc_modes.control.controller import WholeBodyController
+    from wbc_modes.control.presets import PITCH_RATE_DECAY, preset
+    from wbc_modes.control.settings import ModeGains
+    from wbc_modes.errors import ParameterError
+    from wbc_modes.gaits import GaitLibrary
+    from wbc_modes.robot.model import RobotModel
+    from wbc_modes.robot.springs import JointSprings
+
+    desc = robots.load("elastic_quadruped")
+    robot, springs, lib = RobotModel(desc), JointSprings(desc), GaitLibrary(model.params, mu=0.8)
+    for gait in ("trot", "pronk"):
+        s = preset(gait)
+        assert s.mode.pitch_rate_decay == PITCH_RATE_DECAY == 0.01
+        assert preset(gait, "anchored").mode.pitch_rate_decay is None
+        c = WholeBodyController(robot, springs, s, lib, energy=14.0)
+        for e in (14.0, 15.0):
+            c._apply_energy(e)
+            t_s = lib[gait].planner.touchdown(e).t_stance
+            assert c.mode.D[2, 2] == pytest.approx(math.log(100.0) / t_s, rel=1e-12)
+            assert c.mode.D[0, 0] == 13.0 and c.mode.D[1, 1] == 13.0
+    trot14 = math.log(100.0) / lib["trot"].planner.touchdown(14.0).t_stance
+    assert trot14 == pytest.approx(30.0, rel=0.05)  # the paper's value where it was tuned
+    fixed = WholeBodyController(robot, springs, preset("trot", "anchored"), lib, energy=14.0)
+    assert fixed.mode.D[2, 2] == 30.0
+    for bad in (0.0, 1.0, -0.1, float("nan"), True):
+        with pytest.raises(ParameterError, match="pitch_rate_decay"):
+            ModeGains(pitch_rate_decay=bad)

@@ -264,6 +264,12 @@ class ModeController:
         self._energy_target = 0.0
         self.energy_target = energy_target
 
+    def set_damping(self, D: ArrayLike) -> None:
+        """Replace the derivative gain D of eq. (17) (same forms and checks as the constructor's), e.g. per E^d."""
+        self.D = _gain_matrix(D, "D", 3)
+        self._MD = self.model.M_b @ self.D
+        self._MD_f = self._MD.ravel().tolist()
+
     @property
     def energy_target(self) -> float:
         """E^d [J] (settable; validated against the manifold's range)."""

@@ -44,6 +44,14 @@ __all__ = [
 #: 38 ms at 11 J, 51 ms at 12 J, 73 ms at 14 J) and :func:`pronk_swing` uses the short-flight rules.
 PRONK_SHORT_FLIGHT_ENERGY = 11.5  # [J]
 
+#: The physics presets' pitch-rate decay per planned stance (``ModeGains.pitch_rate_decay``): D_φφ =
+#: ln(1/ρ) / t_stance(E^d).  ρ = 0.01 is the paper's D_φφ = 30 on its 14 J trot (t_stance 0.147 s: 31.3 s⁻¹) and
+#: follows the stance elsewhere: trot 24 s⁻¹ at 10 J, 35 s⁻¹ at 20 J; pronk 42 s⁻¹ at 10 J, 56 at 14 J, 59 at
+#: 20 J.  With the fixed 30 s⁻¹ the 20 J pronk's touch-down pitch alternated with a growing gap and it fell at
+#: 7.3 s (the full robot's passive pitch acceleration in stance, ≈ 13 rad/s² at 19 J, left ≈ 0.4 rad/s at
+#: take-off for a 0.126 s flight); measured in docs/range.md.
+PITCH_RATE_DECAY = 0.01
+
 
 def trot_swing(energy: float) -> SwingSettings:
     """Trot swing settings at E^d (interpolated between 10 J and 14 J, clamped); paper PD gains.
@@ -177,13 +185,19 @@ class PhysicsSwingSchedule:
 
 def trot_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
     """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`, ``design`` and SwingSettings
-    ``overrides``), its contact and QP settings as :func:`trot_anchored`."""
-    return replace(trot_anchored(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides))
+    ``overrides``) and its pitch damping from the plan's stance (:data:`PITCH_RATE_DECAY`), its contact and QP
+    settings as :func:`trot_anchored`."""
+    base = trot_anchored()
+    return replace(base, swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
+                   mode=replace(base.mode, pitch_rate_decay=PITCH_RATE_DECAY))
 
 
 def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
-    """The pronk with its swing settings from physics (one extension rule for short and long flights)."""
-    return replace(pronk_anchored(), swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides))
+    """The pronk with its swing settings from physics (one extension rule for short and long flights) and its
+    pitch damping from the plan's stance (:data:`PITCH_RATE_DECAY`)."""
+    base = pronk_anchored()
+    return replace(base, swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
+                   mode=replace(base.mode, pitch_rate_decay=PITCH_RATE_DECAY))
 
 
 def trot() -> ControllerSettings:

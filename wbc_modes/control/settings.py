@@ -234,12 +234,17 @@ class ModeGains:
         D: Derivative gain, same forms [1/s].
         gamma: Energy-injection gain γ [1/(J s)].
         A: GRF weight of the pseudo-inverse: 4 diagonal entries or a (4, 4) nested tuple.
+        pitch_rate_decay: ρ in (0, 1), or ``None``.  With it the pitch damping follows each energy's plan:
+            ``D_φφ = ln(1/ρ) / t_stance(E^d)``, so a pitch-rate error decays to ρ of itself within one planned
+            stance (eq. 17's u_st = −M_b(K e + D ė) on the pitch alone), whatever the stance lasts; ``None``: D
+            as given at every energy.  (ρ = 0.01 gives the paper's D_φφ = 30 on its 14 J trot: 31.3 s⁻¹.)
     """
 
     K: Any = (10.0, 10.0, 10.0)
     D: Any = (13.0, 13.0, 30.0)
     gamma: float = PAPER_GAINS["gamma"]
     A: Any = (1.0, 1e-3, 1.0, 1e-3)
+    pitch_rate_decay: float | None = None
 
     def __post_init__(self) -> None:
         from .mode_controller import _gain_matrix  # validates shape, finiteness, definiteness
@@ -248,6 +253,16 @@ class ModeGains:
             m = _gain_matrix(getattr(self, name), f"ModeGains.{name}", n)
             object.__setattr__(self, name, tuple(map(tuple, m.tolist())))
         _positive(self, "gamma")
+        rho = self.pitch_rate_decay
+        if rho is not None and (isinstance(rho, bool) or not isinstance(rho, (int, float)) or not 0.0 < rho < 1.0):
+            raise ParameterError(f"ModeGains.pitch_rate_decay must be in (0, 1) or None, got {rho!r}")
+
+    def damping(self, t_stance: float) -> np.ndarray:
+        """D at an energy whose planned stance lasts ``t_stance`` [s] (see ``pitch_rate_decay``) (3, 3) [1/s]."""
+        D = np.array(self.D, dtype=np.float64)
+        if self.pitch_rate_decay is not None:
+            D[2, 2] = math.log(1.0 / self.pitch_rate_decay) / t_stance
+        return D
 
     def as_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of :class:`~wbc_modes.control.mode_controller.ModeController`."""
