@@ -133,7 +133,8 @@ def test_qp_settings_reach_the_stack():
 
 def test_pitch_damping_follows_the_planned_stance(model):
     """ModeGains.pitch_rate_decay: D_φφ = ln(1/ρ) / t_stance(E^d) on the controller, at start and after each E^d
-    change; the physics presets use ρ = 0.01 (the paper's 30 s⁻¹ on its 14 J trot), the anchored ones a fixed D."""
+    change; the default pronk uses ρ = 0.01 (the paper's 30 s⁻¹ on its 14 J trot), the trot and the anchored presets
+    a fixed D."""
     import math
 
     import robots
@@ -147,10 +148,10 @@ def test_pitch_damping_follows_the_planned_stance(model):
 
     desc = robots.load("elastic_quadruped")
     robot, springs, lib = RobotModel(desc), JointSprings(desc), GaitLibrary(model.params, mu=0.8)
+    assert preset("pronk").mode.pitch_rate_decay == PITCH_RATE_DECAY == 0.01
+    assert preset("trot").mode.pitch_rate_decay is None and preset("pronk", "anchored").mode.pitch_rate_decay is None
     for gait in ("trot", "pronk"):
-        s = preset(gait)
-        assert s.mode.pitch_rate_decay == PITCH_RATE_DECAY == 0.01
-        assert preset(gait, "anchored").mode.pitch_rate_decay is None
+        s = with_overrides(preset(gait), {"pitch_rate_decay": PITCH_RATE_DECAY})
         c = WholeBodyController(robot, springs, s, lib, energy=14.0)
         for e in (14.0, 15.0):
             c._apply_energy(e)
@@ -159,8 +160,10 @@ def test_pitch_damping_follows_the_planned_stance(model):
             assert c.mode.D[0, 0] == 13.0 and c.mode.D[1, 1] == 13.0
     trot14 = math.log(100.0) / lib["trot"].planner.touchdown(14.0).t_stance
     assert trot14 == pytest.approx(30.0, rel=0.05)  # the paper's value where it was tuned
-    fixed = WholeBodyController(robot, springs, preset("trot", "anchored"), lib, energy=14.0)
-    assert fixed.mode.D[2, 2] == 30.0
+    for s in (preset("trot"), preset("pronk", "anchored")):
+        fixed = WholeBodyController(robot, springs, s, lib, energy=14.0)
+        fixed._apply_energy(15.0)
+        assert fixed.mode.D[2, 2] == 30.0
     for bad in (0.0, 1.0, -0.1, float("nan"), True):
         with pytest.raises(ParameterError, match="pitch_rate_decay"):
             ModeGains(pitch_rate_decay=bad)

@@ -44,12 +44,15 @@ __all__ = [
 #: 38 ms at 11 J, 51 ms at 12 J, 73 ms at 14 J) and :func:`pronk_swing` uses the short-flight rules.
 PRONK_SHORT_FLIGHT_ENERGY = 11.5  # [J]
 
-#: The physics presets' pitch-rate decay per planned stance (``ModeGains.pitch_rate_decay``): D_φφ =
-#: ln(1/ρ) / t_stance(E^d).  ρ = 0.01 is the paper's D_φφ = 30 on its 14 J trot (t_stance 0.147 s: 31.3 s⁻¹) and
-#: follows the stance elsewhere: trot 24 s⁻¹ at 10 J, 35 s⁻¹ at 20 J; pronk 42 s⁻¹ at 10 J, 56 at 14 J, 59 at
-#: 20 J.  With the fixed 30 s⁻¹ the 20 J pronk's touch-down pitch alternated with a growing gap and it fell at
-#: 7.3 s (the full robot's passive pitch acceleration in stance, ≈ 13 rad/s² at 19 J, left ≈ 0.4 rad/s at
-#: take-off for a 0.126 s flight); measured in docs/range.md.
+#: The pronk's pitch-rate decay per planned stance (``ModeGains.pitch_rate_decay``): D_φφ = ln(1/ρ) / t_stance(E^d),
+#: 42 s⁻¹ at 10 J, 56 at 14 J, 59 at 20 J.  With the paper's fixed 30 s⁻¹ a pitch-rate error decays to only
+#: e^(−30 t_stance) = 2–10 % within the pronk's 0.078–0.129 s stances, and the 20 J pronk's touch-down pitch
+#: alternated with a growing gap until it fell at 7.3 s (the full robot's passive pitch acceleration in stance,
+#: ≈ 13 rad/s² at 19 J, left ≈ 0.4 rad/s at take-off for a 0.126 s flight).  ρ = 0.01 is what the paper's D gives
+#: its 14 J trot (t_stance 0.147 s: 31.3 s⁻¹).  The trot keeps the fixed D: its stances (0.13–0.22 s) already get
+#: 0.15–2 %, and with this rule (24–35 s⁻¹) it gained nothing (19 / 20 J: 1.86° / 2.41° against 1.89° / 2.50°)
+#: while at 16.5 J (33 s⁻¹) it settled on a second limit cycle, 2.07° at 1.03 of the planned speed (0.97° at
+#: 1.07 with 30 s⁻¹).  Measured in docs/range.md.
 PITCH_RATE_DECAY = 0.01
 
 
@@ -185,11 +188,9 @@ class PhysicsSwingSchedule:
 
 def trot_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
     """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`, ``design`` and SwingSettings
-    ``overrides``) and its pitch damping from the plan's stance (:data:`PITCH_RATE_DECAY`), its contact and QP
-    settings as :func:`trot_anchored`."""
-    base = trot_anchored()
-    return replace(base, swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
-                   mode=replace(base.mode, pitch_rate_decay=PITCH_RATE_DECAY))
+    ``overrides``), its contact, QP and mode settings as :func:`trot_anchored` (the paper's fixed D: see
+    :data:`PITCH_RATE_DECAY`)."""
+    return replace(trot_anchored(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides))
 
 
 def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
