@@ -170,6 +170,9 @@ class PyBulletWorld:
             self.ground = int(self.terrain.build(cid))
         pb.changeDynamics(self.ground, -1, lateralFriction=1.0, rollingFriction=0.0, spinningFriction=0.0,
                           restitution=0.0, contactStiffness=1e30, contactDamping=0.0, physicsClientId=cid)
+        #: +1, or -1 where Bullet reports this ground's friction on the robot with the wrong sign (see
+        #: :func:`_friction_report_sign`).
+        self._friction_sign = 1.0 if self.terrain is None else _friction_report_sign(self.terrain)
         try:
             self.body = pb.loadURDF(self.desc.urdf, useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
                                     physicsClientId=cid)
@@ -254,7 +257,8 @@ class PyBulletWorld:
             # contactNormalOnB points from the ground (B) to the robot (A): the force on the robot is
             # normalForce * n; lateralFriction{1,2} are signed magnitudes along lateralFrictionDir{1,2}
             # acting on A as well (checked in tests/integration/test_world.py against momentum balance).
-            f = cp[9] * np.asarray(cp[7]) + cp[10] * np.asarray(cp[11]) + cp[12] * np.asarray(cp[13])
+            f = cp[9] * np.asarray(cp[7]) + self._friction_sign * (cp[10] * np.asarray(cp[11])
+                                                                   + cp[12] * np.asarray(cp[13]))
             self._forces[k, 0] += f[0]
             self._forces[k, 1] += f[2]
             if cp[9] > 0.0:
@@ -395,3 +399,37 @@ class PyBulletWorld:
             self.close()
         except Exception:
             pass
+
+
+def _friction_report_sign(terrain: Any) -> float:
+    """+1 if ``getContactPoints(bodyA=robot, bodyB=ground)`` reports the friction on the robot, -1 if it
+    reports the friction on the ground.
+
+    Bullet orders a contact manifold by shape type; when the ground is the manifold's first body (a sphere on
+    a box or a height field, not on a plane) PyBullet swaps the normal and the points for the caller's order
+    but not the lateral friction, whose reported force then has the wrong sign (the physics is right: plane
+    and box floors give the same motion to the digit).  Measured here, not assumed: a sphere pushed along +x
+    slides on the terrain's flat floor (x < ``x_start``) in a scratch client, where friction must point to −x.
+    """
+    cid = pb.connect(pb.DIRECT)
+    try:
+        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+        ground = int(terrain.build(cid))
+        pb.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=cid)
+        x = float(terrain.x0) - 0.5
+        r = 0.01
+        ball = pb.createMultiBody(0.1, pb.createCollisionShape(pb.GEOM_SPHERE, radius=r, physicsClientId=cid),
+                                  basePosition=[x, 0.0, terrain.height(x) + r], physicsClientId=cid)
+        pb.changeDynamics(ball, -1, lateralFriction=0.5, physicsClientId=cid)
+        fx = 0.0  # the reported friction along x, summed over the steps (a height field's contacts flicker)
+        for _ in range(30):  # 1 N against at most 0.49 N of friction: it slides along +x
+            pos = pb.getBasePositionAndOrientation(ball, physicsClientId=cid)[0]
+            pb.applyExternalForce(ball, -1, [1.0, 0.0, 0.0], pos, pb.WORLD_FRAME, physicsClientId=cid)
+            pb.stepSimulation(physicsClientId=cid)
+            cps = pb.getContactPoints(bodyA=ball, bodyB=ground, physicsClientId=cid)
+            fx += sum(cp[10] * cp[11][0] + cp[12] * cp[13][0] for cp in cps)
+        if abs(fx) < 1e-3:
+            raise SimulationError(f"friction probe on the {terrain.kind!r} terrain saw no friction (f_x = {fx!r} N)")
+        return 1.0 if fx < 0.0 else -1.0
+    finally:
+        pb.disconnect(cid)

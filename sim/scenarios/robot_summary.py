@@ -8,7 +8,8 @@ assembled from the functions of :mod:`sim.metrics` on it.
 Summary keys (:meth:`RobotScenario.summary`; *new* marks the keys added with :mod:`sim.metrics`).  Always:
 ``scenario, gait, springs, energy_target, planned_speed`` (*new*: the planner's speed at ``energy_target``
 [m/s]), ``requested_speed, duration, sim_time, strides, fell, fall_reason, ticks, wall_time_s,
-real_time_factor`` and ``energy_switch`` for a speed change.  With at least 2 ticks in the metrics window
+real_time_factor``, ``spring_estimate`` (the controller's final estimate of the plant's k_α, k_r and r0
+over its model's, :mod:`wbc_modes.control.spring_adapt`; None when it is off) and ``energy_switch`` for a speed change.  With at least 2 ticks in the metrics window
 (the ticks after the first :data:`TRANSIENT` = 2 s; the whole run if it is shorter than 4 s), over that window
 unless said otherwise:
 
@@ -166,6 +167,8 @@ class RobotSummaryMixin:
             "ticks": int(n),
             "wall_time_s": float(self._wall),
             "real_time_factor": float(n * self.dt / self._wall) if self._wall > 0 else None,
+            "spring_estimate": (dict(zip(("k_alpha", "k_r", "r0"), self.ctrl.spring_estimate.factors))
+                                if self.ctrl.spring_estimate is not None else None),
         }
         if self.energy_switch is not None:
             out["energy_switch"] = [float(self.energy_switch[0]), float(self.energy_switch[1])]

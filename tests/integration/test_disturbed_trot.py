@@ -91,18 +91,20 @@ def test_qp_failure_ends_the_run_cleanly(tmp_path: Path) -> None:
 
 
 def test_scuff_reflex_carries_the_14J_trot_over_a_stiffer_radial_spring() -> None:
-    """k_r x 1.1 on the plant only: the swing legs cannot shorten as far as the nominal spring compensation
-    expects and a foot drags on the ground; with the scuff reflex (the default) the trot runs on, without it
-    (``scuff_clearance = 0``) it pitches over (measured: at 0.87 s)."""
+    """k_r x 1.1 on the plant only, with the model's springs (``spring_adaptation = 0``): the swing legs cannot
+    shorten as far as the nominal spring compensation expects and a foot drags on the ground; with the scuff
+    reflex (the default) the trot runs on, without it (``scuff_clearance = 0``) it pitches over (measured: at
+    0.87 s).  The springs' estimate (the default) holds it without the reflex too."""
     out = {}
-    for reflex in (True, False):
-        opts: dict[str, Any] = {"qp_save_dir": None, "disturbances": {"mismatch": {"k_r": 1.1}}}
-        if not reflex:
-            opts["controller"] = {"scuff_clearance": 0.0}
+    for name, ctrl in (("reflex", {"spring_adaptation": 0.0}),
+                       ("neither", {"spring_adaptation": 0.0, "scuff_clearance": 0.0}),
+                       ("estimate", {"scuff_clearance": 0.0})):
+        opts: dict[str, Any] = {"qp_save_dir": None, "disturbances": {"mismatch": {"k_r": 1.1}}, "controller": ctrl}
         sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=3.0, options=opts))
-        out[reflex] = Runner(sc, progress=False, keep_log=False).run().summary
-    assert out[True]["fell"] is False and out[True]["mean_speed"] > 0.9 * out[True]["planned_speed"]
-    assert out[False]["fell"] is True and "pitch" in out[False]["fall_reason"]
+        out[name] = Runner(sc, progress=False, keep_log=False).run().summary
+    assert out["reflex"]["fell"] is False and out["reflex"]["mean_speed"] > 0.9 * out["reflex"]["planned_speed"]
+    assert out["neither"]["fell"] is True and "pitch" in out["neither"]["fall_reason"]
+    assert out["estimate"]["fell"] is False and out["estimate"]["mean_speed"] > 0.9 * out["estimate"]["planned_speed"]
 
 
 def test_ground_estimate_carries_the_14J_trot_up_a_slope() -> None:
@@ -120,12 +122,13 @@ def test_ground_estimate_carries_the_14J_trot_up_a_slope() -> None:
 
 
 def test_swing_observer_carries_the_14J_trot_over_longer_springs() -> None:
-    """r0 x 1.05 on the plant only: the swing legs' springs push them longer than the model's; with the
-    disturbance observer (opt-in, ``observer_time_constant`` = 10 ms) the trot runs on, without it (the
-    default) it pitches over (measured: at 1.55 s)."""
+    """r0 x 1.05 on the plant only, with the model's springs (``spring_adaptation = 0``): the swing legs' springs
+    push them longer than the model's; with the disturbance observer (opt-in, ``observer_time_constant`` = 10 ms)
+    the trot runs on, without it it pitches over (measured: at 1.55 s)."""
     out = {}
     for t_o in (0.01, 0.0):
-        opts: dict[str, Any] = {"qp_save_dir": None, "controller": {"observer_time_constant": t_o},
+        opts: dict[str, Any] = {"qp_save_dir": None,
+                                "controller": {"observer_time_constant": t_o, "spring_adaptation": 0.0},
                                 "disturbances": {"mismatch": {"r0": 1.05}}}
         sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=4.0, options=opts))  # metrics after 2 s
         out[t_o] = Runner(sc, progress=False, keep_log=False).run().summary

@@ -146,6 +146,25 @@ def test_joint_torques_springs_and_friction_reach_the_dynamics(world):
 
 def test_foot_force_sensor_momentum_balance(world):
     """Σ_feet F dt = Δ(total linear momentum) + m g T: the sensor's sign and frame are right."""
+    _momentum_balance(world)
+
+
+@pytest.mark.parametrize("ground", [{"terrain": "step", "step_height": 0.02}, {"terrain": "slope", "slope_deg": 3.0},
+                                    {"terrain": "heightfield", "rms": 0.005}])
+def test_foot_force_sensor_momentum_balance_on_terrain(eq, ground):
+    """The same balance on a terrain's flat floor: Bullet reports a box floor's friction with the wrong sign
+    (a sphere on a box, unlike on a plane), which the world measures and undoes (``_friction_report_sign``)."""
+    from sim.disturbances import Ground
+    from sim.terrain import Terrain
+
+    w = PyBulletWorld(eq, dt=1e-3, terrain=Terrain(Ground.parse(ground)))
+    try:
+        _momentum_balance(w)
+    finally:
+        w.close()
+
+
+def _momentum_balance(world):
     q0 = world.default_q0()
     q0[1] += 0.02
     v0 = np.zeros(11)

@@ -38,6 +38,7 @@ from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
 from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule, bind_schedule
+from .spring_adapt import SpringEstimator
 from .stance import StanceController, StanceResult
 from .state_machine import ContactEvent
 from .tick import ControlOutput, RobotState, TickState
@@ -128,6 +129,13 @@ class WholeBodyController:
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
         #: Swing-leg disturbance observer (``SwingSettings.observer_time_constant``; built on first use).
         self.observer: SwingDisturbanceObserver | None = None
+        #: The springs' parameter estimate (``settings.spring_adaptation``; None: off, or no springs).
+        self.spring_estimate: SpringEstimator | None = None
+        if s.spring_adaptation > 0.0 and springs is not None:
+            p = springs.params
+            self.spring_estimate = SpringEstimator((p.k_alpha, p.k_r, p.k_r * p.r0), s.spring_adaptation,
+                                                   s.spring_adaptation_settle,
+                                                   estimate=s.spring_adaptation_parameters)
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
@@ -228,6 +236,8 @@ class WholeBodyController:
         self.flight_energy.end_flight()
         if self.observer is not None:
             self.observer.reset()
+        if self.spring_estimate is not None:
+            self.spring_estimate.reset()
         self._tau_prev_total[:] = 0.0
         self.ticks = 0
         self.stance.n_mode_failures = 0
@@ -287,6 +297,13 @@ class WholeBodyController:
             else:
                 M, h = self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v)
             self.observer.record(tick.t, tick.v, M, h, tau_total)
+        se = self.spring_estimate
+        if se is not None:  # this tick's terms for the next tick's spring estimate
+            if stance:
+                se.record(tick.t, tick.v, dyn.M, dyn.h, tau_total, dyn.J, [self._leg_idx[f] for f in dyn.feet])
+            else:
+                se.record(tick.t, tick.v, self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v),
+                          tau_total, None, [])
         out = self._output(tick, ev, stance, st, tau_stance, tau_swing, tau_motor, tau_total, energy, q_des, t0)
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:
             self._apply_energy(self._schedule.next_energy(self.energy_target, self._target))
@@ -303,7 +320,13 @@ class WholeBodyController:
         ql = (self._jsign * qj).tolist()
         pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], self.l1, self.l2) for i in range(4)]
         beta, r = np.array([b for b, _ in pol]), np.array([rr for _, rr in pol])
-        tau_spring = self.springs.torques(qj) if self.springs is not None else self._zeros8.copy()
+        se = self.spring_estimate
+        if se is None:
+            tau_spring = self.springs.torques(qj) if self.springs is not None else self._zeros8.copy()
+        else:  # the plant's springs θ + Δθ̂ (eq. 1 of spring_adapt), Δθ̂ up to the last tick
+            se.update(float(state.t), v, forces, float(state.t) - self.phase.phase_start,
+                      self.settings.contact.force_threshold)
+            tau_spring = se.spring_torques(self.springs, qj)
         return TickState(float(state.t), q, v, qj, vj, forces, beta, r, tau_spring,
                          -self.settings.joint_friction * vj)
 
@@ -393,7 +416,10 @@ class WholeBodyController:
             sw = mask > 0
             q_ff = tick.qj.copy()
             q_ff[sw] = q_des[sw]
-            f_k = np.where(sw, -self.springs.torques(q_ff), f_k)
+            tau_ff = self.springs.torques(q_ff)
+            if self.spring_estimate is not None:
+                tau_ff = tau_ff + self.spring_estimate.correction(self.springs, q_ff)
+            f_k = np.where(sw, -tau_ff, f_k)
         tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
         T_o = fs.observer_time_constant
         if T_o > 0.0:  # minus the torque the model does not explain, on swing legs with unloaded feet

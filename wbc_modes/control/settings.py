@@ -293,6 +293,13 @@ class ControllerSettings:
             ballistic centre of mass, conserved as the robot's is) or ``"trunk"`` (the trunk's height and speed
             with the legs at the attack configuration, which the swinging legs move).  Only reported: no control
             law reads it.
+        spring_adaptation: T_a, the window of the springs' k_α, k_r, r0 estimate [s]
+            (:mod:`wbc_modes.control.spring_adapt`; 0: the model's springs are used as they are).
+        spring_adaptation_settle: Time after a phase change before the estimate reads a tick [s].
+        spring_adaptation_parameters: Which of ``"k_alpha"``, ``"k_r"``, ``"r0"`` are estimated (default k_α and
+            r0: k_r's column is nearly parallel to k_r r0's while the legs have similar lengths, and under 2 ms of
+            actuation delay the pair drifted to k_r × 1.07–1.5 and dropped the 14 J trot; a k_r error is then
+            carried by r0 at the legs' lengths).
     """
 
     gait: str = "trot"
@@ -308,6 +315,9 @@ class ControllerSettings:
     ground: str = "plane"
     ground_stances: int = 2
     flight_energy: str = "com"
+    spring_adaptation: float = 0.0  # [s]
+    spring_adaptation_settle: float = 0.005  # [s]
+    spring_adaptation_parameters: tuple[str, ...] = ("k_alpha", "r0")
 
     def __post_init__(self) -> None:
         if self.gait not in ("trot", "pronk"):
@@ -320,7 +330,7 @@ class ControllerSettings:
                 )
         if self.swing_schedule is not None and not callable(self.swing_schedule):
             raise ParameterError(f"ControllerSettings.swing_schedule must be callable or None, got {self.swing_schedule!r}")
-        _nonneg(self, "joint_friction")
+        _nonneg(self, "joint_friction", "spring_adaptation", "spring_adaptation_settle")
         if self.tau_limits is not None:
             lim = np.asarray(self.tau_limits, dtype=np.float64)
             if lim.shape != (8,) or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
@@ -337,6 +347,13 @@ class ControllerSettings:
         if self.flight_energy not in FLIGHT_ENERGY_MODELS:
             raise ParameterError(
                 f"ControllerSettings.flight_energy must be one of {FLIGHT_ENERGY_MODELS}, got {self.flight_energy!r}")
+        from .spring_adapt import PARAMETERS
+
+        est = self.spring_adaptation_parameters
+        if (isinstance(est, str) or not est or any(p not in PARAMETERS for p in est) or len(set(est)) != len(est)):
+            raise ParameterError(
+                f"ControllerSettings.spring_adaptation_parameters must be a non-empty subset of {PARAMETERS}, got {est!r}")
+        object.__setattr__(self, "spring_adaptation_parameters", tuple(est))
         if not isinstance(self.initial_group, int) or self.initial_group < 0:
             raise ParameterError(f"ControllerSettings.initial_group must be an index >= 0, got {self.initial_group!r}")
 

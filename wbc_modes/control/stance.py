@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import NumericalError, ParameterError
-from ..robot.springs import pair_spring_scalar
+from ..robot.spring_kernels import pair_spring_scalar
 from .phase import passive_margin
 from .qp import QPInputs, pseudo_inverse_torques, solve_passive
 
@@ -125,7 +125,7 @@ class StanceController:
         """E_st of eq. (18): ½ ẋ_bᵀ M_b ẋ_b + m g (z - z_feet) + U_k of the group's pairs [J].
 
         U_k of each pair (eq. 10 through the closed chain) by the springs' scalar kernel
-        (:func:`~wbc_modes.robot.springs.pair_spring_scalar`, the closed form of ``potential_exact``);
+        (:func:`~wbc_modes.robot.spring_kernels.pair_spring_scalar`, the closed form of ``potential_exact``);
         ``potential_exact`` where the kernel cannot evaluate it (non-finite angles, a foot at its hip).
         """
         v0, v1, v2 = tick.v[:3].tolist()

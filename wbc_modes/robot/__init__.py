@@ -34,6 +34,7 @@ _LAZY = {
     "PairConstants": ".springs",
     "PairGeometry": ".springs",
     "PairSpring": ".springs",
+    "pair_spring_regressors": ".spring_kernels",
     "pair_spring_scalar": ".springs",
     "PolynomialCoefficients": ".spring_fit",
     "PolynomialFit": ".spring_fit",

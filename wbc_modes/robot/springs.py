@@ -41,7 +41,6 @@ on floats: small numpy arrays cost about a microsecond per operation); batches u
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
 import numpy as np
@@ -52,6 +51,7 @@ from ..params import SagittalParams
 from ..reduced.model import ReducedModel
 from .kinematics import PlanarLeg, pair_configuration, pair_polar, planar_legs
 from .spring_fit import PolynomialCoefficients, PolynomialFit, PolynomialPairMixin
+from .spring_kernels import pair_spring_regressors, pair_spring_scalar
 
 if TYPE_CHECKING:  # pragma: no cover
     from robots import RobotDescription
@@ -63,6 +63,7 @@ __all__ = [
     "PairSpring",
     "PlanarLeg",
     "PolynomialFit",
+    "pair_spring_regressors",
     "pair_spring_scalar",
     "planar_legs",
 ]
@@ -121,54 +122,6 @@ class PairConstants(NamedTuple):
                    *map(float, front.u1 + front.u2), float(front.hip[0] - hind.hip[0]),
                    float(front.hip[1] - hind.hip[1]), float(params.k_alpha), float(params.k_r),
                    float(params.r0))
-
-
-def pair_spring_scalar(q1: float, q2: float, q3: float, q4: float, c: PairConstants,
-                       want_torques: bool = True) -> tuple[float, float, float, float, float]:
-    """One pair's ``(τ_H,hip, τ_H,knee, τ_F,hip, τ_F,knee, U)`` [N m, J] at one configuration, in floats.
-
-    The same closed form as :meth:`PairSpring.torques_exact` / :meth:`PairSpring.potential_exact`,
-    ``U = U_k(p(q))`` of eq. (10) with p(q) the polar coordinates relative to the feet line (eq. 5) and
-    ``τ = (∂p/∂q)^T f_k(p)`` (eq. 11 by the chain rule), fused into scalar ``math`` operations.  With
-    ``want_torques=False`` the torques are returned as 0 and only U is computed.
-
-    Raises:
-        ValueError, ZeroDivisionError: Non-finite angles, or a foot exactly at its hip (r = 0);
-            :class:`JointSprings` then falls back to the numpy form (which yields nan / inf like before).
-    """
-    cos, sin, atan2, sqrt = math.cos, math.sin, math.atan2, math.sqrt
-    sgh, u1hx, u1hz, u2hx, u2hz, sgf, u1fx, u1fz, u2fx, u2fz, span_x, span_z, ka, kr, r0 = c
-    # per leg: A = a1 + a2 = foot - hip (= -s), B = a2; J columns σ perp(A), σ perp(B)
-    t1, t12 = sgh * q1, sgh * (q1 + q2)
-    c1, s1, c12, s12 = cos(t1), sin(t1), cos(t12), sin(t12)
-    Bhx, Bhz = c12 * u2hx - s12 * u2hz, s12 * u2hx + c12 * u2hz
-    Ahx, Ahz = c1 * u1hx - s1 * u1hz + Bhx, s1 * u1hx + c1 * u1hz + Bhz
-    t1, t12 = sgf * q3, sgf * (q3 + q4)
-    c1, s1, c12, s12 = cos(t1), sin(t1), cos(t12), sin(t12)
-    Bfx, Bfz = c12 * u2fx - s12 * u2fz, s12 * u2fx + c12 * u2fz
-    Afx, Afz = c1 * u1fx - s1 * u1fz + Bfx, s1 * u1fx + c1 * u1fz + Bfz
-    shx, shz, sfx, sfz = -Ahx, -Ahz, -Afx, -Afz
-    dx, dz = span_x + Afx - Ahx, span_z + Afz - Ahz  # foot_F - foot_H
-    beta = atan2(dz, dx)  # the ground line through both feet, in the trunk frame
-    rh2, rf2 = shx * shx + shz * shz, sfx * sfx + sfz * sfz
-    rh, rf = sqrt(rh2), sqrt(rf2)
-    a_h, a_f = -atan2(shx, shz) - beta, -atan2(sfx, sfz) - beta  # eq. (5) relative to the feet line
-    e_h, e_f = rh - r0, rf - r0
-    U = 0.5 * ka * (a_h * a_h + a_f * a_f) + 0.5 * kr * (e_h * e_h + e_f * e_f)  # eq. (10)
-    if not want_torques:
-        return 0.0, 0.0, 0.0, 0.0, U
-    f_ah, f_af, f_rh, f_rf = -ka * a_h, -ka * a_f, -kr * e_h, -kr * e_f  # eq. (11)
-    d2 = dx * dx + dz * dz
-    if d2 < 1e-12:
-        d2 = 1e-12
-    bx, bz = -dz / d2, dx / d2  # ∂β/∂d
-    # w = Σ f_i ∂p_i/∂foot per foot, then τ = J^T w
-    whx = f_ah * (shz / rh2 + bx) + f_af * bx - f_rh * shx / rh
-    whz = f_ah * (-shx / rh2 + bz) + f_af * bz - f_rh * shz / rh
-    wfx = -f_ah * bx + f_af * (sfz / rf2 - bx) - f_rf * sfx / rf
-    wfz = -f_ah * bz + f_af * (-sfx / rf2 - bz) - f_rf * sfz / rf
-    return (sgh * (-Ahz * whx + Ahx * whz), sgh * (-Bhz * whx + Bhx * whz),
-            sgf * (-Afz * wfx + Afx * wfz), sgf * (-Bfz * wfx + Bfx * wfz), U)
 
 
 class PairSpring(PolynomialPairMixin):
@@ -347,7 +300,6 @@ class JointSprings:
         self._single = (self._n_joints,)
         self._kernel = tuple((sp.constants, tuple(int(i) for i in idx))
                              for sp, idx in zip(self.pairs, self.pair_indices))
-
     @property
     def fit(self) -> PolynomialFit | None:
         """Polynomial fit report of the first pair (None in exact mode)."""
@@ -377,6 +329,21 @@ class JointSprings:
             qp = q[..., idx]
             out[..., idx] = sp.torques_exact(qp) if self.mode == "exact" else sp.torques_polynomial(qp)
         return out
+
+    def parameter_gradients(self, q_joints: ArrayLike) -> Array:
+        """∂τ_k/∂θ for θ = (k_α, k_r, k_r r0) (8, 3) [N m/(N m/rad), N m/(N/m), N m/N] at one configuration.
+
+        Eq. (10) is linear in θ (U_k = ½ k_α Σ α² + ½ k_r Σ r² − k_r r0 Σ r + const), so
+        τ_k(q; θ + Δθ) = τ_k(q; θ) + (∂τ_k/∂θ) Δθ exactly, and τ_k = (∂τ_k/∂θ) θ; column 3 is ∂τ_k/∂r0 / k_r
+        (:func:`pair_spring_regressors`).
+        """
+        v = np.asarray(q_joints, dtype=float).tolist()
+        out = [[0.0, 0.0, 0.0] for _ in range(self._n_joints)]
+        for c, (i0, i1, i2, i3) in self._kernel:
+            a, b, d = pair_spring_regressors(v[i0], v[i1], v[i2], v[i3], c)
+            for j, i in enumerate((i0, i1, i2, i3)):
+                out[i] = [a[j], b[j], d[j]]
+        return np.array(out)
 
     def potential(self, q_joints: ArrayLike) -> Array:
         """Total spring potential Σ_pairs U_k(p_pair(q)) [J] (exact; eq. 10); one configuration: scalar kernel."""

@@ -1,0 +1,61 @@
+"""The springs' estimate in closed loop (a PyBullet plant with other springs than the controller's model): it
+finds the plant's r0 and k_α and holds the trot the model's r0 drops."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from sim.runner import Runner
+from sim.scenarios import ScenarioConfig
+from sim.scenarios.robot import TrotScenario
+
+
+def _trot(duration: float, r0: float | None, **ctrl: Any) -> TrotScenario:
+    opts: dict[str, Any] = {"qp_save_dir": None, "controller": ctrl}
+    if r0 is not None:
+        opts["disturbances"] = {"mismatch": {"r0": r0}}
+    return TrotScenario(ScenarioConfig("trot", energy=14.0, duration=duration, options=opts))
+
+
+@pytest.mark.parametrize("factor", [0.9, 1.1])
+def test_estimate_finds_the_plants_rest_length_before_the_first_landing(factor: float) -> None:
+    """The drop from rest (first touch-down at t ≈ 0.12 s) is enough for the least squares: r0 within 0.5 %."""
+    sc = _trot(0.5, factor)
+    assert sc.ctrl.settings.spring_adaptation > 0  # on in the default preset
+    while sc.step() and not sc.n_touchdowns:
+        pass
+    assert 0.1 < sc.time < 0.2
+    k_alpha, k_r, r0 = sc.ctrl.spring_estimate.factors
+    assert r0 == pytest.approx(factor, abs=0.005) and k_r == 1.0 and k_alpha == pytest.approx(1.0, abs=0.01)
+    while sc.step():
+        pass
+    assert sc.time == pytest.approx(0.5) and not sc._fell
+    assert sc.ctrl.spring_estimate.factors[2] == pytest.approx(factor, abs=0.005)
+
+
+def test_estimate_finds_a_softer_k_alpha() -> None:
+    sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=1.0, options={
+        "qp_save_dir": None, "disturbances": {"mismatch": {"k_alpha": 0.9}}}))
+    s = Runner(sc, progress=False, keep_log=False).run().summary
+    assert s["fell"] is False
+    assert s["spring_estimate"]["k_alpha"] == pytest.approx(0.9, abs=0.02)
+    assert s["spring_estimate"]["r0"] == pytest.approx(1.0, abs=0.005)
+
+
+def test_estimate_stays_near_the_model_without_a_mismatch() -> None:
+    s = Runner(_trot(2.0, None), progress=False, keep_log=False).run().summary
+    assert s["fell"] is False
+    est = s["spring_estimate"]
+    assert est["k_alpha"] == pytest.approx(1.0, abs=0.01) and est["r0"] == pytest.approx(1.0, abs=0.005)
+
+
+def test_shorter_springs_drop_the_model_and_not_the_estimate() -> None:
+    """r0 × 0.9: with the model's r0 the held attack legs sit 3 cm short and the trot falls at its first landing
+    (0.16 s); with the estimate it trots."""
+    off = Runner(_trot(1.5, 0.9, spring_adaptation=0.0), progress=False, keep_log=False).run().summary
+    assert off["fell"] is True and off["sim_time"] < 0.3 and off["spring_estimate"] is None
+    on = Runner(_trot(1.5, 0.9), progress=False, keep_log=False).run().summary
+    assert on["fell"] is False and on["strides"] >= 4
+    assert on["spring_estimate"]["r0"] == pytest.approx(0.9, abs=0.005)

@@ -1,0 +1,92 @@
+"""The pair springs' closed forms on plain floats (eqs. 5, 10, 11): the controller's per-tick kernels.
+
+:func:`pair_spring_scalar` is the closed form of :meth:`~wbc_modes.robot.springs.PairSpring.torques_exact` /
+``potential_exact`` fused into scalar ``math`` operations; :func:`pair_spring_regressors` the torques' derivatives
+in (k_α, k_r, k_r r0), in which eq. (10) is linear.  Both share one evaluation of the closed chain
+(:func:`_pair_geometry_scalar`) and its chain rule (:func:`_pair_torque_scalar`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .springs import PairConstants
+
+__all__ = ["pair_spring_regressors", "pair_spring_scalar"]
+
+
+def _pair_geometry_scalar(q1: float, q2: float, q3: float, q4: float, c: PairConstants) -> tuple[float, ...]:
+    """The closed chain of one pair at one configuration, in floats: ``(a_h, a_f, r_h, r_f)`` (eq. 5 relative to
+    the feet line) followed by what :func:`_pair_torque_scalar` needs to apply ``(∂p/∂q)ᵀ``."""
+    cos, sin, atan2, sqrt = math.cos, math.sin, math.atan2, math.sqrt
+    sgh, u1hx, u1hz, u2hx, u2hz, sgf, u1fx, u1fz, u2fx, u2fz, span_x, span_z = c[:12]
+    # per leg: A = a1 + a2 = foot - hip (= -s), B = a2; J columns σ perp(A), σ perp(B)
+    t1, t12 = sgh * q1, sgh * (q1 + q2)
+    c1, s1, c12, s12 = cos(t1), sin(t1), cos(t12), sin(t12)
+    Bhx, Bhz = c12 * u2hx - s12 * u2hz, s12 * u2hx + c12 * u2hz
+    Ahx, Ahz = c1 * u1hx - s1 * u1hz + Bhx, s1 * u1hx + c1 * u1hz + Bhz
+    t1, t12 = sgf * q3, sgf * (q3 + q4)
+    c1, s1, c12, s12 = cos(t1), sin(t1), cos(t12), sin(t12)
+    Bfx, Bfz = c12 * u2fx - s12 * u2fz, s12 * u2fx + c12 * u2fz
+    Afx, Afz = c1 * u1fx - s1 * u1fz + Bfx, s1 * u1fx + c1 * u1fz + Bfz
+    shx, shz, sfx, sfz = -Ahx, -Ahz, -Afx, -Afz
+    dx, dz = span_x + Afx - Ahx, span_z + Afz - Ahz  # foot_F - foot_H
+    beta = atan2(dz, dx)  # the ground line through both feet, in the trunk frame
+    rh2, rf2 = shx * shx + shz * shz, sfx * sfx + sfz * sfz
+    rh, rf = sqrt(rh2), sqrt(rf2)
+    a_h, a_f = -atan2(shx, shz) - beta, -atan2(sfx, sfz) - beta  # eq. (5) relative to the feet line
+    d2 = max(dx * dx + dz * dz, 1e-12)
+    return (a_h, a_f, rh, rf, -dz / d2, dx / d2, shx, shz, sfx, sfz, rh2, rf2, sgh, sgf,
+            Ahx, Ahz, Bhx, Bhz, Afx, Afz, Bfx, Bfz)
+
+
+def _pair_torque_scalar(g: tuple[float, ...], f_ah: float, f_af: float, f_rh: float,
+                        f_rf: float) -> tuple[float, float, float, float]:
+    """τ = (∂p/∂q)ᵀ f (eq. 11 by the chain rule) for the chain ``g`` of :func:`_pair_geometry_scalar`."""
+    _, _, rh, rf, bx, bz, shx, shz, sfx, sfz, rh2, rf2, sgh, sgf, Ahx, Ahz, Bhx, Bhz, Afx, Afz, Bfx, Bfz = g
+    # w = Σ f_i ∂p_i/∂foot per foot (bx, bz = ∂β/∂d), then τ = J^T w
+    whx = f_ah * (shz / rh2 + bx) + f_af * bx - f_rh * shx / rh
+    whz = f_ah * (-shx / rh2 + bz) + f_af * bz - f_rh * shz / rh
+    wfx = -f_ah * bx + f_af * (sfz / rf2 - bx) - f_rf * sfx / rf
+    wfz = -f_ah * bz + f_af * (-sfx / rf2 - bz) - f_rf * sfz / rf
+    return (sgh * (-Ahz * whx + Ahx * whz), sgh * (-Bhz * whx + Bhx * whz),
+            sgf * (-Afz * wfx + Afx * wfz), sgf * (-Bfz * wfx + Bfx * wfz))
+
+
+def pair_spring_scalar(q1: float, q2: float, q3: float, q4: float, c: PairConstants,
+                       want_torques: bool = True) -> tuple[float, float, float, float, float]:
+    """One pair's ``(τ_H,hip, τ_H,knee, τ_F,hip, τ_F,knee, U)`` [N m, J] at one configuration, in floats.
+
+    The same closed form as :meth:`PairSpring.torques_exact` / :meth:`PairSpring.potential_exact`,
+    ``U = U_k(p(q))`` of eq. (10) with p(q) the polar coordinates relative to the feet line (eq. 5) and
+    ``τ = (∂p/∂q)^T f_k(p)`` (eq. 11 by the chain rule), in scalar ``math`` operations.  With
+    ``want_torques=False`` the torques are returned as 0 and only U is computed.
+
+    Raises:
+        ValueError, ZeroDivisionError: Non-finite angles, or a foot exactly at its hip (r = 0);
+            :class:`JointSprings` then falls back to the numpy form (which yields nan / inf like before).
+    """
+    g = _pair_geometry_scalar(q1, q2, q3, q4, c)
+    a_h, a_f, rh, rf = g[:4]
+    ka, kr, r0 = c[12:]
+    e_h, e_f = rh - r0, rf - r0
+    U = 0.5 * ka * (a_h * a_h + a_f * a_f) + 0.5 * kr * (e_h * e_h + e_f * e_f)  # eq. (10)
+    if not want_torques:
+        return 0.0, 0.0, 0.0, 0.0, U
+    return (*_pair_torque_scalar(g, -ka * a_h, -ka * a_f, -kr * e_h, -kr * e_f), U)  # eq. (11)
+
+
+def pair_spring_regressors(q1: float, q2: float, q3: float, q4: float,
+                           c: PairConstants) -> tuple[tuple[float, float, float, float], ...]:
+    """``∂τ/∂θ`` of one pair for θ = (k_α, k_r, k_r r0) (eq. 10 is linear in θ): the torques (4 joints) of
+    f_k = (−α_h, −α_f, 0, 0), (0, 0, −r_h, −r_f) and (0, 0, 1, 1), one chain evaluation for the three.
+
+    Raises:
+        ValueError, ZeroDivisionError: as :func:`pair_spring_scalar`.
+    """
+    g = _pair_geometry_scalar(q1, q2, q3, q4, c)
+    a_h, a_f, rh, rf = g[:4]
+    return (_pair_torque_scalar(g, -a_h, -a_f, 0.0, 0.0), _pair_torque_scalar(g, 0.0, 0.0, -rh, -rf),
+            _pair_torque_scalar(g, 0.0, 0.0, 1.0, 1.0))
