@@ -59,3 +59,21 @@ def test_shorter_springs_drop_the_model_and_not_the_estimate() -> None:
     on = Runner(_trot(1.5, 0.9), progress=False, keep_log=False).run().summary
     assert on["fell"] is False and on["strides"] >= 4
     assert on["spring_estimate"]["r0"] == pytest.approx(0.9, abs=0.005)
+
+
+def test_matching_puts_the_trot_back_on_its_planned_mode() -> None:
+    """r0 × 0.9 on the 10 J trot: with the estimate alone the trunk feels the plant's weaker springs and the
+    trot runs slow (measured over 5 s: 0.76 of the planned speed, 5.5 % energy RMS); when the stance motors also
+    make up the reduced model's spring wrench (``spring_matching``, the default) it runs as planned (0.97,
+    1.2 %)."""
+    out = {}
+    for matching in (True, False):
+        sc = TrotScenario(ScenarioConfig("trot", energy=10.0, duration=5.0, options={  # metrics from 2 s
+            "qp_save_dir": None, "controller": {"spring_matching": matching},
+            "disturbances": {"mismatch": {"r0": 0.9}}}))
+        out[matching] = Runner(sc, progress=False, keep_log=False).run().summary
+    on, off = out[True], out[False]
+    assert on["fell"] is False and off["fell"] is False
+    assert on["mean_speed"] == pytest.approx(on["planned_speed"], rel=0.1)
+    assert off["mean_speed"] < 0.85 * off["planned_speed"]
+    assert on["energy_rms_error_rel"] < 0.5 * off["energy_rms_error_rel"]

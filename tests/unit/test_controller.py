@@ -54,7 +54,7 @@ def check_sums(out: ControlOutput) -> None:
     assert np.allclose(out.tau_total, out.tau_motor + out.tau_spring + out.tau_friction, atol=0, rtol=0)
     assert np.allclose(out.tau_motor, out.tau_stance + out.tau_swing, atol=0, rtol=0)
     assert np.all((out.tau_stance == 0) | (out.tau_swing == 0))  # disjoint legs
-    assert np.allclose(out.wrench, out.u_st + out.u_in, atol=1e-12)
+    assert np.allclose(out.wrench, out.u_st + out.u_in + out.u_k, atol=1e-12)
 
 
 def test_flight_tick_terms_add_up_and_follow_eq19(parts):
@@ -317,3 +317,41 @@ def test_stance_energy_uses_the_exact_pair_potential(parts):
             expected = (0.5 * v[:3] @ c.reduced.M_b @ v[:3] + st.m_b * st.g_acc * (q[1] - 0.02)
                         + sum(float(spr.pairs[k].potential_exact(q[3:][spr.pair_indices[k]])) for k in pairs))
             assert st.energy(tick, group, 0.02) == pytest.approx(expected, rel=0, abs=1e-12)
+
+
+@pytest.mark.parametrize("gait", ["trot", "pronk"])
+def test_spring_matching_adds_the_reduced_models_spring_wrench_difference(parts, gait):
+    """With a spring mismatch x = Δθ/θ the stance asks the QP for the mode's wrench plus the reduced model's
+    spring wrench of θ minus that of θ (1 + x) (two reduced models, eqs. 7, 11): the trunk feels the planned
+    springs."""
+    from dataclasses import replace
+
+    from wbc_modes.control.tick import TickState
+    from wbc_modes.reduced.model import ReducedModel
+
+    c = make(parts, gait=gait, energy=14.0)
+    group = c.groups[0]
+    q = stance_state(parts, ("FL", "HR")) if gait == "trot" else parts[0].stance_configuration(
+        np.array([0.0, 0.17, 0.0]), feet_x={leg: (-0.135 if leg[0] == "H" else 0.195) for leg in group}, legs=group)
+    v = np.zeros(11)
+    z4 = np.zeros(4)
+    tick = TickState(0.0, q, v, q[3:], v[3:], np.zeros((4, 2)), z4, z4, c.springs.torques(q[3:]), np.zeros(8))
+    st = c.stance
+    dyn = st.terms(tick, group)
+    st.spring_mismatch = None
+    r0 = st(tick, group, dyn, np.zeros(8))
+    base = r0.wrench
+    assert np.all(r0.u_k == 0.0)
+    x = np.array([-0.08, 0.0, -0.1])  # k_α × 0.92, r0 × 0.9
+    st.spring_mismatch = x
+    r1 = st(tick, group, dyn, np.zeros(8))
+    got = r1.wrench
+    np.testing.assert_allclose(r1.u_k, got - base, rtol=0, atol=1e-12)
+    P = c.reduced.params
+    other = ReducedModel(replace(P, k_alpha=P.k_alpha * (1 + x[0]), r0=P.r0 * (1 + x[2])))
+    fp = dyn.foot_pos
+    nh = len(fp) // 2
+    feet = np.array([fp[:nh].mean(0), fp[nh:].mean(0)])
+    expected = c.reduced.spring_force_xb(q[:3], feet) - other.spring_force_xb(q[:3], feet)
+    assert np.linalg.norm(expected) > 1.0  # a real difference (r0 × 0.9 is 13.7 N a leg)
+    np.testing.assert_allclose(got - base, expected, rtol=1e-9, atol=1e-9)

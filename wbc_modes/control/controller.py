@@ -276,6 +276,8 @@ class WholeBodyController:
         q_des, tau_swing = self._swing(tick, stance)
         if stance:
             dyn = self._dyn or self.stance.terms(tick, stance)
+            if self.spring_estimate is not None and self.settings.spring_matching:
+                self.stance.spring_mismatch = self.spring_estimate.relative
             st = self.stance(tick, stance, dyn, tau_swing)
             tau_stance, energy = st.tau_stance, st.energy
             self.ground.update(dyn.foot_pos, self.phase.phase_start)  # the stance feet: the ground from next tick
@@ -448,7 +450,7 @@ class WholeBodyController:
             foot_forces=np.array(tick.forces), grf_qp=st.grf_qp if st else np.zeros((4, 2)),
             qp_ok=st.qp_ok if st else True, qp_fallback=st.qp_fallback if st else "",
             qp_solve_time=st.qp_solve_time if st else 0.0, qp_iterations=st.qp_iterations if st else 0,
-            q_des=q_des, p_atk=self.p_atk.copy(), tick_time=time.perf_counter() - t0,
+            q_des=q_des, p_atk=self.p_atk.copy(), tick_time=time.perf_counter() - t0, u_k=st.u_k if st else z3,
         )
 
     def leg_index(self, leg: str) -> int:

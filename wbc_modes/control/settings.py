@@ -300,6 +300,8 @@ class ControllerSettings:
             r0: k_r's column is nearly parallel to k_r r0's while the legs have similar lengths, and under 2 ms of
             actuation delay the pair drifted to k_r × 1.07–1.5 and dropped the 14 J trot; a k_r error is then
             carried by r0 at the legs' lengths).
+        spring_matching: With the estimate on, the stance motors also make up the difference between the
+            model's and the estimated springs' trunk wrench, so that the trunk moves on the planned mode.
     """
 
     gait: str = "trot"
@@ -318,6 +320,7 @@ class ControllerSettings:
     spring_adaptation: float = 0.0  # [s]
     spring_adaptation_settle: float = 0.005  # [s]
     spring_adaptation_parameters: tuple[str, ...] = ("k_alpha", "r0")
+    spring_matching: bool = True
 
     def __post_init__(self) -> None:
         if self.gait not in ("trot", "pronk"):
@@ -354,6 +357,8 @@ class ControllerSettings:
             raise ParameterError(
                 f"ControllerSettings.spring_adaptation_parameters must be a non-empty subset of {PARAMETERS}, got {est!r}")
         object.__setattr__(self, "spring_adaptation_parameters", tuple(est))
+        if not isinstance(self.spring_matching, bool):
+            raise ParameterError(f"ControllerSettings.spring_matching must be True or False, got {self.spring_matching!r}")
         if not isinstance(self.initial_group, int) or self.initial_group < 0:
             raise ParameterError(f"ControllerSettings.initial_group must be an index >= 0, got {self.initial_group!r}")
 

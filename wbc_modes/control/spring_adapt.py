@@ -113,6 +113,11 @@ class SpringEstimator:
         return self.theta * self._x
 
     @property
+    def relative(self) -> Array:
+        """x̂ = Δθ̂ / θ (3,): the plant's (k_α, k_r, k_r r0) over the model's, minus 1 (a copy)."""
+        return self._x.copy()
+
+    @property
     def factors(self) -> tuple[float, float, float]:
         """The plant's k_α, k_r and r0 over the model's."""
         x = self._x

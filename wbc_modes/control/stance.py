@@ -47,6 +47,7 @@ class StanceResult(NamedTuple):
     qp_solve_time: float
     qp_iterations: int
     energy: float
+    u_k: Array
 
 
 class StanceController:
@@ -96,6 +97,10 @@ class StanceController:
             pairs = [k for k, pr in enumerate(desc.diagonal_pairs) if set(pr) <= set(g)]
             self._legs[tuple(g)] = (feet, len(hind), act, pairs)
         self._f_known = np.zeros(robot.nv)
+        #: The plant's springs over the model's, relative: x = Δθ/θ for θ = (k_α, k_r, k_r r0)
+        #: (:mod:`wbc_modes.control.spring_adapt`; None: the model's).  The stance adds the reduced model's
+        #: wrench of the difference, so that the trunk feels the springs the plan was made for.
+        self.spring_mismatch: Array | None = None
         self._leg_idx = {leg: i for i, leg in enumerate(desc.leg_names)}
         # per group: motor columns in the 8 joints, the feet's rows of the (4, 2) GRF
         self._group_consts = {g: (act - 3, [self._leg_idx[leg] for leg in feet])
@@ -166,8 +171,22 @@ class StanceController:
             wrench, u_st, u_in, u_p = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(4)
             p = self.reduced.h(q[:3], feet)
         f_k = self.reduced.spring_forces_p(p)
+        u_k = np.zeros(3)
         if self.emulate_springs is not None:  # baseline: the motors also provide the springs' wrench
-            wrench = wrench + self.reduced.spring_force_xb(q[:3], feet)
+            u_k = self.reduced.spring_force_xb(q[:3], feet)
+        x = self.spring_mismatch
+        if x is not None:  # the plant's springs differ: the motors make up the model's (H^T Δf_k, eqs. 7, 11)
+            k = self.reduced.params
+            d_a, d_r = float(x[0]) * k.k_alpha, float(x[1]) * k.k_r
+            d_r0 = float(x[2]) * k.k_r * k.r0
+            try:
+                pl, H = self.reduced.leg_terms(float(q[0]), float(q[1]), float(q[2]), (xh, zh, xf, zf))  # H (4, 3)
+            except (ValueError, ZeroDivisionError):  # a singular leg geometry: the mode controller counted it
+                pl, H = None, None
+            if pl is not None:
+                df = (d_a * pl[0], d_r * pl[1] - d_r0, d_a * pl[2], d_r * pl[3] - d_r0)  # f_k(θ) − f_k(θ + Δθ)
+                u_k = np.array([sum(H[3 * j + i] * df[j] for j in range(4)) for i in range(3)])
+        wrench = wrench + u_k
         f = self._f_known
         f[:3] = 0.0
         f[3:] = tick.tau_spring + tick.tau_friction + tau_swing
@@ -180,7 +199,7 @@ class StanceController:
         grf[foot_rows] = np.reshape(sol.lam[:2 * len(feet_legs)], (len(feet_legs), 2))
         energy = self.energy(tick, group, 0.5 * (zh + zf))
         return StanceResult(tau_stance, wrench, u_st, u_in, u_p, f_k, grf,
-                            sol.ok, sol.fallback, sol.solve_time, sol.iterations, energy)
+                            sol.ok, sol.fallback, sol.solve_time, sol.iterations, energy, u_k)
 
     def _pseudo_inverse(self, qj: Array, u_p: Array, group: tuple[str, ...], act: Array) -> Array:
         """The QP's fallback, the paper's τ_st = J_pqᵀ u_p (§VI-C, eq. 16), clipped to the torque limits.

@@ -6,7 +6,7 @@
   pipeline (joint split, forces, spring and friction torques, leg polar coordinates);
 * :class:`ControlOutput` — everything the tick computed; its terms add up (tested):
   ``tau_total = tau_motor + tau_spring + tau_friction``, ``tau_motor = tau_stance + tau_swing`` (disjoint
-  legs), ``wrench = u_st + u_in``.
+  legs), ``wrench = u_st + u_in + u_k``.
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ class ControlOutput(NamedTuple):
         stance_legs: Legs in stance (empty in flight).
         event: "touchdown", "takeoff" or "" (a transition at this tick).
         event_reason: Why the transition happened (the take-off rule's name, "force" for a touch-down).
-        wrench: Trunk wrench w (3,) [N, N, N m] (zeros in flight), ``u_st + u_in``.
+        wrench: Trunk wrench the QP realises (3,) [N, N, N m] (zeros in flight), ``u_st + u_in + u_k``.
         u_st: Mode stabilisation (3,), eq. (17).
         u_in: Energy injection (3,), eq. (17).
         u_p: Reduced-model leg actuation (4,) [N m, N, N m, N], eq. (16) (zeros in flight).
@@ -104,6 +104,9 @@ class ControlOutput(NamedTuple):
         q_des: Swing targets (8,) [rad] (stance legs: their angles).
         p_atk: Attack configuration used (4,) [α_h, r_h, α_f, r_f].
         tick_time: Wall time of the whole tick [s].
+        u_k: The springs' share of the wrench (3,): the reduced model's spring wrench the motors supply — all
+            of it for the baseline without springs, the model's minus the estimated plant's for the elastic
+            robot (``ControllerSettings.spring_matching``); zeros otherwise and in flight.
     """
 
     t: float
@@ -136,3 +139,4 @@ class ControlOutput(NamedTuple):
     q_des: Array
     p_atk: Array
     tick_time: float
+    u_k: Array
