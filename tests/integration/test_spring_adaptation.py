@@ -28,20 +28,25 @@ def test_estimate_finds_the_plants_rest_length_before_the_first_landing(factor: 
         pass
     assert 0.1 < sc.time < 0.2
     k_alpha, k_r, r0 = sc.ctrl.spring_estimate.factors
-    assert r0 == pytest.approx(factor, abs=0.005) and k_r == 1.0 and k_alpha == pytest.approx(1.0, abs=0.01)
+    assert r0 == pytest.approx(factor, abs=0.005)
+    assert k_r == pytest.approx(1.0, abs=0.01) and k_alpha == pytest.approx(1.0, abs=0.01)
     while sc.step():
         pass
     assert sc.time == pytest.approx(0.5) and not sc._fell
     assert sc.ctrl.spring_estimate.factors[2] == pytest.approx(factor, abs=0.005)
 
 
-def test_estimate_finds_a_softer_k_alpha() -> None:
+@pytest.mark.parametrize(("name", "factor"), [("k_alpha", 0.9), ("k_r", 0.9)])
+def test_estimate_finds_a_softer_spring(name: str, factor: float) -> None:
     sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=1.0, options={
-        "qp_save_dir": None, "disturbances": {"mismatch": {"k_alpha": 0.9}}}))
+        "qp_save_dir": None, "disturbances": {"mismatch": {name: factor}}}))
     s = Runner(sc, progress=False, keep_log=False).run().summary
     assert s["fell"] is False
-    assert s["spring_estimate"]["k_alpha"] == pytest.approx(0.9, abs=0.02)
-    assert s["spring_estimate"]["r0"] == pytest.approx(1.0, abs=0.005)
+    est = s["spring_estimate"]
+    assert est[name] == pytest.approx(factor, abs=0.02)
+    assert est["r0"] == pytest.approx(1.0, abs=0.005)
+    for other in {"k_alpha", "k_r"} - {name}:
+        assert est[other] == pytest.approx(1.0, abs=0.02)
 
 
 def test_estimate_stays_near_the_model_without_a_mismatch() -> None:
@@ -49,6 +54,7 @@ def test_estimate_stays_near_the_model_without_a_mismatch() -> None:
     assert s["fell"] is False
     est = s["spring_estimate"]
     assert est["k_alpha"] == pytest.approx(1.0, abs=0.01) and est["r0"] == pytest.approx(1.0, abs=0.005)
+    assert est["k_r"] == pytest.approx(1.0, abs=0.01)
 
 
 def test_shorter_springs_drop_the_model_and_not_the_estimate() -> None:

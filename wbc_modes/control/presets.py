@@ -56,14 +56,15 @@ PRONK_SHORT_FLIGHT_ENERGY = 11.5  # [J]
 #: 1.07 with 30 s⁻¹).  Measured in docs/range.md.
 PITCH_RATE_DECAY = 0.01
 
-#: T_a, the window of the springs' k_α, r0 estimate (``ControllerSettings.spring_adaptation``,
+#: T_a, the window of the springs' k_α, k_r, r0 estimate (``ControllerSettings.spring_adaptation``,
 #: :mod:`wbc_modes.control.spring_adapt`) in the physics presets [s].  A least-squares fit needs no time to
 #: converge (r0 × 0.9 is found within 0.1 % in the first 20 ms of the drop from rest, before the first landing
 #: at ≈ 0.12 s: with the model's r0 the held attack legs sat 3 cm short and both trots fell there); the window is
 #: what averages the swing legs' torque errors under an actuation delay (each millimetre of r0 is
 #: k_r · 1 mm = 0.65 N per leg).  Measured with one-parameter (r0) adaptation, 5 s runs: windows of 0.02 s and
 #: 0.05 s swung the estimate by ±5–7 mm under 2 ms of latency and dropped the 14 J trot; 0.1 s holds r0 × 0.9 …
-#: 1.1, k_α and k_r × 0.9 … 1.1 and 1–2 ms of latency on both gaits.
+#: 1.1, k_α and k_r × 0.9 … 1.1 and 1–2 ms of latency on both gaits, and so does the fit of all three parameters
+#: with the spring matching (0660553 and after).
 SPRING_ADAPTATION_WINDOW = 0.1  # [s]
 
 
@@ -200,14 +201,14 @@ class PhysicsSwingSchedule:
 def trot_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
     """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`, ``design`` and SwingSettings
     ``overrides``), its contact, QP and mode settings as :func:`trot_anchored` (the paper's fixed D: see
-    :data:`PITCH_RATE_DECAY`) and the springs' k_α and r0 estimated on line (:data:`SPRING_ADAPTATION_WINDOW`)."""
+    :data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on line (:data:`SPRING_ADAPTATION_WINDOW`)."""
     return replace(trot_anchored(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
                    spring_adaptation=SPRING_ADAPTATION_WINDOW)
 
 
 def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
     """The pronk with its swing settings from physics (one extension rule for short and long flights) and its
-    pitch damping from the plan's stance (:data:`PITCH_RATE_DECAY`) and the springs' k_α and r0 estimated on
+    pitch damping from the plan's stance (:data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on
     line (:data:`SPRING_ADAPTATION_WINDOW`)."""
     base = pronk_anchored()
     return replace(base, swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),

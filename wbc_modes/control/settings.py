@@ -296,10 +296,10 @@ class ControllerSettings:
         spring_adaptation: T_a, the window of the springs' k_α, k_r, r0 estimate [s]
             (:mod:`wbc_modes.control.spring_adapt`; 0: the model's springs are used as they are).
         spring_adaptation_settle: Time after a phase change before the estimate reads a tick [s].
-        spring_adaptation_parameters: Which of ``"k_alpha"``, ``"k_r"``, ``"r0"`` are estimated (default k_α and
-            r0: k_r's column is nearly parallel to k_r r0's while the legs have similar lengths, and under 2 ms of
-            actuation delay the pair drifted to k_r × 1.07–1.5 and dropped the 14 J trot; a k_r error is then
-            carried by r0 at the legs' lengths).
+        spring_adaptation_parameters: Which of ``"k_alpha"``, ``"k_r"``, ``"r0"`` are estimated (default all
+            three; k_r's column is nearly parallel to k_r r0's while the legs have similar lengths: without the
+            matching, under 2 ms of actuation delay, the three-parameter fit drifted to k_r × 1.07–1.5 and dropped
+            the 14 J trot, with it the trot holds 2 ms and k_r × 0.9, which the fit of k_α and r0 alone dropped).
         spring_matching: With the estimate on, the stance motors also make up the difference between the
             model's and the estimated springs' trunk wrench, so that the trunk moves on the planned mode.
     """
@@ -319,7 +319,7 @@ class ControllerSettings:
     flight_energy: str = "com"
     spring_adaptation: float = 0.0  # [s]
     spring_adaptation_settle: float = 0.005  # [s]
-    spring_adaptation_parameters: tuple[str, ...] = ("k_alpha", "r0")
+    spring_adaptation_parameters: tuple[str, ...] = ("k_alpha", "k_r", "r0")
     spring_matching: bool = True
 
     def __post_init__(self) -> None:
