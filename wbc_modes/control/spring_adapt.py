@@ -96,6 +96,9 @@ class SpringEstimator:
         self.settle_time = float(settle_time)
         self.bounds = (lo, hi)
         self._x = np.zeros(3)
+        self._offset = np.zeros(3)  # θ x̂, and θ (1 + x̂): kept with x̂
+        self._theta_est = th.copy()
+        self._set_offset()
         self._scale = th[self._cols]
         self._phi_now = np.zeros((0, 3))  # Φ(q) of this tick's spring_torques
         self._w = np.zeros(0)  # 1 on the rows of eq. (2) this tick uses (sized by the first record)
@@ -110,7 +113,7 @@ class SpringEstimator:
     @property
     def offset(self) -> Array:
         """Δθ̂ = θ x̂ (3,) [N m/rad, N/m, N]: add ``Φ(q) @ offset`` to the model's spring torque (eq. 1)."""
-        return self.theta * self._x
+        return self._offset
 
     @property
     def relative(self) -> Array:
@@ -135,8 +138,9 @@ class SpringEstimator:
             self._phi_now = np.zeros((len(q_joints), 3))
             return springs.torques(q_joints)
         self._phi_now = phi
-        base = phi @ self.theta if springs.mode == "exact" else springs.torques(q_joints)
-        return base + phi @ self.offset
+        if springs.mode == "exact":
+            return phi @ self._theta_est
+        return springs.torques(q_joints) + phi @ self._offset
 
     def correction(self, springs: JointSprings, q_joints: Array) -> Array:
         """Φ(q) Δθ̂ (8,) [N m]: what eq. (1) adds to the model's spring torque at ``q_joints``."""
@@ -145,6 +149,7 @@ class SpringEstimator:
     def reset(self) -> None:
         """Forget the estimate and the previous tick (a new run)."""
         self._x[:] = 0.0
+        self._set_offset()
         self._R[:] = 0.0
         self._z[:] = 0.0
         self.samples = 0
@@ -206,29 +211,37 @@ class SpringEstimator:
         use = [f <= loaded for f in fz]  # legs in the air, unloaded
         for i in feet:  # stance legs, loaded
             use[i] = not use[i]
-        w = self._w
-        w[0::2] = use
-        w[1::2] = use
         e = m_rows @ ((v - v0) / dt) + rest  # eq. (2)
         if jt is not None:
             e -= jt @ forces.ravel()
         cols = self._cols
-        y = (e + p @ self._x[cols]) * w
+        y = e + p @ self._x_sel
+        if not all(use):  # rows of a leg whose foot holds an unknown force: weight 0
+            w = self._w
+            w[0::2] = use
+            w[1::2] = use
+            y *= w
+            p = p * w[:, None]
         if not math.isfinite(float(y.sum())):
             return self.offset
-        pw = p * w[:, None]
         lam = max(1.0 - dt / self.time_constant, 0.0)
         R, z = self._R, self._z
         R *= lam
-        R += pw.T @ pw
+        R += p.T @ p
         z *= lam
-        z += pw.T @ y
+        z += p.T @ y
         lo, hi = self.bounds
         x = _solve_small(R, z, PRIOR)  # eq. (3)
         for c, xi in zip(cols, x):
             self._x[c] = min(max(xi, lo), hi)
+        self._set_offset()
         self.samples += 1
         return self.offset
+
+    def _set_offset(self) -> None:
+        self._x_sel = self._x[self._cols]
+        np.multiply(self.theta, self._x, out=self._offset)
+        np.add(self.theta, self._offset, out=self._theta_est)
 
 
 def _solve_small(R: Array, z: Array, rho: float) -> list[float]:
@@ -241,4 +254,16 @@ def _solve_small(R: Array, z: Array, rho: float) -> list[float]:
         z0, z1 = float(z[0]), float(z[1])
         det = a * d - b * c  # > 0: R is a sum of outer products, ρ > 0
         return [(d * z0 - b * z1) / det, (a * z1 - c * z0) / det]
-    return np.linalg.solve(R + rho * np.eye(k), z).tolist()
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = R.tolist()  # symmetric: Cholesky A = L Lᵀ in floats
+    b0, b1, b2 = z.tolist()
+    l00 = math.sqrt(a00 + rho)
+    l10, l20 = a01 / l00, a02 / l00
+    l11 = math.sqrt(a11 + rho - l10 * l10)
+    l21 = (a12 - l20 * l10) / l11
+    l22 = math.sqrt(a22 + rho - l20 * l20 - l21 * l21)
+    y0 = b0 / l00
+    y1 = (b1 - l10 * y0) / l11
+    y2 = (b2 - l20 * y0 - l21 * y1) / l22
+    x2 = y2 / l22
+    x1 = (y1 - l21 * x2) / l11
+    return [(y0 - l10 * x1 - l20 * x2) / l00, x1, x2]

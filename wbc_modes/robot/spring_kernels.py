@@ -88,5 +88,7 @@ def pair_spring_regressors(q1: float, q2: float, q3: float, q4: float,
     """
     g = _pair_geometry_scalar(q1, q2, q3, q4, c)
     a_h, a_f, rh, rf = g[:4]
-    return (_pair_torque_scalar(g, -a_h, -a_f, 0.0, 0.0), _pair_torque_scalar(g, 0.0, 0.0, -rh, -rf),
-            _pair_torque_scalar(g, 0.0, 0.0, 1.0, 1.0))
+    c0, c1, c2, c3 = _pair_torque_scalar(g, 0.0, 0.0, 1.0, 1.0)
+    # the radial forces act on their own leg's joints only: f_r = (−r_h, −r_f) scales each leg's half of (1, 1)
+    return (_pair_torque_scalar(g, -a_h, -a_f, 0.0, 0.0), (-rh * c0, -rh * c1, -rf * c2, -rf * c3),
+            (c0, c1, c2, c3))
