@@ -112,7 +112,10 @@ class SpringEstimator:
     # ------------------------------------------------------------------ the estimate
     @property
     def offset(self) -> Array:
-        """Δθ̂ = θ x̂ (3,) [N m/rad, N/m, N]: add ``Φ(q) @ offset`` to the model's spring torque (eq. 1)."""
+        """Δθ̂ = θ x̂ (3,) [N m/rad, N/m, N]: add ``Φ(q) @ offset`` to the model's spring torque (eq. 1).
+
+        The estimator's own array, updated in place by :meth:`update`: copy it to keep it.
+        """
         return self._offset
 
     @property
