@@ -9,7 +9,7 @@ import pytest
 
 from sim.runner import Runner
 from sim.scenarios import ScenarioConfig
-from sim.scenarios.robot import TrotScenario
+from sim.scenarios.robot import PronkScenario, TrotScenario
 
 
 def _trot(duration: float, r0: float | None, **ctrl: Any) -> TrotScenario:
@@ -49,12 +49,17 @@ def test_estimate_finds_a_softer_spring(name: str, factor: float) -> None:
         assert est[other] == pytest.approx(1.0, abs=0.02)
 
 
-def test_estimate_stays_near_the_model_without_a_mismatch() -> None:
-    s = Runner(_trot(2.0, None), progress=False, keep_log=False).run().summary
-    assert s["fell"] is False
-    est = s["spring_estimate"]
-    assert est["k_alpha"] == pytest.approx(1.0, abs=0.01) and est["r0"] == pytest.approx(1.0, abs=0.005)
-    assert est["k_r"] == pytest.approx(1.0, abs=0.01)
+@pytest.mark.parametrize("scenario", [TrotScenario, PronkScenario])
+def test_estimate_is_the_model_without_a_mismatch(scenario) -> None:
+    """The plant is the model (PyBullet and Pinocchio agree to 1e-9): eq. (2) with the contact points' Jacobian
+    explains every torque, and the estimate stays at the model's springs (with the foot centres' Jacobian the
+    friction force's 5 mm lever read as k_α × 0.997)."""
+    name = "trot" if scenario is TrotScenario else "pronk"
+    sc = scenario(ScenarioConfig(name, energy=14.0, duration=2.0, options={"qp_save_dir": None}))
+    s = Runner(sc, progress=False, keep_log=False).run().summary
+    assert s["fell"] is False and sc.ctrl.spring_estimate.samples > 1000
+    for k, v in s["spring_estimate"].items():
+        assert v == pytest.approx(1.0, abs=1e-6), k
 
 
 def test_shorter_springs_drop_the_model_and_not_the_estimate() -> None:

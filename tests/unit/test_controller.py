@@ -355,3 +355,18 @@ def test_spring_matching_adds_the_reduced_models_spring_wrench_difference(parts,
     expected = c.reduced.spring_force_xb(q[:3], feet) - other.spring_force_xb(q[:3], feet)
     assert np.linalg.norm(expected) > 1.0  # a real difference (r0 × 0.9 is 13.7 N a leg)
     np.testing.assert_allclose(got - base, expected, rtol=1e-9, atol=1e-9)
+
+
+def test_robot_terms_give_the_feet_angular_rows(parts):
+    """RobotDynamics.J_wy: the feet's angular velocity about y, against Pinocchio's frame velocity (so the contact
+    point ρ below a foot centre moves by (J[0::2] − ρ J_wy) v along x)."""
+    import pinocchio as pin
+
+    robot = parts[0]
+    rng = np.random.default_rng(5)
+    q = stance_state(parts) + np.concatenate([[0.0, 0.0, 0.1], rng.normal(scale=0.1, size=8)])
+    v = rng.normal(size=11)
+    dyn = robot.compute(q, v, ("FL", "HR"))
+    for i, leg in enumerate(dyn.feet):
+        w = pin.getFrameVelocity(robot.model, robot.data, robot.foot_frame_ids[leg], pin.LOCAL_WORLD_ALIGNED)
+        assert dyn.J_wy[i] @ v == pytest.approx(w.angular[1], abs=1e-12)

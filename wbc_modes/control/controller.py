@@ -135,7 +135,8 @@ class WholeBodyController:
             p = springs.params
             self.spring_estimate = SpringEstimator((p.k_alpha, p.k_r, p.k_r * p.r0), s.spring_adaptation,
                                                    s.spring_adaptation_settle,
-                                                   estimate=s.spring_adaptation_parameters)
+                                                   estimate=s.spring_adaptation_parameters,
+                                                   foot_radius=self.foot_radius)
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
@@ -302,7 +303,8 @@ class WholeBodyController:
         se = self.spring_estimate
         if se is not None:  # this tick's terms for the next tick's spring estimate
             if stance:
-                se.record(tick.t, tick.v, dyn.M, dyn.h, tau_total, dyn.J, [self._leg_idx[f] for f in dyn.feet])
+                se.record(tick.t, tick.v, dyn.M, dyn.h, tau_total, dyn.J, [self._leg_idx[f] for f in dyn.feet],
+                          J_wy=dyn.J_wy)
             else:
                 se.record(tick.t, tick.v, self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v),
                           tau_total, None, [])

@@ -15,7 +15,10 @@ exactly (:meth:`~wbc_modes.robot.springs.JointSprings.parameter_gradients`).  Th
 
     e_k = [M(q_{k-1}) (v_k − v_{k-1}) / Δt + h(q_{k-1}, v_{k-1}) − J_c(q_{k-1})ᵀ f_k]_joints − τ_{k-1}        (2)
 
-with τ_{k-1} the joint torque the controller expected (its motor torques, the model's springs with the current
+with J_c the Jacobian of the contact points, ρ below the foot centres (the friction force's lever about the
+centre: with the centre's Jacobian the fit read k_α × 0.993–0.9996 on the nominal robot, with the contact
+point's 1 ± 1e-12 in the same runs)
+and τ_{k-1} the joint torque the controller expected (its motor torques, the model's springs with the current
 estimate, and friction), on the joints of every leg whose foot is in stance and loaded, or in the air and
 unloaded (a swinging foot that touches the ground adds an unknown force).  With the plant's θ + Δθ,
 ``y = e + Φ Δθ̂ = Φ Δθ`` plus noise, and Δθ̂ is the exponentially weighted least-squares fit over the last
@@ -68,6 +71,7 @@ class SpringEstimator:
         settle_time: Ticks younger than this after a phase change are not used [s] (>= 0).
         bounds: Smallest and largest relative change x = Δθ / θ of each parameter (lo < 0 < hi).
         estimate: Which of :data:`PARAMETERS` are estimated (the others keep the model's value).
+        foot_radius: ρ [m]: the contact point's depth below the foot centre (eq. 2).
 
     Raises:
         ParameterError: a non-positive θ or time constant, a negative settle time, bounds that do not hold 0,
@@ -75,7 +79,8 @@ class SpringEstimator:
     """
 
     def __init__(self, theta: tuple[float, float, float], time_constant: float, settle_time: float,
-                 bounds: tuple[float, float] = (-0.5, 0.5), estimate: tuple[str, ...] = PARAMETERS) -> None:
+                 bounds: tuple[float, float] = (-0.5, 0.5), estimate: tuple[str, ...] = PARAMETERS,
+                 foot_radius: float = 0.0) -> None:
         th = np.asarray(theta, dtype=np.float64)
         if th.shape != (3,) or not np.all(np.isfinite(th)) or np.any(th <= 0):
             raise ParameterError(f"spring adaptation needs the model's (k_alpha, k_r, k_r r0) > 0, got {theta!r}")
@@ -86,6 +91,9 @@ class SpringEstimator:
         lo, hi = (float(b) for b in bounds)
         if not (math.isfinite(lo) and math.isfinite(hi) and -1.0 < lo < 0.0 < hi):
             raise ParameterError(f"spring adaptation bounds must be relative changes with -1 < lo < 0 < hi, got {bounds!r}")
+        if not (isinstance(foot_radius, (int, float)) and math.isfinite(foot_radius) and foot_radius >= 0):
+            raise ParameterError(f"spring adaptation foot radius must be finite and >= 0 [m], got {foot_radius!r}")
+        self.foot_radius = float(foot_radius)
         names = tuple(estimate)
         if not names or any(n not in PARAMETERS for n in names) or len(set(names)) != len(names):
             raise ParameterError(f"spring adaptation estimates a non-empty subset of {PARAMETERS}, got {estimate!r}")
@@ -160,7 +168,7 @@ class SpringEstimator:
 
     # ------------------------------------------------------------------ per tick
     def record(self, t: float, v: Array, M: Array, h: Array, tau_expected: Array, J: Array | None,
-               feet: list[int], gradients: Array | None = None) -> None:
+               feet: list[int], gradients: Array | None = None, J_wy: Array | None = None) -> None:
         """Keep this tick's terms of eq. (2) for the next tick.
 
         Args:
@@ -168,10 +176,12 @@ class SpringEstimator:
             v: Generalised velocities (nv,).
             M, h: Mass matrix (nv, nv) and nonlinear effects (nv,) at this tick.
             tau_expected: The joint torque the controller expects (2 n_legs,) [N m], two joints per leg.
-            J: The stance feet's contact Jacobian (2 n_feet, nv) at this tick (None in flight).
+            J: The stance feet's centre Jacobian (2 n_feet, nv) at this tick (None in flight).
             feet: The legs (rows of ``forces``, see :meth:`update`) of those feet, in ``J``'s order.
             gradients: Φ(q) of eq. (1) at this tick (2 n_legs, 3) (default: the one :meth:`spring_torques`
                 evaluated).
+            J_wy: Those feet's angular-velocity rows about y (n_feet, nv): the contact point's x row is
+                ``J[2 i] − ρ J_wy[i]`` (None: the centre's).
         """
         if gradients is None:
             gradients = self._phi_now
@@ -183,6 +193,8 @@ class SpringEstimator:
             jt = np.zeros((n, n))
             cols = [2 * i + k for i in feet for k in (0, 1)]
             jt[:, cols] = J[:, -n:].T
+            if J_wy is not None and self.foot_radius > 0.0:
+                jt[:, cols[0::2]] -= self.foot_radius * J_wy[:, -n:].T
         self._prev = (float(t), v.copy(), M[-n:].copy(), h[-n:] - tau_expected, jt,
                       gradients[:, self._cols] * self._scale, list(feet))
 

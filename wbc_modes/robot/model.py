@@ -48,6 +48,8 @@ class RobotDynamics(NamedTuple):
         Jdot_v: J̇ v (2 n_feet,) [m/s^2]: the feet's acceleration at v̇ = 0.
         foot_pos: Foot-centre positions (n_feet, 2) [m], world [x, z].
         foot_vel: Foot-centre velocities (n_feet, 2) [m/s].
+        J_wy: The feet's angular-velocity rows about y (n_feet, nv) [rad/s per q̇]: with the foot radius ρ the
+            contact point ρ below the centre moves by ``J[0::2] − ρ J_wy`` along x.
     """
 
     M: Array
@@ -58,6 +60,7 @@ class RobotDynamics(NamedTuple):
     Jdot_v: Array
     foot_pos: Array
     foot_vel: Array
+    J_wy: Array
 
 
 class LumpedInertia(NamedTuple):
@@ -283,16 +286,19 @@ class RobotModel:
         Jdv = np.zeros(2 * len(fs))
         pos = np.zeros((len(fs), 2))
         vel = np.zeros((len(fs), 2))
+        Jw = np.zeros((len(fs), self.nv))
         for i, f in enumerate(fs):
             fid = self.foot_frame_ids[f]
-            J[2 * i:2 * i + 2] = pin.getFrameJacobian(m, d, fid, _LWA)[_XZ]
+            Jf = pin.getFrameJacobian(m, d, fid, _LWA)
+            J[2 * i:2 * i + 2] = Jf[_XZ]
+            Jw[i] = Jf[4]
             Jdv[2 * i:2 * i + 2] = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear[_XZ]
             pos[i] = d.oMf[fid].translation[_XZ]
             vel[i] = pin.getFrameVelocity(m, d, fid, _LWA).linear[_XZ]
         if not self._identity:
             M = M[np.ix_(self.pin_index, self.pin_index)]
-            h, g, J = h[self.pin_index], g[self.pin_index], J[:, self.pin_index]
-        return RobotDynamics(M, h, g, fs, J, Jdv, pos, vel)
+            h, g, J, Jw = h[self.pin_index], g[self.pin_index], J[:, self.pin_index], Jw[:, self.pin_index]
+        return RobotDynamics(M, h, g, fs, J, Jdv, pos, vel, Jw)
 
     # ------------------------------------------------------------------ reduced model (§VI-A)
     def lumped_trunk_inertia(self, q_joints: ArrayLike | None = None) -> LumpedInertia:
