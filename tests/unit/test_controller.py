@@ -338,13 +338,11 @@ def test_spring_matching_adds_the_reduced_models_spring_wrench_difference(parts,
     tick = TickState(0.0, q, v, q[3:], v[3:], np.zeros((4, 2)), z4, z4, c.springs.torques(q[3:]), np.zeros(8))
     st = c.stance
     dyn = st.terms(tick, group)
-    st.spring_mismatch = None
     r0 = st(tick, group, dyn, np.zeros(8))
     base = r0.wrench
     assert np.all(r0.u_k == 0.0)
     x = np.array([-0.08, 0.0, -0.1])  # k_α × 0.92, r0 × 0.9
-    st.spring_mismatch = x
-    r1 = st(tick, group, dyn, np.zeros(8))
+    r1 = st(tick, group, dyn, np.zeros(8), x)
     got = r1.wrench
     np.testing.assert_allclose(r1.u_k, got - base, rtol=0, atol=1e-12)
     P = c.reduced.params

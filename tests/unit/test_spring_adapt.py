@@ -131,11 +131,12 @@ def test_young_phases_and_loaded_air_feet_are_not_used() -> None:
 
 def test_no_previous_tick_leaves_the_estimate() -> None:
     est = SpringEstimator(THETA, 0.1, 0.0)
-    assert np.all(est.update(0.0, np.zeros(11), np.zeros((4, 2)), 1.0, 5.0) == 0.0)
+    assert np.all(est.update(0.0, np.zeros(11), np.zeros((4, 2)), 1.0, 5.0) == 0.0) and est.samples == 0
     _feed(est, np.array([0.0, 0.0, 5.0]), 5)
     before = est.offset.copy()
-    est.skip()
-    assert np.all(est.update(1.0, np.zeros(11), np.zeros((4, 2)), 1.0, 5.0) == before)
+    est.reset()
+    assert np.all(est.offset == 0.0) and np.any(before != 0.0)
+    assert np.all(est.update(1.0, np.zeros(11), np.zeros((4, 2)), 1.0, 5.0) == 0.0) and est.samples == 0
 
 
 @pytest.mark.parametrize("kw", [

@@ -277,9 +277,9 @@ class WholeBodyController:
         q_des, tau_swing = self._swing(tick, stance)
         if stance:
             dyn = self._dyn or self.stance.terms(tick, stance)
-            if self.spring_estimate is not None and self.settings.spring_matching:
-                self.stance.spring_mismatch = self.spring_estimate.relative
-            st = self.stance(tick, stance, dyn, tau_swing)
+            se = self.spring_estimate
+            st = self.stance(tick, stance, dyn, tau_swing,
+                             se.relative if se is not None and self.settings.spring_matching else None)
             tau_stance, energy = st.tau_stance, st.energy
             self.ground.update(dyn.foot_pos, self.phase.phase_start)  # the stance feet: the ground from next tick
             self.flight_energy.end_flight()
@@ -294,20 +294,20 @@ class WholeBodyController:
         tau_motor = tau_stance + tau_swing
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction
         self._tau_prev_total[:] = tau_total
-        if self.observer is not None:  # this tick's terms for the next tick's estimate
+        se = self.spring_estimate
+        if self.observer is not None or se is not None:  # this tick's terms for the next tick's estimates
             if stance:
                 M, h = dyn.M, dyn.h
             else:
                 M, h = self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v)
-            self.observer.record(tick.t, tick.v, M, h, tau_total)
-        se = self.spring_estimate
-        if se is not None:  # this tick's terms for the next tick's spring estimate
-            if stance:
-                se.record(tick.t, tick.v, dyn.M, dyn.h, tau_total, dyn.J, [self._leg_idx[f] for f in dyn.feet],
-                          J_wy=dyn.J_wy)
-            else:
-                se.record(tick.t, tick.v, self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v),
-                          tau_total, None, [])
+            if self.observer is not None:
+                self.observer.record(tick.t, tick.v, M, h, tau_total)
+            if se is not None:
+                if stance:
+                    se.record(tick.t, tick.v, M, h, tau_total, dyn.J, [self._leg_idx[f] for f in dyn.feet],
+                              J_wy=dyn.J_wy)
+                else:
+                    se.record(tick.t, tick.v, M, h, tau_total, None, [])
         out = self._output(tick, ev, stance, st, tau_stance, tau_swing, tau_motor, tau_total, energy, q_des, t0)
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:
             self._apply_energy(self._schedule.next_energy(self.energy_target, self._target))

@@ -69,6 +69,8 @@ class ModeCommand(NamedTuple):
         grf_u: Controller share of the GRF, ``J_xp^{-T} u_p`` (4,) [N].
         p: Leg coordinates h(x_b, feet) = [α_h, r_h, α_f, r_f] (4,) [rad, m, rad, m], eq. (5), that the
             command was computed at (callers reuse it, e.g. for the spring forces f_k).
+        H: H(x_b) = ∂h/∂x_b (4, 3), eq. (6), at the same state (callers reuse it to map p-space forces
+            onto the trunk, e.g. the spring matching's H^T Δf_k).
     """
 
     u_p: Array
@@ -83,6 +85,7 @@ class ModeCommand(NamedTuple):
     xi_dot: float
     grf_u: Array
     p: Array | None = None
+    H: Array | None = None
 
 
 def _gain_matrix(value: ArrayLike, name: str, n: int) -> Array:
@@ -374,6 +377,7 @@ class ModeController:
             xi_dot=float(Xd[0]),
             grf_u=grf_u,
             p=pp,
+            H=Hm,
         )
 
     def _call_floats(
@@ -422,4 +426,4 @@ class ModeController:
             return None
         arr = np.array
         return ModeCommand(arr(dist[0]), arr(w), arr(u_st), arr(u_in), energy, e_d, arr(S[:3]), arr(S[3:]),
-                           S[0], S[3], arr(dist[1]), arr(pp))
+                           S[0], S[3], arr(dist[1]), arr(pp), arr(Hf).reshape(4, 3))

@@ -198,10 +198,6 @@ class SpringEstimator:
         self._prev = (float(t), v.copy(), M[-n:].copy(), h[-n:] - tau_expected, jt,
                       gradients[:, self._cols] * self._scale, list(feet))
 
-    def skip(self) -> None:
-        """No terms this tick: the next one is not used."""
-        self._prev = None
-
     def update(self, t: float, v: Array, forces: Array, phase_age: float, loaded: float) -> Array:
         """Eq. (3) with this tick's velocity and the sensed ground forces.
 

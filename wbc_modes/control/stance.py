@@ -97,10 +97,6 @@ class StanceController:
             pairs = [k for k, pr in enumerate(desc.diagonal_pairs) if set(pr) <= set(g)]
             self._legs[tuple(g)] = (feet, len(hind), act, pairs)
         self._f_known = np.zeros(robot.nv)
-        #: The plant's springs over the model's, relative: x = Δθ/θ for θ = (k_α, k_r, k_r r0)
-        #: (:mod:`wbc_modes.control.spring_adapt`; None: the model's).  The stance adds the reduced model's
-        #: wrench of the difference, so that the trunk feels the springs the plan was made for.
-        self.spring_mismatch: Array | None = None
         self._leg_idx = {leg: i for i, leg in enumerate(desc.leg_names)}
         # per group: motor columns in the 8 joints, the feet's rows of the (4, 2) GRF
         self._group_consts = {g: (act - 3, [self._leg_idx[leg] for leg in feet])
@@ -147,10 +143,18 @@ class StanceController:
                     e += float(spr.pairs[k].potential_exact(tick.qj[spr.pair_indices[k]]))
         return e
 
-    def __call__(self, tick: TickState, group: tuple[str, ...], dyn: RobotDynamics, tau_swing: Array) -> StanceResult:
+    def __call__(self, tick: TickState, group: tuple[str, ...], dyn: RobotDynamics, tau_swing: Array,
+                 spring_mismatch: Array | None = None) -> StanceResult:
         """The stance legs' torques of one tick (mode wrench → QP → τ), with the energy.
 
-        p = h(x_b) of eq. (5) is computed once, by the mode controller, and reused for f_k (eqs. 10–11).
+        p = h(x_b) of eq. (5) and H(x_b) of eq. (6) are computed once, by the mode controller, and reused for f_k
+        (eqs. 10–11) and the spring matching.
+
+        Args:
+            spring_mismatch: The plant's springs over the model's, relative: x = Δθ/θ for θ = (k_α, k_r, k_r r0)
+                (:mod:`wbc_modes.control.spring_adapt`; None: the model's).  The motors then also supply the
+                reduced model's spring wrench of the difference (u_k), so that the trunk feels the springs the
+                plan was made for.
         """
         feet_legs, nh, act, _ = self._legs[group]
         cols, foot_rows = self._group_consts[group]
@@ -166,26 +170,23 @@ class StanceController:
             cmd = self.mode(q[:3], v[:3], feet)
             wrench, u_st, u_in, u_p = cmd.wrench, cmd.u_st, cmd.u_in, cmd.u_p
             p = cmd.p if cmd.p is not None else self.reduced.h(q[:3], feet)
+            H = cmd.H
         except NumericalError:  # singular leg geometry: ask nothing of the legs this tick (counted)
             self.n_mode_failures += 1
             wrench, u_st, u_in, u_p = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(4)
             p = self.reduced.h(q[:3], feet)
+            H = None  # singular: no matching either (the legs are asked nothing this tick)
         f_k = self.reduced.spring_forces_p(p)
         u_k = np.zeros(3)
         if self.emulate_springs is not None:  # baseline: the motors also provide the springs' wrench
             u_k = self.reduced.spring_force_xb(q[:3], feet)
-        x = self.spring_mismatch
-        if x is not None:  # the plant's springs differ: the motors make up the model's (H^T Δf_k, eqs. 7, 11)
+        x = spring_mismatch
+        if x is not None and H is not None:  # the plant's springs differ: the motors make up the model's
             k = self.reduced.params
             d_a, d_r = float(x[0]) * k.k_alpha, float(x[1]) * k.k_r
             d_r0 = float(x[2]) * k.k_r * k.r0
-            try:
-                pl, H = self.reduced.leg_terms(float(q[0]), float(q[1]), float(q[2]), (xh, zh, xf, zf))  # H (4, 3)
-            except (ValueError, ZeroDivisionError):  # a singular leg geometry: the mode controller counted it
-                pl, H = None, None
-            if pl is not None:
-                df = (d_a * pl[0], d_r * pl[1] - d_r0, d_a * pl[2], d_r * pl[3] - d_r0)  # f_k(θ) − f_k(θ + Δθ)
-                u_k = np.array([sum(H[3 * j + i] * df[j] for j in range(4)) for i in range(3)])
+            df = np.array([d_a * p[0], d_r * p[1] - d_r0, d_a * p[2], d_r * p[3] - d_r0])  # f_k(θ) − f_k(θ + Δθ)
+            u_k = u_k + H.T @ df  # H^T Δf_k, eqs. (7), (11)
         wrench = wrench + u_k
         f = self._f_known
         f[:3] = 0.0
