@@ -1,4 +1,4 @@
-"""Render docs/range.md's table and docs/range/fig_range.png from run summaries (JSON, one per run).
+"""Render docs/range.md's table, docs/range/fig_range.png and fig_swing_costs.png from run summaries (JSON).
 
 Usage: ``.venv/bin/python docs/range/make_range.py RUN.json ... [--anchored RUN.json ...] [--no-figure]`` (the runs:
 ``wbc-modes run trot|pronk --energy E --duration 20 --option preset=default --option baseline=true --json RUN.json``);
@@ -15,7 +15,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from sim.figures.energy import plot_range  # after the path insert
+from sim.figures.energy import plot_range, plot_swing_costs  # after the path insert
 
 
 def _f(v, fmt):
@@ -74,6 +74,7 @@ if __name__ == "__main__":
     rows = [json.loads(Path(p).read_text()) for p in args]
     if figure:
         plot_range(rows, Path(__file__).resolve().parent / "fig_range.png")
+        plot_swing_costs(rows, Path(__file__).resolve().parent / "fig_swing_costs.png")
     print(table(rows))
     if anchored:
         print()

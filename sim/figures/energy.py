@@ -19,7 +19,7 @@ import numpy as np
 
 from ._save import save_figure
 
-__all__ = ["last_stride", "plot_leg_power", "plot_range", "run_leg_power"]
+__all__ = ["last_stride", "plot_leg_power", "plot_range", "plot_swing_costs", "run_leg_power", "swing_references"]
 
 
 def last_stride(t: np.ndarray, stance: np.ndarray) -> tuple[int, int]:
@@ -131,6 +131,66 @@ def plot_range(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
     axes[0].legend(fontsize=8)
     axes[3].legend(fontsize=7)
     return save_figure(fig, path, "the range with the physics preset (x: fell)")
+
+
+def swing_references(gait: str, energies: Sequence[float], robot: str = "elastic_quadruped",
+                     clearance: float | None = None) -> dict[str, np.ndarray]:
+    """The swing's spring costs per E^d (CoT equivalents, |work|): the radial bound and the quasi-static reference.
+
+    ``radial``: :func:`~wbc_modes.control.swing_design.swing_spring_bound`'s ``cot_abs`` (the radial springs
+    compressed to clear the lowest hip by c and released, the motors absorbing the return); ``quasi_static``:
+    that plus :func:`~wbc_modes.control.swing_design.quasi_static_swing_work` (the angular springs held through
+    the swing).  Per-leg springs are the trot model's (the pronk's doubles them for both pairs in parallel).
+    """
+    from wbc_modes.control.swing_design import DEFAULT_CLEARANCE, quasi_static_swing_work, swing_spring_bound
+    from wbc_modes.gaits import library_for
+    from wbc_modes.robot.model import RobotModel
+
+    lib = library_for(robot)
+    k = lib.params_for("trot")
+    mass = float(RobotModel(robot).mass_matrix(np.concatenate([[0.0, 0.3, 0.0], np.zeros(8)]))[0, 0])
+    pairs = 1 if gait == "trot" else 2
+    c = DEFAULT_CLEARANCE if clearance is None else clearance
+    radial, angular = [], []
+    for e in energies:
+        plan = lib[gait].planner.touchdown(float(e))
+        radial.append(swing_spring_bound(lib[gait].model, plan, k.k_r, k.r0, mass, c, pairs).cot_abs)
+        angular.append(quasi_static_swing_work(plan, k.k_alpha, mass, pairs)[1])
+    r = np.array(radial)
+    return {"E": np.asarray(energies, dtype=float), "radial": r, "quasi_static": r + np.array(angular)}
+
+
+def plot_swing_costs(rows: Sequence[Mapping[str, Any]], path: str | Path, robot: str = "elastic_quadruped") -> Path:
+    """Swing CoT against E^d per gait: elastic, rigid, the radial springs' bound and the quasi-static reference.
+
+    Args:
+        rows: Run summaries with ``cost_of_transport_swing`` (and ``baseline_no_springs``).
+        path: PNG to write.
+        robot: The robot the references are computed for.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    for ax, gait in zip(axes, ("trot", "pronk")):
+        rs = sorted((r for r in rows if r.get("gait") == gait and not r.get("fell")), key=lambda r: r["energy_target"])
+        if not rs:
+            continue
+        E = np.array([r["energy_target"] for r in rs])
+        ref = swing_references(gait, E, robot)
+        ax.plot(E, [r["cost_of_transport_swing"] for r in rs], "o-", color="C0", label="elastic (measured)")
+        ax.plot(E, [(r.get("baseline_no_springs") or {}).get("cost_of_transport_swing", np.nan) for r in rs], "s--",
+                color="C2", label="rigid (measured)")
+        ax.plot(E, ref["radial"], ":", color="k", label="radial springs' bound (2 cm clearance)")
+        ax.plot(E, ref["quasi_static"], "-.", color="C3", label="+ angular springs held (quasi-static)")
+        ax.set_title(gait)
+        ax.set_xlabel("E^d [J]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("swing cost of transport (|work|)")
+    axes[0].legend(fontsize=7)
+    return save_figure(fig, path, "the swing's motor work against what its springs demand")
 
 
 def main(argv: Sequence[str] | None = None) -> None:

@@ -57,17 +57,17 @@ def test_user_defined_qp_task_example_runs_and_does_what_it_says():
     def stance_hip_rms(with_task: bool) -> float:
         from sim.scenarios import ScenarioConfig, make_scenario
 
-        s = make_scenario(ScenarioConfig("trot", energy=14.0, duration=1.0, options={"qp_save_dir": None}))
+        s = make_scenario(ScenarioConfig("trot", energy=14.0, duration=3.0, options={"qp_save_dir": None}))
         if with_task:
             s.ctrl.qp.add(ns["HipTorqueTask"](weight=1.0))
         hips = []
         while s.step():
             out = s._last_out
-            if out.stance_legs:
+            if out.stance_legs and out.t >= 1.0:  # the gait's stances, not the first landing from rest
                 hips.append(out.tau_stance[0::2][out.tau_stance[0::2] != 0.0])
         return float(np.sqrt(np.mean(np.concatenate(hips) ** 2)))
 
-    # measured 1.006 vs 1.038 N m: the trot stance QP has one redundant direction besides the wrench (the
+    # measured 0.641 vs 0.654 N m (1-3 s): the trot stance QP has one redundant direction besides the wrench (the
     # internal force between the two feet), so a regulariser can only move the torques along it
     assert stance_hip_rms(True) < 0.99 * stance_hip_rms(False)
 

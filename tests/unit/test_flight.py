@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import robots
-from wbc_modes.control.flight import FlightController, flight_pd, time_to_touchdown
+from wbc_modes.control.flight import FlightController, flight_pd, late_ends, time_to_touchdown
 from wbc_modes.control.settings import SwingSettings
 from wbc_modes.errors import ParameterError
 from wbc_modes.robot.kinematics import leg_fk, leg_ik, leg_polar
@@ -181,3 +181,55 @@ def test_scuff_reflex_raises_the_clearance_of_a_loaded_swing_foot_only():
     assert np.allclose(off.q_des, free.q_des)  # scuff_clearance = 0: no reflex
     with pytest.raises(ParameterError, match="scuff_clearance"):
         make(scuff_clearance=-0.01)
+
+
+def test_a_scuffing_leg_keeps_its_angle_while_it_lifts():
+    """With ``scuff_hold`` (the default) a retracting / sweeping leg that scuffs is commanded its current angle
+    (lift, then swing on: a riser ahead); without it, the retract / attack angle it was swinging to."""
+    def flight(**kw: object) -> FlightController:
+        fc = make(clearance=0.02, scuff_clearance=0.02, **kw)
+        fc.schedule.set([0, 3], "stance", 0.0)
+        fc.schedule.set([1], "retract", 0.0)
+        fc.schedule.set([2], "sweep", 0.0)
+        return fc
+
+    p_atk = np.array([0.25, 0.20, 0.25, 0.20])
+    q = Q_FIX.copy()
+    for i, b in ((1, -0.35), (2, -0.3)):  # behind the hip, as just after lift-off
+        th1, th2 = leg_ik(b, 0.18, KNEE[i])
+        q[2 * i], q[2 * i + 1] = float(th1), float(th2)
+    hips = [0.16] * 4
+    beta_now, _ = leg_polar(q[0::2], q[1::2])
+    hold = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False, True, True, False])
+    go = flight(scuff_hold=False).targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False, True, True, False])
+    free = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False] * 4)
+    for i in (1, 2):
+        assert hold.beta[i] == pytest.approx(beta_now[i])
+        assert hold.r[i] == pytest.approx(go.r[i])  # the same lift either way
+        assert hold.r[i] < free.r[i]
+    assert go.beta[2] == pytest.approx(p_atk[2]) and free.beta[2] == pytest.approx(p_atk[2])  # front: α_f
+    assert go.beta[1] == pytest.approx(free.beta[1]) and abs(go.beta[1] - beta_now[1]) > 0.05
+
+
+def test_late_ends_of_a_touching_down_group():
+    """An end is late when another scheduled foot is loaded and none of its own is."""
+    front = [True, True, False, False]  # FL FR HL HR
+    trot = (1, 2)  # FR + HL
+    assert late_ends([0.0, 0.0, 0.0, 0.0], trot, front, 5.0) == (False, False)  # nobody down yet
+    assert late_ends([0.0, 30.0, 0.0, 0.0], trot, front, 5.0) == (True, False)  # FR down early: HL late
+    assert late_ends([0.0, 0.0, 30.0, 0.0], trot, front, 5.0) == (False, True)
+    assert late_ends([0.0, 30.0, 30.0, 0.0], trot, front, 5.0) == (False, False)  # both down
+    assert late_ends([40.0, 0.0, 0.0, 0.0], trot, front, 5.0) == (False, False)  # an unscheduled foot
+    assert late_ends([0.0, 5.0, 0.0, 0.0], trot, front, 5.0) == (False, False)  # at δ_z: not loaded
+    pronk = (0, 1, 2, 3)
+    assert late_ends([0.0, 0.0, 20.0, 0.0], pronk, front, 5.0) == (False, True)  # a hind foot down: front late
+    assert late_ends([20.0, 0.0, 20.0, 0.0], pronk, front, 5.0) == (False, False)
+
+
+def test_search_length_is_checked_against_the_reach():
+    assert make(search_length=0.22).settings.search_length == 0.22
+    for bad in (0.3, 0.0):
+        with pytest.raises(ParameterError, match="search_length"):
+            make(search_length=bad)
+    with pytest.raises(ParameterError, match="search_length"):
+        SwingSettings(search_length=-0.1)

@@ -16,6 +16,7 @@ from wbc_modes.control.swing_design import (
     SwingDesign,
     SwingGeometry,
     clearance_length,
+    quasi_static_swing_work,
     stance_hip_heights,
     swing_settings_from_plan,
     swing_spring_bound,
@@ -105,6 +106,9 @@ def test_trot_lengths_clear_the_lowest_hip(lib, geometry):
     assert fixed.clearance is None and fixed.scuff_clearance == 0.0
     with pytest.raises(ParameterError, match="scuff_factor"):
         SwingDesign(scuff_factor=-1.0)
+    # a late end reaches for lower ground with the longest commanded length
+    assert s.search_length == pytest.approx(geometry.l1 + geometry.l2 - SwingDesign().min_length_margin)
+    assert swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(late_search=False)).search_length is None
 
 
 def test_spring_bound(lib):
@@ -116,6 +120,10 @@ def test_spring_bound(lib):
     assert b.cot == pytest.approx(expect / (4.53 * 9.81 * plan.stride)) and b.cot_abs == pytest.approx(2 * b.cot)
     # more clearance, more spring energy
     assert swing_spring_bound(gm.model, plan, 650.0, 0.21, 4.53, clearance=0.03).energy_per_stride > expect
+    # the angular springs held through a swing from -α_atk to +α_atk: k_α α_atk² per leg, two legs a pair
+    w, cot = quasi_static_swing_work(plan, 10.0, 4.53)
+    assert w == pytest.approx(2 * 10.0 * plan.alpha_atk ** 2) and cot == pytest.approx(w / (4.53 * 9.81 * plan.stride))
+    assert quasi_static_swing_work(plan, 10.0, 4.53, pairs=2)[0] == pytest.approx(2 * w)
 
 
 def test_physics_presets_have_no_energy_anchor():

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
-from .flight import FlightController, time_to_touchdown
+from .flight import FlightController, late_ends, time_to_touchdown
 from .flight_energy import FlightEnergy
 from .ground import GroundEstimate
 from .mode_controller import ModeController
@@ -123,6 +123,7 @@ class WholeBodyController:
         self._hip_l = [(float(h[0]), float(h[1])) for h in self._hip_xz]
         self._swing_masks: dict[tuple[str, ...], Array] = {}  # 1 on the swing legs' joints, per stance group
         self._end_leg = (int(np.argmin(is_front)), int(np.argmax(is_front)))  # a hind, a front leg
+        self._front_l = is_front.tolist()
         self.foot_radius = float(desc.foot_radius)
         #: The ground under the robot from its stance feet (``settings.ground``; ``"flat"``: z = 0).
         self.ground = GroundEstimate(s.ground, self.foot_radius, s.ground_stances)
@@ -391,6 +392,13 @@ class WholeBodyController:
             hz = [q[1] + s * self._hip_xz[i, 0] + c * self._hip_xz[i, 1]
                   - gr.height(q[0] + c * self._hip_xz[i, 0] - s * self._hip_xz[i, 1]) for i in self._end_leg]
             p_fly = self.flight.fitted_attack(self.p_atk, (hz[0], hz[1]), self.foot_radius, self._p_cmd)
+            r_search = self.flight.settings.search_length
+            if r_search is not None:  # an end that touches down late reaches for lower ground
+                late = late_ends(tick.forces[:, 1].tolist(), self.phase.scheduled_idx, self._front_l,
+                                 self.settings.contact.force_threshold)
+                for k, is_late in zip((1, 3), late):
+                    if is_late:
+                        p_fly[k] = max(p_fly[k], r_search)
         fs = self.flight.settings
         hips = None
         if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
@@ -402,8 +410,9 @@ class WholeBodyController:
                 v = tick.v
                 hips = [h + lead * min(v[1] + v[2] * (c * hx - s * hz), 0.0) for h, (hx, hz) in zip(hips, self._hip_l)]
         scuff = None
-        if hips is not None and fs.scuff_clearance > 0.0:  # swing feet that touch the ground (the scuff reflex)
-            scuff = (tick.forces[:, 1] > self.settings.contact.force_threshold).tolist()
+        if hips is not None and fs.scuff_clearance > 0.0:  # swing feet that touch anything (the scuff reflex)
+            f, thr = tick.forces, self.settings.contact.force_threshold
+            scuff = (f[:, 0] * f[:, 0] + f[:, 1] * f[:, 1] > thr * thr).tolist()
         js = self._jsign
         tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
                                  scuffing=scuff)

@@ -43,6 +43,7 @@ __all__ = [
     "FlightTargets",
     "SwingSchedule",
     "flight_pd",
+    "late_ends",
     "leg_fk",
     "leg_ik",
     "leg_polar",
@@ -75,6 +76,30 @@ def time_to_touchdown(z: float, zdot: float, z_td: float, g: float = 9.81, t_max
     if disc <= 0.0:
         return 0.0 if zdot <= 0.0 else min(zdot / g, t_max)
     return min(max((zdot + math.sqrt(disc)) / g, 0.0), t_max)
+
+
+def late_ends(normal_forces: Sequence[float], scheduled: Sequence[int], is_front: Sequence[bool],
+              threshold: float) -> tuple[bool, bool]:
+    """Which ends of the scheduled group touch down late: ``(hind, front)``.
+
+    An end is late when none of its scheduled feet senses a normal force above ``threshold`` while some other
+    scheduled foot does (the group has begun to touch down without it: the ground under it is lower than
+    planned, or an early contact pitched the trunk).
+
+    Args:
+        normal_forces: Sensed normal force per leg (4,) [N].
+        scheduled: Indices of the legs scheduled to touch down.
+        is_front: Per leg, whether it is a front leg (4,).
+        threshold: δ_z [N].
+    """
+    loaded = [i for i in scheduled if normal_forces[i] > threshold]
+    if not loaded:
+        return False, False
+    out = []
+    for front in (False, True):
+        legs = [i for i in scheduled if bool(is_front[i]) == front]
+        out.append(bool(legs) and all(normal_forces[i] <= threshold for i in legs))
+    return out[0], out[1]
 
 
 class FlightTargets(NamedTuple):
@@ -174,9 +199,9 @@ class FlightController:
         if not isinstance(settings, SwingSettings):
             raise ParameterError(f"FlightController.apply needs SwingSettings, got {type(settings).__name__}")
         lo, hi = abs(self.l1 - self.l2), self.l1 + self.l2
-        for name in ("tuck_length", "sweep_length"):
+        for name in ("tuck_length", "sweep_length", "search_length"):
             v = getattr(settings, name)
-            if not lo < v < hi:
+            if v is not None and not lo < v < hi:
                 raise ParameterError(f"SwingSettings.{name} must lie in (|l1-l2|, l1+l2) = ({lo}, {hi}) m, got {v}")
         self.settings = settings
         self.kp[:] = settings.kp
@@ -285,7 +310,7 @@ class FlightController:
                 ``clearance`` set: retract / sweep lengths ``(z_hip − ρ − c) / cos α`` at the leg's world angle).
             scuffing: Per leg, whether its foot senses a ground force now (4,) (with ``clearance`` and
                 ``scuff_clearance`` set: a retracting / sweeping leg that scuffs clears the ground by
-                ``clearance + scuff_clearance`` this tick).
+                ``clearance + scuff_clearance`` this tick, at its current angle with ``scuff_hold``).
         """
         st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
@@ -307,10 +332,13 @@ class FlightController:
                 continue
             if clear is not None and mode != "attack":  # as long as the ground allows (eq. 19's targets)
                 r_a = pa[3] if self._front_l[i] else pa[1]
-                c_i = clear + st.scuff_clearance if (scuffing is not None and scuffing[i]) else clear
+                scuff = scuffing is not None and scuffing[i] and st.scuff_clearance > 0.0
+                c_i = clear + st.scuff_clearance if scuff else clear
                 r_c = (hip_heights[i] - c_i) / max(math.cos(bl[i] + phi), 0.2)
                 r_clear = min(max(r_c, r_lo), r_a)
-                if mode == "retract":
+                if scuff and st.scuff_hold:
+                    rl[i] = r_clear  # blocked (a riser, a bump): keep the angle, lift, then swing on
+                elif mode == "retract":
                     bl[i], rl[i] = self._beta_fix_l[i], r_clear
                 else:
                     a = pa[2] if self._front_l[i] else pa[0]

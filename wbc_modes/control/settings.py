@@ -147,8 +147,13 @@ class SwingSettings:
         scuff_clearance: With ``clearance``: a retracting / sweeping leg whose foot senses a ground force above
             ``ContactSettings.force_threshold`` (a scuff: its foot touched the ground while swinging, e.g. under a
             softer spring, a heavier trunk or higher ground than the model's) clears the ground by ``clearance`` +
-            this while it stays loaded [m] (0: no reflex).  It never acts while the feet clear the ground, so
-            it costs nothing on the nominal gait.
+            this while it stays loaded [m] (0: no reflex).  A scuff is any ground force on the foot, |f| > δ_z
+            (a riser pushes a foot back, not up); on the nominal gait only a tick or two at lift-off.
+        scuff_hold: A scuffing leg keeps its current angle while the reflex lifts it (a riser or a bump ahead:
+            lift, then swing on) instead of sweeping on into the obstacle.
+        search_length: Late touch-down: an end of the scheduled group whose feet sense no ground force while
+            another scheduled foot does is commanded this attack length [m] (it reaches for ground lower than
+            planned: a step down, a hollow, or a trunk pitched by an early contact; ``None``: off).
         observer_time_constant: T_o of the swing legs' disturbance observer [s] (:mod:`wbc_modes.control.observer`:
             the joint torque the model does not explain, from the whole robot's dynamics, subtracted from eq. (19)
             on swing legs with unloaded feet; 0: off).
@@ -173,6 +178,8 @@ class SwingSettings:
     clearance: float | None = None  # [m]
     clearance_lead_time: float = 0.0  # [s]
     scuff_clearance: float = 0.0  # [m]
+    scuff_hold: bool = True
+    search_length: float | None = None  # [m]
     observer_time_constant: float = 0.0  # [s]
     velocity_feedforward: bool = False
     spring_feedforward: Literal["measured", "target"] = "measured"
@@ -180,7 +187,7 @@ class SwingSettings:
     def __post_init__(self) -> None:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
         _optional_nonneg(self, "extend_lead_time")
-        _optional_nonneg(self, "clearance")
+        _optional_nonneg(self, "clearance", "search_length")
         _nonneg(self, "clearance_lead_time", "scuff_clearance", "observer_time_constant")
         if self.spring_feedforward not in ("measured", "target"):
             raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")

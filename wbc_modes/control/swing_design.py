@@ -47,14 +47,24 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   (ω_n = 2π/T) lags the ground-following target by ≈ 2ζ/ω_n (≈ 30 ms at 14 J), so the designed 2 cm shrink to
   ≈ 3 mm under the front feet when the hips are lowest (measured, trot 14 J); a plant that differs from the
   model then drags a swing foot (k_r × 1.1: a front foot stays on the ground through the other pair's stance,
-  the trot pitches over at 0.87 s).  A retracting / sweeping foot that senses a ground force clears the ground
-  by 2c while it stays loaded.  It never fires on the nominal gaits (trot 10 / 14 / 18 J, pronk 10 / 14 J:
-  the same numbers, 5 s) and the trot at 14 J then holds k_α × 0.9 (2.7°), k_r × 1.1 (3.4°), a 40 % heavier
+  the trot pitches over at 0.87 s).  A retracting / sweeping foot that senses a ground force, |f| > δ_z (a
+  riser pushes back, not up), clears the ground by 2c while it stays loaded, at the angle it has
+  (``scuff_hold``: lift, then swing on; sweeping on into a 2 cm riser wedged the 10 J trot's front foot, 0.36
+  of the planned speed, against 0.90 with the hold, 4 s).  On the nominal gaits it fires only for a tick or
+  two at lift-off, while the foot's friction force outlasts its normal force (5 s: 135 leg-ticks of the 14 J
+  trot, 185 at 10 J; CoT 0.96 → 0.95 at 14 J, pitch and speed the same); with f_z alone it never fired, and
+  the trot at 14 J then held k_α × 0.9 (2.7°), k_r × 1.1 (3.4°), a 40 % heavier
   trunk (1.0°), 0.7 × the torque limit (1.5°) and a 2 mm height field (2.4°), 5 s each.  Measured and not
   taken: a velocity feed-forward (``velocity_feedforward``) or a lead on the hips (``predict_hips``, any lead)
   also hold those but raise the nominal 14 J CoT by 40–60 % and its pitch to 1.3–1.9°; 2× stiffer swing gains
   raise the 14 J pitch to 2.0° and its CoT to 1.42; fixed physics lengths (``follow_ground=False``) hold every
   one and a 1 cm step at a CoT of 1.35 (14 J) / 1.36 (10 J).
+* **Late touch-down search** (``SwingSettings.search_length`` = l1 + l2 − ``min_length_margin``,
+  ``late_search``): the group touches down only once all its feet are loaded; an end whose feet sense nothing
+  while another scheduled foot is down (a step down, a hollow, a trunk pitched by an early front contact) is
+  commanded the longest length and reaches for the ground.  Without it the 10 J pronk fell down a 2 cm step
+  (1.56 s: the hind feet landed on the upper level, the front ones hung in the air and the trunk pitched onto
+  the front knees); with it the pronks cross ±2 cm at 10 J and −2 cm at 14 J (5 s).
 * **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.observer`;
   opt-in, 0 here): the swing torque minus the joint torque the model does not explain.  Measured at 14 J
   (5 s, T_o = 10 ms): the trot then holds r0 × 1.05 (4.6°) and × 1.1 (3.8°), which it does not without it,
@@ -92,6 +102,7 @@ __all__ = [
     "SwingGeometry",
     "clearance_length",
     "damping_bound",
+    "quasi_static_swing_work",
     "stance_hip_heights",
     "swing_settings_from_plan",
     "swing_spring_bound",
@@ -203,6 +214,8 @@ class SwingDesign:
         scuff_factor: With ``follow_ground``: a swing foot that touches the ground clears it by
             ``(1 + scuff_factor) c`` while it stays loaded (``SwingSettings.scuff_clearance = scuff_factor · c``;
             0: no reflex).
+        late_search: A late end of the touching-down group reaches for lower ground with the longest commanded
+            length, the reach minus ``min_length_margin`` (``SwingSettings.search_length``).
     """
 
     clearance: float = DEFAULT_CLEARANCE  # [m]
@@ -217,6 +230,7 @@ class SwingDesign:
     scuff_factor: float = 1.0
     control_period: float = 1e-3  # [s]
     delay_ticks: int = 1
+    late_search: bool = True
 
     def __post_init__(self) -> None:
         for name in ("clearance", "zeta", "rate_factor", "min_length_margin", "extend_fraction"):
@@ -336,6 +350,31 @@ def swing_spring_bound(model: ReducedModel, plan: GaitPlan, k_r: float, r0: floa
     return SwingBound(r_to, r_min, float(dU), float(dU / w), float(2 * dU / w))
 
 
+def quasi_static_swing_work(plan: GaitPlan, k_alpha: float, total_mass: float, pairs: int = 1,
+                            g: float = 9.81) -> tuple[float, float]:
+    """Motor |work| of a swing that moves the angular springs quasi-statically, per stride, and its CoT.
+
+    A leg swung from −α_atk to +α_atk with eq. (19)'s spring cancellation (the motor holds the spring at every
+    angle) first absorbs the spring's ½ k_α α_atk² on the way to α = 0, then puts it back in on the way out:
+    |work| = k_α α_atk² per leg and swing.  With the radial term of :func:`swing_spring_bound` it is what a swing
+    costs that does not let the springs move the leg (the leg's own inertia swings it in π √(I / k_α) ≈ 45 ms on
+    the paper's robot: faster, in flight, the legs' reaction would pitch the trunk by ≈ 2 I_leg · 2 α_atk / I_b).
+
+    Args:
+        plan: Gait plan of the energy (α_atk, stride).
+        k_alpha: Angular stiffness of one leg [N m/rad].
+        total_mass: The robot's mass [kg].
+        pairs: Swinging pairs per stride (trot 1, pronk 2).
+        g: Gravity [m/s²].
+
+    Returns:
+        (work per stride [J], its CoT equivalent work / (m g stride)).
+    """
+    a = abs(float(plan.alpha_atk))
+    w = pairs * 2 * k_alpha * a * a
+    return float(w), float(w / (total_mass * g * plan.stride))
+
+
 def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: SwingGeometry, gait: str = "trot",
                              design: SwingDesign | None = None) -> SwingSettings:
     """The swing settings of one energy from its plan and the robot (see the module docstring).
@@ -386,4 +425,5 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
                          clearance=c if d.follow_ground else None,
                          clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
                          scuff_clearance=d.scuff_factor * c if d.follow_ground else 0.0,
+                         search_length=geometry.l1 + geometry.l2 - d.min_length_margin if d.late_search else None,
                          **kw)  # type: ignore[arg-type]

@@ -1,0 +1,42 @@
+"""Steps on the full robot: the swing reflexes that carry a blind gait over a riser or down a step (PyBullet).
+
+Each test runs the default controller and the same controller without the mechanism under test, on the same
+ground, and checks that the mechanism is what makes the difference (the numbers quoted are measured).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sim.runner import Runner
+from sim.scenarios import ScenarioConfig, make_scenario
+
+
+def _run(gait: str, step_height: float, controller: dict[str, Any]) -> dict[str, Any]:
+    opts: dict[str, Any] = {"qp_save_dir": None, "controller": controller,
+                            "disturbances": {"ground": {"terrain": "step", "step_height": step_height}}}
+    sc = make_scenario(ScenarioConfig(gait, energy=10.0, duration=4.0, options=opts))
+    return Runner(sc, progress=False, keep_log=False).run().summary
+
+
+def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
+    """A 2 cm step up at x = 1 m under the 10 J trot: a front foot strikes the riser (the swing passes a few mm
+    over the lower ground).  The scuff reflex senses the push on the foot (|f|, the riser pushes back, not up)
+    and, holding the leg's angle while it lifts (``scuff_hold``, the default), the foot rises over the edge:
+    measured 0.90 of the planned speed over 4 s, max |φ| 3.6°.  Sweeping on into the riser while lifting
+    (``scuff_hold = False``) wedges the foot: 0.36 of the planned speed, 14°."""
+    hold = _run("trot", 0.02, {})
+    push = _run("trot", 0.02, {"scuff_hold": False})
+    assert hold["fell"] is False and hold["mean_speed"] > 0.8 * hold["planned_speed"]
+    assert push["mean_speed"] < 0.6 * push["planned_speed"]
+
+
+def test_a_late_end_reaches_for_the_lower_ground_of_a_step_down() -> None:
+    """A 2 cm step down under the 10 J pronk: the hind feet land on the upper level while the front feet are
+    still in the air.  With the late-touch-down search (``search_length``, the default: the reach minus a
+    margin) the front legs extend and find the lower ground (measured: no fall, 0.93 of the planned speed);
+    without it the trunk pitches onto the front knees (measured: a fall at 1.56 s)."""
+    search = _run("pronk", -0.02, {})
+    wait = _run("pronk", -0.02, {"search_length": None})
+    assert search["fell"] is False and search["mean_speed"] > 0.8 * search["planned_speed"]
+    assert wait["fell"] is True and "ground" in wait["fall_reason"]
