@@ -21,10 +21,10 @@ def _run(gait: str, step_height: float, controller: dict[str, Any]) -> dict[str,
 
 def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
     """A 2 cm step up at x = 1 m under the 10 J trot: a front foot strikes the riser (the swing passes a few mm
-    over the lower ground).  The scuff reflex senses the push on the foot (|f|, the riser pushes back, not up)
-    and, holding the leg's angle while it lifts (``scuff_hold``, the default), the foot rises over the edge:
-    measured 0.90 of the planned speed over 4 s, max |φ| 3.6°.  Sweeping on into the riser while lifting
-    (``scuff_hold = False``) wedges the foot: 0.36 of the planned speed, 14°."""
+    over the lower ground).  The scuff reflex senses the riser's push (back, harder than level ground's friction
+    could, ``blocked_ratio``) and, holding the leg's angle while it lifts (``scuff_hold``, the default), the foot
+    rises over the edge: measured 0.90 of the planned speed over 4 s, max |φ| 3.7°.  Sweeping on into the riser
+    while lifting (``scuff_hold = False``) wedges the foot: 0.33 of the planned speed, 13.7°."""
     hold = _run("trot", 0.02, {})
     push = _run("trot", 0.02, {"scuff_hold": False})
     assert hold["fell"] is False and hold["mean_speed"] > 0.8 * hold["planned_speed"]
@@ -34,7 +34,8 @@ def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
 def test_a_late_end_reaches_for_the_lower_ground_of_a_step_down() -> None:
     """A 2 cm step down under the 10 J pronk: the hind feet land on the upper level while the front feet are
     still in the air.  With the late-touch-down search (``search_length``, the default: the reach minus a
-    margin) the front legs extend and find the lower ground (measured: no fall, 0.93 of the planned speed);
+    margin, reached within one response time of the swing PD) the front legs extend and find the lower ground
+    (measured: no fall, 0.92 of the planned speed);
     without it the trunk pitches onto the front knees (measured: a fall at 1.56 s)."""
     search = _run("pronk", -0.02, {})
     wait = _run("pronk", -0.02, {"search_length": None})

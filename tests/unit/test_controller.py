@@ -12,6 +12,7 @@ import robots
 from wbc_modes.control.controller import ControlOutput, WholeBodyController
 from wbc_modes.control.presets import preset
 from wbc_modes.control.settings import with_overrides
+from wbc_modes.control.tick import joint_torque_forces
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary
 from wbc_modes.params import SagittalParams
@@ -197,8 +198,7 @@ def test_joint_torque_force_estimate_inverts_the_massless_leg_statics(parts):
     for i, leg in enumerate(DESC.leg_names):
         _, J = parts[0].legs[leg].fk(q[3 + 2 * i:5 + 2 * i])
         tau[2 * i:2 * i + 2] = -(R @ J).T @ lam[i]  # static balance τ + J_wᵀ λ = 0
-    c._tau_prev_total[:] = tau
-    assert np.allclose(c._estimate_forces(q), lam, atol=1e-9)
+    assert np.allclose(joint_torque_forces(c.robot, c.legs, q, tau), lam, atol=1e-9)
 
 
 def test_reset_forgets_the_previous_run(parts):

@@ -183,9 +183,10 @@ def test_scuff_reflex_raises_the_clearance_of_a_loaded_swing_foot_only():
         make(scuff_clearance=-0.01)
 
 
-def test_a_scuffing_leg_keeps_its_angle_while_it_lifts():
-    """With ``scuff_hold`` (the default) a retracting / sweeping leg that scuffs is commanded its current angle
-    (lift, then swing on: a riser ahead); without it, the retract / attack angle it was swinging to."""
+def test_a_blocked_leg_keeps_its_angle_while_it_lifts():
+    """With ``scuff_hold`` (the default) a retracting / sweeping leg whose foot is blocked (a riser ahead) is
+    commanded its current angle (lift, then swing on); a scuff that is not blocked, or ``scuff_hold = False``,
+    keeps the retract / attack angle it was swinging to."""
     def flight(**kw: object) -> FlightController:
         fc = make(clearance=0.02, scuff_clearance=0.02, **kw)
         fc.schedule.set([0, 3], "stance", 0.0)
@@ -200,9 +201,12 @@ def test_a_scuffing_leg_keeps_its_angle_while_it_lifts():
         q[2 * i], q[2 * i + 1] = float(th1), float(th2)
     hips = [0.16] * 4
     beta_now, _ = leg_polar(q[0::2], q[1::2])
-    hold = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False, True, True, False])
-    go = flight(scuff_hold=False).targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False, True, True, False])
+    sc, bl = [False, True, True, False], [False, True, True, False]
+    hold = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=sc, blocked=bl)
+    go = flight(scuff_hold=False).targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=sc, blocked=bl)
+    drag = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=sc, blocked=[False] * 4)
     free = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False] * 4)
+    np.testing.assert_allclose(drag.q_des, go.q_des)  # dragged, not blocked: lifted, swings on
     for i in (1, 2):
         assert hold.beta[i] == pytest.approx(beta_now[i])
         assert hold.r[i] == pytest.approx(go.r[i])  # the same lift either way
@@ -224,6 +228,23 @@ def test_late_ends_of_a_touching_down_group():
     pronk = (0, 1, 2, 3)
     assert late_ends([0.0, 0.0, 20.0, 0.0], pronk, front, 5.0) == (False, True)  # a hind foot down: front late
     assert late_ends([20.0, 0.0, 20.0, 0.0], pronk, front, 5.0) == (False, False)
+
+
+def test_a_late_end_reaches_for_the_ground_at_the_search_rate():
+    fc = make(search_length=0.22, search_rate=0.5)
+    p = np.array([0.3, 0.19, 0.3, 0.19])
+    assert np.allclose(fc.reach_for_ground(p.copy(), (False, False), 1.0), p)
+    out = fc.reach_for_ground(p.copy(), (True, False), 1.0)  # the hind end becomes late at t = 1 s
+    assert out[1] == pytest.approx(0.19) and out[3] == pytest.approx(0.19)
+    assert fc.reach_for_ground(p.copy(), (True, False), 1.02)[1] == pytest.approx(0.19 + 0.5 * 0.02)
+    assert fc.reach_for_ground(p.copy(), (True, True), 1.2)[1] == pytest.approx(0.22)  # capped at the reach
+    assert fc.reach_for_ground(p.copy(), (True, True), 1.22)[3] == pytest.approx(0.19 + 0.5 * 0.02)
+    fc.end_search()  # a touch-down: the next search starts afresh
+    assert fc.reach_for_ground(p.copy(), (True, False), 2.0)[1] == pytest.approx(0.19)
+    jump = make(search_length=0.22)  # search_rate = inf: at once
+    assert jump.reach_for_ground(p.copy(), (False, True), 0.0)[3] == pytest.approx(0.22)
+    with pytest.raises(ParameterError, match="search_rate"):
+        SwingSettings(search_rate=0.0)
 
 
 def test_search_length_is_checked_against_the_reach():

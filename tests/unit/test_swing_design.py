@@ -108,6 +108,8 @@ def test_trot_lengths_clear_the_lowest_hip(lib, geometry):
         SwingDesign(scuff_factor=-1.0)
     # a late end reaches for lower ground with the longest commanded length
     assert s.search_length == pytest.approx(geometry.l1 + geometry.l2 - SwingDesign().min_length_margin)
+    # at the PD's pace: the whole extension within one response time 1/ω_n
+    assert s.search_rate == pytest.approx((s.search_length - plan.r_atk) * math.sqrt(s.kp / geometry.leg_inertia))
     assert swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(late_search=False)).search_length is None
 
 

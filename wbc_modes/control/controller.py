@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
-from .flight import FlightController, late_ends, time_to_touchdown
+from .flight import FlightController, late_ends, scuffs, time_to_touchdown
 from .flight_energy import FlightEnergy
 from .ground import GroundEstimate
 from .mode_controller import ModeController
@@ -39,9 +39,9 @@ from .presets import preset
 from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .spring_adapt import SpringEstimator
-from .stance import StanceController, StanceResult
+from .stance import StanceController
 from .state_machine import ContactEvent
-from .tick import ControlOutput, RobotState, TickState
+from .tick import ControlOutput, RobotState, TickState, control_output, joint_torque_forces
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.model import RobotDynamics, RobotModel
@@ -309,7 +309,8 @@ class WholeBodyController:
                               J_wy=dyn.J_wy)
                 else:
                     se.record(tick.t, tick.v, M, h, tau_total, None, [])
-        out = self._output(tick, ev, stance, st, tau_stance, tau_swing, tau_motor, tau_total, energy, q_des, t0)
+        out = control_output(tick, ev, self.phase.phase, stance, st, tau_stance, tau_swing, tau_motor, tau_total,
+                             energy, self.mode.energy_target, q_des, self.p_atk, t0)
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:
             self._apply_energy(self._schedule.next_energy(self.energy_target, self._target))
         return out
@@ -321,7 +322,7 @@ class WholeBodyController:
         if self.settings.contact.force_source == "sensor":
             forces = np.asarray(state.foot_forces, dtype=np.float64)
         else:
-            forces = self._estimate_forces(q)
+            forces = joint_torque_forces(self.robot, self.legs, q, self._tau_prev_total)
         ql = (self._jsign * qj).tolist()
         pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], self.l1, self.l2) for i in range(4)]
         beta, r = np.array([b for b, _ in pol]), np.array([rr for _, rr in pol])
@@ -371,6 +372,7 @@ class WholeBodyController:
     def _on_event(self, kind: str, idx: list[int], t: float) -> None:
         """The swing schedule's reaction to a phase transition of the legs ``idx``."""
         sched = self.flight.schedule
+        self.flight.end_search()
         if kind == "touchdown":
             sched.set(idx, "stance", t)
             sched.set([i for i in range(4) if i not in idx and sched.mode[i] == "retract"], "sweep", t)
@@ -383,39 +385,34 @@ class WholeBodyController:
     def _swing(self, tick: TickState, stance: tuple[str, ...]) -> tuple[Array, Array]:
         """Eq. (19) targets and torques; zeros on the stance legs."""
         q = tick.q
+        fs = self.flight.settings
+        thr = self.settings.contact.force_threshold
+        c, s = math.cos(q[2]), math.sin(q[2])
+        gr = self.ground
+        if not stance or fs.clearance is not None:  # each hip's height (world) and the ground's under it
+            z_hip = [q[1] + s * hx + c * hz for hx, hz in self._hip_l]
+            z_gr = [gr.height(q[0] + c * hx - s * hz) for hx, hz in self._hip_l]
         if stance:
             t_td, p_fly = 0.0, self.p_atk
         else:
-            gr = self.ground
             t_td = time_to_touchdown(q[1], tick.v[1], self.z_td + gr.height(q[0]), self.stance.g_acc)
-            c, s = math.cos(q[2]), math.sin(q[2])
-            hz = [q[1] + s * self._hip_xz[i, 0] + c * self._hip_xz[i, 1]
-                  - gr.height(q[0] + c * self._hip_xz[i, 0] - s * self._hip_xz[i, 1]) for i in self._end_leg]
+            hz = [z_hip[i] - z_gr[i] for i in self._end_leg]
             p_fly = self.flight.fitted_attack(self.p_atk, (hz[0], hz[1]), self.foot_radius, self._p_cmd)
-            r_search = self.flight.settings.search_length
-            if r_search is not None:  # an end that touches down late reaches for lower ground
-                late = late_ends(tick.forces[:, 1].tolist(), self.phase.scheduled_idx, self._front_l,
-                                 self.settings.contact.force_threshold)
-                for k, is_late in zip((1, 3), late):
-                    if is_late:
-                        p_fly[k] = max(p_fly[k], r_search)
-        fs = self.flight.settings
-        hips = None
+            if fs.search_length is not None:  # a late end reaches for lower ground
+                late = late_ends(tick.forces[:, 1].tolist(), self.phase.scheduled_idx, self._front_l, thr)
+                p_fly = self.flight.reach_for_ground(p_fly, late, tick.t)
+        hips = scuff = blocked = None
         if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
-            c, s = math.cos(q[2]), math.sin(q[2])
-            gr = self.ground
-            hips = [q[1] + s * hx + c * hz - self.foot_radius - gr.height(q[0] + c * hx - s * hz) for hx, hz in self._hip_l]
+            hips = [zh - self.foot_radius - zg for zh, zg in zip(z_hip, z_gr)]
             lead = fs.clearance_lead_time
             if lead > 0.0:  # where the descending hips will be one response time ahead
                 v = tick.v
                 hips = [h + lead * min(v[1] + v[2] * (c * hx - s * hz), 0.0) for h, (hx, hz) in zip(hips, self._hip_l)]
-        scuff = None
-        if hips is not None and fs.scuff_clearance > 0.0:  # swing feet that touch anything (the scuff reflex)
-            f, thr = tick.forces, self.settings.contact.force_threshold
-            scuff = (f[:, 0] * f[:, 0] + f[:, 1] * f[:, 1] > thr * thr).tolist()
+            if fs.scuff_clearance > 0.0:  # swing feet that touch the ground (the scuff reflex)
+                scuff, blocked = scuffs(tick.forces, self.direction, thr, fs)
         js = self._jsign
         tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
-                                 scuffing=scuff)
+                                 scuffing=scuff, blocked=blocked)
         q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)
         mask = self._swing_masks.get(stance)
         if mask is None:
@@ -445,38 +442,6 @@ class WholeBodyController:
             self.observer = None
         return q_des, np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
 
-    def _output(self, tick: TickState, ev: ContactEvent | None, stance: tuple[str, ...], st: StanceResult | None,
-                tau_stance: Array, tau_swing: Array, tau_motor: Array, tau_total: Array, energy: float,
-                q_des: Array, t0: float) -> ControlOutput:
-        """The tick's :class:`ControlOutput` (zeros for the stance terms in flight)."""
-        z3 = np.zeros(3)
-        return ControlOutput(
-            t=tick.t, tau=tau_motor.copy(), tau_motor=tau_motor, tau_stance=np.array(tau_stance), tau_swing=tau_swing,
-            tau_spring=np.array(tick.tau_spring), tau_friction=tick.tau_friction, tau_total=tau_total,
-            phase=self.phase.phase, stance_legs=tuple(stance), event=ev.kind if ev is not None else "",
-            event_reason=ev.reason if ev is not None else "",
-            wrench=st.wrench if st else z3, u_st=st.u_st if st else z3, u_in=st.u_in if st else z3,
-            u_p=st.u_p if st else np.zeros(4), f_k=st.f_k if st else np.zeros(4), energy=float(energy),
-            energy_target=self.mode.energy_target, x_b=tick.q[:3].copy(), xdot_b=tick.v[:3].copy(),
-            foot_forces=np.array(tick.forces), grf_qp=st.grf_qp if st else np.zeros((4, 2)),
-            qp_ok=st.qp_ok if st else True, qp_fallback=st.qp_fallback if st else "",
-            qp_solve_time=st.qp_solve_time if st else 0.0, qp_iterations=st.qp_iterations if st else 0,
-            q_des=q_des, p_atk=self.p_atk.copy(), tick_time=time.perf_counter() - t0, u_k=st.u_k if st else z3,
-        )
-
     def leg_index(self, leg: str) -> int:
         """Index of ``leg`` in the controller's leg order (rows of ``foot_forces``, pairs of the joint vector)."""
         return self._leg_idx[leg]
-
-    def _estimate_forces(self, q: Array) -> Array:
-        """Ground force on each foot from the joint torques of the previous tick (massless-leg statics)."""
-        c, s = math.cos(q[2]), math.sin(q[2])
-        R = np.array([[c, -s], [s, c]])
-        out = np.zeros((4, 2))
-        for i, leg in enumerate(self.legs):
-            _, J = self.robot.legs[leg].fk(q[3 + 2 * i:5 + 2 * i])
-            try:
-                out[i] = -np.linalg.solve((R @ J).T, self._tau_prev_total[2 * i:2 * i + 2])
-            except np.linalg.LinAlgError:
-                out[i] = 0.0
-        return out

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
-from ..robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar  # noqa: F401 (leg_fk, leg_ik re-exported)
+from ..robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar
 from .settings import SwingSettings
 
 __all__ = [
@@ -47,6 +47,7 @@ __all__ = [
     "leg_fk",
     "leg_ik",
     "leg_polar",
+    "scuffs",
     "time_to_touchdown",
 ]
 
@@ -100,6 +101,26 @@ def late_ends(normal_forces: Sequence[float], scheduled: Sequence[int], is_front
         legs = [i for i in scheduled if bool(is_front[i]) == front]
         out.append(bool(legs) and all(normal_forces[i] <= threshold for i in legs))
     return out[0], out[1]
+
+
+def scuffs(forces: Array, direction: int, threshold: float, settings: SwingSettings) -> tuple[list[bool], list[bool] | None]:
+    """Which swing feet scuff, and which of them are blocked (the scuff reflex's inputs, per leg).
+
+    A foot scuffs when its normal force exceeds δ_z or when it is *blocked*: pushed back (against the direction
+    of travel) by more than ``blocked_ratio`` times its normal force plus δ_z, which level ground's friction
+    cannot do (a riser pushes a foot back, not up).
+
+    Args:
+        forces: Sensed foot forces (4, 2) [f_x, f_z] [N].
+        direction: Direction of travel (±1).
+        threshold: δ_z [N].
+        settings: The swing settings (``blocked_ratio``, ``scuff_hold``).
+
+    Returns:
+        ``(scuffing, blocked)``; ``blocked`` is ``None`` without ``scuff_hold``.
+    """
+    pushed = -direction * forces[:, 0] > settings.blocked_ratio * forces[:, 1] + threshold
+    return ((forces[:, 1] > threshold) | pushed).tolist(), (pushed.tolist() if settings.scuff_hold else None)
 
 
 class FlightTargets(NamedTuple):
@@ -178,6 +199,7 @@ class FlightController:
         self.apply(settings if settings is not None else SwingSettings())
         self._q_cmd: Array | None = None
         self._t_last: float | None = None
+        self._late_since: list[float | None] = [None, None]  # when each end (hind, front) became late [s]
         #: Rate of the rate-limited swing targets q̇_d (8,) [rad/s] (0 on stance legs and without a rate limit).
         self.v_des = np.zeros(8)
         self.schedule = SwingSchedule(4)
@@ -208,10 +230,39 @@ class FlightController:
         self.kv[:] = settings.kv
 
     def reset(self) -> None:
-        """Forget the rate limiter's state (a new run starts from the measured joint angles)."""
+        """Forget the rate limiter's and the search's state (a new run starts from the measured joint angles)."""
         self._q_cmd = None
         self._t_last = None
         self.v_des[:] = 0.0
+        self.end_search()
+
+    def end_search(self) -> None:
+        """Forget when the ends became late (a touch-down or take-off ends the search)."""
+        self._late_since = [None, None]
+
+    def reach_for_ground(self, p_fly: Array, late: tuple[bool, bool], t: float) -> Array:
+        """Late touch-down (``SwingSettings.search_length``): the attack length of each late end grows.
+
+        From the tick an end becomes late (:func:`late_ends`) its length grows from the planned (fitted) one at
+        ``search_rate`` up to ``search_length``; an end that is not late forgets its start.
+
+        Args:
+            p_fly: Attack configuration of this tick [α_h, r_h, α_f, r_f]; changed in place and returned.
+            late: ``(hind, front)`` from :func:`late_ends`.
+            t: Time [s].
+        """
+        st = self.settings
+        r_max = st.search_length
+        for e, (k, is_late) in enumerate(zip((1, 3), late)):
+            if not is_late or r_max is None:
+                self._late_since[e] = None
+                continue
+            t0 = self._late_since[e]
+            if t0 is None:
+                self._late_since[e] = t0 = float(t)
+            grown = p_fly[k] + st.search_rate * (float(t) - t0) if math.isfinite(st.search_rate) else r_max
+            p_fly[k] = max(p_fly[k], min(grown, r_max))
+        return p_fly
 
     def attack_polar(self, p_atk: ArrayLike, phi: float, t_td: float = 0.0) -> tuple[Array, Array]:
         """Trunk-frame (β, r) of every leg at the attack configuration, with leg retraction.
@@ -294,6 +345,7 @@ class FlightController:
         polar: tuple[Array, Array] | None = None,
         hip_heights: Sequence[float] | None = None,
         scuffing: Sequence[bool] | None = None,
+        blocked: Sequence[bool] | None = None,
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
@@ -310,7 +362,9 @@ class FlightController:
                 ``clearance`` set: retract / sweep lengths ``(z_hip − ρ − c) / cos α`` at the leg's world angle).
             scuffing: Per leg, whether its foot senses a ground force now (4,) (with ``clearance`` and
                 ``scuff_clearance`` set: a retracting / sweeping leg that scuffs clears the ground by
-                ``clearance + scuff_clearance`` this tick, at its current angle with ``scuff_hold``).
+                ``clearance + scuff_clearance`` this tick).
+            blocked: Per leg, whether a scuffing foot is pushed back by an obstacle (4,) (with ``scuff_hold`` it
+                keeps its current angle while it lifts).
         """
         st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
@@ -336,7 +390,7 @@ class FlightController:
                 c_i = clear + st.scuff_clearance if scuff else clear
                 r_c = (hip_heights[i] - c_i) / max(math.cos(bl[i] + phi), 0.2)
                 r_clear = min(max(r_c, r_lo), r_a)
-                if scuff and st.scuff_hold:
+                if scuff and st.scuff_hold and blocked is not None and blocked[i]:
                     rl[i] = r_clear  # blocked (a riser, a bump): keep the angle, lift, then swing on
                 elif mode == "retract":
                     bl[i], rl[i] = self._beta_fix_l[i], r_clear

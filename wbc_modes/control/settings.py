@@ -21,15 +21,16 @@ Groups:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Literal
 
 import numpy as np
 
 from ..errors import ParameterError
+from ._checks import _nonneg, _optional_nonneg, _positive
 from .mode_controller import PAPER_GAINS
 from .qp import QPSettings
+from .swing_settings import SwingSchedule, SwingSettings
 
 __all__ = [
     "ContactSettings",
@@ -44,26 +45,6 @@ __all__ = [
 
 ContactRule = Literal["per_foot", "per_end"]
 ForceSource = Literal["sensor", "joint_torque"]
-
-
-def _nonneg(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
-            raise ParameterError(f"{type(obj).__name__}.{name} must be finite and >= 0, got {v!r}")
-
-
-def _positive(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
-            raise ParameterError(f"{type(obj).__name__}.{name} must be finite and > 0, got {v!r}")
-
-
-def _optional_nonneg(obj: object, *names: str) -> None:
-    for name in names:
-        if getattr(obj, name) is not None:
-            _nonneg(obj, name)
 
 
 @dataclass(frozen=True)
@@ -116,94 +97,6 @@ class ContactSettings:
             raise ParameterError(f"ContactSettings.force_source must be 'sensor' or 'joint_torque', got {self.force_source!r}")
         if self.contact_rule not in ("per_foot", "per_end"):
             raise ParameterError(f"ContactSettings.contact_rule must be 'per_foot' or 'per_end', got {self.contact_rule!r}")
-
-
-@dataclass(frozen=True)
-class SwingSettings:
-    """Swing / flight legs: eq. (19) PD and the target schedule (see :mod:`wbc_modes.control.flight`).
-
-    Attributes:
-        kp: K_p of eq. (19) [N m/rad] (paper 4.5).
-        kv: K_v of eq. (19) [N m s/rad] (paper 0.1; keep ≤ ≈ 0.1 at a 1 ms step with the paper's K_p).
-        tuck_length: Hip-to-foot length of a retracted leg [m].
-        sweep_length: Hip-to-foot length while sweeping forward during the other group's stance [m].
-        retract_to_q_fix: Retract to the paper's q_fix instead of the short tuck.
-        retraction_rate: Leg retraction ω_ret [rad/s] (0: aim at α_atk directly).
-        retraction_max: Largest angle added by leg retraction [rad].
-        target_rate: Largest speed of the swing targets [rad/s] (``inf``: step targets).
-        extend_angle_tol: Pronk flight: extend each leg from the short sweep to the attack configuration once
-            its world-frame angle is within this of α_atk [rad] (``None``: all legs at the apex, ż <= 0).
-        fit_attack_length: Pronk flight: cut each end's attack length to what reaches the ground from the
-            hips' current height plus this [m] (``None``: the planned r_atk).
-        extend_lead_time: Pronk flight: extend a sweeping leg only once the predicted time to touch-down is at
-            most this [s] (its extension time; with ``extend_angle_tol`` both must hold; ``None``: no time rule).
-        clearance: Retract / sweep lengths follow the ground: each swing leg is commanded the longest length
-            whose foot clears the ground by this [m] at the leg's current world angle and hip height,
-            ``(z_hip − ρ − c) / cos α``, between the reach's lower end and the attack length (``None``: the fixed
-            ``tuck_length`` / ``sweep_length``).
-        clearance_lead_time: With ``clearance``: the hip heights the lengths clear from are predicted this far
-            ahead while the hips descend, ``z_hip + τ · min(ż_hip, 0)`` [s] (the PD's response time: a leg
-            shortened only as the hip comes down reaches its length too late and its foot strikes the ground).
-        scuff_clearance: With ``clearance``: a retracting / sweeping leg whose foot senses a ground force above
-            ``ContactSettings.force_threshold`` (a scuff: its foot touched the ground while swinging, e.g. under a
-            softer spring, a heavier trunk or higher ground than the model's) clears the ground by ``clearance`` +
-            this while it stays loaded [m] (0: no reflex).  A scuff is any ground force on the foot, |f| > δ_z
-            (a riser pushes a foot back, not up); on the nominal gait only a tick or two at lift-off.
-        scuff_hold: A scuffing leg keeps its current angle while the reflex lifts it (a riser or a bump ahead:
-            lift, then swing on) instead of sweeping on into the obstacle.
-        search_length: Late touch-down: an end of the scheduled group whose feet sense no ground force while
-            another scheduled foot does is commanded this attack length [m] (it reaches for ground lower than
-            planned: a step down, a hollow, or a trunk pitched by an early contact; ``None``: off).
-        observer_time_constant: T_o of the swing legs' disturbance observer [s] (:mod:`wbc_modes.control.observer`:
-            the joint torque the model does not explain, from the whole robot's dynamics, subtracted from eq. (19)
-            on swing legs with unloaded feet; 0: off).
-        velocity_feedforward: Damp the tracking error, K_v (q̇_d − q̇), instead of eq. (19)'s −K_v q̇ (which lags a
-            moving target by ≈ 2 ζ q̇_d / ω_n); q̇_d is the rate of the rate-limited targets (``target_rate``).
-        spring_feedforward: ``"measured"`` (eq. 19 as printed: f_k = ∂U_k/∂q at the measured q, the springs
-            cancelled) or ``"target"`` (f_k at the target q_d: only the static spring torque of the target is fed
-            forward, the springs' own pull towards it is left to help the PD).
-    """
-
-    kp: float = 4.5  # [N m/rad]
-    kv: float = 0.1  # [N m s/rad]
-    tuck_length: float = 0.11  # [m]
-    sweep_length: float = 0.12  # [m]
-    retract_to_q_fix: bool = False
-    retraction_rate: float = 0.0  # [rad/s]
-    retraction_max: float = 0.3  # [rad]
-    target_rate: float = math.inf  # [rad/s]
-    extend_angle_tol: float | None = None  # [rad]
-    fit_attack_length: float | None = None  # [m]
-    extend_lead_time: float | None = None  # [s]
-    clearance: float | None = None  # [m]
-    clearance_lead_time: float = 0.0  # [s]
-    scuff_clearance: float = 0.0  # [m]
-    scuff_hold: bool = True
-    search_length: float | None = None  # [m]
-    observer_time_constant: float = 0.0  # [s]
-    velocity_feedforward: bool = False
-    spring_feedforward: Literal["measured", "target"] = "measured"
-
-    def __post_init__(self) -> None:
-        _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
-        _optional_nonneg(self, "extend_lead_time")
-        _optional_nonneg(self, "clearance", "search_length")
-        _nonneg(self, "clearance_lead_time", "scuff_clearance", "observer_time_constant")
-        if self.spring_feedforward not in ("measured", "target"):
-            raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
-        _positive(self, "tuck_length", "sweep_length")
-        if not (isinstance(self.target_rate, (int, float)) and self.target_rate > 0 and not math.isnan(self.target_rate)):
-            raise ParameterError(f"SwingSettings.target_rate must be > 0 (inf: no limit) [rad/s], got {self.target_rate!r}")
-        _optional_nonneg(self, "extend_angle_tol")
-        if self.fit_attack_length is not None and not (
-            isinstance(self.fit_attack_length, (int, float)) and math.isfinite(self.fit_attack_length)
-        ):
-            raise ParameterError(f"SwingSettings.fit_attack_length must be finite or None [m], got {self.fit_attack_length!r}")
-
-
-#: A schedule of the swing settings with the desired energy: ``f(E^d [J]) -> SwingSettings``.
-SwingSchedule = Callable[[float], SwingSettings]
-
 
 @dataclass(frozen=True)
 class EnergySchedule:

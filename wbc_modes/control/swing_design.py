@@ -47,24 +47,29 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   (ω_n = 2π/T) lags the ground-following target by ≈ 2ζ/ω_n (≈ 30 ms at 14 J), so the designed 2 cm shrink to
   ≈ 3 mm under the front feet when the hips are lowest (measured, trot 14 J); a plant that differs from the
   model then drags a swing foot (k_r × 1.1: a front foot stays on the ground through the other pair's stance,
-  the trot pitches over at 0.87 s).  A retracting / sweeping foot that senses a ground force, |f| > δ_z (a
-  riser pushes back, not up), clears the ground by 2c while it stays loaded, at the angle it has
-  (``scuff_hold``: lift, then swing on; sweeping on into a 2 cm riser wedged the 10 J trot's front foot, 0.36
-  of the planned speed, against 0.90 with the hold, 4 s).  On the nominal gaits it fires only for a tick or
-  two at lift-off, while the foot's friction force outlasts its normal force (5 s: 135 leg-ticks of the 14 J
-  trot, 185 at 10 J; CoT 0.96 → 0.95 at 14 J, pitch and speed the same); with f_z alone it never fired, and
-  the trot at 14 J then held k_α × 0.9 (2.7°), k_r × 1.1 (3.4°), a 40 % heavier
+  the trot pitches over at 0.87 s).  A retracting / sweeping foot that senses a normal force above δ_z, or
+  that is *blocked* (pushed back by more than its normal force plus δ_z: more than level ground's friction,
+  μ ≤ ``blocked_ratio`` = 1, can push; a riser pushes a foot back, not up), clears the ground by 2c while it
+  stays loaded; a blocked one keeps its angle while it lifts (``scuff_hold``: lift, then swing on; sweeping on
+  into a 2 cm riser wedged the 10 J trot's front foot, 0.33 of the planned speed, against 0.90 with the hold,
+  4 s; holding every scuffing leg instead dropped the 14 J trot under 2 ms of latency, where feet drag on level
+  ground).  On the nominal gaits it acts only for a few ticks at lift-off, when the pair's second foot is still
+  loaded as the first lifts (5 s: ≈ 130 leg-ticks of the 14 J trot), which changes nothing measurable; the
+  trot at 14 J then holds k_α × 0.9 (2.7°), k_r × 1.1 (3.4°), a 40 % heavier
   trunk (1.0°), 0.7 × the torque limit (1.5°) and a 2 mm height field (2.4°), 5 s each.  Measured and not
   taken: a velocity feed-forward (``velocity_feedforward``) or a lead on the hips (``predict_hips``, any lead)
   also hold those but raise the nominal 14 J CoT by 40–60 % and its pitch to 1.3–1.9°; 2× stiffer swing gains
   raise the 14 J pitch to 2.0° and its CoT to 1.42; fixed physics lengths (``follow_ground=False``) hold every
   one and a 1 cm step at a CoT of 1.35 (14 J) / 1.36 (10 J).
 * **Late touch-down search** (``SwingSettings.search_length`` = l1 + l2 − ``min_length_margin``,
-  ``late_search``): the group touches down only once all its feet are loaded; an end whose feet sense nothing
-  while another scheduled foot is down (a step down, a hollow, a trunk pitched by an early front contact) is
-  commanded the longest length and reaches for the ground.  Without it the 10 J pronk fell down a 2 cm step
-  (1.56 s: the hind feet landed on the upper level, the front ones hung in the air and the trunk pitched onto
-  the front knees); with it the pronks cross ±2 cm at 10 J and −2 cm at 14 J (5 s).
+  ``search_rate`` = (search_length − r_atk) ω_n, ``late_search``): the group touches down only once all its
+  feet are loaded; an end whose feet sense nothing while another scheduled foot is down (a step down, a
+  hollow, a trunk pitched by an early front contact) reaches for the ground, its attack length growing to the
+  longest within one response time of the PD.  Without it the 10 J pronk fell down a 2 cm step (1.56 s: the
+  hind feet landed on the upper level, the front ones hung in the air and the trunk pitched onto the front
+  knees); with it the pronks cross −2 cm at 10 and 14 J (5 s).  Commanding the longest length at once crossed
+  the same steps but dropped the 10 J pronk under r0 × 0.9 (1.7 s); growing at the plan's |ż_TD| (0.11 m/s in
+  the 10 J pronk's 23 ms flights) was too slow to find the lower ground.
 * **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.observer`;
   opt-in, 0 here): the swing torque minus the joint torque the model does not explain.  Measured at 14 J
   (5 s, T_o = 10 ms): the trot then holds r0 × 1.05 (4.6°) and × 1.1 (3.8°), which it does not without it,
@@ -416,6 +421,7 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
     omega = kappa * abs(float(plan.xdot_b[0])) / (r_atk * math.cos(a_atk))
     ret_max = omega / wn_eff
     rate = d.rate_factor * dq / T
+    r_search = geometry.l1 + geometry.l2 - d.min_length_margin  # a late end's longest reach, at the PD's pace
     kw: dict[str, object] = {}
     if gait == "pronk":
         kw = {"extend_lead_time": math.pi / wn_eff, "extend_angle_tol": d.extend_fraction * a_atk,
@@ -425,5 +431,6 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
                          clearance=c if d.follow_ground else None,
                          clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
                          scuff_clearance=d.scuff_factor * c if d.follow_ground else 0.0,
-                         search_length=geometry.l1 + geometry.l2 - d.min_length_margin if d.late_search else None,
+                         search_length=r_search if d.late_search else None,
+                         search_rate=max(r_search - r_atk, 1e-3) * wn_eff,
                          **kw)  # type: ignore[arg-type]

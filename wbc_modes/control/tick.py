@@ -11,12 +11,19 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple, Protocol
+import math
+import time
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ControlOutput", "RobotState", "TickState"]
+if TYPE_CHECKING:  # pragma: no cover
+    from .stance import StanceResult
+    from .state_machine import ContactEvent
+
+__all__ = ["ControlOutput", "RobotState", "TickState", "control_output", "joint_torque_forces"]
 
 Array = NDArray[np.float64]
 
@@ -140,3 +147,47 @@ class ControlOutput(NamedTuple):
     p_atk: Array
     tick_time: float
     u_k: Array
+
+
+def control_output(tick: TickState, ev: ContactEvent | None, phase: str, stance: Sequence[str],
+                   st: StanceResult | None, tau_stance: Array, tau_swing: Array, tau_motor: Array, tau_total: Array,
+                   energy: float, energy_target: float, q_des: Array, p_atk: Array, t0: float) -> ControlOutput:
+    """The tick's :class:`ControlOutput` (zeros for the stance terms in flight; ``t0``: the tick's start,
+    ``time.perf_counter()``)."""
+    z3 = np.zeros(3)
+    return ControlOutput(
+        t=tick.t, tau=tau_motor.copy(), tau_motor=tau_motor, tau_stance=np.array(tau_stance), tau_swing=tau_swing,
+        tau_spring=np.array(tick.tau_spring), tau_friction=tick.tau_friction, tau_total=tau_total,
+        phase=phase, stance_legs=tuple(stance), event=ev.kind if ev is not None else "",
+        event_reason=ev.reason if ev is not None else "",
+        wrench=st.wrench if st else z3, u_st=st.u_st if st else z3, u_in=st.u_in if st else z3,
+        u_p=st.u_p if st else np.zeros(4), f_k=st.f_k if st else np.zeros(4), energy=float(energy),
+        energy_target=energy_target, x_b=tick.q[:3].copy(), xdot_b=tick.v[:3].copy(),
+        foot_forces=np.array(tick.forces), grf_qp=st.grf_qp if st else np.zeros((4, 2)),
+        qp_ok=st.qp_ok if st else True, qp_fallback=st.qp_fallback if st else "",
+        qp_solve_time=st.qp_solve_time if st else 0.0, qp_iterations=st.qp_iterations if st else 0,
+        q_des=q_des, p_atk=p_atk.copy(), tick_time=time.perf_counter() - t0, u_k=st.u_k if st else z3,
+    )
+
+
+def joint_torque_forces(robot: Any, legs: Sequence[str], q: Array, tau_prev: Array) -> Array:
+    """Ground force on each foot (4, 2) [N] from the joint torques of the previous tick (massless-leg statics,
+    ``ContactSettings.force_source = "joint_torque"``): ``f = -(R J)^{-T} τ`` per leg, 0 where J is singular.
+
+    Args:
+        robot: The :class:`~wbc_modes.robot.model.RobotModel` (its planar legs' ``fk``).
+        legs: Leg names in the controller's order.
+        q: Generalised positions (11,).
+        tau_prev: Total joint torques of the previous tick (8,) [N m].
+    """
+    c, s = math.cos(q[2]), math.sin(q[2])
+    R = np.array([[c, -s], [s, c]])
+    out = np.zeros((4, 2))
+    leg_models: Mapping[str, Any] = robot.legs
+    for i, leg in enumerate(legs):
+        _, J = leg_models[leg].fk(q[3 + 2 * i:5 + 2 * i])
+        try:
+            out[i] = -np.linalg.solve((R @ J).T, tau_prev[2 * i:2 * i + 2])
+        except np.linalg.LinAlgError:
+            out[i] = 0.0
+    return out
