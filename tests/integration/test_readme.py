@@ -54,22 +54,32 @@ def test_user_defined_qp_task_example_runs_and_does_what_it_says():
     assert "hip_torque" not in sc.ctrl.qp.names and sc.ctrl.qp.names[-1] == "torque_limits"
     assert not sc.summary()["fell"] and sc.summary()["qp_fallbacks"] == 0
 
-    def stance_hip_rms(with_task: bool) -> float:
-        from sim.scenarios import ScenarioConfig, make_scenario
+    # The same states through two controllers, one with the task: a penalty added to a convex QP cannot raise
+    # what it penalises, so on every stance tick the hips' Σ τ² is lower or equal.  (Two closed-loop runs would
+    # compare two different gaits.)  The springs' estimate is off: it reads the torques its own controller sent.
+    from sim.scenarios import ScenarioConfig, make_scenario
 
-        s = make_scenario(ScenarioConfig("trot", energy=14.0, duration=3.0, options={"qp_save_dir": None}))
-        if with_task:
-            s.ctrl.qp.add(ns["HipTorqueTask"](weight=1.0))
-        hips = []
-        while s.step():
-            out = s._last_out
-            if out.stance_legs and out.t >= 1.0:  # the gait's stances, not the first landing from rest
-                hips.append(out.tau_stance[0::2][out.tau_stance[0::2] != 0.0])
-        return float(np.sqrt(np.mean(np.concatenate(hips) ** 2)))
+    opts = {"qp_save_dir": None, "controller": {"spring_adaptation": 0.0}}
+    a = make_scenario(ScenarioConfig("trot", energy=14.0, duration=2.0, options=opts))
+    b = make_scenario(ScenarioConfig("trot", energy=14.0, duration=2.0, options=opts))
+    b.ctrl.qp.add(ns["HipTorqueTask"](weight=1.0))
+    step_a, pairs = a.ctrl.step, []
 
-    # measured 0.641 vs 0.654 N m (1-3 s): the trot stance QP has one redundant direction besides the wrench (the
+    def both(state):
+        out_a, out_b = step_a(state), b.ctrl.step(state)
+        if out_a.stance_legs and out_a.stance_legs == out_b.stance_legs:
+            hips_a, hips_b = out_a.tau_stance[0::2], out_b.tau_stance[0::2]
+            pairs.append((hips_a @ hips_a, hips_b @ hips_b))
+        return out_a
+
+    a.ctrl.step = both
+    while a.step():
+        pass
+    without, with_task = np.array(pairs).T
+    assert len(pairs) > 500 and np.all(with_task <= without + 1e-6)
+    # measured: 2.3 % lower RMS (3 s): the trot stance QP has one redundant direction besides the wrench (the
     # internal force between the two feet), so a regulariser can only move the torques along it
-    assert stance_hip_rms(True) < 0.99 * stance_hip_rms(False)
+    assert np.sqrt(with_task.mean() / without.mean()) < 0.99
 
 
 def test_performance_table_is_rendered_from_the_benchmark_results():
