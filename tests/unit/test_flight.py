@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import robots
-from wbc_modes.control.flight import FlightController, flight_pd, late_ends, time_to_touchdown
+from wbc_modes.control.flight import FlightController, flight_pd, late_ends, scuffs, time_to_touchdown
 from wbc_modes.control.settings import SwingSettings
 from wbc_modes.errors import ParameterError
 from wbc_modes.robot.kinematics import leg_fk, leg_ik, leg_polar
@@ -213,6 +213,24 @@ def test_a_blocked_leg_keeps_its_angle_while_it_lifts():
         assert hold.r[i] < free.r[i]
     assert go.beta[2] == pytest.approx(p_atk[2]) and free.beta[2] == pytest.approx(p_atk[2])  # front: α_f
     assert go.beta[1] == pytest.approx(free.beta[1]) and abs(go.beta[1] - beta_now[1]) > 0.05
+
+
+def test_a_foot_pushed_back_harder_than_friction_can_is_blocked():
+    """Scuff: a normal force above δ_z, or blocked: pushed back (against the travel) by more than
+    ``blocked_ratio`` × f_z + δ_z (a riser); a foot dragged over level ground (|f_x| ≤ μ f_z) is not blocked."""
+    st = SwingSettings(clearance=0.02, scuff_clearance=0.02)
+    f = np.array([[0.0, 20.0],     # loaded from below: scuffs, not blocked
+                  [-20.0, 20.0],   # dragged at μ = 1: scuffs, not blocked
+                  [-30.0, 2.0],    # a riser ahead: blocked (and so scuffing) with almost no normal force
+                  [30.0, 2.0]])    # pushed forward: neither
+    sc, bl = scuffs(f, 1, 5.0, st)
+    assert sc == [True, True, True, False] and bl == [False, False, True, False]
+    sc, bl = scuffs(-f * np.array([1.0, -1.0]), -1, 5.0, st)  # walking towards -x: the mirror image
+    assert sc == [True, True, True, False] and bl == [False, False, True, False]
+    assert scuffs(f, 1, 5.0, SwingSettings(clearance=0.02, scuff_clearance=0.02, scuff_hold=False))[1] is None
+    assert scuffs(f, 1, 5.0, SwingSettings(blocked_ratio=0.5))[1] == [False, True, True, False]
+    with pytest.raises(ParameterError, match="blocked_ratio"):
+        SwingSettings(blocked_ratio=-1.0)
 
 
 def test_late_ends_of_a_touching_down_group():
