@@ -80,7 +80,10 @@ def stage_breakdown(duration: float, energy: float) -> dict[str, Any]:
     ctrl = sc.ctrl
     st = ctrl.stance
     acc: dict[str, float] = defaultdict(float)
-    for obj, attr, name in ((ctrl, "_sense", "sense"), (ctrl, "_swing", "swing"), (ctrl, "_output", "output"),
+    import wbc_modes.control.controller as controller_module
+
+    for obj, attr, name in ((ctrl, "_sense", "sense"), (ctrl, "_swing", "swing"),
+                            (controller_module, "control_output", "output"),
                             (st, "terms", "robot_terms"), (st, "passive_margin", "passive_margin"),
                             (st, "energy", "energy"), (st.qp, "build", "qp_build"), (st.qp, "solve", "qp_solve")):
         _wrap(obj, attr, name, acc)
@@ -113,8 +116,11 @@ def stage_breakdown(duration: float, energy: float) -> dict[str, Any]:
         return out
 
     ctrl.step = step_timed
-    while sc.step():
-        pass
+    try:
+        while sc.step():
+            pass
+    finally:  # the module-level function is the only wrapper that outlives this scenario
+        controller_module.control_output = controller_module.control_output._target
     per: dict[str, np.ndarray] = {k: np.array([r.get(k, 0.0) for r in rows])
                                   for k in ("sense", "phase", "robot_terms", "passive_margin", "swing",
                                             "mode_controller", "qp_build", "qp_solve", "energy", "output",
