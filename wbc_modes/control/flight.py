@@ -103,7 +103,8 @@ def late_ends(normal_forces: Sequence[float], scheduled: Sequence[int], is_front
     return out[0], out[1]
 
 
-def scuffs(forces: Array, direction: int, threshold: float, settings: SwingSettings) -> tuple[list[bool], list[bool] | None]:
+def scuffs(forces: Array, direction: int, threshold: float,
+           settings: SwingSettings) -> tuple[list[bool], list[bool] | None]:
     """Which swing feet scuff, and which of them are blocked (the scuff reflex's inputs, per leg).
 
     A foot scuffs when its normal force exceeds δ_z or when it is *blocked*: pushed back (against the direction

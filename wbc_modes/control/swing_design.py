@@ -362,7 +362,7 @@ def quasi_static_swing_work(plan: GaitPlan, k_alpha: float, total_mass: float, p
     A leg swung from −α_atk to +α_atk with eq. (19)'s spring cancellation (the motor holds the spring at every
     angle) first absorbs the spring's ½ k_α α_atk² on the way to α = 0, then puts it back in on the way out:
     |work| = k_α α_atk² per leg and swing.  With the radial term of :func:`swing_spring_bound` it is what a swing
-    costs that does not let the springs move the leg (the leg's own inertia swings it in π √(I / k_α) ≈ 45 ms on
+    costs that does not let the springs move the leg (the leg's own inertia swings it in π √(I / k_α) ≈ 44 ms on
     the paper's robot: faster, in flight, the legs' reaction would pitch the trunk by ≈ 2 I_leg · 2 α_atk / I_b).
 
     Args:
