@@ -12,10 +12,10 @@ from sim.runner import Runner
 from sim.scenarios import ScenarioConfig, make_scenario
 
 
-def _run(gait: str, step_height: float, controller: dict[str, Any]) -> dict[str, Any]:
+def _run(gait: str, step_height: float, controller: dict[str, Any], energy: float = 10.0) -> dict[str, Any]:
     opts: dict[str, Any] = {"qp_save_dir": None, "controller": controller,
                             "disturbances": {"ground": {"terrain": "step", "step_height": step_height}}}
-    sc = make_scenario(ScenarioConfig(gait, energy=10.0, duration=4.0, options=opts))
+    sc = make_scenario(ScenarioConfig(gait, energy=energy, duration=4.0, options=opts))
     return Runner(sc, progress=False, keep_log=False).run().summary
 
 
@@ -24,9 +24,11 @@ def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
     over the lower ground).  The scuff reflex senses the riser's push (back, harder than level ground's friction
     could, ``blocked_ratio``) and, holding the leg's angle while it lifts (``scuff_hold``, the default), the foot
     rises over the edge: measured 0.90 of the planned speed over 4 s, max |φ| 3.7°.  Sweeping on into the riser
-    while lifting (``scuff_hold = False``) wedges the foot: 0.33 of the planned speed, 13.7°."""
-    hold = _run("trot", 0.02, {})
-    push = _run("trot", 0.02, {"scuff_hold": False})
+    while lifting (``scuff_hold = False``) wedges the foot: 0.33 of the planned speed, 13.7°.  Both without the
+    roughness margin, which lifts the later swings once a foothold on the step has been measured (with it:
+    0.86 and 0.64)."""
+    hold = _run("trot", 0.02, {"roughness_margin": 0.0})
+    push = _run("trot", 0.02, {"scuff_hold": False, "roughness_margin": 0.0})
     assert hold["fell"] is False and hold["mean_speed"] > 0.8 * hold["planned_speed"]
     assert push["mean_speed"] < 0.6 * push["planned_speed"]
 
@@ -41,3 +43,25 @@ def test_a_late_end_reaches_for_the_lower_ground_of_a_step_down() -> None:
     wait = _run("pronk", -0.02, {"search_length": None})
     assert search["fell"] is False and search["mean_speed"] > 0.8 * search["planned_speed"]
     assert wait["fell"] is True and "ground" in wait["fall_reason"]
+
+
+def test_the_roughness_margin_lifts_the_swings_once_a_foothold_errs() -> None:
+    """A 2 cm step up under the 14 J trot, the fastest swing with the least clearance.  The first front foot on
+    the upper level lands 2 cm above the ground line's prediction: the ground estimate's roughness (the RMS
+    error of the recent footholds' predictions) jumps, and the swings clear the ground by 3 roughnesses more
+    (``roughness_margin``, the default).  Measured over 4 s: 0.95 of the planned speed, max |φ| 3.7°; without
+    the margin the other diagonal's front foot strikes the riser and the trunk pitches over at 1.62 s."""
+    margin = _run("trot", 0.02, {}, energy=14.0)
+    none = _run("trot", 0.02, {"roughness_margin": 0.0}, energy=14.0)
+    assert margin["fell"] is False and margin["mean_speed"] > 0.8 * margin["planned_speed"]
+    assert none["fell"] is True and "pitch" in none["fall_reason"]
+
+
+def test_a_late_end_that_found_the_ground_keeps_its_searched_length() -> None:
+    """A 1 cm step up under the 10 J pronk: the front feet land on the upper level, the hind feet still above
+    the lower one.  The hind end is late and its legs reach down; once a hind foot is loaded on one tick the
+    search must not restart from the planned length on the next.  Measured: it crosses (0.89 of the planned
+    speed over 4 s, max |φ| 2.6°); when a loaded tick reset the search the hind feet chattered at 2-9 N,
+    below δ_z on two ticks of three, the group never touched down and the trunk came down on them (2.05 s)."""
+    run = _run("pronk", 0.01, {})
+    assert run["fell"] is False and run["mean_speed"] > 0.8 * run["planned_speed"]

@@ -259,6 +259,13 @@ def test_a_late_end_reaches_for_the_ground_at_the_search_rate():
     assert fc.reach_for_ground(p.copy(), (True, True), 1.22)[3] == pytest.approx(0.19 + 0.5 * 0.02)
     fc.end_search()  # a touch-down: the next search starts afresh
     assert fc.reach_for_ground(p.copy(), (True, False), 2.0)[1] == pytest.approx(0.19)
+    assert fc.reach_for_ground(p.copy(), (True, False), 2.01)[1] == pytest.approx(0.195)
+    # its foot loaded on one tick (not late): the searched length is held, not dropped to the plan's
+    assert fc.reach_for_ground(p.copy(), (False, False), 2.02)[1] == pytest.approx(0.195)
+    assert fc.reach_for_ground(p.copy(), (False, False), 2.05)[1] == pytest.approx(0.195)
+    # late again: it grows on from there, over the late ticks only
+    assert fc.reach_for_ground(p.copy(), (True, False), 2.06)[1] == pytest.approx(0.195 + 0.5 * 0.01)
+    assert fc.reach_for_ground(np.array([0.3, 0.21, 0.3, 0.19]), (False, False), 2.07)[1] == pytest.approx(0.21)
     jump = make(search_length=0.22)  # search_rate = inf: at once
     assert jump.reach_for_ground(p.copy(), (False, True), 0.0)[3] == pytest.approx(0.22)
     with pytest.raises(ParameterError, match="search_rate"):

@@ -62,6 +62,46 @@ def test_plane_averages_the_bumps_of_two_stances():
     assert abs(g.slope) < 0.5 * one
 
 
+def test_roughness_is_the_rms_prediction_error_of_recent_footholds():
+    """Each foothold against the line fitted before its stance: zero on a slope the line has found, the step's
+    height for the first footholds past a step, and the RMS of the last ``roughness_stances`` stances'."""
+    s = math.tan(math.radians(3.0))
+    slope = lambda x: s * x
+    g = GroundEstimate("plane", RHO, roughness_stances=2)
+    g.update(_feet_on(slope, [0.0, 0.4]), 0)  # predicted by the level start: errors 0 and 0.4 s
+    assert g.roughness == pytest.approx(math.sqrt((0.4 * s) ** 2 / 2), abs=1e-12)
+    for k in range(1, 4):  # the line has the slope: later footholds are predicted exactly
+        g.update(_feet_on(slope, [0.14 * k, 0.4 + 0.14 * k]), k)
+    assert g.roughness == pytest.approx(0.0, abs=1e-12)
+    # a 2 cm step up at x = 1 under the front foot only: one foothold of this stance errs by 2 cm
+    step = lambda x: slope(x) + (0.02 if x > 1.0 else 0.0)
+    g.update(_feet_on(step, [0.7, 1.1]), 4)
+    assert g.roughness == pytest.approx(math.sqrt(0.02**2 / 4), rel=1e-9)  # over this stance's and the last's four
+    g.update(_feet_on(step, [0.7, 1.1]), 4)  # the same stance again: not counted twice
+    assert g.roughness == pytest.approx(math.sqrt(0.02**2 / 4), rel=1e-9)
+    g.reset()
+    assert g.roughness == 0.0
+
+
+def test_roughness_of_a_random_ground_reads_its_rms():
+    """Footholds on a random ground of RMS σ (independent heights): the prediction errors' RMS is σ times
+    √(1 + h), h the mean leverage of the line fitted to the stances before at the new footholds
+    (1/n + (x − x̄)²/S_xx, least squares' prediction variance): the line's own error, largest ahead of it."""
+    rng = np.random.default_rng(0)
+    sigma = 0.005
+    g = GroundEstimate("plane", RHO, roughness_stances=4000)
+    for k in range(4000):
+        xs = [0.14 * k, 0.4 + 0.14 * k]
+        g.update(np.array([[x, sigma * rng.standard_normal() + RHO] for x in xs]), k)
+    fit = np.array([0.0, 0.4, 0.14, 0.54])  # the two stances before a new one, shifted to start at 0
+    new = np.array([0.28, 0.68])
+    h = np.mean(1.0 / fit.size + (new - fit.mean()) ** 2 / np.sum((fit - fit.mean()) ** 2))
+    assert g.roughness == pytest.approx(sigma * math.sqrt(1.0 + h), rel=0.03)  # 8000 samples: ±1.6 % (2σ)
+    flat = GroundEstimate("flat", RHO)
+    flat.update(_feet_on(lambda x: 0.02, [0.0, 0.4]), 0)
+    assert flat.roughness == 0.0  # the flat model measures nothing
+
+
 def test_bad_settings():
     with pytest.raises(ParameterError, match="ground model"):
         GroundEstimate("terrain_map", RHO)  # type: ignore[arg-type]
@@ -73,3 +113,7 @@ def test_bad_settings():
         GroundEstimate("plane", RHO, 0)
     with pytest.raises(ParameterError, match="ground_stances"):
         ControllerSettings(ground_stances=1.5)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="roughness_stances must be an integer >= 1, got 0"):
+        GroundEstimate("plane", RHO, roughness_stances=0)
+    with pytest.raises(ParameterError, match="ControllerSettings.roughness_stances"):
+        ControllerSettings(roughness_stances=True)  # type: ignore[arg-type]

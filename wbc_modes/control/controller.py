@@ -126,7 +126,7 @@ class WholeBodyController:
         self._front_l = is_front.tolist()
         self.foot_radius = float(desc.foot_radius)
         #: The ground under the robot from its stance feet (``settings.ground``; ``"flat"``: z = 0).
-        self.ground = GroundEstimate(s.ground, self.foot_radius, s.ground_stances)
+        self.ground = GroundEstimate(s.ground, self.foot_radius, s.ground_stances, s.roughness_stances)
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
         #: Swing-leg disturbance observer (``SwingSettings.observer_time_constant``; built on first use).
         self.observer: SwingDisturbanceObserver | None = None
@@ -403,7 +403,8 @@ class WholeBodyController:
                 p_fly = self.flight.reach_for_ground(p_fly, late, tick.t)
         hips = scuff = blocked = None
         if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
-            hips = [zh - self.foot_radius - zg for zh, zg in zip(z_hip, z_gr)]
+            margin = self.foot_radius + fs.roughness_margin * gr.roughness  # [m]
+            hips = [zh - margin - zg for zh, zg in zip(z_hip, z_gr)]
             lead = fs.clearance_lead_time
             if lead > 0.0:  # where the descending hips will be one response time ahead
                 v = tick.v

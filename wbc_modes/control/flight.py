@@ -200,7 +200,8 @@ class FlightController:
         self.apply(settings if settings is not None else SwingSettings())
         self._q_cmd: Array | None = None
         self._t_last: float | None = None
-        self._late_since: list[float | None] = [None, None]  # when each end (hind, front) became late [s]
+        self._search: list[float | None] = [None, None]  # each end's (hind, front) searched length [m]
+        self._search_t: list[float] = [0.0, 0.0]  # when it was last grown [s]
         #: Rate of the rate-limited swing targets q̇_d (8,) [rad/s] (0 on stance legs and without a rate limit).
         self.v_des = np.zeros(8)
         self.schedule = SwingSchedule(4)
@@ -238,14 +239,18 @@ class FlightController:
         self.end_search()
 
     def end_search(self) -> None:
-        """Forget when the ends became late (a touch-down or take-off ends the search)."""
-        self._late_since = [None, None]
+        """Forget the searched lengths (a touch-down or take-off ends the search)."""
+        self._search = [None, None]
 
     def reach_for_ground(self, p_fly: Array, late: tuple[bool, bool], t: float) -> Array:
         """Late touch-down (``SwingSettings.search_length``): the attack length of each late end grows.
 
         From the tick an end becomes late (:func:`late_ends`) its length grows from the planned (fitted) one at
-        ``search_rate`` up to ``search_length``; an end that is not late forgets its start.
+        ``search_rate`` up to ``search_length``, on the ticks it is late.  The searched length is kept until the
+        search ends (:meth:`end_search`, at touch-down or take-off): a foot that found the ground and is loaded
+        on one tick and not on the next must not snap back to the planned length (measured: the 10 J pronk on
+        a 1 cm step up, its hind feet on the lower level, restarted the search on every loaded tick and
+        chattered at 2-9 N, below δ_z on two ticks of three, until the trunk came down on them).
 
         Args:
             p_fly: Attack configuration of this tick [α_h, r_h, α_f, r_f]; changed in place and returned.
@@ -254,15 +259,21 @@ class FlightController:
         """
         st = self.settings
         r_max = st.search_length
+        if r_max is None:
+            return p_fly
+        t = float(t)
         for e, (k, is_late) in enumerate(zip((1, 3), late)):
-            if not is_late or r_max is None:
-                self._late_since[e] = None
-                continue
-            t0 = self._late_since[e]
-            if t0 is None:
-                self._late_since[e] = t0 = float(t)
-            grown = p_fly[k] + st.search_rate * (float(t) - t0) if math.isfinite(st.search_rate) else r_max
-            p_fly[k] = max(p_fly[k], min(grown, r_max))
+            r_s = self._search[e]
+            if is_late:
+                if r_s is None:  # the search starts from this tick's planned length
+                    r_s, self._search_t[e] = p_fly[k], t
+                grown = r_s + st.search_rate * (t - self._search_t[e]) if math.isfinite(st.search_rate) else r_max
+                r_s = max(r_s, min(grown, r_max))
+                self._search[e], self._search_t[e] = r_s, t
+            elif r_s is not None:  # not late on this tick: hold what was searched
+                self._search_t[e] = t
+            if r_s is not None:
+                p_fly[k] = max(p_fly[k], r_s)
         return p_fly
 
     def attack_polar(self, p_atk: ArrayLike, phi: float, t_td: float = 0.0) -> tuple[Array, Array]:

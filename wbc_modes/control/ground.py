@@ -16,6 +16,13 @@ z = 0 by the ground the stance feet measured (the controller's own kinematics, n
   the flat ground survived (trot 10 J at 5 mm RMS, trot 14 J at 2 mm).
 
 The estimate is updated on every stance tick (the stance feet do not move) and kept through the flight.
+
+**Roughness.**  Each foothold is also compared with the ground the estimate predicted for it before its stance
+began (the line fitted to the stances before); :attr:`GroundEstimate.roughness` is the RMS of these prediction
+errors over the footholds of the last ``roughness_stances`` stances [m].  On level ground and on a slope the
+line predicts the footholds to a fraction of a millimetre; on a step the first footholds on the new level err
+by the step's height; on a random height field by about its RMS.  The swing legs clear the ground by a margin
+of it (``SwingSettings.roughness_margin``).
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import ParameterError
 
-__all__ = ["GROUND_MODELS", "MIN_BASE", "STANCES", "GroundEstimate", "GroundModel"]
+__all__ = ["GROUND_MODELS", "MIN_BASE", "ROUGHNESS_STANCES", "STANCES", "GroundEstimate", "GroundModel"]
 
 GroundModel = Literal["flat", "height", "plane"]
 GROUND_MODELS: tuple[str, ...] = ("flat", "height", "plane")
@@ -38,6 +45,8 @@ GROUND_MODELS: tuple[str, ...] = ("flat", "height", "plane")
 MIN_BASE = 0.05
 #: Stances whose footholds the plane is fitted to (default).
 STANCES = 2
+#: Stances whose footholds' prediction errors the roughness is the RMS of (default).
+ROUGHNESS_STANCES = 4
 
 
 class GroundEstimate:
@@ -47,18 +56,23 @@ class GroundEstimate:
         model: ``"flat"``, ``"height"`` or ``"plane"``.
         foot_radius: ρ: a foot's centre stands ρ over the ground [m].
         stances: How many stances' footholds the plane is fitted to (this one and the ones before).
+        roughness_stances: How many stances' footholds (this one and the ones before) the roughness is
+            the RMS prediction error of.
 
     Raises:
-        ParameterError: an unknown model or a negative foot radius.
+        ParameterError: an unknown model, a negative foot radius or a stance count below 1.
     """
 
-    def __init__(self, model: GroundModel = "plane", foot_radius: float = 0.0, stances: int = STANCES) -> None:
+    def __init__(self, model: GroundModel = "plane", foot_radius: float = 0.0, stances: int = STANCES,
+                 roughness_stances: int = ROUGHNESS_STANCES) -> None:
         if model not in GROUND_MODELS:
             raise ParameterError(f"ground model must be one of {GROUND_MODELS}, got {model!r}")
         if not (np.isfinite(foot_radius) and foot_radius >= 0.0):
             raise ParameterError(f"foot_radius must be finite and >= 0 [m], got {foot_radius!r}")
         if isinstance(stances, bool) or not isinstance(stances, int) or stances < 1:
             raise ParameterError(f"stances must be an integer >= 1, got {stances!r}")
+        if isinstance(roughness_stances, bool) or not isinstance(roughness_stances, int) or roughness_stances < 1:
+            raise ParameterError(f"roughness_stances must be an integer >= 1, got {roughness_stances!r}")
         self.model = model
         self.stances = stances
         self.foot_radius = float(foot_radius)
@@ -68,6 +82,10 @@ class GroundEstimate:
         self._cur: list[tuple[float, float]] = []  # ground points (x, z_g) of this stance [m]
         self._stance: object = None  # the stance whose feet are self._cur
         self._prev: deque[list[tuple[float, float]]] = deque(maxlen=stances - 1)  # those of the stances before
+        self.roughness = 0.0  # [m] RMS prediction error of the recent footholds
+        self._pred = (0.0, 0.0, 0.0)  # (x0, z0, slope) of the estimate before this stance
+        self._err2: list[float] = []  # squared prediction errors of this stance's footholds [m^2]
+        self._old_err2: deque[list[float]] = deque(maxlen=roughness_stances - 1)  # those of the stances before
 
     def reset(self, z0: float = 0.0) -> None:
         """Level ground at height ``z0`` [m] (a run's start: the ground the robot starts over)."""
@@ -75,6 +93,10 @@ class GroundEstimate:
         self._stance = None
         self._prev.clear()
         self._cur = []
+        self.roughness = 0.0
+        self._pred = (0.0, self.z0, 0.0)
+        self._err2 = []
+        self._old_err2.clear()
 
     def update(self, feet: ArrayLike, stance: object = None) -> None:
         """Measure the ground under the stance feet (plain floats: a handful of points, every stance tick).
@@ -95,9 +117,21 @@ class GroundEstimate:
             if not (math.isfinite(x) and math.isfinite(z)):  # a non-finite state: keep the estimate
                 return
             pts.append((float(x), float(z) - rho))
-        if stance != self._stance and self._stance is not None and self.stances > 1:
-            self._prev.append(self._cur)
+        if stance != self._stance:  # a new stance: its footholds are predicted by the estimate before it
+            if self._stance is not None:
+                if self.stances > 1:
+                    self._prev.append(self._cur)
+                if self._old_err2.maxlen:
+                    self._old_err2.append(self._err2)
+            self._pred = (self.x0, self.z0, self.slope)
         self._stance, self._cur = stance, pts
+        px, pz, ps = self._pred
+        self._err2 = [(z - pz - ps * (x - px)) ** 2 for x, z in pts]
+        e2, n_e = sum(self._err2), len(pts)
+        for old in self._old_err2:
+            e2 += sum(old)
+            n_e += len(old)
+        self.roughness = math.sqrt(e2 / n_e)
         # sums in one pass each (left to right, as sum() adds): the same floats as separate sums
         if self.model == "plane":
             allp = [p for old in self._prev for p in old] + pts if self._prev else pts

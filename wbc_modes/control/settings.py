@@ -188,6 +188,8 @@ class ControllerSettings:
             ``"plane"`` (the line through the last stance's hind and front feet), ``"height"`` (their mean
             height) or ``"flat"`` (z = 0, the paper's).
         ground_stances: How many stances' footholds the ``"plane"`` is fitted to (this one and the ones before).
+        roughness_stances: How many stances' footholds the ground's roughness (the RMS error with which the
+            estimate predicted them, ``SwingSettings.roughness_margin``) is measured over.
         flight_energy: The reduced model's energy the controller reports in flight
             (:mod:`wbc_modes.control.flight_energy`): ``"com"`` (the take-off value carried along the robot's
             ballistic centre of mass, conserved as the robot's is) or ``"trunk"`` (the trunk's height and speed
@@ -216,6 +218,7 @@ class ControllerSettings:
     initial_group: int = 0
     ground: str = "plane"
     ground_stances: int = 2
+    roughness_stances: int = 4
     flight_energy: str = "com"
     spring_adaptation: float = 0.0  # [s]
     spring_adaptation_settle: float = 0.005  # [s]
@@ -245,6 +248,10 @@ class ControllerSettings:
             raise ParameterError(f"ControllerSettings.ground must be one of {GROUND_MODELS}, got {self.ground!r}")
         if isinstance(self.ground_stances, bool) or not isinstance(self.ground_stances, int) or self.ground_stances < 1:
             raise ParameterError(f"ControllerSettings.ground_stances must be an integer >= 1, got {self.ground_stances!r}")
+        if (isinstance(self.roughness_stances, bool) or not isinstance(self.roughness_stances, int)
+                or self.roughness_stances < 1):
+            raise ParameterError(
+                f"ControllerSettings.roughness_stances must be an integer >= 1, got {self.roughness_stances!r}")
         from .flight_energy import FLIGHT_ENERGY_MODELS
 
         if self.flight_energy not in FLIGHT_ENERGY_MODELS:

@@ -219,6 +219,9 @@ class SwingDesign:
         scuff_factor: With ``follow_ground``: a swing foot that touches the ground clears it by
             ``(1 + scuff_factor) c`` while it stays loaded (``SwingSettings.scuff_clearance = scuff_factor · c``;
             0: no reflex).
+        roughness_margin: With ``follow_ground``: the swing legs clear the ground by c plus this many times the
+            ground estimate's roughness (``SwingSettings.roughness_margin``; the RMS error with which it predicted
+            the recent footholds; 0: by c alone).
         late_search: A late end of the touching-down group reaches for lower ground with the longest commanded
             length, the reach minus ``min_length_margin`` (``SwingSettings.search_length``).
     """
@@ -236,6 +239,7 @@ class SwingDesign:
     control_period: float = 1e-3  # [s]
     delay_ticks: int = 1
     late_search: bool = True
+    roughness_margin: float = 3.0
 
     def __post_init__(self) -> None:
         for name in ("clearance", "zeta", "rate_factor", "min_length_margin", "extend_fraction"):
@@ -249,6 +253,9 @@ class SwingDesign:
             raise ParameterError(f"SwingDesign.delay_ticks must be an integer >= 0, got {self.delay_ticks!r}")
         if not (isinstance(self.scuff_factor, (int, float)) and math.isfinite(self.scuff_factor) and self.scuff_factor >= 0):
             raise ParameterError(f"SwingDesign.scuff_factor must be finite and >= 0, got {self.scuff_factor!r}")
+        if not (isinstance(self.roughness_margin, (int, float)) and math.isfinite(self.roughness_margin)
+                and self.roughness_margin >= 0):
+            raise ParameterError(f"SwingDesign.roughness_margin must be finite and >= 0, got {self.roughness_margin!r}")
         if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
             raise ParameterError(f"SwingDesign.attack_fit_margin must be finite [m], got {self.attack_fit_margin!r}")
         if self.retraction_match is not None and not 0.0 <= self.retraction_match <= 1.0:
@@ -431,6 +438,7 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
                          clearance=c if d.follow_ground else None,
                          clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
                          scuff_clearance=d.scuff_factor * c if d.follow_ground else 0.0,
+                         roughness_margin=d.roughness_margin if d.follow_ground else 0.0,
                          search_length=r_search if d.late_search else None,
                          search_rate=max(r_search - r_atk, 1e-3) * wn_eff,
                          **kw)  # type: ignore[arg-type]

@@ -53,6 +53,9 @@ class SwingSettings:
             bump ahead: lift, then swing on) instead of sweeping on into the obstacle; a foot dragged over level
             ground is lifted but swings on.
         blocked_ratio: μ of the level ground the blocked rule allows for (see ``scuff_clearance``).
+        roughness_margin: With ``clearance``: the legs clear the ground by ``clearance`` plus this many times the
+            ground estimate's roughness (the RMS error with which it predicted the recent footholds,
+            :attr:`wbc_modes.control.ground.GroundEstimate.roughness`; 0: the clearance alone).
         search_length: Late touch-down: an end of the scheduled group whose feet sense no ground force while
             another scheduled foot does reaches for ground lower than planned (a step down, a hollow, a trunk
             pitched by an early contact): its attack length grows at ``search_rate`` up to this [m] (``None``: off).
@@ -83,6 +86,7 @@ class SwingSettings:
     scuff_clearance: float = 0.0  # [m]
     scuff_hold: bool = True
     blocked_ratio: float = 1.0
+    roughness_margin: float = 0.0
     search_length: float | None = None  # [m]
     search_rate: float = math.inf  # [m/s]
     observer_time_constant: float = 0.0  # [s]
@@ -93,7 +97,8 @@ class SwingSettings:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
         _optional_nonneg(self, "extend_lead_time")
         _optional_nonneg(self, "clearance", "search_length")
-        _nonneg(self, "clearance_lead_time", "scuff_clearance", "observer_time_constant", "blocked_ratio")
+        _nonneg(self, "clearance_lead_time", "scuff_clearance", "observer_time_constant", "blocked_ratio",
+             "roughness_margin")
         if not (isinstance(self.search_rate, (int, float)) and self.search_rate > 0 and not math.isnan(self.search_rate)):
             raise ParameterError(f"SwingSettings.search_rate must be > 0 (inf: at once) [m/s], got {self.search_rate!r}")
         if self.spring_feedforward not in ("measured", "target"):
