@@ -110,15 +110,21 @@ def test_scuff_reflex_carries_the_14J_trot_over_a_stiffer_radial_spring() -> Non
 def test_ground_estimate_carries_the_14J_trot_up_a_slope() -> None:
     """A 3° slope from x = 1 m: with the ground measured from the stance feet (the default, ``"plane"``) the
     swing legs clear the slope and the trot climbs it; assuming level ground at z = 0 (``"flat"``, the
-    paper's) the rising ground eats the clearance and the trot pitches over (measured: at 1.9 s)."""
-    out = {}
+    paper's) the rising ground eats the clearance and the trot pitches over (measured: at 1.9 s).  The logged
+    estimate (``ground/estimate``) ends on the slope, and its roughness stays a fraction of a millimetre: the
+    line predicts every foothold on a plane (so the swings keep their clearance, no roughness margin)."""
+    out, est = {}, {}
     for ground in ("plane", "flat"):
         opts: dict[str, Any] = {"qp_save_dir": None, "controller": {"ground": ground},
                                 "disturbances": {"ground": {"terrain": "slope", "slope_deg": 3.0}}}
         sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=3.5, options=opts))
         out[ground] = Runner(sc, progress=False, keep_log=False).run().summary
+        est[ground] = sc.frame()["ground/estimate"]
     assert out["plane"]["fell"] is False and out["plane"]["distance_m"] > 2.0  # well onto the slope
     assert out["flat"]["fell"] is True
+    z_g, slope, roughness = est["plane"]
+    assert slope == pytest.approx(np.tan(np.radians(3.0)), abs=0.003) and 0.0 <= roughness < 5e-4
+    assert np.all(est["flat"] == 0.0)
 
 
 def test_swing_observer_carries_the_14J_trot_over_longer_springs() -> None:

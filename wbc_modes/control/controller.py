@@ -310,7 +310,7 @@ class WholeBodyController:
                 else:
                     se.record(tick.t, tick.v, M, h, tau_total, None, [])
         out = control_output(tick, ev, self.phase.phase, stance, st, tau_stance, tau_swing, tau_motor, tau_total,
-                             energy, self.mode.energy_target, q_des, self.p_atk, t0)
+                             energy, self.mode.energy_target, q_des, self.p_atk, t0, self.ground.state(tick.q[0]))
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:
             self._apply_energy(self._schedule.next_energy(self.energy_target, self._target))
         return out

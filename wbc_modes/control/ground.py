@@ -162,3 +162,7 @@ class GroundEstimate:
     def height(self, x: float) -> float:
         """z_g(x) [m]."""
         return self.z0 + self.slope * (float(x) - self.x0)
+
+    def state(self, x: float) -> np.ndarray:
+        """[z_g(x) [m], slope, roughness [m]] (what the controller logs each tick)."""
+        return np.array((self.z0 + self.slope * (float(x) - self.x0), self.slope, self.roughness))

@@ -147,13 +147,15 @@ class ControlOutput(NamedTuple):
     p_atk: Array
     tick_time: float
     u_k: Array
+    ground: Array
 
 
 def control_output(tick: TickState, ev: ContactEvent | None, phase: str, stance: Sequence[str],
                    st: StanceResult | None, tau_stance: Array, tau_swing: Array, tau_motor: Array, tau_total: Array,
-                   energy: float, energy_target: float, q_des: Array, p_atk: Array, t0: float) -> ControlOutput:
+                   energy: float, energy_target: float, q_des: Array, p_atk: Array, t0: float,
+                   ground: Array) -> ControlOutput:
     """The tick's :class:`ControlOutput` (zeros for the stance terms in flight; ``t0``: the tick's start,
-    ``time.perf_counter()``)."""
+    ``time.perf_counter()``; ``ground``: [z_g(x_b), slope, roughness])."""
     z3 = np.zeros(3)
     return ControlOutput(
         t=tick.t, tau=tau_motor.copy(), tau_motor=tau_motor, tau_stance=np.array(tau_stance), tau_swing=tau_swing,
@@ -167,6 +169,7 @@ def control_output(tick: TickState, ev: ContactEvent | None, phase: str, stance:
         qp_ok=st.qp_ok if st else True, qp_fallback=st.qp_fallback if st else "",
         qp_solve_time=st.qp_solve_time if st else 0.0, qp_iterations=st.qp_iterations if st else 0,
         q_des=q_des, p_atk=p_atk.copy(), tick_time=time.perf_counter() - t0, u_k=st.u_k if st else z3,
+        ground=ground,
     )
 
 
