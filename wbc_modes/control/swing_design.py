@@ -69,7 +69,20 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   hind feet landed on the upper level, the front ones hung in the air and the trunk pitched onto the front
   knees); with it the pronks cross −2 cm at 10 and 14 J (5 s).  Commanding the longest length at once crossed
   the same steps but dropped the 10 J pronk under r0 × 0.9 (1.7 s); growing at the plan's |ż_TD| (0.11 m/s in
-  the 10 J pronk's 23 ms flights) was too slow to find the lower ground.
+  the 10 J pronk's 23 ms flights) was too slow to find the lower ground.  The searched length is held until
+  the touch-down: restarting the search on each tick a foot is loaded made the hind feet of the 10 J pronk on
+  a 1 cm step up chatter at 2–9 N, below δ_z two ticks in three, and the trunk came down on them (2.05 s).
+* **Roughness margin** (``SwingSettings.roughness_margin``, ``roughness_margin`` = 3): the ground estimate
+  measures how well it predicted the recent footholds (:attr:`~wbc_modes.control.ground.GroundEstimate.roughness`,
+  the RMS error over the last 4 stances' footholds) and the ground-following lengths clear the ground by
+  c + 3 × that, three standard deviations of a random ground's heights about the line (the swing passes
+  several of its 2 cm cells within a few mm of the ground).  On level ground and on a slope it reads
+  0.01–0.05 mm (nothing changes: the 20 s nominal rows moved by less than a run's scatter); on a 5 mm RMS
+  height field ≈ 8 mm (the line's own extrapolation error adds to the ground's), so the swings clear it by
+  ≈ 4.4 cm; the first foothold past a step errs by its height.  Measured on the 10 s terrain cells (before
+  the held search): the 14 J trot crosses ±2 cm steps (it fell on both) and 3 of 5 height fields of 5 mm
+  (0 of 5), the 10 J trot 5 of 5 (3 of 5); margins of 2 and 4: the same steps but one, and 3 and 1 of the
+  14 J trot's 5 height fields.  With the held search too: 15 of 16 steps, 18 of 20 height fields.
 * **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.observer`;
   opt-in, 0 here): the swing torque minus the joint torque the model does not explain.  Measured at 14 J
   (5 s, T_o = 10 ms): the trot then holds r0 × 1.05 (4.6°) and × 1.1 (3.8°), which it does not without it,
