@@ -136,3 +136,15 @@ def test_report_verdict_within_the_bar_and_extremes() -> None:
     assert "**missed** (worst cell 0 % < 100 %; all cells 0 %)" in markdown(spec, rows, {})
     with pytest.raises(ParameterError, match="bar_values"):
         parse_spec({**BASE, "conditions": [{"name": "a", "bar": 1.0, "bar_values": 1.0}]})
+
+
+def test_the_committed_report_specs_match_their_data() -> None:
+    """Each committed report spec (docs/robustness_sweep*.toml) expands to exactly the runs of its committed
+    sweep JSON (same ids): a re-run of the README's / notes' commands resumes instead of re-running."""
+    docs = Path(__file__).resolve().parents[2] / "docs"
+    pairs = {"robustness_sweep_reduced.toml": "robustness", "robustness_sweep.toml": "robustness_full",
+             "robustness_sweep_heightfield_seeds.toml": "robustness_heightfield_seeds"}
+    for spec_name, out in pairs.items():
+        ids = {r["id"] for r in expand(load_spec(docs / spec_name))}
+        data = json.loads((docs / out / "sweep.json").read_text())
+        assert {r["id"] for r in data["rows"]} == ids, spec_name
