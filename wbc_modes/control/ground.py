@@ -84,8 +84,8 @@ class GroundEstimate:
         self._prev: deque[list[tuple[float, float]]] = deque(maxlen=stances - 1)  # those of the stances before
         self.roughness = 0.0  # [m] RMS prediction error of the recent footholds
         self._pred = (0.0, 0.0, 0.0)  # (x0, z0, slope) of the estimate before this stance
-        self._err2: list[float] = []  # squared prediction errors of this stance's footholds [m^2]
-        self._old_err2: deque[list[float]] = deque(maxlen=roughness_stances - 1)  # those of the stances before
+        self._err2 = (0.0, 0)  # sum of this stance's footholds' squared prediction errors [m^2], their count
+        self._old_err2: deque[tuple[float, int]] = deque(maxlen=roughness_stances - 1)  # those of the stances before
 
     def reset(self, z0: float = 0.0) -> None:
         """Level ground at height ``z0`` [m] (a run's start: the ground the robot starts over)."""
@@ -95,7 +95,7 @@ class GroundEstimate:
         self._cur = []
         self.roughness = 0.0
         self._pred = (0.0, self.z0, 0.0)
-        self._err2 = []
+        self._err2 = (0.0, 0)
         self._old_err2.clear()
 
     def update(self, feet: ArrayLike, stance: object = None) -> None:
@@ -126,11 +126,11 @@ class GroundEstimate:
             self._pred = (self.x0, self.z0, self.slope)
         self._stance, self._cur = stance, pts
         px, pz, ps = self._pred
-        self._err2 = [(z - pz - ps * (x - px)) ** 2 for x, z in pts]
-        e2, n_e = sum(self._err2), len(pts)
-        for old in self._old_err2:
-            e2 += sum(old)
-            n_e += len(old)
+        self._err2 = (sum([(z - pz - ps * (x - px)) ** 2 for x, z in pts]), len(pts))
+        e2, n_e = self._err2
+        for old_e2, old_n in self._old_err2:
+            e2 += old_e2
+            n_e += old_n
         self.roughness = math.sqrt(e2 / n_e)
         # sums in one pass each (left to right, as sum() adds): the same floats as separate sums
         if self.model == "plane":
@@ -165,4 +165,4 @@ class GroundEstimate:
 
     def state(self, x: float) -> np.ndarray:
         """[z_g(x) [m], slope, roughness [m]] (what the controller logs each tick)."""
-        return np.array((self.z0 + self.slope * (float(x) - self.x0), self.slope, self.roughness))
+        return np.array((self.height(x), self.slope, self.roughness))
