@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from wbc_modes.control import ContactStateMachine
+from wbc_modes.control.state_machine import ContactEvent
 from wbc_modes.errors import ParameterError
 
 DT = 1e-3
@@ -48,6 +49,39 @@ def test_zero_dwell_fires_at_once_and_threshold_is_strict():
     assert sm.update(0.0, {"hind": 5.0, "front": 9.0}) is None  # F = δ_z is not above δ_z
     ev = sm.update(0.001, {"hind": 5.0001, "front": 9.0})
     assert ev is not None and ev.kind == "touchdown"
+
+
+def _land_one_by_one(sm: ContactStateMachine, t: float, gap_ms: int) -> ContactEvent | None:
+    """The hind end loads for 5 ms and bounces off; ``gap_ms`` later the front loads and stays."""
+    for k in range(5 + gap_ms + 10):
+        hind = 40.0 if k < 5 else 0.0
+        front = 60.0 if k >= 5 + gap_ms else 0.0
+        ev = sm.update(t + k * DT, {"hind": hind, "front": front})
+        if ev is not None:
+            return ev
+    return None
+
+
+def test_a_group_that_lands_end_by_end_touches_down_within_the_window():
+    """Never both ends at once: no touch-down without a window (the pronk's staggered landing on rough ground);
+    with one, the front's load 20 ms after the hind's bounce completes it (after the dwell); 40 ms is too late."""
+    assert _land_one_by_one(_sm(), 0.0, 20) is None
+    ev = _land_one_by_one(_sm(touchdown_window=0.03), 0.0, 20)
+    assert ev is not None and ev.kind == "touchdown" and ev.t == pytest.approx((5 + 20) * DT + 0.004)
+    assert _land_one_by_one(_sm(touchdown_window=0.03), 0.0, 40) is None
+
+
+def test_loads_before_the_flight_began_do_not_count_in_the_window():
+    """The stance's own loads are forgotten at the take-off: a front foot that lifts last does not complete a
+    touch-down with the hind foot's stance load."""
+    sm = _sm(touchdown_window=0.03, dwell_time=0.0, min_stance_time=0.0)
+    assert sm.update(0.0, {"hind": 40.0, "front": 40.0}).kind == "touchdown"
+    ev = sm.update(0.001, {"hind": 0.0, "front": 40.0})
+    assert ev is not None and ev.kind == "takeoff"
+    # next flight: only the front is loaded (the previous stance's hind load is not remembered)
+    assert sm.update(0.002, {"hind": 0.0, "front": 40.0}) is None
+    assert sm.update(0.003, {"hind": 0.0, "front": 40.0}) is None
+    assert sm.update(0.004, {"hind": 30.0, "front": 0.0}).kind == "touchdown"  # the front's, 1 ms before
 
 
 @pytest.mark.parametrize(
@@ -134,6 +168,8 @@ def test_reset_forces_a_phase():
         ({"force_threshold": 0.0}, "force_threshold"),
         ({"force_threshold": float("nan")}, "force_threshold"),
         ({"dwell_time": -1e-3}, "dwell_time"),
+        ({"touchdown_window": -0.01}, "touchdown_window"),
+        ({"touchdown_window": float("nan")}, "touchdown_window"),
         ({"stretch_margin": -0.1}, "stretch_margin"),
         ({"attack_length": -0.2}, "attack_length"),
         ({"attack_length": {"middle": 0.2}}, "unknown leg"),

@@ -211,7 +211,8 @@ class PhaseEstimator:
         self.settings = settings
         self.fsm = ContactStateMachine(
             groups, force_threshold=settings.force_threshold, dwell_time=settings.touchdown_dwell,
-            min_stance_time=settings.takeoff_block, initial_phase="flight", initial_group=initial_group,
+            min_stance_time=settings.takeoff_block, touchdown_window=settings.touchdown_window,
+            initial_phase="flight", initial_group=initial_group,
         )
         idx = {leg: i for i, leg in enumerate(self.legs)}
         unknown = [leg for g in self.fsm.schedule for leg in g if leg not in idx]

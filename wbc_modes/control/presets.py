@@ -209,9 +209,13 @@ def trot_physics(design: SwingDesign | None = None, **overrides: object) -> Cont
 def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
     """The pronk with its swing settings from physics (one extension rule for short and long flights) and its
     pitch damping from the plan's stance (:data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on
-    line (:data:`SPRING_ADAPTATION_WINDOW`)."""
+    line (:data:`SPRING_ADAPTATION_WINDOW`).  An end that lands and bounces off before the other end lands still
+    counts for the touch-down within the impact's bounce time (``touchdown_window`` = ``takeoff_block``): on rough
+    ground the ends can land one after the other without ever being loaded together, and the group's legs
+    would stay in flight control, pushing."""
     base = pronk_anchored()
     return replace(base, swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
+                   contact=replace(base.contact, touchdown_window=base.contact.takeoff_block),
                    mode=replace(base.mode, pitch_rate_decay=PITCH_RATE_DECAY),
                    spring_adaptation=SPRING_ADAPTATION_WINDOW)
 

@@ -56,6 +56,9 @@ class ContactSettings:
         touchdown_dwell: Time all scheduled forces must exceed δ_z before a touch-down [s].
         takeoff_block: No take-off for this long after a touch-down (the impact bounce) [s].
         takeoff_dwell: A force must stay below δ_z this long to trigger a take-off [s].
+        touchdown_window: A foot (per-end rule: an end) loaded above δ_z within this time of the flight counts as
+            loaded for the touch-down [s] (0: all at once; see
+            :class:`~wbc_modes.control.state_machine.ContactStateMachine`).
         stretch_margin: Take-off when a stance leg is longer than r_atk + this [m] (``None``: no stretch rule).
         force_source: ``"sensor"`` (the simulator's foot sensors) or ``"joint_torque"`` (forces estimated from
             the previous tick's joint torques through the massless-leg statics λ = -J_legᵀ⁻¹ τ_leg).
@@ -77,6 +80,7 @@ class ContactSettings:
     touchdown_dwell: float = 0.002  # [s]
     takeoff_block: float = 0.03  # [s]
     takeoff_dwell: float = 0.003  # [s]
+    touchdown_window: float = 0.0  # [s]
     stretch_margin: float | None = 0.0  # [m]
     force_source: ForceSource = "sensor"
     contact_rule: ContactRule = "per_foot"
@@ -89,7 +93,7 @@ class ContactSettings:
         _positive(self, "force_threshold")
         if self.feasibility_lag_ticks not in (0, 1) or isinstance(self.feasibility_lag_ticks, bool):
             raise ParameterError(f"ContactSettings.feasibility_lag_ticks must be 0 or 1, got {self.feasibility_lag_ticks!r}")
-        _nonneg(self, "touchdown_dwell", "takeoff_block", "takeoff_dwell")
+        _nonneg(self, "touchdown_dwell", "takeoff_block", "takeoff_dwell", "touchdown_window")
         _optional_nonneg(self, "stretch_margin")
         if not (isinstance(self.takeoff_phase_margin, (int, float)) and math.isfinite(self.takeoff_phase_margin)):
             raise ParameterError(f"ContactSettings.takeoff_phase_margin must be finite, got {self.takeoff_phase_margin!r}")

@@ -4,7 +4,8 @@ Two phases, for any set of legs grouped into a *schedule* of stance groups:
 
 * ``"flight"`` — the aerial controller holds the scheduled group's legs at the attack configuration.
   **Touch-down** when every leg of the scheduled group has an estimated normal force ``F_z > δ_z``
-  continuously for at least ``dwell_time``.
+  continuously for at least ``dwell_time`` (with a ``touchdown_window`` W > 0: every leg loaded at some time
+  within the last W of this flight and one loaded now — a group that lands leg by leg and bounces).
 * ``"stance"`` — the mode controller acts through the scheduled group.  **Take-off** when any leg of the
   group has ``F_z < δ_z``, or stretches past its attack length (``r > r_atk + stretch_margin``); after
   a take-off the next group of the schedule becomes the scheduled one.
@@ -18,6 +19,7 @@ by the event-located hybrid simulator, which calls ``update`` exactly at the thr
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import NamedTuple
 
@@ -63,6 +65,8 @@ class ContactStateMachine:
         stretch_margin: Take-off when ``r > r_atk + stretch_margin`` [m] (>= 0; absorbs tracking error
             on a real robot, 0 on the reduced model).
         min_stance_time: No take-off earlier than this after touch-down [s] (>= 0).
+        touchdown_window: A leg loaded above δ_z within this time [s] counts as loaded for the touch-down
+            (>= 0; 0: every leg at once).  Loads before the current flight began never count.
         initial_phase: ``"flight"`` or ``"stance"``.
         initial_group: Index in ``schedule`` of the group scheduled first.
 
@@ -79,6 +83,7 @@ class ContactStateMachine:
         attack_length: float | Mapping[str, float] | None = None,
         stretch_margin: float = 0.0,
         min_stance_time: float = 0.0,
+        touchdown_window: float = 0.0,
         initial_phase: str = "flight",
         initial_group: int = 0,
     ) -> None:
@@ -94,6 +99,9 @@ class ContactStateMachine:
         self.dwell_time = positive(dwell_time, "dwell_time", allow_zero=True)
         self.stretch_margin = positive(stretch_margin, "stretch_margin", allow_zero=True)
         self.min_stance_time = positive(min_stance_time, "min_stance_time", allow_zero=True)
+        self.touchdown_window = positive(touchdown_window, "touchdown_window", allow_zero=True)
+        #: When each leg was last loaded above δ_z in the current flight [s] (for ``touchdown_window``).
+        self._loaded_at: dict[str, float] = {}
         if initial_phase not in PHASES:
             raise ParameterError(f"initial_phase must be one of {PHASES}, got {initial_phase!r}")
         if not (isinstance(initial_group, int) and 0 <= initial_group < len(groups)):
@@ -149,12 +157,23 @@ class ContactStateMachine:
         self.phase = phase
         self.t_phase_start = float(t)
         self._cond_since = None
+        self._loaded_at.clear()
         self.events.append(ContactEvent("touchdown" if phase == "stance" else "takeoff", float(t), self.scheduled, "forced"))
 
     # ------------------------------------------------------------------ logic
-    def touchdown_condition(self, normal_forces: Mapping[str, float]) -> bool:
-        """True iff every scheduled leg has ``F_z > δ_z``."""
-        return all(float(normal_forces.get(leg, 0.0)) > self.force_threshold for leg in self.scheduled)
+    def touchdown_condition(self, normal_forces: Mapping[str, float], t: float | None = None) -> bool:
+        """True iff every scheduled leg has ``F_z > δ_z`` (with ``touchdown_window`` and a time ``t`` [s]: or
+        had it within the window, while one leg has it now)."""
+        d = self.force_threshold
+        if self.touchdown_window <= 0.0 or t is None:
+            return all(float(normal_forces.get(leg, 0.0)) > d for leg in self.scheduled)
+        now = False
+        seen = self._loaded_at
+        for leg in self.scheduled:
+            if float(normal_forces.get(leg, 0.0)) > d:
+                seen[leg] = t
+                now = True
+        return now and all(t - seen.get(leg, -math.inf) <= self.touchdown_window + _T_EPS for leg in self.scheduled)
 
     def takeoff_triggers(
         self, normal_forces: Mapping[str, float], leg_lengths: Mapping[str, float] | None = None
@@ -198,13 +217,14 @@ class ContactStateMachine:
         """
         t = float(t)
         if self.phase == "flight":
-            if self.touchdown_condition(normal_forces):
+            if self.touchdown_condition(normal_forces, t):
                 if self._cond_since is None:
                     self._cond_since = t
                 if t - self._cond_since >= self.dwell_time - _T_EPS:
                     self.phase = "stance"
                     self.t_phase_start = t
                     self._cond_since = None
+                    self._loaded_at.clear()
                     ev = ContactEvent("touchdown", t, self.scheduled, "force")
                     self.events.append(ev)
                     return ev
@@ -233,6 +253,7 @@ class ContactStateMachine:
         self.phase = "flight"
         self.t_phase_start = t
         self._cond_since = None
+        self._loaded_at.clear()
         self.group_index = (self.group_index + 1) % len(self.schedule)
         ev = ContactEvent("takeoff", t, legs, str(reason), tuple(trigger_legs))
         self.events.append(ev)
