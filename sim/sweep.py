@@ -45,7 +45,8 @@ __all__ = ["expand", "load_spec", "nest", "parse_spec", "run_one", "run_sweep"]
 TOP_KEYS = ("name", "description", "notes", "duration", "seeds", "scenarios", "energies", "conditions", "workers")
 COND_KEYS = ("name", "axes", "fixed", "duration", "seeds", "scenarios", "energies", "heatmap", "bar", "bar_values",
              "label")
-ROW_KEYS = ("mean_speed", "max_abs_pitch_deg", "energy_error_rel", "qp_fallbacks", "strides", "sim_time")
+ROW_KEYS = ("mean_speed", "max_abs_pitch_deg", "energy_error_rel", "qp_fallbacks", "strides", "sim_time",
+            "actuation_delay_ticks")
 
 
 # ---------------------------------------------------------------------------------------------- spec

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -143,3 +144,25 @@ def test_rules_are_added_and_removed_by_name_at_run_time():
         est.remove_rule("stretch")
     assert est.rule_names == ("force", "clock")
     assert isinstance(est.remove_rule("force"), ForceTakeoff)
+
+
+def test_the_default_pronk_completes_a_landing_whose_ends_never_carry_together():
+    """The 10 J pronk's landing measured on the 5 mm height field (seed 20 from 4.845 s, each end's largest
+    normal force per 1 ms tick, rounded): the hind end lands, the trunk pitches nose-down and the hind end
+    bounces to 2-8 N (about δ_z = 5 N) while the front end lands with 150 N.  The ends are never above δ_z
+    together for the dwell: without the touch-down window the group stayed in flight control and its extending
+    legs threw the robot up (+6 J; it pitched over at 5.06 s).  The default pronk's window (its take-off block,
+    30 ms) counts the hind end's landing: the touch-down comes the dwell (2 ms) after the front end's."""
+    from wbc_modes.control.presets import preset
+
+    front = [0] * 24 + [260, 148, 135, 145, 153, 160, 166, 171, 171, 170, 169, 168, 166, 165, 164, 162, 159, 149, 138,
+                        127, 115, 102, 88, 74, 58, 42, 25, 7, 0, 0]
+    hind = [61, 49, 51, 50, 49, 47, 46, 45, 43, 41, 39, 37, 35, 34, 33, 32, 31, 30, 29, 28, 27, 24, 19, 14, 9, 6, 4,
+            2, 5, 3, 7, 5, 8, 6, 4, 7, 5, 8, 6, 3, 7, 4, 7, 5, 8, 5, 15, 1, 20, 11, 0, 2, 0, 0]
+    default = preset("pronk").contact
+    assert default.touchdown_window == default.takeoff_block
+    for settings, expected in ((replace(default, touchdown_window=0.0), None), (default, 24 + 2)):
+        est = PhaseEstimator(PRONK, LEGS, ENDS, settings)
+        fired = next((k for k, (f, h) in enumerate(zip(front, hind))
+                      if est.update(inp(4.845 + 1e-3 * k, [f, f, h, h]))), None)
+        assert fired == expected

@@ -26,6 +26,7 @@ from wbc_modes.gaits import GaitLibrary, paper_library
     (ContactSettings, "force_threshold", 0.0), (ContactSettings, "takeoff_dwell", -1e-3),
     (ContactSettings, "stretch_margin", math.nan), (ContactSettings, "contact_rule", "per_leg"),
     (ContactSettings, "force_source", "magic"), (ContactSettings, "feasibility_lag_ticks", 3),
+    (ContactSettings, "touchdown_window", -0.01), (ContactSettings, "touchdown_window", math.nan),
     (SwingSettings, "kp", -1.0), (SwingSettings, "tuck_length", 0.0), (SwingSettings, "target_rate", 0.0),
     (SwingSettings, "extend_angle_tol", -0.1), (SwingSettings, "fit_attack_length", math.inf),
     (EnergySchedule, "ramp_per_stride", 0.0), (ModeGains, "gamma", -1.0), (ModeGains, "K", (1.0, -1.0, 1.0)),

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
+from .delay import DelayEstimator
 from .flight import FlightController, late_ends, scuffs, time_to_touchdown
 from .flight_energy import FlightEnergy
 from .ground import GroundEstimate
@@ -138,6 +139,10 @@ class WholeBodyController:
                                                    s.spring_adaptation_settle,
                                                    estimate=s.spring_adaptation_parameters,
                                                    foot_radius=self.foot_radius)
+            if s.delay_adaptation:  # the actuation delay from the same residual (control/delay.py)
+                self.spring_estimate.delay = DelayEstimator(8, s.spring_adaptation)
+        #: The actuation delay the swing settings are made for [ticks] (``settings.delay_adaptation``).
+        self.actuation_delay = 0
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
@@ -221,6 +226,15 @@ class WholeBodyController:
             self.mode.set_damping(self.settings.mode.damping(float(self.plan.t_stance)))
         self.flight.apply(self.settings.swing_for(self.mode.energy_target))
 
+    def _follow_delay(self, ticks: int | None) -> None:
+        """Swing settings made for a confident, new actuation delay estimate (a schedule with ``for_delay``)."""
+        for_delay = getattr(self.settings.swing_schedule, "for_delay", None)
+        if ticks is None or ticks == self.actuation_delay or not callable(for_delay):
+            return
+        self.actuation_delay = ticks
+        self.settings = replace(self.settings, swing_schedule=for_delay(1 + ticks))  # its tick + the actuation's
+        self.flight.apply(self.settings.swing_for(self.mode.energy_target))
+
     # ------------------------------------------------------------------ start
     def reset(self, t: float = 0.0) -> None:
         """Start in flight with the first group at the attack configuration and the others retracted.
@@ -273,6 +287,8 @@ class WholeBodyController:
             self.reset(float(state.t))
         self.ticks += 1
         tick = self._sense(state)
+        if self.spring_estimate is not None and self.spring_estimate.delay is not None:
+            self._follow_delay(self.spring_estimate.delay.estimate)
         ev = self._update_phase(tick)
         stance = self.phase.scheduled if self.phase.in_stance else ()
         q_des, tau_swing = self._swing(tick, stance)
@@ -306,9 +322,9 @@ class WholeBodyController:
             if se is not None:
                 if stance:
                     se.record(tick.t, tick.v, M, h, tau_total, dyn.J, [self._leg_idx[f] for f in dyn.feet],
-                              J_wy=dyn.J_wy)
+                              J_wy=dyn.J_wy, tau_motor=tau_motor)
                 else:
-                    se.record(tick.t, tick.v, M, h, tau_total, None, [])
+                    se.record(tick.t, tick.v, M, h, tau_total, None, [], tau_motor=tau_motor)
         out = control_output(tick, ev, self.phase.phase, stance, st, tau_stance, tau_swing, tau_motor, tau_total,
                              energy, self.mode.energy_target, q_des, self.p_atk, t0, self.ground.state(tick.q[0]))
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:

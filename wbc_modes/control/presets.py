@@ -170,6 +170,12 @@ class PhysicsSwingSchedule:
         self._geometry: object = None
         replace(SwingSettings(), **self.overrides)  # validate now
 
+    def for_delay(self, ticks: int) -> PhysicsSwingSchedule:
+        """The same schedule with the swing PD designed for a loop delay of ``ticks`` (``SwingDesign.delay_ticks``:
+        the controller's tick plus the actuation's; the controller calls it with its delay estimate)."""
+        return PhysicsSwingSchedule(self.gait, replace(self.design, delay_ticks=int(ticks)), self.mu, self.overrides,
+                                    robot=self._robot, gaits=self._lib)
+
     def bind(self, robot: object, gaits: object) -> PhysicsSwingSchedule:
         """The same design for another robot and gait library (the whole-body controller binds its schedule to
         its own robot and library: the plans and legs the settings follow from are then that robot's)."""
@@ -203,7 +209,7 @@ def trot_physics(design: SwingDesign | None = None, **overrides: object) -> Cont
     ``overrides``), its contact, QP and mode settings as :func:`trot_anchored` (the paper's fixed D: see
     :data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on line (:data:`SPRING_ADAPTATION_WINDOW`)."""
     return replace(trot_anchored(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
-                   spring_adaptation=SPRING_ADAPTATION_WINDOW)
+                   spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
 
 
 def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
@@ -217,7 +223,7 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     return replace(base, swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
                    contact=replace(base.contact, touchdown_window=base.contact.takeoff_block),
                    mode=replace(base.mode, pitch_rate_decay=PITCH_RATE_DECAY),
-                   spring_adaptation=SPRING_ADAPTATION_WINDOW)
+                   spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
 
 
 def trot() -> ControllerSettings:

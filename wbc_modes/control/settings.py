@@ -202,6 +202,10 @@ class ControllerSettings:
         spring_adaptation: T_a, the window of the springs' k_α, k_r, r0 estimate [s]
             (:mod:`wbc_modes.control.spring_adapt`; 0: the model's springs are used as they are).
         spring_adaptation_settle: Time after a phase change before the estimate reads a tick [s].
+        delay_adaptation: With ``spring_adaptation``: estimate the actuation delay from the same residual
+            (:mod:`wbc_modes.control.delay`) and, once it is confident, make the swing settings for it (a
+            schedule with ``for_delay``, the physics one: the damping bound for the loop's delay, its tick plus
+            the actuation's).
         spring_adaptation_parameters: Which of ``"k_alpha"``, ``"k_r"``, ``"r0"`` are estimated (default all
             three; k_r's column is nearly parallel to k_r r0's while the legs have similar lengths: without the
             matching, under 2 ms of actuation delay, the three-parameter fit drifted to k_r × 1.07–1.5 and dropped
@@ -227,6 +231,7 @@ class ControllerSettings:
     spring_adaptation: float = 0.0  # [s]
     spring_adaptation_settle: float = 0.005  # [s]
     spring_adaptation_parameters: tuple[str, ...] = ("k_alpha", "k_r", "r0")
+    delay_adaptation: bool = False
     spring_matching: bool = True
 
     def __post_init__(self) -> None:

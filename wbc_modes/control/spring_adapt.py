@@ -51,6 +51,7 @@ from ..errors import ParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.springs import JointSprings
+    from .delay import DelayEstimator
 
 __all__ = ["PARAMETERS", "PRIOR", "SpringEstimator"]
 
@@ -115,6 +116,8 @@ class SpringEstimator:
         self._z = np.zeros(k)
         #: Ticks that entered eq. (3) since the last reset.
         self.samples = 0
+        #: The actuation delay's estimate fed by this residual (:mod:`wbc_modes.control.delay`; None: none).
+        self.delay: DelayEstimator | None = None
         self._prev: tuple[float, Array, Array, Array, Array, Array, list[int]] | None = None
 
     # ------------------------------------------------------------------ the estimate
@@ -165,10 +168,13 @@ class SpringEstimator:
         self._z[:] = 0.0
         self.samples = 0
         self._prev = None
+        if self.delay is not None:
+            self.delay.reset()
 
     # ------------------------------------------------------------------ per tick
     def record(self, t: float, v: Array, M: Array, h: Array, tau_expected: Array, J: Array | None,
-               feet: list[int], gradients: Array | None = None, J_wy: Array | None = None) -> None:
+               feet: list[int], gradients: Array | None = None, J_wy: Array | None = None,
+               tau_motor: Array | None = None) -> None:
         """Keep this tick's terms of eq. (2) for the next tick.
 
         Args:
@@ -182,7 +188,10 @@ class SpringEstimator:
                 evaluated).
             J_wy: Those feet's angular-velocity rows about y (n_feet, nv): the contact point's x row is
                 ``J[2 i] − ρ J_wy[i]`` (None: the centre's).
+            tau_motor: The motor torque commanded at this tick (2 n_legs,) [N m] (kept by :attr:`delay`).
         """
+        if self.delay is not None and tau_motor is not None:
+            self.delay.command(tau_motor)
         if gradients is None:
             gradients = self._phi_now
         n = len(tau_expected)
@@ -227,6 +236,8 @@ class SpringEstimator:
             e -= jt @ forces.ravel()
         cols = self._cols
         y = e + p @ self._x_sel
+        if self.delay is not None:  # the residual with the springs' estimate, on the rows eq. (3) uses
+            self.delay.update(y, np.repeat(np.asarray(use, dtype=np.float64), 2), dt)
         if not all(use):  # rows of a leg whose foot holds an unknown force: weight 0
             w = self._w
             w[0::2] = use
