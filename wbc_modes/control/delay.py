@@ -67,6 +67,8 @@ class DelayEstimator:
         self._cmd = np.zeros((self.max_ticks + 1, int(n_joints)))  # row j: the command of tick k−1−j
         self._n_cmd = 0
         self._S = np.zeros(self.max_ticks + 1)
+        self._r = np.zeros_like(self._cmd)
+        self._estimate: int | None = None
         #: Ticks that entered eq. (2) since the last reset.
         self.samples = 0
 
@@ -76,6 +78,7 @@ class DelayEstimator:
         self._n_cmd = 0
         self._S[:] = 0.0
         self.samples = 0
+        self._estimate = None
 
     def command(self, tau_motor: Array) -> None:
         """Keep this tick's commanded motor torque (n_joints,) [N m] (the newest of the history)."""
@@ -90,14 +93,23 @@ class DelayEstimator:
         """
         if self._n_cmd <= self.max_ticks or not weights.any():  # not yet a full history, or no row to read
             return
-        r = residual + (self._cmd[0] - self._cmd)  # eq. (1), one row per d
-        s = (r * r) @ weights
-        if not np.all(np.isfinite(s)):
+        r = self._r
+        np.subtract(self._cmd[0], self._cmd, out=r)  # eq. (1), one row per d
+        r += residual
+        r *= r
+        s = r @ weights
+        if not math.isfinite(float(s.sum())):
             return
-        lam = max(1.0 - float(dt) / self.time_constant, 0.0)
-        self._S *= lam
-        self._S += s
+        S = self._S
+        S *= max(1.0 - float(dt) / self.time_constant, 0.0)
+        S += s
         self.samples += 1
+        self._estimate = self._decide(S.tolist()) if self.samples >= self.min_samples else None
+
+    def _decide(self, S: list[float]) -> int | None:
+        d = min(range(len(S)), key=S.__getitem__)
+        runner_up = min(S[:d] + S[d + 1:])
+        return d if runner_up > 0.0 and runner_up >= self.contrast * S[d] else None
 
     @property
     def mean_squares(self) -> Array:
@@ -106,11 +118,5 @@ class DelayEstimator:
 
     @property
     def estimate(self) -> int | None:
-        """d̂ [ticks] when confident (see the class), else None."""
-        if self.samples < self.min_samples:
-            return None
-        S = self._S
-        d = int(np.argmin(S))
-        others = np.delete(S, d)
-        runner_up = float(others.min())
-        return d if runner_up > 0.0 and runner_up >= self.contrast * float(S[d]) else None
+        """d̂ [ticks] when confident (see the class), else None (decided at each :meth:`update`)."""
+        return self._estimate

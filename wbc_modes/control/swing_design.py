@@ -229,7 +229,9 @@ class SwingDesign:
         control_period: Δt of the controller's tick [s] (the damping bound below).
         delay_ticks: Ticks of delay the swing PD's damping must tolerate: K_v ≤ a_n I_min / Δt with
             a_n = 2 sin(π / (2 (2n + 1))) (n = 1: a = 1), the stability bound of explicit damping delayed by n
-            ticks on the leg's fastest mode (:func:`damping_bound`).
+            ticks on the leg's fastest mode (:func:`damping_bound`).  With ``ControllerSettings.delay_adaptation``
+            the controller remakes its schedule with 1 + the actuation delay it measured
+            (:mod:`wbc_modes.control.delay`, ``PhysicsSwingSchedule.for_delay``): the pronk under 2 ms.
         scuff_factor: With ``follow_ground``: a swing foot that touches the ground clears it by
             ``(1 + scuff_factor) c`` while it stays loaded (``SwingSettings.scuff_clearance = scuff_factor · c``;
             0: no reflex).
