@@ -83,7 +83,7 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   the held search): the 14 J trot crosses ±2 cm steps (it fell on both) and 3 of 5 height fields of 5 mm
   (0 of 5), the 10 J trot 5 of 5 (3 of 5); margins of 2 and 4: the same steps but one, and 3 and 1 of the
   14 J trot's 5 height fields.  With the held search too: 15 of 16 steps, 18 of 20 height fields (over 80
-  seeds of the 5 mm field, 74 %: ``docs/robustness_heightfield_seeds``).
+  seeds of the 5 mm field, 74 %; 82 % with the pronk's touch-down window: ``docs/robustness_heightfield_seeds``).
 * **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.observer`;
   opt-in, 0 here): the swing torque minus the joint torque the model does not explain.  Measured at 14 J
   (5 s, T_o = 10 ms): the trot then holds r0 × 1.05 (4.6°) and × 1.1 (3.8°), which it does not without it,
