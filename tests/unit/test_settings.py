@@ -31,7 +31,8 @@ from wbc_modes.gaits import GaitLibrary, paper_library
     (SwingSettings, "extend_angle_tol", -0.1), (SwingSettings, "fit_attack_length", math.inf),
     (EnergySchedule, "ramp_per_stride", 0.0), (ModeGains, "gamma", -1.0), (ModeGains, "K", (1.0, -1.0, 1.0)),
     (ControllerSettings, "gait", "gallop"), (ControllerSettings, "tau_limits", (1.0,) * 7),
-    (ControllerSettings, "joint_friction", -0.1), (ControllerSettings, "qp", {"mu": 0.8}),
+    (ControllerSettings, "joint_friction", -0.1), (ControllerSettings, "delay_contrast", 1.0),
+    (ControllerSettings, "delay_min_samples", 0), (ControllerSettings, "delay_max_ticks", 2.5), (ControllerSettings, "qp", {"mu": 0.8}),
 ])
 def test_bad_values_are_refused_by_name(cls, field, bad):
     with pytest.raises(ParameterError, match=field):

@@ -140,7 +140,8 @@ class WholeBodyController:
                                                    estimate=s.spring_adaptation_parameters,
                                                    foot_radius=self.foot_radius)
             if s.delay_adaptation:  # the actuation delay from the same residual (control/delay.py)
-                self.spring_estimate.delay = DelayEstimator(8, s.spring_adaptation)
+                self.spring_estimate.delay = DelayEstimator(8, s.spring_adaptation, s.delay_max_ticks, s.delay_contrast,
+                                                            s.delay_min_samples)
         #: The actuation delay the swing settings are made for [ticks] (``settings.delay_adaptation``).
         self.actuation_delay = 0
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),

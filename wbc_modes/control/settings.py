@@ -206,6 +206,11 @@ class ControllerSettings:
             (:mod:`wbc_modes.control.delay`) and, once it is confident, make the swing settings for it (a
             schedule with ``for_delay``, the physics one: the damping bound for the loop's delay, its tick plus
             the actuation's).
+        delay_max_ticks: Largest actuation delay the estimate considers [ticks] (>= 1).
+        delay_contrast: The estimate is confident when every other delay's mean square residual is at least this
+            many times the best one's (> 1; 4: twice in RMS).
+        delay_min_samples: Ticks the estimate reads before it can be confident (>= 1; 10 ms at 1 kHz, well before
+            the first landing from rest).
         spring_adaptation_parameters: Which of ``"k_alpha"``, ``"k_r"``, ``"r0"`` are estimated (default all
             three; k_r's column is nearly parallel to k_r r0's while the legs have similar lengths: without the
             matching, under 2 ms of actuation delay, the three-parameter fit drifted to k_r × 1.07–1.5 and dropped
@@ -232,6 +237,9 @@ class ControllerSettings:
     spring_adaptation_settle: float = 0.005  # [s]
     spring_adaptation_parameters: tuple[str, ...] = ("k_alpha", "k_r", "r0")
     delay_adaptation: bool = False
+    delay_max_ticks: int = 4  # [ticks]
+    delay_contrast: float = 4.0
+    delay_min_samples: int = 10  # [ticks]
     spring_matching: bool = True
 
     def __post_init__(self) -> None:
@@ -246,6 +254,13 @@ class ControllerSettings:
         if self.swing_schedule is not None and not callable(self.swing_schedule):
             raise ParameterError(f"ControllerSettings.swing_schedule must be callable or None, got {self.swing_schedule!r}")
         _nonneg(self, "joint_friction", "spring_adaptation", "spring_adaptation_settle")
+        for name in ("delay_max_ticks", "delay_min_samples"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ParameterError(f"ControllerSettings.{name} must be an integer >= 1 [ticks], got {v!r}")
+        if not (isinstance(self.delay_contrast, (int, float)) and math.isfinite(self.delay_contrast)
+                and self.delay_contrast > 1.0):
+            raise ParameterError(f"ControllerSettings.delay_contrast must be finite and > 1, got {self.delay_contrast!r}")
         if self.tau_limits is not None:
             lim = np.asarray(self.tau_limits, dtype=np.float64)
             if lim.shape != (8,) or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
