@@ -236,12 +236,14 @@ class SpringEstimator:
             e -= jt @ forces.ravel()
         cols = self._cols
         y = e + p @ self._x_sel
-        if self.delay is not None:  # the residual with the springs' estimate, on the rows eq. (3) uses
-            self.delay.update(y, np.repeat(np.asarray(use, dtype=np.float64), 2), dt)
-        if not all(use):  # rows of a leg whose foot holds an unknown force: weight 0
-            w = self._w
+        every = all(use)
+        w = self._w  # the rows' weights (preallocated): 0 on a leg whose foot holds an unknown force
+        if self.delay is not None or not every:
             w[0::2] = use
             w[1::2] = use
+        if self.delay is not None:  # the residual with the springs' estimate, on the rows eq. (3) uses
+            self.delay.update(y, w, dt)
+        if not every:
             y *= w
             p = p * w[:, None]
         if not math.isfinite(float(y.sum())):

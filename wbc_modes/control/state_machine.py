@@ -163,7 +163,9 @@ class ContactStateMachine:
     # ------------------------------------------------------------------ logic
     def touchdown_condition(self, normal_forces: Mapping[str, float], t: float | None = None) -> bool:
         """True iff every scheduled leg has ``F_z > δ_z`` (with ``touchdown_window`` and a time ``t`` [s]: or
-        had it within the window, while one leg has it now)."""
+        had it within the window, while one leg has it now; the loads seen at ``t`` are remembered, so call it
+        once per tick).  :meth:`next_deadline` does not include the window's expiry (the event-located hybrid
+        simulator runs with no window)."""
         d = self.force_threshold
         if self.touchdown_window <= 0.0 or t is None:
             return all(float(normal_forces.get(leg, 0.0)) > d for leg in self.scheduled)
