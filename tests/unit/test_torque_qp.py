@@ -121,6 +121,26 @@ def test_torque_limits_and_friction_cone_bind():
     assert np.max(np.abs(sol.tau)) == pytest.approx(0.3, abs=1e-7)  # the limit is active
 
 
+def test_a_failed_solve_is_retried_in_the_other_form():
+    """ProxQP's path on these hard problems (a torque limit binding under a large wrench) depends on rounding:
+    3–4 of 200 failed in the full form on each proxsuite build (which ones depending on the build), 0–1 in
+    the reduced form.  Each form's solver retries in the other: all 200 are solved, the limit active."""
+    w = np.array([30.0, 60.0, 2.0])
+    other = 0
+    for seed in range(200):
+        M, nle, J, jdv, fk = generic(seed)
+        prob = build_torque_qp(M, nle, J, jdv, fk, ACT, w, 0.3, M_B, mu=1e6, fz_min=0.0)
+        prob.l[2 * prob.n_c:3 * prob.n_c] = -1e20
+        for reduce in (False, True):
+            qp = TorqueQP(max_iter=50, reduce=reduce)
+            sol = qp.solve(prob)
+            assert sol.ok, (seed, reduce, sol.status)
+            assert np.max(np.abs(sol.tau)) == pytest.approx(0.3, abs=1e-7)
+            other += qp.n_other_form
+            assert qp.n_fallbacks == 0
+    assert other >= 1  # the retry was needed (ProxQP failed somewhere in one form)
+
+
 def test_warm_start_one_init_per_contact_set_and_fewer_iterations():
     M, nle, J, jdv, fk = generic(6)
     builder = Builder(M_B, fz_min=0.0)

@@ -12,7 +12,9 @@ proxsuite's dense ProxQP.
 * :class:`QPStack`: named items, ``build(QPInputs) -> TorqueQPProblem`` (inspectable, savable) separate from
   ``solve(problem) -> TorqueQPSolution`` (warm-started :class:`TorqueQP`, checks, fallback, saved failures
   that :func:`replay` re-solves);
-* :func:`default_stack`: the paper's QP, configured by :class:`QPSettings` / :class:`TorqueQPWeights`.
+* :func:`default_stack`: the paper's QP, configured by :class:`QPSettings` / :class:`TorqueQPWeights`;
+* :mod:`~wbc_modes.control.qp.backend`: which proxsuite build solves it (the portable one by default: runs
+  are bit-reproducible; ``WBC_MODES_PROXSUITE=native`` for proxsuite's own choice).
 
 Example::
 
@@ -21,7 +23,7 @@ Example::
     solution = stack.solve(problem, fallback_tau=tau_pinv)
 """
 
-from . import constraints, layout, problem, settings, solver, stack, tasks
+from . import backend, constraints, layout, problem, settings, solver, stack, tasks
 from .constraints import *  # noqa: F403 - the package re-exports its modules' public names
 from .layout import *  # noqa: F403
 from .problem import *  # noqa: F403

@@ -101,7 +101,9 @@ class TorqueQP:
         preconditioner: bool = False,
         reduce: bool = False,
     ) -> None:
-        import proxsuite  # local: importing the package should not require the solver
+        from .backend import load  # local: importing the package should not require the solver
+
+        proxsuite = load()  # the portable build by default: bit-reproducible runs (backend.py)
 
         for name, v in (("eps_abs", eps_abs), ("residual_tol", residual_tol), ("ineq_tol", ineq_tol)):
             positive(v, f"TorqueQP.{name}")
@@ -125,6 +127,7 @@ class TorqueQP:
         self.n_solves = 0
         self.n_fallbacks = 0
         self.n_cold_retries = 0  # failed warm solves solved again from a fresh solver
+        self.n_other_form = 0  # failed solves solved in the other form (reduced for full, full for reduced)
         self.n_inits = 0
         self.n_saved = 0
         self.saved_paths: list[Path] = []
@@ -211,10 +214,14 @@ class TorqueQP:
         qp.solve()
         return qp, el
 
-    def _attempt(self, problem: TorqueQPProblem, varying: Collection[str]) -> tuple[Array | None, str, int]:
-        """One ProxQP solve (warm if this key has a solver): ``(x or None, status name, iterations)``."""
+    def _attempt(self, problem: TorqueQPProblem, varying: Collection[str],
+                 reduce: bool | None = None) -> tuple[Array | None, str, int]:
+        """One ProxQP solve (warm if this key has a solver): ``(x or None, status name, iterations)``.
+
+        ``reduce``: the form to solve (default: this solver's).
+        """
         try:
-            red = self._solve_reduced(problem) if self.reduce else None
+            red = self._solve_reduced(problem) if (self.reduce if reduce is None else reduce) else None
             if red is not None:
                 qp, el = red
                 res_ = qp.results
@@ -260,7 +267,11 @@ class TorqueQP:
             The solution; on failure ``ok=False`` and ``tau`` holds the fallback.  A warm-started solve that
             fails its checks is tried once more from a fresh (cold) solver before falling back
             (:attr:`n_cold_retries` counts them): ProxQP warm-started from a distant previous solution can
-            report a feasible problem as primal infeasible.
+            report a feasible problem as primal infeasible.  A solve that still fails is tried in the
+            other form (the reduced QP for the full one, the full for the reduced; :attr:`n_other_form`
+            counts the ones it solved): ProxQP's path on a hard problem depends on rounding, and on random
+            problems with a binding torque limit 3–4 of 200 failed in the full form with every proxsuite
+            build, which ones depending on the build, 0–1 in the reduced form, none in both.
         """
         t0 = time.perf_counter()
         key = problem.key
@@ -272,6 +283,14 @@ class TorqueQP:
             self.n_cold_retries += 1
             x, status, iters = self._attempt(problem, varying)
             res, viol, ok = self._check(problem, x, status)
+        if not ok and _finite(problem) and (self.reduce or elimination_kind(problem)):  # its other form, cold
+            self._forget(key)
+            x2, status2, iters2 = self._attempt(problem, varying, reduce=not self.reduce)
+            res2, viol2, ok2 = self._check(problem, x2, status2)
+            self._forget(key)  # next tick starts cold in this solver's own form
+            if ok2:
+                self.n_other_form += 1
+                x, status, iters, res, viol, ok = x2, status2, iters + iters2, res2, viol2, ok2
         dt = time.perf_counter() - t0
         self.n_solves += 1
         if ok and x is not None:
@@ -306,6 +325,12 @@ class TorqueQP:
 def solve_torque_qp(problem: TorqueQPProblem, **kwargs: object) -> TorqueQPSolution:
     """Solve one problem with a fresh :class:`TorqueQP` (keyword arguments go to its constructor)."""
     return TorqueQP(**kwargs).solve(problem)  # type: ignore[arg-type]
+
+
+def _finite(problem: TorqueQPProblem) -> bool:
+    """No NaN / inf in the problem's data (infinite bounds allowed): a broken tick is not retried."""
+    arrays = (problem.H, problem.g, problem.A, problem.b, problem.C)
+    return all(bool(np.isfinite(a).all()) for a in arrays) and not (np.isnan(problem.l).any() or np.isnan(problem.u).any())
 
 
 def replay(path: str | Path, **kwargs: object) -> tuple[TorqueQPSolution, dict[str, object]]:
