@@ -15,6 +15,7 @@ from wbc_modes.control.phase import (
     PhaseInputs,
     PhaseTakeoff,
     StretchTakeoff,
+    flight_too_low,
     passive_margin,
 )
 from wbc_modes.control.settings import ContactSettings
@@ -27,10 +28,10 @@ PRONK = (LEGS,)
 
 
 def inp(t, fz, r=0.2, xz=(0.0, 0.2, 0.0), v=(0.0, 0.0, 0.0), feet_x=(0.2, 0.2, -0.1, -0.1), margin=math.inf,
-        r_atk=0.21, x_to=0.05, direction=1) -> PhaseInputs:
+        r_atk=0.21, x_to=0.05, direction=1, z_td=-math.inf) -> PhaseInputs:
     return PhaseInputs(t, np.asarray(fz, float), np.full(4, r) if np.isscalar(r) else np.asarray(r, float),
                        np.asarray(xz, float), np.asarray(v, float), np.asarray(feet_x, float), margin, r_atk, x_to,
-                       direction)
+                       direction, z_td)
 
 
 def landed(est: PhaseEstimator, t0: float = 0.0) -> float:
@@ -69,6 +70,44 @@ def test_stretch_fires_at_once_and_names_the_leg():
     t = landed(est)
     ev = est.update(inp(t + 1e-3, [30] * 4, r=[0.215, 0.2, 0.2, 0.2], r_atk=0.21))
     assert ev is not None and ev.reason == "stretch" and ev.trigger_legs == ("FL",)
+
+
+def test_flight_too_low_is_the_ballistic_apex_below_the_touchdown_height():
+    g = 9.81
+    # z = 0.15 m rising at 0.4 m/s: apex 0.15 + 0.16 / 19.62 = 0.15815 m
+    assert flight_too_low(inp(0.0, [0] * 4, xz=(0, 0.15, 0), v=(0, 0.4, 0), z_td=0.159), 0.0, g)
+    assert not flight_too_low(inp(0.0, [0] * 4, xz=(0, 0.15, 0), v=(0, 0.4, 0), z_td=0.158), 0.0, g)
+    assert not flight_too_low(inp(0.0, [0] * 4, xz=(0, 0.15, 0), v=(0, 0.4, 0), z_td=0.159), 0.002, g)  # margin
+    assert flight_too_low(inp(0.0, [0] * 4, xz=(0, 0.15, 0), v=(0, -0.4, 0), z_td=0.1501), 0.0, g)  # sinking: z
+    assert not flight_too_low(inp(0.0, [0] * 4, xz=(0, 0.15, 0), z_td=0.2), None, g)  # off
+    assert not flight_too_low(inp(0.0, [0] * 4, xz=(0, 0.15, 0)), 0.0, g)  # no touch-down height given
+
+
+def test_a_takeoff_needs_a_flight_that_reaches_the_touchdown_height():
+    """Stretch waits and the per-foot force rule needs the whole group unloaded while the apex is too low."""
+    s = ContactSettings(touchdown_dwell=0.0, takeoff_block=0.0, takeoff_dwell=0.0, takeoff_apex_margin=0.0)
+    est = PhaseEstimator(TROT, LEGS, ENDS, s)
+    t = landed(est)
+    low = dict(xz=(0, 0.15, 0), v=(0, 0.1, 0), z_td=0.166)  # apex 0.1505 m < 0.166 m
+    long = [0.215, 0.2, 0.2, 0.2]
+    assert est.update(inp(t + 1e-3, [30] * 4, r=long, **low)) is None  # FL stretched: waits
+    assert est.update(inp(t + 2e-3, [30, 0, 0, 1.0], **low)) is None  # HR unloaded, FL loaded: waits
+    ev = est.update(inp(t + 3e-3, [1.0, 0, 0, 1.0], **low))  # both unloaded: airborne
+    assert ev is not None and ev.reason == "force" and set(ev.trigger_legs) == {"FL", "HR"}
+    # a flight that reaches z_TD: the rules as without the margin
+    est = PhaseEstimator(TROT, LEGS, ENDS, s)
+    t = landed(est)
+    ev = est.update(inp(t + 1e-3, [30] * 4, r=long, xz=(0, 0.16, 0), v=(0, 0.46, 0), z_td=0.166))
+    assert ev is not None and ev.reason == "stretch" and ev.trigger_legs == ("FL",)
+    est = PhaseEstimator(TROT, LEGS, ENDS, s)
+    t = landed(est)
+    ev = est.update(inp(t + 1e-3, [30, 0, 0, 1.0], xz=(0, 0.16, 0), v=(0, 0.46, 0), z_td=0.166))
+    assert ev is not None and ev.reason == "force" and ev.trigger_legs == ("HR",)
+    # the same low state without the margin takes off at once
+    est = PhaseEstimator(TROT, LEGS, ENDS, replace(s, takeoff_apex_margin=None))
+    t = landed(est)
+    ev = est.update(inp(t + 1e-3, [30] * 4, r=long, **low))
+    assert ev is not None and ev.reason == "stretch"
 
 
 def test_per_end_rule_ignores_one_foot_lifting_early():

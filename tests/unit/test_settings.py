@@ -27,6 +27,8 @@ from wbc_modes.gaits import GaitLibrary, paper_library
     (ContactSettings, "stretch_margin", math.nan), (ContactSettings, "contact_rule", "per_leg"),
     (ContactSettings, "force_source", "magic"), (ContactSettings, "feasibility_lag_ticks", 3),
     (ContactSettings, "touchdown_window", -0.01), (ContactSettings, "touchdown_window", math.nan),
+    (ContactSettings, "takeoff_apex_margin", math.inf), (ContactSettings, "takeoff_apex_margin", "0.01"),
+    (ContactSettings, "takeoff_apex_margin", True),
     (SwingSettings, "kp", -1.0), (SwingSettings, "tuck_length", 0.0), (SwingSettings, "target_rate", 0.0),
     (SwingSettings, "extend_angle_tol", -0.1), (SwingSettings, "fit_attack_length", math.inf),
     (EnergySchedule, "ramp_per_stride", 0.0), (ModeGains, "gamma", -1.0), (ModeGains, "K", (1.0, -1.0, 1.0)),
@@ -61,6 +63,7 @@ def test_presets_keep_the_measured_numbers():
     t, p = presets.trot(), presets.pronk()
     assert (t.contact.contact_rule, t.contact.stretch_margin, t.contact.takeoff_feasibility) == ("per_foot", 0.0, False)
     assert (p.contact.contact_rule, p.contact.stretch_margin, p.contact.takeoff_feasibility) == ("per_end", None, True)
+    assert (t.contact.takeoff_apex_margin, p.contact.takeoff_apex_margin) == (0.0, None)  # the trot's flight rule
     assert t.qp.mu == p.qp.mu == 0.8
     assert t.qp.fz_min == t.contact.force_threshold == 5.0 and p.qp.fz_min == p.contact.force_threshold  # δ_z
     assert presets.preset("trot", "paper_anchors").qp.fz_min == 8.0  # the fixtures' settings

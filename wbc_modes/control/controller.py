@@ -147,7 +147,7 @@ class WholeBodyController:
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
-                                    s.initial_group)
+                                    s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
         self.qp = default_stack(self.reduced.M_b, s.qp)
         if springs is None and emulate_springs is None:  # closed-chain pair geometry for the fallback (k = 0)
@@ -363,7 +363,8 @@ class WholeBodyController:
             margin = self.stance.passive_margin(tick, self._dyn, self.settings.qp.mu, self.settings.qp.fz_min)
         q = tick.q
         ev = est.update(PhaseInputs(tick.t, tick.forces[:, 1], tick.r, q[:3], tick.v[:3], self._feet_x(tick),
-                                    margin, float(self.plan.r_atk), float(self.plan.x_b_takeoff[0]), self.direction))
+                                    margin, float(self.plan.r_atk), float(self.plan.x_b_takeoff[0]), self.direction,
+                                    self.z_td + self.ground.height(q[0])))
         if ev is not None:
             self._dyn = None
             self._on_event(ev.kind, [self._leg_idx[leg] for leg in ev.legs], tick.t)

@@ -18,6 +18,16 @@ take-off happens within ``takeoff_block`` of a touch-down.  Contact rules: ``"pe
 each foot's normal force; ``"per_end"`` (pronk) gives each foot the largest force of its end (hind / front)
 for the touch-down and of the whole group for the take-off, so one foot landing late or lifting early does
 not switch the phase.
+
+**A take-off needs a flight** (``ContactSettings.takeoff_apex_margin``, :func:`flight_too_low`): the swing
+legs are planned to land at the trunk height z_TD of the plan's touch-down (eq. 15), and a stance that ends
+with the trunk's ballistic apex ``z + max(ż, 0)² / 2g`` below z_TD (minus the margin) starts a flight that never
+gets there — the landing legs, still extending, do not reach the ground while the trunk falls below z_TD
+onto its knees.  On the 5 mm height field that is how the 14 J trot fell: 12 of its 13 falls in 20 seeds were
+a knee touching down 40–90 ms after a take-off, the hips at 116–133 mm (z_TD = 166 mm), the landing legs still
+3–5 cm short of r_atk.  Then the stretch rule waits, and the per-foot force rule needs every foot of the group
+unloaded (the robot is airborne then anyway).  On level ground the apex clears z_TD by ż_TO² / 2g (1.1 cm at
+14 J) and the rules fire as before.
 """
 
 from __future__ import annotations
@@ -41,6 +51,7 @@ __all__ = [
     "PhaseTakeoff",
     "StretchTakeoff",
     "TakeoffRule",
+    "flight_too_low",
 ]
 
 Array = NDArray[np.float64]
@@ -61,6 +72,8 @@ class PhaseInputs(NamedTuple):
         r_atk: Planned attack length r_atk [m] (eq. 15).
         x_takeoff: Planned take-off x of the trunk relative to the feet's midpoint [m] (eq. 15).
         direction: Direction of travel (+1 / -1).
+        z_touchdown: The trunk's planned touch-down height over the estimated ground, world z [m] (eq. 15;
+            ``-inf``: not given, :func:`flight_too_low` is then never true).
     """
 
     t: float
@@ -73,6 +86,7 @@ class PhaseInputs(NamedTuple):
     r_atk: float
     x_takeoff: float
     direction: int
+    z_touchdown: float = -math.inf
 
 
 class TakeoffRule(Protocol):
@@ -93,15 +107,32 @@ class TakeoffRule(Protocol):
         """
 
 
+def flight_too_low(inp: PhaseInputs, margin: float | None, g: float) -> bool:
+    """The trunk's ballistic apex from this tick, ``z + max(ż, 0)² / 2g``, is below the planned touch-down
+    height minus ``margin`` [m] (module docstring; ``margin`` None: never)."""
+    if margin is None:
+        return False
+    zd = float(inp.xdot_b[1])
+    apex = float(inp.x_b[1]) + (0.5 * zd * zd / g if zd > 0.0 else 0.0)
+    return apex < inp.z_touchdown - margin
+
+
 class ForceTakeoff:
-    """A stance foot (per-end rule: every foot of the group) stays below δ_z for ``dwell`` [s]."""
+    """A stance foot (per-end rule: every foot of the group) stays below δ_z for ``dwell`` [s].
+
+    With ``apex_margin`` set, a per-foot rule needs every foot of the group below δ_z while the flight would
+    be too low (:func:`flight_too_low`, ``g`` [m/s²]).
+    """
 
     name = "force"
 
-    def __init__(self, threshold: float, dwell: float, per_end: bool = False) -> None:
+    def __init__(self, threshold: float, dwell: float, per_end: bool = False, apex_margin: float | None = None,
+                 g: float = 9.81) -> None:
         self.threshold = float(threshold)
         self.dwell = float(dwell)
         self.per_end = bool(per_end)
+        self.apex_margin = None if apex_margin is None else float(apex_margin)
+        self.g = float(g)
         self._below_since: float | None = None
 
     def reset(self) -> None:
@@ -109,7 +140,8 @@ class ForceTakeoff:
 
     def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
         f = inp.fz[list(stance)]
-        low = bool(np.max(f) < self.threshold) if self.per_end else bool(np.any(f < self.threshold))
+        per_end = self.per_end or flight_too_low(inp, self.apex_margin, self.g)
+        low = bool(np.max(f) < self.threshold) if per_end else bool(np.any(f < self.threshold))
         if not low:
             self._below_since = None
             return None
@@ -117,7 +149,7 @@ class ForceTakeoff:
             self._below_since = inp.t
         if inp.t - self._below_since < self.dwell - 1e-12:
             return None
-        return tuple(stance) if self.per_end else tuple(i for i, fi in zip(stance, f) if fi < self.threshold)
+        return tuple(stance) if per_end else tuple(i for i, fi in zip(stance, f) if fi < self.threshold)
 
 
 class _MarginRule:
@@ -135,12 +167,20 @@ class _MarginRule:
 
 
 class StretchTakeoff(_MarginRule):
-    """A stance leg is longer than r_atk + ``margin`` [m] (fires at once)."""
+    """A stance leg is longer than r_atk + ``margin`` [m] (fires at once); with ``apex_margin`` set, not while
+    the flight would be too low (:func:`flight_too_low`, ``g`` [m/s²])."""
 
     name = "stretch"
 
+    def __init__(self, margin: float = 0.0, apex_margin: float | None = None, g: float = 9.81) -> None:
+        super().__init__(margin)
+        self.apex_margin = None if apex_margin is None else float(apex_margin)
+        self.g = float(g)
+
     def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
         long = tuple(i for i in stance if inp.r[i] > inp.r_atk + self.margin)
+        if long and flight_too_low(inp, self.apex_margin, self.g):
+            return None
         return long or None
 
 
@@ -197,6 +237,7 @@ class PhaseEstimator:
         ends: ``"hind"`` / ``"front"`` per leg (for the per-end rule).
         settings: Thresholds, dwells and which rules run.
         initial_group: Index of the group scheduled first.
+        g: Gravity [m/s²] (the apex of :func:`flight_too_low`).
     """
 
     def __init__(
@@ -206,6 +247,7 @@ class PhaseEstimator:
         ends: Sequence[str],
         settings: ContactSettings,
         initial_group: int = 0,
+        g: float = 9.81,
     ) -> None:
         self.legs = tuple(legs)
         self.settings = settings
@@ -222,13 +264,14 @@ class PhaseEstimator:
         self._ends = tuple(ends)
         self.per_end = settings.contact_rule == "per_end"
         self._rules: dict[str, TakeoffRule] = {}
-        self.add_rule(ForceTakeoff(settings.force_threshold, settings.takeoff_dwell, self.per_end))
+        apex = settings.takeoff_apex_margin
+        self.add_rule(ForceTakeoff(settings.force_threshold, settings.takeoff_dwell, self.per_end, apex, g))
         if settings.takeoff_phase:
             self.add_rule(PhaseTakeoff(settings.takeoff_phase_margin))
         if settings.takeoff_feasibility:
             self.add_rule(FeasibilityTakeoff(settings.takeoff_block, settings.feasibility_lag_ticks))
         if settings.stretch_margin is not None:
-            self.add_rule(StretchTakeoff(settings.stretch_margin))
+            self.add_rule(StretchTakeoff(settings.stretch_margin, apex, g))
 
     # ------------------------------------------------------------------ rules
     @property

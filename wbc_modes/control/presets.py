@@ -207,8 +207,12 @@ class PhysicsSwingSchedule:
 def trot_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
     """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`, ``design`` and SwingSettings
     ``overrides``), its contact, QP and mode settings as :func:`trot_anchored` (the paper's fixed D: see
-    :data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on line (:data:`SPRING_ADAPTATION_WINDOW`)."""
-    return replace(trot_anchored(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
+    :data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on line (:data:`SPRING_ADAPTATION_WINDOW`).
+    A take-off needs a flight that reaches the planned touch-down height (``takeoff_apex_margin = 0``, see
+    :mod:`~wbc_modes.control.phase`): on rough ground a stance that ended low dropped the trot onto its knees."""
+    base = trot_anchored()
+    return replace(base, swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
+                   contact=replace(base.contact, takeoff_apex_margin=0.0),
                    spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
 
 

@@ -71,6 +71,9 @@ class ContactSettings:
         takeoff_feasibility: Also take off (ż > 0) when the *passive* ground forces of this tick (springs,
             gravity and friction alone, τ_motor = 0) leave the feasible set λ_z >= f_z,min, |λ_x| <= μ λ_z:
             eq. (15)'s take-off point measured on the full robot.
+        takeoff_apex_margin: A take-off needs a flight [m] (``None``: off): while the trunk's ballistic apex from
+            this tick is below the planned touch-down height minus this, the stretch rule waits and the per-foot
+            force rule needs every foot of the group unloaded (:func:`~wbc_modes.control.phase.flight_too_low`).
         feasibility_lag_ticks: 1: the feasibility rule acts on the previous stance tick's margin (one tick of
             confirmation; the pronk preset was measured so: acting at once changed the 10 s pronks by up to
             6 % in spring/motor torque ratio and 0.14° in max pitch), 0: on this tick's.
@@ -88,6 +91,7 @@ class ContactSettings:
     takeoff_phase_margin: float = 0.0  # [m]
     takeoff_feasibility: bool = False
     feasibility_lag_ticks: int = 1
+    takeoff_apex_margin: float | None = None  # [m]
 
     def __post_init__(self) -> None:
         _positive(self, "force_threshold")
@@ -95,6 +99,9 @@ class ContactSettings:
             raise ParameterError(f"ContactSettings.feasibility_lag_ticks must be 0 or 1, got {self.feasibility_lag_ticks!r}")
         _nonneg(self, "touchdown_dwell", "takeoff_block", "takeoff_dwell", "touchdown_window")
         _optional_nonneg(self, "stretch_margin")
+        m = self.takeoff_apex_margin
+        if m is not None and not (isinstance(m, (int, float)) and not isinstance(m, bool) and math.isfinite(m)):
+            raise ParameterError(f"ContactSettings.takeoff_apex_margin must be a finite length [m] or None, got {m!r}")
         if not (isinstance(self.takeoff_phase_margin, (int, float)) and math.isfinite(self.takeoff_phase_margin)):
             raise ParameterError(f"ContactSettings.takeoff_phase_margin must be finite, got {self.takeoff_phase_margin!r}")
         if self.force_source not in ("sensor", "joint_torque"):
