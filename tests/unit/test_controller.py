@@ -114,9 +114,7 @@ def test_touchdown_needs_dwell_then_stance_qp_realises_full_dynamics(parts):
 
 
 def test_takeoff_blocked_after_touchdown_and_needs_a_low_force_dwell(parts):
-    # at rest in the stance state the trunk's apex is below z_TD: the flight rule off (tested below)
-    c = make(parts, touchdown_dwell=0.0, takeoff_block=0.03, takeoff_dwell=0.003, stretch_margin=None,
-             takeoff_apex_margin=None)
+    c = make(parts, touchdown_dwell=0.0, takeoff_block=0.03, takeoff_dwell=0.003, stretch_margin=None)
     q = stance_state(parts)
     hi = np.array([20.0, 0.0, 0.0, 20.0])
     lo = np.array([1.0, 0.0, 0.0, 20.0])
@@ -140,9 +138,10 @@ def test_takeoff_blocked_after_touchdown_and_needs_a_low_force_dwell(parts):
 
 
 def test_a_stance_at_rest_below_the_touchdown_height_ends_only_when_the_group_is_unloaded(parts):
-    """The default trot's flight rule (ContactSettings.takeoff_apex_margin = 0): at rest in the stance state
-    the apex is the trunk's height, below the plan's touch-down height, so one foot unloading is not a take-off."""
-    c = make(parts, touchdown_dwell=0.0, takeoff_block=0.0, takeoff_dwell=0.003, stretch_margin=None)
+    """The flight rule (ContactSettings.takeoff_apex_margin = 0): at rest in the stance state the apex is the
+    trunk's height, below the plan's touch-down height, so one foot unloading is not a take-off."""
+    c = make(parts, touchdown_dwell=0.0, takeoff_block=0.0, takeoff_dwell=0.003, stretch_margin=None,
+             takeoff_apex_margin=0.0)
     assert c.settings.contact.takeoff_apex_margin == 0.0
     q = stance_state(parts)
     assert q[1] < c.z_td

@@ -84,7 +84,8 @@ def test_flight_too_low_is_the_ballistic_apex_below_the_touchdown_height():
 
 
 def test_a_takeoff_needs_a_flight_that_reaches_the_touchdown_height():
-    """Stretch waits and the per-foot force rule needs the whole group unloaded while the apex is too low."""
+    """While the apex is too low, stretch waits for the stretched leg's foot to unload and the per-foot force
+    rule needs the whole group unloaded."""
     s = ContactSettings(touchdown_dwell=0.0, takeoff_block=0.0, takeoff_dwell=0.0, takeoff_apex_margin=0.0)
     est = PhaseEstimator(TROT, LEGS, ENDS, s)
     t = landed(est)
@@ -94,6 +95,11 @@ def test_a_takeoff_needs_a_flight_that_reaches_the_touchdown_height():
     assert est.update(inp(t + 2e-3, [30, 0, 0, 1.0], **low)) is None  # HR unloaded, FL loaded: waits
     ev = est.update(inp(t + 3e-3, [1.0, 0, 0, 1.0], **low))  # both unloaded: airborne
     assert ev is not None and ev.reason == "force" and set(ev.trigger_legs) == {"FL", "HR"}
+    # low, but a stretched leg whose foot is unloaded is lifting off: stretch fires for it
+    est = PhaseEstimator(TROT, LEGS, ENDS, s)
+    t = landed(est)
+    ev = est.update(inp(t + 1e-3, [1.0, 0, 0, 30], r=long, **low))
+    assert ev is not None and ev.reason == "stretch" and ev.trigger_legs == ("FL",)
     # a flight that reaches z_TD: the rules as without the margin
     est = PhaseEstimator(TROT, LEGS, ENDS, s)
     t = landed(est)

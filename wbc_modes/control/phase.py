@@ -25,8 +25,8 @@ with the trunk's ballistic apex ``z + max(ż, 0)² / 2g`` below z_TD (minus the 
 gets there — the landing legs, still extending, do not reach the ground while the trunk falls below z_TD
 onto its knees.  On the 5 mm height field that is how the 14 J trot fell: 12 of its 13 falls in 20 seeds were
 a knee touching down 40–90 ms after a take-off, the hips at 116–133 mm (z_TD = 166 mm), the landing legs still
-3–5 cm short of r_atk.  Then the stretch rule waits, and the per-foot force rule needs every foot of the group
-unloaded (the robot is airborne then anyway).  On level ground the apex clears z_TD by ż_TO² / 2g (1.1 cm at
+3–5 cm short of r_atk.  Then the stretch rule waits for a stretched leg's foot to unload, and the per-foot
+force rule needs every foot of the group unloaded (the robot is airborne then anyway).  On level ground the apex clears z_TD by ż_TO² / 2g (1.1 cm at
 14 J) and the rules fire as before.
 """
 
@@ -167,20 +167,24 @@ class _MarginRule:
 
 
 class StretchTakeoff(_MarginRule):
-    """A stance leg is longer than r_atk + ``margin`` [m] (fires at once); with ``apex_margin`` set, not while
-    the flight would be too low (:func:`flight_too_low`, ``g`` [m/s²])."""
+    """A stance leg is longer than r_atk + ``margin`` [m] (fires at once); with ``apex_margin`` set, while the
+    flight would be too low (:func:`flight_too_low`, ``g`` [m/s²]) only a stretched leg whose foot is unloaded
+    (below ``threshold`` [N]): one that still pushes gives the trunk the rise it lacks, one that does not is
+    lifting off (held in stance it is dragged to full extension)."""
 
     name = "stretch"
 
-    def __init__(self, margin: float = 0.0, apex_margin: float | None = None, g: float = 9.81) -> None:
+    def __init__(self, margin: float = 0.0, apex_margin: float | None = None, g: float = 9.81,
+                 threshold: float = 0.0) -> None:
         super().__init__(margin)
         self.apex_margin = None if apex_margin is None else float(apex_margin)
         self.g = float(g)
+        self.threshold = float(threshold)
 
     def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
         long = tuple(i for i in stance if inp.r[i] > inp.r_atk + self.margin)
         if long and flight_too_low(inp, self.apex_margin, self.g):
-            return None
+            long = tuple(i for i in long if inp.fz[i] < self.threshold)
         return long or None
 
 
@@ -271,7 +275,7 @@ class PhaseEstimator:
         if settings.takeoff_feasibility:
             self.add_rule(FeasibilityTakeoff(settings.takeoff_block, settings.feasibility_lag_ticks))
         if settings.stretch_margin is not None:
-            self.add_rule(StretchTakeoff(settings.stretch_margin, apex, g))
+            self.add_rule(StretchTakeoff(settings.stretch_margin, apex, g, settings.force_threshold))
 
     # ------------------------------------------------------------------ rules
     @property

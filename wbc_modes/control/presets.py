@@ -208,11 +208,9 @@ def trot_physics(design: SwingDesign | None = None, **overrides: object) -> Cont
     """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`, ``design`` and SwingSettings
     ``overrides``), its contact, QP and mode settings as :func:`trot_anchored` (the paper's fixed D: see
     :data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on line (:data:`SPRING_ADAPTATION_WINDOW`).
-    A take-off needs a flight that reaches the planned touch-down height (``takeoff_apex_margin = 0``, see
-    :mod:`~wbc_modes.control.phase`): on rough ground a stance that ended low dropped the trot onto its knees."""
-    base = trot_anchored()
-    return replace(base, swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
-                   contact=replace(base.contact, takeoff_apex_margin=0.0),
+    The flight rule ``ContactSettings.takeoff_apex_margin`` is off: on the 5 mm height field it holds the 14 J
+    trot in 44 of 60 seeds instead of 26, but it drops the 14 J trot on a 2 cm step up (docs/robustness_notes.md)."""
+    return replace(trot_anchored(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
                    spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
 
 

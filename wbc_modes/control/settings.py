@@ -72,8 +72,8 @@ class ContactSettings:
             gravity and friction alone, τ_motor = 0) leave the feasible set λ_z >= f_z,min, |λ_x| <= μ λ_z:
             eq. (15)'s take-off point measured on the full robot.
         takeoff_apex_margin: A take-off needs a flight [m] (``None``: off): while the trunk's ballistic apex from
-            this tick is below the planned touch-down height minus this, the stretch rule waits and the per-foot
-            force rule needs every foot of the group unloaded (:func:`~wbc_modes.control.phase.flight_too_low`).
+            this tick is below the planned touch-down height minus this, the stretch rule waits for the stretched
+            leg's foot to unload and the per-foot force rule needs every foot of the group unloaded (:func:`~wbc_modes.control.phase.flight_too_low`).
         feasibility_lag_ticks: 1: the feasibility rule acts on the previous stance tick's margin (one tick of
             confirmation; the pronk preset was measured so: acting at once changed the 10 s pronks by up to
             6 % in spring/motor torque ratio and 0.14° in max pitch), 0: on this tick's.
