@@ -19,15 +19,16 @@ each foot's normal force; ``"per_end"`` (pronk) gives each foot the largest forc
 for the touch-down and of the whole group for the take-off, so one foot landing late or lifting early does
 not switch the phase.
 
-**A take-off needs a flight** (``ContactSettings.takeoff_apex_margin``, :func:`flight_too_low`): the swing
-legs are planned to land at the trunk height z_TD of the plan's touch-down (eq. 15), and a stance that ends
-with the trunk's ballistic apex ``z + max(ż, 0)² / 2g`` below z_TD (minus the margin) starts a flight that never
-gets there — the landing legs, still extending, do not reach the ground while the trunk falls below z_TD
-onto its knees.  On the 5 mm height field that is how the 14 J trot fell: 12 of its 13 falls in 20 seeds were
-a knee touching down 40–90 ms after a take-off, the hips at 116–133 mm (z_TD = 166 mm), the landing legs still
-3–5 cm short of r_atk.  Then the stretch rule waits for a stretched leg's foot to unload, and the per-foot
-force rule needs every foot of the group unloaded (the robot is airborne then anyway).  On level ground the apex clears z_TD by ż_TO² / 2g (1.1 cm at
-14 J) and the rules fire as before.
+**A take-off needs a flight** (opt-in: ``ContactSettings.takeoff_apex_margin``, :func:`flight_too_low`): the
+swing legs are planned to land at the trunk height z_TD of the plan's touch-down (eq. 15), and a stance that
+ends with the trunk's ballistic apex ``z + max(ż, 0)² / 2g`` below z_TD (minus the margin) starts a flight that
+never gets there — the landing legs, still extending, do not reach the ground while the trunk falls below z_TD
+onto its knees.  On the 5 mm height field that is how the 14 J trot fell: 11 of its 12 knee falls in 20 seeds
+were a knee touching down 28–90 ms after a take-off, the hips at 116–133 mm (z_TD = 166 mm), the landing legs
+still 3–5 cm short of r_atk.  With the margin set the stretch rule waits for a stretched leg's foot to unload,
+and the per-foot force rule needs every foot of the group unloaded (the robot is airborne then anyway).  On
+level ground the apex clears z_TD by ż_TO² / 2g (1.1 cm at 14 J) and the rules fire as before.  The presets
+leave it off (it drops the 14 J trot on a 2 cm step up: docs/robustness_notes.md).
 """
 
 from __future__ import annotations
