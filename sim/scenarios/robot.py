@@ -360,7 +360,7 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         joints = np.zeros(2 * n_legs, dtype=bool)
         group = 0
         if out.stance_legs:
-            group = 1 + self.ctrl.groups.index(tuple(out.stance_legs))
+            group = 1 + self.ctrl.groups.index(tuple(out.stance_group))
             for leg in out.stance_legs:
                 i = self.ctrl.leg_index(leg)
                 feet[i] = True

@@ -114,7 +114,9 @@ def test_touchdown_needs_dwell_then_stance_qp_realises_full_dynamics(parts):
 
 
 def test_takeoff_blocked_after_touchdown_and_needs_a_low_force_dwell(parts):
-    c = make(parts, touchdown_dwell=0.0, takeoff_block=0.03, takeoff_dwell=0.003, stretch_margin=None)
+    # the paper's per-foot rule (the preset's flight rule would wait for both feet: the trunk is at rest here)
+    c = make(parts, touchdown_dwell=0.0, takeoff_block=0.03, takeoff_dwell=0.003, stretch_margin=None,
+             takeoff_apex_margin=None)
     q = stance_state(parts)
     hi = np.array([20.0, 0.0, 0.0, 20.0])
     lo = np.array([1.0, 0.0, 0.0, 20.0])
@@ -383,3 +385,38 @@ def test_robot_terms_give_the_feet_angular_rows(parts):
     for i, leg in enumerate(dyn.feet):
         w = pin.getFrameVelocity(robot.model, robot.data, robot.foot_frame_ids[leg], pin.LOCAL_WORLD_ALIGNED)
         assert dyn.J_wy[i] @ v == pytest.approx(w.angular[1], abs=1e-12)
+
+
+def test_single_support_realises_the_wrench_through_the_landed_foot_while_the_late_leg_searches(parts):
+    c = make(parts, touchdown_dwell=0.002, single_support_after=0.01)
+    q = stance_state(parts)
+    v = np.zeros(11)
+    v[0], v[1] = 0.5, -0.2
+    fz = np.array([20.0, 0.0, 0.0, 0.0])  # FL loaded, HR late
+    outs = [c.step(state(1e-3 * k, q, v, fz)) for k in range(12)]
+    assert [o.phase for o in outs[:10]] == ["flight"] * 10
+    o = outs[10]
+    assert o.event == "touchdown" and o.event_reason == "single_support"
+    assert o.stance_legs == ("FL",) and o.stance_group == ("FL", "HR") and c.phase.single_support
+    check_sums(o)
+    assert o.qp_ok
+    # only FL's joints are the QP's; HR is a swing leg reaching for the ground (attack mode), FL's motors
+    # carry the stance, and the QP's force is on FL alone
+    assert np.all(o.tau_stance[[2, 3, 4, 5, 6, 7]] == 0) and np.any(o.tau_stance[[0, 1]] != 0)
+    assert np.all(o.tau_swing[[0, 1]] == 0) and np.any(o.tau_swing[[6, 7]] != 0)
+    assert [c.flight.schedule.mode[i] for i in range(4)] == ["stance", "sweep", "sweep", "attack"]
+    assert np.all(o.grf_qp[[1, 2, 3]] == 0) and o.grf_qp[0, 1] >= c.settings.qp.fz_min - 1e-7
+    # the QP's force on FL satisfies eq. (1) with FL alone in contact
+    robot = parts[0]
+    dyn = robot.compute(q, v, ("FL",))
+    gen = np.zeros(11)
+    gen[3:] = o.tau_total
+    K = np.block([[dyn.M, -dyn.J.T], [dyn.J, np.zeros((2, 2))]])
+    sol = np.linalg.solve(K, np.concatenate([gen - dyn.h, -dyn.Jdot_v]))
+    assert np.allclose(sol[11:], o.grf_qp[0], atol=1e-6)
+    # HR lands: it joins after the dwell and the QP then acts through both feet
+    fz2 = np.array([20.0, 0.0, 0.0, 20.0])
+    o2 = [c.step(state(0.012 + 1e-3 * k, q, v, fz2)) for k in range(3)]
+    assert [x.stance_legs for x in o2] == [("FL",), ("FL",), ("FL", "HR")] and o2[-1].event == ""
+    assert c.flight.schedule.mode[3] == "stance" and np.any(o2[-1].tau_stance[[6, 7]] != 0)
+    assert np.all(o2[-1].tau_swing[[0, 1, 6, 7]] == 0)

@@ -211,3 +211,120 @@ def test_the_default_pronk_completes_a_landing_whose_ends_never_carry_together()
         fired = next((k for k, (f, h) in enumerate(zip(front, hind))
                       if est.update(inp(4.845 + 1e-3 * k, [f, f, h, h]))), None)
         assert fired == expected
+
+
+def test_single_support_starts_a_stance_on_the_landed_foot_and_the_late_one_joins():
+    s = ContactSettings(touchdown_dwell=0.002, takeoff_block=0.01, takeoff_dwell=0.003, single_support_after=0.03)
+    est = PhaseEstimator(TROT, LEGS, ENDS, s)
+    fl_only = [30.0, 0.0, 0.0, 0.0]
+    events = [(k, est.update(inp(1e-3 * k, fl_only))) for k in range(40)]
+    fired = [(k, e) for k, e in events if e is not None]
+    assert len(fired) == 1
+    k, ev = fired[0]
+    assert k == 30 and ev.kind == "touchdown" and ev.reason == "single_support" and ev.trigger_legs == ("FL",)
+    assert ev.legs == ("FL", "HR") and est.in_stance and est.single_support
+    assert est.contacts == ("FL",) and est.contacts_idx == (0,) and est.scheduled == ("FL", "HR")
+    # HR unloaded is no take-off (it is not on the ground); past the block FL stays loaded: no event
+    t = 0.039
+    for _ in range(20):
+        t += 1e-3
+        assert est.update(inp(t, fl_only)) is None
+    # HR lands: it joins after the touch-down dwell, and only then
+    both = [30.0, 0.0, 0.0, 30.0]
+    joined = []
+    for _ in range(4):
+        t += 1e-3
+        assert est.update(inp(t, both)) is None
+        joined.append(est.joined)
+    assert joined == [(), (), (3,), ()]
+    assert est.contacts == ("FL", "HR") and not est.single_support
+    # now the per-foot force rule watches HR too
+    for _ in range(5):
+        t += 1e-3
+        ev = est.update(inp(t, fl_only))
+        if ev is not None:
+            break
+    assert ev is not None and ev.kind == "takeoff" and ev.trigger_legs == ("HR",) and est.contacts == ()
+
+
+def test_single_support_counts_a_continuous_load_and_ends_with_the_landed_foot():
+    s = ContactSettings(touchdown_dwell=0.002, takeoff_block=0.01, takeoff_dwell=0.003, single_support_after=0.03)
+    est = PhaseEstimator(TROT, LEGS, ENDS, s)
+    forces = [[30.0, 0, 0, 0]] * 20 + [[2.0, 0, 0, 0]] + [[30.0, 0, 0, 0]] * 40  # a bounce at 20 ms
+    fired = next(k for k, f in enumerate(forces) if est.update(inp(1e-3 * k, f)) is not None)
+    assert fired == 21 + 30  # 30 ms from the reload
+    t = 1e-3 * fired
+    ev = None
+    for k in range(1, 20):  # the landed foot unloads: after the block and the dwell, the take-off
+        ev = est.update(inp(t + 1e-3 * k, [1.0, 0, 0, 0]))
+        if ev is not None:
+            break
+    assert ev.kind == "takeoff" and ev.trigger_legs == ("FL",) and k == 10
+    assert est.scheduled == ("FR", "HL") and est.contacts == () and not est.single_support
+
+
+def test_without_single_support_a_lone_foot_never_lands_the_pair():
+    est = PhaseEstimator(TROT, LEGS, ENDS, ContactSettings())
+    assert all(est.update(inp(1e-3 * k, [30.0, 0, 0, 0])) is None for k in range(500))
+    assert not est.in_stance and est.contacts == ()
+
+
+@pytest.mark.parametrize("bad", [-0.01, math.nan, math.inf, "0.03"])
+def test_single_support_after_is_validated(bad):
+    with pytest.raises(ParameterError, match="single_support_after"):
+        ContactSettings(single_support_after=bad)
+
+
+def test_single_support_is_for_the_per_foot_rule():
+    with pytest.raises(ParameterError, match="single_support_after.*per_foot"):
+        ContactSettings(single_support_after=0.03, contact_rule="per_end")
+
+
+def test_single_support_drops_a_foot_that_bounces_off_within_the_block():
+    """The 14 J trot on the 5 mm field (seed 7, 8.690 s): HL lands with 97 N, FR with 38 N, the pair touches
+    down, then HL bounces off (0 N for 20 ms) while FR carries.  Held as a contact, HL was swung back 58° by the
+    QP in 30 ms, stretched past r_atk and ended the stance while the trunk sank.  Within the take-off block a
+    foot below δ_z for the take-off dwell is late again (while another stays loaded), and joins again."""
+    s = ContactSettings(touchdown_dwell=0.002, takeoff_block=0.03, takeoff_dwell=0.003, single_support_after=0.03)
+    est = PhaseEstimator(TROT[::-1], LEGS, ENDS, s)  # FR + HL scheduled
+    assert est.update(inp(0.0, [0, 38, 97, 0])) is None  # bounce: below 0.5 δ_z = 2.5 N
+    ev = est.update(inp(0.002, [0, 38, 16, 0]))
+    assert ev is not None and ev.reason == "force" and est.contacts == ("FR", "HL")
+    left = []
+    for k in range(1, 6):
+        assert est.update(inp(0.002 + 1e-3 * k, [0, 5.5, 0, 0])) is None
+        left.append(est.left)
+    assert left == [(), (), (), (2,), ()]  # 3 ms below δ_z, then late again
+    assert est.contacts == ("FR",) and est.single_support and est.in_stance
+    # FR bouncing too: the last foot on the ground is no drop (the block holds the stance)
+    for k in range(6, 12):
+        assert est.update(inp(0.002 + 1e-3 * k, [0, 1.0, 0, 0])) is None
+    assert est.contacts == ("FR",)
+    t = 0.002 + 0.012
+    for k in range(3):
+        est.update(inp(t + 1e-3 * k, [0, 30, 200, 0]))
+    assert est.contacts == ("FR", "HL") and est.joined == (2,)
+
+
+def test_after_the_block_an_unloaded_foot_ends_the_stance_as_before():
+    s = ContactSettings(touchdown_dwell=0.0, takeoff_block=0.01, takeoff_dwell=0.003, single_support_after=0.03)
+    est = PhaseEstimator(TROT, LEGS, ENDS, s)
+    t = landed(est)
+    ev = None
+    for k in range(1, 30):
+        ev = est.update(inp(t + 1e-3 * (10 + k), [30.0, 0, 0, 1.0]))
+        if ev is not None:
+            break
+    assert ev.kind == "takeoff" and ev.trigger_legs == ("HR",)
+
+
+def test_a_foot_at_the_qps_minimum_force_is_no_bounce():
+    """The level 14 J trot: a stance foot carries the QP's f_z,min = δ_z and measures 4.8 N (δ_z = 5 N)."""
+    s = ContactSettings(touchdown_dwell=0.0, takeoff_block=0.03, takeoff_dwell=0.003, single_support_after=0.03)
+    est = PhaseEstimator(TROT, LEGS, ENDS, s)
+    t = landed(est)
+    for k in range(1, 25):
+        assert est.update(inp(t + 1e-3 * k, [4.8, 0, 0, 60.0])) is None
+        assert est.left == () and est.contacts == ("FL", "HR")
+    with pytest.raises(ParameterError, match="bounce_fraction"):
+        ContactSettings(bounce_fraction=0.0)

@@ -181,3 +181,12 @@ def test_validation(kw, match):
     schedule = kw.pop("schedule", [("hind", "front")])
     with pytest.raises(ParameterError, match=match):
         ContactStateMachine(schedule, **kw)
+
+
+def test_a_touchdown_decided_outside_starts_the_stance_once():
+    sm = ContactStateMachine((("FL", "HR"), ("FR", "HL")), force_threshold=5.0, min_stance_time=0.01)
+    ev = sm.touchdown(0.2, "single_support", ("FL",))
+    assert ev == ContactEvent("touchdown", 0.2, ("FL", "HR"), "single_support", ("FL",))
+    assert sm.in_stance and sm.t_phase_start == 0.2 and sm.events[-1] == ev
+    assert sm.touchdown(0.21, "single_support", ("FL",)) is None  # in stance already
+    assert sm.takeoff(0.205, "force") is None and sm.takeoff(0.21, "force") is not None  # the block holds

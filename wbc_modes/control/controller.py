@@ -291,13 +291,15 @@ class WholeBodyController:
         if self.spring_estimate is not None and self.spring_estimate.delay is not None:
             self._follow_delay(self.spring_estimate.delay.estimate)
         ev = self._update_phase(tick)
-        stance = self.phase.scheduled if self.phase.in_stance else ()
+        group = self.phase.scheduled if self.phase.in_stance else ()
+        stance = self.phase.contacts  # the group, less its late legs in single support
         q_des, tau_swing = self._swing(tick, stance)
         if stance:
-            dyn = self._dyn or self.stance.terms(tick, stance)
+            dyn_g = self._dyn or self.stance.terms(tick, group)
+            dyn = self.stance.restrict(dyn_g, stance)
             se = self.spring_estimate
-            st = self.stance(tick, stance, dyn, tau_swing,
-                             se.relative if se is not None and self.settings.spring_matching else None)
+            st = self.stance(tick, group, dyn_g, tau_swing,
+                             se.relative if se is not None and self.settings.spring_matching else None, dyn)
             tau_stance, energy = st.tau_stance, st.energy
             self.ground.update(dyn.foot_pos, self.phase.phase_start)  # the stance feet: the ground from next tick
             self.flight_energy.end_flight()
@@ -327,7 +329,8 @@ class WholeBodyController:
                 else:
                     se.record(tick.t, tick.v, M, h, tau_total, None, [], tau_motor=tau_motor)
         out = control_output(tick, ev, self.phase.phase, stance, st, tau_stance, tau_swing, tau_motor, tau_total,
-                             energy, self.mode.energy_target, q_des, self.p_atk, t0, self.ground.state(tick.q[0]))
+                             energy, self.mode.energy_target, q_des, self.p_atk, t0, self.ground.state(tick.q[0]),
+                             group)
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:
             self._apply_energy(self._schedule.next_energy(self.energy_target, self._target))
         return out
@@ -360,7 +363,8 @@ class WholeBodyController:
         margin = math.inf
         if est.in_stance and est.needs_passive:
             self._dyn = self.stance.terms(tick, est.scheduled)
-            margin = self.stance.passive_margin(tick, self._dyn, self.settings.qp.mu, self.settings.qp.fz_min)
+            margin = self.stance.passive_margin(tick, self.stance.restrict(self._dyn, est.contacts),
+                                                self.settings.qp.mu, self.settings.qp.fz_min)
         q = tick.q
         ev = est.update(PhaseInputs(tick.t, tick.forces[:, 1], tick.r, q[:3], tick.v[:3], self._feet_x(tick),
                                     margin, float(self.plan.r_atk), float(self.plan.x_b_takeoff[0]), self.direction,
@@ -368,6 +372,10 @@ class WholeBodyController:
         if ev is not None:
             self._dyn = None
             self._on_event(ev.kind, [self._leg_idx[leg] for leg in ev.legs], tick.t)
+        elif est.joined or est.left:  # single support: late legs landed, bounced legs are late again
+            self._dyn = None
+            self.flight.schedule.set(list(est.joined), "stance", tick.t)
+            self.flight.schedule.set(list(est.left), "attack", tick.t)
         if not est.in_stance and self.gait == "pronk":
             t_td = (time_to_touchdown(q[1], tick.v[1], self.z_td + self.ground.height(q[0]), self.stance.g_acc)
                     if self.flight.settings.extend_lead_time is not None else math.inf)
@@ -390,7 +398,11 @@ class WholeBodyController:
     def _on_event(self, kind: str, idx: list[int], t: float) -> None:
         """The swing schedule's reaction to a phase transition of the legs ``idx``."""
         sched = self.flight.schedule
-        self.flight.end_search()
+        on_ground = self.phase.contacts_idx
+        if kind == "touchdown" and len(on_ground) < len(idx):  # single support: the late legs go on searching
+            idx = list(on_ground)
+        else:
+            self.flight.end_search()
         if kind == "touchdown":
             sched.set(idx, "stance", t)
             sched.set([i for i in range(4) if i not in idx and sched.mode[i] == "retract"], "sweep", t)
@@ -407,12 +419,13 @@ class WholeBodyController:
         thr = self.settings.contact.force_threshold
         c, s = math.cos(q[2]), math.sin(q[2])
         gr = self.ground
-        if not stance or fs.clearance is not None:  # each hip's height (world) and the ground's under it
+        flying = not stance or self.phase.single_support  # the scheduled group (or some of it) is landing
+        if flying or fs.clearance is not None:  # each hip's height (world) and the ground's under it
             z_hip = [q[1] + s * hx + c * hz for hx, hz in self._hip_l]
             z_gr = [gr.height(q[0] + c * hx - s * hz) for hx, hz in self._hip_l]
-        if stance:
+        if not flying:
             t_td, p_fly = 0.0, self.p_atk
-        else:
+        else:  # flight, or the late legs of a single-support stance
             t_td = time_to_touchdown(q[1], tick.v[1], self.z_td + gr.height(q[0]), self.stance.g_acc)
             hz = [z_hip[i] - z_gr[i] for i in self._end_leg]
             p_fly = self.flight.fitted_attack(self.p_atk, (hz[0], hz[1]), self.foot_radius, self._p_cmd)

@@ -19,16 +19,30 @@ each foot's normal force; ``"per_end"`` (pronk) gives each foot the largest forc
 for the touch-down and of the whole group for the take-off, so one foot landing late or lifting early does
 not switch the phase.
 
-**A take-off needs a flight** (opt-in: ``ContactSettings.takeoff_apex_margin``, :func:`flight_too_low`): the
-swing legs are planned to land at the trunk height z_TD of the plan's touch-down (eq. 15), and a stance that
+**A take-off needs a flight** (``ContactSettings.takeoff_apex_margin``, :func:`flight_too_low`; in the trot
+preset): the swing legs are planned to land at the trunk height z_TD of the plan's touch-down (eq. 15), and a stance that
 ends with the trunk's ballistic apex ``z + max(ż, 0)² / 2g`` below z_TD (minus the margin) starts a flight that
 never gets there — the landing legs, still extending, do not reach the ground while the trunk falls below z_TD
 onto its knees.  On the 5 mm height field that is how the 14 J trot fell: 11 of its 12 knee falls in 20 seeds
 were a knee touching down 28–90 ms after a take-off, the hips at 116–133 mm (z_TD = 166 mm), the landing legs
 still 3–5 cm short of r_atk.  With the margin set the stretch rule waits for a stretched leg's foot to unload,
 and the per-foot force rule needs every foot of the group unloaded (the robot is airborne then anyway).  On
-level ground the apex clears z_TD by ż_TO² / 2g (1.1 cm at 14 J) and the rules fire as before.  The presets
-leave it off (it drops the 14 J trot on a 2 cm step up: docs/robustness_notes.md).
+level ground the apex clears z_TD by ż_TO² / 2g (1.1 cm at 14 J) and the rules fire as before.  Alone it
+drops the 14 J trot on a 2 cm step up (a landing whose second foot never loads); the trot preset pairs it with
+single support (below; docs/robustness_notes.md).
+
+**Single support** (``ContactSettings.single_support_after``, per-foot rule; in the trot preset): the paper's
+touch-down needs every foot of the group loaded together; a pair whose second foot comes late (a bump under the first, a
+step, the trunk pitched by a low flight) otherwise keeps the landed foot under the flight PD — held at the
+attack length, a pole the trunk vaults over — until the other lands, and on the +2 cm step at 14 J it never
+did.  Once a scheduled foot has been loaded continuously for ``single_support_after`` while another is not, the
+stance begins on the loaded feet (:attr:`PhaseEstimator.contacts`; the event's reason ``"single_support"``,
+its ``trigger_legs`` the landed legs); a late leg whose foot then stays loaded for the touch-down dwell joins
+(:attr:`PhaseEstimator.joined`).  Within the take-off block a foot that bounces off (below ``bounce_fraction``
+δ_z for the take-off dwell: in the air, not at the QP's minimum force) while another stays loaded is late
+again (:attr:`PhaseEstimator.left`): held as a contact the QP swings it (the 14 J trot on the 5 mm field,
+seed 7: 58° in 30 ms, then stretched past r_atk it ended the stance while the trunk sank).  The take-off rules
+look at the legs on the ground only.
 """
 
 from __future__ import annotations
@@ -269,6 +283,13 @@ class PhaseEstimator:
         self._ends = tuple(ends)
         self.per_end = settings.contact_rule == "per_end"
         self._rules: dict[str, TakeoffRule] = {}
+        #: The scheduled legs on the ground in stance (indices; all of the group but the late ones of a
+        #: single-support touch-down) and those that joined on this tick.
+        self.contacts_idx: tuple[int, ...] = ()
+        self.joined: tuple[int, ...] = ()
+        self.left: tuple[int, ...] = ()
+        self._loaded_since: dict[int, float] = {}  # flight / late legs: loaded above δ_z since [s]
+        self._unloaded_since: dict[int, float] = {}  # legs on the ground: unloaded since [s]
         apex = settings.takeoff_apex_margin
         self.add_rule(ForceTakeoff(settings.force_threshold, settings.takeoff_dwell, self.per_end, apex, g))
         if settings.takeoff_phase:
@@ -330,18 +351,36 @@ class PhaseEstimator:
         """Indices of the scheduled group's legs."""
         return self._group_idx[self.fsm.group_index]
 
+    @property
+    def contacts(self) -> tuple[str, ...]:
+        """The legs in stance now (the scheduled group, less its late legs in single support); ``()`` in flight."""
+        return tuple(self.legs[i] for i in self.contacts_idx) if self.fsm.in_stance else ()
+
+    @property
+    def single_support(self) -> bool:
+        """In stance with some of the group's legs still late (``ContactSettings.single_support_after``)."""
+        return self.fsm.in_stance and len(self.contacts_idx) < len(self.scheduled_idx)
+
     def reset(self, t: float = 0.0) -> None:
         """Start in flight with the current group scheduled; clears every rule's state."""
         self.fsm.reset("flight", t, group_index=self.fsm.group_index)
+        self.contacts_idx, self.joined = (), ()
+        self._loaded_since.clear()
         for r in self._rules.values():
             r.reset()
 
     def update(self, inp: PhaseInputs) -> ContactEvent | None:
         """Advance by one tick; returns the transition, if any."""
         fsm = self.fsm
+        self.joined = self.left = ()
         if fsm.in_stance:
-            stance = self.scheduled_idx
             t_stance = inp.t - fsm.t_phase_start
+            if self.settings.single_support_after is not None:
+                if t_stance < self.settings.takeoff_block - 1e-12:
+                    self._drop_bounced(inp)
+                if len(self.contacts_idx) < len(self.scheduled_idx):
+                    self._join_late(inp)
+            stance = self.contacts_idx
             fired = [(name, rule(inp, stance, t_stance)) for name, rule in self._rules.items()]
             ev = None
             for name, legs in fired:
@@ -354,10 +393,75 @@ class PhaseEstimator:
                 f_end = {e: max(f for f, e2 in zip(fl, self._ends) if e2 == e) for e in ("hind", "front")}
                 fl = [f_end[e] for e in self._ends]
             ev = fsm.update(inp.t, dict(zip(self.legs, fl)), None)
+            if ev is not None:
+                self.contacts_idx = self.scheduled_idx
+            elif self.settings.single_support_after is not None:
+                ev = self._single_support(inp)
         if ev is not None:
+            self._loaded_since.clear()
+            self._unloaded_since.clear()
+            if ev.kind == "takeoff":
+                self.contacts_idx = ()
             for r in self._rules.values():
                 r.reset()
         return ev
+
+    def _loaded(self, inp: PhaseInputs, legs: Sequence[int]) -> list[int]:
+        """Of ``legs``, those loaded above δ_z now; remembers since when each has been (continuously)."""
+        thr, t, since = self.settings.force_threshold, inp.t, self._loaded_since
+        out = []
+        for i in legs:
+            if inp.fz[i] > thr:
+                since.setdefault(i, t)
+                out.append(i)
+            else:
+                since.pop(i, None)
+        return out
+
+    def _single_support(self, inp: PhaseInputs) -> ContactEvent | None:
+        """Flight: a stance on the landed feet once one has been loaded for ``single_support_after`` while
+        another of the group is not (``ContactSettings.single_support_after``)."""
+        group = self.scheduled_idx
+        loaded = self._loaded(inp, group)
+        after = self.settings.single_support_after
+        if not loaded or len(loaded) == len(group):
+            return None
+        if max(inp.t - self._loaded_since[i] for i in loaded) < after - 1e-12:  # type: ignore[operator]
+            return None
+        ev = self.fsm.touchdown(inp.t, "single_support", tuple(self.legs[i] for i in loaded))
+        if ev is not None:
+            self.contacts_idx = tuple(i for i in group if i in loaded)
+        return ev
+
+    def _drop_bounced(self, inp: PhaseInputs) -> None:
+        """Single support, within the take-off block: a foot on the ground that bounced off (below
+        ``bounce_fraction`` δ_z for the take-off dwell) while another of the group stays loaded is late again
+        (no take-off happens in the block, and the QP must not hold a foot in the air as a contact)."""
+        thr, t, since = self.settings.force_threshold * self.settings.bounce_fraction, inp.t, self._unloaded_since
+        dwell = self.settings.takeoff_dwell
+        gone = []
+        for i in self.contacts_idx:
+            if inp.fz[i] < thr:
+                t0 = since.setdefault(i, t)
+                if t - t0 >= dwell - 1e-12:
+                    gone.append(i)
+            else:
+                since.pop(i, None)
+        if gone and len(gone) < len(self.contacts_idx):
+            self.contacts_idx = tuple(i for i in self.contacts_idx if i not in gone)
+            self.left = tuple(gone)
+            for i in gone:
+                since.pop(i, None)
+                self._loaded_since.pop(i, None)
+
+    def _join_late(self, inp: PhaseInputs) -> None:
+        """Single support: a late leg whose foot has been loaded for ``touchdown_dwell`` joins the stance."""
+        late = [i for i in self.scheduled_idx if i not in self.contacts_idx]
+        dwell = self.settings.touchdown_dwell
+        joined = tuple(i for i in self._loaded(inp, late) if inp.t - self._loaded_since[i] >= dwell - 1e-12)
+        if joined:
+            self.contacts_idx = tuple(i for i in self.scheduled_idx if i in self.contacts_idx or i in joined)
+            self.joined = joined
 
 
 def passive_margin(lam: Array, mu: float, fz_min: float) -> float:

@@ -206,11 +206,21 @@ class PhysicsSwingSchedule:
 
 def trot_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
     """The trot with its swing settings from physics (:class:`PhysicsSwingSchedule`, ``design`` and SwingSettings
-    ``overrides``), its contact, QP and mode settings as :func:`trot_anchored` (the paper's fixed D: see
+    ``overrides``), its QP and mode settings as :func:`trot_anchored` (the paper's fixed D: see
     :data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on line (:data:`SPRING_ADAPTATION_WINDOW`).
-    The flight rule ``ContactSettings.takeoff_apex_margin`` is off: on the 5 mm height field it holds the 14 J
-    trot in 44 of 60 seeds instead of 26, but it drops the 14 J trot on a 2 cm step up (docs/robustness_notes.md)."""
-    return replace(trot_anchored(), swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
+
+    Contact: the paper's per-foot rule with two additions for uneven ground (``ContactSettings``,
+    :mod:`wbc_modes.control.phase`).  **A take-off needs a flight** (``takeoff_apex_margin`` = 0: no stance ends
+    by the stretch or per-foot force rule while the trunk's ballistic apex is below the plan's touch-down height
+    and a foot still pushes) and **single support** (``single_support_after`` = the take-off block, the impact's
+    bounce time: a foot of the pair loaded that long alone starts the stance on it, the late leg searches and
+    joins; within the block a foot that bounces off leaves the contact set).  Either alone was not enough: on the
+    5 mm height field the 14 J trot held 26 of seeds 5–64 with neither, 44 with the flight rule, which dropped it
+    on the +2 cm step (a landing whose second foot never loaded) and at μ = 0.4; with both 53 of 60, the step
+    and μ = 0.4 held.  On level ground neither fires after the start (docs/robustness_notes.md)."""
+    base = trot_anchored()
+    contact = replace(base.contact, takeoff_apex_margin=0.0, single_support_after=base.contact.takeoff_block)
+    return replace(base, swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides), contact=contact,
                    spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
 
 

@@ -74,6 +74,17 @@ class ContactSettings:
         takeoff_apex_margin: A take-off needs a flight [m] (``None``: off): while the trunk's ballistic apex from
             this tick is below the planned touch-down height minus this, the stretch rule waits for the stretched
             leg's foot to unload and the per-foot force rule needs every foot of the group unloaded (:func:`~wbc_modes.control.phase.flight_too_low`).
+        single_support_after: A stance on the landed feet of the group [s] (``None``: off; per-foot rule only):
+            once a scheduled foot has been loaded above δ_z this long while another of the group is not, the stance
+            begins on the loaded feet (the mode controller's wrench realised through them alone) and the late
+            legs keep reaching for the ground under the flight controller until their feet load for
+            ``touchdown_dwell`` and join.  Without it the landed foot stays under the flight PD (held at the
+            attack length) until its partner lands.  Within ``takeoff_block`` a foot on the ground whose force
+            falls below ``bounce_fraction`` δ_z for ``takeoff_dwell`` has bounced off: it is late again (while
+            another of the group stays loaded).
+        bounce_fraction: With ``single_support_after``: the fraction of δ_z under which a stance foot is in the
+            air, in (0, 1].  Not δ_z itself: a foot on the ground carries the QP's f_z,min (= δ_z in the presets)
+            and measures a few tenths of a newton under it (4.8 N for δ_z = 5 N in the level 14 J trot).
         feasibility_lag_ticks: 1: the feasibility rule acts on the previous stance tick's margin (one tick of
             confirmation; the pronk preset was measured so: acting at once changed the 10 s pronks by up to
             6 % in spring/motor torque ratio and 0.14° in max pitch), 0: on this tick's.
@@ -92,13 +103,21 @@ class ContactSettings:
     takeoff_feasibility: bool = False
     feasibility_lag_ticks: int = 1
     takeoff_apex_margin: float | None = None  # [m]
+    single_support_after: float | None = None  # [s]
+    bounce_fraction: float = 0.5
 
     def __post_init__(self) -> None:
         _positive(self, "force_threshold")
         if self.feasibility_lag_ticks not in (0, 1) or isinstance(self.feasibility_lag_ticks, bool):
             raise ParameterError(f"ContactSettings.feasibility_lag_ticks must be 0 or 1, got {self.feasibility_lag_ticks!r}")
         _nonneg(self, "touchdown_dwell", "takeoff_block", "takeoff_dwell", "touchdown_window")
-        _optional_nonneg(self, "stretch_margin")
+        _optional_nonneg(self, "stretch_margin", "single_support_after")
+        b = self.bounce_fraction
+        if not (isinstance(b, (int, float)) and not isinstance(b, bool) and 0.0 < b <= 1.0):
+            raise ParameterError(f"ContactSettings.bounce_fraction must be in (0, 1], got {b!r}")
+        if self.single_support_after is not None and self.contact_rule != "per_foot":
+            raise ParameterError(f"ContactSettings.single_support_after needs contact_rule 'per_foot', got "
+                                 f"{self.contact_rule!r} (the per-end rule lands each end as a whole)")
         m = self.takeoff_apex_margin
         if m is not None and not (isinstance(m, (int, float)) and not isinstance(m, bool) and math.isfinite(m)):
             raise ParameterError(f"ContactSettings.takeoff_apex_margin must be a finite length [m] or None, got {m!r}")

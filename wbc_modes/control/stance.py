@@ -101,6 +101,7 @@ class StanceController:
         # per group: motor columns in the 8 joints, the feet's rows of the (4, 2) GRF
         self._group_consts = {g: (act - 3, [self._leg_idx[leg] for leg in feet])
                               for g, (feet, _, act, _) in self._legs.items()}
+        self._restrict: dict[tuple[tuple[str, ...], tuple[str, ...]], tuple[list[int], list[int], Array]] = {}
         self._Mb_diag = tuple(float(m) for m in np.diag(self.reduced.M_b))
         self._pair_idx = ([tuple(int(i) for i in idx) for idx in energy_springs.pair_indices]
                           if energy_springs is not None else [])
@@ -113,6 +114,22 @@ class StanceController:
     def terms(self, tick: TickState, group: tuple[str, ...]) -> RobotDynamics:
         """Pinocchio terms (M, h, J_c, J̇_c v, foot positions) of the group's feet at this tick."""
         return self.robot.compute(tick.q, tick.v, self._legs[group][0])
+
+    def restrict(self, dyn: RobotDynamics, contacts: tuple[str, ...]) -> RobotDynamics:
+        """The group's terms ``dyn`` for the feet of ``contacts`` only (single support: the legs on the ground);
+        ``dyn`` itself when every foot of it is in ``contacts``."""
+        if len(contacts) == len(dyn.feet):
+            return dyn
+        key = (dyn.feet, contacts)
+        c = self._restrict.get(key)
+        if c is None:
+            feet = [i for i, f in enumerate(dyn.feet) if f in contacts]
+            rows = [2 * i + k for i in feet for k in (0, 1)]
+            act = np.array(self.robot.leg_indices([dyn.feet[i] for i in feet]), dtype=int)
+            c = self._restrict[key] = (feet, rows, act)
+        feet, rows, _ = c
+        return dyn._replace(feet=tuple(dyn.feet[i] for i in feet), J=dyn.J[rows], Jdot_v=dyn.Jdot_v[rows],
+                            foot_pos=dyn.foot_pos[feet], foot_vel=dyn.foot_vel[feet], J_wy=dyn.J_wy[feet])
 
     def passive_margin(self, tick: TickState, dyn: RobotDynamics, mu: float, fz_min: float) -> float:
         """Feasibility margin of this tick's passive ground forces (springs, gravity, friction; no motor) [N]."""
@@ -144,13 +161,16 @@ class StanceController:
         return e
 
     def __call__(self, tick: TickState, group: tuple[str, ...], dyn: RobotDynamics, tau_swing: Array,
-                 spring_mismatch: Array | None = None) -> StanceResult:
+                 spring_mismatch: Array | None = None, contact: RobotDynamics | None = None) -> StanceResult:
         """The stance legs' torques of one tick (mode wrench → QP → τ), with the energy.
 
         p = h(x_b) of eq. (5) and H(x_b) of eq. (6) are computed once, by the mode controller, and reused for f_k
         (eqs. 10–11) and the spring matching.
 
         Args:
+            dyn: The group's terms (:meth:`terms`): its feet, landed or not, are the reduced model's.
+            contact: The terms of the feet on the ground (:meth:`restrict`; None: every foot of the group): the
+                QP's contacts and motors; the group's other legs are swing legs (their torques in ``tau_swing``).
             spring_mismatch: The plant's springs over the model's, relative: x = Δθ/θ for θ = (k_α, k_r, k_r r0)
                 (:mod:`wbc_modes.control.spring_adapt`; None: the model's).  The motors then also supply the
                 reduced model's spring wrench of the difference (u_k), so that the trunk feels the springs the
@@ -158,6 +178,11 @@ class StanceController:
         """
         feet_legs, nh, act, _ = self._legs[group]
         cols, foot_rows = self._group_consts[group]
+        qp_dyn = dyn
+        if contact is not None and contact is not dyn:  # single support: the QP acts through the landed feet
+            qp_dyn, feet_legs = contact, contact.feet
+            act = self._restrict[(dyn.feet, contact.feet)][2]
+            cols, foot_rows = act - 3, [self._leg_idx[leg] for leg in feet_legs]
         q, v = tick.q, tick.v
         fp = dyn.foot_pos.tolist()
         if nh == 1:
@@ -191,8 +216,8 @@ class StanceController:
         f = self._f_known
         f[:3] = 0.0
         f[3:] = tick.tau_spring + tick.tau_friction + tau_swing
-        prob = self.qp.build(QPInputs(dyn.M, dyn.h, dyn.J, dyn.Jdot_v, f, act, wrench, self.tau_limits[cols],
-                                      key=feet_legs))
+        prob = self.qp.build(QPInputs(qp_dyn.M, qp_dyn.h, qp_dyn.J, qp_dyn.Jdot_v, f, act, wrench,
+                                      self.tau_limits[cols], key=feet_legs))
         sol = self.qp.solve(prob, fallback_tau=lambda: self._pseudo_inverse(tick.qj, u_p, group, act))
         tau_stance = np.zeros(8)
         tau_stance[cols] = sol.tau

@@ -42,8 +42,10 @@ class ContactEvent(NamedTuple):
         t: Time of the transition [s].
         legs: The stance group concerned (touching down, or lifting off).
         reason: ``"force"`` (all forces above δ_z for the dwell time / a force below δ_z), ``"stretch"``
-            (a leg longer than r_atk), or ``"forced"`` (set by :meth:`ContactStateMachine.reset`).
-        trigger_legs: Legs that triggered a take-off (empty for touch-downs).
+            (a leg longer than r_atk), ``"single_support"`` (a stance on the landed feet, the others late), or
+            ``"forced"`` (set by :meth:`ContactStateMachine.reset`).
+        trigger_legs: Legs that triggered a take-off; for a ``"single_support"`` touch-down the legs on the
+            ground (empty for other touch-downs).
     """
 
     kind: str
@@ -237,6 +239,28 @@ class ContactStateMachine:
         if trig is None:
             return None
         return self.takeoff(t, trig[0], trig[1])
+
+    def touchdown(self, t: float, reason: str, trigger_legs: Sequence[str] = ()) -> ContactEvent | None:
+        """Start the stance of the scheduled group at ``t`` for a reason decided outside (e.g. a stance on the
+        feet that have landed while the others are late: :class:`~wbc_modes.control.phase.PhaseEstimator`).
+
+        Does nothing in stance.
+
+        Args:
+            t: Time [s].
+            reason: Why (e.g. ``"single_support"``).
+            trigger_legs: The legs that are on the ground.
+        """
+        t = float(t)
+        if self.phase != "flight":
+            return None
+        self.phase = "stance"
+        self.t_phase_start = t
+        self._cond_since = None
+        self._loaded_at.clear()
+        ev = ContactEvent("touchdown", t, self.scheduled, str(reason), tuple(trigger_legs))
+        self.events.append(ev)
+        return ev
 
     def takeoff(self, t: float, reason: str, trigger_legs: Sequence[str] = ()) -> ContactEvent | None:
         """Lift the stance group off at ``t`` for a reason decided outside (a take-off rule of the caller).

@@ -90,7 +90,7 @@ class ControlOutput(NamedTuple):
         tau_friction: Viscous joint friction -b q̇ (8,) [N m].
         tau_total: Net joint torque ``tau_motor + tau_spring + tau_friction`` (8,) [N m].
         phase: "stance" or "flight".
-        stance_legs: Legs in stance (empty in flight).
+        stance_legs: Legs in stance (empty in flight): the feet on the ground of the stance group.
         event: "touchdown", "takeoff" or "" (a transition at this tick).
         event_reason: Why the transition happened (the take-off rule's name, "force" for a touch-down).
         wrench: Trunk wrench the QP realises (3,) [N, N, N m] (zeros in flight), ``u_st + u_in + u_k``.
@@ -114,6 +114,9 @@ class ControlOutput(NamedTuple):
         u_k: The springs' share of the wrench (3,): the reduced model's spring wrench the motors supply — all
             of it for the baseline without springs, the model's minus the estimated plant's for the elastic
             robot (``ControllerSettings.spring_matching``); zeros otherwise and in flight.
+        ground: The ground estimate under the trunk [z_g, slope, roughness] (3,).
+        stance_group: The stance group scheduled (empty in flight): ``stance_legs`` plus, in single support
+            (``ContactSettings.single_support_after``), its legs still landing.
     """
 
     t: float
@@ -148,14 +151,16 @@ class ControlOutput(NamedTuple):
     tick_time: float
     u_k: Array
     ground: Array
+    stance_group: tuple[str, ...] = ()
 
 
 def control_output(tick: TickState, ev: ContactEvent | None, phase: str, stance: Sequence[str],
                    st: StanceResult | None, tau_stance: Array, tau_swing: Array, tau_motor: Array, tau_total: Array,
                    energy: float, energy_target: float, q_des: Array, p_atk: Array, t0: float,
-                   ground: Array) -> ControlOutput:
+                   ground: Array, group: Sequence[str] = ()) -> ControlOutput:
     """The tick's :class:`ControlOutput` (zeros for the stance terms in flight; ``t0``: the tick's start,
-    ``time.perf_counter()``; ``ground``: [z_g(x_b), slope, roughness])."""
+    ``time.perf_counter()``; ``ground``: [z_g(x_b), slope, roughness]; ``group``: the stance group, default
+    ``stance``)."""
     z3 = np.zeros(3)
     return ControlOutput(
         t=tick.t, tau=tau_motor.copy(), tau_motor=tau_motor, tau_stance=np.array(tau_stance), tau_swing=tau_swing,
@@ -169,7 +174,7 @@ def control_output(tick: TickState, ev: ContactEvent | None, phase: str, stance:
         qp_ok=st.qp_ok if st else True, qp_fallback=st.qp_fallback if st else "",
         qp_solve_time=st.qp_solve_time if st else 0.0, qp_iterations=st.qp_iterations if st else 0,
         q_des=q_des, p_atk=p_atk.copy(), tick_time=time.perf_counter() - t0, u_k=st.u_k if st else z3,
-        ground=ground,
+        ground=ground, stance_group=tuple(group) if group else tuple(stance),
     )
 
 
