@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from ..errors import NumericalError, ParameterError
 from ..robot.spring_kernels import pair_spring_scalar
-from .phase import passive_margin
+from .takeoff import passive_margin
 from .qp import QPInputs, pseudo_inverse_torques, solve_passive
 
 if TYPE_CHECKING:  # pragma: no cover
