@@ -275,11 +275,19 @@ def test_single_support_after_is_validated(bad):
         ContactSettings(single_support_after=bad)
 
 
-def test_single_support_is_for_the_per_foot_rule():
-    with pytest.raises(ParameterError, match="single_support_after.*per_foot"):
-        ContactSettings(single_support_after=0.03, contact_rule="per_end")
-
-
+def test_single_support_of_the_per_end_rule_stands_on_the_landed_end():
+    """The 14 J pronk on a 2 cm step up (0.96 s): the front feet land on the riser's edge (38-90 N), the hind end
+    never reaches the lower level; with single support the stance begins on the front end's feet."""
+    s = ContactSettings(contact_rule="per_end", stretch_margin=None, touchdown_dwell=0.002, takeoff_block=0.03,
+                        takeoff_dwell=0.003, touchdown_window=0.03, single_support_after=0.03)
+    est = PhaseEstimator(PRONK, LEGS, ENDS, s)
+    fired = next(k for k in range(100) if est.update(inp(1e-3 * k, [44.0, 1.0, 0.0, 0.0])) is not None)
+    assert fired == 30 and est.contacts == ("FL", "FR") and est.single_support  # FR counts with its end
+    t = 0.030
+    for k in range(1, 4):  # the touch-down dwell, 2 ms
+        est.update(inp(t + 1e-3 * k, [44.0, 40.0, 0.0, 9.0]))
+        assert est.contacts == (("FL", "FR", "HL", "HR") if k == 3 else ("FL", "FR"))
+    assert est.joined == (2, 3)  # the hind end, by its largest force
 def test_single_support_drops_a_foot_that_bounces_off_within_the_block():
     """The 14 J trot on the 5 mm field (seed 7, 8.690 s): HL lands with 97 N, FR with 38 N, the pair touches
     down, then HL bounces off (0 N for 20 ms) while FR carries.  Held as a contact, HL was swung back 58° by the

@@ -63,9 +63,9 @@ def test_presets_keep_the_measured_numbers():
     t, p = presets.trot(), presets.pronk()
     assert (t.contact.contact_rule, t.contact.stretch_margin, t.contact.takeoff_feasibility) == ("per_foot", 0.0, False)
     assert (p.contact.contact_rule, p.contact.stretch_margin, p.contact.takeoff_feasibility) == ("per_end", None, True)
-    # the trot's flight rule and single support (docs/robustness_notes.md); the pronk lands end by end instead
+    # the trot's flight rule and both gaits' single support (docs/robustness_notes.md)
     assert t.contact.takeoff_apex_margin == 0.0 and t.contact.single_support_after == t.contact.takeoff_block == 0.03
-    assert p.contact.takeoff_apex_margin is None and p.contact.single_support_after is None
+    assert p.contact.takeoff_apex_margin is None and p.contact.single_support_after == p.contact.takeoff_block
     assert presets.trot_anchored().contact.single_support_after is None  # the paper's rule
     assert t.qp.mu == p.qp.mu == 0.8
     assert t.qp.fz_min == t.contact.force_threshold == 5.0 and p.qp.fz_min == p.contact.force_threshold  # δ_z

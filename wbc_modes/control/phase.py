@@ -12,11 +12,11 @@ each foot's normal force; ``"per_end"`` (pronk) gives each foot the largest forc
 for the touch-down and of the whole group for the take-off, so one foot landing late or lifting early does
 not switch the phase.
 
-**Single support** (``ContactSettings.single_support_after``, per-foot rule; in the trot preset): the paper's
-touch-down needs every foot of the group loaded together; a pair whose second foot comes late (a bump under the
+**Single support** (``ContactSettings.single_support_after``; in both presets, the per-end rule judging each
+foot by its end's largest force): the paper's touch-down needs every foot of the group loaded together; a pair whose second foot comes late (a bump under the
 first, a step, the trunk pitched by a low flight) otherwise keeps the landed foot under the flight PD — held at the
 attack length, a pole the trunk vaults over — until the other lands, and on the +2 cm step at 14 J it never
-did.  Once a scheduled foot has been loaded continuously for ``single_support_after`` while another is not, the
+did (the trot's hind foot; the pronk's hind end, its front feet on the riser's edge).  Once a scheduled foot has been loaded continuously for ``single_support_after`` while another is not, the
 stance begins on the loaded feet (:attr:`PhaseEstimator.contacts`; the event's reason ``"single_support"``,
 its ``trigger_legs`` the landed legs); a late leg whose foot then stays loaded for the touch-down dwell joins
 (:attr:`PhaseEstimator.joined`).  Within the take-off block a foot that bounces off (below ``bounce_fraction``
@@ -183,13 +183,15 @@ class PhaseEstimator:
         """Advance by one tick; returns the transition, if any."""
         fsm = self.fsm
         self.joined = self.left = ()
+        single = self.settings.single_support_after is not None
         if fsm.in_stance:
             t_stance = inp.t - fsm.t_phase_start
-            if self.settings.single_support_after is not None:
+            if single:
+                fl = self._end_max(inp.fz.tolist()) if self.per_end else inp.fz.tolist()
                 if t_stance < self.settings.takeoff_block - 1e-12:
-                    self._drop_bounced(inp)
+                    self._drop_bounced(inp.t, fl)
                 if len(self.contacts_idx) < len(self.scheduled_idx):
-                    self._join_late(inp)
+                    self._join_late(inp.t, fl)
             stance = self.contacts_idx
             fired = [(name, rule(inp, stance, t_stance)) for name, rule in self._rules.items()]
             ev = None
@@ -200,13 +202,12 @@ class PhaseEstimator:
         else:
             fl = inp.fz.tolist()
             if self.per_end:
-                f_end = {e: max(f for f, e2 in zip(fl, self._ends) if e2 == e) for e in ("hind", "front")}
-                fl = [f_end[e] for e in self._ends]
+                fl = self._end_max(fl)
             ev = fsm.update(inp.t, dict(zip(self.legs, fl)), None)
             if ev is not None:
                 self.contacts_idx = self.scheduled_idx
-            elif self.settings.single_support_after is not None:
-                ev = self._single_support(inp)
+            elif single:
+                ev = self._single_support(inp.t, fl)
         if ev is not None:
             self._loaded_since.clear()
             self._unloaded_since.clear()
@@ -216,42 +217,48 @@ class PhaseEstimator:
                 r.reset()
         return ev
 
-    def _loaded(self, inp: PhaseInputs, legs: Sequence[int]) -> list[int]:
-        """Of ``legs``, those loaded above δ_z now; remembers since when each has been (continuously)."""
-        thr, t, since = self.settings.force_threshold, inp.t, self._loaded_since
+    def _end_max(self, fl: list[float]) -> list[float]:
+        """Each foot's force replaced by the largest of its end (the per-end rule)."""
+        f_end = {e: max(f for f, e2 in zip(fl, self._ends) if e2 == e) for e in ("hind", "front")}
+        return [f_end[e] for e in self._ends]
+
+    def _loaded(self, t: float, fl: Sequence[float], legs: Sequence[int]) -> list[int]:
+        """Of ``legs``, those loaded above δ_z now (forces ``fl`` [N]); remembers since when each has been
+        (continuously)."""
+        thr, since = self.settings.force_threshold, self._loaded_since
         out = []
         for i in legs:
-            if inp.fz[i] > thr:
+            if fl[i] > thr:
                 since.setdefault(i, t)
                 out.append(i)
             else:
                 since.pop(i, None)
         return out
 
-    def _single_support(self, inp: PhaseInputs) -> ContactEvent | None:
+    def _single_support(self, t: float, fl: Sequence[float]) -> ContactEvent | None:
         """Flight: a stance on the landed feet once one has been loaded for ``single_support_after`` while
         another of the group is not (``ContactSettings.single_support_after``)."""
         group = self.scheduled_idx
-        loaded = self._loaded(inp, group)
+        loaded = self._loaded(t, fl, group)
         after = self.settings.single_support_after
         if not loaded or len(loaded) == len(group):
             return None
-        if max(inp.t - self._loaded_since[i] for i in loaded) < after - 1e-12:  # type: ignore[operator]
+        if max(t - self._loaded_since[i] for i in loaded) < after - 1e-12:  # type: ignore[operator]
             return None
-        ev = self.fsm.touchdown(inp.t, "single_support", tuple(self.legs[i] for i in loaded))
+        ev = self.fsm.touchdown(t, "single_support", tuple(self.legs[i] for i in loaded))
         if ev is not None:
             self.contacts_idx = tuple(i for i in group if i in loaded)
         return ev
 
-    def _drop_bounced(self, inp: PhaseInputs) -> None:
+    def _drop_bounced(self, t: float, fl: Sequence[float]) -> None:
         """Single support, within the take-off block: a foot on the ground that bounced off (below
         ``bounce_fraction`` δ_z for the take-off dwell) while another of the group stays loaded is late again
         (no take-off happens in the block, and the QP must not hold a foot in the air as a contact)."""
-        thr, t, since = self.settings.force_threshold * self.settings.bounce_fraction, inp.t, self._unloaded_since
+        thr, since = self.settings.force_threshold * self.settings.bounce_fraction, self._unloaded_since
         dwell = self.settings.takeoff_dwell
         gone = []
         for i in self.contacts_idx:
-            if inp.fz[i] < thr:
+            if fl[i] < thr:
                 t0 = since.setdefault(i, t)
                 if t - t0 >= dwell - 1e-12:
                     gone.append(i)
@@ -264,11 +271,11 @@ class PhaseEstimator:
                 since.pop(i, None)
                 self._loaded_since.pop(i, None)
 
-    def _join_late(self, inp: PhaseInputs) -> None:
+    def _join_late(self, t: float, fl: Sequence[float]) -> None:
         """Single support: a late leg whose foot has been loaded for ``touchdown_dwell`` joins the stance."""
         late = [i for i in self.scheduled_idx if i not in self.contacts_idx]
         dwell = self.settings.touchdown_dwell
-        joined = tuple(i for i in self._loaded(inp, late) if inp.t - self._loaded_since[i] >= dwell - 1e-12)
+        joined = tuple(i for i in self._loaded(t, fl, late) if t - self._loaded_since[i] >= dwell - 1e-12)
         if joined:
             self.contacts_idx = tuple(i for i in self.scheduled_idx if i in self.contacts_idx or i in joined)
             self.joined = joined

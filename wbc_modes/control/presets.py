@@ -216,7 +216,7 @@ def trot_physics(design: SwingDesign | None = None, **overrides: object) -> Cont
     bounce time: a foot of the pair loaded that long alone starts the stance on it, the late leg searches and
     joins; within the block a foot that bounces off leaves the contact set).  Either alone was not enough: on the
     5 mm height field the 14 J trot held 26 of seeds 5–64 with neither, 44 with the flight rule, which dropped it
-    on the +2 cm step (a landing whose second foot never loaded) and at μ = 0.4; with both 53 of 60, the step
+    on the +2 cm step (a landing whose second foot never loaded) and at μ = 0.4; with both 54 of 60, the step
     and μ = 0.4 held.  On level ground neither fires after the start (docs/robustness_notes.md)."""
     base = trot_anchored()
     contact = replace(base.contact, takeoff_apex_margin=0.0, single_support_after=base.contact.takeoff_block)
@@ -230,10 +230,16 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     line (:data:`SPRING_ADAPTATION_WINDOW`).  An end that lands and bounces off before the other end lands still
     counts for the touch-down within the impact's bounce time (``touchdown_window`` = ``takeoff_block``): on rough
     ground the ends can land one after the other without ever being loaded together, and the group's legs
-    would stay in flight control, pushing."""
+    would stay in flight control, pushing.  An end loaded alone for the take-off block starts the stance on its
+    feet (``single_support_after`` = ``takeoff_block``, as the trot's; the other end searches and joins): the 14 J
+    pronk's front feet landing on the edge of a 2 cm step up while the hind end never reached the lower level
+    were held at the attack length under the flight PD and the trunk vaulted over them; with the stance on them
+    it crosses, and the 10 J pronk holds 25 of 25 seeds of the 5 mm height field (23 without; the 14 J 21 of
+    25 either way).  On level ground it never fires (docs/robustness_notes.md)."""
     base = pronk_anchored()
     return replace(base, swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
-                   contact=replace(base.contact, touchdown_window=base.contact.takeoff_block),
+                   contact=replace(base.contact, touchdown_window=base.contact.takeoff_block,
+                                   single_support_after=base.contact.takeoff_block),
                    mode=replace(base.mode, pitch_rate_decay=PITCH_RATE_DECAY),
                    spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
 

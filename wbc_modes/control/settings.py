@@ -74,8 +74,8 @@ class ContactSettings:
         takeoff_apex_margin: A take-off needs a flight [m] (``None``: off): while the trunk's ballistic apex from
             this tick is below the planned touch-down height minus this, the stretch rule waits for the stretched
             leg's foot to unload and the per-foot force rule needs every foot of the group unloaded (:func:`~wbc_modes.control.phase.flight_too_low`).
-        single_support_after: A stance on the landed feet of the group [s] (``None``: off; per-foot rule only):
-            once a scheduled foot has been loaded above δ_z this long while another of the group is not, the stance
+        single_support_after: A stance on the landed feet of the group [s] (``None``: off): once a scheduled foot
+            (per-end rule: an end) has been loaded above δ_z this long while another of the group is not, the stance
             begins on the loaded feet (the mode controller's wrench realised through them alone) and the late
             legs keep reaching for the ground under the flight controller until their feet load for
             ``touchdown_dwell`` and join.  Without it the landed foot stays under the flight PD (held at the
@@ -115,9 +115,6 @@ class ContactSettings:
         b = self.bounce_fraction
         if not (isinstance(b, (int, float)) and not isinstance(b, bool) and 0.0 < b <= 1.0):
             raise ParameterError(f"ContactSettings.bounce_fraction must be in (0, 1], got {b!r}")
-        if self.single_support_after is not None and self.contact_rule != "per_foot":
-            raise ParameterError(f"ContactSettings.single_support_after needs contact_rule 'per_foot', got "
-                                 f"{self.contact_rule!r} (the per-end rule lands each end as a whole)")
         m = self.takeoff_apex_margin
         if m is not None and not (isinstance(m, (int, float)) and not isinstance(m, bool) and math.isfinite(m)):
             raise ParameterError(f"ContactSettings.takeoff_apex_margin must be a finite length [m] or None, got {m!r}")
