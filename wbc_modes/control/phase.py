@@ -31,9 +31,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from ..errors import ParameterError
+from . import takeoff as _takeoff
 from .settings import ContactSettings
 from .state_machine import ContactEvent, ContactStateMachine
-from .takeoff import (
+from .takeoff import (  # noqa: F401 - re-exported
     FeasibilityTakeoff,
     ForceTakeoff,
     PhaseInputs,
@@ -44,17 +45,7 @@ from .takeoff import (
     passive_margin,
 )
 
-__all__ = [
-    "FeasibilityTakeoff",
-    "ForceTakeoff",
-    "PhaseEstimator",
-    "PhaseInputs",
-    "PhaseTakeoff",
-    "StretchTakeoff",
-    "TakeoffRule",
-    "flight_too_low",
-    "passive_margin",
-]
+__all__ = ["PhaseEstimator", *_takeoff.__all__]  # the rules re-exported from their module
 
 
 class PhaseEstimator:
