@@ -23,14 +23,17 @@ def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
     """A 2 cm step up at x = 1 m under the 10 J trot: a front foot strikes the riser (the swing passes a few mm
     over the lower ground).  The scuff reflex senses the riser's push (back, harder than level ground's friction
     could, ``blocked_ratio``) and, holding the leg's angle while it lifts (``scuff_hold``, the default), the foot
-    rises over the edge: measured 0.90 of the planned speed over 4 s, max |φ| 3.7°.  Sweeping on into the riser
-    while lifting (``scuff_hold = False``) wedges the foot: 0.33 of the planned speed, 13.7°.  Both without the
-    roughness margin, which lifts the later swings once a foothold on the step has been measured (with it:
-    0.86 and 0.64)."""
+    rises over the edge: measured 0.89 of the planned speed over 4 s, max |φ| 3.7°.  Sweeping on into the riser
+    while lifting (``scuff_hold = False``) wedges the foot: 0.68 of the planned speed, 10.5°, the wedged foot
+    taken as a single-support stance (``single_support_after``); without that too 0.25 and 30.6°.  All without
+    the roughness margin, which lifts the later swings once a foothold on the step has been measured."""
     hold = _run("trot", 0.02, {"roughness_margin": 0.0})
     push = _run("trot", 0.02, {"scuff_hold": False, "roughness_margin": 0.0})
+    bare = _run("trot", 0.02, {"scuff_hold": False, "roughness_margin": 0.0, "single_support_after": None})
     assert hold["fell"] is False and hold["mean_speed"] > 0.8 * hold["planned_speed"]
-    assert push["mean_speed"] < 0.6 * push["planned_speed"]
+    assert push["mean_speed"] < hold["mean_speed"] - 0.1 * hold["planned_speed"]
+    assert push["max_abs_pitch_deg"] > 2.0 * hold["max_abs_pitch_deg"]
+    assert bare["mean_speed"] < 0.6 * bare["planned_speed"]
 
 
 def test_a_late_end_reaches_for_the_lower_ground_of_a_step_down() -> None:
