@@ -84,9 +84,9 @@ class PhaseEstimator:
         self._ends = tuple(ends)
         self.per_end = settings.contact_rule == "per_end"
         self._rules: dict[str, TakeoffRule] = {}
-        #: The scheduled legs on the ground in stance (indices; all of the group but the late ones of a
-        #: single-support touch-down) and those that joined on this tick.
-        self.contacts_idx: tuple[int, ...] = ()
+        self._contacts_idx: tuple[int, ...] = ()
+        self._contacts: tuple[str, ...] = ()
+        #: Legs that joined the stance / were late again on this tick (indices).
         self.joined: tuple[int, ...] = ()
         self.left: tuple[int, ...] = ()
         self._loaded_since: dict[int, float] = {}  # flight / late legs: loaded above δ_z since [s]
@@ -153,9 +153,20 @@ class PhaseEstimator:
         return self._group_idx[self.fsm.group_index]
 
     @property
+    def contacts_idx(self) -> tuple[int, ...]:
+        """Indices of the legs on the ground in stance (all of the group but the late ones of a single-support
+        touch-down); ``()`` in flight."""
+        return self._contacts_idx
+
+    @contacts_idx.setter
+    def contacts_idx(self, idx: tuple[int, ...]) -> None:
+        self._contacts_idx = idx
+        self._contacts = tuple(self.legs[i] for i in idx)  # the names, once per change (read every tick)
+
+    @property
     def contacts(self) -> tuple[str, ...]:
         """The legs in stance now (the scheduled group, less its late legs in single support); ``()`` in flight."""
-        return tuple(self.legs[i] for i in self.contacts_idx) if self.fsm.in_stance else ()
+        return self._contacts if self.fsm.in_stance else ()
 
     @property
     def single_support(self) -> bool:

@@ -101,7 +101,10 @@ class StanceController:
         # per group: motor columns in the 8 joints, the feet's rows of the (4, 2) GRF
         self._group_consts = {g: (act - 3, [self._leg_idx[leg] for leg in feet])
                               for g, (feet, _, act, _) in self._legs.items()}
-        self._restrict: dict[tuple[tuple[str, ...], tuple[str, ...]], tuple[list[int], list[int], Array]] = {}
+        #: per (group feet, contact feet): the contacts' positions in the group's feet, their rows of J, their
+        #: motor columns (generalised and in the 8 joints) and rows of the (4, 2) GRF
+        self._restrict: dict[tuple[tuple[str, ...], tuple[str, ...]],
+                             tuple[list[int], list[int], Array, Array, list[int]]] = {}
         self._Mb_diag = tuple(float(m) for m in np.diag(self.reduced.M_b))
         self._pair_idx = ([tuple(int(i) for i in idx) for idx in energy_springs.pair_indices]
                           if energy_springs is not None else [])
@@ -125,9 +128,10 @@ class StanceController:
         if c is None:
             feet = [i for i, f in enumerate(dyn.feet) if f in contacts]
             rows = [2 * i + k for i in feet for k in (0, 1)]
-            act = np.array(self.robot.leg_indices([dyn.feet[i] for i in feet]), dtype=int)
-            c = self._restrict[key] = (feet, rows, act)
-        feet, rows, _ = c
+            legs = [dyn.feet[i] for i in feet]
+            act = np.array(self.robot.leg_indices(legs), dtype=int)
+            c = self._restrict[key] = (feet, rows, act, act - 3, [self._leg_idx[leg] for leg in legs])
+        feet, rows = c[0], c[1]
         return dyn._replace(feet=tuple(dyn.feet[i] for i in feet), J=dyn.J[rows], Jdot_v=dyn.Jdot_v[rows],
                             foot_pos=dyn.foot_pos[feet], foot_vel=dyn.foot_vel[feet], J_wy=dyn.J_wy[feet])
 
@@ -181,8 +185,7 @@ class StanceController:
         qp_dyn = dyn
         if contact is not None and contact is not dyn:  # single support: the QP acts through the landed feet
             qp_dyn, feet_legs = contact, contact.feet
-            act = self._restrict[(dyn.feet, contact.feet)][2]
-            cols, foot_rows = act - 3, [self._leg_idx[leg] for leg in feet_legs]
+            _, _, act, cols, foot_rows = self._restrict[(dyn.feet, contact.feet)]
         q, v = tick.q, tick.v
         fp = dyn.foot_pos.tolist()
         if nh == 1:
