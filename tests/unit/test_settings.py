@@ -175,3 +175,47 @@ def test_pitch_damping_follows_the_planned_stance(model):
     for bad in (0.0, 1.0, -0.1, float("nan"), True):
         with pytest.raises(ParameterError, match="pitch_rate_decay"):
             ModeGains(pitch_rate_decay=bad)
+
+
+@pytest.mark.parametrize("zeta", [0.5, 1.0, 2.0])
+def test_pitch_stiffness_gives_the_damping_ratio(zeta):
+    """ModeGains.pitch_damping_ratio: K_φφ = (D_φφ / 2ζ)², so the pitch error of eq. (17), ë = −K e − D ė, has the
+    damping ratio ζ (checked on the eigenvalues of its state matrix); the other gains stay as given."""
+    g = ModeGains(pitch_damping_ratio=zeta)
+    K, D = g.stiffness(), np.array(g.D)
+    assert K[0, 0] == 10.0 and K[1, 1] == 10.0 and not np.any(K - np.diag(np.diag(K)))
+    lam = np.linalg.eigvals(np.array([[0.0, 1.0], [-K[2, 2], -D[2, 2]]]))
+    omega = math.sqrt(abs(lam[0] * lam[1]))  # |λ1 λ2| = ω², -(λ1 + λ2) = 2 ζ ω
+    assert float(-(lam[0] + lam[1]).real) / (2.0 * omega) == pytest.approx(zeta, rel=1e-9)
+    assert np.array_equal(g.as_kwargs()["K"], K)
+    D2 = g.damping(0.1) * 2.0  # K follows the damping it is given
+    assert g.stiffness(D2)[2, 2] == pytest.approx((D2[2, 2] / (2.0 * zeta)) ** 2, rel=1e-12)
+    assert ModeGains().stiffness()[2, 2] == 10.0  # None: K as given
+
+
+def test_pitch_stiffness_on_the_controller(model):
+    """The default trot's pitch is critically damped (ζ = 1: K_φφ = (30 / 2)² = 225 s⁻²); the pronk with the per-energy
+    damping of its plan has K_φφ following D_φφ at every E^d; the pronk and anchored presets keep K = 10."""
+    import robots
+    from wbc_modes.control.controller import WholeBodyController
+    from wbc_modes.control.presets import preset
+    from wbc_modes.robot.model import RobotModel
+    from wbc_modes.robot.springs import JointSprings
+
+    desc = robots.load("elastic_quadruped")
+    robot, springs, lib = RobotModel(desc), JointSprings(desc), GaitLibrary(model.params, mu=0.8)
+    assert preset("trot").mode.pitch_damping_ratio == 1.0
+    assert preset("pronk").mode.pitch_damping_ratio is None and preset("trot", "anchored").mode.pitch_damping_ratio is None
+    trot = WholeBodyController(robot, springs, preset("trot"), lib, energy=14.0)
+    assert trot.mode.K[2, 2] == 225.0 and trot.mode.K[0, 0] == 10.0
+    pronk = WholeBodyController(robot, springs, with_overrides(preset("pronk"), {"pitch_damping_ratio": 1.0}), lib,
+                                energy=14.0)
+    for e in (14.0, 15.0):
+        pronk._apply_energy(e)
+        assert pronk.mode.K[2, 2] == pytest.approx(pronk.mode.D[2, 2] ** 2 / 4.0, rel=1e-12)
+    assert pronk.mode._MK_f[8] == pytest.approx(float(model.M_b[2, 2]) * pronk.mode.K[2, 2], rel=1e-12)
+    for s in (preset("pronk"), preset("trot", "anchored")):
+        assert WholeBodyController(robot, springs, s, lib, energy=14.0).mode.K[2, 2] == 10.0
+    for bad in (0.0, -1.0, float("nan"), float("inf"), True, "1"):
+        with pytest.raises(ParameterError, match="pitch_damping_ratio"):
+            ModeGains(pitch_damping_ratio=bad)

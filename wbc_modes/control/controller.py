@@ -223,8 +223,9 @@ class WholeBodyController:
         self.p_atk = np.asarray(self.plan.p_atk, dtype=np.float64).copy()
         self.z_td = float(self.plan.x_b[1]) + self.foot_radius  # trunk height at touch-down over the feet
         self._U_atk = float(self.reduced.potential_p(self.p_atk))
-        if self.settings.mode.pitch_rate_decay is not None:  # D_φφ from this energy's planned stance
-            self.mode.set_damping(self.settings.mode.damping(float(self.plan.t_stance)))
+        if (gains := self.settings.mode).pitch_rate_decay is not None:  # D_φφ from this energy's stance, K_φφ by it
+            self.mode.set_damping(D := gains.damping(float(self.plan.t_stance)))
+            self.mode.set_stiffness(gains.stiffness(D))
         self.flight.apply(self.settings.swing_for(self.mode.energy_target))
 
     def _follow_delay(self, ticks: int | None) -> None:

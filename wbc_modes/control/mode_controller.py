@@ -273,6 +273,12 @@ class ModeController:
         self._MD = self.model.M_b @ self.D
         self._MD_f = self._MD.ravel().tolist()
 
+    def set_stiffness(self, K: ArrayLike) -> None:
+        """Replace the proportional gain K of eq. (17) (same forms and checks as the constructor's)."""
+        self.K = _gain_matrix(K, "K", 3)
+        self._MK = self.model.M_b @ self.K
+        self._MK_f = self._MK.ravel().tolist()
+
     @property
     def energy_target(self) -> float:
         """E^d [J] (settable; validated against the manifold's range)."""

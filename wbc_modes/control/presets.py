@@ -23,6 +23,7 @@ from .swing_design import SwingDesign
 __all__ = [
     "PAPER_WEIGHT",
     "PRESETS",
+    "PITCH_DAMPING_RATIO",
     "PRONK_SHORT_FLIGHT_ENERGY",
     "SPRING_ADAPTATION_WINDOW",
     "VARIANTS",
@@ -55,6 +56,15 @@ PRONK_SHORT_FLIGHT_ENERGY = 11.5  # [J]
 #: while at 16.5 J (33 s⁻¹) it settled on a second limit cycle, 2.07° at 1.03 of the planned speed (0.97° at
 #: 1.07 with 30 s⁻¹).  Measured in docs/range.md.
 PITCH_RATE_DECAY = 0.01
+
+#: The trot's pitch damping ratio (``ModeGains.pitch_damping_ratio``): K_φφ = (D_φφ / 2ζ)² = 225 s⁻² next to the
+#: paper's D_φφ = 30 s⁻¹, the pitch error of eq. (17) critically damped.  The paper's K = 10 is ζ = 4.7: its pitch
+#: *angle* error decays at K/D = 0.33 s⁻¹, by 4 % per 0.13 s stance, so on rough ground the trunk's pitch wandered
+#: from stride to stride (the 14 J trot on the 5 mm height field at −3° … −9° nose-down before it fell, landing its
+#: front feet one after the other).  Measured on that field, seeds 0–64: 57 of 65 with K = 10, 64 of 65 with
+#: ζ = 1 (ζ = 2, K = 56: 18 of seeds 0–19, as K = 10).  The pronk keeps K = 10: its 14 J run on the same field held
+#: 21 of 25 seeds with it, 16 with K = 200 and 14 with K = 800 (docs/robustness_notes.md).
+PITCH_DAMPING_RATIO = 1.0
 
 #: T_a, the window of the springs' k_α, k_r, r0 estimate (``ControllerSettings.spring_adaptation``,
 #: :mod:`wbc_modes.control.spring_adapt`) in the physics presets [s].  A least-squares fit needs no time to
@@ -217,10 +227,12 @@ def trot_physics(design: SwingDesign | None = None, **overrides: object) -> Cont
     joins; within the block a foot that bounces off leaves the contact set).  Either alone was not enough: on the
     5 mm height field the 14 J trot held 26 of seeds 5–64 with neither, 44 with the flight rule, which dropped it
     on the +2 cm step (a landing whose second foot never loaded) and at μ = 0.4; with both 54 of 60, the step
-    and μ = 0.4 held.  On level ground neither fires after the start (docs/robustness_notes.md)."""
+    and μ = 0.4 held.  On level ground neither fires after the start (docs/robustness_notes.md).  Its pitch error is
+    critically damped (:data:`PITCH_DAMPING_RATIO`)."""
     base = trot_anchored()
     contact = replace(base.contact, takeoff_apex_margin=0.0, single_support_after=base.contact.takeoff_block)
     return replace(base, swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides), contact=contact,
+                   mode=replace(base.mode, pitch_damping_ratio=PITCH_DAMPING_RATIO),
                    spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
 
 

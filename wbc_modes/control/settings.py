@@ -165,6 +165,11 @@ class ModeGains:
             ``D_φφ = ln(1/ρ) / t_stance(E^d)``, so a pitch-rate error decays to ρ of itself within one planned
             stance (eq. 17's u_st = −M_b(K e + D ė) on the pitch alone), whatever the stance lasts; ``None``: D
             as given at every energy.  (ρ = 0.01 gives the paper's D_φφ = 30 on its 14 J trot: 31.3 s⁻¹.)
+        pitch_damping_ratio: ζ > 0, or ``None``.  With it the pitch stiffness follows the pitch damping in force:
+            ``K_φφ = (D_φφ / 2ζ)²``, so the pitch error of eq. (17) (ë = −K e − D ė on the pitch) has damping
+            ratio ζ (1: critically damped, the fastest return without overshoot the damping allows); ``None``: K
+            as given.  The paper's K = 10 next to D_φφ = 30 is ζ = 4.7: its pitch *angle* error decays with
+            the slow root K/D = 0.33 s⁻¹ (to 96 % within a 0.13 s stance), only its rate is damped.
     """
 
     K: Any = (10.0, 10.0, 10.0)
@@ -172,6 +177,7 @@ class ModeGains:
     gamma: float = PAPER_GAINS["gamma"]
     A: Any = (1.0, 1e-3, 1.0, 1e-3)
     pitch_rate_decay: float | None = None
+    pitch_damping_ratio: float | None = None
 
     def __post_init__(self) -> None:
         from .mode_controller import _gain_matrix  # validates shape, finiteness, definiteness
@@ -183,6 +189,10 @@ class ModeGains:
         rho = self.pitch_rate_decay
         if rho is not None and (isinstance(rho, bool) or not isinstance(rho, (int, float)) or not 0.0 < rho < 1.0):
             raise ParameterError(f"ModeGains.pitch_rate_decay must be in (0, 1) or None, got {rho!r}")
+        zeta = self.pitch_damping_ratio
+        if zeta is not None and (isinstance(zeta, bool) or not isinstance(zeta, (int, float))
+                                 or not math.isfinite(zeta) or zeta <= 0.0):
+            raise ParameterError(f"ModeGains.pitch_damping_ratio must be a finite number > 0 or None, got {zeta!r}")
 
     def damping(self, t_stance: float) -> np.ndarray:
         """D at an energy whose planned stance lasts ``t_stance`` [s] (see ``pitch_rate_decay``) (3, 3) [1/s]."""
@@ -191,9 +201,17 @@ class ModeGains:
             D[2, 2] = math.log(1.0 / self.pitch_rate_decay) / t_stance
         return D
 
+    def stiffness(self, D: np.ndarray | None = None) -> np.ndarray:
+        """K next to the damping ``D`` (default: the given D) (see ``pitch_damping_ratio``) (3, 3) [1/s²]."""
+        K = np.array(self.K, dtype=np.float64)
+        if self.pitch_damping_ratio is not None:
+            d = float((np.array(self.D, dtype=np.float64) if D is None else np.asarray(D, dtype=np.float64))[2, 2])
+            K[2, 2] = (d / (2.0 * self.pitch_damping_ratio)) ** 2
+        return K
+
     def as_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of :class:`~wbc_modes.control.mode_controller.ModeController`."""
-        return {"K": np.array(self.K), "D": np.array(self.D), "gamma": self.gamma, "A": np.array(self.A)}
+        return {"K": self.stiffness(), "D": np.array(self.D), "gamma": self.gamma, "A": np.array(self.A)}
 
 
 @dataclass(frozen=True)
