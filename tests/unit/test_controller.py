@@ -420,3 +420,25 @@ def test_single_support_realises_the_wrench_through_the_landed_foot_while_the_la
     assert [x.stance_legs for x in o2] == [("FL",), ("FL",), ("FL", "HR")] and o2[-1].event == ""
     assert c.flight.schedule.mode[3] == "stance" and np.any(o2[-1].tau_stance[[6, 7]] != 0)
     assert np.all(o2[-1].tau_swing[[0, 1, 6, 7]] == 0)
+
+
+def test_single_support_extends_a_late_end_still_short(parts):
+    """A pronk end still in its short sweep when the other end starts a single-support stance (the front feet never
+    left the ground at a take-off, so the hind end had not been extended yet) is extended to the attack length at
+    that touch-down: the extension rule runs in flight only, and a short end would never reach the ground."""
+    c = make(parts, "pronk", energy=14.0, touchdown_dwell=0.002, single_support_after=0.01)
+    legs = ("FL", "FR", "HL", "HR")
+    q = parts[0].stance_configuration(np.array([0.0, 0.19, 0.0]),
+                                      feet_x={"HL": -0.135, "HR": -0.135, "FL": 0.195, "FR": 0.195}, legs=legs)
+    v = np.zeros(11)
+    v[0], v[1] = 1.0, 0.3  # rising: the extension rule does not fire
+    fz = np.array([20.0, 20.0, 0.0, 0.0])  # the front end loaded, the hind end late
+    c.step(state(0.0, q, v, fz))
+    c.flight.schedule.set([2, 3], "sweep", 0.0)  # the hind end short, as after a take-off
+    outs = [c.step(state(1e-3 * k, q, v, fz)) for k in range(1, 12)]
+    k_td = next(k for k, o in enumerate(outs) if o.event == "touchdown")
+    assert all(c_.phase == "flight" for c_ in outs[:k_td])
+    o = outs[k_td]
+    assert o.event_reason == "single_support" and o.stance_legs == ("FL", "FR")
+    assert [c.flight.schedule.mode[i] for i in range(4)] == ["stance", "stance", "attack", "attack"]
+    assert np.all(o.tau_swing[[0, 1, 2, 3]] == 0) and np.any(o.tau_swing[[4, 5, 6, 7]] != 0)

@@ -400,7 +400,8 @@ class WholeBodyController:
         """The swing schedule's reaction to a phase transition of the legs ``idx``."""
         sched = self.flight.schedule
         on_ground = self.phase.contacts_idx
-        if kind == "touchdown" and len(on_ground) < len(idx):  # single support: the late legs go on searching
+        if kind == "touchdown" and len(on_ground) < len(idx):  # single support: the late legs go on searching,
+            sched.set([i for i in idx if i not in on_ground], "attack", t)  # extended (a pronk end in sweep too)
             idx = list(on_ground)
         else:
             self.flight.end_search()
