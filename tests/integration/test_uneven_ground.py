@@ -23,17 +23,23 @@ def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
     """A 2 cm step up at x = 1 m under the 10 J trot: a front foot strikes the riser (the swing passes a few mm
     over the lower ground).  The scuff reflex senses the riser's push (back, harder than level ground's friction
     could, ``blocked_ratio``) and, holding the leg's angle while it lifts (``scuff_hold``, the default), the foot
-    rises over the edge: measured 0.89 of the planned speed over 4 s, max |φ| 3.7°.  Sweeping on into the riser
-    while lifting (``scuff_hold = False``) wedges the foot: 0.68 of the planned speed, 10.5°, the wedged foot
-    taken as a single-support stance (``single_support_after``); without that too 0.25 and 30.6°.  All without
-    the roughness margin, which lifts the later swings once a foothold on the step has been measured."""
+    rises over the edge: measured 0.89 of the planned speed over 4 s, max |φ| 2.8°.  Sweeping on into the riser
+    while lifting (``scuff_hold = False``) wedges the foot: 0.52 of the planned speed, 9.5°.  With the paper's
+    pitch stiffness (K_φφ = 10, ``pitch_damping_ratio = None``) the wedged foot is what single support
+    (``single_support_after``) takes: 0.68 and 10.5° with it, 0.25 and 30.6° without (the default's critically
+    damped pitch carries the trunk over it either way, 0.70 without single support).  All without the roughness
+    margin, which lifts the later swings once a foothold on the step has been measured."""
     hold = _run("trot", 0.02, {"roughness_margin": 0.0})
     push = _run("trot", 0.02, {"scuff_hold": False, "roughness_margin": 0.0})
-    bare = _run("trot", 0.02, {"scuff_hold": False, "roughness_margin": 0.0, "single_support_after": None})
     assert hold["fell"] is False and hold["mean_speed"] > 0.8 * hold["planned_speed"]
     assert push["mean_speed"] < hold["mean_speed"] - 0.1 * hold["planned_speed"]
     assert push["max_abs_pitch_deg"] > 2.0 * hold["max_abs_pitch_deg"]
+    paper = {"scuff_hold": False, "roughness_margin": 0.0, "pitch_damping_ratio": None}
+    single = _run("trot", 0.02, paper)
+    bare = _run("trot", 0.02, {**paper, "single_support_after": None})
     assert bare["mean_speed"] < 0.6 * bare["planned_speed"]
+    assert single["mean_speed"] > bare["mean_speed"] + 0.2 * bare["planned_speed"]
+    assert bare["max_abs_pitch_deg"] > 2.0 * single["max_abs_pitch_deg"]
 
 
 def test_a_late_end_reaches_for_the_lower_ground_of_a_step_down() -> None:
@@ -52,11 +58,15 @@ def test_the_roughness_margin_lifts_the_swings_once_a_foothold_errs() -> None:
     """A 2 cm step up under the 14 J trot, the fastest swing with the least clearance.  The first front foot on
     the upper level lands 2 cm above the ground line's prediction: the ground estimate's roughness (the RMS
     error of the recent footholds' predictions) jumps, and the swings clear the ground by 3 roughnesses more
-    (``roughness_margin``, the default).  Measured over 4 s: 0.95 of the planned speed, max |φ| 3.7°; without
-    the margin the other diagonal's front foot strikes the riser and the trunk pitches over at 1.62 s."""
+    (``roughness_margin``, the default).  Measured over 4 s: 0.94 of the planned speed, max |φ| 4.7°.  The
+    mechanism's own difference shows with the paper's pitch stiffness (K_φφ = 10, ``pitch_damping_ratio =
+    None``): with the margin 0.94, 6.4°; without it the other diagonal's front foot strikes the riser and the
+    trunk pitches over at 2.05 s (the default's critically damped pitch holds that strike: 0.89, 4.7°)."""
     margin = _run("trot", 0.02, {}, energy=14.0)
-    none = _run("trot", 0.02, {"roughness_margin": 0.0}, energy=14.0)
     assert margin["fell"] is False and margin["mean_speed"] > 0.8 * margin["planned_speed"]
+    paper = _run("trot", 0.02, {"pitch_damping_ratio": None}, energy=14.0)
+    none = _run("trot", 0.02, {"roughness_margin": 0.0, "pitch_damping_ratio": None}, energy=14.0)
+    assert paper["fell"] is False and paper["mean_speed"] > 0.8 * paper["planned_speed"]
     assert none["fell"] is True and "pitch" in none["fall_reason"]
 
 
