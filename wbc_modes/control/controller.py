@@ -34,13 +34,13 @@ from .flight import FlightController, late_ends, scuffs, time_to_touchdown
 from .flight_energy import FlightEnergy
 from .ground import GroundEstimate
 from .mode_controller import ModeController
-from .observer import SwingDisturbanceObserver
 from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
 from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .spring_adapt import SpringEstimator
 from .stance import StanceController
+from .swing_torques import SwingTorques
 from .state_machine import ContactEvent
 from .tick import ControlOutput, RobotState, TickState, control_output, joint_torque_forces
 
@@ -75,7 +75,8 @@ class WholeBodyController:
         qp: The torque-QP stack: tasks and constraints by name (``ctrl.qp.add(task)``, ``ctrl.qp.remove(name)``,
             ``ctrl.qp.names``).
         phase: The phase estimator: take-off rules by name (``add_rule`` / ``remove_rule`` / ``rule_names``).
-        flight: The swing-leg controller (eq. 19).
+        flight: The swing-leg controller (eq. 19): the swing schedule and targets.
+        swing_torques: Eq. (19)'s torques from those targets (spring feed-forward, disturbance observer, limits).
         plan: The gait plan of the current E^d (eq. 15).
     """
 
@@ -122,15 +123,12 @@ class WholeBodyController:
         self._jsign = np.repeat([float(robot.legs[n].sigma) for n in self.legs], 2)
         self._hip_xz = np.array([robot.legs[n].hip for n in self.legs])  # trunk frame (4, 2)
         self._hip_l = [(float(h[0]), float(h[1])) for h in self._hip_xz]
-        self._swing_masks: dict[tuple[str, ...], Array] = {}  # 1 on the swing legs' joints, per stance group
         self._end_leg = (int(np.argmin(is_front)), int(np.argmax(is_front)))  # a hind, a front leg
         self._front_l = is_front.tolist()
         self.foot_radius = float(desc.foot_radius)
         #: The ground under the robot from its stance feet (``settings.ground``; ``"flat"``: z = 0).
         self.ground = GroundEstimate(s.ground, self.foot_radius, s.ground_stances, s.roughness_stances)
         self.tau_limits = np.array(desc.torque_limit_vector() if s.tau_limits is None else s.tau_limits, dtype=np.float64)
-        #: Swing-leg disturbance observer (``SwingSettings.observer_time_constant``; built on first use).
-        self.observer: SwingDisturbanceObserver | None = None
         #: The springs' parameter estimate (``settings.spring_adaptation``; None: off, or no springs).
         self.spring_estimate: SpringEstimator | None = None
         if s.spring_adaptation > 0.0 and springs is not None:
@@ -146,6 +144,7 @@ class WholeBodyController:
         self.actuation_delay = 0
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
+        self.swing_torques = SwingTorques(self.flight, springs, self.spring_estimate, self.tau_limits, self._leg_idx)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
@@ -252,8 +251,7 @@ class WholeBodyController:
         self.qp.reset()
         self.ground.reset(0.0)
         self.flight_energy.end_flight()
-        if self.observer is not None:
-            self.observer.reset()
+        self.swing_torques.reset()
         if self.spring_estimate is not None:
             self.spring_estimate.reset()
         self._tau_prev_total[:] = 0.0
@@ -316,13 +314,14 @@ class WholeBodyController:
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction
         self._tau_prev_total[:] = tau_total
         se = self.spring_estimate
-        if self.observer is not None or se is not None:  # this tick's terms for the next tick's estimates
+        obs = self.swing_torques.observer
+        if obs is not None or se is not None:  # this tick's terms for the next tick's estimates
             if stance:
                 M, h = dyn.M, dyn.h
             else:
                 M, h = self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v)
-            if self.observer is not None:
-                self.observer.record(tick.t, tick.v, M, h, tau_total)
+            if obs is not None:
+                obs.record(tick.t, tick.v, M, h, tau_total)
             if se is not None:
                 if stance:
                     se.record(tick.t, tick.v, M, h, tau_total, dyn.J, [self._leg_idx[f] for f in dyn.feet],
@@ -448,33 +447,7 @@ class WholeBodyController:
         tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
                                  scuffing=scuff, blocked=blocked)
         q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)
-        mask = self._swing_masks.get(stance)
-        if mask is None:
-            mask = np.ones(8)
-            for leg in stance:
-                i = self._leg_idx[leg]
-                mask[2 * i:2 * i + 2] = 0.0
-            self._swing_masks[stance] = mask
-        f_k = -tick.tau_spring  # f_k = ∂U/∂q = -τ_spring at the measured q (eq. 19)
-        if fs.spring_feedforward == "target" and self.springs is not None:  # ∂U/∂q at the swing legs' targets
-            sw = mask > 0
-            q_ff = tick.qj.copy()
-            q_ff[sw] = q_des[sw]
-            tau_ff = self.springs.torques(q_ff)
-            if self.spring_estimate is not None:
-                tau_ff = tau_ff + self.spring_estimate.correction(self.springs, q_ff)
-            f_k = np.where(sw, -tau_ff, f_k)
-        tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
-        T_o = fs.observer_time_constant
-        if T_o > 0.0:  # minus the torque the model does not explain, on swing legs with unloaded feet
-            obs = self.observer
-            if obs is None or obs.time_constant != T_o:
-                self.observer = obs = SwingDisturbanceObserver(8, T_o, self.tau_limits)
-            free = np.repeat(tick.forces[:, 1] <= self.settings.contact.force_threshold, 2)
-            tau_fly = tau_fly - obs.update(tick.t, tick.v, (mask > 0) & free)
-        elif self.observer is not None:
-            self.observer = None
-        return q_des, np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
+        return q_des, self.swing_torques(tick, stance, q_des, thr)
 
     def leg_index(self, leg: str) -> int:
         """Index of ``leg`` in the controller's leg order (rows of ``foot_forces``, pairs of the joint vector)."""

@@ -1,0 +1,101 @@
+"""The swing legs' torques of one tick: eq. (19)'s PD with its spring feed-forward, less the disturbance
+observer's estimate, within the torque limits, zero on the stance legs.
+
+The targets come from :class:`~wbc_modes.control.flight.FlightController` (the swing schedule); this stage turns
+them into torques and owns what is kept from tick to tick for that: the swing-joint masks of each stance group and
+the swing legs' disturbance observer (:mod:`wbc_modes.control.observer`, built when
+``SwingSettings.observer_time_constant`` is set).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .flight import FlightController
+from .observer import SwingDisturbanceObserver
+from .tick import TickState
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..robot.springs import JointSprings
+    from .spring_adapt import SpringEstimator
+
+__all__ = ["SwingTorques"]
+
+Array = NDArray[np.float64]
+
+
+class SwingTorques:
+    """Eq. (19) torques of the swing legs (8 joints, the controller's leg order).
+
+    Args:
+        flight: The swing-leg controller (its settings and PD).
+        springs: The model's joint springs (``None``: a robot without springs).
+        spring_estimate: The plant's spring estimate (its correction joins the target feed-forward), or ``None``.
+        tau_limits: Motor torque limits (8,) [N m].
+        leg_index: Leg name → index in the controller's leg order.
+
+    Attributes:
+        observer: The swing legs' disturbance observer, or ``None`` (``observer_time_constant`` = 0).
+    """
+
+    def __init__(self, flight: FlightController, springs: JointSprings | None,
+                 spring_estimate: SpringEstimator | None, tau_limits: Array, leg_index: Mapping[str, int]) -> None:
+        self.flight = flight
+        self.springs = springs
+        self.spring_estimate = spring_estimate
+        self.tau_limits = tau_limits
+        self._leg_idx = dict(leg_index)
+        self._masks: dict[tuple[str, ...], Array] = {}  # 1 on the swing legs' joints, per stance group
+        self.observer: SwingDisturbanceObserver | None = None
+
+    def reset(self) -> None:
+        """Forget the observer's estimate (a new run)."""
+        if self.observer is not None:
+            self.observer.reset()
+
+    def mask(self, stance: tuple[str, ...]) -> Array:
+        """1 on the joints of the legs not in ``stance``, 0 on the stance legs' (8,) (cached per group)."""
+        mask = self._masks.get(stance)
+        if mask is None:
+            mask = np.ones(8)
+            for leg in stance:
+                i = self._leg_idx[leg]
+                mask[2 * i:2 * i + 2] = 0.0
+            self._masks[stance] = mask
+        return mask
+
+    def __call__(self, tick: TickState, stance: tuple[str, ...], q_des: Array, force_threshold: float) -> Array:
+        """The swing torques of this tick [N m] (8,): zeros on the stance legs.
+
+        Args:
+            tick: This tick's sensed state.
+            stance: The legs on the ground.
+            q_des: The swing targets in the robot's joint angles (8,) [rad].
+            force_threshold: δ_z [N] (the observer updates only on swing legs whose feet are below it).
+        """
+        fs = self.flight.settings
+        mask = self.mask(stance)
+        f_k = -tick.tau_spring  # f_k = ∂U/∂q = -τ_spring at the measured q (eq. 19)
+        if fs.spring_feedforward == "target" and self.springs is not None:  # ∂U/∂q at the swing legs' targets
+            sw = mask > 0
+            q_ff = tick.qj.copy()
+            q_ff[sw] = q_des[sw]
+            tau_ff = self.springs.torques(q_ff)
+            if self.spring_estimate is not None:
+                tau_ff = tau_ff + self.spring_estimate.correction(self.springs, q_ff)
+            f_k = np.where(sw, -tau_ff, f_k)
+        tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
+        T_o = fs.observer_time_constant
+        if T_o > 0.0:  # minus the torque the model does not explain, on swing legs with unloaded feet
+            obs = self.observer
+            if obs is None or obs.time_constant != T_o:
+                self.observer = obs = SwingDisturbanceObserver(8, T_o, self.tau_limits)
+            free = np.repeat(tick.forces[:, 1] <= force_threshold, 2)
+            tau_fly = tau_fly - obs.update(tick.t, tick.v, (mask > 0) & free)
+        elif self.observer is not None:
+            self.observer = None
+        return np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
