@@ -143,7 +143,9 @@ def test_the_committed_report_specs_match_their_data() -> None:
     sweep JSON (same ids): a re-run of the README's / notes' commands resumes instead of re-running."""
     docs = Path(__file__).resolve().parents[2] / "docs"
     pairs = {"robustness_sweep_reduced.toml": "robustness", "robustness_sweep.toml": "robustness_full",
-             "robustness_sweep_heightfield_seeds.toml": "robustness_heightfield_seeds"}
+             "robustness_sweep_heightfield_seeds.toml": "robustness_heightfield_seeds",
+             "robustness_sweep_pronk14_heightfield.toml": "robustness_pronk14_heightfield"}
+    assert {p.name for p in docs.glob("robustness_sweep*.toml")} == set(pairs)  # every committed spec, checked
     for spec_name, out in pairs.items():
         ids = {r["id"] for r in expand(load_spec(docs / spec_name))}
         data = json.loads((docs / out / "sweep.json").read_text())
