@@ -40,8 +40,8 @@ from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .spring_adapt import SpringEstimator
 from .stance import StanceController
-from .swing_torques import SwingTorques
 from .state_machine import ContactEvent
+from .swing_torques import SwingTorques
 from .tick import ControlOutput, RobotState, TickState, control_output, joint_torque_forces
 
 if TYPE_CHECKING:  # pragma: no cover
