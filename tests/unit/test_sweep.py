@@ -144,6 +144,7 @@ def test_the_committed_report_specs_match_their_data() -> None:
     docs = Path(__file__).resolve().parents[2] / "docs"
     pairs = {"robustness_sweep_reduced.toml": "robustness", "robustness_sweep.toml": "robustness_full",
              "robustness_sweep_heightfield_seeds.toml": "robustness_heightfield_seeds",
+             "robustness_sweep_heightfield_100.toml": "robustness_heightfield_100",
              "robustness_sweep_pronk14_heightfield.toml": "robustness_pronk14_heightfield"}
     assert {p.name for p in docs.glob("robustness_sweep*.toml")} == set(pairs)  # every committed spec, checked
     for spec_name, out in pairs.items():
