@@ -113,12 +113,14 @@ def test_add_remove_and_names_at_run_time():
     assert np.array_equal(p.C, ref.C[:-ref.n_a]) and np.array_equal(p.l, ref.l[:-ref.n_a])
     assert np.array_equal(p.A, ref.A) and np.array_equal(p.H, ref.H)
     # a custom task adds its weight on its joint only
-    stack.add(TorqueLimits()).add(JointAccelerationTask(4, target=2.0, weight=0.5))
+    stack.add(TorqueLimits())
+    base = stack.build(inp).copy()  # built here: the recording's g differs from it by rounding on another CPU
+    stack.add(JointAccelerationTask(4, target=2.0, weight=0.5))
     assert stack.names == (*DEFAULT_NAMES, "joint_acc")
     p = stack.build(inp)
-    dH = p.H - ref.H
+    dH = p.H - base.H
     assert dH[4, 4] == pytest.approx(0.5) and np.count_nonzero(dH) == 1
-    dg = p.g - ref.g
+    dg = p.g - base.g
     assert dg[4] == pytest.approx(-1.0) and np.count_nonzero(np.abs(dg) > 1e-14) == 1
     assert np.array_equal(p.C, ref.C)
 
