@@ -26,6 +26,8 @@ unless said otherwise:
   trunk wrench [N]; ``wrench_error_rms_Nm`` (*new*) the same for the pitch moment [N m].  Commanded: the mode
   controller's w (``ControlOutput.wrench``); delivered: ``M_b (v̇_b − v̇_b,p)`` of the applied stance torques with
   the stance feet fixed (:func:`sim.metrics.delivered_wrench`; for a solved QP its solution's, to 1e-8 N);
+  ``None`` for the pitch when the QP tracks it without its passive motion (``QPSettings.passive_axes``: its
+  target is then I_b φ̈ = w_φ, which this difference does not measure);
 * ``wrench_bound_active_fraction`` (*new*) — fraction of the stance ticks with a solved QP on which the friction
   cone or the minimum normal force binds on a stance foot (``|λ_x| ≥ μ λ_z − 1e-6`` or ``λ_z ≤ f_z,min + 1e-6``,
   ``ControlOutput.grf_qp`` against ``ctrl.settings.qp``);
@@ -191,6 +193,8 @@ class RobotSummaryMixin:
             ok = np.all(np.isfinite(w_del), axis=1)
             if np.any(ok):
                 out.update(mx.wrench_errors(w_del[ok], log["wrench"][idx][stance][ok]))
+                if not self.ctrl.settings.qp.passive_axes[2]:  # the QP's pitch target is I_b φ̈ = w_φ, not Δv̇_b
+                    out["wrench_error_rms_Nm"] = None
             solved = log["qp_ok"][idx] & stance  # the QP's own contact forces (a fallback's are the passive ones)
             qp = self.ctrl.settings.qp
             out.update(mx.bound_active_fraction(log["grf_qp"][idx][solved], log["stance_feet"][idx][solved],

@@ -87,3 +87,17 @@ def test_short_flight_pronk_tracks_the_planner_speed(energy):
     assert not s["fell"], s["fall_reason"]
     assert abs(s["mean_speed"] - planned) <= 0.15 * planned
     assert s["max_abs_pitch_deg"] <= 1.5
+
+
+def test_the_active_pitch_pronk_is_the_same_gait_on_level_ground():
+    """``preset=active_pitch`` cancels the springs' passive pitch moment in stance (``QPSettings.passive_axes``);
+    on level ground that moment is small and the gait is the default's (measured over 10 s at 10–16 J: speed and
+    CoT within 0.01, energy error within 0.1 %); its pitch-moment error is not defined (None)."""
+    base, act = run(14.0, 3.0), run(14.0, 3.0, preset="active_pitch")
+    assert not base["fell"] and not act["fell"], act["fall_reason"]
+    assert act["strides"] == base["strides"]
+    assert act["mean_speed"] == pytest.approx(base["mean_speed"], rel=0.01)
+    assert abs(act["energy_rms_error_rel"] - base["energy_rms_error_rel"]) <= 0.002
+    assert act["max_abs_pitch_deg"] <= 2.5
+    assert act["wrench_error_rms_Nm"] is None and base["wrench_error_rms_Nm"] >= 0.0
+    assert 0.0 <= act["wrench_error_rms_N"] <= 1.1 * base["wrench_error_rms_N"]  # measured 1.77 vs 2.14 N

@@ -196,6 +196,52 @@ def test_trunk_wrench_task_gradient_by_finite_differences():
     assert np.count_nonzero(H[3:]) == 0 and np.count_nonzero(g[3:]) == 0  # trunk block only
 
 
+def test_trunk_wrench_task_without_an_axis_passive_motion_by_finite_differences():
+    # passive_axes=(True, True, False): the pitch target is the wrench alone, M_b,φφ φ̈ = w_φ
+    _, _, inp, lay, passive, x = _context("pronk_default")
+    W = np.array([1.0, 1.0, 100.0])
+    task = TrunkWrenchTask(M_B, (0, 1, 2), W, passive_axes=(True, True, False))
+    P = np.array([1.0, 1.0, 0.0])
+
+    def cost(y):  # ½‖M_b (v̇_b - P v̇_b,p) - w‖²_W
+        e = M_B @ (y[:3] - P * passive.qdd[:3]) - inp.wrench
+        return 0.5 * e @ (W * e)
+
+    H, g = task.objective(lay, inp, passive)
+    np.testing.assert_allclose(H @ x + g, _fd_gradient(cost, x), rtol=1e-6, atol=1e-6)
+    assert abs(passive.qdd[2]) > 1e-3  # the recorded stance has a passive pitch acceleration to cancel
+    full = TrunkWrenchTask(M_B, (0, 1, 2), W)
+    H0, g0 = full.objective(lay, inp, passive)
+    np.testing.assert_array_equal(H, H0)  # the Hessian is the same; only the pitch target moves
+    assert g[2] - g0[2] == pytest.approx(W[2] * M_B[2, 2] ** 2 * passive.qdd[2], rel=1e-12)
+    np.testing.assert_array_equal(g[:2], g0[:2])
+
+
+def test_a_stack_without_the_passive_pitch_realises_the_wrench_as_the_pitch_acceleration():
+    _, _, inp = reference("pronk_default")
+    inp = inp._replace(wrench=np.array([0.0, 0.0, -0.5]))
+    solved = {}
+    for axes in ((True, True, True), (True, True, False)):
+        stack = default_stack(M_B, QPSettings(fz_min=0.0, passive_axes=axes))
+        sol = stack.solve(stack.build(inp))
+        assert sol.ok
+        solved[axes] = sol
+    sol_p = solve_passive(inp.M, inp.h, inp.J, inp.Jdot_v, inp.f_known)
+    # default: φ̈ ≈ φ̈_p + w_φ / I_b; without the passive pitch: φ̈ ≈ w_φ / I_b (both to the QP's trade-offs)
+    a_default, a_active = solved[(True, True, True)].qdd[2], solved[(True, True, False)].qdd[2]
+    assert abs(a_default - (sol_p[2] - 5.0)) < 0.05 * abs(sol_p[2] - 5.0)
+    assert abs(a_active - (-5.0)) < 0.05 * 5.0
+
+
+def test_passive_axes_are_validated_by_name():
+    for bad in ((True, True), (1, 1, 0), "ttf", None, (True, True, np.nan)):
+        with pytest.raises(ParameterError, match="passive_axes"):
+            QPSettings(passive_axes=bad)  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="passive_axes"):
+            TrunkWrenchTask(M_B, passive_axes=bad)  # type: ignore[arg-type]
+    assert QPSettings(passive_axes=[True, True, False]).passive_axes == (True, True, False)  # a list from TOML/JSON
+
+
 def test_contact_force_task_is_the_a_weighting_around_the_passive_forces():
     _, _, inp, lay, passive, x = _context("pronk_default")
     task = ContactForceTask(weight=1e-2, axes=(1.0, 1e-3))

@@ -219,3 +219,32 @@ def test_pitch_stiffness_on_the_controller(model):
     for bad in (0.0, -1.0, float("nan"), float("inf"), True, "1"):
         with pytest.raises(ParameterError, match="pitch_damping_ratio"):
             ModeGains(pitch_damping_ratio=bad)
+
+
+def test_the_active_pitch_pronk_and_the_controllers_check_of_passive_axes(model):
+    """The pronk's ``active_pitch`` variant leaves only the pitch out of the passive motion, critically damped; the
+    controller refuses ``passive_axes`` without x or z (the swing modes move along both) for either gait."""
+    import robots
+    from wbc_modes.control.controller import WholeBodyController
+    from wbc_modes.control.presets import preset
+    from wbc_modes.robot.model import RobotModel
+    from wbc_modes.robot.springs import JointSprings
+
+    desc = robots.load("elastic_quadruped")
+    robot, springs, lib = RobotModel(desc), JointSprings(desc), GaitLibrary(model.params, mu=0.8)
+    s = preset("pronk", "active_pitch")
+    assert s.qp.passive_axes == (True, True, False) and s.mode.pitch_damping_ratio == 1.0
+    assert preset("pronk").qp.passive_axes == preset("trot").qp.passive_axes == (True, True, True)
+    base = dataclasses.replace(s, qp=dataclasses.replace(s.qp, passive_axes=(True, True, True)),
+                               mode=dataclasses.replace(s.mode, pitch_damping_ratio=None))
+    d = preset("pronk")  # nothing else differs from the default pronk (its swing schedule: an equal new object)
+    assert repr(base.swing_schedule) == repr(d.swing_schedule)
+    assert dataclasses.replace(base, swing_schedule=d.swing_schedule) == d
+    ctrl = WholeBodyController(robot, springs, s, lib, energy=14.0)
+    assert ctrl.qp["trunk_wrench"].passive_axes == (True, True, False)
+    assert ctrl.mode.K[2, 2] == pytest.approx(ctrl.mode.D[2, 2] ** 2 / 4.0, rel=1e-12)
+    for gait in ("trot", "pronk"):
+        for axes, name in (((False, True, True), "x"), ((True, False, False), "z")):
+            bad = dataclasses.replace(preset(gait), qp=dataclasses.replace(preset(gait).qp, passive_axes=axes))
+            with pytest.raises(ParameterError, match=rf"passive_axes leaves out {name}, but the swing eigenmanifold moves along it"):
+                WholeBodyController(robot, springs, bad, lib, energy=14.0)

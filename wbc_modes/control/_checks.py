@@ -26,3 +26,21 @@ def _optional_nonneg(obj: object, *names: str) -> None:
     for name in names:
         if getattr(obj, name) is not None:
             _nonneg(obj, name)
+
+
+def check_passive_axes(manifold: object, passive_axes: tuple[bool, bool, bool], tol: float = 1e-9) -> None:
+    """Refuse ``QPSettings.passive_axes`` that leaves out an axis the mode moves along.
+
+    On such an axis the torque QP makes the trunk's acceleration the wrench alone, which is right only where the
+    mode's own acceleration is 0: an axis on which every orbit of ``manifold`` (its ``orbits``, each with
+    ``states`` (n, 6) = [x_b, ẋ_b]) stays within ``tol`` of 0 (the swing modes' pitch).
+    """
+    names = ("x", "z", "phi")
+    for k, passive in enumerate(passive_axes):
+        if passive:
+            continue
+        amp = max((float(abs(o.states[:, k]).max()) for o in manifold.orbits), default=0.0)  # type: ignore[attr-defined]
+        if not amp <= tol:
+            raise ParameterError(f"QPSettings.passive_axes leaves out {names[k]}, but the {manifold.mode} "  # type: ignore[attr-defined]
+                                 f"eigenmanifold moves along it (max |{names[k]}| = {amp:.3g} over its orbits); "
+                                 f"only an axis the mode does not move can be tracked without its passive motion")

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
+from ._checks import check_passive_axes
 from .delay import DelayEstimator
 from .flight import FlightController, late_ends, scuffs, time_to_touchdown
 from .flight_energy import FlightEnergy
@@ -148,6 +149,7 @@ class WholeBodyController:
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
+        check_passive_axes(gm.manifold, s.qp.passive_axes)
         self.qp = default_stack(self.reduced.M_b, s.qp)
         if springs is None and emulate_springs is None:  # closed-chain pair geometry for the fallback (k = 0)
             from ..robot.springs import JointSprings as _Springs

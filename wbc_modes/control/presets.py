@@ -31,6 +31,7 @@ __all__ = [
     "for_robot",
     "preset",
     "pronk",
+    "pronk_active_pitch",
     "pronk_anchored",
     "pronk_paper_anchors",
     "pronk_physics",
@@ -266,6 +267,26 @@ def pronk() -> ControllerSettings:
     return pronk_physics()
 
 
+def pronk_active_pitch() -> ControllerSettings:
+    """The default pronk with its pitch tracked without the passive pitch motion (``QPSettings.passive_axes`` =
+    (x, z passive, φ not)) and the pitch error critically damped (:data:`PITCH_DAMPING_RATIO`; K_φφ follows the
+    plan's D_φφ).
+
+    The pronk's mode does not move in pitch (φ ≡ 0 on its eigenmanifold), so its pitch acceleration is 0 and the
+    wrench of eq. (17) is the whole pitch target, I_b φ̈ = w_φ: the motors cancel the pitch moment of the springs.
+    On level ground that moment is small (the full robot's legs); on uneven ground the feet stand at different
+    heights, the two ends' springs are loaded unequally, and their moment is a disturbance eq. (17)'s PD saw only
+    through the rate it had built: the 14 J pronk on the 5 mm height field stood on one hind foot for a stance
+    (70 N on it, the front feet at the QP's 5 N) asking −9.4 N m of pitch moment while the trunk's nose-up rate
+    *grew* from 54 to 97°/s.  Measured on that field (seeds 0–199, 10 s, docs/robustness_notes.md): median max
+    |φ| of the runs that hold 9.9° → 8.1°; the runs that hold 168 → 173 of 200 (within the rate's ±2.6 %: the
+    falls are a different event, the front feet dragged into the bumps after a low take-off).  Not the default:
+    every committed report is of :func:`pronk`."""
+    base = pronk_physics()
+    return replace(base, qp=replace(base.qp, passive_axes=(True, True, False)),
+                   mode=replace(base.mode, pitch_damping_ratio=PITCH_DAMPING_RATIO))
+
+
 def trot_paper_anchors() -> ControllerSettings:
     """The anchored trot as measured before the QP bounds followed the contact threshold (f_z,min = 8 N) and
     before the ground was estimated from the stance feet (``ground="flat"``: z = 0, the paper's) and before the
@@ -285,11 +306,12 @@ def pronk_paper_anchors() -> ControllerSettings:
 PRESETS = {"trot": trot, "pronk": pronk}
 #: Preset factories by gait and variant: ``"default"`` and ``"physics"`` (swing settings from physics: what
 #: :data:`PRESETS` gives), ``"anchored"`` (the schedules measured at 10 / 14 J on the paper's robot) and
-#: ``"paper_anchors"`` (those with f_z,min = 8 N, the behaviour fixtures').
+#: ``"paper_anchors"`` (those with f_z,min = 8 N, the behaviour fixtures'); the pronk's ``"active_pitch"``
+#: (:func:`pronk_active_pitch`).
 VARIANTS = {
     "trot": {"default": trot, "physics": trot_physics, "anchored": trot_anchored, "paper_anchors": trot_paper_anchors},
     "pronk": {"default": pronk, "physics": pronk_physics, "anchored": pronk_anchored,
-              "paper_anchors": pronk_paper_anchors},
+              "paper_anchors": pronk_paper_anchors, "active_pitch": pronk_active_pitch},
 }
 
 

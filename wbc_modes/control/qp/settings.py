@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..._validate import positive
+from ..._validate import passive_axes_tuple, positive
 from ...errors import ParameterError
 
 __all__ = ["QPSettings", "TorqueQPWeights"]
@@ -57,6 +57,12 @@ class QPSettings:
         max_saved: Save at most this many failing problems per solver (≥ 0).
         reduce: Solve the QP with its equalities eliminated (:mod:`~wbc_modes.control.qp.reduce`, the n_a
             torques as variables) instead of the full problem.
+        passive_axes: Per trunk axis (x, z, φ), whether the mode controller's wrench acts on top of the passive
+            motion (``True``, eq. 17: the springs carry the mode, the wrench corrects it) or is the trunk's whole
+            acceleration target (``False``: the motors cancel the passive motion along that axis;
+            :class:`~wbc_modes.control.qp.tasks.TrunkWrenchTask`).  Only for an axis the mode does not move: the
+            controller refuses it for one its eigenmanifold moves along.  The pronk's ``active_pitch`` preset tracks its
+            pitch so.
     """
 
     mu: float = 0.8
@@ -70,8 +76,10 @@ class QPSettings:
     save_dir: str | Path | None = None
     max_saved: int = 20
     reduce: bool = False
+    passive_axes: tuple[bool, bool, bool] = (True, True, True)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "passive_axes", passive_axes_tuple(self.passive_axes, "QPSettings.passive_axes"))
         positive(self.mu, "QPSettings.mu")
         positive(self.fz_min, "QPSettings.fz_min [N]", allow_zero=True)
         if not float(self.fz_max) > float(self.fz_min):

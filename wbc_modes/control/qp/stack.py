@@ -318,7 +318,7 @@ def default_stack(M_b: ArrayLike, settings: QPSettings | None = None, *, base_id
                                    ineq_tol=s.ineq_tol, save_dir=s.save_dir, max_saved=s.max_saved,
                                    reduce=s.reduce)
     return QPStack([
-        TrunkWrenchTask(M_b, base_idx, w.task),
+        TrunkWrenchTask(M_b, base_idx, w.task, passive_axes=s.passive_axes),
         AccelerationRegularizationTask(w.qdd),
         ContactForceTask(w.force, w.force_axes),
         TorqueRegularizationTask(w.torque),

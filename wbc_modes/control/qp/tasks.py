@@ -38,7 +38,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..._validate import positive
+from ..._validate import passive_axes_tuple, positive
 from ...errors import ParameterError, QPError
 from .layout import QPLayout, check_name
 from .problem import PassiveSolution, QPInputs
@@ -124,21 +124,32 @@ class _GradientByAdd(Task):
 
 
 class TrunkWrenchTask(_GradientByAdd):
-    """``½‖M_b (v̇_b - v̇_b,p) - w‖²_W``: give the trunk the mode controller's wrench (eqs. 16-17).
+    """``½‖M_b (v̇_b - P v̇_b,p) - w‖²_W``: give the trunk the mode controller's wrench (eqs. 16-17).
 
     The wrench ``w = u_st + u_in`` acts *on top of* the passive motion, through the lumped trunk inertia:
-    ``H_bb = M_bᵀ W M_b``, ``g_b = -M_bᵀ W (M_b v̇_b,p + w)`` on the trunk coordinates ``b = (x, z, φ)``.
+    ``H_bb = M_bᵀ W M_b``, ``g_b = -M_bᵀ W (M_b P v̇_b,p + w)`` on the trunk coordinates ``b = (x, z, φ)``, with
+    ``P = diag(passive_axes)``.  On an axis left out of ``passive_axes`` the wrench is the trunk's whole
+    acceleration target, ``M_b v̇_b = w``: the motors cancel what the springs and gravity would do along it.  That
+    is for an axis the mode does not move (the swing modes' pitch, φ ≡ 0 on the manifold: the mode's acceleration
+    there is 0), where the passive motion is a disturbance — on uneven ground, feet at different heights load
+    the two ends' springs unequally and their pitch moment is not the mode's (see
+    :class:`~wbc_modes.control.qp.settings.QPSettings`).
 
     Args:
         M_b: Lumped trunk inertia diag(m, m, I_b) (3, 3) [kg, kg, kg m²] (§VI-A: ≈ diag(4.3, 4.3, 0.1)).
         base_idx: Indices in v of the trunk coordinates (x, z, φ).
         weights: Per-axis weights W [1/N², 1/N², 1/(N m)²].
         name: Name in the stack.
+        passive_axes: Per trunk axis (x, z, φ), whether the wrench acts on top of the passive motion.
     """
 
     def __init__(self, M_b: ArrayLike, base_idx: Sequence[int] = (0, 1, 2),
-                 weights: Sequence[float] = (1.0, 1.0, 100.0), name: str = "trunk_wrench") -> None:
+                 weights: Sequence[float] = (1.0, 1.0, 100.0), name: str = "trunk_wrench",
+                 passive_axes: Sequence[bool] = (True, True, True)) -> None:
         super().__init__(name)
+        self.passive_axes = passive_axes_tuple(passive_axes, "TrunkWrenchTask.passive_axes")
+        self._passive = np.array(self.passive_axes, dtype=np.float64)  # P's diagonal
+        self._all_passive = all(self.passive_axes)
         Mb = np.asarray(M_b, dtype=np.float64)
         if Mb.shape != (3, 3) or not np.all(np.isfinite(Mb)):
             raise ParameterError(f"M_b must be a finite (3, 3) matrix, got shape {Mb.shape}")
@@ -164,7 +175,9 @@ class TrunkWrenchTask(_GradientByAdd):
 
 
     def add_gradient(self, g: Array, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> None:
-        target = self.M_b @ passive.qdd[self._base] + np.asarray(inputs.wrench, dtype=np.float64)
+        qdd_p = passive.qdd[self._base]
+        target = self.M_b @ (qdd_p if self._all_passive else self._passive * qdd_p) + np.asarray(inputs.wrench,
+                                                                                                 dtype=np.float64)
         g[self._base] += -self.M_b.T @ (self.weights * target)
 
 
