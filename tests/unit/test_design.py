@@ -283,10 +283,12 @@ def test_solo8_has_no_design_its_motors_can_hold():
     assert e.value.constraint in ("swing_torque", "spring_torque", "retract_torque") and e.value.units == "N m"
 
 
+@pytest.mark.slow
 def test_solo8_has_no_design_even_with_half_the_clearance_and_the_whole_torque():
     """The Solo8 block is the motors, not a margin of ours: with a 1 cm swing clearance (not 2 cm) and the swing
     pair allowed the full τ_max (not 0.8 τ_max) the search still ends on the swing pair's torque (2.89 N m
-    needed at r = 0.129 m, 2.7 N m available)."""
+    needed at r = 0.129 m, 2.7 N m available).  Slow (109 s of a 13 min default suite on a 2-core AVX2 machine),
+    as its default-settings twin above; the default suite keeps the refusal's path (``too_weak_motors``)."""
     relaxed = DesignSettings(swing_clearance=0.01, swing_torque_fraction=1.0)
     with pytest.raises(DesignInfeasibleError) as e:
         design_springs("solo8", (0.36, 0.6), MU, settings=relaxed, reference=False)
