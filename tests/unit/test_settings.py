@@ -246,5 +246,6 @@ def test_the_active_pitch_pronk_and_the_controllers_check_of_passive_axes(model)
     for gait in ("trot", "pronk"):
         for axes, name in (((False, True, True), "x"), ((True, False, False), "z")):
             bad = dataclasses.replace(preset(gait), qp=dataclasses.replace(preset(gait).qp, passive_axes=axes))
-            with pytest.raises(ParameterError, match=rf"passive_axes leaves out {name}, but the swing eigenmanifold moves along it"):
+            msg = rf"passive_axes leaves out {name}, but the swing eigenmanifold moves along it"
+            with pytest.raises(ParameterError, match=msg):
                 WholeBodyController(robot, springs, bad, lib, energy=14.0)

@@ -4,6 +4,7 @@ naming the class, the field and the bad value)."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from ..errors import ParameterError
 
@@ -28,7 +29,7 @@ def _optional_nonneg(obj: object, *names: str) -> None:
             _nonneg(obj, name)
 
 
-def check_passive_axes(manifold: object, passive_axes: tuple[bool, bool, bool], tol: float = 1e-9) -> None:
+def check_passive_axes(manifold: Any, passive_axes: tuple[bool, bool, bool], tol: float = 1e-9) -> None:
     """Refuse ``QPSettings.passive_axes`` that leaves out an axis the mode moves along.
 
     On such an axis the torque QP makes the trunk's acceleration the wrench alone, which is right only where the
@@ -36,11 +37,12 @@ def check_passive_axes(manifold: object, passive_axes: tuple[bool, bool, bool], 
     ``states`` (n, 6) = [x_b, ẋ_b]) stays within ``tol`` of 0 (the swing modes' pitch).
     """
     names = ("x", "z", "phi")
+    orbits, mode = manifold.orbits, manifold.mode
     for k, passive in enumerate(passive_axes):
         if passive:
             continue
-        amp = max((float(abs(o.states[:, k]).max()) for o in manifold.orbits), default=0.0)  # type: ignore[attr-defined]
+        amp = max((float(abs(o.states[:, k]).max()) for o in orbits), default=0.0)
         if not amp <= tol:
-            raise ParameterError(f"QPSettings.passive_axes leaves out {names[k]}, but the {manifold.mode} "  # type: ignore[attr-defined]
-                                 f"eigenmanifold moves along it (max |{names[k]}| = {amp:.3g} over its orbits); "
-                                 f"only an axis the mode does not move can be tracked without its passive motion")
+            raise ParameterError(f"QPSettings.passive_axes leaves out {names[k]}, but the {mode} eigenmanifold "
+                                 f"moves along it (max |{names[k]}| = {amp:.3g} over its orbits); only an axis "
+                                 f"the mode does not move can be tracked without its passive motion")
