@@ -14,9 +14,9 @@ periodicity residual ``|y(2 t_h) - y(0)|`` is then measured on the full period, 
 monodromy matrix (Floquet multipliers).  Newton's sensitivities come from the variational equations
 ``δq̈ = -M_b⁻¹ K(q) δq`` integrated alongside the state (``K`` the analytic Hessian of the potential).
 
-Integration uses a fixed-step 8th-order Dormand–Prince scheme (DOP853 coefficients) vectorised over a
-batch of orbits, so that a whole family is refined in one sweep.  Tests compare the orbits against
-scipy's adaptive DOP853 at tight tolerances.
+Integration uses a fixed-step 8th-order Dormand–Prince scheme (DOP853 coefficients) over a batch of
+orbits (compiled, :mod:`~wbc_modes.modes._shooting_kernel`), so that a whole family is refined in one
+sweep.  Tests compare the orbits against scipy's adaptive DOP853 at tight tolerances.
 """
 
 from __future__ import annotations
@@ -120,6 +120,9 @@ def integrate(
 ) -> tuple[Array, Array, Array | None, Array | None]:
     """Integrate ``Ÿ = f(Y)`` (positions and their sensitivities) over ``[0, t_end]`` for a batch.
 
+    Compiled (:mod:`wbc_modes.modes._shooting_kernel`, numba; one orbit at a time on plain floats): the batch
+    loop in numpy spent most of a spring design search here (Python overhead on (B, 3, m)-arrays).
+
     Args:
         model: The reduced model (eq. 7, u_p = 0).
         Y0: Positions ``[q | δq]`` (B, 3, m): column 0 the state, the others sensitivity columns.
@@ -132,32 +135,11 @@ def integrate(
         ``(Y, V, Ys, Vs)``: final positions/velocities and, if ``record``, the states at every step
         (n_steps + 1, B, 3) each (sensitivities are not recorded).
     """
-    Y = np.array(Y0, dtype=float)
-    V = np.array(V0, dtype=float)
-    h = (np.asarray(t_end, dtype=float) / n_steps)[:, None, None]
-    _A, _B, _NS = _tableau()
-    KY = np.empty((_NS,) + Y.shape)
-    KV = np.empty((_NS,) + Y.shape)
-    Ys = Vs = None
-    if record:
-        Ys = np.empty((n_steps + 1,) + Y.shape[:2])
-        Vs = np.empty_like(Ys)
-        Ys[0], Vs[0] = Y[:, :, 0], V[:, :, 0]
-    for step in range(n_steps):
-        for i in range(_NS):
-            if i == 0:
-                Yi, Vi = Y, V
-            else:
-                a = _A[i, :i]
-                Yi = Y + h * np.tensordot(a, KY[:i], axes=1)
-                Vi = V + h * np.tensordot(a, KV[:i], axes=1)
-            KY[i] = Vi
-            KV[i] = _deriv(model, Yi)
-        Y = Y + h * np.tensordot(_B, KY, axes=1)
-        V = V + h * np.tensordot(_B, KV, axes=1)
-        if record:
-            Ys[step + 1], Vs[step + 1] = Y[:, :, 0], V[:, :, 0]  # type: ignore[index]
-    return Y, V, Ys, Vs
+    from ._shooting_kernel import integrate_batch  # numba: compiled on first use, cached on disk
+
+    _A, _B, _ = _tableau()
+    return integrate_batch(model, np.asarray(Y0, dtype=float), np.asarray(V0, dtype=float),
+                           np.asarray(t_end, dtype=float), int(n_steps), _A, _B, record)
 
 
 def steps_for(model: ReducedModel, t_end: float, steps_per_radian: float) -> int:

@@ -1,0 +1,92 @@
+"""The compiled shooting integrator (wbc_modes.modes._shooting_kernel) against independent references: its
+right-hand side against ReducedModel.spring_gradient_and_stiffness, its fixed-step DOP853 against the
+vectorised numpy loop it replaced and against scipy's adaptive DOP853, its sensitivities against finite
+differences."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from wbc_modes.modes import _shooting_kernel as kernel
+from wbc_modes.modes.shooting import _deriv, _tableau, integrate
+from wbc_modes.params import SagittalParams
+from wbc_modes.reduced.model import ReducedModel
+
+
+@pytest.fixture(scope="module")
+def model():
+    return ReducedModel(SagittalParams.paper())
+
+
+def _states(model, n, rng):
+    q = model.equilibrium() + rng.uniform([-0.04, -0.02, -0.15], [0.04, 0.02, 0.15], size=(n, 3))
+    return q
+
+
+def numpy_integrate(model, Y0, V0, t_end, n_steps):
+    """The batch loop the kernel replaced (numpy, vectorised over orbits): the reference."""
+    Y, V = np.array(Y0, dtype=float), np.array(V0, dtype=float)
+    h = (np.asarray(t_end, dtype=float) / n_steps)[:, None, None]
+    A, B, ns = _tableau()
+    KY, KV = np.empty((ns,) + Y.shape), np.empty((ns,) + Y.shape)
+    for _ in range(n_steps):
+        for i in range(ns):
+            Yi = Y if i == 0 else Y + h * np.tensordot(A[i, :i], KY[:i], axes=1)
+            Vi = V if i == 0 else V + h * np.tensordot(A[i, :i], KV[:i], axes=1)
+            KY[i], KV[i] = Vi, _deriv(model, Yi)
+        Y = Y + h * np.tensordot(B, KY, axes=1)
+        V = V + h * np.tensordot(B, KV, axes=1)
+    return Y, V
+
+
+def test_right_hand_side_matches_the_model(model):
+    rng = np.random.default_rng(0)
+    q = _states(model, 50, rng)
+    Y = np.concatenate([q[:, :, None], rng.normal(size=(50, 3, 3))], axis=2)
+    got = kernel.deriv(model, Y)
+    grad, K = model.spring_gradient_and_stiffness(q)
+    minv = np.diag(model.M_b_inv)
+    np.testing.assert_allclose(got[:, :, 0], -(model.gravity_force + grad) * minv, rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(got[:, :, 1:], -minv[None, :, None] * (K @ Y[:, :, 1:]), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(got, _deriv(model, Y), rtol=1e-12, atol=1e-9)
+
+
+def test_integration_matches_the_numpy_loop_and_records(model):
+    rng = np.random.default_rng(1)
+    q = _states(model, 6, rng)
+    Y0 = np.concatenate([q[:, :, None], np.broadcast_to(np.eye(3), (6, 3, 3))], axis=2)
+    V0 = np.zeros_like(Y0)
+    t = rng.uniform(0.05, 0.2, size=6)
+    Y, V, Ys, Vs = integrate(model, Y0, V0, t, 120, record=True)
+    Yr, Vr = numpy_integrate(model, Y0, V0, t, 120)
+    np.testing.assert_allclose(Y, Yr, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(V, Vr, rtol=1e-12, atol=1e-11)
+    assert Ys.shape == Vs.shape == (121, 6, 3)
+    np.testing.assert_array_equal(Ys[0], q)
+    np.testing.assert_array_equal(Ys[-1], Y[:, :, 0])
+    np.testing.assert_array_equal(Vs[-1], V[:, :, 0])
+    assert integrate(model, Y0, V0, t, 10)[2] is None
+
+
+def test_integration_matches_scipy_and_finite_differences(model):
+    q0 = model.equilibrium() + np.array([0.03, 0.01, 0.05])
+    T = 0.15
+    Y0 = np.concatenate([q0[None, :, None], np.eye(3)[None]], axis=2)
+    Y, V, _, _ = integrate(model, Y0, np.zeros_like(Y0), np.array([T]), 400)
+
+    def f(_t, y):
+        return np.concatenate([y[3:], model.accel_double_support(y[:3])])
+
+    y0 = np.concatenate([q0, np.zeros(3)])
+    ref = solve_ivp(f, (0.0, T), y0, method="DOP853", rtol=1e-13, atol=1e-14).y[:, -1]
+    np.testing.assert_allclose(Y[0, :, 0], ref[:3], atol=1e-11)
+    np.testing.assert_allclose(V[0, :, 0], ref[3:], atol=1e-10)
+    eps = 1e-6  # ∂q(T)/∂q0 by central differences of the kernel's own state
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = eps
+        Yp = integrate(model, (q0 + d)[None, :, None], np.zeros((1, 3, 1)), np.array([T]), 400)[0][0, :, 0]
+        Ym = integrate(model, (q0 - d)[None, :, None], np.zeros((1, 3, 1)), np.array([T]), 400)[0][0, :, 0]
+        np.testing.assert_allclose(Y[0, :, 1 + j], (Yp - Ym) / (2 * eps), atol=1e-6)

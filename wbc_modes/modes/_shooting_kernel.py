@@ -1,0 +1,170 @@
+"""Compiled fixed-step DOP853 integration of the passive double-support dynamics and its sensitivities.
+
+The shooting method's hot path (:func:`wbc_modes.modes.shooting.integrate`, numba): eq. (7), u_p = 0,
+``M_b q̈ = -g(z) - ∂U_k/∂q``, and the variational equations ``δq̈ = -M_b⁻¹ K(q) δq`` (K the Hessian of
+the potential) for a batch of orbits, on plain floats, one orbit at a time.  The spring gradient and Hessian
+are the formulas of :meth:`~wbc_modes.reduced.model.ReducedModel.spring_gradient_and_stiffness` (eqs. 5,
+10) written out per leg; ``tests/unit/test_shooting_kernel.py`` checks :func:`deriv` against that method at
+random states and the integration against the vectorised numpy loop it replaced, scipy's adaptive DOP853 and
+finite differences.
+
+Measured (one run each, same machine and load): ``wbc-modes design --robot elastic_quadruped --speeds 0.5
+1.1`` from an empty manifold cache took 169 s with the numpy loop (≈ 70 % of it in ``integrate``: Python
+overhead on (B, 3, m)-arrays, 12 stages per step) and 64 s with this kernel, with the same design.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from ..reduced.model import _HIP_SIGN, ReducedModel
+
+__all__ = ["deriv", "integrate_batch", "pack"]
+
+Array = NDArray[np.float64]
+
+# parameter layout: a, k_α, k_r, r0, M_b⁻¹ (3), g(z) (3), hip signs (2), feet [x_h, z_h, x_f, z_f]
+_N_PARAMS = 16
+
+_jit = numba.njit(cache=True, fastmath=False, nogil=True)
+
+
+def pack(model: ReducedModel) -> Array:
+    """The model's parameters as the kernel's float array (the default feet, as the shooting method uses)."""
+    p = model.params
+    out = np.empty(_N_PARAMS)
+    out[0:4] = (p.a, p.k_alpha, p.k_r, p.r0)
+    out[4:7] = np.diag(model.M_b_inv)
+    out[7:10] = model.gravity_force
+    out[10:12] = _HIP_SIGN
+    out[12:16] = np.asarray(model.default_feet, dtype=np.float64).reshape(4)
+    return out
+
+
+@_jit
+def _accel(prm: Array, Y: Array, out: Array) -> None:  # pragma: no cover - compiled
+    """d²Y/dt² of one orbit: ``Y`` (3, m) positions and sensitivity columns -> ``out`` (3, m)."""
+    a, ka, kr, r0 = prm[0], prm[1], prm[2], prm[3]
+    x, z, phi = Y[0, 0], Y[1, 0], Y[2, 0]
+    c, s = math.cos(phi), math.sin(phi)
+    g0 = g1 = g2 = 0.0
+    k00 = k01 = k11 = k02 = k12 = k22 = 0.0
+    for j in range(2):
+        ca = prm[10 + j] * a
+        sx = x + ca * c - prm[12 + 2 * j]
+        sz = z + ca * s - prm[13 + 2 * j]
+        alpha = -math.atan2(sx, sz)
+        r = math.hypot(sx, sz)
+        dx, dz = -ca * s, ca * c  # ∂s/∂φ
+        d2x, d2z = -ca * c, -ca * s  # ∂²s/∂φ²
+        ir2 = 1.0 / (r * r)
+        ir = r * ir2
+        ux, uz = sx * ir, sz * ir  # ∂r/∂s
+        ax, az = -sz * ir2, sx * ir2  # ∂α/∂s
+        w_a = ka * alpha
+        w_r = kr * (r - r0)
+        c2 = 2.0 * ax * az
+        Axx = ka * ax * ax + kr * ux * ux - w_a * c2 + w_r * uz * uz * ir
+        Azz = ka * az * az + kr * uz * uz + w_a * c2 + w_r * ux * ux * ir
+        Axz = ka * ax * az + kr * ux * uz + w_a * (ax * ax - az * az) - w_r * ux * uz * ir
+        gx = w_a * ax + w_r * ux
+        gz = w_a * az + w_r * uz
+        g0 += gx
+        g1 += gz
+        g2 += gx * dx + gz * dz
+        k00 += Axx
+        k01 += Axz
+        k11 += Azz
+        k02 += Axx * dx + Axz * dz
+        k12 += Axz * dx + Azz * dz
+        k22 += Axx * dx * dx + 2.0 * Axz * dx * dz + Azz * dz * dz + gx * d2x + gz * d2z
+    m0, m1, m2 = prm[4], prm[5], prm[6]
+    out[0, 0] = -(prm[7] + g0) * m0
+    out[1, 0] = -(prm[8] + g1) * m1
+    out[2, 0] = -(prm[9] + g2) * m2
+    for k in range(1, Y.shape[1]):
+        y0, y1, y2 = Y[0, k], Y[1, k], Y[2, k]
+        out[0, k] = -m0 * (k00 * y0 + k01 * y1 + k02 * y2)
+        out[1, k] = -m1 * (k01 * y0 + k11 * y1 + k12 * y2)
+        out[2, k] = -m2 * (k02 * y0 + k12 * y1 + k22 * y2)
+
+
+@_jit
+def _deriv_batch(prm: Array, Y: Array) -> Array:  # pragma: no cover - compiled
+    out = np.empty_like(Y)
+    for b in range(Y.shape[0]):
+        _accel(prm, Y[b], out[b])
+    return out
+
+
+def deriv(model: ReducedModel, Y: Array) -> Array:
+    """d²Y/dt² (B, 3, m) of positions + sensitivities ``Y`` (B, 3, m): the right-hand side the kernel
+    integrates."""
+    return _deriv_batch(pack(model), np.ascontiguousarray(Y, dtype=np.float64))
+
+
+@_jit
+def _integrate(prm: Array, Y0: Array, V0: Array, t_end: Array, n_steps: int, A: Array, bw: Array,
+               record: bool, Ys: Array, Vs: Array) -> tuple[Array, Array]:  # pragma: no cover - compiled
+    B, n, m = Y0.shape
+    ns = bw.shape[0]
+    Yout = np.empty_like(Y0)
+    Vout = np.empty_like(V0)
+    KY = np.empty((ns, n, m))
+    KV = np.empty((ns, n, m))
+    Yi = np.empty((n, m))
+    Vi = np.empty((n, m))
+    for b in range(B):
+        Y = Y0[b].copy()
+        V = V0[b].copy()
+        h = t_end[b] / n_steps
+        if record:
+            for i in range(n):
+                Ys[0, b, i] = Y[i, 0]
+                Vs[0, b, i] = V[i, 0]
+        for step in range(n_steps):
+            for st in range(ns):
+                for i in range(n):
+                    for k in range(m):
+                        ay = 0.0
+                        av = 0.0
+                        for q in range(st):
+                            ay += A[st, q] * KY[q, i, k]
+                            av += A[st, q] * KV[q, i, k]
+                        Yi[i, k] = Y[i, k] + h * ay
+                        Vi[i, k] = V[i, k] + h * av
+                        KY[st, i, k] = Vi[i, k]
+                _accel(prm, Yi, KV[st])
+            for i in range(n):
+                for k in range(m):
+                    sy = 0.0
+                    sv = 0.0
+                    for q in range(ns):
+                        sy += bw[q] * KY[q, i, k]
+                        sv += bw[q] * KV[q, i, k]
+                    Y[i, k] += h * sy
+                    V[i, k] += h * sv
+            if record:
+                for i in range(n):
+                    Ys[step + 1, b, i] = Y[i, 0]
+                    Vs[step + 1, b, i] = V[i, 0]
+        Yout[b] = Y
+        Vout[b] = V
+    return Yout, Vout
+
+
+def integrate_batch(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_steps: int, A: Array,
+                    bw: Array, record: bool) -> tuple[Array, Array, Array | None, Array | None]:
+    """The compiled integration behind :func:`wbc_modes.modes.shooting.integrate` (same arguments and results;
+    ``A``, ``bw`` the DOP853 tableau)."""
+    Y0 = np.ascontiguousarray(Y0, dtype=np.float64)
+    V0 = np.ascontiguousarray(V0, dtype=np.float64)
+    t = np.ascontiguousarray(np.broadcast_to(np.asarray(t_end, dtype=np.float64), Y0.shape[:1]))
+    shape = (n_steps + 1, Y0.shape[0], Y0.shape[1]) if record else (0, 0, 0)
+    Ys, Vs = np.empty(shape), np.empty(shape)
+    Y, V = _integrate(pack(model), Y0, V0, t, int(n_steps), A, bw, bool(record), Ys, Vs)
+    return Y, V, (Ys if record else None), (Vs if record else None)
