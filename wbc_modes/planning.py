@@ -146,13 +146,10 @@ class GaitPlanner:
         """Dense re-integration of one full period from the turning point (double support, eq. 7)."""
         from scipy.integrate import solve_ivp  # slow to import: only when a plan is computed
 
-        model = self.model
-
-        def rhs(_t: float, y: Array) -> Array:
-            return np.concatenate([y[3:], model.accel_double_support(y[:3])])
+        from .modes._shooting_kernel import double_support_rhs  # compiled eq. (7), u_p = 0
 
         sol = solve_ivp(
-            rhs, (0.0, float(orbit.period)), np.asarray(orbit.states[0], dtype=float), method="DOP853",
+            double_support_rhs(self.model), (0.0, float(orbit.period)), np.asarray(orbit.states[0], dtype=float), method="DOP853",
             rtol=self.rtol, atol=self.rtol * 1e-2, dense_output=True,
         )
         if not sol.success:  # pragma: no cover - DOP853 on a smooth system

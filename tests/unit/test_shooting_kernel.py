@@ -53,6 +53,15 @@ def test_right_hand_side_matches_the_model(model):
     np.testing.assert_allclose(got, _deriv(model, Y), rtol=1e-12, atol=1e-9)
 
 
+def test_the_planners_right_hand_side_matches_the_model(model):
+    f = kernel.double_support_rhs(model)
+    rng = np.random.default_rng(2)
+    for q in _states(model, 20, rng):
+        y = np.concatenate([q, rng.normal(size=3)])
+        np.testing.assert_allclose(f(0.0, y), np.concatenate([y[3:], model.accel_double_support(q)]),
+                                   rtol=1e-13, atol=1e-12)
+
+
 def test_integration_matches_the_numpy_loop_and_records(model):
     rng = np.random.default_rng(1)
     q = _states(model, 6, rng)

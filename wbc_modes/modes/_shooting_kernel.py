@@ -8,14 +8,17 @@ are the formulas of :meth:`~wbc_modes.reduced.model.ReducedModel.spring_gradient
 random states and the integration against the vectorised numpy loop it replaced, scipy's adaptive DOP853 and
 finite differences.
 
-Measured (one run each, same machine and load): ``wbc-modes design --robot elastic_quadruped --speeds 0.5
-1.1`` from an empty manifold cache took 169 s with the numpy loop (≈ 70 % of it in ``integrate``: Python
-overhead on (B, 3, m)-arrays, 12 stages per step) and 64 s with this kernel, with the same design.
+:func:`double_support_rhs` is the same right-hand side for scipy's adaptive ``solve_ivp`` (the planner's dense
+re-integration of an orbit, eq. 15).  Measured (one run each, same machine and load): ``wbc-modes design
+--robot elastic_quadruped --speeds 0.5 1.1`` from an empty manifold cache took 169 s with the numpy loop
+(≈ 70 % of it in ``integrate``: Python overhead on (B, 3, m)-arrays, 12 stages per step), 64 s with this
+kernel and 19 s with the planner's right-hand side compiled too; the same design to every digit.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numba
 import numpy as np
@@ -23,7 +26,7 @@ from numpy.typing import NDArray
 
 from ..reduced.model import _HIP_SIGN, ReducedModel
 
-__all__ = ["deriv", "integrate_batch", "pack"]
+__all__ = ["deriv", "double_support_rhs", "integrate_batch", "pack"]
 
 Array = NDArray[np.float64]
 
@@ -105,6 +108,32 @@ def deriv(model: ReducedModel, Y: Array) -> Array:
     """d²Y/dt² (B, 3, m) of positions + sensitivities ``Y`` (B, 3, m): the right-hand side the kernel
     integrates."""
     return _deriv_batch(pack(model), np.ascontiguousarray(Y, dtype=np.float64))
+
+
+@_jit
+def _rhs(prm: Array, y: Array) -> Array:  # pragma: no cover - compiled
+    Y = np.empty((3, 1))
+    acc = np.empty((3, 1))
+    for i in range(3):
+        Y[i, 0] = y[i]
+    _accel(prm, Y, acc)
+    out = np.empty(6)
+    for i in range(3):
+        out[i] = y[3 + i]
+        out[3 + i] = acc[i, 0]
+    return out
+
+
+def double_support_rhs(model: ReducedModel) -> Callable[[float, Array], Array]:
+    """``f(t, y) = [ẋ_b, ẍ_b]`` of eq. (7) with u_p = 0 at the model's default feet, compiled: the right-hand
+    side of :meth:`~wbc_modes.reduced.model.ReducedModel.accel_double_support` for scipy's ``solve_ivp``
+    (the planner's dense re-integration of an orbit)."""
+    prm = pack(model)
+
+    def f(_t: float, y: Array) -> Array:
+        return _rhs(prm, np.asarray(y, dtype=np.float64))
+
+    return f
 
 
 @_jit
