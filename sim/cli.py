@@ -423,7 +423,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     from sim.runner import write_json
     from wbc_modes.design import design_springs
 
-    _say(f"designing springs for {args.robot} at {v_min:g}-{v_max:g} m/s, mu = {args.mu:g} (a minute or two)")
+    _say(f"designing springs for {args.robot} at {v_min:g}-{v_max:g} m/s, mu = {args.mu:g} (tens of seconds)")
     try:
         res = design_springs(args.robot, (v_min, v_max), args.mu)
     except DesignInfeasibleError as exc:

@@ -6,8 +6,9 @@ about their common CoM, which sits 6.9 mm below the hip line; Table I rounds to 
 shoulders' hip_x, exactly Table I's).  Locking every link instead adds the shanks: m = 4.53 kg.
 
 Design: the paper's robot for 0.5–1.1 m/s at μ = 0.8, Table I's springs checked by the same checker as the
-reference (the design takes about a minute).  The impossible requests run the full search to its end
-(minutes): ``slow``; a one-point search checks the same error path quickly.
+reference (the design takes ≈ 20 s).  The impossible requests run the full search to its end (15–35 s):
+``slow``, but Solo8's two refusals (README, "Bring your own robot"); a one-point search checks the same error
+path quickly.
 """
 
 from __future__ import annotations
@@ -202,7 +203,7 @@ def test_too_weak_motors_raise_with_the_torque_named(eq):
 # ---------------------------------------------------------------------------------------------- the search
 @pytest.fixture(scope="module")
 def paper_design(designer):
-    """The design for 0.5-1.1 m/s at mu = 0.8 (about a minute: the search's manifolds are computed once)."""
+    """The design for 0.5-1.1 m/s at mu = 0.8 (≈ 20 s: the search's manifolds are computed once)."""
     return designer.design()
 
 
@@ -274,7 +275,6 @@ def test_design_runs_on_a_user_variant(tmp_path):
     assert res.r0 == pytest.approx(0.775 * 0.26)  # the box centre in r0 / r_max
 
 
-@pytest.mark.slow
 def test_solo8_has_no_design_its_motors_can_hold():
     """Solo8's 2.7 N m motors cannot hold legs against springs that carry its trunk (README, "Bring your own
     robot"): the search ends on a torque constraint, the swing pair's at its clearance length."""
@@ -283,12 +283,12 @@ def test_solo8_has_no_design_its_motors_can_hold():
     assert e.value.constraint in ("swing_torque", "spring_torque", "retract_torque") and e.value.units == "N m"
 
 
-@pytest.mark.slow
 def test_solo8_has_no_design_even_with_half_the_clearance_and_the_whole_torque():
     """The Solo8 block is the motors, not a margin of ours: with a 1 cm swing clearance (not 2 cm) and the swing
     pair allowed the full τ_max (not 0.8 τ_max) the search still ends on the swing pair's torque (2.89 N m
-    needed at r = 0.129 m, 2.7 N m available).  Slow (109 s of a 13 min default suite on a 2-core AVX2 machine),
-    as its default-settings twin above; the default suite keeps the refusal's path (``too_weak_motors``)."""
+    needed at r = 0.129 m, 2.7 N m available).  Both Solo8 searches are in the default suite again since the
+    shooting integrator and the planner's right-hand side are compiled (this one took 109 s on a 2-core AVX2
+    machine before, 14 s after)."""
     relaxed = DesignSettings(swing_clearance=0.01, swing_torque_fraction=1.0)
     with pytest.raises(DesignInfeasibleError) as e:
         design_springs("solo8", (0.36, 0.6), MU, settings=relaxed, reference=False)

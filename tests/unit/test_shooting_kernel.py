@@ -25,22 +25,6 @@ def _states(model, n, rng):
     return q
 
 
-def numpy_integrate(model, Y0, V0, t_end, n_steps):
-    """The batch loop the kernel replaced (numpy, vectorised over orbits): the reference."""
-    Y, V = np.array(Y0, dtype=float), np.array(V0, dtype=float)
-    h = (np.asarray(t_end, dtype=float) / n_steps)[:, None, None]
-    A, B, ns = _tableau()
-    KY, KV = np.empty((ns,) + Y.shape), np.empty((ns,) + Y.shape)
-    for _ in range(n_steps):
-        for i in range(ns):
-            Yi = Y if i == 0 else Y + h * np.tensordot(A[i, :i], KY[:i], axes=1)
-            Vi = V if i == 0 else V + h * np.tensordot(A[i, :i], KV[:i], axes=1)
-            KY[i], KV[i] = Vi, _deriv(model, Yi)
-        Y = Y + h * np.tensordot(B, KY, axes=1)
-        V = V + h * np.tensordot(B, KV, axes=1)
-    return Y, V
-
-
 def test_right_hand_side_matches_the_model(model):
     rng = np.random.default_rng(0)
     q = _states(model, 50, rng)
@@ -69,7 +53,7 @@ def test_integration_matches_the_numpy_loop_and_records(model):
     V0 = np.zeros_like(Y0)
     t = rng.uniform(0.05, 0.2, size=6)
     Y, V, Ys, Vs = integrate(model, Y0, V0, t, 120, record=True)
-    Yr, Vr = numpy_integrate(model, Y0, V0, t, 120)
+    Yr, Vr = kernel.integrate_numpy(model, Y0, V0, t, 120, *_tableau()[:2])
     np.testing.assert_allclose(Y, Yr, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(V, Vr, rtol=1e-12, atol=1e-11)
     assert Ys.shape == Vs.shape == (121, 6, 3)

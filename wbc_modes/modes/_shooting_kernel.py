@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from ..reduced.model import _HIP_SIGN, ReducedModel
 
-__all__ = ["deriv", "double_support_rhs", "integrate_batch", "pack"]
+__all__ = ["deriv", "double_support_rhs", "integrate_batch", "integrate_numpy", "pack"]
 
 Array = NDArray[np.float64]
 
@@ -197,3 +197,30 @@ def integrate_batch(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_s
     Ys, Vs = np.empty(shape), np.empty(shape)
     Y, V = _integrate(pack(model), Y0, V0, t, int(n_steps), A, bw, bool(record), Ys, Vs)
     return Y, V, (Ys if record else None), (Vs if record else None)
+
+
+def integrate_numpy(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_steps: int, A: Array,
+                    bw: Array) -> tuple[Array, Array]:
+    """The vectorised numpy loop the kernel replaced (final ``Y``, ``V`` only), on the model's own
+    ``spring_gradient_and_stiffness``: the reference of the tests and of ``bench/bench_modes.py``."""
+    Y, V = np.array(Y0, dtype=np.float64), np.array(V0, dtype=np.float64)
+    h = (np.asarray(t_end, dtype=np.float64) / n_steps)[:, None, None]
+    ns = bw.shape[0]
+    minv = np.diag(model.M_b_inv)
+    KY, KV = np.empty((ns,) + Y.shape), np.empty((ns,) + Y.shape)
+
+    def acc(Yi: Array) -> Array:
+        grad, K = model.spring_gradient_and_stiffness(Yi[:, :, 0])
+        out = np.empty_like(Yi)
+        out[:, :, 0] = -(model.gravity_force + grad) * minv
+        out[:, :, 1:] = -minv[None, :, None] * np.matmul(K, Yi[:, :, 1:])
+        return out
+
+    for _ in range(n_steps):
+        for i in range(ns):
+            Yi = Y if i == 0 else Y + h * np.tensordot(A[i, :i], KY[:i], axes=1)
+            Vi = V if i == 0 else V + h * np.tensordot(A[i, :i], KV[:i], axes=1)
+            KY[i], KV[i] = Vi, acc(Yi)
+        Y = Y + h * np.tensordot(bw, KY, axes=1)
+        V = V + h * np.tensordot(bw, KV, axes=1)
+    return Y, V
