@@ -37,6 +37,17 @@ def test_right_hand_side_matches_the_model(model):
     np.testing.assert_allclose(got, _deriv(model, Y), rtol=1e-12, atol=1e-9)
 
 
+def test_a_degenerate_state_gives_non_finite_numbers_not_an_exception(model):
+    """A Newton step may land anywhere: the hind hip on its foot (r = 0) divides by zero, which gives inf / nan
+    as in numpy (the shooting marks the orbit lost) instead of raising inside the compiled loop."""
+    (fx, fz), a = model.default_feet[0], model.params.a
+    Y = np.zeros((1, 3, 2))
+    Y[0, :, 0] = (fx + a, fz, 0.0)  # the hind hip (at x - a) on its foot
+    assert not np.all(np.isfinite(kernel.deriv(model, Y)))
+    Y[0, :, 0] = np.nan
+    assert np.all(np.isnan(kernel.deriv(model, Y)))
+
+
 def test_the_planners_right_hand_side_matches_the_model(model):
     f = kernel.double_support_rhs(model)
     rng = np.random.default_rng(2)

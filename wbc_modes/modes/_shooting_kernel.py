@@ -33,7 +33,7 @@ Array = NDArray[np.float64]
 # parameter layout: a, k_α, k_r, r0, M_b⁻¹ (3), g(z) (3), hip signs (2), feet [x_h, z_h, x_f, z_f]
 _N_PARAMS = 16
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True)
+_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")  # x / 0 -> inf, as numpy
 
 
 def pack(model: ReducedModel) -> Array:
