@@ -64,9 +64,10 @@ def test_integration_matches_the_numpy_loop_and_records(model):
     V0 = np.zeros_like(Y0)
     t = rng.uniform(0.05, 0.2, size=6)
     Y, V, Ys, Vs = integrate(model, Y0, V0, t, 120, record=True)
-    Yr, Vr = kernel.integrate_numpy(model, Y0, V0, t, 120, *_tableau()[:2])
+    Yr, Vr, Ysr, _ = kernel.integrate_numpy(model, Y0, V0, t, 120, *_tableau()[:2], record=True)
     np.testing.assert_allclose(Y, Yr, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(V, Vr, rtol=1e-12, atol=1e-11)
+    np.testing.assert_allclose(Ys, Ysr, rtol=1e-12, atol=1e-12)
     assert Ys.shape == Vs.shape == (121, 6, 3)
     np.testing.assert_array_equal(Ys[0], q)
     np.testing.assert_array_equal(Ys[-1], Y[:, :, 0])
@@ -94,3 +95,26 @@ def test_integration_matches_scipy_and_finite_differences(model):
         Yp = integrate(model, (q0 + d)[None, :, None], np.zeros((1, 3, 1)), np.array([T]), 400)[0][0, :, 0]
         Ym = integrate(model, (q0 - d)[None, :, None], np.zeros((1, 3, 1)), np.array([T]), 400)[0][0, :, 0]
         np.testing.assert_allclose(Y[0, :, 1 + j], (Yp - Ym) / (2 * eps), atol=1e-6)
+
+
+def test_a_model_with_other_springs_is_integrated_on_its_own_methods(model):
+    """The kernel hard-codes eq. (10): a subclass that changes the springs must not be integrated with it."""
+
+    class Stiffer(ReducedModel):
+        def spring_gradient_and_stiffness(self, x_b, feet=None):
+            g, K = super().spring_gradient_and_stiffness(x_b, feet)
+            return 2.0 * g, 2.0 * K
+
+        def accel_double_support(self, x_b, u_p=None, feet=None):
+            return (-self.gravity_force - 2.0 * self.spring_gradient(x_b, feet)) @ self.M_b_inv
+
+    other = Stiffer(SagittalParams.paper())
+    assert kernel.compiled_for(model) and not kernel.compiled_for(other)
+    q0 = other.equilibrium() + np.array([0.01, 0.0, 0.0])
+    Y0 = q0[None, :, None]
+    got = integrate(other, Y0, np.zeros_like(Y0), np.array([0.05]), 100)[0]
+    ref = kernel.integrate_numpy(other, Y0, np.zeros_like(Y0), np.array([0.05]), 100, *_tableau()[:2])[0]
+    np.testing.assert_array_equal(got, ref)
+    assert not np.allclose(got, integrate(model, Y0, np.zeros_like(Y0), np.array([0.05]), 100)[0])
+    y = np.concatenate([q0, np.zeros(3)])
+    np.testing.assert_allclose(kernel.double_support_rhs(other)(0.0, y)[3:], other.accel_double_support(q0))

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from ..reduced.model import _HIP_SIGN, ReducedModel
 
-__all__ = ["deriv", "double_support_rhs", "integrate_batch", "integrate_numpy", "pack"]
+__all__ = ["compiled_for", "deriv", "double_support_rhs", "integrate_batch", "integrate_numpy", "pack"]
 
 Array = NDArray[np.float64]
 
@@ -34,6 +34,15 @@ Array = NDArray[np.float64]
 _N_PARAMS = 16
 
 _jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")  # x / 0 -> inf, as numpy
+
+
+def compiled_for(model: ReducedModel) -> bool:
+    """Whether the kernel's potential is the model's: eq. (10) of :class:`ReducedModel` itself.  A subclass that
+    changes the springs (``spring_gradient_and_stiffness``, ``accel_double_support``) is integrated by the numpy
+    path on its own methods (:func:`integrate_numpy`)."""
+    cls = type(model)
+    return (cls.spring_gradient_and_stiffness is ReducedModel.spring_gradient_and_stiffness
+            and cls.accel_double_support is ReducedModel.accel_double_support)
 
 
 def pack(model: ReducedModel) -> Array:
@@ -128,6 +137,8 @@ def double_support_rhs(model: ReducedModel) -> Callable[[float, Array], Array]:
     """``f(t, y) = [ẋ_b, ẍ_b]`` of eq. (7) with u_p = 0 at the model's default feet, compiled: the right-hand
     side of :meth:`~wbc_modes.reduced.model.ReducedModel.accel_double_support` for scipy's ``solve_ivp``
     (the planner's dense re-integration of an orbit)."""
+    if not compiled_for(model):
+        return lambda _t, y: np.concatenate([y[3:], model.accel_double_support(y[:3])])
     prm = pack(model)
 
     def f(_t: float, y: Array) -> Array:
@@ -200,14 +211,19 @@ def integrate_batch(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_s
 
 
 def integrate_numpy(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_steps: int, A: Array,
-                    bw: Array) -> tuple[Array, Array]:
-    """The vectorised numpy loop the kernel replaced (final ``Y``, ``V`` only), on the model's own
-    ``spring_gradient_and_stiffness``: the reference of the tests and of ``bench/bench_modes.py``."""
+                    bw: Array, record: bool = False) -> tuple[Array, Array, Array | None, Array | None]:
+    """The vectorised numpy loop the kernel replaced, on the model's own ``spring_gradient_and_stiffness``
+    (same arguments and results as :func:`integrate_batch`): the reference of the tests and of
+    ``bench/bench_modes.py``, and the path of a model the kernel is not compiled for (:func:`compiled_for`)."""
     Y, V = np.array(Y0, dtype=np.float64), np.array(V0, dtype=np.float64)
     h = (np.asarray(t_end, dtype=np.float64) / n_steps)[:, None, None]
     ns = bw.shape[0]
     minv = np.diag(model.M_b_inv)
     KY, KV = np.empty((ns,) + Y.shape), np.empty((ns,) + Y.shape)
+    Ys = Vs = None
+    if record:
+        Ys, Vs = np.empty((n_steps + 1,) + Y.shape[:2]), np.empty((n_steps + 1,) + Y.shape[:2])
+        Ys[0], Vs[0] = Y[:, :, 0], V[:, :, 0]
 
     def acc(Yi: Array) -> Array:
         grad, K = model.spring_gradient_and_stiffness(Yi[:, :, 0])
@@ -216,11 +232,13 @@ def integrate_numpy(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_s
         out[:, :, 1:] = -minv[None, :, None] * np.matmul(K, Yi[:, :, 1:])
         return out
 
-    for _ in range(n_steps):
+    for step in range(n_steps):
         for i in range(ns):
             Yi = Y if i == 0 else Y + h * np.tensordot(A[i, :i], KY[:i], axes=1)
             Vi = V if i == 0 else V + h * np.tensordot(A[i, :i], KV[:i], axes=1)
             KY[i], KV[i] = Vi, acc(Yi)
         Y = Y + h * np.tensordot(bw, KY, axes=1)
         V = V + h * np.tensordot(bw, KV, axes=1)
-    return Y, V
+        if Ys is not None and Vs is not None:
+            Ys[step + 1], Vs[step + 1] = Y[:, :, 0], V[:, :, 0]
+    return Y, V, Ys, Vs

@@ -135,11 +135,12 @@ def integrate(
         ``(Y, V, Ys, Vs)``: final positions/velocities and, if ``record``, the states at every step
         (n_steps + 1, B, 3) each (sensitivities are not recorded).
     """
-    from ._shooting_kernel import integrate_batch  # numba: compiled on first use, cached on disk
+    from ._shooting_kernel import compiled_for, integrate_batch, integrate_numpy  # numba, cached on disk
 
     _A, _B, _ = _tableau()
-    return integrate_batch(model, np.asarray(Y0, dtype=float), np.asarray(V0, dtype=float),
-                           np.asarray(t_end, dtype=float), int(n_steps), _A, _B, record)
+    run = integrate_batch if compiled_for(model) else integrate_numpy
+    return run(model, np.asarray(Y0, dtype=float), np.asarray(V0, dtype=float), np.asarray(t_end, dtype=float),
+               int(n_steps), _A, _B, record)
 
 
 def steps_for(model: ReducedModel, t_end: float, steps_per_radian: float) -> int:
