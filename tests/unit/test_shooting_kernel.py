@@ -38,8 +38,8 @@ def test_right_hand_side_matches_the_model(model):
 
 
 def test_a_degenerate_state_gives_non_finite_numbers_not_an_exception(model):
-    """A Newton step may land anywhere: the hind hip on its foot (r = 0) divides by zero, which gives inf / nan
-    as in numpy (the shooting marks the orbit lost) instead of raising inside the compiled loop."""
+    """A Newton step may land anywhere: the hind hip on its foot (r = 0) divides by zero, which gives inf /
+    nan as in numpy (the shooting marks the orbit lost) instead of raising inside the compiled loop."""
     (fx, fz), a = model.default_feet[0], model.params.a
     Y = np.zeros((1, 3, 2))
     Y[0, :, 0] = (fx + a, fz, 0.0)  # the hind hip (at x - a) on its foot

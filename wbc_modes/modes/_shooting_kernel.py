@@ -37,9 +37,9 @@ _jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")  
 
 
 def compiled_for(model: ReducedModel) -> bool:
-    """Whether the kernel's potential is the model's: eq. (10) of :class:`ReducedModel` itself.  A subclass that
-    changes the springs (``spring_gradient_and_stiffness``, ``accel_double_support``) is integrated by the numpy
-    path on its own methods (:func:`integrate_numpy`)."""
+    """Whether the kernel's potential is the model's: eq. (10) of :class:`ReducedModel` itself.  A subclass
+    that changes the springs (``spring_gradient_and_stiffness``, ``accel_double_support``) is integrated by
+    the numpy path on its own methods (:func:`integrate_numpy`)."""
     cls = type(model)
     return (cls.spring_gradient_and_stiffness is ReducedModel.spring_gradient_and_stiffness
             and cls.accel_double_support is ReducedModel.accel_double_support)
@@ -214,7 +214,8 @@ def integrate_numpy(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_s
                     bw: Array, record: bool = False) -> tuple[Array, Array, Array | None, Array | None]:
     """The vectorised numpy loop the kernel replaced, on the model's own ``spring_gradient_and_stiffness``
     (same arguments and results as :func:`integrate_batch`): the reference of the tests and of
-    ``bench/bench_modes.py``, and the path of a model the kernel is not compiled for (:func:`compiled_for`)."""
+    ``bench/bench_modes.py``, and the path of a model the kernel is not compiled for
+    (:func:`compiled_for`)."""
     Y, V = np.array(Y0, dtype=np.float64), np.array(V0, dtype=np.float64)
     h = (np.asarray(t_end, dtype=np.float64) / n_steps)[:, None, None]
     ns = bw.shape[0]

@@ -139,8 +139,8 @@ def integrate(
 
     _A, _B, _ = _tableau()
     run = integrate_batch if compiled_for(model) else integrate_numpy
-    return run(model, np.asarray(Y0, dtype=float), np.asarray(V0, dtype=float), np.asarray(t_end, dtype=float),
-               int(n_steps), _A, _B, record)
+    return run(model, np.asarray(Y0, dtype=float), np.asarray(V0, dtype=float),
+               np.asarray(t_end, dtype=float), int(n_steps), _A, _B, record)
 
 
 def steps_for(model: ReducedModel, t_end: float, steps_per_radian: float) -> int:
