@@ -216,28 +216,22 @@ def integrate_numpy(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_s
     (same arguments and results as :func:`integrate_batch`): the reference of the tests and of
     ``bench/bench_modes.py``, and the path of a model the kernel is not compiled for
     (:func:`compiled_for`)."""
+    from .shooting import _deriv  # the numpy right-hand side (the shooting's Newton step uses it too)
+
     Y, V = np.array(Y0, dtype=np.float64), np.array(V0, dtype=np.float64)
     h = (np.asarray(t_end, dtype=np.float64) / n_steps)[:, None, None]
     ns = bw.shape[0]
-    minv = np.diag(model.M_b_inv)
     KY, KV = np.empty((ns,) + Y.shape), np.empty((ns,) + Y.shape)
     Ys = Vs = None
     if record:
         Ys, Vs = np.empty((n_steps + 1,) + Y.shape[:2]), np.empty((n_steps + 1,) + Y.shape[:2])
         Ys[0], Vs[0] = Y[:, :, 0], V[:, :, 0]
 
-    def acc(Yi: Array) -> Array:
-        grad, K = model.spring_gradient_and_stiffness(Yi[:, :, 0])
-        out = np.empty_like(Yi)
-        out[:, :, 0] = -(model.gravity_force + grad) * minv
-        out[:, :, 1:] = -minv[None, :, None] * np.matmul(K, Yi[:, :, 1:])
-        return out
-
     for step in range(n_steps):
         for i in range(ns):
             Yi = Y if i == 0 else Y + h * np.tensordot(A[i, :i], KY[:i], axes=1)
             Vi = V if i == 0 else V + h * np.tensordot(A[i, :i], KV[:i], axes=1)
-            KY[i], KV[i] = Vi, acc(Yi)
+            KY[i], KV[i] = Vi, _deriv(model, Yi)
         Y = Y + h * np.tensordot(bw, KY, axes=1)
         V = V + h * np.tensordot(bw, KV, axes=1)
         if Ys is not None and Vs is not None:
