@@ -442,3 +442,18 @@ def test_single_support_extends_a_late_end_still_short(parts):
     assert o.event_reason == "single_support" and o.stance_legs == ("FL", "FR")
     assert [c.flight.schedule.mode[i] for i in range(4)] == ["stance", "stance", "attack", "attack"]
     assert np.all(o.tau_swing[[0, 1, 2, 3]] == 0) and np.any(o.tau_swing[[4, 5, 6, 7]] != 0)
+
+
+def test_a_robot_with_a_bent_or_unequal_leg_is_refused_naming_the_leg():
+    from dataclasses import replace
+
+    from wbc_modes.control._checks import check_straight_legs
+
+    robot = RobotModel(DESC)
+    legs = tuple(robot.legs)
+    assert check_straight_legs(robot, legs) == robot.legs[legs[0]].lengths
+    for bad in ({"u2": (0.02, -0.12)}, {"u1": (0.0, -0.10)}, {"sigma": 0.5}):
+        bent = dict(robot.legs, HL=replace(robot.legs["HL"], **bad))
+        with pytest.raises(ParameterError, match=r"leg HL") as err:
+            check_straight_legs(SimpleNamespace(legs=bent, desc=robot.desc), legs)
+        assert "straight legs" in str(err.value) and str(next(iter(bad.values()))) in str(err.value)

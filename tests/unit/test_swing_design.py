@@ -12,14 +12,13 @@ import pytest
 from wbc_modes.control import presets
 from wbc_modes.control.flight import FlightController
 from wbc_modes.control.settings import SwingSettings
+from wbc_modes.control.swing_bounds import quasi_static_swing_work, swing_spring_bound
 from wbc_modes.control.swing_design import (
     SwingDesign,
     SwingGeometry,
     clearance_length,
-    quasi_static_swing_work,
     stance_hip_heights,
     swing_settings_from_plan,
-    swing_spring_bound,
 )
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import paper_library

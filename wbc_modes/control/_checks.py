@@ -1,9 +1,10 @@
-"""Field checks shared by the settings dataclasses (each raises a :class:`~wbc_modes.errors.ParameterError`
-naming the class, the field and the bad value)."""
+"""Field checks shared by the settings dataclasses, and the controller's checks of its robot and manifold (each
+raises a :class:`~wbc_modes.errors.ParameterError` naming the class or robot, the field and the bad value)."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 from ..errors import ParameterError
@@ -46,3 +47,18 @@ def check_passive_axes(manifold: Any, passive_axes: tuple[bool, bool, bool], tol
             raise ParameterError(f"QPSettings.passive_axes leaves out {names[k]}, but the {mode} eigenmanifold "
                                  f"moves along it (max |{names[k]}| = {amp:.3g} over its orbits); only an axis "
                                  f"the mode does not move can be tracked without its passive motion")
+
+
+def check_straight_legs(robot: Any, legs: Sequence[str]) -> tuple[float, float]:
+    """Thigh and shank lengths [m] of ``robot``'s ``legs`` (a :class:`~wbc_modes.robot.model.RobotModel`); the
+    controller's swing kinematics assume straight legs hanging along -z with equal links."""
+    l1, l2 = robot.legs[legs[0]].lengths
+    for name in legs:
+        leg = robot.legs[name]
+        if leg.sigma not in (1.0, -1.0) or leg.u1 != (0.0, -l1) or leg.u2 != (0.0, -l2):
+            raise ParameterError(
+                f"WholeBodyController needs straight legs hanging along -z with hip axes along ±y and equal "
+                f"links ({l1} m, {l2} m); robot {robot.desc.name!r} leg {name} has sigma = {leg.sigma}, "
+                f"u1 = {leg.u1}, u2 = {leg.u2}"
+            )
+    return float(l1), float(l2)

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
-from ._checks import check_passive_axes
+from ._checks import check_passive_axes, check_straight_legs
 from .delay import DelayEstimator
 from .flight import FlightController, late_ends, scuffs, time_to_touchdown
 from .flight_energy import FlightEnergy
@@ -118,7 +118,7 @@ class WholeBodyController:
             raise ParameterError(f"initial_group {s.initial_group} is not one of the {len(self.groups)} stance groups")
         is_front = np.array([desc.legs[n].end == "front" for n in self.legs])
         knee = np.array([1.0 if desc.legs[n].knee_points == "backward" else -1.0 for n in self.legs])
-        self.l1, self.l2 = self._check_legs(robot)
+        self.l1, self.l2 = check_straight_legs(robot, self.legs)
         #: Joint signs between the robot's joint angles and the swing kinematics' (hip axes along -y): +1, or -1
         #: for a robot whose joints turn about +y (Solo's); q_swing = jsign q, τ = jsign τ_swing.
         self._jsign = np.repeat([float(robot.legs[n].sigma) for n in self.legs], 2)
@@ -169,19 +169,6 @@ class WholeBodyController:
         self._dyn: RobotDynamics | None = None  # this tick's stance terms, computed once
         self.ticks = 0
         self._apply_energy(float(energy))
-
-    def _check_legs(self, robot: RobotModel) -> tuple[float, float]:
-        """Thigh and shank lengths; the swing kinematics assume straight legs hanging along -z."""
-        l1, l2 = robot.legs[self.legs[0]].lengths
-        for name in self.legs:
-            leg = robot.legs[name]
-            if leg.sigma not in (1.0, -1.0) or leg.u1 != (0.0, -l1) or leg.u2 != (0.0, -l2):
-                raise ParameterError(
-                    f"WholeBodyController needs straight legs hanging along -z with hip axes along ±y and equal "
-                    f"links ({l1} m, {l2} m); robot {robot.desc.name!r} leg {name} has sigma = {leg.sigma}, "
-                    f"u1 = {leg.u1}, u2 = {leg.u2}"
-                )
-        return float(l1), float(l2)
 
     # ------------------------------------------------------------------ targets and schedule
     @property
