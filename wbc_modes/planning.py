@@ -43,7 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._validate import positive
 from .errors import EnergyOutOfRangeError, InfeasibleGaitError, ParameterError, PlanningError
 from .gait_plan import GaitPlan, TouchdownFit, grf_margin
-from .modes.manifold import default_cache_dir
+from .modes.manifold import NUMERICS_VERSION, default_cache_dir
 from .reduced.model import ReducedModel
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -53,7 +53,7 @@ __all__ = ["GaitPlan", "GaitPlanner", "TouchdownFit", "grf_margin"]
 
 Array = NDArray[np.float64]
 
-_PLAN_FORMAT = 1  # bump when GaitPlan or the planning changes
+_PLAN_FORMAT = 2  # bump when GaitPlan or the planning changes (2: the compiled right-hand side of its integration)
 
 
 class GaitPlanner:
@@ -149,7 +149,8 @@ class GaitPlanner:
         from .modes._shooting_kernel import double_support_rhs  # compiled eq. (7), u_p = 0
 
         sol = solve_ivp(
-            double_support_rhs(self.model), (0.0, float(orbit.period)), np.asarray(orbit.states[0], dtype=float), method="DOP853",
+            double_support_rhs(self.model), (0.0, float(orbit.period)), np.asarray(orbit.states[0], dtype=float),
+            method="DOP853",
             rtol=self.rtol, atol=self.rtol * 1e-2, dense_output=True,
         )
         if not sol.success:  # pragma: no cover - DOP853 on a smooth system
@@ -208,7 +209,8 @@ class GaitPlanner:
         if not self.cache:
             return None
         m = self.manifold
-        blob = json.dumps({"v": _PLAN_FORMAT, "p": self.model.params.as_dict(), "r": list(m.energy_range),
+        blob = json.dumps({"v": _PLAN_FORMAT, "n": NUMERICS_VERSION, "p": self.model.params.as_dict(),
+                           "r": list(m.energy_range),
                            "s": getattr(getattr(m, "settings", None), "__dict__", None), "mu": self.mu,
                            "rtol": self.rtol, "e": repr(float(energy)), "d": direction}, sort_keys=True)
         key = hashlib.sha256(blob.encode()).hexdigest()[:20]

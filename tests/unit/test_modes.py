@@ -193,6 +193,9 @@ def test_cache_loads_instead_of_recomputing(tmp_path, model, monkeypatch):
     np.testing.assert_array_equal(second.orbits[3].states, first.orbits[3].states)
     with pytest.raises(AssertionError, match="recomputed"):  # other range: not in the cache
         compute_eigenmanifold(model, "swing", (9.0, 13.0), cache_dir=tmp_path)
+    monkeypatch.setattr(manifold_module, "NUMERICS_VERSION", manifold_module.NUMERICS_VERSION + 1)
+    with pytest.raises(AssertionError, match="recomputed"):  # a cache written by code of other numerics: not loaded
+        compute_eigenmanifold(model, "swing", (9.0, 12.0), cache_dir=tmp_path)
 
 
 @pytest.mark.parametrize(

@@ -172,6 +172,11 @@ def test_plans_round_trip_through_the_disk_cache_exactly(model, swing_manifold, 
     assert np.array_equal(again.p_atk, fresh.p_atk)
     GaitPlanner(model, swing_manifold, mu=0.7).touchdown(12.5, -1)  # another μ: another file
     assert len(list((tmp_path / "plans").glob("plan_*.json"))) == 2
+    import wbc_modes.planning as planning_module
+
+    monkeypatch.setattr(planning_module, "NUMERICS_VERSION", planning_module.NUMERICS_VERSION + 1)
+    GaitPlanner(model, swing_manifold, mu=0.8).touchdown(12.5, -1)  # the manifold's numerics changed: planned again
+    assert len(list((tmp_path / "plans").glob("plan_*.json"))) == 3
     off = tmp_path / "off"
     monkeypatch.setenv("WBC_MODES_CACHE", str(off))
     GaitPlanner(model, swing_manifold, mu=0.8, cache=False).touchdown(12.5, -1)

@@ -37,6 +37,12 @@ __all__ = ["Eigenmanifold", "ManifoldSettings", "compute_eigenmanifold", "defaul
 Array = NDArray[np.float64]
 
 _FORMAT_VERSION = 2
+#: Version of the numbers the computation produces, part of the cache key: bump it whenever a change moves the
+#: orbits at any digit (2: the compiled shooting integrator, ``_shooting_kernel``), so that a cache written by
+#: older code is not loaded.  Runs are bit-reproducible only on the same manifold: on seeds 0-99 of the 14 J
+#: pronk's 5 mm height field a cache from the numpy integrator and one from the compiled kernel (orbits 1e-15
+#: apart) gave 15 different outcomes, 90 and 87 of 100 without a fall (docs/robustness_notes.md).
+NUMERICS_VERSION = 2
 _MASTER = {"swing": 0, "vertical": 1, "rotational": 2}
 
 
@@ -346,7 +352,8 @@ def default_cache_dir() -> Path:
 
 def _cache_key(params: SagittalParams, mode: str, energy_range: tuple[float, float], s: ManifoldSettings) -> str:
     blob = json.dumps(
-        {"v": _FORMAT_VERSION, "p": params.as_dict(), "m": mode, "r": list(energy_range), "s": s.__dict__},
+        {"v": _FORMAT_VERSION, "n": NUMERICS_VERSION, "p": params.as_dict(), "m": mode, "r": list(energy_range),
+         "s": s.__dict__},
         sort_keys=True,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
