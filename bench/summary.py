@@ -80,6 +80,9 @@ def collect(results: dict[str, Any]) -> dict[str, Any]:
     """The flat headline keys from the benchmarks' sections (plus the tick's per-stage breakdown)."""
     out: dict[str, Any] = {k: _get(results.get(sec), path) for k, (sec, path, *_rest) in KEYS.items()}
     out["tick_stage_us"] = _get(results.get("controller"), ("tick_stage_us",))
+    #: the day each key's section was measured (sections are re-run one at a time, on different days)
+    out["measured"] = {k: str(_get(results.get(sec), ("machine", "date")) or "")[:10] or None
+                       for k, (sec, *_rest) in KEYS.items()}
     out["status"] = {k: _status(out[k], KEYS[k][2]) for k in KEYS if _status(out[k], KEYS[k][2])}
     rec, plain = out.get("rtf_record"), out.get("rtf_no_record")
     if isinstance(rec, (int, float)) and isinstance(plain, (int, float)):
@@ -92,14 +95,16 @@ def render(summary: dict[str, Any]) -> str:
     m = summary.get("machine", {})
     lines = [MARK[0], "",
              f"Measured by `make bench` on {m.get('cpus', '?')} cores, {m.get('machine', '?')}, Python "
-             f"{m.get('python', '?')}, {m.get('date', '?')} (bench/results.json, section `summary`):", "",
-             "| quantity | measured | target | status |", "|---|---|---|---|"]
+             f"{m.get('python', '?')}, collected {m.get('date', '?')} (bench/results.json, section `summary`; each "
+             "row's section on the day it gives):", "",
+             "| quantity | measured | target | status | on |", "|---|---|---|---|---|"]
     for k, (_sec, _path, target, unit, what) in KEYS.items():
         v = summary.get(k)
         val = "—" if v is None else (f"{v:.3g} {unit}" if isinstance(v, (int, float)) else str(v))
         tgt = f"{target} {unit}".strip() if target else ""
         status = (summary.get("status") or {}).get(k) or _status(v, target)
-        lines.append(f"| {what} (`{k}`) | {val} | {tgt} | {status} |")
+        day = (summary.get("measured") or {}).get(k) or ""
+        lines.append(f"| {what} (`{k}`) | {val} | {tgt} | {status} | {day} |")
     stages = summary.get("tick_stage_us") or {}
     if stages:
         parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items() if k != "total" and v)
@@ -129,7 +134,7 @@ def main() -> None:
             raise SystemExit(f"{README}: no {MARK[0]} ... {MARK[1]} markers")
         results = json.loads(RESULTS.read_text())
         README.write_text(text.replace(old, render(results["summary"])))
-    print(json.dumps({k: v for k, v in summary.items() if k not in ("tick_stage_us", "status")}, indent=1))
+    print(json.dumps({k: v for k, v in summary.items() if k not in ("tick_stage_us", "status", "measured")}, indent=1))
 
 
 if __name__ == "__main__":
