@@ -139,7 +139,8 @@ def _stats(rs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def _extremes(cond: Mapping[str, Any], groups: list[tuple[tuple, list]], bar: float) -> list[str]:
-    """Per scenario / energy and numeric axis: the largest |value| (or the range) at which the bar holds."""
+    """Per scenario / energy and numeric axis: the values at which the bar holds in every cell (the other axes
+    at any of their values) and those at which some cell misses it."""
     names = list(cond["axes"])
     lines = []
     by_se: dict[tuple, list] = {}
@@ -151,8 +152,8 @@ def _extremes(cond: Mapping[str, Any], groups: list[tuple[tuple, list]], bar: fl
             vals = sorted({json.loads(k[2 + i]) for k, _ in items if isinstance(json.loads(k[2 + i]), (int, float))})
             if len(vals) < 2:
                 continue
-            held = [v for v in vals if _stats([r for k, rs in items if json.loads(k[2 + i]) == v for r in rs])["rate"]
-                    >= bar]
+            # held: every cell at this value (whatever the other axes) meets the bar, as the verdict is per cell
+            held = [v for v in vals if all(_stats(rs)["rate"] >= bar for k, rs in items if json.loads(k[2 + i]) == v)]
             failed = [v for v in vals if v not in held]
             parts.append(f"`{n}` held at {', '.join(_fmt(float(v)) for v in held) or 'none'}; "
                          f"missed at {', '.join(_fmt(float(v)) for v in failed) or 'none'}")

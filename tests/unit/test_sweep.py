@@ -138,6 +138,28 @@ def test_report_verdict_within_the_bar_and_extremes() -> None:
         parse_spec({**BASE, "conditions": [{"name": "a", "bar": 1.0, "bar_values": 1.0}]})
 
 
+def test_a_value_holds_only_where_every_cell_at_it_meets_the_bar() -> None:
+    """Two axes: at rms 5 mm one cell holds 4 of 4 and the other 3 of 4; pooled that is 7/8 ≥ 0.8, but the bar is
+    per cell, so 5 mm is a value where it is missed (and 4 mm, 4/4 in both cells, one where it holds)."""
+    from sim.robustness import markdown
+
+    spec = parse_spec({**BASE, "seeds": [0, 1, 2, 3], "conditions": [
+        {"name": "hf", "axes": {"ground.rms": [0.004, 0.005], "ground.cell": [0.02, 0.04]}, "bar": 0.8,
+         "fixed": {"ground.terrain": "heightfield"}}]})
+
+    def row(rms: float, cell: float, seed: int) -> dict:
+        ok = not (rms == 0.005 and cell == 0.02 and seed == 0)  # the (5 mm, 2 cm) cell: 3 of 4
+        return {"condition": "hf", "scenario": "trot", "energy": 10.0, "seed": seed, "success": ok,
+                "axes": {"ground.rms": rms, "ground.cell": cell}, "status": "ok" if ok else "fell",
+                "fall_reason": None if ok else "pitch too large"}
+
+    rows = [row(rms, cell, s) for rms in (0.004, 0.005) for cell in (0.02, 0.04) for s in range(4)]
+    md = markdown(spec, rows, {})
+    assert "`ground.rms` held at 0.004; missed at 0.005" in md
+    assert "`ground.cell` held at 0.04; missed at 0.02" in md
+    assert "**missed** (worst cell 75 % < 80 %" in md
+
+
 def test_the_committed_report_specs_match_their_data() -> None:
     """Each committed report spec (docs/robustness_sweep*.toml) expands to exactly the runs of its committed
     sweep JSON (same ids): a re-run of the README's / notes' commands resumes instead of re-running."""
@@ -145,7 +167,8 @@ def test_the_committed_report_specs_match_their_data() -> None:
     pairs = {"robustness_sweep_reduced.toml": "robustness", "robustness_sweep.toml": "robustness_full",
              "robustness_sweep_heightfield_seeds.toml": "robustness_heightfield_seeds",
              "robustness_sweep_heightfield_100.toml": "robustness_heightfield_100",
-             "robustness_sweep_pronk14_heightfield.toml": "robustness_pronk14_heightfield"}
+             "robustness_sweep_pronk14_heightfield.toml": "robustness_pronk14_heightfield",
+             "robustness_sweep_pronk14_roughness.toml": "robustness_pronk14_roughness"}
     assert {p.name for p in docs.glob("robustness_sweep*.toml")} == set(pairs)  # every committed spec, checked
     for spec_name, out in pairs.items():
         ids = {r["id"] for r in expand(load_spec(docs / spec_name))}
