@@ -195,18 +195,18 @@ def heatmap(cond: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], path: Pa
             for j, x in enumerate(xs):
                 sel = [r for r in rs if r["scenario"] == sc and val(r, dims[0]) == x and val(r, dims[1]) == y]
                 if sel:
-                    grid[i, j] = _stats(sel)["rate"]
-        im = ax.imshow(grid, vmin=0, vmax=1, cmap="RdYlGn", origin="lower", aspect="auto")
+                    grid[i, j] = 100.0 * _stats(sel)["rate"]  # [%]
+        im = ax.imshow(grid, vmin=0, vmax=100, cmap="RdYlGn", origin="lower", aspect="auto")
         for i in range(len(ys)):
             for j in range(len(xs)):
                 if np.isfinite(grid[i, j]):
-                    ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", fontsize=8)
+                    ax.text(j, i, f"{grid[i, j]:.0f}", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(xs)), [_fmt(x) for x in xs], fontsize=7)
         ax.set_yticks(range(len(ys)), [_fmt(y) for y in ys], fontsize=7)
         ax.set_xlabel(dims[0])
         ax.set_ylabel(dims[1])
         ax.set_title(f"{sc}: success [%]", fontsize=9)
-    fig.colorbar(im, ax=axs[0].tolist(), shrink=0.8)
+    fig.colorbar(im, ax=axs[0].tolist(), shrink=0.8, label="success [%]")
     fig.suptitle(str(cond.get("label", cond["name"])), fontsize=10, y=1.06)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, bbox_inches="tight")
