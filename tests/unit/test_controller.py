@@ -3,6 +3,7 @@ real robot model, and the same spring / friction torques the PyBullet world appl
 
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -216,6 +217,29 @@ def test_joint_torque_force_estimate_inverts_the_massless_leg_statics(parts):
         _, J = parts[0].legs[leg].fk(q[3 + 2 * i:5 + 2 * i])
         tau[2 * i:2 * i + 2] = -(R @ J).T @ lam[i]  # static balance τ + J_wᵀ λ = 0
     assert np.allclose(joint_torque_forces(c.robot, c.legs, q, tau), lam, atol=1e-9)
+
+
+def test_the_legs_shorten_at_the_pds_pace_only_on_rough_ground(parts):
+    """The controller lifts the swing legs without the rate limit once the ground estimate's roughness margin
+    exceeds ``SwingSettings.rough_lift`` (the foot's radius in the physics design), not before."""
+    sw = preset("pronk").swing_for(14.0)
+    assert sw.rough_lift == pytest.approx(DESC.foot_radius) and math.isfinite(sw.target_rate)
+    q0 = np.concatenate([[0.0, 0.17, 0.0], DESC.q_fix_joints()])
+    robot = parts[0]
+    for i, leg in enumerate(DESC.leg_names):  # every leg long and behind its hip: just lifted off
+        hip = np.asarray(robot.legs[leg].hip)
+        q0[3 + 2 * i:5 + 2 * i] = robot.legs[leg].ik(hip + 0.22 * np.array([math.sin(-0.25), -math.cos(-0.25)]))
+
+    def knee_steps(roughness: float) -> np.ndarray:
+        c = make(parts, "pronk", 14.0)
+        first = c.step(state(0.0, q0))  # (the first tick resets the run: level ground)
+        c.ground.roughness = roughness  # what the estimate would read after footholds off its plane
+        return np.abs(c.step(state(1e-3, q0)).q_des - first.q_des)[1::2]
+
+    rough = sw.rough_lift / sw.roughness_margin
+    lim = sw.target_rate * 1e-3 + 1e-9
+    assert np.all(knee_steps(0.0) <= lim) and np.all(knee_steps(0.9 * rough) <= lim)
+    assert np.max(knee_steps(1.1 * rough)) > 3 * lim
 
 
 def test_reset_forgets_the_previous_run(parts):

@@ -215,6 +215,36 @@ def test_a_blocked_leg_keeps_its_angle_while_it_lifts():
     assert go.beta[1] == pytest.approx(free.beta[1]) and abs(go.beta[1] - beta_now[1]) > 0.05
 
 
+def test_on_rough_ground_the_legs_shorten_at_the_pds_pace():
+    """``free_lift`` (the controller sets it on ground rougher than ``SwingSettings.rough_lift``): a shortening
+    knee target is passed at once; the hips, a lengthening knee target and ``free_lift = False`` keep the rate
+    limit."""
+    rate = 5.0  # [rad/s]: 5 mrad per 1 ms tick
+
+    def run(free_lift: bool, r0: float) -> np.ndarray:
+        """The swing targets' change per tick (3 ticks) of a leg swept from behind its hip at length r0."""
+        fc = make(clearance=0.02, target_rate=rate)
+        fc.schedule.set([0, 1, 3], "stance", 0.0)
+        fc.schedule.set([2], "sweep", 0.0)
+        q = Q_FIX.copy()
+        q[4], q[5] = (float(x) for x in leg_ik(-0.3, r0, KNEE[2]))
+        p_atk = np.array([0.25, 0.20, 0.25, 0.20])
+        out = [fc.targets(q, p_atk, phi=0.0, t=1e-3 * k, hip_heights=[0.16] * 4, free_lift=free_lift).q_des
+               for k in range(4)]
+        return np.abs(np.diff(np.vstack([q] + out), axis=0))  # from the measured angles
+
+    lim = rate * 1e-3 + 1e-12
+    d = run(True, 0.19)  # long: the clearance length (0.16 - 0.02) / cos 0.3 is shorter
+    assert d[0, 5] > 20 * lim and np.all(d[1:, 5] == 0.0)  # the knee steps to it at once...
+    assert np.all(d[:, 4] <= lim) and d[-1, 4] > 0.5 * lim  # ...the hip keeps sweeping at the rate limit
+    for free_lift, r0 in ((False, 0.19), (True, 0.10)):  # rate-limited: off / a leg shorter than the target
+        assert np.all(run(free_lift, r0)[:, 4:6] <= lim)
+    with pytest.raises(ParameterError, match="rough_lift"):
+        SwingSettings(rough_lift=-0.001)
+    with pytest.raises(ParameterError, match="scuff_hold must be True or False, got 1"):
+        SwingSettings(scuff_hold=1)  # type: ignore[arg-type]
+
+
 def test_a_foot_pushed_back_harder_than_friction_can_is_blocked():
     """Scuff: a normal force above δ_z, or blocked: pushed back (against the travel) by more than
     ``blocked_ratio`` × f_z + δ_z (a riser); a foot dragged over level ground (|f_x| ≤ μ f_z) is not blocked."""

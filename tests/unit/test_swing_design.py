@@ -105,6 +105,12 @@ def test_trot_lengths_clear_the_lowest_hip(lib, geometry):
     assert fixed.clearance is None and fixed.scuff_clearance == 0.0
     with pytest.raises(ParameterError, match="scuff_factor"):
         SwingDesign(scuff_factor=-1.0)
+    # on ground rougher than the foot (its roughness margin above ρ) the legs shorten at the PD's pace
+    assert s.rough_lift == pytest.approx(geometry.foot_radius)
+    assert swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(rough_lift=False)).rough_lift is None
+    assert fixed.rough_lift is None
+    with pytest.raises(ParameterError, match="rough_lift must be True or False, got 1"):
+        SwingDesign(rough_lift=1)  # type: ignore[arg-type]
     # a late end reaches for lower ground with the longest commanded length
     assert s.search_length == pytest.approx(geometry.l1 + geometry.l2 - SwingDesign().min_length_margin)
     # at the PD's pace: the whole extension within one response time 1/ω_n

@@ -24,6 +24,13 @@ def _positive(obj: object, *names: str) -> None:
             raise ParameterError(f"{type(obj).__name__}.{name} must be finite and > 0, got {v!r}")
 
 
+def _bools(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if not isinstance(v, bool):
+            raise ParameterError(f"{type(obj).__name__}.{name} must be True or False, got {v!r}")
+
+
 def _optional_nonneg(obj: object, *names: str) -> None:
     for name in names:
         if getattr(obj, name) is not None:

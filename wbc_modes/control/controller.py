@@ -423,8 +423,11 @@ class WholeBodyController:
                 late = late_ends(tick.forces[:, 1].tolist(), self.phase.scheduled_idx, self._front_l, thr)
                 p_fly = self.flight.reach_for_ground(p_fly, late, tick.t)
         hips = scuff = blocked = None
+        free_lift = False
         if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
-            margin = self.foot_radius + fs.roughness_margin * gr.roughness  # [m]
+            rough = fs.roughness_margin * gr.roughness  # [m]
+            margin = self.foot_radius + rough
+            free_lift = fs.rough_lift is not None and rough > fs.rough_lift
             hips = [zh - margin - zg for zh, zg in zip(z_hip, z_gr)]
             lead = fs.clearance_lead_time
             if lead > 0.0:  # where the descending hips will be one response time ahead
@@ -434,7 +437,7 @@ class WholeBodyController:
                 scuff, blocked = scuffs(tick.forces, self.direction, thr, fs)
         js = self._jsign
         tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
-                                 scuffing=scuff, blocked=blocked)
+                                 scuffing=scuff, blocked=blocked, free_lift=free_lift)
         q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)
         return q_des, self.swing_torques(tick, stance, q_des, thr)
 

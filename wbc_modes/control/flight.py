@@ -302,6 +302,7 @@ class FlightController:
         hip_heights: Sequence[float] | None = None,
         scuffing: Sequence[bool] | None = None,
         blocked: Sequence[bool] | None = None,
+        free_lift: bool = False,
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
@@ -321,6 +322,8 @@ class FlightController:
                 ``clearance + scuff_clearance`` this tick).
             blocked: Per leg, whether a scuffing foot is pushed back by an obstacle (4,) (with ``scuff_hold`` it
                 keeps its current angle while it lifts).
+            free_lift: Shortening knee targets are not rate-limited this tick (``SwingSettings.rough_lift``:
+                the ground is rough).
         """
         st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
@@ -380,6 +383,9 @@ class FlightController:
             for j in range(8):
                 if modes[j // 2] == "stance":
                     cmd[j] = ql[j]
+                    vd[j] = 0.0
+                elif free_lift and j & 1 and abs(qd[j]) > abs(cmd[j]):  # a knee bending further: the leg shortens
+                    cmd[j] = qd[j]  # (r falls as |θ₂| grows) at the PD's pace
                     vd[j] = 0.0
                 else:
                     dq = min(max(qd[j] - cmd[j], -step), step)

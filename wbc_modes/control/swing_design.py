@@ -236,6 +236,9 @@ class SwingDesign:
             the recent footholds; 0: by c alone).
         late_search: A late end of the touching-down group reaches for lower ground with the longest commanded
             length, the reach minus ``min_length_margin`` (``SwingSettings.search_length``).
+        rough_lift: With ``follow_ground``: on ground whose roughness margin exceeds the foot's radius ρ (bumps
+            the foot sphere does not roll over) the legs shorten at the PD's pace, not the rate limit's
+            (``SwingSettings.rough_lift`` = ρ).
     """
 
     clearance: float = DEFAULT_CLEARANCE  # [m]
@@ -252,6 +255,7 @@ class SwingDesign:
     delay_ticks: int = 1
     late_search: bool = True
     roughness_margin: float = 3.0
+    rough_lift: bool = True
 
     def __post_init__(self) -> None:
         for name in ("clearance", "zeta", "rate_factor", "min_length_margin", "extend_fraction"):
@@ -270,6 +274,9 @@ class SwingDesign:
             raise ParameterError(f"SwingDesign.roughness_margin must be finite and >= 0, got {self.roughness_margin!r}")
         if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
             raise ParameterError(f"SwingDesign.attack_fit_margin must be finite [m], got {self.attack_fit_margin!r}")
+        for name in ("follow_ground", "predict_hips", "late_search", "rough_lift"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"SwingDesign.{name} must be True or False, got {getattr(self, name)!r}")
         if self.retraction_match is not None and not 0.0 <= self.retraction_match <= 1.0:
             raise ParameterError(f"SwingDesign.retraction_match must lie in [0, 1], got {self.retraction_match!r}")
 
@@ -385,6 +392,7 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
                          clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
                          scuff_clearance=d.scuff_factor * c if d.follow_ground else 0.0,
                          roughness_margin=d.roughness_margin if d.follow_ground else 0.0,
+                         rough_lift=geometry.foot_radius if (d.follow_ground and d.rough_lift) else None,
                          search_length=r_search if d.late_search else None,
                          search_rate=max(r_search - r_atk, 1e-3) * wn_eff,
                          **kw)  # type: ignore[arg-type]

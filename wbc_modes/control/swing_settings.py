@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ..errors import ParameterError
-from ._checks import _nonneg, _optional_nonneg, _positive
+from ._checks import _bools, _nonneg, _optional_nonneg, _positive
 
 __all__ = ["SwingSchedule", "SwingSettings"]
 
@@ -56,6 +56,12 @@ class SwingSettings:
         roughness_margin: With ``clearance``: the legs clear the ground by ``clearance`` plus this many times the
             ground estimate's roughness (the RMS error with which it predicted the recent footholds,
             :attr:`wbc_modes.control.ground.GroundEstimate.roughness`; 0: the clearance alone).
+        rough_lift: With ``clearance``: on ground rougher than this — the ground estimate's roughness times
+            ``roughness_margin`` above it [m] — a swing leg's shortening is not rate-limited: the knee's target
+            steps to the shorter length and the foot rises at the PD's own pace (``None``: ``target_rate`` paces
+            every target).  The rate limit paces a smooth sweep; over a rough field a foot that leaves the
+            ground at its pace, while the trunk carries it forward, meets the faces ahead of it before it has
+            risen above them, and their push on the front feet turns the trunk nose-down.
         search_length: Late touch-down: an end of the scheduled group whose feet sense no ground force while
             another scheduled foot does reaches for ground lower than planned (a step down, a hollow, a trunk
             pitched by an early contact): its attack length grows at ``search_rate`` up to this [m] (``None``: off).
@@ -87,6 +93,7 @@ class SwingSettings:
     scuff_hold: bool = True
     blocked_ratio: float = 1.0
     roughness_margin: float = 0.0
+    rough_lift: float | None = None  # [m]
     search_length: float | None = None  # [m]
     search_rate: float = math.inf  # [m/s]
     observer_time_constant: float = 0.0  # [s]
@@ -96,7 +103,8 @@ class SwingSettings:
     def __post_init__(self) -> None:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
         _optional_nonneg(self, "extend_lead_time")
-        _optional_nonneg(self, "clearance", "search_length")
+        _optional_nonneg(self, "clearance", "search_length", "rough_lift")
+        _bools(self, "retract_to_q_fix", "scuff_hold", "velocity_feedforward")
         _nonneg(self, "clearance_lead_time", "scuff_clearance", "observer_time_constant", "blocked_ratio",
              "roughness_margin")
         if not (isinstance(self.search_rate, (int, float)) and self.search_rate > 0 and not math.isnan(self.search_rate)):
