@@ -84,6 +84,19 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   (0 of 5), the 10 J trot 5 of 5 (3 of 5); margins of 2 and 4: the same steps but one, and 3 and 1 of the
   14 J trot's 5 height fields.  With the held search too: 15 of 16 steps, 18 of 20 height fields (over 80
   seeds of the 5 mm field, 74 %; 82 % with the pronk's touch-down window: ``docs/robustness_heightfield_seeds``).
+* **Rough-ground lift** (``SwingSettings.rough_lift`` = the foot radius ρ, ``rough_lift``): on ground whose
+  roughness margin (``roughness_margin`` × the estimate's roughness) exceeds ρ — bumps the foot's own
+  rounding no longer rides over — a *shortening* knee target is not rate-limited: the leg shortens at the
+  PD's pace, the rate limit keeps acting on the hips and on extension.  The 14 J pronk takes off on the
+  5 mm field with its front legs at ≈ 0.19 m pitched forward; rate-limited (17 rad/s) they shortened 1 cm in
+  20 ms, the feet struck the faces ahead of them for ≈ 35 ms (f_x −20 … −46 N) and the trunk pitched down
+  at 170°/s onto the front knees.  Measured, 10 s, 5 mm RMS / 2 cm cells: 195 of 200 seeds (173 of 200 without;
+  ``docs/robustness_pronk14_heightfield``);
+  level ground reads 0.01–0.05 mm and is identical to the bit.  Not rate-limiting shortening anywhere held
+  97 of 100 (87) but raised the level 14 J pronk's CoT from 0.99 to 1.19 (the knees' |work| in each flight's
+  first 10 ms, 10.8 → 41.7 J over 18 flights); holding the foot over its take-off foothold until 1 cm clear
+  held 32 of 92 and slowed the level pronk (1.328 → 1.269 m/s); a free hip on blocked feet held 73 of 95
+  (82 of 95 without).
 * **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.observer`;
   opt-in, 0 here): the swing torque minus the joint torque the model does not explain.  Measured at 14 J
   (5 s, T_o = 10 ms): the trot then holds r0 × 1.05 (4.6°) and × 1.1 (3.8°), which it does not without it,
