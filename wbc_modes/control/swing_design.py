@@ -117,6 +117,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ._checks import _bools
 from .settings import SwingSettings
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -287,9 +288,7 @@ class SwingDesign:
             raise ParameterError(f"SwingDesign.roughness_margin must be finite and >= 0, got {self.roughness_margin!r}")
         if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
             raise ParameterError(f"SwingDesign.attack_fit_margin must be finite [m], got {self.attack_fit_margin!r}")
-        for name in ("follow_ground", "predict_hips", "late_search", "rough_lift"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(f"SwingDesign.{name} must be True or False, got {getattr(self, name)!r}")
+        _bools(self, "follow_ground", "predict_hips", "late_search", "rough_lift")
         if self.retraction_match is not None and not 0.0 <= self.retraction_match <= 1.0:
             raise ParameterError(f"SwingDesign.retraction_match must lie in [0, 1], got {self.retraction_match!r}")
 
