@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all bench figures robustness clean
+.PHONY: demo test test-all bench figures robustness efficiency clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,11 @@ figures: $(STAMP)
 ROBUSTNESS_SPEC ?= docs/robustness_sweep.toml
 robustness: $(STAMP)
 	$(VENV)/bin/wbc-modes sweep $(ROBUSTNESS_SPEC) --out docs/robustness --report docs/robustness.md
+
+# The swing's energy bound beside the measured elastic / rigid runs (docs/efficiency.md, stamped with its commit).
+EFFICIENCY_RUNS ?= $(wildcard docs/efficiency/*.json)
+efficiency: $(STAMP)
+	$(PY) -m sim.efficiency_report --energies 10 12 14 --weights 1 5 20 --runs $(EFFICIENCY_RUNS)
 
 clean:
 	rm -rf $(VENV) logs/* .pytest_cache

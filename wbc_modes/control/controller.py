@@ -42,6 +42,7 @@ from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .spring_adapt import SpringEstimator
 from .stance import StanceController
 from .state_machine import ContactEvent
+from .swing.follower import PathSchedule, PlannedSwing
 from .swing_torques import SwingTorques
 from .tick import ControlOutput, RobotState, TickState, control_output, joint_torque_forces
 
@@ -146,6 +147,18 @@ class WholeBodyController:
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.swing_torques = SwingTorques(self.flight, springs, self.spring_estimate, self.tau_limits, self._leg_idx)
+        #: The swing planned with the springs (``settings.swing_path``), or ``None``: eq. (19)'s schedule.
+        self.planned: PlannedSwing | None = None
+        self.path_schedule: PathSchedule | None = None
+        if s.swing_path is not None:
+            from ..modes import default_cache_dir
+
+            sp = springs.params if springs is not None else None
+            k = (sp.k_alpha, sp.k_r, sp.r0) if sp is not None else (0.0, 0.0, 0.0)
+            self.path_schedule = PathSchedule(s.gait, robot, self.gaits, k, s.joint_friction, s.swing_path,
+                                              cache_dir=default_cache_dir())
+            dyn = self.path_schedule.legs()
+            self.planned = PlannedSwing([dyn[n] for n in self.legs])
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
@@ -215,6 +228,8 @@ class WholeBodyController:
             self.mode.set_damping(D := gains.damping(float(self.plan.t_stance)))
             self.mode.set_stiffness(gains.stiffness(D))
         self.flight.apply(self.settings.swing_for(self.mode.energy_target))
+        if self.planned is not None and self.path_schedule is not None:
+            self.planned.apply(self.path_schedule(self.mode.energy_target, self.direction))
 
     def _follow_delay(self, ticks: int | None) -> None:
         """Swing settings made for a confident, new actuation delay estimate (a schedule with ``for_delay``)."""
@@ -241,6 +256,8 @@ class WholeBodyController:
         self.ground.reset(0.0)
         self.flight_energy.end_flight()
         self.swing_torques.reset()
+        if self.planned is not None:
+            self.planned.reset()
         if self.spring_estimate is not None:
             self.spring_estimate.reset()
         self._tau_prev_total[:] = 0.0
@@ -393,6 +410,11 @@ class WholeBodyController:
             idx = list(on_ground)
         else:
             self.flight.end_search()
+        if self.planned is not None:  # the legs' paths start at their lift-off
+            if kind == "touchdown":
+                self.planned.land(idx, t)
+            else:
+                self.planned.lift_off(idx, t)
         if kind == "touchdown":
             sched.set(idx, "stance", t)
             sched.set([i for i in range(4) if i not in idx and sched.mode[i] == "retract"], "sweep", t)
@@ -438,8 +460,30 @@ class WholeBodyController:
         js = self._jsign
         tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
                                  scuffing=scuff, blocked=blocked, free_lift=free_lift)
+        ff = None
+        if self.planned is not None:  # the legs on their planned paths (eq. 19'')
+            q_sw, qd_sw, u_sw = tg.q_des.copy(), np.zeros(8), np.zeros(8)
+            on = self.planned.targets(tick.t, q_sw, qd_sw, u_sw)
+            if on:
+                if hips is not None:  # never below the estimated ground (+ its roughness margin)
+                    self._cap_to_ground(q_sw, on, hips, q[2])
+                mask = np.zeros(8, dtype=bool)
+                for i in on:
+                    mask[2 * i:2 * i + 2] = True
+                tg = tg._replace(q_des=np.where(mask, q_sw, tg.q_des))
+                ff = (mask, js * qd_sw, js * u_sw)
         q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)
-        return q_des, self.swing_torques(tick, stance, q_des, thr)
+        return q_des, self.swing_torques(tick, stance, q_des, thr, ff)
+
+    def _cap_to_ground(self, q_sw: Array, legs: list[int], hips: list[float], phi: float) -> None:
+        """Shorten the path targets of ``legs`` whose feet would be below the estimated ground (in place)."""
+        fl = self.flight
+        for i in legs:
+            b, r = leg_polar_scalar(float(q_sw[2 * i]), float(q_sw[2 * i + 1]), self.l1, self.l2)
+            r_c = hips[i] / max(math.cos(b + phi), 0.2)
+            if r > r_c:
+                r_c = max(r_c, abs(self.l1 - self.l2) + 0.02)
+                q_sw[2 * i], q_sw[2 * i + 1] = leg_ik(b, r_c, fl.knee_signs[i], self.l1, self.l2)
 
     def leg_index(self, leg: str) -> int:
         """Index of ``leg`` in the controller's leg order (rows of ``foot_forces``, pairs of the joint vector)."""

@@ -30,6 +30,7 @@ from ..errors import ParameterError
 from ._checks import _nonneg, _optional_nonneg, _positive
 from .mode_controller import PAPER_GAINS
 from .qp import QPSettings
+from .swing.path_settings import PathSettings
 from .swing_settings import SwingSchedule, SwingSettings
 
 __all__ = [
@@ -258,6 +259,8 @@ class ControllerSettings:
             the 14 J trot, with it the trot holds 2 ms and k_r × 0.9, which the fit of k_α and r0 alone dropped).
         spring_matching: With the estimate on, the stance motors also make up the difference between the
             model's and the estimated springs' trunk wrench, so that the trunk moves on the planned mode.
+        swing_path: The swing legs fly a path planned per energy with the springs
+            (:mod:`wbc_modes.control.swing`; ``None``: eq. (19)'s schedule with the springs cancelled).
     """
 
     gait: str = "trot"
@@ -282,6 +285,7 @@ class ControllerSettings:
     delay_contrast: float = 4.0
     delay_min_samples: int = 10  # [ticks]
     spring_matching: bool = True
+    swing_path: PathSettings | None = None
 
     def __post_init__(self) -> None:
         if self.gait not in ("trot", "pronk"):
@@ -295,6 +299,8 @@ class ControllerSettings:
         if self.swing_schedule is not None and not callable(self.swing_schedule):
             raise ParameterError(f"ControllerSettings.swing_schedule must be callable or None, got {self.swing_schedule!r}")
         _nonneg(self, "joint_friction", "spring_adaptation", "spring_adaptation_settle")
+        if self.swing_path is not None and not isinstance(self.swing_path, PathSettings):
+            raise ParameterError(f"ControllerSettings.swing_path must be PathSettings or None, got {self.swing_path!r}")
         for name in ("delay_max_ticks", "delay_min_samples"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -373,6 +379,8 @@ def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> C
             continue
         name = "save_dir" if key == "qp_save_dir" else key
         owners = [g for g, cls in groups.items() if name in _field_names(cls)]
+        if key == "swing_path" and isinstance(value, (dict, bool)):  # {field: value} or true: the default path
+            value = (PathSettings(**value) if isinstance(value, dict) else PathSettings()) if value is not False else None
         if key in top_fields:
             top[key] = value
         elif owners:

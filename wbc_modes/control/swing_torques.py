@@ -68,7 +68,8 @@ class SwingTorques:
             self._masks[stance] = mask
         return mask
 
-    def __call__(self, tick: TickState, stance: tuple[str, ...], q_des: Array, force_threshold: float) -> Array:
+    def __call__(self, tick: TickState, stance: tuple[str, ...], q_des: Array, force_threshold: float,
+                 path: tuple[Array, Array, Array] | None = None) -> Array:
         """The swing torques of this tick [N m] (8,): zeros on the stance legs.
 
         Args:
@@ -76,6 +77,8 @@ class SwingTorques:
             stance: The legs on the ground.
             q_des: The swing targets in the robot's joint angles (8,) [rad].
             force_threshold: δ_z [N] (the observer updates only on swing legs whose feet are below it).
+            path: ``(joints, q̇*, u*)`` of the legs on a planned path (:mod:`wbc_modes.control.swing`): on those
+                joints τ = u* + K_p (q* − q) + K_v (q̇* − q̇) (eq. 19'') instead of eq. (19).
         """
         fs = self.flight.settings
         mask = self.mask(stance)
@@ -89,6 +92,10 @@ class SwingTorques:
                 tau_ff = tau_ff + self.spring_estimate.correction(self.springs, q_ff)
             f_k = np.where(sw, -tau_ff, f_k)
         tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
+        if path is not None:  # eq. (19''): the path's motor torque, the PD on the error only
+            on, qd_des, u_ff = path
+            fl = self.flight
+            tau_fly = np.where(on, u_ff + fl.kp * (q_des - tick.qj) + fl.kv * (qd_des - tick.vj), tau_fly)
         T_o = fs.observer_time_constant
         if T_o > 0.0:  # minus the torque the model does not explain, on swing legs with unloaded feet
             obs = self.observer

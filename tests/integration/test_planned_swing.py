@@ -1,0 +1,27 @@
+"""The trot flying the planned swing (``swing_path``) in PyBullet: it runs, its swing legs are on their paths
+with the path's motor torque, and the solved path is cached on disk."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.scenarios import ScenarioConfig, make_scenario
+
+
+def test_trot_flies_the_planned_swing(tmp_path, monkeypatch):
+    monkeypatch.setenv("WBC_MODES_CACHE", str(tmp_path))
+    sc = make_scenario(ScenarioConfig("trot", energy=10.0, duration=1.5,
+                                      options={"controller": {"swing_path": {"max_iterations": 80}}}))
+    ctrl = sc.ctrl
+    assert ctrl.planned is not None and ctrl.planned.path is not None
+    assert list(tmp_path.glob("swing_path_*.npz"))  # the node of 10 J, solved once and kept
+    on_path = 0
+    for _ in range(1500):
+        state = sc.world.read()
+        out = ctrl.step(state)
+        sc.world.apply(out.tau)
+        live = ~np.isnan(ctrl.planned.liftoff)
+        on_path += int(live.any())
+    q = sc.world.read().q
+    assert on_path > 600  # the legs swing on their paths for most of the run
+    assert q[1] > 0.12 and abs(q[2]) < 0.15 and q[0] > 0.5  # standing, level, moving forward

@@ -1,0 +1,201 @@
+"""The planned swing (wbc_modes.control.swing): leg dynamics against Pinocchio, the polar map against finite
+differences, the path problem's boundary values, costs and constraints, and the follower's tables."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from wbc_modes.control.settings import ControllerSettings, with_overrides
+from wbc_modes.control.swing import JointPath, LegDynamics, PathSettings
+from wbc_modes.control.swing.follower import PlannedSwing, SolvedPath
+from wbc_modes.control.swing.path import build_problem, swing_timeline
+from wbc_modes.errors import ParameterError
+from wbc_modes.gaits import paper_library
+from wbc_modes.robot.model import RobotModel
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel("elastic_quadruped")
+
+
+@pytest.fixture(scope="module")
+def trot10():
+    gm = paper_library(0.8)["trot"]
+    return gm, gm.planner.touchdown(10.0)
+
+
+def test_leg_identification_is_exact_for_every_leg(robot):
+    for leg in robot.desc.leg_names:
+        dyn, resid = LegDynamics.of(robot, leg, 10.0, 650.0, 0.21)
+        assert resid < 1e-12, leg
+        assert dyn.knee_sign == (-1.0 if robot.legs[leg].knee_forward else 1.0)
+        assert dyn.mass == pytest.approx(0.184)
+
+
+def test_inverse_dynamics_equals_pinocchio_rnea_with_base_acceleration(robot):
+    """u with k = 0 and b = 0 is Pinocchio's RNEA of the leg joints, the trunk translating with (ẍ, z̈)."""
+    rng = np.random.default_rng(3)
+    desc = robot.desc
+    for leg in ("FL", "HR"):
+        dyn, _ = LegDynamics.of(robot, leg, 0.0, 0.0, 0.21)
+        i = list(desc.joint_names).index(desc.legs[leg].hip)
+        for _ in range(5):
+            q = np.concatenate([[0.0, 1.0, 0.0], np.array(desc.q_fix_joints())])
+            v, a = np.zeros(11), np.zeros(11)
+            th, thd, thdd = rng.normal(size=2), 3 * rng.normal(size=2), 20 * rng.normal(size=2)
+            acc = rng.normal(size=2) * 5
+            q[3 + i:5 + i], v[3 + i:5 + i], a[3 + i:5 + i], a[:2] = th, thd, thdd, acc
+            ref = robot.rnea(q, v, a)[3 + i:5 + i]
+            field = np.array([[-acc[0], -robot.gravity_acc - acc[1]]])
+            got = dyn.inverse_dynamics(JointPath(th[None], thd[None], thdd[None]), field)
+            np.testing.assert_allclose(got.net[0], ref, atol=1e-12)
+            np.testing.assert_allclose(got.motor[0], ref, atol=1e-12)  # no springs, no friction: u = net
+
+
+def test_spring_gradient_matches_the_potential_by_finite_differences():
+    dyn = LegDynamics(0.12, 0.12, -1.0, (2e-3, 4e-4, 0.0, 3e-4, 3e-4), (0.0, -0.015), (0.0, -0.004), 0.184,
+                      10.0, 650.0, 0.21, 0.025)
+    q = np.array([[0.3, -1.1], [-0.4, -0.6]])
+
+    def U(qq):
+        b, r = dyn.polar(qq)
+        return 0.5 * 10.0 * b**2 + 0.5 * 650.0 * (r - 0.21) ** 2
+
+    h = 1e-7
+    fd = np.stack([(U(q + h * e) - U(q - h * e)) / (2 * h) for e in np.eye(2)], -1)
+    np.testing.assert_allclose(dyn.spring_gradient(q), fd, rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("knee", [1.0, -1.0])
+def test_joints_from_polar_inverts_the_polar_map_and_its_derivatives(knee):
+    dyn = LegDynamics(0.12, 0.11, knee, (2e-3, 4e-4, 0.0, 3e-4, 3e-4), (0.0, -0.015), (0.0, -0.004), 0.184,
+                      0.0, 0.0, 0.21)
+    t = np.linspace(0.0, 0.3, 6001)
+    b, r = 0.4 * np.sin(20 * t), 0.17 + 0.02 * np.cos(30 * t)
+    jp = dyn.joints_from_polar(b, r, 8 * np.cos(20 * t), -0.6 * np.sin(30 * t), -160 * np.sin(20 * t),
+                               -18 * np.cos(30 * t))
+    bb, rr = dyn.polar(jp.q)
+    np.testing.assert_allclose(bb, b, atol=1e-12)
+    np.testing.assert_allclose(rr, r, atol=1e-12)
+    assert np.all(np.sign(jp.q[:, 1]) == knee)
+    np.testing.assert_allclose(np.gradient(jp.q, t, axis=0)[5:-5], jp.qd[5:-5], atol=2e-5)
+    np.testing.assert_allclose(np.gradient(jp.qd, t, axis=0)[5:-5], jp.qdd[5:-5], atol=2e-3)
+
+
+def test_a_length_out_of_reach_is_refused_with_its_value():
+    dyn = LegDynamics(0.12, 0.12, 1.0, (2e-3, 4e-4, 0.0, 3e-4, 3e-4), (0.0, -0.015), (0.0, -0.004), 0.184,
+                      0.0, 0.0, 0.21)
+    with pytest.raises(ParameterError, match=r"0\.25"):
+        dyn.joints_from_polar([0.0], [0.25], [0.0], [0.0], [0.0], [0.0])
+
+
+def test_timeline_is_ballistic_in_flight_and_follows_the_stance(trot10):
+    gm, plan = trot10
+    tl = swing_timeline(gm.model, plan, "trot", 400.0)
+    assert tl.t[-1] == pytest.approx(plan.t_stance + 2 * plan.t_flight)
+    assert np.all(tl.field[tl.flight] == 0.0)
+    assert tl.z_hip[0] == pytest.approx(plan.x_b_takeoff[1])
+    st = ~tl.flight
+    assert st.any() and np.all(tl.z_hip[st] < plan.x_b_takeoff[1] + 1e-9)  # the stance compresses the legs
+    tp = swing_timeline(paper_library(0.8)["pronk"].model, paper_library(0.8)["pronk"].planner.touchdown(14.0),
+                        "pronk", 400.0)
+    assert tp.flight.all() and tp.pairs == 2
+    with pytest.raises(ParameterError, match="bound"):
+        swing_timeline(gm.model, plan, "bound", 400.0)
+
+
+def test_problem_boundary_values_hold_for_any_free_coefficients(robot, trot10):
+    gm, plan = trot10
+    p = gm.model.params
+    prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025, PathSettings())
+    rng = np.random.default_rng(0)
+    c = prob.coefficients(prob.free(prob.starts()["uniform"]) + 0.01 * rng.normal(size=prob._free.size))
+    np.testing.assert_allclose(prob.equalities(c), 0.0, atol=1e-12)
+    b, r, bd, rd, _, _ = prob.polar(c)
+    np.testing.assert_allclose([b[0], r[0], bd[0], rd[0]], [*prob.p0, *prob.pd0], atol=1e-12)
+    np.testing.assert_allclose([b[-1], r[-1], bd[-1], rd[-1]], [*prob.p1, 0.0, 0.0], atol=1e-12)
+    # the take-off state is the stance leg's: the plan's attack angle mirrored, swinging backwards
+    assert prob.p0[0] == pytest.approx(-plan.p_atk[0], abs=1e-9) and prob.pd0[0] < 0.0
+    assert prob.clearance == robot.desc.foot_radius
+
+
+def test_costs_add_up_and_the_objective_is_their_smoothed_sum(robot, trot10):
+    gm, plan = trot10
+    p = gm.model.params
+    s = PathSettings(abs_work_weight=0.0, smoothing=1e-6)
+    prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025, s)
+    c = prob.starts()["uniform"]
+    costs = prob.costs(c)
+    assert costs.copper <= costs.electrical <= costs.copper + costs.positive_work + 1e-9
+    assert costs.positive_work <= costs.abs_work
+    assert prob.objective(c) == pytest.approx(costs.electrical, rel=1e-4)
+    # the copper loss is R u² / k_t² of the torques recomputed independently from the joint path
+    ev = prob.evaluate(c)
+    loss = s.resistance / s.torque_constant**2
+    cu = sum(float(np.sum(loss * t.motor**2 * prob.dt[:, None])) for t in ev["torques"])
+    assert costs.copper == pytest.approx(cu)
+
+
+def test_the_solved_path_is_feasible_and_cheaper_than_its_starts(robot, trot10):
+    gm, plan = trot10
+    p = gm.model.params
+    prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025,
+                         PathSettings(pitch_max=math.radians(5.0), max_iterations=60))
+    starts = {"uniform": prob.starts()["uniform"]}
+    path = prob.solve(starts)
+    assert np.min(prob.inequalities(path.coefficients)) > -1e-3
+    assert prob.objective(path.coefficients) < prob.objective(starts["uniform"])
+    assert path.costs.max_torque <= prob.tau_max * 1.001
+    assert path.costs.min_clearance > -1e-4
+
+
+def test_follower_starts_each_leg_at_its_lift_off_and_ends_at_touch_down(robot):
+    legs = [LegDynamics.of(robot, n, 10.0, 650.0, 0.21)[0] for n in robot.desc.leg_names]
+    n = 20
+    coef = np.concatenate([np.linspace(-0.4, 0.4, n), np.full(n, 0.18)])
+    sp = SolvedPath(0.3, coef, {"electrical": 1.0}, np.zeros((11, 2)))
+    ps = PlannedSwing(legs, dt=1e-3)
+    ps.apply(sp)
+    q, qd, u = np.zeros(8), np.zeros(8), np.zeros(8)
+    assert ps.targets(0.0, q, qd, u) == []
+    ps.lift_off([0, 3], 1.0)
+    assert ps.targets(1.0, q, qd, u) == [0, 3]
+    b, r = legs[0].polar(q[None, 0:2])
+    assert b[0] == pytest.approx(-0.4) and r[0] == pytest.approx(0.18)
+    ps.land([0], 1.3)
+    assert ps.swing_duration == pytest.approx(0.3)
+    assert ps.targets(1.29, q, qd, u) == [3]
+    assert ps.targets(1.5, q, qd, u) == []  # past the path's end: the schedule's attack target
+
+
+def test_swing_path_setting_is_typed_and_reaches_the_controller_by_override():
+    s = with_overrides(ControllerSettings(), {"swing_path": {"abs_work_weight": 2.0}})
+    assert s.swing_path == PathSettings(abs_work_weight=2.0)
+    assert with_overrides(ControllerSettings(), {"swing_path": True}).swing_path == PathSettings()
+    with pytest.raises(ParameterError, match="swing_path"):
+        ControllerSettings(swing_path={"clearance": 0.01})  # type: ignore[arg-type]
+    for bad in ({"torque_fraction": 1.5}, {"pitch_max": -1.0}, {"control_points": 3}, {"clearance": math.nan}):
+        with pytest.raises(ParameterError):
+            PathSettings(**bad)
+
+
+def test_efficiency_report_names_its_commit_and_tabulates_bound_and_runs(tmp_path):
+    from sim.efficiency_report import bound_rows, provenance, write_report
+
+    rows = bound_rows([10.0], [1.0], pitch_max_deg=5.0, max_iterations=5)
+    run = tmp_path / "trot10.json"
+    run.write_text(json.dumps({"cost_of_transport": 1.2, "mean_speed": 0.7,
+                               "baseline_no_springs": {"cost_of_transport": 0.7, "mean_speed": 0.69}}))
+    out = tmp_path / "eff.md"
+    stamp = provenance()
+    write_report(rows, [run], out, stamp)
+    text = out.read_text()
+    assert stamp["commit"] in text and "| 10 | 1 |" in text
+    assert "| trot10 | elastic | 1.200 |" in text and "| trot10 | rigid | 0.700 |" in text
+    data = json.loads(out.with_suffix(".json").read_text())
+    assert data["provenance"]["commit"] == stamp["commit"] and data["bound"][0]["energy"] == 10.0

@@ -1,0 +1,491 @@
+"""The swing planned with the springs: a minimum-cost path of the swing legs, per energy (paper §VI-B).
+
+Eq. (19) holds the swing legs against their springs (``f_k`` cancels them); this module instead plans the swing
+as a boundary-value problem on the leg's own dynamics (:mod:`~wbc_modes.control.swing.leg_dynamics`), so that the
+motors add only what the springs do not:
+
+* **Timeline** (from the plan of E^d, eq. 15).  A trot pair swings from its take-off to its next touch-down,
+  T = t_st + 2 t_fl: a flight, the other pair's stance, a flight; a pronk's legs swing within the flight,
+  T = t_fl.  The hips ride at the reduced model's trunk height (φ ≡ 0 on the mode): ballistic from the
+  take-off state in flight, eq. (7) from the touch-down state in stance (:func:`stance_states`); the legs feel
+  the field a = g⃗ − ẍ_trunk (zero in flight).
+* **Boundary values.**  At take-off the leg leaves the ground with the polar state of the stance leg,
+  (p, ṗ) = (h(x_TO), ∂h/∂x_b ẋ_TO) (eq. 5); at touch-down it is at the attack configuration p_atk at rest
+  relative to the trunk (the trot's touch-down of eq. 15).
+* **Path.**  (β, r)(t) are quintic B-splines; one polar path serves the hind and the front leg of a pair, so the
+  pair's feet line stays parallel to the trunk and its springs act on β, r as eq. (10) (α = β).
+* **Cost** (per swing, both legs of the pair, each joint): the electrical energy of the motors
+  ∫ max(u θ̇ + R u² / k_t², 0) dt (mechanical power plus copper losses, no regeneration) plus ``abs_work_weight``
+  times their |work| ∫ |u θ̇| dt, the two measures of the energy accounting (``sim.metrics.energy``), with the
+  kinks smoothed over ``smoothing`` [W].
+* **Constraints.**  The foot clears the ground, z_hip(t) − r cos β ≥ c (the foot sphere's centre over the
+  feet-centre ground of the reduced model); |u| ≤ ``torque_fraction`` τ_max; the reach; and in each flight the
+  trunk's pitch from the legs' reaction, I_b φ̈ = −Σ (τ_hip,net + x_hip F_z) (the joint's net torque and the hip
+  force's moment; in a trot flight the lifting pair at path time s and the landing pair at T − t_fl + s),
+  stays within ``pitch_max`` (an unplanned pendulum swing of the lifting legs turns the trunk by degrees).
+
+The problem is built and inspected apart from solving it (:class:`SwingProblem`, :meth:`SwingProblem.solve`),
+solved from several starts (a swing held at each end, a uniform one, a pendulum swing in the first flight) by
+SLSQP, and its best feasible path is returned with its costs (:class:`SwingPath`): within the spline family
+and the constraints, the least cost a swing can have — the bound the controller's flown swing is measured
+against.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import BSpline
+from scipy.optimize import minimize
+
+from ...errors import ParameterError
+from .leg_dynamics import JointPath, LegDynamics
+from .path_settings import PathSettings
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ...gait_plan import GaitPlan
+    from ...reduced.model import ReducedModel
+
+__all__ = ["PathCosts", "PathSettings", "SwingPath", "SwingProblem", "SwingTimeline", "stance_states",
+           "swing_timeline"]
+
+Array = NDArray[np.float64]
+
+
+def stance_states(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tuple[Array, Array, Array]:
+    """The reduced model's stance from the planned touch-down state (eq. 7, u_p = 0, RK4 over t_stance).
+
+    Returns:
+        ``(t, x, xdd)``: times (n + 1,) [s], states [x, z, φ, ẋ, ż, φ̇] (n + 1, 6) and accelerations (n + 1, 3).
+    """
+    dt = plan.t_stance / n
+    y = np.concatenate([plan.x_b, plan.xdot_b]).astype(np.float64)
+
+    def f(s: Array) -> Array:
+        return np.concatenate([s[3:], model.accel_double_support(s[:3])])
+
+    xs = np.empty((n + 1, 6))
+    for k in range(n + 1):
+        xs[k] = y
+        if k < n:
+            k1 = f(y)
+            k2 = f(y + 0.5 * dt * k1)
+            k3 = f(y + 0.5 * dt * k2)
+            k4 = f(y + dt * k3)
+            y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    acc = np.array([model.accel_double_support(x[:3]) for x in xs])
+    return np.linspace(0.0, plan.t_stance, n + 1), xs, acc
+
+
+class SwingTimeline(NamedTuple):
+    """The trunk under a swing, on the path's grid.
+
+    Attributes:
+        t: Path time since the take-off (N,) [s].
+        z_hip: Hip height over the feet-centre ground (reduced model) (N,) [m].
+        field: g⃗ − ẍ_trunk in the trunk frame (N, 2) [m/s²] (zero in flight).
+        flight: Whether the trunk is ballistic at each sample (N,).
+        flights: ``(start, end)`` of each flight [s].
+        pairs: Swinging pairs whose reaction turns the trunk in a flight (trot 1 per flight end, pronk 2).
+    """
+
+    t: Array
+    z_hip: Array
+    field: Array
+    flight: Array
+    flights: tuple[tuple[float, float], ...]
+    pairs: int
+
+
+def swing_timeline(model: ReducedModel, plan: GaitPlan, gait: str, rate: float) -> SwingTimeline:
+    """The trunk under a swing of ``gait`` (see the module docstring), sampled at ``rate`` [1/s]."""
+    g = float(model.params.g)
+    t_fl, t_st = float(plan.t_flight), float(plan.t_stance)
+    z_to, zd_to = float(plan.x_b_takeoff[1]), float(plan.xdot_b_takeoff[1])
+    if gait == "trot":
+        T = t_st + 2 * t_fl
+    elif gait == "pronk":
+        T = t_fl
+    else:
+        raise ParameterError(f"gait must be 'trot' or 'pronk', got {gait!r}")
+    n = max(int(math.ceil(T * rate)), 40)
+    t = np.linspace(0.0, T, n + 1)
+    z = np.empty_like(t)
+    a = np.zeros((t.size, 2))
+    fl = np.ones(t.size, dtype=bool)
+    if gait == "trot":
+        ts, xs, acc = stance_states(model, plan)
+        in_st = (t > t_fl) & (t < t_fl + t_st)
+        s1 = np.where(t <= t_fl, t, t - t_fl - t_st)  # time into flight 1 / flight 2
+        z[:] = z_to + zd_to * s1 - 0.5 * g * s1 * s1
+        tt = t[in_st] - t_fl
+        a_ = model.params.a
+        zh = np.minimum(xs[:, 1] - a_ * np.sin(xs[:, 2]), xs[:, 1] + a_ * np.sin(xs[:, 2]))
+        z[in_st] = np.interp(tt, ts, zh)
+        a[in_st, 0] = -np.interp(tt, ts, acc[:, 0])
+        a[in_st, 1] = -g - np.interp(tt, ts, acc[:, 1])
+        fl[in_st] = False
+        flights = ((0.0, t_fl), (t_fl + t_st, T))
+        pairs = 1
+    else:
+        z[:] = z_to + zd_to * t - 0.5 * g * t * t
+        flights = ((0.0, T),)
+        pairs = 2
+    return SwingTimeline(t, z, a, fl, flights, pairs)
+
+
+class PathCosts(NamedTuple):
+    """A swing's motor costs per swing of one pair (both legs, every joint) [J].
+
+    Attributes:
+        electrical: ∫ max(u θ̇ + R u²/k_t², 0) dt.
+        abs_work: ∫ |u θ̇| dt.
+        positive_work: ∫ max(u θ̇, 0) dt per joint.
+        copper: ∫ R u²/k_t² dt.
+        max_torque: max |u| [N m].
+        max_pitch: Largest trunk pitch the legs' reaction causes in a flight [rad].
+        min_clearance: Least foot clearance over the ground [m].
+    """
+
+    electrical: float
+    abs_work: float
+    positive_work: float
+    copper: float
+    max_torque: float
+    max_pitch: float
+    min_clearance: float
+
+
+def _basis(knots: Array, k: int, n_c: int, t: Array) -> tuple[Array, Array, Array]:
+    spl = BSpline(knots, np.eye(n_c), k, extrapolate=False)
+    out = []
+    for d in range(3):
+        s = spl if d == 0 else spl.derivative(d)
+        B = s(t)
+        B[np.isnan(B)] = 0.0
+        out.append(B)
+    return out[0], out[1], out[2]
+
+
+@dataclass
+class SwingProblem:
+    """The swing's boundary-value problem of one energy, built and inspectable before it is solved.
+
+    Attributes:
+        legs: The swinging pair's legs (hind, front) as :class:`LegDynamics`.
+        hips_x: The legs' hip positions along the trunk [m] (their reaction's moment arm).
+        timeline: The trunk under the swing.
+        p0, pd0: Polar state (β, r) and its rate at take-off.
+        p1, pd1: At touch-down.
+        clearance: c [m].
+        tau_max: Motor torque limit of the path [N m] (``torque_fraction`` × the joints' limit).
+        pitch_inertia: The trunk's pitch inertia I_b without the legs [kg m²].
+        vz_takeoff: The trunk's vertical speed at take-off [m/s] (= |ż| at touch-down: the ends of the clearance).
+        settings: The path settings.
+    """
+
+    legs: tuple[LegDynamics, ...]
+    hips_x: tuple[float, ...]
+    timeline: SwingTimeline
+    p0: Array
+    pd0: Array
+    p1: Array
+    pd1: Array
+    clearance: float
+    tau_max: float
+    pitch_inertia: float
+    vz_takeoff: float
+    settings: PathSettings = field(default_factory=PathSettings)
+
+    def __post_init__(self) -> None:
+        s = self.settings
+        self.T = float(self.timeline.t[-1])
+        self.n_c = s.control_points
+        k = 5
+        inner = np.linspace(0.0, self.T, self.n_c - k + 1)
+        self.knots = np.concatenate([[0.0] * k, inner, [self.T] * k])
+        self.B0, self.B1, self.B2 = _basis(self.knots, k, self.n_c, self.timeline.t)
+        self.dt = np.gradient(self.timeline.t)
+        self.loss = s.resistance / s.torque_constant**2  # [W/(N m)²]
+        l1, l2 = self.legs[0].l1, self.legs[0].l2
+        self.r_lo, self.r_hi = abs(l1 - l2) + s.length_margin, l1 + l2 - s.length_margin
+        # flight windows: indices of each flight and the path samples whose reaction acts in it
+        tl = self.timeline
+        # boundary values fixed in the coefficients: c₀ = p, c₁ = p + ṗ h / k at each end (clamped spline)
+        h = self.knots[k + 1] - self.knots[k]
+        self._fixed = {}
+        for j in range(2):
+            off = j * self.n_c
+            self._fixed[off] = self.p0[j]
+            self._fixed[off + 1] = self.p0[j] + self.pd0[j] * h / k
+            self._fixed[off + self.n_c - 1] = self.p1[j]
+            self._fixed[off + self.n_c - 2] = self.p1[j] - self.pd1[j] * h / k
+        self._free = np.array([i for i in range(2 * self.n_c) if i not in self._fixed])
+        self._fixed_idx = np.array(list(self._fixed))
+        self._fixed_val = np.array(list(self._fixed.values()))
+        # the clearance asked for: c, less near the ends, where the trunk carries the foot off and onto the
+        # ground at its own vertical speed (the take-off's ż; the touch-down's |ż|)
+        t = self.timeline.t
+        v_off = max(abs(float(self.vz_takeoff)), 1e-3)
+        self.required_clearance = np.minimum(self.clearance, np.minimum(v_off * t, v_off * (self.T - t)))
+        self._flight_idx = []
+        for (a, b) in tl.flights:
+            self._flight_idx.append(np.nonzero((tl.t >= a - 1e-12) & (tl.t <= b + 1e-12))[0])
+
+    # ------------------------------------------------------------------ evaluation
+    def coefficients(self, x: Array) -> Array:
+        """All spline coefficients (β then r) from the free ones ``x`` (the boundary values fix four per coordinate)."""
+        c = np.empty(2 * self.n_c)
+        c[self._free] = x
+        c[self._fixed_idx] = self._fixed_val
+        return c
+
+    def free(self, c: Array) -> Array:
+        """The free coefficients of ``c``."""
+        return np.asarray(c, dtype=np.float64)[self._free]
+
+    def polar(self, c: Array) -> tuple[Array, Array, Array, Array, Array, Array]:
+        cb, cr = c[:self.n_c], c[self.n_c:]
+        return (self.B0 @ cb, self.B0 @ cr, self.B1 @ cb, self.B1 @ cr, self.B2 @ cb, self.B2 @ cr)
+
+    def evaluate(self, c: Array) -> dict[str, object]:
+        """Everything of the path with coefficients ``c``: joints, torques, power, clearance, pitch."""
+        b, r, bd, rd, bdd, rdd = self.polar(c)
+        l1, l2 = self.legs[0].l1, self.legs[0].l2
+        rr = np.clip(r, abs(l1 - l2) + 1e-3, l1 + l2 - 1e-3)  # the IK's domain while the solver explores
+        tl = self.timeline
+        joints, torques, power, react = [], [], [], np.zeros(tl.t.size)
+        for leg, hx in zip(self.legs, self.hips_x):
+            jp = leg.joints_from_polar(b, rr, bd, rd, bdd, rdd)
+            idy = leg.inverse_dynamics(jp, tl.field)
+            F = leg.hip_force(jp, tl.field)
+            react += -idy.net[:, 0] - hx * F[:, 1]
+            joints.append(jp)
+            torques.append(idy)
+            power.append(idy.motor * jp.qd)
+        pitch = self._pitch(react)
+        clear = tl.z_hip - r * np.cos(b)
+        return {"beta": b, "r": r, "beta_d": bd, "r_d": rd, "joints": joints, "torques": torques,
+                "power": power, "pitch": pitch, "clearance": clear, "reaction": react}
+
+    def _pitch(self, react: Array) -> Array:
+        """Trunk pitch within each flight from the reaction torques of both pairs (zero outside) (N,)."""
+        tl = self.timeline
+        out = np.zeros(tl.t.size)
+        t = tl.t
+        for (a, b), idx in zip(tl.flights, self._flight_idx):
+            s = t[idx] - a
+            if tl.pairs == 2:  # pronk: both pairs swing the same path
+                tot = 2.0 * react[idx]
+            else:  # trot: the lifting pair (path time s) and the landing pair (T − t_fl + s)
+                d = b - a
+                tot = np.interp(s, t, react) + np.interp(self.T - d + s, t, react)
+            acc = tot / self.pitch_inertia  # the reaction is the torque on the trunk
+            rate = np.concatenate([[0.0], np.cumsum(0.5 * (acc[1:] + acc[:-1]) * np.diff(s))])
+            ang = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(s))])
+            out[idx] = ang
+        return out
+
+    def costs(self, c: Array) -> PathCosts:
+        """The path's costs (unsmoothed)."""
+        ev = self.evaluate(c)
+        el = ab = pos = cu = 0.0
+        tmax = 0.0
+        for idy, P in zip(ev["torques"], ev["power"]):  # type: ignore[call-overload]
+            u = idy.motor
+            cop = self.loss * u * u
+            w = self.dt[:, None]
+            el += float(np.sum(np.maximum(P + cop, 0.0) * w))
+            ab += float(np.sum(np.abs(P) * w))
+            pos += float(np.sum(np.maximum(P, 0.0) * w))
+            cu += float(np.sum(cop * w))
+            tmax = max(tmax, float(np.max(np.abs(u))))
+        return PathCosts(el, ab, pos, cu, tmax, float(np.max(np.abs(ev["pitch"]))),  # type: ignore[arg-type]
+                         float(np.min(ev["clearance"])))  # type: ignore[arg-type]
+
+    def objective(self, c: Array) -> float:
+        """Smoothed electrical energy + ``abs_work_weight`` × smoothed |work| [J]."""
+        s = self.settings
+        ev = self.evaluate(c)
+        eps2 = s.smoothing**2
+        J = 0.0
+        for idy, P in zip(ev["torques"], ev["power"]):  # type: ignore[call-overload]
+            u = idy.motor
+            x = P + self.loss * u * u
+            el = 0.5 * (x + np.sqrt(x * x + eps2))
+            ab = np.sqrt(P * P + eps2)
+            J += float(np.sum((el + s.abs_work_weight * ab) * self.dt[:, None]))
+        return J
+
+    def inequalities(self, c: Array) -> Array:
+        """≥ 0 where the path is feasible: clearance, torque, reach, flight pitch (scaled to O(1))."""
+        ev = self.evaluate(c)
+        r = ev["r"]
+        g = [(ev["clearance"] - self.required_clearance) / 0.01, (r - self.r_lo) / 0.01, (self.r_hi - r) / 0.01]  # type: ignore[operator]
+        for idy in ev["torques"]:  # type: ignore[union-attr]
+            u = idy.motor[::3]  # every third sample: torques are smooth on the grid
+            g += [(self.tau_max - u[:, 0]) / self.tau_max, (self.tau_max + u[:, 0]) / self.tau_max,
+                  (self.tau_max - u[:, 1]) / self.tau_max, (self.tau_max + u[:, 1]) / self.tau_max]
+        pm = self.settings.pitch_max
+        ph = ev["pitch"]
+        for idx in self._flight_idx:
+            g += [(pm - ph[idx]) / pm, (pm + ph[idx]) / pm]  # type: ignore[index]
+        return np.concatenate(g)
+
+    def equalities(self, c: Array) -> Array:
+        """Boundary values (β, r, β̇, ṙ at both ends)."""
+        cb, cr = c[:self.n_c], c[self.n_c:]
+        B0, B1 = self.B0, self.B1
+        return np.array([B0[0] @ cb - self.p0[0], B0[0] @ cr - self.p0[1],
+                         (B1[0] @ cb - self.pd0[0]) * 0.05, (B1[0] @ cr - self.pd0[1]) * 0.05,
+                         B0[-1] @ cb - self.p1[0], B0[-1] @ cr - self.p1[1],
+                         (B1[-1] @ cb - self.pd1[0]) * 0.05, (B1[-1] @ cr - self.pd1[1]) * 0.05])
+
+    # ------------------------------------------------------------------ starts and solve
+    def fit(self, beta: Array, r: Array) -> Array:
+        """Spline coefficients nearest to a sampled polar path (least squares on the grid)."""
+        cb, *_ = np.linalg.lstsq(self.B0, beta, rcond=None)
+        cr, *_ = np.linalg.lstsq(self.B0, r, rcond=None)
+        c = np.concatenate([cb, cr])
+        c[self._fixed_idx] = self._fixed_val
+        return c
+
+    def starts(self) -> dict[str, Array]:
+        """Initial guesses: uniform swing, held at the take-off angle, pendulum in the first flight."""
+        tl = self.timeline
+        t, T = tl.t, self.T
+        b0, b1 = float(self.p0[0]), float(self.p1[0])
+        z_min = tl.z_hip - self.clearance - 0.005
+
+        def r_clear(beta: Array) -> Array:
+            return np.clip(np.minimum(z_min / np.maximum(np.cos(beta), 0.2), self.p1[1]), self.r_lo + 1e-3,
+                           self.r_hi - 1e-3)
+
+        out = {}
+        w = 0.5 - 0.5 * np.cos(math.pi * t / T)
+        b = b0 + (b1 - b0) * w
+        out["uniform"] = self.fit(b, r_clear(b))
+        t_fl = tl.flights[0][1] - tl.flights[0][0]
+        for name, (ta, tb) in {"early": (0.0, t_fl)}.items():
+            w = np.clip((t - ta) / (tb - ta), 0.0, 1.0)
+            w = 0.5 - 0.5 * np.cos(math.pi * w)
+            b = b0 + (b1 - b0) * w
+            out[name] = self.fit(b, r_clear(b))
+        # the angular spring's own swing: an odd number of its half periods over T (−A → +A at no cost)
+        leg = self.legs[0]
+        jp = leg.joints_from_polar(np.array([b1]), np.array([float(self.p1[1])]), *np.zeros((4, 1)))
+        inertia = float(leg.p[0] + 2 * (leg.p[1] * math.cos(jp.q[0, 1]) - leg.p[2] * math.sin(jp.q[0, 1])))
+        half = math.pi * math.sqrt(inertia / max(leg.k_alpha, 1e-9))  # [s]
+        n = max(1, int(round(T / half)))
+        for m in sorted({n - 1 if n % 2 == 0 else n}):
+            if m >= 1:
+                b = 0.5 * (b0 + b1) - 0.5 * (b1 - b0) * np.cos(math.pi * m * t / T)
+                out[f"resonant{m}"] = self.fit(b, r_clear(b))
+        return out
+
+    def solve(self, starts: dict[str, Array] | None = None) -> SwingPath:
+        """The best feasible path from the starts (SLSQP).
+
+        Raises:
+            ParameterError: no start converged to a feasible path (the constraints cannot all hold).
+        """
+        st = self.starts() if starts is None else starts
+        best: tuple[float, str, Array] | None = None
+        tried = []
+        co = self.coefficients
+        for name, c0 in st.items():
+            res = minimize(lambda x: self.objective(co(x)), self.free(c0), method="SLSQP",
+                           constraints=[{"type": "ineq", "fun": lambda x: self.inequalities(co(x))}],
+                           options={"maxiter": self.settings.max_iterations, "ftol": 1e-9})
+            c = co(res.x)
+            feasible = bool(np.min(self.inequalities(c)) > -1e-3)
+            tried.append((name, float(res.fun), feasible, str(res.message)))
+            if feasible and (best is None or res.fun < best[0]):
+                best = (float(res.fun), name, c)
+        if best is None:
+            raise ParameterError(f"no feasible swing path from the starts: {tried}")
+        return SwingPath(self, best[2], best[1], tuple(tried))
+
+
+class SwingPath:
+    """A solved swing path: its coefficients, costs and dense tables for the controller.
+
+    Attributes:
+        problem: The problem it solves.
+        coefficients: B-spline coefficients (β then r).
+        start: The start it was found from.
+        tried: ``(start, objective, feasible, message)`` of every start.
+        costs: :class:`PathCosts`.
+    """
+
+    def __init__(self, problem: SwingProblem, coefficients: Array, start: str, tried: tuple) -> None:
+        self.problem = problem
+        self.coefficients = np.asarray(coefficients, dtype=np.float64)
+        self.start = start
+        self.tried = tried
+        self.costs = problem.costs(self.coefficients)
+        n = problem.n_c
+        k = 5
+        self._beta = BSpline(problem.knots, self.coefficients[:n], k)
+        self._r = BSpline(problem.knots, self.coefficients[n:], k)
+
+    @property
+    def duration(self) -> float:
+        """T [s]."""
+        return self.problem.T
+
+    def polar(self, t: Array | float) -> tuple[Array, Array, Array, Array, Array, Array]:
+        """(β, r, β̇, ṙ, β̈, r̈) at path times ``t`` (clamped to [0, T])."""
+        tt = np.clip(np.asarray(t, dtype=np.float64), 0.0, self.problem.T)
+        return (self._beta(tt), self._r(tt), self._beta(tt, 1), self._r(tt, 1), self._beta(tt, 2), self._r(tt, 2))
+
+    def table(self, dt: float, leg: LegDynamics) -> tuple[Array, Array, Array]:
+        """``(q, qd, u)`` of ``leg`` at path times 0, dt, 2 dt, …, T (each (n, 2)), the motor torque u of eq. (19')
+        with the path's field (the controller's feed-forward)."""
+        t = np.arange(0.0, self.problem.T + 0.5 * dt, dt)
+        b, r, bd, rd, bdd, rdd = self.polar(t)
+        jp = leg.joints_from_polar(b, r, bd, rd, bdd, rdd)
+        fld = np.stack([np.interp(t, self.problem.timeline.t, self.problem.timeline.field[:, k]) for k in range(2)], -1)
+        return jp.q, jp.qd, leg.inverse_dynamics(JointPath(*jp), fld).motor
+
+
+def build_problem(robot: object, model: ReducedModel, plan: GaitPlan, gait: str, springs: tuple[float, float, float],
+                  joint_friction: float, settings: PathSettings | None = None) -> SwingProblem:
+    """The swing problem of one energy's plan on ``robot`` (a :class:`~wbc_modes.robot.model.RobotModel`).
+
+    Args:
+        robot: The robot (its legs' dynamics, torque limits, hips and trunk inertia).
+        model: The gait's reduced model (its stance carries the hips; the pronk's is the doubled one).
+        plan: The plan of E^d (eq. 15).
+        gait: ``"trot"`` or ``"pronk"``.
+        springs: One leg's (k_α [N m/rad], k_r [N/m], r0 [m]) (eq. 10).
+        joint_friction: Viscous joint friction b [N m s/rad].
+        settings: The path settings.
+    """
+    s = settings if settings is not None else PathSettings()
+    desc = robot.desc  # type: ignore[attr-defined]
+    hind = next(n for n in desc.leg_names if desc.legs[n].end == "hind")
+    front = next(n for n in desc.leg_names if desc.legs[n].end == "front")
+    legs, hips = [], []
+    for name in (hind, front):
+        dyn, _ = LegDynamics.of(robot, name, *springs, friction=joint_friction)  # type: ignore[arg-type]
+        legs.append(dyn)
+        hips.append(float(robot.legs[name].hip[0]))  # type: ignore[attr-defined]
+    tl = swing_timeline(model, plan, gait, s.samples_per_second)
+    x_to, xd_to = np.asarray(plan.x_b_takeoff, dtype=np.float64), np.asarray(plan.xdot_b_takeoff, dtype=np.float64)
+    p_to = np.asarray(model.h(x_to), dtype=np.float64)
+    pd_to = np.asarray(model.H(x_to), dtype=np.float64) @ xd_to
+    p0 = np.array([0.5 * (p_to[0] + p_to[2]), 0.5 * (p_to[1] + p_to[3])])  # the pair's legs agree on the mode
+    pd0 = np.array([0.5 * (pd_to[0] + pd_to[2]), 0.5 * (pd_to[1] + pd_to[3])])
+    pa = np.asarray(plan.p_atk, dtype=np.float64)
+    p1 = np.array([0.5 * (pa[0] + pa[2]), 0.5 * (pa[1] + pa[3])])
+    tau_max = s.torque_fraction * float(np.min(desc.torque_limit_vector()))
+    pin_model = robot.model  # type: ignore[attr-defined]
+    body = pin_model.inertias[pin_model.getJointId(desc.all_joint_names[2])]  # the trunk (with what is fixed to it)
+    I_b = float(body.inertia[1, 1] + body.mass * (body.lever[0] ** 2 + body.lever[2] ** 2))
+    c = float(desc.foot_radius) if s.clearance is None else s.clearance
+    return SwingProblem(tuple(legs), tuple(hips), tl, p0, pd0, p1, np.zeros(2), c, tau_max, I_b, float(xd_to[1]), s)
