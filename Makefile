@@ -39,7 +39,7 @@ robustness: $(STAMP)
 # The swing's energy bound beside the measured elastic / rigid runs (docs/efficiency.md, stamped with its commit).
 EFFICIENCY_RUNS ?= $(wildcard docs/efficiency/*.json)
 efficiency: $(STAMP)
-	$(PY) -m sim.efficiency_report --energies 10 12 14 --weights 1 5 20 --runs $(EFFICIENCY_RUNS)
+	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --runs $(EFFICIENCY_RUNS)
 
 clean:
 	rm -rf $(VENV) logs/* .pytest_cache

@@ -7,7 +7,8 @@ table is the front of what any swing of the paper robot with its springs can cos
 of transport (over the plan's step).  Beside it the measured runs (their JSON summaries, elastic with the
 rigid baseline of ``--option baseline=true``).  Every number names the commit, settings and machine that made it.
 
-Run: ``python -m sim.efficiency_report [--energies 10 12] [--weights 1 5 20] [--runs docs/efficiency/*.json]``.
+Run: ``python -m sim.efficiency_report [--energies 10 12] [--weights 1] [--clearances 0.005 0.015]
+[--runs docs/efficiency/*.json]`` (``make efficiency``).
 """
 
 from __future__ import annotations
@@ -45,8 +46,8 @@ def provenance() -> dict[str, str]:
 
 
 def bound_rows(energies: list[float], weights: list[float], pitch_max_deg: float = 0.5,
-               max_iterations: int = 300) -> list[dict[str, Any]]:
-    """Solve the trot's swing problem at each energy and |work| weight (see the module docstring)."""
+               max_iterations: int = 300, clearances: list[float] | None = None) -> list[dict[str, Any]]:
+    """Solve the trot's swing problem at each energy, |work| weight and clearance (see the module docstring)."""
     robot = RobotModel("elastic_quadruped")
     gm = paper_library(0.8)["trot"]
     p = gm.model.params
@@ -54,9 +55,9 @@ def bound_rows(energies: list[float], weights: list[float], pitch_max_deg: float
     for e in energies:
         plan = gm.planner.touchdown(float(e))
         wd = robot.total_mass * 9.81 * plan.stride
-        for w in weights:
+        for w, cl in [(w, cl) for w in weights for cl in (clearances or [PathSettings().clearance])]:
             s = PathSettings(abs_work_weight=float(w), pitch_max=math.radians(pitch_max_deg),
-                             max_iterations=max_iterations)
+                             max_iterations=max_iterations, clearance=cl)
             prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025, s)
             row: dict[str, Any] = {"energy": float(e), "abs_work_weight": float(w), "pitch_max_deg": pitch_max_deg,
                                    "clearance_m": prob.clearance, "duration_s": prob.T}
@@ -69,7 +70,7 @@ def bound_rows(energies: list[float], weights: list[float], pitch_max_deg: float
                 c = path.costs
                 row.update(feasible=True, start=path.start, cot_electrical=c.electrical / wd,
                            cot_abs_work=c.abs_work / wd, cot_positive_work=c.positive_work / wd,
-                           cot_copper=c.copper / wd, max_torque_Nm=c.max_torque,
+                           cot_copper=c.copper / wd, cot_compensation=c.compensation / wd, max_torque_Nm=c.max_torque,
                            max_pitch_deg=math.degrees(c.max_pitch), min_clearance_m=c.min_clearance)
             rows.append(row)
             print(json.dumps(row), flush=True)
@@ -97,18 +98,23 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
         "",
         "## The swing's bound (trot, per swing of a pair, as a cost of transport over the plan's step)",
         "",
-        "| E [J] | |work| weight | feasible | electrical | |work| | positive | copper | max τ [N m] | max flight φ [°] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| E [J] | clearance [mm] | |work| weight | feasible | electrical | |work| | positive | copper | stance "
+        "compensation | max τ [N m] | max flight φ [°] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        head = f"| {r['energy']:g} | {1000 * r['clearance_m']:.0f} | {r['abs_work_weight']:g} |"
         if r.get("feasible"):
-            lines.append(f"| {r['energy']:g} | {r['abs_work_weight']:g} | yes | {r['cot_electrical']:.2f} | "
-                         f"{r['cot_abs_work']:.2f} | {r['cot_positive_work']:.2f} | {r['cot_copper']:.2f} | "
+            lines.append(f"{head} yes | {r['cot_electrical']:.2f} | {r['cot_abs_work']:.2f} | "
+                         f"{r['cot_positive_work']:.2f} | {r['cot_copper']:.2f} | {r['cot_compensation']:.3f} | "
                          f"{r['max_torque_Nm']:.2f} | {r['max_pitch_deg']:.2f} |")
         else:
-            lines.append(f"| {r['energy']:g} | {r['abs_work_weight']:g} | no | – | – | – | – | – | – |")
-    lines += ["", "Settings: clearance = the foot radius (5 mm) over level ground, |u| ≤ 0.8 τ_max, flight pitch from "
-              "the legs' reaction ≤ the row's bound, R = 0.3 Ω, k_t = 0.225 N m/A, joint friction 0.025 N m s/rad.", ""]
+            lines.append(f"{head} no ({r['reason'].split('least margin')[-1].split(')')[0].strip()[:40]}) | – | – | – | – | – | – | – |")
+    pm = rows[0]["pitch_max_deg"] if rows else 0.5
+    lines += ["", f"Settings: the clearance of the row over level ground in the other pair's stance, |u| ≤ 0.8 τ_max, "
+              f"flight pitch from the legs' reaction ≤ {pm:g}°, R = 0.3 Ω, k_t = 0.225 N m/A, joint friction "
+              "0.025 N m s/rad; the stance compensation (the stance hips' copper for the swing legs' reaction moment) "
+              "is counted in stance by the runs and is not in the electrical column.", ""]
     run_rows = []
     if runs:
         lines += ["## Measured runs (elastic, and the rigid baseline of the same run)", "",
@@ -131,13 +137,14 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m sim.efficiency_report", description=__doc__.splitlines()[0])
     ap.add_argument("--energies", type=float, nargs="+", default=[10.0, 12.0, 14.0])
-    ap.add_argument("--weights", type=float, nargs="+", default=[1.0, 5.0, 20.0])
+    ap.add_argument("--weights", type=float, nargs="+", default=[1.0])
+    ap.add_argument("--clearances", type=float, nargs="+", default=[0.005, 0.01, 0.015, 0.02], help="[m]")
     ap.add_argument("--pitch-max", type=float, default=0.5, help="flight pitch bound [deg]")
     ap.add_argument("--max-iterations", type=int, default=300)
     ap.add_argument("--runs", type=Path, nargs="*", default=[])
     ap.add_argument("--out", type=Path, default=Path("docs/efficiency.md"))
     a = ap.parse_args(argv)
-    rows = bound_rows(a.energies, a.weights, a.pitch_max, a.max_iterations)
+    rows = bound_rows(a.energies, a.weights, a.pitch_max, a.max_iterations, a.clearances)
     write_report(rows, a.runs, a.out, provenance())
     return 0
 

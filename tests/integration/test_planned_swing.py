@@ -15,13 +15,17 @@ def test_trot_flies_the_planned_swing(tmp_path, monkeypatch):
     ctrl = sc.ctrl
     assert ctrl.planned is not None and ctrl.planned.path is not None
     assert list(tmp_path.glob("swing_path_*.npz"))  # the node of 10 J, solved once and kept
-    on_path = 0
-    for _ in range(1500):
+    on_path, err = 0, []
+    for k in range(1500):
         state = sc.world.read()
         out = ctrl.step(state)
         sc.world.apply(out.tau)
-        live = ~np.isnan(ctrl.planned.liftoff)
-        on_path += int(live.any())
+        flying = ~np.isnan(ctrl.planned.liftoff)
+        on_path += int(flying.any())
+        if k > 500:  # after the start: the legs on their paths follow them
+            joints = np.repeat(flying, 2)
+            err += list(np.abs(np.asarray(out.q_des) - np.asarray(state.q)[3:])[joints])
     q = sc.world.read().q
     assert on_path > 600  # the legs swing on their paths for most of the run
+    assert np.median(err) < 0.05  # [rad]: with the path's own torque the PD acts on small errors
     assert q[1] > 0.12 and abs(q[2]) < 0.15 and q[0] > 0.5  # standing, level, moving forward

@@ -121,7 +121,9 @@ def test_problem_boundary_values_hold_for_any_free_coefficients(robot, trot10):
     np.testing.assert_allclose([b[-1], r[-1], bd[-1], rd[-1]], [*prob.p1, 0.0, 0.0], atol=1e-12)
     # the take-off state is the stance leg's: the plan's attack angle mirrored, swinging backwards
     assert prob.p0[0] == pytest.approx(-plan.p_atk[0], abs=1e-9) and prob.pd0[0] < 0.0
-    assert prob.clearance == robot.desc.foot_radius
+    assert prob.clearance == PathSettings().clearance
+    assert build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025,
+                         PathSettings(clearance=None)).clearance == robot.desc.foot_radius
 
 
 def test_costs_add_up_and_the_objective_is_their_smoothed_sum(robot, trot10):
@@ -133,7 +135,8 @@ def test_costs_add_up_and_the_objective_is_their_smoothed_sum(robot, trot10):
     costs = prob.costs(c)
     assert costs.copper <= costs.electrical <= costs.copper + costs.positive_work + 1e-9
     assert costs.positive_work <= costs.abs_work
-    assert prob.objective(c) == pytest.approx(costs.electrical, rel=1e-4)
+    assert prob.objective(c) == pytest.approx(costs.electrical + costs.compensation, rel=1e-4)
+    assert costs.compensation > 0.0
     # the copper loss is R u² / k_t² of the torques recomputed independently from the joint path
     ev = prob.evaluate(c)
     loss = s.resistance / s.torque_constant**2
@@ -154,23 +157,45 @@ def test_the_solved_path_is_feasible_and_cheaper_than_its_starts(robot, trot10):
     assert path.costs.min_clearance > -1e-4
 
 
-def test_follower_starts_each_leg_at_its_lift_off_and_ends_at_touch_down(robot):
+def test_follower_flies_each_swing_in_the_robots_last_swing_time(robot):
     legs = [LegDynamics.of(robot, n, 10.0, 650.0, 0.21)[0] for n in robot.desc.leg_names]
     n = 20
     coef = np.concatenate([np.linspace(-0.4, 0.4, n), np.full(n, 0.18)])
-    sp = SolvedPath(0.3, coef, {"electrical": 1.0}, np.zeros((11, 2)))
+    sp = SolvedPath(0.3, coef, {"electrical": 1.0}, np.zeros((11, 2)), np.array([0.0, 0.2, 0.8, 1.0]))
     ps = PlannedSwing(legs, dt=1e-3)
     ps.apply(sp)
     q, qd, u = np.zeros(8), np.zeros(8), np.zeros(8)
     assert ps.targets(0.0, q, qd, u) == []
-    ps.lift_off([0, 3], 1.0)
+    ps.event("takeoff", [0, 3], 1.0)  # no angles given: no lift-off offset
     assert ps.targets(1.0, q, qd, u) == [0, 3]
     b, r = legs[0].polar(q[None, 0:2])
     assert b[0] == pytest.approx(-0.4) and r[0] == pytest.approx(0.18)
-    ps.land([0], 1.3)
-    assert ps.swing_duration == pytest.approx(0.3)
-    assert ps.targets(1.29, q, qd, u) == [3]
-    assert ps.targets(1.5, q, qd, u) == []  # past the path's end: the schedule's attack target
+    assert ps.path_time(0, 1.1) == (pytest.approx(0.1), 1.0)  # no swing measured yet: the path's own time
+    ps.event("takeoff", [0], 1.05)  # a repeated take-off does not restart a leg in flight
+    assert ps.liftoff[0] == 1.0
+    ps.event("touchdown", [0, 3], 1.25)
+    assert ps.swing_duration == pytest.approx(0.25) and ps.rate == pytest.approx(1.2)
+    assert ps.targets(1.26, q, qd, u) == []
+    ps.event("takeoff", [1, 2], 2.0)
+    assert ps.path_time(1, 2.1) == (pytest.approx(0.12), pytest.approx(1.2))  # stretched into 0.25 s
+    assert ps.path_time(1, 2.3) == (pytest.approx(0.3), 0.0)  # past its end: held there until its touch-down
+    ps.leave([0], 2.3)  # a bounced leg holds the end of its path
+    assert 0 in ps.targets(2.3, q, qd, u)
+    ps.join([0], 2.31)
+    assert ps.liftoff[0] != ps.liftoff[0]
+    # the lift-off offset decays to the path over the first flight
+    q0 = np.zeros(8)
+    q0[6:8] = ps._q[3][0] + np.array([0.05, -0.02])
+    ps.event("takeoff", [3], 3.0, q0, np.zeros(8))
+    ps.targets(3.0, q, qd, u)
+    np.testing.assert_allclose(q[6:8], q0[6:8])
+    ps.targets(3.0 + 0.2 * 0.3 / ps.rate + 1e-9, q, qd, u)
+    k = int(round(0.2 * 0.3 / 1e-3))
+    np.testing.assert_allclose(q[6:8], ps._q[3][k], atol=1e-9)
+    ps.apply(None)  # no path at this energy: the swing schedule flies
+    assert ps.targets(3.01, q, qd, u) == []
+    ps.reset()
+    assert np.all(np.isnan(ps.liftoff)) and ps.swing_duration is None
 
 
 def test_swing_path_setting_is_typed_and_reaches_the_controller_by_override():
@@ -195,7 +220,7 @@ def test_efficiency_report_names_its_commit_and_tabulates_bound_and_runs(tmp_pat
     stamp = provenance()
     write_report(rows, [run], out, stamp)
     text = out.read_text()
-    assert stamp["commit"] in text and "| 10 | 1 |" in text
+    assert stamp["commit"] in text and "| 10 | 15 | 1 |" in text
     assert "| trot10 | elastic | 1.200 |" in text and "| trot10 | rigid | 0.700 |" in text
     data = json.loads(out.with_suffix(".json").read_text())
     assert data["provenance"]["commit"] == stamp["commit"] and data["bound"][0]["energy"] == 10.0

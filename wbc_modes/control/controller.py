@@ -158,7 +158,7 @@ class WholeBodyController:
             self.path_schedule = PathSchedule(s.gait, robot, self.gaits, k, s.joint_friction, s.swing_path,
                                               cache_dir=default_cache_dir())
             dyn = self.path_schedule.legs()
-            self.planned = PlannedSwing([dyn[n] for n in self.legs])
+            self.planned = PlannedSwing([dyn[n] for n in self.legs], spring_torques=self._path_springs)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
@@ -377,11 +377,14 @@ class WholeBodyController:
                                     self.z_td + self.ground.height(q[0])))
         if ev is not None:
             self._dyn = None
-            self._on_event(ev.kind, [self._leg_idx[leg] for leg in ev.legs], tick.t)
+            self._on_event(ev.kind, [self._leg_idx[leg] for leg in ev.legs], tick)
         elif est.joined or est.left:  # single support: late legs landed, bounced legs are late again
             self._dyn = None
             self.flight.schedule.set(list(est.joined), "stance", tick.t)
             self.flight.schedule.set(list(est.left), "attack", tick.t)
+            if self.planned is not None:
+                self.planned.join(list(est.joined), tick.t)
+                self.planned.leave(list(est.left), tick.t)
         if not est.in_stance and self.gait == "pronk":
             t_td = (time_to_touchdown(q[1], tick.v[1], self.z_td + self.ground.height(q[0]), self.stance.g_acc)
                     if self.flight.settings.extend_lead_time is not None else math.inf)
@@ -401,8 +404,9 @@ class WholeBodyController:
             out.append(x0 + c * fx - s * fz)
         return np.array(out)
 
-    def _on_event(self, kind: str, idx: list[int], t: float) -> None:
+    def _on_event(self, kind: str, idx: list[int], tick: TickState) -> None:
         """The swing schedule's reaction to a phase transition of the legs ``idx``."""
+        t = tick.t
         sched = self.flight.schedule
         on_ground = self.phase.contacts_idx
         if kind == "touchdown" and len(on_ground) < len(idx):  # single support: the late legs go on searching,
@@ -410,11 +414,8 @@ class WholeBodyController:
             idx = list(on_ground)
         else:
             self.flight.end_search()
-        if self.planned is not None:  # the legs' paths start at their lift-off
-            if kind == "touchdown":
-                self.planned.land(idx, t)
-            else:
-                self.planned.lift_off(idx, t)
+        if self.planned is not None:  # the legs' paths start at their lift-off, phase by phase
+            self.planned.event(kind, idx, t, self._jsign * tick.qj, self._jsign * tick.vj)
         if kind == "touchdown":
             sched.set(idx, "stance", t)
             sched.set([i for i in range(4) if i not in idx and sched.mode[i] == "retract"], "sweep", t)
@@ -474,6 +475,15 @@ class WholeBodyController:
                 ff = (mask, js * qd_sw, js * u_sw)
         q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)
         return q_des, self.swing_torques(tick, stance, q_des, thr, ff)
+
+    def _path_springs(self, q_sw: Array) -> Array:
+        """The springs' torques (8,) at the swing-convention angles ``q_sw`` (the plant's estimate if it runs)."""
+        js = self._jsign
+        if self.springs is None:
+            return np.zeros(8)
+        q = js * q_sw
+        se = self.spring_estimate
+        return js * (se.spring_torques(self.springs, q) if se is not None else self.springs.torques(q))
 
     def _cap_to_ground(self, q_sw: Array, legs: list[int], hips: list[float], phi: float) -> None:
         """Shorten the path targets of ``legs`` whose feet would be below the estimated ground (in place)."""

@@ -19,7 +19,7 @@ import hashlib
 import json
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import BSpline
 
 from ...errors import ParameterError
-from .leg_dynamics import LegDynamics
+from .leg_dynamics import JointPath, LegDynamics
 from .path import PathSettings, build_problem
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -40,7 +40,7 @@ __all__ = ["PATH_FORMAT", "PathSchedule", "PlannedSwing", "SolvedPath"]
 Array = NDArray[np.float64]
 
 #: Version of the path numbers (joins the cache key: a cache of older code is solved again, not loaded).
-PATH_FORMAT = 1
+PATH_FORMAT = 7
 
 
 class SolvedPath:
@@ -51,11 +51,15 @@ class SolvedPath:
         coefficients: (2 n_c,) B-spline coefficients.
         costs: The path's costs per swing of a pair [J] (``PathCosts._asdict()``; interpolated between nodes).
         field: The legs' field g⃗ − ẍ_trunk along the path, on a uniform grid of τ (K, 2) [m/s²].
+        segments: Boundaries of the path's phases in τ (the flights and the other pair's stance).
     """
 
     def __init__(self, duration: float, coefficients: Array, costs: dict[str, float], field: Array,
-                 degree: int = 5) -> None:
+                 segments: Array | None = None, degree: int = 5) -> None:
         self.duration = float(duration)
+        #: The path's phases in normalised time, [0, …, 1]: the trot's flight, the other pair's stance and the
+        #: flight before its touch-down; the pronk's one flight.
+        self.segments = np.array([0.0, 1.0] if segments is None else segments, dtype=np.float64)
         #: g⃗ − ẍ_trunk on the normalised grid τ = 0 … 1 (K, 2) [m/s²] (the legs' field along the path).
         self.field = np.asarray(field, dtype=np.float64)
         self.coefficients = np.asarray(coefficients, dtype=np.float64)
@@ -100,8 +104,10 @@ class PathSchedule:
         self.settings = settings if settings is not None else PathSettings()
         self.node_step = float(node_step)
         self.cache_dir = None if cache_dir is None else Path(cache_dir)
-        self._nodes: dict[tuple[float, int], SolvedPath] = {}
+        self._nodes: dict[tuple[float, int], SolvedPath | None] = {}
         self._legs: dict[str, LegDynamics] = {}
+        #: ``(energy, direction) -> reason`` of the nodes without a feasible path.
+        self.infeasible: dict[tuple[float, int], str] = {}
 
     def legs(self) -> dict[str, LegDynamics]:
         """Each leg's dynamics by name (identified once)."""
@@ -118,39 +124,55 @@ class PathSchedule:
                               "direction": direction, "mu": self.gaits.mu, "settings": repr(s)}, sort_keys=True)
         return hashlib.sha1(payload.encode()).hexdigest()[:16]
 
-    def node(self, energy: float, direction: int = 1) -> SolvedPath:
-        """The path solved at exactly ``energy`` (cached in memory and on disk)."""
+    def node(self, energy: float, direction: int = 1) -> SolvedPath | None:
+        """The path solved at exactly ``energy`` (cached in memory and on disk); ``None`` where the problem has
+        no feasible path (the reason is kept in :attr:`infeasible`)."""
         key = (round(float(energy), 9), int(direction))
         if key in self._nodes:
             return self._nodes[key]
         fname = None
         if self.cache_dir is not None:
             fname = self.cache_dir / f"swing_path_{self._key(*key)}.npz"
+            if fname.with_suffix(".infeasible.txt").exists():
+                self.infeasible[key] = fname.with_suffix(".infeasible.txt").read_text()
+                self._nodes[key] = None
+                return None
             if fname.exists():
                 d = np.load(fname)
                 sp = SolvedPath(float(d["duration"]), d["coefficients"],
-                                dict(zip([str(k) for k in d["cost_names"]], d["cost_values"].tolist())), d["field"])
+                                dict(zip([str(k) for k in d["cost_names"]], d["cost_values"].tolist())), d["field"],
+                                d["segments"])
                 self._nodes[key] = sp
                 return sp
         gm = self.gaits[self.gait]
         plan = gm.planner.touchdown(key[0], key[1])
         prob = build_problem(self.robot, gm.model, plan, self.gait, self.springs, self.joint_friction, self.settings)  # type: ignore[arg-type]
-        path = prob.solve()
+        try:
+            path = prob.solve()
+        except ParameterError as exc:  # no feasible path at this energy: the swing schedule flies there
+            self.infeasible[key] = str(exc)
+            self._nodes[key] = None
+            if fname is not None:
+                fname.parent.mkdir(parents=True, exist_ok=True)
+                fname.with_suffix(".infeasible.txt").write_text(str(exc))
+            return None
         tl = prob.timeline
         grid = np.linspace(0.0, 1.0, 201)
         fld = np.stack([np.interp(grid * tl.t[-1], tl.t, tl.field[:, k]) for k in range(2)], -1)
-        sp = SolvedPath(path.duration, path.coefficients, path.costs._asdict(), fld)
+        bounds = sorted({0.0, 1.0, *(x / tl.t[-1] for f in tl.flights for x in f)})
+        sp = SolvedPath(path.duration, path.coefficients, path.costs._asdict(), fld, np.array(bounds))
         if fname is not None:
             fname.parent.mkdir(parents=True, exist_ok=True)
             tmp = fname.with_suffix(".tmp.npz")
-            np.savez(tmp, duration=sp.duration, coefficients=sp.coefficients, field=sp.field,
+            np.savez(tmp, duration=sp.duration, coefficients=sp.coefficients, field=sp.field, segments=sp.segments,
                      cost_names=np.array(list(sp.costs)), cost_values=np.array(list(sp.costs.values())))
             os.replace(tmp, fname)
         self._nodes[key] = sp
         return sp
 
-    def __call__(self, energy: float, direction: int = 1) -> SolvedPath:
-        """The path of ``energy``: a node, or the linear interpolation of its two neighbouring nodes."""
+    def __call__(self, energy: float, direction: int = 1) -> SolvedPath | None:
+        """The path of ``energy``: a node, or the linear interpolation of its two neighbouring nodes (``None``
+        if either has no feasible path)."""
         e = float(energy)
         lo = math.floor(e / self.node_step + 1e-9) * self.node_step
         if abs(e - lo) < 1e-9:
@@ -160,79 +182,163 @@ class PathSchedule:
         if rng is not None:
             lo, hi = max(lo, float(rng[0])), min(hi, float(rng[1]))
         a, b = self.node(lo, direction), self.node(hi, direction)
+        if a is None or b is None:
+            return None
         w = (e - lo) / (hi - lo)
         costs = {k: (1 - w) * a.costs[k] + w * b.costs[k] for k in a.costs}
         return SolvedPath((1 - w) * a.duration + w * b.duration, (1 - w) * a.coefficients + w * b.coefficients, costs,
-                          (1 - w) * a.field + w * b.field)
+                          (1 - w) * a.field + w * b.field, (1 - w) * a.segments + w * b.segments)
 
 
 class PlannedSwing:
     """The swing legs' path targets and feed-forward of eq. (19'') for the current energy.
 
+    A leg flies its path from its lift-off to its touch-down in the time its last completed swing took on the
+    robot, s = (t − t_lift-off) T / T_swing (the robot's phases need not last the reduced model's; a leg
+    whose touch-down comes late holds the path's end, its attack configuration).  The offset between where the
+    leg leaves the ground and the path's start decays over the first flight (a cubic Hermite from the measured
+    angles and rates to zero).  The targets' rates and the feed-forward follow the stretch: q̇* = q′(s) ṡ,
+    q̈* = q″(s) ṡ², u* the leg's inverse dynamics there with the springs at the targets.
+
     Args:
         legs: Each leg's dynamics, in the controller's leg order (4).
-        dt: The tables' step (the control period) [s].
+        dt: The tables' step [s].
+        spring_torques: The springs' joint torques (8,) at joint angles (8,), both in the swing kinematics'
+            convention (the robot's closed-chain pairs: a leg's spring torque depends on its partner's angles);
+            ``None``: each leg's own eq. (10).
     """
 
-    def __init__(self, legs: Sequence[LegDynamics], dt: float = 1e-3) -> None:
+    def __init__(self, legs: Sequence[LegDynamics], dt: float = 1e-3,
+                 spring_torques: Callable[[Array], Array] | None = None) -> None:
         self.legs = tuple(legs)
         self.dt = float(dt)
-        self.liftoff = np.full(len(self.legs), np.nan)
-        #: The last completed swing's duration, lift-off to touch-down [s] (``None``: none yet; the path's then).
+        self.spring_torques = spring_torques
+        n = len(self.legs)
+        #: Per leg: its lift-off time [s] (``nan``: on the ground).
+        self.liftoff = np.full(n, np.nan)
+        #: The last completed swing's duration on the robot, lift-off to touch-down [s] (``None``: the path's).
         self.swing_duration: float | None = None
         self.path: SolvedPath | None = None
-        self._tables: list[tuple[Array, Array, Array]] = []
+        self._q: list[Array] = []
+        self._qd: list[Array] = []
+        self._qdd: list[Array] = []
+        self._field = np.zeros((0, 2))
+        self._offset = np.zeros((n, 2, 2))  # per leg: (Δq, Δq̇) at lift-off, decaying over the first flight
 
-    def apply(self, path: SolvedPath) -> None:
-        """Fly ``path`` from the next lift-off on (a leg already on a path finishes the new one's remainder)."""
+    def apply(self, path: SolvedPath | None) -> None:
+        """Fly ``path`` (the legs in flight go on, on the new path); ``None``: no path (the swing schedule
+        flies every leg; lift-offs and touch-downs are still followed)."""
         self.path = path
-        t = np.arange(0.0, path.duration + 0.5 * self.dt, self.dt)
+        if path is None:
+            return
+        T = path.duration
+        t = np.arange(0.0, T + 0.5 * self.dt, self.dt)
         b, r, bd, rd, bdd, rdd = path.polar(t)
-        self._tables = []
-        grid = np.linspace(0.0, path.duration, path.field.shape[0])
-        fld = np.stack([np.interp(t, grid, path.field[:, k]) for k in range(2)], -1)
+        self._q, self._qd, self._qdd = [], [], []
         for leg in self.legs:
             jp = leg.joints_from_polar(b, r, bd, rd, bdd, rdd)
-            u = leg.inverse_dynamics(jp, fld).motor
-            self._tables.append((jp.q, jp.qd, u))
+            self._q.append(jp.q)
+            self._qd.append(jp.qd)
+            self._qdd.append(jp.qdd)
+        grid = np.linspace(0.0, T, path.field.shape[0])
+        self._field = np.stack([np.interp(t, grid, path.field[:, k]) for k in range(2)], -1)
 
-    def lift_off(self, idx: Sequence[int], t: float) -> None:
-        """The legs ``idx`` left the ground at ``t`` [s]: their paths start."""
-        for i in idx:
-            self.liftoff[i] = float(t)
+    @property
+    def rate(self) -> float:
+        """ṡ: the path's duration over the robot's last swing."""
+        if self.path is None or self.swing_duration is None:
+            return 1.0
+        return self.path.duration / self.swing_duration
 
-    def land(self, idx: Sequence[int], t: float) -> None:
-        """The legs ``idx`` are on the ground at ``t`` [s]: no path; their swing's duration is kept (the next
-        swings are flown in that time: the robot's steps need not last the reduced model's)."""
-        for i in idx:
-            t0 = self.liftoff[i]
-            if t0 == t0 and self.path is not None and 0.5 * self.path.duration < t - t0 < 2.0 * self.path.duration:
-                self.swing_duration = float(t - t0)
-            self.liftoff[i] = np.nan
+    def event(self, kind: str, legs: Sequence[int], t: float, q: Array | None = None, qd: Array | None = None) -> None:
+        """A phase event of ``legs`` at ``t`` [s] (``q``, ``qd``: the joints now, swing convention, (8,)):
+        ``"takeoff"`` starts the paths of those on the ground, ``"touchdown"`` ends those in flight (and keeps
+        the swing's duration).  A leg already in that state is left alone."""
+        for i in legs:
+            flying = self.liftoff[i] == self.liftoff[i]
+            if kind == "touchdown" and flying:
+                self._land(i, t)
+            elif kind != "touchdown" and not flying:
+                self.liftoff[i] = float(t)
+                self._start_offset(i, q, qd)
+
+    def _land(self, i: int, t: float) -> None:
+        d = float(t - self.liftoff[i])
+        if self.path is not None and 0.5 * self.path.duration < d < 2.0 * self.path.duration:
+            self.swing_duration = d  # a swing of this gait, not one cut by a start or a stumble
+        self.liftoff[i] = np.nan
+
+    def join(self, legs: Sequence[int], t: float) -> None:
+        """``legs`` landed late, on their own (single support): their paths end."""
+        for i in legs:
+            if self.liftoff[i] == self.liftoff[i]:
+                self._land(i, t)
+
+    def leave(self, legs: Sequence[int], t: float) -> None:
+        """``legs`` bounced off the ground (single support): they hold their path's end again."""
+        for i in legs:
+            if self.liftoff[i] != self.liftoff[i]:
+                self.liftoff[i] = float(t) - 10.0  # long past its path's end
+                self._offset[i] = 0.0
+
+    def _start_offset(self, i: int, q: Array | None, qd: Array | None) -> None:
+        if q is None or not self._q:
+            self._offset[i] = 0.0
+            return
+        self._offset[i, 0] = np.asarray(q[2 * i:2 * i + 2]) - self._q[i][0]
+        self._offset[i, 1] = (np.zeros(2) if qd is None else np.asarray(qd[2 * i:2 * i + 2])) - self._qd[i][0] * self.rate
 
     def reset(self) -> None:
         """No leg on a path (a new run)."""
         self.liftoff[:] = np.nan
         self.swing_duration = None
 
+    def path_time(self, i: int, t: float) -> tuple[float, float]:
+        """``(s, ṡ)`` of leg ``i`` at ``t`` [s] (held at the path's end: ṡ = 0)."""
+        assert self.path is not None
+        rate = self.rate
+        s = (t - self.liftoff[i]) * rate
+        if s >= self.path.duration:
+            return self.path.duration, 0.0
+        return s, rate
+
     def targets(self, t: float, q_des: Array, qd_des: Array, u_ff: Array) -> list[int]:
-        """Write the path targets of the legs on their paths into ``q_des``, ``qd_des``, ``u_ff`` (8,) (the swing
-        kinematics' convention) and return those legs."""
-        out = []
+        """Write the path targets of the legs in flight into ``q_des``, ``qd_des``, ``u_ff`` (8,) (the swing
+        kinematics' convention; ``q_des`` holds the other legs' angles) and return those legs."""
+        out: list[int] = []
         if self.path is None:
             return out
-        n = self._tables[0][0].shape[0]
-        T = self.path.duration
-        scale = 1.0 if self.swing_duration is None else T / self.swing_duration
-        for i, t0 in enumerate(self.liftoff.tolist()):
-            if t0 != t0:  # NaN: on the ground
+        acc = np.zeros(8)
+        ks = []
+        T_b = float(self.path.segments[1] * self.path.duration) / self.rate  # the first flight, robot time [s]
+        for i in range(len(self.legs)):
+            if self.liftoff[i] != self.liftoff[i]:
                 continue
-            k = int(round((t - t0) * scale / self.dt))
-            q, qd, u = self._tables[i]
-            if k >= n:  # the path has ended before the touch-down: the schedule's attack target (and search)
-                continue
-            q_des[2 * i:2 * i + 2] = q[k]  # the path in the robot's swing time, its rates scaled with it
-            qd_des[2 * i:2 * i + 2] = scale * qd[k]
-            u_ff[2 * i:2 * i + 2] = u[k]
+            s, rate = self.path_time(i, t)
+            k = min(int(round(s / self.dt)), self._q[i].shape[0] - 1)
+            q = self._q[i][k]
+            qd = self._qd[i][k] * rate
+            qdd = self._qdd[i][k] * rate * rate
+            x = (t - self.liftoff[i]) / T_b
+            if x < 1.0 and self._offset[i].any():  # the lift-off offset, a cubic Hermite to 0
+                dq, dv = self._offset[i]
+                h00, h10 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x
+                d00, d10 = (6 * x**2 - 6 * x) / T_b, 3 * x**2 - 4 * x + 1
+                e00, e10 = (12 * x - 6) / T_b**2, (6 * x - 4) / T_b
+                q = q + (dq * h00 + dv * T_b * h10)
+                qd = qd + (dq * d00 + dv * d10)
+                qdd = qdd + (dq * e00 + dv * e10)
+            q_des[2 * i:2 * i + 2] = q
+            qd_des[2 * i:2 * i + 2] = qd
+            acc[2 * i:2 * i + 2] = qdd
+            ks.append(k)
             out.append(i)
+        if not out:
+            return out
+        spring = self.spring_torques(q_des) if self.spring_torques is not None else None
+        for i, k in zip(out, ks):
+            sl = slice(2 * i, 2 * i + 2)
+            jp = JointPath(q_des[None, sl], qd_des[None, sl], acc[None, sl])
+            u = self.legs[i].inverse_dynamics(jp, self._field[k:k + 1], None if spring is None else spring[None, sl])
+            u_ff[sl] = u.motor[0]
         return out

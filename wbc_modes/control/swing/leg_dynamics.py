@@ -214,8 +214,11 @@ class LegDynamics:
         w1, w2 = np.array(self.w1), np.array(self.w2)
         return _rot(q[:, 0], w1) + _rot(q[:, 0] + q[:, 1], w2)
 
-    def inverse_dynamics(self, path: JointPath, field: ArrayLike) -> LegInverseDynamics:
-        """Torques along ``path`` with the field a = g⃗ − ẍ_hip (N, 2) [m/s²] (see the module docstring)."""
+    def inverse_dynamics(self, path: JointPath, field: ArrayLike, spring: Array | None = None) -> LegInverseDynamics:
+        """Torques along ``path`` with the field a = g⃗ − ẍ_hip (N, 2) [m/s²] (see the module docstring).
+
+        ``spring``: the springs' torque on the leg (N, 2) [N m] when it is not the leg's own eq. (10) (the robot's
+        closed-chain pair potential couples the two legs of a pair through their feet line)."""
         q, qd, qdd = path
         a = np.broadcast_to(np.asarray(field, dtype=np.float64), q.shape)
         p1, p2, p3, p4, p5 = self.p
@@ -230,7 +233,7 @@ class LegDynamics:
         g1 = -np.sum(a * d1, axis=1) + g2
         net = np.stack([m11 * qdd[:, 0] + m12 * qdd[:, 1] + h * (2 * qd[:, 0] * qd[:, 1] + qd[:, 1] ** 2) + g1,
                         m12 * qdd[:, 0] + p5 * qdd[:, 1] - h * qd[:, 0] ** 2 + g2], axis=-1)
-        spring = -self.spring_gradient(q)
+        spring = -self.spring_gradient(q) if spring is None else np.asarray(spring, dtype=np.float64)
         friction = -self.friction * qd
         return LegInverseDynamics(net - spring - friction, spring, friction, net)
 

@@ -17,7 +17,9 @@ motors add only what the springs do not:
 * **Cost** (per swing, both legs of the pair, each joint): the electrical energy of the motors
   ∫ max(u θ̇ + R u² / k_t², 0) dt (mechanical power plus copper losses, no regeneration) plus ``abs_work_weight``
   times their |work| ∫ |u θ̇| dt, the two measures of the energy accounting (``sim.metrics.energy``), with the
-  kinks smoothed over ``smoothing`` [W].
+  kinks smoothed over ``smoothing`` [W]; plus, in the other pair's stance, the stance hips' least copper loss
+  for the legs' reaction moment R_φ on the trunk, ∫ R R_φ² / (2 k_t²) dt (the stance motors must cancel it to keep
+  the trunk on its mode: a swing that rides its springs by swinging fast under a loaded trunk costs there).
 * **Constraints.**  The foot clears the ground, z_hip(t) − r cos β ≥ c (the foot sphere's centre over the
   feet-centre ground of the reduced model); |u| ≤ ``torque_fraction`` τ_max; the reach; and in each flight the
   trunk's pitch from the legs' reaction, I_b φ̈ = −Σ (τ_hip,net + x_hip F_z) (the joint's net torque and the hip
@@ -34,6 +36,7 @@ against.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -149,6 +152,9 @@ class PathCosts(NamedTuple):
         max_torque: max |u| [N m].
         max_pitch: Largest trunk pitch the legs' reaction causes in a flight [rad].
         min_clearance: Least foot clearance over the ground [m].
+        compensation: The stance motors' copper loss for the legs' reaction moment in the other pair's stance,
+            ∫ R/k_t² · R_φ²/2 dt (the two stance hips share the moment R_φ: the least loss that cancels it) [J]
+            (not in ``electrical``: the energy accounting counts it in stance).
     """
 
     electrical: float
@@ -158,6 +164,7 @@ class PathCosts(NamedTuple):
     max_torque: float
     max_pitch: float
     min_clearance: float
+    compensation: float = 0.0
 
 
 def _basis(knots: Array, k: int, n_c: int, t: Array) -> tuple[Array, Array, Array]:
@@ -185,6 +192,8 @@ class SwingProblem:
         tau_max: Motor torque limit of the path [N m] (``torque_fraction`` × the joints' limit).
         pitch_inertia: The trunk's pitch inertia I_b without the legs [kg m²].
         vz_takeoff: The trunk's vertical speed at take-off [m/s] (= |ż| at touch-down: the ends of the clearance).
+        pair_springs: The pair's spring torques (N, 4) of its joints [hind hip, hind knee, front hip, front knee]
+            (N, 4) (the robot's closed-chain potential; ``None``: each leg's own eq. 10).
         settings: The path settings.
     """
 
@@ -200,6 +209,7 @@ class SwingProblem:
     pitch_inertia: float
     vz_takeoff: float
     settings: PathSettings = field(default_factory=PathSettings)
+    pair_springs: Callable[[Array], Array] | None = None
 
     def __post_init__(self) -> None:
         s = self.settings
@@ -217,6 +227,10 @@ class SwingProblem:
         tl = self.timeline
         # boundary values fixed in the coefficients: c₀ = p, c₁ = p + ṗ h / k at each end (clamped spline)
         h = self.knots[k + 1] - self.knots[k]
+        last_flight = self.timeline.flights[-1][1] - self.timeline.flights[-1][0]
+        # a spline is constant on a knot interval whose k + 1 coefficients are equal
+        j = int(math.floor(s.hold_fraction * last_flight / h))  # whole knot intervals within the last flight
+        self.n_hold = k - 2 + j if j > 0 else 0
         self._fixed = {}
         for j in range(2):
             off = j * self.n_c
@@ -224,14 +238,18 @@ class SwingProblem:
             self._fixed[off + 1] = self.p0[j] + self.pd0[j] * h / k
             self._fixed[off + self.n_c - 1] = self.p1[j]
             self._fixed[off + self.n_c - 2] = self.p1[j] - self.pd1[j] * h / k
+            for m in range(self.n_hold):  # the attack configuration held over the last knot intervals
+                self._fixed[off + self.n_c - 3 - m] = self.p1[j]
         self._free = np.array([i for i in range(2 * self.n_c) if i not in self._fixed])
         self._fixed_idx = np.array(list(self._fixed))
         self._fixed_val = np.array(list(self._fixed.values()))
-        # the clearance asked for: c, less near the ends, where the trunk carries the foot off and onto the
-        # ground at its own vertical speed (the take-off's ż; the touch-down's |ż|)
-        t = self.timeline.t
-        v_off = max(abs(float(self.vz_takeoff)), 1e-3)
-        self.required_clearance = np.minimum(self.clearance, np.minimum(v_off * t, v_off * (self.T - t)))
+        # the clearance asked for: c, less in the first and last flight, where the trunk carries the foot off and
+        # onto the ground (ballistic: a foot at rest in the trunk clears the ground by z_hip(t) − z_hip(t_TO))
+        tl = self.timeline
+        self.required_clearance = np.full(tl.t.size, float(self.clearance))
+        for (a, b), z_end in ((tl.flights[0], tl.z_hip[0]), (tl.flights[-1], tl.z_hip[-1])):
+            m = (tl.t >= a - 1e-12) & (tl.t <= b + 1e-12)
+            self.required_clearance[m] = np.minimum(self.required_clearance[m], np.maximum(tl.z_hip[m] - z_end, 0.0))
         self._flight_idx = []
         for (a, b) in tl.flights:
             self._flight_idx.append(np.nonzero((tl.t >= a - 1e-12) & (tl.t <= b + 1e-12))[0])
@@ -259,9 +277,13 @@ class SwingProblem:
         rr = np.clip(r, abs(l1 - l2) + 1e-3, l1 + l2 - 1e-3)  # the IK's domain while the solver explores
         tl = self.timeline
         joints, torques, power, react = [], [], [], np.zeros(tl.t.size)
-        for leg, hx in zip(self.legs, self.hips_x):
-            jp = leg.joints_from_polar(b, rr, bd, rd, bdd, rdd)
-            idy = leg.inverse_dynamics(jp, tl.field)
+        jps = [leg.joints_from_polar(b, rr, bd, rd, bdd, rdd) for leg in self.legs]
+        springs: list[Array | None] = [None] * len(self.legs)
+        if self.pair_springs is not None:
+            tau = self.pair_springs(np.concatenate([jps[0].q, jps[1].q], axis=1))
+            springs = [tau[:, 0:2], tau[:, 2:4]]
+        for leg, hx, jp, sp in zip(self.legs, self.hips_x, jps, springs):
+            idy = leg.inverse_dynamics(jp, tl.field, sp)
             F = leg.hip_force(jp, tl.field)
             react += -idy.net[:, 0] - hx * F[:, 1]
             joints.append(jp)
@@ -305,7 +327,12 @@ class SwingProblem:
             cu += float(np.sum(cop * w))
             tmax = max(tmax, float(np.max(np.abs(u))))
         return PathCosts(el, ab, pos, cu, tmax, float(np.max(np.abs(ev["pitch"]))),  # type: ignore[arg-type]
-                         float(np.min(ev["clearance"])))  # type: ignore[arg-type]
+                         float(np.min(ev["clearance"])), self._compensation(ev["reaction"]))  # type: ignore[arg-type]
+
+    def _compensation(self, react: Array) -> float:
+        """∫ over the other pair's stance of the stance hips' least copper loss for the reaction moment [J]."""
+        st = ~self.timeline.flight
+        return float(np.sum(0.5 * self.loss * react[st] ** 2 * self.dt[st]))
 
     def objective(self, c: Array) -> float:
         """Smoothed electrical energy + ``abs_work_weight`` × smoothed |work| [J]."""
@@ -319,7 +346,7 @@ class SwingProblem:
             el = 0.5 * (x + np.sqrt(x * x + eps2))
             ab = np.sqrt(P * P + eps2)
             J += float(np.sum((el + s.abs_work_weight * ab) * self.dt[:, None]))
-        return J
+        return J + self._compensation(ev["reaction"])  # type: ignore[arg-type]
 
     def inequalities(self, c: Array) -> Array:
         """≥ 0 where the path is feasible: clearance, torque, reach, flight pitch (scaled to O(1))."""
@@ -327,7 +354,7 @@ class SwingProblem:
         r = ev["r"]
         g = [(ev["clearance"] - self.required_clearance) / 0.01, (r - self.r_lo) / 0.01, (self.r_hi - r) / 0.01]  # type: ignore[operator]
         for idy in ev["torques"]:  # type: ignore[union-attr]
-            u = idy.motor[::3]  # every third sample: torques are smooth on the grid
+            u = idy.motor
             g += [(self.tau_max - u[:, 0]) / self.tau_max, (self.tau_max + u[:, 0]) / self.tau_max,
                   (self.tau_max - u[:, 1]) / self.tau_max, (self.tau_max + u[:, 1]) / self.tau_max]
         pm = self.settings.pitch_max
@@ -335,6 +362,16 @@ class SwingProblem:
         for idx in self._flight_idx:
             g += [(pm - ph[idx]) / pm, (pm + ph[idx]) / pm]  # type: ignore[index]
         return np.concatenate(g)
+
+    def violations(self, c: Array) -> dict[str, float]:
+        """The least margin of each constraint group at ``c`` (negative: violated), in its own unit."""
+        ev = self.evaluate(c)
+        r = ev["r"]
+        out = {"clearance [m]": float(np.min(ev["clearance"] - self.required_clearance)),  # type: ignore[operator]
+               "reach low [m]": float(np.min(r - self.r_lo)), "reach high [m]": float(np.min(self.r_hi - r))}  # type: ignore[operator]
+        out["torque [N m]"] = float(min(self.tau_max - np.max(np.abs(t.motor)) for t in ev["torques"]))  # type: ignore[union-attr]
+        out["flight pitch [rad]"] = float(self.settings.pitch_max - np.max(np.abs(ev["pitch"])))  # type: ignore[arg-type]
+        return out
 
     def equalities(self, c: Array) -> Array:
         """Boundary values (β, r, β̇, ṙ at both ends)."""
@@ -355,7 +392,7 @@ class SwingProblem:
         return c
 
     def starts(self) -> dict[str, Array]:
-        """Initial guesses: uniform swing, held at the take-off angle, pendulum in the first flight."""
+        """Initial guesses: a uniform swing, the pendulum in the first flight, the angular spring's own swing."""
         tl = self.timeline
         t, T = tl.t, self.T
         b0, b1 = float(self.p0[0]), float(self.p1[0])
@@ -370,11 +407,9 @@ class SwingProblem:
         b = b0 + (b1 - b0) * w
         out["uniform"] = self.fit(b, r_clear(b))
         t_fl = tl.flights[0][1] - tl.flights[0][0]
-        for name, (ta, tb) in {"early": (0.0, t_fl)}.items():
-            w = np.clip((t - ta) / (tb - ta), 0.0, 1.0)
-            w = 0.5 - 0.5 * np.cos(math.pi * w)
-            b = b0 + (b1 - b0) * w
-            out[name] = self.fit(b, r_clear(b))
+        w = 0.5 - 0.5 * np.cos(math.pi * np.clip(t / t_fl, 0.0, 1.0))  # the pendulum in the first flight, held
+        b = b0 + (b1 - b0) * w
+        out["early"] = self.fit(b, r_clear(b))
         # the angular spring's own swing: an odd number of its half periods over T (−A → +A at no cost)
         leg = self.legs[0]
         jp = leg.joints_from_polar(np.array([b1]), np.array([float(self.p1[1])]), *np.zeros((4, 1)))
@@ -396,14 +431,22 @@ class SwingProblem:
         st = self.starts() if starts is None else starts
         best: tuple[float, str, Array] | None = None
         tried = []
-        co = self.coefficients
+        # scaled variables: angles in rad, lengths in dm (both O(1)); the objective in units of a start's
+        scale = np.where(self._free < self.n_c, 1.0, 0.1)
+
+        def co(x: Array) -> Array:
+            return self.coefficients(x * scale)
+
         for name, c0 in st.items():
-            res = minimize(lambda x: self.objective(co(x)), self.free(c0), method="SLSQP",
+            j0 = max(abs(self.objective(c0)), 1e-6)
+            res = minimize(lambda x: self.objective(co(x)) / j0, self.free(c0) / scale, method="SLSQP",
                            constraints=[{"type": "ineq", "fun": lambda x: self.inequalities(co(x))}],
-                           options={"maxiter": self.settings.max_iterations, "ftol": 1e-9})
+                           options={"maxiter": self.settings.max_iterations, "ftol": 1e-10, "eps": 1e-7})
+            res.fun = float(res.fun) * j0
             c = co(res.x)
             feasible = bool(np.min(self.inequalities(c)) > -1e-3)
-            tried.append((name, float(res.fun), feasible, str(res.message)))
+            worst = min(self.violations(c).items(), key=lambda kv: kv[1])
+            tried.append((name, float(res.fun), feasible, f"{res.message}; least margin {worst[0]} {worst[1]:.3g}"))
             if feasible and (best is None or res.fun < best[0]):
                 best = (float(res.fun), name, c)
         if best is None:
@@ -468,8 +511,7 @@ def build_problem(robot: object, model: ReducedModel, plan: GaitPlan, gait: str,
     """
     s = settings if settings is not None else PathSettings()
     desc = robot.desc  # type: ignore[attr-defined]
-    hind = next(n for n in desc.leg_names if desc.legs[n].end == "hind")
-    front = next(n for n in desc.leg_names if desc.legs[n].end == "front")
+    hind, front = desc.diagonal_pairs[0]  # a pair that carries one copy of U_k (its closed chain)
     legs, hips = [], []
     for name in (hind, front):
         dyn, _ = LegDynamics.of(robot, name, *springs, friction=joint_friction)  # type: ignore[arg-type]
@@ -488,4 +530,29 @@ def build_problem(robot: object, model: ReducedModel, plan: GaitPlan, gait: str,
     body = pin_model.inertias[pin_model.getJointId(desc.all_joint_names[2])]  # the trunk (with what is fixed to it)
     I_b = float(body.inertia[1, 1] + body.mass * (body.lever[0] ** 2 + body.lever[2] ** 2))
     c = float(desc.foot_radius) if s.clearance is None else s.clearance
-    return SwingProblem(tuple(legs), tuple(hips), tl, p0, pd0, p1, np.zeros(2), c, tau_max, I_b, float(xd_to[1]), s)
+    return SwingProblem(tuple(legs), tuple(hips), tl, p0, pd0, p1, np.zeros(2), c, tau_max, I_b, float(xd_to[1]), s,
+                        pair_spring_torques(robot, (hind, front), springs))
+
+
+def pair_spring_torques(robot: object, pair: tuple[str, str], springs: tuple[float, float, float]
+                        ) -> Callable[[Array], Array] | None:
+    """The closed-chain spring torques of the pair ``(hind, front)`` (N, 4) from its joints (N, 4), both in the
+    swing kinematics' convention (:class:`~wbc_modes.robot.springs.JointSprings`, exact); ``None`` without springs."""
+    from ...robot.springs import JointSprings
+
+    k_alpha, k_r, r0 = springs
+    if k_alpha == 0.0 and k_r == 0.0:
+        return None
+    desc = robot.desc  # type: ignore[attr-defined]
+    js = JointSprings(desc, k_alpha=k_alpha, k_r=k_r, r0=r0)
+    names = list(desc.joint_names)
+    idx = [names.index(desc.legs[leg].hip) + k for leg in pair for k in (0, 1)]
+    sig = np.repeat([float(robot.legs[leg].sigma) for leg in pair], 2)  # type: ignore[attr-defined]
+    base = np.array(desc.q_fix_joints(), dtype=np.float64)
+
+    def torques(q_pair: Array) -> Array:
+        q = np.broadcast_to(base, (q_pair.shape[0], base.size)).copy()
+        q[:, idx] = sig * q_pair
+        return sig * js.torques(q)[:, idx]
+
+    return torques

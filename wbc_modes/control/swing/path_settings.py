@@ -15,8 +15,9 @@ class PathSettings:
     """The chosen numbers of the planned swing (everything else follows from the plan and the legs).
 
     Attributes:
-        clearance: Least foot clearance over level ground c [m] (``None``: the foot's radius ρ, the bumps its
-            own rounding rides over; the controller adds the ground estimate's roughness margin on line).
+        clearance: Least foot clearance over level ground c [m] while the other pair is in stance (in the
+            flights the trunk carries the feet off and onto the ground); ``None``: the foot's radius ρ.  The
+            controller adds the ground estimate's roughness margin on line (its cap on the path's lengths).
         abs_work_weight: Weight of the motors' |work| beside their electrical energy (1: a joule of |work|
             costs as much as a joule from the battery).
         torque_fraction: The path's motor torques stay within this fraction of the limits (the PD's room).
@@ -28,19 +29,23 @@ class PathSettings:
         smoothing: Width of the smoothed |·| and max(·, 0) [W].
         length_margin: Lengths stay this far inside the reach [m].
         max_iterations: SLSQP iterations per start.
+        hold_fraction: The leg reaches the attack configuration this fraction of the last flight before the
+            planned touch-down and holds it (a touch-down earlier than planned then meets a leg at rest at its
+            attack configuration, not one still swinging forward near the ground).
     """
 
-    clearance: float | None = None  # [m]
+    clearance: float | None = 0.015  # [m]
     abs_work_weight: float = 1.0
     torque_fraction: float = 0.8
     pitch_max: float = math.radians(0.5)  # [rad]
     resistance: float = 0.3  # [Ω]
     torque_constant: float = 0.225  # [N m/A]
-    control_points: int = 20
+    control_points: int = 26
     samples_per_second: float = 400.0  # [1/s]
     smoothing: float = 0.05  # [W]
     length_margin: float = 0.02  # [m]
     max_iterations: int = 300
+    hold_fraction: float = 0.5
 
     def __post_init__(self) -> None:
         for name in ("abs_work_weight", "torque_fraction", "pitch_max", "resistance", "torque_constant",
@@ -54,5 +59,7 @@ class PathSettings:
             raise ParameterError(f"PathSettings.control_points must be an integer >= 8, got {self.control_points!r}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise ParameterError(f"PathSettings.max_iterations must be an integer >= 1, got {self.max_iterations!r}")
+        if not (isinstance(self.hold_fraction, (int, float)) and 0.0 <= self.hold_fraction < 1.0):
+            raise ParameterError(f"PathSettings.hold_fraction must lie in [0, 1), got {self.hold_fraction!r}")
         if self.torque_fraction > 1.0:
             raise ParameterError(f"PathSettings.torque_fraction must lie in (0, 1], got {self.torque_fraction!r}")
