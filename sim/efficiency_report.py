@@ -144,8 +144,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=Path, nargs="*", default=[])
     ap.add_argument("--out", type=Path, default=Path("docs/efficiency.md"))
     a = ap.parse_args(argv)
+    stamp = provenance()  # the code the numbers come from: as it is when they start
     rows = bound_rows(a.energies, a.weights, a.pitch_max, a.max_iterations, a.clearances)
-    write_report(rows, a.runs, a.out, provenance())
+    write_report(rows, a.runs, a.out, stamp)
     return 0
 
 
