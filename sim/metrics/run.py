@@ -285,7 +285,8 @@ def baseline_comparison(elastic: Mapping[str, Any], baseline: Mapping[str, Any])
         ``baseline_no_springs`` (:data:`BASELINE_KEYS` of ``baseline``, ``None`` if absent),
         ``cot_ratio_baseline_to_elastic``, ``stance_cot_ratio_baseline_to_elastic``,
         ``positive_cot_ratio_baseline_to_elastic`` (per-joint positive work) and
-        ``electrical_cot_ratio_baseline_to_elastic`` (``None`` unless both are non-zero numbers).
+        ``electrical_cot_ratio_baseline_to_elastic`` and ``baseline_speed_ratio`` (the baseline's mean speed over the
+        elastic one's) (``None`` unless both are non-zero numbers).
     """
     def ratio(key: str) -> float | None:
         e, b = elastic.get(key), baseline.get(key)
@@ -297,4 +298,5 @@ def baseline_comparison(elastic: Mapping[str, Any], baseline: Mapping[str, Any])
         "stance_cot_ratio_baseline_to_elastic": ratio("cost_of_transport_stance"),
         "positive_cot_ratio_baseline_to_elastic": ratio("cost_of_transport_positive_work_joints"),
         "electrical_cot_ratio_baseline_to_elastic": ratio("cost_of_transport_electrical"),
+        "baseline_speed_ratio": ratio("mean_speed"),
     }

@@ -21,6 +21,9 @@ Options (``ScenarioConfig.options``):
     energy_switch ((t, E)): speed-change time [s] and second energy [J].
     baseline (bool, default False): also run the robot without springs in lockstep and report its work,
         cost of transport and the ratios baseline / elastic in the summary (``baseline_no_springs``).
+    baseline_speed_match (bool, default True): with ``baseline``, the robot without springs holds the elastic
+        robot's measured stride speed (its speed loop, :mod:`wbc_modes.control.speed`, follows it), so the costs
+        compare at one speed; ``baseline_speed_ratio`` in the summary says how close (False: the same energy).
     start ("rest" | "touchdown"): start at rest at z = 0.25 m (the paper's) or 5 mm above the planned
         touch-down state of E^d with its velocity (for the pronk experiments).
     start_energy, ramp_per_stride: the start-up ramp (default: the robot's ``default_energy`` and
@@ -47,6 +50,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from wbc_modes.control.presets import PRONK_SHORT_FLIGHT_ENERGY
+from wbc_modes.control.speed import StrideSpeed
 from wbc_modes.errors import NumericalError, ParameterError, QPError, SimulationError
 from wbc_modes.gaits import DEFAULT_ENERGY_RANGE
 
@@ -150,6 +154,7 @@ class RobotScenario(RobotSummaryMixin, Scenario):
             raise ParameterError(f"duration must be > 0 s, got {config.duration!r}")
         self.with_springs = bool(opts.pop("springs", True))
         want_baseline = bool(opts.pop("baseline", False))
+        self.baseline_speed_match = bool(opts.pop("baseline_speed_match", True))
         self.energy_switch = opts.pop("energy_switch", None)
         ctrl_over = dict(opts.pop("controller", {}) or {})
         self.preset = str(opts.pop("preset", "default"))
@@ -218,7 +223,10 @@ class RobotScenario(RobotSummaryMixin, Scenario):
             if not self.with_springs:
                 raise ParameterError("option baseline needs the elastic robot (springs=True)")
             bopts = {**dict(config.options or {}), "springs": False, "baseline": False}
+            bopts.pop("baseline_speed_match", None)
             self.baseline = type(self)(ScenarioConfig(**{**config.__dict__, "options": bopts}))
+        #: The elastic robot's stride speed, which the baseline's speed loop follows (``baseline_speed_match``).
+        self._stride_speed = StrideSpeed(2, int(config.direction)) if self.baseline is not None else None
         self._wall0 = time.perf_counter()
         self._wall = 0.0
 
@@ -323,6 +331,10 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         except (QPError, NumericalError) as exc:  # ends the run like a fall, with its reason
             self._fell, self._fall_reason = True, f"controller failed: {type(exc).__name__}: {exc}"
             return False
+        if self._stride_speed is not None and self.baseline_speed_match and out.event == "touchdown":
+            v = self._stride_speed.touchdown(st.t, float(st.q[0]))
+            if v is not None and v > 0 and self.baseline is not None:  # the rigid robot at the elastic one's speed
+                self.baseline.ctrl.track_speed(v, follow=self.baseline.ctrl.speed_loop is not None)
         t_apply = time.perf_counter()
         try:
             if plant.active:

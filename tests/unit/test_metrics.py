@@ -42,7 +42,8 @@ def _as_recorded(gait: str) -> dict:
 
 #: (scenario, energy [J], duration [s], options) of the fixture's runs.
 FIXTURE_RUNS = {
-    "trot_14J_baseline_1.5s": ("trot", 14.0, 1.5, {"baseline": True, **_as_recorded("trot")}),
+    "trot_14J_baseline_1.5s": ("trot", 14.0, 1.5, {"baseline": True, "baseline_speed_match": False,
+                                                   **_as_recorded("trot")}),
     "pronk_14J_1s": ("pronk", 14.0, 1.0, _as_recorded("pronk")),
 }
 #: Wall-clock entries, not compared.
@@ -380,6 +381,8 @@ def test_new_summary_keys(fixture_runs):
         assert 0.0 <= s["wrench_bound_active_fraction"] <= 1.0
         assert s["wrench_error_rms_N"] >= 0.0 and s["wrench_error_rms_Nm"] >= 0.0
         assert s == sc.summary()  # the lazily computed delivered wrenches are not recomputed differently
+        if sc.baseline is not None:  # the baseline's mean speed over the elastic robot's
+            assert s["baseline_speed_ratio"] == pytest.approx(s["baseline_no_springs"]["mean_speed"] / s["mean_speed"])
 
 
 def test_summary_before_the_first_tick_has_the_run_keys_only():

@@ -40,6 +40,7 @@ from .presets import preset
 from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .spring_adapt import SpringEstimator
+from .speed import SpeedLoop, SpeedLoopSettings
 from .stance import StanceController
 from .state_machine import ContactEvent
 from .swing.follower import PathSchedule, PlannedSwing
@@ -176,6 +177,8 @@ class WholeBodyController:
         self.flight_energy = FlightEnergy(s.flight_energy, self.stance.m_b, self.stance.g_acc)
         self._schedule = s.energy
         self._target = float(energy)
+        #: The loop that holds a commanded speed (:meth:`track_speed`), or ``None``: the energy target is set.
+        self.speed_loop: SpeedLoop | None = None
         self._zeros8 = np.zeros(8)
         self._p_cmd = np.zeros(4)
         self._tau_prev_total = np.zeros(8)
@@ -211,6 +214,28 @@ class WholeBodyController:
         self.planner.touchdown(float(energy), self.direction)  # validates the range
         self._target = float(energy)
         self.prepare_energies(self._schedule.path(self.energy_target, self._target))
+
+    def track_speed(self, speed: float | None, settings: SpeedLoopSettings | None = None, *,
+                    follow: bool = False) -> None:
+        """Hold the mean speed ``speed`` [m/s]: E^d starts at the planner's energy for it and the target is
+        corrected at touch-downs by the measured speed (:mod:`wbc_modes.control.speed`); ``None`` stops the loop
+        (the target energy stays where it is).  A new speed keeps the loop's measurements; with ``follow`` (a
+        command that moves continuously, e.g. another robot's measured speed) it keeps its target too.
+
+        Raises:
+            ParameterError: ``speed`` not finite and > 0.
+            PlanningError: ``speed`` outside what the gait reaches.
+        """
+        if speed is None:
+            self.speed_loop = None
+            return
+        if self.speed_loop is None or (settings is not None and settings != self.speed_loop.settings):
+            self.speed_loop = SpeedLoop(self.planner, settings, self.direction)
+            follow = False
+        if follow:
+            self.speed_loop.follow(float(speed))
+        else:
+            self.set_target(self.speed_loop.command(float(speed)))
 
     def prepare_energies(self, energies: Sequence[float]) -> None:
         """Plan (eq. 15) energies the schedule will visit, so that no planning happens inside the loop."""
@@ -258,6 +283,8 @@ class WholeBodyController:
         self.swing_torques.reset()
         if self.planned is not None:
             self.planned.reset()
+        if self.speed_loop is not None:
+            self.speed_loop.meter.reset()
         if self.spring_estimate is not None:
             self.spring_estimate.reset()
         self._tau_prev_total[:] = 0.0
@@ -337,6 +364,10 @@ class WholeBodyController:
         out = control_output(tick, ev, self.phase.phase, stance, st, tau_stance, tau_swing, tau_motor, tau_total,
                              energy, self.mode.energy_target, q_des, self.p_atk, t0, self.ground.state(tick.q[0]),
                              group)
+        if ev is not None and ev.kind == "touchdown" and self.speed_loop is not None:  # the measured speed
+            new = self.speed_loop.update(tick.t, float(tick.q[0]), self.energy_target, self._target)
+            if new is not None:
+                self.set_target(new)
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:
             self._apply_energy(self._schedule.next_energy(self.energy_target, self._target))
         return out
