@@ -224,3 +224,22 @@ def test_efficiency_report_names_its_commit_and_tabulates_bound_and_runs(tmp_pat
     assert "| trot10 | elastic | 1.200 |" in text and "| trot10 | rigid | 0.700 |" in text
     data = json.loads(out.with_suffix(".json").read_text())
     assert data["provenance"]["commit"] == stamp["commit"] and data["bound"][0]["energy"] == 10.0
+
+
+def test_gradients_equal_central_differences(robot, trot10):
+    """The objective's gradient and the constraints' Jacobian (pointwise derivatives chained through the spline)
+    against central differences of the objective and constraints themselves."""
+    gm, plan = trot10
+    p = gm.model.params
+    prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025, PathSettings())
+    x = prob.free(prob.starts()["uniform"]) + 0.002 * np.random.default_rng(0).normal(size=prob._free.size)
+    assert prob.objective_free(x) == pytest.approx(prob.objective(prob.coefficients(x)), rel=1e-12)
+    h = 1e-6
+    E = np.eye(x.size)
+    fd = np.array([(prob.objective_free(x + h * e) - prob.objective_free(x - h * e)) / (2 * h) for e in E])
+    g = prob.objective_gradient(x)
+    assert np.max(np.abs(g - fd)) < 1e-4 * np.max(np.abs(fd))
+    fdJ = np.stack([(prob.inequalities_free(x + h * e) - prob.inequalities_free(x - h * e)) / (2 * h) for e in E], 1)
+    J = prob.inequality_jacobian(x)
+    assert J.shape == fdJ.shape
+    assert np.max(np.abs(J - fdJ)) < 1e-5 * np.max(np.abs(fdJ))

@@ -40,7 +40,7 @@ __all__ = ["PATH_FORMAT", "PathSchedule", "PlannedSwing", "SolvedPath"]
 Array = NDArray[np.float64]
 
 #: Version of the path numbers (joins the cache key: a cache of older code is solved again, not loaded).
-PATH_FORMAT = 7
+PATH_FORMAT = 8
 
 
 class SolvedPath:
@@ -147,8 +147,12 @@ class PathSchedule:
         gm = self.gaits[self.gait]
         plan = gm.planner.touchdown(key[0], key[1])
         prob = build_problem(self.robot, gm.model, plan, self.gait, self.springs, self.joint_friction, self.settings)  # type: ignore[arg-type]
+        starts = prob.starts()
+        near = self._nearest_solved(key)
+        if near is not None and near.coefficients.size == 2 * prob.n_c:  # continuation from the nearest node
+            starts = {"continued": prob.fit_coefficients(near.coefficients), **starts}
         try:
-            path = prob.solve()
+            path = prob.solve(starts)
         except ParameterError as exc:  # no feasible path at this energy: the swing schedule flies there
             self.infeasible[key] = str(exc)
             self._nodes[key] = None
@@ -169,6 +173,11 @@ class PathSchedule:
             os.replace(tmp, fname)
         self._nodes[key] = sp
         return sp
+
+    def _nearest_solved(self, key: tuple[float, int]) -> SolvedPath | None:
+        """The solved node nearest in energy to ``key`` (same direction), or ``None``."""
+        done = [(abs(e - key[0]), sp) for (e, d), sp in self._nodes.items() if d == key[1] and sp is not None]
+        return min(done, key=lambda x: x[0])[1] if done else None
 
     def __call__(self, energy: float, direction: int = 1) -> SolvedPath | None:
         """The path of ``energy``: a node, or the linear interpolation of its two neighbouring nodes (``None``

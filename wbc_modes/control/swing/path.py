@@ -253,6 +253,10 @@ class SwingProblem:
         self._flight_idx = []
         for (a, b) in tl.flights:
             self._flight_idx.append(np.nonzero((tl.t >= a - 1e-12) & (tl.t <= b + 1e-12))[0])
+        n = tl.t.size  # the flight pitch is linear in the reaction moments: its matrix, once
+        self._pitch_matrix = np.stack([self._pitch(e) for e in np.eye(n)], axis=1)
+        self._lin_key: bytes | None = None
+        self._lin: dict[str, Array] = {}
 
     # ------------------------------------------------------------------ evaluation
     def coefficients(self, x: Array) -> Array:
@@ -311,6 +315,110 @@ class SwingProblem:
             ang = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(s))])
             out[idx] = ang
         return out
+
+    # ------------------------------------------------------------------ pointwise terms and their derivatives
+    def _pointwise(self, X: Array) -> tuple[Array, Array, Array]:
+        """Per sample, from X = (β, r, β̇, ṙ, β̈, r̈) (6, N): the objective's density [W] (smoothed electrical
+        power + weight × |power| of every joint, and the stance hips' compensation), the motor torques (N, 4)
+        [hind hip, hind knee, front hip, front knee] [N m] and the reaction moment on the trunk (N,) [N m]."""
+        b, r, bd, rd, bdd, rdd = X
+        l1, l2 = self.legs[0].l1, self.legs[0].l2
+        rr = np.clip(r, abs(l1 - l2) + 1e-3, l1 + l2 - 1e-3)  # the IK's domain while the solver explores
+        tl = self.timeline
+        jps = [leg.joints_from_polar(b, rr, bd, rd, bdd, rdd) for leg in self.legs]
+        springs: list[Array | None] = [None] * len(self.legs)
+        if self.pair_springs is not None:
+            tau = self.pair_springs(np.concatenate([jps[0].q, jps[1].q], axis=1))
+            springs = [tau[:, 0:2], tau[:, 2:4]]
+        st = self.settings
+        eps2 = st.smoothing**2
+        dens = np.zeros(b.shape[0])
+        react = np.zeros(b.shape[0])
+        U = []
+        for leg, hx, jp, sp in zip(self.legs, self.hips_x, jps, springs):
+            idy = leg.inverse_dynamics(jp, tl.field, sp)
+            F = leg.hip_force(jp, tl.field)
+            react += -idy.net[:, 0] - hx * F[:, 1]
+            u = idy.motor
+            P = u * jp.qd
+            x = P + self.loss * u * u
+            dens += np.sum(0.5 * (x + np.sqrt(x * x + eps2)) + st.abs_work_weight * np.sqrt(P * P + eps2), axis=1)
+            U.append(u)
+        dens += np.where(tl.flight, 0.0, 0.5 * self.loss * react**2)
+        return dens, np.concatenate(U, axis=1), react
+
+    _STEPS = np.array([1e-6, 1e-7, 1e-5, 1e-6, 1e-4, 1e-5])  # FD steps of (β, r, β̇, ṙ, β̈, r̈)
+
+    def _linearise(self, x: Array) -> dict[str, Array]:
+        """The pointwise terms at the free coefficients ``x`` and their derivatives by each polar input
+        (forward differences, one per input: 7 evaluations of the pointwise terms, whatever the coefficients)."""
+        key = x.tobytes()
+        if self._lin_key == key and "d" in self._lin:
+            return self._lin
+        X, f0 = self._values(x)
+        d = []
+        for j, h in enumerate(self._STEPS):
+            Xh = X.copy()
+            Xh[j] += h
+            fj = self._pointwise(Xh)
+            d.append(tuple((a - b) / h for a, b in zip(fj, f0)))
+        self._lin_key, self._lin = key, {"X": X, "f": f0, "d": d}
+        return self._lin
+
+    def _values(self, x: Array) -> tuple[Array, tuple[Array, Array, Array]]:
+        """The polar inputs and the pointwise terms at ``x`` (kept for the derivatives at the same point)."""
+        key = x.tobytes()
+        if self._lin_key == key:
+            return self._lin["X"], self._lin["f"]
+        X = np.stack(self.polar(self.coefficients(x)))
+        f0 = self._pointwise(X)
+        self._lin_key, self._lin = key, {"X": X, "f": f0}
+        return X, f0
+
+    def _chain(self, per_input: list[Array]) -> Array:
+        """∂(·)/∂x of a pointwise quantity from its derivatives by the six polar inputs (each (N,) or (N, m))."""
+        Bs = (self.B0, self.B0, self.B1, self.B1, self.B2, self.B2)
+        J = np.zeros(per_input[0].shape[1:] + (self.timeline.t.size, 2 * self.n_c)) if per_input[0].ndim > 1 else \
+            np.zeros((self.timeline.t.size, 2 * self.n_c))
+        for j, (D, B) in enumerate(zip(per_input, Bs)):
+            cols = slice(0, self.n_c) if j % 2 == 0 else slice(self.n_c, 2 * self.n_c)
+            if D.ndim == 1:
+                J[:, cols] += D[:, None] * B
+            else:
+                J[..., cols] += np.moveaxis(D, 1, 0)[:, :, None] * B[None]
+        return J[..., self._free]
+
+    def objective_free(self, x: Array) -> float:
+        """:meth:`objective` of the free coefficients."""
+        return float(np.sum(self._values(x)[1][0] * self.dt))
+
+    def objective_gradient(self, x: Array) -> Array:
+        """∂ objective / ∂x (the free coefficients)."""
+        lin = self._linearise(x)
+        return self._chain([d[0] * self.dt for d in lin["d"]]).sum(axis=0)
+
+    def inequalities_free(self, x: Array) -> Array:
+        """:meth:`inequalities` of the free coefficients."""
+        return self.inequalities(self.coefficients(x))
+
+    def inequality_jacobian(self, x: Array) -> Array:
+        """∂ inequalities / ∂x, row for row as :meth:`inequalities`."""
+        lin = self._linearise(x)
+        b, r = lin["X"][0], lin["X"][1]
+        Z = [np.zeros_like(b)] * 4
+        rows = [self._chain([r * np.sin(b) / 0.01, -np.cos(b) / 0.01, *Z])]  # clearance: z − r cos β
+        dr = self._chain([np.zeros_like(b), np.ones_like(b) / 0.01, *Z])
+        rows += [dr, -dr]
+        dU = self._chain([d[1] for d in lin["d"]])  # (4, N, n_free)
+        for leg in range(2):
+            for k in (2 * leg, 2 * leg + 1):
+                rows += [-dU[k] / self.tau_max, dU[k] / self.tau_max]
+        dR = self._chain([d[2] for d in lin["d"]])  # (N, n_free)
+        dphi = self._pitch_matrix @ dR
+        pm = self.settings.pitch_max
+        for idx in self._flight_idx:
+            rows += [-dphi[idx] / pm, dphi[idx] / pm]
+        return np.concatenate(rows, axis=0)
 
     def costs(self, c: Array) -> PathCosts:
         """The path's costs (unsmoothed)."""
@@ -391,6 +499,13 @@ class SwingProblem:
         c[self._fixed_idx] = self._fixed_val
         return c
 
+    def fit_coefficients(self, c: Array) -> Array:
+        """Another energy's coefficients (normalised time: the same knots relative to T) with this problem's
+        boundary values (the continuation's start)."""
+        out = np.array(c, dtype=np.float64)
+        out[self._fixed_idx] = self._fixed_val
+        return out
+
     def starts(self) -> dict[str, Array]:
         """Initial guesses: a uniform swing, the pendulum in the first flight, the angular spring's own swing."""
         tl = self.timeline
@@ -439,9 +554,11 @@ class SwingProblem:
 
         for name, c0 in st.items():
             j0 = max(abs(self.objective(c0)), 1e-6)
-            res = minimize(lambda x: self.objective(co(x)) / j0, self.free(c0) / scale, method="SLSQP",
-                           constraints=[{"type": "ineq", "fun": lambda x: self.inequalities(co(x))}],
-                           options={"maxiter": self.settings.max_iterations, "ftol": 1e-10, "eps": 1e-7})
+            res = minimize(lambda x: self.objective_free(x * scale) / j0, self.free(c0) / scale,
+                           jac=lambda x: self.objective_gradient(x * scale) * scale / j0, method="SLSQP",
+                           constraints=[{"type": "ineq", "fun": lambda x: self.inequalities_free(x * scale),
+                                         "jac": lambda x: self.inequality_jacobian(x * scale) * scale}],
+                           options={"maxiter": self.settings.max_iterations, "ftol": 1e-10})
             res.fun = float(res.fun) * j0
             c = co(res.x)
             feasible = bool(np.min(self.inequalities(c)) > -1e-3)

@@ -42,7 +42,7 @@ class PathSettings:
     torque_constant: float = 0.225  # [N m/A]
     control_points: int = 26
     samples_per_second: float = 400.0  # [1/s]
-    smoothing: float = 0.05  # [W]
+    smoothing: float = 0.5  # [W]
     length_margin: float = 0.02  # [m]
     max_iterations: int = 300
     hold_fraction: float = 0.5
