@@ -32,12 +32,13 @@ __all__ = ["bound_rows", "main", "provenance", "write_report"]
 
 
 def provenance() -> dict[str, str]:
-    """Commit (with ``+dirty`` for uncommitted changes), machine and time of this report."""
+    """Commit (with ``+dirty`` for uncommitted changes to the code, docs/ aside), machine and time of this report."""
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                                 check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True, check=True).stdout.strip()
+        # the generated reports themselves (docs/) do not make the code dirty
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!docs"],
+                               capture_output=True, text=True, check=True).stdout.strip()
         commit += "+dirty" if dirty else ""
     except (OSError, subprocess.CalledProcessError):
         commit = "unknown"
