@@ -36,10 +36,10 @@ ROBUSTNESS_SPEC ?= docs/robustness_sweep.toml
 robustness: $(STAMP)
 	$(VENV)/bin/wbc-modes sweep $(ROBUSTNESS_SPEC) --out docs/robustness --report docs/robustness.md
 
-# The swing's energy bound beside the measured elastic / rigid runs (docs/efficiency.md, stamped with its commit).
-EFFICIENCY_RUNS ?= $(wildcard docs/efficiency/*.json)
+# The swing's energy bound beside the measured elastic / rigid runs and figures (docs/efficiency.md, stamped with
+# its commit): ≈ 15 min on 2 cores.
 efficiency: $(STAMP)
-	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --runs $(EFFICIENCY_RUNS)
+	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --run-energies 10 12 --figures
 
 clean:
 	rm -rf $(VENV) logs/* .pytest_cache

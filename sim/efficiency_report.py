@@ -8,7 +8,8 @@ of transport (over the plan's step).  Beside it the measured runs (their JSON su
 rigid baseline of ``--option baseline=true``).  Every number names the commit, settings and machine that made it.
 
 Run: ``python -m sim.efficiency_report [--energies 10 12] [--weights 1] [--clearances 0.005 0.015]
-[--runs docs/efficiency/*.json]`` (``make efficiency``).
+[--run-energies 10 12] [--figures] [--runs RUN.json ...] [--bound-json docs/efficiency.json]`` (``make efficiency``:
+all of it, from the code as it is).
 """
 
 from __future__ import annotations
@@ -88,8 +89,31 @@ def _fmt(v: Any) -> str:
     return f"{v:.3f}" if isinstance(v, float) else ("–" if v is None else str(v))
 
 
-def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp: dict[str, str]) -> None:
-    """``out`` (markdown) and ``out.with_suffix('.json')`` from the bound rows and the run summaries."""
+def measured_runs(energies: list[float], out_dir: Path, duration: float = 10.0) -> list[Path]:
+    """Run the trot at each energy with the rigid baseline (at the elastic robot's speed), with eq. (19)'s swing
+    and with the planned one, and write each summary to ``out_dir/trot{E}_{eq19|path}.json``."""
+    from sim.scenarios import ScenarioConfig, make_scenario
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for e in energies:
+        for tag, ctrl in (("eq19", {}), ("path", {"swing_path": True})):
+            opts: dict[str, Any] = {"baseline": True, "qp_save_dir": None, "controller": ctrl}
+            sc = make_scenario(ScenarioConfig("trot", energy=float(e), duration=duration, options=opts))
+            while sc.step():
+                pass
+            p = out_dir / f"trot{e:g}_{tag}.json"
+            p.write_text(json.dumps(sc.summary(), indent=1, default=float))
+            paths.append(p)
+            print(p, flush=True)
+    return paths
+
+
+def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp: dict[str, str],
+                 figures: list[Path] | None = None, bound_stamp: dict[str, str] | None = None) -> None:
+    """``out`` (markdown) and ``out.with_suffix('.json')`` from the bound rows, the run summaries and figures
+    (``bound_stamp``: the provenance of rows computed by an earlier report, when they are reused)."""
+    bs = bound_stamp or stamp
     lines = [
         "# Efficiency: the swing with the springs, elastic against rigid",
         "",
@@ -98,6 +122,8 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
         "docstring gives the equations).",
         "",
         "## The swing's bound (trot, per swing of a pair, as a cost of transport over the plan's step)",
+        "",
+        f"Computed at commit `{bs['commit']}` on {bs['machine']}, {bs['date']}.",
         "",
         "| E [J] | clearance [mm] | |work| weight | feasible | electrical | |work| | positive | copper | stance "
         "compensation | max τ [N m] | max flight φ [°] |",
@@ -110,7 +136,8 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
                          f"{r['cot_positive_work']:.2f} | {r['cot_copper']:.2f} | {r['cot_compensation']:.3f} | "
                          f"{r['max_torque_Nm']:.2f} | {r['max_pitch_deg']:.2f} |")
         else:
-            lines.append(f"{head} no ({r['reason'].split('least margin')[-1].split(')')[0].strip()[:40]}) | – | – | – | – | – | – | – |")
+            why = r["reason"].split("least margin")[-1].split("'")[0].strip()[:40]
+            lines.append(f"{head} no (least margin: {why}) | – | – | – | – | – | – | – |")
     pm = rows[0]["pitch_max_deg"] if rows else 0.5
     lines += ["", f"Settings: the clearance of the row over level ground in the other pair's stance, |u| ≤ 0.8 τ_max, "
               f"flight pitch from the legs' reaction ≤ {pm:g}°, R = 0.3 Ω, k_t = 0.225 N m/A, joint friction "
@@ -130,9 +157,13 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
                 lines.append(f"| {p.stem} | {label} | " + " | ".join(_fmt(src.get(k)) for k, _ in _RUN_KEYS) + " |")
                 run_rows.append({"run": p.stem, "robot": label, **{k: src.get(k) for k, _ in _RUN_KEYS}})
         lines.append("")
+    for f in figures or []:
+        rel = f.relative_to(out.parent) if f.is_relative_to(out.parent) else f
+        lines += [f"![{f.stem}]({rel.as_posix()})", ""]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
-    out.with_suffix(".json").write_text(json.dumps({"provenance": stamp, "bound": rows, "runs": run_rows}, indent=1))
+    out.with_suffix(".json").write_text(json.dumps({"provenance": stamp, "bound_provenance": bs, "bound": rows,
+                                                    "runs": run_rows}, indent=1))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -144,10 +175,31 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-iterations", type=int, default=300)
     ap.add_argument("--runs", type=Path, nargs="*", default=[])
     ap.add_argument("--out", type=Path, default=Path("docs/efficiency.md"))
+    ap.add_argument("--bound-json", type=Path, default=None,
+                    help="reuse the bound rows (and their provenance) of an earlier report's JSON")
+    ap.add_argument("--run-energies", type=float, nargs="*", default=[],
+                    help="run the trot at these energies (eq. 19 and the planned swing, with the rigid baseline)")
+    ap.add_argument("--figures", action="store_true",
+                    help="also the motor power per leg over a stride at the first energy, eq. (19) and planned swing")
     a = ap.parse_args(argv)
     stamp = provenance()  # the code the numbers come from: as it is when they start
-    rows = bound_rows(a.energies, a.weights, a.pitch_max, a.max_iterations, a.clearances)
-    write_report(rows, a.runs, a.out, stamp)
+    bound_stamp = None
+    if a.bound_json is not None:
+        prev = json.loads(a.bound_json.read_text())
+        rows, bound_stamp = prev["bound"], prev.get("bound_provenance", prev.get("provenance"))
+    else:
+        rows = bound_rows(a.energies, a.weights, a.pitch_max, a.max_iterations, a.clearances)
+    runs = list(a.runs) + measured_runs(a.run_energies, a.out.with_suffix(""))
+    figs = []
+    if a.figures:
+        from sim.figures.energy import run_leg_power
+
+        fig_dir = a.out.with_suffix("")
+        note = f"commit {stamp['commit']}, {stamp['date']}"
+        figs.append(run_leg_power("trot", a.energies[0], "default", fig_dir, note=note))
+        figs.append(run_leg_power("trot", a.energies[0], "default", fig_dir, controller={"swing_path": True},
+                                  tag="planned_swing", note=note))
+    write_report(rows, runs, a.out, stamp, figs, bound_stamp)
     return 0
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ._save import save_figure
 
-__all__ = ["last_stride", "plot_leg_power", "plot_range", "plot_swing_costs", "run_leg_power", "swing_references"]
+__all__ = ["last_stride", "leg_power_data", "plot_leg_power", "plot_range", "plot_swing_costs", "run_leg_power", "swing_references"]
 
 
 def last_stride(t: np.ndarray, stance: np.ndarray) -> tuple[int, int]:
@@ -39,6 +39,23 @@ def last_stride(t: np.ndarray, stance: np.ndarray) -> tuple[int, int]:
     return int(td[-2]), int(td[-1])
 
 
+def leg_power_data(elastic: Any, rigid: Any) -> dict[str, dict[str, np.ndarray]]:
+    """What :func:`plot_leg_power` draws: per robot (``"elastic"``, ``"rigid"``) over its last full stride the time
+    ``t`` [s] from the stride's start, ``mech`` and ``elec`` per leg (rows, legs) [W]; for the elastic robot also
+    ``stance`` (rows, legs) and ``flight`` (rows,), the shaded phases."""
+    from sim.metrics.energy import leg_power
+
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for name, sc in (("elastic", elastic), ("rigid", rigid)):
+        log = sc.log
+        a, b = last_stride(log["t"], log["stance"])
+        mech, elec = leg_power(log["tau_motor"][a:b], log["joint_power"][a:b])
+        out[name] = {"t": log["t"][a:b] - log["t"][a], "mech": mech, "elec": elec,
+                     "stance": np.asarray(log["stance_feet"][a:b], dtype=bool),
+                     "flight": ~np.asarray(log["stance_feet"][a:b], dtype=bool).any(axis=1)}
+    return out
+
+
 def plot_leg_power(elastic: Any, rigid: Any, path: str | Path, title: str = "") -> Path:
     """Mechanical and electrical motor power of each leg over the last full stride, elastic vs rigid.
 
@@ -52,41 +69,44 @@ def plot_leg_power(elastic: Any, rigid: Any, path: str | Path, title: str = "") 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from sim.metrics.energy import leg_power
-
     legs = list(elastic.desc.leg_names)
+    data = leg_power_data(elastic, rigid)
     fig, axes = plt.subplots(2, len(legs), figsize=(3.2 * len(legs), 5.2), sharex=True, sharey="row")
-    for sc, style, label in ((elastic, "-", "elastic"), (rigid, "--", "rigid")):
-        log = sc.log
-        a, b = last_stride(log["t"], log["stance"])
-        t = log["t"][a:b] - log["t"][a]
-        mech, elec = leg_power(log["tau_motor"][a:b], log["joint_power"][a:b])
+    for (label, d), style in zip(data.items(), ("-", "--")):
+        t = d["t"]
         for j, leg in enumerate(legs):
-            axes[0, j].plot(t, mech[:, j], style, lw=1.2, label=label)
-            axes[1, j].plot(t, elec[:, j], style, lw=1.2, label=label)
+            axes[0, j].plot(t, d["mech"][:, j], style, lw=1.2, label=label)
+            axes[1, j].plot(t, d["elec"][:, j], style, lw=1.2, label=label)
             axes[0, j].set_title(leg)
-            sw = log["stance_feet"][a:b, j]
-            for ax in axes[:, j]:
-                ax.fill_between(t, 0, 1, where=sw, transform=ax.get_xaxis_transform(), color="0.9", lw=0)
+            if label == "elastic":  # the elastic robot's phases: the leg in stance grey, flight (no foot down) blue
+                sw, fl = d["stance"][:, j], d["flight"]
+                for ax in axes[:, j]:
+                    ax.fill_between(t, 0, 1, where=sw, transform=ax.get_xaxis_transform(), color="0.9", lw=0)
+                    ax.fill_between(t, 0, 1, where=fl, transform=ax.get_xaxis_transform(), color="#dceefa", lw=0)
     axes[0, 0].set_ylabel("τ q̇ per leg [W]")
     axes[1, 0].set_ylabel("electrical per leg [W]")
     for ax in axes[1]:
         ax.set_xlabel("time in stride [s]")
     axes[0, 0].legend(fontsize=8)
-    return save_figure(fig, path, title or "motor power per leg over one stride (grey: the leg in stance)")
+    return save_figure(fig, path, title or "motor power per leg over one stride (grey: the leg in stance, blue: flight)")
 
 
-def run_leg_power(gait: str, energy: float, preset: str, outdir: str | Path, duration: float = 4.0) -> Path:
-    """Run ``gait`` at ``energy`` with the rigid robot in lockstep and plot :func:`plot_leg_power`."""
+def run_leg_power(gait: str, energy: float, preset: str, outdir: str | Path, duration: float = 4.0,
+                  controller: Mapping[str, Any] | None = None, tag: str = "", note: str = "") -> Path:
+    """Run ``gait`` at ``energy`` with the rigid robot in lockstep (at the elastic one's speed) and plot
+    :func:`plot_leg_power`; ``controller``: settings overrides of both robots (named by ``tag`` in the file name),
+    ``note``: a line added to the title (e.g. the commit that made it)."""
     from sim.scenarios import ScenarioConfig, make_scenario
 
-    sc = make_scenario(ScenarioConfig(gait, energy=energy, duration=duration,
-                                      options={"qp_save_dir": None, "baseline": True, "preset": preset}))
+    opts: dict[str, Any] = {"qp_save_dir": None, "baseline": True, "preset": preset}
+    if controller:
+        opts["controller"] = dict(controller)
+    sc = make_scenario(ScenarioConfig(gait, energy=energy, duration=duration, options=opts))
     while sc.step():
         pass
-    name = f"fig_leg_power_{gait}_{energy:g}J_{preset}.png"
-    return plot_leg_power(sc, sc.baseline, Path(outdir) / name,
-                          f"{gait} {energy:g} J ({preset} preset): motor power per leg, elastic vs rigid")
+    name = f"fig_leg_power_{gait}_{energy:g}J_{preset}{'_' + tag if tag else ''}.png"
+    title = f"{gait} {energy:g} J ({preset} preset{', ' + tag if tag else ''}): motor power per leg, elastic vs rigid"
+    return plot_leg_power(sc, sc.baseline, Path(outdir) / name, title + (f"\n{note}" if note else ""))
 
 
 def plot_range(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
@@ -204,12 +224,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     lp.add_argument("--preset", default="default")
     lp.add_argument("--duration", type=float, default=4.0)
     lp.add_argument("--out", type=Path, default=Path("logs"))
+    lp.add_argument("--controller", type=json.loads, default=None, help="controller settings overrides (JSON)")
+    lp.add_argument("--tag", default="", help="a name for the overrides in the file name and title")
     rg = sub.add_parser("range")
     rg.add_argument("runs", nargs="+", type=Path)
     rg.add_argument("--out", type=Path, default=Path("logs/fig_range.png"))
     a = p.parse_args(argv)
     if a.cmd == "leg-power":
-        print(run_leg_power(a.gait, a.energy, a.preset, a.out, a.duration))
+        print(run_leg_power(a.gait, a.energy, a.preset, a.out, a.duration, a.controller, a.tag))
     else:
         print(plot_range([json.loads(f.read_text()) for f in a.runs], a.out))
 

@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from sim.figures.energy import last_stride, plot_leg_power, plot_range
+from sim.figures.energy import last_stride, leg_power_data, plot_leg_power, plot_range
 
 
 def test_last_stride():
@@ -25,6 +25,19 @@ def _fake(scale: float):
            "joint_power": scale * np.sin(np.arange(n))[:, None] * np.ones((1, 8)),
            "stance_feet": np.repeat((st == 1)[:, None], 4, axis=1)}
     return SimpleNamespace(log=log, desc=SimpleNamespace(leg_names=("FL", "FR", "HL", "HR")))
+
+
+def test_leg_power_plots_each_robots_last_stride_per_leg():
+    d = leg_power_data(_fake(1.0), _fake(0.5))
+    a, b = last_stride(np.arange(300) * 1e-3, _fake(1.0).log["stance"])
+    k = np.arange(a, b)
+    for name, scale in (("elastic", 1.0), ("rigid", 0.5)):
+        np.testing.assert_allclose(d[name]["t"], (k - a) * 1e-3)
+        np.testing.assert_allclose(d[name]["mech"], 2 * scale * np.sin(k)[:, None] * np.ones((1, 4)))  # hip + knee
+        loss = 0.3 / 0.225**2
+        np.testing.assert_allclose(d[name]["elec"], np.maximum(2 * (scale * np.sin(k) + loss * scale**2), 0)[:, None]
+                                   * np.ones((1, 4)))
+    assert d["elastic"]["stance"].shape == (b - a, 4) and d["elastic"]["flight"].dtype == bool
 
 
 def test_pngs_are_written(tmp_path):

@@ -218,8 +218,15 @@ def test_efficiency_report_names_its_commit_and_tabulates_bound_and_runs(tmp_pat
                                "baseline_no_springs": {"cost_of_transport": 0.7, "mean_speed": 0.69}}))
     out = tmp_path / "eff.md"
     stamp = provenance()
-    write_report(rows, [run], out, stamp)
+    fig = tmp_path / "eff" / "f.png"
+    fig.parent.mkdir()
+    fig.write_bytes(b"png")
+    write_report(rows + [{"energy": 14.0, "abs_work_weight": 1.0, "clearance_m": 0.015, "pitch_max_deg": 0.5,
+                          "feasible": False, "reason": "no feasible ... least margin torque [N m] -2.5'), ..."}],
+                 [run], out, stamp, [fig])
     text = out.read_text()
+    assert "| 14 | 15 | 1 | no (least margin: torque [N m] -2.5) |" in text
+    assert "![f](eff/f.png)" in text
     assert stamp["commit"] in text and "| 10 | 15 | 1 |" in text
     assert "| trot10 | elastic | 1.200 |" in text and "| trot10 | rigid | 0.700 |" in text
     data = json.loads(out.with_suffix(".json").read_text())
