@@ -19,8 +19,9 @@ Set-up (paper §VI and Fig. 9, with Bullet's conventions made explicit):
   ``TORQUE_CONTROL`` every step (Bullet clears applied torques after each step); motor torques are
   clipped to the description's limits;
 * the foot force sensor sums, per foot link, the normal and both lateral friction forces of
-  ``getContactPoints`` into the world-frame force the ground exerts on the foot, ``[F_x, F_z]``.
-  Contacts of the trunk or knees with the ground set ``body_contact`` (a fall).
+  ``getContactPoints`` into the world-frame force the ground exerts on the foot, ``[F_x, F_z]`` — the ground
+  and every other body in the world (boxes, stairs, ramps a user adds with PyBullet's API through
+  :attr:`PyBulletWorld.client`).  Contacts of the trunk or knees with any of them set ``body_contact`` (a fall).
 
 One tick::
 
@@ -173,6 +174,7 @@ class PyBulletWorld:
         #: +1, or -1 where Bullet reports this ground's friction on the robot with the wrong sign (see
         #: :func:`_friction_report_sign`).
         self._friction_sign = 1.0 if self.terrain is None else _friction_report_sign(self.terrain)
+        self._signs: dict[tuple[int, str], float] = {}  # friction report sign per shape kind of other bodies
         try:
             self.body = pb.loadURDF(self.desc.urdf, useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
                                     physicsClientId=cid)
@@ -248,7 +250,9 @@ class PyBulletWorld:
         self._forces[:] = 0.0
         self._contact[:] = False
         self._body_contact = False
-        for cp in pb.getContactPoints(bodyA=self.body, bodyB=self.ground, physicsClientId=cid):
+        for cp in pb.getContactPoints(bodyA=self.body, physicsClientId=cid):  # the ground and every other body
+            if cp[2] == self.body:  # the robot's own links
+                continue
             k = self._foot_link.get(cp[3])
             if k is None:  # trunk or knee: only a real touch counts (Bullet also lists near points)
                 if cp[9] > 0.0 or cp[8] < 0.0:
@@ -257,12 +261,30 @@ class PyBulletWorld:
             # contactNormalOnB points from the ground (B) to the robot (A): the force on the robot is
             # normalForce * n; lateralFriction{1,2} are signed magnitudes along lateralFrictionDir{1,2}
             # acting on A as well (checked in tests/integration/test_world.py against momentum balance).
-            f = cp[9] * np.asarray(cp[7]) + self._friction_sign * (cp[10] * np.asarray(cp[11])
-                                                                   + cp[12] * np.asarray(cp[13]))
+            sign = self._friction_sign if cp[2] == self.ground else self._sign_of(cp[2], cp[4])
+            f = cp[9] * np.asarray(cp[7]) + sign * (cp[10] * np.asarray(cp[11]) + cp[12] * np.asarray(cp[13]))
             self._forces[k, 0] += f[0]
             self._forces[k, 1] += f[2]
             if cp[9] > 0.0:
                 self._contact[k] = True
+
+    @property
+    def client(self) -> int:
+        """The PyBullet physics client id: bodies added with PyBullet's own API (boxes, stairs, ramps) are felt by
+        the feet like the ground, and a trunk or knee touching one is a fall."""
+        return self._cid
+
+    def _sign_of(self, body: int, link: int) -> float:
+        """The friction report sign of a contact with ``body``'s ``link`` (see :func:`_friction_report_sign`),
+        measured once per kind of collision shape (it depends on the pair of shapes, not on the body)."""
+        shapes = pb.getCollisionShapeData(body, link, physicsClientId=self._cid)
+        if not shapes:
+            return 1.0
+        geom, dims, fname = int(shapes[0][2]), tuple(shapes[0][3]), shapes[0][4]
+        key = (geom, fname.decode() if isinstance(fname, bytes) else str(fname))
+        if key not in self._signs:
+            self._signs[key] = _shape_friction_sign(geom, dims, key[1])
+        return self._signs[key]
 
     def read(self) -> RobotState:
         """The current state and foot force sensors (copies)."""
@@ -401,6 +423,61 @@ class PyBulletWorld:
             pass
 
 
+def _probe_friction_sign(build: Any, x: float, z_top: float, what: str) -> float:
+    """The sign of the friction ``getContactPoints(bodyA=sphere, bodyB=body)`` reports on a sphere pushed along +x
+    over the static body ``build(cid)`` makes (top at ``z_top`` over ``x``), in a scratch client: +1 if it is the
+    force on the sphere, −1 if it is the force on the body."""
+    cid = pb.connect(pb.DIRECT)
+    try:
+        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+        body = int(build(cid))
+        pb.changeDynamics(body, -1, lateralFriction=1.0, physicsClientId=cid)
+        r = 0.01
+        ball = pb.createMultiBody(0.1, pb.createCollisionShape(pb.GEOM_SPHERE, radius=r, physicsClientId=cid),
+                                  basePosition=[x, 0.0, z_top + r], physicsClientId=cid)
+        pb.changeDynamics(ball, -1, lateralFriction=0.5, physicsClientId=cid)
+        fx = 0.0  # the reported friction along x, summed over the steps (a height field's contacts flicker)
+        for _ in range(30):  # 1 N against at most 0.49 N of friction: it slides along +x
+            pos = pb.getBasePositionAndOrientation(ball, physicsClientId=cid)[0]
+            pb.applyExternalForce(ball, -1, [1.0, 0.0, 0.0], pos, pb.WORLD_FRAME, physicsClientId=cid)
+            pb.stepSimulation(physicsClientId=cid)
+            cps = pb.getContactPoints(bodyA=ball, bodyB=body, physicsClientId=cid)
+            fx += sum(cp[10] * cp[11][0] + cp[12] * cp[13][0] for cp in cps)
+        if abs(fx) < 1e-3:
+            raise SimulationError(f"friction probe on {what} saw no friction (f_x = {fx!r} N)")
+        return 1.0 if fx < 0.0 else -1.0
+    finally:
+        pb.disconnect(cid)
+
+
+def _shape_friction_sign(geom: int, dims: tuple[float, ...], filename: str) -> float:
+    """:func:`_probe_friction_sign` on a static body of one collision shape of kind ``geom`` (PyBullet's GEOM_*,
+    with ``getCollisionShapeData``'s dimensions): a box, sphere, cylinder, capsule, plane or mesh; +1 for a kind
+    the probe cannot rebuild (the contact normal, which carries a riser's push, is right either way)."""
+    def build(cid: int) -> int:
+        if geom == pb.GEOM_BOX:
+            shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[1.0, 1.0, 0.05], physicsClientId=cid)
+        elif geom == pb.GEOM_SPHERE:
+            shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=1.0, physicsClientId=cid)
+        elif geom in (pb.GEOM_CYLINDER, pb.GEOM_CAPSULE):
+            shape = pb.createCollisionShape(geom, radius=1.0, height=0.1, physicsClientId=cid)
+        elif geom == pb.GEOM_PLANE:
+            shape = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)
+        else:
+            shape = pb.createCollisionShape(pb.GEOM_MESH, fileName=filename, meshScale=list(dims[:3]),
+                                            physicsClientId=cid)
+        return pb.createMultiBody(0, shape, physicsClientId=cid)
+
+    if geom not in (pb.GEOM_BOX, pb.GEOM_SPHERE, pb.GEOM_CYLINDER, pb.GEOM_CAPSULE, pb.GEOM_PLANE, pb.GEOM_MESH):
+        return 1.0
+    cid = pb.connect(pb.DIRECT)
+    try:  # the top of the probe body under x = 0 (its AABB; the shapes above are flat or round on top there)
+        top = float(pb.getAABB(build(cid), physicsClientId=cid)[1][2]) if geom != pb.GEOM_PLANE else 0.0
+    finally:
+        pb.disconnect(cid)
+    return _probe_friction_sign(build, 0.0, top, f"a shape of kind {geom}")
+
+
 def _friction_report_sign(terrain: Any) -> float:
     """+1 if ``getContactPoints(bodyA=robot, bodyB=ground)`` reports the friction on the robot, -1 if it
     reports the friction on the ground.
@@ -411,25 +488,5 @@ def _friction_report_sign(terrain: Any) -> float:
     and box floors give the same motion to the digit).  Measured here, not assumed: a sphere pushed along +x
     slides on the terrain's flat floor (x < ``x_start``) in a scratch client, where friction must point to −x.
     """
-    cid = pb.connect(pb.DIRECT)
-    try:
-        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
-        ground = int(terrain.build(cid))
-        pb.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=cid)
-        x = float(terrain.x0) - 0.5
-        r = 0.01
-        ball = pb.createMultiBody(0.1, pb.createCollisionShape(pb.GEOM_SPHERE, radius=r, physicsClientId=cid),
-                                  basePosition=[x, 0.0, terrain.height(x) + r], physicsClientId=cid)
-        pb.changeDynamics(ball, -1, lateralFriction=0.5, physicsClientId=cid)
-        fx = 0.0  # the reported friction along x, summed over the steps (a height field's contacts flicker)
-        for _ in range(30):  # 1 N against at most 0.49 N of friction: it slides along +x
-            pos = pb.getBasePositionAndOrientation(ball, physicsClientId=cid)[0]
-            pb.applyExternalForce(ball, -1, [1.0, 0.0, 0.0], pos, pb.WORLD_FRAME, physicsClientId=cid)
-            pb.stepSimulation(physicsClientId=cid)
-            cps = pb.getContactPoints(bodyA=ball, bodyB=ground, physicsClientId=cid)
-            fx += sum(cp[10] * cp[11][0] + cp[12] * cp[13][0] for cp in cps)
-        if abs(fx) < 1e-3:
-            raise SimulationError(f"friction probe on the {terrain.kind!r} terrain saw no friction (f_x = {fx!r} N)")
-        return 1.0 if fx < 0.0 else -1.0
-    finally:
-        pb.disconnect(cid)
+    x = float(terrain.x0) - 0.5
+    return _probe_friction_sign(terrain.build, x, terrain.height(x), f"the {terrain.kind!r} terrain")
