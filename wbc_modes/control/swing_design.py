@@ -294,7 +294,8 @@ class SwingDesign:
 
 
 def stance_hip_heights(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tuple[Array, Array]:
-    """Reduced-model hip heights over the planned stance (eq. 7 integrated from the touch-down state, RK4).
+    """Reduced-model hip heights over the planned stance (eq. 7 integrated from the touch-down state, RK4:
+    :func:`wbc_modes.control.swing.path.stance_states`).
 
     Args:
         model: The reduced model of the gait (its potential carries the trunk).
@@ -304,24 +305,12 @@ def stance_hip_heights(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tup
     Returns:
         ``(t, z_hips)``: times (n + 1,) [s] and hind / front hip heights (n + 1, 2) [m], feet at z = 0.
     """
-    dt = plan.t_stance / n
-    y = np.concatenate([plan.x_b, plan.xdot_b]).astype(np.float64)
+    from .swing.path import stance_states
 
-    def f(s: Array) -> Array:
-        return np.concatenate([s[3:], model.accel_double_support(s[:3])])
-
+    t, xs, _ = stance_states(model, plan, n)
     a = model.params.a
-    out = np.empty((n + 1, 2))
-    for k in range(n + 1):
-        z, phi = y[1], y[2]
-        out[k] = (z - a * math.sin(phi), z + a * math.sin(phi))
-        if k < n:
-            k1 = f(y)
-            k2 = f(y + 0.5 * dt * k1)
-            k3 = f(y + 0.5 * dt * k2)
-            k4 = f(y + dt * k3)
-            y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return np.linspace(0.0, plan.t_stance, n + 1), out
+    z, s = xs[:, 1], np.sin(xs[:, 2])
+    return t, np.stack([z - a * s, z + a * s], axis=-1)
 
 
 def damping_bound(inertia: float, dt: float, delay_ticks: int = 1) -> float:
