@@ -148,9 +148,10 @@ class WholeBodyController:
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.swing_torques = SwingTorques(self.flight, springs, self.spring_estimate, self.tau_limits, self._leg_idx)
-        #: The swing planned with the springs (``settings.swing_path``), or ``None``: eq. (19)'s schedule.
-        self.planned: PlannedSwing | None = None
+        #: The paths of the swing planned with the springs per energy (``settings.swing_path``; ``None``: no path,
+        #: eq. (19)'s schedule flies every swing).
         self.path_schedule: PathSchedule | None = None
+        legs_dyn: list = [None] * 4
         if s.swing_path is not None:
             from ..modes import default_cache_dir
 
@@ -159,7 +160,9 @@ class WholeBodyController:
             self.path_schedule = PathSchedule(s.gait, robot, self.gaits, k, s.joint_friction, s.swing_path,
                                               cache_dir=default_cache_dir())
             dyn = self.path_schedule.legs()
-            self.planned = PlannedSwing([dyn[n] for n in self.legs], spring_torques=self._path_springs)
+            legs_dyn = [dyn[n] for n in self.legs]
+        #: The swing legs on their planned paths (none while it has no path: :attr:`path_schedule`).
+        self.planned = PlannedSwing(legs_dyn, spring_torques=self._path_springs)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
@@ -253,8 +256,8 @@ class WholeBodyController:
             self.mode.set_damping(D := gains.damping(float(self.plan.t_stance)))
             self.mode.set_stiffness(gains.stiffness(D))
         self.flight.apply(self.settings.swing_for(self.mode.energy_target))
-        if self.planned is not None and self.path_schedule is not None:
-            self.planned.apply(self.path_schedule(self.mode.energy_target, self.direction))
+        ps = self.path_schedule
+        self.planned.apply(ps(self.mode.energy_target, self.direction) if ps is not None else None)
 
     def _follow_delay(self, ticks: int | None) -> None:
         """Swing settings made for a confident, new actuation delay estimate (a schedule with ``for_delay``)."""
@@ -281,8 +284,7 @@ class WholeBodyController:
         self.ground.reset(0.0)
         self.flight_energy.end_flight()
         self.swing_torques.reset()
-        if self.planned is not None:
-            self.planned.reset()
+        self.planned.reset()
         if self.speed_loop is not None:
             self.speed_loop.meter.reset()
         if self.spring_estimate is not None:
@@ -413,9 +415,8 @@ class WholeBodyController:
             self._dyn = None
             self.flight.schedule.set(list(est.joined), "stance", tick.t)
             self.flight.schedule.set(list(est.left), "attack", tick.t)
-            if self.planned is not None:
-                self.planned.join(list(est.joined), tick.t)
-                self.planned.leave(list(est.left), tick.t)
+            self.planned.join(list(est.joined), tick.t)
+            self.planned.leave(list(est.left), tick.t)
         if not est.in_stance and self.gait == "pronk":
             t_td = (time_to_touchdown(q[1], tick.v[1], self.z_td + self.ground.height(q[0]), self.stance.g_acc)
                     if self.flight.settings.extend_lead_time is not None else math.inf)
@@ -445,8 +446,7 @@ class WholeBodyController:
             idx = list(on_ground)
         else:
             self.flight.end_search()
-        if self.planned is not None:  # the legs' paths start at their lift-off, phase by phase
-            self.planned.event(kind, idx, t, self._jsign * tick.qj, self._jsign * tick.vj)
+        self.planned.event(kind, idx, t, self._jsign * tick.qj, self._jsign * tick.vj)  # paths start at lift-off
         if kind == "touchdown":
             sched.set(idx, "stance", t)
             sched.set([i for i in range(4) if i not in idx and sched.mode[i] == "retract"], "sweep", t)
@@ -493,7 +493,7 @@ class WholeBodyController:
         tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
                                  scuffing=scuff, blocked=blocked, free_lift=free_lift)
         ff = None
-        if self.planned is not None:  # the legs on their planned paths (eq. 19'')
+        if self.planned.path is not None:  # the legs on their planned paths (eq. 19'')
             q_sw, qd_sw, u_sw = tg.q_des.copy(), np.zeros(8), np.zeros(8)
             on = self.planned.targets(tick.t, q_sw, qd_sw, u_sw)
             if on:

@@ -210,14 +210,15 @@ class PlannedSwing:
     q̈* = q″(s) ṡ², u* the leg's inverse dynamics there with the springs at the targets.
 
     Args:
-        legs: Each leg's dynamics, in the controller's leg order (4).
+        legs: Each leg's dynamics, in the controller's leg order (4) (``None`` entries: a controller without a
+            planned swing, which still follows the lift-offs and touch-downs but never gets a path).
         dt: The tables' step [s].
         spring_torques: The springs' joint torques (8,) at joint angles (8,), both in the swing kinematics'
             convention (the robot's closed-chain pairs: a leg's spring torque depends on its partner's angles);
             ``None``: each leg's own eq. (10).
     """
 
-    def __init__(self, legs: Sequence[LegDynamics], dt: float = 1e-3,
+    def __init__(self, legs: Sequence[LegDynamics | None], dt: float = 1e-3,
                  spring_torques: Callable[[Array], Array] | None = None) -> None:
         self.legs = tuple(legs)
         self.dt = float(dt)
@@ -237,6 +238,8 @@ class PlannedSwing:
     def apply(self, path: SolvedPath | None) -> None:
         """Fly ``path`` (the legs in flight go on, on the new path); ``None``: no path (the swing schedule
         flies every leg; lift-offs and touch-downs are still followed)."""
+        if path is not None and any(leg is None for leg in self.legs):
+            raise ParameterError("PlannedSwing without leg dynamics cannot fly a path")
         self.path = path
         if path is None:
             return
@@ -245,6 +248,7 @@ class PlannedSwing:
         b, r, bd, rd, bdd, rdd = path.polar(t)
         self._q, self._qd, self._qdd = [], [], []
         for leg in self.legs:
+            assert leg is not None
             jp = leg.joints_from_polar(b, r, bd, rd, bdd, rdd)
             self._q.append(jp.q)
             self._qd.append(jp.qd)
@@ -348,6 +352,8 @@ class PlannedSwing:
         for i, k in zip(out, ks):
             sl = slice(2 * i, 2 * i + 2)
             jp = JointPath(q_des[None, sl], qd_des[None, sl], acc[None, sl])
-            u = self.legs[i].inverse_dynamics(jp, self._field[k:k + 1], None if spring is None else spring[None, sl])
+            leg = self.legs[i]
+            assert leg is not None  # apply() refuses a path without them
+            u = leg.inverse_dynamics(jp, self._field[k:k + 1], None if spring is None else spring[None, sl])
             u_ff[sl] = u.motor[0]
         return out
