@@ -334,7 +334,7 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         if self._stride_speed is not None and self.baseline_speed_match and out.event == "touchdown":
             v = self._stride_speed.touchdown(st.t, float(st.q[0]))
             if v is not None and v > 0 and self.baseline is not None:  # the rigid robot at the elastic one's speed
-                self.baseline.ctrl.track_speed(v, follow=self.baseline.ctrl.speed_loop is not None)
+                self.baseline.ctrl.track_speed(v, follow=True)
         t_apply = time.perf_counter()
         try:
             if plant.active:

@@ -94,3 +94,13 @@ def test_the_rigid_baseline_runs_at_the_elastic_robots_speed():
     s = sc.summary()
     assert not s["fell"] and not s["baseline_no_springs"]["fell"]
     assert abs(s["baseline_speed_ratio"] - 1.0) < 0.03, s["baseline_speed_ratio"]
+
+
+def test_without_a_command_the_loop_only_measures(planner):
+    loop = SpeedLoop(planner, SpeedLoopSettings(window_steps=1, settle_steps=1))
+    assert loop.commanded is None
+    assert [loop.update(0.25 * k, 0.2 * k, 10.0, 10.0) for k in range(5)] == [None] * 5
+    assert loop.meter.speed == pytest.approx(0.8)
+    loop.command(0.9)
+    loop.stop()
+    assert loop.commanded is None and loop.update(1.5, 1.2, 10.0, 10.0) is None

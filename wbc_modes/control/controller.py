@@ -180,8 +180,8 @@ class WholeBodyController:
         self.flight_energy = FlightEnergy(s.flight_energy, self.stance.m_b, self.stance.g_acc)
         self._schedule = s.energy
         self._target = float(energy)
-        #: The loop that holds a commanded speed (:meth:`track_speed`), or ``None``: the energy target is set.
-        self.speed_loop: SpeedLoop | None = None
+        #: The loop that holds a commanded speed (:meth:`track_speed`; without a command it only measures).
+        self.speed_loop = SpeedLoop(self.planner, None, self.direction)
         self._zeros8 = np.zeros(8)
         self._p_cmd = np.zeros(4)
         self._tau_prev_total = np.zeros(8)
@@ -230,12 +230,12 @@ class WholeBodyController:
             PlanningError: ``speed`` outside what the gait reaches.
         """
         if speed is None:
-            self.speed_loop = None
+            self.speed_loop.stop()
             return
-        if self.speed_loop is None or (settings is not None and settings != self.speed_loop.settings):
+        if settings is not None and settings != self.speed_loop.settings:
             self.speed_loop = SpeedLoop(self.planner, settings, self.direction)
             follow = False
-        if follow:
+        if follow and self.speed_loop.commanded is not None:
             self.speed_loop.follow(float(speed))
         else:
             self.set_target(self.speed_loop.command(float(speed)))
@@ -285,8 +285,7 @@ class WholeBodyController:
         self.flight_energy.end_flight()
         self.swing_torques.reset()
         self.planned.reset()
-        if self.speed_loop is not None:
-            self.speed_loop.meter.reset()
+        self.speed_loop.meter.reset()
         if self.spring_estimate is not None:
             self.spring_estimate.reset()
         self._tau_prev_total[:] = 0.0
@@ -366,7 +365,7 @@ class WholeBodyController:
         out = control_output(tick, ev, self.phase.phase, stance, st, tau_stance, tau_swing, tau_motor, tau_total,
                              energy, self.mode.energy_target, q_des, self.p_atk, t0, self.ground.state(tick.q[0]),
                              group)
-        if ev is not None and ev.kind == "touchdown" and self.speed_loop is not None:  # the measured speed
+        if ev is not None and ev.kind == "touchdown":  # the measured speed (a commanded one: a new target)
             new = self.speed_loop.update(tick.t, float(tick.q[0]), self.energy_target, self._target)
             if new is not None:
                 self.set_target(new)

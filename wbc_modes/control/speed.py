@@ -98,15 +98,24 @@ class SpeedLoop:
         self.planner = planner
         self.settings = settings if settings is not None else SpeedLoopSettings()
         self.meter = StrideSpeed(self.settings.window_steps, direction)
+        #: The commanded speed [m/s] (``None``: no command, the loop only measures).
         self.commanded: float | None = None
         self._steps_at_target = 0
-        lo, hi = planner.gait_energy_range
-        self._range = (float(lo), float(hi))
-        self._speeds = (float(planner.touchdown(self._range[0]).speed), float(planner.touchdown(self._range[1]).speed))
+        self._range: tuple[float, float] | None = None  # the gait's energies and speeds, at the first command
+        self._speeds = (0.0, 0.0)
+
+    def _ranges(self) -> tuple[float, float]:
+        if self._range is None:
+            lo, hi = self.planner.gait_energy_range
+            self._range = (float(lo), float(hi))
+            self._speeds = (float(self.planner.touchdown(self._range[0]).speed),
+                            float(self.planner.touchdown(self._range[1]).speed))
+        return self._range
 
     def _energy(self, speed: float) -> float:
         """E(v), the planner's inverse map, clamped to the gait's speed range."""
-        (v0, v1), (e0, e1) = self._speeds, self._range
+        e0, e1 = self._ranges()
+        v0, v1 = self._speeds
         if speed <= v0:
             return e0
         if speed >= v1:
@@ -127,6 +136,7 @@ class SpeedLoop:
         if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
             raise ParameterError(f"commanded speed must be finite and > 0 [m/s], got {speed!r}")
         E0 = self.planner.energy_for_speed(float(speed))
+        self._ranges()
         self.commanded = float(speed)
         self._steps_at_target = 0
         return self._round(E0)
@@ -135,11 +145,17 @@ class SpeedLoop:
         """A command that moves continuously (another robot's measured speed): the loop goes on from its target."""
         if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
             raise ParameterError(f"commanded speed must be finite and > 0 [m/s], got {speed!r}")
+        self._ranges()
         self.commanded = float(speed)
+
+    def stop(self) -> None:
+        """No command: the target energy stays where it is (the loop goes on measuring)."""
+        self.commanded = None
 
     def _round(self, energy: float) -> float:
         q = self.settings.quantum
-        return min(max(round(energy / q) * q, self._range[0]), self._range[1])
+        lo, hi = self._ranges()
+        return min(max(round(energy / q) * q, lo), hi)
 
     def update(self, t: float, x: float, energy: float, target: float) -> float | None:
         """A touch-down at ``t`` [s], trunk at ``x`` [m], E^d = ``energy`` heading for ``target`` [J]: the new
