@@ -11,9 +11,12 @@ motors add only what the springs do not:
   the field a = g⃗ − ẍ_trunk (zero in flight).
 * **Boundary values.**  At take-off the leg leaves the ground with the polar state of the stance leg,
   (p, ṗ) = (h(x_TO), ∂h/∂x_b ẋ_TO) (eq. 5); at touch-down it is at the attack configuration p_atk at rest
-  relative to the trunk (the trot's touch-down of eq. 15).
+  relative to the trunk (the trot's touch-down of eq. 15), reached ``hold_fraction`` of the last flight early and
+  held (a touch-down earlier than planned then meets a leg at rest, not one still swinging near the ground).
 * **Path.**  (β, r)(t) are quintic B-splines; one polar path serves the hind and the front leg of a pair, so the
-  pair's feet line stays parallel to the trunk and its springs act on β, r as eq. (10) (α = β).
+  pair's feet line stays parallel to the trunk (α = β); the springs' torques are the pair's closed-chain ones
+  (:class:`~wbc_modes.robot.springs.JointSprings`: through the feet line a leg's spring torque depends on its
+  partner's angles, so the hind hip carries more of the pair's angular torque than the front one).
 * **Cost** (per swing, both legs of the pair, each joint): the electrical energy of the motors
   ∫ max(u θ̇ + R u² / k_t², 0) dt (mechanical power plus copper losses, no regeneration) plus ``abs_work_weight``
   times their |work| ∫ |u θ̇| dt, the two measures of the energy accounting (``sim.metrics.energy``), with the
@@ -21,16 +24,18 @@ motors add only what the springs do not:
   for the legs' reaction moment R_φ on the trunk, ∫ R R_φ² / (2 k_t²) dt (the stance motors must cancel it to keep
   the trunk on its mode: a swing that rides its springs by swinging fast under a loaded trunk costs there).
 * **Constraints.**  The foot clears the ground, z_hip(t) − r cos β ≥ c (the foot sphere's centre over the
-  feet-centre ground of the reduced model); |u| ≤ ``torque_fraction`` τ_max; the reach; and in each flight the
+  feet-centre ground of the reduced model) in the other pair's stance, and in the first and last flight by what
+  the ballistic trunk gives a foot at rest in it, min(c, z_hip(t) − z_hip(t_TO)); |u| ≤ ``torque_fraction`` τ_max; the reach; and in each flight the
   trunk's pitch from the legs' reaction, I_b φ̈ = −Σ (τ_hip,net + x_hip F_z) (the joint's net torque and the hip
   force's moment; in a trot flight the lifting pair at path time s and the landing pair at T − t_fl + s),
   stays within ``pitch_max`` (an unplanned pendulum swing of the lifting legs turns the trunk by degrees).
 
-The problem is built and inspected apart from solving it (:class:`SwingProblem`, :meth:`SwingProblem.solve`),
-solved from several starts (a swing held at each end, a uniform one, a pendulum swing in the first flight) by
-SLSQP, and its best feasible path is returned with its costs (:class:`SwingPath`): within the spline family
-and the constraints, the least cost a swing can have — the bound the controller's flown swing is measured
-against.
+The problem is built and inspected apart from solving it (:class:`SwingProblem`, :meth:`SwingProblem.solve`,
+:meth:`SwingProblem.violations`), solved by SLSQP from several starts (a uniform swing, the pendulum in the first
+flight, the angular spring's own swing over an odd number of its half periods, and the nearest solved energy's
+path) with the gradients of the pointwise terms chained through the spline, and its best feasible path is
+returned with its costs (:class:`SwingPath`): within the spline family and the constraints, the least cost a
+swing can have — the bound the controller's flown swing is measured against.
 """
 
 from __future__ import annotations
@@ -191,7 +196,6 @@ class SwingProblem:
         clearance: c [m].
         tau_max: Motor torque limit of the path [N m] (``torque_fraction`` × the joints' limit).
         pitch_inertia: The trunk's pitch inertia I_b without the legs [kg m²].
-        vz_takeoff: The trunk's vertical speed at take-off [m/s] (= |ż| at touch-down: the ends of the clearance).
         pair_springs: The pair's spring torques (N, 4) of its joints [hind hip, hind knee, front hip, front knee]
             (N, 4) (the robot's closed-chain potential; ``None``: each leg's own eq. 10).
         settings: The path settings.
@@ -207,7 +211,6 @@ class SwingProblem:
     clearance: float
     tau_max: float
     pitch_inertia: float
-    vz_takeoff: float
     settings: PathSettings = field(default_factory=PathSettings)
     pair_springs: Callable[[Array], Array] | None = None
 
@@ -603,15 +606,6 @@ class SwingPath:
         tt = np.clip(np.asarray(t, dtype=np.float64), 0.0, self.problem.T)
         return (self._beta(tt), self._r(tt), self._beta(tt, 1), self._r(tt, 1), self._beta(tt, 2), self._r(tt, 2))
 
-    def table(self, dt: float, leg: LegDynamics) -> tuple[Array, Array, Array]:
-        """``(q, qd, u)`` of ``leg`` at path times 0, dt, 2 dt, …, T (each (n, 2)), the motor torque u of eq. (19')
-        with the path's field (the controller's feed-forward)."""
-        t = np.arange(0.0, self.problem.T + 0.5 * dt, dt)
-        b, r, bd, rd, bdd, rdd = self.polar(t)
-        jp = leg.joints_from_polar(b, r, bd, rd, bdd, rdd)
-        fld = np.stack([np.interp(t, self.problem.timeline.t, self.problem.timeline.field[:, k]) for k in range(2)], -1)
-        return jp.q, jp.qd, leg.inverse_dynamics(JointPath(*jp), fld).motor
-
 
 def build_problem(robot: object, model: ReducedModel, plan: GaitPlan, gait: str, springs: tuple[float, float, float],
                   joint_friction: float, settings: PathSettings | None = None) -> SwingProblem:
@@ -647,7 +641,7 @@ def build_problem(robot: object, model: ReducedModel, plan: GaitPlan, gait: str,
     body = pin_model.inertias[pin_model.getJointId(desc.all_joint_names[2])]  # the trunk (with what is fixed to it)
     I_b = float(body.inertia[1, 1] + body.mass * (body.lever[0] ** 2 + body.lever[2] ** 2))
     c = float(desc.foot_radius) if s.clearance is None else s.clearance
-    return SwingProblem(tuple(legs), tuple(hips), tl, p0, pd0, p1, np.zeros(2), c, tau_max, I_b, float(xd_to[1]), s,
+    return SwingProblem(tuple(legs), tuple(hips), tl, p0, pd0, p1, np.zeros(2), c, tau_max, I_b, s,
                         pair_spring_torques(robot, (hind, front), springs))
 
 
