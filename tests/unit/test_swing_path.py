@@ -250,3 +250,19 @@ def test_gradients_equal_central_differences(robot, trot10):
     J = prob.inequality_jacobian(x)
     assert J.shape == fdJ.shape
     assert np.max(np.abs(J - fdJ)) < 1e-5 * np.max(np.abs(fdJ))
+
+
+def test_path_cache_key_carries_the_settings_the_format_and_the_numerics(robot, monkeypatch):
+    from wbc_modes.control.swing import follower
+    from wbc_modes.modes import manifold
+
+    lib = paper_library(0.8)
+    ps = follower.PathSchedule("trot", robot, lib, (10.0, 650.0, 0.21), 0.025, PathSettings())
+    k = ps._key(10.0, 1)
+    assert k == ps._key(10.0, 1) and k != ps._key(10.0, -1) and k != ps._key(11.0, 1)
+    other = follower.PathSchedule("trot", robot, lib, (10.0, 650.0, 0.21), 0.025, PathSettings(clearance=0.01))
+    assert other._key(10.0, 1) != k
+    monkeypatch.setattr(manifold, "NUMERICS_VERSION", manifold.NUMERICS_VERSION + 1)
+    assert ps._key(10.0, 1) != k
+    monkeypatch.setattr(follower, "PATH_FORMAT", follower.PATH_FORMAT + 1)
+    assert ps._key(10.0, 1) != k

@@ -118,7 +118,10 @@ class PathSchedule:
 
     def _key(self, energy: float, direction: int) -> str:
         s = self.settings
-        payload = json.dumps({"format": PATH_FORMAT, "gait": self.gait, "robot": self.robot.desc.name,
+        from ...modes.manifold import NUMERICS_VERSION
+
+        payload = json.dumps({"format": PATH_FORMAT, "numerics": NUMERICS_VERSION, "gait": self.gait,
+                              "robot": self.robot.desc.name,
                               "urdf": hashlib.sha1(Path(self.robot.desc.urdf).read_bytes()).hexdigest(),
                               "springs": self.springs, "friction": self.joint_friction, "energy": round(energy, 9),
                               "direction": direction, "mu": self.gaits.mu, "settings": repr(s)}, sort_keys=True)
