@@ -58,6 +58,11 @@ Array = NDArray[np.float64]
 GAITS = ("trot", "pronk")
 
 
+def _no_path(energy: float, direction: int) -> None:
+    """The path schedule of a controller without a planned swing: no energy has a path."""
+    return None
+
+
 class WholeBodyController:
     """Mode controller + torque QP in stance, eq. (19) for swing legs, scheduled by the phase estimator.
 
@@ -163,6 +168,7 @@ class WholeBodyController:
             legs_dyn = [dyn[n] for n in self.legs]
         #: The swing legs on their planned paths (none while it has no path: :attr:`path_schedule`).
         self.planned = PlannedSwing(legs_dyn, spring_torques=self._path_springs)
+        self._path_for = self.path_schedule if self.path_schedule is not None else _no_path
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
@@ -256,8 +262,7 @@ class WholeBodyController:
             self.mode.set_damping(D := gains.damping(float(self.plan.t_stance)))
             self.mode.set_stiffness(gains.stiffness(D))
         self.flight.apply(self.settings.swing_for(self.mode.energy_target))
-        ps = self.path_schedule
-        self.planned.apply(ps(self.mode.energy_target, self.direction) if ps is not None else None)
+        self.planned.apply(self._path_for(self.mode.energy_target, self.direction))
 
     def _follow_delay(self, ticks: int | None) -> None:
         """Swing settings made for a confident, new actuation delay estimate (a schedule with ``for_delay``)."""
