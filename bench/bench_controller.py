@@ -82,7 +82,7 @@ def stage_breakdown(duration: float, energy: float) -> dict[str, Any]:
     acc: dict[str, float] = defaultdict(float)
     import wbc_modes.control.controller as controller_module
 
-    for obj, attr, name in ((ctrl, "_sense", "sense"), (ctrl, "_swing", "swing"),
+    for obj, attr, name in ((ctrl, "_sense", "sense"), (ctrl, "swing", "swing"),
                             (controller_module, "control_output", "output"),
                             (st, "terms", "robot_terms"), (st, "passive_margin", "passive_margin"),
                             (st, "energy", "energy"), (st.qp, "build", "qp_build"), (st.qp, "solve", "qp_solve")):

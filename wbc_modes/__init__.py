@@ -23,7 +23,7 @@ _LAZY = {
     "ModeCommand": ".control.mode_controller",
     "ContactStateMachine": ".control.state_machine",
     "ContactEvent": ".control.state_machine",
-    "FlightController": ".control.flight",
+    "FlightController": ".control.swing.eq19",
     "QPStack": ".control.qp",
     "QPInputs": ".control.qp",
     "QPLayout": ".control.qp",

@@ -297,7 +297,7 @@ class DesignChecker:
             if rr[j] > ratio:
                 ratio, worst = float(rr[j]), (float(tau[j]), float(self._limits[idx][j[1]]))
         # the swing pair passes under its hips (α = 0) at the lowest hip height of the other pair's stance,
-        # shortened to clear the ground by c (wbc_modes.control.swing_design.clearance_length)
+        # shortened to clear the ground by c (wbc_modes.control.swing.design.clearance_length)
         z_hip = float(np.min(P[:n, [1, 3]] * np.cos(P[:n, [0, 2]])))
         r_sw = float(np.clip(z_hip - self.settings.swing_clearance, ws.r_min + 1e-9, ws.r_max - 1e-9))
         sw_ratio, sw = 0.0, (0.0, 1.0)

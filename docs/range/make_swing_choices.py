@@ -1,6 +1,6 @@
 """Measure the swing choices of issue 13 on today's controller and draw docs/range/fig_swing_choices.png.
 
-Each choice changes one thing of the default swing design (``wbc_modes.control.swing_design``) and runs the trot at
+Each choice changes one thing of the default swing design (``wbc_modes.control.swing.design``) and runs the trot at
 10 and 14 J and the pronk at 14 J for 6 s (metrics after 2 s), the elastic robot with the rigid one in lockstep
 for the default.  Writes ``docs/range/swing_choices.json`` (the summaries' numbers) and the figure.
 
@@ -35,7 +35,7 @@ KEYS = ("fell", "max_abs_pitch_deg", "energy_rms_error_rel", "mean_speed", "plan
 def run(choice: str, gait: str, energy: float) -> dict[str, Any]:
     from sim.scenarios import ScenarioConfig, make_scenario
     from wbc_modes.control.presets import PhysicsSwingSchedule
-    from wbc_modes.control.swing_design import SwingDesign
+    from wbc_modes.control.swing.design import SwingDesign
 
     design, overrides = CHOICES[choice]
     sched = PhysicsSwingSchedule(gait, SwingDesign(**design), overrides=overrides)

@@ -157,13 +157,13 @@ def swing_references(gait: str, energies: Sequence[float], robot: str = "elastic
                      clearance: float | None = None) -> dict[str, np.ndarray]:
     """The swing's spring costs per E^d (CoT equivalents, |work|): the radial bound and the quasi-static reference.
 
-    ``radial``: :func:`~wbc_modes.control.swing_bounds.swing_spring_bound`'s ``cot_abs`` (the radial springs
+    ``radial``: :func:`~wbc_modes.control.swing.bounds.swing_spring_bound`'s ``cot_abs`` (the radial springs
     compressed to clear the lowest hip by c and released, the motors absorbing the return); ``quasi_static``:
-    that plus :func:`~wbc_modes.control.swing_bounds.quasi_static_swing_work` (the angular springs held through
+    that plus :func:`~wbc_modes.control.swing.bounds.quasi_static_swing_work` (the angular springs held through
     the swing).  Per-leg springs are the trot model's (the pronk's doubles them for both pairs in parallel).
     """
-    from wbc_modes.control.swing_bounds import quasi_static_swing_work, swing_spring_bound
-    from wbc_modes.control.swing_design import DEFAULT_CLEARANCE
+    from wbc_modes.control.swing.bounds import quasi_static_swing_work, swing_spring_bound
+    from wbc_modes.control.swing.design import DEFAULT_CLEARANCE
     from wbc_modes.gaits import library_for
     from wbc_modes.robot.model import RobotModel
 

@@ -16,7 +16,7 @@ Options (``ScenarioConfig.options``):
     controller (dict): overrides of :class:`wbc_modes.control.controller.WholeBodyController` arguments.
     preset (str, default "default"): the controller preset variant (:data:`wbc_modes.control.presets.VARIANTS`):
         ``"default"`` = ``"physics"`` (swing settings from each energy's plan and the robot,
-        :mod:`wbc_modes.control.swing_design`), ``"anchored"`` (the schedules measured at 10 / 14 J on the paper's
+        :mod:`wbc_modes.control.swing.design`), ``"anchored"`` (the schedules measured at 10 / 14 J on the paper's
         robot) or ``"paper_anchors"`` (those with f_z,min = 8 N: the behaviour fixtures).
     energy_switch ((t, E)): speed-change time [s] and second energy [J].
     baseline (bool, default False): also run the robot without springs in lockstep and report its work,

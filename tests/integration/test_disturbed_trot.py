@@ -93,12 +93,12 @@ def test_qp_failure_ends_the_run_cleanly(tmp_path: Path) -> None:
 def test_scuff_reflex_carries_the_14J_trot_over_a_stiffer_radial_spring() -> None:
     """k_r x 1.1 on the plant only, with the model's springs (``spring_adaptation = 0``): the swing legs cannot
     shorten as far as the nominal spring compensation expects and a foot drags on the ground; with the scuff
-    reflex (the default) the trot runs on, without it (``scuff_clearance = 0``) it pitches over (measured: at
+    reflex (the default) the trot runs on, without it (the ``scuff`` reflex removed) it pitches over (measured: at
     0.87 s).  The springs' estimate (the default) holds it without the reflex too."""
     out = {}
     for name, ctrl in (("reflex", {"spring_adaptation": 0.0}),
-                       ("neither", {"spring_adaptation": 0.0, "scuff_clearance": 0.0}),
-                       ("estimate", {"scuff_clearance": 0.0})):
+                       ("neither", {"spring_adaptation": 0.0, "swing_reflexes": {"scuff": None}}),
+                       ("estimate", {"swing_reflexes": {"scuff": None}})):
         opts: dict[str, Any] = {"qp_save_dir": None, "disturbances": {"mismatch": {"k_r": 1.1}}, "controller": ctrl}
         sc = TrotScenario(ScenarioConfig("trot", energy=14.0, duration=3.0, options=opts))
         out[name] = Runner(sc, progress=False, keep_log=False).run().summary

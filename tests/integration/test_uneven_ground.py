@@ -22,19 +22,19 @@ def _run(gait: str, step_height: float, controller: dict[str, Any], energy: floa
 def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
     """A 2 cm step up at x = 1 m under the 10 J trot: a front foot strikes the riser (the swing passes a few mm
     over the lower ground).  The scuff reflex senses the riser's push (back, harder than level ground's friction
-    could, ``blocked_ratio``) and, holding the leg's angle while it lifts (``scuff_hold``, the default), the foot
+    could, ``ScuffSettings.blocked_ratio``) and, holding the leg's angle while it lifts (``hold``, the default), the foot
     rises over the edge: measured 0.89 of the planned speed over 4 s, max |φ| 2.8°.  Sweeping on into the riser
-    while lifting (``scuff_hold = False``) wedges the foot: 0.52 of the planned speed, 9.5°.  With the paper's
+    while lifting (``hold = False``) wedges the foot: 0.52 of the planned speed, 9.5°.  With the paper's
     pitch stiffness (K_φφ = 10, ``pitch_damping_ratio = None``) the wedged foot is what single support
     (``single_support_after``) takes: 0.68 and 10.5° with it, 0.25 and 30.6° without (the default's critically
     damped pitch carries the trunk over it either way, 0.70 without single support).  All without the roughness
     margin, which lifts the later swings once a foothold on the step has been measured."""
-    hold = _run("trot", 0.02, {"roughness_margin": 0.0})
-    push = _run("trot", 0.02, {"scuff_hold": False, "roughness_margin": 0.0})
+    hold = _run("trot", 0.02, {"swing_reflexes": {"roughness_margin": None}})
+    push = _run("trot", 0.02, {"swing_reflexes": {"scuff": {"hold": False}, "roughness_margin": None}})
     assert hold["fell"] is False and hold["mean_speed"] > 0.8 * hold["planned_speed"]
     assert push["mean_speed"] < hold["mean_speed"] - 0.1 * hold["planned_speed"]
     assert push["max_abs_pitch_deg"] > 2.0 * hold["max_abs_pitch_deg"]
-    paper = {"scuff_hold": False, "roughness_margin": 0.0, "pitch_damping_ratio": None}
+    paper = {"swing_reflexes": {"scuff": {"hold": False}, "roughness_margin": None}, "pitch_damping_ratio": None}
     single = _run("trot", 0.02, paper)
     bare = _run("trot", 0.02, {**paper, "single_support_after": None})
     assert bare["mean_speed"] < 0.6 * bare["planned_speed"]
@@ -44,12 +44,12 @@ def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
 
 def test_a_late_end_reaches_for_the_lower_ground_of_a_step_down() -> None:
     """A 2 cm step down under the 10 J pronk: the hind feet land on the upper level while the front feet are
-    still in the air.  With the late-touch-down search (``search_length``, the default: the reach minus a
+    still in the air.  With the late-touch-down search (the ``late_search`` reflex, the default: the reach minus a
     margin, reached within one response time of the swing PD) the front legs extend and find the lower ground
     (measured: no fall, 0.92 of the planned speed);
     without it the trunk pitches onto the front knees (measured: a fall at 1.56 s)."""
     search = _run("pronk", -0.02, {})
-    wait = _run("pronk", -0.02, {"search_length": None})
+    wait = _run("pronk", -0.02, {"swing_reflexes": {"late_search": None}})
     assert search["fell"] is False and search["mean_speed"] > 0.8 * search["planned_speed"]
     assert wait["fell"] is True and "ground" in wait["fall_reason"]
 
@@ -65,7 +65,7 @@ def test_the_roughness_margin_lifts_the_swings_once_a_foothold_errs() -> None:
     margin = _run("trot", 0.02, {}, energy=14.0)
     assert margin["fell"] is False and margin["mean_speed"] > 0.8 * margin["planned_speed"]
     paper = _run("trot", 0.02, {"pitch_damping_ratio": None}, energy=14.0)
-    none = _run("trot", 0.02, {"roughness_margin": 0.0, "pitch_damping_ratio": None}, energy=14.0)
+    none = _run("trot", 0.02, {"swing_reflexes": {"roughness_margin": None}, "pitch_damping_ratio": None}, energy=14.0)
     assert paper["fell"] is False and paper["mean_speed"] > 0.8 * paper["planned_speed"]
     assert none["fell"] is True and "pitch" in none["fall_reason"]
 

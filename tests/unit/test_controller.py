@@ -13,6 +13,7 @@ import robots
 from wbc_modes.control.controller import ControlOutput, WholeBodyController
 from wbc_modes.control.presets import preset
 from wbc_modes.control.settings import with_overrides
+from wbc_modes.control.swing.reflexes import RoughnessMarginSettings
 from wbc_modes.control.tick import joint_torque_forces
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary
@@ -221,9 +222,9 @@ def test_joint_torque_force_estimate_inverts_the_massless_leg_statics(parts):
 
 def test_the_legs_shorten_at_the_pds_pace_only_on_rough_ground(parts):
     """The controller lifts the swing legs without the rate limit once the ground estimate's roughness margin
-    exceeds ``SwingSettings.rough_lift`` (the foot's radius in the physics design), not before."""
+    exceeds the foot's radius (:class:`~wbc_modes.control.swing.reflexes.RoughLift`), not before."""
     sw = preset("pronk").swing_for(14.0)
-    assert sw.rough_lift == pytest.approx(DESC.foot_radius) and math.isfinite(sw.target_rate)
+    assert math.isfinite(sw.target_rate)
     q0 = np.concatenate([[0.0, 0.17, 0.0], DESC.q_fix_joints()])
     robot = parts[0]
     for i, leg in enumerate(DESC.leg_names):  # every leg long and behind its hip: just lifted off
@@ -236,7 +237,7 @@ def test_the_legs_shorten_at_the_pds_pace_only_on_rough_ground(parts):
         c.ground.roughness = roughness  # what the estimate would read after footholds off its plane
         return np.abs(c.step(state(1e-3, q0)).q_des - first.q_des)[1::2]
 
-    rough = sw.rough_lift / sw.roughness_margin
+    rough = DESC.foot_radius / RoughnessMarginSettings().factor  # the roughness whose margin is one radius
     lim = sw.target_rate * 1e-3 + 1e-9
     assert np.all(knee_steps(0.0) <= lim) and np.all(knee_steps(0.9 * rough) <= lim)
     assert np.max(knee_steps(1.1 * rough)) > 3 * lim
@@ -481,3 +482,39 @@ def test_a_robot_with_a_bent_or_unequal_leg_is_refused_naming_the_leg():
         with pytest.raises(ParameterError, match=r"leg HL") as err:
             check_straight_legs(SimpleNamespace(legs=bent, desc=robot.desc), legs)
         assert "straight legs" in str(err.value) and str(next(iter(bad.values()))) in str(err.value)
+
+
+def test_the_swing_stage_holds_the_reflexes_by_name_configured_from_each_energys_physics(parts):
+    """``ctrl.swing`` holds the preset's reflexes (added and removed by name, like the take-off rules); at each
+    energy they are configured from its plan and the swing PD: the scuff lift is the clearance c, the late
+    search grows from r_atk to the reach minus its margin at (L − r_atk) ω_n, ω_n = sqrt(K_p / I_leg)."""
+    from wbc_modes.control.swing.design import SwingGeometry
+    from wbc_modes.control.swing.reflexes import LateSearch, ScuffSettings
+
+    c = make(parts, "trot", 10.0)
+    assert c.swing.reflex_names == ("roughness_margin", "rough_lift", "scuff", "late_search")
+    sw = c.settings.swing_for(10.0)
+    omega = math.sqrt(sw.kp / SwingGeometry.of(parts[0]).leg_inertia)
+    search = c.swing.reflex("late_search")
+    assert search.length == pytest.approx(0.24 - 0.02)
+    assert search.rate == pytest.approx((search.length - c.plan.r_atk) * omega)
+    assert c.swing.reflex("scuff")._lift == pytest.approx(sw.clearance)
+    c.set_target(14.0, ramp_per_stride=10.0)
+    c._apply_energy(14.0)
+    assert search.rate == pytest.approx((search.length - c.plan.r_atk)
+                                        * math.sqrt(c.settings.swing_for(14.0).kp / SwingGeometry.of(parts[0]).leg_inertia))
+    removed = c.swing.remove_reflex("late_search")
+    assert isinstance(removed, LateSearch) and "late_search" not in c.swing.reflex_names
+    c.swing.add_reflex(removed)
+    assert c.swing.reflex_names[-1] == "late_search"
+    with pytest.raises(ParameterError, match="exists already"):
+        c.swing.add_reflex(ScuffSettings().build())
+    with pytest.raises(ParameterError, match="no swing reflex named 'skid'"):
+        c.swing.remove_reflex("skid")
+    bare = make(parts, "trot", 10.0, swing_reflexes={"scuff": None, "late_search": {"rate": 0.5}})
+    assert bare.swing.reflex_names == ("roughness_margin", "rough_lift", "late_search")
+    assert bare.swing.reflex("late_search").rate == 0.5
+    from sim.cli import _option  # the CLI's --option parses JSON: null removes a reflex
+
+    key, value = _option('controller={"swing_reflexes": {"scuff": null, "late_search": {"rate": 0.5}}}')
+    assert key == "controller" and value == {"swing_reflexes": {"scuff": None, "late_search": {"rate": 0.5}}}

@@ -138,8 +138,8 @@ def test_table_i_by_the_checker_matches_the_planner_and_the_springs(eq, table_i)
     tau = np.abs(springs.pairs[0].torques_exact(springs.pairs[0].configuration(plan.p_atk)))
     assert m["spring_torque"].value == pytest.approx(tau.max(), rel=1e-6)
     # swing torque: the pair under its hips at the lowest stance hip height minus the clearance (from the
-    # planner's own stance integration, wbc_modes.control.swing_design.stance_hip_heights)
-    from wbc_modes.control.swing_design import stance_hip_heights
+    # planner's own stance integration, wbc_modes.control.swing.design.stance_hip_heights)
+    from wbc_modes.control.swing.design import stance_hip_heights
 
     z_min = min(float(stance_hip_heights(planner.model, planner.touchdown(e))[1].min()) for e in (e_a, e_b))
     tau_sw = np.abs(springs.pairs[0].torques_exact(springs.pairs[0].configuration([0.0, z_min - 0.02, 0.0, z_min - 0.02])))

@@ -1,4 +1,4 @@
-"""Flight / swing control (wbc_modes.control.flight): leg kinematics, eq. (19), swing schedule."""
+"""Eq. (19) and its swing schedule (wbc_modes.control.swing.eq19): leg kinematics, targets, PD."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 import robots
-from wbc_modes.control.flight import FlightController, flight_pd, late_ends, scuffs, time_to_touchdown
 from wbc_modes.control.settings import SwingSettings
+from wbc_modes.control.swing.eq19 import FlightController, flight_pd, time_to_touchdown
+from wbc_modes.control.swing.sensing import late_ends
 from wbc_modes.errors import ParameterError
 from wbc_modes.robot.kinematics import leg_fk, leg_ik, leg_polar
 
@@ -150,26 +151,27 @@ def test_velocity_feedforward_damps_the_tracking_error_of_the_rate_limited_targe
         FlightController(KNEE, FRONT, Q_FIX, SwingSettings(), direction=2)
 
 
-def test_scuff_reflex_raises_the_clearance_of_a_loaded_swing_foot_only():
-    """A retracting / sweeping leg whose foot senses the ground is commanded ``clearance + scuff_clearance``:
-    its length shrinks by ``scuff_clearance / cos α``; attack and stance legs, and unloaded feet, are unchanged."""
+def test_a_lift_raises_the_clearance_of_a_retracting_or_sweeping_leg_only():
+    """A retracting / sweeping leg lifted by ``lift`` (the scuff reflex's output) is commanded ``clearance + lift``:
+    its length shrinks by ``lift / cos α``; attack and stance legs, and legs not lifted, are unchanged."""
     c, extra = 0.02, 0.02
-    def flight(**kw: float) -> FlightController:
-        fc = make(clearance=c, **kw)
+
+    def flight() -> FlightController:
+        fc = make(clearance=c)
         fc.schedule.set([0], "stance", 0.0)
         fc.schedule.set([1], "retract", 0.0)
         fc.schedule.set([2], "sweep", 0.0)
         fc.schedule.set([3], "attack", 0.0)
         return fc
 
-    fc = flight(scuff_clearance=extra)
+    fc = flight()
     p_atk = np.array([0.25, 0.20, 0.25, 0.20])
     q = Q_FIX.copy()
     hips = [0.16, 0.16, 0.16, 0.16]
     free = fc.targets(q, p_atk, phi=0.0, hip_heights=hips)
-    same = fc.targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False] * 4)
-    assert np.allclose(same.q_des, free.q_des)
-    hit = fc.targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[True] * 4)
+    same = fc.targets(q, p_atk, phi=0.0, hip_heights=hips, lift=[0.0] * 4, hold=[True] * 4)
+    assert np.allclose(same.q_des, free.q_des)  # a hold without a lift does nothing
+    hit = fc.targets(q, p_atk, phi=0.0, hip_heights=hips, lift=[extra] * 4)
     beta_now, _ = leg_polar(q[0::2], q[1::2])  # the clearance is taken at the leg's current angle
     for i in (1, 2):
         ca = math.cos(beta_now[i])
@@ -177,18 +179,16 @@ def test_scuff_reflex_raises_the_clearance_of_a_loaded_swing_foot_only():
         assert hit.r[i] == pytest.approx((0.16 - c - extra) / ca)
     assert np.allclose(hit.q_des[[0, 1, 6, 7]], free.q_des[[0, 1, 6, 7]])  # stance and attack legs
     assert hit.r[3] == pytest.approx(0.20)
-    off = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[True] * 4)
-    assert np.allclose(off.q_des, free.q_des)  # scuff_clearance = 0: no reflex
-    with pytest.raises(ParameterError, match="scuff_clearance"):
-        make(scuff_clearance=-0.01)
+    fixed = make()  # no ground-following clearance: the fixed lengths, no lift
+    fixed.schedule.set([1], "retract", 0.0)
+    assert np.allclose(fixed.targets(q, p_atk, phi=0.0, lift=[extra] * 4).q_des, fixed.targets(q, p_atk, phi=0.0).q_des)
 
 
-def test_a_blocked_leg_keeps_its_angle_while_it_lifts():
-    """With ``scuff_hold`` (the default) a retracting / sweeping leg whose foot is blocked (a riser ahead) is
-    commanded its current angle (lift, then swing on); a scuff that is not blocked, or ``scuff_hold = False``,
-    keeps the retract / attack angle it was swinging to."""
-    def flight(**kw: object) -> FlightController:
-        fc = make(clearance=0.02, scuff_clearance=0.02, **kw)
+def test_a_held_leg_keeps_its_angle_while_it_lifts():
+    """A lifted retracting / sweeping leg with ``hold`` (a blocked foot: a riser ahead) is commanded its current
+    angle (lift, then swing on); lifted without it, it keeps the retract / attack angle it was swinging to."""
+    def flight() -> FlightController:
+        fc = make(clearance=0.02)
         fc.schedule.set([0, 3], "stance", 0.0)
         fc.schedule.set([1], "retract", 0.0)
         fc.schedule.set([2], "sweep", 0.0)
@@ -201,12 +201,10 @@ def test_a_blocked_leg_keeps_its_angle_while_it_lifts():
         q[2 * i], q[2 * i + 1] = float(th1), float(th2)
     hips = [0.16] * 4
     beta_now, _ = leg_polar(q[0::2], q[1::2])
-    sc, bl = [False, True, True, False], [False, True, True, False]
-    hold = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=sc, blocked=bl)
-    go = flight(scuff_hold=False).targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=sc, blocked=bl)
-    drag = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=sc, blocked=[False] * 4)
-    free = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, scuffing=[False] * 4)
-    np.testing.assert_allclose(drag.q_des, go.q_des)  # dragged, not blocked: lifted, swings on
+    lift = [0.0, 0.02, 0.02, 0.0]
+    hold = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, lift=lift, hold=[False, True, True, False])
+    go = flight().targets(q, p_atk, phi=0.0, hip_heights=hips, lift=lift, hold=[False] * 4)
+    free = flight().targets(q, p_atk, phi=0.0, hip_heights=hips)
     for i in (1, 2):
         assert hold.beta[i] == pytest.approx(beta_now[i])
         assert hold.r[i] == pytest.approx(go.r[i])  # the same lift either way
@@ -216,7 +214,7 @@ def test_a_blocked_leg_keeps_its_angle_while_it_lifts():
 
 
 def test_on_rough_ground_the_legs_shorten_at_the_pds_pace():
-    """``free_lift`` (the controller sets it on ground rougher than ``SwingSettings.rough_lift``): a shortening
+    """``free_lift`` (the rough-lift reflex sets it on ground rougher than a foot radius): a shortening
     knee target is passed at once; the hips, a lengthening knee target and ``free_lift = False`` keep the rate
     limit."""
     rate = 5.0  # [rad/s]: 5 mrad per 1 ms tick
@@ -239,28 +237,6 @@ def test_on_rough_ground_the_legs_shorten_at_the_pds_pace():
     assert np.all(d[:, 4] <= lim) and d[-1, 4] > 0.5 * lim  # ...the hip keeps sweeping at the rate limit
     for free_lift, r0 in ((False, 0.19), (True, 0.10)):  # rate-limited: off / a leg shorter than the target
         assert np.all(run(free_lift, r0)[:, 4:6] <= lim)
-    with pytest.raises(ParameterError, match="rough_lift"):
-        SwingSettings(rough_lift=-0.001)
-    with pytest.raises(ParameterError, match="scuff_hold must be True or False, got 1"):
-        SwingSettings(scuff_hold=1)  # type: ignore[arg-type]
-
-
-def test_a_foot_pushed_back_harder_than_friction_can_is_blocked():
-    """Scuff: a normal force above δ_z, or blocked: pushed back (against the travel) by more than
-    ``blocked_ratio`` × f_z + δ_z (a riser); a foot dragged over level ground (|f_x| ≤ μ f_z) is not blocked."""
-    st = SwingSettings(clearance=0.02, scuff_clearance=0.02)
-    f = np.array([[0.0, 20.0],     # loaded from below: scuffs, not blocked
-                  [-20.0, 20.0],   # dragged at μ = 1: scuffs, not blocked
-                  [-30.0, 2.0],    # a riser ahead: blocked (and so scuffing) with almost no normal force
-                  [30.0, 2.0]])    # pushed forward: neither
-    sc, bl = scuffs(f, 1, 5.0, st)
-    assert sc == [True, True, True, False] and bl == [False, False, True, False]
-    sc, bl = scuffs(-f * np.array([1.0, -1.0]), -1, 5.0, st)  # walking towards -x: the mirror image
-    assert sc == [True, True, True, False] and bl == [False, False, True, False]
-    assert scuffs(f, 1, 5.0, SwingSettings(clearance=0.02, scuff_clearance=0.02, scuff_hold=False))[1] is None
-    assert scuffs(f, 1, 5.0, SwingSettings(blocked_ratio=0.5))[1] == [False, True, True, False]
-    with pytest.raises(ParameterError, match="blocked_ratio"):
-        SwingSettings(blocked_ratio=-1.0)
 
 
 def test_late_ends_of_a_touching_down_group():
@@ -277,35 +253,3 @@ def test_late_ends_of_a_touching_down_group():
     assert late_ends([0.0, 0.0, 20.0, 0.0], pronk, front, 5.0) == (False, True)  # a hind foot down: front late
     assert late_ends([20.0, 0.0, 20.0, 0.0], pronk, front, 5.0) == (False, False)
 
-
-def test_a_late_end_reaches_for_the_ground_at_the_search_rate():
-    fc = make(search_length=0.22, search_rate=0.5)
-    p = np.array([0.3, 0.19, 0.3, 0.19])
-    assert np.allclose(fc.reach_for_ground(p.copy(), (False, False), 1.0), p)
-    out = fc.reach_for_ground(p.copy(), (True, False), 1.0)  # the hind end becomes late at t = 1 s
-    assert out[1] == pytest.approx(0.19) and out[3] == pytest.approx(0.19)
-    assert fc.reach_for_ground(p.copy(), (True, False), 1.02)[1] == pytest.approx(0.19 + 0.5 * 0.02)
-    assert fc.reach_for_ground(p.copy(), (True, True), 1.2)[1] == pytest.approx(0.22)  # capped at the reach
-    assert fc.reach_for_ground(p.copy(), (True, True), 1.22)[3] == pytest.approx(0.19 + 0.5 * 0.02)
-    fc.end_search()  # a touch-down: the next search starts afresh
-    assert fc.reach_for_ground(p.copy(), (True, False), 2.0)[1] == pytest.approx(0.19)
-    assert fc.reach_for_ground(p.copy(), (True, False), 2.01)[1] == pytest.approx(0.195)
-    # its foot loaded on one tick (not late): the searched length is held, not dropped to the plan's
-    assert fc.reach_for_ground(p.copy(), (False, False), 2.02)[1] == pytest.approx(0.195)
-    assert fc.reach_for_ground(p.copy(), (False, False), 2.05)[1] == pytest.approx(0.195)
-    # late again: it grows on from there, over the late ticks only
-    assert fc.reach_for_ground(p.copy(), (True, False), 2.06)[1] == pytest.approx(0.195 + 0.5 * 0.01)
-    assert fc.reach_for_ground(np.array([0.3, 0.21, 0.3, 0.19]), (False, False), 2.07)[1] == pytest.approx(0.21)
-    jump = make(search_length=0.22)  # search_rate = inf: at once
-    assert jump.reach_for_ground(p.copy(), (False, True), 0.0)[3] == pytest.approx(0.22)
-    with pytest.raises(ParameterError, match="search_rate"):
-        SwingSettings(search_rate=0.0)
-
-
-def test_search_length_is_checked_against_the_reach():
-    assert make(search_length=0.22).settings.search_length == 0.22
-    for bad in (0.3, 0.0):
-        with pytest.raises(ParameterError, match="search_length"):
-            make(search_length=bad)
-    with pytest.raises(ParameterError, match="search_length"):
-        SwingSettings(search_length=-0.1)

@@ -1,4 +1,4 @@
-"""wbc_modes.control.swing_design: swing settings from the plan and the robot (no energy anchors), the spring
+"""wbc_modes.control.swing.design: swing settings from the plan and the robot (no energy anchors), the spring
 bound of the swing, the physics presets, and the flight controller's new rules (clearance lengths, time-based
 pronk extension, spring feed-forward at the target)."""
 
@@ -10,16 +10,16 @@ import numpy as np
 import pytest
 
 from wbc_modes.control import presets
-from wbc_modes.control.flight import FlightController
 from wbc_modes.control.settings import SwingSettings
-from wbc_modes.control.swing_bounds import quasi_static_swing_work, swing_spring_bound
-from wbc_modes.control.swing_design import (
+from wbc_modes.control.swing.bounds import quasi_static_swing_work, swing_spring_bound
+from wbc_modes.control.swing.design import (
     SwingDesign,
     SwingGeometry,
     clearance_length,
     stance_hip_heights,
     swing_settings_from_plan,
 )
+from wbc_modes.control.swing.eq19 import FlightController
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import paper_library
 
@@ -98,24 +98,9 @@ def test_trot_lengths_clear_the_lowest_hip(lib, geometry):
         swing_settings_from_plan(plan, gm.model, geometry, "gallop")
     with pytest.raises(ParameterError):
         SwingDesign(retraction_match=1.5)
-    assert s.scuff_clearance == pytest.approx(c)  # the scuff reflex doubles the clearance (scuff_factor = 1)
-    off = swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(clearance=c, scuff_factor=0.0))
-    assert off.scuff_clearance == 0.0
+    assert s.clearance == pytest.approx(c)  # the lengths follow the ground (the clearance reflexes' c)
     fixed = swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(follow_ground=False))
-    assert fixed.clearance is None and fixed.scuff_clearance == 0.0
-    with pytest.raises(ParameterError, match="scuff_factor"):
-        SwingDesign(scuff_factor=-1.0)
-    # on ground rougher than the foot (its roughness margin above ρ) the legs shorten at the PD's pace
-    assert s.rough_lift == pytest.approx(geometry.foot_radius)
-    assert swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(rough_lift=False)).rough_lift is None
-    assert fixed.rough_lift is None
-    with pytest.raises(ParameterError, match="rough_lift must be True or False, got 1"):
-        SwingDesign(rough_lift=1)  # type: ignore[arg-type]
-    # a late end reaches for lower ground with the longest commanded length
-    assert s.search_length == pytest.approx(geometry.l1 + geometry.l2 - SwingDesign().min_length_margin)
-    # at the PD's pace: the whole extension within one response time 1/ω_n
-    assert s.search_rate == pytest.approx((s.search_length - plan.r_atk) * math.sqrt(s.kp / geometry.leg_inertia))
-    assert swing_settings_from_plan(plan, gm.model, geometry, "trot", SwingDesign(late_search=False)).search_length is None
+    assert fixed.clearance is None
 
 
 def test_spring_bound(lib):
@@ -188,7 +173,7 @@ def test_time_rule_of_the_pronk_extension():
 def test_damping_bound_is_the_delayed_recurrence_stability_limit():
     """e_{k+1} = e_k − a e_{k−n}: decays just below a_n = 2 sin(π / (2 (2n + 1))), grows just above (simulated,
     independent of the closed form)."""
-    from wbc_modes.control.swing_design import damping_bound
+    from wbc_modes.control.swing.design import damping_bound
 
     def peak_after(a: float, n: int, steps: int = 4000) -> float:
         e = [1.0] * (n + 1)
@@ -205,7 +190,7 @@ def test_damping_bound_is_the_delayed_recurrence_stability_limit():
 def test_pronk_damping_is_capped_by_the_legs_fastest_mode(lib, geometry):
     """K_v of every swing setting stays within damping_bound(I_min, Δt, 1); the pronk's short flights would
     ask for more (ζ = 0.7 at ω_n = 2π / t_flight), the trot's stay below it."""
-    from wbc_modes.control.swing_design import damping_bound
+    from wbc_modes.control.swing.design import damping_bound
 
     cap = damping_bound(geometry.leg_inertia_min, 1e-3, 1)
     assert geometry.leg_inertia_min < geometry.leg_inertia

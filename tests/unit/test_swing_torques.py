@@ -1,13 +1,13 @@
-"""The swing legs' torque stage (wbc_modes.control.swing_torques): eq. (19) masked, limited, with its observer."""
+"""The swing legs' torque stage (wbc_modes.control.swing.torques): eq. (19) masked, limited, with its observer."""
 
 from __future__ import annotations
 
 import numpy as np
 
 import robots
-from wbc_modes.control.flight import FlightController, flight_pd
+from wbc_modes.control.swing.eq19 import FlightController, flight_pd
 from wbc_modes.control.settings import SwingSettings
-from wbc_modes.control.swing_torques import SwingTorques
+from wbc_modes.control.swing.torques import SwingTorques
 from wbc_modes.control.tick import TickState
 from wbc_modes.robot.springs import JointSprings
 

@@ -5,7 +5,8 @@
 * :mod:`~wbc_modes.control.phase` — ``PhaseEstimator`` with take-off rules as objects (Fig. 5);
 * :mod:`~wbc_modes.control.mode_controller` — ``ModeController``, eqs. (16)–(18);
 * :mod:`~wbc_modes.control.stance` — the mode wrench realised by the torque QP;
-* :mod:`~wbc_modes.control.flight` — eq. (19) and the swing schedule;
+* :mod:`~wbc_modes.control.swing` — the swing legs: eq. (19) and its schedule, the reflexes, the paths planned
+  with the springs, the torques (:mod:`~wbc_modes.control.swing.stage`: one tick);
 * :mod:`~wbc_modes.control.qp` — the torque QP (eq. 1, §VI-A) as tasks and constraints (``QPStack``); its main
   names are re-exported here.
 

@@ -4,7 +4,8 @@
 
     state ─► TickState       joint split, forces, spring + friction torques, leg polar coordinates (once)
           ─► PhaseEstimator  touch-down (Fig. 5) / take-off rules (force, stretch, phase, feasibility)
-          ─► swing legs      eq. (19) PD to the scheduled targets (retract / sweep / attack)
+          ─► SwingStage      eq. (19) PD to the scheduled targets (retract / sweep / attack), the reflexes, the
+                             paths planned with the springs (:mod:`wbc_modes.control.swing.stage`)
           ─► stance legs     ModeController (eqs. 16–18) → trunk wrench w → torque QP (eq. 1, cone μ) → τ
           ─► ControlOutput   τ = τ_stance + τ_swing, and every logged term
 
@@ -31,7 +32,6 @@ from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
 from ._checks import check_passive_axes, check_straight_legs
 from .delay import DelayEstimator
-from .flight import FlightController, late_ends, scuffs, time_to_touchdown
 from .flight_energy import FlightEnergy
 from .ground import GroundEstimate
 from .mode_controller import ModeController
@@ -39,12 +39,15 @@ from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
 from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule, bind_schedule
-from .spring_adapt import SpringEstimator
 from .speed import SpeedLoop, SpeedLoopSettings
+from .spring_adapt import SpringEstimator
 from .stance import StanceController
 from .state_machine import ContactEvent
+from .swing.design import SwingGeometry
+from .swing.eq19 import FlightController
 from .swing.follower import PathSchedule, PlannedSwing
-from .swing_torques import SwingTorques
+from .swing.stage import SwingInputs, SwingStage
+from .swing.torques import SwingTorques
 from .tick import ControlOutput, RobotState, TickState, control_output, joint_torque_forces
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -83,7 +86,9 @@ class WholeBodyController:
         qp: The torque-QP stack: tasks and constraints by name (``ctrl.qp.add(task)``, ``ctrl.qp.remove(name)``,
             ``ctrl.qp.names``).
         phase: The phase estimator: take-off rules by name (``add_rule`` / ``remove_rule`` / ``rule_names``).
-        flight: The swing-leg controller (eq. 19): the swing schedule and targets.
+        swing: The swing stage: reflexes by name (``add_reflex`` / ``remove_reflex`` / ``reflex_names``), eq. (19)'s
+            schedule (``swing.flight``), the planned paths (``swing.planned``) and the torques (``swing.torques``).
+        flight: The swing-leg controller (eq. 19): the swing schedule and targets (``swing.flight``).
         swing_torques: Eq. (19)'s torques from those targets (spring feed-forward, disturbance observer, limits).
         plan: The gait plan of the current E^d (eq. 15).
     """
@@ -131,8 +136,6 @@ class WholeBodyController:
         self._jsign = np.repeat([float(robot.legs[n].sigma) for n in self.legs], 2)
         self._hip_xz = np.array([robot.legs[n].hip for n in self.legs])  # trunk frame (4, 2)
         self._hip_l = [(float(h[0]), float(h[1])) for h in self._hip_xz]
-        self._end_leg = (int(np.argmin(is_front)), int(np.argmax(is_front)))  # a hind, a front leg
-        self._front_l = is_front.tolist()
         self.foot_radius = float(desc.foot_radius)
         #: The ground under the robot from its stance feet (``settings.ground``; ``"flat"``: z = 0).
         self.ground = GroundEstimate(s.ground, self.foot_radius, s.ground_stances, s.roughness_stances)
@@ -169,6 +172,11 @@ class WholeBodyController:
         #: The swing legs on their planned paths (none while it has no path: :attr:`path_schedule`).
         self.planned = PlannedSwing(legs_dyn, spring_torques=self._path_springs)
         self._path_for = self.path_schedule if self.path_schedule is not None else _no_path
+        #: The swing legs' stage of the tick: eq. (19)'s schedule, the reflexes (by name), the planned paths and
+        #: the torques (:mod:`wbc_modes.control.swing.stage`).
+        self.swing = SwingStage(self.flight, self.swing_torques, self.planned, self.ground, s.swing_reflexes,
+                                self._hip_xz, self._jsign, self.foot_radius, SwingGeometry.of(robot).leg_inertia,
+                                s.contact.force_threshold, self.direction, s.gait, float(self.reduced.params.g))
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
@@ -189,7 +197,6 @@ class WholeBodyController:
         #: The loop that holds a commanded speed (:meth:`track_speed`; without a command it only measures).
         self.speed_loop = SpeedLoop(self.planner, None, self.direction)
         self._zeros8 = np.zeros(8)
-        self._p_cmd = np.zeros(4)
         self._tau_prev_total = np.zeros(8)
         self._dyn: RobotDynamics | None = None  # this tick's stance terms, computed once
         self.ticks = 0
@@ -261,8 +268,8 @@ class WholeBodyController:
         if (gains := self.settings.mode).pitch_rate_decay is not None:  # D_φφ from this energy's stance, K_φφ by it
             self.mode.set_damping(D := gains.damping(float(self.plan.t_stance)))
             self.mode.set_stiffness(gains.stiffness(D))
-        self.flight.apply(self.settings.swing_for(self.mode.energy_target))
-        self.planned.apply(self._path_for(self.mode.energy_target, self.direction))
+        self.swing.apply(self.settings.swing_for(self.mode.energy_target), float(self.plan.r_atk),
+                         self._path_for(self.mode.energy_target, self.direction))
 
     def _follow_delay(self, ticks: int | None) -> None:
         """Swing settings made for a confident, new actuation delay estimate (a schedule with ``for_delay``)."""
@@ -271,7 +278,7 @@ class WholeBodyController:
             return
         self.actuation_delay = ticks
         self.settings = replace(self.settings, swing_schedule=for_delay(1 + ticks))  # its tick + the actuation's
-        self.flight.apply(self.settings.swing_for(self.mode.energy_target))
+        self.swing.apply(self.settings.swing_for(self.mode.energy_target), float(self.plan.r_atk))
 
     # ------------------------------------------------------------------ start
     def reset(self, t: float = 0.0) -> None:
@@ -281,15 +288,10 @@ class WholeBodyController:
         controller can be reused for a new run from ``t``.
         """
         self.phase.reset(t)
-        self.flight.reset()
-        idx = list(self.phase.scheduled_idx)
-        self.flight.schedule.set(idx, "attack", t)
-        self.flight.schedule.set([i for i in range(4) if i not in idx], "retract", t)
+        self.swing.reset(t, self.phase.scheduled_idx)
         self.qp.reset()
         self.ground.reset(0.0)
         self.flight_energy.end_flight()
-        self.swing_torques.reset()
-        self.planned.reset()
         self.speed_loop.meter.reset()
         if self.spring_estimate is not None:
             self.spring_estimate.reset()
@@ -331,7 +333,8 @@ class WholeBodyController:
         ev = self._update_phase(tick)
         group = self.phase.scheduled if self.phase.in_stance else ()
         stance = self.phase.contacts  # the group, less its late legs in single support
-        q_des, tau_swing = self._swing(tick, stance)
+        q_des, tau_swing, _ = self.swing(tick, SwingInputs(stance, not stance or self.phase.single_support,
+                                                           self.phase.scheduled_idx, self.p_atk, self.z_td))
         if stance:
             dyn_g = self._dyn or self.stance.terms(tick, group)
             dyn = self.stance.restrict(dyn_g, stance)
@@ -417,16 +420,9 @@ class WholeBodyController:
             self._on_event(ev.kind, [self._leg_idx[leg] for leg in ev.legs], tick)
         elif est.joined or est.left:  # single support: late legs landed, bounced legs are late again
             self._dyn = None
-            self.flight.schedule.set(list(est.joined), "stance", tick.t)
-            self.flight.schedule.set(list(est.left), "attack", tick.t)
-            self.planned.join(list(est.joined), tick.t)
-            self.planned.leave(list(est.left), tick.t)
+            self.swing.regroup(est.joined, est.left, tick.t)
         if not est.in_stance and self.gait == "pronk":
-            t_td = (time_to_touchdown(q[1], tick.v[1], self.z_td + self.ground.height(q[0]), self.stance.g_acc)
-                    if self.flight.settings.extend_lead_time is not None else math.inf)
-            ext = self.flight.ready_to_extend(tick.beta, q[2], tick.v[1], self.p_atk, t_td)
-            if ext:
-                self.flight.schedule.set(ext, "attack", tick.t)
+            self.swing.extend(tick, self.p_atk, self.z_td)
         return ev
 
     def _feet_x(self, tick: TickState) -> Array:
@@ -441,75 +437,9 @@ class WholeBodyController:
         return np.array(out)
 
     def _on_event(self, kind: str, idx: list[int], tick: TickState) -> None:
-        """The swing schedule's reaction to a phase transition of the legs ``idx``."""
-        t = tick.t
-        sched = self.flight.schedule
-        on_ground = self.phase.contacts_idx
-        if kind == "touchdown" and len(on_ground) < len(idx):  # single support: the late legs go on searching,
-            sched.set([i for i in idx if i not in on_ground], "attack", t)  # extended (a pronk end in sweep too)
-            idx = list(on_ground)
-        else:
-            self.flight.end_search()
-        self.planned.event(kind, idx, t, self._jsign * tick.qj, self._jsign * tick.vj)  # paths start at lift-off
-        if kind == "touchdown":
-            sched.set(idx, "stance", t)
-            sched.set([i for i in range(4) if i not in idx and sched.mode[i] == "retract"], "sweep", t)
-        elif self.gait == "pronk":  # short at the attack angle until the extension rule fires
-            sched.set(idx, "sweep", t)
-        else:
-            sched.set(idx, "retract", t)
-            sched.set(list(self.phase.scheduled_idx), "attack", t)
-
-    def _swing(self, tick: TickState, stance: tuple[str, ...]) -> tuple[Array, Array]:
-        """Eq. (19) targets and torques; zeros on the stance legs."""
-        q = tick.q
-        fs = self.flight.settings
-        thr = self.settings.contact.force_threshold
-        c, s = math.cos(q[2]), math.sin(q[2])
-        gr = self.ground
-        flying = not stance or self.phase.single_support  # the scheduled group (or some of it) is landing
-        if flying or fs.clearance is not None:  # each hip's height (world) and the ground's under it
-            z_hip = [q[1] + s * hx + c * hz for hx, hz in self._hip_l]
-            z_gr = [gr.height(q[0] + c * hx - s * hz) for hx, hz in self._hip_l]
-        if not flying:
-            t_td, p_fly = 0.0, self.p_atk
-        else:  # flight, or the late legs of a single-support stance
-            t_td = time_to_touchdown(q[1], tick.v[1], self.z_td + gr.height(q[0]), self.stance.g_acc)
-            hz = [z_hip[i] - z_gr[i] for i in self._end_leg]
-            p_fly = self.flight.fitted_attack(self.p_atk, (hz[0], hz[1]), self.foot_radius, self._p_cmd)
-            if fs.search_length is not None:  # a late end reaches for lower ground
-                late = late_ends(tick.forces[:, 1].tolist(), self.phase.scheduled_idx, self._front_l, thr)
-                p_fly = self.flight.reach_for_ground(p_fly, late, tick.t)
-        hips = scuff = blocked = None
-        free_lift = False
-        if fs.clearance is not None:  # hip heights over the ground minus ρ (the clearance rule)
-            rough = fs.roughness_margin * gr.roughness  # [m]
-            margin = self.foot_radius + rough
-            free_lift = fs.rough_lift is not None and rough > fs.rough_lift
-            hips = [zh - margin - zg for zh, zg in zip(z_hip, z_gr)]
-            lead = fs.clearance_lead_time
-            if lead > 0.0:  # where the descending hips will be one response time ahead
-                v = tick.v
-                hips = [h + lead * min(v[1] + v[2] * (c * hx - s * hz), 0.0) for h, (hx, hz) in zip(hips, self._hip_l)]
-            if fs.scuff_clearance > 0.0:  # swing feet that touch the ground (the scuff reflex)
-                scuff, blocked = scuffs(tick.forces, self.direction, thr, fs)
-        js = self._jsign
-        tg = self.flight.targets(js * tick.qj, p_fly, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
-                                 scuffing=scuff, blocked=blocked, free_lift=free_lift)
-        ff = None
-        if self.planned.path is not None:  # the legs on their planned paths (eq. 19'')
-            q_sw, qd_sw, u_sw = tg.q_des.copy(), np.zeros(8), np.zeros(8)
-            on = self.planned.targets(tick.t, q_sw, qd_sw, u_sw)
-            if on:
-                if hips is not None:  # never below the estimated ground (+ its roughness margin)
-                    self._cap_to_ground(q_sw, on, hips, q[2])
-                mask = np.zeros(8, dtype=bool)
-                for i in on:
-                    mask[2 * i:2 * i + 2] = True
-                tg = tg._replace(q_des=np.where(mask, q_sw, tg.q_des))
-                ff = (mask, js * qd_sw, js * u_sw)
-        q_des = js * tg.q_des  # the robot's joint angles (eq. 19 is sign-covariant: its PD runs on them)
-        return q_des, self.swing_torques(tick, stance, q_des, thr, ff)
+        """The swing stage's reaction to a phase transition of the legs ``idx``."""
+        self.swing.event(kind, idx, self.phase.contacts_idx, self.phase.scheduled_idx, tick.t, self._jsign * tick.qj,
+                         self._jsign * tick.vj)
 
     def _path_springs(self, q_sw: Array) -> Array:
         """The springs' torques (8,) at the swing-convention angles ``q_sw`` (the plant's estimate if it runs)."""
@@ -519,16 +449,6 @@ class WholeBodyController:
         q = js * q_sw
         se = self.spring_estimate
         return js * (se.spring_torques(self.springs, q) if se is not None else self.springs.torques(q))
-
-    def _cap_to_ground(self, q_sw: Array, legs: list[int], hips: list[float], phi: float) -> None:
-        """Shorten the path targets of ``legs`` whose feet would be below the estimated ground (in place)."""
-        fl = self.flight
-        for i in legs:
-            b, r = leg_polar_scalar(float(q_sw[2 * i]), float(q_sw[2 * i + 1]), self.l1, self.l2)
-            r_c = hips[i] / max(math.cos(b + phi), 0.2)
-            if r > r_c:
-                r_c = max(r_c, abs(self.l1 - self.l2) + 0.02)
-                q_sw[2 * i], q_sw[2 * i + 1] = leg_ik(b, r_c, fl.knee_signs[i], self.l1, self.l2)
 
     def leg_index(self, leg: str) -> int:
         """Index of ``leg`` in the controller's leg order (rows of ``foot_forces``, pairs of the joint vector)."""

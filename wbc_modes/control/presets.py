@@ -1,7 +1,7 @@
 """Trot and pronk presets of the whole-body controller.
 
 ``trot()`` and ``pronk()`` — the defaults — take their swing settings from physics: each energy's plan and the
-robot's legs (:class:`PhysicsSwingSchedule`, :mod:`wbc_modes.control.swing_design`; no constant keyed to an
+robot's legs (:class:`PhysicsSwingSchedule`, :mod:`wbc_modes.control.swing.design`; no constant keyed to an
 energy, the same rules for any robot).  ``trot_anchored()`` / ``pronk_anchored()`` keep the schedules measured on
 the paper's robot at 10 J and 14 J (:func:`trot_swing`, :func:`pronk_swing`; the rationale of each number is the
 measurement noted next to it), ``*_paper_anchors()`` those with the former f_z,min = 8 N on flat ground (the
@@ -18,12 +18,13 @@ import numpy as np
 
 from .qp import QPSettings
 from .settings import ContactSettings, ControllerSettings, SwingSettings
-from .swing_design import SwingDesign
+from .swing.design import SwingDesign
+from .swing.reflexes import DEFAULT_REFLEXES
 
 __all__ = [
     "PAPER_WEIGHT",
-    "PRESETS",
     "PITCH_DAMPING_RATIO",
+    "PRESETS",
     "PRONK_SHORT_FLIGHT_ENERGY",
     "SPRING_ADAPTATION_WINDOW",
     "VARIANTS",
@@ -156,7 +157,7 @@ def pronk_anchored() -> ControllerSettings:
 
 class PhysicsSwingSchedule:
     """``E^d -> SwingSettings`` from the plan of each energy and the robot's geometry
-    (:func:`wbc_modes.control.swing_design.swing_settings_from_plan`; no constants keyed to energies).
+    (:func:`wbc_modes.control.swing.design.swing_settings_from_plan`; no constants keyed to energies).
 
     The plans come from a gait library, the leg inertia from a robot's Pinocchio model: the paper robot's (at
     the QP's μ) until :meth:`bind` gives another (the controller binds its schedule to its own robot); both are
@@ -197,7 +198,7 @@ class PhysicsSwingSchedule:
         if key not in self._cache:
             from ..gaits import paper_library
             from ..robot.model import RobotModel
-            from .swing_design import SwingGeometry, swing_settings_from_plan
+            from .swing.design import SwingGeometry, swing_settings_from_plan
 
             if self._geometry is None:  # unbound: the paper's robot and library
                 if self._lib is None:
@@ -233,6 +234,7 @@ def trot_physics(design: SwingDesign | None = None, **overrides: object) -> Cont
     base = trot_anchored()
     contact = replace(base.contact, takeoff_apex_margin=0.0, single_support_after=base.contact.takeoff_block)
     return replace(base, swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides), contact=contact,
+                   swing_reflexes=DEFAULT_REFLEXES,
                    mode=replace(base.mode, pitch_damping_ratio=PITCH_DAMPING_RATIO),
                    spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
 
@@ -251,6 +253,7 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     25 either way).  On level ground it never fires (docs/robustness_notes.md)."""
     base = pronk_anchored()
     return replace(base, swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
+                   swing_reflexes=DEFAULT_REFLEXES,
                    contact=replace(base.contact, touchdown_window=base.contact.takeoff_block,
                                    single_support_after=base.contact.takeoff_block),
                    mode=replace(base.mode, pitch_rate_decay=PITCH_RATE_DECAY),
@@ -258,7 +261,7 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
 
 
 def trot() -> ControllerSettings:
-    """The default trot: :func:`trot_physics` with the default :class:`~wbc_modes.control.swing_design.SwingDesign`."""
+    """The default trot: :func:`trot_physics` with the default :class:`~wbc_modes.control.swing.design.SwingDesign`."""
     return trot_physics()
 
 

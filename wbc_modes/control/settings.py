@@ -12,6 +12,7 @@ Groups:
 
 * :class:`ContactSettings` — phase detection (Fig. 5, §V-A): thresholds, dwells and which take-off rules run;
 * :class:`SwingSettings` — eq. (19) PD gains and the swing schedule's lengths, retraction and rate limits;
+* ``swing_reflexes`` — the swing reflexes' settings by name (:mod:`wbc_modes.control.swing.reflexes`);
 * :class:`EnergySchedule` — how E^d moves towards a new target (per stride);
 * ``QPSettings`` (:mod:`wbc_modes.control.qp`) — friction cone, force and torque bounds, weights, solver;
 * :class:`ControllerSettings` — all of the above plus the gait, the mode-controller gains and the joints'
@@ -31,7 +32,8 @@ from ._checks import _nonneg, _optional_nonneg, _positive
 from .mode_controller import PAPER_GAINS
 from .qp import QPSettings
 from .swing.path_settings import PathSettings
-from .swing_settings import SwingSchedule, SwingSettings
+from .swing.reflexes import ReflexSettings, reflexes_with
+from .swing.settings import SwingSchedule, SwingSettings
 
 __all__ = [
     "ContactSettings",
@@ -235,7 +237,7 @@ class ControllerSettings:
             height) or ``"flat"`` (z = 0, the paper's).
         ground_stances: How many stances' footholds the ``"plane"`` is fitted to (this one and the ones before).
         roughness_stances: How many stances' footholds the ground's roughness (the RMS error with which the
-            estimate predicted them, ``SwingSettings.roughness_margin``) is measured over.
+            estimate predicted them, :class:`~wbc_modes.control.swing.reflexes.RoughnessMargin`) is measured over.
         flight_energy: The reduced model's energy the controller reports in flight
             (:mod:`wbc_modes.control.flight_energy`): ``"com"`` (the take-off value carried along the robot's
             ballistic centre of mass, conserved as the robot's is) or ``"trunk"`` (the trunk's height and speed
@@ -261,6 +263,9 @@ class ControllerSettings:
             model's and the estimated springs' trunk wrench, so that the trunk moves on the planned mode.
         swing_path: The swing legs fly a path planned per energy with the springs
             (:mod:`wbc_modes.control.swing`; ``None``: eq. (19)'s schedule with the springs cancelled).
+        swing_reflexes: The swing reflexes' settings, in the order the reflexes act (each names its reflex:
+            :mod:`wbc_modes.control.swing.reflexes`; the physics presets hold
+            :data:`~wbc_modes.control.swing.reflexes.DEFAULT_REFLEXES`).
     """
 
     gait: str = "trot"
@@ -286,6 +291,7 @@ class ControllerSettings:
     delay_min_samples: int = 10  # [ticks]
     spring_matching: bool = True
     swing_path: PathSettings | None = None
+    swing_reflexes: tuple[ReflexSettings, ...] = ()
 
     def __post_init__(self) -> None:
         if self.gait not in ("trot", "pronk"):
@@ -299,6 +305,17 @@ class ControllerSettings:
         if self.swing_schedule is not None and not callable(self.swing_schedule):
             raise ParameterError(f"ControllerSettings.swing_schedule must be callable or None, got {self.swing_schedule!r}")
         _nonneg(self, "joint_friction", "spring_adaptation", "spring_adaptation_settle")
+        refl = self.swing_reflexes
+        if isinstance(refl, (str, dict)) or not hasattr(refl, "__iter__"):
+            raise ParameterError(f"ControllerSettings.swing_reflexes must be a tuple of reflex settings, got {refl!r}")
+        refl = tuple(refl)
+        names = [getattr(r, "name", None) for r in refl]
+        if any(not isinstance(n, str) or not callable(getattr(r, "build", None)) for n, r in zip(names, refl)):
+            raise ParameterError(f"ControllerSettings.swing_reflexes holds something that is not a reflex's settings "
+                                 f"(a name and a build()): {refl!r}")
+        if len(set(names)) != len(names):
+            raise ParameterError(f"ControllerSettings.swing_reflexes names a reflex twice: {names}")
+        object.__setattr__(self, "swing_reflexes", refl)
         if self.swing_path is not None and not isinstance(self.swing_path, PathSettings):
             raise ParameterError(f"ControllerSettings.swing_path must be PathSettings or None, got {self.swing_path!r}")
         for name in ("delay_max_ticks", "delay_min_samples"):
@@ -358,6 +375,8 @@ def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> C
     """A copy of ``settings`` with some values changed, by group or by field name.
 
     Keys: a group (``"contact"``, ``"swing"``, ``"qp"``, ``"mode"``, ``"energy"``) with a dict of its fields;
+    ``"swing_reflexes"`` with a dict by reflex name (``None`` / ``False`` removes it, ``True`` adds it, a dict
+    changes some of its fields: :func:`~wbc_modes.control.swing.reflexes.reflexes_with`) or a tuple of settings;
     a field of one of those groups (``force_threshold``, ``kp``, ``mu``, ``K``, ``ramp_per_stride``, ...);
     ``fz_min``/``mu``/``save_dir``/... of the QP (``qp_save_dir`` too); a top-level field (``joint_friction``,
     ``tau_limits``, ``initial_group``, ``swing_schedule`` — ``None`` switches the schedule off).  Swing fields
@@ -381,6 +400,8 @@ def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> C
         owners = [g for g, cls in groups.items() if name in _field_names(cls)]
         if key == "swing_path" and isinstance(value, (dict, bool)):  # {field: value} or true: the default path
             value = (PathSettings(**value) if isinstance(value, dict) else PathSettings()) if value is not False else None
+        if key == "swing_reflexes" and isinstance(value, dict):  # by name, on top of the settings' reflexes
+            value = reflexes_with(settings.swing_reflexes, value)
         if key in top_fields:
             top[key] = value
         elif owners:

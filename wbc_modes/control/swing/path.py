@@ -51,7 +51,7 @@ from scipy.interpolate import BSpline
 from scipy.optimize import minimize
 
 from ...errors import ParameterError
-from .leg_dynamics import JointPath, LegDynamics
+from .leg_dynamics import LegDynamics
 from .path_settings import PathSettings
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -1,7 +1,7 @@
 """The swing legs' torques of one tick: eq. (19)'s PD with its spring feed-forward, less the disturbance
 observer's estimate, within the torque limits, zero on the stance legs.
 
-The targets come from :class:`~wbc_modes.control.flight.FlightController` (the swing schedule); this stage turns
+The targets come from :class:`~wbc_modes.control.swing.eq19.FlightController` (the swing schedule); this stage turns
 them into torques and owns what is kept from tick to tick for that: the swing-joint masks of each stance group and
 the swing legs' disturbance observer (:mod:`wbc_modes.control.observer`, built when
 ``SwingSettings.observer_time_constant`` is set).
@@ -15,13 +15,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from .flight import FlightController
-from .observer import SwingDisturbanceObserver
-from .tick import TickState
+from ..observer import SwingDisturbanceObserver
+from ..tick import TickState
+from .eq19 import FlightController
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..robot.springs import JointSprings
-    from .spring_adapt import SpringEstimator
+    from ...robot.springs import JointSprings
+    from ..spring_adapt import SpringEstimator
 
 __all__ = ["SwingTorques"]
 

@@ -1,24 +1,19 @@
-"""What the swing legs read off the sensed state each tick: the ballistic time to touch-down (eq. 9), the ends
-of a landing group that touch down late, and the swing feet that scuff the ground.
+"""What the swing legs read off the sensed state each tick: the ballistic time to touch-down (eq. 9) and the ends
+of a landing group that touch down late.
 
-Inputs of :class:`~wbc_modes.control.flight.FlightController` (its extension rule, the late touch-down search
-and the scuff reflex, ``SwingSettings.search_length`` / ``scuff_clearance``); re-exported by
-:mod:`wbc_modes.control.flight`.
+Inputs of :class:`~wbc_modes.control.swing.eq19.FlightController` (the pronk's extension rule) and of the late
+touch-down search (:class:`~wbc_modes.control.swing.reflexes.LateSearch`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .swing_settings import SwingSettings
-
-__all__ = ["late_ends", "scuffs", "time_to_touchdown"]
+__all__ = ["late_ends", "time_to_touchdown"]
 
 Array = NDArray[np.float64]
 
@@ -58,23 +53,3 @@ def late_ends(normal_forces: Sequence[float], scheduled: Sequence[int], is_front
         out.append(bool(legs) and all(normal_forces[i] <= threshold for i in legs))
     return out[0], out[1]
 
-
-def scuffs(forces: Array, direction: int, threshold: float,
-           settings: SwingSettings) -> tuple[list[bool], list[bool] | None]:
-    """Which swing feet scuff, and which of them are blocked (the scuff reflex's inputs, per leg).
-
-    A foot scuffs when its normal force exceeds δ_z or when it is *blocked*: pushed back (against the direction
-    of travel) by more than ``blocked_ratio`` times its normal force plus δ_z, which level ground's friction
-    cannot do (a riser pushes a foot back, not up).
-
-    Args:
-        forces: Sensed foot forces (4, 2) [f_x, f_z] [N].
-        direction: Direction of travel (±1).
-        threshold: δ_z [N].
-        settings: The swing settings (``blocked_ratio``, ``scuff_hold``).
-
-    Returns:
-        ``(scuffing, blocked)``; ``blocked`` is ``None`` without ``scuff_hold``.
-    """
-    pushed = -direction * forces[:, 0] > settings.blocked_ratio * forces[:, 1] + threshold
-    return ((forces[:, 1] > threshold) | pushed).tolist(), (pushed.tolist() if settings.scuff_hold else None)

@@ -1,4 +1,4 @@
-"""Flight and swing-leg control (paper §VI-B, eq. 19).
+"""Eq. (19): the swing legs' target schedule and PD (paper §VI-B).
 
 Every leg that is not in stance is driven by the joint PD of eq. (19) with spring compensation::
 
@@ -34,21 +34,19 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import ParameterError
-from ..robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar
+from ...errors import ParameterError
+from ...robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar
+from .sensing import time_to_touchdown  # noqa: F401 - re-exported
 from .settings import SwingSettings
-from .swing_sensing import late_ends, scuffs, time_to_touchdown  # noqa: F401 - re-exported
 
 __all__ = [
     "FlightController",
     "FlightTargets",
     "SwingSchedule",
     "flight_pd",
-    "late_ends",
     "leg_fk",
     "leg_ik",
     "leg_polar",
-    "scuffs",
     "time_to_touchdown",
 ]
 
@@ -144,8 +142,6 @@ class FlightController:
         self.apply(settings if settings is not None else SwingSettings())
         self._q_cmd: Array | None = None
         self._t_last: float | None = None
-        self._search: list[float | None] = [None, None]  # each end's (hind, front) searched length [m]
-        self._search_t: list[float] = [0.0, 0.0]  # when it was last grown [s]
         #: Rate of the rate-limited swing targets q̇_d (8,) [rad/s] (0 on stance legs and without a rate limit).
         self.v_des = np.zeros(8)
         self.schedule = SwingSchedule(4)
@@ -167,7 +163,7 @@ class FlightController:
         if not isinstance(settings, SwingSettings):
             raise ParameterError(f"FlightController.apply needs SwingSettings, got {type(settings).__name__}")
         lo, hi = abs(self.l1 - self.l2), self.l1 + self.l2
-        for name in ("tuck_length", "sweep_length", "search_length"):
+        for name in ("tuck_length", "sweep_length"):
             v = getattr(settings, name)
             if v is not None and not lo < v < hi:
                 raise ParameterError(f"SwingSettings.{name} must lie in (|l1-l2|, l1+l2) = ({lo}, {hi}) m, got {v}")
@@ -176,49 +172,10 @@ class FlightController:
         self.kv[:] = settings.kv
 
     def reset(self) -> None:
-        """Forget the rate limiter's and the search's state (a new run starts from the measured joint angles)."""
+        """Forget the rate limiter's state (a new run starts from the measured joint angles)."""
         self._q_cmd = None
         self._t_last = None
         self.v_des[:] = 0.0
-        self.end_search()
-
-    def end_search(self) -> None:
-        """Forget the searched lengths (a touch-down or take-off ends the search)."""
-        self._search = [None, None]
-
-    def reach_for_ground(self, p_fly: Array, late: tuple[bool, bool], t: float) -> Array:
-        """Late touch-down (``SwingSettings.search_length``): the attack length of each late end grows.
-
-        From the tick an end becomes late (:func:`late_ends`) its length grows from the planned (fitted) one at
-        ``search_rate`` up to ``search_length``, on the ticks it is late.  The searched length is kept until the
-        search ends (:meth:`end_search`, at touch-down or take-off): a foot that found the ground and is loaded
-        on one tick and not on the next must not snap back to the planned length (measured: the 10 J pronk on
-        a 1 cm step up, its hind feet on the lower level, restarted the search on every loaded tick and
-        chattered at 2-9 N, below δ_z on two ticks of three, until the trunk came down on them).
-
-        Args:
-            p_fly: Attack configuration of this tick [α_h, r_h, α_f, r_f]; changed in place and returned.
-            late: ``(hind, front)`` from :func:`late_ends`.
-            t: Time [s].
-        """
-        st = self.settings
-        r_max = st.search_length
-        if r_max is None:
-            return p_fly
-        t = float(t)
-        for e, (k, is_late) in enumerate(zip((1, 3), late)):
-            r_s = self._search[e]
-            if is_late:
-                if r_s is None:  # the search starts from this tick's planned length
-                    r_s, self._search_t[e] = p_fly[k], t
-                grown = r_s + st.search_rate * (t - self._search_t[e]) if math.isfinite(st.search_rate) else r_max
-                r_s = max(r_s, min(grown, r_max))
-                self._search[e], self._search_t[e] = r_s, t
-            elif r_s is not None:  # not late on this tick: hold what was searched
-                self._search_t[e] = t
-            if r_s is not None:
-                p_fly[k] = max(p_fly[k], r_s)
-        return p_fly
 
     def attack_polar(self, p_atk: ArrayLike, phi: float, t_td: float = 0.0) -> tuple[Array, Array]:
         """Trunk-frame (β, r) of every leg at the attack configuration, with leg retraction.
@@ -300,8 +257,8 @@ class FlightController:
         t: float | None = None,
         polar: tuple[Array, Array] | None = None,
         hip_heights: Sequence[float] | None = None,
-        scuffing: Sequence[bool] | None = None,
-        blocked: Sequence[bool] | None = None,
+        lift: Sequence[float] | None = None,
+        hold: Sequence[bool] | None = None,
         free_lift: bool = False,
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
@@ -317,13 +274,12 @@ class FlightController:
             polar: The legs' trunk-frame (β, r) at ``q_joints`` if already computed this tick.
             hip_heights: Each hip's height over the ground minus the foot radius (4,) [m] (needed with
                 ``clearance`` set: retract / sweep lengths ``(z_hip − ρ − c) / cos α`` at the leg's world angle).
-            scuffing: Per leg, whether its foot senses a ground force now (4,) (with ``clearance`` and
-                ``scuff_clearance`` set: a retracting / sweeping leg that scuffs clears the ground by
-                ``clearance + scuff_clearance`` this tick).
-            blocked: Per leg, whether a scuffing foot is pushed back by an obstacle (4,) (with ``scuff_hold`` it
-                keeps its current angle while it lifts).
-            free_lift: Shortening knee targets are not rate-limited this tick (``SwingSettings.rough_lift``:
-                the ground is rough).
+            lift: Per leg, clearance added this tick [m] (4,) (with ``clearance`` set: a retracting / sweeping
+                leg clears the ground by ``clearance + lift``; the scuff reflex,
+                :class:`~wbc_modes.control.swing.reflexes.ScuffReflex`).
+            hold: Per leg, keep the current angle while lifting (4,) (a lifted foot blocked by an obstacle).
+            free_lift: Shortening knee targets are not rate-limited this tick
+                (:class:`~wbc_modes.control.swing.reflexes.RoughLift`: the ground is rough).
         """
         st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
@@ -345,11 +301,11 @@ class FlightController:
                 continue
             if clear is not None and mode != "attack":  # as long as the ground allows (eq. 19's targets)
                 r_a = pa[3] if self._front_l[i] else pa[1]
-                scuff = scuffing is not None and scuffing[i] and st.scuff_clearance > 0.0
-                c_i = clear + st.scuff_clearance if scuff else clear
+                up = lift[i] if lift is not None else 0.0
+                c_i = clear + up if up > 0.0 else clear
                 r_c = (hip_heights[i] - c_i) / max(math.cos(bl[i] + phi), 0.2)
                 r_clear = min(max(r_c, r_lo), r_a)
-                if scuff and st.scuff_hold and blocked is not None and blocked[i]:
+                if up > 0.0 and hold is not None and hold[i]:
                     rl[i] = r_clear  # blocked (a riser, a bump): keep the angle, lift, then swing on
                 elif mode == "retract":
                     bl[i], rl[i] = self._beta_fix_l[i], r_clear

@@ -43,14 +43,14 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   ``predict_hips`` (off by default) instead clears the ground from where the descending hips will be one
   PD response time 1/ω_n ahead: it also survives that mismatch (2.7°) but raises the nominal 14 J pitch from
   0.87° to 1.81° (5 s), and shorter leads (8–12 ms) fall again.
-* **Scuff reflex** (``SwingSettings.scuff_clearance`` = ``scuff_factor`` · c, factor 1): the soft swing PD
+* **Scuff reflex** (:class:`~wbc_modes.control.swing.reflexes.ScuffReflex`: a lift of ``factor`` · c, factor 1): the soft swing PD
   (ω_n = 2π/T) lags the ground-following target by ≈ 2ζ/ω_n (≈ 30 ms at 14 J), so the designed 2 cm shrink to
   ≈ 3 mm under the front feet when the hips are lowest (measured, trot 14 J); a plant that differs from the
   model then drags a swing foot (k_r × 1.1: a front foot stays on the ground through the other pair's stance,
   the trot pitches over at 0.87 s).  A retracting / sweeping foot that senses a normal force above δ_z, or
   that is *blocked* (pushed back by more than its normal force plus δ_z: more than level ground's friction,
   μ ≤ ``blocked_ratio`` = 1, can push; a riser pushes a foot back, not up), clears the ground by 2c while it
-  stays loaded; a blocked one keeps its angle while it lifts (``scuff_hold``: lift, then swing on; sweeping on
+  stays loaded; a blocked one keeps its angle while it lifts (``ScuffSettings.hold``: lift, then swing on; sweeping on
   into a 2 cm riser wedged the 10 J trot's front foot, 0.33 of the planned speed, against 0.90 with the hold,
   4 s; holding every scuffing leg instead dropped the 14 J trot under 2 ms of latency, where feet drag on level
   ground).  On the nominal gaits it acts only for a few ticks at lift-off, when the pair's second foot is still
@@ -60,9 +60,10 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   taken: a velocity feed-forward (``velocity_feedforward``) or a lead on the hips (``predict_hips``, any lead)
   also hold those but raise the nominal 14 J CoT by 40–60 % and its pitch to 1.3–1.9°; 2× stiffer swing gains
   raise the 14 J pitch to 2.0° and its CoT to 1.42; fixed physics lengths (``follow_ground=False``) hold every
-  one and a 1 cm step at a CoT of 1.35 (14 J) / 1.36 (10 J).
-* **Late touch-down search** (``SwingSettings.search_length`` = l1 + l2 − ``min_length_margin``,
-  ``search_rate`` = (search_length − r_atk) ω_n, ``late_search``): the group touches down only once all its
+  one and a 1 cm step at a CoT of 1.35 (14 J) / 1.36 (10 J).  The reflexes are objects with their own settings
+  (:mod:`wbc_modes.control.swing.reflexes`), configured at each energy from c, r_atk and ω_n.
+* **Late touch-down search** (:class:`~wbc_modes.control.swing.reflexes.LateSearch`: longest length L = l1 + l2 −
+  ``length_margin``, rate (L − r_atk) ω_n): the group touches down only once all its
   feet are loaded; an end whose feet sense nothing while another scheduled foot is down (a step down, a
   hollow, a trunk pitched by an early front contact) reaches for the ground, its attack length growing to the
   longest within one response time of the PD.  Without it the 10 J pronk fell down a 2 cm step (1.56 s: the
@@ -72,7 +73,7 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   the 10 J pronk's 23 ms flights) was too slow to find the lower ground.  The searched length is held until
   the touch-down: restarting the search on each tick a foot is loaded made the hind feet of the 10 J pronk on
   a 1 cm step up chatter at 2–9 N, below δ_z two ticks in three, and the trunk came down on them (2.05 s).
-* **Roughness margin** (``SwingSettings.roughness_margin``, ``roughness_margin`` = 3): the ground estimate
+* **Roughness margin** (:class:`~wbc_modes.control.swing.reflexes.RoughnessMargin`, ``factor`` = 3): the ground estimate
   measures how well it predicted the recent footholds (:attr:`~wbc_modes.control.ground.GroundEstimate.roughness`,
   the RMS error over the last 4 stances' footholds) and the ground-following lengths clear the ground by
   c + 3 × that, three standard deviations of a random ground's heights about the line (the swing passes
@@ -84,8 +85,8 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   (0 of 5), the 10 J trot 5 of 5 (3 of 5); margins of 2 and 4: the same steps but one, and 3 and 1 of the
   14 J trot's 5 height fields.  With the held search too: 15 of 16 steps, 18 of 20 height fields (over 80
   seeds of the 5 mm field, 74 %; 82 % with the pronk's touch-down window: ``docs/robustness_heightfield_seeds``).
-* **Rough-ground lift** (``SwingSettings.rough_lift`` = the foot radius ρ, ``rough_lift``): on ground whose
-  roughness margin (``roughness_margin`` × the estimate's roughness) exceeds ρ — bumps the foot's own
+* **Rough-ground lift** (:class:`~wbc_modes.control.swing.reflexes.RoughLift`, at one foot radius ρ): on ground whose
+  roughness margin (3 × the estimate's roughness) exceeds ρ — bumps the foot's own
   rounding no longer rides over — a *shortening* knee target is not rate-limited: the leg shortens at the
   PD's pace, the rate limit keeps acting on the hips and on extension.  The 14 J pronk takes off on the
   5 mm field with its front legs at ≈ 0.19 m pitched forward; rate-limited (17 rad/s) they shortened 1 cm in
@@ -104,7 +105,7 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   3.5 s, 60 ms: runs but no longer holds r0 × 1.05), so it is not the default.
 
 The bounds of a swing's spring and motor work (:func:`swing_spring_bound`, :func:`quasi_static_swing_work`)
-are in :mod:`wbc_modes.control.swing_bounds` (re-exported here).
+are in :mod:`wbc_modes.control.swing.bounds`.
 """
 
 from __future__ import annotations
@@ -116,14 +117,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ParameterError
-from ._checks import _bools
+from ...errors import ParameterError
+from .._checks import _bools
 from .settings import SwingSettings
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..gait_plan import GaitPlan
-    from ..reduced.model import ReducedModel
-    from ..robot.model import RobotModel
+    from ...gait_plan import GaitPlan
+    from ...reduced.model import ReducedModel
+    from ...robot.model import RobotModel
 
 __all__ = [
     "DEFAULT_CLEARANCE",
@@ -242,17 +243,6 @@ class SwingDesign:
             ticks on the leg's fastest mode (:func:`damping_bound`).  With ``ControllerSettings.delay_adaptation``
             the controller remakes its schedule with 1 + the actuation delay it measured
             (:mod:`wbc_modes.control.delay`, ``PhysicsSwingSchedule.for_delay``): the pronk under 2 ms.
-        scuff_factor: With ``follow_ground``: a swing foot that touches the ground clears it by
-            ``(1 + scuff_factor) c`` while it stays loaded (``SwingSettings.scuff_clearance = scuff_factor · c``;
-            0: no reflex).
-        roughness_margin: With ``follow_ground``: the swing legs clear the ground by c plus this many times the
-            ground estimate's roughness (``SwingSettings.roughness_margin``; the RMS error with which it predicted
-            the recent footholds; 0: by c alone).
-        late_search: A late end of the touching-down group reaches for lower ground with the longest commanded
-            length, the reach minus ``min_length_margin`` (``SwingSettings.search_length``).
-        rough_lift: With ``follow_ground``: on ground whose roughness margin exceeds the foot's radius ρ (bumps
-            the foot sphere does not roll over) the legs shorten at the PD's pace, not the rate limit's
-            (``SwingSettings.rough_lift`` = ρ).
     """
 
     clearance: float = DEFAULT_CLEARANCE  # [m]
@@ -264,12 +254,8 @@ class SwingDesign:
     extend_fraction: float = 0.1
     follow_ground: bool = True
     predict_hips: bool = False
-    scuff_factor: float = 1.0
     control_period: float = 1e-3  # [s]
     delay_ticks: int = 1
-    late_search: bool = True
-    roughness_margin: float = 3.0
-    rough_lift: bool = True
 
     def __post_init__(self) -> None:
         for name in ("clearance", "zeta", "rate_factor", "min_length_margin", "extend_fraction"):
@@ -281,14 +267,9 @@ class SwingDesign:
             raise ParameterError(f"SwingDesign.control_period must be finite and > 0 [s], got {self.control_period!r}")
         if isinstance(self.delay_ticks, bool) or not isinstance(self.delay_ticks, int) or self.delay_ticks < 0:
             raise ParameterError(f"SwingDesign.delay_ticks must be an integer >= 0, got {self.delay_ticks!r}")
-        if not (isinstance(self.scuff_factor, (int, float)) and math.isfinite(self.scuff_factor) and self.scuff_factor >= 0):
-            raise ParameterError(f"SwingDesign.scuff_factor must be finite and >= 0, got {self.scuff_factor!r}")
-        if not (isinstance(self.roughness_margin, (int, float)) and math.isfinite(self.roughness_margin)
-                and self.roughness_margin >= 0):
-            raise ParameterError(f"SwingDesign.roughness_margin must be finite and >= 0, got {self.roughness_margin!r}")
         if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
             raise ParameterError(f"SwingDesign.attack_fit_margin must be finite [m], got {self.attack_fit_margin!r}")
-        _bools(self, "follow_ground", "predict_hips", "late_search", "rough_lift")
+        _bools(self, "follow_ground", "predict_hips")
         if self.retraction_match is not None and not 0.0 <= self.retraction_match <= 1.0:
             raise ParameterError(f"SwingDesign.retraction_match must lie in [0, 1], got {self.retraction_match!r}")
 
@@ -305,7 +286,7 @@ def stance_hip_heights(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tup
     Returns:
         ``(t, z_hips)``: times (n + 1,) [s] and hind / front hip heights (n + 1, 2) [m], feet at z = 0.
     """
-    from .swing.path import stance_states
+    from .path import stance_states
 
     t, xs, _ = stance_states(model, plan, n)
     a = model.params.a
@@ -382,7 +363,6 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
     omega = kappa * abs(float(plan.xdot_b[0])) / (r_atk * math.cos(a_atk))
     ret_max = omega / wn_eff
     rate = d.rate_factor * dq / T
-    r_search = geometry.l1 + geometry.l2 - d.min_length_margin  # a late end's longest reach, at the PD's pace
     kw: dict[str, object] = {}
     if gait == "pronk":
         kw = {"extend_lead_time": math.pi / wn_eff, "extend_angle_tol": d.extend_fraction * a_atk,
@@ -391,9 +371,4 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
                          retraction_max=ret_max, target_rate=rate,
                          clearance=c if d.follow_ground else None,
                          clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
-                         scuff_clearance=d.scuff_factor * c if d.follow_ground else 0.0,
-                         roughness_margin=d.roughness_margin if d.follow_ground else 0.0,
-                         rough_lift=geometry.foot_radius if (d.follow_ground and d.rough_lift) else None,
-                         search_length=r_search if d.late_search else None,
-                         search_rate=max(r_search - r_atk, 1e-3) * wn_eff,
                          **kw)  # type: ignore[arg-type]

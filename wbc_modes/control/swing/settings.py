@@ -1,7 +1,9 @@
 """The swing / flight legs' settings (eq. 19's PD and the swing schedule), frozen and validated on construction.
 
 Re-exported by :mod:`wbc_modes.control.settings` (one of its groups); the physics design that fills them from
-each energy's plan is :mod:`wbc_modes.control.swing_design`.
+each energy's plan is :mod:`wbc_modes.control.swing.design`.  The reflexes that change the targets when the ground
+is not the plan's (scuff, late search, roughness margin, rough lift) are objects with their own settings:
+:mod:`wbc_modes.control.swing.reflexes`.
 """
 
 from __future__ import annotations
@@ -11,15 +13,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
-from ..errors import ParameterError
-from ._checks import _bools, _nonneg, _optional_nonneg, _positive
+from ...errors import ParameterError
+from .._checks import _bools, _nonneg, _optional_nonneg, _positive
 
 __all__ = ["SwingSchedule", "SwingSettings"]
 
 
 @dataclass(frozen=True)
 class SwingSettings:
-    """Swing / flight legs: eq. (19) PD and the target schedule (see :mod:`wbc_modes.control.flight`).
+    """Swing / flight legs: eq. (19) PD and the target schedule (see :mod:`wbc_modes.control.swing.eq19`).
 
     Attributes:
         kp: K_p of eq. (19) [N m/rad] (paper 4.5).
@@ -43,29 +45,6 @@ class SwingSettings:
         clearance_lead_time: With ``clearance``: the hip heights the lengths clear from are predicted this far
             ahead while the hips descend, ``z_hip + τ · min(ż_hip, 0)`` [s] (the PD's response time: a leg
             shortened only as the hip comes down reaches its length too late and its foot strikes the ground).
-        scuff_clearance: With ``clearance``: a retracting / sweeping leg whose foot senses a ground force above
-            ``ContactSettings.force_threshold`` (a scuff: its foot touched the ground while swinging, e.g. under a
-            softer spring, a heavier trunk or higher ground than the model's) clears the ground by ``clearance`` +
-            this while it stays loaded [m] (0: no reflex).  A scuff is a normal force above δ_z or a foot
-            *blocked*: pushed back by more than ``blocked_ratio`` times its normal force plus δ_z, more than the
-            friction of level ground can push (a riser pushes a foot back, not up).
-        scuff_hold: A leg whose foot is blocked keeps its current angle while the reflex lifts it (a riser or a
-            bump ahead: lift, then swing on) instead of sweeping on into the obstacle; a foot dragged over level
-            ground is lifted but swings on.
-        blocked_ratio: μ of the level ground the blocked rule allows for (see ``scuff_clearance``).
-        roughness_margin: With ``clearance``: the legs clear the ground by ``clearance`` plus this many times the
-            ground estimate's roughness (the RMS error with which it predicted the recent footholds,
-            :attr:`wbc_modes.control.ground.GroundEstimate.roughness`; 0: the clearance alone).
-        rough_lift: With ``clearance``: on ground rougher than this — the ground estimate's roughness times
-            ``roughness_margin`` above it [m] — a swing leg's shortening is not rate-limited: the knee's target
-            steps to the shorter length and the foot rises at the PD's own pace (``None``: ``target_rate`` paces
-            every target).  The rate limit paces a smooth sweep; over a rough field a foot that leaves the
-            ground at its pace, while the trunk carries it forward, meets the faces ahead of it before it has
-            risen above them, and their push on the front feet turns the trunk nose-down.
-        search_length: Late touch-down: an end of the scheduled group whose feet sense no ground force while
-            another scheduled foot does reaches for ground lower than planned (a step down, a hollow, a trunk
-            pitched by an early contact): its attack length grows at ``search_rate`` up to this [m] (``None``: off).
-        search_rate: How fast a late end's attack length grows [m/s] (``inf``: at once).
         observer_time_constant: T_o of the swing legs' disturbance observer [s] (:mod:`wbc_modes.control.observer`:
             the joint torque the model does not explain, from the whole robot's dynamics, subtracted from eq. (19)
             on swing legs with unloaded feet; 0: off).
@@ -89,13 +68,6 @@ class SwingSettings:
     extend_lead_time: float | None = None  # [s]
     clearance: float | None = None  # [m]
     clearance_lead_time: float = 0.0  # [s]
-    scuff_clearance: float = 0.0  # [m]
-    scuff_hold: bool = True
-    blocked_ratio: float = 1.0
-    roughness_margin: float = 0.0
-    rough_lift: float | None = None  # [m]
-    search_length: float | None = None  # [m]
-    search_rate: float = math.inf  # [m/s]
     observer_time_constant: float = 0.0  # [s]
     velocity_feedforward: bool = False
     spring_feedforward: Literal["measured", "target"] = "measured"
@@ -103,12 +75,9 @@ class SwingSettings:
     def __post_init__(self) -> None:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
         _optional_nonneg(self, "extend_lead_time")
-        _optional_nonneg(self, "clearance", "search_length", "rough_lift")
-        _bools(self, "retract_to_q_fix", "scuff_hold", "velocity_feedforward")
-        _nonneg(self, "clearance_lead_time", "scuff_clearance", "observer_time_constant", "blocked_ratio",
-             "roughness_margin")
-        if not (isinstance(self.search_rate, (int, float)) and self.search_rate > 0 and not math.isnan(self.search_rate)):
-            raise ParameterError(f"SwingSettings.search_rate must be > 0 (inf: at once) [m/s], got {self.search_rate!r}")
+        _optional_nonneg(self, "clearance")
+        _bools(self, "retract_to_q_fix", "velocity_feedforward")
+        _nonneg(self, "clearance_lead_time", "observer_time_constant")
         if self.spring_feedforward not in ("measured", "target"):
             raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
         _positive(self, "tuck_length", "sweep_length")

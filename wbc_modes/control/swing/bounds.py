@@ -2,9 +2,9 @@
 
 :func:`swing_spring_bound` is the physics bound of the swing's spring work: the energy the swing pair's
 radial springs must take to shorten the legs from their take-off length to the shortest length the clearance
-needs (:func:`~wbc_modes.control.swing_design.clearance_length` at α = 0), per stride, and its
+needs (:func:`~wbc_modes.control.swing.design.clearance_length` at α = 0), per stride, and its
 cost-of-transport equivalent; :func:`quasi_static_swing_work` is the motors' |work| of a swing that holds the
-angular springs at every angle.  Re-exported by :mod:`wbc_modes.control.swing_design`.
+angular springs at every angle.
 """
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from .swing_design import DEFAULT_CLEARANCE, clearance_length, stance_hip_heights
+from .design import DEFAULT_CLEARANCE, clearance_length, stance_hip_heights
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..gait_plan import GaitPlan
-    from ..reduced.model import ReducedModel
+    from ...gait_plan import GaitPlan
+    from ...reduced.model import ReducedModel
 
 __all__ = ["SwingBound", "quasi_static_swing_work", "swing_spring_bound"]
 

@@ -1,0 +1,457 @@
+"""The swing reflexes: small rules that change the swing legs' targets when the ground is not what the plan says.
+
+Each reflex is an object with its own frozen settings (whose class defaults are the physics presets'), held by
+the :class:`~wbc_modes.control.swing.stage.SwingStage` under its name and added or removed by name, like the
+phase estimator's take-off rules.  Every tick each reflex reads the same :class:`ReflexInputs` and writes into
+one :class:`SwingAdjustment` (in the order the stage holds them), which eq. (19)'s target schedule
+(:meth:`~wbc_modes.control.swing.eq19.FlightController.targets`) then applies:
+
+* :class:`RoughnessMargin` — the ground-following lengths clear the ground by c plus a multiple of the ground
+  estimate's roughness;
+* :class:`RoughLift` — on ground rougher than the foot's radius, a shortening leg is not rate-limited;
+* :class:`ScuffReflex` — a swing foot that touches the ground lifts by a multiple of c while it stays loaded, and
+  a blocked one keeps its angle while it lifts;
+* :class:`LateSearch` — an end of the landing group whose feet find no ground while another scheduled foot does
+  reaches for lower ground.
+
+Settings come from physics: the reflexes are configured at every energy from a :class:`ReflexContext` (the
+swing's clearance c, the plan's attack length, the swing PD's natural frequency, the leg's reach and the foot's
+radius).  The rationale and the measurements behind each rule are in :mod:`wbc_modes.control.swing.design`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import ClassVar, NamedTuple, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...errors import ParameterError
+from .design import LENGTH_MARGIN
+from .sensing import late_ends
+
+__all__ = [
+    "DEFAULT_REFLEXES",
+    "LateSearch",
+    "LateSearchSettings",
+    "ReflexContext",
+    "ReflexInputs",
+    "ReflexSettings",
+    "RoughLift",
+    "RoughLiftSettings",
+    "RoughnessMargin",
+    "RoughnessMarginSettings",
+    "ScuffReflex",
+    "ScuffSettings",
+    "SwingAdjustment",
+    "SwingReflex",
+    "reflex_settings_by_name",
+]
+
+Array = NDArray[np.float64]
+
+def _finite_nonneg(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise ParameterError(f"{type(obj).__name__}.{name} must be finite and >= 0, got {v!r}")
+
+
+def _bool(obj: object, *names: str) -> None:
+    for name in names:
+        v = getattr(obj, name)
+        if not isinstance(v, bool):
+            raise ParameterError(f"{type(obj).__name__}.{name} must be True or False, got {v!r}")
+
+
+class ReflexContext(NamedTuple):
+    """What the reflexes are configured from at each energy (physics, not constants).
+
+    Attributes:
+        clearance: The ground-following clearance c of the swing settings [m] (``None``: fixed tuck / sweep
+            lengths; the clearance reflexes then do nothing).
+        r_atk: The plan's attack length [m] (eq. 15).
+        omega_n: The swing PD's natural frequency on the leg, sqrt(K_p / I_leg) [rad/s].
+        reach: The leg's reach l1 + l2 [m].
+        reach_min: The leg's shortest length |l1 − l2| [m].
+        foot_radius: ρ [m].
+    """
+
+    clearance: float | None
+    r_atk: float
+    omega_n: float
+    reach: float
+    reach_min: float
+    foot_radius: float
+
+
+class ReflexInputs(NamedTuple):
+    """What a reflex may read in one tick (legs in the controller's order).
+
+    Attributes:
+        t: Time [s].
+        forces: Sensed foot forces (4, 2) ``[f_x, f_z]`` [N].
+        threshold: δ_z [N].
+        direction: Direction of travel (±1).
+        roughness: The ground estimate's roughness [m] (:attr:`~wbc_modes.control.ground.GroundEstimate.roughness`).
+        flying: The scheduled group (or some of it) is landing: flight, or the late legs of a single support.
+        scheduled: Indices of the legs scheduled to touch down.
+        is_front: Per leg, whether it is a front leg (4,).
+    """
+
+    t: float
+    forces: Array
+    threshold: float
+    direction: int
+    roughness: float
+    flying: bool
+    scheduled: tuple[int, ...]
+    is_front: Sequence[bool]
+
+
+class SwingAdjustment:
+    """What the reflexes change in one tick (reused from tick to tick; :meth:`clear` starts a tick).
+
+    Attributes:
+        margin: Added to every swing foot's clearance over the ground [m].
+        lift: Per leg, the clearance added while it retracts / sweeps [m] (4,).
+        hold: Per leg, keep the current angle while lifting (4,).
+        free_lift: Shortening knee targets are not rate-limited this tick.
+        attack: The attack configuration of this tick ``[α_h, r_h, α_f, r_f]`` (flying ticks; changed in place).
+    """
+
+    __slots__ = ("attack", "free_lift", "hold", "lift", "margin")
+
+    def __init__(self) -> None:
+        self.margin = 0.0
+        self.lift = [0.0, 0.0, 0.0, 0.0]
+        self.hold = [False, False, False, False]
+        self.free_lift = False
+        self.attack: Array = np.zeros(4)
+
+    def clear(self, attack: Array) -> None:
+        """A new tick: nothing changed yet, ``attack`` the planned (fitted) attack configuration."""
+        self.margin = 0.0
+        for i in range(4):
+            self.lift[i] = 0.0
+            self.hold[i] = False
+        self.free_lift = False
+        self.attack = attack
+
+
+class SwingReflex(Protocol):
+    """A swing reflex: a name, frozen settings, and what it does in a tick."""
+
+    name: str
+
+    def configure(self, ctx: ReflexContext) -> None:
+        """Take this energy's physics (called whenever the swing settings change)."""
+
+    def reset(self) -> None:
+        """Forget the run's state."""
+
+    def event(self, kind: str, complete: bool) -> None:
+        """A phase transition: ``kind`` ``"touchdown"`` / ``"takeoff"``; ``complete`` False for a touch-down of
+        some of the group only (single support: its late legs go on landing)."""
+
+    def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
+        """Read this tick's inputs and change ``adj``."""
+
+
+class _Stateless:
+    """Reflexes without a run state: nothing to forget."""
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def event(self, kind: str, complete: bool) -> None:
+        """No state to end."""
+
+
+# ---------------------------------------------------------------------------------------------- roughness
+@dataclass(frozen=True)
+class RoughnessMarginSettings:
+    """The roughness margin: the swings clear the ground by c plus ``factor`` × the ground estimate's roughness.
+
+    Attributes:
+        factor: Multiple of the roughness (the RMS error with which the estimate predicted the recent footholds);
+            3: three standard deviations of a random ground's heights about the estimated line.
+    """
+
+    name: ClassVar[str] = "roughness_margin"
+    factor: float = 3.0
+
+    def __post_init__(self) -> None:
+        _finite_nonneg(self, "factor")
+
+    def build(self) -> RoughnessMargin:
+        """The reflex these settings configure."""
+        return RoughnessMargin(self)
+
+
+class RoughnessMargin(_Stateless):
+    """Adds ``factor`` × roughness to every swing foot's clearance (with ground-following lengths only)."""
+
+    name = RoughnessMarginSettings.name
+
+    def __init__(self, settings: RoughnessMarginSettings | None = None) -> None:
+        self.settings = settings if settings is not None else RoughnessMarginSettings()
+        self._on = False
+
+    def configure(self, ctx: ReflexContext) -> None:
+        self._on = ctx.clearance is not None
+
+    def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
+        if self._on:
+            adj.margin += self.settings.factor * inp.roughness  # [m]
+
+
+@dataclass(frozen=True)
+class RoughLiftSettings:
+    """Rough-ground lift: on ground whose roughness margin exceeds ``radii`` × the foot's radius ρ (bumps the
+    foot's rounding no longer rides over), a shortening knee target is not rate-limited.
+
+    Attributes:
+        radii: The threshold in foot radii.
+    """
+
+    name: ClassVar[str] = "rough_lift"
+    radii: float = 1.0
+
+    def __post_init__(self) -> None:
+        _finite_nonneg(self, "radii")
+
+    def build(self) -> RoughLift:
+        """The reflex these settings configure."""
+        return RoughLift(self)
+
+
+class RoughLift(_Stateless):
+    """Frees the shortening of the swing legs on rough ground (reads the margin the reflexes before it set:
+    hold it after :class:`RoughnessMargin`)."""
+
+    name = RoughLiftSettings.name
+
+    def __init__(self, settings: RoughLiftSettings | None = None) -> None:
+        self.settings = settings if settings is not None else RoughLiftSettings()
+        self._threshold: float | None = None
+
+    def configure(self, ctx: ReflexContext) -> None:
+        self._threshold = self.settings.radii * ctx.foot_radius if ctx.clearance is not None else None
+
+    def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
+        if self._threshold is not None and adj.margin > self._threshold:
+            adj.free_lift = True
+
+
+# ---------------------------------------------------------------------------------------------- scuff
+@dataclass(frozen=True)
+class ScuffSettings:
+    """The scuff reflex: a retracting / sweeping foot that touches the ground clears it by (1 + ``factor``) c
+    while it stays loaded.
+
+    A scuff is a normal force above δ_z or a foot *blocked*: pushed back (against the direction of travel) by
+    more than ``blocked_ratio`` times its normal force plus δ_z, more than the friction of level ground can push
+    (a riser pushes a foot back, not up).
+
+    Attributes:
+        factor: The lift in clearances c.
+        hold: A blocked foot keeps its current angle while it lifts (lift, then swing on), instead of sweeping
+            on into the obstacle; a foot dragged over level ground is lifted but swings on.
+        blocked_ratio: μ of the level ground the blocked rule allows for.
+    """
+
+    name: ClassVar[str] = "scuff"
+    factor: float = 1.0
+    hold: bool = True
+    blocked_ratio: float = 1.0
+
+    def __post_init__(self) -> None:
+        _finite_nonneg(self, "factor", "blocked_ratio")
+        _bool(self, "hold")
+
+    def build(self) -> ScuffReflex:
+        """The reflex these settings configure."""
+        return ScuffReflex(self)
+
+
+class ScuffReflex(_Stateless):
+    """Lifts the swing feet that scuff (with ground-following lengths only)."""
+
+    name = ScuffSettings.name
+
+    def __init__(self, settings: ScuffSettings | None = None) -> None:
+        self.settings = settings if settings is not None else ScuffSettings()
+        self._lift = 0.0  # [m]
+
+    def configure(self, ctx: ReflexContext) -> None:
+        self._lift = self.settings.factor * ctx.clearance if ctx.clearance is not None else 0.0
+
+    def scuffs(self, forces: Array, direction: int, threshold: float) -> tuple[Array, Array]:
+        """Which feet scuff, and which of them are blocked (4,) each (see :class:`ScuffSettings`)."""
+        pushed = -direction * forces[:, 0] > self.settings.blocked_ratio * forces[:, 1] + threshold
+        return (forces[:, 1] > threshold) | pushed, pushed
+
+    def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
+        if self._lift <= 0.0:
+            return
+        scuffing, blocked = self.scuffs(inp.forces, inp.direction, inp.threshold)
+        hold = self.settings.hold
+        for i in range(4):
+            if scuffing[i]:
+                adj.lift[i] += self._lift
+                if hold and blocked[i]:
+                    adj.hold[i] = True
+
+
+# ---------------------------------------------------------------------------------------------- late search
+@dataclass(frozen=True)
+class LateSearchSettings:
+    """The late touch-down search: an end of the landing group whose feet sense no ground force while another
+    scheduled foot does reaches for lower ground, its attack length growing to the reach minus
+    ``length_margin``.
+
+    Attributes:
+        length_margin: The longest searched length is the leg's reach minus this [m].
+        rate: How fast a late end's length grows [m/s] (``None``: from the attack length to the longest within
+            one response time of the swing PD, (L − r_atk) ω_n; ``inf``: at once).
+    """
+
+    name: ClassVar[str] = "late_search"
+    length_margin: float = LENGTH_MARGIN  # [m]
+    rate: float | None = None  # [m/s]
+
+    def __post_init__(self) -> None:
+        m = self.length_margin
+        if isinstance(m, bool) or not (isinstance(m, (int, float)) and math.isfinite(m) and m > 0):
+            raise ParameterError(f"LateSearchSettings.length_margin must be finite and > 0 [m], got {m!r}")
+        r = self.rate
+        if r is not None and (isinstance(r, bool) or not (isinstance(r, (int, float)) and r > 0 and not math.isnan(r))):
+            raise ParameterError(f"LateSearchSettings.rate must be > 0 [m/s] (inf: at once) or None, got {r!r}")
+
+    def build(self) -> LateSearch:
+        """The reflex these settings configure."""
+        return LateSearch(self)
+
+
+class LateSearch:
+    """Grows the attack length of the late ends of the landing group (flying ticks only).
+
+    From the tick an end becomes late (:func:`~wbc_modes.control.swing.sensing.late_ends`) its length grows from
+    the planned (fitted) one at the search rate up to the longest, on the ticks it is late.  The searched length
+    is kept until the search ends (a complete touch-down or a take-off): a foot that found the ground and is
+    loaded on one tick and not on the next must not snap back to the planned length (measured: the 10 J pronk on
+    a 1 cm step up, its hind feet on the lower level, restarted the search on every loaded tick and chattered at
+    2-9 N, below δ_z on two ticks of three, until the trunk came down on them).
+    """
+
+    name = LateSearchSettings.name
+
+    def __init__(self, settings: LateSearchSettings | None = None) -> None:
+        self.settings = settings if settings is not None else LateSearchSettings()
+        self.length = math.nan  # the longest searched length [m]
+        self.rate = math.inf  # [m/s]
+        self._search: list[float | None] = [None, None]  # each end's (hind, front) searched length [m]
+        self._since: list[float] = [0.0, 0.0]  # when it was last grown [s]
+
+    def configure(self, ctx: ReflexContext) -> None:
+        """The longest length (reach − margin) and the rate of this energy.
+
+        Raises:
+            ParameterError: a longest length outside the leg's reach.
+        """
+        L = ctx.reach - self.settings.length_margin
+        if not ctx.reach_min < L < ctx.reach:
+            raise ParameterError(f"the late search's longest length {L} m must lie in ({ctx.reach_min}, {ctx.reach}) m "
+                                 f"(LateSearchSettings.length_margin = {self.settings.length_margin})")
+        self.length = L
+        r = self.settings.rate
+        self.rate = r if r is not None else max(L - ctx.r_atk, 1e-3) * ctx.omega_n
+
+    def reset(self) -> None:
+        """Forget the searched lengths."""
+        self._search = [None, None]
+
+    def event(self, kind: str, complete: bool) -> None:
+        """A complete touch-down or a take-off ends the search (a partial one: the late legs go on searching)."""
+        if kind != "touchdown" or complete:
+            self._search = [None, None]
+
+    @property
+    def searched(self) -> tuple[float | None, float | None]:
+        """The (hind, front) lengths searched so far [m] (``None``: that end is not searching)."""
+        return self._search[0], self._search[1]
+
+    def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
+        if not inp.flying:
+            return
+        late = late_ends(inp.forces[:, 1].tolist(), inp.scheduled, inp.is_front, inp.threshold)
+        p_fly, t, r_max, rate = adj.attack, float(inp.t), self.length, self.rate
+        for e, (k, is_late) in enumerate(zip((1, 3), late)):
+            r_s = self._search[e]
+            if is_late:
+                if r_s is None:  # the search starts from this tick's planned length
+                    r_s, self._since[e] = float(p_fly[k]), t
+                grown = r_s + rate * (t - self._since[e]) if math.isfinite(rate) else r_max
+                r_s = max(r_s, min(grown, r_max))
+                self._search[e], self._since[e] = r_s, t
+            elif r_s is not None:  # not late on this tick: hold what was searched
+                self._since[e] = t
+            if r_s is not None:
+                p_fly[k] = max(p_fly[k], r_s)
+
+
+# ---------------------------------------------------------------------------------------------- the set
+ReflexSettings = RoughnessMarginSettings | RoughLiftSettings | ScuffSettings | LateSearchSettings
+
+#: The reflexes of the physics presets, in the order they act (the roughness margin before the lift that reads it).
+DEFAULT_REFLEXES: tuple[ReflexSettings, ...] = (RoughnessMarginSettings(), RoughLiftSettings(), ScuffSettings(),
+                                                LateSearchSettings())
+
+_BY_NAME: dict[str, type] = {cls.name: cls for cls in (RoughnessMarginSettings, RoughLiftSettings, ScuffSettings,
+                                                       LateSearchSettings)}
+
+
+def reflex_settings_by_name(name: str) -> type:
+    """The settings class of the reflex called ``name``.
+
+    Raises:
+        ParameterError: an unknown name (the known ones named).
+    """
+    cls = _BY_NAME.get(name)
+    if cls is None:
+        raise ParameterError(f"unknown swing reflex {name!r}; expected one of {sorted(_BY_NAME)}")
+    return cls
+
+
+def reflexes_with(base: Sequence[ReflexSettings], changes: dict[str, object]) -> tuple[ReflexSettings, ...]:
+    """``base`` with reflexes changed by name: ``None`` / ``False`` removes one, ``True`` adds it with its class
+    defaults (if absent), a dict replaces some of its fields (adding it with the others' defaults if absent), a
+    settings object replaces it.  New reflexes act after the existing ones.
+
+    Raises:
+        ParameterError: an unknown name or field.
+    """
+    out = {s.name: s for s in base}
+    for name, change in changes.items():
+        cls = reflex_settings_by_name(name)
+        if change is None or change is False:
+            out.pop(name, None)
+        elif change is True:
+            out.setdefault(name, cls())
+        elif isinstance(change, dict):
+            known = {f.name for f in fields(cls)}
+            unknown = sorted(set(change) - known)
+            if unknown:
+                raise ParameterError(f"unknown {cls.__name__} fields {unknown}; expected some of {sorted(known)}")
+            cur = out.get(name, cls())
+            out[name] = cls(**{**{f.name: getattr(cur, f.name) for f in fields(cls)}, **change})
+        elif isinstance(change, cls):
+            out[name] = change
+        else:
+            raise ParameterError(f"swing reflex {name!r}: expected None, a bool, a dict of {cls.__name__} fields or "
+                                 f"a {cls.__name__}, got {change!r}")
+    return tuple(out.values())
