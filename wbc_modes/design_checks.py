@@ -22,8 +22,9 @@ spring_torque        |τ_k| <= τ_max at the attack configurations, which the fl
                      (eq. 19; in stance the springs carry the trunk and the motors add only the
                      mode controller's correction, so stance spring torques may exceed τ_max: Fig. 13)
 retract_torque       |τ_k| <= τ_max at the retracted q_fix the flight PD holds (eq. 19)       1 - ratio
-swing_torque         |τ_k| <= f_sw τ_max of a swing pair under its hips at the length clearing  f_sw - ratio
-                     the ground by c from the lowest stance hip height (eq. 19 holds it there)
+swing_torque         |τ_k| <= f_sw τ_max along the swing the controller flies, while the legs are  f_sw - ratio
+                     shortened for the clearance c (eq. 19's targets replayed on the plan,
+                     :func:`~wbc_modes.control.swing.replay.flown_swing`: eq. 19 holds the springs there)
 pitch_decoupling     max |φ| along the swing orbits <= tol (§III-B)                           1 - ratio
 ==================== ======================================================================== =========
 
@@ -98,6 +99,10 @@ class DesignChecker:
         self.geometry = SagittalGeometry.from_robot(self.robot)
         self._limits = np.array(self.desc.torque_limit_vector())  # [N m], desc.joint_names order
         self._cache: dict[tuple[float, float, float, str], DesignEvaluation] = {}
+        from .control.swing.design import SwingDesign, SwingGeometry
+
+        self._swing_geometry = SwingGeometry.of(self.robot)  # the swing PD's leg inertia (Pinocchio)
+        self._swing_design = SwingDesign(clearance=self.settings.swing_clearance)
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, k_alpha: float, k_r: float, r0: float, accuracy: str = "full") -> DesignEvaluation:
@@ -238,7 +243,7 @@ class DesignChecker:
             return guess
 
     def gait_limits(self, planner: GaitPlanner, energies: Any, k_alpha: float, k_r: float, r0: float,
-                    direction: int = 1) -> list[tuple[float, tuple[ConstraintMargin, ...]]]:
+                    direction: int = 1, gait: str = "trot") -> list[tuple[float, tuple[ConstraintMargin, ...]]]:
         """The per-energy gait constraints of a design along an existing planner's gaits: which limit binds where.
 
         For each energy the constraints ``touchdown_load`` … ``swing_torque`` of the table above evaluated on that
@@ -251,6 +256,7 @@ class DesignChecker:
             energies: E^d values [J] within the planner's range.
             k_alpha, k_r, r0: The design's springs [N m/rad, N/m, m].
             direction: +1 / -1.
+            gait: ``"trot"`` or ``"pronk"``: the gait of ``planner`` (the swing the controller flies is the gait's).
 
         Returns:
             ``[(E, constraints), ...]``; an energy without a feasible plan raises.
@@ -261,7 +267,7 @@ class DesignChecker:
         springs = self._springs(k_alpha, k_r, r0)
         out = []
         for e in np.atleast_1d(np.asarray(energies, dtype=np.float64)):
-            quant = self._quantities(planner.model, planner.touchdown(float(e), direction), springs)
+            quant = self._quantities(planner.model, planner.touchdown(float(e), direction), springs, gait)
             out.append((float(e), tuple(self._gait_constraints([quant], planner.model, r0, springs))))
         return out
 
@@ -271,13 +277,13 @@ class DesignChecker:
         return JointSprings(self.desc, k_alpha=k_alpha, k_r=k_r, r0=r0)
 
     def _exact_quantities(self, model: ReducedModel, planner: GaitPlanner, e: float, springs: Any
-                          ) -> dict[str, float] | None:
+                          ) -> dict[str, float] | None:  # the design is for trotting (module docstring)
         try:
             return self._quantities(model, planner.touchdown(e), springs)
         except InfeasibleGaitError:
             return None
 
-    def _quantities(self, model: ReducedModel, plan: GaitPlan, springs: Any) -> dict[str, float]:
+    def _quantities(self, model: ReducedModel, plan: GaitPlan, springs: Any, gait: str = "trot") -> dict[str, float]:
         """Leg lengths and angles, touch-down load and spring torques along one stance (both directions)."""
         sol = solve_ivp(lambda _t, y: np.concatenate([y[3:], model.accel_double_support(y[:3])]),
                         (0.0, plan.t_stance), np.concatenate([plan.x_b, plan.xdot_b]), rtol=1e-9, atol=1e-11,
@@ -296,23 +302,34 @@ class DesignChecker:
             j = np.unravel_index(int(np.argmax(rr)), rr.shape)
             if rr[j] > ratio:
                 ratio, worst = float(rr[j]), (float(tau[j]), float(self._limits[idx][j[1]]))
-        # the swing pair passes under its hips (α = 0) at the lowest hip height of the other pair's stance,
-        # shortened to clear the ground by c (wbc_modes.control.swing.design.clearance_length)
-        z_hip = float(np.min(P[:n, [1, 3]] * np.cos(P[:n, [0, 2]])))
-        r_sw = float(np.clip(z_hip - self.settings.swing_clearance, ws.r_min + 1e-9, ws.r_max - 1e-9))
-        sw_ratio, sw = 0.0, (0.0, 1.0)
-        for sp, idx in zip(springs.pairs, springs.pair_indices):
-            tau = np.abs(sp.torques_exact(sp.configuration(np.array([0.0, r_sw, 0.0, r_sw]))))
-            j = int(np.argmax(tau / self._limits[idx]))
-            if tau[j] / self._limits[idx][j] > sw_ratio:
-                sw_ratio, sw = float(tau[j] / self._limits[idx][j]), (float(tau[j]), float(self._limits[idx][j]))
+        # the swing the controller flies: eq. (19)'s targets of this energy's physics design replayed on the plan
+        sw_ratio, sw, r_sw, t_sw = self._flown_swing(model, plan, springs, gait)
         knee = min(self._knee_height(leg, P[:, [2 * k, 2 * k + 1]]) for k, leg in enumerate(
             (springs.pairs[0].hind, springs.pairs[0].front)))
         return {"r_max": float(r.max()), "r_min": float(r.min()), "alpha": float(np.abs(P[:, [0, 2]]).max()),
                 "knee": knee,
                 "fz": float(np.min(plan.grf_touchdown[1::2])), "torque_ratio": ratio, "torque": worst[0],
                 "torque_limit": worst[1], "swing_ratio": sw_ratio, "swing_torque": sw[0], "swing_limit": sw[1],
-                "swing_length": r_sw}
+                "swing_length": r_sw, "swing_time": t_sw}
+
+    def _flown_swing(self, model: ReducedModel, plan: GaitPlan, springs: Any, gait: str = "trot"
+                     ) -> tuple[float, tuple[float, float], float, float]:
+        """The largest spring torque over τ_max of the swing pair while it is shortened along the flown swing
+        (:func:`~wbc_modes.control.swing.replay.flown_swing`, the settings of
+        :func:`~wbc_modes.control.swing.design.swing_settings_from_plan`: the controller's own code), both
+        walking directions being mirror images: ``(ratio, (|τ|, τ_max), r [m], t since lift-off [s])``."""
+        from .control.swing.design import swing_settings_from_plan
+        from .control.swing.path import stance_states
+        from .control.swing.replay import flown_swing
+
+        stance = stance_states(model, plan) if gait == "trot" else None  # the pronk swings within its flight
+        st = swing_settings_from_plan(plan, model, self._swing_geometry, gait, self._swing_design, stance=stance)
+        fs = flown_swing(self.robot, springs, model, plan, st, gait, stance=stance)
+        ratio, k, j = fs.worst_shortened(float(plan.r_atk))
+        if k < 0:
+            return 0.0, (0.0, 1.0), math.nan, math.nan
+        tau = abs(float(fs.tau_spring[k, j]))
+        return ratio, (tau, tau / ratio if ratio > 0 else 1.0), float(fs.r[k, j // 2]), float(fs.t[k])
 
     def _knee_height(self, leg: Any, polar: np.ndarray) -> float:
         """Lowest knee height over the ground [m] of ``leg`` at world polar (α, r) (n, 2) of a foot on the ground,
@@ -351,7 +368,7 @@ class DesignChecker:
         tq = max(ok, key=lambda q: q["torque_ratio"]) if ok else {"torque_ratio": math.inf, "torque": math.inf,
                                                                   "torque_limit": 1.0}
         sw = max(ok, key=lambda q: q["swing_ratio"]) if ok else {"swing_torque": math.inf, "swing_limit": 1.0,
-                                                                 "swing_length": math.nan}
+                                                                 "swing_length": math.nan, "swing_time": math.nan}
         f_sw = S.swing_torque_fraction
         tau_fix = np.abs(springs.torques(np.array(self.desc.q_fix_joints())))
         jf = int(np.argmax(tau_fix / self._limits))
@@ -367,8 +384,9 @@ class DesignChecker:
             _c("retract_torque", float(tau_fix[jf]), float(self._limits[jf]), "N m", True, float(self._limits[jf]),
                "largest |tau_k| at the retracted q_fix"),
             _c("swing_torque", sw["swing_torque"], f_sw * sw["swing_limit"], "N m", True, sw["swing_limit"],
-               f"largest |tau_k| of a swing pair shortened to clear the ground by {S.swing_clearance:g} m "
-               f"(r = {sw['swing_length']:.3f} m under the hips) <= {f_sw:g} tau_max"),
+               f"largest |tau_k| of the swing pair shortened along the flown swing (eq. 19's targets, clearance "
+               f"{S.swing_clearance:g} m; r = {sw['swing_length']:.3f} m at {sw['swing_time']:.3f} s after "
+               f"lift-off) <= {f_sw:g} tau_max"),
         ]
 
     # ------------------------------------------------------------------ search

@@ -24,7 +24,8 @@ class DesignSettings:
         swing_clearance: c, the swing legs' foot clearance [m] (the controller's, ``SwingDesign.clearance``).
         knee_clearance: c_knee, the lowest knee joint centre over the ground at attack and in stance [m] (the
             knee's collision shape plus a margin; the elastic quadruped's knee sphere is 1 cm).
-        swing_torque_fraction: The swing pair's spring torque at the length the clearance needs may use at most
+        swing_torque_fraction: The swing pair's spring torque along the swing the controller flies, while its legs
+            are shortened for the clearance (:func:`~wbc_modes.control.swing.replay.flown_swing`), may use at most
             this fraction of τ_max (the rest moves the leg: eq. 19's PD).
         stability_factor: f, both stability ratios must reach it (1 is the bare condition).
         min_touchdown_load: λ, per-foot F_z at touch-down as a fraction of m g / 2.

@@ -2,7 +2,8 @@
 
 Usage: ``.venv/bin/python docs/range/make_limits.py [--robot NAME|PATH] [--energies E ...]`` prints, per gait and
 energy, the constraints of the spring-design checks on that energy's plan (eq. 15) with the robot's own springs:
-the spring torque the motors hold at the attack configuration, the swing pair held short to clear the ground,
+the spring torque the motors hold at the attack configuration, the swing pair's along the swing the controller
+flies while shortened (eq. 19's targets replayed on the plan),
 the longest leg, the lowest knee and the smallest touch-down load, each against its limit, and the one with
 the smallest normalised margin.
 """
@@ -38,7 +39,7 @@ def table(robot: str = "elastic_quadruped", energies=ENERGIES) -> str:
         planner = lib[gait].planner
         lo, hi = planner.energy_range
         for e, cons in checker.gait_limits(planner, [e for e in energies if lo <= e <= hi],
-                                           s["k_alpha"], s["k_r"], s["r0"]):
+                                           s["k_alpha"], s["k_r"], s["r0"], gait=gait):
             by = {c.name: c for c in cons}
             cells = [f"{by[n].value:{f}} ({by[n].limit:{f}})" for n, _, f in COLUMNS]
             worst = min(cons, key=lambda c: c.normalized)

@@ -137,13 +137,18 @@ def test_table_i_by_the_checker_matches_the_planner_and_the_springs(eq, table_i)
     springs = JointSprings(eq.desc)
     tau = np.abs(springs.pairs[0].torques_exact(springs.pairs[0].configuration(plan.p_atk)))
     assert m["spring_torque"].value == pytest.approx(tau.max(), rel=1e-6)
-    # swing torque: the pair under its hips at the lowest stance hip height minus the clearance (from the
-    # planner's own stance integration, wbc_modes.control.swing.design.stance_hip_heights)
-    from wbc_modes.control.swing.design import stance_hip_heights
+    # swing torque: the swing the controller flies (its own flight controller replayed on the plan, the settings
+    # of its physics design), the pair shortened: the fastest gait's is the largest
+    from wbc_modes.control.swing.design import SwingDesign, SwingGeometry, swing_settings_from_plan
+    from wbc_modes.control.swing.replay import flown_swing
 
-    z_min = min(float(stance_hip_heights(planner.model, planner.touchdown(e))[1].min()) for e in (e_a, e_b))
-    tau_sw = np.abs(springs.pairs[0].torques_exact(springs.pairs[0].configuration([0.0, z_min - 0.02, 0.0, z_min - 0.02])))
-    assert m["swing_torque"].value == pytest.approx(tau_sw.max(), rel=2e-2) and m["swing_torque"].limit == 8.0
+    sw_plan = planner.touchdown(e_b)
+    sw_set = swing_settings_from_plan(sw_plan, planner.model, SwingGeometry.of(eq), "trot", SwingDesign(clearance=0.02))
+    fs = flown_swing(eq, springs, planner.model, sw_plan, sw_set, "trot")
+    tau_sw = np.abs(fs.tau_spring)[fs.shortened(float(sw_plan.r_atk))]
+    assert m["swing_torque"].value == pytest.approx(tau_sw.max(), rel=1e-6) and m["swing_torque"].limit == 8.0
+    sweep = np.array([mode == "sweep" for mode in fs.mode])  # under the other pair's stance: the feet clear by c
+    assert sweep.any() and fs.clearance[sweep].min() > 0.5 * 0.02
     # knee clearance: at most the knee joints' height (Pinocchio) of the stance pair at the attack configuration
     import pinocchio as pin
 
@@ -277,21 +282,22 @@ def test_design_runs_on_a_user_variant(tmp_path):
 
 def test_solo8_has_no_design_its_motors_can_hold():
     """Solo8's 2.7 N m motors cannot hold legs against springs that carry its trunk (README, "Bring your own
-    robot"): the search ends on a torque constraint, the swing pair's at its clearance length."""
+    robot"): the search ends on a torque constraint, the swing pair's along the swing the controller flies."""
     with pytest.raises(DesignInfeasibleError) as e:
         design_springs("solo8", (0.36, 0.6), MU, reference=False)
     assert e.value.constraint in ("swing_torque", "spring_torque", "retract_torque") and e.value.units == "N m"
 
 
-def test_solo8_has_no_design_even_with_half_the_clearance_and_the_whole_torque():
-    """The Solo8 block is the motors, not a margin of ours: with a 1 cm swing clearance (not 2 cm) and the swing
-    pair allowed the full τ_max (not 0.8 τ_max) the search still ends on the swing pair's torque (2.89 N m
-    needed at r = 0.129 m, 2.7 N m available).  Both Solo8 searches are in the default suite again since the
-    shooting integrator and the planner's right-hand side are compiled (this one took 109 s on a 2-core AVX2
-    machine before, 14 s after)."""
-    relaxed = DesignSettings(swing_clearance=0.01, swing_torque_fraction=1.0)
+def test_solo8_holds_its_flown_swing_only_with_the_whole_torque_and_half_the_clearance():
+    """The Solo8 block is its motors' margin along the swing it flies: at 0.8 τ_max the search for 0.45-0.65 m/s
+    ends on the swing pair's torque even with a 1 cm clearance; with the swing pair allowed the whole τ_max and a
+    1 cm clearance a design exists, and the flown swing's torque is what binds it."""
+    speeds = (0.45, 0.65)
     with pytest.raises(DesignInfeasibleError) as e:
-        design_springs("solo8", (0.36, 0.6), MU, settings=relaxed, reference=False)
+        design_springs("solo8", speeds, MU, settings=DesignSettings(swing_clearance=0.01), reference=False)
     assert e.value.constraint == "swing_torque" and e.value.units == "N m" and e.value.margin < 0
-    sw = next(c for c in e.value.evaluation.constraints if c.name == "swing_torque")
-    assert sw.limit == pytest.approx(2.7) and sw.value > 2.7  # [N m] the whole of Solo8's motors
+    res = design_springs("solo8", speeds, MU, settings=DesignSettings(swing_clearance=0.01, swing_torque_fraction=1.0),
+                         reference=False)
+    sw = next(c for c in res.evaluation.constraints if c.name == "swing_torque")
+    assert res.evaluation.feasible and sw.limit == pytest.approx(2.7)  # [N m] the whole of Solo8's motors
+    assert sw.value > 0.8 * 2.7 and res.evaluation.binding.name == "swing_torque"

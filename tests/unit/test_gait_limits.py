@@ -49,9 +49,10 @@ def test_attack_torque_matches_the_potential_and_binds_at_the_trots_top_energies
     by_name = {e: {c.name: c for c in cons} for e, cons in rows.items()}
     assert by_name[14.0]["spring_torque"].satisfied  # 8.9 N m
     assert not by_name[20.0]["spring_torque"].satisfied  # 12.6 N m: the hind hips cannot hold the attack
-    assert min(by_name[20.0].values(), key=lambda c: c.normalized).name == "spring_torque"
-    # what else binds there is a torque too: the swing pair held short (8.0 N m against 0.8 τ_max)
-    assert {n for n, c in by_name[20.0].items() if not c.satisfied} <= {"spring_torque", "swing_torque"}
+    # the flown swing binds first: the pair shortened and extending to the attack configuration needs more
+    # than 0.8 τ_max; every violated constraint there is a torque
+    assert min(by_name[20.0].values(), key=lambda c: c.normalized).name == "swing_torque"
+    assert {n for n, c in by_name[20.0].items() if not c.satisfied} == {"spring_torque", "swing_torque"}
 
 
 def test_the_pronk_stays_inside_every_limit_up_to_20_j(setup):
@@ -61,7 +62,8 @@ def test_the_pronk_stays_inside_every_limit_up_to_20_j(setup):
 
 
 def test_the_range_limits_table_of_the_docs():
-    """``python docs/range/make_limits.py`` (the README's command; docs/range.md's table) marks the trot from 16 J."""
+    """``python docs/range/make_limits.py`` (the README's command; docs/range.md's table) marks the trot from 14 J
+    (the flown swing's torque past 0.8 τ_max) and the pronk at 19 J."""
     import subprocess
     import sys
     from pathlib import Path
@@ -72,4 +74,4 @@ def test_the_range_limits_table_of_the_docs():
     rows = [r.split("|") for r in out.splitlines() if r.startswith(("| trot", "| pronk"))]
     assert len(rows) == 24  # 9.5 J and every integer energy 10-20 J, both gaits
     violated = {(r[1].strip(), float(r[2])) for r in rows if "violated" in r[-2]}
-    assert violated == {("trot", e) for e in (16.0, 17.0, 18.0, 19.0, 20.0)}
+    assert violated == {("trot", e) for e in (14.0, 15.0, 16.0, 17.0, 18.0, 19.0, 20.0)} | {("pronk", 19.0)}

@@ -274,7 +274,8 @@ class SwingDesign:
             raise ParameterError(f"SwingDesign.retraction_match must lie in [0, 1], got {self.retraction_match!r}")
 
 
-def stance_hip_heights(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tuple[Array, Array]:
+def stance_hip_heights(model: ReducedModel, plan: GaitPlan, n: int = 200,
+                       stance: tuple[Array, Array, Array] | None = None) -> tuple[Array, Array]:
     """Reduced-model hip heights over the planned stance (eq. 7 integrated from the touch-down state, RK4:
     :func:`wbc_modes.control.swing.path.stance_states`).
 
@@ -282,13 +283,14 @@ def stance_hip_heights(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tup
         model: The reduced model of the gait (its potential carries the trunk).
         plan: The gait plan (touch-down state, t_stance).
         n: RK4 steps over t_stance.
+        stance: ``stance_states(model, plan, n)`` if already computed.
 
     Returns:
         ``(t, z_hips)``: times (n + 1,) [s] and hind / front hip heights (n + 1, 2) [m], feet at z = 0.
     """
     from .path import stance_states
 
-    t, xs, _ = stance_states(model, plan, n)
+    t, xs, _ = stance if stance is not None else stance_states(model, plan, n)
     a = model.params.a
     z, s = xs[:, 1], np.sin(xs[:, 2])
     return t, np.stack([z - a * s, z + a * s], axis=-1)
@@ -323,7 +325,8 @@ def clearance_length(z_hip_red: float, alpha: float, clearance: float) -> float:
 
 
 def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: SwingGeometry, gait: str = "trot",
-                             design: SwingDesign | None = None) -> SwingSettings:
+                             design: SwingDesign | None = None,
+                             stance: tuple[Array, Array, Array] | None = None) -> SwingSettings:
     """The swing settings of one energy from its plan and the robot (see the module docstring).
 
     Args:
@@ -332,6 +335,7 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
         geometry: The robot's legs.
         gait: ``"trot"`` or ``"pronk"``.
         design: The chosen clearance, damping and factors (default :class:`SwingDesign`).
+        stance: ``stance_states(model, plan)`` if already computed (the trot's hip heights).
 
     Raises:
         ParameterError: an unknown gait.
@@ -344,7 +348,7 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
     lo = abs(geometry.l1 - geometry.l2) + d.min_length_margin
     z_to = float(plan.x_b_takeoff[1])
     if gait == "trot":
-        _, zh = stance_hip_heights(model, plan)
+        _, zh = stance_hip_heights(model, plan, stance=stance)
         sweep = clearance_length(float(np.min(zh)), 0.0, c)
         T = plan.t_stance
     else:  # all legs swing within the flight, hips at ≈ the take-off height

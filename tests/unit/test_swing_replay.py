@@ -1,0 +1,67 @@
+"""wbc_modes.control.swing.replay: the swing the controller flies, replayed on a plan (the design's swing check)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbc_modes.control.swing.design import SwingDesign, SwingGeometry, swing_settings_from_plan
+from wbc_modes.control.swing.path import stance_states
+from wbc_modes.control.swing.replay import flown_swing
+from wbc_modes.errors import ParameterError
+from wbc_modes.gaits import paper_library
+from wbc_modes.robot.model import RobotModel
+from wbc_modes.robot.springs import JointSprings
+
+
+@pytest.fixture(scope="module")
+def setup():
+    robot = RobotModel("elastic_quadruped")
+    return robot, JointSprings(robot.desc, mode="exact"), paper_library(0.8), SwingGeometry.of(robot)
+
+
+def test_the_trot_swing_follows_the_controllers_schedule_over_one_stride(setup):
+    """Retract from lift-off, sweep from the other pair's touch-down, attack from its take-off; the whole swing is
+    t_stance + 2 t_flight long; the pair's spring torques are the robot's springs at the targets; under the other
+    pair's stance the feet clear the ground by the design's c; the last target is the attack configuration."""
+    robot, springs, lib, geo = setup
+    gm = lib["trot"]
+    plan = gm.planner.touchdown(12.0)
+    st = swing_settings_from_plan(plan, gm.model, geo, "trot", SwingDesign())
+    fs = flown_swing(robot, springs, gm.model, plan, st, "trot")
+    T = plan.t_stance + 2 * plan.t_flight
+    assert fs.t[-1] == pytest.approx(T, abs=1e-3) and len(fs.t) == len(fs.mode) == fs.q.shape[0]
+    first = {m: fs.t[[i for i, x in enumerate(fs.mode) if x == m][0]] for m in ("retract", "sweep", "attack")}
+    assert first["retract"] == 0.0
+    assert first["sweep"] == pytest.approx(plan.t_flight, abs=1.5e-3)
+    assert first["attack"] == pytest.approx(plan.t_flight + plan.t_stance, abs=1.5e-3)
+    sweep = np.array([m == "sweep" for m in fs.mode])
+    assert np.all(np.abs(fs.clearance[sweep][-50:] - 0.02) < 1e-3)  # held at c once the sweep has settled
+    np.testing.assert_allclose(fs.r[-1], [plan.r_atk, plan.r_atk], atol=1e-6)
+    names = list(robot.desc.leg_names)
+    cols = [2 * names.index(fs.legs[0]), 2 * names.index(fs.legs[0]) + 1, 2 * names.index(fs.legs[1]),
+            2 * names.index(fs.legs[1]) + 1]
+    q8 = np.array(robot.desc.q_fix_joints(), dtype=np.float64)
+    q8[cols] = fs.q[-1]
+    np.testing.assert_allclose(fs.tau_spring[-1], springs.torques(q8)[cols], atol=1e-12)
+    np.testing.assert_allclose(fs.ratio, np.abs(fs.tau_spring) / 10.0)
+    same = flown_swing(robot, springs, gm.model, plan, st, "trot", stance=stance_states(gm.model, plan))
+    np.testing.assert_array_equal(same.q, fs.q)  # precomputed stance states: the same replay
+    m = fs.shortened(float(plan.r_atk))
+    assert m.shape == fs.ratio.shape and m.any() and not m[0].any() and not m[-1].any()
+    ratio, k, j = fs.worst_shortened(float(plan.r_atk))
+    assert ratio == pytest.approx(fs.ratio[m].max()) and m[k, j]
+
+
+def test_the_pronk_swings_within_its_flight_and_bad_requests_are_refused(setup):
+    robot, springs, lib, geo = setup
+    gm = lib["pronk"]
+    plan = gm.planner.touchdown(14.0)
+    st = swing_settings_from_plan(plan, gm.model, geo, "pronk", SwingDesign())
+    fs = flown_swing(robot, springs, gm.model, plan, st, "pronk")
+    assert fs.t[-1] == pytest.approx(plan.t_flight, abs=1e-3)
+    assert fs.mode[0] == "sweep" and fs.mode[-1] == "attack"  # extended by the pronk's extension rule
+    with pytest.raises(ParameterError, match="gait"):
+        flown_swing(robot, springs, gm.model, plan, st, "gallop")
+    with pytest.raises(ParameterError, match="dt"):
+        flown_swing(robot, springs, gm.model, plan, st, "pronk", dt=0.0)
