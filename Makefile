@@ -39,7 +39,7 @@ robustness: $(STAMP)
 # The swing's energy bound beside the measured elastic / rigid runs and figures (docs/efficiency.md, stamped with
 # its commit): ≈ 15 min on 2 cores.
 efficiency: $(STAMP)
-	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --run-energies 10 12 --figures
+	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --run-energies 10 12 14 --figures
 
 clean:
 	rm -rf $(VENV) logs/* .pytest_cache

@@ -21,6 +21,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
@@ -252,7 +253,7 @@ def _reduced_model(d: Any, where: str) -> dict[str, float]:
 
 def _gait_block(d: Any, where: str) -> dict[str, Any]:
     """The optional ``gait`` block (see :class:`RobotDescription`), validated."""
-    keys = {"energy_range", "default_energy", "ramp_per_stride", "start_height"}
+    keys = {"energy_range", "default_energy", "ramp_per_stride", "start_height", "swing_hold"}
     if not isinstance(d, Mapping):
         raise RobotDescriptionError(f"{where}: gait must be an object with keys {sorted(keys)}, got {d!r}")
     unknown = sorted(set(d) - keys)
@@ -270,6 +271,10 @@ def _gait_block(d: Any, where: str) -> dict[str, Any]:
     for k in ("default_energy", "ramp_per_stride", "start_height"):
         if k in d:
             out[k] = _finite_positive(d[k], f"{where} gait.{k}")
+    if "swing_hold" in d:
+        if d["swing_hold"] not in ("attack", "least_torque"):
+            raise RobotDescriptionError(f"{where}: gait.swing_hold must be 'attack' or 'least_torque', got {d['swing_hold']!r}")
+        out["swing_hold"] = str(d["swing_hold"])
     if "default_energy" in out and "energy_range" in out:
         lo, hi = out["energy_range"]
         if not lo <= out["default_energy"] <= hi:
@@ -325,30 +330,52 @@ PLANAR_BASE_XML = """
 """
 
 
-def planar_wrapper_urdf(source: Path, trunk: str, package_root: Path) -> str:
+ZERO_INERTIAL = ('<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0"/>'
+                 '<inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.0" iyz="0.0" izz="0.0"/></inertial>')
+
+
+def planar_wrapper_urdf(source: Path, trunk: str, package_root: Path, locked: tuple[str, ...] = ()) -> str:
     """Text of ``source`` with the planar base prepended and ``package://`` mesh paths made absolute.
 
     The wrapped robot's root link ``trunk`` becomes the child of ``base_pitch``; ``package_root`` is the
-    folder that ``package://example-robot-data/robots/`` points to.
+    folder that ``package://example-robot-data/robots/`` points to.  The joints named in ``locked`` become
+    fixed (e.g. A1's hip abduction: its legs then move in the sagittal plane), and a link without an
+    ``<inertial>`` gets an explicit zero one (PyBullet gives such a link 1 kg).
+
+    Raises:
+        RobotDescriptionError: no robot / link element, or a locked joint that is not a revolute joint of the file.
     """
     text = source.read_text()
     text = text.replace("package://example-robot-data/robots/", str(package_root) + "/")
+    for name in locked:
+        pat = re.compile(r'(<joint\s+name="' + re.escape(name) + r'"\s+type=")(revolute|continuous)(")')
+        text, n = pat.subn(r"\g<1>fixed\g<3>", text)
+        if n != 1:
+            raise RobotDescriptionError(f"{source}: no revolute joint {name!r} to lock")
+    text = re.sub(r"(<link\s+name=\"[^\"]*\"\s*>)((?:(?!</link>).)*?)(</link>)",
+                  lambda m: m.group(0) if "<inertial" in m.group(2) else m.group(1) + ZERO_INERTIAL + m.group(2)
+                  + m.group(3), text, flags=re.S)
     head, sep, tail = text.partition("<link ")
     if not sep or "<robot" not in head:
         raise RobotDescriptionError(f"{source}: no <robot> / <link> element found")
     return head + PLANAR_BASE_XML.format(trunk=trunk).lstrip("\n") + "  " + sep + tail
 
 
-def _solo8_urdf(directory: Path, d: Mapping[str, Any]) -> Path:
+def _wrapped_urdf(directory: Path, d: Mapping[str, Any]) -> Path:
+    """The planar wrapper of an example-robot-data URDF (``urdf_source``), content-addressed in the cache."""
     src_dir = example_robot_data_dir()
-    rel = str(_require(d, "urdf_source", str(directory / "description.json"))).split(":", 1)[1]
-    text = planar_wrapper_urdf(src_dir / rel, str(d["trunk_frame"]), src_dir)
+    where = str(directory / "description.json")
+    rel = str(_require(d, "urdf_source", where)).split(":", 1)[1]
+    locked = d.get("locked_joints", [])
+    if not isinstance(locked, list) or not all(isinstance(j, str) for j in locked):
+        raise RobotDescriptionError(f"{where}: locked_joints must be a list of joint names, got {locked!r}")
+    text = planar_wrapper_urdf(src_dir / rel, str(_require(d, "trunk_frame", where)), src_dir, tuple(locked))
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
     from wbc_modes.modes import default_cache_dir
 
     cache = default_cache_dir() / "urdf"  # the project's one cache folder ($WBC_MODES_CACHE)
     cache.mkdir(parents=True, exist_ok=True)
-    path = cache / f"solo8_planar_{digest}.urdf"
+    path = cache / f"{re.sub(r'[^A-Za-z0-9_]', '_', str(d.get('name', 'robot')))}_planar_{digest}.urdf"
     if not path.exists():
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(text)
@@ -409,7 +436,7 @@ def load(robot: str | os.PathLike[str]) -> RobotDescription:
     if "urdf" in d:
         urdf = directory / str(d["urdf"])
     elif str(d.get("urdf_source", "")).startswith("example-robot-data:"):
-        urdf = _solo8_urdf(directory, d)
+        urdf = _wrapped_urdf(directory, d)
     else:
         raise RobotDescriptionError(f"{file}: needs 'urdf' or 'urdf_source'")
     if not urdf.is_file():

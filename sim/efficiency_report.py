@@ -29,7 +29,7 @@ from wbc_modes.errors import WbcModesError
 from wbc_modes.gaits import paper_library
 from wbc_modes.robot.model import RobotModel
 
-__all__ = ["bound_rows", "main", "provenance", "write_report"]
+__all__ = ["bound_rows", "main", "provenance", "run_rows", "write_report"]
 
 
 def provenance() -> dict[str, str]:
@@ -109,6 +109,18 @@ def measured_runs(energies: list[float], out_dir: Path, duration: float = 10.0) 
     return paths
 
 
+def run_rows(runs: list[Path]) -> list[dict[str, Any]]:
+    """One row per robot of each run summary: ``{"run": stem, "robot": "elastic"|"rigid", <_RUN_KEYS>}``."""
+    out = []
+    for p in runs:
+        d = json.loads(p.read_text())
+        b = d.get("baseline_no_springs") or {}
+        for label, src in (("elastic", d), ("rigid", b)):
+            if src:
+                out.append({"run": p.stem, "robot": label, **{k: src.get(k) for k, _ in _RUN_KEYS}})
+    return out
+
+
 def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp: dict[str, str],
                  figures: list[Path] | None = None, bound_stamp: dict[str, str] | None = None) -> None:
     """``out`` (markdown) and ``out.with_suffix('.json')`` from the bound rows, the run summaries and figures
@@ -143,19 +155,13 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
               f"flight pitch from the legs' reaction ≤ {pm:g}°, R = 0.3 Ω, k_t = 0.225 N m/A, joint friction "
               "0.025 N m s/rad; the stance compensation (the stance hips' copper for the swing legs' reaction moment) "
               "is counted in stance by the runs and is not in the electrical column.", ""]
-    run_rows = []
-    if runs:
+    measured = run_rows(runs)
+    if measured:
         lines += ["## Measured runs (elastic, and the rigid baseline of the same run)", "",
                   "| run | robot | " + " | ".join(k[1] for k in _RUN_KEYS) + " |",
                   "|---|---|" + "---|" * len(_RUN_KEYS)]
-        for p in runs:
-            d = json.loads(p.read_text())
-            b = d.get("baseline_no_springs") or {}
-            for label, src in (("elastic", d), ("rigid", b)):
-                if not src:
-                    continue
-                lines.append(f"| {p.stem} | {label} | " + " | ".join(_fmt(src.get(k)) for k, _ in _RUN_KEYS) + " |")
-                run_rows.append({"run": p.stem, "robot": label, **{k: src.get(k) for k, _ in _RUN_KEYS}})
+        for r in measured:
+            lines.append(f"| {r['run']} | {r['robot']} | " + " | ".join(_fmt(r.get(k)) for k, _ in _RUN_KEYS) + " |")
         lines.append("")
     for f in figures or []:
         rel = f.relative_to(out.parent) if f.is_relative_to(out.parent) else f
@@ -163,7 +169,7 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
     out.with_suffix(".json").write_text(json.dumps({"provenance": stamp, "bound_provenance": bs, "bound": rows,
-                                                    "runs": run_rows}, indent=1))
+                                                    "runs": measured}, indent=1))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -180,7 +186,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--run-energies", type=float, nargs="*", default=[],
                     help="run the trot at these energies (eq. 19 and the planned swing, with the rigid baseline)")
     ap.add_argument("--figures", action="store_true",
-                    help="also the motor power per leg over a stride at the first energy, eq. (19) and planned swing")
+                    help="also the motor power per leg over a stride at the first energy, eq. (19) and planned swing, "
+                         "and the cost of transport against the energy of the runs")
     a = ap.parse_args(argv)
     stamp = provenance()  # the code the numbers come from: as it is when they start
     bound_stamp = None
@@ -199,6 +206,13 @@ def main(argv: list[str] | None = None) -> int:
         figs.append(run_leg_power("trot", a.energies[0], "default", fig_dir, note=note))
         figs.append(run_leg_power("trot", a.energies[0], "default", fig_dir, controller={"swing_path": True},
                                   tag="planned_swing", note=note))
+        if runs:  # the cost of transport against the energy, with the swing's bound at the path's clearance
+            from sim.figures.energy import plot_cot_vs_energy
+
+            c = PathSettings().clearance
+            figs.append(plot_cot_vs_energy(run_rows(runs), rows, fig_dir / "fig_cot_vs_energy.png", c,
+                                           note=f"{note}; runs {', '.join(p.stem for p in runs)}; bound: swing "
+                                                f"problem at {1000 * c:.0f} mm"))
     write_report(rows, runs, a.out, stamp, figs, bound_stamp)
     return 0
 

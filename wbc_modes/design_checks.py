@@ -102,7 +102,8 @@ class DesignChecker:
         from .control.swing.design import SwingDesign, SwingGeometry
 
         self._swing_geometry = SwingGeometry.of(self.robot)  # the swing PD's leg inertia (Pinocchio)
-        self._swing_design = SwingDesign(clearance=self.settings.swing_clearance)
+        hold = self.settings.swing_hold or str(self.desc.gait.get("swing_hold", "attack"))  # what it flies
+        self._swing_design = SwingDesign(clearance=self.settings.swing_clearance, hold=hold)
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, k_alpha: float, k_r: float, r0: float, accuracy: str = "full") -> DesignEvaluation:
@@ -323,7 +324,8 @@ class DesignChecker:
         from .control.swing.replay import flown_swing
 
         stance = stance_states(model, plan) if gait == "trot" else None  # the pronk swings within its flight
-        st = swing_settings_from_plan(plan, model, self._swing_geometry, gait, self._swing_design, stance=stance)
+        st = swing_settings_from_plan(plan, model, self._swing_geometry, gait, self._swing_design, stance=stance,
+                                      springs=springs)
         fs = flown_swing(self.robot, springs, model, plan, st, gait, stance=stance)
         ratio, k, j = fs.worst_shortened(float(plan.r_atk))
         if k < 0:

@@ -27,6 +27,9 @@ class DesignSettings:
         swing_torque_fraction: The swing pair's spring torque along the swing the controller flies, while its legs
             are shortened for the clearance (:func:`~wbc_modes.control.swing.replay.flown_swing`), may use at most
             this fraction of τ_max (the rest moves the leg: eq. 19's PD).
+        swing_hold: The controller's swing hold (``SwingDesign.hold``: ``"attack"`` or ``"least_torque"``), which
+            the flown swing the design is checked on uses (``None``: the robot's, its description's
+            ``gait.swing_hold``, default ``"attack"``).
         stability_factor: f, both stability ratios must reach it (1 is the bare condition).
         min_touchdown_load: λ, per-foot F_z at touch-down as a fraction of m g / 2.
         phi_tol: Largest |φ| along the swing orbits accepted as decoupled [rad].
@@ -47,6 +50,7 @@ class DesignSettings:
     swing_clearance: float = 0.02  # [m]
     knee_clearance: float = 0.02  # [m]
     swing_torque_fraction: float = 0.8
+    swing_hold: str | None = None
     stability_factor: float = 1.5
     min_touchdown_load: float = 0.25
     phi_tol: float = 1e-6  # [rad]

@@ -1,5 +1,6 @@
-"""Energy figures (Agg backend, PNGs): motor power per leg over one stride, elastic vs rigid, and the range
-sweep (speed vs the planner's, pitch, energy error, cost of transport elastic / rigid against E^d).
+"""Energy figures (Agg backend, PNGs): motor power per leg over one stride, elastic vs rigid, the cost of transport
+against E^d (elastic with each swing, rigid, and the swing's bound), and the range sweep (speed vs the planner's,
+pitch, energy error, cost of transport elastic / rigid against E^d).
 
 Usage::
 
@@ -19,7 +20,8 @@ import numpy as np
 
 from ._save import save_figure
 
-__all__ = ["last_stride", "leg_power_data", "plot_leg_power", "plot_range", "plot_swing_costs", "run_leg_power", "swing_references"]
+__all__ = ["cot_vs_energy_data", "last_stride", "leg_power_data", "plot_cot_vs_energy", "plot_leg_power", "plot_range",
+           "plot_swing_costs", "run_leg_power", "swing_references"]
 
 
 def last_stride(t: np.ndarray, stance: np.ndarray) -> tuple[int, int]:
@@ -238,3 +240,87 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 if __name__ == "__main__":  # pragma: no cover
     main()
+
+
+#: The cost-of-transport measures of :func:`plot_cot_vs_energy`: (run summary key, bound row key, label).
+COT_MEASURES = (("cost_of_transport", "cot_abs_work", "|work|"),
+                ("cost_of_transport_positive_work_joints", "cot_positive_work", "positive work per joint"),
+                ("cost_of_transport_electrical", "cot_electrical", "electrical (R = 0.3 Ω, k_t = 0.225 N m/A)"))
+
+
+def cot_vs_energy_data(runs: Sequence[Mapping[str, Any]], bound: Sequence[Mapping[str, Any]],
+                       clearance: float) -> dict[str, dict[str, np.ndarray]]:
+    """The series of :func:`plot_cot_vs_energy`, per measure (the summary key): ``E`` and the CoT of each series.
+
+    Args:
+        runs: Rows ``{"run": "trot<E>_<eq19|path>", "robot": "elastic"|"rigid", <CoT keys>}`` (the efficiency
+            report's), the rigid rows being the baselines of those runs.
+        bound: The swing-bound rows of the report (``energy``, ``clearance_m``, ``feasible``, ``cot_*``); the ones
+            at ``clearance`` [m] are plotted.
+        clearance: The bound's clearance [m].
+
+    Returns:
+        ``{measure: {"series name": (E (n,), CoT (n,)) stacked as (2, n)}}`` with the series ``elastic, eq. (19)``,
+        ``elastic, planned swing``, ``rigid`` (the eq. (19) runs' baselines) and ``swing bound`` (NaN where no
+        path is feasible), each sorted by energy.
+    """
+    def energy(stem: str) -> float:
+        return float(stem.split("_")[0].removeprefix("trot").removeprefix("pronk"))
+
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for key, bkey, _ in COT_MEASURES:
+        series: dict[str, list[tuple[float, float]]] = {"elastic, eq. (19)": [], "elastic, planned swing": [],
+                                                         "rigid": [], "swing bound": []}
+        for r in runs:
+            tag = str(r["run"]).rsplit("_", 1)[-1]
+            v = r.get(key)
+            if v is None:
+                continue
+            if r["robot"] == "elastic":
+                name = {"eq19": "elastic, eq. (19)", "path": "elastic, planned swing"}.get(tag)
+            else:
+                name = "rigid" if tag == "eq19" else None
+            if name is not None:
+                series[name].append((energy(str(r["run"])), float(v)))
+        for b in bound:
+            if abs(float(b["clearance_m"]) - clearance) < 1e-9:
+                v = b.get(bkey) if b.get("feasible") else None
+                series["swing bound"].append((float(b["energy"]), float(v) if v is not None else np.nan))
+        out[key] = {n: np.array(sorted(v)).T.reshape(2, -1) for n, v in series.items()}
+    return out
+
+
+def plot_cot_vs_energy(runs: Sequence[Mapping[str, Any]], bound: Sequence[Mapping[str, Any]], path: str | Path,
+                       clearance: float = 0.015, note: str = "") -> Path:
+    """Cost of transport against E^d (trot): elastic with eq. (19)'s swing and with the planned one, rigid, and the
+    swing's bound at ``clearance`` (the swing alone: the least cost of a pair's swing within the path family,
+    :mod:`wbc_modes.control.swing.path`), one panel per measure (:data:`COT_MEASURES`).
+
+    Args:
+        runs, bound: The efficiency report's rows (:func:`cot_vs_energy_data`).
+        path: PNG to write.
+        clearance: The bound's clearance [m].
+        note: The commit and settings that made the numbers (printed under the title).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = cot_vs_energy_data(runs, bound, clearance)
+    style = {"elastic, eq. (19)": ("o-", "C0"), "elastic, planned swing": ("^-", "C1"), "rigid": ("s--", "C2"),
+             "swing bound": ("x:", "k")}
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for ax, (key, _, label) in zip(axes, COT_MEASURES):
+        for name, (fmt, color) in style.items():
+            E, c = data[key][name]
+            if E.size:
+                lab = f"{name} ({1000 * clearance:.0f} mm, swing only)" if name == "swing bound" else name
+                ax.plot(E, c, fmt, color=color, label=lab)
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("E^d [J]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("cost of transport")
+    axes[0].legend(fontsize=7)
+    title = "trot: cost of transport against the energy, elastic and rigid"
+    return save_figure(fig, path, title + (f"\n{note}" if note else ""))

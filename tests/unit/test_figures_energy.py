@@ -48,3 +48,30 @@ def test_pngs_are_written(tmp_path):
              "baseline_no_springs": {"cost_of_transport": 0.8}} for g in ("trot", "pronk") for e in (10.0, 12.0, 14.0)]
     q = plot_range(rows, tmp_path / "range.png")
     assert q.stat().st_size > 10_000
+
+
+def test_the_cot_against_energy_figure_plots_each_run_its_baseline_and_the_bound(tmp_path):
+    """Each elastic run at its energy under its swing, the eq. (19) runs' rigid baselines, the swing bound at the
+    chosen clearance only (NaN where infeasible), sorted by energy; the PNG is written."""
+    from sim.figures.energy import COT_MEASURES, cot_vs_energy_data, plot_cot_vs_energy
+
+    runs = [{"run": "trot12_eq19", "robot": "elastic", "cost_of_transport": 1.0, "cost_of_transport_electrical": 8.0},
+            {"run": "trot12_eq19", "robot": "rigid", "cost_of_transport": 0.7, "cost_of_transport_electrical": 3.0},
+            {"run": "trot10_eq19", "robot": "elastic", "cost_of_transport": 1.2, "cost_of_transport_electrical": 8.2},
+            {"run": "trot10_eq19", "robot": "rigid", "cost_of_transport": 0.74, "cost_of_transport_electrical": 3.1},
+            {"run": "trot10_path", "robot": "elastic", "cost_of_transport": 1.3, "cost_of_transport_electrical": 5.7},
+            {"run": "trot10_path", "robot": "rigid", "cost_of_transport": 0.75, "cost_of_transport_electrical": 3.2}]
+    bound = [{"energy": 12.0, "clearance_m": 0.015, "feasible": False},
+             {"energy": 10.0, "clearance_m": 0.015, "feasible": True, "cot_abs_work": 0.9, "cot_electrical": 5.5},
+             {"energy": 10.0, "clearance_m": 0.005, "feasible": True, "cot_abs_work": 0.7, "cot_electrical": 4.0}]
+    d = cot_vs_energy_data(runs, bound, 0.015)
+    assert set(d) == {k for k, _, _ in COT_MEASURES}
+    w = d["cost_of_transport"]
+    np.testing.assert_array_equal(w["elastic, eq. (19)"], [[10.0, 12.0], [1.2, 1.0]])
+    np.testing.assert_array_equal(w["rigid"], [[10.0, 12.0], [0.74, 0.7]])  # the eq. (19) runs' baselines
+    np.testing.assert_array_equal(w["elastic, planned swing"], [[10.0], [1.3]])
+    np.testing.assert_array_equal(w["swing bound"], [[10.0, 12.0], [0.9, np.nan]])
+    assert d["cost_of_transport_electrical"]["swing bound"][1, 0] == 5.5
+    assert d["cost_of_transport_positive_work_joints"]["elastic, eq. (19)"].size == 0  # not in the rows
+    png = plot_cot_vs_energy(runs, bound, tmp_path / "cot.png", 0.015, note="commit test")
+    assert png.stat().st_size > 10_000

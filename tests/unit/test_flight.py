@@ -253,3 +253,27 @@ def test_late_ends_of_a_touching_down_group():
     assert late_ends([0.0, 0.0, 20.0, 0.0], pronk, front, 5.0) == (False, True)  # a hind foot down: front late
     assert late_ends([20.0, 0.0, 20.0, 0.0], pronk, front, 5.0) == (False, False)
 
+
+
+def test_a_hold_angle_replaces_the_retract_and_sweep_angles():
+    """``hold_angle``: retracting and sweeping legs aim at that world angle ahead of the hip (the attack angle's
+    side: mirrored walking towards -x), at the ground-following length; attack and stance legs are unchanged."""
+    fc = make(clearance=0.02, hold_angle=0.3)
+    fc.schedule.set([0], "stance", 0.0)
+    fc.schedule.set([1], "retract", 0.0)
+    fc.schedule.set([2], "sweep", 0.0)
+    fc.schedule.set([3], "attack", 0.0)
+    q = Q_FIX.copy()
+    hips = [0.16] * 4
+    for sign in (1.0, -1.0):
+        p_atk = np.array([0.25 * sign, 0.20, 0.25 * sign, 0.20])
+        tg = fc.targets(q, p_atk, phi=0.05, hip_heights=hips)
+        assert tg.beta[1] == pytest.approx(0.3 * sign - 0.05) and tg.beta[2] == pytest.approx(0.3 * sign - 0.05)
+        assert tg.beta[3] == pytest.approx(0.25 * sign - 0.05) and tg.r[3] == pytest.approx(0.20)
+    fixed = make(hold_angle=0.3)  # the fixed lengths: at the sweep length
+    fixed.schedule.set([1], "retract", 0.0)
+    tg = fixed.targets(q, np.array([0.25, 0.2, 0.25, 0.2]), phi=0.0)
+    assert tg.beta[1] == pytest.approx(0.3) and tg.r[1] == pytest.approx(fixed.settings.sweep_length)
+    for bad in (-0.1, 2.0, math.nan):
+        with pytest.raises(ParameterError, match="hold_angle"):
+            SwingSettings(hold_angle=bad)

@@ -168,3 +168,40 @@ def test_solo8_through_the_same_interface():
     # mesh paths were made absolute and exist
     meshes = [m.get("filename") for m in root.iter("mesh")]
     assert meshes and all(Path(m).is_file() for m in meshes)
+
+
+def test_an_example_robot_data_robot_with_locked_joints_loads_in_the_plane():
+    """``locked_joints`` (A1's hip abduction): the wrapper fixes them, so the planar model has the base and the
+    eight sagittal joints; a link without an ``<inertial>`` (A1's root ``base``) gets an explicit zero one, so
+    PyBullet's mass is the URDF's (it gives such a link 1 kg) and equals Pinocchio's; a joint to lock that the
+    file does not have is named."""
+    import json
+
+    import pybullet as p
+
+    from wbc_modes.robot.model import RobotModel
+
+    fix = Path(__file__).resolve().parents[1] / "fixtures" / "a1_planar"
+    desc = robots.load(str(fix))
+    robot = RobotModel(desc)
+    names = [robot.model.names[i] for i in range(1, robot.model.njoints)]
+    assert names[:3] == ["base_x", "base_z", "base_pitch"] and len(names) == 11
+    assert not any("hip_joint" in n for n in names)
+    mass = sum(robot.model.inertias[i].mass for i in range(robot.model.njoints))
+    assert mass == pytest.approx(desc.total_mass, abs=1e-9)
+    cid = p.connect(p.DIRECT)
+    try:
+        body = p.loadURDF(desc.urdf, useFixedBase=True, physicsClientId=cid)
+        pb = sum(p.getDynamicsInfo(body, j, physicsClientId=cid)[0] for j in range(-1, p.getNumJoints(body, physicsClientId=cid)))
+    finally:
+        p.disconnect(cid)
+    assert pb == pytest.approx(mass, abs=1e-9)
+    assert all(robot.legs[n].lengths == pytest.approx((0.2, 0.2)) for n in desc.leg_names)
+    bad = json.loads((fix / "description.json").read_text())
+    bad["locked_joints"] = ["FL_hip_joint", "FL_ankle_joint"]
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "description.json").write_text(json.dumps(bad))
+        with pytest.raises(robots.RobotDescriptionError, match="FL_ankle_joint"):
+            robots.load(tmp)

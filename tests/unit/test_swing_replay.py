@@ -65,3 +65,62 @@ def test_the_pronk_swings_within_its_flight_and_bad_requests_are_refused(setup):
         flown_swing(robot, springs, gm.model, plan, st, "gallop")
     with pytest.raises(ParameterError, match="dt"):
         flown_swing(robot, springs, gm.model, plan, st, "pronk", dt=0.0)
+
+
+def test_the_least_torque_hold_is_the_cheapest_static_hold_and_the_flown_swing_aims_at_it(setup):
+    """``SwingDesign(hold="least_torque")``: the hold angle is the grid's argmin of the shortened pair's static
+    spring torque at the lowest hip height (checked against a finer brute force), retracting and sweeping legs aim
+    at it (ahead of the hip), and the replayed sweep holds it at the clearance length."""
+    import math
+
+    from wbc_modes.control.swing.design import least_torque_hold_angle, stance_hip_heights
+
+    robot, springs, lib, geo = setup
+    gm = lib["trot"]
+    plan = gm.planner.touchdown(14.0)
+    z = float(stance_hip_heights(gm.model, plan)[1].min())
+    lo, hi = abs(geo.l1 - geo.l2) + 0.02, float(plan.r_atk)  # the design's commanded lengths
+
+    def cost(a: float) -> float:
+        r = float(np.clip((z - 0.02) / math.cos(a), lo, hi))
+        pair = springs.pairs[0]
+        return float(np.max(np.abs(pair.torques_exact(pair.configuration(np.array([a, r, a, r])))))) / 10.0
+
+    a_max = min(2.0 * abs(float(plan.alpha_atk)), 1.2)
+    a = least_torque_hold_angle(z, 0.02, springs, 10.0, (lo, hi), a_max)
+    fine = min(cost(x) for x in np.linspace(0.0, a_max, 601))
+    assert cost(a) <= fine + 0.01 and cost(a) < cost(abs(float(plan.alpha_atk))) and 0.0 < a < a_max
+    st = swing_settings_from_plan(plan, gm.model, geo, "trot", SwingDesign(hold="least_torque"), springs=springs)
+    assert st.hold_angle == pytest.approx(a)
+    assert swing_settings_from_plan(plan, gm.model, geo, "trot", SwingDesign()).hold_angle is None
+    fs = flown_swing(robot, springs, gm.model, plan, st, "trot")
+    sweep = np.array([m == "sweep" for m in fs.mode])
+    phi = plan.x_b[2]  # the sweep ends at the hold angle (world frame ≈ trunk frame: the stance barely pitches)
+    np.testing.assert_allclose(fs.beta[sweep][-1], [st.hold_angle, st.hold_angle], atol=0.02 + abs(float(phi)))
+    with pytest.raises(ParameterError, match="springs"):
+        swing_settings_from_plan(plan, gm.model, geo, "trot", SwingDesign(hold="least_torque"))
+    with pytest.raises(ParameterError, match="hold"):
+        SwingDesign(hold="tilted")
+
+
+def test_a_robot_description_chooses_its_swing_hold_for_the_controller_and_the_design_tool(tmp_path):
+    """``gait.swing_hold`` in a description: the preset made for the robot flies it, the design tool checks it."""
+    import json
+
+    import robots
+    from wbc_modes.control.presets import preset
+    from wbc_modes.design_checks import DesignChecker
+    from wbc_modes.errors import RobotDescriptionError
+
+    src = json.loads((robots.HERE / "elastic_quadruped" / "description.json").read_text())
+    src["urdf"] = str(robots.HERE / "elastic_quadruped" / src["urdf"])
+    src.setdefault("gait", {})["swing_hold"] = "least_torque"
+    (tmp_path / "description.json").write_text(json.dumps(src))
+    robot = RobotModel(robots.load(str(tmp_path)))
+    assert preset("trot", robot=robot).swing_schedule.design.hold == "least_torque"
+    assert preset("trot", robot=RobotModel("elastic_quadruped")).swing_schedule.design.hold == "attack"
+    assert DesignChecker(robot, (0.5, 1.0))._swing_design.hold == "least_torque"
+    src["gait"]["swing_hold"] = "sideways"
+    (tmp_path / "description.json").write_text(json.dumps(src))
+    with pytest.raises(RobotDescriptionError, match="swing_hold"):
+        robots.load(str(tmp_path))

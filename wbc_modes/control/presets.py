@@ -206,8 +206,14 @@ class PhysicsSwingSchedule:
                 self._geometry = SwingGeometry.of(self._robot if self._robot is not None  # type: ignore[arg-type]
                                                   else RobotModel("elastic_quadruped"))
             gm = self._lib[self.gait]  # type: ignore[index]
+            springs = None
+            if self.design.hold == "least_torque":  # the robot's springs set the hold angle
+                from ..robot.springs import JointSprings
+
+                desc = getattr(self._robot, "desc", None)
+                springs = JointSprings(desc if desc is not None else RobotModel("elastic_quadruped").desc)
             s = swing_settings_from_plan(gm.planner.touchdown(key), gm.model, self._geometry, self.gait,  # type: ignore[arg-type]
-                                         self.design)
+                                         self.design, springs=springs)
             self._cache[key] = replace(s, **self.overrides)
         return self._cache[key]
 
@@ -336,7 +342,8 @@ PAPER_WEIGHT = 4.53 * 9.81
 
 
 def for_robot(settings: ControllerSettings, robot: object) -> ControllerSettings:
-    """``settings`` (measured on the paper's robot) scaled to another robot's weight: the contact threshold δ_z
+    """``settings`` (measured on the paper's robot) made for another robot: its swing hold (its description's
+    ``gait.swing_hold``, :class:`~wbc_modes.control.swing.design.SwingDesign` ``hold``) and its weight: the contact threshold δ_z
     and the QP's normal-force bounds are forces that the presets set against the paper robot's weight
     (:data:`PAPER_WEIGHT`; δ_z = 5 N is 11 % of it), so they scale by ``m g / PAPER_WEIGHT`` (≈ 1 for the
     paper's robot: its URDF's 4.53 kg).  Times, gains in 1/s², angles and lengths stay.
@@ -345,6 +352,12 @@ def for_robot(settings: ControllerSettings, robot: object) -> ControllerSettings
         settings: Controller settings.
         robot: A :class:`~wbc_modes.robot.model.RobotModel` (its total mass and gravity).
     """
+    hold = getattr(getattr(robot, "desc", None), "gait", {}).get("swing_hold")
+    sched = settings.swing_schedule
+    if hold is not None and isinstance(sched, PhysicsSwingSchedule) and sched.design.hold != hold:
+        settings = replace(settings, swing_schedule=PhysicsSwingSchedule(  # the robot's swing hold
+            sched.gait, replace(sched.design, hold=hold), sched.mu, sched.overrides, robot=sched._robot,
+            gaits=sched._lib))
     scale = float(robot.total_mass) * float(robot.gravity_acc) / PAPER_WEIGHT  # type: ignore[attr-defined]
     if abs(scale - 1.0) < 1e-9:
         return settings

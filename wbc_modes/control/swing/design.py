@@ -125,6 +125,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ...gait_plan import GaitPlan
     from ...reduced.model import ReducedModel
     from ...robot.model import RobotModel
+    from ...robot.springs import JointSprings
 
 __all__ = [
     "DEFAULT_CLEARANCE",
@@ -134,6 +135,7 @@ __all__ = [
     "SwingGeometry",
     "clearance_length",
     "damping_bound",
+    "least_torque_hold_angle",
     "stance_hip_heights",
     "swing_settings_from_plan",
 ]
@@ -237,6 +239,11 @@ class SwingDesign:
             tuck / sweep lengths (which then remain the fallback).
         predict_hips: With ``follow_ground``: the lengths clear the ground from where the descending hips will be
             one PD response time 1/ω_n ahead (``SwingSettings.clearance_lead_time``), not from where they are.
+        hold: Trot: the angle the retracting and sweeping legs aim at (``SwingSettings.hold_angle``):
+            ``"attack"`` (q_fix's on lift-off, then the attack angle: eq. (19)'s schedule) or ``"least_torque"``
+            (:func:`least_torque_hold_angle`: the angle whose static hold of the shortened pair at the lowest hip
+            height of the other pair's stance costs the motors least; the leg passes under the hip in the
+            flight after lift-off, where the hips are high).
         control_period: Δt of the controller's tick [s] (the damping bound below).
         delay_ticks: Ticks of delay the swing PD's damping must tolerate: K_v ≤ a_n I_min / Δt with
             a_n = 2 sin(π / (2 (2n + 1))) (n = 1: a = 1), the stability bound of explicit damping delayed by n
@@ -254,6 +261,7 @@ class SwingDesign:
     extend_fraction: float = 0.1
     follow_ground: bool = True
     predict_hips: bool = False
+    hold: str = "attack"
     control_period: float = 1e-3  # [s]
     delay_ticks: int = 1
 
@@ -270,6 +278,8 @@ class SwingDesign:
         if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
             raise ParameterError(f"SwingDesign.attack_fit_margin must be finite [m], got {self.attack_fit_margin!r}")
         _bools(self, "follow_ground", "predict_hips")
+        if self.hold not in ("attack", "least_torque"):
+            raise ParameterError(f"SwingDesign.hold must be 'attack' or 'least_torque', got {self.hold!r}")
         if self.retraction_match is not None and not 0.0 <= self.retraction_match <= 1.0:
             raise ParameterError(f"SwingDesign.retraction_match must lie in [0, 1], got {self.retraction_match!r}")
 
@@ -324,9 +334,39 @@ def clearance_length(z_hip_red: float, alpha: float, clearance: float) -> float:
     return (z_hip_red - clearance) / max(math.cos(alpha), 1e-6)
 
 
+def least_torque_hold_angle(z_hip: float, clearance: float, springs: JointSprings, tau_max: float,
+                            r_range: tuple[float, float], alpha_max: float, n: int = 61) -> float:
+    """The world-frame angle a ∈ [0, alpha_max] at which holding the swing pair (both legs at (a, r(a)),
+    r(a) = (z_hip − c) / cos a within ``r_range``: the longest length that clears the ground by c) costs the
+    least largest |τ_spring| / τ_max of its four joints (eq. 19 holds the springs: the motors give that torque).
+
+    A tilted leg clears the ground at a greater length, so its radial spring is compressed less, while its
+    angular spring is deflected more; the pair's closed chain couples the two legs' torques
+    (:class:`~wbc_modes.robot.springs.JointSprings`).
+
+    Args:
+        z_hip: The lowest hip height over the feet-centre ground while the pair is held [m].
+        clearance: c [m].
+        springs: The robot's springs (its first diagonal pair holds the swing).
+        tau_max: The motors' torque limit [N m].
+        r_range: ``(r_lo, r_hi)`` commanded lengths [m].
+        alpha_max: Largest angle considered [rad].
+        n: Angles sampled over [0, alpha_max].
+    """
+    pair = springs.pairs[0]
+    best, a_best = math.inf, 0.0
+    for a in np.linspace(0.0, float(alpha_max), int(n)):
+        r = float(np.clip((z_hip - clearance) / math.cos(a), r_range[0], r_range[1]))
+        ratio = float(np.max(np.abs(pair.torques_exact(pair.configuration(np.array([a, r, a, r]))))) / tau_max)
+        if ratio < best - 1e-12:
+            best, a_best = ratio, float(a)
+    return a_best
+
+
 def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: SwingGeometry, gait: str = "trot",
                              design: SwingDesign | None = None,
-                             stance: tuple[Array, Array, Array] | None = None) -> SwingSettings:
+                             stance: tuple[Array, Array, Array] | None = None,
+                             springs: JointSprings | None = None) -> SwingSettings:
     """The swing settings of one energy from its plan and the robot (see the module docstring).
 
     Args:
@@ -336,9 +376,10 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
         gait: ``"trot"`` or ``"pronk"``.
         design: The chosen clearance, damping and factors (default :class:`SwingDesign`).
         stance: ``stance_states(model, plan)`` if already computed (the trot's hip heights).
+        springs: The robot's springs (needed by ``design.hold = "least_torque"``).
 
     Raises:
-        ParameterError: an unknown gait.
+        ParameterError: an unknown gait, or ``hold = "least_torque"`` without springs.
     """
     d = design if design is not None else SwingDesign()
     if gait not in ("trot", "pronk"):
@@ -347,10 +388,16 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
     r_atk, a_atk = float(plan.r_atk), abs(float(plan.alpha_atk))
     lo = abs(geometry.l1 - geometry.l2) + d.min_length_margin
     z_to = float(plan.x_b_takeoff[1])
+    hold_angle = None
     if gait == "trot":
         _, zh = stance_hip_heights(model, plan, stance=stance)
         sweep = clearance_length(float(np.min(zh)), 0.0, c)
         T = plan.t_stance
+        if d.hold == "least_torque":
+            if springs is None:
+                raise ParameterError("SwingDesign(hold='least_torque') needs the robot's springs")
+            hold_angle = least_torque_hold_angle(float(np.min(zh)), c, springs, geometry.tau_max, (lo, r_atk),
+                                                 min(2.0 * a_atk, 1.2))
     else:  # all legs swing within the flight, hips at ≈ the take-off height
         sweep = clearance_length(z_to, 0.0, c)
         T = plan.t_flight
@@ -375,4 +422,5 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
                          retraction_max=ret_max, target_rate=rate,
                          clearance=c if d.follow_ground else None,
                          clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
+                         hold_angle=hold_angle,
                          **kw)  # type: ignore[arg-type]

@@ -294,6 +294,7 @@ class FlightController:
         qd = list(ql)
         modes = self.schedule.mode
         clear = st.clearance if hip_heights is not None else None
+        h_ang = st.hold_angle
         r_lo = abs(self.l1 - self.l2) + 0.02
         for i in range(4):
             mode = modes[i]
@@ -307,6 +308,9 @@ class FlightController:
                 r_clear = min(max(r_c, r_lo), r_a)
                 if up > 0.0 and hold is not None and hold[i]:
                     rl[i] = r_clear  # blocked (a riser, a bump): keep the angle, lift, then swing on
+                elif h_ang is not None:  # retract and sweep to the hold angle (ahead, in the world frame)
+                    a = pa[2] if self._front_l[i] else pa[0]
+                    bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, r_clear
                 elif mode == "retract":
                     bl[i], rl[i] = self._beta_fix_l[i], r_clear
                 else:
@@ -315,7 +319,10 @@ class FlightController:
                     bl[i], rl[i] = (a + sgn * ret) - phi, r_clear
                 qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], self._knee_l[i], self.l1, self.l2)
                 continue
-            if mode == "retract":
+            if h_ang is not None and mode != "attack":  # retract and sweep to the hold angle at the sweep length
+                a = pa[2] if self._front_l[i] else pa[0]
+                bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, st.sweep_length
+            elif mode == "retract":
                 if st.retract_to_q_fix:
                     bl[i], rl[i] = self._beta_fix_l[i], self._r_fix_l[i]
                     qd[2 * i], qd[2 * i + 1] = self._q_fix_l[2 * i], self._q_fix_l[2 * i + 1]

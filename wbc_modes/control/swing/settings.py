@@ -45,6 +45,11 @@ class SwingSettings:
         clearance_lead_time: With ``clearance``: the hip heights the lengths clear from are predicted this far
             ahead while the hips descend, ``z_hip + τ · min(ż_hip, 0)`` [s] (the PD's response time: a leg
             shortened only as the hip comes down reaches its length too late and its foot strikes the ground).
+        hold_angle: Retracting and sweeping legs aim at this world-frame angle ahead of the hip (in the direction
+            of travel) [rad] instead of q_fix's and the attack angle (``None``): a leg held shortened under the
+            other pair's stance costs the motors the springs' torque there, which depends on the angle
+            (:class:`~wbc_modes.control.swing.design.SwingDesign` ``hold="least_torque"`` picks the angle whose
+            hold costs least at the lowest hip height).
         observer_time_constant: T_o of the swing legs' disturbance observer [s] (:mod:`wbc_modes.control.observer`:
             the joint torque the model does not explain, from the whole robot's dynamics, subtracted from eq. (19)
             on swing legs with unloaded feet; 0: off).
@@ -68,6 +73,7 @@ class SwingSettings:
     extend_lead_time: float | None = None  # [s]
     clearance: float | None = None  # [m]
     clearance_lead_time: float = 0.0  # [s]
+    hold_angle: float | None = None  # [rad]
     observer_time_constant: float = 0.0  # [s]
     velocity_feedforward: bool = False
     spring_feedforward: Literal["measured", "target"] = "measured"
@@ -75,7 +81,9 @@ class SwingSettings:
     def __post_init__(self) -> None:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
         _optional_nonneg(self, "extend_lead_time")
-        _optional_nonneg(self, "clearance")
+        _optional_nonneg(self, "clearance", "hold_angle")
+        if self.hold_angle is not None and not (math.isfinite(self.hold_angle) and self.hold_angle < math.pi / 2):
+            raise ParameterError(f"SwingSettings.hold_angle must lie in [0, pi/2) [rad] or be None, got {self.hold_angle!r}")
         _bools(self, "retract_to_q_fix", "velocity_feedforward")
         _nonneg(self, "clearance_lead_time", "observer_time_constant")
         if self.spring_feedforward not in ("measured", "target"):
