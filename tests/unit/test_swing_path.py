@@ -266,3 +266,27 @@ def test_path_cache_key_carries_the_settings_the_format_and_the_numerics(robot, 
     assert ps._key(10.0, 1) != k
     monkeypatch.setattr(follower, "PATH_FORMAT", follower.PATH_FORMAT + 1)
     assert ps._key(10.0, 1) != k
+
+
+def test_a_free_arrival_frees_only_the_angles_rate_at_the_touch_down(robot, trot10):
+    """``free_arrival``: the leg still lands at its attack configuration, radially at rest, but its angle's rate at
+    the touch-down is one more free coefficient (the leg may swing through its attack angle); it needs no hold."""
+    gm, plan = trot10
+    p = gm.model.params
+    s = PathSettings(hold_fraction=0.0, free_arrival=True)
+    prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025, s)
+    held = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025,
+                         PathSettings(hold_fraction=0.0))
+    assert prob._free.size == held._free.size + 1
+    rng = np.random.default_rng(1)
+    rates = set()
+    for _ in range(3):
+        c = prob.coefficients(prob.free(prob.starts()["uniform"]) + 0.01 * rng.normal(size=prob._free.size))
+        b, r, bd, rd, _, _ = prob.polar(c)
+        np.testing.assert_allclose([b[-1], r[-1], rd[-1]], [prob.p1[0], prob.p1[1], 0.0], atol=1e-12)
+        rates.add(round(float(bd[-1]), 9))
+    assert len(rates) == 3  # the arrival rate moves with the free coefficients
+    with pytest.raises(ParameterError, match="free_arrival needs hold_fraction = 0"):
+        PathSettings(free_arrival=True)
+    with pytest.raises(ParameterError, match="free_arrival must be True or False"):
+        PathSettings(hold_fraction=0.0, free_arrival=1)  # type: ignore[arg-type]

@@ -13,14 +13,14 @@ from ..errors import ParameterError
 def _nonneg(obj: object, *names: str) -> None:
     for name in names:
         v = getattr(obj, name)
-        if not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
             raise ParameterError(f"{type(obj).__name__}.{name} must be finite and >= 0, got {v!r}")
 
 
 def _positive(obj: object, *names: str) -> None:
     for name in names:
         v = getattr(obj, name)
-        if not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
             raise ParameterError(f"{type(obj).__name__}.{name} must be finite and > 0, got {v!r}")
 
 

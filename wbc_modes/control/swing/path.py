@@ -240,7 +240,8 @@ class SwingProblem:
             self._fixed[off] = self.p0[j]
             self._fixed[off + 1] = self.p0[j] + self.pd0[j] * h / k
             self._fixed[off + self.n_c - 1] = self.p1[j]
-            self._fixed[off + self.n_c - 2] = self.p1[j] - self.pd1[j] * h / k
+            if not (s.free_arrival and j == 0):  # the angle's rate at the touch-down is free (free_arrival)
+                self._fixed[off + self.n_c - 2] = self.p1[j] - self.pd1[j] * h / k
             for m in range(self.n_hold):  # the attack configuration held over the last knot intervals
                 self._fixed[off + self.n_c - 3 - m] = self.p1[j]
         self._free = np.array([i for i in range(2 * self.n_c) if i not in self._fixed])

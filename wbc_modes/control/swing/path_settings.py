@@ -32,6 +32,9 @@ class PathSettings:
         hold_fraction: The leg reaches the attack configuration this fraction of the last flight before the
             planned touch-down and holds it (a touch-down earlier than planned then meets a leg at rest at its
             attack configuration, not one still swinging forward near the ground).
+        free_arrival: The leg angle's rate at the touch-down is free instead of 0 (needs ``hold_fraction`` 0):
+            the leg may swing through its attack angle as a pendulum released ahead of it, with the springs,
+            instead of being held there against them.
     """
 
     clearance: float | None = 0.015  # [m]
@@ -46,6 +49,7 @@ class PathSettings:
     length_margin: float = 0.02  # [m]
     max_iterations: int = 300
     hold_fraction: float = 0.5
+    free_arrival: bool = False
 
     def __post_init__(self) -> None:
         for name in ("abs_work_weight", "torque_fraction", "pitch_max", "resistance", "torque_constant",
@@ -61,5 +65,10 @@ class PathSettings:
             raise ParameterError(f"PathSettings.max_iterations must be an integer >= 1, got {self.max_iterations!r}")
         if not (isinstance(self.hold_fraction, (int, float)) and 0.0 <= self.hold_fraction < 1.0):
             raise ParameterError(f"PathSettings.hold_fraction must lie in [0, 1), got {self.hold_fraction!r}")
+        if not isinstance(self.free_arrival, bool):
+            raise ParameterError(f"PathSettings.free_arrival must be True or False, got {self.free_arrival!r}")
+        if self.free_arrival and self.hold_fraction != 0.0:
+            raise ParameterError(f"PathSettings.free_arrival needs hold_fraction = 0 (a held leg arrives at rest), "
+                                 f"got hold_fraction = {self.hold_fraction!r}")
         if self.torque_fraction > 1.0:
             raise ParameterError(f"PathSettings.torque_fraction must lie in (0, 1], got {self.torque_fraction!r}")

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import ParameterError
+from .._checks import _bools, _nonneg, _positive
 from .design import LENGTH_MARGIN
 from .sensing import late_ends
 
@@ -52,20 +53,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-
-def _finite_nonneg(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-            raise ParameterError(f"{type(obj).__name__}.{name} must be finite and >= 0, got {v!r}")
-
-
-def _bool(obj: object, *names: str) -> None:
-    for name in names:
-        v = getattr(obj, name)
-        if not isinstance(v, bool):
-            raise ParameterError(f"{type(obj).__name__}.{name} must be True or False, got {v!r}")
-
 
 class ReflexContext(NamedTuple):
     """What the reflexes are configured from at each energy (physics, not constants).
@@ -185,7 +172,7 @@ class RoughnessMarginSettings:
     factor: float = 3.0
 
     def __post_init__(self) -> None:
-        _finite_nonneg(self, "factor")
+        _nonneg(self, "factor")
 
     def build(self) -> RoughnessMargin:
         """The reflex these settings configure."""
@@ -222,7 +209,7 @@ class RoughLiftSettings:
     radii: float = 1.0
 
     def __post_init__(self) -> None:
-        _finite_nonneg(self, "radii")
+        _nonneg(self, "radii")
 
     def build(self) -> RoughLift:
         """The reflex these settings configure."""
@@ -270,8 +257,8 @@ class ScuffSettings:
     blocked_ratio: float = 1.0
 
     def __post_init__(self) -> None:
-        _finite_nonneg(self, "factor", "blocked_ratio")
-        _bool(self, "hold")
+        _nonneg(self, "factor", "blocked_ratio")
+        _bools(self, "hold")
 
     def build(self) -> ScuffReflex:
         """The reflex these settings configure."""
@@ -325,9 +312,7 @@ class LateSearchSettings:
     rate: float | None = None  # [m/s]
 
     def __post_init__(self) -> None:
-        m = self.length_margin
-        if isinstance(m, bool) or not (isinstance(m, (int, float)) and math.isfinite(m) and m > 0):
-            raise ParameterError(f"LateSearchSettings.length_margin must be finite and > 0 [m], got {m!r}")
+        _positive(self, "length_margin")
         r = self.rate
         if r is not None and (isinstance(r, bool) or not (isinstance(r, (int, float)) and r > 0 and not math.isnan(r))):
             raise ParameterError(f"LateSearchSettings.rate must be > 0 [m/s] (inf: at once) or None, got {r!r}")
