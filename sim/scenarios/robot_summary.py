@@ -46,6 +46,10 @@ unless said otherwise:
   flight — ``cost_of_transport_electrical`` (+ ``_stance``, ``_swing``, ``_flight``),
   ``cost_of_transport_positive_work_joints`` (+ ``_stance``, ``_swing``), ``cost_of_transport_flight``,
   ``swing_share``, the works in J (:data:`sim.metrics.ENERGY_KEYS`);
+* with a planned swing (``controller={"swing_path": true}``): ``swing_path_bound`` — the costs of transport of the
+  path chosen at the final E^d (:func:`wbc_modes.control.swing.bounds.path_bound`: ``electrical``, ``abs_work``,
+  ``positive_work``, ``copper``, ``max_torque``), beside the measured ``…_swing`` ones; ``None`` where the
+  energy has no feasible path (eq. (19) flies);
 * speed change: ``speed_before_switch`` (from 2 s to the switch) and ``speed_after_switch`` (from 2 s after it);
 * ``stance_duration_mean_s``; ``stance_foot_slip_mean_mm`` / ``_max_mm`` — horizontal travel of the stance feet
   from touch-down to take-off (includes the 5 mm foot sphere rolling: ≈ 4–5 mm is no slip);
@@ -207,6 +211,13 @@ class RobotSummaryMixin:
                                  self.dt, self.robot.total_mass * 9.81))
         out.update(mx.energy_accounting(xb[:, 0], log["tau_motor"][idx], log["joint_power"][idx],
                                         log["stance_joints"][idx], ~stance, self.dt, self.robot.total_mass * 9.81))
+        sched = self.ctrl.path_schedule  # the planned swing's own bound beside the measured swing cost
+        if sched is not None:
+            from wbc_modes.control.swing.bounds import path_bound
+
+            path = sched(self.ctrl.energy_target, self.ctrl.direction)
+            out["swing_path_bound"] = (None if path is None else
+                                       path_bound(path, self.ctrl.plan, self.robot.total_mass)._asdict())
         if self.energy_switch is not None:
             ts = float(self.energy_switch[0])
             t_all, x_all = log["t"], log["q"][:, 0]

@@ -29,3 +29,17 @@ def test_trot_flies_the_planned_swing(tmp_path, monkeypatch):
     assert on_path > 600  # the legs swing on their paths for most of the run
     assert np.median(err) < 0.05  # [rad]: with the path's own torque the PD acts on small errors
     assert q[1] > 0.12 and abs(q[2]) < 0.15 and q[0] > 0.5  # standing, level, moving forward
+    # the run's summary reports the chosen path's own cost beside the measured one (the same cached node)
+    from wbc_modes.control.swing.bounds import path_bound
+
+    sc2 = make_scenario(ScenarioConfig("trot", energy=10.0, duration=0.6,
+                                       options={"controller": {"swing_path": {"max_iterations": 80}},
+                                                "qp_save_dir": None}))
+    while sc2.step():
+        pass
+    b = sc2.summary()["swing_path_bound"]
+    path = sc2.ctrl.path_schedule(10.0, 1)
+    w = sc2.robot.total_mass * 9.81 * sc2.ctrl.plan.stride
+    assert b == path_bound(path, sc2.ctrl.plan, sc2.robot.total_mass)._asdict()
+    assert b["electrical"] == path.costs["electrical"] / w and b["copper"] <= b["electrical"]
+    assert b["max_torque"] <= 0.8 * 10.0 + 1e-6  # within the path's torque bound

@@ -4,7 +4,9 @@
 radial springs must take to shorten the legs from their take-off length to the shortest length the clearance
 needs (:func:`~wbc_modes.control.swing.design.clearance_length` at α = 0), per stride, and its
 cost-of-transport equivalent; :func:`quasi_static_swing_work` is the motors' |work| of a swing that holds the
-angular springs at every angle.
+angular springs at every angle; :func:`path_bound` is the cost of the swing the planned-swing controller chose
+(:mod:`wbc_modes.control.swing.path`, the least cost within its path family and constraints), as a cost of
+transport beside a run's measured one.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ...gait_plan import GaitPlan
     from ...reduced.model import ReducedModel
 
-__all__ = ["SwingBound", "quasi_static_swing_work", "swing_spring_bound"]
+__all__ = ["PathBound", "SwingBound", "path_bound", "quasi_static_swing_work", "swing_spring_bound"]
 
 
 class SwingBound(NamedTuple):
@@ -86,3 +88,38 @@ def quasi_static_swing_work(plan: GaitPlan, k_alpha: float, total_mass: float, p
     a = abs(float(plan.alpha_atk))
     w = pairs * 2 * k_alpha * a * a
     return float(w), float(w / (total_mass * g * plan.stride))
+
+
+class PathBound(NamedTuple):
+    """The chosen planned swing's costs as costs of transport (per swing of a pair over the plan's stride, the
+    stride in which one pair swings; the run's ``cost_of_transport_swing`` … compare with them).
+
+    Attributes:
+        electrical: ∫ max(u θ̇ + R u²/k_t², 0) dt / (m g stride).
+        abs_work: ∫ |u θ̇| dt / (m g stride).
+        positive_work: ∫ max(u θ̇, 0) dt per joint / (m g stride).
+        copper: ∫ R u²/k_t² dt / (m g stride): the electrical part no spring can save.
+        max_torque: The path's largest motor torque [N m].
+    """
+
+    electrical: float
+    abs_work: float
+    positive_work: float
+    copper: float
+    max_torque: float
+
+
+def path_bound(path: SolvedPath, plan: GaitPlan, total_mass: float, g: float = 9.81) -> PathBound:
+    """The cost of transport of a solved swing path (:class:`~wbc_modes.control.swing.follower.SolvedPath`) at
+    ``plan``'s stride (see :class:`PathBound`).
+
+    Args:
+        path: The path the controller flies at that energy (``ctrl.path_schedule(E, direction)``).
+        plan: The energy's plan (its stride) [m].
+        total_mass: The robot's mass [kg].
+        g: Gravity [m/s²].
+    """
+    w = float(total_mass) * g * float(plan.stride)
+    c = path.costs
+    return PathBound(float(c["electrical"]) / w, float(c["abs_work"]) / w, float(c["positive_work"]) / w,
+                     float(c["copper"]) / w, float(c["max_torque"]))
