@@ -20,6 +20,7 @@ from .design import DEFAULT_CLEARANCE, clearance_length, stance_hip_heights
 if TYPE_CHECKING:  # pragma: no cover
     from ...gait_plan import GaitPlan
     from ...reduced.model import ReducedModel
+    from .follower import SolvedPath
 
 __all__ = ["PathBound", "SwingBound", "path_bound", "quasi_static_swing_work", "swing_spring_bound"]
 
