@@ -51,6 +51,8 @@ wbc-modes figures  [--outdir logs] [--only modes,planning,robot]
 wbc-modes design   --robot NAME|PATH --speeds VMIN VMAX [--mu 0.8] [--json PATH] [--plot PATH.png]
         choose the springs k_alpha, k_r, r0 for a speed range (paper §III): constraint margins, speed map,
         the description's own springs as the reference; an impossible request names the binding constraint
+wbc-modes settings trot|pronk [--variant default] [--energy E] [--option controller={...}]
+        every user-facing controller setting of a preset: value, class default, unit, type, and their count
 wbc-modes sweep SPEC.toml|SPEC.json  [--out DIR] [--workers N] [--dask ADDRESS|local] [--report PATH.md]
         [--no-progress]
         a robustness grid (scenario x energy x disturbance x seed) on local processes or Dask; writes
@@ -232,6 +234,15 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the result as JSON")
     ds.add_argument("--plot", type=Path, default=None, metavar="PATH.png", help="speed maps and margins figure")
     ds.set_defaults(func=_cmd_design)
+
+    st = sub.add_parser("settings", help="print every user-facing controller setting: value, default, unit, type")
+    st.add_argument("gait", choices=("trot", "pronk"), help="the gait's preset")
+    st.add_argument("--variant", default="default", help="the preset's variant (default: default)")
+    st.add_argument("--energy", type=_finite_float("energy"), default=None, metavar="E",
+                    help="the energy whose swing settings the schedule gives [J] (default: the gait's default)")
+    st.add_argument("--option", action="append", type=_option, default=[], metavar="KEY=VALUE",
+                    help='controller overrides, as for run (e.g. --option \'controller={"swing_path": true}\')')
+    st.set_defaults(func=_cmd_settings)
 
     sw = sub.add_parser("sweep", help="a robustness grid of disturbed runs (local processes or Dask)")
     sw.add_argument("spec", type=Path, help="sweep spec (.toml or .json)")
@@ -551,6 +562,22 @@ def _cmd_modes(args: argparse.Namespace) -> int:
                 _say(f"  {k}: {_fmt(v)}")
     if not args.no_plots:
         return _figures(args.outdir, "modes")
+    return EXIT_OK
+
+
+def _cmd_settings(args: argparse.Namespace) -> int:
+    from wbc_modes.control.presets import preset
+    from wbc_modes.control.settings import with_overrides
+    from wbc_modes.control.settings_table import format_rows, settings_rows
+    from wbc_modes.gaits import gait_defaults
+
+    s = preset(args.gait, args.variant)
+    for key, value in args.option:
+        if key != "controller" or not isinstance(value, dict):
+            raise ParameterError(f"settings takes --option controller={{...}} only, got {key}={value!r}")
+        s = with_overrides(s, value)
+    energy = args.energy if args.energy is not None else float(gait_defaults("elastic_quadruped").default_energy)
+    _say(f"{args.gait} preset {args.variant!r}, swing settings at E^d = {energy:g} J:", format_rows(settings_rows(s, energy)))
     return EXIT_OK
 
 

@@ -438,6 +438,9 @@ class _Overridden:
         """The same overrides on the base schedule bound to a robot (see :func:`bind_schedule`)."""
         return _Overridden(bind_schedule(self.base, robot, gaits), self.values)
 
+    def __repr__(self) -> str:
+        return f"{getattr(self.base, '__name__', self.base)!r} with {self.values}"
+
 
 def bind_schedule(schedule: SwingSchedule | None, robot: Any, gaits: Any) -> SwingSchedule | None:
     """``schedule`` made for a robot: a schedule with a ``bind(robot, gaits)`` method (the physics one, whose
@@ -450,6 +453,3 @@ def bind_schedule(schedule: SwingSchedule | None, robot: Any, gaits: Any) -> Swi
     """
     bind = getattr(schedule, "bind", None)
     return bind(robot, gaits) if callable(bind) else schedule
-
-    def __repr__(self) -> str:
-        return f"{getattr(self.base, '__name__', self.base)!r} with {self.values}"

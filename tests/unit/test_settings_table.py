@@ -1,0 +1,51 @@
+"""wbc_modes.control.settings_table and ``wbc-modes settings``: every user-facing setting, its unit and count."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+import pytest
+
+from wbc_modes.control.presets import preset
+from wbc_modes.control.settings import ControllerSettings, with_overrides
+from wbc_modes.control.settings_table import format_rows, settings_rows
+from wbc_modes.control.swing.reflexes import DEFAULT_REFLEXES
+
+
+def test_every_field_of_every_group_is_a_row_with_its_unit_and_class_default():
+    s = preset("trot")
+    rows = settings_rows(s, 10.0)
+    names = [r.name for r in rows]
+    assert len(names) == len(set(names))
+    for group in ("contact", "swing", "qp", "mode", "energy"):
+        cls = type(getattr(s, group))
+        assert {f"{group}.{f.name}" for f in fields(cls)} <= set(names)
+    n_reflex = sum(len(fields(r)) for r in DEFAULT_REFLEXES)
+    assert sum(n.startswith("reflex.") for n in names) == n_reflex
+    by = {r.name: r for r in rows}
+    assert by["contact.force_threshold"].unit == "N" and by["contact.force_threshold"].default == 5.0
+    assert by["swing.clearance"].value == pytest.approx(0.02) and by["swing.clearance"].default is None  # from E
+    assert by["swing.kp"].value == pytest.approx(s.swing_for(10.0).kp)
+    assert by["reflex.late_search.length_margin"].unit == "m" and by["joint_friction"].unit == "N m s/rad"
+    assert "swing_schedule" not in by and "swing_reflexes" not in by  # functions / the reflex rows themselves
+    assert not any(n.startswith("swing_path.") for n in names)
+    with_path = settings_rows(with_overrides(s, {"swing_path": True}), 10.0)
+    assert any(r.name == "swing_path.clearance" and r.unit == "m" for r in with_path)
+    bare = settings_rows(with_overrides(s, {"swing_reflexes": {"scuff": None}}), 10.0)
+    assert len(bare) == len(rows) - 3
+    text = format_rows(rows)
+    assert text.splitlines()[-1].startswith(f"{len(rows)} settings (")
+    assert "contact.force_threshold" in text
+    plain = settings_rows(ControllerSettings())
+    assert all(not (r.value != r.default) for r in plain if r.name.startswith(("contact.", "qp.", "energy.")))
+
+
+def test_the_cli_prints_the_table_and_refuses_other_options(capsys):
+    from sim.cli import main
+
+    assert main(["settings", "pronk", "--energy", "14", "--option", 'controller={"swing_reflexes": {"scuff": null}}']) == 0
+    out = capsys.readouterr().out
+    assert "pronk preset 'default', swing settings at E^d = 14 J" in out and "reflex.scuff" not in out
+    assert "reflex.late_search.rate" in out and " settings (" in out.splitlines()[-1]
+    assert main(["settings", "trot", "--option", "seed=3"]) == 2
+    assert "controller={...} only" in capsys.readouterr().err
