@@ -105,6 +105,12 @@ class DesignChecker:
         hold = self.settings.swing_hold or str(self.desc.gait.get("swing_hold", "attack"))  # what it flies
         self._swing_design = SwingDesign(clearance=self.settings.swing_clearance, hold=hold)
 
+    @property
+    def swing_design(self) -> Any:
+        """The :class:`~wbc_modes.control.swing.design.SwingDesign` of the swing the design is checked on (the
+        settings' clearance, the robot's or the settings' hold)."""
+        return self._swing_design
+
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, k_alpha: float, k_r: float, r0: float, accuracy: str = "full") -> DesignEvaluation:
         """Every constraint of the design (k_α [N m/rad], k_r [N/m], r0 [m]), cached.

@@ -22,18 +22,17 @@ def test_the_replayed_swing_holds_the_spring_torques_of_the_run(energy: float) -
     hind, front = ctrl.desc.diagonal_pairs[0]
     idx = [ctrl.leg_index(hind), ctrl.leg_index(front)]
     cols = [2 * idx[0], 2 * idx[0] + 1, 2 * idx[1], 2 * idx[1] + 1]
+    jsign = np.repeat([float(ctrl.robot.legs[n].sigma) for n in ctrl.legs], 2)  # to the swing kinematics' angles
     tau, r, on_ground = [], [], []
-    while True:
+    for _ in range(3000):
         state = sc.world.read()
-        more = sc.step()
-        out = sc._last_out
+        out = ctrl.step(state)
+        sc.world.apply(out.tau)
         if state.t > 1.5:
             tau.append(np.abs(out.tau_spring[cols]))
             on_ground.append(any(leg in out.stance_legs for leg in (hind, front)))
-            qs = ctrl._jsign * state.q[3:]
+            qs = jsign * state.q[3:]
             r.append(leg_polar(qs[0::2], qs[1::2], ctrl.l1, ctrl.l2)[1][idx])
-        if not more:
-            break
     plan = ctrl.plan
     short = ~np.array(on_ground)[:, None] & (np.array(r) < float(plan.r_atk) - 1e-3)
     run = float(np.array(tau)[np.repeat(short, 2, axis=1)].max())

@@ -498,7 +498,7 @@ def test_the_swing_stage_holds_the_reflexes_by_name_configured_from_each_energys
     search = c.swing.reflex("late_search")
     assert search.length == pytest.approx(0.24 - 0.02)
     assert search.rate == pytest.approx((search.length - c.plan.r_atk) * omega)
-    assert c.swing.reflex("scuff")._lift == pytest.approx(sw.clearance)
+    assert c.swing.reflex("scuff").lift == pytest.approx(sw.clearance)
     c.set_target(14.0, ramp_per_stride=10.0)
     c._apply_energy(14.0)
     assert search.rate == pytest.approx((search.length - c.plan.r_atk)

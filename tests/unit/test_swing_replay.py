@@ -119,7 +119,7 @@ def test_a_robot_description_chooses_its_swing_hold_for_the_controller_and_the_d
     robot = RobotModel(robots.load(str(tmp_path)))
     assert preset("trot", robot=robot).swing_schedule.design.hold == "least_torque"
     assert preset("trot", robot=RobotModel("elastic_quadruped")).swing_schedule.design.hold == "attack"
-    assert DesignChecker(robot, (0.5, 1.0))._swing_design.hold == "least_torque"
+    assert DesignChecker(robot, (0.5, 1.0)).swing_design.hold == "least_torque"
     src["gait"]["swing_hold"] = "sideways"
     (tmp_path / "description.json").write_text(json.dumps(src))
     with pytest.raises(RobotDescriptionError, match="swing_hold"):

@@ -277,6 +277,11 @@ class ScuffReflex(_Stateless):
     def configure(self, ctx: ReflexContext) -> None:
         self._lift = self.settings.factor * ctx.clearance if ctx.clearance is not None else 0.0
 
+    @property
+    def lift(self) -> float:
+        """The clearance a scuffing foot gains at this energy [m] (``factor`` × c; 0 without ground following)."""
+        return self._lift
+
     def scuffs(self, forces: Array, direction: int, threshold: float) -> tuple[Array, Array]:
         """Which feet scuff, and which of them are blocked (4,) each (see :class:`ScuffSettings`)."""
         pushed = -direction * forces[:, 0] > self.settings.blocked_ratio * forces[:, 1] + threshold
