@@ -117,7 +117,10 @@ def test_a_robot_description_chooses_its_swing_hold_for_the_controller_and_the_d
     src.setdefault("gait", {})["swing_hold"] = "least_torque"
     (tmp_path / "description.json").write_text(json.dumps(src))
     robot = RobotModel(robots.load(str(tmp_path)))
-    assert preset("trot", robot=robot).swing_schedule.design.hold == "least_torque"
+    sched = preset("trot", robot=robot).swing_schedule
+    assert sched.design.hold == "least_torque"
+    assert sched(10.0).hold_angle is not None and 0.0 < sched(10.0).hold_angle < 1.2  # from the robot's springs
+    assert preset("trot", robot=RobotModel("elastic_quadruped")).swing_schedule(10.0).hold_angle is None
     assert preset("trot", robot=RobotModel("elastic_quadruped")).swing_schedule.design.hold == "attack"
     assert DesignChecker(robot, (0.5, 1.0)).swing_design.hold == "least_torque"
     src["gait"]["swing_hold"] = "sideways"

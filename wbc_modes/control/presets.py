@@ -180,6 +180,7 @@ class PhysicsSwingSchedule:
         self._cache: dict[float, SwingSettings] = {}
         self._robot, self._lib = robot, gaits
         self._geometry: object = None
+        self._springs: object = None  # the robot's springs, built once (SwingDesign.hold = "least_torque")
         replace(SwingSettings(), **self.overrides)  # validate now
 
     def for_delay(self, ticks: int) -> PhysicsSwingSchedule:
@@ -206,14 +207,13 @@ class PhysicsSwingSchedule:
                 self._geometry = SwingGeometry.of(self._robot if self._robot is not None  # type: ignore[arg-type]
                                                   else RobotModel("elastic_quadruped"))
             gm = self._lib[self.gait]  # type: ignore[index]
-            springs = None
-            if self.design.hold == "least_torque":  # the robot's springs set the hold angle
+            if self.design.hold == "least_torque" and self._springs is None:  # the robot's springs set the hold
                 from ..robot.springs import JointSprings
 
                 desc = getattr(self._robot, "desc", None)
-                springs = JointSprings(desc if desc is not None else RobotModel("elastic_quadruped").desc)
+                self._springs = JointSprings(desc if desc is not None else RobotModel("elastic_quadruped").desc)
             s = swing_settings_from_plan(gm.planner.touchdown(key), gm.model, self._geometry, self.gait,  # type: ignore[arg-type]
-                                         self.design, springs=springs)
+                                         self.design, springs=self._springs)
             self._cache[key] = replace(s, **self.overrides)
         return self._cache[key]
 
