@@ -47,5 +47,9 @@ def test_the_cli_prints_the_table_and_refuses_other_options(capsys):
     out = capsys.readouterr().out
     assert "pronk preset 'default', swing settings at E^d = 14 J" in out and "reflex.scuff" not in out
     assert "reflex.late_search.rate" in out and " settings (" in out.splitlines()[-1]
+    assert main(["settings", "trot"]) == 0  # as the README shows it, and its reflex option as written there
+    assert "reflex.scuff.hold" in capsys.readouterr().out
+    assert main(["settings", "trot", "--option", 'controller={"swing_reflexes": {"scuff": null}}']) == 0
+    assert "reflex.scuff" not in capsys.readouterr().out
     assert main(["settings", "trot", "--option", "seed=3"]) == 2
     assert "controller={...} only" in capsys.readouterr().err
