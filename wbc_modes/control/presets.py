@@ -183,11 +183,14 @@ class PhysicsSwingSchedule:
         self._springs: object = None  # the robot's springs, built once (SwingDesign.hold = "least_torque")
         replace(SwingSettings(), **self.overrides)  # validate now
 
+    def with_design(self, design: SwingDesign) -> PhysicsSwingSchedule:
+        """The same schedule (robot, plans, overrides) with another design."""
+        return PhysicsSwingSchedule(self.gait, design, self.mu, self.overrides, robot=self._robot, gaits=self._lib)
+
     def for_delay(self, ticks: int) -> PhysicsSwingSchedule:
         """The same schedule with the swing PD designed for a loop delay of ``ticks`` (``SwingDesign.delay_ticks``:
         the controller's tick plus the actuation's; the controller calls it with its delay estimate)."""
-        return PhysicsSwingSchedule(self.gait, replace(self.design, delay_ticks=int(ticks)), self.mu, self.overrides,
-                                    robot=self._robot, gaits=self._lib)
+        return self.with_design(replace(self.design, delay_ticks=int(ticks)))
 
     def bind(self, robot: object, gaits: object) -> PhysicsSwingSchedule:
         """The same design for another robot and gait library (the whole-body controller binds its schedule to
@@ -355,9 +358,7 @@ def for_robot(settings: ControllerSettings, robot: object) -> ControllerSettings
     hold = getattr(getattr(robot, "desc", None), "gait", {}).get("swing_hold")
     sched = settings.swing_schedule
     if hold is not None and isinstance(sched, PhysicsSwingSchedule) and sched.design.hold != hold:
-        settings = replace(settings, swing_schedule=PhysicsSwingSchedule(  # the robot's swing hold
-            sched.gait, replace(sched.design, hold=hold), sched.mu, sched.overrides, robot=sched._robot,
-            gaits=sched._lib))
+        settings = replace(settings, swing_schedule=sched.with_design(replace(sched.design, hold=hold)))
     scale = float(robot.total_mass) * float(robot.gravity_acc) / PAPER_WEIGHT  # type: ignore[attr-defined]
     if abs(scale - 1.0) < 1e-9:
         return settings
