@@ -4,12 +4,12 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all bench figures robustness efficiency clean
+.PHONY: demo test test-all docs bench figures robustness efficiency clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[sim,test]"
+	$(PY) -m pip install --quiet -e ".[sim,test,docs]"
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -18,10 +18,15 @@ demo: $(STAMP)
 	$(VENV)/bin/wbc-modes demo
 
 test: $(STAMP)
-	$(PY) -m pytest -m "not slow" -q
+	$(PY) -m pytest -m "not slow" -q -n auto
 
 test-all: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
+
+# The documentation site (guides, reports, the API reference from the docstrings) into site/; strict: a broken
+# link or a docstring that does not match its signature fails the build.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 bench: $(STAMP)
 	$(PY) -m pip install --quiet -e ".[sim,test,bench]"
@@ -42,4 +47,4 @@ efficiency: $(STAMP)
 	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --run-energies 10 12 14 --figures
 
 clean:
-	rm -rf $(VENV) logs/* .pytest_cache
+	rm -rf $(VENV) logs/* .pytest_cache site

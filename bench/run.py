@@ -1,5 +1,5 @@
 """Run every benchmark (bench/bench_*.py, each merges its own section into bench/results.json), then the
-headline section ``summary`` and the README's performance table (bench/summary.py --readme)."""
+headline section ``summary`` and the performance guide's table (bench/summary.py --page)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ for script in sorted(here.glob("bench_*.py")):
     if subprocess.call([sys.executable, str(script)]) != 0:
         failed.append(script.name)
 print("== summary", flush=True)
-if subprocess.call([sys.executable, str(here / "summary.py"), "--readme"]) != 0:
+if subprocess.call([sys.executable, str(here / "summary.py"), "--page"]) != 0:
     failed.append("summary.py")
 if failed:
     print(f"failed: {failed}")

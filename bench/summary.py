@@ -1,8 +1,9 @@
-"""The benchmark headline: one flat section ``"summary"`` of bench/results.json and the README's table.
+"""The benchmark headline: one flat section ``"summary"`` of bench/results.json and the performance guide's table.
 
 Every key comes from a benchmark's own section (written in the same ``make bench`` run, on the machine named in
-``machine``); a missing section leaves its keys ``None``.  The README's performance table is rendered from
-this section (``python bench/summary.py --readme`` rewrites it between its markers; a test checks they agree).
+``machine``); a missing section leaves its keys ``None``.  The performance table of docs/guides/performance.md is
+rendered from this section (``python bench/summary.py --page`` rewrites it between its markers; a test checks they
+agree).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ sys.path.insert(0, str(HERE))
 
 from results_io import RESULTS, machine, update_results  # noqa: E402
 
-README = HERE.parent / "README.md"
+PAGE = HERE.parent / "docs" / "guides" / "performance.md"
 MARK = ("<!-- bench:start -->", "<!-- bench:end -->")
 
 #: key -> (section, path in the section, target, unit, what).  Targets are those of the project's speed issue.
@@ -91,7 +92,7 @@ def collect(results: dict[str, Any]) -> dict[str, Any]:
 
 
 def render(summary: dict[str, Any]) -> str:
-    """The README's performance table (markdown) for a summary section."""
+    """The performance table (markdown) for a summary section."""
     m = summary.get("machine", {})
     lines = [MARK[0], "",
              f"Measured by `make bench` on {m.get('cpus', '?')} cores, {m.get('machine', '?')}, Python "
@@ -113,7 +114,7 @@ def render(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def readme_table(text: str) -> str | None:
+def page_table(text: str) -> str | None:
     """The table currently between the markers of ``text`` (``None`` if there are none)."""
     m = re.search(re.escape(MARK[0]) + r".*?" + re.escape(MARK[1]), text, flags=re.S)
     return m.group(0) if m else None
@@ -121,19 +122,19 @@ def readme_table(text: str) -> str | None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--readme", action="store_true", help="also rewrite the README's table")
+    ap.add_argument("--page", action="store_true", help="also rewrite the performance guide's table")
     args = ap.parse_args()
     results = json.loads(RESULTS.read_text())
     summary = collect(results)
     update_results("summary", summary)
     summary["machine"] = machine()
-    if args.readme:
-        text = README.read_text()
-        old = readme_table(text)
+    if args.page:
+        text = PAGE.read_text()
+        old = page_table(text)
         if old is None:
-            raise SystemExit(f"{README}: no {MARK[0]} ... {MARK[1]} markers")
+            raise SystemExit(f"{PAGE}: no {MARK[0]} ... {MARK[1]} markers")
         results = json.loads(RESULTS.read_text())
-        README.write_text(text.replace(old, render(results["summary"])))
+        PAGE.write_text(text.replace(old, render(results["summary"])))
     print(json.dumps({k: v for k, v in summary.items() if k not in ("tick_stage_us", "status", "measured")}, indent=1))
 
 

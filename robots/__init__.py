@@ -81,7 +81,7 @@ class RobotDescription:
         leg_names: ("FL", "FR", "HL", "HR").
         diagonal_pairs: Diagonal pairs as (hind, front), each carrying one copy of U_k (§VI-A).
         gaits: Leg groups per gait: "trot" alternates FL+HR and FR+HL, "pronk" uses all four legs.
-        q_fix_pair: Retracted configuration of a swing pair [hind hip, hind knee, front hip, front knee]
+        q_fix_pair: Retracted configuration of a swing pair (hind hip, hind knee, front hip, front knee)
             [rad] (paper §VI-B: [+1.2, -1.4, -1.0, +1.6] for the elastic quadruped).
         torque_limits: Motor torque limit per joint name [N m].
         foot_radius: Radius of the foot collision sphere [m].

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -214,8 +215,37 @@ def heatmap(cond: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], path: Pa
     return path
 
 
-def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures: Mapping[str, str]) -> str:
-    """The report: the grid, per condition its bar verdict, the extremes survived and a table per group."""
+_LINK = re.compile(r"(\]\()([^()\s#]+)((?:#[^()\s]*)?\))")
+
+
+def relinked(text: str, source_dir: Path, target_dir: Path) -> str:
+    """``text`` (markdown written in ``source_dir``) with its relative links made relative to ``target_dir``.
+
+    The notes a spec names are written next to the spec; the reports that embed them are written elsewhere
+    (``outdir/sweep.md``, the ``--report`` path), where the notes' own relative links would point nowhere.
+    Absolute links and URLs (``scheme:``) are kept.
+    """
+    def fix(m: re.Match[str]) -> str:
+        link = m.group(2)
+        if ":" in link or link.startswith("/"):
+            return m.group(0)
+        new = os.path.relpath(os.path.normpath(source_dir / link), target_dir)
+        return f"{m.group(1)}{Path(new).as_posix()}{m.group(3)}"
+
+    return _LINK.sub(fix, text)
+
+
+def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures: Mapping[str, str],
+             at: Path | None = None) -> str:
+    """The report: the grid, per condition its bar verdict, the extremes survived and a table per group.
+
+    Args:
+        spec: The sweep spec (its ``notes``, a markdown file, are appended).
+        rows: The sweep's rows.
+        figures: Condition name -> figure path relative to the report.
+        at: The folder the report is written to: the notes' relative links are rewritten for it (default:
+            kept as written).
+    """
     n_ok = sum(bool(r.get("success")) for r in rows)
     lines = [f"# {spec.get('name', 'sweep')}", ""]
     if spec.get("description"):
@@ -263,7 +293,10 @@ def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures
         lines.append("")
     notes = spec.get("notes")
     if notes and Path(notes).exists():
-        lines += [Path(notes).read_text().strip(), ""]
+        text = Path(notes).read_text().strip()
+        if at is not None:
+            text = relinked(text, Path(notes).resolve().parent, Path(at).resolve())
+        lines += [text, ""]
     return "\n".join(lines)
 
 
@@ -277,10 +310,10 @@ def write_report(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], out
         if p is not None:
             figs[c["name"]] = p
     md = outdir / "sweep.md"
-    md.write_text(markdown(spec, rows, {k: p.name for k, p in figs.items()}) + "\n")
+    md.write_text(markdown(spec, rows, {k: p.name for k, p in figs.items()}, at=outdir) + "\n")
     out: dict[str, Any] = {"markdown": md, "figures": list(figs.values())}
     if report is not None:
         rel = {k: os.path.relpath(p, report.parent) for k, p in figs.items()}
-        report.write_text(markdown(spec, rows, rel) + "\n")
+        report.write_text(markdown(spec, rows, rel, at=report.parent) + "\n")
         out["report"] = report
     return out

@@ -120,8 +120,11 @@ class PyBulletWorld:
         dt: Time step [s].
         springs: "exact" / "polynomial" (joint springs of §VI-A with the description's constants, or
             ``k_alpha, k_r, r0`` if given), a ready :class:`JointSprings`, or None for no springs (k = 0).
-        k_alpha, k_r, r0: Spring constants overriding the description's (Table I values by default).
-        q0, v0: Initial state (default: standing on four feet at the springs' rest length).
+        k_alpha: Angular stiffness overriding the description's [N m/rad] (Table I's by default).
+        k_r: Radial stiffness overriding the description's [N/m].
+        r0: Rest length overriding the description's [m].
+        q0: Initial configuration (default: standing on four feet at the springs' rest length).
+        v0: Initial velocity (default: zero).
         config: Other physical settings (:class:`WorldConfig`); ``dt`` overrides ``config.dt``.
         gui: Open the PyBullet GUI instead of DIRECT.
         terrain: Uneven ground instead of the plane: an object with ``build(client_id) -> body_id`` (e.g.
@@ -344,9 +347,9 @@ class PyBulletWorld:
 
     # ------------------------------------------------------------------ disturbance hooks
     def apply_impulse(self, impulse: ArrayLike, point: ArrayLike | None = None) -> None:
-        """Push the trunk with ``impulse`` = [J_x, J_z] [N s] (world frame) during the next physics step.
+        """Push the trunk with ``impulse`` = (J_x, J_z) [N s] (world frame) during the next physics step.
 
-        Applied as the force J / dt at ``point`` (world [x, z] [m]; default: the trunk link's CoM).
+        Applied as the force J / dt at ``point`` (world (x, z) [m]; default: the trunk link's CoM).
         """
         j = np.asarray(impulse, dtype=float)
         if j.shape != (2,) or not np.all(np.isfinite(j)):
@@ -378,7 +381,7 @@ class PyBulletWorld:
             raise ParameterError(f"unknown link {link!r}; expected one of {sorted(self._link_by_name)}") from None
 
     def link_com(self, link: str | int) -> Array:
-        """World position [x, y, z] [m] of a link's CoM."""
+        """World position (x, y, z) [m] of a link's CoM."""
         return np.array(pb.getLinkState(self.body, self.link_index(link), physicsClientId=self._cid)[0])
 
     def link_dynamics(self, link: str | int) -> tuple[float, Array]:

@@ -261,7 +261,9 @@ class DesignChecker:
         Args:
             planner: The gait's planner (its reduced model integrates the stance).
             energies: E^d values [J] within the planner's range.
-            k_alpha, k_r, r0: The design's springs [N m/rad, N/m, m].
+            k_alpha: The design's angular stiffness [N m/rad].
+            k_r: The design's radial stiffness [N/m].
+            r0: The design's rest length [m].
             direction: +1 / -1.
             gait: ``"trot"`` or ``"pronk"``: the gait of ``planner`` (the swing the controller flies is the gait's).
 

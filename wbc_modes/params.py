@@ -237,7 +237,7 @@ class SagittalGeometry:
         a: Half distance between the hips [m].
         workspace: The legs' reachable (α, r).
         g: Gravity [m/s^2].
-        com_offset: CoM of the lumped body in the trunk frame [x, z] [m] (the reduced model puts it on the
+        com_offset: CoM of the lumped body in the trunk frame (x, z) [m] (the reduced model puts it on the
             hip line; a non-zero offset is a modelling error of C1/C3, reported, not used).
     """
 

@@ -1,4 +1,4 @@
-"""The README's Python examples run as written (and say what they claim)."""
+"""The Python examples of the README and the guides (docs/guides/) run as written (and say what they claim)."""
 
 import re
 from pathlib import Path
@@ -7,10 +7,21 @@ import numpy as np
 import pytest
 
 README = Path(__file__).resolve().parents[2] / "README.md"
+GUIDES = README.parent / "docs" / "guides"
+README_MAX_LINES = 200  # read in five minutes: the rest is in the guides
 
 
 def python_blocks() -> list[str]:
-    return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    """The ``python`` blocks of the README, then of the guides."""
+    pages = (README, *sorted(GUIDES.glob("*.md")))
+    return [b for p in pages for b in re.findall(r"```python\n(.*?)```", p.read_text(), flags=re.S)]
+
+
+def test_readme_is_short_and_links_every_guide():
+    text = README.read_text()
+    assert len(text.splitlines()) <= README_MAX_LINES
+    for guide in sorted(GUIDES.glob("*.md")):
+        assert f"(docs/guides/{guide.name})" in text, guide.name
 
 
 def test_readme_has_the_two_fresh_machine_commands_first():
@@ -83,15 +94,16 @@ def test_user_defined_qp_task_example_runs_and_does_what_it_says():
 
 
 def test_performance_table_is_rendered_from_the_benchmark_results():
+    """docs/guides/performance.md's table is the committed bench/results.json's summary."""
     import json
     import sys
 
     sys.path.insert(0, str(README.parents[0] / "bench"))
-    from summary import RESULTS, readme_table, render
+    from summary import PAGE, RESULTS, page_table, render
 
     results = json.loads(RESULTS.read_text())
-    assert "summary" in results, "run `make bench` (bench/summary.py --readme) after the benchmarks"
-    assert readme_table(README.read_text()) == render(results["summary"])
+    assert "summary" in results, "run `make bench` (bench/summary.py --page) after the benchmarks"
+    assert page_table(PAGE.read_text()) == render(results["summary"])
 
 
 def test_bring_your_own_robot_example_runs_and_says_what_it_measures(tmp_path, monkeypatch):

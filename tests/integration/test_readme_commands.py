@@ -1,4 +1,4 @@
-"""Every command the README shows in its ``bash`` blocks runs as written (a README command that fails is the first
+"""Every command the README and the guides (docs/guides/) show in their ``bash`` blocks runs as written (a README command that fails is the first
 bug a new user meets: ``wbc-modes run trot --speed 0.7`` once exited 2).
 
 Each ``wbc-modes ...`` line is run through the CLI's own entry point with its run shortened to a fraction of a
@@ -20,20 +20,24 @@ import pytest
 
 from sim import cli
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+ROOT = Path(__file__).resolve().parents[2]
+README = ROOT / "README.md"
+PAGES = (README, *sorted((ROOT / "docs" / "guides").glob("*.md")))  # what a user reads and copies from
 SHORT = "0.3"  # [s] simulated per README command
+WRITES_JSON = ("run", "plan", "design")  # the commands with a --json summary
 
 
-def bash_lines() -> list[str]:
-    """The command lines of the README's ``bash`` blocks (comments stripped)."""
+def bash_lines(pages: tuple[Path, ...] = PAGES) -> list[str]:
+    """The command lines of the pages' ``bash`` blocks (comments stripped), each once."""
     out, lang = [], None
-    for line in README.read_text().splitlines():
-        if line.startswith("```"):
-            lang = line[3:].strip() if lang is None else None
-            continue
-        if lang == "bash" and line.strip():
-            out.append(line.split("  #")[0].split(" # ")[0].strip())
-    return out
+    for page in pages:
+        for line in page.read_text().splitlines():
+            if line.startswith("```"):
+                lang = line[3:].strip() if lang is None else None
+                continue
+            if lang == "bash" and line.strip():
+                out.append(line.split("  #")[0].split(" # ")[0].strip())
+    return list(dict.fromkeys(out))
 
 
 COMMANDS = [c for c in bash_lines() if c.startswith("wbc-modes ")]
@@ -61,13 +65,19 @@ def shortened(command: str, tmp: Path) -> list[str]:
 
 
 def test_the_readme_shows_commands():
-    assert len(COMMANDS) >= 6
-    assert {"make demo", "make test"} <= set(bash_lines())
+    assert len(PAGES) >= 8 and len(COMMANDS) >= 10
+    readme = bash_lines((README,))
+    assert readme[:2] == ["make demo", "make test"]
+    assert sum(c.startswith("wbc-modes ") for c in readme) >= 4
 
 
 @pytest.mark.parametrize("command", COMMANDS)
-def test_readme_command_runs(command, tmp_path):
+def test_readme_command_runs(command, tmp_path, capsys):
     args = shortened(command, tmp_path)
+    if args[0] not in WRITES_JSON:  # prints its answer
+        assert cli.main(args) == 0, command
+        assert capsys.readouterr().out.strip(), command
+        return
     if "--json" not in args:
         args += ["--json", str(tmp_path / "summary.json")]
     assert cli.main(args) == 0, command

@@ -174,3 +174,24 @@ def test_the_committed_report_specs_match_their_data() -> None:
         ids = {r["id"] for r in expand(load_spec(docs / spec_name))}
         data = json.loads((docs / out / "sweep.json").read_text())
         assert {r["id"] for r in data["rows"]} == ids, spec_name
+
+
+def test_the_notes_links_follow_the_report_to_its_folder(tmp_path):
+    """A spec's notes are written next to the spec (docs/); a report that embeds them elsewhere (docs/<out>/sweep.md)
+    rewrites their relative links for its own folder, so that every link of the committed reports resolves (the
+    docs site's strict build checks them); absolute links, URLs and the report's own figures are kept."""
+    from sim.robustness import markdown, relinked
+
+    notes = tmp_path / "notes.md"
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "robustness.md").write_text("# full\n")
+    notes.write_text("See [the full grid](full/robustness.md#top), [a site](https://example.org/x.md) and "
+                     "[root](/abs.md).\n")
+    spec = {"name": "n", "notes": str(notes), "conditions": []}
+    here = markdown(spec, [], {}, at=tmp_path)
+    there = markdown(spec, [], {}, at=tmp_path / "full")
+    assert "[the full grid](full/robustness.md#top)" in here
+    assert "[the full grid](robustness.md#top)" in there
+    assert "[a site](https://example.org/x.md)" in there and "[root](/abs.md)" in there
+    assert relinked("![f](a.png)", tmp_path, tmp_path / "full") == "![f](../a.png)"
+    assert markdown(spec, [], {}) == here  # without a folder: as written

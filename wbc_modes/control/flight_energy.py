@@ -55,7 +55,9 @@ class FlightEnergy:
 
         Args:
             e_trunk: The trunk-based estimate ``½ ẋ_bᵀ M_b ẋ_b + m g z + U_k(p_atk)`` [J].
-            z_c, vx_c, vz_c: The robot's centre of mass: height [m] and velocity [m/s] (``"com"`` only).
+            z_c: The robot's centre-of-mass height [m] (``"com"`` only).
+            vx_c: Its horizontal velocity [m/s].
+            vz_c: Its vertical velocity [m/s].
         """
         if self.model == "trunk":
             return e_trunk

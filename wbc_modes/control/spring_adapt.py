@@ -180,7 +180,8 @@ class SpringEstimator:
         Args:
             t: Time [s].
             v: Generalised velocities (nv,).
-            M, h: Mass matrix (nv, nv) and nonlinear effects (nv,) at this tick.
+            M: Mass matrix (nv, nv) at this tick.
+            h: Nonlinear effects (nv,) at this tick.
             tau_expected: The joint torque the controller expects (2 n_legs,) [N m], two joints per leg.
             J: The stance feet's centre Jacobian (2 n_feet, nv) at this tick (None in flight).
             feet: The legs (rows of ``forces``, see :meth:`update`) of those feet, in ``J``'s order.

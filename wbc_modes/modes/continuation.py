@@ -91,7 +91,9 @@ def continue_mode(
         n_steps: Integration steps per half period for the shooting.
         tol: Newton tolerance of each corrector.
         s_start: First orbit's ``sqrt(E - E_eq)`` [sqrt(J)] (small: the linear mode is a good guess).
-        ds_initial, ds_max, ds_min: Initial, largest and smallest step in ``s``.
+        ds_initial: Initial step in ``s``.
+        ds_max: Largest step in ``s``.
+        ds_min: Smallest step in ``s``.
         batch: Orbits predicted and corrected together per stage.
         max_stages: Stage limit.
 

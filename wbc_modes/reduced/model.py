@@ -136,7 +136,9 @@ class ReducedModel:
         where numpy on 3- and 4-vectors costs a microsecond per operation; equal up to rounding (tested).
 
         Args:
-            x, z, phi: Trunk configuration [m, m, rad].
+            x: Trunk position [m].
+            z: Trunk height [m].
+            phi: Trunk pitch [rad].
             feet: ``(x_hind, z_hind, x_front, z_front)`` [m].
 
         Returns:
@@ -206,7 +208,7 @@ class ReducedModel:
         )
 
     def spring_forces_p(self, p: ArrayLike) -> Array:
-        """Spring forces f_k = -∂U_k/∂p = [τ_k,h, f_k,h, τ_k,f, f_k,f] [N m, N, N m, N], eqs. (10)–(11)."""
+        """Spring forces f_k = -∂U_k/∂p = (τ_k,h, f_k,h, τ_k,f, f_k,f) [N m, N, N m, N], eqs. (10)–(11)."""
         return -self._p_stiffness * (np.asarray(p, dtype=float) - self._p_rest)
 
     def potential(self, x_b: ArrayLike, feet: ArrayLike | None = None) -> Array:
@@ -290,7 +292,7 @@ class ReducedModel:
 
     # ------------------------------------------------------------------ forces, energy, dynamics
     def grf(self, x_b: ArrayLike, u_p: ArrayLike | None = None, feet: ArrayLike | None = None) -> Array:
-        """Ground reaction forces on the robot F = J_xp^{-T}(f_k + u_p) = [F_x,h, F_z,h, F_x,f, F_z,f] [N], eq. (8)."""
+        """Ground reaction forces on the robot F = J_xp^{-T}(f_k + u_p) = (F_x,h, F_z,h, F_x,f, F_z,f) [N], eq. (8)."""
         p = self.h(x_b, feet)
         gen = self.spring_forces_p(p)
         if u_p is not None:

@@ -91,9 +91,9 @@ class PlanarLeg:
 
     Attributes:
         name: Leg name.
-        hip: Hip position in the trunk frame [x, z] [m].
-        u1: Hip-to-knee vector at q = 0 [x, z] [m].
-        u2: Knee-to-foot vector at q = 0 [x, z] [m].
+        hip: Hip position in the trunk frame (x, z) [m].
+        u1: Hip-to-knee vector at q = 0 (x, z) [m].
+        u2: Knee-to-foot vector at q = 0 (x, z) [m].
         sigma: +1 / -1, see above.
         knee_forward: True if the knee points forward (the IK branch).
     """
@@ -295,7 +295,7 @@ def pair_configuration(hind: PlanarLeg, front: PlanarLeg, p: ArrayLike) -> Array
 
 # ---------------------------------------------------------------------- straight legs, vectorised
 def leg_fk(q_hip: ArrayLike, q_knee: ArrayLike, l1: float = 0.12, l2: float = 0.12) -> Array:
-    """Foot position relative to the hip in the trunk frame, (..., 2) = [x, z] [m] (the legs of eq. 5)."""
+    """Foot position relative to the hip in the trunk frame, (..., 2) = (x, z) [m] (the legs of eq. 5)."""
     t1 = np.asarray(q_hip, dtype=np.float64)
     t12 = t1 + np.asarray(q_knee, dtype=np.float64)
     return np.stack([l1 * np.sin(t1) + l2 * np.sin(t12), -l1 * np.cos(t1) - l2 * np.cos(t12)], axis=-1)
@@ -317,7 +317,8 @@ def leg_ik(
         beta: Leg angle from the trunk's downward axis [rad] (β > 0: foot ahead).
         r: Hip-to-foot distance [m]; clipped to the reachable range [|l₁-l₂|+1e-6, l₁+l₂-1e-6].
         knee_sign: Sign of θ₂: -1 for knees pointing forward (hind legs), +1 backward (front legs).
-        l1, l2: Thigh and shank lengths [m].
+        l1: Thigh length [m].
+        l2: Shank length [m].
     """
     rr = np.clip(np.asarray(r, dtype=np.float64), abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6)
     c2 = (rr**2 - l1**2 - l2**2) / (2 * l1 * l2)

@@ -69,7 +69,7 @@ class LumpedInertia(NamedTuple):
     Attributes:
         mass: Lumped mass [kg] (paper: 4.3).
         I_yy: Pitch inertia about the lumped CoM [kg m^2] (paper: 0.1).
-        com: Lumped CoM in the trunk frame [x, z] [m].
+        com: Lumped CoM in the trunk frame (x, z) [m].
         M_b: diag(mass, mass, I_yy), the reduced model's M_b.
     """
 
@@ -83,8 +83,8 @@ class TrunkPose(NamedTuple):
     """Trunk pose and twist.
 
     Attributes:
-        x_b: [x, z, φ] [m, m, rad] (φ > 0 nose up).
-        xdot_b: [ẋ, ż, φ̇] [m/s, m/s, rad/s].
+        x_b: (x, z, φ) [m, m, rad] (φ > 0 nose up).
+        xdot_b: (ẋ, ż, φ̇) [m/s, m/s, rad/s].
         T_world_trunk: Homogeneous transform of the trunk frame (4, 4).
     """
 
@@ -336,7 +336,9 @@ class RobotModel:
         """Reduced-model parameters (Table I) built from the robot and the chosen spring constants.
 
         Args:
-            k_alpha, k_r, r0: Spring constants of one copy of U_k (default: the description's, Table I).
+            k_alpha: Angular stiffness of one copy of U_k [N m/rad] (default: the description's, Table I).
+            k_r: Radial stiffness [N/m] (default: the description's).
+            r0: Rest length [m] (default: the description's).
             pairs_in_stance: Diagonal pairs carrying the trunk: 1 for trotting (one pair on the ground) and
                 2 for pronking / standing on four feet — both pairs act in parallel, so the trunk sees
                 twice the potential: the reduced model with ``2 k_α`` and ``2 k_r``.
@@ -355,7 +357,7 @@ class RobotModel:
 
     # ------------------------------------------------------------------ inverse kinematics
     def leg_configuration(self, leg: str, alpha: float, r: float, phi: float = 0.0) -> Array:
-        """Joint angles [hip, knee] [rad] giving ``leg`` the polar coordinates (α, r) of eq. (5) relative
+        """Joint angles (hip, knee) [rad] giving ``leg`` the polar coordinates (α, r) of eq. (5) relative
         to the ground when the trunk pitch is φ (e.g. the attack configuration q_atk(p_atk), eq. 19)."""
         lg = self._leg(leg)
         sx, sz = -r * math.sin(alpha), r * math.cos(alpha)  # hip - foot, ground frame

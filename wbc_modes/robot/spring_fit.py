@@ -124,7 +124,8 @@ def fit_pair_polynomial(pair: PairSpring, degree: int = 7, n_fit: int = 4000, n_
     Args:
         pair: The diagonal pair (its ``sample_workspace``, ``torques_exact`` and leg lengths are used).
         degree: Degree of the potential, in [2, 9] (paper: 5th-7th degree).
-        n_fit, n_check: Fitting and validation sample counts.
+        n_fit: Fitting sample count.
+        n_check: Validation sample count.
         alpha: Range of both legs' α relative to the feet line [rad].
         reach: Range of both legs' r [m] (default: [0.58, 0.94] (l_thigh + l_shank)).
         seed: Seed of the fitting samples (validation: ``seed + 1``).

@@ -71,8 +71,13 @@ def solve_passive(M: Array, h: Array, J: Array, Jdot_v: Array, f_known: Array,
     """Solve eq. (1) with ``τ = 0`` and no slip: ``[[M, -Jᵀ], [J, 0]] [v̇; λ] = [f_known - h; -J̇v]``.
 
     Args:
-        M, h, J, Jdot_v, f_known: As in :class:`QPInputs` (float arrays).
-        kkt, rhs: Optional preallocated buffers (n_v + 2 n_c, n_v + 2 n_c), (n_v + 2 n_c,).
+        M: Mass matrix, as in :class:`QPInputs`.
+        h: Nonlinear effects, as in :class:`QPInputs`.
+        J: Contact Jacobian, as in :class:`QPInputs`.
+        Jdot_v: J̇ v, as in :class:`QPInputs`.
+        f_known: Known external forces, as in :class:`QPInputs`.
+        kkt: Optional preallocated KKT buffer (n_v + 2 n_c, n_v + 2 n_c).
+        rhs: Optional preallocated right-hand side (n_v + 2 n_c,).
 
     Returns:
         ``[v̇_p; λ_p]`` (n_v + 2 n_c,); least squares when the contact Jacobian is singular.

@@ -109,7 +109,8 @@ class FlightController:
         is_front: Whether each leg is a front leg (4,) (selects α_f, r_f of p_atk, else α_h, r_h).
         q_fix: Retracted configuration, 8-vector [rad] (paper: [+1.2, -1.4] hind, [-1.0, +1.6] front).
         settings: Swing settings (default: the paper's gains K_p = 4.5, K_v = 0.1).
-        l1, l2: Thigh and shank lengths [m].
+        l1: Thigh length [m].
+        l2: Shank length [m].
         direction: Direction of travel (+1 towards +x): the retraction angle of q_fix is set for walking
             towards +x and mirrored (β_fix → −β_fix) for −1 in the retraction targets (the start pose keeps
             q_fix), so that a lifted leg retracts the same way relative to its motion (measured: the backward trot at 14 J with the ground-following lengths pitched over

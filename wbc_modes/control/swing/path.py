@@ -324,7 +324,7 @@ class SwingProblem:
     def _pointwise(self, X: Array) -> tuple[Array, Array, Array]:
         """Per sample, from X = (β, r, β̇, ṙ, β̈, r̈) (6, N): the objective's density [W] (smoothed electrical
         power + weight × |power| of every joint, and the stance hips' compensation), the motor torques (N, 4)
-        [hind hip, hind knee, front hip, front knee] [N m] and the reaction moment on the trunk (N,) [N m]."""
+        (hind hip, hind knee, front hip, front knee) [N m] and the reaction moment on the trunk (N,) [N m]."""
         b, r, bd, rd, bdd, rdd = X
         l1, l2 = self.legs[0].l1, self.legs[0].l2
         rr = np.clip(r, abs(l1 - l2) + 1e-3, l1 + l2 - 1e-3)  # the IK's domain while the solver explores

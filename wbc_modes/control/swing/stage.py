@@ -174,7 +174,8 @@ class SwingStage:
             on_ground: The legs on the ground after it (a touch-down of some only: single support).
             scheduled: The legs scheduled to touch down next (after a take-off).
             t: Time [s].
-            q_sw, v_sw: Joint angles and rates in the swing kinematics' convention (8,).
+            q_sw: Joint angles in the swing kinematics' convention (8,) [rad].
+            v_sw: Joint rates in the same convention (8,) [rad/s].
         """
         sched = self.flight.schedule
         complete = not (kind == "touchdown" and len(on_ground) < len(idx))
