@@ -47,8 +47,8 @@ def test_the_site_builds_strictly_with_the_api_reference(site):
     assert 'id="wbc_modes.control.controller.WholeBodyController"' in controller
     assert "ControllerSettings" in controller and "Parameters:" in controller
     swing = (site / "reference" / "swing" / "index.html").read_text()
-    for name in ("SwingStage", "ScuffReflex", "LateSearch", "FlightController"):
-        assert f"wbc_modes.control.swing." in swing and name in swing, name
+    for name in ("stage.SwingStage", "reflexes.ScuffReflex", "reflexes.LateSearch", "eq19.FlightController"):
+        assert f'id="wbc_modes.control.swing.{name}"' in swing, name
     qp = (site / "reference" / "qp" / "index.html").read_text()
     assert 'id="wbc_modes.control.qp.tasks.TrunkWrenchTask"' in qp
     for guide in (DOCS / "guides").glob("*.md"):
