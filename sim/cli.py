@@ -43,15 +43,15 @@ wbc-modes plan     [--energies E ...] [--num 12] [--mu 1.0] [--direction 1|-1] [
 wbc-modes run SCENARIO   (reduced | trot | pronk | speed-change | ...)
         [--energy E | --speed V] [--duration T] [--robot NAME|PATH] [--direction 1|-1]
         [--seed N] [--record logs/NAME.rrd | --no-record] [--json PATH] [--plots] [--dump-log PATH.npz]
-        [--option KEY=VALUE ...] [--progress | --no-progress] [--outdir logs]
-        run one scenario; --speed goes through the planner's inverse map speed -> energy;
+        [--option KEY=VALUE ...] [--set DOTTED.KEY=VALUE ...] [--progress | --no-progress] [--outdir logs]
+        run one scenario (--set controller.swing.kp=6, --set controller.swing.scuff=null); --speed goes through the planner's inverse map speed -> energy;
         default recording logs/<scenario>.rrd and summary logs/<scenario>.json
 wbc-modes figures  [--outdir logs] [--only modes,planning,robot]
         every paper figure at once (Figs 3, 4, 6, 7, 8 and 10, 11, 13, 14) as PNGs
 wbc-modes design   --robot NAME|PATH --speeds VMIN VMAX [--mu 0.8] [--json PATH] [--plot PATH.png]
         choose the springs k_alpha, k_r, r0 for a speed range (paper §III): constraint margins, speed map,
         the description's own springs as the reference; an impossible request names the binding constraint
-wbc-modes settings trot|pronk [--variant default] [--energy E] [--option controller={...}]
+wbc-modes settings trot|pronk [--variant default] [--energy E] [--option controller={...}] [--set swing.kp=6]
         every user-facing controller setting of a preset: value, class default, unit, type, and their count
 wbc-modes sweep SPEC.toml|SPEC.json  [--out DIR] [--workers N] [--dask ADDRESS|local] [--report PATH.md]
         [--no-progress]
@@ -107,6 +107,15 @@ def _option(text: str) -> tuple[str, Any]:
     except json.JSONDecodeError:
         parsed = value
     return key.strip(), parsed
+
+
+def _assignment(text: str) -> tuple[str, Any]:
+    from wbc_modes.overrides import parse_assignment
+
+    try:
+        return parse_assignment(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -209,6 +218,10 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="scenario-specific option (VALUE parsed as JSON if it can be)",
     )
+    r.add_argument("--set", dest="set", type=_assignment, action="append", default=[], metavar="DOTTED.KEY=VALUE",
+                   help="an option or setting by its dotted path, e.g. --set controller.swing.kp=6, "
+                        "--set controller.swing.scuff=null, --set disturbances.push.impulse_x=1.5 "
+                        "(merged into the --option values; VALUE as JSON if it can be)")
     r.add_argument("--outdir", type=Path, default=DEFAULT_OUTDIR, help="output folder (default: logs)")
     r.add_argument(
         "--progress",
@@ -242,6 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the energy whose swing settings the schedule gives [J] (default: the gait's default)")
     st.add_argument("--option", action="append", type=_option, default=[], metavar="KEY=VALUE",
                     help='controller overrides, as for run (e.g. --option \'controller={"swing_path": true}\')')
+    st.add_argument("--set", dest="set", type=_assignment, action="append", default=[], metavar="DOTTED.KEY=VALUE",
+                    help="a controller setting by its dotted path, as for run (controller.swing.kp=6 or swing.kp=6)")
     st.set_defaults(func=_cmd_settings)
 
     sw = sub.add_parser("sweep", help="a robustness grid of disturbed runs (local processes or Dask)")
@@ -370,7 +385,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _check_robot(cfg.robot)
     cfg.direction = args.direction
     cfg.seed = args.seed
-    cfg.options = dict(args.option)
+    from wbc_modes.overrides import merge, nest
+
+    cfg.options = merge(nest(dict(args.option)), nest(dict(args.set)))
     record = None if args.no_record else (args.record or args.outdir / f"{name}.rrd")
     json_path = args.json or args.outdir / f"{name}.json"
     if args.plots:
@@ -576,6 +593,9 @@ def _cmd_settings(args: argparse.Namespace) -> int:
         if key != "controller" or not isinstance(value, dict):
             raise ParameterError(f"settings takes --option controller={{...}} only, got {key}={value!r}")
         s = with_overrides(s, value)
+    sets = {k.removeprefix("controller."): v for k, v in args.set}
+    if sets:
+        s = with_overrides(s, sets)
     energy = args.energy if args.energy is not None else float(gait_defaults("elastic_quadruped").default_energy)
     _say(f"{args.gait} preset {args.variant!r}, swing settings at E^d = {energy:g} J:", format_rows(settings_rows(s, energy)))
     return EXIT_OK

@@ -17,34 +17,17 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
-import subprocess
 import sys
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+from sim.provenance import provenance
 from wbc_modes.control.swing.path import PathSettings, build_problem
 from wbc_modes.errors import WbcModesError
 from wbc_modes.gaits import paper_library
 from wbc_modes.robot.model import RobotModel
 
 __all__ = ["bound_rows", "main", "provenance", "run_rows", "write_report"]
-
-
-def provenance() -> dict[str, str]:
-    """Commit (with ``+dirty`` for uncommitted changes to the code, docs/ aside), machine and time of this report."""
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                                check=True).stdout.strip()
-        # the generated reports themselves (docs/) do not make the code dirty
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!docs"],
-                               capture_output=True, text=True, check=True).stdout.strip()
-        commit += "+dirty" if dirty else ""
-    except (OSError, subprocess.CalledProcessError):
-        commit = "unknown"
-    return {"commit": commit, "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
-            "python": platform.python_version(), "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
 
 
 def bound_rows(energies: list[float], weights: list[float], pitch_max_deg: float = 0.5,

@@ -215,6 +215,18 @@ def heatmap(cond: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], path: Pa
     return path
 
 
+def provenance_line(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Which code made the rows: their commits by count (``commit`` of each row, from the run's provenance),
+    and how many rows were made before the rows recorded one."""
+    counts: dict[str, int] = {}
+    for r in rows:
+        c = r.get("commit") or "not recorded"
+        counts[c] = counts.get(c, 0) + 1
+    parts = ", ".join(f"`{c}` ({n})" if c != "not recorded" else f"not recorded ({n}: rows older than the "
+                      "provenance stamp)" for c, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+    return f"Rows made at commit: {parts or '-'}."
+
+
 _LINK = re.compile(r"(\]\()([^()\s#]+)((?:#[^()\s]*)?\))")
 
 
@@ -254,6 +266,7 @@ def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures
                f"{sum(r.get('status') == 'error' for r in rows)} errors.  Success = no fall in the run's duration; "
                "recovery time: from the push until |⟨E − E^d⟩| ≤ 2 % E^d and RMS φ ≤ 1.5° hold for 1 s "
                f"(windows of {WINDOW:g} s, `sim/robustness.py`)."), "",
+              provenance_line(rows), "",
               "| condition | runs (within the bar) | success | bar | verdict |", "|---|---|---|---|---|"]
     for c in spec["conditions"]:
         st = _stats([r for r in rows if r.get("condition") == c["name"]])

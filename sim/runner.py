@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from sim.outputs import ChannelLog, SimLog, write_json
+from sim.provenance import provenance
 from sim.recording import Recorder, check_writable
 from sim.scenarios import Scenario, ScenarioConfig, get_scenario
 from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, SimulationError, WbcModesError
@@ -429,6 +430,7 @@ class Runner:
             real_time_factor=(sim_time / wall) if ticks and wall > 0 and math.isfinite(sim_time) else None,
             recording=str(self.record) if self.record is not None else None,
             interrupted=interrupted,
+            provenance=provenance(),
         )
         if error is not None and not interrupted:
             msg = str(error).replace("\n", " ").strip()

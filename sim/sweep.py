@@ -1,7 +1,8 @@
 """Robustness sweeps: a grid of disturbed runs, executed locally or on Dask, summarised as tables and heat maps.
 
 A spec (TOML or JSON) lists the scenarios, energies, seeds and a duration, and *conditions*, each a grid of
-named axes over the ``disturbances`` option (dotted keys, :func:`nest`)::
+named axes over the ``disturbances`` option and the controller's settings (dotted keys, :func:`nest`; keys under
+``controller.`` are settings, :func:`run_options`)::
 
     duration = 5.0
     seeds = [0, 1]
@@ -12,6 +13,11 @@ named axes over the ``disturbances`` option (dotted keys, :func:`nest`)::
     name = "push_x"
     axes = { "push.impulse_x" = [-2.0, 2.0], "push.phase" = [0.0, 0.5] }
     fixed = { "push.t" = 2.5 }                 # optional; also scenarios / energies / seeds / duration
+
+    [[conditions]]
+    name = "no_scuff"                           # an ablation: the scuff reflex removed by name
+    axes = { "controller.swing.scuff" = [true, false] }
+    fixed = { "ground.terrain" = "heightfield", "ground.rms" = 0.005 }
 
 :func:`expand` turns it into runs (condition × scenario × energy × axes product × seed), each with a stable
 ``id``.  :func:`run_one` runs one and never raises: a failing run is a row with ``status = "error"`` and its
@@ -39,8 +45,9 @@ from typing import Any
 import tomllib
 
 from wbc_modes.errors import ParameterError
+from wbc_modes.overrides import nest
 
-__all__ = ["expand", "load_spec", "nest", "parse_spec", "run_one", "run_sweep"]
+__all__ = ["expand", "load_spec", "nest", "parse_spec", "run_one", "run_options", "run_sweep"]
 
 TOP_KEYS = ("name", "description", "notes", "duration", "seeds", "scenarios", "energies", "conditions", "workers")
 COND_KEYS = ("name", "axes", "fixed", "duration", "seeds", "scenarios", "energies", "heatmap", "bar", "bar_values",
@@ -77,7 +84,10 @@ def _list(where: str, value: Any, kind: type | tuple[type, ...], what: str) -> l
 def parse_spec(data: Any, source: str = "spec") -> dict[str, Any]:
     """Validate a spec dict: known keys, non-empty lists of the right types, registered scenarios.
 
-    The disturbance values themselves are checked when each run starts (a bad one is an error row).
+    The controller settings (``controller.…`` keys) are checked before any run starts, each axis value with the
+    fixed values and the other axes' first values (:func:`wbc_modes.control.settings.with_overrides` on the gait's
+    preset): a misspelt setting fails the spec, not every run.  The disturbance values are checked when each run
+    starts (a bad one is an error row with its reason, like any other failing run).
 
     Raises:
         ParameterError: The first problem found, naming the key and the value.
@@ -139,7 +149,12 @@ def parse_spec(data: Any, source: str = "spec") -> dict[str, Any]:
                 **{k: own.get(k, base[k]) for k in ("duration", "seeds", "scenarios", "energies")}}
         unknown = sorted(set(cond["scenarios"]) - set(SCENARIOS))
         if unknown:
-            raise ParameterError(f"{where}: unknown scenario(s) {unknown}; expected some of {sorted(SCENARIOS)}")
+            raise ParameterError(f"{where}.scenarios: unknown scenario(s) {unknown}; expected some of {sorted(SCENARIOS)}")
+        first = {**cond["fixed"], **{k: vs[0] for k, vs in cond["axes"].items()}}
+        _check_point(where, first, cond["scenarios"])
+        for k, values in cond["axes"].items():  # each axis value, the other axes at their first
+            for v in values[1:]:
+                _check_point(f"{where} ({k} = {v!r})", {**first, k: v}, cond["scenarios"])
         out["conditions"].append(cond)
     if "workers" in data:
         w = data["workers"]
@@ -167,29 +182,38 @@ def _common(d: Mapping[str, Any], where: str, required: bool) -> dict[str, Any]:
     return out
 
 
+def run_options(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """The scenario options of a grid point's dotted keys: ``controller.…`` are controller settings (the syntax of
+    :func:`wbc_modes.control.settings.with_overrides` and ``--set controller.…``), every other key is a path in
+    the ``disturbances`` option."""
+    tree = nest(flat)
+    ctrl = tree.pop("controller", None)
+    opts: dict[str, Any] = {"disturbances": tree, "qp_save_dir": None}
+    if ctrl is not None:
+        opts["controller"] = ctrl
+    return opts
+
+
+def _check_point(where: str, flat: Mapping[str, Any], scenarios: list[str]) -> None:
+    """Refuse a grid point whose controller settings cannot apply, before any run starts."""
+    try:
+        opts = run_options(flat)
+        if "controller" in opts:
+            if "reduced" in scenarios:
+                raise ParameterError("controller settings apply to the full-robot scenarios, not 'reduced'")
+            from wbc_modes.control.presets import preset
+            from wbc_modes.control.settings import with_overrides
+
+            for gait in sorted({"pronk" if s == "pronk" else "trot" for s in scenarios}):
+                with_overrides(preset(gait), opts["controller"])
+    except ParameterError as exc:
+        raise ParameterError(f"{where}: {exc}") from None
+
+
 def _key(where: str, key: Any) -> None:
     if not isinstance(key, str) or not all(part for k in key.split("+") for part in k.split(".")):
         raise ParameterError(f"{where}: {key!r} is not a dotted key such as 'push.impulse_x' "
                              "(or keys joined by '+', which take the same value)")
-
-
-def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """``{"push.impulse_x": 1.0, "push.t": 2.0}`` → ``{"push": {"impulse_x": 1.0, "t": 2.0}}``.
-
-    A key ``"a.b+c.d"`` sets both ``a.b`` and ``c.d`` to its value (one axis moving several settings).
-    """
-    out: dict[str, Any] = {}
-    pairs = [(k, v) for key, v in flat.items() for k in key.split("+")]
-    for key, value in pairs:
-        node = out
-        *head, last = key.split(".")
-        for part in head:
-            nxt = node.setdefault(part, {})
-            if not isinstance(nxt, dict):
-                raise ParameterError(f"dotted key {key!r} goes through {part!r}, which already has the value {nxt!r}")
-            node = nxt
-        node[last] = value
-    return out
 
 
 def expand(spec: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -218,10 +242,9 @@ def run_one(run: Mapping[str, Any]) -> dict[str, Any]:
         from sim.runner import Runner
         from sim.scenarios import ScenarioConfig
 
-        dist = nest(run.get("flat") or {})
         cfg = ScenarioConfig(scenario=str(run["scenario"]), energy=float(run["energy"]),
                              duration=float(run["duration"]), seed=int(run["seed"]),
-                             options={"disturbances": dist, "qp_save_dir": None})
+                             options=run_options(run.get("flat") or {}))
         result = None
         try:
             result = Runner(cfg, progress=False, keep_log=False).run()
@@ -233,6 +256,7 @@ def run_one(run: Mapping[str, Any]) -> dict[str, Any]:
                    fall_reason=s.get("fall_reason"), recovery_time_s=s.get("recovery_time_s"),
                    recovery_times_s=s.get("recovery_times_s"), pushes=s.get("pushes_applied"),
                    disturbance=s.get("disturbance"), wall_time_s=s.get("wall_time_s"),
+                   commit=(s.get("provenance") or {}).get("commit"),
                    **{k: s.get(k) for k in ROW_KEYS})
         if s.get("fell"):
             row["fall_time_s"] = s.get("sim_time")

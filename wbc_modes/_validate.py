@@ -8,7 +8,10 @@ from .errors import ParameterError
 
 
 def positive(value: object, name: str, allow_zero: bool = False) -> float:
-    """``value`` as a float that is finite and > 0 (>= 0 with ``allow_zero``), else :class:`ParameterError`."""
+    """``value`` as a float that is finite and > 0 (>= 0 with ``allow_zero``), else :class:`ParameterError`
+    (a bool is refused: ``True`` is not a friction coefficient)."""
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} must be a real number, got {value!r}")
     try:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):

@@ -109,6 +109,11 @@ def build_controller(robot: Any, springs: Any, gait: str, energy: float, directi
                                direction=direction, emulate_springs=emulate_springs)
 
 
+#: The options of the full-robot scenarios (``ScenarioConfig.options``, ``--option`` / ``--set``).
+ROBOT_OPTIONS = ("springs", "baseline", "baseline_speed_match", "energy_switch", "controller", "preset", "qp_save_dir",
+                 "start", "start_energy", "requested_speed", "ramp_per_stride", "disturbances")
+
+
 class RobotScenario(RobotSummaryMixin, Scenario):
     """Base of the full-robot scenarios (see the module docstring)."""
 
@@ -173,7 +178,9 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         if self.ramp_per_stride <= 0:
             raise ParameterError(f"ramp_per_stride must be > 0 J, got {self.ramp_per_stride}")
         if opts:
-            raise ParameterError(f"unknown options {sorted(opts)} for scenario {self.name!r}")
+            from wbc_modes.overrides import unknown_key
+
+            raise unknown_key(f"option of scenario {self.name!r}", sorted(opts)[0], ROBOT_OPTIONS)
         self.springs = JointSprings(self.desc, mode="exact") if self.with_springs else None
         self.plant = DisturbedPlant(self.disturbances, self.desc, int(config.seed))  # the simulator's side only
         self.world = PyBulletWorld(self.desc, dt=1e-3, **self.plant.world_kwargs(self.springs))

@@ -374,3 +374,19 @@ def test_run_trot_with_speed_plans_with_the_controllers_gait_library(tmp_path):
     assert s["energy_target"] == pytest.approx(9.94, abs=0.005)  # not the μ = 1.0 map's 10.08 J
     assert s["requested_speed"] == 0.7
     assert paper_library(0.8).planner("trot").speed(s["energy_target"]) == pytest.approx(0.7, abs=1e-6)
+
+
+def test_a_run_summary_names_the_code_and_settings_that_made_it(tmp_path):
+    """``provenance``: the checkout's commit (as git gives it, ``+dirty`` for uncommitted code), machine, time;
+    ``config``: the scenario and every option, as merged from ``--option`` and ``--set``."""
+    from sim.cli import main
+
+    out = tmp_path / "s.json"
+    assert main(["run", "trot", "--duration", "0.05", "--no-record", "--no-progress", "--outdir", str(tmp_path),
+                 "--json", str(out), "--option", 'controller={"kv": 0.05}', "--set", "controller.swing.kp=6"]) == 0
+    s = json.loads(out.read_text())
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).resolve().parents[2],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    assert s["provenance"]["commit"].removesuffix("+dirty") == head
+    assert {"machine", "python", "date"} <= set(s["provenance"])
+    assert s["config"]["options"] == {"controller": {"kv": 0.05, "swing": {"kp": 6}}}

@@ -53,3 +53,33 @@ def test_the_cli_prints_the_table_and_refuses_other_options(capsys):
     assert "reflex.scuff" not in capsys.readouterr().out
     assert main(["settings", "trot", "--option", "seed=3"]) == 2
     assert "controller={...} only" in capsys.readouterr().err
+
+
+def test_the_dotted_set_reaches_the_settings_and_names_a_misspelt_one(capsys):
+    """``--set`` is the dotted syntax of the sweeps and ``with_overrides``: with or without ``controller.``, a
+    reflex through the swing group, and an unknown key refused with its close match (exit 2)."""
+    from sim.cli import main
+
+    assert main(["settings", "trot", "--set", "swing.kp=6", "--set", "controller.swing.scuff.factor=2"]) == 0
+    rows = {line.split()[0]: line.split()[1] for line in capsys.readouterr().out.splitlines() if line.strip()}
+    assert rows["swing.kp"] == "6" and rows["reflex.scuff.factor"] == "2"
+    assert main(["settings", "trot", "--set", "swing.scuff=null"]) == 0
+    assert "reflex.scuff" not in capsys.readouterr().out
+    assert main(["settings", "trot", "--set", "swing.kpp=6"]) == 2
+    assert "'kpp' (did you mean 'kp'?)" in capsys.readouterr().err
+    assert main(["settings", "trot", "--set", "swing.kp"]) == 2
+    assert "KEY=VALUE" in capsys.readouterr().err
+
+
+def test_run_merges_set_into_the_options_and_refuses_an_unknown_option(tmp_path, capsys):
+    import json
+
+    from sim.cli import main
+
+    out = tmp_path / "s.json"
+    args = ["run", "trot", "--duration", "0.05", "--no-record", "--no-progress", "--outdir", str(tmp_path), "--json",
+            str(out)]
+    assert main([*args, "--option", 'controller={"kv": 0.05}', "--set", "controller.swing.kp=6"]) == 0
+    assert not json.loads(out.read_text()).get("error")
+    assert main([*args, "--set", "baselin=true"]) == 2
+    assert "'baselin' (did you mean 'baseline'" in capsys.readouterr().err

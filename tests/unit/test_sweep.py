@@ -81,6 +81,11 @@ def test_tiny_grid_local_and_dask_resume(tmp_path: Path) -> None:
     assert rows[0]["disturbance"] == {"mismatch": {"trunk_mass": 1.1}, "sensing": {"latency_ms": 1.0}}
     assert "disturbances.mismatch.trunk_mass" in rows[1]["error"] and "-1.0" in rows[1]["error"]
     assert local["markdown"].read_text().count("| trot | 10 |") == 2
+    from sim.provenance import code_commit
+
+    # the row that ran names the code that made it, the report the commits of its rows
+    assert rows[0]["commit"] == code_commit() != "unknown"
+    assert f"Rows made at commit: `{code_commit()}` (1), not recorded (1" in local["markdown"].read_text()
     assert [p.name for p in local["figures"]] == ["mass.png"]
     saved = json.loads(local["json"].read_text())
     assert [r["id"] for r in saved["rows"]] == [r["id"] for r in rows]

@@ -28,11 +28,12 @@ from typing import Any, Literal
 import numpy as np
 
 from ..errors import ParameterError
+from ..overrides import merge, nest, unknown_key
 from ._checks import _nonneg, _optional_nonneg, _positive
 from .mode_controller import PAPER_GAINS
 from .qp import QPSettings
 from .swing.path_settings import PathSettings
-from .swing.reflexes import ReflexSettings, reflexes_with
+from .swing.reflexes import ReflexSettings, known_reflexes, reflexes_with
 from .swing.settings import SwingSchedule, SwingSettings
 
 __all__ = [
@@ -121,7 +122,8 @@ class ContactSettings:
         m = self.takeoff_apex_margin
         if m is not None and not (isinstance(m, (int, float)) and not isinstance(m, bool) and math.isfinite(m)):
             raise ParameterError(f"ContactSettings.takeoff_apex_margin must be a finite length [m] or None, got {m!r}")
-        if not (isinstance(self.takeoff_phase_margin, (int, float)) and math.isfinite(self.takeoff_phase_margin)):
+        if isinstance(self.takeoff_phase_margin, bool) or not (
+                isinstance(self.takeoff_phase_margin, (int, float)) and math.isfinite(self.takeoff_phase_margin)):
             raise ParameterError(f"ContactSettings.takeoff_phase_margin must be finite, got {self.takeoff_phase_margin!r}")
         if self.force_source not in ("sensor", "joint_torque"):
             raise ParameterError(f"ContactSettings.force_source must be 'sensor' or 'joint_torque', got {self.force_source!r}")
@@ -372,7 +374,7 @@ def _field_names(cls: type) -> set[str]:
 
 
 def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> ControllerSettings:
-    """A copy of ``settings`` with some values changed, by group or by field name.
+    """A copy of ``settings`` with some values changed, by group or by field name, nested or dotted.
 
     Keys: a group (``"contact"``, ``"swing"``, ``"qp"``, ``"mode"``, ``"energy"``) with a dict of its fields;
     ``"swing_reflexes"`` with a dict by reflex name (``None`` / ``False`` removes it, ``True`` adds it, a dict
@@ -382,15 +384,33 @@ def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> C
     ``tau_limits``, ``initial_group``, ``swing_schedule`` — ``None`` switches the schedule off).  Swing fields
     apply on top of the schedule: the overridden values hold at every energy.
 
+    Every key may be dotted (:mod:`wbc_modes.overrides`, the syntax of ``--set`` and of the sweep specs):
+    ``{"swing.kp": 6.0}`` is ``{"swing": {"kp": 6.0}}``, and a reflex is reached through the swing group too,
+    ``{"swing.scuff.factor": 2}`` (= ``{"swing_reflexes": {"scuff": {"factor": 2}}}``), ``{"swing.scuff": None}``
+    removes it.
+
     Raises:
-        ParameterError: an unknown key (named, with the known ones) or a value a group's validation refuses.
+        ParameterError: an unknown key (named, with its close matches and the known ones) or a value a group's
+            validation refuses; nothing is applied then.
     """
     groups: dict[str, type] = {"contact": ContactSettings, "swing": SwingSettings, "qp": QPSettings,
                                "mode": ModeGains, "energy": EnergySchedule}
+    overrides = nest(dict(overrides))
+    swing_group = overrides.get("swing")
+    if isinstance(swing_group, dict):  # swing.<reflex>: the swing's reflexes by name
+        reflexes = {k: swing_group[k] for k in swing_group if k in known_reflexes()}
+        if reflexes:
+            overrides["swing"] = {k: v for k, v in swing_group.items() if k not in reflexes}
+            given = overrides.get("swing_reflexes") or {}
+            if not isinstance(given, dict):
+                raise ParameterError("swing reflexes given both as a tuple (swing_reflexes) and by name (swing.<name>)")
+            overrides["swing_reflexes"] = merge(reflexes, given)
+            if not overrides["swing"]:
+                del overrides["swing"]
     per_group: dict[str, dict[str, Any]] = {g: {} for g in groups}
     top: dict[str, Any] = {}
     top_fields = _field_names(ControllerSettings) - set(groups)
-    for key, value in dict(overrides).items():
+    for key, value in overrides.items():
         if key in groups:
             if not isinstance(value, dict):
                 raise ParameterError(f"override {key!r} must be a dict of {groups[key].__name__} fields, got {value!r}")
@@ -407,14 +427,15 @@ def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> C
         elif owners:
             per_group[owners[0]][name] = value
         else:
-            known = sorted(top_fields | set(groups) | set().union(*(_field_names(c) for c in groups.values())))
-            raise ParameterError(f"unknown controller setting {key!r}; expected one of {known}")
+            known = top_fields | set(groups) | set().union(*(_field_names(c) for c in groups.values()))
+            raise unknown_key("controller setting", key, known)
     new: dict[str, Any] = dict(top)
     for g, vals in per_group.items():
         if vals:
-            unknown = sorted(set(vals) - _field_names(groups[g]))
-            if unknown:
-                raise ParameterError(f"unknown {groups[g].__name__} fields {unknown}")
+            for k in vals:
+                if k not in _field_names(groups[g]):
+                    extra = set(known_reflexes()) if g == "swing" else set()
+                    raise unknown_key(f"{groups[g].__name__} field", k, _field_names(groups[g]) | extra)
             new[g] = replace(getattr(settings, g), **vals)
     out = replace(settings, **new)
     swing_over = per_group["swing"]

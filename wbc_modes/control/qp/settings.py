@@ -82,8 +82,11 @@ class QPSettings:
         object.__setattr__(self, "passive_axes", passive_axes_tuple(self.passive_axes, "QPSettings.passive_axes"))
         positive(self.mu, "QPSettings.mu")
         positive(self.fz_min, "QPSettings.fz_min [N]", allow_zero=True)
+        fz_max = self.fz_max
+        if isinstance(fz_max, bool) or not isinstance(fz_max, (int, float, np.floating)) or math.isnan(fz_max):
+            raise ParameterError(f"QPSettings.fz_max must be a number > fz_min [N] (inf: none), got {fz_max!r}")
         if not float(self.fz_max) > float(self.fz_min):
-            raise ParameterError(f"QPSettings.fz_max must exceed fz_min = {self.fz_min} [N], got {self.fz_max!r}")
+            raise ParameterError(f"QPSettings.fz_max must be > fz_min = {self.fz_min} [N] (inf: none), got {self.fz_max!r}")
         if not isinstance(self.weights, TorqueQPWeights):
             raise ParameterError(f"QPSettings.weights must be a TorqueQPWeights, got {self.weights!r}")
         for name in ("eps_abs", "residual_tol", "ineq_tol"):

@@ -55,13 +55,16 @@ class PathSettings:
         for name in ("abs_work_weight", "torque_fraction", "pitch_max", "resistance", "torque_constant",
                      "samples_per_second", "smoothing", "length_margin"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0) or (name != "abs_work_weight" and v == 0):
-                raise ParameterError(f"PathSettings.{name} must be finite and > 0, got {v!r}")
-        if self.clearance is not None and not (math.isfinite(self.clearance) and self.clearance >= 0):
+            if (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0)
+                    or (name != "abs_work_weight" and v == 0)):
+                bound = ">= 0" if name == "abs_work_weight" else "> 0"
+                raise ParameterError(f"PathSettings.{name} must be finite and {bound}, got {v!r}")
+        c = self.clearance
+        if c is not None and (isinstance(c, bool) or not isinstance(c, (int, float)) or not (math.isfinite(c) and c >= 0)):
             raise ParameterError(f"PathSettings.clearance must be >= 0 or None [m], got {self.clearance!r}")
-        if not (isinstance(self.control_points, int) and self.control_points >= 8):
+        if isinstance(self.control_points, bool) or not (isinstance(self.control_points, int) and self.control_points >= 8):
             raise ParameterError(f"PathSettings.control_points must be an integer >= 8, got {self.control_points!r}")
-        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
+        if isinstance(self.max_iterations, bool) or not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise ParameterError(f"PathSettings.max_iterations must be an integer >= 1, got {self.max_iterations!r}")
         if not (isinstance(self.hold_fraction, (int, float)) and 0.0 <= self.hold_fraction < 1.0):
             raise ParameterError(f"PathSettings.hold_fraction must lie in [0, 1), got {self.hold_fraction!r}")

@@ -49,7 +49,9 @@ __all__ = [
     "ScuffSettings",
     "SwingAdjustment",
     "SwingReflex",
+    "known_reflexes",
     "reflex_settings_by_name",
+    "reflexes_with",
 ]
 
 Array = NDArray[np.float64]
@@ -403,6 +405,11 @@ DEFAULT_REFLEXES: tuple[ReflexSettings, ...] = (RoughnessMarginSettings(), Rough
 
 _BY_NAME: dict[str, type] = {cls.name: cls for cls in (RoughnessMarginSettings, RoughLiftSettings, ScuffSettings,
                                                        LateSearchSettings)}
+
+
+def known_reflexes() -> tuple[str, ...]:
+    """The names of the swing reflexes :func:`reflexes_with` and the overrides know (``"swing.<name>"``)."""
+    return tuple(_BY_NAME)
 
 
 def reflex_settings_by_name(name: str) -> type:

@@ -89,7 +89,8 @@ class SwingSettings:
         if self.spring_feedforward not in ("measured", "target"):
             raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
         _positive(self, "tuck_length", "sweep_length")
-        if not (isinstance(self.target_rate, (int, float)) and self.target_rate > 0 and not math.isnan(self.target_rate)):
+        if isinstance(self.target_rate, bool) or not (
+                isinstance(self.target_rate, (int, float)) and self.target_rate > 0 and not math.isnan(self.target_rate)):
             raise ParameterError(f"SwingSettings.target_rate must be > 0 (inf: no limit) [rad/s], got {self.target_rate!r}")
         _optional_nonneg(self, "extend_angle_tol")
         if self.fit_attack_length is not None and not (
