@@ -325,7 +325,6 @@ def test_plan_prints_the_gait_table(
     import types
 
     import sim.runner
-
     from wbc_modes.errors import PlanningError
 
     class Planner:
