@@ -4,10 +4,12 @@ with the path's motor torque, and the solved path is cached on disk."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from sim.scenarios import ScenarioConfig, make_scenario
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_trot_flies_the_planned_swing(tmp_path, monkeypatch):
     monkeypatch.setenv("WBC_MODES_CACHE", str(tmp_path))
     sc = make_scenario(ScenarioConfig("trot", energy=10.0, duration=1.5,

@@ -106,6 +106,7 @@ def test_performance_table_is_rendered_from_the_benchmark_results():
     assert page_table(PAGE.read_text()) == render(results["summary"])
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_bring_your_own_robot_example_runs_and_says_what_it_measures(tmp_path, monkeypatch):
     """The README's user robot: generated from a parameters file into the working folder, its own speed map,
     and the numbers its comment states (10 s trot)."""

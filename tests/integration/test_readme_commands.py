@@ -71,7 +71,11 @@ def test_the_readme_shows_commands():
     assert sum(c.startswith("wbc-modes ") for c in readme) >= 4
 
 
-@pytest.mark.parametrize("command", COMMANDS)
+SLOW = ("wbc-modes design ",)  # a design search (≈ 20 s; the same search is tests/unit/test_design.py's fixture)
+
+
+@pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.slow) if c.startswith(SLOW) else c
+                                     for c in COMMANDS])
 def test_readme_command_runs(command, tmp_path, capsys):
     args = shortened(command, tmp_path)
     if args[0] not in WRITES_JSON:  # prints its answer

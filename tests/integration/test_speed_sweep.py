@@ -46,6 +46,7 @@ def sweep(request) -> tuple[str, list[dict]]:
     return case, [run(case.split("_")[0], e) for e in ENERGIES[case]]
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_speed_increases_with_energy_and_follows_the_planner(sweep):
     gait, runs = sweep
     for s in runs:

@@ -72,6 +72,7 @@ def test_shorter_springs_drop_the_model_and_not_the_estimate() -> None:
     assert on["spring_estimate"]["r0"] == pytest.approx(0.9, abs=0.005)
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_matching_puts_the_trot_back_on_its_planned_mode() -> None:
     """r0 × 0.9 on the 10 J trot: with the estimate alone the trunk feels the plant's weaker springs and the
     trot runs slow (measured over 5 s: 0.76 of the planned speed, 5.5 % energy RMS); when the stance motors also

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
 from sim.runner import Runner
 from sim.scenarios import ScenarioConfig, make_scenario
 
@@ -19,6 +21,7 @@ def _run(gait: str, step_height: float, controller: dict[str, Any], energy: floa
     return Runner(sc, progress=False, keep_log=False).run().summary
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_a_scuffing_foot_lifts_before_it_swings_on_over_a_riser() -> None:
     """A 2 cm step up at x = 1 m under the 10 J trot: a front foot strikes the riser (the swing passes a few mm
     over the lower ground).  The scuff reflex senses the riser's push (back, harder than level ground's friction
@@ -54,6 +57,7 @@ def test_a_late_end_reaches_for_the_lower_ground_of_a_step_down() -> None:
     assert wait["fell"] is True and "ground" in wait["fall_reason"]
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_the_roughness_margin_lifts_the_swings_once_a_foothold_errs() -> None:
     """A 2 cm step up under the 14 J trot, the fastest swing with the least clearance.  The first front foot on
     the upper level lands 2 cm above the ground line's prediction: the ground estimate's roughness (the RMS

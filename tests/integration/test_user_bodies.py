@@ -32,6 +32,7 @@ def _run(box: bool) -> tuple[dict, list[float]]:
     return sc.summary(), on_step
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_the_trot_crosses_a_box_added_with_pybullet_as_it_crosses_the_terrain_step():
     box, felt = _run(box=True)
     ref, _ = _run(box=False)

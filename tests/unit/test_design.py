@@ -280,6 +280,7 @@ def test_design_runs_on_a_user_variant(tmp_path):
     assert res.r0 == pytest.approx(0.775 * 0.26)  # the box centre in r0 / r_max
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_solo8_has_no_design_its_motors_can_hold():
     """Solo8's 2.7 N m motors cannot hold legs against springs that carry its trunk (README, "Bring your own
     robot"): the search ends on a torque constraint, the swing pair's along the swing the controller flies."""
@@ -288,6 +289,7 @@ def test_solo8_has_no_design_its_motors_can_hold():
     assert e.value.constraint in ("swing_torque", "spring_torque", "retract_torque") and e.value.units == "N m"
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_solo8_holds_its_flown_swing_only_with_the_whole_torque_and_half_the_clearance():
     """The Solo8 block is its motors' margin along the swing it flies: at 0.8 τ_max the search for 0.45-0.65 m/s
     ends on the swing pair's torque even with a 1 cm clearance; with the swing pair allowed the whole τ_max and a

@@ -183,8 +183,9 @@ def test_broken_tick_falls_back_to_previous_torques_then_recovers():
     bad.b[:] = np.nan
     sol = qp.solve(bad)
     assert not sol.ok and sol.fallback == "previous" and np.array_equal(sol.tau, good.tau)
+    assert sol.status == "NON_FINITE_DATA" and qp.n_cold_retries == 0  # not sent to ProxQP
     again = qp.solve(stack.build(generic_inputs(8)))
-    assert again.ok and qp.n_inits == 3 and qp.n_cold_retries == 1  # the broken tick was retried once cold
+    assert again.ok and qp.n_inits == 2
     np.testing.assert_allclose(again.tau, good.tau, atol=1e-9)
 
 

@@ -84,6 +84,7 @@ def test_a_trot_holds_its_commanded_speed_within_3_percent():
     assert sc.ctrl.target != pytest.approx(sc.ctrl.planner.energy_for_speed(0.8), abs=1e-3)  # the loop corrected
 
 
+@pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`
 def test_the_rigid_baseline_runs_at_the_elastic_robots_speed():
     """The rigid pronk at 14 J runs ≈ 15 % slower than the elastic one at the same energy; speed-matched within 3 %."""
     from sim.scenarios import ScenarioConfig, make_scenario

@@ -196,9 +196,11 @@ def test_fallback_previous_torques_after_a_success(tmp_path):
     bad.b[:] = np.nan  # a broken tick
     sol = qp.solve(bad)
     assert not sol.ok and sol.fallback == "previous" and np.array_equal(sol.tau, good.tau)
+    # a broken tick is not sent to ProxQP (which iterated on the NaN to its limit: ≈ 6 s per attempt)
+    assert sol.status == "NON_FINITE_DATA" and sol.iterations == 0 and qp.n_cold_retries == 0
     # the solver is re-initialised after a failure and works again
     ok = qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [1.0, 1.0, 0.0], 5.0, key="k"))
-    assert ok.ok and qp.n_inits == 3 and qp.n_cold_retries == 1  # the broken tick was retried once cold
+    assert ok.ok and qp.n_inits == 2
 
 
 def test_problem_is_inspectable():

@@ -276,14 +276,18 @@ class TorqueQP:
         t0 = time.perf_counter()
         key = problem.key
         warm = key in (self._reduced if self.reduce else self._qps)
-        x, status, iters = self._attempt(problem, varying)
-        res, viol, ok = self._check(problem, x, status)
+        if not _finite(problem):  # a broken tick: ProxQP would iterate on NaN to its limit (seconds), then fail
+            x, status, iters, res, viol, ok = None, NON_FINITE, 0, float("inf"), float("inf"), False
+            warm = False
+        else:
+            x, status, iters = self._attempt(problem, varying)
+            res, viol, ok = self._check(problem, x, status)
         if not ok and warm:  # a warm start can mislead ProxQP (e.g. "primal infeasible"): once more, cold
             self._forget(key)
             self.n_cold_retries += 1
             x, status, iters = self._attempt(problem, varying)
             res, viol, ok = self._check(problem, x, status)
-        if not ok and _finite(problem) and (self.reduce or elimination_kind(problem)):  # its other form, cold
+        if not ok and status != NON_FINITE and (self.reduce or elimination_kind(problem)):  # its other form, cold
             self._forget(key)
             x2, status2, iters2 = self._attempt(problem, varying, reduce=not self.reduce)
             res2, viol2, ok2 = self._check(problem, x2, status2)
@@ -327,9 +331,17 @@ def solve_torque_qp(problem: TorqueQPProblem, **kwargs: object) -> TorqueQPSolut
     return TorqueQP(**kwargs).solve(problem)  # type: ignore[arg-type]
 
 
+#: The status of a problem with NaN / inf in its data: not sent to ProxQP (see :meth:`TorqueQP.solve`).
+NON_FINITE = "NON_FINITE_DATA"
+
+
 def _finite(problem: TorqueQPProblem) -> bool:
-    """No NaN / inf in the problem's data (infinite bounds allowed): a broken tick is not retried."""
+    """No NaN / inf in the problem's data (infinite bounds allowed).  One sum per array on the hot path (a NaN or
+    inf entry makes it non-finite); only a non-finite sum, which an overflow could also give, is looked at entry
+    by entry."""
     arrays = (problem.H, problem.g, problem.A, problem.b, problem.C)
+    if np.isfinite(sum(float(a.sum()) for a in arrays)) and not np.isnan(problem.l.sum() - problem.u.sum()):
+        return True
     return all(bool(np.isfinite(a).all()) for a in arrays) and not (np.isnan(problem.l).any() or np.isnan(problem.u).any())
 
 
