@@ -31,3 +31,22 @@ def model() -> ReducedModel:
 def swing_manifold(model: ReducedModel):
     """The paper's swing eigenmanifold over 8.8–20 J (Table I)."""
     return compute_eigenmanifold(model, mode="swing", energy_range=(8.8, 20.0))
+
+
+@pytest.fixture
+def saved_figures(monkeypatch):
+    """Every matplotlib figure saved while the test runs, by file name: the figure tests check what is plotted
+    (each line's data against the quantity it shows), not only that a PNG exists."""
+    from pathlib import Path
+
+    from matplotlib.figure import Figure
+
+    saved: dict = {}
+    real = Figure.savefig
+
+    def savefig(self, fname, *args, **kwargs):
+        saved[Path(fname).name] = self
+        return real(self, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    return saved

@@ -101,9 +101,16 @@ def test_performance_table_is_rendered_from_the_benchmark_results():
     sys.path.insert(0, str(README.parents[0] / "bench"))
     from summary import PAGE, RESULTS, page_table, render
 
+    from summary import KEYS, collect
+
     results = json.loads(RESULTS.read_text())
     assert "summary" in results, "run `make bench` (bench/summary.py --page) after the benchmarks"
     assert page_table(PAGE.read_text()) == render(results["summary"])
+    # the summary is its sections' numbers as they are now: a section re-measured without re-running
+    # bench/summary.py (as happened once) leaves a stale headline
+    fresh = collect(results)
+    for key in (*KEYS, "tick_stage_us", "measured"):
+        assert results["summary"].get(key) == fresh.get(key), key
 
 
 @pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`

@@ -183,14 +183,31 @@ def test_cli_run_reduced_writes_the_json_summary(tmp_path):
     assert summ["fell"] is False and summ["strides"] >= 4 and summ["energy_target"] == 14.0
 
 
-def test_planning_figures_are_written(tmp_path):
-    from sim.figures.planning import make_figures
+def test_planning_figures_are_written(tmp_path, saved_figures):
+    """Figs 6 and 7 plot the planner's touch-down fit (eq. 15) and speed map: the exact points are the planner's
+    own touch-downs at those energies, the polynomial passes within its stated error of them, the speed rises
+    with the energy and the marked 10 / 14 J speeds are the planner's."""
+    from sim.figures.planning import _planner, make_figures
 
     paths = make_figures(tmp_path, duration=1.0)
     assert [p.name for p in paths] == ["fig6_touchdown.png", "fig7_speed.png", "fig8_reduced_simulation.png"]
     for p in paths:
-        assert p.is_file() and p.stat().st_size > 20_000
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    planner = _planner()
+    (x_ax, z_ax, a_ax, r_ax) = saved_figures["fig6_touchdown.png"].axes
+    E, x_exact = x_ax.lines[0].get_xydata().T
+    for e, x in list(zip(E, x_exact))[::5]:  # an independent touch-down solve at the plotted energies
+        plan = planner.touchdown(float(e), direction=+1)
+        assert x == pytest.approx(100 * plan.x_b[0], abs=1e-6)  # [cm]
+        assert r_ax.lines[0].get_ydata()[list(E).index(e)] == pytest.approx(100 * plan.r_atk, abs=1e-6)
+    Ef, x_poly = x_ax.lines[1].get_xydata().T
+    fit = planner.fit(direction=1)
+    assert np.max(np.abs(np.interp(E, Ef, x_poly) - x_exact)) <= 100 * fit.max_error_x + 0.05  # [cm], interp
+    speed_ax = saved_figures["fig7_speed.png"].axes[0]
+    Es, v = speed_ax.lines[0].get_xydata().T
+    assert np.all(np.diff(v) > 0) and np.all(np.diff(Es) > 0)
+    marks = {float(ln.get_xdata()[0]): float(ln.get_ydata()[0]) for ln in speed_ax.lines[1:]}
+    assert marks == {10.0: pytest.approx(planner.speed(10.0)), 14.0: pytest.approx(planner.speed(14.0))}
 
 
 # ------------------------------------------------------------------ the recorded reference behaviour

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from sim.scenarios import ScenarioConfig, make_scenario
@@ -99,7 +100,9 @@ def test_baseline_without_springs_tracks_the_same_gait_with_more_stance_work(ene
     assert elastic["cost_of_transport_stance"] < 0.5 * rigid["cost_of_transport_stance"]
 
 
-def test_figures_10_11_13_14_from_a_short_run(tmp_path):
+def test_figures_10_11_13_14_from_a_short_run(tmp_path, saved_figures):
+    """Each figure plots the run's own channels: trunk pose and twist (φ in degrees), E and E^d, the stance
+    joints' spring and motor torques (NaN off stance), each leg's F_z and F_x over the last 1.5 s."""
     from sim.figures.robot import plot_run
 
     sc = make_scenario(ScenarioConfig("trot", energy=10.0, duration=1.5))
@@ -108,7 +111,39 @@ def test_figures_10_11_13_14_from_a_short_run(tmp_path):
     paths = plot_run(sc, tmp_path)
     assert [p.name for p in paths] == ["fig10_trunk.png", "fig11_energy.png", "fig13_torques.png", "fig14_grf.png"]
     for p in paths:
-        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    n = sc._k
+    t = sc.log_t[:n]
+
+    def line(ax, k=0):
+        xy = ax.lines[k].get_xydata()
+        return xy[:, 0], xy[:, 1]
+
+    axs = saved_figures["fig10_trunk.png"].axes  # 3 × 2, row-major: (x, ẋ), (z, ż), (φ, φ̇)
+    for i in range(3):
+        scale = np.degrees(1.0) if i == 2 else 1.0
+        for col, series in ((0, sc.log_xb), (1, sc.log_vb)):
+            tt, y = line(axs[2 * i + col])
+            np.testing.assert_array_equal(tt, t)
+            np.testing.assert_allclose(y, series[:n, i] * scale)
+    assert abs(sc.log_xb[n - 1, 0] - line(axs[0])[1][-1]) < 1e-12 and line(axs[0])[1][-1] > 0.5  # it walked
+    ax11 = saved_figures["fig11_energy.png"].axes[0]
+    np.testing.assert_allclose(line(ax11, 0)[1], sc.log_E[:n])
+    np.testing.assert_allclose(line(ax11, 1)[1], sc.log_Ed[:n])
+    sel = t >= max(t[-1] - 1.5, 0.0)
+    mask = sc.log_stance_mask[:n][sel]
+    for j, ax in enumerate(saved_figures["fig13_torques.png"].axes):
+        spring, motor = line(ax, 0)[1], line(ax, 1)[1]
+        np.testing.assert_allclose(spring[mask[:, j]], sc.log_tau_k[:n][sel][mask[:, j], j])
+        np.testing.assert_allclose(motor[mask[:, j]], sc.log_tau_m[:n][sel][mask[:, j], j])
+        assert np.isnan(motor[~mask[:, j]]).all() and mask[:, j].any() and (~mask[:, j]).any()
+    fz_ax, fx_ax = saved_figures["fig14_grf.png"].axes
+    for i in range(4):
+        np.testing.assert_allclose(line(fz_ax, i)[1], sc.log_ff[:n][sel][:, i, 1])
+        np.testing.assert_allclose(line(fx_ax, i)[1], sc.log_ff[:n][sel][:, i, 0])
+    # the feet carry the robot: over the run the mean of Σ F_z is its weight (momentum from rest to rest, ±10 %)
+    total = sum(line(fz_ax, i)[1] for i in range(4))
+    assert abs(total.mean() / (sc.robot.total_mass * 9.81) - 1.0) < 0.1
 
 
 @pytest.mark.parametrize("gait", ["trot", "pronk"])

@@ -18,5 +18,13 @@ def test_stage_breakdown_times_every_stage_and_restores_the_controller_module():
     res = bench_controller.stage_breakdown(0.6, 14.0)
     assert res["stance_ticks"] > 50
     assert set(bench_controller.STAGES) <= set(res["median_us"])
-    assert res["median_us"]["output"] > 0.0 and res["median_us"]["swing"] > 0.0
+    med = res["median_us"]
+    measured = ("sense", "phase", "robot_terms", "swing", "mode_controller", "qp_build", "qp_solve", "energy",
+                "output")
+    for stage in measured:  # timed on every stance tick, each a part of the tick
+        assert 0.0 < med[stage] < med["total"], stage
+    # the stages partition each tick (``other`` is the remainder): their medians add up to about the total's
+    parts = sum(med[k] for k in bench_controller.STAGES)
+    assert 0.7 * med["total"] < parts < 1.3 * med["total"], (parts, med["total"])
+    assert med["qp_solve"] + med["qp_build"] < med["total"]
     assert controller_module.control_output is control_output

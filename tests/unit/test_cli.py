@@ -314,8 +314,14 @@ def test_demo_runs_records_and_makes_figures(
     monkeypatch.setattr(figs, "FIGURE_MODULES", ())
     code, out, err = run_main(["demo", "--outdir", str(tmp_path), "--duration", "0.2"], capsys)
     assert code == 0, err
-    assert (tmp_path / "fake.rrd").is_file() and (tmp_path / "fake.json").is_file()
     assert f"rerun {tmp_path / 'fake.rrd'}" in out
+    from sim.recording import read_rrd
+
+    # the recording the demo names holds the run it summarised: one frame per tick, on the sim_time timeline
+    summary = json.loads((tmp_path / "fake.json").read_text())
+    energy = read_rrd(tmp_path / "fake.rrd")["/energy/E"]
+    assert summary["ticks"] > 0 and len(energy.time) == summary["ticks"]
+    assert energy.time[-1] == pytest.approx(summary["sim_time_s"], abs=2e-3)
 
 
 # --------------------------------------------------------------------------------------------------- plan
