@@ -15,7 +15,6 @@ matplotlib.use("Agg")
 
 from wbc_modes import ReducedModel, SagittalParams, compute_eigenmanifold  # noqa: E402
 
-
 # set before any test module is imported (some load robots at import time), removed at exit
 _CACHE = tempfile.mkdtemp(prefix="wbc_modes_test_cache_")
 os.environ["WBC_MODES_CACHE"] = _CACHE

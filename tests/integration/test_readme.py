@@ -99,9 +99,7 @@ def test_performance_table_is_rendered_from_the_benchmark_results():
     import sys
 
     sys.path.insert(0, str(README.parents[0] / "bench"))
-    from summary import PAGE, RESULTS, page_table, render
-
-    from summary import KEYS, collect
+    from summary import KEYS, PAGE, RESULTS, collect, page_table, render
 
     results = json.loads(RESULTS.read_text())
     assert "summary" in results, "run `make bench` (bench/summary.py --page) after the benchmarks"
