@@ -109,6 +109,23 @@ def _option(text: str) -> tuple[str, Any]:
     return key.strip(), parsed
 
 
+def _run_options_help() -> str:
+    """The full-robot scenarios' options table of ``run --help``, from :class:`sim.scenarios.options.RobotOptions`."""
+    import textwrap
+
+    from sim.scenarios.options import option_rows
+
+    rows = option_rows()
+    lines = ["options of trot, pronk and speed-change (--option KEY=VALUE, --set KEY=VALUE or --set KEY.SUB=VALUE;",
+             "VALUE as JSON where it parses):", ""]
+    for r in rows:
+        head = f"  {r.name:<22} {r.type:<28} default {r.default}" + (f"  [{r.unit}]" if r.unit else "")
+        lines.append(head)
+        lines += textwrap.wrap(r.doc, width=100, initial_indent=" " * 6, subsequent_indent=" " * 6)
+    lines += ["", "controller settings: wbc-modes settings trot|pronk (every one with value, default, unit, type)."]
+    return "\n".join(lines)
+
+
 def _assignment(text: str) -> tuple[str, Any]:
     from wbc_modes.overrides import parse_assignment
 
@@ -172,7 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--json", type=Path, default=None, help="also write the table as JSON")
     pl.set_defaults(func=_cmd_plan)
 
-    r = sub.add_parser("run", help="run one scenario")
+    r = sub.add_parser("run", help="run one scenario", epilog=_run_options_help(),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     from sim.scenarios import SCENARIOS
 
     r.add_argument("scenario", help=" | ".join(SCENARIOS))
@@ -372,22 +390,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from sim.runner import Runner
     from sim.scenarios import ScenarioConfig
 
-    name = args.scenario
-    cfg = ScenarioConfig(scenario=name)
-    if args.energy is not None:
-        cfg.energy = args.energy
-    if args.speed is not None:
-        cfg.speed = args.speed
-    if args.duration is not None:
-        cfg.duration = args.duration
-    if args.robot is not None:
-        cfg.robot = args.robot
-    _check_robot(cfg.robot)
-    cfg.direction = args.direction
-    cfg.seed = args.seed
     from wbc_modes.overrides import merge, nest
 
-    cfg.options = merge(nest(dict(args.option)), nest(dict(args.set)))
+    name = args.scenario
+    given = {"energy": args.energy, "speed": args.speed, "duration": args.duration, "robot": args.robot}
+    cfg = ScenarioConfig(scenario=name, direction=args.direction, seed=args.seed,
+                         options=merge(nest(dict(args.option)), nest(dict(args.set))),
+                         **{k: v for k, v in given.items() if v is not None})
+    _check_robot(cfg.robot)
     record = None if args.no_record else (args.record or args.outdir / f"{name}.rrd")
     json_path = args.json or args.outdir / f"{name}.json"
     if args.plots:
@@ -494,9 +504,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     name = str(DEMO["scenario"])
     _check_outdir(args.outdir)
-    cfg = ScenarioConfig(scenario=name, energy=float(DEMO["energy"]), duration=float(DEMO["duration"]))
-    if args.duration is not None:
-        cfg.duration = args.duration
+    duration = float(DEMO["duration"]) if args.duration is None else args.duration
+    cfg = ScenarioConfig(scenario=name, energy=float(DEMO["energy"]), duration=duration)
     _say(f"demo: {name} at {cfg.energy:g} J for {cfg.duration:g} s")
     runner = Runner(
         cfg,

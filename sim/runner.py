@@ -179,10 +179,8 @@ def resolve_config(
         validate_config(dataclasses.replace(config, energy=energy, speed=None))
     except EnergyOutOfRangeError as exc:
         raise EnergyOutOfRangeError(f"speed {speed:g} m/s needs {exc}") from None
-    out = dataclasses.replace(config, energy=energy)
-    out.options = dict(config.options)
-    out.options.setdefault("requested_speed", speed)
-    return out
+    return dataclasses.replace(config, energy=energy, speed=None,
+                               options={"requested_speed": speed, **config.options})
 
 
 # ---------------------------------------------------------------------------------------------- runner

@@ -20,9 +20,13 @@ Channel kinds (``ChannelSpec.kind``) and the value a frame holds for them:
 from __future__ import annotations
 
 import abc
+import math
+import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal, Mapping
+from typing import Any, ClassVar, Literal
 
+import numpy as np
 
 __all__ = ["ChannelSpec", "ScenarioConfig", "Scenario", "Frame"]
 
@@ -49,29 +53,67 @@ class ChannelSpec:
     group: str = ""
 
 
-@dataclass
+@dataclass(frozen=True)
 class ScenarioConfig:
-    """What the user asked for (the CLI fills it in; the Python API can too).
+    """What the user asked for (the CLI fills it in; the Python API can too), frozen and checked at construction.
+
+    The checks here need no scenario: types, finiteness, signs, ``energy`` or ``speed`` but not both; the
+    runner's :func:`~sim.runner.validate_config` adds the scenario's own (its name, its energy range).  A changed
+    config is a new one: ``dataclasses.replace(config, energy=12.0)``.
 
     Attributes:
         scenario: Scenario name, e.g. ``"reduced"``, ``"trot"``.
         energy: Desired energy E^d [J] (``None``: the scenario's default).
-        speed: Desired speed [m/s]; converted to an energy through the planner's inverse map.
-        duration: Simulated time [s].
-        robot: Robot description name for full-robot scenarios.
+        speed: Desired speed [m/s] (> 0; the direction sets the sign); converted to an energy through the
+            planner's inverse map.
+        duration: Simulated time [s] (> 0).
+        robot: Robot description name or path for full-robot scenarios.
         direction: Direction of motion s_x (+1 forward, -1 backward).
-        seed: Random seed for anything randomised.
-        options: Scenario-specific extras (e.g. ``{"energy_switch": (5.0, 14.0)}``).
+        seed: Random seed for anything randomised (an integer).
+        options: Scenario-specific extras (e.g. ``{"energy_switch": (5.0, 14.0)}``; the full-robot scenarios':
+            :class:`sim.scenarios.options.RobotOptions`); the config holds its own copy.
     """
 
     scenario: str
     energy: float | None = None
     speed: float | None = None
-    duration: float = 10.0
+    duration: float = 10.0  # [s]
     robot: str = "elastic_quadruped"
     direction: int = 1
     seed: int = 0
     options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        from wbc_modes.errors import ParameterError
+
+        if not isinstance(self.scenario, str) or not self.scenario:
+            raise ParameterError(f"scenario must be a non-empty name, got {self.scenario!r}")
+        for name in ("energy", "speed", "duration"):
+            v = getattr(self, name)
+            if v is None and name != "duration":
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise ParameterError(f"{name} must be a real number, got {v!r}")
+            if not math.isfinite(v):
+                raise ParameterError(f"{name} must be finite, got {v!r}")
+        if self.duration <= 0:
+            raise ParameterError(f"duration must be > 0 s, got {self.duration!r}")
+        if self.speed is not None and self.speed <= 0:
+            raise ParameterError(f"speed must be > 0 m/s (the direction sets the sign), got {self.speed!r}")
+        if self.energy is not None and self.speed is not None:
+            raise ParameterError(f"give an energy or a speed, not both (energy={self.energy!r} J, "
+                                 f"speed={self.speed!r} m/s)")
+        if isinstance(self.direction, bool) or self.direction not in (1, -1):
+            raise ParameterError(f"direction must be +1 (forward) or -1 (backward), got {self.direction!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise ParameterError(f"seed must be an integer, got {self.seed!r}")
+        if isinstance(self.robot, os.PathLike):
+            object.__setattr__(self, "robot", os.fspath(self.robot))
+        if not isinstance(self.robot, str) or not self.robot:
+            raise ParameterError(f"robot must be a robot name or a path, got {self.robot!r}")
+        if not isinstance(self.options, Mapping):
+            raise ParameterError(f"options must be a dict of scenario options, got {self.options!r}")
+        object.__setattr__(self, "options", dict(self.options))
 
 
 class Scenario(abc.ABC):

@@ -9,32 +9,9 @@ default and start-up energies, ramp and start height come from the description
 (:func:`wbc_modes.gaits.library_for`, :func:`wbc_modes.gaits.gait_defaults`; the numbers above are the paper
 robot's), and the presets' forces are scaled to its weight (:func:`wbc_modes.control.presets.for_robot`).
 
-Options (``ScenarioConfig.options``):
-    springs (bool, default True): False runs the **baseline** robot without springs (k = 0); the same QP
-        then also produces the wrench the springs would have given (``-∂U_k/∂x_b``), so it tracks the
-        same modal motion.
-    controller (dict): overrides of :class:`wbc_modes.control.controller.WholeBodyController` arguments.
-    preset (str, default "default"): the controller preset variant (:data:`wbc_modes.control.presets.VARIANTS`):
-        ``"default"`` = ``"physics"`` (swing settings from each energy's plan and the robot,
-        :mod:`wbc_modes.control.swing.design`), ``"anchored"`` (the schedules measured at 10 / 14 J on the paper's
-        robot) or ``"paper_anchors"`` (those with f_z,min = 8 N: the behaviour fixtures).
-    energy_switch ((t, E)): speed-change time [s] and second energy [J].
-    baseline (bool, default False): also run the robot without springs in lockstep and report its work,
-        cost of transport and the ratios baseline / elastic in the summary (``baseline_no_springs``).
-    baseline_speed_match (bool, default True): with ``baseline``, the robot without springs holds the elastic
-        robot's measured stride speed (its speed loop, :mod:`wbc_modes.control.speed`, follows it), so the costs
-        compare at one speed; ``baseline_speed_ratio`` in the summary says how close (False: the same energy).
-    start ("rest" | "touchdown"): start at rest at z = 0.25 m (the paper's) or 5 mm above the planned
-        touch-down state of E^d with its velocity (for the pronk experiments).
-    start_energy, ramp_per_stride: the start-up ramp (default: the robot's ``default_energy`` and
-        ``ramp_per_stride``, :func:`wbc_modes.gaits.gait_defaults`).
-    qp_save_dir (str | None): where failing QPs are saved for :func:`wbc_modes.control.torque_qp.replay`
-        (default ``logs/qp_failures``; ``None``: not saved).
-    disturbances (dict): pushes, model mismatch, ground / terrain, sensing and actuation, applied in the
-        simulator only (:mod:`sim.disturbances`, :class:`sim.plant.DisturbedPlant`); the summary then holds
-        ``disturbance``, ``pushes_applied``, ``recovery_times_s`` and ``recovery_time_s`` (:mod:`sim.robustness`).
-        A simulation failure (NaN) or a controller failure (QP / numerical error) ends the run like a fall,
-        with its reason in ``fall_reason``.
+Options (``ScenarioConfig.options``): :class:`sim.scenarios.options.RobotOptions`, typed, frozen and validated
+(``wbc-modes run --help`` lists them with type, default and unit).  A simulation failure (NaN) or a controller
+failure (QP / numerical error) ends the run like a fall, with its reason in ``fall_reason``.
 
 Per-tick log and summary keys: :mod:`sim.scenarios.robot_summary`.
 """
@@ -56,6 +33,7 @@ from wbc_modes.gaits import DEFAULT_ENERGY_RANGE
 
 from ..metrics import TickLog
 from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
+from .options import RobotOptions
 from .robot_summary import TRANSIENT, RobotSummaryMixin, _log_column, tick_columns
 
 __all__ = [
@@ -76,7 +54,6 @@ SCENE_EVERY = 10  # 3-D scene every 10th frame (100 Hz at 1 kHz)
 FALL_Z = 0.08
 
 #: Default folder of the failing torque QPs (replay them with ``wbc_modes.control.torque_qp.replay``).
-QP_FAILURE_DIR = "logs/qp_failures"
 FALL_PITCH = 0.6
 
 #: The start-up (from the robot description's ``gait`` block, :func:`wbc_modes.gaits.gait_defaults`; the
@@ -107,11 +84,6 @@ def build_controller(robot: Any, springs: Any, gait: str, energy: float, directi
     settings = with_overrides(presets.preset(gait, preset, robot), dict(overrides or {}))
     return WholeBodyController(robot, springs, settings, library_for(robot, PLANNER_MU), energy=energy,
                                direction=direction, emulate_springs=emulate_springs)
-
-
-#: The options of the full-robot scenarios (``ScenarioConfig.options``, ``--option`` / ``--set``).
-ROBOT_OPTIONS = ("springs", "baseline", "baseline_speed_match", "energy_switch", "controller", "preset", "qp_save_dir",
-                 "start", "start_energy", "requested_speed", "ramp_per_stride", "disturbances")
 
 
 class RobotScenario(RobotSummaryMixin, Scenario):
@@ -146,7 +118,6 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         from wbc_modes.robot.model import RobotModel
         from wbc_modes.robot.springs import JointSprings
 
-        opts = dict(config.options or {})
         self.desc = robots.load(config.robot)
         self.robot = RobotModel(self.desc)
         self.gait_defaults = gait_defaults(self.robot)
@@ -157,30 +128,25 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         self.duration = float(config.duration)
         if not (math.isfinite(self.duration) and self.duration > 0):
             raise ParameterError(f"duration must be > 0 s, got {config.duration!r}")
-        self.with_springs = bool(opts.pop("springs", True))
-        want_baseline = bool(opts.pop("baseline", False))
-        self.baseline_speed_match = bool(opts.pop("baseline_speed_match", True))
-        self.energy_switch = opts.pop("energy_switch", None)
-        ctrl_over = dict(opts.pop("controller", {}) or {})
-        self.preset = str(opts.pop("preset", "default"))
-        qp_dir = opts.pop("qp_save_dir", QP_FAILURE_DIR)
-        self.start = str(opts.pop("start", "rest"))
-        if self.start not in ("rest", "touchdown"):
-            raise ParameterError(f"option start must be 'rest' or 'touchdown', got {self.start!r}")
+        o = RobotOptions.from_mapping(config.options, self.name)
+        self.options = o
+        self.with_springs = o.springs
+        want_baseline = o.baseline
+        self.baseline_speed_match = o.baseline_speed_match
+        self.energy_switch = o.energy_switch
+        ctrl_over = dict(o.controller)
+        self.preset = o.preset
+        qp_dir = o.qp_save_dir
+        self.start = o.start
         default_start = self._default_start_energy() if self.start == "rest" else self.energy
-        self.start_energy = float(opts.pop("start_energy", default_start))
-        self.requested_speed = opts.pop("requested_speed", None)  # [m/s] the CLI's --speed, kept for the record
-        self.ramp_per_stride = float(opts.pop("ramp_per_stride", self.gait_defaults.ramp_per_stride))
+        self.start_energy = float(o.start_energy if o.start_energy is not None else default_start)
+        self.requested_speed = o.requested_speed  # [m/s] the CLI's --speed, kept for the record
+        self.ramp_per_stride = float(o.ramp_per_stride if o.ramp_per_stride is not None
+                                     else self.gait_defaults.ramp_per_stride)
         from sim.disturbances import Disturbances
         from sim.plant import DisturbedPlant
 
-        self.disturbances = Disturbances.from_options(opts.pop("disturbances", None))
-        if self.ramp_per_stride <= 0:
-            raise ParameterError(f"ramp_per_stride must be > 0 J, got {self.ramp_per_stride}")
-        if opts:
-            from wbc_modes.overrides import unknown_key
-
-            raise unknown_key(f"option of scenario {self.name!r}", sorted(opts)[0], ROBOT_OPTIONS)
+        self.disturbances = Disturbances.from_options(o.disturbances)
         self.springs = JointSprings(self.desc, mode="exact") if self.with_springs else None
         self.plant = DisturbedPlant(self.disturbances, self.desc, int(config.seed))  # the simulator's side only
         self.world = PyBulletWorld(self.desc, dt=1e-3, **self.plant.world_kwargs(self.springs))

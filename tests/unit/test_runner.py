@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -150,9 +151,11 @@ def test_speed_goes_through_the_planner_inverse_map(fake_registered: str) -> Non
         calls["mu"] = mu
         return Planner()
 
-    cfg = resolve_config(_cfg(energy=None, speed=1.0), planner_factory=factory)
+    asked = _cfg(energy=None, speed=1.0)
+    cfg = resolve_config(asked, planner_factory=factory)
     assert cfg.energy == pytest.approx(14.0) and calls == {"v": 1.0, "mu": 1.0}
-    assert cfg.options["requested_speed"] == 1.0
+    assert cfg.options["requested_speed"] == 1.0 and cfg.speed is None  # the speed is kept as an option
+    assert "requested_speed" not in asked.options  # the user's config is not changed
     with pytest.raises(EnergyOutOfRangeError, match="speed 5 m/s needs energy 30 J"):
         resolve_config(_cfg(energy=None, speed=5.0), planner_factory=factory)
 
@@ -243,3 +246,26 @@ def test_a_fall_detected_before_the_tick_logs_no_extra_frame(tmp_path: Path) -> 
     assert result.summary["fell"] is True
     assert result.summary["ticks"] == 30  # frames 0..29, the last one not repeated
     assert result.log.frames == 30
+
+
+def test_a_scenario_config_is_frozen_owns_its_options_and_is_checked_at_construction() -> None:
+    import dataclasses
+
+    from sim.scenarios import ScenarioConfig
+
+    opts = {"controller": {"kp": 6.0}}
+    cfg = ScenarioConfig("trot", energy=12.0, options=opts)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.energy = 14.0  # type: ignore[misc]
+    opts["springs"] = False
+    assert cfg.options == {"controller": {"kp": 6.0}}  # its own copy
+    assert dataclasses.replace(cfg, energy=14.0).energy == 14.0 and cfg.energy == 12.0
+    assert ScenarioConfig("trot", robot=Path("robots/solo8")).robot == "robots/solo8"
+    for kw, needle in (({"energy": "12"}, "energy must be a real number, got '12'"),
+                       ({"duration": 0.0}, "duration must be > 0 s, got 0.0"),
+                       ({"direction": 2}, "direction must be +1 (forward) or -1 (backward), got 2"),
+                       ({"seed": 1.5}, "seed must be an integer, got 1.5"),
+                       ({"energy": 12.0, "speed": 1.0}, "give an energy or a speed, not both"),
+                       ({"options": [("a", 1)]}, "options must be a dict")):
+        with pytest.raises(ParameterError, match=re.escape(needle)):
+            ScenarioConfig("trot", **kw)
