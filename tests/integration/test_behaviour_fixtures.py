@@ -1,14 +1,9 @@
-"""Refactors keep behaviour: closed-loop runs against the fixtures recorded on e5e38dc, before the stack refactor
-(tests/fixtures/record_baseline.py).
+"""Refactors keep behaviour: closed-loop runs of the default presets against the fixtures recorded on 621ec68
+(tests/fixtures/record_baseline.py; the commit is in the files).
 
 * The 2 s trots at 10 and 14 J and the 2 s pronk at 14 J compute the same thing: every tick's q, v, motor
-  torques, energy and phase agree to 1e-6 (measured: ≤ 4e-12 — the arithmetic is the same up to rounding).
-  The pronk's feasibility take-off rule (eq. 15 on the robot) now reads the passive ground forces as an input of
-  the phase estimator instead of the previous tick's QP internals; with its one-tick lag (the preset's
-  ``feasibility_lag_ticks = 1``) it fires on the same ticks.  :func:`test_acting_at_once_is_one_tick_earlier`
-  shows what the lag does.
-* The runs use the presets as they were recorded (``preset=paper_anchors``): the defaults have since changed on
-  purpose (the QP's minimum normal force follows the contact threshold; measured in wbc_modes.control.presets).
+  torques, energy and phase agree to 1e-6.  A change of the default behaviour on purpose re-records them (the
+  fixtures then name the commit whose behaviour the committed reports must describe: tests/unit/test_reports.py).
 * The full-length summaries (20 s trots at 10 / 14 J, 10 s pronks at 10 / 14 J) stay within 3 % (speed, energy
   RMS error, spring/motor torque ratio), max pitch within ±0.1°, no QP fallback.
 """
@@ -28,15 +23,9 @@ sys.path.insert(0, str(FIX))
 from record_baseline import SUMMARIES, TRAJECTORIES, trajectory  # noqa: E402
 
 REF = np.load(FIX / "baseline_trajectories.npz")
-#: The settings the fixtures were recorded with: the presets as they were (f_z,min = 8 N; the defaults now take
-#: the contact threshold, a deliberate change measured in wbc_modes.control.presets).
-REFERENCE = {"preset": "paper_anchors"}
+#: The settings the fixtures were recorded with: the default presets.
+REFERENCE: dict = {}
 SUMMARY_REF = json.loads((FIX / "baseline_summaries.json").read_text())["runs"]
-
-
-def _first_transition(stance: np.ndarray, n: int) -> int:
-    """Index of the n-th phase change (1 = first touch-down, 2 = first take-off)."""
-    return int(np.nonzero(np.diff(stance))[0][n - 1] + 1)
 
 
 @pytest.mark.parametrize("key", [t[0] for t in TRAJECTORIES])
@@ -49,27 +38,13 @@ def test_trajectory_is_unchanged(key):
         assert np.max(np.abs(got[name] - ref)) <= 1e-6, name
 
 
-def test_acting_at_once_is_one_tick_earlier():
-    """Without the lag the feasibility rule ends the first pronk stance one tick earlier, and the run is the
-    same until then."""
-    got = trajectory("pronk", 14.0, 0.4, {**REFERENCE, "controller": {"feasibility_lag_ticks": 0}})
-    ref_st = REF["pronk_14J/stance"]
-    td, to_ref = _first_transition(ref_st, 1), _first_transition(ref_st, 2)
-    to_new = _first_transition(got["stance"], 2)
-    assert _first_transition(got["stance"], 1) == td
-    assert to_new == to_ref - 1
-    for name in ("q", "v", "tau", "energy"):
-        ref = REF[f"pronk_14J/{name}"]
-        assert np.max(np.abs(got[name][:to_new] - ref[:to_new])) <= 1e-6, name
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("key", [s[0] for s in SUMMARIES])
 def test_full_run_summaries_within_3_percent(key, tmp_path):
     _, scen, energy, dur = next(s for s in SUMMARIES if s[0] == key)
     path = tmp_path / "s.json"
     subprocess.run([sys.executable, "-m", "sim.cli", "run", scen, "--energy", str(energy), "--duration", str(dur),
-                    "--no-record", "--no-progress", "--json", str(path), "--option", "preset=paper_anchors"],
+                    "--no-record", "--no-progress", "--json", str(path)],
                    check=True, capture_output=True)
     got, ref = json.loads(path.read_text()), SUMMARY_REF[key]
     assert not got["fell"] and got["qp_fallbacks"] == 0
