@@ -420,7 +420,7 @@ class PronkScenario(RobotScenario):
         while the gait is still building up), from 11.5 J it pronks like before (1.02 m/s).
         """
         start = min(self.energy, self.gait_defaults.default_energy)
-        if self.energy < PRONK_SHORT_FLIGHT_ENERGY or self.preset not in ("anchored", "paper_anchors"):
+        if self.energy < PRONK_SHORT_FLIGHT_ENERGY or self.preset != "anchored":
             return start  # the physics presets: one rule set
         return max(start, PRONK_SHORT_FLIGHT_ENERGY)
 

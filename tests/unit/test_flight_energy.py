@@ -98,4 +98,4 @@ def test_settings_refuse_an_unknown_flight_energy():
     with pytest.raises(ParameterError, match="flight_energy.*'cog'"):
         ControllerSettings(flight_energy="cog")
     assert ControllerSettings().flight_energy == "com"
-    assert preset("trot", "paper_anchors").flight_energy == "trunk"
+    assert ControllerSettings(flight_energy="trunk").flight_energy == "trunk"

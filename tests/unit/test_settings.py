@@ -25,7 +25,7 @@ from wbc_modes.gaits import GaitLibrary, paper_library
 @pytest.mark.parametrize("cls, field, bad", [
     (ContactSettings, "force_threshold", 0.0), (ContactSettings, "takeoff_dwell", -1e-3),
     (ContactSettings, "stretch_margin", math.nan), (ContactSettings, "contact_rule", "per_leg"),
-    (ContactSettings, "force_source", "magic"), (ContactSettings, "feasibility_lag_ticks", 3),
+    (ContactSettings, "force_source", "magic"),
     (ContactSettings, "touchdown_window", -0.01), (ContactSettings, "touchdown_window", math.nan),
     (ContactSettings, "takeoff_apex_margin", math.inf), (ContactSettings, "takeoff_apex_margin", "0.01"),
     (ContactSettings, "takeoff_apex_margin", True),
@@ -69,7 +69,6 @@ def test_presets_keep_the_measured_numbers():
     assert presets.trot_anchored().contact.single_support_after is None  # the paper's rule
     assert t.qp.mu == p.qp.mu == 0.8
     assert t.qp.fz_min == t.contact.force_threshold == 5.0 and p.qp.fz_min == p.contact.force_threshold  # δ_z
-    assert presets.preset("trot", "paper_anchors").qp.fz_min == 8.0  # the fixtures' settings
     lo, hi = presets.trot_swing(10.0), presets.trot_swing(14.0)
     assert (lo.tuck_length, lo.sweep_length, lo.target_rate) == (0.15, 0.15, math.inf)
     assert (hi.tuck_length, hi.sweep_length, hi.target_rate, hi.retraction_rate) == pytest.approx((0.11, 0.12, 10, 5))

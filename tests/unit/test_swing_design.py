@@ -127,7 +127,7 @@ def test_physics_presets_have_no_energy_anchor():
     for gait in ("trot", "pronk"):  # the defaults are the physics presets
         assert isinstance(presets.preset(gait).swing_schedule, presets.PhysicsSwingSchedule)
         assert presets.preset(gait, "anchored").swing_schedule in (presets.trot_swing, presets.pronk_swing)
-    assert presets.preset("pronk", "paper_anchors").swing_schedule is presets.pronk_swing
+    assert "paper_anchors" not in presets.VARIANTS["pronk"]  # retired with the fixtures it kept
     with pytest.raises(ParameterError):
         presets.preset("trot", "nope")
     s = presets.trot_physics(clearance=0.02).swing_for(14.0)

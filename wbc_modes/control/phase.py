@@ -96,7 +96,7 @@ class PhaseEstimator:
         if settings.takeoff_phase:
             self.add_rule(PhaseTakeoff(settings.takeoff_phase_margin))
         if settings.takeoff_feasibility:
-            self.add_rule(FeasibilityTakeoff(settings.takeoff_block, settings.feasibility_lag_ticks))
+            self.add_rule(FeasibilityTakeoff(settings.takeoff_block))
         if settings.stretch_margin is not None:
             self.add_rule(StretchTakeoff(settings.stretch_margin, apex, g, settings.force_threshold))
 

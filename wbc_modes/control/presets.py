@@ -4,8 +4,7 @@
 robot's legs (:class:`PhysicsSwingSchedule`, :mod:`wbc_modes.control.swing.design`; no constant keyed to an
 energy, the same rules for any robot).  ``trot_anchored()`` / ``pronk_anchored()`` keep the schedules measured on
 the paper's robot at 10 J and 14 J (:func:`trot_swing`, :func:`pronk_swing`; the rationale of each number is the
-measurement noted next to it), ``*_paper_anchors()`` those with the former f_z,min = 8 N on flat ground (the
-behaviour fixtures).  Every other preset measures the ground from its stance feet (``ControllerSettings.ground``).
+measurement noted next to it).  Every preset measures the ground from its stance feet (``ControllerSettings.ground``).
 :func:`preset` picks one by name and scales its forces to a robot (:func:`for_robot`).
 """
 
@@ -34,12 +33,10 @@ __all__ = [
     "pronk",
     "pronk_active_pitch",
     "pronk_anchored",
-    "pronk_paper_anchors",
     "pronk_physics",
     "pronk_swing",
     "trot",
     "trot_anchored",
-    "trot_paper_anchors",
     "trot_physics",
     "trot_swing",
 ]
@@ -299,31 +296,14 @@ def pronk_active_pitch() -> ControllerSettings:
                    mode=replace(base.mode, pitch_damping_ratio=PITCH_DAMPING_RATIO))
 
 
-def trot_paper_anchors() -> ControllerSettings:
-    """The anchored trot as measured before the QP bounds followed the contact threshold (f_z,min = 8 N) and
-    before the ground was estimated from the stance feet (``ground="flat"``: z = 0, the paper's) and before the
-    flight energy followed the centre of mass (``flight_energy="trunk"``): the reference of the behaviour
-    fixtures (tests/fixtures/record_baseline.py)."""
-    return replace(trot_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0), ground="flat",
-                   flight_energy="trunk")
-
-
-def pronk_paper_anchors() -> ControllerSettings:
-    """The anchored pronk as measured before the QP bounds followed the contact threshold (f_z,min = 8 N), on
-    flat ground (``ground="flat"``), flight energy from the trunk (``flight_energy="trunk"``)."""
-    return replace(pronk_anchored(), qp=QPSettings(mu=0.8, fz_min=8.0), ground="flat",
-                   flight_energy="trunk")
-
 #: Preset factories by gait name (the defaults).
 PRESETS = {"trot": trot, "pronk": pronk}
 #: Preset factories by gait and variant: ``"default"`` and ``"physics"`` (swing settings from physics: what
-#: :data:`PRESETS` gives), ``"anchored"`` (the schedules measured at 10 / 14 J on the paper's robot) and
-#: ``"paper_anchors"`` (those with f_z,min = 8 N, the behaviour fixtures'); the pronk's ``"active_pitch"``
-#: (:func:`pronk_active_pitch`).
+#: :data:`PRESETS` gives), ``"anchored"`` (the schedules measured at 10 / 14 J on the paper's robot); the pronk's
+#: ``"active_pitch"`` (:func:`pronk_active_pitch`).
 VARIANTS = {
-    "trot": {"default": trot, "physics": trot_physics, "anchored": trot_anchored, "paper_anchors": trot_paper_anchors},
-    "pronk": {"default": pronk, "physics": pronk_physics, "anchored": pronk_anchored,
-              "paper_anchors": pronk_paper_anchors, "active_pitch": pronk_active_pitch},
+    "trot": {"default": trot, "physics": trot_physics, "anchored": trot_anchored},
+    "pronk": {"default": pronk, "physics": pronk_physics, "anchored": pronk_anchored, "active_pitch": pronk_active_pitch},
 }
 
 

@@ -89,9 +89,6 @@ class ContactSettings:
         bounce_fraction: With ``single_support_after``: the fraction of δ_z under which a stance foot is in the
             air, in (0, 1].  Not δ_z itself: a foot on the ground carries the QP's f_z,min (= δ_z in the presets)
             and measures a few tenths of a newton under it (4.8 N for δ_z = 5 N in the level 14 J trot).
-        feasibility_lag_ticks: 1: the feasibility rule acts on the previous stance tick's margin (one tick of
-            confirmation; the pronk preset was measured so: acting at once changed the 10 s pronks by up to
-            6 % in spring/motor torque ratio and 0.14° in max pitch), 0: on this tick's.
     """
 
     force_threshold: float = 5.0  # [N]
@@ -105,15 +102,12 @@ class ContactSettings:
     takeoff_phase: bool = False
     takeoff_phase_margin: float = 0.0  # [m]
     takeoff_feasibility: bool = False
-    feasibility_lag_ticks: int = 1
     takeoff_apex_margin: float | None = None  # [m]
     single_support_after: float | None = None  # [s]
     bounce_fraction: float = 0.5
 
     def __post_init__(self) -> None:
         _positive(self, "force_threshold")
-        if self.feasibility_lag_ticks not in (0, 1) or isinstance(self.feasibility_lag_ticks, bool):
-            raise ParameterError(f"ContactSettings.feasibility_lag_ticks must be 0 or 1, got {self.feasibility_lag_ticks!r}")
         _nonneg(self, "touchdown_dwell", "takeoff_block", "takeoff_dwell", "touchdown_window")
         _optional_nonneg(self, "stretch_margin", "single_support_after")
         b = self.bounce_fraction

@@ -17,8 +17,8 @@ from numpy.typing import NDArray
 
 from ..errors import NumericalError, ParameterError
 from ..robot.spring_kernels import pair_spring_scalar
-from .takeoff import passive_margin
 from .qp import QPInputs, pseudo_inverse_torques, solve_passive
+from .takeoff import passive_margin
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.model import RobotDynamics, RobotModel

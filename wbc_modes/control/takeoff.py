@@ -198,9 +198,11 @@ class FeasibilityTakeoff:
     """The passive ground forces left the feasible set (``passive_margin < 0``) with ż > 0, at least
     ``block`` [s] after the touch-down.
 
-    With ``lag_ticks = 1`` (the pronk preset, as it was measured) the rule acts on the margin of the previous
-    stance tick, i.e. the take-off comes one tick after the forces left the set; 0 acts at once.  The rule
-    computes nothing itself: the margin is an input of this tick (:class:`PhaseInputs`).
+    With ``lag_ticks = 1`` (the default, as the pronk was measured) the rule acts on the margin of the previous
+    stance tick, i.e. the take-off comes one tick after the forces left the set: the margin is that of the
+    passive forces the previous tick's QP was built on, and one tick confirms it; 0 acts at once (a rule of
+    your own through ``PhaseEstimator.add_rule``).  The rule computes nothing itself: the margin is an input of
+    this tick (:class:`PhaseInputs`).
     """
 
     name = "feasibility"

@@ -9,7 +9,6 @@ replayable).
 from __future__ import annotations
 
 import functools
-
 from collections.abc import Hashable
 from dataclasses import dataclass, field, fields
 from pathlib import Path

@@ -25,8 +25,8 @@ from .constraints import (
     Constraint,
     DynamicsConstraint,
     FrictionCone,
-    NoSlipConstraint,
     NormalForceLimits,
+    NoSlipConstraint,
     RowBlock,
     TorqueLimits,
 )
