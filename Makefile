@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all docs bench figures robustness efficiency clean
+.PHONY: demo test test-all docs bench figures robustness robustness-full range reports efficiency clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,11 +35,28 @@ bench: $(STAMP)
 figures: $(STAMP)
 	$(VENV)/bin/wbc-modes figures
 
-# The robustness report (docs/robustness.md + heat maps in docs/robustness/); a re-run resumes the sweep.
-# ROBUSTNESS_SPEC=docs/robustness_sweep_reduced.toml for the reduced grid the committed report was made with.
-ROBUSTNESS_SPEC ?= docs/robustness_sweep.toml
+# The robustness report (docs/robustness.md + heat maps in docs/robustness/, the reduced grid), and the full
+# grid (docs/robustness_full/, ≈ 1 h on 2 cores); --refresh re-runs the rows an older commit made, and resumes.
 robustness: $(STAMP)
-	$(VENV)/bin/wbc-modes sweep $(ROBUSTNESS_SPEC) --out docs/robustness --report docs/robustness.md
+	$(VENV)/bin/wbc-modes sweep docs/robustness_sweep_reduced.toml --out docs/robustness --report docs/robustness.md --refresh
+
+robustness-full: $(STAMP)
+	$(VENV)/bin/wbc-modes sweep docs/robustness_sweep.toml --out docs/robustness_full --report docs/robustness_full/robustness.md --refresh
+
+# The range runs (docs/range/*_default_20.json: both gaits at 9.5-20 J, 20 s, with the rigid baseline) and the
+# range figures and table (the table is printed for docs/range.md): ≈ 20 min on 2 cores.
+RANGE_ENERGIES := 9.5 10 11 12 13 14 15 16 17 18 19 20
+range: $(STAMP)
+	for g in trot pronk; do for e in $(RANGE_ENERGIES); do \
+	  $(VENV)/bin/wbc-modes run $$g --energy $$e --duration 20 --option baseline=true --no-record --no-progress \
+	    --json docs/range/$${g}_$${e}_default_20.json || exit 1; done; done
+	$(PY) docs/range/make_range.py docs/range/*_default_20.json
+	$(PY) docs/range/make_limits.py
+
+# Every committed report (the sweeps of sim/reports.py's registry re-run where older code made their rows; hours
+# on 2 cores, resumable), then their provenance: which commits their runs were made at.
+reports: efficiency range bench
+	$(PY) -m sim.reports --run --render
 
 # The swing's energy bound beside the measured elastic / rigid runs and figures (docs/efficiency.md, stamped with
 # its commit): ≈ 15 min on 2 cores.

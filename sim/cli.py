@@ -53,7 +53,7 @@ wbc-modes design   --robot NAME|PATH --speeds VMIN VMAX [--mu 0.8] [--json PATH]
         the description's own springs as the reference; an impossible request names the binding constraint
 wbc-modes settings trot|pronk [--variant default] [--energy E] [--option controller={...}] [--set swing.kp=6]
         every user-facing controller setting of a preset: value, class default, unit, type, and their count
-wbc-modes sweep SPEC.toml|SPEC.json  [--out DIR] [--workers N] [--dask ADDRESS|local] [--report PATH.md]
+wbc-modes sweep SPEC.toml|SPEC.json  [--out DIR] [--workers N] [--dask ADDRESS|local] [--report PATH.md] [--refresh]
         [--no-progress]
         a robustness grid (scenario x energy x disturbance x seed) on local processes or Dask; writes
         DIR/sweep.json (a re-run resumes it), DIR/sweep.md and success heat maps DIR/<condition>.png
@@ -285,6 +285,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--dask", default=None, metavar="ADDRESS|local",
                     help="run on a Dask scheduler at ADDRESS, or on a LocalCluster ('local')")
     sw.add_argument("--report", type=Path, default=None, metavar="PATH.md", help="also write the report here")
+    sw.add_argument("--refresh", action="store_true",
+                    help="also re-run the finished runs this code did not make (their rows' commit differs)")
     sw.add_argument("--progress", dest="progress", action="store_true", default=None, help="always show a bar")
     sw.add_argument("--no-progress", dest="progress", action="store_false")
     sw.set_defaults(func=_cmd_sweep)
@@ -434,7 +436,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     out = args.out or DEFAULT_OUTDIR / f"sweep_{args.spec.stem}"
     _check_outdir(out)
     result = run_sweep(spec, out, workers=args.workers, dask=args.dask, progress=args.progress,
-                       report=args.report)
+                       report=args.report, refresh=args.refresh)
     rows = result["rows"]
     ok = sum(bool(r.get("success")) for r in rows)
     err = sum(r.get("status") == "error" for r in rows)

@@ -163,6 +163,17 @@ def _extremes(cond: Mapping[str, Any], groups: list[tuple[tuple, list]], bar: fl
     return lines
 
 
+def heatmap_dims(cond: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> list[str] | None:
+    """The dimensions of a condition's heat map (its ``heatmap``, else its varying axes / energy), ``None`` if it
+    has no rows or varies along no dimension."""
+    if not any(r.get("condition") == cond["name"] for r in rows):
+        return None
+    dims = list(cond.get("heatmap") or [n for n in cond["axes"] if len(cond["axes"][n]) > 1][:2])
+    if len(dims) < 2 and len(cond["energies"]) > 1:
+        dims = [*dims, "energy"]
+    return dims or None
+
+
 def heatmap(cond: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
     """Success rate over two dimensions of a condition (its ``heatmap``, else its varying axes / energy),
     one panel per scenario; ``None`` if the condition varies along fewer than one dimension."""
@@ -172,12 +183,8 @@ def heatmap(cond: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], path: Pa
     import matplotlib.pyplot as plt
 
     rs = [r for r in rows if r.get("condition") == cond["name"]]
-    if not rs:
-        return None
-    dims = cond.get("heatmap") or [n for n in cond["axes"] if len(cond["axes"][n]) > 1][:2]
-    if len(dims) < 2 and len(cond["energies"]) > 1:
-        dims = [*dims, "energy"]
-    if not dims:
+    dims = heatmap_dims(cond, rows)
+    if dims is None:
         return None
     if len(dims) == 1:
         dims = [dims[0], "energy"]
@@ -313,20 +320,31 @@ def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures
     return "\n".join(lines)
 
 
+def report_texts(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], outdir: Path,
+                 report: Path | None = None) -> dict[Path, str]:
+    """The markdown files :func:`write_report` writes, by path: ``outdir/sweep.md`` and ``report`` if given (its
+    figure links relative to it).  Pure: a committed report can be re-rendered from its JSON and compared."""
+    names = {c["name"]: f"{c['name']}.png" for c in spec["conditions"] if heatmap_dims(c, rows) is not None}
+    out = {outdir / "sweep.md": markdown(spec, rows, names, at=outdir) + "\n"}
+    if report is not None:
+        rel = {k: Path(os.path.relpath(outdir / v, report.parent)).as_posix() for k, v in names.items()}
+        out[report] = markdown(spec, rows, rel, at=report.parent) + "\n"
+    return out
+
+
 def write_report(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], outdir: Path,
                  report: Path | None = None) -> dict[str, Any]:
     """Heat maps ``outdir/<condition>.png`` and the markdown ``outdir/sweep.md`` (and ``report`` if given,
-    with figure paths relative to it)."""
+    with figure paths relative to it): :func:`report_texts`."""
     figs: dict[str, Path] = {}
     for c in spec["conditions"]:
         p = heatmap(c, rows, outdir / f"{c['name']}.png")
         if p is not None:
             figs[c["name"]] = p
-    md = outdir / "sweep.md"
-    md.write_text(markdown(spec, rows, {k: p.name for k, p in figs.items()}, at=outdir) + "\n")
-    out: dict[str, Any] = {"markdown": md, "figures": list(figs.values())}
+    texts = report_texts(spec, rows, outdir, report)
+    for path, text in texts.items():
+        path.write_text(text)
+    out: dict[str, Any] = {"markdown": outdir / "sweep.md", "figures": list(figs.values())}
     if report is not None:
-        rel = {k: os.path.relpath(p, report.parent) for k, p in figs.items()}
-        report.write_text(markdown(spec, rows, rel, at=report.parent) + "\n")
         out["report"] = report
     return out

@@ -340,7 +340,7 @@ def _load_rows(path: Path) -> dict[str, dict[str, Any]]:
 def run_sweep(spec: Mapping[str, Any], out: str | os.PathLike[str], *, workers: int | None = None,
               dask: str | None = None, progress: bool | None = None,
               run_fn: Callable[[Mapping[str, Any]], dict[str, Any]] = run_one,
-              report: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+              report: str | os.PathLike[str] | None = None, refresh: bool = False) -> dict[str, Any]:
     """Run every not yet finished run of a parsed spec and write the JSON, markdown and heat maps.
 
     Args:
@@ -350,6 +350,9 @@ def run_sweep(spec: Mapping[str, Any], out: str | os.PathLike[str], *, workers: 
         progress: Show a tqdm bar (``None``: on a terminal).
         run_fn: The function run per grid point (importable by the workers; :func:`run_one`).
         report: Also write the markdown report here (figure links relative to it).
+        refresh: Also re-run the finished runs that the code at hand did not make (their row's ``commit`` is not
+            :func:`sim.provenance.code_commit`): a report regenerated for today's code, resumable like a first
+            run (the rows already made by this code are kept).
 
     Returns:
         ``{"json": path, "markdown": path, "figures": [...], "rows": [...], "ran": n}``.
@@ -362,6 +365,11 @@ def run_sweep(spec: Mapping[str, Any], out: str | os.PathLike[str], *, workers: 
     path = outdir / "sweep.json"
     runs = expand(spec)
     done = _load_rows(path)
+    if refresh:
+        from sim.provenance import code_commit
+
+        here = code_commit()
+        done = {k: r for k, r in done.items() if r.get("commit") == here}
     todo = [r for r in runs if r["id"] not in done]
     n_workers = int(workers or spec.get("workers") or os.cpu_count() or 1)
     if n_workers < 1:

@@ -102,6 +102,15 @@ def test_tiny_grid_local_and_dask_resume(tmp_path: Path) -> None:
     assert again["rows"][1] == rows[1]  # the kept row is the stored one
     assert _core(again["rows"]) == _core(rows)
 
+    # refresh: the rows this code did not make are run again (the error row records no commit), the others kept
+    saved = json.loads(local["json"].read_text())
+    assert run_sweep(spec, tmp_path / "local", workers=1, progress=False, refresh=True)["ran"] == 1
+    saved["rows"][0]["commit"] = "0000000"
+    local["json"].write_text(json.dumps(saved))
+    fresh = run_sweep(spec, tmp_path / "local", workers=1, progress=False, refresh=True)
+    assert fresh["ran"] == 2 and fresh["rows"][0]["commit"] == code_commit()
+    assert _core(fresh["rows"]) == _core(rows)
+
 
 def test_resume_from_a_corrupt_json_is_an_error(tmp_path: Path) -> None:
     (tmp_path / "sweep.json").write_text("[1, 2")
