@@ -178,6 +178,7 @@ class RobotSummaryMixin:
             "spring_estimate": (dict(zip(("k_alpha", "k_r", "r0"), self.ctrl.spring_estimate.factors))
                                 if self.ctrl.spring_estimate is not None else None),
             "actuation_delay_ticks": int(self.ctrl.actuation_delay),
+            "estimators": list(self.ctrl.estimators.names),
         }
         if self.energy_switch is not None:
             out["energy_switch"] = [float(self.energy_switch[0]), float(self.energy_switch[1])]

@@ -32,6 +32,7 @@ from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, leg_polar_scalar
 from ._checks import check_passive_axes, check_straight_legs
 from .delay import DelayEstimator
+from .estimation import Estimators, TickRecord
 from .flight_energy import FlightEnergy
 from .ground import GroundEstimate
 from .mode_controller import ModeController
@@ -47,7 +48,7 @@ from .swing.design import SwingGeometry
 from .swing.eq19 import FlightController
 from .swing.follower import PathSchedule, PlannedSwing
 from .swing.stage import SwingInputs, SwingStage
-from .swing.torques import SwingTorques
+from .swing.torques import ObserverFeed, SwingTorques
 from .tick import ControlOutput, RobotState, TickState, control_output, joint_torque_forces
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -144,13 +145,12 @@ class WholeBodyController:
         self.spring_estimate: SpringEstimator | None = None
         if s.spring_adaptation > 0.0 and springs is not None:
             p = springs.params
+            delay = (DelayEstimator(8, s.spring_adaptation, s.delay_max_ticks, s.delay_contrast, s.delay_min_samples)
+                     if s.delay_adaptation else None)  # the actuation delay from the same residual (control/delay.py)
             self.spring_estimate = SpringEstimator((p.k_alpha, p.k_r, p.k_r * p.r0), s.spring_adaptation,
                                                    s.spring_adaptation_settle,
                                                    estimate=s.spring_adaptation_parameters,
-                                                   foot_radius=self.foot_radius)
-            if s.delay_adaptation:  # the actuation delay from the same residual (control/delay.py)
-                self.spring_estimate.delay = DelayEstimator(8, s.spring_adaptation, s.delay_max_ticks, s.delay_contrast,
-                                                            s.delay_min_samples)
+                                                   foot_radius=self.foot_radius, delay=delay)
         #: The actuation delay the swing settings are made for [ticks] (``settings.delay_adaptation``).
         self.actuation_delay = 0
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
@@ -192,6 +192,9 @@ class WholeBodyController:
                                        springs if springs is not None else emulate_springs, geometry, emulate_springs)
         #: The energy reported in flight (``settings.flight_energy``).
         self.flight_energy = FlightEnergy(s.flight_energy, self.stance.m_b, self.stance.g_acc)
+        #: The estimators, updated once at the end of every tick (:mod:`wbc_modes.control.estimation`; by name).
+        self.estimators = Estimators([self.ground, self.flight_energy, ObserverFeed(self.swing_torques),
+                                      *([self.spring_estimate] if self.spring_estimate is not None else [])])
         self._schedule = s.energy
         self._target = float(energy)
         #: The loop that holds a commanded speed (:meth:`track_speed`; without a command it only measures).
@@ -290,11 +293,8 @@ class WholeBodyController:
         self.phase.reset(t)
         self.swing.reset(t, self.phase.scheduled_idx)
         self.qp.reset()
-        self.ground.reset(0.0)
-        self.flight_energy.end_flight()
+        self.estimators.reset()
         self.speed_loop.meter.reset()
-        if self.spring_estimate is not None:
-            self.spring_estimate.reset()
         self._tau_prev_total[:] = 0.0
         self.ticks = 0
         self.stance.n_mode_failures = 0
@@ -342,8 +342,6 @@ class WholeBodyController:
             st = self.stance(tick, group, dyn_g, tau_swing,
                              se.relative if se is not None and self.settings.spring_matching else None, dyn)
             tau_stance, energy = st.tau_stance, st.energy
-            self.ground.update(dyn.foot_pos, self.phase.phase_start)  # the stance feet: the ground from next tick
-            self.flight_energy.end_flight()
         else:  # flight: the reduced model's legs are at p_atk, so its energy is E_flight + U_k(p_atk)
             st, tau_stance = None, self._zeros8
             vb = tick.v[:3]
@@ -355,21 +353,20 @@ class WholeBodyController:
         tau_motor = tau_stance + tau_swing
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction
         self._tau_prev_total[:] = tau_total
-        se = self.spring_estimate
-        obs = self.swing_torques.observer
-        if obs is not None or se is not None:  # this tick's terms for the next tick's estimates
-            if stance:
-                M, h = dyn.M, dyn.h
+        # ---- the estimators, once, at the end of the tick: their estimates are inputs of the next one
+        est = self.estimators
+        if len(est):
+            if est.needs_dynamics:
+                M, h = ((dyn.M, dyn.h) if stance else
+                        (self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v)))
             else:
-                M, h = self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v)
-            if obs is not None:
-                obs.record(tick.t, tick.v, M, h, tau_total)
-            if se is not None:
-                if stance:
-                    se.record(tick.t, tick.v, M, h, tau_total, dyn.J, [self._leg_idx[f] for f in dyn.feet],
-                              J_wy=dyn.J_wy, tau_motor=tau_motor)
-                else:
-                    se.record(tick.t, tick.v, M, h, tau_total, None, [], tau_motor=tau_motor)
+                M = h = None
+            est.end_tick(TickRecord(tick.t, tick.q, tick.v, self.phase.contacts_idx if stance else (),
+                                    self.phase.phase_start, M, h,
+                                    dyn.J if stance else None, dyn.J_wy if stance else None,
+                                    dyn.foot_pos if stance else None,
+                                    tuple(self._leg_idx[f] for f in dyn.feet) if stance else (),
+                                    tau_total, tau_motor))
         out = control_output(tick, ev, self.phase.phase, stance, st, tau_stance, tau_swing, tau_motor, tau_total,
                              energy, self.mode.energy_target, q_des, self.p_atk, t0, self.ground.state(tick.q[0]),
                              group)

@@ -16,7 +16,12 @@ logged and enters the summary's energy errors.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..errors import ParameterError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .estimation import TickRecord
 
 __all__ = ["FLIGHT_ENERGY_MODELS", "FlightEnergy"]
 
@@ -40,6 +45,19 @@ class FlightEnergy:
             raise ParameterError(f"FlightEnergy needs mass > 0 [kg] and g > 0 [m/s^2], got {mass!r}, {g!r}")
         self.model, self.mass, self.g = model, float(mass), float(g)
         self._offset: float | None = None  # E_trunk(t_0) - the CoM's energy at t_0, None outside a flight
+
+    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation`).
+    name = "flight_energy"
+    needs_dynamics = False
+
+    def reset(self) -> None:
+        """A new run: no flight under way."""
+        self._offset = None
+
+    def end_tick(self, record: TickRecord) -> None:
+        """A stance tick ends the flight whose energy was carried (the next flight tick starts a new one)."""
+        if record.stance:
+            self._offset = None
 
     @property
     def uses_com(self) -> bool:

@@ -29,12 +29,15 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import ParameterError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .estimation import TickRecord
 
 __all__ = ["GROUND_MODELS", "MIN_BASE", "ROUGHNESS_STANCES", "STANCES", "GroundEstimate", "GroundModel"]
 
@@ -97,6 +100,15 @@ class GroundEstimate:
         self._pred = (0.0, self.z0, 0.0)
         self._err2 = (0.0, 0)
         self._old_err2.clear()
+
+    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation`).
+    name = "ground"
+    needs_dynamics = False
+
+    def end_tick(self, record: TickRecord) -> None:
+        """A stance tick measures the ground under the feet on the ground (:meth:`update`); flight ticks none."""
+        if record.stance:
+            self.update(record.foot_pos, record.phase_start)
 
     def update(self, feet: ArrayLike, stance: object = None) -> None:
         """Measure the ground under the stance feet (plain floats: a handful of points, every stance tick).

@@ -52,6 +52,7 @@ from ..errors import ParameterError
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.springs import JointSprings
     from .delay import DelayEstimator
+    from .estimation import TickRecord
 
 __all__ = ["PARAMETERS", "PRIOR", "SpringEstimator"]
 
@@ -81,7 +82,7 @@ class SpringEstimator:
 
     def __init__(self, theta: tuple[float, float, float], time_constant: float, settle_time: float,
                  bounds: tuple[float, float] = (-0.5, 0.5), estimate: tuple[str, ...] = PARAMETERS,
-                 foot_radius: float = 0.0) -> None:
+                 foot_radius: float = 0.0, delay: DelayEstimator | None = None) -> None:
         th = np.asarray(theta, dtype=np.float64)
         if th.shape != (3,) or not np.all(np.isfinite(th)) or np.any(th <= 0):
             raise ParameterError(f"spring adaptation needs the model's (k_alpha, k_r, k_r r0) > 0, got {theta!r}")
@@ -117,7 +118,7 @@ class SpringEstimator:
         #: Ticks that entered eq. (3) since the last reset.
         self.samples = 0
         #: The actuation delay's estimate fed by this residual (:mod:`wbc_modes.control.delay`; None: none).
-        self.delay: DelayEstimator | None = None
+        self.delay: DelayEstimator | None = delay
         self._prev: tuple[float, Array, Array, Array, Array, Array, list[int]] | None = None
 
     # ------------------------------------------------------------------ the estimate
@@ -172,6 +173,20 @@ class SpringEstimator:
             self.delay.reset()
 
     # ------------------------------------------------------------------ per tick
+    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation`); it reads M and h.
+    name = "springs"
+    needs_dynamics = True
+
+    def end_tick(self, record: TickRecord) -> None:
+        """Keep this tick's terms of eq. (2) (:meth:`record`): the stance feet's Jacobian in stance, none in
+        flight; the row is completed by the next tick's :meth:`update`."""
+        if record.stance:
+            self.record(record.t, record.v, record.M, record.h, record.tau_total, record.J, list(record.feet),
+                        J_wy=record.J_wy, tau_motor=record.tau_motor)
+        else:
+            self.record(record.t, record.v, record.M, record.h, record.tau_total, None, [],
+                        tau_motor=record.tau_motor)
+
     def record(self, t: float, v: Array, M: Array, h: Array, tau_expected: Array, J: Array | None,
                feet: list[int], gradients: Array | None = None, J_wy: Array | None = None,
                tau_motor: Array | None = None) -> None:

@@ -21,9 +21,10 @@ from .eq19 import FlightController
 
 if TYPE_CHECKING:  # pragma: no cover
     from ...robot.springs import JointSprings
+    from ..estimation import TickRecord
     from ..spring_adapt import SpringEstimator
 
-__all__ = ["SwingTorques"]
+__all__ = ["ObserverFeed", "SwingTorques"]
 
 Array = NDArray[np.float64]
 
@@ -106,3 +107,27 @@ class SwingTorques:
         elif self.observer is not None:
             self.observer = None
         return np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
+
+
+class ObserverFeed:
+    """The swing disturbance observer's place among the controller's estimators (``"swing_observer"``,
+    :mod:`wbc_modes.control.estimation`): at the end of a tick it gives the observer of ``torques`` (when its
+    swing settings make one) this tick's whole-robot terms, which its next update compares the motion with."""
+
+    name = "swing_observer"
+
+    def __init__(self, torques: SwingTorques) -> None:
+        self.torques = torques
+
+    @property
+    def needs_dynamics(self) -> bool:
+        """M and h are needed while an observer runs."""
+        return self.torques.observer is not None
+
+    def reset(self) -> None:
+        self.torques.reset()
+
+    def end_tick(self, record: TickRecord) -> None:
+        obs = self.torques.observer
+        if obs is not None:
+            obs.record(record.t, record.v, record.M, record.h, record.tau_total)
