@@ -27,7 +27,9 @@ def test_the_pronk_under_2ms_of_latency_lands_in_stance_with_the_delay_it_measur
     (measured 21 touch-downs in 3 s, as many as without latency).  Designed for one tick its knees chatter and
     it hops on one end or the other (3 touch-downs)."""
     s, sc = _run("pronk", 14.0, 2.0, 3.0)
-    assert sc.ctrl.settings.swing_schedule.design.delay_ticks == 3
+    # the delay event redesigned the swing stage; the settings the controller was given are as they were
+    assert sc.ctrl.swing.design.design.delay_ticks == 3
+    assert sc.ctrl.settings.swing_schedule.design.delay_ticks == 1
     off, _ = _run("pronk", 14.0, 2.0, 3.0, delay_adaptation=False)
     assert s["actuation_delay_ticks"] == 2 and off["actuation_delay_ticks"] == 0
     assert s["fell"] is False and s["strides"] >= 15

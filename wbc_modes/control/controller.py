@@ -177,6 +177,7 @@ class WholeBodyController:
         self.swing = SwingStage(self.flight, self.swing_torques, self.planned, self.ground, s.swing_reflexes,
                                 self._hip_xz, self._jsign, self.foot_radius, SwingGeometry.of(robot).leg_inertia,
                                 s.contact.force_threshold, self.direction, s.gait, float(self.reduced.params.g))
+        self.swing.design = s.swing_for  # this run's swing design (a delay event redesigns it: _follow_delay)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     s.initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
@@ -271,17 +272,17 @@ class WholeBodyController:
         if (gains := self.settings.mode).pitch_rate_decay is not None:  # D_φφ from this energy's stance, K_φφ by it
             self.mode.set_damping(D := gains.damping(float(self.plan.t_stance)))
             self.mode.set_stiffness(gains.stiffness(D))
-        self.swing.apply(self.settings.swing_for(self.mode.energy_target), float(self.plan.r_atk),
+        self.swing.apply(self.swing.settings_for(self.mode.energy_target), float(self.plan.r_atk),
                          self._path_for(self.mode.energy_target, self.direction))
 
     def _follow_delay(self, ticks: int | None) -> None:
-        """Swing settings made for a confident, new actuation delay estimate (a schedule with ``for_delay``)."""
+        """A confident, new actuation delay estimate is an event: the swing stage is redesigned for the loop's
+        delay (a schedule with ``for_delay``: its tick + the actuation's); the settings stay as given."""
         for_delay = getattr(self.settings.swing_schedule, "for_delay", None)
         if ticks is None or ticks == self.actuation_delay or not callable(for_delay):
             return
         self.actuation_delay = ticks
-        self.settings = replace(self.settings, swing_schedule=for_delay(1 + ticks))  # its tick + the actuation's
-        self.swing.apply(self.settings.swing_for(self.mode.energy_target), float(self.plan.r_atk))
+        self.swing.redesign(for_delay(1 + ticks), self.mode.energy_target, float(self.plan.r_atk))
 
     # ------------------------------------------------------------------ start
     def reset(self, t: float = 0.0) -> None:

@@ -16,7 +16,7 @@ controller holds one and hands it what the phase and the plan say (:class:`Swing
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -27,13 +27,13 @@ from ...robot.kinematics import leg_ik, leg_polar_scalar
 from .eq19 import FlightController
 from .reflexes import ReflexContext, ReflexInputs, ReflexSettings, SwingAdjustment, SwingReflex
 from .sensing import time_to_touchdown
+from .settings import SwingSettings
 from .torques import SwingTorques
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..ground import GroundEstimate
     from ..tick import TickState
     from .follower import PlannedSwing, SolvedPath
-    from .settings import SwingSettings
 
 __all__ = ["SwingInputs", "SwingResult", "SwingStage"]
 
@@ -106,6 +106,9 @@ class SwingStage:
         self._adj = SwingAdjustment()
         self._p_cmd = np.zeros(4)
         self._ctx: ReflexContext | None = None
+        #: This run's swing design, energy -> settings (the controller's ``settings.swing_for`` until an event
+        #: such as a new delay estimate replaces it: :meth:`redesign`).
+        self.design: Callable[[float], SwingSettings] | None = None
         for s in reflexes:
             build = getattr(s, "build", None)
             if not callable(build):
@@ -140,6 +143,22 @@ class SwingStage:
         return self._reflexes.pop(self.reflex(name).name)
 
     # ------------------------------------------------------------------ energy and run
+    def settings_for(self, energy: float) -> SwingSettings:
+        """The swing settings of E^d = ``energy`` [J] under this run's design (:attr:`design`)."""
+        if self.design is None:
+            raise ParameterError("the swing stage has no design yet: set SwingStage.design (energy -> SwingSettings)")
+        s = self.design(float(energy))
+        if not isinstance(s, SwingSettings):
+            raise ParameterError(f"the swing design must give SwingSettings, got {type(s).__name__}")
+        return s
+
+    def redesign(self, design: Callable[[float], SwingSettings], energy: float, r_atk: float) -> None:
+        """A new design for the rest of the run (an explicit event, e.g. a new actuation delay estimate): the
+        stage holds it, flies its settings at ``energy`` from now on and at every later energy; the controller's
+        settings stay as they were given."""
+        self.design = design
+        self.apply(self.settings_for(energy), r_atk)
+
     def apply(self, settings: SwingSettings, r_atk: float, path: SolvedPath | None | bool = False) -> None:
         """Use ``settings`` (and ``path``, unless ``False``: the path stays) from now on; the reflexes are
         configured from them and the plan's attack length ``r_atk`` [m]."""
