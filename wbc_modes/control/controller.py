@@ -43,16 +43,23 @@ from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .speed import SpeedLoop, SpeedLoopSettings
 from .spring_adapt import SpringEstimator
 from .stance import StanceController
-from .state_machine import ContactEvent
 from .swing.design import SwingGeometry
 from .swing.eq19 import FlightController
 from .swing.follower import PathSchedule, PlannedSwing
 from .swing.stage import SwingInputs, SwingStage
 from .swing.torques import ObserverFeed, SwingTorques
-from .tick import ControlOutput, RobotState, TickState, control_output, joint_torque_forces
+from .tick import (
+    ControlOutput,
+    PhaseResult,
+    RobotState,
+    TickState,
+    TickTorques,
+    control_output,
+    joint_torque_forces,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..robot.model import RobotDynamics, RobotModel
+    from ..robot.model import RobotModel
     from ..robot.springs import JointSprings
 
 __all__ = ["GAITS", "ControlOutput", "WholeBodyController"]
@@ -202,7 +209,6 @@ class WholeBodyController:
         self.speed_loop = SpeedLoop(self.planner, None, self.direction)
         self._zeros8 = np.zeros(8)
         self._tau_prev_total = np.zeros(8)
-        self._dyn: RobotDynamics | None = None  # this tick's stance terms, computed once
         self.ticks = 0
         self._apply_energy(float(energy))
 
@@ -331,13 +337,12 @@ class WholeBodyController:
         tick = self._sense(state)
         if self.spring_estimate is not None and self.spring_estimate.delay is not None:
             self._follow_delay(self.spring_estimate.delay.estimate)
-        ev = self._update_phase(tick)
-        group = self.phase.scheduled if self.phase.in_stance else ()
-        stance = self.phase.contacts  # the group, less its late legs in single support
+        ph = self._update_phase(tick)
+        ev, group, stance = ph.event, ph.group, ph.stance
         q_des, tau_swing, _ = self.swing(tick, SwingInputs(stance, not stance or self.phase.single_support,
                                                            self.phase.scheduled_idx, self.p_atk, self.z_td))
         if stance:
-            dyn_g = self._dyn or self.stance.terms(tick, group)
+            dyn_g = ph.terms or self.stance.terms(tick, group)
             dyn = self.stance.restrict(dyn_g, stance)
             se = self.spring_estimate
             st = self.stance(tick, group, dyn_g, tau_swing,
@@ -368,9 +373,8 @@ class WholeBodyController:
                                     dyn.foot_pos if stance else None,
                                     tuple(self._leg_idx[f] for f in dyn.feet) if stance else (),
                                     tau_total, tau_motor))
-        out = control_output(tick, ev, self.phase.phase, stance, st, tau_stance, tau_swing, tau_motor, tau_total,
-                             energy, self.mode.energy_target, q_des, self.p_atk, t0, self.ground.state(tick.q[0]),
-                             group)
+        out = control_output(tick, ph, st, TickTorques(tau_stance, tau_swing, tau_motor, tau_total), q_des, energy,
+                             self.mode.energy_target, self.p_atk, self.ground.state(tick.q[0]), t0)
         if ev is not None and ev.kind == "touchdown":  # the measured speed (a commanded one: a new target)
             new = self.speed_loop.update(tick.t, float(tick.q[0]), self.energy_target, self._target)
             if new is not None:
@@ -400,28 +404,30 @@ class WholeBodyController:
         return TickState(float(state.t), q, v, qj, vj, forces, beta, r, tau_spring,
                          -self.settings.joint_friction * vj)
 
-    def _update_phase(self, tick: TickState) -> ContactEvent | None:
-        """Touch-down / take-off of this tick; the stance terms are computed once and kept for the QP."""
+    def _update_phase(self, tick: TickState) -> PhaseResult:
+        """Touch-down / take-off of this tick, and the legs on the ground after it; the group's stance terms,
+        when the phase rules needed them, are passed on for the QP (computed once)."""
         est = self.phase
-        self._dyn = None
+        terms = None
         margin = math.inf
         if est.in_stance and est.needs_passive:
-            self._dyn = self.stance.terms(tick, est.scheduled)
-            margin = self.stance.passive_margin(tick, self.stance.restrict(self._dyn, est.contacts),
+            terms = self.stance.terms(tick, est.scheduled)
+            margin = self.stance.passive_margin(tick, self.stance.restrict(terms, est.contacts),
                                                 self.settings.qp.mu, self.settings.qp.fz_min)
         q = tick.q
         ev = est.update(PhaseInputs(tick.t, tick.forces[:, 1], tick.r, q[:3], tick.v[:3], self._feet_x(tick),
                                     margin, float(self.plan.r_atk), float(self.plan.x_b_takeoff[0]), self.direction,
                                     self.z_td + self.ground.height(q[0])))
         if ev is not None:
-            self._dyn = None
+            terms = None
             self._on_event(ev.kind, [self._leg_idx[leg] for leg in ev.legs], tick)
         elif est.joined or est.left:  # single support: late legs landed, bounced legs are late again
-            self._dyn = None
+            terms = None
             self.swing.regroup(est.joined, est.left, tick.t)
         if not est.in_stance and self.gait == "pronk":
             self.swing.extend(tick, self.p_atk, self.z_td)
-        return ev
+        group = tuple(est.scheduled) if est.in_stance else ()
+        return PhaseResult(ev, est.phase, tuple(est.contacts), group, terms)
 
     def _feet_x(self, tick: TickState) -> Array:
         """World x of every foot centre [m] from the legs' polar coordinates and the hips (trunk frame)."""

@@ -23,7 +23,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .stance import StanceResult
     from .state_machine import ContactEvent
 
-__all__ = ["ControlOutput", "RobotState", "TickState", "control_output", "joint_torque_forces"]
+__all__ = ["ControlOutput", "PhaseResult", "RobotState", "TickState", "TickTorques", "control_output",
+           "joint_torque_forces"]
 
 Array = NDArray[np.float64]
 
@@ -154,19 +155,58 @@ class ControlOutput(NamedTuple):
     stance_group: tuple[str, ...] = ()
 
 
-def control_output(tick: TickState, ev: ContactEvent | None, phase: str, stance: Sequence[str],
-                   st: StanceResult | None, tau_stance: Array, tau_swing: Array, tau_motor: Array, tau_total: Array,
-                   energy: float, energy_target: float, q_des: Array, p_atk: Array, t0: float,
-                   ground: Array, group: Sequence[str] = ()) -> ControlOutput:
-    """The tick's :class:`ControlOutput` (zeros for the stance terms in flight; ``t0``: the tick's start,
-    ``time.perf_counter()``; ``ground``: [z_g(x_b), slope, roughness]; ``group``: the stance group, default
-    ``stance``)."""
+class PhaseResult(NamedTuple):
+    """The phase stage's result: this tick's event and the legs on the ground.
+
+    Attributes:
+        event: The touch-down / take-off of this tick, or ``None``.
+        phase: ``"stance"`` or ``"flight"`` after it.
+        stance: The legs on the ground (the group less its late legs in single support; empty in flight).
+        group: The stance group (empty in flight).
+        terms: The group's stance terms (M, h, J, ...) the phase rules computed this tick, reused by the stance
+            stage (``None``: none computed, or the legs changed).
+    """
+
+    event: ContactEvent | None
+    phase: str
+    stance: tuple[str, ...]
+    group: tuple[str, ...]
+    terms: Any
+
+
+class TickTorques(NamedTuple):
+    """The tick's joint torques (8,) [N m]: stance (QP), swing (eq. 19), their sum sent to the motors, and what
+    the plant receives with the springs and friction."""
+
+    stance: Array
+    swing: Array
+    motor: Array
+    total: Array
+
+
+def control_output(tick: TickState, phase: PhaseResult, stance: StanceResult | None, torques: TickTorques,
+                   q_des: Array, energy: float, energy_target: float, p_atk: Array, ground: Array,
+                   t0: float) -> ControlOutput:
+    """The tick's :class:`ControlOutput`, assembled from the stage results (zeros for the stance terms in flight).
+
+    Args:
+        tick: The sensed state.
+        phase: The phase stage's result.
+        stance: The stance stage's result (``None`` in flight).
+        torques: The tick's torques.
+        q_des: The swing stage's joint targets (8,) [rad].
+        energy: The energy reported this tick [J]; energy_target: E^d [J].
+        p_atk: The attack configuration (4,).
+        ground: [z_g(x_b), slope, roughness] of the ground estimate.
+        t0: The tick's start (``time.perf_counter()``).
+    """
     z3 = np.zeros(3)
+    ev, st = phase.event, stance
     return ControlOutput(
-        t=tick.t, tau=tau_motor.copy(), tau_motor=tau_motor, tau_stance=np.array(tau_stance), tau_swing=tau_swing,
-        tau_spring=np.array(tick.tau_spring), tau_friction=tick.tau_friction, tau_total=tau_total,
-        phase=phase, stance_legs=tuple(stance), event=ev.kind if ev is not None else "",
-        event_reason=ev.reason if ev is not None else "",
+        t=tick.t, tau=torques.motor.copy(), tau_motor=torques.motor, tau_stance=np.array(torques.stance),
+        tau_swing=torques.swing, tau_spring=np.array(tick.tau_spring), tau_friction=tick.tau_friction,
+        tau_total=torques.total, phase=phase.phase, stance_legs=tuple(phase.stance),
+        event=ev.kind if ev is not None else "", event_reason=ev.reason if ev is not None else "",
         wrench=st.wrench if st else z3, u_st=st.u_st if st else z3, u_in=st.u_in if st else z3,
         u_p=st.u_p if st else np.zeros(4), f_k=st.f_k if st else np.zeros(4), energy=float(energy),
         energy_target=energy_target, x_b=tick.q[:3].copy(), xdot_b=tick.v[:3].copy(),
@@ -174,7 +214,7 @@ def control_output(tick: TickState, ev: ContactEvent | None, phase: str, stance:
         qp_ok=st.qp_ok if st else True, qp_fallback=st.qp_fallback if st else "",
         qp_solve_time=st.qp_solve_time if st else 0.0, qp_iterations=st.qp_iterations if st else 0,
         q_des=q_des, p_atk=p_atk.copy(), tick_time=time.perf_counter() - t0, u_k=st.u_k if st else z3,
-        ground=ground, stance_group=tuple(group) if group else tuple(stance),
+        ground=ground, stance_group=tuple(phase.group) if phase.group else tuple(phase.stance),
     )
 
 
