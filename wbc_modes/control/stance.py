@@ -10,7 +10,7 @@ chain.  The energy E_st of eq. (18) over the stance feet is computed here too.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,35 +19,17 @@ from ..errors import NumericalError, ParameterError
 from ..robot.spring_kernels import pair_spring_scalar
 from .qp import QPInputs, pseudo_inverse_torques, solve_passive
 from .takeoff import passive_margin
+from .tick import StanceResult, TickState
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.model import RobotDynamics, RobotModel
     from ..robot.springs import JointSprings
     from .mode_controller import ModeController
     from .qp import QPStack
-    from .tick import TickState
 
 __all__ = ["StanceController", "StanceResult"]
 
 Array = NDArray[np.float64]
-
-
-class StanceResult(NamedTuple):
-    """What the stance side of one tick computed (see :class:`~wbc_modes.control.tick.ControlOutput`)."""
-
-    tau_stance: Array
-    wrench: Array
-    u_st: Array
-    u_in: Array
-    u_p: Array
-    f_k: Array
-    grf_qp: Array
-    qp_ok: bool
-    qp_fallback: str
-    qp_solve_time: float
-    qp_iterations: int
-    energy: float
-    u_k: Array
 
 
 class StanceController:

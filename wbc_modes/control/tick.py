@@ -20,10 +20,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .stance import StanceResult
     from .state_machine import ContactEvent
 
-__all__ = ["ControlOutput", "PhaseResult", "RobotState", "TickState", "TickTorques", "control_output",
+__all__ = ["ControlOutput", "PhaseResult", "RobotState", "StanceResult", "TickState", "TickTorques", "control_output",
            "joint_torque_forces"]
 
 Array = NDArray[np.float64]
@@ -153,6 +152,24 @@ class ControlOutput(NamedTuple):
     u_k: Array
     ground: Array
     stance_group: tuple[str, ...] = ()
+
+
+class StanceResult(NamedTuple):
+    """What the stance stage of one tick computed (:class:`~wbc_modes.control.stance.StanceController`)."""
+
+    tau_stance: Array
+    wrench: Array
+    u_st: Array
+    u_in: Array
+    u_p: Array
+    f_k: Array
+    grf_qp: Array
+    qp_ok: bool
+    qp_fallback: str
+    qp_solve_time: float
+    qp_iterations: int
+    energy: float
+    u_k: Array
 
 
 class PhaseResult(NamedTuple):
