@@ -34,7 +34,7 @@ from wbc_modes.gaits import DEFAULT_ENERGY_RANGE
 from ..metrics import TickLog
 from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
 from .options import RobotOptions
-from .robot_summary import TRANSIENT, RobotSummaryMixin, _log_column, tick_columns
+from .robot_summary import TRANSIENT, RobotRunMetrics, RunState, _log_column, tick_columns
 
 __all__ = [
     "PLANNER_MU",
@@ -86,7 +86,7 @@ def build_controller(robot: Any, springs: Any, gait: str, energy: float, directi
                                direction=direction, emulate_springs=emulate_springs)
 
 
-class RobotScenario(RobotSummaryMixin, Scenario):
+class RobotScenario(Scenario):
     """Base of the full-robot scenarios (see the module docstring)."""
 
     name: ClassVar[str] = ""
@@ -183,10 +183,14 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         # per-tick logs (preallocated, one row per tick; see tick_columns)
         self.log = TickLog(tick_columns(self.robot.nv, len(self.desc.joint_names), len(self.desc.leg_names)), n,
                            fill={"qp_ok": True, "wrench_delivered": np.nan})
-        self._n_delivered = 0  # rows of log["wrench_delivered"] computed so far (lazily, by summary())
         self.n_touchdowns = 0
         self.events: list[tuple[float, str, tuple[str, ...]]] = []
         self.slips: list[tuple[float, float]] = []  # (take-off time, max stance-foot slip [m])
+        #: The run's metrics, from the log, events and controller above (:mod:`sim.scenarios.robot_summary`).
+        self.metrics = RobotRunMetrics(name=self.name, gait=self.gait, springs=self.with_springs, energy=self.energy,
+                                       requested_speed=self.requested_speed, duration=self.duration, dt=self.dt,
+                                       energy_switch=self.energy_switch, log=self.log, ctrl=self.ctrl,
+                                       robot=self.robot, plant=self.plant, events=self.events, slips=self.slips)
         self._td_feet: np.ndarray | None = None
         self._td_legs: tuple[str, ...] = ()
         self._last_out = None
@@ -204,6 +208,12 @@ class RobotScenario(RobotSummaryMixin, Scenario):
         self._wall = 0.0
 
     # ------------------------------------------------------------------ Scenario API
+    def summary(self) -> dict[str, Any]:
+        """The run's metrics (:meth:`RobotRunMetrics.summary`, keys in :mod:`sim.scenarios.robot_summary`); valid at
+        any time, also after a fall."""
+        base = self.baseline.summary() if self.baseline is not None else None
+        return self.metrics.summary(RunState(self._fell, self._fall_reason, self.n_touchdowns, self._wall, base))
+
     @property
     def time(self) -> float:
         return self._t

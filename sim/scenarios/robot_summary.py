@@ -1,4 +1,4 @@
-"""The full-robot scenarios' per-tick log and summary (:class:`RobotSummaryMixin` of
+"""The full-robot scenarios' per-tick log and summary (:class:`RobotRunMetrics`, held by
 :class:`sim.scenarios.robot.RobotScenario`), assembled from the pure functions of :mod:`sim.metrics`.
 
 Per-tick log: :attr:`RobotScenario.log`, a :class:`sim.metrics.TickLog` with the columns of
@@ -60,7 +60,7 @@ unless said otherwise:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -70,9 +70,13 @@ from .. import metrics as mx
 from ..metrics import ColumnSpec
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .robot import RobotScenario
+    from sim.plant import DisturbedPlant
+    from wbc_modes.control.controller import WholeBodyController
+    from wbc_modes.robot.model import RobotModel
 
-__all__ = ["TRANSIENT", "RobotSummaryMixin", "tick_columns"]
+    from ..metrics import TickLog
+
+__all__ = ["TRANSIENT", "RobotRunMetrics", "RunState", "tick_columns"]
 
 #: Metrics ignore this initial transient [s] (paper: "after the small initial transient").
 TRANSIENT = 2.0
@@ -119,26 +123,64 @@ def tick_columns(nv: int, n_joints: int = 8, n_legs: int = 4) -> dict[str, Colum
 
 def _log_column(name: str, cols: Any = None) -> property:
     """A read-only ``log_*`` attribute: the whole preallocated column ``name`` of ``self.log`` (``cols``: a slice)."""
-    def get(self: RobotScenario) -> np.ndarray:
+    def get(self: Any) -> np.ndarray:
         col = self.log.column(name)
         return col if cols is None else col[:, cols]
 
     return property(get, doc=f"``self.log.column({name!r})`` (the per-tick log; rows ``[:self.ticks]`` filled).")
 
 
-class RobotSummaryMixin:
-    """The metrics of a :class:`~sim.scenarios.robot.RobotScenario` run (its ``log``, events and controller)."""
+class RunState(NamedTuple):
+    """What a run has come to so far (the scenario's, passed to :meth:`RobotRunMetrics.summary`).
 
-    def _window(self) -> np.ndarray:
+    Attributes:
+        fell: Whether it fell (or failed); fall_reason: why ("" if not).
+        touchdowns: Touch-downs so far.
+        wall: Wall time of the run so far [s].
+        baseline: The rigid baseline's own summary (``None``: no baseline).
+    """
+
+    fell: bool
+    fall_reason: str
+    touchdowns: int
+    wall: float
+    baseline: dict[str, Any] | None = None
+
+
+class RobotRunMetrics:
+    """The metrics of a full-robot run: its log, events and controller, given at construction (composition: it
+    reads nothing else of the scenario).
+
+    Args:
+        name: The scenario's name; gait: its gait; springs: whether the robot has its springs.
+        energy: E^d [J]; requested_speed: the ``--speed`` that chose it [m/s] or ``None``; duration: [s].
+        dt: The tick [s].
+        energy_switch: (t [s], E [J]) of a speed change, or ``None``.
+        log: The per-tick log (filled as the run goes).
+        ctrl: The controller; robot: its model; plant: the simulator-side disturbances.
+        events: (t, event, legs) of each phase event (appended as the run goes).
+        slips: (take-off time, max stance-foot slip [m]) (appended as the run goes).
+    """
+
+    def __init__(self, *, name: str, gait: str, springs: bool, energy: float, requested_speed: float | None,
+                 duration: float, dt: float, energy_switch: tuple[float, float] | None, log: TickLog,
+                 ctrl: WholeBodyController, robot: RobotModel, plant: DisturbedPlant,
+                 events: list[tuple[float, str, tuple[str, ...]]], slips: list[tuple[float, float]]) -> None:
+        self.name, self.gait, self.springs, self.energy = name, gait, springs, energy
+        self.requested_speed, self.duration, self.dt, self.energy_switch = requested_speed, duration, dt, energy_switch
+        self.log, self.ctrl, self.robot, self.plant, self.events, self.slips = log, ctrl, robot, plant, events, slips
+        self._n_delivered = 0  # rows of log["wrench_delivered"] computed so far (lazily, by summary())
+
+    def window(self) -> np.ndarray:
         """Rows of the metrics window (after :data:`TRANSIENT`, or all if the run is shorter than twice it)."""
         return mx.metrics_window(self.log["t"], TRANSIENT)
 
-    def _delivered_wrenches(self) -> np.ndarray:
+    def delivered_wrenches(self) -> np.ndarray:
         """``log["wrench_delivered"]`` of the rows so far, computed for the new stance rows (NaN elsewhere).
 
         The trunk wrench the stance torques add to the passive motion with the stance feet fixed
         (:func:`sim.metrics.delivered_wrench` on M(q) and the stance feet's J_c(q) of each row); for a solved QP
-        this is ``M_b (v̇_b − v̇_b,p)`` of its solution.  Computed here, not in :meth:`step`, so the tick is not
+        this is ``M_b (v̇_b − v̇_b,p)`` of its solution.  Computed here, not in the tick, so the tick is not
         slowed by a metric.
         """
         log, n = self.log, len(self.log)
@@ -156,29 +198,30 @@ class RobotSummaryMixin:
         self._n_delivered = n
         return col[:n]
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self, state: RunState) -> dict[str, Any]:
         """The run's metrics (see the module docstring); valid at any time, also after a fall."""
         log, n = self.log, len(self.log)
-        idx = self._window()
+        idx = self.window()
+        ctrl = self.ctrl
         out: dict[str, Any] = {
             "scenario": self.name,
             "gait": self.gait,
-            "springs": self.with_springs,
+            "springs": self.springs,
             "energy_target": self.energy,
-            "planned_speed": float(self.ctrl.planner.speed(self.energy)),
+            "planned_speed": float(ctrl.planner.speed(self.energy)),
             "requested_speed": None if self.requested_speed is None else float(self.requested_speed),
             "duration": self.duration,
             "sim_time": float(log["t"][n - 1] + self.dt) if n else 0.0,
-            "strides": int(self.n_touchdowns),
-            "fell": bool(self._fell),
-            "fall_reason": self._fall_reason or None,
+            "strides": int(state.touchdowns),
+            "fell": bool(state.fell),
+            "fall_reason": state.fall_reason or None,
             "ticks": int(n),
-            "wall_time_s": float(self._wall),
-            "real_time_factor": float(n * self.dt / self._wall) if self._wall > 0 else None,
-            "spring_estimate": (dict(zip(("k_alpha", "k_r", "r0"), self.ctrl.spring_estimate.factors))
-                                if self.ctrl.spring_estimate is not None else None),
-            "actuation_delay_ticks": int(self.ctrl.actuation_delay),
-            "estimators": list(self.ctrl.estimators.names),
+            "wall_time_s": float(state.wall),
+            "real_time_factor": float(n * self.dt / state.wall) if state.wall > 0 else None,
+            "spring_estimate": (dict(zip(("k_alpha", "k_r", "r0"), ctrl.spring_estimate.factors))
+                                if ctrl.spring_estimate is not None else None),
+            "actuation_delay_ticks": int(ctrl.actuation_delay),
+            "estimators": list(ctrl.estimators.names),
         }
         if self.energy_switch is not None:
             out["energy_switch"] = [float(self.energy_switch[0]), float(self.energy_switch[1])]
@@ -194,31 +237,30 @@ class RobotSummaryMixin:
         out.update(mx.torque_ratios(log["tau_motor"][idx], log["tau_spring"][idx], log["stance_joints"][idx],
                                     log["u_p"][idx], log["f_k"][idx], stance))
         if np.any(stance):
-            w_del = self._delivered_wrenches()[idx][stance]
+            w_del = self.delivered_wrenches()[idx][stance]
             ok = np.all(np.isfinite(w_del), axis=1)
             if np.any(ok):
                 out.update(mx.wrench_errors(w_del[ok], log["wrench"][idx][stance][ok]))
-                if not self.ctrl.settings.qp.passive_axes[2]:  # the QP's pitch target is I_b φ̈ = w_φ, not Δv̇_b
+                if not ctrl.settings.qp.passive_axes[2]:  # the QP's pitch target is I_b φ̈ = w_φ, not Δv̇_b
                     out["wrench_error_rms_Nm"] = None
             solved = log["qp_ok"][idx] & stance  # the QP's own contact forces (a fallback's are the passive ones)
-            qp = self.ctrl.settings.qp
+            qp = ctrl.settings.qp
             out.update(mx.bound_active_fraction(log["grf_qp"][idx][solved], log["stance_feet"][idx][solved],
                                                 qp.mu, qp.fz_min))
         out.update(mx.qp_statistics(log["qp_ok"], log["qp_solve_time"], log["stance"] > 0,
-                                    int(self.ctrl.qp.solver.n_solves),
-                                    [str(p) for p in self.ctrl.qp.solver.saved_paths]))
+                                    int(ctrl.qp.solver.n_solves), [str(p) for p in ctrl.qp.solver.saved_paths]))
         out.update(mx.tick_timings(log["tick_time"], log["physics_time"]))
         out.update(mx.motor_work(xb[:, 0], log["power"][idx], log["abs_power"][idx], log["abs_power_stance"][idx],
                                  self.dt, self.robot.total_mass * 9.81))
         out.update(mx.energy_accounting(xb[:, 0], log["tau_motor"][idx], log["joint_power"][idx],
                                         log["stance_joints"][idx], ~stance, self.dt, self.robot.total_mass * 9.81))
-        sched = self.ctrl.path_schedule  # the planned swing's own bound beside the measured swing cost
+        sched = ctrl.path_schedule  # the planned swing's own bound beside the measured swing cost
         if sched is not None:
             from wbc_modes.control.swing.bounds import path_bound
 
-            path = sched(self.ctrl.energy_target, self.ctrl.direction)
+            path = sched(ctrl.energy_target, ctrl.direction)
             out["swing_path_bound"] = (None if path is None else
-                                       path_bound(path, self.ctrl.plan, self.robot.total_mass)._asdict())
+                                       path_bound(path, ctrl.plan, self.robot.total_mass)._asdict())
         if self.energy_switch is not None:
             ts = float(self.energy_switch[0])
             t_all, x_all = log["t"], log["q"][:, 0]
@@ -229,6 +271,6 @@ class RobotSummaryMixin:
                     out[name] = v
         out.update(mx.stance_duration_mean(self.events, t[0]))
         out.update(mx.foot_slip(self.slips, t[0]))
-        if self.baseline is not None:
-            out.update(mx.baseline_comparison(out, self.baseline.summary()))
+        if state.baseline is not None:
+            out.update(mx.baseline_comparison(out, state.baseline))
         return out

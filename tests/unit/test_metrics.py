@@ -422,7 +422,7 @@ def test_delivered_wrench_is_the_qp_solutions():
     while sc.step():
         pass
     stance = sc.log["stance"] > 0
-    delivered = sc._delivered_wrenches()[stance]
+    delivered = sc.metrics.delivered_wrenches()[stance]
     assert len(seen) == stance.sum() > 100
     ok = np.array([s[0] for s in seen])
     assert ok.all()
