@@ -16,7 +16,7 @@ potentials give about 0.49 / 0.18 N m.
 from __future__ import annotations
 
 from itertools import product
-from typing import TYPE_CHECKING, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import scipy.linalg
@@ -24,13 +24,25 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .springs import PairSpring
+
+class FittablePair(Protocol):
+    """What :func:`fit_pair_polynomial` needs of a pair (:class:`~wbc_modes.robot.springs.PairSpring` has it)."""
+
+    hind: Any
+
+    def configuration(self, p: ArrayLike) -> Array: ...
+
+    def geometry(self, q_pair: ArrayLike) -> Any: ...
+
+    def torques_exact(self, q_pair: ArrayLike) -> Array: ...
+
+    def sample_workspace(self, n: int, rng: np.random.Generator, alpha: tuple[float, float],
+                         reach: tuple[float, float]) -> Array: ...
 
 __all__ = [
+    "FittablePair",
     "PolynomialCoefficients",
     "PolynomialFit",
-    "PolynomialPairMixin",
     "exponents",
     "fit_pair_polynomial",
     "in_workspace",
@@ -112,7 +124,7 @@ def polynomial_potential(poly: PolynomialCoefficients, q: ArrayLike) -> Array:
     return monomials(poly, q) @ poly.potential
 
 
-def fit_pair_polynomial(pair: PairSpring, degree: int = 7, n_fit: int = 4000, n_check: int = 4000,
+def fit_pair_polynomial(pair: FittablePair, degree: int = 7, n_fit: int = 4000, n_check: int = 4000,
                         alpha: tuple[float, float] = (-0.55, 0.55), reach: tuple[float, float] | None = None,
                         seed: int = 0) -> tuple[PolynomialCoefficients, PolynomialFit]:
     """Fit a degree-``degree`` polynomial potential to a pair's exact torques (least squares on ∇U).
@@ -188,60 +200,3 @@ def in_workspace(fit: PolynomialFit, p: ArrayLike) -> NDArray[np.bool_]:
     (a_lo, a_hi), (r_lo, r_hi) = fit.workspace
     al, r = pp[..., 0::2], pp[..., 1::2]
     return np.all((al >= a_lo) & (al <= a_hi) & (r >= r_lo) & (r <= r_hi), axis=-1)
-
-
-class PolynomialPairMixin:
-    """The polynomial approximation of a pair's potential, mixed into :class:`~wbc_modes.robot.springs.PairSpring`.
-
-    The host provides ``hind`` (leg lengths), ``configuration(p)`` (pair IK), ``geometry(q)`` (its ``p``)
-    and ``torques_exact(q)``; the mixin keeps the coefficients in ``_poly`` and the report in ``fit``.
-    """
-
-    _poly: PolynomialCoefficients | None
-    fit: PolynomialFit | None
-
-    def sample_workspace(self, n: int, rng: np.random.Generator, alpha: tuple[float, float],
-                         reach: tuple[float, float]) -> Array:
-        """Random pair configurations (n, 4) with both legs' α (relative to the feet line) in ``alpha``
-        [rad] and r in ``reach`` [m]: the stance, attack and retracted (q_fix) configurations."""
-        p = np.stack([rng.uniform(*alpha, n), rng.uniform(*reach, n), rng.uniform(*alpha, n),
-                      rng.uniform(*reach, n)], axis=-1)
-        return self.configuration(p)  # type: ignore[attr-defined]
-
-    def fit_polynomial(self, degree: int = 7, n_fit: int = 4000, n_check: int = 4000,
-                       alpha: tuple[float, float] = (-0.55, 0.55), reach: tuple[float, float] | None = None,
-                       seed: int = 0) -> PolynomialFit:
-        """Fit and keep a polynomial potential (see :func:`~wbc_modes.robot.spring_fit.fit_pair_polynomial`)."""
-        self._poly, self.fit = fit_pair_polynomial(self, degree, n_fit, n_check, alpha, reach, seed)
-        return self.fit
-
-    def in_workspace(self, q_pair: ArrayLike) -> NDArray[np.bool_]:
-        """True where p(q) lies inside the fitted workspace box (α and r ranges of both legs)."""
-        if self.fit is None:
-            self.fit_polynomial()
-        assert self.fit is not None
-        return in_workspace(self.fit, self.geometry(q_pair).p)  # type: ignore[attr-defined]
-
-    def torques_polynomial(self, q_pair: ArrayLike, guard: bool = True) -> Array:
-        """Polynomial approximation of τ_k(q) [N m] (..., 4); fits on first use (degree 7).
-
-        A polynomial is only valid where it was fitted: with ``guard`` (default) configurations whose
-        p(q) leaves the fitted workspace box use the exact torques instead (e.g. a leg folded in a fall).
-        """
-        if self._poly is None:
-            self.fit_polynomial()
-        assert self._poly is not None
-        q = np.asarray(q_pair, dtype=float)
-        tau = polynomial_torques(self._poly, q)
-        if guard:
-            inside = self.in_workspace(q)
-            if not np.all(inside):
-                tau = np.where(inside[..., None], tau, self.torques_exact(q))  # type: ignore[attr-defined]
-        return tau
-
-    def potential_polynomial(self, q_pair: ArrayLike) -> Array:
-        """Polynomial potential [J], equal to U_k(p(q)) up to an additive constant."""
-        if self._poly is None:
-            self.fit_polynomial()
-        assert self._poly is not None
-        return polynomial_potential(self._poly, np.asarray(q_pair, dtype=float))

@@ -9,12 +9,50 @@ in (k_α, k_r, k_r r0), in which eq. (10) is linear.  Both share one evaluation 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .springs import PairConstants
+    from ..params import SagittalParams
+    from .kinematics import PlanarLeg
 
-__all__ = ["pair_spring_regressors", "pair_spring_scalar"]
+__all__ = ["PairConstants", "pair_spring_regressors", "pair_spring_scalar"]
+
+
+class PairConstants(NamedTuple):
+    """Everything :func:`pair_spring_scalar` needs of one pair, as plain floats.
+
+    Attributes:
+        sg_h, sg_f: σ of the hind and front legs.
+        u1h_x, u1h_z, u2h_x, u2h_z: Hind thigh and shank vectors at q = 0 [m].
+        u1f_x, u1f_z, u2f_x, u2f_z: Front thigh and shank vectors at q = 0 [m].
+        span_x, span_z: hip_F - hip_H in the trunk frame [m].
+        k_alpha: Torsional stiffness [N m/rad]; k_r: radial stiffness [N/m]; r0: rest length [m] (eq. 10).
+    """
+
+    sg_h: float
+    u1h_x: float
+    u1h_z: float
+    u2h_x: float
+    u2h_z: float
+    sg_f: float
+    u1f_x: float
+    u1f_z: float
+    u2f_x: float
+    u2f_z: float
+    span_x: float
+    span_z: float
+    k_alpha: float
+    k_r: float
+    r0: float
+
+    @classmethod
+    def of(cls, hind: PlanarLeg, front: PlanarLeg, params: SagittalParams) -> PairConstants:
+        """The constants of the pair (hind, front) with the stiffnesses of ``params``."""
+        return cls(float(hind.sigma), *map(float, hind.u1 + hind.u2), float(front.sigma),
+                   *map(float, front.u1 + front.u2), float(front.hip[0] - hind.hip[0]),
+                   float(front.hip[1] - hind.hip[1]), float(params.k_alpha), float(params.k_r),
+                   float(params.r0))
+
 
 
 def _pair_geometry_scalar(q1: float, q2: float, q3: float, q4: float, c: PairConstants) -> tuple[float, ...]:

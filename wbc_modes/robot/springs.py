@@ -50,8 +50,15 @@ from ..errors import ParameterError
 from ..params import SagittalParams
 from ..reduced.model import ReducedModel
 from .kinematics import PlanarLeg, pair_configuration, pair_polar, planar_legs
-from .spring_fit import PolynomialCoefficients, PolynomialFit, PolynomialPairMixin
-from .spring_kernels import pair_spring_regressors, pair_spring_scalar
+from .spring_fit import (
+    PolynomialCoefficients,
+    PolynomialFit,
+    fit_pair_polynomial,
+    in_workspace,
+    polynomial_potential,
+    polynomial_torques,
+)
+from .spring_kernels import PairConstants, pair_spring_regressors, pair_spring_scalar
 
 if TYPE_CHECKING:  # pragma: no cover
     from robots import RobotDescription
@@ -88,47 +95,9 @@ class PairGeometry(NamedTuple):
     feet: Array
 
 
-class PairConstants(NamedTuple):
-    """Everything :func:`pair_spring_scalar` needs of one pair, as plain floats.
-
-    Attributes:
-        sg_h, sg_f: σ of the hind and front legs.
-        u1h_x, u1h_z, u2h_x, u2h_z: Hind thigh and shank vectors at q = 0 [m].
-        u1f_x, u1f_z, u2f_x, u2f_z: Front thigh and shank vectors at q = 0 [m].
-        span_x, span_z: hip_F - hip_H in the trunk frame [m].
-        k_alpha: Torsional stiffness [N m/rad]; k_r: radial stiffness [N/m]; r0: rest length [m] (eq. 10).
-    """
-
-    sg_h: float
-    u1h_x: float
-    u1h_z: float
-    u2h_x: float
-    u2h_z: float
-    sg_f: float
-    u1f_x: float
-    u1f_z: float
-    u2f_x: float
-    u2f_z: float
-    span_x: float
-    span_z: float
-    k_alpha: float
-    k_r: float
-    r0: float
-
-    @classmethod
-    def of(cls, hind: PlanarLeg, front: PlanarLeg, params: SagittalParams) -> PairConstants:
-        """The constants of the pair (hind, front) with the stiffnesses of ``params``."""
-        return cls(float(hind.sigma), *map(float, hind.u1 + hind.u2), float(front.sigma),
-                   *map(float, front.u1 + front.u2), float(front.hip[0] - hind.hip[0]),
-                   float(front.hip[1] - hind.hip[1]), float(params.k_alpha), float(params.k_r),
-                   float(params.r0))
-
-
-class PairSpring(PolynomialPairMixin):
-    """One diagonal pair's spring: U_pair(q) = U_k(p(q)), eq. (10) composed with the closed chain.
-
-    The polynomial approximation (``fit_polynomial``, ``torques_polynomial``, ...) comes from
-    :class:`~wbc_modes.robot.spring_fit.PolynomialPairMixin`.
+class PairSpring:
+    """One diagonal pair's spring: U_pair(q) = U_k(p(q)), eq. (10) composed with the closed chain, exact and as
+    the polynomial of §VI-A (``fit_polynomial``, ``torques_polynomial``, ...; :mod:`wbc_modes.robot.spring_fit`).
 
     Args:
         hind: Hind leg kinematics.
@@ -238,6 +207,52 @@ class PairSpring(PolynomialPairMixin):
         (:func:`~wbc_modes.robot.kinematics.pair_configuration`)."""
         return pair_configuration(self.hind, self.front, p)
 
+    # ------------------------------------------------------------------ polynomial (§VI-A)
+    def sample_workspace(self, n: int, rng: np.random.Generator, alpha: tuple[float, float],
+                         reach: tuple[float, float]) -> Array:
+        """Random pair configurations (n, 4) with both legs' α (relative to the feet line) in ``alpha``
+        [rad] and r in ``reach`` [m]: the stance, attack and retracted (q_fix) configurations."""
+        p = np.stack([rng.uniform(*alpha, n), rng.uniform(*reach, n), rng.uniform(*alpha, n),
+                      rng.uniform(*reach, n)], axis=-1)
+        return self.configuration(p)
+
+    def fit_polynomial(self, degree: int = 7, n_fit: int = 4000, n_check: int = 4000,
+                       alpha: tuple[float, float] = (-0.55, 0.55), reach: tuple[float, float] | None = None,
+                       seed: int = 0) -> PolynomialFit:
+        """Fit and keep a polynomial potential (see :func:`~wbc_modes.robot.spring_fit.fit_pair_polynomial`)."""
+        self._poly, self.fit = fit_pair_polynomial(self, degree, n_fit, n_check, alpha, reach, seed)
+        return self.fit
+
+    def in_workspace(self, q_pair: ArrayLike) -> NDArray[np.bool_]:
+        """True where p(q) lies inside the fitted workspace box (α and r ranges of both legs)."""
+        if self.fit is None:
+            self.fit_polynomial()
+        assert self.fit is not None
+        return in_workspace(self.fit, self.geometry(q_pair).p)
+
+    def torques_polynomial(self, q_pair: ArrayLike, guard: bool = True) -> Array:
+        """Polynomial approximation of τ_k(q) [N m] (..., 4); fits on first use (degree 7).
+
+        A polynomial is only valid where it was fitted: with ``guard`` (default) configurations whose
+        p(q) leaves the fitted workspace box use the exact torques instead (e.g. a leg folded in a fall).
+        """
+        if self._poly is None:
+            self.fit_polynomial()
+        assert self._poly is not None
+        q = np.asarray(q_pair, dtype=float)
+        tau = polynomial_torques(self._poly, q)
+        if guard:
+            inside = self.in_workspace(q)
+            if not np.all(inside):
+                tau = np.where(inside[..., None], tau, self.torques_exact(q))
+        return tau
+
+    def potential_polynomial(self, q_pair: ArrayLike) -> Array:
+        """Polynomial potential [J], equal to U_k(p(q)) up to an additive constant."""
+        if self._poly is None:
+            self.fit_polynomial()
+        assert self._poly is not None
+        return polynomial_potential(self._poly, np.asarray(q_pair, dtype=float))
 
 class JointSprings:
     """The robot's joint springs: one :class:`PairSpring` per diagonal pair (§VI-A).
