@@ -371,7 +371,7 @@ def _wrapped_urdf(directory: Path, d: Mapping[str, Any]) -> Path:
         raise RobotDescriptionError(f"{where}: locked_joints must be a list of joint names, got {locked!r}")
     text = planar_wrapper_urdf(src_dir / rel, str(_require(d, "trunk_frame", where)), src_dir, tuple(locked))
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
-    from wbc_modes.modes import default_cache_dir
+    from wbc_modes.cache import default_cache_dir
 
     cache = default_cache_dir() / "urdf"  # the project's one cache folder ($WBC_MODES_CACHE)
     cache.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,9 +20,27 @@ from .errors import ParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .robot.kinematics import PlanarLeg
-    from .robot.model import RobotModel
 
 __all__ = ["GRAVITY", "LegWorkspace", "SagittalGeometry", "SagittalParams"]
+
+
+class RobotLike(Protocol):
+    """What the ``from_robot`` constructors read of a robot model (:class:`~wbc_modes.robot.model.RobotModel`
+    has it); a protocol, so that the parameters do not import the Pinocchio model that imports them."""
+
+    model: Any
+    desc: Any
+    legs: Any
+    kinematics: Any
+    nv: int
+    hip_offset: float
+    gravity_acc: float
+
+    def mass_matrix(self, q: ArrayLike) -> NDArray[np.float64]: ...
+
+    def lumped_trunk_inertia(self, q_joints: ArrayLike | None = None) -> Any: ...
+
+    def sagittal_params(self, *args: Any, **kwargs: Any) -> Any: ...
 
 #: How the legs' inertia is lumped into the trunk: "paper" (§VI-A: hips locked, shanks neglected) or
 #: "whole" (every link locked at the given joint angles).
@@ -108,7 +126,7 @@ class SagittalParams:
         return {f.name: float(getattr(self, f.name)) for f in fields(self)}
 
     @classmethod
-    def from_robot(cls, robot: RobotModel, k_alpha: float | None = None, k_r: float | None = None,
+    def from_robot(cls, robot: RobotLike, k_alpha: float | None = None, k_r: float | None = None,
                    r0: float | None = None, *, pairs_in_stance: int = 1, q_joints: ArrayLike | None = None,
                    lump: Lumping = "paper") -> SagittalParams:
         """Reduced-model parameters of a robot: its geometry (:meth:`SagittalGeometry.from_robot`) and springs.
@@ -214,7 +232,7 @@ class LegWorkspace:
         return cls(r_lo, r_hi, a_lo, a_hi)
 
     @classmethod
-    def from_robot(cls, robot: RobotModel) -> LegWorkspace:
+    def from_robot(cls, robot: RobotLike) -> LegWorkspace:
         """The box of a robot: leg kinematics measured on its URDF, joint limits from its Pinocchio model."""
         mdl = robot.model
         limits = {}
@@ -270,7 +288,7 @@ class SagittalGeometry:
                 "workspace": {f.name: getattr(self.workspace, f.name) for f in fields(self.workspace)}}
 
     @classmethod
-    def from_robot(cls, robot: RobotModel, *, q_joints: ArrayLike | None = None,
+    def from_robot(cls, robot: RobotLike, *, q_joints: ArrayLike | None = None,
                    lump: Lumping = "paper") -> SagittalGeometry:
         """The reduced model's geometry of a robot, through Pinocchio (§VI-A).
 

@@ -10,7 +10,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from wbc_modes.modes import _shooting_kernel as kernel
-from wbc_modes.modes.shooting import _deriv, _tableau, integrate
+from wbc_modes.modes._shooting_kernel import _deriv
+from wbc_modes.modes.shooting import _tableau, integrate
 from wbc_modes.params import SagittalParams
 from wbc_modes.reduced.model import ReducedModel
 

@@ -36,6 +36,19 @@ _N_PARAMS = 16
 _jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")  # x / 0 -> inf, as numpy
 
 
+
+def _deriv(model: ReducedModel, Y: Array) -> Array:
+    """Second-order right-hand side for positions + sensitivities: returns d²Y/dt² (B, 3, m)."""
+    q = Y[:, :, 0]
+    grad, K = model.spring_gradient_and_stiffness(q)
+    minv = np.diag(model.M_b_inv)
+    out = np.empty_like(Y)
+    out[:, :, 0] = -(model.gravity_force + grad) * minv
+    if Y.shape[2] > 1:
+        out[:, :, 1:] = -minv[None, :, None] * np.matmul(K, Y[:, :, 1:])
+    return out
+
+
 def compiled_for(model: ReducedModel) -> bool:
     """Whether the kernel's potential is the model's: eq. (10) of :class:`ReducedModel` itself.  A subclass
     that changes the springs (``spring_gradient_and_stiffness``, ``accel_double_support``) is integrated by
@@ -216,7 +229,6 @@ def integrate_numpy(model: ReducedModel, Y0: Array, V0: Array, t_end: Array, n_s
     (same arguments and results as :func:`integrate_batch`): the reference of the tests and of
     ``bench/bench_modes.py``, and the path of a model the kernel is not compiled for
     (:func:`compiled_for`)."""
-    from .shooting import _deriv  # the numpy right-hand side (the shooting's Newton step uses it too)
 
     Y, V = np.array(Y0, dtype=np.float64), np.array(V0, dtype=np.float64)
     h = (np.asarray(t_end, dtype=np.float64) / n_steps)[:, None, None]

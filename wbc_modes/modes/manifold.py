@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..cache import default_cache_dir
 from ..errors import EnergyOutOfRangeError, ManifoldFileError, ParameterError
 from ..params import SagittalParams
 from ..reduced.model import ReducedModel
@@ -342,12 +343,6 @@ class Eigenmanifold:
             model, meta["mode"], tuple(meta["energy_range"]), sol, orbits, ManifoldSettings(**meta["settings"]),
             meta["continuation"], fit=(data["fit_coef"], meta["fit_error"]),
         )
-
-
-def default_cache_dir() -> Path:
-    """``$WBC_MODES_CACHE`` if set, else ``~/.cache/wbc_modes``."""
-    env = os.environ.get("WBC_MODES_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "wbc_modes"
 
 
 def _cache_key(params: SagittalParams, mode: str, energy_range: tuple[float, float], s: ManifoldSettings) -> str:

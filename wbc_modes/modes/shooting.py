@@ -22,7 +22,6 @@ sweep.  Tests compare the orbits against scipy's adaptive DOP853 at tight tolera
 from __future__ import annotations
 
 import functools
-
 from typing import NamedTuple
 
 import numpy as np
@@ -98,18 +97,6 @@ class BrakeSolution(NamedTuple):
     residual: Array
 
 
-def _deriv(model: ReducedModel, Y: Array) -> Array:
-    """Second-order right-hand side for positions + sensitivities: returns d²Y/dt² (B, 3, m)."""
-    q = Y[:, :, 0]
-    grad, K = model.spring_gradient_and_stiffness(q)
-    minv = np.diag(model.M_b_inv)
-    out = np.empty_like(Y)
-    out[:, :, 0] = -(model.gravity_force + grad) * minv
-    if Y.shape[2] > 1:
-        out[:, :, 1:] = -minv[None, :, None] * np.matmul(K, Y[:, :, 1:])
-    return out
-
-
 def integrate(
     model: ReducedModel,
     Y0: Array,
@@ -169,6 +156,8 @@ def solve_brake_orbits(model: ReducedModel, energy: Array, q0_guess: Array, t_ha
     Raises:
         ConvergenceError: if any orbit of the batch does not converge; the message names its energy.
     """
+    from ._shooting_kernel import _deriv as rhs  # the numpy right-hand side, also the kernels' fallback
+
     E = np.atleast_1d(np.asarray(energy, dtype=float))
     q0 = np.array(q0_guess, dtype=float).reshape(-1, 3)
     th = np.array(t_half_guess, dtype=float).reshape(-1)
@@ -184,7 +173,7 @@ def solve_brake_orbits(model: ReducedModel, energy: Array, q0_guess: Array, t_ha
         with np.errstate(all="ignore"):
             Y, V, _, _ = integrate(model, Y0, V0, th, n_steps)
             v_end = V[:, :, 0]
-            acc_end = _deriv(model, Y[:, :, :1])[:, :, 0]
+            acc_end = rhs(model, Y[:, :, :1])[:, :, 0]
             grad_E = model.gravity_force + model.spring_gradient(q0)
             e_res = (model.energy(q0, np.zeros_like(q0)) - E) / E
         F = np.concatenate([v_end, e_res[:, None]], axis=1)
