@@ -4,9 +4,8 @@ Runs the 14 J trot on the full robot in PyBullet for a few simulated seconds and
 ``"controller"`` into bench/results.json (other sections are kept).  Two runs of the same scenario:
 
 1. a clean run: ``ControlOutput.tick_time`` of every tick (``controller_tick_*``), nothing instrumented;
-2. an instrumented run: the controller's pipeline stages wrapped with ``perf_counter`` timers (on the
-   instance, never in the library) → ``tick_stage_us``, the median per stance tick of each stage [µs].
-   Each wrapper adds ≈ 0.2 µs, so the stages of run 2 sum to slightly more than run 1's tick.
+2. a profiled run: the controller's public profiling hook, ``ctrl.profile(StageClock())``
+   (:mod:`wbc_modes.control.profile`) → ``tick_stage_us``, the median per stance tick of each stage [µs].
 
     .venv/bin/python bench/bench_controller.py [--duration 5]
 """
@@ -16,8 +15,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections import defaultdict
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -29,8 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results_io import update_results
 
 #: Stages of a stance tick, in pipeline order (``other`` = the tick's remainder: step's own glue).
-STAGES = ("sense", "phase", "robot_terms", "passive_margin", "swing", "mode_controller", "stance_other",
-          "qp_build", "qp_solve", "energy", "output", "other")
+STAGES = ("sense", "phase", "swing", "robot_terms", "mode_controller", "stance_other", "qp_build", "qp_solve",
+          "energy", "estimators", "output", "other")
 
 
 def stats(x: np.ndarray) -> dict[str, float]:
@@ -41,27 +38,6 @@ def stats(x: np.ndarray) -> dict[str, float]:
             "p99_us": float(np.percentile(x, 99) * 1e6), "max_us": float(x.max() * 1e6), "n": int(x.size)}
 
 
-class _Timed:
-    """A callable wrapper accumulating its own time into ``acc[name]`` (attributes delegate to the target)."""
-
-    def __init__(self, target: Any, name: str, acc: dict[str, float]) -> None:
-        self._target, self._name, self._acc = target, name, acc
-
-    def __call__(self, *args: Any, **kwargs: Any) -> Any:
-        t0 = time.perf_counter()
-        try:
-            return self._target(*args, **kwargs)
-        finally:
-            self._acc[self._name] += time.perf_counter() - t0
-
-    def __getattr__(self, item: str) -> Any:
-        return getattr(self._target, item)
-
-
-def _wrap(obj: Any, attr: str, name: str, acc: dict[str, float]) -> None:
-    setattr(obj, attr, _Timed(getattr(obj, attr), name, acc))
-
-
 def _scenario(duration: float, energy: float):  # type: ignore[no-untyped-def]
     from sim.scenarios import ScenarioConfig, make_scenario
 
@@ -69,71 +45,21 @@ def _scenario(duration: float, energy: float):  # type: ignore[no-untyped-def]
 
 
 def stage_breakdown(duration: float, energy: float) -> dict[str, Any]:
-    """Instrumented run: median per stance tick of each stage's time [µs] (see the module docstring).
+    """Profiled run (the public hook, :meth:`WholeBodyController.profile`): median per stance tick of each
+    stage's time [µs] (stages: :mod:`wbc_modes.control.profile`)."""
+    from wbc_modes.control.profile import StageClock
 
-    ``phase`` excludes the robot terms and passive margin when the feasibility take-off rule computes them
-    inside it (the QP then reuses those terms); ``stance_other`` is the stance side minus the mode controller,
-    the QP build and solve and the energy (foot midpoints, f_k, QPInputs, GRF scatter); ``other`` is the
-    tick's remainder (step's own glue, the flight energy).
-    """
     sc = _scenario(duration, energy)
-    ctrl = sc.ctrl
-    st = ctrl.stance
-    acc: dict[str, float] = defaultdict(float)
-    import wbc_modes.control.controller as controller_module
-
-    for obj, attr, name in ((ctrl, "_sense", "sense"), (ctrl, "swing", "swing"),
-                            (controller_module, "control_output", "output"),
-                            (st, "terms", "robot_terms"), (st, "passive_margin", "passive_margin"),
-                            (st, "energy", "energy"), (st.qp, "build", "qp_build"), (st.qp, "solve", "qp_solve")):
-        _wrap(obj, attr, name, acc)
-    st.mode = _Timed(st.mode, "mode_controller", acc)
-    phase = ctrl._update_phase
-
-    def phase_timed(tick: Any) -> Any:
-        inner0 = acc["robot_terms"] + acc["passive_margin"]
-        t0 = time.perf_counter()
-        try:
-            return phase(tick)
-        finally:
-            acc["phase"] += time.perf_counter() - t0 - (acc["robot_terms"] + acc["passive_margin"] - inner0)
-
-    ctrl._update_phase = phase_timed
-    stance = _Timed(st, "stance", acc)  # the stance side: a proxy whose call is timed
-    ctrl.stance = stance
-    step = ctrl.step
-    rows: list[dict[str, float]] = []
-
-    def step_timed(state: Any) -> Any:
-        acc.clear()
-        t0 = time.perf_counter()
-        out = step(state)
-        total = time.perf_counter() - t0
-        if out.stance_legs:
-            row = dict(acc)
-            row["total"] = total
-            rows.append(row)
-        return out
-
-    ctrl.step = step_timed
-    try:
-        while sc.step():
-            pass
-    finally:  # the module-level function is the only wrapper that outlives this scenario
-        controller_module.control_output = controller_module.control_output._target
-    per: dict[str, np.ndarray] = {k: np.array([r.get(k, 0.0) for r in rows])
-                                  for k in ("sense", "phase", "robot_terms", "passive_margin", "swing",
-                                            "mode_controller", "qp_build", "qp_solve", "energy", "output",
-                                            "stance", "total")}
-    per["stance_other"] = per["stance"] - per["mode_controller"] - per["qp_build"] - per["qp_solve"] - per["energy"]
-    per["other"] = per["total"] - sum(per[k] for k in ("sense", "phase", "robot_terms", "passive_margin", "swing",
-                                                         "stance", "output"))
-    med = {k: float(np.median(per[k]) * 1e6) for k in STAGES}
-    med["total"] = float(np.median(per["total"]) * 1e6)
-    return {"stance_ticks": len(rows), "median_us": med,
-            "note": "median per stance tick [us] of an instrumented run (~0.2 us per wrapper); phase excludes "
-                    "robot_terms/passive_margin; stance_other = stance side minus mode controller, QP build/solve, "
-                    "energy; other = step's glue"}
+    clock = StageClock()
+    sc.ctrl.profile(clock)
+    while sc.step():
+        pass
+    sc.ctrl.profile(None)
+    med = clock.medians_us(stance=True)
+    return {"stance_ticks": sum(1 for st, _, _ in clock.rows if st), "median_us": {k: med.get(k, 0.0) for k in
+                                                                                   (*STAGES, "total")},
+            "note": "median per stance tick [us] through ctrl.profile(StageClock()): phase includes the stance "
+                    "terms and passive margin when a take-off rule needs them; other = what no stage claims"}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,5 +1,5 @@
-"""The controller benchmark's instrumented run still finds every stage it times (no timing asserted: the
-numbers are the benchmark's, ``bench/bench_controller.py``)."""
+"""The controller benchmark's profiled run (the controller's public hook, no monkeypatching) finds every stage and
+they partition the tick (no timing asserted: the numbers are the benchmark's, ``bench/bench_controller.py``)."""
 
 from __future__ import annotations
 
@@ -9,22 +9,18 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 
 
-def test_stage_breakdown_times_every_stage_and_restores_the_controller_module():
+def test_stage_breakdown_times_every_stage_through_the_public_hook():
     import bench_controller
-
-    import wbc_modes.control.controller as controller_module
-    from wbc_modes.control.tick import control_output
 
     res = bench_controller.stage_breakdown(0.6, 14.0)
     assert res["stance_ticks"] > 50
     assert set(bench_controller.STAGES) <= set(res["median_us"])
     med = res["median_us"]
     measured = ("sense", "phase", "robot_terms", "swing", "mode_controller", "qp_build", "qp_solve", "energy",
-                "output")
+                "estimators", "output")
     for stage in measured:  # timed on every stance tick, each a part of the tick
         assert 0.0 < med[stage] < med["total"], stage
-    # the stages partition each tick (``other`` is the remainder): their medians add up to about the total's
+    # the laps partition each tick (``other`` is what no stage claims): their medians add up to about the total's
     parts = sum(med[k] for k in bench_controller.STAGES)
     assert 0.7 * med["total"] < parts < 1.3 * med["total"], (parts, med["total"])
     assert med["qp_solve"] + med["qp_build"] < med["total"]
-    assert controller_module.control_output is control_output

@@ -250,9 +250,9 @@ def test_reset_forgets_the_previous_run(parts):
     c = make(parts, target_rate=10.0)
     for k in range(50):
         c.step(state(20.0 + 1e-3 * k, q0))
-    assert c.ticks == 50 and c.flight._t_last == pytest.approx(20.049)
+    assert c.ticks == 50 and c.flight.last_target_time == pytest.approx(20.049)
     c.reset(0.0)
-    assert c.ticks == 0 and c.flight._t_last is None
+    assert c.ticks == 0 and c.flight.last_target_time is None
     out = [c.step(state(1e-3 * k, q0)) for k in range(100)]
     assert np.max(np.abs(out[-1].q_des - out[0].q_des)) > 0.05  # the targets move again
 

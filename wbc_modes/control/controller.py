@@ -38,6 +38,7 @@ from .ground import GroundEstimate
 from .mode_controller import ModeController
 from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
+from .profile import Clock, NullClock
 from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .speed import SpeedLoop, SpeedLoopSettings
@@ -203,6 +204,9 @@ class WholeBodyController:
         #: The estimators, updated once at the end of every tick (:mod:`wbc_modes.control.estimation`; by name).
         self.estimators = Estimators([self.ground, self.flight_energy, ObserverFeed(self.swing_torques),
                                       *([self.spring_estimate] if self.spring_estimate is not None else [])])
+        #: Where each tick reports its stages (:meth:`profile`; the default measures nothing).
+        self.clock: Clock = NullClock()
+        self.stance.clock = self.clock
         self._schedule = s.energy
         self._target = float(energy)
         #: The loop that holds a commanded speed (:meth:`track_speed`; without a command it only measures).
@@ -290,6 +294,12 @@ class WholeBodyController:
         self.actuation_delay = ticks
         self.swing.redesign(for_delay(1 + ticks), self.mode.energy_target, float(self.plan.r_atk))
 
+    def profile(self, clock: Clock | None) -> None:
+        """Report every tick's stages to ``clock`` (e.g. a :class:`~wbc_modes.control.profile.StageClock`;
+        ``None``: stop).  The public profiling hook: the stages are listed in :mod:`wbc_modes.control.profile`."""
+        self.clock = NullClock() if clock is None else clock
+        self.stance.clock = self.clock
+
     # ------------------------------------------------------------------ start
     def reset(self, t: float = 0.0) -> None:
         """Start in flight with the first group at the attack configuration and the others retracted.
@@ -331,19 +341,25 @@ class WholeBodyController:
     def step(self, state: RobotState) -> ControlOutput:
         """One control tick: sense → phase → swing (eq. 19) → stance (eqs. 16–18 + QP) → torques."""
         t0 = time.perf_counter()
+        clock = self.clock
+        clock.start()
         if self.ticks == 0:
             self.reset(float(state.t))
         self.ticks += 1
         tick = self._sense(state)
         if self.spring_estimate is not None and self.spring_estimate.delay is not None:
             self._follow_delay(self.spring_estimate.delay.estimate)
+        clock.lap("sense")
         ph = self._update_phase(tick)
         ev, group, stance = ph.event, ph.group, ph.stance
+        clock.lap("phase")
         q_des, tau_swing, _ = self.swing(tick, SwingInputs(stance, not stance or self.phase.single_support,
                                                            self.phase.scheduled_idx, self.p_atk, self.z_td))
+        clock.lap("swing")
         if stance:
             dyn_g = ph.terms or self.stance.terms(tick, group)
             dyn = self.stance.restrict(dyn_g, stance)
+            clock.lap("robot_terms")
             se = self.spring_estimate
             st = self.stance(tick, group, dyn_g, tau_swing,
                              se.relative if se is not None and self.settings.spring_matching else None, dyn)
@@ -356,6 +372,7 @@ class WholeBodyController:
             if self.flight_energy.uses_com:  # carried along the ballistic centre of mass
                 _, z_c, vx_c, vz_c = self.robot.center_of_mass(tick.q, tick.v)
                 energy = self.flight_energy(energy, z_c, vx_c, vz_c)
+            clock.lap("energy")
         tau_motor = tau_stance + tau_swing
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction
         self._tau_prev_total[:] = tau_total
@@ -373,14 +390,17 @@ class WholeBodyController:
                                     dyn.foot_pos if stance else None,
                                     tuple(self._leg_idx[f] for f in dyn.feet) if stance else (),
                                     tau_total, tau_motor))
+        clock.lap("estimators")
         out = control_output(tick, ph, st, TickTorques(tau_stance, tau_swing, tau_motor, tau_total), q_des, energy,
                              self.mode.energy_target, self.p_atk, self.ground.state(tick.q[0]), t0)
+        clock.lap("output")
         if ev is not None and ev.kind == "touchdown":  # the measured speed (a commanded one: a new target)
             new = self.speed_loop.update(tick.t, float(tick.q[0]), self.energy_target, self._target)
             if new is not None:
                 self.set_target(new)
         if ev is not None and ev.kind == "touchdown" and abs(self._target - self.energy_target) > 1e-12:
             self._apply_energy(self._schedule.next_energy(self.energy_target, self._target))
+        clock.end(bool(stance))
         return out
 
     def _sense(self, state: RobotState) -> TickState:

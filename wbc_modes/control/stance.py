@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from ..errors import NumericalError, ParameterError
 from ..robot.spring_kernels import pair_spring_scalar
+from .profile import Clock, NullClock
 from .qp import QPInputs, pseudo_inverse_torques, solve_passive
 from .takeoff import passive_margin
 from .tick import StanceResult, TickState
@@ -91,6 +92,8 @@ class StanceController:
         self._pair_idx = ([tuple(int(i) for i in idx) for idx in energy_springs.pair_indices]
                           if energy_springs is not None else [])
         self.n_mode_failures = 0  # stance ticks whose mode controller hit a singular leg geometry
+        #: Where the stance stages report their ends (the controller's :meth:`~WholeBodyController.profile`).
+        self.clock: Clock = NullClock()
 
     def feet_of(self, group: tuple[str, ...]) -> tuple[str, ...]:
         """The group's feet in the QP's order (hind legs first)."""
@@ -176,6 +179,7 @@ class StanceController:
             xh, zh = sum(r[0] for r in fp[:nh]) / nh, sum(r[1] for r in fp[:nh]) / nh
             xf, zf = sum(r[0] for r in fp[nh:]) / nh, sum(r[1] for r in fp[nh:]) / nh
         feet = np.array([[xh, zh], [xf, zf]])
+        clock = self.clock
         try:
             cmd = self.mode(q[:3], v[:3], feet)
             wrench, u_st, u_in, u_p = cmd.wrench, cmd.u_st, cmd.u_in, cmd.u_p
@@ -186,6 +190,7 @@ class StanceController:
             wrench, u_st, u_in, u_p = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(4)
             p = self.reduced.h(q[:3], feet)
             H = None  # singular: no matching either (the legs are asked nothing this tick)
+        clock.lap("mode_controller")
         f_k = self.reduced.spring_forces_p(p)
         u_k = np.zeros(3)
         if self.emulate_springs is not None:  # baseline: the motors also provide the springs' wrench
@@ -201,14 +206,19 @@ class StanceController:
         f = self._f_known
         f[:3] = 0.0
         f[3:] = tick.tau_spring + tick.tau_friction + tau_swing
+        clock.lap("stance_other")
         prob = self.qp.build(QPInputs(qp_dyn.M, qp_dyn.h, qp_dyn.J, qp_dyn.Jdot_v, f, act, wrench,
                                       self.tau_limits[cols], key=feet_legs))
+        clock.lap("qp_build")
         sol = self.qp.solve(prob, fallback_tau=lambda: self._pseudo_inverse(tick.qj, u_p, group, act))
+        clock.lap("qp_solve")
         tau_stance = np.zeros(8)
         tau_stance[cols] = sol.tau
         grf = np.zeros((4, 2))
         grf[foot_rows] = np.reshape(sol.lam[:2 * len(feet_legs)], (len(feet_legs), 2))
+        clock.lap("stance_other")
         energy = self.energy(tick, group, 0.5 * (zh + zf))
+        clock.lap("energy")
         return StanceResult(tau_stance, wrench, u_st, u_in, u_p, f_k, grf,
                             sol.ok, sol.fallback, sol.solve_time, sol.iterations, energy, u_k)
 

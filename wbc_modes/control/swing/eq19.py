@@ -172,6 +172,11 @@ class FlightController:
         self.kp[:] = settings.kp
         self.kv[:] = settings.kv
 
+    @property
+    def last_target_time(self) -> float | None:
+        """When the rate-limited targets were last advanced [s] (``None``: not since :meth:`reset`)."""
+        return self._t_last
+
     def reset(self) -> None:
         """Forget the rate limiter's state (a new run starts from the measured joint angles)."""
         self._q_cmd = None
