@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 
 from ..reduced.model import _HIP_SIGN, ReducedModel
 
-__all__ = ["compiled_for", "deriv", "double_support_rhs", "integrate_batch", "integrate_numpy", "pack"]
+__all__ = ["compiled_for", "deriv", "double_support_rhs", "integrate_batch", "integrate_numpy", "pack",
+           "rk4_double_support"]
 
 Array = NDArray[np.float64]
 
@@ -144,6 +145,48 @@ def _rhs(prm: Array, y: Array) -> Array:  # pragma: no cover - compiled
         out[i] = y[3 + i]
         out[3 + i] = acc[i, 0]
     return out
+
+
+@_jit
+def _rk4_double_support(prm: Array, y0: Array, dt: float, n: int) -> tuple[Array, Array]:  # pragma: no cover
+    """Classic RK4 of eq. (7) (u_p = 0) from ``y0`` (6,): states (n + 1, 6) and accelerations (n + 1, 3)."""
+    xs = np.empty((n + 1, 6))
+    acc = np.empty((n + 1, 3))
+    y = y0.copy()
+    for k in range(n + 1):
+        xs[k] = y
+        if k < n:
+            k1 = _rhs(prm, y)
+            k2 = _rhs(prm, y + 0.5 * dt * k1)
+            k3 = _rhs(prm, y + 0.5 * dt * k2)
+            k4 = _rhs(prm, y + dt * k3)
+            y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    for k in range(n + 1):
+        acc[k] = _rhs(prm, xs[k])[3:]
+    return xs, acc
+
+
+def rk4_double_support(model: ReducedModel, y0: Array, dt: float, n: int) -> tuple[Array, Array]:
+    """RK4 of the double support (eq. 7, u_p = 0, the model's default feet) from ``y0`` = [x_b, ẋ_b] with ``n``
+    steps of ``dt`` [s]: states (n + 1, 6) and accelerations (n + 1, 3).  Compiled when the kernel's potential is
+    the model's (:func:`compiled_for`; ≈ 14× the numpy right-hand side per call), else on the model's methods."""
+    y = np.ascontiguousarray(y0, dtype=np.float64)
+    if compiled_for(model):
+        return _rk4_double_support(pack(model), y, float(dt), int(n))
+
+    def f(s: Array) -> Array:
+        return np.concatenate([s[3:], model.accel_double_support(s[:3])])
+
+    xs = np.empty((n + 1, 6))
+    for k in range(n + 1):
+        xs[k] = y
+        if k < n:
+            k1 = f(y)
+            k2 = f(y + 0.5 * dt * k1)
+            k3 = f(y + 0.5 * dt * k2)
+            k4 = f(y + dt * k3)
+            y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return xs, np.array([model.accel_double_support(x[:3]) for x in xs])
 
 
 def double_support_rhs(model: ReducedModel) -> Callable[[float, Array], Array]:

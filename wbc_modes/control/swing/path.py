@@ -70,22 +70,10 @@ def stance_states(model: ReducedModel, plan: GaitPlan, n: int = 200) -> tuple[Ar
     Returns:
         ``(t, x, xdd)``: times (n + 1,) [s], states [x, z, φ, ẋ, ż, φ̇] (n + 1, 6) and accelerations (n + 1, 3).
     """
+    from ...modes._shooting_kernel import rk4_double_support  # compiled (numba, cached on disk)
+
     dt = plan.t_stance / n
-    y = np.concatenate([plan.x_b, plan.xdot_b]).astype(np.float64)
-
-    def f(s: Array) -> Array:
-        return np.concatenate([s[3:], model.accel_double_support(s[:3])])
-
-    xs = np.empty((n + 1, 6))
-    for k in range(n + 1):
-        xs[k] = y
-        if k < n:
-            k1 = f(y)
-            k2 = f(y + 0.5 * dt * k1)
-            k3 = f(y + 0.5 * dt * k2)
-            k4 = f(y + dt * k3)
-            y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    acc = np.array([model.accel_double_support(x[:3]) for x in xs])
+    xs, acc = rk4_double_support(model, np.concatenate([plan.x_b, plan.xdot_b]), dt, n)
     return np.linspace(0.0, plan.t_stance, n + 1), xs, acc
 
 
