@@ -41,52 +41,38 @@ __all__ = [
     "trot_swing",
 ]
 
-#: Pronk: below this E^d [J] the planned flight is shorter than ≈ 45 ms (doubled model: 23 ms at 10 J,
-#: 38 ms at 11 J, 51 ms at 12 J, 73 ms at 14 J) and :func:`pronk_swing` uses the short-flight rules.
+#: Pronk: below this E^d [J] the planned flight is too short for the long-flight swing (all four legs must swing
+#: within it) and :func:`pronk_swing` uses the short-flight rules (measurements: docs/guides/results.md).
 PRONK_SHORT_FLIGHT_ENERGY = 11.5  # [J]
 
 #: The pronk's pitch-rate decay per planned stance (``ModeGains.pitch_rate_decay``): D_φφ = ln(1/ρ) / t_stance(E^d),
-#: 42 s⁻¹ at 10 J, 56 at 14 J, 59 at 20 J.  With the paper's fixed 30 s⁻¹ a pitch-rate error decays to only
-#: e^(−30 t_stance) = 2–10 % within the pronk's 0.078–0.129 s stances, and the 20 J pronk's touch-down pitch
-#: alternated with a growing gap until it fell at 7.3 s (the full robot's passive pitch acceleration in stance,
-#: ≈ 13 rad/s² at 19 J, left ≈ 0.4 rad/s at take-off for a 0.126 s flight).  ρ = 0.01 is what the paper's D gives
-#: its 14 J trot (t_stance 0.147 s: 31.3 s⁻¹).  The trot keeps the fixed D: its stances (0.13–0.22 s) already get
-#: 0.15–2 %, and with this rule (24–35 s⁻¹) it gained nothing (19 / 20 J: 1.86° / 2.41° against 1.89° / 2.50°)
-#: while at 16.5 J (33 s⁻¹) it settled on a second limit cycle, 2.07° at 1.03 of the planned speed (0.97° at
-#: 1.07 with 30 s⁻¹).  Measured in docs/range.md.
+#: so that a pitch-rate error decays to ρ within every stance whatever its length (the paper's fixed D_φφ = 30 s⁻¹
+#: leaves a few per cent after the pronk's short stances, which the passive pitch motion builds on from stride
+#: to stride).  ρ = 0.01 is what the paper's D gives its 14 J trot; the trot keeps the fixed D (its longer stances
+#: already decay).  Measurements: docs/guides/results.md.
 PITCH_RATE_DECAY = 0.01
 
-#: The trot's pitch damping ratio (``ModeGains.pitch_damping_ratio``): K_φφ = (D_φφ / 2ζ)² = 225 s⁻² next to the
-#: paper's D_φφ = 30 s⁻¹, the pitch error of eq. (17) critically damped.  The paper's K = 10 is ζ = 4.7: its pitch
-#: *angle* error decays at K/D = 0.33 s⁻¹, by 4 % per 0.13 s stance, so on rough ground the trunk's pitch wandered
-#: from stride to stride (the 14 J trot on the 5 mm height field at −3° … −9° nose-down before it fell, landing its
-#: front feet one after the other).  Measured on that field, seeds 0–64: 57 of 65 with K = 10, 64 of 65 with
-#: ζ = 1 (ζ = 2, K = 56: 18 of seeds 0–19, as K = 10).  The pronk keeps K = 10: its 14 J run on the same field held
-#: 21 of 25 seeds with it, 16 with K = 200 and 14 with K = 800 (docs/robustness_notes.md).
+#: The trot's pitch damping ratio (``ModeGains.pitch_damping_ratio``): K_φφ = (D_φφ / 2ζ)² next to the paper's
+#: D_φφ = 30 s⁻¹, the pitch error of eq. (17) critically damped.  The paper's K = 10 is ζ = 4.7, so slow on the
+#: pitch *angle* that on rough ground the trunk's pitch wandered from stride to stride; the pronk keeps K = 10.
+#: Measurements: docs/guides/results.md, docs/robustness_notes.md.
 PITCH_DAMPING_RATIO = 1.0
 
 #: T_a, the window of the springs' k_α, k_r, r0 estimate (``ControllerSettings.spring_adaptation``,
 #: :mod:`wbc_modes.control.spring_adapt`) in the physics presets [s].  A least-squares fit needs no time to
-#: converge (r0 × 0.9 is found within 0.1 % in the first 20 ms of the drop from rest, before the first landing
-#: at ≈ 0.12 s: with the model's r0 the held attack legs sat 3 cm short and both trots fell there); the window is
-#: what averages the swing legs' torque errors under an actuation delay (each millimetre of r0 is
-#: k_r · 1 mm = 0.65 N per leg).  Measured with one-parameter (r0) adaptation, 5 s runs: windows of 0.02 s and
-#: 0.05 s swung the estimate by ±5–7 mm under 2 ms of latency and dropped the 14 J trot; 0.1 s holds r0 × 0.9 …
-#: 1.1, k_α and k_r × 0.9 … 1.1 and 1–2 ms of latency on both gaits, and so does the fit of all three parameters
-#: with the spring matching (0660553 and after).
+#: converge; the window is what averages the swing legs' torque errors under an actuation delay (each millimetre
+#: of r0 is k_r · 1 mm of force per leg).  Measurements: docs/guides/results.md.
 SPRING_ADAPTATION_WINDOW = 0.1  # [s]
 
 
 def trot_swing(energy: float) -> SwingSettings:
-    """Trot swing settings at E^d (interpolated between 10 J and 14 J, clamped); paper PD gains.
+    """Trot swing settings at E^d (interpolated between 10 J and 14 J, clamped); paper PD gains: the schedule
+    measured on the paper's robot (the ``anchored`` preset; the measurements: docs/guides/results.md).
 
-    * Leg retraction grows with speed (foot speed at impact ∝ ẋ): 2 → 5 rad/s, at most 0.25 rad.
-    * From 12 J the swing targets are rate-limited to 10 rad/s: at 14 J the reaction of a fast tuck pitched
-      the trunk by ≈ 1° in flight (max |φ| 1.55° → 1.35°); at 10 J the limit made the gait slightly worse
-      (0.87° → 0.98°, energy RMS 0.8 % → 1.5 %) and is off.
-    * Tuck / sweep lengths 0.15 m at 10 J (the swing pair's springs are compressed whenever its legs are short,
-      ≈ 6.5 J at 0.11 m; 0.15 m clears the ground and cuts the cost of transport 2.2 → 1.2), shrinking to
-      0.11 / 0.12 m at 14 J, where the trunk sits lower and 0.15 m scuffs (max |φ| 2–4°).
+    * Leg retraction grows with speed (foot speed at impact ∝ ẋ).
+    * From 12 J the swing targets are rate-limited: the reaction of a fast tuck pitches the trunk in flight.
+    * Tuck / sweep lengths as long as the ground allows (the swing pair's springs are compressed whenever its legs
+      are short), shorter at 14 J where the trunk sits lower.
     """
     s = float(np.clip((energy - 10.0) / 4.0, 0.0, 1.0))
     return SwingSettings(
@@ -103,18 +89,12 @@ def pronk_swing(energy: float) -> SwingSettings:
 
     All four legs swing together, so they travel from -α_atk to +α_atk within the flight itself.
 
-    Long flights (above the threshold; 14 J: 73 ms): the trot's lengths and retraction, a stiffer swing PD than
-    the paper's (K_p = 7 N m/rad up to 12 J rising to 10 from 13 J, K_v = 0.1), targets rate-limited to
-    15 rad/s, short sweep until the apex, then extend.  Measured at 14 J (10 s): with the paper's gains the legs
-    reach p_atk late and the gait runs at 1.02 m/s, energy RMS error 10 %; with these 1.32 m/s (planner 1.38),
-    3.7 %, max |φ| 1.56°.  At 12 J K_p = 10 pitched the trunk by 8.6°, 7 gives 1.49°.
+    Long flights (above the threshold): the trot's lengths and retraction, a stiffer swing PD than the paper's (the
+    legs must reach p_atk within the flight), targets rate-limited, short sweep until the apex, then extend.
 
-    Short flights (below; 10 J: 23 ms, the trunk rises < 1 mm): the long-flight rules stall the gait
-    (0.12 m/s at 10 J).  Instead K_p = 30, K_v = 0.2 (≈ 20 ms to swing 0.4 rad; 20–40 give the same gait),
-    no retraction or rate limit, a 0.17 m sweep (0.16–0.18 m pronk; 0.19 m scuffs), each leg extended once
-    within 0.05 rad of its attack angle (0.03–0.08 rad work) to an attack length fitted to the hips' height
-    (the robot runs 3–4 mm below the reduced orbit; ±1 mm works).  Measured (10 s): 9.5 J 0.60 m/s, 10 J
-    0.71 m/s, 11 J 0.92 m/s; planner 0.57, 0.72, 0.94 m/s.
+    Short flights (below; the trunk rises < 1 mm): a fast PD that swings the legs within the flight, no retraction
+    or rate limit, each leg extended once within a tolerance of its attack angle to an attack length fitted to
+    the hips' height.  The measurements that chose the numbers: docs/guides/results.md.
     """
     if energy < PRONK_SHORT_FLIGHT_ENERGY:
         return SwingSettings(kp=30.0, kv=0.2, retraction_rate=0.0, retraction_max=0.25, target_rate=math.inf,
@@ -129,10 +109,7 @@ def _qp_for(contact: ContactSettings) -> QPSettings:
 
     A foot counts as loaded above δ_z, and the planned touch-down lies where the springs' normal force rises
     from zero (eq. 15), so demanding more than δ_z makes the stance motors push the trunk while the feet load
-    and unload.  Measured (8 s runs; 8 N was the former constant): trot 10 J wrench error RMS 4.5 → 0.17 N,
-    max |φ| 0.92° → 0.56°, CoT 1.22 → 1.10, speed 0.68 → 0.75 m/s (planner 0.71); trot 14 J 3.7 → 0.44 N,
-    1.44° → 1.12°, CoT 1.48 → 1.40, 1.25 → 1.29 m/s (planner 1.29); energy RMS error unchanged (0.7 %, 1.3 %);
-    the pronks unchanged (their normal force bound did not bind).
+    and unload (measurements: docs/guides/results.md).
     """
     return QPSettings(mu=0.8, fz_min=contact.force_threshold)
 
@@ -284,13 +261,9 @@ def pronk_active_pitch() -> ControllerSettings:
     The pronk's mode does not move in pitch (φ ≡ 0 on its eigenmanifold), so its pitch acceleration is 0 and the
     wrench of eq. (17) is the whole pitch target, I_b φ̈ = w_φ: the motors cancel the pitch moment of the springs.
     On level ground that moment is small (the full robot's legs); on uneven ground the feet stand at different
-    heights, the two ends' springs are loaded unequally, and their moment is a disturbance eq. (17)'s PD saw only
-    through the rate it had built: the 14 J pronk on the 5 mm height field stood on one hind foot for a stance
-    (70 N on it, the front feet at the QP's 5 N) asking −9.4 N m of pitch moment while the trunk's nose-up rate
-    *grew* from 54 to 97°/s.  Measured on that field (seeds 0–199, 10 s, docs/robustness_notes.md): median max
-    |φ| of the runs that hold 9.9° → 8.1°; the runs that hold 168 → 173 of 200 (within the rate's ±2.6 %: the
-    falls are a different event, the front feet dragged into the bumps after a low take-off).  Not the default:
-    every committed report is of :func:`pronk`."""
+    heights, the two ends' springs are loaded unequally, and their moment is a disturbance eq. (17)'s PD sees only
+    through the rate it has built.  Not the default (the measurements: docs/guides/results.md); every committed
+    report is of :func:`pronk`."""
     base = pronk_physics()
     return replace(base, qp=replace(base.qp, passive_axes=(True, True, False)),
                    mode=replace(base.mode, pitch_damping_ratio=PITCH_DAMPING_RATIO))
