@@ -116,7 +116,9 @@ def test_torque_limits_and_friction_cone_bind():
     w = np.array([30.0, 60.0, 2.0])
     prob = build_torque_qp(M, nle, J, jdv, fk, ACT, w, 0.3, M_B, mu=1e6, fz_min=0.0)
     prob.l[2 * prob.n_c:3 * prob.n_c] = -1e20
-    sol = TorqueQP().solve(prob)
+    # a hard problem (a 60 N wrench against 0.3 N m of torque): 50 outer iterations, as in the retry test below
+    # (the default 1000 run 1.5 M inner iterations, ≈ 7 s, before the form that solves it is tried)
+    sol = TorqueQP(max_iter=50).solve(prob)
     assert sol.ok
     assert np.max(np.abs(sol.tau)) == pytest.approx(0.3, abs=1e-7)  # the limit is active
 
