@@ -29,80 +29,40 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   touch-down equals its extension time ``t_ext = π / ω_n`` (half a natural period), and only once it has
   swung to within ``extend_angle_tol`` = 0.1 α_atk of α_atk (its last tenth; short flights: the time rule holds
   from lift-off and the angle rule decides; long flights: the time rule does), with the attack length fitted
-  to the hips' height plus ``attack_fit_margin`` (default 0; one rule for all flights).  Measured (10–20 s):
-  a 5 mm margin lifts the 10 J speed from 0.89 to 0.93 of the planner's and the 16–19 J energy RMS from
-  5.0–5.5 % to 4.5–4.9 %, but the legs then land compressed off the plan and the stance motors correct for
-  it: the stance spring / motor torque falls from 4.8 to 2.85 at 14 J (2.5–3.6 over 13–16 J), below the
-  springs-carry-the-stance bar of 3 (Fig. 13); so 0 is the default.
+  to the hips' height plus ``attack_fit_margin`` (default 0: a margin lands the legs compressed off the plan,
+  and the stance motors then carry what the springs should).
 * **Following the ground** (``SwingSettings.clearance``): instead of fixed tuck / sweep lengths each swing
   leg is commanded at every tick the longest length that clears the ground by c from its hip's height
-  at its current angle — the radial springs are compressed only as far and for as long as the clearance needs
-  (measured: trot 14 J CoT 1.31 → 1.02, 10 J 1.38 → 1.13, 6 s runs).  The 2 cm are the least robust choice:
-  under a 10 % softer k_α (plant only) the 14 J trot falls in the start-up ramp (1.1 s); with c = 3 cm it
-  trots (max |φ| 3.1°, 5 s; 10 J 1.1°) at a higher cost of transport (10 J 1.16 → 1.60, 14 J 0.96 → 1.16).
-  ``predict_hips`` (off by default) instead clears the ground from where the descending hips will be one
-  PD response time 1/ω_n ahead: it also survives that mismatch (2.7°) but raises the nominal 14 J pitch from
-  0.87° to 1.81° (5 s), and shorter leads (8–12 ms) fall again.
-* **Scuff reflex** (:class:`~wbc_modes.control.swing.reflexes.ScuffReflex`: a lift of ``factor`` · c, factor 1): the soft swing PD
-  (ω_n = 2π/T) lags the ground-following target by ≈ 2ζ/ω_n (≈ 30 ms at 14 J), so the designed 2 cm shrink to
-  ≈ 3 mm under the front feet when the hips are lowest (measured, trot 14 J); a plant that differs from the
-  model then drags a swing foot (k_r × 1.1: a front foot stays on the ground through the other pair's stance,
-  the trot pitches over at 0.87 s).  A retracting / sweeping foot that senses a normal force above δ_z, or
-  that is *blocked* (pushed back by more than its normal force plus δ_z: more than level ground's friction,
-  μ ≤ ``blocked_ratio`` = 1, can push; a riser pushes a foot back, not up), clears the ground by 2c while it
-  stays loaded; a blocked one keeps its angle while it lifts (``ScuffSettings.hold``: lift, then swing on; sweeping on
-  into a 2 cm riser wedged the 10 J trot's front foot, 0.33 of the planned speed, against 0.90 with the hold,
-  4 s; holding every scuffing leg instead dropped the 14 J trot under 2 ms of latency, where feet drag on level
-  ground).  On the nominal gaits it acts only for a few ticks at lift-off, when the pair's second foot is still
-  loaded as the first lifts (5 s: ≈ 130 leg-ticks of the 14 J trot), which changes nothing measurable; the
-  trot at 14 J then holds k_α × 0.9 (2.7°), k_r × 1.1 (3.4°), a 40 % heavier
-  trunk (1.0°), 0.7 × the torque limit (1.5°) and a 2 mm height field (2.4°), 5 s each.  Measured and not
-  taken: a velocity feed-forward (``velocity_feedforward``) or a lead on the hips (``predict_hips``, any lead)
-  also hold those but raise the nominal 14 J CoT by 40–60 % and its pitch to 1.3–1.9°; 2× stiffer swing gains
-  raise the 14 J pitch to 2.0° and its CoT to 1.42; fixed physics lengths (``follow_ground=False``) hold every
-  one and a 1 cm step at a CoT of 1.35 (14 J) / 1.36 (10 J).  The reflexes are objects with their own settings
-  (:mod:`wbc_modes.control.swing.reflexes`), configured at each energy from c, r_atk and ω_n.
+  at its current angle — the radial springs are compressed only as far and for as long as the clearance needs.
+  ``predict_hips`` (off by default) clears the ground from where the descending hips will be one PD response
+  time 1/ω_n ahead instead (more robust to a softer plant, but it pitches the nominal gait).
+* **Scuff reflex** (:class:`~wbc_modes.control.swing.reflexes.ScuffReflex`: a lift of ``factor`` · c): the soft
+  swing PD (ω_n = 2π/T) lags the ground-following target by ≈ 2ζ/ω_n, so the designed clearance shrinks when the
+  hips are lowest and a plant that differs from the model drags a swing foot.  A retracting / sweeping foot that
+  senses a normal force above δ_z, or that is *blocked* (pushed back by more than its normal force plus δ_z:
+  more than level ground's friction, μ ≤ ``blocked_ratio`` = 1, can push; a riser pushes a foot back, not up),
+  clears the ground by 2c while it stays loaded; a blocked one keeps its angle while it lifts
+  (``ScuffSettings.hold``: lift, then swing on).  On the nominal gaits it acts only for a few ticks at lift-off.
 * **Late touch-down search** (:class:`~wbc_modes.control.swing.reflexes.LateSearch`: longest length L = l1 + l2 −
-  ``length_margin``, rate (L − r_atk) ω_n): the group touches down only once all its
-  feet are loaded; an end whose feet sense nothing while another scheduled foot is down (a step down, a
-  hollow, a trunk pitched by an early front contact) reaches for the ground, its attack length growing to the
-  longest within one response time of the PD.  Without it the 10 J pronk fell down a 2 cm step (1.56 s: the
-  hind feet landed on the upper level, the front ones hung in the air and the trunk pitched onto the front
-  knees); with it the pronks cross −2 cm at 10 and 14 J (5 s).  Commanding the longest length at once crossed
-  the same steps but dropped the 10 J pronk under r0 × 0.9 (1.7 s); growing at the plan's |ż_TD| (0.11 m/s in
-  the 10 J pronk's 23 ms flights) was too slow to find the lower ground.  The searched length is held until
-  the touch-down: restarting the search on each tick a foot is loaded made the hind feet of the 10 J pronk on
-  a 1 cm step up chatter at 2–9 N, below δ_z two ticks in three, and the trunk came down on them (2.05 s).
-* **Roughness margin** (:class:`~wbc_modes.control.swing.reflexes.RoughnessMargin`, ``factor`` = 3): the ground estimate
-  measures how well it predicted the recent footholds (:attr:`~wbc_modes.control.ground.GroundEstimate.roughness`,
-  the RMS error over the last 4 stances' footholds) and the ground-following lengths clear the ground by
-  c + 3 × that, three standard deviations of a random ground's heights about the line (the swing passes
-  several of its 2 cm cells within a few mm of the ground).  On level ground and on a slope it reads
-  0.01–0.05 mm (nothing changes: the 20 s nominal rows moved by less than a run's scatter); on a 5 mm RMS
-  height field ≈ 8 mm (the line's own extrapolation error adds to the ground's), so the swings clear it by
-  ≈ 4.4 cm; the first foothold past a step errs by its height.  Measured on the 10 s terrain cells (before
-  the held search): the 14 J trot crosses ±2 cm steps (it fell on both) and 3 of 5 height fields of 5 mm
-  (0 of 5), the 10 J trot 5 of 5 (3 of 5); margins of 2 and 4: the same steps but one, and 3 and 1 of the
-  14 J trot's 5 height fields.  With the held search too: 15 of 16 steps, 18 of 20 height fields (over 80
-  seeds of the 5 mm field, 74 %; 82 % with the pronk's touch-down window: ``docs/robustness_heightfield_seeds``).
-* **Rough-ground lift** (:class:`~wbc_modes.control.swing.reflexes.RoughLift`, at one foot radius ρ): on ground whose
-  roughness margin (3 × the estimate's roughness) exceeds ρ — bumps the foot's own
-  rounding no longer rides over — a *shortening* knee target is not rate-limited: the leg shortens at the
-  PD's pace, the rate limit keeps acting on the hips and on extension.  The 14 J pronk takes off on the
-  5 mm field with its front legs at ≈ 0.19 m pitched forward; rate-limited (17 rad/s) they shortened 1 cm in
-  20 ms, the feet struck the faces ahead of them for ≈ 35 ms (f_x −20 … −46 N) and the trunk pitched down
-  at 170°/s onto the front knees.  Measured, 10 s, 5 mm RMS / 2 cm cells: 195 of 200 seeds (173 of 200 without;
-  ``docs/robustness_pronk14_heightfield``);
-  level ground reads 0.01–0.05 mm and is identical to the bit.  Not rate-limiting shortening anywhere held
-  97 of 100 (87) but raised the level 14 J pronk's CoT from 0.99 to 1.19 (the knees' |work| in each flight's
-  first 10 ms, 10.8 → 41.7 J over 18 flights); holding the foot over its take-off foothold until 1 cm clear
-  held 32 of 92 and slowed the level pronk (1.328 → 1.269 m/s); a free hip on blocked feet held 73 of 95
-  (82 of 95 without).
+  ``length_margin``, rate (L − r_atk) ω_n): the group touches down only once all its feet are loaded; an end
+  whose feet sense nothing while another scheduled foot is down (a step down, a hollow, a trunk pitched by an
+  early front contact) reaches for the ground, its attack length growing to the longest within one response
+  time of the PD, and the searched length is held until the touch-down.
+* **Roughness margin** (:class:`~wbc_modes.control.swing.reflexes.RoughnessMargin`, ``factor`` = 3): the ground
+  estimate measures how well it predicted the recent footholds
+  (:attr:`~wbc_modes.control.ground.GroundEstimate.roughness`, the RMS error over the last 4 stances' footholds)
+  and the ground-following lengths clear the ground by c + 3 × that, three standard deviations of a random
+  ground's heights about the line.  On level ground and on a slope it reads almost nothing.
+* **Rough-ground lift** (:class:`~wbc_modes.control.swing.reflexes.RoughLift`, at one foot radius ρ): on ground
+  whose roughness margin exceeds ρ — bumps the foot's own rounding no longer rides over — a *shortening* knee
+  target is not rate-limited: the leg shortens at the PD's pace (a rate-limited leg strikes the faces ahead of
+  it after a low take-off); the rate limit keeps acting on the hips and on extension.
 * **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.observer`;
-  opt-in, 0 here): the swing torque minus the joint torque the model does not explain.  Measured at 14 J
-  (5 s, T_o = 10 ms): the trot then holds r0 × 1.05 (4.6°) and × 1.1 (3.8°), which it does not without it,
-  but with a 2 ms actuation delay it falls at 1.3 s (the delayed torques look like a disturbance; T_o = 30 ms:
-  3.5 s, 60 ms: runs but no longer holds r0 × 1.05), so it is not the default.
+  opt-in, 0 here): the swing torque minus the joint torque the model does not explain; under an actuation
+  delay the delayed torques look like a disturbance, so it is not the default.
+
+The measurements that chose these rules and numbers (and the variants measured and not taken) are in the
+results guide (docs/guides/results.md, "Why the swing design is what it is").
 
 The bounds of a swing's spring and motor work (:func:`swing_spring_bound`, :func:`quasi_static_swing_work`)
 are in :mod:`wbc_modes.control.swing.bounds`.
@@ -145,11 +105,9 @@ Array = NDArray[np.float64]
 #: Foot clearance of the swing legs over the ground [m] (the foot sphere's lowest point).
 DEFAULT_CLEARANCE = 0.02
 
-#: κ of each gait (ground-speed matching by leg retraction).  Measured (20 s, docs/range.md): with κ = 0.7 the
-#: trot pitches more from 14 J on (max |φ| 3.52° at 18 J, 4.46° at 20 J); without retraction 1.37° / 2.51°
-#: and 9.5–18 J meet every target (its legs still land short and flat at 20 J: 0.664 rad / 0.187 m against
-#: the plan's 0.707 rad / 0.200 m).  The pronk's legs swing within the flight and keep κ = 0.7 (without it
-#: the pronk fell at 19 J and pitched by 17° at 17 J, 10 s).
+#: κ of each gait (ground-speed matching by leg retraction): the trot's retracting legs land early and short and
+#: pitch it at the top of the range, so it does not retract; the pronk's legs swing within the flight and need it
+#: (measurements: docs/guides/results.md).
 RETRACTION_MATCH = {"trot": 0.0, "pronk": 0.7}
 
 #: Commanded swing lengths stay this far inside the leg's reach, |l1 − l2| + margin ≤ r ≤ l1 + l2 − margin [m].
@@ -311,13 +269,9 @@ def damping_bound(inertia: float, dt: float, delay_ticks: int = 1) -> float:
     ``dt`` [s] and applied ``delay_ticks`` ticks late: a velocity error obeys e_{k+1} = e_k − a e_{k−n},
     a = K_v Δt / I, which decays iff a < 2 sin(π / (2 (2n + 1))) (n = 0: 2, n = 1: 1, n = 2: 0.618).
 
-    Measured on the paper's robot (I_min = 1.7e-4 kg m², Δt = 1 ms): the pronk's flight PD at 10–14 J had
-    K_v = 0.27–0.34 (a = 1.6–2.0) and chattered at the torque limit from the first tick under 1 ms of
-    actuation latency, never landing in stance (0 touch-downs in 5 s); capped at n = 1 (K_v ≤ 0.167) it runs
-    with 1 ms, and undisturbed its speed rises to 0.95–0.97 of the planner's at 9.5–12 J (from 0.89–0.92) and
-    its energy RMS falls below 5 % up to 17 J (20 s runs, docs/range.md), at a higher CoT (10 J 1.04 → 1.51,
-    14 J 0.79 → 1.03, 17 J 0.72 → 0.78).  n = 2 on both gaits (K_v ≤ 0.103) lets the trot hold 3 ms but the
-    pronk still falls at 2 ms and costs 1.4–1.9 (5 s), so n = 1.  The trot's K_v (0.11–0.16) is within it.
+    The swing PD's damping is capped at one tick of delay (n = 1, the loop's own tick): a flight PD above the
+    bound chatters at the torque limit under a tick of actuation latency (measurements:
+    docs/guides/results.md).
     """
     n = int(delay_ticks)
     return 2.0 * math.sin(math.pi / (2.0 * (2 * n + 1))) * float(inertia) / float(dt)
