@@ -391,7 +391,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from sim.recording import check_writable
     from sim.runner import Runner
     from sim.scenarios import ScenarioConfig
-
     from wbc_modes.overrides import merge, nest
 
     name = args.scenario
