@@ -8,6 +8,7 @@ message knows what to change.  Subclasses also derive from the matching built-in
 from __future__ import annotations
 
 __all__ = [
+    "CommandError",
     "ConvergenceError",
     "DesignInfeasibleError",
     "EnergyOutOfRangeError",
@@ -87,3 +88,8 @@ class DesignInfeasibleError(WbcModesError, ValueError):
         self.margin = margin
         self.units = units
         self.evaluation = evaluation
+
+
+class CommandError(ParameterError):
+    """A locomotion command the robot cannot take: an unknown gait, a speed outside the gait's range, a NaN
+    (:meth:`wbc_modes.control.command.LocomotionController.command`)."""

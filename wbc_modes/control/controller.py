@@ -316,6 +316,13 @@ class WholeBodyController:
         self.ticks = 0
         self.stance.n_mode_failures = 0
 
+    def begin(self, energy: float) -> None:
+        """Start a new run at the next tick, in flight (:meth:`reset`), with E^d = ``energy`` [J] (the energy of its
+        first touch-down; the target stays, :meth:`set_target` / :meth:`track_speed` set it).  A commanded start hands
+        the gait over this way (:class:`~wbc_modes.control.command.LocomotionController`)."""
+        self.ticks = 0
+        self._apply_energy(float(energy))
+
     def initial_configuration(self, z0: float) -> Array:
         """Start pose (11,): trunk at (0, ``z0``, 0), the first group at its attack configuration, the other
         legs tucked (the swing schedule's start)."""
@@ -346,7 +353,7 @@ class WholeBodyController:
         if self.ticks == 0:
             self.reset(float(state.t))
         self.ticks += 1
-        tick = self._sense(state)
+        tick = self.sense(state)
         if self.spring_estimate is not None and self.spring_estimate.delay is not None:
             self._follow_delay(self.spring_estimate.delay.estimate)
         clock.lap("sense")
@@ -403,7 +410,9 @@ class WholeBodyController:
         clock.end(bool(stance))
         return out
 
-    def _sense(self, state: RobotState) -> TickState:
+    def sense(self, state: RobotState) -> TickState:
+        """The sense stage: this tick's :class:`TickState` (joint split, forces, leg polar coordinates, the spring
+        torques of the plant's estimated springs; the spring estimator's sensed-time update)."""
         q = np.asarray(state.q, dtype=np.float64)
         v = np.asarray(state.v, dtype=np.float64)
         qj, vj = q[3:], v[3:]

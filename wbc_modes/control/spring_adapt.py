@@ -30,7 +30,7 @@ T_a, in parameters relative to the model's (x = Δθ / θ), with a weak prior at
 a direction the motion does not excite keeps x = 0 instead of winding up.  Ticks younger than a settle time
 after a phase change are left out (the touch-down impact and the swing ↔ stance torque step are not a spring
 error); x̂ is clipped to ``bounds``.  The estimate is applied wherever the model's spring torque is used
-(eq. 1 in :meth:`WholeBodyController._sense`).
+(eq. 1 in :meth:`WholeBodyController.sense`).
 
 Why a window T_a and not one tick: under an actuation delay a swing leg's PD torque moves by τ̇ · delay
 between what the controller sent and what acts, which eq. (2) reads as a spring error; the window averages it.
