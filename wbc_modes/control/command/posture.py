@@ -28,9 +28,9 @@ from numpy.typing import NDArray
 
 from ..._validate import positive
 from ...errors import NumericalError, ParameterError
+from ...robot.kinematics import leg_polar_scalar
 from ..mode_controller import PAPER_GAINS, ModeCommand, weighted_distribution
 from ..stance import StanceController
-from ...robot.kinematics import leg_polar_scalar
 from ..tick import ControlOutput, PhaseResult, TickState, TickTorques, control_output
 
 if TYPE_CHECKING:  # pragma: no cover
