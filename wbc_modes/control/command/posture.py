@@ -90,7 +90,8 @@ class PostureSettings:
 
 def static_equilibrium(model: ReducedModel, feet: Array, guess: Array | None = None, *, tol: float = 1e-10,
                        max_iter: int = 50) -> Array:
-    """x_b where the springs carry the trunk over ``feet`` at rest: ∂U_k/∂x_b + g(z) = 0 (eq. 7 with ẍ_b = 0).
+    """The level trunk (φ = 0) the springs carry over ``feet`` at rest: the x and z rows of ∂U_k/∂x_b + g(z) = 0
+    (eq. 7 with ẍ_b = 0); the pitch moment the springs leave there is the motors' (the posture holds φ = 0).
 
     Newton's method on the reduced model's spring gradient and stiffness (``spring_gradient_and_stiffness``),
     from above the feet's midpoint at the model's upright equilibrium height.
@@ -100,19 +101,24 @@ def static_equilibrium(model: ReducedModel, feet: Array, guess: Array | None = N
         feet: [[x_h, z_h], [x_f, z_f]] the ends' feet midpoints [m].
 
     Raises:
-        NumericalError: no equilibrium found (the springs cannot carry the trunk over these feet).
+        NumericalError: no equilibrium with both legs' radial springs compressed (they cannot carry the trunk
+            over these feet).
     """
     f = np.asarray(feet, dtype=np.float64)
-    x = (np.array([0.5 * (f[0, 0] + f[1, 0]), model.params.z_eq + 0.5 * (f[0, 1] + f[1, 1]), 0.0])
-         if guess is None else np.array(guess, dtype=np.float64))
+    x0 = np.array([0.5 * (f[0, 0] + f[1, 0]), model.params.z_eq + 0.5 * (f[0, 1] + f[1, 1]), 0.0])
+    x = x0.copy() if guess is None else np.array([guess[0], guess[1], 0.0], dtype=np.float64)
     g = model.gravity_force
+    r0 = float(model.params.r0)
     for _ in range(max_iter):
         grad, K = model.spring_gradient_and_stiffness(x, f)
-        res = grad + g
+        res = (grad + g)[:2]
         if float(np.max(np.abs(res))) < tol:
-            return x
+            p = model.h(x, f)
+            if abs(x[0] - x0[0]) < r0 and 0.0 < p[1] < r0 and 0.0 < p[3] < r0:  # both legs carry, compressed
+                return x
+            break
         try:
-            x = x - np.linalg.solve(K, res)
+            x[:2] = x[:2] - np.linalg.solve(K[:2, :2], res)
         except np.linalg.LinAlgError:
             break
         if not np.all(np.isfinite(x)):
