@@ -98,10 +98,12 @@ def test_speed_zero_is_a_stop_and_a_later_command_replaces_a_pending_one(loco):
     assert loco.current_command == c2 and c2.gait == "pronk" and c2.direction == -1
     c3 = loco.command(speed=0.0)
     assert c3.kind == "stand" and c3.direction == -1 and loco.state == "standing"
-    # defaults: the last command's gait and direction, the gait's start speed
+    # defaults: the last move's gait, speed and direction, also after a stop; another gait: its start speed
     c4 = loco.command()
-    assert c4.gait == "trot" and c4.direction == -1
-    assert v0 <= c4.speed <= v1
+    assert (c4.gait, c4.speed, c4.direction) == ("pronk", c2.speed, -1)
+    c5 = loco.command(gait="trot")
+    assert c5.direction == -1 and v0 <= c5.speed <= v1
+    assert c5.speed == pytest.approx(float(loco.gaits["trot"].planner.touchdown(loco._start_energy("trot")).speed))
 
 
 def test_a_commanded_speed_is_held_by_the_gait_loop(loco):

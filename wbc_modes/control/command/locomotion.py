@@ -161,6 +161,7 @@ class LocomotionController:
         self._mode: Literal["stand", "hop", "catch", "gait"] = "stand"
         self._active: WholeBodyController | None = None
         self._goal = Command("stand", None, 0.0, 1, 0.0)
+        self._last_move = self._goal  # the defaults of the next command: the last move's gait, speed, direction
         self._running: Command | None = None  # the move the active gait controller carries out
         self._winding_down = False
         self._switching = False
@@ -210,14 +211,15 @@ class LocomotionController:
 
     # ------------------------------------------------------------------ commands
     def command(self, speed: float | None = None, gait: str | None = None, direction: int | None = None) -> Command:
-        """Run ``gait`` at ``speed`` [m/s] in ``direction`` (each default: the current or last command's; a
-        speed that is not given starts at the gait's default energy's speed).  ``speed=0`` is :meth:`stop`.
+        """Run ``gait`` at ``speed`` [m/s] in ``direction`` (each default: the last move command's, also after a
+        stop; the speed of another gait or of the first command: the gait's start energy's).  ``speed=0`` is
+        :meth:`stop`.
 
         Raises:
             CommandError: an unknown gait, a direction other than ±1, a speed that is NaN, negative or outside
                 the gait's :meth:`speed_range` (named).
         """
-        last = self._running if self._running is not None else self._goal
+        last = self._last_move
         g = self._check_gait(gait if gait is not None else (last.gait or "trot"))
         d = last.direction if direction is None else direction
         if isinstance(d, bool) or d not in (1, -1):
@@ -236,15 +238,14 @@ class LocomotionController:
             raise CommandError(f"speed {speed!r} m/s is outside the {g}'s range [{v0:.3f}, {v1:.3f}] m/s "
                                f"(0 stops; no gait of the method runs between 0 and {v0:.3f} m/s)")
         self.controller(g, int(d))  # built now, not at the transition
-        self._goal = Command("move", g, float(speed), int(d), self._t)
+        self._goal = self._last_move = Command("move", g, float(speed), int(d), self._t)
         if self._mode == "gait" and self._same_gait(self._goal):
             self._carry_out(self._goal)
         return self._goal
 
     def stop(self) -> Command:
         """Come to rest on four feet and stand (from any gait and energy)."""
-        last = self._running if self._running is not None else self._goal
-        self._goal = Command("stand", None, 0.0, last.direction, self._t)
+        self._goal = Command("stand", None, 0.0, self._last_move.direction, self._t)
         return self._goal
 
     def stand(self) -> Command:
