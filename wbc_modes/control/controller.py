@@ -323,6 +323,24 @@ class WholeBodyController:
         self.ticks = 0
         self._apply_energy(float(energy))
 
+    def begin_in_stance(self, energy: float, state: RobotState, group_index: int = 0) -> None:
+        """Start a new run at ``state`` in stance of the group ``group_index`` with E^d = ``energy`` [J]: its loaded
+        feet on the ground (the group's others late: single support), the other legs in swing from there.  A gait
+        switch hands over this way at the old gait's touch-down (:class:`~wbc_modes.control.command.LocomotionController`).
+        """
+        self._apply_energy(float(energy))
+        t = float(state.t)
+        self.reset(t)
+        self.ticks = 1  # begun: the next step is this run's
+        forces = np.asarray(state.foot_forces, dtype=np.float64)
+        loaded = [i for i in range(4) if forces[i, 1] > self.settings.contact.force_threshold]
+        self.phase.start_stance(t, group_index, loaded)
+        qj = np.asarray(state.q, dtype=np.float64)[3:]
+        vj = np.asarray(state.v, dtype=np.float64)[3:]
+        ph = self.phase
+        self.swing.event("touchdown", list(ph.scheduled_idx), ph.contacts_idx, ph.scheduled_idx, t, self._jsign * qj,
+                         self._jsign * vj)
+
     def initial_configuration(self, z0: float) -> Array:
         """Start pose (11,): trunk at (0, ``z0``, 0), the first group at its attack configuration, the other
         legs tucked (the swing schedule's start)."""

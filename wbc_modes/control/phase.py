@@ -181,6 +181,14 @@ class PhaseEstimator:
         for r in self._rules.values():
             r.reset()
 
+    def start_stance(self, t: float, group_index: int, contacts: Sequence[int]) -> None:
+        """Start in stance of group ``group_index`` at ``t`` with the feet ``contacts`` (indices) on the ground, the
+        group's others late (single support); clears every rule's state (a gait switch hands over in stance)."""
+        self.reset(t)
+        self.fsm.reset("stance", t, group_index=group_index)
+        on = tuple(i for i in self.scheduled_idx if i in contacts)
+        self.contacts_idx = on if on else self.scheduled_idx
+
     def update(self, inp: PhaseInputs) -> ContactEvent | None:
         """Advance by one tick; returns the transition, if any."""
         fsm = self.fsm

@@ -108,7 +108,7 @@ class StanceController:
         ``dyn`` itself when every foot of it is in ``contacts``."""
         if len(contacts) == len(dyn.feet):
             return dyn
-        key = (dyn.feet, contacts)
+        key = (dyn.feet, tuple(f for f in dyn.feet if f in contacts))  # the contacts in the group's order
         c = self._restrict.get(key)
         if c is None:
             feet = [i for i, f in enumerate(dyn.feet) if f in contacts]

@@ -169,6 +169,7 @@ class LocomotionController:
         self._t_settled: float | None = None
         self._hop_ready = False
         self._reached = False
+        self._switch_next = False
 
     # ------------------------------------------------------------------ the gaits
     def controller(self, gait: str, direction: int = 1) -> WholeBodyController:
@@ -212,7 +213,7 @@ class LocomotionController:
     # ------------------------------------------------------------------ commands
     def command(self, speed: float | None = None, gait: str | None = None, direction: int | None = None) -> Command:
         """Run ``gait`` at ``speed`` [m/s] in ``direction`` (each default: the last move command's, also after a
-        stop; the speed of another gait or of the first command: the gait's start energy's).  ``speed=0`` is
+        stop; a speed the gait does not run, or none before: the gait's start energy's).  ``speed=0`` is
         :meth:`stop`.
 
         Raises:
@@ -224,8 +225,9 @@ class LocomotionController:
         d = last.direction if direction is None else direction
         if isinstance(d, bool) or d not in (1, -1):
             raise CommandError(f"direction must be +1 or -1, got {direction!r}")
-        if speed is None:
-            speed = (last.speed if last.kind == "move" and last.gait == g else
+        if speed is None:  # the last move's speed if the gait runs it (a gait switch keeps the speed)
+            v0, v1 = self.speed_range(g)
+            speed = (last.speed if last.kind == "move" and v0 <= last.speed <= v1 else
                      float(self.gaits[g].planner.touchdown(self._start_energy(g)).speed))
         if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not math.isfinite(speed):
             raise CommandError(f"speed must be a finite number [m/s], got {speed!r}")
@@ -317,20 +319,50 @@ class LocomotionController:
         self._after_posture(state, out)
         return out
 
+    def _flying(self, goal: Command) -> bool:
+        """``goal`` is the other gait in the same direction: switched at a touch-down, in stance."""
+        r = self._running
+        return goal.kind == "move" and r is not None and goal.gait != r.gait and goal.direction == r.direction
+
+    def _switch(self, state: RobotState) -> None:
+        """Hand over to the commanded gait in stance, at the tick after the old gait's touch-down: E^d of the new
+        gait at the commanded speed (its planner's map), the landed feet on the ground, its other legs in swing."""
+        goal = self._goal
+        assert goal.gait is not None
+        new = self.controller(goal.gait, goal.direction)
+        energy = float(self.gaits[goal.gait].planner.energy_for_speed(goal.speed))
+        e0, e1, _, _ = self._range(goal.gait)
+        energy = min(max(energy, e0), e1)
+        new.set_target(energy, new.settings.energy.ramp_per_stride)
+        new.begin_in_stance(energy, state)
+        self._active = new
+        self._running = None  # a new gait: its own ramp (_carry_out)
+        self._winding_down = False
+        self._switching = True
+        self._reached = False
+        self._carry_out(goal)
+
     def _step_gait(self, state: RobotState) -> ControlOutput:
+        if self._switch_next:
+            self._switch_next = False
+            if self._flying(self._goal):
+                self._switch(state)
         ctrl = self._active
         assert ctrl is not None and self._running is not None
         gait = self._running.gait
         assert gait is not None
         goal = self._goal
-        if not self._same_gait(goal) and not self._winding_down:  # a stop, or a switch / reverse through one
+        flying = self._flying(goal)
+        if not self._same_gait(goal) and not flying and not self._winding_down:  # a stop, or a reverse through one
             ctrl.track_speed(None)
             ctrl.set_target(self.stop_energy(gait), self.settings.stop_ramp_per_stride)
             self._winding_down = True
             self._switching = goal.kind == "move"
         out = ctrl.step(state)
         if out.event == "touchdown":
-            if self._winding_down and ctrl.energy_target <= self.stop_energy(gait) + 1e-9:
+            if flying:
+                self._switch_next = True  # the other gait takes this stance over from the next tick
+            elif self._winding_down and ctrl.energy_target <= self.stop_energy(gait) + 1e-9:
                 self._mode = "catch"  # from the next tick: the landed feet carry the trunk
                 self.posture.hold()
                 self._t_settled = None
