@@ -101,9 +101,14 @@ def test_speed_zero_is_a_stop_and_a_later_command_replaces_a_pending_one(loco):
     # defaults: the last move's gait, speed and direction, also after a stop; another gait: its start speed
     c4 = loco.command()
     assert (c4.gait, c4.speed, c4.direction) == ("pronk", c2.speed, -1)
-    c5 = loco.command(gait="trot")
-    assert c5.direction == -1 and v0 <= c5.speed <= v1
-    assert c5.speed == pytest.approx(float(loco.gaits["trot"].planner.touchdown(loco._start_energy("trot")).speed))
+    c5 = loco.command(gait="trot")  # a switch keeps the speed the other gait runs
+    assert (c5.gait, c5.speed, c5.direction) == ("trot", c2.speed, -1)
+    p0, p1 = loco.speed_range("pronk")
+    fast = 0.5 * (max(v1, p1) + min(v1, p1))  # run by one gait only
+    one, other = ("pronk", "trot") if p1 > v1 else ("trot", "pronk")
+    loco.command(speed=fast, gait=one)
+    c6 = loco.command(gait=other)  # a speed the gait does not run: its start energy's
+    assert c6.speed == pytest.approx(float(loco.gaits[other].planner.touchdown(loco._start_energy(other)).speed))
 
 
 def test_a_commanded_speed_is_held_by_the_gait_loop(loco):
