@@ -44,6 +44,23 @@ def test_the_loop_corrects_through_the_map_after_the_gait_settles(planner):
     assert loop.update(t, x, E0, new) is None
 
 
+def test_a_measured_speed_past_the_top_of_the_range_still_corrects(planner):
+    """Near the top of the range the robot may run faster than the fastest plan: the map's end slope continues
+    it, so the target comes down by what the measured speed says (not only to the top's energy)."""
+    lo, hi = planner.gait_energy_range
+    v1 = float(planner.touchdown(hi).speed)
+    loop = SpeedLoop(planner, SpeedLoopSettings(gain=1.0, window_steps=1, settle_steps=1, quantum=0.01))
+    E0 = loop.command(0.98 * v1)
+    t, x, out = 0.0, 0.0, []
+    for _ in range(3):  # runs 7 % faster than the top plan
+        out.append(loop.update(t, x, E0, E0))
+        t, x = t + 0.25, x + 1.07 * v1 * 0.25
+    new = out[-1]
+    slope = (1.0 / (v1 - float(planner.touchdown(hi - 1.0).speed)))  # [J s/m]
+    expected = E0 + (planner.energy_for_speed(0.98 * v1) - (hi + 0.07 * v1 * slope))
+    assert new == pytest.approx(round(expected / 0.01) * 0.01, abs=0.011) and new < hi - 0.5
+
+
 def test_at_the_commanded_speed_the_target_stays(planner):
     loop = SpeedLoop(planner, SpeedLoopSettings(window_steps=1, settle_steps=1))
     E0 = loop.command(0.8)

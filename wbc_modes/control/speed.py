@@ -103,6 +103,7 @@ class SpeedLoop:
         self._steps_at_target = 0
         self._range: tuple[float, float] | None = None  # the gait's energies and speeds, at the first command
         self._speeds = (0.0, 0.0)
+        self._slopes = (0.0, 0.0)
 
     def _ranges(self) -> tuple[float, float]:
         if self._range is None:
@@ -110,16 +111,21 @@ class SpeedLoop:
             self._range = (float(lo), float(hi))
             self._speeds = (float(self.planner.touchdown(self._range[0]).speed),
                             float(self.planner.touchdown(self._range[1]).speed))
+            de = min(1.0, 0.25 * (self._range[1] - self._range[0]))  # the map's end slopes over 1 J [J]
+            v_in = (float(self.planner.touchdown(self._range[0] + de).speed),
+                    float(self.planner.touchdown(self._range[1] - de).speed))
+            self._slopes = (de / (v_in[0] - self._speeds[0]), de / (self._speeds[1] - v_in[1]))  # dE/dv [J s/m]
         return self._range
 
     def _energy(self, speed: float) -> float:
-        """E(v), the planner's inverse map, clamped to the gait's speed range."""
+        """E(v), the planner's inverse map, continued beyond the gait's speed range along its end slopes (a
+        measured speed past an end still tells how far the energy is off; the target itself stays clamped)."""
         e0, e1 = self._ranges()
         v0, v1 = self._speeds
         if speed <= v0:
-            return e0
+            return e0 + (speed - v0) * self._slopes[0]
         if speed >= v1:
-            return e1
+            return e1 + (speed - v1) * self._slopes[1]
         try:
             return self.planner.energy_for_speed(float(speed))
         except (ParameterError, PlanningError):
