@@ -198,8 +198,8 @@ def test_posture_settings_are_validated(field, value, match):
 
 
 def test_command_settings_are_validated():
-    with pytest.raises(ParameterError, match="stop_ramp_per_stride"):
-        CommandSettings(stop_ramp_per_stride=0.0)
+    with pytest.raises(ParameterError, match="stop_ramp_factor"):
+        CommandSettings(stop_ramp_factor=0.0)
     with pytest.raises(ParameterError, match="speed_loop"):
         CommandSettings(speed_loop={"gain": 0.5})  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="command_settings"):

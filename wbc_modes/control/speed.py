@@ -108,7 +108,7 @@ class SpeedLoop:
     def _ranges(self) -> tuple[float, float]:
         if self._range is None:
             lo, hi = self.planner.gait_energy_range
-            self._range = (float(lo), float(hi))
+            self._range = (float(lo) + 1e-3, float(hi))  # E* (bisected to 1e-6 J) has no flight: 1 mJ above it
             self._speeds = (float(self.planner.touchdown(self._range[0]).speed),
                             float(self.planner.touchdown(self._range[1]).speed))
             de = min(1.0, 0.25 * (self._range[1] - self._range[0]))  # the map's end slopes over 1 J [J]

@@ -7,7 +7,7 @@ direction (built when first commanded, sharing one gait library and so its plans
     standing ──command(gait, speed)──► starting: the hop (posture, pumped to the gait's start height) ──lift-off──►
     the gait's controller, begun in flight (the start every gait run has) ──E^d at its target──► moving
     moving ──stop() / another gait or direction──► stopping / switching: E^d ramps down to the gait's lowest energy
-    (``stop_ramp_per_stride`` per touch-down) ──the next touch-down──► the catch (posture: the landed feet carry the
+    (``stop_ramp_factor`` × the gait's ramp per touch-down) ──the next touch-down──► the catch (posture: the landed feet carry the
     trunk, the others are placed under their hips) ──four feet loaded, |ẋ| < settle_speed──► standing
     (and on, into the commanded gait or direction: a gait switch and a reverse go through standing)
 
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
 import numpy as np
@@ -75,7 +75,8 @@ class CommandSettings:
     """How commands are carried out.
 
     Attributes:
-        stop_ramp_per_stride: E^d falls by this per touch-down on the way to a stop [J].
+        stop_ramp_factor: On the way to a stop E^d falls by this multiple of the gait's own ramp per stride at
+            every touch-down (the gait's ramp is what a stride follows; a stop may take it faster).
         settle_time: Standing this long [s] before a start (the landing's bounce has died out).
         start_height: The hop's apex, the trunk's height over the feet [m] (``None``: the robot description's
             ``start_height``, the height every run of the gait starts from at rest).
@@ -83,14 +84,14 @@ class CommandSettings:
         posture: The posture's settings (standing, the hop, the catch).
     """
 
-    stop_ramp_per_stride: float = 2.0  # [J]
+    stop_ramp_factor: float = 2.0
     settle_time: float = 0.3  # [s]
     start_height: float | None = None  # [m]
     speed_loop: SpeedLoopSettings = field(default_factory=SpeedLoopSettings)
     posture: PostureSettings = field(default_factory=PostureSettings)
 
     def __post_init__(self) -> None:
-        positive(self.stop_ramp_per_stride, "CommandSettings.stop_ramp_per_stride")
+        positive(self.stop_ramp_factor, "CommandSettings.stop_ramp_factor")
         positive(self.settle_time, "CommandSettings.settle_time")
         if self.start_height is not None:
             positive(self.start_height, "CommandSettings.start_height")
@@ -104,9 +105,12 @@ def _default_factory(robot: RobotModel, springs: JointSprings | None, gaits: Gai
                      settings: Mapping[str, ControllerSettings], emulate_springs: JointSprings | None
                      ) -> Callable[[str, int, float], WholeBodyController]:
     from ..presets import preset
+    from ..settings import EnergySchedule
+
+    ramp = EnergySchedule(gait_defaults(robot).ramp_per_stride)  # the description's ramp (as its scenarios')
 
     def make(gait: str, direction: int, energy: float) -> WholeBodyController:
-        s = settings.get(gait) or preset(gait, "default", robot)
+        s = settings.get(gait) or replace(preset(gait, "default", robot), energy=ramp)
         return WholeBodyController(robot, springs, s, gaits, energy=energy, direction=direction,
                                    emulate_springs=emulate_springs)
 
@@ -119,7 +123,8 @@ class LocomotionController:
     Args:
         robot: Pinocchio model of the robot.
         springs: Its joint springs (``None``: none; pass ``emulate_springs`` for the rigid baseline).
-        settings: Controller settings per gait (default: each gait's preset made for the robot).
+        settings: Controller settings per gait (default: each gait's preset made for the robot, with the
+            description's ramp per stride).
         gaits: The gait library (default: :func:`~wbc_modes.gaits.library_for` the robot at μ = 0.8).
         command_settings: How commands are carried out.
         emulate_springs: The rigid baseline's emulated springs (:class:`WholeBodyController`).
@@ -192,7 +197,8 @@ class LocomotionController:
             planner = self.gaits[gait].planner
             e0, e1 = (float(e) for e in planner.gait_energy_range)
             lo, hi = self.defaults.energy_range
-            e0, e1 = max(e0, float(lo)), min(e1, float(hi))
+            # E* is where the flight vanishes (bisected to 1e-6 J): the least gait is planned 1 mJ above it
+            e0, e1 = max(e0 + 1e-3, float(lo)), min(e1, float(hi))
             r = self._ranges[gait] = (e0, e1, float(planner.touchdown(e0).speed), float(planner.touchdown(e1).speed))
         return r
 
@@ -355,7 +361,8 @@ class LocomotionController:
         flying = self._flying(goal)
         if not self._same_gait(goal) and not flying and not self._winding_down:  # a stop, or a reverse through one
             ctrl.track_speed(None)
-            ctrl.set_target(self.stop_energy(gait), self.settings.stop_ramp_per_stride)
+            ctrl.set_target(self.stop_energy(gait),
+                            self.settings.stop_ramp_factor * ctrl.settings.energy.ramp_per_stride)
             self._winding_down = True
             self._switching = goal.kind == "move"
         out = ctrl.step(state)
