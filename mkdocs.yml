@@ -37,6 +37,7 @@ nav:
       - reference/modes.md
       - reference/planning.md
       - reference/controller.md
+      - reference/command.md
       - reference/phase.md
       - reference/stance.md
       - reference/qp.md
