@@ -40,12 +40,14 @@ wbc-modes modes    [--mode swing|vertical|rotational|all] [--energy-range 8.8 20
         compute (and cache) the eigenmanifolds, print their report, plot Figs 3-4
 wbc-modes plan     [--energies E ...] [--num 12] [--mu 1.0] [--direction 1|-1] [--json PATH]
         print the gait table: E, touch-down state, attack angles/lengths, stance/flight time, speed
-wbc-modes run SCENARIO   (reduced | trot | pronk | speed-change | ...)
-        [--energy E | --speed V] [--duration T] [--robot NAME|PATH] [--direction 1|-1]
+wbc-modes run SCENARIO   (reduced | trot | pronk | speed-change | commands | ...)
+        [--energy E | --speed V] [--duration T] [--robot NAME|PATH] [--direction 1|-1] [--timeline FILE.toml]
         [--seed N] [--record logs/NAME.rrd | --no-record] [--json PATH] [--plots] [--dump-log PATH.npz]
         [--option KEY=VALUE ...] [--set DOTTED.KEY=VALUE ...] [--progress | --no-progress] [--outdir logs]
         run one scenario (--set controller.swing.kp=6, --set controller.swing.scuff=null); --speed goes through the planner's inverse map speed -> energy;
-        default recording logs/<scenario>.rrd and summary logs/<scenario>.json
+        default recording logs/<scenario>.rrd and summary logs/<scenario>.json;
+        commands --timeline FILE.toml runs a timeline of commands (stand, gait, speed, direction, stop), by
+        default until its last command + 4 s, and also writes the figure logs/commands_speed.png
 wbc-modes figures  [--outdir logs] [--only modes,planning,robot]
         every paper figure at once (Figs 3, 4, 6, 7, 8 and 10, 11, 13, 14) as PNGs
 wbc-modes design   --robot NAME|PATH --speeds VMIN VMAX [--mu 0.8] [--json PATH] [--plot PATH.png]
@@ -116,7 +118,7 @@ def _run_options_help() -> str:
     from sim.scenarios.options import option_rows
 
     rows = option_rows()
-    lines = ["options of trot, pronk and speed-change (--option KEY=VALUE, --set KEY=VALUE or --set KEY.SUB=VALUE;",
+    lines = ["options of trot, pronk, speed-change and commands (--option KEY=VALUE, --set KEY=VALUE or --set KEY.SUB=VALUE;",
              "VALUE as JSON where it parses):", ""]
     for r in rows:
         head = f"  {r.name:<22} {r.type:<28} default {r.default}" + (f"  [{r.unit}]" if r.unit else "")
@@ -210,6 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--direction", type=_direction, default=1, metavar="1|-1", help="forward (1) or backward (-1)"
     )
     r.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default: 0)")
+    r.add_argument("--timeline", type=Path, default=None, metavar="FILE.toml",
+                   help="scenario commands: the timeline of commands (default --duration: its last t + 4 s)")
     rec = r.add_mutually_exclusive_group()
     rec.add_argument(
         "--record",
@@ -379,6 +383,21 @@ def _print_summary(summary: dict[str, Any], extra: dict[str, Any] | None = None)
     _say("-" * (width + 30))
 
 
+def _print_segments(segments: Any) -> None:
+    """The commands scenario's segments, one line each: command, commanded and achieved speed, settle time."""
+    if not segments:
+        return
+    def num(v: Any, f: str) -> str:
+        return "-" if v is None else format(v, f)
+
+    _say(f"{'t [s]':>6} {'command':<34} {'cmd':>5} {'got':>6} {'settle':>6} {'|phi|':>5}  states")
+    for g in segments:
+        cmd = ", ".join(f"{k}={v}" for k, v in g["command"].items())
+        _say(f"{g['t_start']:6.2f} {cmd:<34.34} {num(g['commanded_speed'], '5.2f')} "
+             f"{num(g['achieved_speed'], '6.3f')} {num(g['settle_time_s'], '6.2f')} "
+             f"{num(g['max_abs_pitch_deg'], '5.2f')}  {' > '.join(g['states'])}")
+
+
 def _one_line(exc: BaseException) -> str:
     msg = str(exc).strip() or type(exc).__name__
     if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in msg:
@@ -395,13 +414,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     name = args.scenario
     given = {"energy": args.energy, "speed": args.speed, "duration": args.duration, "robot": args.robot}
-    cfg = ScenarioConfig(scenario=name, direction=args.direction, seed=args.seed,
-                         options=merge(nest(dict(args.option)), nest(dict(args.set))),
+    options = merge(nest(dict(args.option)), nest(dict(args.set)))
+    if args.timeline is not None:
+        if name != "commands":
+            raise ParameterError(f"--timeline is for scenario 'commands' only, not {name!r}")
+        options["timeline"] = str(args.timeline)
+    if name == "commands" and args.duration is None and options.get("timeline") is not None:
+        from sim.scenarios.commands import Timeline
+
+        given["duration"] = Timeline.from_option(options["timeline"], args.direction).default_duration
+    cfg = ScenarioConfig(scenario=name, direction=args.direction, seed=args.seed, options=options,
                          **{k: v for k, v in given.items() if v is not None})
     _check_robot(cfg.robot)
     record = None if args.no_record else (args.record or args.outdir / f"{name}.rrd")
     json_path = args.json or args.outdir / f"{name}.json"
-    if args.plots:
+    from sim.runner import scenario_class
+
+    figures = hasattr(scenario_class(name), "figures")  # a scenario with its own figures (commands)
+    if args.plots or figures:
         _check_outdir(args.outdir)
     if args.dump_log is not None:
         check_writable(args.dump_log)
@@ -420,11 +450,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     finally:
         if runner.summary:
             _print_summary(runner.summary, {"summary": str(json_path)})
+            _print_segments(runner.summary.get("segments"))
     if args.dump_log is not None and result.log is not None:
         _say(f"log: {result.log.dump(args.dump_log)}")
     if args.plots and result.log is not None:
         for p in result.log.plot(args.outdir, name):
             _say(f"plot: {p}")
+    if figures and runner.scenario is not None:
+        for p in runner.scenario.figures(args.outdir):  # type: ignore[attr-defined]
+            _say(f"figure: {p}")
     return EXIT_OK
 
 

@@ -17,6 +17,7 @@ SCENARIOS: dict[str, str] = {
     "trot": "sim.scenarios.robot:TrotScenario",
     "pronk": "sim.scenarios.robot:PronkScenario",
     "speed-change": "sim.scenarios.robot:SpeedChangeScenario",
+    "commands": "sim.scenarios.commands:CommandsScenario",
 }
 
 

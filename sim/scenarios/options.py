@@ -26,7 +26,7 @@ QP_FAILURE_DIR = "logs/qp_failures"
 
 @dataclass(frozen=True)
 class RobotOptions:
-    """Options of the full-robot scenarios (``trot``, ``pronk``, ``speed-change``).
+    """Options of the full-robot scenarios (``trot``, ``pronk``, ``speed-change``, ``commands``).
 
     Attributes:
         springs: False runs the baseline robot without springs (k = 0); the QP then also produces the wrench the
@@ -43,6 +43,8 @@ class RobotOptions:
         ramp_per_stride: E^d moves by at most this per touch-down [J] (None: the robot's).
         requested_speed: The --speed that chose the energy [m/s] (kept for the record).
         disturbances: Pushes, model mismatch, ground, sensing and actuation, in the simulator only (sim.disturbances).
+        timeline: The commands scenario's timeline, a TOML file or a list of commands (t [s], gait, speed [m/s],
+            direction, stop, stand; sim.scenarios.commands); the other scenarios take none.
     """
 
     springs: bool = True
@@ -57,6 +59,7 @@ class RobotOptions:
     ramp_per_stride: float | None = None  # [J]
     requested_speed: float | None = None  # [m/s]
     disturbances: dict[str, Any] | None = None
+    timeline: str | list[dict[str, Any]] | None = None
 
     def __post_init__(self) -> None:
         for name in ("springs", "baseline", "baseline_speed_match"):
@@ -87,6 +90,12 @@ class RobotOptions:
                 raise ParameterError(f"option {name} must be {bound} [{unit}] or null, got {v!r}")
         if self.disturbances is not None and not isinstance(self.disturbances, Mapping):
             raise ParameterError(f"option disturbances must be a dict (sim/disturbances.py), got {self.disturbances!r}")
+        if isinstance(self.timeline, os.PathLike):
+            object.__setattr__(self, "timeline", os.fspath(self.timeline))
+        elif isinstance(self.timeline, (list, tuple)):
+            object.__setattr__(self, "timeline", [dict(c) if isinstance(c, Mapping) else c for c in self.timeline])
+        elif self.timeline is not None and not isinstance(self.timeline, str):
+            raise ParameterError(f"option timeline must be a TOML file or a list of commands, got {self.timeline!r}")
 
     @classmethod
     def from_mapping(cls, options: Mapping[str, Any] | None, scenario: str = "trot") -> RobotOptions:
@@ -97,6 +106,8 @@ class RobotOptions:
         for key in sorted(opts):
             if key not in names:
                 raise unknown_key(f"option of scenario {scenario!r}", key, names)
+        if opts.get("timeline") is not None and scenario != "commands":
+            raise ParameterError(f"option timeline is for scenario 'commands' only, not {scenario!r}")
         return cls(**opts)
 
 
