@@ -383,6 +383,12 @@ class GaitPlanner:
             return self.touchdown(float(e), 1).speed
         return np.array([self.touchdown(float(v), 1).speed for v in e.ravel()]).reshape(e.shape)
 
+    def speed_map_range(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """``((E_0, E_1), (v_0, v_1))``: the energies [J] and speeds [m/s] :meth:`energy_for_speed` inverts
+        between (the manifold's orbits in the gait range; near E* the speed falls steeply to the flight's end)."""
+        E, plans = self._orbit_table()
+        return (float(E[0]), float(E[-1])), (float(plans[0].speed), float(plans[-1].speed))
+
     def energy_for_speed(self, speed: float) -> float:
         """Inverse of :meth:`speed`: the energy E^d [J] whose gait has average speed ``speed`` [m/s].
 

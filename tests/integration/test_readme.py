@@ -93,6 +93,18 @@ def test_user_defined_qp_task_example_runs_and_does_what_it_says():
     assert np.sqrt(with_task.mean() / without.mean()) < 0.99
 
 
+@pytest.mark.slow  # ≈ 10 s of simulation
+def test_commanded_robot_example_runs_and_says_what_it_prints(capsys):
+    """The stack guide's commanded robot: the refused speed names the range, it trots, it stops to standing."""
+    ns: dict = {}
+    exec(_block_with("LocomotionController"), ns)
+    out = capsys.readouterr().out.splitlines()
+    lo, hi = ns["ctrl"].speed_range("trot")
+    assert out[0].startswith("speed 0.3 m/s is outside the trot's range") and f"[{lo:.3f}, {hi:.3f}]" in out[0]
+    assert out[1] == "moving trot"
+    assert out[2].startswith("standing at x = ") and ns["ctrl"].state == "standing"
+
+
 def test_performance_table_is_rendered_from_the_benchmark_results():
     """docs/guides/performance.md's table is the committed bench/results.json's summary."""
     import json

@@ -316,6 +316,19 @@ class WholeBodyController:
         self.ticks = 0
         self.stance.n_mode_failures = 0
 
+    def aim(self, p_atk: Sequence[float]) -> None:
+        """Land the coming touch-down at the attack configuration ``p_atk`` = [α_h, r_h, α_f, r_f] [rad, m] (eq. 15)
+        instead of E^d's plan (until the next change of E^d): a handover to another gait aims the legs at that
+        gait's attack configuration in the flight before it (:class:`~wbc_modes.control.command.LocomotionController`).
+
+        Raises:
+            ParameterError: ``p_atk`` not four finite numbers with positive lengths.
+        """
+        p = np.asarray(p_atk, dtype=np.float64)
+        if p.shape != (4,) or not np.all(np.isfinite(p)) or p[1] <= 0 or p[3] <= 0:
+            raise ParameterError(f"p_atk must be [α_h, r_h, α_f, r_f] with r > 0, got {p_atk!r}")
+        self.p_atk = p.copy()
+
     def begin(self, energy: float) -> None:
         """Start a new run at the next tick, in flight (:meth:`reset`), with E^d = ``energy`` [J] (the energy of its
         first touch-down; the target stays, :meth:`set_target` / :meth:`track_speed` set it).  A commanded start hands

@@ -15,8 +15,8 @@ A command takes effect at the next phase event the method allows: a speed at the
 stride, held by the speed loop :mod:`wbc_modes.control.speed`); a stop, a reverse and a gait switch at the
 touch-down after the ramp down; a start after ``settle_time`` standing.  A later command replaces a pending one.
 
-Speeds.  Each gait exists between the speeds of its planned energy range (:meth:`speed_range`: the manifold has no
-gait with flight below ``E*``, ≈ 0.6 m/s for the paper's robot).  ``speed=0`` is a stop; a speed between 0 and the
+Speeds.  Each gait exists between the speeds of its planner's speed map (:meth:`speed_range`: the manifold has no
+gait with a flight below ``E*``, and its first orbit above it runs ≈ 0.5 m/s for the paper's robot).  ``speed=0`` is a stop; a speed between 0 and the
 gait's least raises :class:`~wbc_modes.errors.CommandError` naming the range — there is no slow walk in the method.
 """
 
@@ -175,6 +175,7 @@ class LocomotionController:
         self._hop_ready = False
         self._reached = False
         self._switch_next = False
+        self._aimed = False  # the flight before a gait switch aimed the legs at the new gait's attack
 
     # ------------------------------------------------------------------ the gaits
     def controller(self, gait: str, direction: int = 1) -> WholeBodyController:
@@ -195,15 +196,15 @@ class LocomotionController:
         r = self._ranges.get(gait)
         if r is None:
             planner = self.gaits[gait].planner
-            e0, e1 = (float(e) for e in planner.gait_energy_range)
+            (e0, e1), _ = planner.speed_map_range()  # what the planner's speed map inverts
             lo, hi = self.defaults.energy_range
-            # E* is where the flight vanishes (bisected to 1e-6 J): the least gait is planned 1 mJ above it
-            e0, e1 = max(e0 + 1e-3, float(lo)), min(e1, float(hi))
+            e0, e1 = max(e0, float(lo)), min(e1, float(hi))
             r = self._ranges[gait] = (e0, e1, float(planner.touchdown(e0).speed), float(planner.touchdown(e1).speed))
         return r
 
     def speed_range(self, gait: str) -> tuple[float, float]:
-        """The speeds [m/s] ``gait`` runs at: its planned gaits' over the robot's energy range."""
+        """The speeds [m/s] ``gait`` runs at: its planner's speed map (:meth:`GaitPlanner.speed_map_range`) within the
+        robot's energy range."""
         _, _, v0, v1 = self._range(self._check_gait(gait))
         return v0, v1
 
@@ -330,15 +331,37 @@ class LocomotionController:
         r = self._running
         return goal.kind == "move" and r is not None and goal.gait != r.gait and goal.direction == r.direction
 
+    def _new_energy(self, goal: Command) -> float:
+        """The energy of ``goal``'s speed on its gait's speed map, within the gait's range [J]."""
+        assert goal.gait is not None
+        e0, e1, _, _ = self._range(goal.gait)
+        return min(max(float(self.gaits[goal.gait].planner.energy_for_speed(goal.speed)), e0), e1)
+
+    def _new_plan(self, goal: Command):  # noqa: ANN202 - a GaitPlan
+        """The plan (eq. 15) of ``goal``'s gait at its speed, in its direction."""
+        assert goal.gait is not None
+        return self.gaits[goal.gait].planner.touchdown(self._new_energy(goal), goal.direction)
+
     def _switch(self, state: RobotState) -> None:
-        """Hand over to the commanded gait in stance, at the tick after the old gait's touch-down: E^d of the new
-        gait at the commanded speed (its planner's map), the landed feet on the ground, its other legs in swing."""
+        """Hand over to the commanded gait in stance, at the tick after the old gait's touch-down: the landed feet
+        on the ground, its other legs in swing.  E^d starts at the state's own energy in the new gait's model
+        (eq. 18 over its first group's feet: the other gait carries the trunk higher or lower, and a mode
+        controller started at another E^d would trade that potential energy for speed, eq. 17's u_in) and ramps
+        to the commanded speed's energy at the gait's touch-downs, where the speed loop takes over.
+        """
         goal = self._goal
         assert goal.gait is not None
         new = self.controller(goal.gait, goal.direction)
-        energy = float(self.gaits[goal.gait].planner.energy_for_speed(goal.speed))
         e0, e1, _, _ = self._range(goal.gait)
-        energy = min(max(energy, e0), e1)
+        q, v = np.asarray(state.q, dtype=np.float64), np.asarray(state.v, dtype=np.float64)
+        feet = new.stance.feet_of(new.groups[0])
+        fp = self.robot.foot_positions(q, feet)
+        nh = len(feet) // 2
+        ends = np.array([fp[:nh].mean(axis=0), fp[nh:].mean(axis=0)])  # hind, front midpoints
+        model = new.reduced
+        e_state = float(model.energy(q[:3], v[:3], ends)) - float(model.params.m * model.params.g) * float(ends[:, 1].mean())
+        quantum = self.settings.speed_loop.quantum  # planned once per quantum (cached)
+        energy = min(max(round(e_state / quantum) * quantum, e0), e1)
         new.set_target(energy, new.settings.energy.ramp_per_stride)
         new.begin_in_stance(energy, state)
         self._active = new
@@ -346,6 +369,7 @@ class LocomotionController:
         self._winding_down = False
         self._switching = True
         self._reached = False
+        self._aimed = False
         self._carry_out(goal)
 
     def _step_gait(self, state: RobotState) -> ControlOutput:
@@ -366,8 +390,11 @@ class LocomotionController:
             self._winding_down = True
             self._switching = goal.kind == "move"
         out = ctrl.step(state)
+        if flying and out.event == "takeoff":  # the flight before the switch: land at the new gait's attack
+            ctrl.aim(self._new_plan(goal).p_atk)
+            self._aimed = True
         if out.event == "touchdown":
-            if flying:
+            if flying and self._aimed:
                 self._switch_next = True  # the other gait takes this stance over from the next tick
             elif self._winding_down and ctrl.energy_target <= self.stop_energy(gait) + 1e-9:
                 self._mode = "catch"  # from the next tick: the landed feet carry the trunk
