@@ -16,7 +16,7 @@ A timeline is a TOML file of ``[[command]]`` tables (or, from Python, ``options=
     [[command]]
     t = 1.0
     gait = "trot"               # default: the previous move's gait (trot at first)
-    speed = 0.8                 # [m/s]; default: the previous move's speed if the same gait, else the gait's start
+    speed = 0.8                 # [m/s]; default: the previous move's (a gait switch keeps it where the gait runs it)
     direction = 1               # ±1; default: the previous command's (at first ScenarioConfig.direction)
     [[command]]
     t = 8.0
