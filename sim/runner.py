@@ -296,7 +296,7 @@ class Runner:
             return self._scenario
         cls = scenario_class(self.config.scenario)
         try:
-            return cls(self.config)
+            return cls.create(self.config)
         except WbcModesError:
             raise
         except Exception as exc:

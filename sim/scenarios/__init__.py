@@ -31,4 +31,4 @@ def get_scenario(name: str) -> type[Scenario]:
 
 def make_scenario(config: ScenarioConfig) -> Scenario:
     """Build the scenario named by ``config.scenario`` (validates the config)."""
-    return get_scenario(config.scenario)(config)
+    return get_scenario(config.scenario).create(config)

@@ -130,6 +130,13 @@ class Scenario(abc.ABC):
     def __init__(self, config: ScenarioConfig) -> None:
         self.config = config
 
+    @classmethod
+    def create(cls, config: ScenarioConfig) -> Scenario:
+        """The scenario that runs ``config`` (:func:`~sim.scenarios.make_scenario` and the runner build through
+        this): ``cls(config)``, or another scenario the options ask for (a gait started standing is a
+        ``commands`` run, :meth:`sim.scenarios.robot.RobotScenario.create`)."""
+        return cls(config)
+
     @property
     @abc.abstractmethod
     def time(self) -> float:

@@ -38,7 +38,8 @@ class RobotOptions:
         controller: Controller settings by group, field name or dotted key (with_overrides), e.g. {"swing.kp": 6}.
         preset: The controller preset variant (wbc_modes.control.presets.VARIANTS).
         qp_save_dir: Where failing QPs are saved for replay (None: not saved).
-        start: "rest" at z = 0.25 m, or "touchdown": 5 mm above the planned touch-down state with its velocity.
+        start: "rest" at z = 0.25 m, "touchdown": 5 mm above the planned touch-down state with its velocity, or
+            "stand": standing on four feet, the gait started on command (a ``commands`` run of one command).
         start_energy: E^d of the start-up [J] (None: the robot's default_energy, or the target if lower).
         ramp_per_stride: E^d moves by at most this per touch-down [J] (None: the robot's).
         requested_speed: The --speed that chose the energy [m/s] (kept for the record).
@@ -54,7 +55,7 @@ class RobotOptions:
     controller: dict[str, Any] = field(default_factory=dict)
     preset: str = "default"
     qp_save_dir: str | None = QP_FAILURE_DIR
-    start: Literal["rest", "touchdown"] = "rest"
+    start: Literal["rest", "touchdown", "stand"] = "rest"
     start_energy: float | None = None  # [J]
     ramp_per_stride: float | None = None  # [J]
     requested_speed: float | None = None  # [m/s]
@@ -81,8 +82,8 @@ class RobotOptions:
             if not isinstance(self.qp_save_dir, (str, os.PathLike)):
                 raise ParameterError(f"option qp_save_dir must be a folder or null, got {self.qp_save_dir!r}")
             object.__setattr__(self, "qp_save_dir", os.fspath(self.qp_save_dir))
-        if self.start not in ("rest", "touchdown"):
-            raise ParameterError(f"option start must be 'rest' or 'touchdown', got {self.start!r}")
+        if self.start not in ("rest", "touchdown", "stand"):
+            raise ParameterError(f"option start must be 'rest', 'touchdown' or 'stand', got {self.start!r}")
         for name, unit in (("start_energy", "J"), ("ramp_per_stride", "J"), ("requested_speed", "m/s")):
             v = getattr(self, name)
             if v is not None and not (_real(v) and math.isfinite(v) and (v > 0 or name == "requested_speed")):

@@ -22,6 +22,7 @@ import math
 import os
 import time
 from pathlib import Path
+from dataclasses import replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -94,6 +95,39 @@ class RobotScenario(Scenario):
     #: The paper robot's energies (other robots: :meth:`energy_range_for`, their description's).
     default_energy: ClassVar[float] = 10.0
     energy_range: ClassVar[tuple[float, float]] = DEFAULT_ENERGY_RANGE
+
+    @classmethod
+    def create(cls, config: ScenarioConfig) -> Scenario:
+        """``cls(config)``; with ``start="stand"`` a ``commands`` run of one command: standing, then the gait at
+        the speed of the config's energy (or its speed) from t = 0 (the start's hop after the posture's settle
+        time), with the same options (:mod:`sim.scenarios.commands`)."""
+        o = dict(config.options or {})
+        if o.get("start") != "stand" or cls.name == "speed-change":
+            return cls(config)
+        from .commands import CommandsScenario
+
+        for key in ("energy_switch", "start_energy", "ramp_per_stride", "baseline"):
+            if o.get(key) not in (None, False):
+                raise ParameterError(f"option {key} does not apply to start=stand (a commanded start from standing)")
+        o.pop("start")
+        for key in ("baseline", "requested_speed"):
+            o.pop(key, None)
+        if config.speed is not None:
+            speed = float(config.speed)
+        else:
+            from wbc_modes.gaits import library_for
+
+            energy = float(config.energy if config.energy is not None else cls.default_energy_for(config))
+            speed = float(library_for(config.robot, PLANNER_MU)[cls.gait].planner.touchdown(energy).speed)
+        o["timeline"] = [{"t": 0.0, "gait": cls.gait, "speed": speed, "direction": int(config.direction)}]
+        return CommandsScenario(replace(config, scenario="commands", energy=None, speed=None, options=o))
+
+    @classmethod
+    def default_energy_for(cls, config: ScenarioConfig) -> float:
+        """The robot's default E^d [J] (:func:`wbc_modes.gaits.gait_defaults`)."""
+        from wbc_modes.gaits import gait_defaults
+
+        return float(gait_defaults(config.robot).default_energy)
 
     @classmethod
     def energy_for_speed(cls, config: ScenarioConfig, speed: float) -> float:

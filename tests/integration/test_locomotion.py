@@ -5,7 +5,7 @@ test_commands_scenario.py; these drive the library API directly."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -153,3 +153,32 @@ def test_another_robot_stands_trots_pronks_and_stops():
     assert not run.fell and run.states[-1] == "standing"
     assert run.speed(3.0, 6.0) == pytest.approx(1.15 * vt, rel=0.15)
     assert run.standing_after(11.0) is not None
+
+
+@pytest.mark.parametrize("gait", ["trot", "pronk"])
+def test_a_gait_scenario_started_standing_is_a_commanded_start(gait):
+    """``--option start=stand``: standing, the hop, then the gait at the speed of the config's energy (built the
+    same way by make_scenario and the runner)."""
+    from sim.runner import run_scenario
+    from sim.scenarios import ScenarioConfig, make_scenario
+
+    config = ScenarioConfig(gait, energy=11.0, duration=2.5, options={"start": "stand"})
+    assert run_scenario(replace(config, duration=0.05), progress=False).summary["final_state"] == "starting"
+    sc = make_scenario(config)
+    assert sc.name == "commands" and sc.step()  # the command is issued at the first tick
+    assert sc.loco.state == "starting"
+    planned = float(sc.loco.gaits[gait].planner.touchdown(11.0).speed)
+    assert sc.loco.current_command.speed == pytest.approx(planned)
+    while sc.step():
+        pass
+    s = sc.summary()
+    assert not s["fell"] and s["states"][0] == "starting" and sc.loco.gait == gait
+    assert s["segments"][0]["commanded_speed"] == pytest.approx(planned)
+
+
+def test_start_stand_refuses_the_options_of_a_start_from_rest():
+    from sim.scenarios import ScenarioConfig, make_scenario
+    from wbc_modes.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="energy_switch does not apply to start=stand"):
+        make_scenario(ScenarioConfig("trot", energy=11.0, options={"start": "stand", "energy_switch": (1.0, 12.0)}))

@@ -26,7 +26,7 @@ def test_the_defaults_and_a_frozen_copy_of_the_controller_settings():
 
 
 @given(st.sampled_from([("springs", "no"), ("baseline", 1), ("energy_switch", [1.0]), ("energy_switch", [-1, 14]),
-                        ("energy_switch", [1, math.nan]), ("start", "stand"), ("start_energy", -1.0),
+                        ("energy_switch", [1, math.nan]), ("start", "sit"), ("start_energy", -1.0),
                         ("ramp_per_stride", 0.0), ("ramp_per_stride", True), ("controller", [1]),
                         ("disturbances", "push"), ("qp_save_dir", 3), ("preset", "")]))
 def test_a_bad_option_is_named_with_what_it_expects(bad):
