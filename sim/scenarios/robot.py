@@ -21,8 +21,8 @@ from __future__ import annotations
 import math
 import os
 import time
-from pathlib import Path
 from dataclasses import replace
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
