@@ -52,6 +52,8 @@ SWEEP_REPORTS = (
                 "docs/robustness_pronk14_heightfield/robustness.md"),
     SweepReport("docs/robustness_sweep_pronk14_roughness.toml", "docs/robustness_pronk14_roughness",
                 "docs/robustness_pronk14_roughness/robustness.md"),
+    SweepReport("docs/robustness_sweep_commands.toml", "docs/robustness_commands",
+                "docs/robustness_commands/robustness.md"),
 )
 
 

@@ -159,7 +159,7 @@ def _extremes(cond: Mapping[str, Any], groups: list[tuple[tuple, list]], bar: fl
             parts.append(f"`{n}` held at {', '.join(_fmt(float(v)) for v in held) or 'none'}; "
                          f"missed at {', '.join(_fmt(float(v)) for v in failed) or 'none'}")
         if parts:
-            lines.append(f"- {scen} {energy:g} J: " + "; ".join(parts))
+            lines.append(f"- {scen}{f' {energy:g} J' if energy is not None else ''}: " + "; ".join(parts))
     return lines
 
 
@@ -254,6 +254,13 @@ def relinked(text: str, source_dir: Path, target_dir: Path) -> str:
     return _LINK.sub(fix, text)
 
 
+def _scope(c: Mapping[str, Any]) -> str:
+    """What a condition runs: its scenarios at their energies, a ``commands`` run on its timeline."""
+    energies = ", ".join(_fmt(e) for e in c["energies"])
+    parts = [f"{s} on {c.get('timeline')}" if s == "commands" else f"{s} at {energies} J" for s in c["scenarios"]]
+    return "; ".join(parts)
+
+
 def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures: Mapping[str, str],
              at: Path | None = None) -> str:
     """The report: the grid, per condition its bar verdict, the extremes survived and a table per group.
@@ -292,7 +299,7 @@ def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures
     for c in spec["conditions"]:
         groups = _groups(rows, c)
         lines += [f"## {c.get('label', c['name'])}", "",
-                  (f"`{c['name']}`: {', '.join(c['scenarios'])} at {', '.join(_fmt(e) for e in c['energies'])} J, "
+                  (f"`{c['name']}`: {_scope(c)}, "
                    f"{c['duration']:g} s, seeds {c['seeds']}; fixed {_fmt(c['fixed']) or '-'}; "
                    f"axes {', '.join(f'`{k}` ∈ {v}' for k, v in c['axes'].items()) or '-'}."), ""]
         if c["name"] in figures:
@@ -308,7 +315,8 @@ def markdown(spec: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], figures
             rec = (f"{np.median(s['rec']):.2f} / {max(s['rec']):.2f} ({len(s['rec'])}/{s['n_pushed']})"
                    if s["rec"] else ("never" if s["n_pushed"] else "-"))
             why = "; ".join(f"{k} ×{v}" if v > 1 else k for k, v in s["reasons"].items()) or "-"
-            lines.append(f"| {key[0]} | {key[1]:g} | " + " | ".join(_fmt(json.loads(k)) for k in key[2:]) +
+            e = f"{key[1]:g}" if key[1] is not None else "timeline"  # a commands run: the timeline's speeds
+            lines.append(f"| {key[0]} | {e} | " + " | ".join(_fmt(json.loads(k)) for k in key[2:]) +
                          f" | {s['n']} | {100 * s['rate']:.0f} % | {rec} | {why} |")
         lines.append("")
     notes = spec.get("notes")

@@ -49,9 +49,10 @@ from wbc_modes.overrides import nest
 
 __all__ = ["expand", "load_spec", "nest", "parse_spec", "run_one", "run_options", "run_sweep"]
 
-TOP_KEYS = ("name", "description", "notes", "duration", "seeds", "scenarios", "energies", "conditions", "workers")
-COND_KEYS = ("name", "axes", "fixed", "duration", "seeds", "scenarios", "energies", "heatmap", "bar", "bar_values",
-             "label")
+TOP_KEYS = ("name", "description", "notes", "duration", "seeds", "scenarios", "energies", "timeline", "conditions",
+            "workers")
+COND_KEYS = ("name", "axes", "fixed", "duration", "seeds", "scenarios", "energies", "timeline", "heatmap", "bar",
+             "bar_values", "label")
 ROW_KEYS = ("mean_speed", "max_abs_pitch_deg", "energy_error_rel", "qp_fallbacks", "strides", "sim_time",
             "actuation_delay_ticks")
 
@@ -109,6 +110,8 @@ def parse_spec(data: Any, source: str = "spec") -> dict[str, Any]:
         raise ParameterError(f"{source}: notes must be the path of a markdown file, got {out['notes']!r}")
     if out["notes"] is not None and source != "spec":
         out["notes"] = str(Path(source).parent / out["notes"])
+    here = Path(source).parent if source != "spec" else Path(".")
+    base["timeline"] = _timeline(data, source, here)
     names = set()
     for i, c in enumerate(conds):
         where = f"{source}: conditions[{i}]"
@@ -146,7 +149,10 @@ def parse_spec(data: Any, source: str = "spec") -> dict[str, Any]:
         own = _common(c, where, required=False)
         cond = {"name": name, "label": str(c.get("label", name)), "axes": dict(axes), "fixed": dict(fixed),
                 "heatmap": hm, "bar": bar, "bar_values": bv,
-                **{k: own.get(k, base[k]) for k in ("duration", "seeds", "scenarios", "energies")}}
+                **{k: own.get(k, base[k]) for k in ("duration", "seeds", "scenarios", "energies")},
+                "timeline": _timeline(c, where, here) or base["timeline"]}
+        if "commands" in cond["scenarios"] and cond["timeline"] is None:
+            raise ParameterError(f"{where}: scenario 'commands' needs a timeline (a TOML file, relative to the spec)")
         unknown = sorted(set(cond["scenarios"]) - set(SCENARIOS))
         if unknown:
             raise ParameterError(f"{where}.scenarios: unknown scenario(s) {unknown}; expected some of {sorted(SCENARIOS)}")
@@ -162,6 +168,21 @@ def parse_spec(data: Any, source: str = "spec") -> dict[str, Any]:
             raise ParameterError(f"{source}: workers must be an integer >= 1, got {w!r}")
         out["workers"] = w
     return out
+
+
+def _timeline(d: Mapping[str, Any], where: str, here: Path) -> str | None:
+    """The ``timeline`` of a spec or condition: a TOML file of commands (the ``commands`` scenario), relative to
+    the spec; its commands are checked now."""
+    if "timeline" not in d:
+        return None
+    tl = d["timeline"]
+    if not isinstance(tl, str) or not tl:
+        raise ParameterError(f"{where}.timeline must be the path of a TOML timeline, got {tl!r}")
+    from sim.scenarios.commands import Timeline
+
+    path = str(here / tl)
+    Timeline.load(path)  # refused before any run (TimelineError names the entry)
+    return path
 
 
 def _common(d: Mapping[str, Any], where: str, required: bool) -> dict[str, Any]:
@@ -221,14 +242,18 @@ def expand(spec: Mapping[str, Any]) -> list[dict[str, Any]]:
     runs = []
     for c in spec["conditions"]:
         names = list(c["axes"])
-        for scen, energy, values in itertools.product(c["scenarios"], c["energies"],
-                                                      itertools.product(*(c["axes"][n] for n in names))):
+        points = [(scen, energy) for scen in c["scenarios"]
+                  for energy in ((None,) if scen == "commands" else c["energies"])]  # a timeline gives the speeds
+        for (scen, energy), values in itertools.product(points, itertools.product(*(c["axes"][n] for n in names))):
             axes = dict(zip(names, values))
             for seed in c["seeds"]:
                 run = {"condition": c["name"], "scenario": scen, "energy": energy, "seed": int(seed),
                        "duration": c["duration"], "axes": axes, "flat": {**c["fixed"], **axes}}
-                text = json.dumps({k: run[k] for k in ("condition", "scenario", "energy", "seed", "duration",
-                                                       "flat")}, sort_keys=True, default=str)
+                keys = ("condition", "scenario", "energy", "seed", "duration", "flat")
+                if scen == "commands":
+                    run["timeline"] = c["timeline"]
+                    keys = (*keys, "timeline")
+                text = json.dumps({k: run[k] for k in keys}, sort_keys=True, default=str)
                 run["id"] = hashlib.sha1(text.encode()).hexdigest()[:16]
                 runs.append(run)
     return runs
@@ -242,9 +267,12 @@ def run_one(run: Mapping[str, Any]) -> dict[str, Any]:
         from sim.runner import Runner
         from sim.scenarios import ScenarioConfig
 
-        cfg = ScenarioConfig(scenario=str(run["scenario"]), energy=float(run["energy"]),
-                             duration=float(run["duration"]), seed=int(run["seed"]),
-                             options=run_options(run.get("flat") or {}))
+        opts = run_options(run.get("flat") or {})
+        if run.get("timeline") is not None:
+            opts["timeline"] = run["timeline"]
+        cfg = ScenarioConfig(scenario=str(run["scenario"]),
+                             energy=float(run["energy"]) if run.get("energy") is not None else None,
+                             duration=float(run["duration"]), seed=int(run["seed"]), options=opts)
         result = None
         try:
             result = Runner(cfg, progress=False, keep_log=False).run()

@@ -67,6 +67,27 @@ def test_toml_spec_expands_with_stable_ids(tmp_path: Path) -> None:
         nest({"push": 1.0, "push.t": 2.0})
 
 
+def test_a_commands_condition_runs_its_timeline_once_per_point(tmp_path: Path) -> None:
+    """A timeline (relative to the spec) gives a ``commands`` run its speeds: no energy axis, the timeline in the
+    run and its id; a trot of the same spec keeps the ids it had without the key."""
+    (tmp_path / "tl.toml").write_text('[[command]]\nt = 0.0\ngait = "trot"\nspeed = 0.8\n')
+    p = tmp_path / "s.toml"
+    p.write_text('duration = 1.0\nseeds = [0]\nscenarios = ["commands", "trot"]\nenergies = [10.0, 12.0]\n'
+                 'timeline = "tl.toml"\n[[conditions]]\nname = "push"\naxes = { "push.t" = [0.5, 0.8] }\n')
+    runs = expand(load_spec(p))
+    cmd = [r for r in runs if r["scenario"] == "commands"]
+    assert len(cmd) == 2 and all(r["energy"] is None and r["timeline"] == str(tmp_path / "tl.toml") for r in cmd)
+    trot = [r for r in runs if r["scenario"] == "trot"]
+    plain = tmp_path / "plain.toml"
+    plain.write_text(p.read_text().replace('"commands", ', "").replace('timeline = "tl.toml"\n', ""))
+    assert [r["id"] for r in trot] == [r["id"] for r in expand(load_spec(plain))]
+    (tmp_path / "bad.toml").write_text('[[command]]\nt = 0.0\ngait = "gallop"\n')
+    with pytest.raises(ParameterError, match="gallop"):
+        load_spec(p.write_text(p.read_text().replace("tl.toml", "bad.toml")) and p)
+    with pytest.raises(ParameterError, match="needs a timeline"):
+        parse_spec({**BASE, "scenarios": ["commands"], "conditions": [{"name": "a"}]})
+
+
 def _core(rows: list[dict]) -> list[dict]:
     """Rows without the wall time, floats to 1e-9 (the controller's QP is not bit-reproducible run to run)."""
     return [{k: (pytest.approx(v, rel=1e-9) if isinstance(v, float) else v) for k, v in r.items()
@@ -182,7 +203,8 @@ def test_the_committed_report_specs_match_their_data() -> None:
              "robustness_sweep_heightfield_seeds.toml": "robustness_heightfield_seeds",
              "robustness_sweep_heightfield_100.toml": "robustness_heightfield_100",
              "robustness_sweep_pronk14_heightfield.toml": "robustness_pronk14_heightfield",
-             "robustness_sweep_pronk14_roughness.toml": "robustness_pronk14_roughness"}
+             "robustness_sweep_pronk14_roughness.toml": "robustness_pronk14_roughness",
+             "robustness_sweep_commands.toml": "robustness_commands"}
     assert {p.name for p in docs.glob("robustness_sweep*.toml")} == set(pairs)  # every committed spec, checked
     for spec_name, out in pairs.items():
         ids = {r["id"] for r in expand(load_spec(docs / spec_name))}
