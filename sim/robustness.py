@@ -256,8 +256,10 @@ def relinked(text: str, source_dir: Path, target_dir: Path) -> str:
 
 def _scope(c: Mapping[str, Any]) -> str:
     """What a condition runs: its scenarios at their energies, a ``commands`` run on its timeline."""
-    energies = ", ".join(_fmt(e) for e in c["energies"])
-    parts = [f"{s} on {c.get('timeline')}" if s == "commands" else f"{s} at {energies} J" for s in c["scenarios"]]
+    gaits = [s for s in c["scenarios"] if s != "commands"]
+    parts = [f"{', '.join(gaits)} at {', '.join(_fmt(e) for e in c['energies'])} J"] if gaits else []
+    if "commands" in c["scenarios"]:
+        parts.append(f"commands on {c.get('timeline')}")
     return "; ".join(parts)
 
 

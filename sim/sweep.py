@@ -250,10 +250,11 @@ def expand(spec: Mapping[str, Any]) -> list[dict[str, Any]]:
                 run = {"condition": c["name"], "scenario": scen, "energy": energy, "seed": int(seed),
                        "duration": c["duration"], "axes": axes, "flat": {**c["fixed"], **axes}}
                 keys = ("condition", "scenario", "energy", "seed", "duration", "flat")
-                if scen == "commands":
+                ident = {k: run[k] for k in keys}
+                if scen == "commands":  # the run is its timeline's contents, wherever the file is read from
                     run["timeline"] = c["timeline"]
-                    keys = (*keys, "timeline")
-                text = json.dumps({k: run[k] for k in keys}, sort_keys=True, default=str)
+                    ident["timeline"] = hashlib.sha1(Path(c["timeline"]).read_bytes()).hexdigest()[:16]
+                text = json.dumps(ident, sort_keys=True, default=str)
                 run["id"] = hashlib.sha1(text.encode()).hexdigest()[:16]
                 runs.append(run)
     return runs

@@ -77,6 +77,11 @@ def test_a_commands_condition_runs_its_timeline_once_per_point(tmp_path: Path) -
     runs = expand(load_spec(p))
     cmd = [r for r in runs if r["scenario"] == "commands"]
     assert len(cmd) == 2 and all(r["energy"] is None and r["timeline"] == str(tmp_path / "tl.toml") for r in cmd)
+    moved = tmp_path / "elsewhere"  # the id is the timeline's contents, not where it is read from
+    moved.mkdir()
+    (moved / "tl.toml").write_text((tmp_path / "tl.toml").read_text())
+    (moved / "s.toml").write_text(p.read_text())
+    assert [r["id"] for r in expand(load_spec(moved / "s.toml")) if r["scenario"] == "commands"] == [r["id"] for r in cmd]
     trot = [r for r in runs if r["scenario"] == "trot"]
     plain = tmp_path / "plain.toml"
     plain.write_text(p.read_text().replace('"commands", ', "").replace('timeline = "tl.toml"\n', ""))
