@@ -259,7 +259,7 @@ def _scope(c: Mapping[str, Any]) -> str:
     gaits = [s for s in c["scenarios"] if s != "commands"]
     parts = [f"{', '.join(gaits)} at {', '.join(_fmt(e) for e in c['energies'])} J"] if gaits else []
     if "commands" in c["scenarios"]:
-        parts.append(f"commands on {c.get('timeline')}")
+        parts.append(f"commands on the timeline `{Path(str(c.get('timeline'))).name}`")
     return "; ".join(parts)
 
 
