@@ -317,7 +317,7 @@ class WholeBodyController:
         self.stance.n_mode_failures = 0
 
     def aim(self, p_atk: Sequence[float]) -> None:
-        """Land the coming touch-down at the attack configuration ``p_atk`` = [α_h, r_h, α_f, r_f] [rad, m] (eq. 15)
+        """Land the coming touch-down at the attack configuration ``p_atk`` = (α_h, r_h, α_f, r_f) in rad and m (eq. 15)
         instead of E^d's plan (until the next change of E^d): a handover to another gait aims the legs at that
         gait's attack configuration in the flight before it (:class:`~wbc_modes.control.command.LocomotionController`).
 
