@@ -383,11 +383,17 @@ class GaitPlanner:
             return self.touchdown(float(e), 1).speed
         return np.array([self.touchdown(float(v), 1).speed for v in e.ravel()]).reshape(e.shape)
 
+    def speed_table(self) -> tuple[Array, Array]:
+        """``(E, v)``: the energies [J] of the manifold's orbits in the gait range and their planned speeds [m/s]
+        (the nodes :meth:`energy_for_speed` inverts between; interpolating them plans nothing new)."""
+        E, plans = self._orbit_table()
+        return np.array(E, dtype=float), np.array([p.speed for p in plans], dtype=float)
+
     def speed_map_range(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """``((E_0, E_1), (v_0, v_1))``: the energies [J] and speeds [m/s] :meth:`energy_for_speed` inverts
         between (the manifold's orbits in the gait range; near E* the speed falls steeply to the flight's end)."""
-        E, plans = self._orbit_table()
-        return (float(E[0]), float(E[-1])), (float(plans[0].speed), float(plans[-1].speed))
+        E, v = self.speed_table()
+        return (float(E[0]), float(E[-1])), (float(v[0]), float(v[-1]))
 
     def energy_for_speed(self, speed: float) -> float:
         """Inverse of :meth:`speed`: the energy E^d [J] whose gait has average speed ``speed`` [m/s].

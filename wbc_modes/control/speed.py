@@ -19,7 +19,9 @@ from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ..errors import ParameterError, PlanningError
+import numpy as np
+
+from ..errors import ParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..planning import GaitPlanner
@@ -104,32 +106,32 @@ class SpeedLoop:
         self._range: tuple[float, float] | None = None  # the gait's energies and speeds, at the first command
         self._speeds = (0.0, 0.0)
         self._slopes = (0.0, 0.0)
+        self._nodes: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
 
     def _ranges(self) -> tuple[float, float]:
         if self._range is None:
+            E, v = self.planner.speed_table()  # the planned orbits' speeds: the map's nodes, planned once
+            order = np.argsort(v)
+            self._nodes = (v[order], E[order])
             lo, hi = self.planner.gait_energy_range
             self._range = (float(lo) + 1e-3, float(hi))  # E* (bisected to 1e-6 J) has no flight: 1 mJ above it
-            self._speeds = (float(self.planner.touchdown(self._range[0]).speed),
-                            float(self.planner.touchdown(self._range[1]).speed))
-            de = min(1.0, 0.25 * (self._range[1] - self._range[0]))  # the map's end slopes over 1 J [J]
-            v_in = (float(self.planner.touchdown(self._range[0] + de).speed),
-                    float(self.planner.touchdown(self._range[1] - de).speed))
-            self._slopes = (de / (v_in[0] - self._speeds[0]), de / (self._speeds[1] - v_in[1]))  # dE/dv [J s/m]
+            self._speeds = (float(v[0]), float(v[-1]))
+            k = max(1, min(len(v) - 1, int(np.searchsorted(E, E[0] + 1.0))))  # the end slopes over ≈ 1 J
+            self._slopes = ((E[k] - E[0]) / (v[k] - v[0]),
+                            (E[-1] - E[-1 - k]) / (v[-1] - v[-1 - k]))  # dE/dv [J s/m]
         return self._range
 
     def _energy(self, speed: float) -> float:
-        """E(v), the planner's inverse map, continued beyond the gait's speed range along its end slopes (a
-        measured speed past an end still tells how far the energy is off; the target itself stays clamped)."""
-        e0, e1 = self._ranges()
-        v0, v1 = self._speeds
+        """E(v), the planner's inverse speed map between its planned orbits (linear, so a tick plans nothing),
+        continued beyond the gait's speed range along its end slopes (a measured speed past an end still tells
+        how far the energy is off; the target itself stays clamped)."""
+        self._ranges()
+        (v0, v1), (vs, Es) = self._speeds, self._nodes
         if speed <= v0:
-            return e0 + (speed - v0) * self._slopes[0]
+            return float(Es[0] + (speed - v0) * self._slopes[0])
         if speed >= v1:
-            return e1 + (speed - v1) * self._slopes[1]
-        try:
-            return self.planner.energy_for_speed(float(speed))
-        except (ParameterError, PlanningError):
-            return e0 if speed < 0.5 * (v0 + v1) else e1
+            return float(Es[-1] + (speed - v1) * self._slopes[1])
+        return float(np.interp(speed, vs, Es))
 
     def command(self, speed: float) -> float:
         """Hold ``speed`` [m/s] from now on; returns the open-loop target energy E(v*) [J] (the loop's start:

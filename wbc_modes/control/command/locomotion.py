@@ -34,6 +34,7 @@ from ..._validate import positive
 from ...errors import CommandError, ParameterError
 from ...gaits import GaitLibrary, gait_defaults, library_for
 from ..controller import GAITS, WholeBodyController
+from ..settings import EnergySchedule
 from ..speed import SpeedLoopSettings
 from .posture import Posture, PostureSettings
 
@@ -105,7 +106,6 @@ def _default_factory(robot: RobotModel, springs: JointSprings | None, gaits: Gai
                      settings: Mapping[str, ControllerSettings], emulate_springs: JointSprings | None
                      ) -> Callable[[str, int, float], WholeBodyController]:
     from ..presets import preset
-    from ..settings import EnergySchedule
 
     ramp = EnergySchedule(gait_defaults(robot).ramp_per_stride)  # the description's ramp (as its scenarios')
 
@@ -246,8 +246,8 @@ class LocomotionController:
         if not v0 <= speed <= v1:
             raise CommandError(f"speed {speed!r} m/s is outside the {g}'s range [{v0:.3f}, {v1:.3f}] m/s "
                                f"(0 stops; no gait of the method runs between 0 and {v0:.3f} m/s)")
-        self.controller(g, int(d))  # built now, not at the transition
         self._goal = self._last_move = Command("move", g, float(speed), int(d), self._t)
+        self._prepare(self._goal)  # the controller built and the energies planned now, not at the transition
         if self._mode == "gait" and self._same_gait(self._goal):
             self._carry_out(self._goal)
         return self._goal
@@ -255,6 +255,7 @@ class LocomotionController:
     def stop(self) -> Command:
         """Come to rest on four feet and stand (from any gait and energy)."""
         self._goal = Command("stand", None, 0.0, self._last_move.direction, self._t)
+        self._prepare(self._goal)
         return self._goal
 
     def stand(self) -> Command:
@@ -343,25 +344,13 @@ class LocomotionController:
         return self.gaits[goal.gait].planner.touchdown(self._new_energy(goal), goal.direction)
 
     def _switch(self, state: RobotState) -> None:
-        """Hand over to the commanded gait in stance, at the tick after the old gait's touch-down: the landed feet
-        on the ground, its other legs in swing.  E^d starts at the state's own energy in the new gait's model
-        (eq. 18 over its first group's feet: the other gait carries the trunk higher or lower, and a mode
-        controller started at another E^d would trade that potential energy for speed, eq. 17's u_in) and ramps
-        to the commanded speed's energy at the gait's touch-downs, where the speed loop takes over.
-        """
+        """Hand over to the commanded gait in stance, at the tick after the old gait's touch-down (its legs aimed at
+        the new gait's attack configuration in the flight before, :meth:`WholeBodyController.aim`): the landed feet
+        on the ground, the new gait's other legs in swing, E^d the commanded speed's energy (planned when the
+        command was given), then the speed loop."""
         goal = self._goal
-        assert goal.gait is not None
-        new = self.controller(goal.gait, goal.direction)
-        e0, e1, _, _ = self._range(goal.gait)
-        q, v = np.asarray(state.q, dtype=np.float64), np.asarray(state.v, dtype=np.float64)
-        feet = new.stance.feet_of(new.groups[0])
-        fp = self.robot.foot_positions(q, feet)
-        nh = len(feet) // 2
-        ends = np.array([fp[:nh].mean(axis=0), fp[nh:].mean(axis=0)])  # hind, front midpoints
-        model = new.reduced
-        e_state = float(model.energy(q[:3], v[:3], ends)) - float(model.params.m * model.params.g) * float(ends[:, 1].mean())
-        quantum = self.settings.speed_loop.quantum  # planned once per quantum (cached)
-        energy = min(max(round(e_state / quantum) * quantum, e0), e1)
+        new = self.controller(goal.gait, goal.direction)  # type: ignore[arg-type]
+        energy = self._new_energy(goal)
         new.set_target(energy, new.settings.energy.ramp_per_stride)
         new.begin_in_stance(energy, state)
         self._active = new
@@ -371,6 +360,27 @@ class LocomotionController:
         self._reached = False
         self._aimed = False
         self._carry_out(goal)
+
+    def _prepare(self, goal: Command) -> None:
+        """Plan (eq. 15) now, outside the ticks, every energy carrying ``goal`` out will visit: the running gait's
+        way down to its stop energy, the start's or the switch's energies, the ramp to the commanded speed's."""
+        r = self._running
+        active = self._active if self._mode == "gait" else None
+        if active is not None and r is not None and not self._same_gait(goal) and not self._flying(goal):
+            assert r.gait is not None
+            ramp = EnergySchedule(self.settings.stop_ramp_factor * active.settings.energy.ramp_per_stride)
+            active.prepare_energies(ramp.path(active.energy_target, self.stop_energy(r.gait)))
+        if goal.kind != "move":
+            return
+        assert goal.gait is not None
+        new = self.controller(goal.gait, goal.direction)
+        q = self.settings.speed_loop.quantum
+        e0, e1, _, _ = self._range(goal.gait)
+        target = min(max(round(self._new_energy(goal) / q) * q, e0), e1)  # the speed loop's first target
+        first = (self._new_energy(goal) if self._flying(goal) else
+                 new.energy_target if self._same_gait(goal) else self._start_energy(goal.gait))
+        new.prepare_energies([first, *new.settings.energy.path(first, target)])
+        self._new_plan(goal)
 
     def _step_gait(self, state: RobotState) -> ControlOutput:
         if self._switch_next:
