@@ -215,3 +215,33 @@ def test_settings_for_unknown_gaits_are_refused(robot, springs):
 def test_posture_needs_the_four_legged_controller(loco):
     with pytest.raises(ParameterError, match="pronk"):
         Posture(loco.controller("trot", 1))
+
+
+def test_a_switch_taken_back_before_its_touchdown_restores_the_gaits_attack(loco):
+    """A pending trot → pronk switch aims the flight at the pronk's attack; a trot command before the touch-down
+    undoes it (the trot lands at its own plan's attack configuration) and clears the switching state."""
+    v0, _ = loco.speed_range("trot")
+    loco.command(speed=v0 + 0.3, gait="trot")
+    ctrl = loco.controller("trot", 1)
+    loco._active, loco._mode, loco._running = ctrl, "gait", loco.current_command  # as after a start's lift-off
+    loco._reached = True
+    loco.command(gait="pronk")
+    assert loco.state == "switching"
+    pronk_atk = np.asarray(loco._new_plan(loco.current_command).p_atk)
+    ctrl.aim(pronk_atk)  # what the take-off before the switch does
+    loco._aimed = True
+    loco.command(gait="trot")
+    assert loco.state == "moving"
+
+    class _Quiet:  # one tick's worth of the gait's step, without a simulator: only the aim matters here
+        def __getattr__(self, name):
+            raise AssertionError(name)
+
+    step = ctrl.step
+    ctrl.step = lambda state: type("Out", (), {"event": ""})()  # type: ignore[method-assign]
+    try:
+        loco._step_gait(_Quiet())  # type: ignore[arg-type]
+    finally:
+        ctrl.step = step  # type: ignore[method-assign]
+    assert np.allclose(ctrl.p_atk, ctrl.plan.p_atk) and not np.allclose(ctrl.p_atk, pronk_atk)
+    assert not loco._aimed

@@ -248,7 +248,8 @@ class LocomotionController:
                                f"(0 stops; no gait of the method runs between 0 and {v0:.3f} m/s)")
         self._goal = self._last_move = Command("move", g, float(speed), int(d), self._t)
         self._prepare(self._goal)  # the controller built and the energies planned now, not at the transition
-        if self._mode == "gait" and self._same_gait(self._goal):
+        if self._mode == "gait" and self._same_gait(self._goal):  # the running gait: a new speed, or a stop undone
+            self._switching = False
             self._carry_out(self._goal)
         return self._goal
 
@@ -393,6 +394,9 @@ class LocomotionController:
         assert gait is not None
         goal = self._goal
         flying = self._flying(goal)
+        if self._aimed and not flying:  # a switch taken back before its touch-down: the gait's own attack again
+            ctrl.aim(ctrl.plan.p_atk)
+            self._aimed = False
         if not self._same_gait(goal) and not flying and not self._winding_down:  # a stop, or a reverse through one
             ctrl.track_speed(None)
             ctrl.set_target(self.stop_energy(gait),
