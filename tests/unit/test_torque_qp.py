@@ -344,3 +344,23 @@ def test_a_misled_warm_start_is_retried_cold_before_falling_back():
     second = qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [2.0, 0.5, 0.0], 5.0, key="k"))
     assert first.ok and second.ok and second.fallback == ""
     assert qp.n_cold_retries == 1 and qp.n_fallbacks == 0 and qp.n_inits == 2
+
+
+def test_a_slow_warm_solve_is_kept_and_the_next_tick_starts_cold():
+    """A warm-started solve that needed more than ``warm_restart_iterations`` (seen after a trot → pronk switch:
+    hundreds per tick for 0.3 s, while the same problem solved cold takes 5) keeps its solution, and its key's
+    solver is created anew for the next tick; fast warm solves keep their solver."""
+
+    class Slow(TorqueQP):
+        def _attempt(self, problem, varying, reduce=None):
+            x, status, iters = super()._attempt(problem, varying, reduce)
+            return x, status, (400 if self.n_solves == 1 else iters)  # the second solve "needed" 400
+
+    M, nle, J, jdv, fk = generic(11)
+    builder = Builder(M_B, fz_min=0.0)
+    qp = Slow(warm_restart_iterations=50)
+    sols = [qp.solve(builder.build(M, nle, J, jdv, fk, ACT, [1.0 + k, 1.0, 0.0], 5.0, key="k")) for k in range(4)]
+    assert all(s.ok and s.fallback == "" for s in sols) and sols[1].iterations == 400
+    assert qp.n_warm_restarts == 1 and qp.n_inits == 2  # one new solver: at the third solve, none after
+    with pytest.raises(ParameterError, match="warm_restart_iterations"):
+        TorqueQP(warm_restart_iterations=0)

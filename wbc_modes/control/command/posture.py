@@ -142,20 +142,16 @@ class PostureWrench:
         self._A_inv = np.linalg.inv(PAPER_GAINS["A"])
         self._m = float(model.params.m)
         self._g = float(model.params.g)
+        self._Mb = np.diag(model.M_b).copy()  # [kg, kg, kg m²]
         #: ``"hold"`` (stand), ``"pump"`` (hop to :attr:`hop_energy`).
         self.mode = "hold"
         self.hop_energy = math.inf  # [J]
         self.x_eq: Array | None = None
         self._feet_key: tuple[float, ...] | None = None
 
-    def energy(self, x_b: Array, xdot_b: Array, feet: Array) -> float:
-        """E_st of eq. (18) over the feet midpoints' height [J]."""
-        z_f = 0.5 * float(feet[0, 1] + feet[1, 1])
-        return float(self.model.energy(x_b, xdot_b, feet)) - self._m * self._g * z_f
-
     def equilibrium(self, feet: Array) -> Array:
         """The springs' static equilibrium over ``feet`` (cached while the feet stay within 1 mm)."""
-        key = tuple(np.round(np.asarray(feet).ravel(), 3))
+        key = tuple(round(c, 3) for c in np.asarray(feet).ravel().tolist())
         if self.x_eq is None or key != self._feet_key:
             self.x_eq = static_equilibrium(self.model, feet, self.x_eq)
             self._feet_key = key
@@ -164,29 +160,34 @@ class PostureWrench:
         return self.x_eq
 
     def __call__(self, x_b: Array, xdot_b: Array, feet: Array, energy_target: float | None = None) -> ModeCommand:
+        """The wrench at one state (the mode controller's call in the stance stage; p and H of eqs. 5–6 once, in
+        floats: ``ReducedModel.leg_terms``)."""
         q = np.asarray(x_b, dtype=np.float64)
         v = np.asarray(xdot_b, dtype=np.float64)
         f = np.asarray(feet, dtype=np.float64)
         x_eq = self.equilibrium(f)
-        M = self.model.M_b
-        u_st = -M @ (self.K * (q - x_eq) + self.D * v)
+        u_st = -self._Mb * (self.K * (q - x_eq) + self.D * v)  # M_b is diagonal
         u_in = np.zeros(3)
-        energy = self.energy(q, v, f)
+        pl, Hl = self.model.leg_terms(float(q[0]), float(q[1]), float(q[2]),
+                                      (float(f[0, 0]), float(f[0, 1]), float(f[1, 0]), float(f[1, 1])))
+        k = self.model.params
+        vx, vz, vp = v.tolist()
+        energy = (0.5 * (self._m * (vx * vx + vz * vz) + k.I_b * vp * vp)  # eq. (18) over the feet's height
+                  + self._m * self._g * (float(q[1]) - 0.5 * float(f[0, 1] + f[1, 1]))
+                  + 0.5 * k.k_alpha * (pl[0] ** 2 + pl[2] ** 2) + 0.5 * k.k_r * ((pl[1] - k.r0) ** 2 + (pl[3] - k.r0) ** 2))
         if self.mode == "pump":
-            s = self.settings
             u_st[1] = 0.0  # the height is the spring-mass's: pumped, not held
             if energy < self.hop_energy:
-                zd = float(v[1])
-                sign = math.copysign(1.0, zd) if abs(zd) >= s.pump_speed_min else -1.0
+                s = self.settings
+                sign = math.copysign(1.0, vz) if abs(vz) >= s.pump_speed_min else -1.0
                 u_in[1] = self._m * s.pump_acceleration * self._g * sign
         w = u_st + u_in
-        p = self.model.h(q, f)
-        H = self.model.H(q, f)
-        J = self.model.J_xp(p)
-        u_p = weighted_distribution(H, J, w, A_inv=self._A_inv)
+        p = np.array(pl)
+        H = np.array(Hl).reshape(4, 3)
+        u_p = weighted_distribution(H, self.model.J_xp(p), w, A_inv=self._A_inv)  # the QP's fallback (eq. 16)
         return ModeCommand(u_p=u_p, wrench=w, u_st=u_st, u_in=u_in, energy=energy,
                            energy_target=self.hop_energy if self.mode == "pump" else energy,
-                           X=x_eq, Xdot=np.zeros(3), xi=float(q[0] - x_eq[0]), xi_dot=float(v[0]),
+                           X=x_eq, Xdot=np.zeros(3), xi=float(q[0] - x_eq[0]), xi_dot=vx,
                            grf_u=np.zeros(4), p=p, H=None)
 
 

@@ -53,6 +53,10 @@ class QPSettings:
         residual_tol: Accept a solution only if its dynamics residual ≤ this [N, N m] (> 0).
         ineq_tol: ... and its inequality violation ≤ this [N, N m] (> 0).
         max_iter: ProxQP iteration limit (≥ 1).
+        warm_restart_iterations: A warm-started solve that needed more iterations than this (≥ 1) is kept, and
+            its contact set's solver starts cold at the next tick: ProxQP warm-started from a distant previous
+            solution can carry proximal parameters that make every following warm solve slow, while a cold
+            solve of the same problem takes a handful (:class:`~wbc_modes.control.qp.solver.TorqueQP`).
         save_dir: Directory for failing problems (``None``: do not save).
         max_saved: Save at most this many failing problems per solver (≥ 0).
         reduce: Solve the QP with its equalities eliminated (:mod:`~wbc_modes.control.qp.reduce`, the n_a
@@ -73,6 +77,7 @@ class QPSettings:
     residual_tol: float = 1e-6
     ineq_tol: float = 1e-6
     max_iter: int = 1000
+    warm_restart_iterations: int = 50
     save_dir: str | Path | None = None
     max_saved: int = 20
     reduce: bool = False
@@ -91,7 +96,7 @@ class QPSettings:
             raise ParameterError(f"QPSettings.weights must be a TorqueQPWeights, got {self.weights!r}")
         for name in ("eps_abs", "residual_tol", "ineq_tol"):
             positive(getattr(self, name), f"QPSettings.{name}")
-        for name, lo in (("max_iter", 1), ("max_saved", 0)):
+        for name, lo in (("max_iter", 1), ("warm_restart_iterations", 1), ("max_saved", 0)):
             v = getattr(self, name)
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
                 raise ParameterError(f"QPSettings.{name} must be an integer >= {lo}, got {v!r}")

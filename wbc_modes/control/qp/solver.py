@@ -88,6 +88,10 @@ class TorqueQP:
             (inertias from 3e-4 to 4 kg) the equilibrated problem took ~1000× more iterations.
         reduce: Eliminate the equalities and solve the reduced QP (module docstring); problems without
             equalities, or whose equalities are rank-deficient at a tick, are solved in full.
+        warm_restart_iterations: A warm-started solve that needed more iterations than this is kept and its
+            key's solver starts cold at the next tick (:attr:`n_warm_restarts` counts them): a warm start from a
+            distant previous solution can leave ProxQP's proximal parameters where every following warm solve
+            takes hundreds of iterations, while the same problem solved cold takes a handful.
     """
 
     def __init__(
@@ -100,6 +104,7 @@ class TorqueQP:
         max_saved: int = 20,
         preconditioner: bool = False,
         reduce: bool = False,
+        warm_restart_iterations: int = 50,
     ) -> None:
         from .backend import load  # local: importing the package should not require the solver
 
@@ -107,8 +112,9 @@ class TorqueQP:
 
         for name, v in (("eps_abs", eps_abs), ("residual_tol", residual_tol), ("ineq_tol", ineq_tol)):
             positive(v, f"TorqueQP.{name}")
-        if int(max_iter) < 1:
-            raise ParameterError(f"TorqueQP.max_iter must be >= 1, got {max_iter!r}")
+        for name, v in (("max_iter", max_iter), ("warm_restart_iterations", warm_restart_iterations)):
+            if isinstance(v, bool) or int(v) < 1:
+                raise ParameterError(f"TorqueQP.{name} must be an integer >= 1, got {v!r}")
         self._proxsuite = proxsuite
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
@@ -118,6 +124,7 @@ class TorqueQP:
         self.max_saved = int(max_saved)
         self.preconditioner = bool(preconditioner)
         self.reduce = bool(reduce)
+        self.warm_restart_iterations = int(warm_restart_iterations)
         self._qps: dict[Hashable, tuple[Any, tuple[int, int, int], Array]] = {}  # solver, dims, [l, u] it holds
         self._reduced: dict[Hashable, tuple[Any, EqualityElimination]] = {}  # reduced solver, its workspace
         self._last_tau: dict[Hashable, Array] = {}
@@ -127,6 +134,7 @@ class TorqueQP:
         self.n_solves = 0
         self.n_fallbacks = 0
         self.n_cold_retries = 0  # failed warm solves solved again from a fresh solver
+        self.n_warm_restarts = 0  # slow warm solves after which the key's solver started cold
         self.n_other_form = 0  # failed solves solved in the other form (reduced for full, full for reduced)
         self.n_inits = 0
         self.n_saved = 0
@@ -298,6 +306,9 @@ class TorqueQP:
         dt = time.perf_counter() - t0
         self.n_solves += 1
         if ok and x is not None:
+            if warm and iters > self.warm_restart_iterations:  # a slow warm start: the next tick starts cold
+                self._forget(key)
+                self.n_warm_restarts += 1
             qdd, lam, tau = problem.split(x)
             tau = tau.copy()
             self._last_tau[key] = tau

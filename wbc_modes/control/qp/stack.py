@@ -316,7 +316,7 @@ def default_stack(M_b: ArrayLike, settings: QPSettings | None = None, *, base_id
     if solver is None:
         solver = functools.partial(TorqueQP, eps_abs=s.eps_abs, max_iter=s.max_iter, residual_tol=s.residual_tol,
                                    ineq_tol=s.ineq_tol, save_dir=s.save_dir, max_saved=s.max_saved,
-                                   reduce=s.reduce)
+                                   reduce=s.reduce, warm_restart_iterations=s.warm_restart_iterations)
     return QPStack([
         TrunkWrenchTask(M_b, base_idx, w.task, passive_axes=s.passive_axes),
         AccelerationRegularizationTask(w.qdd),
