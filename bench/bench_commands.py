@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from results_io import update_results
+from results_io import timed_run, update_results
 
 TIMELINE = ROOT / "docs" / "timelines" / "short.toml"
 
@@ -45,13 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     from sim.scenarios import make_scenario
     from sim.scenarios.commands import STAGES, commands_config
 
-    t_setup = time.perf_counter()
-    sc = make_scenario(commands_config(args.timeline, options={"qp_save_dir": None}))
-    setup = time.perf_counter() - t_setup
-    t0 = time.perf_counter()
-    while sc.step():
-        pass
-    wall = time.perf_counter() - t0
+    sc, setup, wall = timed_run(lambda: make_scenario(commands_config(args.timeline, options={"qp_save_dir": None})))
     n = sc.ticks
     tick = sc.log["tick_time"][:n]
     phys = sc.log["physics_time"][:n]

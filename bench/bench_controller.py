@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +22,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from results_io import update_results
+from results_io import timed_run, update_results
 
 #: Stages of a stance tick, in pipeline order (``other`` = the tick's remainder: step's own glue).
 STAGES = ("sense", "phase", "swing", "robot_terms", "mode_controller", "stance_other", "qp_build", "qp_solve",
@@ -69,13 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-write", action="store_true", help="print only, do not update bench/results.json")
     args = ap.parse_args(argv)
 
-    t_setup = time.perf_counter()
-    sc = _scenario(args.duration, args.energy)
-    setup = time.perf_counter() - t_setup
-    t0 = time.perf_counter()
-    while sc.step():
-        pass
-    wall = time.perf_counter() - t0
+    sc, setup, wall = timed_run(lambda: _scenario(args.duration, args.energy))
     n = sc.ticks
     tick = sc.log_tick_time[:n]
     stance = sc.log_stance[:n] > 0

@@ -6,6 +6,7 @@ import json
 import os
 import platform
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,17 @@ def machine() -> dict[str, Any]:
         "cpus": os.cpu_count(),
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
+
+
+def timed_run(make: Callable[[], Any]) -> tuple[Any, float, float]:
+    """``(scenario, setup [s], wall time of its run [s])``: ``make()`` built, then stepped to its end."""
+    t_setup = time.perf_counter()
+    sc = make()
+    setup = time.perf_counter() - t_setup
+    t0 = time.perf_counter()
+    while sc.step():
+        pass
+    return sc, setup, time.perf_counter() - t0
 
 
 def update_results(section: str, data: dict[str, Any], path: Path = RESULTS) -> Path:

@@ -60,13 +60,13 @@ from typing import Any, ClassVar, Literal, NamedTuple
 import numpy as np
 import tomllib
 
-from wbc_modes.errors import NumericalError, ParameterError, QPError, SimulationError
+from wbc_modes.errors import ParameterError
 from wbc_modes.overrides import unknown_key
 
 from ..metrics import TickLog
 from .base import ChannelSpec, Frame, Scenario, ScenarioConfig
 from .options import RobotOptions
-from .robot import PLANNER_MU, RobotScenario, tick_columns
+from .robot import PLANNER_MU, RobotScenario, tick_columns, tick_row
 
 __all__ = [
     "ACHIEVED_WINDOW",
@@ -457,70 +457,36 @@ class CommandsScenario(RobotScenario):
             self._next += 1
 
     def step(self) -> bool:
-        if self._fell or self._k >= self.n_total:
-            return False
-        st = self.world.read()
-        reason = self._fall_check(st)
-        if reason:
-            self._fell, self._fall_reason = True, reason
+        st = self._read()
+        if st is None:
             return False
         self._issue(float(st.t))
         serving = self.loco.active or self._posture_ctrl  # the controller whose output this tick is
-        plant = self.plant
-        try:
-            out = self.loco.step(plant.sense(st) if plant.active else st)
-        except (QPError, NumericalError) as exc:  # ends the run like a fall, with its reason
-            self._fell, self._fall_reason = True, f"controller failed: {type(exc).__name__}: {exc}"
+        out = self._control(st, self.loco.step)
+        if out is None:
             return False
-        t_apply = time.perf_counter()
-        try:
-            if plant.active:
-                plant.before_step(self.world, st.t, self._touchdown)
-                self.world.apply(plant.actuate(out.tau))
-            else:
-                self.world.apply(out.tau)
-        except SimulationError as exc:
-            self._fell, self._fall_reason = True, f"simulation failed: {exc}"
+        physics_time = self._actuate(st, out)
+        if physics_time is None:
             return False
-        physics_time = time.perf_counter() - t_apply
         self._touchdown = out.event == "touchdown"
         self._log_tick(st, out, physics_time, serving)
         if out.event:
             self.events.append((st.t, out.event, tuple(out.stance_legs) if out.event == "touchdown" else ()))
             if out.event == "touchdown":
                 self.n_touchdowns += 1
-        self._last_out = out
-        self._last_q = st.q.copy()
-        self._k += 1
-        self._t = self.world.t
-        self._wall = time.perf_counter() - self._wall0
-        return self._k < self.n_total
+        return self._advance(st, out)
 
     def _log_tick(self, st: Any, out: Any, physics_time: float, serving: Any = None) -> None:  # type: ignore[override]
         """This tick's row of :attr:`log` (``serving``: the whole-body controller whose output ``out`` is)."""
-        legs = self.desc.leg_names
-        n_legs = len(legs)
-        feet = np.zeros(n_legs, dtype=bool)
-        joints = np.zeros(2 * n_legs, dtype=bool)
         group = 0
         if out.stance_legs:
             groups = serving.groups if serving is not None else ()
             sg = tuple(out.stance_group)
             group = 1 + groups.index(sg) if sg in groups else 1
-            for leg in out.stance_legs:
-                i = legs.index(leg)
-                feet[i] = True
-                joints[2 * i:2 * i + 2] = True
-        pw = out.tau_motor * st.v[3:]
         loco = self.loco
         gait = loco.gait
         k = self.log.append(
-            t=st.t, q=st.q, xdot_b=st.v[:3], E=out.energy, E_d=out.energy_target, stance=group,
-            stance_joints=joints, stance_feet=feet, tau_motor=out.tau_motor, tau_stance=out.tau_stance,
-            tau_spring=out.tau_spring, tau_friction=out.tau_friction, foot_forces=out.foot_forces, grf_qp=out.grf_qp,
-            wrench=out.wrench, u_p=out.u_p, f_k=out.f_k, qp_ok=out.qp_ok, qp_solve_time=out.qp_solve_time,
-            tick_time=out.tick_time, physics_time=physics_time, power=float(pw.sum()),
-            abs_power=float(np.abs(pw).sum()), abs_power_stance=float(np.abs(pw[joints]).sum()), joint_power=pw,
+            **tick_row(st, out, physics_time, group, list(self.desc.leg_names).index),
             state=self._states.index(loco.state), stage=STAGES.index(loco.stage),
             gait=_GAIT_CODES.index(gait) if gait in _GAIT_CODES else 0, segment=self._segment,
             cmd_velocity=self._cmd_v,

@@ -46,6 +46,7 @@ __all__ = [
     "TrotScenario",
     "build_controller",
     "tick_columns",
+    "tick_row",
 ]
 
 SCENE_EVERY = 10  # 3-D scene every 10th frame (100 Hz at 1 kHz)
@@ -85,6 +86,28 @@ def build_controller(robot: Any, springs: Any, gait: str, energy: float, directi
     settings = with_overrides(presets.preset(gait, preset, robot), dict(overrides or {}))
     return WholeBodyController(robot, springs, settings, library_for(robot, PLANNER_MU), energy=energy,
                                direction=direction, emulate_springs=emulate_springs)
+
+
+def tick_row(st: Any, out: Any, physics_time: float, group: int, leg_index: Any) -> dict[str, Any]:
+    """One tick's columns of the per-tick log (:func:`tick_columns`): the state ``st``, the controller's output
+    ``out``, the physics step's wall time [s], the stance group's number ``group`` (0: none) and ``leg_index(leg)``,
+    the legs' order in the joint vector."""
+    n_legs = len(out.foot_forces)
+    feet = np.zeros(n_legs, dtype=bool)
+    joints = np.zeros(2 * n_legs, dtype=bool)
+    for leg in out.stance_legs:
+        i = leg_index(leg)
+        feet[i] = True
+        joints[2 * i:2 * i + 2] = True
+    pw = out.tau_motor * st.v[3:]
+    return dict(
+        t=st.t, q=st.q, xdot_b=st.v[:3], E=out.energy, E_d=out.energy_target, stance=group,
+        stance_joints=joints, stance_feet=feet, tau_motor=out.tau_motor, tau_stance=out.tau_stance,
+        tau_spring=out.tau_spring, tau_friction=out.tau_friction, foot_forces=out.foot_forces, grf_qp=out.grf_qp,
+        wrench=out.wrench, u_p=out.u_p, f_k=out.f_k, qp_ok=out.qp_ok, qp_solve_time=out.qp_solve_time,
+        tick_time=out.tick_time, physics_time=physics_time, power=float(pw.sum()),
+        abs_power=float(np.abs(pw).sum()), abs_power_stance=float(np.abs(pw[joints]).sum()), joint_power=pw,
+    )
 
 
 class RobotScenario(Scenario):
@@ -332,37 +355,22 @@ class RobotScenario(Scenario):
     def step(self) -> bool:
         if self.baseline is not None:  # the robot without springs, in lockstep
             self.baseline.step()
-        if self._fell or self._k >= self.n_total:
-            return False
-        st = self.world.read()
-        reason = self._fall_check(st)
-        if reason:
-            self._fell, self._fall_reason = True, reason
+        st = self._read()
+        if st is None:
             return False
         if self.energy_switch is not None and not self._switched and st.t >= float(self.energy_switch[0]):
             self.ctrl.set_target(float(self.energy_switch[1]))  # the speed change: a new target, once
             self._switched = True
-        plant = self.plant
-        try:
-            out = self.ctrl.step(plant.sense(st) if plant.active else st)
-        except (QPError, NumericalError) as exc:  # ends the run like a fall, with its reason
-            self._fell, self._fall_reason = True, f"controller failed: {type(exc).__name__}: {exc}"
+        out = self._control(st, self.ctrl.step)
+        if out is None:
             return False
         if self._stride_speed is not None and self.baseline_speed_match and out.event == "touchdown":
             v = self._stride_speed.touchdown(st.t, float(st.q[0]))
             if v is not None and v > 0 and self.baseline is not None:  # the rigid robot at the elastic one's speed
                 self.baseline.ctrl.track_speed(v, follow=True)
-        t_apply = time.perf_counter()
-        try:
-            if plant.active:
-                plant.before_step(self.world, st.t, self._touchdown)
-                self.world.apply(plant.actuate(out.tau))
-            else:
-                self.world.apply(out.tau)
-        except SimulationError as exc:
-            self._fell, self._fall_reason = True, f"simulation failed: {exc}"
+        physics_time = self._actuate(st, out)
+        if physics_time is None:
             return False
-        physics_time = time.perf_counter() - t_apply
         self._touchdown = out.event == "touchdown"
         self._log_tick(st, out, physics_time)
         if out.event:
@@ -375,6 +383,11 @@ class RobotScenario(Scenario):
                 x_to = self.robot.foot_positions(st.q, self._td_legs)[:, 0]
                 self.slips.append((st.t, float(np.max(np.abs(x_to - self._td_feet)))))
                 self._td_feet = None
+        return self._advance(st, out)
+
+    def _advance(self, st: Any, out: Any) -> bool:
+        """The tick's end: its output and state kept for the frame, the clocks moved on; ``True`` while the run
+        has ticks left."""
         self._last_out = out
         self._last_q = st.q.copy()
         self._k += 1
@@ -382,27 +395,47 @@ class RobotScenario(Scenario):
         self._wall = time.perf_counter() - self._wall0
         return self._k < self.n_total
 
+    def _read(self) -> Any:
+        """This tick's state from the world, or ``None`` at the run's end or after a fall (its reason recorded)."""
+        if self._fell or self._k >= self.n_total:
+            return None
+        st = self.world.read()
+        reason = self._fall_check(st)
+        if reason:
+            self._fell, self._fall_reason = True, reason
+            return None
+        return st
+
+    def _control(self, st: Any, step: Any) -> Any:
+        """``step(state)`` (a controller's tick) on the state the plant senses; a controller failure (QP or
+        numerical error) ends the run like a fall, with its reason (``None``)."""
+        plant = self.plant
+        try:
+            return step(plant.sense(st) if plant.active else st)
+        except (QPError, NumericalError) as exc:
+            self._fell, self._fall_reason = True, f"controller failed: {type(exc).__name__}: {exc}"
+            return None
+
+    def _actuate(self, st: Any, out: Any) -> float | None:
+        """``out.tau`` through the plant (its disturbances, actuation) into one physics step; the step's wall time
+        [s], or ``None`` after a simulation failure (the run ends like a fall, with its reason)."""
+        plant = self.plant
+        t_apply = time.perf_counter()
+        try:
+            if plant.active:
+                plant.before_step(self.world, st.t, self._touchdown)
+                self.world.apply(plant.actuate(out.tau))
+            else:
+                self.world.apply(out.tau)
+        except SimulationError as exc:
+            self._fell, self._fall_reason = True, f"simulation failed: {exc}"
+            return None
+        return time.perf_counter() - t_apply
+
     def _log_tick(self, st: Any, out: Any, physics_time: float) -> None:
         """Append this tick's row to :attr:`log` (state ``st``, controller output ``out``, physics wall time [s])."""
-        n_legs = len(self.desc.leg_names)
-        feet = np.zeros(n_legs, dtype=bool)
-        joints = np.zeros(2 * n_legs, dtype=bool)
-        group = 0
-        if out.stance_legs:
-            group = 1 + self.ctrl.groups.index(tuple(out.stance_group))
-            for leg in out.stance_legs:
-                i = self.ctrl.leg_index(leg)
-                feet[i] = True
-                joints[2 * i:2 * i + 2] = True
-        pw = out.tau_motor * st.v[3:]
-        self.log.append(
-            t=st.t, q=st.q, xdot_b=st.v[:3], E=out.energy, E_d=out.energy_target, stance=group,
-            stance_joints=joints, stance_feet=feet, tau_motor=out.tau_motor, tau_stance=out.tau_stance,
-            tau_spring=out.tau_spring, tau_friction=out.tau_friction, foot_forces=out.foot_forces, grf_qp=out.grf_qp,
-            wrench=out.wrench, u_p=out.u_p, f_k=out.f_k, qp_ok=out.qp_ok, qp_solve_time=out.qp_solve_time,
-            tick_time=out.tick_time, physics_time=physics_time, power=float(pw.sum()),
-            abs_power=float(np.abs(pw).sum()), abs_power_stance=float(np.abs(pw[joints]).sum()), joint_power=pw,
-        )
+        group = 1 + self.ctrl.groups.index(tuple(out.stance_group)) if out.stance_legs else 0
+        self.log.append(**tick_row(st, out, physics_time, group, self.ctrl.leg_index))
 
     def frame(self) -> Frame:
         out = self._last_out
