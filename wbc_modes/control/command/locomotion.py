@@ -125,7 +125,8 @@ class LocomotionController:
         springs: Its joint springs (``None``: none; pass ``emulate_springs`` for the rigid baseline).
         settings: Controller settings per gait (default: each gait's preset made for the robot, with the
             description's ramp per stride).
-        gaits: The gait library (default: :func:`~wbc_modes.gaits.library_for` the robot at μ = 0.8).
+        gaits: The gait library (default: :func:`~wbc_modes.gaits.library_for` the robot at the QP cone's μ of the
+            settings, the presets' 0.8).
         command_settings: How commands are carried out.
         emulate_springs: The rigid baseline's emulated springs (:class:`WholeBodyController`).
         factory: ``factory(gait, direction, energy)`` builds a gait's controller (default: the settings above);
@@ -154,7 +155,12 @@ class LocomotionController:
             raise ParameterError(f"settings for unknown gaits {unknown}; expected keys among {list(GAITS)}")
         self.robot = robot
         self.settings = cs
-        self.gaits = gaits if gaits is not None else library_for(robot, 0.8)
+        if gaits is None:  # planned at the QP cone's μ, as WholeBodyController's default library
+            from ..presets import preset
+
+            mu = (settings.get("trot") or settings.get("pronk") or preset("trot", "default", robot)).qp.mu
+            gaits = library_for(robot, mu)
+        self.gaits = gaits
         self.defaults = gait_defaults(robot)
         self.start_height = float(cs.start_height if cs.start_height is not None else self.defaults.start_height)
         self._make = factory if factory is not None else _default_factory(robot, springs, self.gaits, settings,
