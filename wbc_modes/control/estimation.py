@@ -10,8 +10,8 @@ One measurement is taken earlier, on purpose: the spring estimator's regression 
 :mod:`~wbc_modes.control.spring_adapt`: M(q_{k−1}) (v_k − v_{k−1}) / Δt + h_{k−1} = τ_{k−1} + Jᵀ f) needs tick k's
 velocity and foot forces, and the springs' torques of tick k are evaluated with the estimate that row gives.  It
 is the sensing stage's (``SpringEstimator.update``), not a write into another object: completing the row at the
-end of tick k instead uses that estimate one tick later, which moved the 2 s trot of the behaviour fixtures by
-2.3 mm (measured), so it stays where its input is.
+end of tick k instead uses that estimate one tick later and changes the runs (docs/guides/results.md,
+"Measurements behind the docstrings"), so it stays where its input is.
 """
 
 from __future__ import annotations

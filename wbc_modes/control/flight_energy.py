@@ -3,8 +3,8 @@
 In stance the mode controller measures ``E = ½ ẋ_bᵀ M_b ẋ_b + m g z + U_k(h(x_b))`` from the trunk (eq. 18).  In
 flight the reduced model's legs are massless and held at the attack configuration, so its energy is
 ``E_trunk = ½ ẋ_bᵀ M_b ẋ_b + m g z + U_k(p_atk)``: with the real robot's legs swinging, the trunk moves against the
-robot's centre of mass and ``E_trunk`` swings with them (measured on the 19 J pronk: 17.2–19.3 J within each
-flight, E^d = 19 J) although no force but gravity acts.
+robot's centre of mass and ``E_trunk`` swings with them although no force but gravity acts (by about a tenth of
+E^d on the fast pronk: docs/guides/results.md, "Measurements behind the docstrings").
 
 ``"com"`` (the default) carries the take-off value along the centre of mass instead: on the first flight tick
 ``E = E_trunk``; after it ``E = E_trunk(t_0) + ½ m (|v_c|² − |v_c(t_0)|²) + m g (z_c − z_c(t_0))`` with

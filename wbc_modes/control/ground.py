@@ -10,10 +10,9 @@ z = 0 by the ground the stance feet measured (the controller's own kinematics, n
 * ``"height"`` — the mean height of the last stance's feet;
 * ``"plane"`` — the least-squares line ``z_g(x) = z_0 + s (x − x_0)`` through the footholds of the last two
   stances (a trot: four feet on two diagonals; a pronk: eight), so a slope is followed ahead of the feet
-  (the footholds must spread at least :data:`MIN_BASE` along x, else the height only).  Measured (5 s runs,
-  the reduced robustness grid): the line through one stance's two feet alone follows the slopes as well but
-  turns a rough ground's bumps into slopes (±5 mm over 0.4 m: ±1.4°) and lost runs on a height field that
-  the flat ground survived (trot 10 J at 5 mm RMS, trot 14 J at 2 mm).
+  (the footholds must spread at least :data:`MIN_BASE` along x, else the height only).  Two stances, not one:
+  the line through one stance's two feet follows a slope as well but turns a rough ground's bumps into slopes
+  (docs/guides/results.md, "Measurements behind the docstrings").
 
 The estimate is updated on every stance tick (the stance feet do not move) and kept through the flight.
 

@@ -9,10 +9,9 @@ random states and the integration against the vectorised numpy loop it replaced,
 finite differences.
 
 :func:`double_support_rhs` is the same right-hand side for scipy's adaptive ``solve_ivp`` (the planner's dense
-re-integration of an orbit, eq. 15).  Measured (one run each, same machine and load): ``wbc-modes design
---robot elastic_quadruped --speeds 0.5 1.1`` from an empty manifold cache took 169 s with the numpy loop
-(≈ 70 % of it in ``integrate``: Python overhead on (B, 3, m)-arrays, 12 stages per step), 64 s with this
-kernel and 19 s with the planner's right-hand side compiled too; the same design to every digit.
+re-integration of an orbit, eq. 15).  Both are compiled because the numpy loop's time is Python overhead on
+(B, 3, m)-arrays, 12 stages per step, not arithmetic (the design search's times with each:
+docs/guides/results.md, "Measurements behind the docstrings"); the results are the same to every digit.
 """
 
 from __future__ import annotations

@@ -113,8 +113,8 @@ class FlightController:
         l2: Shank length [m].
         direction: Direction of travel (+1 towards +x): the retraction angle of q_fix is set for walking
             towards +x and mirrored (β_fix → −β_fix) for −1 in the retraction targets (the start pose keeps
-            q_fix), so that a lifted leg retracts the same way relative to its motion (measured: the backward trot at 14 J with the ground-following lengths pitched over
-            at ≈ 0.9 s with q_fix's angles, ran at −1.35 m/s, max |φ| 0.98° with them mirrored).
+            q_fix), so that a lifted leg retracts the same way relative to its motion (with q_fix's angles a
+            backward trot pitches over: docs/guides/results.md, "Measurements behind the docstrings").
     """
 
     def __init__(

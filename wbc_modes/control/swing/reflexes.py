@@ -335,9 +335,8 @@ class LateSearch:
     From the tick an end becomes late (:func:`~wbc_modes.control.swing.sensing.late_ends`) its length grows from
     the planned (fitted) one at the search rate up to the longest, on the ticks it is late.  The searched length
     is kept until the search ends (a complete touch-down or a take-off): a foot that found the ground and is
-    loaded on one tick and not on the next must not snap back to the planned length (measured: the 10 J pronk on
-    a 1 cm step up, its hind feet on the lower level, restarted the search on every loaded tick and chattered at
-    2-9 N, below δ_z on two ticks of three, until the trunk came down on them).
+    loaded on one tick and not on the next must not snap back to the planned length, or it chatters below δ_z
+    until the trunk comes down on it (docs/guides/results.md, "Measurements behind the docstrings").
     """
 
     name = LateSearchSettings.name
