@@ -13,9 +13,9 @@ spring fit uses (legs in the air and unloaded, or in stance and loaded), among d
 
     S_d ← λ S_d + Σ_rows r_k(d)²,     d̂ = argmin_d S_d,     λ = 1 − Δt / T                                   (2)
 
-and it is *confident* once the runner-up's S is larger by a factor (``contrast``): on the paper's robot with
-2 ms of latency the residual's RMS is 7.5 / 4.2 / 1.0 / 4.1 N m at d = 0…3 within the first 0.1 s, before the
-first landing; without latency 0.000 / 0.011 / 0.021 N m at d = 0 / 1 / 2.
+and it is *confident* once the runner-up's S is larger by a factor (``contrast``): the true delay's residual
+stands out within the first 0.1 s, before the first landing (docs/guides/results.md, "Measurements behind the
+docstrings").
 
 No back-flow: it reads the sensed state (through the spring estimator's residual) and the controller's own
 previous commands.

@@ -21,8 +21,8 @@ stance begins on the loaded feet (:attr:`PhaseEstimator.contacts`; the event's r
 its ``trigger_legs`` the landed legs); a late leg whose foot then stays loaded for the touch-down dwell joins
 (:attr:`PhaseEstimator.joined`).  Within the take-off block a foot that bounces off (below ``bounce_fraction``
 δ_z for the take-off dwell: in the air, not at the QP's minimum force) while another stays loaded is late
-again (:attr:`PhaseEstimator.left`): held as a contact the QP swings it (the 14 J trot on the 5 mm field,
-seed 7: 58° in 30 ms, then stretched past r_atk it ended the stance while the trunk sank).  The take-off rules
+again (:attr:`PhaseEstimator.left`): held as a contact the QP swings it, and stretched past r_atk it ends the
+stance while the trunk sinks (docs/guides/results.md, "Measurements behind the docstrings").  The take-off rules
 look at the legs on the ground only.
 """
 

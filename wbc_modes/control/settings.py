@@ -252,9 +252,9 @@ class ControllerSettings:
         delay_min_samples: Ticks the estimate reads before it can be confident (>= 1; 10 ms at 1 kHz, well before
             the first landing from rest).
         spring_adaptation_parameters: Which of ``"k_alpha"``, ``"k_r"``, ``"r0"`` are estimated (default all
-            three; k_r's column is nearly parallel to k_r r0's while the legs have similar lengths: without the
-            matching, under 2 ms of actuation delay, the three-parameter fit drifted to k_r × 1.07–1.5 and dropped
-            the 14 J trot, with it the trot holds 2 ms and k_r × 0.9, which the fit of k_α and r0 alone dropped).
+            three; k_r's column is nearly parallel to k_r r0's while the legs have similar lengths, so the
+            three-parameter fit needs the spring matching under actuation delay: docs/guides/results.md,
+            "Measurements behind the docstrings").
         spring_matching: With the estimate on, the stance motors also make up the difference between the
             model's and the estimated springs' trunk wrench, so that the trunk moves on the planned mode.
         swing_path: The swing legs fly a path planned per energy with the springs

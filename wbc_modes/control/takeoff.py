@@ -15,11 +15,10 @@ the ground.
 preset): the swing legs are planned to land at the trunk height z_TD of the plan's touch-down (eq. 15), and a
 stance that ends with the trunk's ballistic apex ``z + max(ż, 0)² / 2g`` below z_TD (minus the margin) starts a flight that
 never gets there — the landing legs, still extending, do not reach the ground while the trunk falls below z_TD
-onto its knees.  On the 5 mm height field that is how the 14 J trot fell: 11 of its 12 knee falls in 20 seeds
-were a knee touching down 28–90 ms after a take-off, the hips at 116–133 mm (z_TD = 166 mm), the landing legs
-still 3–5 cm short of r_atk.  With the margin set the stretch rule waits for a stretched leg's foot to unload,
+onto its knees (how the 14 J trot fell on the 5 mm height field: docs/guides/results.md, "Measurements behind
+the docstrings").  With the margin set the stretch rule waits for a stretched leg's foot to unload,
 and the per-foot force rule needs every foot of the group unloaded (the robot is airborne then anyway).  On
-level ground the apex clears z_TD by ż_TO² / 2g (1.1 cm at 14 J) and the rules fire as before.  Alone it
+level ground the apex clears z_TD by ż_TO² / 2g and the rules fire as before.  Alone it
 drops the 14 J trot on a 2 cm step up (a landing whose second foot never loads); the trot preset pairs it with
 single support (:mod:`wbc_modes.control.phase`; docs/robustness_notes.md).
 """
