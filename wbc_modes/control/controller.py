@@ -228,6 +228,11 @@ class WholeBodyController:
         return self._target
 
     @property
+    def joint_signs(self) -> Array:
+        """The joint signs (8,) between the robot's joint angles and the swing kinematics' (q_swing = signs · q)."""
+        return self._jsign
+
+    @property
     def n_mode_failures(self) -> int:
         """Stance ticks whose mode controller hit a singular leg geometry."""
         return self.stance.n_mode_failures

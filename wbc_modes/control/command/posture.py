@@ -259,7 +259,7 @@ class Posture:
         q = np.asarray(state.q, dtype=np.float64)
         v = np.asarray(state.v, dtype=np.float64)
         qj, vj = q[3:], v[3:]
-        ql = (ctrl._jsign * qj).tolist()
+        ql = (ctrl.joint_signs * qj).tolist()
         pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], ctrl.l1, ctrl.l2) for i in range(4)]
         tau_spring = ctrl.springs.torques(qj) if ctrl.springs is not None else np.zeros(8)
         return TickState(float(state.t), q, v, qj, vj, np.asarray(state.foot_forces, dtype=np.float64),
