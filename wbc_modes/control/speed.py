@@ -115,7 +115,7 @@ class SpeedLoop:
             self._nodes = (v[order], E[order])
             lo, hi = self.planner.gait_energy_range
             self._range = (float(lo) + 1e-3, float(hi))  # E* (bisected to 1e-6 J) has no flight: 1 mJ above it
-            self._speeds = (float(v[0]), float(v[-1]))
+            self._speeds = (float(self._nodes[0][0]), float(self._nodes[0][-1]))
             k = max(1, min(len(v) - 1, int(np.searchsorted(E, E[0] + 1.0))))  # the end slopes over ≈ 1 J
             self._slopes = ((E[k] - E[0]) / (v[k] - v[0]),
                             (E[-1] - E[-1 - k]) / (v[-1] - v[-1 - k]))  # dE/dv [J s/m]

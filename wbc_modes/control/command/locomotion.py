@@ -79,23 +79,18 @@ class CommandSettings:
         stop_ramp_factor: On the way to a stop E^d falls by this multiple of the gait's own ramp per stride at
             every touch-down (the gait's ramp is what a stride follows; a stop may take it faster).
         settle_time: Standing this long [s] before a start (the landing's bounce has died out).
-        start_height: The hop's apex, the trunk's height over the feet [m] (``None``: the robot description's
-            ``start_height``, the height every run of the gait starts from at rest).
         speed_loop: The speed loop's settings.
         posture: The posture's settings (standing, the hop, the catch).
     """
 
     stop_ramp_factor: float = 2.0
     settle_time: float = 0.3  # [s]
-    start_height: float | None = None  # [m]
     speed_loop: SpeedLoopSettings = field(default_factory=SpeedLoopSettings)
     posture: PostureSettings = field(default_factory=PostureSettings)
 
     def __post_init__(self) -> None:
         positive(self.stop_ramp_factor, "CommandSettings.stop_ramp_factor")
         positive(self.settle_time, "CommandSettings.settle_time")
-        if self.start_height is not None:
-            positive(self.start_height, "CommandSettings.start_height")
         if not isinstance(self.speed_loop, SpeedLoopSettings):
             raise ParameterError(f"CommandSettings.speed_loop must be SpeedLoopSettings, got {self.speed_loop!r}")
         if not isinstance(self.posture, PostureSettings):
@@ -162,7 +157,8 @@ class LocomotionController:
             gaits = library_for(robot, mu)
         self.gaits = gaits
         self.defaults = gait_defaults(robot)
-        self.start_height = float(cs.start_height if cs.start_height is not None else self.defaults.start_height)
+        #: The hop's apex over the feet [m]: the description's start height, the rest every gait run starts from.
+        self.start_height = float(self.defaults.start_height)
         self._make = factory if factory is not None else _default_factory(robot, springs, self.gaits, settings,
                                                                           emulate_springs)
         self._controllers: dict[tuple[str, int], WholeBodyController] = {}
