@@ -364,3 +364,31 @@ def test_a_slow_warm_solve_is_kept_and_the_next_tick_starts_cold():
     assert qp.n_warm_restarts == 1 and qp.n_inits == 2  # one new solver: at the third solve, none after
     with pytest.raises(ParameterError, match="warm_restart_iterations"):
         TorqueQP(warm_restart_iterations=0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_compiled_checks_equal_the_problem_methods(seed):
+    """The solver's compiled checks (:mod:`wbc_modes.control.qp._kernels`) equal the problem's own methods:
+    the residuals at any x (feasible or not), and finiteness with a NaN / inf planted in each array."""
+    from wbc_modes.control.qp._kernels import finite_problem, solution_residuals
+
+    M, nle, J, jdv, fk = generic(seed)
+    prob = build_torque_qp(M, nle, J, jdv, fk, ACT, [5.0, -3.0, 0.4], 2.0, M_B, mu=0.8, fz_min=0.5)
+    rng = np.random.default_rng(seed)
+    for x in (TorqueQP().solve(prob).tau, None):
+        x = rng.normal(size=prob.n) * 3.0 if x is None else np.concatenate([prob.qdd_passive, prob.lam_passive, x])
+        res, viol = solution_residuals(prob.A, prob.b, prob.C, prob.l, prob.u, x)
+        assert res == pytest.approx(prob.dynamics_residual(x), rel=1e-12, abs=1e-12)
+        assert viol == pytest.approx(prob.inequality_violation(x), rel=1e-12, abs=1e-12)
+    arrays = ("H", "g", "A", "b", "C", "l", "u")
+
+    def finite(p):
+        return finite_problem(*(getattr(p, a) for a in arrays))
+
+    assert finite(prob)
+    for name in arrays:
+        for bad in (np.nan, np.inf):
+            p = prob.copy()
+            getattr(p, name).flat[rng.integers(getattr(p, name).size)] = bad
+            # an infinite bound is a free row; a NaN anywhere, or an inf in the data, is a broken problem
+            assert finite(p) == (name in ("l", "u") and bad == np.inf)

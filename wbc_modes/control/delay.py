@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ._estimation_kernels import delay_sums
 
 __all__ = ["DelayEstimator"]
 
@@ -67,7 +68,6 @@ class DelayEstimator:
         self._cmd = np.zeros((self.max_ticks + 1, int(n_joints)))  # row j: the command of tick k−1−j
         self._n_cmd = 0
         self._S = np.zeros(self.max_ticks + 1)
-        self._r = np.zeros_like(self._cmd)
         self._estimate: int | None = None
         #: Ticks that entered eq. (2) since the last reset.
         self.samples = 0
@@ -93,18 +93,10 @@ class DelayEstimator:
         """
         if self._n_cmd <= self.max_ticks or not weights.any():  # not yet a full history, or no row to read
             return
-        r = self._r
-        np.subtract(self._cmd[0], self._cmd, out=r)  # eq. (1), one row per d
-        r += residual
-        r *= r
-        s = r @ weights
-        if not math.isfinite(float(s.sum())):
-            return
-        S = self._S
-        S *= max(1.0 - float(dt) / self.time_constant, 0.0)
-        S += s
+        if not delay_sums(self._cmd, residual, weights, max(1.0 - float(dt) / self.time_constant, 0.0), self._S):
+            return  # eqs. (1)-(2), compiled
         self.samples += 1
-        self._estimate = self._decide(S.tolist()) if self.samples >= self.min_samples else None
+        self._estimate = self._decide(self._S.tolist()) if self.samples >= self.min_samples else None
 
     def _decide(self, S: list[float]) -> int | None:
         d = min(range(len(S)), key=S.__getitem__)

@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ._estimation_kernels import spring_fit, spring_residual
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.springs import JointSprings
@@ -115,6 +116,9 @@ class SpringEstimator:
         k = len(self._cols)
         self._R = np.zeros((k, k))
         self._z = np.zeros(k)
+        self._x_fit = np.zeros(k)  # eq. (3)'s solution (the kernel's output)
+        self._y = np.zeros(0)  # eq. (2)'s residual + offset (sized by the first update)
+        self._no_jt = np.zeros((0, 0))  # the kernel's J_cᵀ in flight (not read)
         #: Ticks that entered eq. (3) since the last reset.
         self.samples = 0
         #: The actuation delay's estimate fed by this residual (:mod:`wbc_modes.control.delay`; None: none).
@@ -247,11 +251,12 @@ class SpringEstimator:
         use = [f <= loaded for f in fz]  # legs in the air, unloaded
         for i in feet:  # stance legs, loaded
             use[i] = not use[i]
-        e = m_rows @ ((v - v0) / dt) + rest  # eq. (2)
-        if jt is not None:
-            e -= jt @ forces.ravel()
-        cols = self._cols
-        y = e + p @ self._x_sel
+        n = len(rest)
+        if self._y.shape != (n,):
+            self._y = np.zeros(n)
+        y = self._y
+        spring_residual(m_rows, v, v0, dt, rest, self._no_jt if jt is None else jt, jt is not None,
+                        forces.ravel(), p, self._x_sel, y)  # eq. (2) and the fit's offset Φ̃ x̂
         every = all(use)
         w = self._w  # the rows' weights (preallocated): 0 on a leg whose foot holds an unknown force
         if self.delay is not None or not every:
@@ -259,21 +264,13 @@ class SpringEstimator:
             w[1::2] = use
         if self.delay is not None:  # the residual with the springs' estimate, on the rows eq. (3) uses
             self.delay.update(y, w, dt)
-        if not every:
-            y *= w
-            p = p * w[:, None]
-        if not math.isfinite(float(y.sum())):
-            return self.offset
         lam = max(1.0 - dt / self.time_constant, 0.0)
-        R, z = self._R, self._z
-        R *= lam
-        R += p.T @ p
-        z *= lam
-        z += p.T @ y
         lo, hi = self.bounds
-        x = _solve_small(R, z, PRIOR)  # eq. (3)
-        for c, xi in zip(cols, x):
-            self._x[c] = min(max(xi, lo), hi)
+        x = self._x_fit
+        if not spring_fit(y, p, w, every, lam, self._R, self._z, PRIOR, lo, hi, x):  # eq. (3)
+            return self.offset
+        for c, xi in zip(self._cols, x.tolist()):
+            self._x[c] = xi
         self._set_offset()
         self.samples += 1
         return self.offset
@@ -282,28 +279,3 @@ class SpringEstimator:
         self._x_sel = self._x[self._cols]
         np.multiply(self.theta, self._x, out=self._offset)
         np.add(self.theta, self._offset, out=self._theta_est)
-
-
-def _solve_small(R: Array, z: Array, rho: float) -> list[float]:
-    """(R + ρ I)⁻¹ z for the 1–3 parameters of eq. (3): closed forms for 1 and 2 (a numpy solve costs ≈ 5 µs)."""
-    k = len(z)
-    if k == 1:
-        return [float(z[0]) / (float(R[0, 0]) + rho)]
-    if k == 2:
-        a, b, c, d = float(R[0, 0]) + rho, float(R[0, 1]), float(R[1, 0]), float(R[1, 1]) + rho
-        z0, z1 = float(z[0]), float(z[1])
-        det = a * d - b * c  # > 0: R is a sum of outer products, ρ > 0
-        return [(d * z0 - b * z1) / det, (a * z1 - c * z0) / det]
-    (a00, a01, a02), (_, a11, a12), (_, _, a22) = R.tolist()  # symmetric: Cholesky A = L Lᵀ in floats
-    b0, b1, b2 = z.tolist()
-    l00 = math.sqrt(a00 + rho)
-    l10, l20 = a01 / l00, a02 / l00
-    l11 = math.sqrt(a11 + rho - l10 * l10)
-    l21 = (a12 - l20 * l10) / l11
-    l22 = math.sqrt(a22 + rho - l20 * l20 - l21 * l21)
-    y0 = b0 / l00
-    y1 = (b1 - l10 * y0) / l11
-    y2 = (b2 - l20 * y0 - l21 * y1) / l22
-    x2 = y2 / l22
-    x1 = (y1 - l21 * x2) / l11
-    return [(y0 - l10 * x1 - l20 * x2) / l00, x1, x2]

@@ -282,19 +282,20 @@ class RobotModel:
         pin.forwardKinematics(m, d, qp, vp, self._zeros)
         pin.computeJointJacobians(m, d, qp)
         pin.updateFramePlacements(m, d)
-        J = np.zeros((2 * len(fs), self.nv))
-        Jdv = np.zeros(2 * len(fs))
-        pos = np.zeros((len(fs), 2))
-        vel = np.zeros((len(fs), 2))
-        Jw = np.zeros((len(fs), self.nv))
-        for i, f in enumerate(fs):
-            fid = self.foot_frame_ids[f]
+        n = len(fs)
+        J, Jdv, Jw = np.empty((2 * n, self.nv)), np.empty(2 * n), np.empty((n, self.nv))
+        pos, vel = np.empty((n, 2)), np.empty((n, 2))
+        oMf, ids = d.oMf, self.foot_frame_ids
+        for i, f in enumerate(fs):  # rows x, z of the linear part (and ω_y) by index: no fancy-indexed copies
+            fid = ids[f]
             Jf = pin.getFrameJacobian(m, d, fid, _LWA)
-            J[2 * i:2 * i + 2] = Jf[_XZ]
-            Jw[i] = Jf[4]
-            Jdv[2 * i:2 * i + 2] = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear[_XZ]
-            pos[i] = d.oMf[fid].translation[_XZ]
-            vel[i] = pin.getFrameVelocity(m, d, fid, _LWA).linear[_XZ]
+            J[2 * i], J[2 * i + 1], Jw[i] = Jf[0], Jf[2], Jf[4]
+            a = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear
+            Jdv[2 * i], Jdv[2 * i + 1] = a[0], a[2]
+            p = oMf[fid].translation
+            pos[i, 0], pos[i, 1] = p[0], p[2]
+            lv = pin.getFrameVelocity(m, d, fid, _LWA).linear
+            vel[i, 0], vel[i, 1] = lv[0], lv[2]
         if not self._identity:
             M = M[np.ix_(self.pin_index, self.pin_index)]
             h, g, J, Jw = h[self.pin_index], g[self.pin_index], J[:, self.pin_index], Jw[:, self.pin_index]

@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..._validate import positive
 from ...errors import ParameterError
+from ._kernels import finite_problem, solution_residuals
 from .problem import TorqueQPProblem
 from .reduce import EqualityElimination, elimination_kind
 
@@ -246,9 +247,8 @@ class TorqueQP:
 
     def _check(self, problem: TorqueQPProblem, x: Array | None, status: str) -> tuple[float, float, bool]:
         """``(dynamics residual, inequality violation, accepted)`` of a solution on the full problem."""
-        if x is not None and x.shape == (problem.n,) and np.all(np.isfinite(x)):
-            res = problem.dynamics_residual(x)
-            viol = problem.inequality_violation(x)
+        if x is not None and x.shape == (problem.n,) and np.isfinite(x.sum()):
+            res, viol = solution_residuals(problem.A, problem.b, problem.C, problem.l, problem.u, x)  # compiled
         else:
             res = viol = float("inf")
         return res, viol, status == "PROXQP_SOLVED" and res <= self.residual_tol and viol <= self.ineq_tol
@@ -347,13 +347,8 @@ NON_FINITE = "NON_FINITE_DATA"
 
 
 def _finite(problem: TorqueQPProblem) -> bool:
-    """No NaN / inf in the problem's data (infinite bounds allowed).  One sum per array on the hot path (a NaN or
-    inf entry makes it non-finite); only a non-finite sum, which an overflow could also give, is looked at entry
-    by entry."""
-    arrays = (problem.H, problem.g, problem.A, problem.b, problem.C)
-    if np.isfinite(sum(float(a.sum()) for a in arrays)) and not np.isnan(problem.l.sum() - problem.u.sum()):
-        return True
-    return all(bool(np.isfinite(a).all()) for a in arrays) and not (np.isnan(problem.l).any() or np.isnan(problem.u).any())
+    """No NaN / inf in the problem's data (infinite bounds allowed): one compiled pass over its arrays."""
+    return bool(finite_problem(problem.H, problem.g, problem.A, problem.b, problem.C, problem.l, problem.u))
 
 
 def replay(path: str | Path, **kwargs: object) -> tuple[TorqueQPSolution, dict[str, object]]:

@@ -1,0 +1,77 @@
+"""The compiled estimator maths (:mod:`wbc_modes.control._estimation_kernels`) against the numpy they replaced."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbc_modes.control._estimation_kernels import (
+    delay_sums,
+    delay_sums_reference,
+    spring_fit,
+    spring_fit_reference,
+    spring_residual,
+    spring_residual_reference,
+)
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("stance", [True, False])
+def test_spring_residual_equals_numpy(seed: int, stance: bool) -> None:
+    rng = np.random.default_rng(seed)
+    n, nv, k = 8, 11, 3
+    m_rows, rest = rng.normal(size=(n, nv)), rng.normal(size=n)
+    v, v0, dt = rng.normal(size=nv), rng.normal(size=nv), 1e-3
+    jt = rng.normal(size=(n, n)) if stance else None
+    forces, p, x = rng.normal(size=(4, 2)) * 30, rng.normal(size=(n, k)), rng.normal(size=k) * 0.1
+    y = np.full(n, np.nan)
+    spring_residual(m_rows, v, v0, dt, rest, np.zeros((0, 0)) if jt is None else jt, jt is not None,
+                    forces.ravel(), p, x, y)
+    ref = spring_residual_reference(m_rows, v, v0, dt, rest, jt, forces, p, x)
+    assert np.allclose(y, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("k", [1, 2, 3])
+@pytest.mark.parametrize("every", [True, False])
+def test_spring_fit_equals_numpy(seed: int, k: int, every: bool) -> None:
+    rng = np.random.default_rng(seed)
+    n = 8
+    y, p = rng.normal(size=n), rng.normal(size=(n, k))
+    w = np.ones(n) if every else np.repeat(rng.integers(0, 2, size=n // 2), 2).astype(float)
+    A = rng.normal(size=(k + 2, k))
+    R0, z0 = A.T @ A, rng.normal(size=k)
+    R, z, x = R0.copy(), z0.copy(), np.zeros(k)
+    lo, hi = -0.05, 0.05  # tight enough that some entries are clipped
+    assert spring_fit(y, p, w, every, 0.999, R, z, 1.0, lo, hi, x)
+    R_ref, z_ref, x_ref = spring_fit_reference(y, p, w, 0.999, R0, z0, 1.0, lo, hi)
+    assert np.allclose(R, R_ref, rtol=1e-12, atol=1e-12)
+    assert np.allclose(z, z_ref, rtol=1e-12, atol=1e-12)
+    assert np.allclose(x, x_ref, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(R, R.T)
+
+
+def test_spring_fit_refuses_a_non_finite_residual_and_changes_nothing() -> None:
+    y, p, w = np.array([1.0, np.nan, 0.0, 0.0]), np.ones((4, 2)), np.ones(4)
+    R, z, x = np.eye(2), np.ones(2), np.full(2, 7.0)
+    assert not spring_fit(y, p, w, True, 0.5, R, z, 1.0, -1.0, 1.0, x)
+    assert np.array_equal(R, np.eye(2)) and np.array_equal(z, np.ones(2)) and np.array_equal(x, np.full(2, 7.0))
+    # as the numpy it replaced (y W, NaN * 0 = NaN): a NaN on a row the weights drop refuses the tick too
+    assert not spring_fit(y, p, np.array([1.0, 0.0, 1.0, 1.0]), False, 0.5, R, z, 1.0, -1.0, 1.0, x)
+    assert np.array_equal(R, np.eye(2))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_delay_sums_equal_numpy(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    cmd, res = rng.normal(size=(5, 8)), rng.normal(size=8)
+    w = np.repeat(rng.integers(0, 2, size=4), 2).astype(float)
+    S0 = np.abs(rng.normal(size=5))
+    S = S0.copy()
+    assert delay_sums(cmd, res, w, 0.99, S)
+    assert np.allclose(S, delay_sums_reference(cmd, res, w, 0.99, S0), rtol=1e-12, atol=1e-12)
+    res[0] = np.inf
+    w[0] = 1.0
+    S1 = S.copy()
+    assert not delay_sums(cmd, res, w, 0.99, S)
+    assert np.array_equal(S, S1)

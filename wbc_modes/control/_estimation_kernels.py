@@ -1,0 +1,146 @@
+"""Compiled per-tick maths of the spring and delay estimators (numba, cached on disk).
+
+:func:`spring_residual` is eq. (2) of :mod:`wbc_modes.control.spring_adapt` plus its regression offset
+(``y = e + Φ̃ x̂``), :func:`spring_fit` its eq. (3) (the weighted, forgetting least-squares update, the solve of
+``(R + ρ I) x = z`` and the clip), :func:`delay_sums` eq. (2) of :mod:`wbc_modes.control.delay`.  They replace
+a dozen numpy calls on 8-vectors each, whose cost was Python overhead, not arithmetic; the Python maths they
+replaced stay beside them (``*_reference``) and ``tests/unit/test_estimation_kernels.py`` checks the two equal
+within 1e-12 at random inputs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["delay_sums", "delay_sums_reference", "spring_fit", "spring_fit_reference", "spring_residual",
+           "spring_residual_reference"]
+
+Array = NDArray[np.float64]
+
+_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+
+
+@_jit
+def spring_residual(m_rows: Array, v: Array, v0: Array, dt: float, rest: Array, jt: Array, has_jt: bool,
+                    forces: Array, p: Array, x_sel: Array, y: Array) -> None:
+    """``y = M_rows (v − v0) / Δt + rest − J_cᵀ f + Φ̃ x̂`` (eq. 2 and the fit's offset), into ``y`` (n,).
+
+    ``forces`` is the (n_legs, 2) force array raveled; ``jt`` is read only when ``has_jt``.
+    """
+    n, nv = m_rows.shape
+    k = p.shape[1]
+    for i in range(n):
+        s = 0.0
+        for j in range(nv):
+            s += m_rows[i, j] * ((v[j] - v0[j]) / dt)
+        e = s + rest[i]
+        if has_jt:
+            sj = 0.0
+            for j in range(jt.shape[1]):
+                sj += jt[i, j] * forces[j]
+            e -= sj
+        sp = 0.0
+        for c in range(k):
+            sp += p[i, c] * x_sel[c]
+        y[i] = e + sp
+
+
+@_jit
+def spring_fit(y: Array, p: Array, w: Array, every: bool, lam: float, R: Array, z: Array, rho: float,
+               lo: float, hi: float, x_out: Array) -> bool:
+    """Eq. (3): ``R ← λ R + Φ̃ᵀ W Φ̃``, ``z ← λ z + Φ̃ᵀ W y``, ``x = clip((R + ρ I)⁻¹ z, lo, hi)`` into ``x_out``.
+
+    ``W`` = diag(w) (0 / 1 row weights), the identity when ``every``.  Returns False, and changes nothing, when
+    the weighted residual is not finite.  The solve is a Cholesky factorisation (R + ρ I is symmetric positive
+    definite: a sum of outer products plus ρ > 0).
+    """
+    n, k = p.shape
+    tot = 0.0
+    for i in range(n):
+        tot += y[i] if every else y[i] * w[i]
+    if not math.isfinite(tot):
+        return False
+    for a in range(k):
+        for b in range(k):
+            s = 0.0
+            for i in range(n):
+                s += p[i, a] * p[i, b] if every else (p[i, a] * w[i]) * (p[i, b] * w[i])
+            R[a, b] = R[a, b] * lam + s
+        s = 0.0
+        for i in range(n):
+            s += p[i, a] * y[i] if every else (p[i, a] * w[i]) * (y[i] * w[i])
+        z[a] = z[a] * lam + s
+    L = np.zeros((k, k))
+    for a in range(k):
+        for b in range(a + 1):
+            s = R[a, b] + (rho if a == b else 0.0)
+            for c in range(b):
+                s -= L[a, c] * L[b, c]
+            L[a, b] = math.sqrt(s) if a == b else s / L[b, b]
+    t = np.zeros(k)
+    for a in range(k):
+        s = z[a]
+        for c in range(a):
+            s -= L[a, c] * t[c]
+        t[a] = s / L[a, a]
+    for a in range(k - 1, -1, -1):
+        s = t[a]
+        for c in range(a + 1, k):
+            s -= L[c, a] * x_out[c]
+        x_out[a] = s / L[a, a]
+    for a in range(k):
+        x_out[a] = min(max(x_out[a], lo), hi)
+    return True
+
+
+@_jit
+def delay_sums(cmd: Array, residual: Array, weights: Array, lam: float, S: Array) -> bool:
+    """Eq. (2) of :mod:`wbc_modes.control.delay`: ``S_d ← λ S_d + Σ_rows w (e + τ_0 − τ_d)²`` for every d.
+
+    Returns False, and changes nothing, when a sum is not finite.
+    """
+    nd, n = cmd.shape
+    s = np.zeros(nd)
+    tot = 0.0
+    for d in range(nd):
+        acc = 0.0
+        for j in range(n):
+            r = (cmd[0, j] - cmd[d, j]) + residual[j]
+            acc += (r * r) * weights[j]
+        s[d] = acc
+        tot += acc
+    if not math.isfinite(tot):
+        return False
+    for d in range(nd):
+        S[d] = S[d] * lam + s[d]
+    return True
+
+
+# ---------------------------------------------------------------------- the numpy maths the kernels replaced
+def spring_residual_reference(m_rows: Array, v: Array, v0: Array, dt: float, rest: Array, jt: Array | None,
+                              forces: Array, p: Array, x_sel: Array) -> Array:
+    """:func:`spring_residual` in numpy (the estimator's code before it was compiled)."""
+    e = m_rows @ ((v - v0) / dt) + rest
+    if jt is not None:
+        e = e - jt @ forces.ravel()
+    return e + p @ x_sel
+
+
+def spring_fit_reference(y: Array, p: Array, w: Array, lam: float, R: Array, z: Array, rho: float, lo: float,
+                         hi: float) -> tuple[Array, Array, Array]:
+    """:func:`spring_fit` in numpy: ``(R, z, x)`` after the update (new arrays)."""
+    y, p = y * w, p * w[:, None]
+    R = lam * R + p.T @ p
+    z = lam * z + p.T @ y
+    x = np.linalg.solve(R + rho * np.eye(len(z)), z)
+    return R, z, np.clip(x, lo, hi)
+
+
+def delay_sums_reference(cmd: Array, residual: Array, weights: Array, lam: float, S: Array) -> Array:
+    """:func:`delay_sums` in numpy: the new S (a new array)."""
+    r = cmd[0] - cmd + residual
+    return lam * S + (r * r) @ weights

@@ -1,0 +1,76 @@
+"""Compiled checks of a torque QP and its solution (numba, cached on disk).
+
+:func:`finite_problem` is :func:`wbc_modes.control.qp.solver._finite` (every entry of H, g, A, b, C finite, no
+NaN in l, u) and :func:`solution_residuals` the two checks of a solution (:meth:`TorqueQPProblem.dynamics_residual`
+and :meth:`TorqueQPProblem.inequality_violation`) in one pass each, without the dozen numpy temporaries per tick
+the methods allocate.  ``tests/unit/test_torque_qp.py`` checks them against those methods.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["finite_problem", "solution_residuals"]
+
+Array = NDArray[np.float64]
+
+_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+
+
+@_jit
+def _finite_2d(a: Array) -> bool:
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if not math.isfinite(a[i, j]):
+                return False
+    return True
+
+
+@_jit
+def _finite_1d(a: Array) -> bool:
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return False
+    return True
+
+
+@_jit
+def finite_problem(H: Array, g: Array, A: Array, b: Array, C: Array, l: Array, u: Array) -> bool:
+    """No NaN or inf in H, g, A, b, C and no NaN in the bounds l, u (infinite bounds allowed)."""
+    if not (_finite_2d(H) and _finite_1d(g) and _finite_2d(A) and _finite_1d(b) and _finite_2d(C)):
+        return False
+    for i in range(l.shape[0]):
+        if math.isnan(l[i]):
+            return False
+    for i in range(u.shape[0]):
+        if math.isnan(u[i]):
+            return False
+    return True
+
+
+@_jit
+def solution_residuals(A: Array, b: Array, C: Array, l: Array, u: Array, x: Array) -> tuple[float, float]:
+    """``(max |A x − b|, largest violation of l <= C x <= u)`` (each 0 for no rows; a NaN entry gives NaN)."""
+    res = 0.0
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        r = abs(s - b[i])
+        if r > res or math.isnan(r):
+            res = r
+    viol = 0.0
+    for i in range(C.shape[0]):
+        s = 0.0
+        for j in range(C.shape[1]):
+            s += C[i, j] * x[j]
+        lo, hi = l[i] - s, s - u[i]
+        if lo > viol or math.isnan(lo):
+            viol = lo
+        if hi > viol or math.isnan(hi):
+            viol = hi
+    return res, viol
