@@ -344,3 +344,35 @@ def test_polynomial_mode_single_and_batched_agree(eq_poly):
     tau, pot = eq_poly.torques_and_potential(q)
     np.testing.assert_array_equal(tau, eq_poly.torques(q[None])[0])
     _close(pot, JointSprings(robots.load("elastic_quadruped")).potential(q))  # the potential is always exact
+
+
+def test_the_compiled_all_pairs_kernels_equal_the_scalar_functions_to_every_digit(setup):
+    """springs_compiled / regressors_compiled are the scalar closed forms compiled from the same source."""
+    from wbc_modes.robot.spring_kernels import (
+        pair_spring_regressors,
+        pair_spring_scalar,
+        regressors_compiled,
+        springs_compiled,
+    )
+
+    desc, _, springs = setup
+    rng = np.random.default_rng(11)
+    consts = np.array([list(sp.constants) for sp in springs.pairs])
+    idx = np.array(springs.pair_indices)
+    for q in list(np.array(desc.q_fix_joints()) + rng.uniform(-0.4, 0.4, (20, 8))):
+        tau, grad = np.full(8, np.nan), np.full((8, 3), np.nan)
+        U = springs_compiled(q, consts, idx, True, tau)
+        assert regressors_compiled(q, consts, idx, grad)
+        ref_tau, ref_grad, ref_u = np.zeros(8), np.zeros((8, 3)), 0.0
+        for sp, ii in zip(springs.pairs, springs.pair_indices):
+            *t, u = pair_spring_scalar(*q[ii], sp.constants)
+            ref_tau[ii], ref_u = t, ref_u + u
+            ref_grad[ii] = np.array(pair_spring_regressors(*q[ii], sp.constants)).T
+        np.testing.assert_array_equal(tau, ref_tau)
+        np.testing.assert_array_equal(grad, ref_grad)
+        assert U == ref_u
+        np.testing.assert_array_equal(springs.parameter_gradients(q), ref_grad)
+    q[0] = np.inf  # not finite: reported, the Python callers fall back / raise
+    assert not regressors_compiled(q, consts, idx, grad)
+    with pytest.raises(ValueError, match="not finite"):
+        springs.parameter_gradients(q)

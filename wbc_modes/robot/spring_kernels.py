@@ -11,11 +11,19 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, NamedTuple
 
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
 if TYPE_CHECKING:  # pragma: no cover
     from ..params import SagittalParams
     from .kinematics import PlanarLeg
 
-__all__ = ["PairConstants", "pair_spring_regressors", "pair_spring_scalar"]
+__all__ = ["PairConstants", "pair_spring_regressors", "pair_spring_scalar", "springs_compiled",
+           "regressors_compiled"]
+
+Array = NDArray[np.float64]
+_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")  # x / 0 -> inf, as numpy
 
 
 class PairConstants(NamedTuple):
@@ -59,7 +67,8 @@ def _pair_geometry_scalar(q1: float, q2: float, q3: float, q4: float, c: PairCon
     """The closed chain of one pair at one configuration, in floats: ``(a_h, a_f, r_h, r_f)`` (eq. 5 relative to
     the feet line) followed by what :func:`_pair_torque_scalar` needs to apply ``(∂p/∂q)ᵀ``."""
     cos, sin, atan2, sqrt = math.cos, math.sin, math.atan2, math.sqrt
-    sgh, u1hx, u1hz, u2hx, u2hz, sgf, u1fx, u1fz, u2fx, u2fz, span_x, span_z = c[:12]
+    sgh, u1hx, u1hz, u2hx, u2hz, sgf = c[0], c[1], c[2], c[3], c[4], c[5]  # by index: a tuple or an array row
+    u1fx, u1fz, u2fx, u2fz, span_x, span_z = c[6], c[7], c[8], c[9], c[10], c[11]
     # per leg: A = a1 + a2 = foot - hip (= -s), B = a2; J columns σ perp(A), σ perp(B)
     t1, t12 = sgh * q1, sgh * (q1 + q2)
     c1, s1, c12, s12 = cos(t1), sin(t1), cos(t12), sin(t12)
@@ -108,7 +117,7 @@ def pair_spring_scalar(q1: float, q2: float, q3: float, q4: float, c: PairConsta
     """
     g = _pair_geometry_scalar(q1, q2, q3, q4, c)
     a_h, a_f, rh, rf = g[:4]
-    ka, kr, r0 = c[12:]
+    ka, kr, r0 = c[12], c[13], c[14]
     e_h, e_f = rh - r0, rf - r0
     U = 0.5 * ka * (a_h * a_h + a_f * a_f) + 0.5 * kr * (e_h * e_h + e_f * e_f)  # eq. (10)
     if not want_torques:
@@ -130,3 +139,62 @@ def pair_spring_regressors(q1: float, q2: float, q3: float, q4: float,
     # the radial forces act on their own leg's joints only: f_r = (−r_h, −r_f) scales each leg's half of (1, 1)
     return (_pair_torque_scalar(g, -a_h, -a_f, 0.0, 0.0), (-rh * c0, -rh * c1, -rf * c2, -rf * c3),
             (c0, c1, c2, c3))
+
+
+# ---------------------------------------------------------------------- every pair in one compiled call
+# The same closed forms as above, compiled from the same source (``math`` on floats, no fast-math: the
+# results are the scalar functions' to every digit; tests/unit/test_springs.py checks it).  A foot at its hip
+# or a non-finite angle gives NaN / inf here instead of raising: the callers test the result.
+_geometry_c = _jit(_pair_geometry_scalar)
+_torque_c = _jit(_pair_torque_scalar)
+
+
+@_jit
+def springs_compiled(q: Array, consts: Array, idx: Array, want_torques: bool, tau: Array) -> float:
+    """Every pair's :func:`pair_spring_scalar` at the joint angles ``q``: the torques into ``tau`` (zeroed
+    first; each pair writes its own four joints) and the summed potential U [J] returned.
+
+    Args:
+        q: Joint angles (n_joints,) [rad].
+        consts: One :class:`PairConstants` per row (n_pairs, 15).
+        idx: Each pair's joints in ``q`` (n_pairs, 4).
+        want_torques: False: only U (``tau`` stays 0).
+        tau: Output torques (n_joints,) [N m].
+    """
+    for j in range(tau.shape[0]):
+        tau[j] = 0.0
+    U = 0.0
+    for k in range(consts.shape[0]):
+        c = consts[k]
+        i0, i1, i2, i3 = idx[k, 0], idx[k, 1], idx[k, 2], idx[k, 3]
+        g = _geometry_c(q[i0], q[i1], q[i2], q[i3], c)
+        ka, kr, r0 = c[12], c[13], c[14]
+        a_h, a_f, e_h, e_f = g[0], g[1], g[2] - r0, g[3] - r0
+        U += 0.5 * ka * (a_h * a_h + a_f * a_f) + 0.5 * kr * (e_h * e_h + e_f * e_f)  # eq. (10)
+        if want_torques:
+            t = _torque_c(g, -ka * a_h, -ka * a_f, -kr * e_h, -kr * e_f)  # eq. (11)
+            tau[i0], tau[i1], tau[i2], tau[i3] = t[0], t[1], t[2], t[3]
+    return U
+
+
+@_jit
+def regressors_compiled(q: Array, consts: Array, idx: Array, out: Array) -> bool:
+    """Every pair's :func:`pair_spring_regressors` into ``out`` (n_joints, 3), row per joint: ∂τ/∂θ for
+    θ = (k_α, k_r, k_r r0).  Returns False if an entry is not finite (a foot at its hip, a non-finite angle)."""
+    for j in range(out.shape[0]):
+        for c3 in range(3):
+            out[j, c3] = 0.0
+    ok = True
+    for k in range(consts.shape[0]):
+        c = consts[k]
+        i0, i1, i2, i3 = idx[k, 0], idx[k, 1], idx[k, 2], idx[k, 3]
+        g = _geometry_c(q[i0], q[i1], q[i2], q[i3], c)
+        a_h, a_f, rh, rf = g[0], g[1], g[2], g[3]
+        d = _torque_c(g, 0.0, 0.0, 1.0, 1.0)
+        a = _torque_c(g, -a_h, -a_f, 0.0, 0.0)
+        b = (-rh * d[0], -rh * d[1], -rf * d[2], -rf * d[3])
+        for j, i in enumerate((i0, i1, i2, i3)):
+            out[i, 0], out[i, 1], out[i, 2] = a[j], b[j], d[j]
+            ok = ok and math.isfinite(a[j]) and math.isfinite(b[j]) and math.isfinite(d[j])
+    return ok
+

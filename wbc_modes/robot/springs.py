@@ -41,6 +41,7 @@ on floats: small numpy arrays cost about a microsecond per operation); batches u
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Literal, NamedTuple
 
 import numpy as np
@@ -58,7 +59,13 @@ from .spring_fit import (
     polynomial_potential,
     polynomial_torques,
 )
-from .spring_kernels import PairConstants, pair_spring_regressors, pair_spring_scalar
+from .spring_kernels import (
+    PairConstants,
+    pair_spring_regressors,
+    pair_spring_scalar,
+    regressors_compiled,
+    springs_compiled,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from robots import RobotDescription
@@ -315,6 +322,9 @@ class JointSprings:
         self._single = (self._n_joints,)
         self._kernel = tuple((sp.constants, tuple(int(i) for i in idx))
                              for sp, idx in zip(self.pairs, self.pair_indices))
+        # the compiled kernels' view of the same constants (spring_kernels.springs_compiled / regressors_compiled)
+        self._consts = np.array([list(sp.constants) for sp in self.pairs], dtype=np.float64)
+        self._idx = np.array([idx for _, idx in self._kernel], dtype=np.int64).reshape(len(self.pairs), 4)
     @property
     def fit(self) -> PolynomialFit | None:
         """Polynomial fit report of the first pair (None in exact mode)."""
@@ -352,13 +362,14 @@ class JointSprings:
         τ_k(q; θ + Δθ) = τ_k(q; θ) + (∂τ_k/∂θ) Δθ exactly, and τ_k = (∂τ_k/∂θ) θ; column 3 is ∂τ_k/∂r0 / k_r
         (:func:`pair_spring_regressors`).
         """
-        v = np.asarray(q_joints, dtype=float).tolist()
-        out = [[0.0, 0.0, 0.0] for _ in range(self._n_joints)]
-        for c, (i0, i1, i2, i3) in self._kernel:
-            a, b, d = pair_spring_regressors(v[i0], v[i1], v[i2], v[i3], c)
-            for j, i in enumerate((i0, i1, i2, i3)):
-                out[i] = [a[j], b[j], d[j]]
-        return np.array(out)
+        q = np.asarray(q_joints, dtype=np.float64)
+        if q.shape != self._single:
+            raise ParameterError(f"q_joints must be ({self._n_joints},) in order {self.desc.joint_names}, "
+                                 f"got shape {q.shape}")
+        out = np.empty((self._n_joints, 3))
+        if not regressors_compiled(q, self._consts, self._idx, out):  # compiled pair_spring_regressors
+            raise ValueError(f"spring parameter gradients are not finite at q_joints={q.tolist()}")
+        return out
 
     def potential(self, q_joints: ArrayLike) -> Array:
         """Total spring potential Σ_pairs U_k(p_pair(q)) [J] (exact; eq. 10); one configuration: scalar kernel."""
@@ -382,20 +393,15 @@ class JointSprings:
         return self.torques(q), self.potential(q)
 
     def _scalar(self, q: Array, want_torques: bool) -> tuple[list[float], float] | None:
-        """Torques (joint order) and potential of one configuration by :func:`pair_spring_scalar`.
+        """Torques (joint order) and potential of one configuration by :func:`pair_spring_scalar` (its compiled
+        all-pairs form, :func:`~wbc_modes.robot.spring_kernels.springs_compiled`).
 
         None if the kernel cannot evaluate it (non-finite angles, a foot at its hip): the callers then use
         the numpy form, which gives the same nan / inf as before.
         """
-        v = q.tolist()
-        tau = [0.0] * self._n_joints
-        U = 0.0
-        try:
-            for c, (i0, i1, i2, i3) in self._kernel:
-                tau[i0], tau[i1], tau[i2], tau[i3], u = pair_spring_scalar(v[i0], v[i1], v[i2], v[i3], c,
-                                                                           want_torques)
-                U += u
-        except (ValueError, ZeroDivisionError):
+        tau = np.empty(self._n_joints)
+        U = springs_compiled(np.ascontiguousarray(q, dtype=np.float64), self._consts, self._idx, want_torques, tau)
+        if not (math.isfinite(U) and math.isfinite(float(tau.sum()))):
             return None
         return tau, U
 
