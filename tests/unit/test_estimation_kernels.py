@@ -75,3 +75,24 @@ def test_delay_sums_equal_numpy(seed: int) -> None:
     S1 = S.copy()
     assert not delay_sums(cmd, res, w, 0.99, S)
     assert np.array_equal(S, S1)
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("feet", [(), (0, 3), (1,), (0, 1, 2, 3)])
+@pytest.mark.parametrize("rho", [0.0, 0.02])
+def test_spring_record_equals_numpy(seed: int, feet: tuple[int, ...], rho: float) -> None:
+    from wbc_modes.control._estimation_kernels import spring_record, spring_record_reference
+
+    rng = np.random.default_rng(seed)
+    n, nv = 8, 11
+    v, M, h, tau = rng.normal(size=nv), rng.normal(size=(nv, nv)), rng.normal(size=nv), rng.normal(size=n)
+    J = rng.normal(size=(2 * len(feet), nv)) if feet else None
+    J_wy = rng.normal(size=(len(feet), nv)) if feet else None
+    grad, cols, scale = rng.normal(size=(n, 3)), [0, 2], np.array([2.0, 40.0])
+    bufs = (np.full(nv, np.nan), np.full((n, nv), np.nan), np.full(n, np.nan), np.full((n, n), np.nan),
+            np.full((n, 2), np.nan))
+    spring_record(v, M, h, tau, np.zeros((0, 0)) if J is None else J, np.array(feet, dtype=np.int64),
+                  np.zeros((0, 0)) if J_wy is None else J_wy, rho, grad, np.array(cols), scale, *bufs)
+    v0, m_rows, rest, jt, p = spring_record_reference(v, M, h, tau, J, list(feet), J_wy, rho, grad, cols, scale)
+    for got, ref in zip(bufs, (v0, m_rows, rest, np.zeros((n, n)) if jt is None else jt, p)):
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-14)

@@ -233,6 +233,8 @@ def test_point_evaluator_equals_state_inside_and_outside_the_domain(swing_manifo
     rate = rng.uniform(-1.6, 1.6, 400) * man._rate_scale
     ref = man.state(xi, rate)
     got = np.array([man.state_at(a, b) for a, b in zip(xi, rate)])
+    # the compiled evaluation equals the numpy one it replaced
+    np.testing.assert_allclose(got, [man._point.reference(a, b) for a, b in zip(xi, rate)], rtol=1e-12, atol=1e-13)
     inside = man.in_domain(xi, rate)
     assert 50 < inside.sum() < 350  # both branches of the clamp are exercised
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)

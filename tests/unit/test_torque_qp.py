@@ -392,3 +392,16 @@ def test_the_compiled_checks_equal_the_problem_methods(seed):
             getattr(p, name).flat[rng.integers(getattr(p, name).size)] = bad
             # an infinite bound is a free row; a NaN anywhere, or an inf in the data, is a broken problem
             assert finite(p) == (name in ("l", "u") and bad == np.inf)
+
+
+def test_the_compiled_passive_solve_equals_numpy_and_falls_back_on_a_singular_jacobian():
+    """solve_passive with the loop's buffers (one compiled call) = without them (numpy), a repeated foot too."""
+    from wbc_modes.control.qp import solve_passive
+
+    M, nle, J, jdv, fk = generic(2)
+    for Jc, jd in ((J, jdv), (np.vstack([J[:2], J[:2]]), np.concatenate([jdv[:2], jdv[:2]]))):
+        m = M.shape[0] + Jc.shape[0]
+        ref = solve_passive(M, nle, Jc, jd, fk)
+        got = solve_passive(M, nle, Jc, jd, fk, np.full((m, m), np.nan), np.full(m, np.nan))
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+        assert np.max(np.abs(M @ got[:11] + nle - fk - Jc.T @ got[11:])) < 1e-9

@@ -16,7 +16,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["delay_sums", "delay_sums_reference", "spring_fit", "spring_fit_reference", "spring_residual",
+__all__ = ["delay_sums", "delay_sums_reference", "spring_fit", "spring_fit_reference", "spring_record",
+           "spring_record_reference", "spring_residual",
            "spring_residual_reference"]
 
 Array = NDArray[np.float64]
@@ -144,3 +145,53 @@ def delay_sums_reference(cmd: Array, residual: Array, weights: Array, lam: float
     """:func:`delay_sums` in numpy: the new S (a new array)."""
     r = cmd[0] - cmd + residual
     return lam * S + (r * r) @ weights
+
+
+@_jit
+def spring_record(v: Array, M: Array, h: Array, tau_expected: Array, J: Array, feet: NDArray[np.int64],
+                  J_wy: Array, rho: float, grad: Array, cols: NDArray[np.int64], scale: Array, v0: Array,
+                  m_rows: Array, rest: Array, jt: Array, p: Array) -> None:
+    """Eq. (2)'s terms of this tick into the estimator's buffers, for the next tick's :func:`spring_residual`.
+
+    ``v0 = v``, ``m_rows`` = M's joint rows, ``rest = h_joints − τ_expected``, ``jt`` = J_cᵀ on the joints with
+    a column per force entry of every leg (zero for legs not in ``feet``; the contact point's x column
+    ``J_x − ρ J_ωy`` when ``J_wy`` has rows), ``p = Φ[:, cols] · scale``.  ``J`` has a row pair per entry of
+    ``feet`` (none in flight).
+    """
+    n = tau_expected.shape[0]
+    nv = v.shape[0]
+    off = M.shape[0] - n
+    for j in range(nv):
+        v0[j] = v[j]
+    for i in range(n):
+        for j in range(M.shape[1]):
+            m_rows[i, j] = M[off + i, j]
+        rest[i] = h[off + i] - tau_expected[i]
+        for c in range(jt.shape[1]):
+            jt[i, c] = 0.0
+        for k in range(cols.shape[0]):
+            p[i, k] = grad[i, cols[k]] * scale[k]
+    offj = J.shape[1] - n
+    for a in range(feet.shape[0]):
+        leg = feet[a]
+        for i in range(n):
+            x = J[2 * a, offj + i]
+            if J_wy.shape[0] > 0 and rho > 0.0:
+                x -= rho * J_wy[a, offj + i]
+            jt[i, 2 * leg] = x
+            jt[i, 2 * leg + 1] = J[2 * a + 1, offj + i]
+
+
+def spring_record_reference(v: Array, M: Array, h: Array, tau_expected: Array, J: Array | None, feet: list[int],
+                            J_wy: Array | None, rho: float, grad: Array, cols: list[int],
+                            scale: Array) -> tuple[Array, Array, Array, Array | None, Array]:
+    """:func:`spring_record` in numpy (the estimator's code before it was compiled): ``(v0, m_rows, rest, jt, p)``."""
+    n = len(tau_expected)
+    jt = None
+    if J is not None and len(feet):
+        jt = np.zeros((n, n))
+        cc = [2 * i + k for i in feet for k in (0, 1)]
+        jt[:, cc] = J[:, -n:].T
+        if J_wy is not None and rho > 0.0:
+            jt[:, cc[0::2]] -= rho * J_wy[:, -n:].T
+    return v.copy(), M[-n:].copy(), h[-n:] - tau_expected, jt, grad[:, cols] * scale

@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
-from ._estimation_kernels import spring_fit, spring_residual
+from ._estimation_kernels import spring_fit, spring_record, spring_residual
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.springs import JointSprings
@@ -119,6 +119,10 @@ class SpringEstimator:
         self._x_fit = np.zeros(k)  # eq. (3)'s solution (the kernel's output)
         self._y = np.zeros(0)  # eq. (2)'s residual + offset (sized by the first update)
         self._no_jt = np.zeros((0, 0))  # the kernel's J_cᵀ in flight (not read)
+        self._no_j = np.zeros((0, 0))  # no contact Jacobian rows (flight) / no J_ωy rows
+        self._cols_arr = np.array(self._cols, dtype=np.int64)
+        self._feet_cache: dict[tuple[int, ...], NDArray[np.int64]] = {}
+        self._buf: tuple[Array, Array, Array, Array, Array] | None = None  # record's terms, reused every tick
         #: Ticks that entered eq. (3) since the last reset.
         self.samples = 0
         #: The actuation delay's estimate fed by this residual (:mod:`wbc_modes.control.delay`; None: none).
@@ -217,15 +221,16 @@ class SpringEstimator:
         n = len(tau_expected)
         if self._w.shape != (n,):
             self._w = np.zeros(n)
-        jt = None
-        if J is not None and len(feet):  # J_cᵀ on the joints, a column per force entry of every leg (2 + 2 per leg)
-            jt = np.zeros((n, n))
-            cols = [2 * i + k for i in feet for k in (0, 1)]
-            jt[:, cols] = J[:, -n:].T
-            if J_wy is not None and self.foot_radius > 0.0:
-                jt[:, cols[0::2]] -= self.foot_radius * J_wy[:, -n:].T
-        self._prev = (float(t), v.copy(), M[-n:].copy(), h[-n:] - tau_expected, jt,
-                      gradients[:, self._cols] * self._scale, list(feet))
+        nv = len(v)
+        b = self._buf
+        if b is None or b[1].shape != (n, M.shape[1]) or b[0].shape != (nv,):  # eq. (2)'s terms, preallocated
+            b = self._buf = (np.zeros(nv), np.zeros((n, M.shape[1])), np.zeros(n), np.zeros((n, n)),
+                             np.zeros((n, len(self._cols))))
+        stance = J is not None and len(feet) > 0
+        spring_record(v, M, h, tau_expected, J if stance else self._no_j, self._feet_arr(feet if stance else ()),
+                      J_wy if stance and J_wy is not None else self._no_j, self.foot_radius, gradients,
+                      self._cols_arr, self._scale, *b)
+        self._prev = (float(t), *b[:3], b[3] if stance else None, b[4], list(feet))
 
     def update(self, t: float, v: Array, forces: Array, phase_age: float, loaded: float) -> Array:
         """Eq. (3) with this tick's velocity and the sensed ground forces.
@@ -274,6 +279,14 @@ class SpringEstimator:
         self._set_offset()
         self.samples += 1
         return self.offset
+
+    def _feet_arr(self, feet: list[int] | tuple[int, ...]) -> NDArray[np.int64]:
+        """``feet`` as the kernel's index array (one per stance set)."""
+        key = tuple(feet)
+        a = self._feet_cache.get(key)
+        if a is None:
+            a = self._feet_cache[key] = np.array(key, dtype=np.int64)
+        return a
 
     def _set_offset(self) -> None:
         self._x_sel = self._x[self._cols]

@@ -4,9 +4,10 @@ The fit (:mod:`wbc_modes.modes.manifold`) is a least-squares polynomial of total
 master plane ``(u, w) = (ξ / ξ_max, ξ̇ / ξ̇_max)``, clamped onto the highest-energy orbit outside the computed
 domain.  :func:`design` builds its design matrix for batches; :class:`PointEvaluator` evaluates it at one point
 in plain floats for the 1 kHz controller: the clamp in ``math`` (``np.interp``'s formula on a bisected knot),
-the powers as in :func:`design` (``np.power`` on the integer exponents) and the sum as two small products
+the powers by products and the sum as two small contractions
 ``Σ_j w^j (Σ_i u^i C_ij)`` over the coefficients rearranged into a (n+1, n+1, 6) table (zero where i + j > n).
-It agrees with :meth:`~wbc_modes.modes.manifold.Eigenmanifold.state` up to rounding (a test checks 1e-12).
+It agrees with :meth:`~wbc_modes.modes.manifold.Eigenmanifold.state` up to rounding (a test checks 1e-12); the
+sum is compiled (numba), its numpy form kept as :meth:`PointEvaluator.reference`.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -61,6 +63,8 @@ class PointEvaluator:
         self._th = [float(v) for v in bound_th]
         self._rho = [float(v) for v in bound_rho]
         self._master = int(master)
+        self._inner = np.empty(n * self._m)  # the kernel's Σ_i u^i C_ij (preallocated)
+        self._out = np.empty(self._m)
 
     def clamp(self, xi: float, xi_dot: float) -> tuple[float, float]:
         """Normalised ``(u, w)`` moved onto the boundary orbit when outside the domain (finite inputs)."""
@@ -80,9 +84,39 @@ class PointEvaluator:
     def __call__(self, xi: float, xi_dot: float) -> list[float]:
         """``[X (3), Ẋ (3)]`` at (ξ, ξ̇) [m, m, rad, m/s, m/s, rad/s]; the master entries are ξ and ξ̇."""
         u, w = self.clamp(xi, xi_dot)
+        out = self._out
+        _evaluate(float(u), float(w), self._table, self._n, self._m, self._inner, out)
+        res = out.tolist()
+        res[self._master] = xi
+        res[3 + self._master] = xi_dot
+        return res
+
+    def reference(self, xi: float, xi_dot: float) -> list[float]:
+        """:meth:`__call__` in numpy (the evaluation before it was compiled; a test compares the two)."""
+        u, w = self.clamp(xi, xi_dot)
         k = self._k
         inner = np.power(u, k) @ self._table  # (n * 6,): Σ_i u^i C_ij
         out = (np.power(w, k) @ inner.reshape(self._n, self._m)).tolist()
         out[self._master] = xi
         out[3 + self._master] = xi_dot
         return out
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+def _evaluate(u: float, w: float, table: Array, n: int, m: int, inner: Array, out: Array) -> None:
+    """``out[o] = Σ_j w^j Σ_i u^i C[i, j, o]`` over the (n, n m) table of :class:`PointEvaluator` (compiled)."""
+    nm = table.shape[1]
+    for c in range(nm):
+        inner[c] = 0.0
+    ui = 1.0
+    for i in range(n):
+        for c in range(nm):
+            inner[c] += ui * table[i, c]
+        ui *= u
+    for o in range(m):
+        out[o] = 0.0
+    wj = 1.0
+    for j in range(n):
+        for o in range(m):
+            out[o] += wj * inner[j * m + o]
+        wj *= w

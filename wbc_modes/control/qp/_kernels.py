@@ -14,7 +14,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["finite_problem", "solution_residuals"]
+__all__ = ["finite_problem", "passive_kkt_solve", "solution_residuals"]
 
 Array = NDArray[np.float64]
 
@@ -74,3 +74,24 @@ def solution_residuals(A: Array, b: Array, C: Array, l: Array, u: Array, x: Arra
         if hi > viol or math.isnan(hi):
             viol = hi
     return res, viol
+
+
+@_jit
+def passive_kkt_solve(M: Array, h: Array, J: Array, Jdot_v: Array, f_known: Array, kkt: Array,
+                      rhs: Array) -> Array:
+    """:func:`wbc_modes.control.qp.problem.solve_passive`'s system filled and solved in one compiled call
+    (LAPACK's LU, as ``np.linalg.solve``); raises ``np.linalg.LinAlgError`` on a singular system."""
+    n_v, m = M.shape[0], J.shape[0]
+    for i in range(n_v):
+        for j in range(n_v):
+            kkt[i, j] = M[i, j]
+        for c in range(m):
+            kkt[i, n_v + c] = -J[c, i]
+        rhs[i] = f_known[i] - h[i]
+    for c in range(m):
+        for j in range(n_v):
+            kkt[n_v + c, j] = J[c, j]
+        for d in range(m):
+            kkt[n_v + c, n_v + d] = 0.0
+        rhs[n_v + c] = -Jdot_v[c]
+    return np.linalg.solve(kkt, rhs)

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import QPError
+from ._kernels import passive_kkt_solve
 from .layout import QPLayout
 
 __all__ = ["PassiveSolution", "QPInputs", "TorqueQPProblem", "solve_passive"]
@@ -83,6 +84,11 @@ def solve_passive(M: Array, h: Array, J: Array, Jdot_v: Array, f_known: Array,
     """
     n_v = M.shape[0]
     m = n_v + J.shape[0]
+    if kkt is not None and rhs is not None:  # the loop's buffers: filled and solved in one compiled call
+        try:
+            return passive_kkt_solve(M, h, J, Jdot_v, f_known, kkt, rhs)
+        except np.linalg.LinAlgError:  # singular contact Jacobian: least squares
+            return np.linalg.lstsq(kkt, rhs, rcond=None)[0]
     if kkt is None:
         kkt = np.zeros((m, m))
     if rhs is None:
