@@ -265,9 +265,9 @@ class PyBulletWorld:
             # normalForce * n; lateralFriction{1,2} are signed magnitudes along lateralFrictionDir{1,2}
             # acting on A as well (checked in tests/integration/test_world.py against momentum balance).
             sign = self._friction_sign if cp[2] == self.ground else self._sign_of(cp[2], cp[4])
-            f = cp[9] * np.asarray(cp[7]) + sign * (cp[10] * np.asarray(cp[11]) + cp[12] * np.asarray(cp[13]))
-            self._forces[k, 0] += f[0]
-            self._forces[k, 1] += f[2]
+            fn, f1, f2, n, d1, d2 = cp[9], cp[10], cp[12], cp[7], cp[11], cp[13]  # floats: x and z only
+            self._forces[k, 0] += fn * n[0] + sign * (f1 * d1[0] + f2 * d2[0])
+            self._forces[k, 1] += fn * n[2] + sign * (f1 * d1[2] + f2 * d2[2])
             if cp[9] > 0.0:
                 self._contact[k] = True
 
@@ -325,7 +325,7 @@ class PyBulletWorld:
             if t.shape != self._tau_motor.shape:
                 raise ParameterError(f"tau must have shape {self._tau_motor.shape} in order {self.desc.joint_names}, "
                                      f"got {t.shape}")
-            if not np.all(np.isfinite(t)):
+            if not np.isfinite(t).all():
                 raise SimulationError(f"non-finite motor torque {t}")
             if self.config.clip_torques:
                 np.clip(t, -self._limits, self._limits, out=self._tau_motor)
@@ -342,7 +342,7 @@ class PyBulletWorld:
             pb.stepSimulation(physicsClientId=self._cid)
             self._t += self.config.dt
             self._fetch()
-        if not np.all(np.isfinite(self._q)):
+        if not np.isfinite(self._q).all():
             raise SimulationError(f"simulation diverged at t = {self._t:.4f} s: q = {self._q}")
 
     # ------------------------------------------------------------------ disturbance hooks

@@ -337,7 +337,7 @@ class RobotScenario(Scenario):
 
     def _fall_check(self, st: Any) -> str:
         q = st.q
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             return "non-finite state"
         if st.body_contact:
             return "trunk or knee touched the ground"

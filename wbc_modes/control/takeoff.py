@@ -130,9 +130,11 @@ class ForceTakeoff:
         self._below_since = None
 
     def __call__(self, inp: PhaseInputs, stance: Sequence[int], t_stance: float) -> tuple[int, ...] | None:
-        f = inp.fz[list(stance)]
+        fz = inp.fz
+        f = [float(fz[i]) for i in stance]  # floats: a few feet
         per_end = self.per_end or flight_too_low(inp, self.apex_margin, self.g)
-        low = bool(np.max(f) < self.threshold) if per_end else bool(np.any(f < self.threshold))
+        th = self.threshold
+        low = max(f) < th if per_end else any(fi < th for fi in f)
         if not low:
             self._below_since = None
             return None

@@ -292,12 +292,13 @@ class ScuffReflex(_Stateless):
     def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
         if self._lift <= 0.0:
             return
-        scuffing, blocked = self.scuffs(inp.forces, inp.direction, inp.threshold)
-        hold = self.settings.hold
-        for i in range(4):
-            if scuffing[i]:
+        st, th, d = self.settings, inp.threshold, inp.direction
+        ratio, hold = st.blocked_ratio, st.hold
+        for i, (fx, fz) in enumerate(inp.forces.tolist()):  # :meth:`scuffs` on floats (four feet)
+            blocked = -d * fx > ratio * fz + th
+            if fz > th or blocked:
                 adj.lift[i] += self._lift
-                if hold and blocked[i]:
+                if hold and blocked:
                     adj.hold[i] = True
 
 
