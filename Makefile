@@ -18,10 +18,10 @@ demo: $(STAMP)
 	$(VENV)/bin/wbc-modes demo
 
 test: $(STAMP)
-	$(PY) -m pytest -m "not slow" -q -n auto
+	$(PY) -m pytest -m "not slow" -q -n auto --dist worksteal
 
 test-all: $(STAMP)
-	$(PY) -m pytest -q -n auto
+	$(PY) -m pytest -q -n auto --dist worksteal
 
 # The documentation site (guides, reports, the API reference from the docstrings) into site/; strict: a broken
 # link or a docstring that does not match its signature fails the build.

@@ -47,6 +47,8 @@ import tomllib
 from wbc_modes.errors import ParameterError
 from wbc_modes.overrides import nest
 
+from .disturbances import Disturbances
+
 __all__ = ["expand", "load_spec", "nest", "parse_spec", "run_one", "run_options", "run_sweep"]
 
 TOP_KEYS = ("name", "description", "notes", "duration", "seeds", "scenarios", "energies", "timeline", "conditions",
@@ -421,8 +423,16 @@ def run_sweep(spec: Mapping[str, Any], out: str | os.PathLike[str], *, workers: 
             bar.update(1)
 
     bar = None
+    # a point whose disturbances cannot be built is an error row at once (the worker would raise the same):
+    # no worker is started for it
+    for run in list(todo):
+        try:
+            Disturbances.from_options(run_options(run.get("flat") or {})["disturbances"])
+        except ParameterError as exc:
+            todo.remove(run)
+            record(run, _error_row(run, f"{type(exc).__name__}: {exc}"))
     if todo:
-        backend: Any = _Dask(dask, n_workers) if dask else _Local(min(n_workers, len(todo)))
+        backend: Any = _Dask(dask, min(n_workers, len(todo))) if dask else _Local(min(n_workers, len(todo)))
         bar = _bar(len(todo), progress)
         try:
             pending = {backend.submit(run_fn, r): r for r in todo}

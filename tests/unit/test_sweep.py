@@ -151,7 +151,9 @@ def test_cli_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = capsys.readouterr().out
     assert "sweep: 2 runs (2 run now), 0 without a fall, 2 errors" in out
     rows = json.loads((tmp_path / "o" / "sweep.json").read_text())["rows"]
-    assert all("30" in r["error"] for r in rows)
+    # each names its bad value: the energy out of range; the point with a bad disturbance too is refused by the
+    # sweep for its disturbance, before a worker is started
+    assert "30" in rows[0]["error"] and "trunk_mass" in rows[1]["error"] and "-1.0" in rows[1]["error"]
     spec.write_text(json.dumps({**TINY, "seeds": "all"}))
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
