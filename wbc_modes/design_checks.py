@@ -294,9 +294,10 @@ class DesignChecker:
 
     def _quantities(self, model: ReducedModel, plan: GaitPlan, springs: Any, gait: str = "trot") -> dict[str, float]:
         """Leg lengths and angles, touch-down load and spring torques along one stance (both directions)."""
-        sol = solve_ivp(lambda _t, y: np.concatenate([y[3:], model.accel_double_support(y[:3])]),
-                        (0.0, plan.t_stance), np.concatenate([plan.x_b, plan.xdot_b]), rtol=1e-9, atol=1e-11,
-                        t_eval=np.linspace(0.0, plan.t_stance, self.settings.n_stance))
+        from .modes._shooting_kernel import double_support_rhs  # eq. (7), u_p = 0, compiled
+
+        sol = solve_ivp(double_support_rhs(model), (0.0, plan.t_stance), np.concatenate([plan.x_b, plan.xdot_b]),
+                        rtol=1e-9, atol=1e-11, t_eval=np.linspace(0.0, plan.t_stance, self.settings.n_stance))
         P = model.h(sol.y[:3].T)  # (n, 4) from touch-down (= attack configuration) to take-off
         P = np.concatenate([P, P[:, [2, 3, 0, 1]] * np.array([-1.0, 1.0, -1.0, 1.0])])  # and walking towards -x
         ws = self.geometry.workspace

@@ -208,7 +208,7 @@ def test_too_weak_motors_raise_with_the_torque_named(eq):
 # ---------------------------------------------------------------------------------------------- the search
 @pytest.fixture(scope="module")
 def paper_design(designer):
-    """The design for 0.5-1.1 m/s at mu = 0.8 (≈ 20 s: the search's manifolds are computed once)."""
+    """The design for 0.5-1.1 m/s at mu = 0.8 (once per module: the search computes its manifolds and plans)."""
     return designer.design()
 
 
