@@ -17,11 +17,13 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/wbc-modes demo
 
+# Bytecode is cached for the tests even where the environment sets PYTHONDONTWRITEBYTECODE: every worker and
+# every command a test starts would otherwise compile the project's modules (and pytest rewrite the tests) again.
 test: $(STAMP)
-	$(PY) -m pytest -m "not slow" -q -n auto --dist worksteal
+	env -u PYTHONDONTWRITEBYTECODE $(PY) -m pytest -m "not slow" -q -n auto --dist worksteal
 
 test-all: $(STAMP)
-	$(PY) -m pytest -q -n auto --dist worksteal
+	env -u PYTHONDONTWRITEBYTECODE $(PY) -m pytest -q -n auto --dist worksteal
 
 # The documentation site (guides, reports, the API reference from the docstrings) into site/; strict: a broken
 # link or a docstring that does not match its signature fails the build.
