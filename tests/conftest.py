@@ -1,5 +1,7 @@
-"""Shared fixtures.  The eigenmanifold is computed once per test session into a private cache directory
-(so the suite never depends on, or pollutes, the user's cache)."""
+"""Shared fixtures.  Eigenmanifolds and plans are computed once per test run into a private cache directory (so
+the suite never depends on, or pollutes, the user's cache), shared by the run's xdist workers: the controlling
+process makes it before the workers start and removes it at its exit (the caches write by atomic replace, so
+workers computing the same entry at once are safe)."""
 
 from __future__ import annotations
 
@@ -15,10 +17,13 @@ matplotlib.use("Agg")
 
 from wbc_modes import ReducedModel, SagittalParams, compute_eigenmanifold  # noqa: E402
 
-# set before any test module is imported (some load robots at import time), removed at exit
-_CACHE = tempfile.mkdtemp(prefix="wbc_modes_test_cache_")
+# set before any test module is imported (some load robots at import time); an xdist worker inherits the
+# directory of the process that started it, which removes it at exit
+_CACHE = os.environ.get("WBC_MODES_TEST_CACHE") if os.environ.get("PYTEST_XDIST_WORKER") else None
+if not _CACHE:
+    _CACHE = os.environ["WBC_MODES_TEST_CACHE"] = tempfile.mkdtemp(prefix="wbc_modes_test_cache_")
+    atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 os.environ["WBC_MODES_CACHE"] = _CACHE
-atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
