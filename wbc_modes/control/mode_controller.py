@@ -34,7 +34,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._validate import positive
 from ..errors import EnergyOutOfRangeError, NumericalError, ParameterError
+from ..modes.polynomial import PointEvaluator
 from ..reduced.model import ReducedModel
+from ._mode_kernel import OUT_SIZE, mode_command
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..modes import Eigenmanifold
@@ -262,8 +264,11 @@ class ModeController:
                       and type(model) is ReducedModel)  # a subclass may redefine h, H or U_k
         self._MK_f = self._MK.ravel().tolist()
         self._MD_f = self._MD.ravel().tolist()
+        self._MK_a, self._MD_a = self._MK.ravel().copy(), self._MD.ravel().copy()  # the compiled path's
+        self._kernel_args: tuple | None = None
         self._Mb_f = np.diag(model.M_b).tolist()
         self._default_feet_f = tuple(model.default_feet.ravel().tolist())
+        self._default_feet_a = np.array(self._default_feet_f)
         self._energy_target = 0.0
         self.energy_target = energy_target
 
@@ -272,12 +277,14 @@ class ModeController:
         self.D = _gain_matrix(D, "D", 3)
         self._MD = self.model.M_b @ self.D
         self._MD_f = self._MD.ravel().tolist()
+        self._MD_a = self._MD.ravel().copy()
 
     def set_stiffness(self, K: ArrayLike) -> None:
         """Replace the proportional gain K of eq. (17) (same forms and checks as the constructor's)."""
         self.K = _gain_matrix(K, "K", 3)
         self._MK = self.model.M_b @ self.K
         self._MK_f = self._MK.ravel().tolist()
+        self._MK_a = self._MK.ravel().copy()
 
     @property
     def energy_target(self) -> float:
@@ -389,7 +396,51 @@ class ModeController:
     def _call_floats(
         self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None, energy_target: float | None
     ) -> ModeCommand | None:
-        """Eqs. (16)–(18) at one state in floats (h and H from one trigonometry, 2x2 / 3x3 closed-form solves).
+        """Eqs. (16)–(18) at one state in one compiled call (:func:`~wbc_modes.control._mode_kernel.mode_command`:
+        h and H from one trigonometry, 2x2 / 3x3 closed-form solves); :meth:`_call_floats_reference` is the same
+        in Python floats (a manifold without a :class:`~wbc_modes.modes.polynomial.PointEvaluator` takes it).
+
+        Returns None where the general path must decide (shapes other than one state, non-finite or
+        singular states): that path then gives the old result or error.
+        """
+        pt = getattr(self.manifold, "_point", None)
+        if not isinstance(pt, PointEvaluator):
+            return self._call_floats_reference(x_b, xdot_b, feet, energy_target)
+        try:
+            q = np.array(x_b, dtype=np.float64)
+            v = np.array(xdot_b, dtype=np.float64)
+            if feet is None:
+                fl = self._default_feet_a
+            else:
+                fl = np.array(feet, dtype=np.float64)
+                if fl.shape != (2, 2):
+                    return None
+                fl = fl.reshape(4)
+        except (TypeError, ValueError):
+            return None
+        if q.shape != (3,) or v.shape != (3,) or not math.isfinite(float(q.sum() + v.sum() + fl.sum())):
+            return None
+        e_d = self._energy_target if energy_target is None else float(energy_target)
+        k = self._kernel_args
+        if k is None or k[0] is not pt:  # the manifold's evaluator as the kernel's arrays (once per manifold)
+            prm = self.model.params
+            k = self._kernel_args = (pt, np.array([prm.a, prm.m, prm.I_b, prm.g, prm.k_alpha, prm.k_r, prm.r0]),
+                                     np.array(self._Mb_f), np.array(self._A_blocks), np.array(pt._th),
+                                     np.array(pt._rho), np.empty(pt._inner.shape), np.empty(pt._out.shape))
+        _, prm_a, mb_a, ab_a, th_a, rho_a, inner, S = k
+        out = np.empty(OUT_SIZE)
+        if not mode_command(q, v, fl, prm_a, self._MK_a, self._MD_a, mb_a, ab_a, self.gamma, e_d, pt._xs, pt._rs,
+                            th_a, rho_a, pt._table, pt._n, pt._m, pt._master, inner, S, out):
+            return None
+        return ModeCommand(out[0:4], out[4:7], out[7:10], out[10:13], float(out[19]), e_d, out[13:16],
+                           out[16:19], float(out[13]), float(out[16]), out[20:24], out[24:28],
+                           out[28:40].reshape(4, 3))
+
+    def _call_floats_reference(
+        self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None, energy_target: float | None
+    ) -> ModeCommand | None:
+        """Eqs. (16)–(18) at one state in Python floats: :meth:`_call_floats` before it was compiled (a test compares
+        the two).
 
         Returns None where the general path must decide (shapes other than one state, non-finite or
         singular states): that path then gives the old result or error.
