@@ -3,9 +3,9 @@
 :func:`mode_command` is :meth:`~wbc_modes.control.mode_controller.ModeController._call_floats_reference` — the
 legs' terms of :meth:`~wbc_modes.reduced.model.ReducedModel.leg_terms`, the manifold point of
 :class:`~wbc_modes.modes.polynomial.PointEvaluator` (clamp and polynomial), the energy of eq. (18), the wrench of
-eq. (17) and the distribution of eq. (16) by ``_distribute_blocks`` — in one call: those dozen Python functions on
-floats cost the tick ≈ 10 % in call overhead.  ``tests/unit/test_mode_controller.py`` checks the two paths equal
-within 1e-12 on random states.
+eq. (17) and the distribution of eq. (16) by ``_distribute_blocks`` — in one call: on floats, those dozen Python
+functions cost the tick far more in call overhead than in arithmetic.  ``tests/unit/test_mode_controller.py``
+checks the two paths equal within 1e-12 on random states.
 """
 
 from __future__ import annotations
