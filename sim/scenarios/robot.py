@@ -18,6 +18,7 @@ Per-tick log and summary keys: :mod:`sim.scenarios.robot_summary`.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import time
@@ -92,22 +93,29 @@ def tick_row(st: Any, out: Any, physics_time: float, group: int, leg_index: Any)
     """One tick's columns of the per-tick log (:func:`tick_columns`): the state ``st``, the controller's output
     ``out``, the physics step's wall time [s], the stance group's number ``group`` (0: none) and ``leg_index(leg)``,
     the legs' order in the joint vector."""
-    n_legs = len(out.foot_forces)
-    feet = np.zeros(n_legs, dtype=bool)
-    joints = np.zeros(2 * n_legs, dtype=bool)
-    for leg in out.stance_legs:
-        i = leg_index(leg)
-        feet[i] = True
-        joints[2 * i:2 * i + 2] = True
+    feet, joints = _stance_masks(tuple(leg_index(leg) for leg in out.stance_legs), len(out.foot_forces))
     pw = out.tau_motor * st.v[3:]
+    apw = np.abs(pw)
     return dict(
         t=st.t, q=st.q, xdot_b=st.v[:3], E=out.energy, E_d=out.energy_target, stance=group,
         stance_joints=joints, stance_feet=feet, tau_motor=out.tau_motor, tau_stance=out.tau_stance,
         tau_spring=out.tau_spring, tau_friction=out.tau_friction, foot_forces=out.foot_forces, grf_qp=out.grf_qp,
         wrench=out.wrench, u_p=out.u_p, f_k=out.f_k, qp_ok=out.qp_ok, qp_solve_time=out.qp_solve_time,
         tick_time=out.tick_time, physics_time=physics_time, power=float(pw.sum()),
-        abs_power=float(np.abs(pw).sum()), abs_power_stance=float(np.abs(pw[joints]).sum()), joint_power=pw,
+        abs_power=float(apw.sum()), abs_power_stance=float(apw[joints].sum()), joint_power=pw,
     )
+
+
+@functools.lru_cache(maxsize=256)
+def _stance_masks(legs: tuple[int, ...], n_legs: int) -> tuple[Any, Any]:
+    """The feet ``legs`` (n_legs,) and their joints (2 n_legs,) as boolean masks (read-only: shared between ticks)."""
+    feet = np.zeros(n_legs, dtype=bool)
+    joints = np.zeros(2 * n_legs, dtype=bool)
+    for i in legs:
+        feet[i] = True
+        joints[2 * i:2 * i + 2] = True
+    feet.flags.writeable = joints.flags.writeable = False
+    return feet, joints
 
 
 class RobotScenario(Scenario):

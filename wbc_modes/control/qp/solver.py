@@ -189,7 +189,8 @@ class TorqueQP:
                     extra["H"] = problem.H
                 if "C" in varying:
                     extra["C"] = problem.C
-            if np.array_equal(bounds[: problem.n_in], problem.l) and np.array_equal(bounds[problem.n_in:], problem.u):
+            n_in = problem.n_in
+            if (bounds[:n_in] == problem.l).all() and (bounds[n_in:] == problem.u).all():  # (shapes fixed per key)
                 qp.update(g=problem.g, A=problem.A, b=problem.b, **extra)
             else:  # e.g. new torque limits for this contact set: the solver must see them
                 qp.update(g=problem.g, A=problem.A, b=problem.b, l=problem.l, u=problem.u, **extra)
