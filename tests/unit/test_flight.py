@@ -277,3 +277,39 @@ def test_a_hold_angle_replaces_the_retract_and_sweep_angles():
     for bad in (-0.1, 2.0, math.nan):
         with pytest.raises(ParameterError, match="hold_angle"):
             SwingSettings(hold_angle=bad)
+
+
+@pytest.mark.parametrize("kw", [
+    {},
+    {"clearance": 0.02, "target_rate": 8.0},
+    {"clearance": 0.02, "hold_angle": 0.3, "retraction_rate": 2.0, "retraction_max": 0.2},
+    {"hold_angle": 0.25, "target_rate": 15.0},
+    {"retract_to_q_fix": True, "retraction_rate": 3.0},
+])
+@pytest.mark.parametrize("direction", [1, -1])
+def test_the_compiled_targets_equal_the_python_loop(kw, direction):
+    """FlightController.targets (one compiled call) = targets_reference (the Python loop) to 1e-12 over every
+    swing mode, with and without the ground-following lengths, the hold angle, lifts, holds, the rate limit."""
+    from wbc_modes.control.swing.eq19 import SWING_MODES
+
+    rng = np.random.default_rng(2 * len(kw) + (direction > 0))
+    a, b = (FlightController(KNEE, FRONT, Q_FIX, SwingSettings(**kw), direction=direction) for _ in range(2))
+    for k in range(60):
+        modes = [str(m) for m in rng.choice([*SWING_MODES, "stance"], 4)]
+        for fl in (a, b):
+            fl.schedule.mode[:] = modes
+        q = np.array(Q_FIX) + rng.uniform(-0.3, 0.3, 8)
+        p_atk = np.array([rng.uniform(-0.4, 0.4), rng.uniform(0.15, 0.2), rng.uniform(-0.4, 0.4), rng.uniform(0.15, 0.2)])
+        hips = rng.uniform(0.12, 0.2, 4) if "clearance" in kw else None
+        lift = rng.choice([0.0, 0.01], 4) if k % 2 else None
+        hold = rng.random(4) < 0.5 if k % 3 == 0 else None
+        args = (q, p_atk, float(rng.uniform(-0.1, 0.1)), float(rng.uniform(0.0, 0.05)), 1e-3 * (k + 1))
+        opts = dict(hip_heights=hips, lift=lift, hold=hold, free_lift=bool(k % 4 == 0))
+        if k % 2:  # the legs' (β, r) as the controller passes them
+            from wbc_modes.robot.kinematics import leg_polar
+
+            opts["polar"] = leg_polar(q[0::2], q[1::2], a.l1, a.l2)
+        got, ref = a.targets(*args, **opts), b.targets_reference(*args, **opts)
+        for x, y in zip(got, ref):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(a.v_des, b.v_des, rtol=0, atol=1e-9)

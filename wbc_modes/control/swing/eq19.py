@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ...errors import ParameterError
 from ...robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar
+from ._targets_kernel import MODE_CODES, rate_limit, swing_targets
 from .sensing import time_to_touchdown  # noqa: F401 - re-exported
 from .settings import SwingSettings
 
@@ -53,6 +54,7 @@ __all__ = [
 Array = NDArray[np.float64]
 
 SWING_MODES = ("retract", "sweep", "attack")
+_MODE_CODE = {m: i for i, m in enumerate(MODE_CODES)}  # the compiled targets' mode codes
 
 
 def flight_pd(
@@ -154,6 +156,11 @@ class FlightController:
         self._q_fix_l = self.q_fix.tolist()
         self._front_l = [bool(f) for f in self.is_front]
         self._knee_l = self.knee_signs.tolist()
+        # the compiled targets' arrays (swing._targets_kernel)
+        self._beta_fix_a, self._r_fix_a = np.array(self._beta_fix_l), np.array(self._r_fix_l)
+        self._q_fix_a, self._knee_a = np.array(self._q_fix_l), np.array(self._knee_l)
+        self._front_a = np.array(self._front_l, dtype=np.bool_)
+        self._zeros4, self._false4 = np.zeros(4), np.zeros(4, dtype=np.bool_)
 
     def apply(self, settings: SwingSettings) -> None:
         """Use ``settings`` from now on (checked against the leg's reach).
@@ -269,7 +276,8 @@ class FlightController:
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
-        Per leg on plain floats (four legs: cheaper than numpy on 4-vectors in the 1 kHz loop).
+        Per leg in one compiled call (:mod:`~wbc_modes.control.swing._targets_kernel`; the Python loop is
+        :meth:`targets_reference`).
 
         Args:
             q_joints: Current joint angles (8,) [rad].
@@ -286,6 +294,53 @@ class FlightController:
             hold: Per leg, keep the current angle while lifting (4,) (a lifted foot blocked by an obstacle).
             free_lift: Shortening knee targets are not rate-limited this tick
                 (:class:`~wbc_modes.control.swing.reflexes.RoughLift`: the ground is rough).
+        """
+        st = self.settings
+        q = np.ascontiguousarray(q_joints, dtype=np.float64)
+        pa = np.ascontiguousarray(p_atk, dtype=np.float64)
+        if polar is None:
+            ql = q.tolist()
+            pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], self.l1, self.l2) for i in range(4)]
+            bl, rl = np.array([b for b, _ in pol]), np.array([r for _, r in pol])
+        else:
+            bl, rl = np.array(polar[0], dtype=np.float64), np.array(polar[1], dtype=np.float64)
+        modes = self.schedule.mode
+        codes = np.array([_MODE_CODE[m] for m in modes], dtype=np.int64)
+        use_clear = st.clearance is not None and hip_heights is not None
+        z4 = self._zeros4
+        qd = np.empty(8)
+        ret = min(st.retraction_rate * max(t_td, 0.0), st.retraction_max)  # leg retraction (aims ahead)
+        swing_targets(q, pa, float(phi), float(ret), codes, bl, rl, use_clear,
+                      st.clearance if st.clearance is not None else 0.0,
+                      np.asarray(hip_heights, dtype=np.float64) if use_clear else z4,
+                      np.asarray(lift, dtype=np.float64) if lift is not None else z4,
+                      np.asarray(hold, dtype=np.bool_) if hold is not None else self._false4,
+                      st.hold_angle is not None, st.hold_angle if st.hold_angle is not None else 0.0,
+                      self._front_a, self._beta_fix_a, self._r_fix_a, self._q_fix_a, self._knee_a, self.l1, self.l2,
+                      st.sweep_length, st.tuck_length, st.retract_to_q_fix, qd)
+        if math.isfinite(st.target_rate) and t is not None:
+            if self._q_cmd is None or self._t_last is None:
+                self._q_cmd = q.copy()
+                self._t_last = float(t)
+            dt = max(float(t) - self._t_last, 0.0)
+            self._t_last = float(t)
+            rate_limit(q, qd, codes, bool(free_lift), st.target_rate * dt, dt, self._q_cmd, self.v_des)
+        return FlightTargets(qd, bl, rl)
+
+    def targets_reference(
+        self,
+        q_joints: ArrayLike,
+        p_atk: ArrayLike,
+        phi: float,
+        t_td: float = 0.0,
+        t: float | None = None,
+        polar: tuple[Array, Array] | None = None,
+        hip_heights: Sequence[float] | None = None,
+        lift: Sequence[float] | None = None,
+        hold: Sequence[bool] | None = None,
+        free_lift: bool = False,
+    ) -> FlightTargets:
+        """The Python loop of :meth:`targets` (before it was compiled; a test compares the two): same arguments.
         """
         st = self.settings
         q = np.asarray(q_joints, dtype=np.float64)
