@@ -12,7 +12,7 @@ from wbc_modes.control.settings import SwingSettings
 from wbc_modes.control.swing.eq19 import FlightController, flight_pd, time_to_touchdown
 from wbc_modes.control.swing.sensing import late_ends
 from wbc_modes.errors import ParameterError
-from wbc_modes.robot.kinematics import leg_fk, leg_ik, leg_polar
+from wbc_modes.robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar
 
 DESC = robots.load("elastic_quadruped")
 KNEE = np.array([1.0 if DESC.legs[n].knee_points == "backward" else -1.0 for n in DESC.leg_names])
@@ -279,6 +279,86 @@ def test_a_hold_angle_replaces_the_retract_and_sweep_angles():
             SwingSettings(hold_angle=bad)
 
 
+def _targets_python(fl, q_joints, p_atk, phi, t_td=0.0, t=None, polar=None, hip_heights=None, lift=None, hold=None,
+                    free_lift=False):
+    """FlightController.targets before it was compiled (its Python loop, verbatim): the test's oracle."""
+    st = fl.settings
+    q = np.asarray(q_joints, dtype=np.float64)
+    ql = q.tolist()
+    pa = [float(x) for x in p_atk]
+    if polar is None:
+        pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], fl.l1, fl.l2) for i in range(4)]
+        bl, rl = [b for b, _ in pol], [r for _, r in pol]
+    else:
+        bl, rl = polar[0].tolist(), polar[1].tolist()
+    ret = min(st.retraction_rate * max(t_td, 0.0), st.retraction_max)  # leg retraction (aims ahead)
+    qd = list(ql)
+    modes = fl.schedule.mode
+    clear = st.clearance if hip_heights is not None else None
+    h_ang = st.hold_angle
+    r_lo = abs(fl.l1 - fl.l2) + 0.02
+    for i in range(4):
+        mode = modes[i]
+        if mode == "stance":
+            continue
+        if clear is not None and mode != "attack":  # as long as the ground allows (eq. 19's targets)
+            r_a = pa[3] if fl._front_l[i] else pa[1]
+            up = lift[i] if lift is not None else 0.0
+            c_i = clear + up if up > 0.0 else clear
+            r_c = (hip_heights[i] - c_i) / max(math.cos(bl[i] + phi), 0.2)
+            r_clear = min(max(r_c, r_lo), r_a)
+            if up > 0.0 and hold is not None and hold[i]:
+                rl[i] = r_clear  # blocked (a riser, a bump): keep the angle, lift, then swing on
+            elif h_ang is not None:  # retract and sweep to the hold angle (ahead, in the world frame)
+                a = pa[2] if fl._front_l[i] else pa[0]
+                bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, r_clear
+            elif mode == "retract":
+                bl[i], rl[i] = fl._beta_fix_l[i], r_clear
+            else:
+                a = pa[2] if fl._front_l[i] else pa[0]
+                sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+                bl[i], rl[i] = (a + sgn * ret) - phi, r_clear
+            qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], fl._knee_l[i], fl.l1, fl.l2)
+            continue
+        if h_ang is not None and mode != "attack":  # retract and sweep to the hold angle at the sweep length
+            a = pa[2] if fl._front_l[i] else pa[0]
+            bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, st.sweep_length
+        elif mode == "retract":
+            if st.retract_to_q_fix:
+                bl[i], rl[i] = fl._beta_fix_l[i], fl._r_fix_l[i]
+                qd[2 * i], qd[2 * i + 1] = fl._q_fix_l[2 * i], fl._q_fix_l[2 * i + 1]
+                continue
+            bl[i], rl[i] = fl._beta_fix_l[i], st.tuck_length
+        else:
+            a, r_a = (pa[2], pa[3]) if fl._front_l[i] else (pa[0], pa[1])
+            sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+            bl[i] = (a + sgn * ret) - phi
+            rl[i] = st.sweep_length if mode == "sweep" else r_a
+        qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], fl._knee_l[i], fl.l1, fl.l2)
+    if math.isfinite(st.target_rate) and t is not None:
+        if fl._q_cmd is None or fl._t_last is None:
+            fl._q_cmd = q.copy()
+            fl._t_last = float(t)
+        dt = max(float(t) - fl._t_last, 0.0)
+        step = st.target_rate * dt
+        fl._t_last = float(t)
+        cmd = fl._q_cmd
+        vd = fl.v_des
+        for j in range(8):
+            if modes[j // 2] == "stance":
+                cmd[j] = ql[j]
+                vd[j] = 0.0
+            elif free_lift and j & 1 and abs(qd[j]) > abs(cmd[j]):  # a knee bending further: the leg shortens
+                cmd[j] = qd[j]  # (r falls as |θ₂| grows) at the PD's pace
+                vd[j] = 0.0
+            else:
+                dq = min(max(qd[j] - cmd[j], -step), step)
+                cmd[j] += dq
+                vd[j] = dq / dt if dt > 0.0 else 0.0
+        qd = cmd.tolist()
+    return np.array(qd), np.array(bl), np.array(rl)
+
+
 @pytest.mark.parametrize("kw", [
     {},
     {"clearance": 0.02, "target_rate": 8.0},
@@ -288,7 +368,7 @@ def test_a_hold_angle_replaces_the_retract_and_sweep_angles():
 ])
 @pytest.mark.parametrize("direction", [1, -1])
 def test_the_compiled_targets_equal_the_python_loop(kw, direction):
-    """FlightController.targets (one compiled call) = targets_reference (the Python loop) to 1e-12 over every
+    """FlightController.targets (one compiled call) = its Python loop before (the oracle above) to 1e-12 over every
     swing mode, with and without the ground-following lengths, the hold angle, lifts, holds, the rate limit."""
     from wbc_modes.control.swing.eq19 import SWING_MODES
 
@@ -309,7 +389,7 @@ def test_the_compiled_targets_equal_the_python_loop(kw, direction):
             from wbc_modes.robot.kinematics import leg_polar
 
             opts["polar"] = leg_polar(q[0::2], q[1::2], a.l1, a.l2)
-        got, ref = a.targets(*args, **opts), b.targets_reference(*args, **opts)
+        got, ref = a.targets(*args, **opts), _targets_python(b, *args, **opts)
         for x, y in zip(got, ref):
             np.testing.assert_allclose(x, y, rtol=0, atol=1e-12)
         np.testing.assert_allclose(a.v_des, b.v_des, rtol=0, atol=1e-9)

@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import null_space
 
 from wbc_modes.control import PAPER_GAINS, ModeController, weighted_distribution
-from wbc_modes.errors import EnergyOutOfRangeError, ParameterError
+from wbc_modes.errors import EnergyOutOfRangeError, NumericalError, ParameterError
 
 
 @pytest.fixture(scope="module")
@@ -208,25 +208,27 @@ def test_float_path_equals_the_general_path(model, swing_manifold):
     assert e.energy_target == 12.0 and e.energy == pytest.approx(general(q, v, feet).energy, abs=1e-12)
 
 
-def test_the_compiled_float_path_equals_the_python_floats(model, swing_manifold):
-    """_call_floats (one compiled call) equals _call_floats_reference (the same maths in Python floats) within
-    1e-12 at states inside and outside the manifold's domain; a leg of zero length is refused by both."""
-    c = ModeController(model, swing_manifold, 14.0)
+def test_the_compiled_path_equals_the_general_path_outside_the_domain_too(model, swing_manifold):
+    """The compiled float path equals the numpy path within 1e-12 at states beyond the manifold's domain (its
+    clamp's branch) as well; a leg of zero length is left to the general path, which names it."""
+    fast = ModeController(model, swing_manifold, 14.0)
+    general = ModeController(model, swing_manifold, 14.0)
+    general._fast = False
     rng = np.random.default_rng(8)
     n_out = 0
     for q, v in _off_mode_states(200, seed=8):
         feet = np.array([[-0.2, 0.0], [0.2, 0.0]]) + rng.normal(scale=0.03, size=(2, 2))
-        v = v * rng.uniform(0.5, 3.0)  # some beyond the domain: the clamp's branch
+        v = v * rng.uniform(0.5, 3.0)
         n_out += not swing_manifold.in_domain(q[0] - 0.5 * (feet[0, 0] + feet[1, 0]), v[0])
-        for f in (None, feet):
-            a, b = c._call_floats(q, v, f, None), c._call_floats_reference(q, v, f, None)
-            for name in a._fields:
-                x, y = np.asarray(getattr(a, name), float), np.asarray(getattr(b, name), float)
-                np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * (1.0 + np.abs(y).max()), err_msg=name)
+        a, b = fast._call_floats(q, v, feet, None), general(q, v, feet)
+        for name in a._fields:
+            x, y = np.asarray(getattr(a, name), float), np.asarray(getattr(b, name), float)
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * (1.0 + np.abs(y).max()), err_msg=name)
     assert n_out > 10
     hip = [[-model.params.a, 0.3], [model.params.a + 0.1, 0.0]]  # the hind foot exactly at its hip
-    assert c._call_floats([0.0, 0.3, 0.0], [0.1, 0.0, 0.0], hip, None) is None
-    assert c._call_floats_reference([0.0, 0.3, 0.0], [0.1, 0.0, 0.0], hip, None) is None
+    assert fast._call_floats([0.0, 0.3, 0.0], [0.1, 0.0, 0.0], hip, None) is None
+    with pytest.raises(NumericalError), np.errstate(invalid="ignore", divide="ignore"):
+        fast([0.0, 0.3, 0.0], [0.1, 0.0, 0.0], hip)
 
 
 def test_coupled_A_takes_the_general_path_and_stays_optimal(model, swing_manifold):

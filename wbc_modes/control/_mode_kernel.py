@@ -1,11 +1,13 @@
 """The mode controller's float path (eqs. 5–6, 13, 16–18 at one double-support state) compiled (numba, cached).
 
-:func:`mode_command` is :meth:`~wbc_modes.control.mode_controller.ModeController._call_floats_reference` — the
-legs' terms of :meth:`~wbc_modes.reduced.model.ReducedModel.leg_terms`, the manifold point of
+:func:`mode_command` is the general numpy path of :meth:`~wbc_modes.control.mode_controller.ModeController.__call__`
+at one state on floats, for A⁻¹ block-diagonal per leg: the legs' terms of
+:meth:`~wbc_modes.reduced.model.ReducedModel.leg_terms`, the manifold point of
 :class:`~wbc_modes.modes.polynomial.PointEvaluator` (clamp and polynomial), the energy of eq. (18), the wrench of
-eq. (17) and the distribution of eq. (16) by ``_distribute_blocks`` — in one call: on floats, those dozen Python
-functions cost the tick far more in call overhead than in arithmetic.  ``tests/unit/test_mode_controller.py``
-checks the two paths equal within 1e-12 on random states.
+eq. (17) and eq. (16)'s distribution with ``W⁻¹ = J_xpᵀ A⁻¹ J_xp`` in per-leg 2x2 blocks, ``S = Hᵀ W⁻¹ H`` (3x3)
+by Cholesky and the per-leg 2x2 solves of ``J_xpᵀ F = u_p`` — in one call: on floats, a dozen Python functions
+cost the tick far more in call overhead than in arithmetic.  ``tests/unit/test_mode_controller.py`` checks it
+against the numpy path within 1e-12 on random states inside and outside the manifold's domain.
 """
 
 from __future__ import annotations
@@ -110,7 +112,7 @@ def mode_command(q: Array, v: Array, feet: Array, prm: Array, MK: Array, MD: Arr
         out[7 + i], out[10 + i] = u_st, u_in
         wr[i] = u_st + u_in
         out[4 + i] = wr[i]
-    # eq. (16): _distribute_blocks
+    # eq. (16): W⁻¹ per leg, S = Hᵀ W⁻¹ H by Cholesky, J_xpᵀ F = u_p per leg
     G = np.empty((4, 3))
     J = np.empty((2, 4))
     for leg in range(2):

@@ -148,76 +148,6 @@ def weighted_distribution(
     return G @ lam
 
 
-def _distribute_blocks(p: list[float], H: list[float], w: tuple[float, float, float],
-                       A_inv: tuple[float, ...]) -> tuple[list[float], list[float]] | None:
-    """:func:`weighted_distribution` and ``grf_u = J_xp^{-T} u_p`` in floats, for A^{-1} block-diagonal per leg.
-
-    J_xp (eq. 8) is block-diagonal per leg, so ``W^{-1} = J_xp^T A^{-1} J_xp`` is too: per leg 2x2 products,
-    ``S = H^T W^{-1} H`` (3x3, symmetric positive definite) solved by Cholesky, and the per-leg 2x2 solves
-    of ``J_xp^T F = u_p``.  Equal to the general path up to rounding (tested).
-
-    Args:
-        p: Leg coordinates (4,), eq. (5).
-        H: H(x_b) (4, 3) row-major (12,), eq. (6).
-        w: Trunk wrench (3,) [N, N, N m].
-        A_inv: ``(a, b, d)`` of each leg's 2x2 block ``[[a, b], [b, d]]`` of A^{-1}, hind then front (6,).
-
-    Returns:
-        ``(u_p, grf_u)`` (4 floats each), or None when S is not numerically positive definite or a leg
-        is singular (the caller then takes the general path, which reports it).
-    """
-    J: list[tuple[float, float, float, float]] = []
-    G: list[tuple[float, float, float]] = []
-    for leg in (0, 1):
-        al, r = p[2 * leg], p[2 * leg + 1]
-        ca, sa = math.cos(al), math.sin(al)
-        j11, j12, j21, j22 = -r * ca, -sa, -r * sa, ca  # J_xp block: d(s_x, s_z)/d(α, r)
-        a, b, d = A_inv[3 * leg:3 * leg + 3]
-        p11, p12, p21, p22 = a * j11 + b * j21, a * j12 + b * j22, b * j11 + d * j21, b * j12 + d * j22
-        w11, w12, w22 = j11 * p11 + j21 * p21, j11 * p12 + j21 * p22, j12 * p12 + j22 * p22  # W^{-1} block
-        ha, hr = H[6 * leg:6 * leg + 3], H[6 * leg + 3:6 * leg + 6]
-        G.append((w11 * ha[0] + w12 * hr[0], w11 * ha[1] + w12 * hr[1], w11 * ha[2] + w12 * hr[2]))
-        G.append((w12 * ha[0] + w22 * hr[0], w12 * ha[1] + w22 * hr[1], w12 * ha[2] + w22 * hr[2]))
-        J.append((j11, j12, j21, j22))
-    (g00, g01, g02), (g10, g11, g12), (g20, g21, g22), (g30, g31, g32) = G
-    h00, h01, h02, h10, h11, h12, h20, h21, h22, h30, h31, h32 = H
-    # lower triangle of S = H^T G, then Cholesky S = L L^T, L y = w, L^T λ = y
-    s00 = h00 * g00 + h10 * g10 + h20 * g20 + h30 * g30
-    s10 = h01 * g00 + h11 * g10 + h21 * g20 + h31 * g30
-    s11 = h01 * g01 + h11 * g11 + h21 * g21 + h31 * g31
-    s20 = h02 * g00 + h12 * g10 + h22 * g20 + h32 * g30
-    s21 = h02 * g01 + h12 * g11 + h22 * g21 + h32 * g31
-    s22 = h02 * g02 + h12 * g12 + h22 * g22 + h32 * g32
-    if not s00 > 0.0:
-        return None
-    l00 = math.sqrt(s00)
-    l10, l20 = s10 / l00, s20 / l00
-    d1 = s11 - l10 * l10
-    if not d1 > 1e-13 * s11:
-        return None
-    l11 = math.sqrt(d1)
-    l21 = (s21 - l20 * l10) / l11
-    d2 = s22 - l20 * l20 - l21 * l21
-    if not d2 > 1e-13 * s22:
-        return None
-    l22 = math.sqrt(d2)
-    y0 = w[0] / l00
-    y1 = (w[1] - l10 * y0) / l11
-    y2 = (w[2] - l20 * y0 - l21 * y1) / l22
-    m2 = y2 / l22
-    m1 = (y1 - l21 * m2) / l11
-    m0 = (y0 - l10 * m1 - l20 * m2) / l00
-    u_p = [g[0] * m0 + g[1] * m1 + g[2] * m2 for g in G]
-    grf: list[float] = []
-    for leg, (j11, j12, j21, j22) in enumerate(J):  # J_k^T F_k = u_k
-        det = j11 * j22 - j12 * j21
-        if det == 0.0:
-            return None
-        u1, u2 = u_p[2 * leg], u_p[2 * leg + 1]
-        grf += ((j22 * u1 - j21 * u2) / det, (j11 * u2 - j12 * u1) / det)
-    return u_p, grf
-
-
 class ModeController:
     """Stabilises the swing mode at a desired energy during double support, eqs. (16)–(18).
 
@@ -397,15 +327,16 @@ class ModeController:
         self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None, energy_target: float | None
     ) -> ModeCommand | None:
         """Eqs. (16)–(18) at one state in one compiled call (:func:`~wbc_modes.control._mode_kernel.mode_command`:
-        h and H from one trigonometry, 2x2 / 3x3 closed-form solves); :meth:`_call_floats_reference` is the same
-        in Python floats (a manifold without a :class:`~wbc_modes.modes.polynomial.PointEvaluator` takes it).
+        h and H from one trigonometry, the per-leg blocks of W⁻¹ = J_xpᵀ A⁻¹ J_xp, S = Hᵀ W⁻¹ H by Cholesky and
+        the per-leg 2x2 solves of J_xpᵀ F = u_p; equal to the general numpy path up to rounding, tested).
 
         Returns None where the general path must decide (shapes other than one state, non-finite or
-        singular states): that path then gives the old result or error.
+        singular states, a manifold without a :class:`~wbc_modes.modes.polynomial.PointEvaluator`): that path
+        then gives the same result or the error.
         """
         pt = getattr(self.manifold, "_point", None)
         if not isinstance(pt, PointEvaluator):
-            return self._call_floats_reference(x_b, xdot_b, feet, energy_target)
+            return None
         try:
             q = np.array(x_b, dtype=np.float64)
             v = np.array(xdot_b, dtype=np.float64)
@@ -436,51 +367,3 @@ class ModeController:
                            out[16:19], float(out[13]), float(out[16]), out[20:24], out[24:28],
                            out[28:40].reshape(4, 3))
 
-    def _call_floats_reference(
-        self, x_b: ArrayLike, xdot_b: ArrayLike, feet: ArrayLike | None, energy_target: float | None
-    ) -> ModeCommand | None:
-        """Eqs. (16)–(18) at one state in Python floats: :meth:`_call_floats` before it was compiled (a test compares
-        the two).
-
-        Returns None where the general path must decide (shapes other than one state, non-finite or
-        singular states): that path then gives the old result or error.
-        """
-        try:
-            q = x_b.tolist() if isinstance(x_b, np.ndarray) else [float(c) for c in x_b]  # type: ignore[union-attr]
-            v = xdot_b.tolist() if isinstance(xdot_b, np.ndarray) else [float(c) for c in xdot_b]  # type: ignore[union-attr]
-            if feet is None:
-                fl = self._default_feet_f
-            else:
-                fa = feet if isinstance(feet, np.ndarray) else np.asarray(feet, dtype=float)
-                if fa.shape != (2, 2):
-                    return None
-                fl = tuple(fa.ravel().tolist())
-            if len(q) != 3 or len(v) != 3 or not all(map(math.isfinite, (*q, *v, *fl))):
-                return None
-            x, z, phi = q
-            mx, mz = 0.5 * (fl[0] + fl[2]), 0.5 * (fl[1] + fl[3])  # feet midpoint: the manifold frame
-            pp, Hf = self.model.leg_terms(x, z, phi, fl)
-        except (TypeError, ValueError, ZeroDivisionError):
-            return None
-        e_d = self._energy_target if energy_target is None else float(energy_target)
-        qr = (x - mx, z - mz, phi - 0.0)
-        S = self.manifold.state_at(qr[self.manifold.master], v[0])
-        prm = self.model.params
-        m, I_b, ka, kr, r0 = prm.m, prm.I_b, prm.k_alpha, prm.k_r, prm.r0
-        energy = (0.5 * (m * (v[0] * v[0] + v[1] * v[1]) + I_b * v[2] * v[2]) + m * prm.g * qr[1]  # eq. (18)
-                  + (0.5 * ka * (pp[0] * pp[0] + pp[2] * pp[2])
-                     + 0.5 * kr * ((pp[1] - r0) * (pp[1] - r0) + (pp[3] - r0) * (pp[3] - r0))))
-        ep = [qr[i] - S[i] for i in range(3)]
-        ev = [v[i] - S[3 + i] for i in range(3)]
-        MK, MD, Mb = self._MK_f, self._MD_f, self._Mb_f
-        u_st = [-((MK[3 * i] * ep[0] + MK[3 * i + 1] * ep[1] + MK[3 * i + 2] * ep[2])
-                  + (MD[3 * i] * ev[0] + MD[3 * i + 1] * ev[1] + MD[3 * i + 2] * ev[2])) for i in range(3)]  # eq. (17)
-        de = e_d - energy
-        u_in = [self.gamma * (Mb[i] * S[3 + i]) * de for i in range(3)]  # eq. (17)
-        w = (u_st[0] + u_in[0], u_st[1] + u_in[1], u_st[2] + u_in[2])
-        dist = _distribute_blocks(pp, Hf, w, self._A_blocks)  # type: ignore[arg-type]  # eq. (16)
-        if dist is None:
-            return None
-        arr = np.array
-        return ModeCommand(arr(dist[0]), arr(w), arr(u_st), arr(u_in), energy, e_d, arr(S[:3]), arr(S[3:]),
-                           S[0], S[3], arr(dist[1]), arr(pp), arr(Hf).reshape(4, 3))

@@ -2,9 +2,9 @@
 
 :func:`swing_targets` is the per-leg rule of :meth:`~wbc_modes.control.swing.eq19.FlightController.targets` (the
 swing modes' angles and lengths, the ground-following lengths, the hold angle, the inverse kinematics of
-:func:`~wbc_modes.robot.kinematics.leg_ik_scalar`) and its target-rate limit, in one call; the Python loop stays as
-:meth:`~wbc_modes.control.swing.eq19.FlightController.targets_reference` (``tests/unit/test_swing_torques.py``
-compares the two).  Modes are the indices of :data:`MODE_CODES`.
+:func:`~wbc_modes.robot.kinematics.leg_ik_scalar`) and its target-rate limit, in one call; the Python loop it replaced
+is the oracle of ``tests/unit/test_flight.py``, which compares the two.  Modes are the indices of
+:data:`MODE_CODES`.
 """
 
 from __future__ import annotations

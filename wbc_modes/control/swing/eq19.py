@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import ParameterError
-from ...robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar
+from ...robot.kinematics import leg_fk, leg_ik, leg_polar, leg_polar_scalar
 from ._targets_kernel import MODE_CODES, rate_limit, swing_targets
 from .sensing import time_to_touchdown  # noqa: F401 - re-exported
 from .settings import SwingSettings
@@ -276,8 +276,8 @@ class FlightController:
     ) -> FlightTargets:
         """Desired joint angles of every leg from its swing mode (stance legs keep their angles).
 
-        Per leg in one compiled call (:mod:`~wbc_modes.control.swing._targets_kernel`; the Python loop is
-        :meth:`targets_reference`).
+        Per leg in one compiled call (:mod:`~wbc_modes.control.swing._targets_kernel`; the Python loop it replaced
+        is the test's oracle, tests/unit/test_flight.py).
 
         Args:
             q_joints: Current joint angles (8,) [rad].
@@ -326,97 +326,6 @@ class FlightController:
             self._t_last = float(t)
             rate_limit(q, qd, codes, bool(free_lift), st.target_rate * dt, dt, self._q_cmd, self.v_des)
         return FlightTargets(qd, bl, rl)
-
-    def targets_reference(
-        self,
-        q_joints: ArrayLike,
-        p_atk: ArrayLike,
-        phi: float,
-        t_td: float = 0.0,
-        t: float | None = None,
-        polar: tuple[Array, Array] | None = None,
-        hip_heights: Sequence[float] | None = None,
-        lift: Sequence[float] | None = None,
-        hold: Sequence[bool] | None = None,
-        free_lift: bool = False,
-    ) -> FlightTargets:
-        """The Python loop of :meth:`targets` (before it was compiled; a test compares the two): same arguments.
-        """
-        st = self.settings
-        q = np.asarray(q_joints, dtype=np.float64)
-        ql = q.tolist()
-        pa = [float(x) for x in p_atk]
-        if polar is None:
-            pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], self.l1, self.l2) for i in range(4)]
-            bl, rl = [b for b, _ in pol], [r for _, r in pol]
-        else:
-            bl, rl = polar[0].tolist(), polar[1].tolist()
-        ret = min(st.retraction_rate * max(t_td, 0.0), st.retraction_max)  # leg retraction (aims ahead)
-        qd = list(ql)
-        modes = self.schedule.mode
-        clear = st.clearance if hip_heights is not None else None
-        h_ang = st.hold_angle
-        r_lo = abs(self.l1 - self.l2) + 0.02
-        for i in range(4):
-            mode = modes[i]
-            if mode == "stance":
-                continue
-            if clear is not None and mode != "attack":  # as long as the ground allows (eq. 19's targets)
-                r_a = pa[3] if self._front_l[i] else pa[1]
-                up = lift[i] if lift is not None else 0.0
-                c_i = clear + up if up > 0.0 else clear
-                r_c = (hip_heights[i] - c_i) / max(math.cos(bl[i] + phi), 0.2)
-                r_clear = min(max(r_c, r_lo), r_a)
-                if up > 0.0 and hold is not None and hold[i]:
-                    rl[i] = r_clear  # blocked (a riser, a bump): keep the angle, lift, then swing on
-                elif h_ang is not None:  # retract and sweep to the hold angle (ahead, in the world frame)
-                    a = pa[2] if self._front_l[i] else pa[0]
-                    bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, r_clear
-                elif mode == "retract":
-                    bl[i], rl[i] = self._beta_fix_l[i], r_clear
-                else:
-                    a = pa[2] if self._front_l[i] else pa[0]
-                    sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
-                    bl[i], rl[i] = (a + sgn * ret) - phi, r_clear
-                qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], self._knee_l[i], self.l1, self.l2)
-                continue
-            if h_ang is not None and mode != "attack":  # retract and sweep to the hold angle at the sweep length
-                a = pa[2] if self._front_l[i] else pa[0]
-                bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, st.sweep_length
-            elif mode == "retract":
-                if st.retract_to_q_fix:
-                    bl[i], rl[i] = self._beta_fix_l[i], self._r_fix_l[i]
-                    qd[2 * i], qd[2 * i + 1] = self._q_fix_l[2 * i], self._q_fix_l[2 * i + 1]
-                    continue
-                bl[i], rl[i] = self._beta_fix_l[i], st.tuck_length
-            else:
-                a, r_a = (pa[2], pa[3]) if self._front_l[i] else (pa[0], pa[1])
-                sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
-                bl[i] = (a + sgn * ret) - phi
-                rl[i] = st.sweep_length if mode == "sweep" else r_a
-            qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], self._knee_l[i], self.l1, self.l2)
-        if math.isfinite(st.target_rate) and t is not None:
-            if self._q_cmd is None or self._t_last is None:
-                self._q_cmd = q.copy()
-                self._t_last = float(t)
-            dt = max(float(t) - self._t_last, 0.0)
-            step = st.target_rate * dt
-            self._t_last = float(t)
-            cmd = self._q_cmd
-            vd = self.v_des
-            for j in range(8):
-                if modes[j // 2] == "stance":
-                    cmd[j] = ql[j]
-                    vd[j] = 0.0
-                elif free_lift and j & 1 and abs(qd[j]) > abs(cmd[j]):  # a knee bending further: the leg shortens
-                    cmd[j] = qd[j]  # (r falls as |θ₂| grows) at the PD's pace
-                    vd[j] = 0.0
-                else:
-                    dq = min(max(qd[j] - cmd[j], -step), step)
-                    cmd[j] += dq
-                    vd[j] = dq / dt if dt > 0.0 else 0.0
-            qd = cmd.tolist()
-        return FlightTargets(np.array(qd), np.array(bl), np.array(rl))
 
     def torques(self, q_joints: Array, qd_joints: Array, q_des: Array, spring_grad: Array) -> Array:
         """Eq. (19) for all 8 joints: K_p (q_d - q) - K_v q̇ + ∂U_k/∂q [N m] (mask the stance legs yourself);
