@@ -178,6 +178,9 @@ class FlightController:
         self.settings = settings
         self.kp[:] = settings.kp
         self.kv[:] = settings.kv
+        # the compiled targets' view of the optional lengths and angle: (set?, value) once per settings
+        self._clear_k = (settings.clearance is not None, float(settings.clearance or 0.0))
+        self._hold_k = (settings.hold_angle is not None, float(settings.hold_angle or 0.0))
 
     @property
     def last_target_time(self) -> float | None:
@@ -306,16 +309,15 @@ class FlightController:
             bl, rl = np.array(polar[0], dtype=np.float64), np.array(polar[1], dtype=np.float64)
         modes = self.schedule.mode
         codes = np.array([_MODE_CODE[m] for m in modes], dtype=np.int64)
-        use_clear = st.clearance is not None and hip_heights is not None
+        (has_clear, clear), (has_hold, h_ang) = self._clear_k, self._hold_k
+        use_clear = has_clear and hip_heights is not None
         z4 = self._zeros4
         qd = np.empty(8)
         ret = min(st.retraction_rate * max(t_td, 0.0), st.retraction_max)  # leg retraction (aims ahead)
-        swing_targets(q, pa, float(phi), float(ret), codes, bl, rl, use_clear,
-                      st.clearance if st.clearance is not None else 0.0,
+        swing_targets(q, pa, float(phi), float(ret), codes, bl, rl, use_clear, clear,
                       np.asarray(hip_heights, dtype=np.float64) if use_clear else z4,
                       np.asarray(lift, dtype=np.float64) if lift is not None else z4,
-                      np.asarray(hold, dtype=np.bool_) if hold is not None else self._false4,
-                      st.hold_angle is not None, st.hold_angle if st.hold_angle is not None else 0.0,
+                      np.asarray(hold, dtype=np.bool_) if hold is not None else self._false4, has_hold, h_ang,
                       self._front_a, self._beta_fix_a, self._r_fix_a, self._q_fix_a, self._knee_a, self.l1, self.l2,
                       st.sweep_length, st.tuck_length, st.retract_to_q_fix, qd)
         if math.isfinite(st.target_rate) and t is not None:
