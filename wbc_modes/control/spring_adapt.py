@@ -118,8 +118,7 @@ class SpringEstimator:
         self._z = np.zeros(k)
         self._x_fit = np.zeros(k)  # eq. (3)'s solution (the kernel's output)
         self._y = np.zeros(0)  # eq. (2)'s residual + offset (sized by the first update)
-        self._no_jt = np.zeros((0, 0))  # the kernel's J_cᵀ in flight (not read)
-        self._no_j = np.zeros((0, 0))  # no contact Jacobian rows (flight) / no J_ωy rows
+        self._no_j = np.zeros((0, 0))  # the kernels' empty J_c / J_ωy / J_cᵀ (flight; not read)
         self._cols_arr = np.array(self._cols, dtype=np.int64)
         self._feet_cache: dict[tuple[int, ...], NDArray[np.int64]] = {}
         self._buf: tuple[Array, Array, Array, Array, Array] | None = None  # record's terms, reused every tick
@@ -260,7 +259,7 @@ class SpringEstimator:
         if self._y.shape != (n,):
             self._y = np.zeros(n)
         y = self._y
-        spring_residual(m_rows, v, v0, dt, rest, self._no_jt if jt is None else jt, jt is not None,
+        spring_residual(m_rows, v, v0, dt, rest, self._no_j if jt is None else jt, jt is not None,
                         forces.ravel(), p, self._x_sel, y)  # eq. (2) and the fit's offset Φ̃ x̂
         every = all(use)
         w = self._w  # the rows' weights (preallocated): 0 on a leg whose foot holds an unknown force

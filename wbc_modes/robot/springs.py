@@ -320,11 +320,9 @@ class JointSprings:
         self._shared = len(keys) == 1 and (mode == "exact" or all(p._poly is self.pairs[0]._poly for p in self.pairs))
         self._all_idx = np.stack(self.pair_indices)  # (n_pairs, 4)
         self._single = (self._n_joints,)
-        self._kernel = tuple((sp.constants, tuple(int(i) for i in idx))
-                             for sp, idx in zip(self.pairs, self.pair_indices))
-        # the compiled kernels' view of the same constants (spring_kernels.springs_compiled / regressors_compiled)
+        # the compiled kernels' constants and joints per pair (spring_kernels.springs_compiled / regressors_compiled)
         self._consts = np.array([list(sp.constants) for sp in self.pairs], dtype=np.float64)
-        self._idx = np.array([idx for _, idx in self._kernel], dtype=np.int64).reshape(len(self.pairs), 4)
+        self._idx = np.array(self.pair_indices, dtype=np.int64).reshape(len(self.pairs), 4)
     @property
     def fit(self) -> PolynomialFit | None:
         """Polynomial fit report of the first pair (None in exact mode)."""
