@@ -82,12 +82,12 @@ class StanceController:
         self._f_known = np.zeros(robot.nv)
         self._leg_idx = {leg: i for i, leg in enumerate(desc.leg_names)}
         # per group: motor columns in the 8 joints, the feet's rows of the (4, 2) GRF
-        self._group_consts = {g: (act - 3, [self._leg_idx[leg] for leg in feet])
+        self._group_consts = {g: (act - 3, np.array([self._leg_idx[leg] for leg in feet], dtype=np.intp))
                               for g, (feet, _, act, _) in self._legs.items()}
         #: per (group feet, contact feet): the contacts' positions in the group's feet, their rows of J, their
         #: motor columns (generalised and in the 8 joints) and rows of the (4, 2) GRF
         self._restrict: dict[tuple[tuple[str, ...], tuple[str, ...]],
-                             tuple[list[int], list[int], Array, Array, list[int]]] = {}
+                             tuple[list[int], list[int], Array, Array, NDArray[np.intp]]] = {}
         self._Mb_diag = tuple(float(m) for m in np.diag(self.reduced.M_b))
         self._pair_idx = ([tuple(int(i) for i in idx) for idx in energy_springs.pair_indices]
                           if energy_springs is not None else [])
@@ -115,7 +115,8 @@ class StanceController:
             rows = [2 * i + k for i in feet for k in (0, 1)]
             legs = [dyn.feet[i] for i in feet]
             act = np.array(self.robot.leg_indices(legs), dtype=int)
-            c = self._restrict[key] = (feet, rows, act, act - 3, [self._leg_idx[leg] for leg in legs])
+            c = self._restrict[key] = (feet, rows, act, act - 3,
+                                       np.array([self._leg_idx[leg] for leg in legs], dtype=np.intp))
         feet, rows = c[0], c[1]
         return dyn._replace(feet=tuple(dyn.feet[i] for i in feet), J=dyn.J[rows], Jdot_v=dyn.Jdot_v[rows],
                             foot_pos=dyn.foot_pos[feet], foot_vel=dyn.foot_vel[feet], J_wy=dyn.J_wy[feet])
