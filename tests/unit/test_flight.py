@@ -393,3 +393,19 @@ def test_the_compiled_targets_equal_the_python_loop(kw, direction):
         for x, y in zip(got, ref):
             np.testing.assert_allclose(x, y, rtol=0, atol=1e-12)
         np.testing.assert_allclose(a.v_des, b.v_des, rtol=0, atol=1e-9)
+
+
+def test_every_legs_polar_coordinates_in_one_compiled_call_equal_the_scalar_form():
+    """legs_polar_compiled (the sense stage's) = leg_polar_scalar of each leg's signed angles: β to every digit, r to
+    an ulp (CPython's math.hypot is its own correctly rounded algorithm, numba's the C library's)."""
+    from wbc_modes.robot.kinematics import legs_polar_compiled
+
+    rng = np.random.default_rng(4)
+    signs = np.array([1.0, -1.0, 1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
+    for _ in range(50):
+        q = rng.uniform(-2.0, 2.0, 8)
+        beta, r = np.full(4, np.nan), np.full(4, np.nan)
+        legs_polar_compiled(q, signs, 0.12, 0.13, beta, r)
+        ref = [leg_polar_scalar(signs[2 * i] * q[2 * i], signs[2 * i + 1] * q[2 * i + 1], 0.12, 0.13) for i in range(4)]
+        np.testing.assert_array_equal(beta, [b for b, _ in ref])
+        np.testing.assert_allclose(r, [x for _, x in ref], rtol=2.3e-16, atol=0)

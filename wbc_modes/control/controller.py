@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
-from ..robot.kinematics import leg_ik, leg_polar_scalar
+from ..robot.kinematics import leg_ik, legs_polar_compiled
 from ._checks import check_passive_axes, check_straight_legs
 from .delay import DelayEstimator
 from .estimation import Estimators, TickRecord
@@ -456,9 +456,8 @@ class WholeBodyController:
             forces = np.asarray(state.foot_forces, dtype=np.float64)
         else:
             forces = joint_torque_forces(self.robot, self.legs, q, self._tau_prev_total)
-        ql = (self._jsign * qj).tolist()
-        pol = [leg_polar_scalar(ql[2 * i], ql[2 * i + 1], self.l1, self.l2) for i in range(4)]
-        beta, r = np.array([b for b, _ in pol]), np.array([rr for _, rr in pol])
+        beta, r = np.empty(4), np.empty(4)
+        legs_polar_compiled(qj, self._jsign, self.l1, self.l2, beta, r)  # each leg's (β, r), trunk frame
         se = self.spring_estimate
         if se is None:
             tau_spring = self.springs.torques(qj) if self.springs is not None else self._zeros8.copy()

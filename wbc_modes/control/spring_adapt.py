@@ -102,6 +102,7 @@ class SpringEstimator:
             raise ParameterError(f"spring adaptation estimates a non-empty subset of {PARAMETERS}, got {estimate!r}")
         self.estimate = names
         self._cols = [PARAMETERS.index(n) for n in names]
+        self._cols_arr = np.array(self._cols, dtype=np.int64)
         self.theta = th
         self.time_constant = float(time_constant)
         self.settle_time = float(settle_time)
@@ -119,7 +120,6 @@ class SpringEstimator:
         self._x_fit = np.zeros(k)  # eq. (3)'s solution (the kernel's output)
         self._y = np.zeros(0)  # eq. (2)'s residual + offset (sized by the first update)
         self._no_j = np.zeros((0, 0))  # the kernels' empty J_c / J_ωy / J_cᵀ (flight; not read)
-        self._cols_arr = np.array(self._cols, dtype=np.int64)
         self._feet_cache: dict[tuple[int, ...], NDArray[np.int64]] = {}
         self._buf: tuple[Array, Array, Array, Array, Array] | None = None  # record's terms, reused every tick
         #: Ticks that entered eq. (3) since the last reset.
@@ -288,6 +288,6 @@ class SpringEstimator:
         return a
 
     def _set_offset(self) -> None:
-        self._x_sel = self._x[self._cols]
+        self._x_sel = self._x[self._cols_arr]
         np.multiply(self.theta, self._x, out=self._offset)
         np.add(self.theta, self._offset, out=self._theta_est)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import TYPE_CHECKING, NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -334,6 +335,18 @@ def leg_polar_scalar(t1: float, t2: float, l1: float = 0.12, l2: float = 0.12) -
     fx = l1 * math.sin(t1) + l2 * math.sin(t12)
     fz = -l1 * math.cos(t1) - l2 * math.cos(t12)
     return math.atan2(fx, -fz), math.hypot(fx, fz)
+
+
+@numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+def legs_polar_compiled(q_joints: Array, signs: Array, l1: float, l2: float, beta: Array, r: Array) -> None:
+    """:func:`leg_polar_scalar` of every leg (pairs of ``signs · q_joints``, (2 n,)) into ``beta``, ``r`` (n,), in
+    one compiled call (the same formulas: β to every digit, r to an ulp — the C library's hypot; tested)."""
+    for i in range(beta.shape[0]):
+        t1, t2 = signs[2 * i] * q_joints[2 * i], signs[2 * i + 1] * q_joints[2 * i + 1]
+        t12 = t1 + t2
+        fx = l1 * math.sin(t1) + l2 * math.sin(t12)
+        fz = -l1 * math.cos(t1) - l2 * math.cos(t12)
+        beta[i], r[i] = math.atan2(fx, -fz), math.hypot(fx, fz)
 
 
 def leg_ik_scalar(beta: float, r: float, knee_sign: float, l1: float = 0.12, l2: float = 0.12) -> tuple[float, float]:

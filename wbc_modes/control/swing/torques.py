@@ -106,7 +106,8 @@ class SwingTorques:
             tau_fly = tau_fly - obs.update(tick.t, tick.v, (mask > 0) & free)
         elif self.observer is not None:
             self.observer = None
-        return np.clip(tau_fly, -self.tau_limits, self.tau_limits) * mask
+        lim = self.tau_limits
+        return np.minimum(np.maximum(tau_fly, -lim), lim) * mask  # np.clip's values, without its wrapper
 
 
 class ObserverFeed:
