@@ -8,8 +8,9 @@ Merges the section ``"closed_loop"`` into bench/results.json:
   path), without and with a Rerun recording (``recording_cost`` = 1 − rtf_record / rtf_no_record);
 * ``wall_over_bare``: that run's wall time over the bare loop's;
 * ``controller_over_physics``: median controller tick / median physics step of the closed loop;
-* ``startup_s``: ``wbc-modes run trot --duration 0.01`` as a subprocess with a warm manifold cache (interpreter,
-  imports, robot, controller, first ticks), median of 3; ``startup_first_s``: the first of those calls;
+* ``startup_s``: ``wbc-modes run trot --duration 0.01`` as a subprocess with a warm manifold cache and cached
+  bytecode (interpreter, imports, robot, controller, first ticks), median of 3; ``startup_first_s``: the first
+  of those calls;
   ``startup_cold_cache_s``: the same with an empty cache (a fresh machine's first run: manifold and plans computed).
 
     .venv/bin/python bench/bench_closed_loop.py [--duration 20]
@@ -75,10 +76,15 @@ def closed_loop(duration: float, record: bool) -> dict[str, float]:
 
 def startup(n: int = 3, cache_dir: str | None = None) -> list[float]:
     """Wall time of ``wbc-modes run trot --duration 0.01`` as a fresh process [s], ``n`` times (``cache_dir``:
-    the manifold / plan cache to use, e.g. an empty one for a fresh machine's first run)."""
+    the manifold / plan cache to use, e.g. an empty one for a fresh machine's first run).
+
+    Bytecode is cached as a normal install has it, also where the environment sets ``PYTHONDONTWRITEBYTECODE``
+    (each start would otherwise compile the project's modules again)."""
     out = []
     exe = str(Path(sys.executable).with_name("wbc-modes"))
-    env = dict(os.environ, **({"WBC_MODES_CACHE": cache_dir} if cache_dir else {}))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    if cache_dir:
+        env["WBC_MODES_CACHE"] = cache_dir
     for _ in range(n):
         t0 = time.perf_counter()
         subprocess.run([exe, "run", "trot", "--energy", "14", "--duration", "0.01", "--no-record", "--no-progress",
