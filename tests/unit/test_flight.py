@@ -146,7 +146,7 @@ def test_velocity_feedforward_damps_the_tracking_error_of_the_rate_limited_targe
         assert np.allclose(tau, 5.0 * moved + damping)
     fwd = FlightController(KNEE, FRONT, Q_FIX, SwingSettings())
     back = FlightController(KNEE, FRONT, Q_FIX, SwingSettings(), direction=-1)
-    assert np.allclose(back._beta_fix_l, -np.asarray(fwd._beta_fix_l)) and np.allclose(back.beta_fix, fwd.beta_fix)
+    assert np.allclose(back._beta_fix_a, -fwd._beta_fix_a) and np.allclose(back.beta_fix, fwd.beta_fix)
     with pytest.raises(ParameterError):
         FlightController(KNEE, FRONT, Q_FIX, SwingSettings(), direction=2)
 
@@ -282,6 +282,8 @@ def test_a_hold_angle_replaces_the_retract_and_sweep_angles():
 def _targets_python(fl, q_joints, p_atk, phi, t_td=0.0, t=None, polar=None, hip_heights=None, lift=None, hold=None,
                     free_lift=False):
     """FlightController.targets before it was compiled (its Python loop, verbatim): the test's oracle."""
+    front, knee = [bool(f) for f in fl._front_a], fl._knee_a.tolist()
+    beta_fix, r_fix, q_fix = fl._beta_fix_a.tolist(), fl._r_fix_a.tolist(), fl._q_fix_a.tolist()
     st = fl.settings
     q = np.asarray(q_joints, dtype=np.float64)
     ql = q.tolist()
@@ -302,7 +304,7 @@ def _targets_python(fl, q_joints, p_atk, phi, t_td=0.0, t=None, polar=None, hip_
         if mode == "stance":
             continue
         if clear is not None and mode != "attack":  # as long as the ground allows (eq. 19's targets)
-            r_a = pa[3] if fl._front_l[i] else pa[1]
+            r_a = pa[3] if front[i] else pa[1]
             up = lift[i] if lift is not None else 0.0
             c_i = clear + up if up > 0.0 else clear
             r_c = (hip_heights[i] - c_i) / max(math.cos(bl[i] + phi), 0.2)
@@ -310,31 +312,31 @@ def _targets_python(fl, q_joints, p_atk, phi, t_td=0.0, t=None, polar=None, hip_
             if up > 0.0 and hold is not None and hold[i]:
                 rl[i] = r_clear  # blocked (a riser, a bump): keep the angle, lift, then swing on
             elif h_ang is not None:  # retract and sweep to the hold angle (ahead, in the world frame)
-                a = pa[2] if fl._front_l[i] else pa[0]
+                a = pa[2] if front[i] else pa[0]
                 bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, r_clear
             elif mode == "retract":
-                bl[i], rl[i] = fl._beta_fix_l[i], r_clear
+                bl[i], rl[i] = beta_fix[i], r_clear
             else:
-                a = pa[2] if fl._front_l[i] else pa[0]
+                a = pa[2] if front[i] else pa[0]
                 sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
                 bl[i], rl[i] = (a + sgn * ret) - phi, r_clear
-            qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], fl._knee_l[i], fl.l1, fl.l2)
+            qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], knee[i], fl.l1, fl.l2)
             continue
         if h_ang is not None and mode != "attack":  # retract and sweep to the hold angle at the sweep length
-            a = pa[2] if fl._front_l[i] else pa[0]
+            a = pa[2] if front[i] else pa[0]
             bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, st.sweep_length
         elif mode == "retract":
             if st.retract_to_q_fix:
-                bl[i], rl[i] = fl._beta_fix_l[i], fl._r_fix_l[i]
-                qd[2 * i], qd[2 * i + 1] = fl._q_fix_l[2 * i], fl._q_fix_l[2 * i + 1]
+                bl[i], rl[i] = beta_fix[i], r_fix[i]
+                qd[2 * i], qd[2 * i + 1] = q_fix[2 * i], q_fix[2 * i + 1]
                 continue
-            bl[i], rl[i] = fl._beta_fix_l[i], st.tuck_length
+            bl[i], rl[i] = beta_fix[i], st.tuck_length
         else:
-            a, r_a = (pa[2], pa[3]) if fl._front_l[i] else (pa[0], pa[1])
+            a, r_a = (pa[2], pa[3]) if front[i] else (pa[0], pa[1])
             sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
             bl[i] = (a + sgn * ret) - phi
             rl[i] = st.sweep_length if mode == "sweep" else r_a
-        qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], fl._knee_l[i], fl.l1, fl.l2)
+        qd[2 * i], qd[2 * i + 1] = leg_ik_scalar(bl[i], rl[i], knee[i], fl.l1, fl.l2)
     if math.isfinite(st.target_rate) and t is not None:
         if fl._q_cmd is None or fl._t_last is None:
             fl._q_cmd = q.copy()

@@ -151,15 +151,10 @@ class FlightController:
         beta_fix, r_fix = leg_polar(self.q_fix[0::2], self.q_fix[1::2], self.l1, self.l2)
         self.beta_fix: Array = beta_fix  # the start pose's tuck (WholeBodyController.initial_configuration)
         self.r_fix: Array = r_fix
-        # plain-float copies for the per-leg loop of targets(): retraction mirrored for walking towards -x
-        self._beta_fix_l, self._r_fix_l = (float(direction) * self.beta_fix).tolist(), self.r_fix.tolist()
-        self._q_fix_l = self.q_fix.tolist()
-        self._front_l = [bool(f) for f in self.is_front]
-        self._knee_l = self.knee_signs.tolist()
-        # the compiled targets' arrays (swing._targets_kernel)
-        self._beta_fix_a, self._r_fix_a = np.array(self._beta_fix_l), np.array(self._r_fix_l)
-        self._q_fix_a, self._knee_a = np.array(self._q_fix_l), np.array(self._knee_l)
-        self._front_a = np.array(self._front_l, dtype=np.bool_)
+        # the compiled targets' arrays (swing._targets_kernel): retraction mirrored for walking towards -x
+        self._beta_fix_a, self._r_fix_a = float(direction) * self.beta_fix, self.r_fix.copy()
+        self._q_fix_a, self._knee_a = self.q_fix.copy(), self.knee_signs.copy()
+        self._front_a = self.is_front.copy()
         self._zeros4, self._false4 = np.zeros(4), np.zeros(4, dtype=np.bool_)
 
     def apply(self, settings: SwingSettings) -> None:
