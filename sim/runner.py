@@ -343,6 +343,7 @@ class Runner:
             )
             rec_append = recorder.append if recorder is not None else None
             log_append = log.append if log is not None else None
+            framed = log_append is not None or rec_append is not None
             setup_time = time.perf_counter() - t_setup
             t0 = time.perf_counter()
             more = True
@@ -353,11 +354,12 @@ class Runner:
                 if not more and t <= t_last:
                     break  # the run ended without advancing (e.g. a fall detected before the tick): no new frame
                 t_last = t
-                frame = scenario.frame()
-                if log_append is not None:
-                    log_append(ticks, t, frame)
-                if rec_append is not None:
-                    rec_append(ticks, t, frame)
+                if framed:  # the frame is built only for a log or a recording that takes it
+                    frame = scenario.frame()
+                    if log_append is not None:
+                        log_append(ticks, t, frame)
+                    if rec_append is not None:
+                        rec_append(ticks, t, frame)
                 ticks += 1
                 if ticks % 100 == 0:
                     progress.update(t)

@@ -299,12 +299,29 @@ def run_one(run: Mapping[str, Any]) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------------------------- execution
+#: What the local pool's fork server imports once, before it forks a worker: the runner, the scenarios, the
+#: controller and the simulator (each worker would otherwise import them again, ≈ 1 s of a short run).
+WORKER_PRELOAD = ("sim.runner", "sim.scenarios.robot", "sim.world", "wbc_modes.control.controller")
+
+
+def _worker_context() -> Any:
+    """The local pool's start method: ``forkserver`` where the platform has it (a worker is a fork of a clean
+    server process that has imported :data:`WORKER_PRELOAD`, not of the parent: no state shared with the
+    parent, as with ``spawn``), else ``spawn``."""
+    try:
+        ctx = get_context("forkserver")
+    except ValueError:  # pragma: no cover - e.g. Windows
+        return get_context("spawn")
+    ctx.set_forkserver_preload(list(WORKER_PRELOAD))
+    return ctx
+
+
 class _Local:
-    """The local backend: a process pool (``spawn``: no state shared with the parent)."""
+    """The local backend: a process pool whose workers share no state with the parent (:func:`_worker_context`)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
-        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=_worker_context())
 
     def submit(self, fn: Callable[..., Any], arg: Any) -> Future:
         return self.pool.submit(fn, arg)
@@ -314,7 +331,7 @@ class _Local:
 
     def restart(self) -> None:
         self.pool.shutdown(wait=False, cancel_futures=True)
-        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=get_context("spawn"))
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_worker_context())
 
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from wbc_modes.errors import NumericalError, ParameterError
 
-__all__ = ["bound_active", "bound_active_fraction", "delivered_wrench", "wrench_errors"]
+__all__ = ["bound_active", "bound_active_fraction", "delivered_wrench", "delivered_wrenches", "wrench_errors"]
 
 Array = NDArray[np.float64]
 
@@ -54,6 +54,47 @@ def delivered_wrench(M: ArrayLike, J: ArrayLike, tau: ArrayLike, M_b: ArrayLike,
     w = np.asarray(M_b, dtype=np.float64) @ dqdd[list(base)]
     if not np.all(np.isfinite(w)):
         raise NumericalError("delivered_wrench: non-finite result")
+    return w
+
+
+def delivered_wrenches(M: ArrayLike, J: ArrayLike, tau: ArrayLike, M_b: ArrayLike,
+                       base: Sequence[int] = (0, 1, 2)) -> Array:
+    """:func:`delivered_wrench` of many rows of one contact set at once (one stacked solve).
+
+    Args:
+        M: Joint-space inertias (rows, n_v, n_v).
+        J: Contact Jacobians of the same stance feet (rows, 2 n_c, n_v).
+        tau: Generalised motor forces (rows, n_v) [N, N m].
+        M_b: Lumped trunk inertia (3, 3) of the wrench task.
+        base: Indices in v of the trunk coordinates (x, z, φ).
+
+    Returns:
+        (rows, 3) [N, N, N m]; NaN on a row whose contact system is singular or whose result is not finite.
+    """
+    M, J, tau = np.asarray(M, dtype=np.float64), np.asarray(J, dtype=np.float64), np.asarray(tau, dtype=np.float64)
+    if M.ndim != 3 or J.ndim != 3 or tau.ndim != 2:
+        raise ParameterError(f"delivered_wrenches: M {M.shape}, J {J.shape}, tau {tau.shape} are not stacks")
+    rows, n_v, n_l = M.shape[0], M.shape[1], J.shape[1]
+    if M.shape[1:] != (n_v, n_v) or J.shape != (rows, n_l, n_v) or tau.shape != (rows, n_v):
+        raise ParameterError(f"delivered_wrenches: M {M.shape}, J {J.shape}, tau {tau.shape} do not fit")
+    K = np.zeros((rows, n_v + n_l, n_v + n_l))
+    K[:, :n_v, :n_v] = M
+    K[:, :n_v, n_v:] = -J.transpose(0, 2, 1)
+    K[:, n_v:, :n_v] = J
+    rhs = np.zeros((rows, n_v + n_l, 1))
+    rhs[:, :n_v, 0] = tau
+    try:
+        dqdd = np.linalg.solve(K, rhs)[:, :n_v, 0]
+    except np.linalg.LinAlgError:  # some row is singular: row by row, NaN where it is
+        out = np.full((rows, 3), np.nan)
+        for i in range(rows):
+            try:
+                out[i] = delivered_wrench(M[i], J[i], tau[i], M_b, base)
+            except NumericalError:
+                pass
+        return out
+    w = dqdd[:, list(base)] @ np.asarray(M_b, dtype=np.float64).T
+    w[~np.all(np.isfinite(w), axis=1)] = np.nan
     return w
 
 

@@ -64,8 +64,6 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from wbc_modes.errors import NumericalError
-
 from .. import metrics as mx
 from ..metrics import ColumnSpec
 
@@ -183,18 +181,18 @@ class RobotRunMetrics:
         this is ``M_b (v̇_b − v̇_b,p)`` of its solution.  Computed here, not in the tick, so the tick is not
         slowed by a metric.
         """
-        log, n = self.log, len(self.log)
+        log, n, robot = self.log, len(self.log), self.robot
         col = log.column("wrench_delivered")
-        tau = np.zeros(self.robot.nv)
-        M_b = self.ctrl.reduced.M_b
-        for k in np.nonzero(log.column("stance")[self._n_delivered:n])[0] + self._n_delivered:
-            q = log.column("q")[k]
-            legs = self.ctrl.groups[int(log.column("stance")[k]) - 1]
-            tau[3:] = log.column("tau_stance")[k]
-            try:
-                col[k] = mx.delivered_wrench(self.robot.mass_matrix(q), self.robot.contact_jacobian(q, legs), tau, M_b)
-            except NumericalError:  # a singular contact system: left NaN, not counted
-                pass
+        stance, qs, taus = log.column("stance"), log.column("q"), log.column("tau_stance")
+        new = np.nonzero(stance[self._n_delivered:n])[0] + self._n_delivered
+        for group in np.unique(stance[new]):  # one stacked solve per contact set
+            rows = new[stance[new] == group]
+            legs = self.ctrl.groups[int(group) - 1]
+            tau = np.zeros((rows.size, robot.nv))
+            tau[:, 3:] = taus[rows]
+            M = np.array([robot.mass_matrix(qs[k]) for k in rows])
+            J = np.array([robot.contact_jacobian(qs[k], legs) for k in rows])
+            col[rows] = mx.delivered_wrenches(M, J, tau, self.ctrl.reduced.M_b)  # NaN: singular, not counted
         self._n_delivered = n
         return col[:n]
 

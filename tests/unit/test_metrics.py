@@ -302,6 +302,28 @@ def test_delivered_wrench_rejects_singular_and_misshaped_systems():
         mx.delivered_wrench(np.eye(4), np.zeros((1, 3)), np.ones(4), np.eye(3))
 
 
+def test_delivered_wrenches_are_the_rows_solved_one_by_one_and_nan_where_singular():
+    """The stacked solve (the run summary's) equals :func:`delivered_wrench` row by row; a singular row is NaN
+    and does not spoil the others (their stacked solve fails, so they are solved one by one)."""
+    rng = np.random.default_rng(5)
+    nv, nc, rows = 11, 2, 6
+    A = rng.normal(size=(rows, nv, nv))
+    M = A @ A.transpose(0, 2, 1) + nv * np.eye(nv)
+    J = rng.normal(size=(rows, 2 * nc, nv))
+    tau = np.concatenate([np.zeros((rows, 3)), rng.normal(size=(rows, nv - 3))], axis=1)
+    M_b = np.diag([4.3, 4.3, 0.1])
+    one_by_one = np.array([mx.delivered_wrench(M[i], J[i], tau[i], M_b) for i in range(rows)])
+    np.testing.assert_allclose(mx.delivered_wrenches(M, J, tau, M_b), one_by_one, rtol=1e-12, atol=1e-12)
+    M[2], J[2] = 0.0, 0.0  # a singular contact system in the stack
+    got = mx.delivered_wrenches(M, J, tau, M_b)
+    assert np.isnan(got[2]).all()
+    np.testing.assert_allclose(np.delete(got, 2, axis=0), np.delete(one_by_one, 2, axis=0), rtol=1e-12, atol=1e-12)
+    with pytest.raises(ParameterError, match="do not fit"):
+        mx.delivered_wrenches(M, J[:, :, :3], tau, M_b)
+    with pytest.raises(ParameterError, match="not stacks"):
+        mx.delivered_wrenches(M[0], J[0], tau[0], M_b)
+
+
 def test_wrench_errors_rms_of_force_norm_and_moment():
     cmd = np.tile([10.0, 40.0, 0.5], (4, 1))
     dlv = cmd + np.array([[3.0, 4.0, 0.2], [-3.0, -4.0, -0.2], [0.0, 5.0, 0.2], [5.0, 0.0, -0.2]])

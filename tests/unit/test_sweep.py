@@ -138,6 +138,30 @@ def test_tiny_grid_local_and_dask_resume(tmp_path: Path) -> None:
     assert _core(fresh["rows"]) == _core(rows)
 
 
+def _die_on_heavy_trunk(run: dict) -> dict:
+    """A grid point's run that kills its worker process for the heavier trunk and returns a row otherwise."""
+    import os
+
+    if run["flat"].get("mismatch.trunk_mass") == 1.2:
+        os._exit(3)
+    return {"id": run["id"], "status": "ok", "success": True, "pid": os.getpid()}
+
+
+def test_a_worker_that_dies_is_an_error_row_and_the_others_run(tmp_path: Path) -> None:
+    """A run that kills its worker (a segfault in the simulator, say) breaks the pool: every pending run is
+    retried alone in a fresh pool, so the crashing one is found and named, and the others still give rows; no
+    worker is the parent (the pool's workers share no state with it)."""
+    import os
+
+    spec = parse_spec({**BASE, "name": "crash", "conditions": [
+        {"name": "mass", "axes": {"mismatch.trunk_mass": [1.1, 1.2, 1.3]}}]})
+    out = run_sweep(spec, tmp_path, workers=2, progress=False, run_fn=_die_on_heavy_trunk)
+    rows = out["rows"]
+    assert [r["status"] for r in rows] == ["ok", "error", "ok"]
+    assert "worker process crashed" in rows[1]["error"]
+    assert all(r["pid"] != os.getpid() for r in (rows[0], rows[2]))
+
+
 def test_resume_from_a_corrupt_json_is_an_error(tmp_path: Path) -> None:
     (tmp_path / "sweep.json").write_text("[1, 2")
     with pytest.raises(ParameterError, match="cannot resume"):
