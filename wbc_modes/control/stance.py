@@ -9,6 +9,7 @@ chain.  The energy E_st of eq. (18) over the stance feet is computed here too.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -16,7 +17,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import NumericalError, ParameterError
-from ..robot.spring_kernels import pair_spring_scalar
 from .profile import Clock, NullClock
 from .qp import QPInputs, pseudo_inverse_torques, solve_passive
 from .takeoff import passive_margin
@@ -69,7 +69,7 @@ class StanceController:
         self.emulate_springs = emulate_springs
         self.m_b = float(self.reduced.params.m)
         self.g_acc = float(self.reduced.params.g)
-        self._legs: dict[tuple[str, ...], tuple[tuple[str, ...], int, Array, list[int]]] = {}
+        self._legs: dict[tuple[str, ...], tuple[tuple[str, ...], int, Array, list[int], tuple[int, ...]]] = {}
         for g in groups:
             hind = tuple(l for l in g if desc.legs[l].end == "hind")
             front = tuple(l for l in g if desc.legs[l].end == "front")
@@ -78,19 +78,17 @@ class StanceController:
             feet = hind + front  # reduced-model order: hind legs first
             act = np.array(robot.leg_indices(list(feet)), dtype=int)
             pairs = [k for k, pr in enumerate(desc.diagonal_pairs) if set(pr) <= set(g)]
-            self._legs[tuple(g)] = (feet, len(hind), act, pairs)
+            self._legs[tuple(g)] = (feet, len(hind), act, pairs, tuple(pairs))
         self._f_known = np.zeros(robot.nv)
         self._leg_idx = {leg: i for i, leg in enumerate(desc.leg_names)}
         # per group: motor columns in the 8 joints, the feet's rows of the (4, 2) GRF
         self._group_consts = {g: (act - 3, np.array([self._leg_idx[leg] for leg in feet], dtype=np.intp))
-                              for g, (feet, _, act, _) in self._legs.items()}
+                              for g, (feet, _, act, _, _) in self._legs.items()}
         #: per (group feet, contact feet): the contacts' positions in the group's feet, their rows of J, their
         #: motor columns (generalised and in the 8 joints) and rows of the (4, 2) GRF
         self._restrict: dict[tuple[tuple[str, ...], tuple[str, ...]],
                              tuple[list[int], list[int], Array, Array, NDArray[np.intp]]] = {}
         self._Mb_diag = tuple(float(m) for m in np.diag(self.reduced.M_b))
-        self._pair_idx = ([tuple(int(i) for i in idx) for idx in energy_springs.pair_indices]
-                          if energy_springs is not None else [])
         self.n_mode_failures = 0  # stance ticks whose mode controller hit a singular leg geometry
         #: Where the stance stages report their ends (the controller's :meth:`~WholeBodyController.profile`).
         self.clock: Clock = NullClock()
@@ -132,21 +130,22 @@ class StanceController:
     def energy(self, tick: TickState, group: tuple[str, ...], feet_z: float) -> float:
         """E_st of eq. (18): ½ ẋ_bᵀ M_b ẋ_b + m g (z - z_feet) + U_k of the group's pairs [J].
 
-        U_k of each pair (eq. 10 through the closed chain) by the springs' scalar kernel
-        (:func:`~wbc_modes.robot.spring_kernels.pair_spring_scalar`, the closed form of ``potential_exact``);
-        ``potential_exact`` where the kernel cannot evaluate it (non-finite angles, a foot at its hip).
+        U_k of the group's pairs (eq. 10 through the closed chain) in one call of the springs' compiled scalar
+        kernel (:meth:`~wbc_modes.robot.springs.JointSprings.pairs_potential`, the closed form of
+        ``potential_exact``); ``potential_exact`` where the kernel cannot evaluate it (non-finite angles, a foot
+        at its hip).
         """
         v0, v1, v2 = tick.v[:3].tolist()
         m0, m1, m2 = self._Mb_diag
         e = 0.5 * (v0 * m0 * v0 + v1 * m1 * v1 + v2 * m2 * v2) + self.m_b * self.g_acc * (float(tick.q[1]) - feet_z)
         spr = self.energy_springs
         if spr is not None:
-            qj = tick.qj.tolist()
-            for k in self._legs[group][3]:
-                i0, i1, i2, i3 = self._pair_idx[k]
-                try:
-                    e += pair_spring_scalar(qj[i0], qj[i1], qj[i2], qj[i3], spr.pairs[k].constants, False)[4]
-                except (ValueError, ZeroDivisionError):
+            pairs = self._legs[group][4]
+            u = spr.pairs_potential(tick.qj, pairs)
+            if math.isfinite(u):
+                e += u
+            else:  # the kernel cannot evaluate it: the closed form pair by pair
+                for k in pairs:
                     e += float(spr.pairs[k].potential_exact(tick.qj[spr.pair_indices[k]]))
         return e
 
@@ -166,7 +165,7 @@ class StanceController:
                 reduced model's spring wrench of the difference (u_k), so that the trunk feels the springs the
                 plan was made for.
         """
-        feet_legs, nh, act, _ = self._legs[group]
+        feet_legs, nh, act, _, _ = self._legs[group]
         cols, foot_rows = self._group_consts[group]
         qp_dyn = dyn
         if contact is not None and contact is not dyn:  # single support: the QP acts through the landed feet

@@ -140,7 +140,8 @@ class RobotModel:
         self.total_mass = float(pin.computeTotalMass(self.model))
         self.gravity_acc = GRAVITY
         self._zeros = np.zeros(self.nv)
-        self._lower = np.tril_indices(self.nv, -1)  # strictly lower triangle (M is symmetric)
+        self._lower = np.tril(np.ones((self.nv, self.nv), dtype=bool), -1)  # strictly lower triangle (M symmetric)
+        self._feet: dict[tuple[str, ...], tuple[str, ...]] = {}  # feet_of of the tuples asked before
 
     def __repr__(self) -> str:
         return f"RobotModel({self.desc.name!r}, nv={self.nv}, mass={self.total_mass:.4g} kg)"
@@ -174,6 +175,9 @@ class RobotModel:
             return tuple(self.desc.leg_names)
         if isinstance(feet, str):
             feet = (feet,)
+        known = self._feet.get(feet) if isinstance(feet, tuple) else None
+        if known is not None:
+            return known
         frames = {self.desc.legs[l].foot_frame: l for l in self.desc.leg_names}
         out = []
         for f in feet:
@@ -184,6 +188,8 @@ class RobotModel:
             else:
                 raise ParameterError(f"unknown foot {f!r}; use leg names {list(self.desc.leg_names)} "
                                      f"or foot frames {list(frames)}")
+        if isinstance(feet, tuple):
+            self._feet[feet] = tuple(out)
         return tuple(out)
 
     def joint_index(self, name: str) -> int:
@@ -200,7 +206,7 @@ class RobotModel:
     def mass_matrix(self, q: ArrayLike) -> Array:
         """Joint-space inertia M(q) (nv, nv) of eq. (1) (CRBA, symmetrised)."""
         M = pin.crba(self.model, self.data, self._q(q)).copy()  # CRBA fills the upper triangle
-        M[self._lower] = M.T[self._lower]
+        np.copyto(M, M.T, where=self._lower)
         return M if self._identity else M[np.ix_(self.pin_index, self.pin_index)]
 
     def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> Array:
@@ -276,7 +282,7 @@ class RobotModel:
         qp, vp = self._q(q), self._q(v, "v")
         m, d = self.model, self.data
         M = pin.crba(m, d, qp).copy()  # CRBA fills the upper triangle
-        M[self._lower] = M.T[self._lower]
+        np.copyto(M, M.T, where=self._lower)
         h = pin.nonLinearEffects(m, d, qp, vp).copy()
         g = pin.computeGeneralizedGravity(m, d, qp).copy()
         pin.forwardKinematics(m, d, qp, vp, self._zeros)
@@ -289,7 +295,7 @@ class RobotModel:
         for i, f in enumerate(fs):  # rows x, z of the linear part (and ω_y) by index: no fancy-indexed copies
             fid = ids[f]
             Jf = pin.getFrameJacobian(m, d, fid, _LWA)
-            J[2 * i], J[2 * i + 1], Jw[i] = Jf[0], Jf[2], Jf[4]
+            J[2 * i:2 * i + 2], Jw[i] = Jf[0:3:2], Jf[4]
             a = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear
             Jdv[2 * i], Jdv[2 * i + 1] = a[0], a[2]
             p = oMf[fid].translation

@@ -323,6 +323,7 @@ class JointSprings:
         # the compiled kernels' constants and joints per pair (spring_kernels.springs_compiled / regressors_compiled)
         self._consts = np.array([list(sp.constants) for sp in self.pairs], dtype=np.float64)
         self._idx = np.array(self.pair_indices, dtype=np.int64).reshape(len(self.pairs), 4)
+        self._pair_rows: dict[tuple[int, ...], tuple[Array, Array, Array]] = {}  # pairs_potential's subsets
     @property
     def fit(self) -> PolynomialFit | None:
         """Polynomial fit report of the first pair (None in exact mode)."""
@@ -380,6 +381,18 @@ class JointSprings:
         for sp, idx in zip(self.pairs, self.pair_indices):
             total = total + sp.potential_exact(q[..., idx])
         return total
+
+    def pairs_potential(self, q_joints: Array, pairs: tuple[int, ...]) -> float:
+        """Σ U_k (eq. 10, exact) of the pairs ``pairs`` (indices) at one configuration (8,) [J], by the compiled
+        scalar kernel (:func:`~wbc_modes.robot.spring_kernels.springs_compiled` on those pairs' rows): a
+        controller's per-tick stance energy.  NaN or inf where the kernel cannot evaluate it (non-finite angles, a
+        foot at its hip): the caller then takes :meth:`PairSpring.potential_exact`."""
+        sub = self._pair_rows.get(pairs)
+        if sub is None:
+            rows = list(pairs)
+            sub = self._pair_rows[pairs] = (self._consts[rows].copy(), self._idx[rows].copy(),
+                                            np.empty(self._n_joints))
+        return float(springs_compiled(q_joints, sub[0], sub[1], False, sub[2]))
 
     def torques_and_potential(self, q_joints: ArrayLike) -> tuple[Array, Array]:
         """(:meth:`torques`, :meth:`potential`) in one call: one kernel pass for a single exact configuration."""

@@ -126,7 +126,7 @@ class TorqueQP:
         self.preconditioner = bool(preconditioner)
         self.reduce = bool(reduce)
         self.warm_restart_iterations = int(warm_restart_iterations)
-        self._qps: dict[Hashable, tuple[Any, tuple[int, int, int], Array]] = {}  # solver, dims, [l, u] it holds
+        self._qps: dict[Hashable, tuple[Any, tuple[int, int, int], bytes]] = {}  # solver, dims, the l, u it holds
         self._reduced: dict[Hashable, tuple[Any, EqualityElimination]] = {}  # reduced solver, its workspace
         self._last_tau: dict[Hashable, Array] = {}
         #: Counters: solves, fallbacks, inits (ProxQP objects created / re-initialised), saved problems, and
@@ -178,23 +178,23 @@ class TorqueQP:
         key = problem.key
         entry = self._qps.get(key)
         dims = (problem.n, problem.n_eq, problem.n_in)
+        bounds = problem.l.tobytes() + problem.u.tobytes()  # the bounds the solver holds, bit for bit
         if entry is None or entry[1] != dims:
             qp = self._new_qp(problem)
-            self._qps[key] = (qp, dims, np.concatenate([problem.l, problem.u]))
+            self._qps[key] = (qp, dims, bounds)
         else:
-            qp, _, bounds = entry
+            qp, _, held = entry
             extra: dict[str, Array] = {}
             if varying:
                 if "H" in varying:
                     extra["H"] = problem.H
                 if "C" in varying:
                     extra["C"] = problem.C
-            n_in = problem.n_in
-            if (bounds[:n_in] == problem.l).all() and (bounds[n_in:] == problem.u).all():  # (shapes fixed per key)
+            if bounds == held:  # (shapes fixed per key)
                 qp.update(g=problem.g, A=problem.A, b=problem.b, **extra)
             else:  # e.g. new torque limits for this contact set: the solver must see them
                 qp.update(g=problem.g, A=problem.A, b=problem.b, l=problem.l, u=problem.u, **extra)
-                bounds[: problem.n_in], bounds[problem.n_in:] = problem.l, problem.u
+                self._qps[key] = (qp, dims, bounds)
         qp.solve()
         return qp
 

@@ -264,7 +264,8 @@ class QPStack:
         w = np.asarray(inputs.wrench, dtype=np.float64)
         inp = QPInputs(M, h, J, jdv, fk, act, w, tmax, key)
         kc = self._cache.get(key)
-        if kc is None or kc.prob.n_v != n_v or kc.prob.n_c != n_c or not np.array_equal(kc.prob.actuated_idx, act):
+        if (kc is None or kc.prob.n_v != n_v or kc.prob.n_c != n_c
+                or kc.prob.actuated_idx.tobytes() != act.tobytes()):  # (int arrays: equal bytes = equal entries)
             kc = self._allocate(key, QPLayout(n_v, n_c, act.size), act, np.array(tmax))
         prob, lay = kc.prob, kc.layout
         # passive solution (τ = 0), once per tick, shared by the tasks
