@@ -127,6 +127,7 @@ def test_ground_estimate_carries_the_14J_trot_up_a_slope() -> None:
     assert np.all(est["flat"] == 0.0)
 
 
+@pytest.mark.slow  # an opt-in swing setting (off in every preset), two 4 s runs
 def test_swing_observer_carries_the_14J_trot_over_longer_springs() -> None:
     """r0 x 1.05 on the plant only, with the model's springs (``spring_adaptation = 0``): the swing legs' springs
     push them longer than the model's; with the disturbance observer (opt-in, ``observer_time_constant`` = 10 ms)

@@ -89,6 +89,7 @@ def test_short_flight_pronk_tracks_the_planner_speed(energy):
     assert s["max_abs_pitch_deg"] <= 1.5
 
 
+@pytest.mark.slow  # an opt-in preset variant, two 3 s runs
 def test_the_active_pitch_pronk_is_the_same_gait_on_level_ground():
     """``preset=active_pitch`` cancels the springs' passive pitch moment in stance (``QPSettings.passive_axes``);
     on level ground that moment is small and the gait is the default's (measured over 10 s at 10–16 J: speed and
