@@ -126,24 +126,22 @@ def test_bad_parameters():
         fc.schedule.set([0], "fly", 0.0)
 
 
-def test_velocity_feedforward_damps_the_tracking_error_of_the_rate_limited_targets():
-    """q̇_d is the rate of the rate-limited targets (0 on stance legs); with the option the damping acts on
-    q̇_d − q̇, without it eq. (19)'s −K_v q̇; the direction of travel mirrors the retraction angle."""
+def test_the_rate_limited_targets_rate_and_eq19s_damping():
+    """q̇_d is the rate of the rate-limited targets (0 on stance legs, at most the rate limit); eq. (19) damps
+    −K_v q̇ (not the tracking error); the direction of travel mirrors the retraction angle."""
     p_atk = np.array([0.25, 0.20, 0.25, 0.20])
-    for ff in (False, True):
-        fc = make(kp=5.0, kv=0.2, target_rate=2.0, tuck_length=0.11, sweep_length=0.12, velocity_feedforward=ff)
-        q = Q_FIX.copy()
-        fc.schedule.set([0, 3], "stance", 0.0)
-        fc.schedule.set([1, 2], "sweep", 0.0)
-        fc.targets(q, p_atk, phi=0.0, t=0.0)
-        tg = fc.targets(q, p_atk, phi=0.0, t=0.001)
-        moved = tg.q_des - q
-        assert np.allclose(fc.v_des, moved / 0.001) and np.all(np.abs(fc.v_des) <= 2.0 + 1e-9)
-        assert np.all(fc.v_des[[0, 1, 6, 7]] == 0.0) and np.any(fc.v_des != 0.0)
-        v = np.full(8, 0.3)
-        tau = fc.torques(q, v, tg.q_des, np.zeros(8))
-        damping = 0.2 * ((fc.v_des if ff else 0.0) - v)
-        assert np.allclose(tau, 5.0 * moved + damping)
+    fc = make(kp=5.0, kv=0.2, target_rate=2.0, tuck_length=0.11, sweep_length=0.12)
+    q = Q_FIX.copy()
+    fc.schedule.set([0, 3], "stance", 0.0)
+    fc.schedule.set([1, 2], "sweep", 0.0)
+    fc.targets(q, p_atk, phi=0.0, t=0.0)
+    tg = fc.targets(q, p_atk, phi=0.0, t=0.001)
+    moved = tg.q_des - q
+    assert np.allclose(fc.v_des, moved / 0.001) and np.all(np.abs(fc.v_des) <= 2.0 + 1e-9)
+    assert np.all(fc.v_des[[0, 1, 6, 7]] == 0.0) and np.any(fc.v_des != 0.0)
+    v = np.full(8, 0.3)
+    tau = fc.torques(q, v, tg.q_des, np.zeros(8))
+    assert np.allclose(tau, 5.0 * moved - 0.2 * v)
     fwd = FlightController(KNEE, FRONT, Q_FIX, SwingSettings())
     back = FlightController(KNEE, FRONT, Q_FIX, SwingSettings(), direction=-1)
     assert np.allclose(back._beta_fix_a, -fwd._beta_fix_a) and np.allclose(back.beta_fix, fwd.beta_fix)

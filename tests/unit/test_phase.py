@@ -47,8 +47,12 @@ def landed(est: PhaseEstimator, t0: float = 0.0) -> float:
 
 def test_default_rules_follow_the_settings():
     assert PhaseEstimator(TROT, LEGS, ENDS, ContactSettings()).rule_names == ("force", "stretch")
-    s = ContactSettings(stretch_margin=None, takeoff_feasibility=True, takeoff_phase=True, contact_rule="per_end")
-    assert PhaseEstimator(PRONK, LEGS, ENDS, s).rule_names == ("force", "phase", "feasibility")
+    s = ContactSettings(stretch_margin=None, takeoff_feasibility=True, contact_rule="per_end")
+    est = PhaseEstimator(PRONK, LEGS, ENDS, s)
+    assert est.rule_names == ("force", "feasibility")
+    est.add_rule(PhaseTakeoff(margin=0.01))  # a rule no setting names: added by the user, by its object
+    assert est.rule_names == ("force", "feasibility", "phase")
+    assert est.remove_rule("phase").margin == 0.01 and est.rule_names == ("force", "feasibility")
 
 
 def test_touchdown_needs_every_scheduled_foot_for_the_dwell_then_force_takeoff_after_its_dwell():

@@ -93,8 +93,6 @@ class PhaseEstimator:
         self._unloaded_since: dict[int, float] = {}  # legs on the ground: unloaded since [s]
         apex = settings.takeoff_apex_margin
         self.add_rule(ForceTakeoff(settings.force_threshold, settings.takeoff_dwell, self.per_end, apex, g))
-        if settings.takeoff_phase:
-            self.add_rule(PhaseTakeoff(settings.takeoff_phase_margin))
         if settings.takeoff_feasibility:
             self.add_rule(FeasibilityTakeoff(settings.takeoff_block))
         if settings.stretch_margin is not None:

@@ -69,9 +69,6 @@ class ContactSettings:
         contact_rule: ``"per_foot"`` (the paper's, trot: touch-down when every scheduled foot is loaded,
             take-off when one is unloaded) or ``"per_end"`` (pronk: the largest force of each end, hind /
             front, at touch-down and of the whole group at take-off).
-        takeoff_phase: Also take off when the trunk reaches the planned take-off point of the mode with ż > 0
-            (the mirror of the touch-down state, eq. 15).
-        takeoff_phase_margin: Distance before that point where the phase rule fires [m].
         takeoff_feasibility: Also take off (ż > 0) when the *passive* ground forces of this tick (springs,
             gravity and friction alone, τ_motor = 0) leave the feasible set λ_z >= f_z,min, |λ_x| <= μ λ_z:
             eq. (15)'s take-off point measured on the full robot.
@@ -99,8 +96,6 @@ class ContactSettings:
     stretch_margin: float | None = 0.0  # [m]
     force_source: ForceSource = "sensor"
     contact_rule: ContactRule = "per_foot"
-    takeoff_phase: bool = False
-    takeoff_phase_margin: float = 0.0  # [m]
     takeoff_feasibility: bool = False
     takeoff_apex_margin: float | None = None  # [m]
     single_support_after: float | None = None  # [s]
@@ -116,9 +111,6 @@ class ContactSettings:
         m = self.takeoff_apex_margin
         if m is not None and not (isinstance(m, (int, float)) and not isinstance(m, bool) and math.isfinite(m)):
             raise ParameterError(f"ContactSettings.takeoff_apex_margin must be a finite length [m] or None, got {m!r}")
-        if isinstance(self.takeoff_phase_margin, bool) or not (
-                isinstance(self.takeoff_phase_margin, (int, float)) and math.isfinite(self.takeoff_phase_margin)):
-            raise ParameterError(f"ContactSettings.takeoff_phase_margin must be finite, got {self.takeoff_phase_margin!r}")
         if self.force_source not in ("sensor", "joint_torque"):
             raise ParameterError(f"ContactSettings.force_source must be 'sensor' or 'joint_torque', got {self.force_source!r}")
         if self.contact_rule not in ("per_foot", "per_end"):

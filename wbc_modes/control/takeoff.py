@@ -4,7 +4,7 @@ measurements (:class:`PhaseInputs`) and answer with the legs that trigger a take
 * :class:`ForceTakeoff` — a scheduled foot (per-end rule: the whole group) stays below δ_z for a dwell;
 * :class:`StretchTakeoff` — a stance leg is longer than the planned r_atk plus a margin;
 * :class:`PhaseTakeoff` — the trunk reached the planned take-off point of the mode (eq. 15, mirror of the
-  touch-down state) while rising;
+  touch-down state) while rising (in no preset, and no setting adds it: ``ctrl.phase.add_rule(PhaseTakeoff(m))``);
 * :class:`FeasibilityTakeoff` — the passive ground forces of this tick (springs, gravity, friction; no motor)
   leave the feasible set while rising: eq. (15)'s take-off point measured on the robot.
 

@@ -50,8 +50,8 @@ class QPSettings:
         fz_max: Maximum normal force [N] (``inf``: none; > fz_min).
         weights: Objective weights.
         eps_abs: ProxQP absolute tolerance (> 0).
-        residual_tol: Accept a solution only if its dynamics residual ≤ this [N, N m] (> 0).
-        ineq_tol: ... and its inequality violation ≤ this [N, N m] (> 0).
+        accept_tol: Accept a solution only if its dynamics residual (eq. 1) and its inequality violation are both
+            ≤ this [N, N m] (> 0): one tolerance for the problem's equality and inequality rows.
         max_iter: ProxQP iteration limit (≥ 1).
         warm_restart_iterations: A warm-started solve that needed more iterations than this (≥ 1) is kept, and
             its contact set's solver starts cold at the next tick: ProxQP warm-started from a distant previous
@@ -70,12 +70,11 @@ class QPSettings:
     """
 
     mu: float = 0.8
-    fz_min: float = 8.0
-    fz_max: float = math.inf
+    fz_min: float = 8.0  # [N]
+    fz_max: float = math.inf  # [N]
     weights: TorqueQPWeights = field(default_factory=TorqueQPWeights)
     eps_abs: float = 1e-9
-    residual_tol: float = 1e-6
-    ineq_tol: float = 1e-6
+    accept_tol: float = 1e-6  # [N, N m]
     max_iter: int = 1000
     warm_restart_iterations: int = 50
     save_dir: str | Path | None = None
@@ -94,7 +93,7 @@ class QPSettings:
             raise ParameterError(f"QPSettings.fz_max must be > fz_min = {self.fz_min} [N] (inf: none), got {self.fz_max!r}")
         if not isinstance(self.weights, TorqueQPWeights):
             raise ParameterError(f"QPSettings.weights must be a TorqueQPWeights, got {self.weights!r}")
-        for name in ("eps_abs", "residual_tol", "ineq_tol"):
+        for name in ("eps_abs", "accept_tol"):
             positive(getattr(self, name), f"QPSettings.{name}")
         for name, lo in (("max_iter", 1), ("warm_restart_iterations", 1), ("max_saved", 0)):
             v = getattr(self, name)

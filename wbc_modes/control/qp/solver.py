@@ -81,8 +81,8 @@ class TorqueQP:
     Args:
         eps_abs: ProxQP absolute tolerance.
         max_iter: ProxQP iteration limit.
-        residual_tol: Accept a solution only if its dynamics residual ≤ this [N, N m].
-        ineq_tol: ... and its inequality violation ≤ this [N, N m].
+        accept_tol: Accept a solution only if its dynamics residual (eq. 1) and its inequality violation are
+            both ≤ this [N, N m].
         save_dir: Directory for failing problems (``None``: do not save).
         max_saved: Save at most this many failing problems per solver.
         preconditioner: Let ProxQP equilibrate the problem (Ruiz).  Off by default: on these problems
@@ -99,8 +99,7 @@ class TorqueQP:
         self,
         eps_abs: float = 1e-9,
         max_iter: int = 1000,
-        residual_tol: float = 1e-6,
-        ineq_tol: float = 1e-6,
+        accept_tol: float = 1e-6,
         save_dir: str | Path | None = None,
         max_saved: int = 20,
         preconditioner: bool = False,
@@ -111,7 +110,7 @@ class TorqueQP:
 
         proxsuite = load()  # the portable build by default: bit-reproducible runs (backend.py)
 
-        for name, v in (("eps_abs", eps_abs), ("residual_tol", residual_tol), ("ineq_tol", ineq_tol)):
+        for name, v in (("eps_abs", eps_abs), ("accept_tol", accept_tol)):
             positive(v, f"TorqueQP.{name}")
         for name, v in (("max_iter", max_iter), ("warm_restart_iterations", warm_restart_iterations)):
             if isinstance(v, bool) or int(v) < 1:
@@ -119,8 +118,7 @@ class TorqueQP:
         self._proxsuite = proxsuite
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
-        self.residual_tol = float(residual_tol)
-        self.ineq_tol = float(ineq_tol)
+        self.accept_tol = float(accept_tol)
         self.save_dir = Path(save_dir) if save_dir is not None else None
         self.max_saved = int(max_saved)
         self.preconditioner = bool(preconditioner)
@@ -252,7 +250,7 @@ class TorqueQP:
             res, viol = solution_residuals(problem.A, problem.b, problem.C, problem.l, problem.u, x)  # compiled
         else:
             res = viol = float("inf")
-        return res, viol, status == "PROXQP_SOLVED" and res <= self.residual_tol and viol <= self.ineq_tol
+        return res, viol, status == "PROXQP_SOLVED" and res <= self.accept_tol and viol <= self.accept_tol
 
     def solve(
         self,

@@ -315,8 +315,8 @@ def default_stack(M_b: ArrayLike, settings: QPSettings | None = None, *, base_id
         s = dataclasses.replace(s, **overrides)  # type: ignore[arg-type]
     w = s.weights
     if solver is None:
-        solver = functools.partial(TorqueQP, eps_abs=s.eps_abs, max_iter=s.max_iter, residual_tol=s.residual_tol,
-                                   ineq_tol=s.ineq_tol, save_dir=s.save_dir, max_saved=s.max_saved,
+        solver = functools.partial(TorqueQP, eps_abs=s.eps_abs, max_iter=s.max_iter, accept_tol=s.accept_tol,
+                                   save_dir=s.save_dir, max_saved=s.max_saved,
                                    reduce=s.reduce, warm_restart_iterations=s.warm_restart_iterations)
     return QPStack([
         TrunkWrenchTask(M_b, base_idx, w.task, passive_axes=s.passive_axes),

@@ -34,8 +34,6 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
 * **Following the ground** (``SwingSettings.clearance``): instead of fixed tuck / sweep lengths each swing
   leg is commanded at every tick the longest length that clears the ground by c from its hip's height
   at its current angle — the radial springs are compressed only as far and for as long as the clearance needs.
-  ``predict_hips`` (off by default) clears the ground from where the descending hips will be one PD response
-  time 1/ω_n ahead instead (more robust to a softer plant, but it pitches the nominal gait).
 * **Scuff reflex** (:class:`~wbc_modes.control.swing.reflexes.ScuffReflex`: a lift of ``factor`` · c): the soft
   swing PD (ω_n = 2π/T) lags the ground-following target by ≈ 2ζ/ω_n, so the designed clearance shrinks when the
   hips are lowest and a plant that differs from the model drags a swing foot.  A retracting / sweeping foot that
@@ -195,8 +193,6 @@ class SwingDesign:
         follow_ground: Retract / sweep lengths follow the ground at every tick (``SwingSettings.clearance`` = c:
             the springs are compressed only as far and as long as the clearance needs) instead of the fixed
             tuck / sweep lengths (which then remain the fallback).
-        predict_hips: With ``follow_ground``: the lengths clear the ground from where the descending hips will be
-            one PD response time 1/ω_n ahead (``SwingSettings.clearance_lead_time``), not from where they are.
         hold: Trot: the angle the retracting and sweeping legs aim at (``SwingSettings.hold_angle``):
             ``"attack"`` (q_fix's on lift-off, then the attack angle: eq. (19)'s schedule) or ``"least_torque"``
             (:func:`least_torque_hold_angle`: the angle whose static hold of the shortened pair at the lowest hip
@@ -218,7 +214,6 @@ class SwingDesign:
     min_length_margin: float = LENGTH_MARGIN  # [m]
     extend_fraction: float = 0.1
     follow_ground: bool = True
-    predict_hips: bool = False
     hold: str = "attack"
     control_period: float = 1e-3  # [s]
     delay_ticks: int = 1
@@ -235,7 +230,7 @@ class SwingDesign:
             raise ParameterError(f"SwingDesign.delay_ticks must be an integer >= 0, got {self.delay_ticks!r}")
         if not (isinstance(self.attack_fit_margin, (int, float)) and math.isfinite(self.attack_fit_margin)):
             raise ParameterError(f"SwingDesign.attack_fit_margin must be finite [m], got {self.attack_fit_margin!r}")
-        _bools(self, "follow_ground", "predict_hips")
+        _bools(self, "follow_ground")
         if self.hold not in ("attack", "least_torque"):
             raise ParameterError(f"SwingDesign.hold must be 'attack' or 'least_torque', got {self.hold!r}")
         if self.retraction_match is not None and not 0.0 <= self.retraction_match <= 1.0:
@@ -375,6 +370,5 @@ def swing_settings_from_plan(plan: GaitPlan, model: ReducedModel, geometry: Swin
     return SwingSettings(kp=kp, kv=kv, tuck_length=tuck, sweep_length=sweep, retraction_rate=omega,
                          retraction_max=ret_max, target_rate=rate,
                          clearance=c if d.follow_ground else None,
-                         clearance_lead_time=1.0 / wn_eff if (d.follow_ground and d.predict_hips) else 0.0,
                          hold_angle=hold_angle,
                          **kw)  # type: ignore[arg-type]

@@ -325,9 +325,5 @@ class FlightController:
         return FlightTargets(qd, bl, rl)
 
     def torques(self, q_joints: Array, qd_joints: Array, q_des: Array, spring_grad: Array) -> Array:
-        """Eq. (19) for all 8 joints: K_p (q_d - q) - K_v q̇ + ∂U_k/∂q [N m] (mask the stance legs yourself);
-        with ``SwingSettings.velocity_feedforward`` the damping acts on the tracking error, K_v (q̇_d - q̇), q̇_d
-        the rate of the (rate-limited) targets."""
-        if self.settings.velocity_feedforward:
-            return self.kp * (q_des - q_joints) + self.kv * (self.v_des - qd_joints) + spring_grad
+        """Eq. (19) for all 8 joints: K_p (q_d - q) - K_v q̇ + ∂U_k/∂q [N m] (mask the stance legs yourself)."""
         return self.kp * (q_des - q_joints) - self.kv * qd_joints + spring_grad

@@ -42,9 +42,6 @@ class SwingSettings:
             whose foot clears the ground by this [m] at the leg's current world angle and hip height,
             ``(z_hip − ρ − c) / cos α``, between the reach's lower end and the attack length (``None``: the fixed
             ``tuck_length`` / ``sweep_length``).
-        clearance_lead_time: With ``clearance``: the hip heights the lengths clear from are predicted this far
-            ahead while the hips descend, ``z_hip + τ · min(ż_hip, 0)`` [s] (the PD's response time: a leg
-            shortened only as the hip comes down reaches its length too late and its foot strikes the ground).
         hold_angle: Retracting and sweeping legs aim at this world-frame angle ahead of the hip (in the direction
             of travel) [rad] instead of q_fix's and the attack angle (``None``): a leg held shortened under the
             other pair's stance costs the motors the springs' torque there, which depends on the angle
@@ -53,8 +50,6 @@ class SwingSettings:
         observer_time_constant: T_o of the swing legs' disturbance observer [s] (:mod:`wbc_modes.control.observer`:
             the joint torque the model does not explain, from the whole robot's dynamics, subtracted from eq. (19)
             on swing legs with unloaded feet; 0: off).
-        velocity_feedforward: Damp the tracking error, K_v (q̇_d − q̇), instead of eq. (19)'s −K_v q̇ (which lags a
-            moving target by ≈ 2 ζ q̇_d / ω_n); q̇_d is the rate of the rate-limited targets (``target_rate``).
         spring_feedforward: ``"measured"`` (eq. 19 as printed: f_k = ∂U_k/∂q at the measured q, the springs
             cancelled) or ``"target"`` (f_k at the target q_d: only the static spring torque of the target is fed
             forward, the springs' own pull towards it is left to help the PD).
@@ -72,10 +67,8 @@ class SwingSettings:
     fit_attack_length: float | None = None  # [m]
     extend_lead_time: float | None = None  # [s]
     clearance: float | None = None  # [m]
-    clearance_lead_time: float = 0.0  # [s]
     hold_angle: float | None = None  # [rad]
     observer_time_constant: float = 0.0  # [s]
-    velocity_feedforward: bool = False
     spring_feedforward: Literal["measured", "target"] = "measured"
 
     def __post_init__(self) -> None:
@@ -84,8 +77,8 @@ class SwingSettings:
         _optional_nonneg(self, "clearance", "hold_angle")
         if self.hold_angle is not None and not (math.isfinite(self.hold_angle) and self.hold_angle < math.pi / 2):
             raise ParameterError(f"SwingSettings.hold_angle must lie in [0, pi/2) [rad] or be None, got {self.hold_angle!r}")
-        _bools(self, "retract_to_q_fix", "velocity_feedforward")
-        _nonneg(self, "clearance_lead_time", "observer_time_constant")
+        _bools(self, "retract_to_q_fix")
+        _nonneg(self, "observer_time_constant")
         if self.spring_feedforward not in ("measured", "target"):
             raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
         _positive(self, "tuck_length", "sweep_length")

@@ -258,10 +258,6 @@ class SwingStage:
         if fs.clearance is not None:  # hip heights over the ground minus ρ and the reflexes' margin
             margin = self.foot_radius + adj.margin
             hips = [zh - margin - zg for zh, zg in zip(z_hip, z_gr)]
-            lead = fs.clearance_lead_time
-            if lead > 0.0:  # where the descending hips will be one response time ahead
-                v = tick.v
-                hips = [h + lead * min(v[1] + v[2] * (c * hx - s * hz), 0.0) for h, (hx, hz) in zip(hips, self._hip_l)]
         js = self.jsign
         tg = fl.targets(js * tick.qj, adj.attack, q[2], t_td, tick.t, polar=(tick.beta, tick.r), hip_heights=hips,
                         lift=adj.lift, hold=adj.hold, free_lift=adj.free_lift)
