@@ -5,7 +5,6 @@ Numbers reported by ``pytest -s``: mass-matrix / inverse-dynamics mismatch, pass
 
 from __future__ import annotations
 
-
 import numpy as np
 import pinocchio as pin
 import pybullet as pb
