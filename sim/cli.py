@@ -428,10 +428,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _check_robot(cfg.robot)
     record = None if args.no_record else (args.record or args.outdir / f"{name}.rrd")
     json_path = args.json or args.outdir / f"{name}.json"
-    from sim.runner import scenario_class
+    from sim.figures import scenario_figures
 
-    figures = hasattr(scenario_class(name), "figures")  # a scenario with its own figures (commands)
-    if args.plots or figures:
+    figures = scenario_figures(name)  # a scenario with its own figures (commands)
+    if args.plots or figures is not None:
         _check_outdir(args.outdir)
     if args.dump_log is not None:
         check_writable(args.dump_log)
@@ -456,8 +456,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.plots and result.log is not None:
         for p in result.log.plot(args.outdir, name):
             _say(f"plot: {p}")
-    if figures and runner.scenario is not None:
-        for p in runner.scenario.figures(args.outdir):  # type: ignore[attr-defined]
+    if figures is not None and runner.scenario is not None:
+        for p in figures(runner.scenario, args.outdir):
             _say(f"figure: {p}")
     return EXIT_OK
 

@@ -34,7 +34,7 @@ import numpy as np
 from sim.outputs import ChannelLog, SimLog, write_json
 from sim.provenance import provenance
 from sim.recording import Recorder, check_writable
-from sim.scenarios import Scenario, ScenarioConfig, get_scenario
+from sim.scenarios import Scenario, ScenarioConfig, create, get_scenario
 from wbc_modes.errors import EnergyOutOfRangeError, ParameterError, SimulationError, WbcModesError
 from wbc_modes.gaits import DEFAULT_ENERGY_RANGE
 
@@ -296,7 +296,7 @@ class Runner:
             return self._scenario
         cls = scenario_class(self.config.scenario)
         try:
-            return cls.create(self.config)
+            return create(cls, self.config)
         except WbcModesError:
             raise
         except Exception as exc:

@@ -25,10 +25,22 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["FIGURE_MODULES", "FigureReport", "make_all", "make_figures"]
+__all__ = ["FIGURE_MODULES", "SCENARIO_FIGURES", "FigureReport", "make_all", "make_figures", "scenario_figures"]
 
 #: The figure modules, in the paper's order.
 FIGURE_MODULES: tuple[str, ...] = ("sim.figures.modes", "sim.figures.planning", "sim.figures.robot")
+#: A scenario's own figures of a finished run, by scenario name: ``"module:function"``, the function
+#: ``(scenario, outdir) -> list[Path]`` (``wbc-modes run`` writes them beside the summary).
+SCENARIO_FIGURES: dict[str, str] = {"commands": "sim.figures.commands:plot_commands"}
+
+
+def scenario_figures(name: str):  # type: ignore[no-untyped-def]
+    """The figure function of the scenario ``name`` (:data:`SCENARIO_FIGURES`), or ``None`` if it has none."""
+    target = SCENARIO_FIGURES.get(name)
+    if target is None:
+        return None
+    module, fn = target.split(":")
+    return getattr(importlib.import_module(module), fn)
 
 
 @dataclass

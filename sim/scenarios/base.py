@@ -132,9 +132,9 @@ class Scenario(abc.ABC):
 
     @classmethod
     def create(cls, config: ScenarioConfig) -> Scenario:
-        """The scenario that runs ``config`` (:func:`~sim.scenarios.make_scenario` and the runner build through
-        this): ``cls(config)``, or another scenario the options ask for (a gait started standing is a
-        ``commands`` run, :meth:`sim.scenarios.robot.RobotScenario.create`)."""
+        """The scenario that runs ``config``: ``cls(config)`` (:func:`~sim.scenarios.create`, through which
+        :func:`~sim.scenarios.make_scenario` and the runner build, may run another: a gait started standing is a
+        ``commands`` run)."""
         return cls(config)
 
     @property

@@ -53,7 +53,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, ClassVar, Literal, NamedTuple
 
@@ -81,6 +81,7 @@ __all__ = [
     "TimelineCommand",
     "TimelineError",
     "commands_config",
+    "standing_start",
 ]
 
 #: The keys of a ``[[command]]`` entry.
@@ -333,6 +334,33 @@ def _first_unique(values: Sequence[str]) -> list[str]:
     return list(dict.fromkeys(values))
 
 
+def standing_start(gait_scenario: type[RobotScenario], config: ScenarioConfig) -> CommandsScenario:
+    """A gait scenario's run with ``start="stand"``: a ``commands`` run of one command — standing, then the gait
+    at the speed of the config's energy (or its speed) from t = 0 (the start's hop after the posture's settle
+    time), with the same options.
+
+    Raises:
+        ParameterError: An option that has no commanded form (an energy switch, a start energy or ramp, the
+            rigid baseline).
+    """
+    o = dict(config.options or {})
+    for key in ("energy_switch", "start_energy", "ramp_per_stride", "baseline"):
+        if o.get(key) not in (None, False):
+            raise ParameterError(f"option {key} does not apply to start=stand (a commanded start from standing)")
+    o.pop("start", None)
+    for key in ("baseline", "requested_speed"):
+        o.pop(key, None)
+    if config.speed is not None:
+        speed = float(config.speed)
+    else:
+        from wbc_modes.gaits import library_for
+
+        energy = float(config.energy if config.energy is not None else gait_scenario.default_energy_for(config))
+        speed = float(library_for(config.robot, PLANNER_MU)[gait_scenario.gait].planner.touchdown(energy).speed)
+    o["timeline"] = [{"t": 0.0, "gait": gait_scenario.gait, "speed": speed, "direction": int(config.direction)}]
+    return CommandsScenario(replace(config, scenario="commands", energy=None, speed=None, options=o))
+
+
 class CommandsScenario(RobotScenario):
     """A timeline of locomotion commands on the full robot (see the module docstring).
 
@@ -531,12 +559,6 @@ class CommandsScenario(RobotScenario):
             f["command"] = self._label
         return f
 
-    # ------------------------------------------------------------------ figures
-    def figures(self, outdir: str | os.PathLike[str]) -> list[Path]:
-        """The run's figure (:func:`sim.figures.commands.plot_commands`) into ``outdir``."""
-        from sim.figures.commands import plot_commands
-
-        return plot_commands(self, outdir)
 
     # ------------------------------------------------------------------ summary
     def summary(self) -> dict[str, Any]:

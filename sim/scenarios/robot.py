@@ -22,7 +22,6 @@ import functools
 import math
 import os
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -127,31 +126,9 @@ class RobotScenario(Scenario):
     default_energy: ClassVar[float] = 10.0
     energy_range: ClassVar[tuple[float, float]] = DEFAULT_ENERGY_RANGE
 
-    @classmethod
-    def create(cls, config: ScenarioConfig) -> Scenario:
-        """``cls(config)``; with ``start="stand"`` a ``commands`` run of one command: standing, then the gait at
-        the speed of the config's energy (or its speed) from t = 0 (the start's hop after the posture's settle
-        time), with the same options (:mod:`sim.scenarios.commands`)."""
-        o = dict(config.options or {})
-        if o.get("start") != "stand" or cls.name == "speed-change":
-            return cls(config)
-        from .commands import CommandsScenario
-
-        for key in ("energy_switch", "start_energy", "ramp_per_stride", "baseline"):
-            if o.get(key) not in (None, False):
-                raise ParameterError(f"option {key} does not apply to start=stand (a commanded start from standing)")
-        o.pop("start")
-        for key in ("baseline", "requested_speed"):
-            o.pop(key, None)
-        if config.speed is not None:
-            speed = float(config.speed)
-        else:
-            from wbc_modes.gaits import library_for
-
-            energy = float(config.energy if config.energy is not None else cls.default_energy_for(config))
-            speed = float(library_for(config.robot, PLANNER_MU)[cls.gait].planner.touchdown(energy).speed)
-        o["timeline"] = [{"t": 0.0, "gait": cls.gait, "speed": speed, "direction": int(config.direction)}]
-        return CommandsScenario(replace(config, scenario="commands", energy=None, speed=None, options=o))
+    #: A run of this scenario with ``start="stand"`` is a commanded start from standing
+    #: (:func:`sim.scenarios.create`, :func:`sim.scenarios.commands.standing_start`).
+    starts_standing: ClassVar[bool] = True
 
     @classmethod
     def default_energy_for(cls, config: ScenarioConfig) -> float:
@@ -515,6 +492,7 @@ class SpeedChangeScenario(RobotScenario):
 
     name: ClassVar[str] = "speed-change"
     gait: ClassVar[str] = "trot"
+    starts_standing: ClassVar[bool] = False  # its energy switch has no commanded form
 
     def __init__(self, config: ScenarioConfig) -> None:
         opts = dict(config.options or {})
