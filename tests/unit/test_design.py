@@ -303,3 +303,31 @@ def test_solo8_holds_its_flown_swing_only_with_the_whole_torque_and_half_the_cle
     sw = next(c for c in res.evaluation.constraints if c.name == "swing_torque")
     assert res.evaluation.feasible and sw.limit == pytest.approx(2.7)  # [N m] the whole of Solo8's motors
     assert sw.value > 0.8 * 2.7 and res.evaluation.binding.name == "swing_torque"
+
+
+def test_a1s_committed_springs_are_its_design_with_every_margin_met():
+    """Issue 31's fallback robot: the planar A1 (robots/a1_planar, hip abduction locked), its swing legs held at
+    the least-torque angle, has a design for 0.45-0.65 m/s with every margin >= 0 at 0.8 τ_max, checked at full
+    accuracy; the description's springs are that design's (spring_design.json, written by ``wbc-modes design``)."""
+    from pathlib import Path
+
+    folder = Path(robots.__file__).resolve().parent / "a1_planar"
+    desc, design = robots.load("a1_planar"), json.loads((folder / "spring_design.json").read_text())
+    assert desc.gait["swing_hold"] == "least_torque"
+    assert (design["request"]["v_min"], design["request"]["v_max"]) == (0.45, 0.65)
+    for k in ("k_alpha", "k_r", "r0"):
+        assert desc.springs[k] == pytest.approx(design[k], rel=1e-5)
+    ev = design["evaluation"]
+    assert ev["feasible"] and ev["accuracy"] == "full"
+    margins = {c["name"]: c for c in ev["constraints"]}
+    assert all(c["normalized"] >= 0.0 for c in margins.values()), {n: c["normalized"] for n, c in margins.items()}
+    sw = margins["swing_torque"]
+    assert sw["limit"] == pytest.approx(0.8 * 33.5) and sw["value"] <= sw["limit"]
+
+
+@pytest.mark.slow  # ≈ 90 s on 2 cores
+def test_a1s_design_search_finds_its_committed_springs():
+    res = design_springs("a1_planar", (0.45, 0.65), MU)
+    assert res.evaluation.feasible
+    d = robots.load("a1_planar").springs
+    assert (res.k_alpha, res.k_r, res.r0) == pytest.approx((d["k_alpha"], d["k_r"], d["r0"]), rel=1e-4)
