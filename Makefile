@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all docs bench figures robustness robustness-full range reports efficiency clean
+.PHONY: demo test test-all docs bench figures robustness robustness-full range reports efficiency a1 clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -57,13 +57,18 @@ range: $(STAMP)
 
 # Every committed report (the sweeps of sim/reports.py's registry re-run where older code made their rows; hours
 # on 2 cores, resumable), then their provenance: which commits their runs were made at.
-reports: efficiency range bench
+reports: efficiency range a1 bench
 	$(PY) -m sim.reports --run --render
 
 # The swing's energy bound beside the measured elastic / rigid runs and figures (docs/efficiency.md, stamped with
 # its commit): ≈ 15 min on 2 cores.
 efficiency: $(STAMP)
 	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --run-energies 10 12 14 --figures
+
+# The planar A1's 20 s trots and pronks at 0.45-0.65 m/s, with and without the speed loop (docs/robots/a1_runs.json,
+# each row with its commit): ≈ 6 min on 2 cores.
+a1: $(STAMP)
+	$(PY) docs/robots/make_a1_runs.py
 
 clean:
 	rm -rf $(VENV) logs/* .pytest_cache site

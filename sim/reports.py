@@ -78,6 +78,7 @@ REPORTS = (
       for s in SWEEP_REPORTS),
     Report("efficiency", "docs/efficiency.md", ("docs/efficiency.json",), "make efficiency"),
     Report("range", "docs/range.md", _RANGE_RUNS, "make range"),
+    Report("a1", "docs/guides/robots.md", ("docs/robots/a1_runs.json",), "make a1"),
 )
 
 

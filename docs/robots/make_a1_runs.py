@@ -1,5 +1,6 @@
 """The planar A1 (robots/a1_planar, issue 31's fallback robot) trotting and pronking for 20 s at 0.45, 0.55 and
-0.65 m/s: docs/robots/a1_runs.json, each row with its summary's provenance (commit, machine).
+0.65 m/s: docs/robots/a1_runs.json, each row with its summary's provenance (commit, machine) and that commit
+(``commit``, read by :mod:`sim.reports`).
 
 Each gait and speed runs twice: at the planner's energy for the speed (what ``wbc-modes run trot --robot a1_planar
 --speed v`` does) and with the speed loop holding the speed (``WholeBodyController.track_speed``: E^d corrected
@@ -7,7 +8,7 @@ at touch-downs by the measured speed).  The rows give the mean speed beside the 
 run ended at, the largest pitch and the energy RMS error (issue 31 item 6's bars: within 15 % of the plan,
 ≤ 2.5°, ≤ 5 %).
 
-Usage: ``.venv/bin/python docs/robots/make_a1_runs.py [--workers N]`` (≈ 12 CPU-minutes).
+Usage: ``make a1`` or ``.venv/bin/python docs/robots/make_a1_runs.py [--workers N]`` (≈ 12 CPU-minutes).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ def run(gait: str, speed: float, loop: bool) -> dict[str, Any]:
     s = sc.summary()
     e_end = float(sc.log["E_d"][-1])
     return {"gait": gait, "speed": speed, "speed_loop": loop, "energy_end": e_end,
+            "commit": (s.get("provenance") or {}).get("commit"),
             "planned_speed_end": float(sc.ctrl.planner.speed(e_end)),
             **{k: s.get(k) for k in ("fell", "fall_reason", "mean_speed", "max_abs_pitch_deg", "energy_rms_error_rel",
                                      "strides", "cost_of_transport", "provenance")}}
@@ -62,7 +64,7 @@ def main() -> None:
     jobs = [(g, v, loop) for loop in (False, True) for g in ("trot", "pronk") for v in SPEEDS]
     with ProcessPoolExecutor(workers) as ex:
         rows = list(ex.map(run, *zip(*jobs)))
-    (HERE / "a1_runs.json").write_text(json.dumps(rows, indent=1) + "\n")
+    (HERE / "a1_runs.json").write_text(json.dumps({"rows": rows}, indent=1) + "\n")
     print(table(rows))
 
 
