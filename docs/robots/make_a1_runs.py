@@ -28,6 +28,7 @@ DURATION = 20.0  # [s]
 
 def run(gait: str, speed: float, loop: bool) -> dict[str, Any]:
     """One 20 s run of ``gait`` at ``speed`` [m/s], with or without the speed loop."""
+    from sim.provenance import provenance
     from sim.scenarios import ScenarioConfig, make_scenario
     from sim.scenarios.robot import PLANNER_MU
     from wbc_modes.gaits import library_for
@@ -41,11 +42,12 @@ def run(gait: str, speed: float, loop: bool) -> dict[str, Any]:
         pass
     s = sc.summary()
     e_end = float(sc.log["E_d"][-1])
-    return {"gait": gait, "speed": speed, "speed_loop": loop, "energy_end": e_end,
-            "commit": (s.get("provenance") or {}).get("commit"),
+    prov = provenance()  # the code, machine and date of this run
+    return {"gait": gait, "speed": speed, "speed_loop": loop, "energy_end": e_end, "commit": prov["commit"],
+            "provenance": prov,
             "planned_speed_end": float(sc.ctrl.planner.speed(e_end)),
             **{k: s.get(k) for k in ("fell", "fall_reason", "mean_speed", "max_abs_pitch_deg", "energy_rms_error_rel",
-                                     "strides", "cost_of_transport", "provenance")}}
+                                     "strides", "cost_of_transport")}}
 
 
 def table(rows: list[dict[str, Any]]) -> str:
