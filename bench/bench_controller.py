@@ -5,7 +5,9 @@ Runs the 14 J trot on the full robot in PyBullet for a few simulated seconds and
 
 1. a clean run: ``ControlOutput.tick_time`` of every tick (``controller_tick_*``), nothing instrumented;
 2. a profiled run: the controller's public profiling hook, ``ctrl.profile(StageClock())``
-   (:mod:`wbc_modes.control.profile`) → ``tick_stage_us``, the median per stance tick of each stage [µs].
+   (:mod:`wbc_modes.control.profile`) → ``tick_stage_us``, the median per stance tick of each stage [µs];
+3. the C++ floor (:func:`cpp_floor`): Pinocchio's terms and ProxQP's solve of the same run's stance ticks, timed
+   in this process → ``tick_over_cpp_floor`` (the stance tick's median over it).
 
     .venv/bin/python bench/bench_controller.py [--duration 5]
 """
@@ -61,6 +63,60 @@ def stage_breakdown(duration: float, energy: float) -> dict[str, Any]:
                     "terms and passive margin when a take-off rule needs them; other = what no stage claims"}
 
 
+def cpp_floor(duration: float, energy: float) -> dict[str, Any]:
+    """The C++ floor of a stance tick, timed in this process on the same run's stance ticks: Pinocchio's terms of
+    the tick (``computeAllTerms`` + the stance feet's frame Jacobians, through its bindings) and ProxQP's
+    ``update`` + warm-started ``solve`` of the same QPs (the raw proxsuite calls, as the controller's solver
+    sets them up: per contact key, ``eps_abs`` 1e-9, warm start from the previous result) [µs, medians]."""
+    import time
+
+    import pinocchio as pin
+
+    from wbc_modes.control.qp.backend import load
+    from wbc_modes.control.qp.record import record_problems
+
+    sc = _scenario(duration, energy)
+    robot, ctrl = sc.ctrl.robot, sc.ctrl
+    ticks: list[tuple[np.ndarray, np.ndarray, tuple[int, ...]]] = []
+    with record_problems(ctrl.qp) as problems:
+        while sc.step():
+            if sc.log_stance[sc.ticks - 1] > 0:
+                st = sc.world.read()
+                feet = tuple(robot.foot_frame_ids[f] for f in ctrl.phase.contacts)
+                ticks.append((np.asarray(st.q, dtype=float).copy(), np.asarray(st.v, dtype=float).copy(), feet))
+    m, d = robot.model, robot.data
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    t_pin = []
+    for q, v, feet in ticks:
+        t0 = time.perf_counter()
+        pin.computeAllTerms(m, d, q, v)
+        pin.updateFramePlacements(m, d)
+        for f in feet:
+            pin.getFrameJacobian(m, d, f, lwa)
+        t_pin.append(time.perf_counter() - t0)
+    ps = load()
+    qps: dict[Any, Any] = {}
+    t_qp = []
+    for p in problems:
+        qp = qps.get(p.key)
+        if qp is None:
+            qp = qps[p.key] = ps.proxqp.dense.QP(p.n, p.n_eq, p.n_in)
+            qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.verbose = ctrl.qp.solver.eps_abs, 0.0, False
+            qp.settings.initial_guess = ps.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.init(p.H, p.g, p.A, p.b, p.C, p.l, p.u, compute_preconditioner=False)
+            qp.solve()
+            continue
+        t0 = time.perf_counter()
+        qp.update(g=p.g, A=p.A, b=p.b)
+        qp.solve()
+        t_qp.append(time.perf_counter() - t0)
+    pin_us, qp_us = float(np.median(t_pin) * 1e6), float(np.median(t_qp) * 1e6)
+    return {"pinocchio_terms_median_us": pin_us, "proxqp_update_solve_median_us": qp_us,
+            "cpp_floor_us": pin_us + qp_us, "stance_ticks": len(ticks),
+            "note": "same process, same run's stance ticks: computeAllTerms + updateFramePlacements + the stance "
+                    "feet's getFrameJacobian, and proxsuite's update + solve of the recorded QPs"}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--duration", type=float, default=5.0, help="simulated time per run [s]")
@@ -75,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     qp = sc.log_qp_time[:n][stance]
     s = sc.summary()
     stages = stage_breakdown(args.duration, args.energy)
+    floor = cpp_floor(args.duration, args.energy)
     data = {
         "scenario": f"trot {args.energy:g} J",
         "sim_time_s": float(n * sc.dt),
@@ -89,6 +146,8 @@ def main(argv: list[str] | None = None) -> int:
         "controller_tick_p99_us": float(np.percentile(tick, 99) * 1e6),
         "tick_stage_us": stages["median_us"],
         "tick_stage_note": stages["note"],
+        "cpp_floor": floor,
+        "tick_over_cpp_floor": float(np.median(tick[stance]) * 1e6) / floor["cpp_floor_us"],
         "qp_solve": stats(qp),
         "qp_inits": int(sc.ctrl.qp.solver.n_inits),
         "qp_solves": int(sc.ctrl.qp.solver.n_solves),
@@ -100,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{data['controller_tick_flight_median_us']:.0f} us, p99 {data['controller_tick_p99_us']:.0f} us; "
           f"QP mean {data['qp_solve']['mean_us']:.0f} us; real-time factor {data['real_time_factor']:.2f}")
     print("stance tick stages (median us): " + ", ".join(f"{k} {v:.1f}" for k, v in stages["median_us"].items()))
+    print(f"C++ floor {floor['cpp_floor_us']:.1f} us (Pinocchio {floor['pinocchio_terms_median_us']:.1f}, ProxQP "
+          f"{floor['proxqp_update_solve_median_us']:.1f}); stance tick / floor {data['tick_over_cpp_floor']:.2f}")
     if not args.no_write:
         print("->", update_results("controller", data))
     return 0

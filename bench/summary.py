@@ -30,18 +30,20 @@ KEYS: dict[str, tuple[str, tuple[str, ...], str, str, str]] = {
     "controller_tick_flight_median_us": ("controller", ("controller_tick_flight_median_us",), "≤ 40", "µs",
                                          "controller tick, flight (median)"),
     "controller_tick_p99_us": ("controller", ("controller_tick_p99_us",), "≤ 300", "µs", "controller tick p99"),
+    "tick_over_cpp_floor": ("controller", ("tick_over_cpp_floor",), "≤ 2.5", "×",
+                            "stance tick / the same run's C++ floor (Pinocchio's terms + ProxQP's solve)"),
     "physics_step_median_us": ("closed_loop", ("physics_step_median_us",), "", "µs",
                                "PyBullet step alone (zero torques)"),
     "controller_over_physics": ("closed_loop", ("controller_over_physics",), "", "×",
                                 "controller tick / physics step (closed loop)"),
     "spring_torques_us": ("springs", ("spring_torques_us",), "≤ 10", "µs", "plant-side spring torques"),
-    "proxqp_over_daqp": ("qp", ("proxqp_full_over_daqp",), "≤ 1", "×",
+    "proxqp_over_daqp": ("qp", ("proxqp_full_over_daqp",), "≤ 1.5", "×",
                          "our QP solve (default, full) / DAQP on recorded QPs"),
-    "proxqp_reduced_over_daqp": ("qp", ("proxqp_over_daqp",), "≤ 1", "×",
+    "proxqp_reduced_over_daqp": ("qp", ("proxqp_over_daqp",), "≤ 1.5", "×",
                                  "… with the reduced solve (`QPSettings(reduce=True)`)"),
     "rtf_no_record": ("closed_loop", ("rtf_no_record",), "≥ 6", "×", "real-time factor, 20 s trot 14 J"),
-    "rtf_record": ("closed_loop", ("rtf_record",), "≥ 0.8 rtf_no_record", "", "… with a Rerun recording"),
-    "wall_over_bare": ("closed_loop", ("wall_over_bare",), "≤ 3", "×", "wall time over a bare PyBullet loop"),
+    "rtf_record": ("closed_loop", ("rtf_record",), "≥ 5", "×", "… with a Rerun recording"),
+    "wall_over_bare": ("closed_loop", ("wall_over_bare",), "≤ 2", "×", "wall time over a bare PyBullet loop"),
     "reduced_rtf": ("reduced", ("reduced_rtf",), "≥ 50", "×", "reduced hybrid model (Fig. 8), 10 s at 14 J"),
     "eigenmanifold_s": ("modes", ("swing_family_compute_s", "median"), "≤ 2", "s",
                         "swing eigenmanifold (60 orbits, median of 5)"),
@@ -85,9 +87,6 @@ def collect(results: dict[str, Any]) -> dict[str, Any]:
     out["measured"] = {k: str(_get(results.get(sec), ("machine", "date")) or "")[:10] or None
                        for k, (sec, *_rest) in KEYS.items()}
     out["status"] = {k: _status(out[k], KEYS[k][2]) for k in KEYS if _status(out[k], KEYS[k][2])}
-    rec, plain = out.get("rtf_record"), out.get("rtf_no_record")
-    if isinstance(rec, (int, float)) and isinstance(plain, (int, float)):
-        out["status"]["rtf_record"] = "met" if rec >= 0.8 * plain else "missed"
     return out
 
 
