@@ -163,7 +163,10 @@ class RobotScenario(Scenario):
         self.desc = robots.load(config.robot)
         self.robot = RobotModel(self.desc)
         self.gait_defaults = gait_defaults(self.robot)
-        self.energy = float(config.energy if config.energy is not None else self.gait_defaults.default_energy)
+        if config.energy is None and config.speed is not None:  # built directly: the speed's energy, as the runner's
+            self.energy = float(type(self).energy_for_speed(config, float(config.speed)))  # resolve_config gives
+        else:
+            self.energy = float(config.energy if config.energy is not None else self.gait_defaults.default_energy)
         lo, hi = self.gait_defaults.energy_range
         if not lo <= self.energy <= hi:
             raise ParameterError(f"energy {self.energy} J outside [{lo}, {hi}] J of robot {self.desc.name!r}")
@@ -182,7 +185,7 @@ class RobotScenario(Scenario):
         self.start = o.start
         default_start = self._default_start_energy() if self.start == "rest" else self.energy
         self.start_energy = float(o.start_energy if o.start_energy is not None else default_start)
-        self.requested_speed = o.requested_speed  # [m/s] the CLI's --speed, kept for the record
+        self.requested_speed = o.requested_speed if o.requested_speed is not None else config.speed  # [m/s] kept
         self.ramp_per_stride = float(o.ramp_per_stride if o.ramp_per_stride is not None
                                      else self.gait_defaults.ramp_per_stride)
         from sim.disturbances import Disturbances

@@ -269,3 +269,14 @@ def test_a_scenario_config_is_frozen_owns_its_options_and_is_checked_at_construc
                        ({"options": [("a", 1)]}, "options must be a dict")):
         with pytest.raises(ParameterError, match=re.escape(needle)):
             ScenarioConfig("trot", **kw)
+
+
+def test_a_gait_scenario_built_from_a_speed_runs_that_speeds_energy() -> None:
+    """``make_scenario`` with a speed (no runner in between) plans the same energy the runner's
+    :func:`resolve_config` gives, and keeps the speed for the record."""
+    from sim.scenarios import make_scenario
+
+    cfg = ScenarioConfig("trot", speed=0.8, duration=0.01, options={"qp_save_dir": None})
+    sc = make_scenario(cfg)
+    assert sc.energy == pytest.approx(resolve_config(cfg).energy, rel=1e-12)
+    assert sc.requested_speed == 0.8 and sc.summary()["requested_speed"] == 0.8
