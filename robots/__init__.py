@@ -94,7 +94,10 @@ class RobotDescription:
         gait: The gait energies of this robot and its springs (all optional; ``wbc-modes design`` proposes
             them): ``energy_range`` [E_min, E_max] of the swing eigenmanifold [J], ``default_energy`` E^d of a
             run without ``--energy`` / ``--speed`` [J] (also the start-up ramp's first plan),
-            ``ramp_per_stride`` [J], ``start_height`` of the trunk at rest at t = 0 [m].
+            ``ramp_per_stride`` [J], ``start_height`` of the trunk at rest at t = 0 [m]; and how its presets are
+            adapted: ``swing_hold`` (``"attack"`` or ``"least_torque"``: the angle the swing legs are held at,
+            ``SwingDesign.hold``), ``takeoff_feasibility`` (``true``: every gait also takes off when the passive
+            ground forces leave the feasible set, eq. (15) measured on the robot, as the pronk preset does).
         directory: Folder of the description files.
         comment: Free-text notes from the description file.
     """
@@ -253,7 +256,7 @@ def _reduced_model(d: Any, where: str) -> dict[str, float]:
 
 def _gait_block(d: Any, where: str) -> dict[str, Any]:
     """The optional ``gait`` block (see :class:`RobotDescription`), validated."""
-    keys = {"energy_range", "default_energy", "ramp_per_stride", "start_height", "swing_hold"}
+    keys = {"energy_range", "default_energy", "ramp_per_stride", "start_height", "swing_hold", "takeoff_feasibility"}
     if not isinstance(d, Mapping):
         raise RobotDescriptionError(f"{where}: gait must be an object with keys {sorted(keys)}, got {d!r}")
     unknown = sorted(set(d) - keys)
@@ -275,6 +278,11 @@ def _gait_block(d: Any, where: str) -> dict[str, Any]:
         if d["swing_hold"] not in ("attack", "least_torque"):
             raise RobotDescriptionError(f"{where}: gait.swing_hold must be 'attack' or 'least_torque', got {d['swing_hold']!r}")
         out["swing_hold"] = str(d["swing_hold"])
+    if "takeoff_feasibility" in d:
+        if not isinstance(d["takeoff_feasibility"], bool):
+            raise RobotDescriptionError(f"{where}: gait.takeoff_feasibility must be true or false, got "
+                                        f"{d['takeoff_feasibility']!r}")
+        out["takeoff_feasibility"] = d["takeoff_feasibility"]
     if "default_energy" in out and "energy_range" in out:
         lo, hi = out["energy_range"]
         if not lo <= out["default_energy"] <= hi:

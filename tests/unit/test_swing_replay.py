@@ -127,3 +127,30 @@ def test_a_robot_description_chooses_its_swing_hold_for_the_controller_and_the_d
     (tmp_path / "description.json").write_text(json.dumps(src))
     with pytest.raises(RobotDescriptionError, match="swing_hold"):
         robots.load(str(tmp_path))
+
+
+def test_a_robot_description_adds_the_feasibility_takeoff_to_its_gaits(tmp_path):
+    """``gait.takeoff_feasibility`` in a description: every gait's preset made for the robot also takes off when
+    the passive ground forces leave the feasible set (the planar A1's; the paper robot's trot keeps its rules); a
+    value that is not a boolean is refused, named."""
+    import json
+
+    import robots
+    from wbc_modes.control.phase import PhaseEstimator
+    from wbc_modes.control.presets import preset
+    from wbc_modes.errors import RobotDescriptionError
+
+    a1 = RobotModel("a1_planar")
+    trot = preset("trot", robot=a1)
+    assert trot.contact.takeoff_feasibility and trot.contact.stretch_margin == 0.0
+    assert preset("pronk", robot=a1).contact.takeoff_feasibility
+    assert not preset("trot", robot=RobotModel("elastic_quadruped")).contact.takeoff_feasibility
+    legs = a1.desc.leg_names
+    ends = [a1.desc.legs[leg].end for leg in legs]
+    est = PhaseEstimator(a1.desc.gaits["trot"], legs, ends, trot.contact)
+    assert est.rule_names == ("force", "feasibility", "stretch")
+    src = json.loads((robots.HERE / "a1_planar" / "description.json").read_text())
+    src["gait"]["takeoff_feasibility"] = "yes"
+    (tmp_path / "description.json").write_text(json.dumps(src))
+    with pytest.raises(RobotDescriptionError, match="takeoff_feasibility.*'yes'"):
+        robots.load(str(tmp_path))

@@ -299,7 +299,9 @@ PAPER_WEIGHT = 4.53 * 9.81
 
 def for_robot(settings: ControllerSettings, robot: object) -> ControllerSettings:
     """``settings`` (measured on the paper's robot) made for another robot: its swing hold (its description's
-    ``gait.swing_hold``, :class:`~wbc_modes.control.swing.design.SwingDesign` ``hold``) and its weight: the contact threshold δ_z
+    ``gait.swing_hold``, :class:`~wbc_modes.control.swing.design.SwingDesign` ``hold``), its take-off rules
+    (``gait.takeoff_feasibility``: also the take-off when the passive ground forces leave the feasible set,
+    ``ContactSettings.takeoff_feasibility``, in every gait) and its weight: the contact threshold δ_z
     and the QP's normal-force bounds are forces that the presets set against the paper robot's weight
     (:data:`PAPER_WEIGHT`; δ_z = 5 N is 11 % of it), so they scale by ``m g / PAPER_WEIGHT`` (≈ 1 for the
     paper's robot: its URDF's 4.53 kg).  Times, gains in 1/s², angles and lengths stay.
@@ -308,10 +310,13 @@ def for_robot(settings: ControllerSettings, robot: object) -> ControllerSettings
         settings: Controller settings.
         robot: A :class:`~wbc_modes.robot.model.RobotModel` (its total mass and gravity).
     """
-    hold = getattr(getattr(robot, "desc", None), "gait", {}).get("swing_hold")
+    gait = getattr(getattr(robot, "desc", None), "gait", {})
+    hold = gait.get("swing_hold")
     sched = settings.swing_schedule
     if hold is not None and isinstance(sched, PhysicsSwingSchedule) and sched.design.hold != hold:
         settings = replace(settings, swing_schedule=sched.with_design(replace(sched.design, hold=hold)))
+    if gait.get("takeoff_feasibility") and not settings.contact.takeoff_feasibility:  # eq. (15) on the robot
+        settings = replace(settings, contact=replace(settings.contact, takeoff_feasibility=True))
     scale = float(robot.total_mass) * float(robot.gravity_acc) / PAPER_WEIGHT  # type: ignore[attr-defined]
     if abs(scale - 1.0) < 1e-9:
         return settings
