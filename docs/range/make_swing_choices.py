@@ -24,7 +24,6 @@ CHOICES: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
     "default (lengths follow the ground, 2 cm)": ({}, {}),
     "fixed tuck / sweep lengths": ({"follow_ground": False}, {}),
     "3 cm clearance": ({"clearance": 0.03}, {}),
-    "spring feed-forward at the target": ({}, {"spring_feedforward": "target"}),
 }
 KEYS = ("fell", "max_abs_pitch_deg", "energy_rms_error_rel", "mean_speed", "planned_speed", "cost_of_transport",
         "cost_of_transport_swing", "cost_of_transport_positive_work", "cost_of_transport_electrical")

@@ -133,7 +133,7 @@ def test_physics_presets_have_no_energy_anchor():
     s = presets.trot_physics(clearance=0.02).swing_for(14.0)
     assert s.clearance == 0.02
     with pytest.raises(ParameterError):
-        presets.trot_physics(spring_feedforward="sometimes")
+        presets.trot_physics(target_rate=-1.0)
 
 
 def _flight(settings: SwingSettings) -> FlightController:

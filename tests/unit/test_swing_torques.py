@@ -9,7 +9,6 @@ from wbc_modes.control.settings import SwingSettings
 from wbc_modes.control.swing.eq19 import FlightController, flight_pd
 from wbc_modes.control.swing.torques import SwingTorques
 from wbc_modes.control.tick import TickState
-from wbc_modes.robot.springs import JointSprings
 
 DESC = robots.load("elastic_quadruped")
 LEGS = tuple(DESC.leg_names)
@@ -26,9 +25,9 @@ def _tick(rng: np.random.Generator, forces: np.ndarray | None = None) -> TickSta
     return TickState(0.1, q, v, q[3:], v[3:], f, np.zeros(4), np.full(4, 0.18), rng.normal(size=8), np.zeros(8))
 
 
-def _stage(springs: JointSprings | None = None, **kw: object) -> SwingTorques:
+def _stage(**kw: object) -> SwingTorques:
     fl = FlightController(KNEE, FRONT, Q_FIX, SwingSettings(**kw))  # type: ignore[arg-type]
-    return SwingTorques(fl, springs, None, LIMITS, {leg: i for i, leg in enumerate(LEGS)})
+    return SwingTorques(fl, LIMITS, {leg: i for i, leg in enumerate(LEGS)})
 
 
 def test_eq19_on_the_swing_legs_zero_on_the_stance_legs_within_the_limits() -> None:
@@ -45,21 +44,6 @@ def test_eq19_on_the_swing_legs_zero_on_the_stance_legs_within_the_limits() -> N
     big = st(tick, (), tick.qj + 10.0, 5.0)  # a 10 rad error: every joint at its limit
     assert np.array_equal(np.abs(big), LIMITS)
     assert st.mask(stance) is st.mask(stance)  # built once per stance group
-
-
-def test_target_feedforward_takes_the_springs_at_the_swing_targets() -> None:
-    """``spring_feedforward = "target"``: f_k = ∂U/∂q at q_d on the swing legs, at the measured q on the others."""
-    rng = np.random.default_rng(1)
-    springs = JointSprings(DESC, mode="exact")
-    tick = _tick(rng)
-    tick = tick._replace(tau_spring=springs.torques(tick.qj))
-    q_des = tick.qj + rng.normal(scale=0.1, size=8)
-    stance = (LEGS[1],)
-    tau = _stage(springs, kp=4.5, kv=0.1, spring_feedforward="target")(tick, stance, q_des, 5.0)
-    q_ff = np.where(_stage().mask(stance) > 0, q_des, tick.qj)
-    ref = np.clip(flight_pd(tick.qj, tick.vj, q_des, -springs.torques(q_ff), 4.5, 0.1), -LIMITS, LIMITS)
-    ref[2:4] = 0.0
-    assert np.allclose(tau, ref, rtol=0, atol=1e-12)
 
 
 def test_the_observer_exists_only_while_its_time_constant_is_set() -> None:

@@ -163,7 +163,7 @@ class WholeBodyController:
         self.actuation_delay = 0
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
-        self.swing_torques = SwingTorques(self.flight, springs, self.spring_estimate, self.tau_limits, self._leg_idx)
+        self.swing_torques = SwingTorques(self.flight, self.tau_limits, self._leg_idx)
         #: The paths of the swing planned with the springs per energy (``settings.swing_path``; ``None``: no path,
         #: eq. (19)'s schedule flies every swing).
         self.path_schedule: PathSchedule | None = None

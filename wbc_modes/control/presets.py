@@ -142,7 +142,7 @@ class PhysicsSwingSchedule:
         design: The chosen clearance, damping and factors.
         mu: Friction coefficient of the plans.
         overrides: SwingSettings fields set on top of the design (e.g. ``{"clearance": 0.02}``: C's
-            clearance-following lengths, ``{"spring_feedforward": "target"}``).
+            clearance-following lengths).
         robot: The :class:`~wbc_modes.robot.model.RobotModel` whose legs set the gains (default: the paper's).
         gaits: The :class:`~wbc_modes.gaits.GaitLibrary` whose plans set the lengths (default: the paper's).
     """

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
 
 from ...errors import ParameterError
 from .._checks import _bools, _nonneg, _optional_nonneg, _positive
@@ -50,9 +49,6 @@ class SwingSettings:
         observer_time_constant: T_o of the swing legs' disturbance observer [s] (:mod:`wbc_modes.control.observer`:
             the joint torque the model does not explain, from the whole robot's dynamics, subtracted from eq. (19)
             on swing legs with unloaded feet; 0: off).
-        spring_feedforward: ``"measured"`` (eq. 19 as printed: f_k = ∂U_k/∂q at the measured q, the springs
-            cancelled) or ``"target"`` (f_k at the target q_d: only the static spring torque of the target is fed
-            forward, the springs' own pull towards it is left to help the PD).
     """
 
     kp: float = 4.5  # [N m/rad]
@@ -69,7 +65,6 @@ class SwingSettings:
     clearance: float | None = None  # [m]
     hold_angle: float | None = None  # [rad]
     observer_time_constant: float = 0.0  # [s]
-    spring_feedforward: Literal["measured", "target"] = "measured"
 
     def __post_init__(self) -> None:
         _nonneg(self, "kp", "kv", "retraction_rate", "retraction_max")
@@ -79,8 +74,6 @@ class SwingSettings:
             raise ParameterError(f"SwingSettings.hold_angle must lie in [0, pi/2) [rad] or be None, got {self.hold_angle!r}")
         _bools(self, "retract_to_q_fix")
         _nonneg(self, "observer_time_constant")
-        if self.spring_feedforward not in ("measured", "target"):
-            raise ParameterError(f"SwingSettings.spring_feedforward must be 'measured' or 'target', got {self.spring_feedforward!r}")
         _positive(self, "tuck_length", "sweep_length")
         if isinstance(self.target_rate, bool) or not (
                 isinstance(self.target_rate, (int, float)) and self.target_rate > 0 and not math.isnan(self.target_rate)):

@@ -20,9 +20,7 @@ from ..tick import TickState
 from .eq19 import FlightController
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ...robot.springs import JointSprings
     from ..estimation import TickRecord
-    from ..spring_adapt import SpringEstimator
 
 __all__ = ["ObserverFeed", "SwingTorques"]
 
@@ -34,8 +32,6 @@ class SwingTorques:
 
     Args:
         flight: The swing-leg controller (its settings and PD).
-        springs: The model's joint springs (``None``: a robot without springs).
-        spring_estimate: The plant's spring estimate (its correction joins the target feed-forward), or ``None``.
         tau_limits: Motor torque limits (8,) [N m].
         leg_index: Leg name → index in the controller's leg order.
 
@@ -43,11 +39,8 @@ class SwingTorques:
         observer: The swing legs' disturbance observer, or ``None`` (``observer_time_constant`` = 0).
     """
 
-    def __init__(self, flight: FlightController, springs: JointSprings | None,
-                 spring_estimate: SpringEstimator | None, tau_limits: Array, leg_index: Mapping[str, int]) -> None:
+    def __init__(self, flight: FlightController, tau_limits: Array, leg_index: Mapping[str, int]) -> None:
         self.flight = flight
-        self.springs = springs
-        self.spring_estimate = spring_estimate
         self.tau_limits = tau_limits
         self._leg_idx = dict(leg_index)
         self._masks: dict[tuple[str, ...], Array] = {}  # 1 on the swing legs' joints, per stance group
@@ -84,14 +77,6 @@ class SwingTorques:
         fs = self.flight.settings
         mask = self.mask(stance)
         f_k = -tick.tau_spring  # f_k = ∂U/∂q = -τ_spring at the measured q (eq. 19)
-        if fs.spring_feedforward == "target" and self.springs is not None:  # ∂U/∂q at the swing legs' targets
-            sw = mask > 0
-            q_ff = tick.qj.copy()
-            q_ff[sw] = q_des[sw]
-            tau_ff = self.springs.torques(q_ff)
-            if self.spring_estimate is not None:
-                tau_ff = tau_ff + self.spring_estimate.correction(self.springs, q_ff)
-            f_k = np.where(sw, -tau_ff, f_k)
         tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
         if path is not None:  # eq. (19''): the path's motor torque, the PD on the error only
             on, qd_des, u_ff = path
