@@ -325,7 +325,7 @@ def test_a1s_committed_springs_are_its_design_with_every_margin_met():
     assert sw["limit"] == pytest.approx(0.8 * 33.5) and sw["value"] <= sw["limit"]
 
 
-@pytest.mark.slow  # ≈ 90 s on 2 cores
+@pytest.mark.slow  # a design search (≈ 8 s, more on a cold cache)
 def test_a1s_design_search_finds_its_committed_springs():
     res = design_springs("a1_planar", (0.45, 0.65), MU)
     assert res.evaluation.feasible
