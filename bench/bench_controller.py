@@ -84,7 +84,7 @@ def cpp_floor(duration: float, energy: float) -> dict[str, Any]:
                 st = sc.world.read()
                 feet = tuple(robot.foot_frame_ids[f] for f in ctrl.phase.contacts)
                 ticks.append((np.asarray(st.q, dtype=float).copy(), np.asarray(st.v, dtype=float).copy(), feet))
-    m, d = robot.model, robot.data
+    m, d = robot.model, robot.data  # (the paper robot's joint order is Pinocchio's: q, v go in as they are)
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     t_pin = []
     for q, v, feet in ticks:
