@@ -204,6 +204,17 @@ def test_bad_arguments(parts):
     robot, springs, lib = parts
     with pytest.raises(ParameterError):
         WholeBodyController(robot, springs, None, lib, emulate_springs=springs)
+    for bad in (2, -1, True, 1.0):  # the trot has two stance groups
+        with pytest.raises(ParameterError, match=f"initial_group must be the index of one of the 2 .*got {bad!r}"):
+            WholeBodyController(robot, springs, None, lib, initial_group=bad)
+
+
+def test_the_initial_group_is_the_first_scheduled(parts):
+    robot, springs, lib = parts
+    groups = robot.desc.gaits["trot"]
+    for k in (0, 1):
+        c = WholeBodyController(robot, springs, None, lib, initial_group=k)
+        assert c.phase.scheduled == tuple(groups[k])
 
 
 def test_joint_torque_force_estimate_inverts_the_massless_leg_statics(parts):

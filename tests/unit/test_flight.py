@@ -281,7 +281,7 @@ def _targets_python(fl, q_joints, p_atk, phi, t_td=0.0, t=None, polar=None, hip_
                     free_lift=False):
     """FlightController.targets before it was compiled (its Python loop, verbatim): the test's oracle."""
     front, knee = [bool(f) for f in fl._front_a], fl._knee_a.tolist()
-    beta_fix, r_fix, q_fix = fl._beta_fix_a.tolist(), fl._r_fix_a.tolist(), fl._q_fix_a.tolist()
+    beta_fix = fl._beta_fix_a.tolist()
     st = fl.settings
     q = np.asarray(q_joints, dtype=np.float64)
     ql = q.tolist()
@@ -324,10 +324,6 @@ def _targets_python(fl, q_joints, p_atk, phi, t_td=0.0, t=None, polar=None, hip_
             a = pa[2] if front[i] else pa[0]
             bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, st.sweep_length
         elif mode == "retract":
-            if st.retract_to_q_fix:
-                bl[i], rl[i] = beta_fix[i], r_fix[i]
-                qd[2 * i], qd[2 * i + 1] = q_fix[2 * i], q_fix[2 * i + 1]
-                continue
             bl[i], rl[i] = beta_fix[i], st.tuck_length
         else:
             a, r_a = (pa[2], pa[3]) if front[i] else (pa[0], pa[1])
@@ -364,7 +360,7 @@ def _targets_python(fl, q_joints, p_atk, phi, t_td=0.0, t=None, polar=None, hip_
     {"clearance": 0.02, "target_rate": 8.0},
     {"clearance": 0.02, "hold_angle": 0.3, "retraction_rate": 2.0, "retraction_max": 0.2},
     {"hold_angle": 0.25, "target_rate": 15.0},
-    {"retract_to_q_fix": True, "retraction_rate": 3.0},
+    {"retraction_rate": 3.0},
 ])
 @pytest.mark.parametrize("direction", [1, -1])
 def test_the_compiled_targets_equal_the_python_loop(kw, direction):

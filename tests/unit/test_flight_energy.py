@@ -13,7 +13,6 @@ import robots
 from wbc_modes.control.controller import WholeBodyController
 from wbc_modes.control.flight_energy import FlightEnergy
 from wbc_modes.control.presets import preset
-from wbc_modes.control.settings import ControllerSettings, with_overrides
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary
 from wbc_modes.robot.model import RobotModel
@@ -27,13 +26,14 @@ def parts(model):
     return RobotModel(DESC), JointSprings(DESC, mode="exact"), GaitLibrary(model.params, mu=0.8)
 
 
-def _flight(parts, flight_energy: str, ticks: int = 120, sub: int = 4):
+def _flight(parts, ticks: int = 120, sub: int = 4):
     """Closed loop in Pinocchio: the trot controller in flight (no foot force) from a tucked, spinning start; each
     1 ms tick's joint torques (motor + spring + friction, as the controller reports them) held over ``sub`` RK4
-    steps of the planar robot's forward dynamics (ABA).  Returns the reported energies and the joint travel."""
+    steps of the planar robot's forward dynamics (ABA).  Returns the reported energies, the trunk-based ones
+    (``½ ẋ_bᵀ M_b ẋ_b + m g z``, up to the constant U_k(p_atk)) and the joint travel."""
     robot, springs, lib = parts
-    c = WholeBodyController(robot, springs, with_overrides(preset("trot"), {"flight_energy": flight_energy}), lib,
-                            energy=14.0)
+    c = WholeBodyController(robot, springs, preset("trot"), lib, energy=14.0)
+    M_b, m_g = c.reduced.M_b, c.stance.m_b * c.stance.g_acc
     q = c.initial_configuration(0.6)
     rng = np.random.default_rng(3)
     v = np.concatenate([[1.2, 0.8, 0.3], rng.normal(scale=3.0, size=8)])  # legs flung away from their targets
@@ -43,13 +43,15 @@ def _flight(parts, flight_energy: str, ticks: int = 120, sub: int = 4):
         qq, vv = x[:11], x[11:]
         return np.concatenate([vv, pin.aba(m, d, qq, vv, np.concatenate([np.zeros(3), tau]))])
 
-    energies, q0 = [], q.copy()
+    energies, trunk, q0 = [], [], q.copy()
     x = np.concatenate([q, v])
     h = 1e-3 / sub
     for k in range(ticks):
         out = c.step(SimpleNamespace(t=1e-3 * k, q=x[:11].copy(), v=x[11:].copy(), foot_forces=np.zeros((4, 2))))
         assert out.phase == "flight"
         energies.append(out.energy)
+        vb = x[11:14]
+        trunk.append(0.5 * float(vb @ M_b @ vb) + m_g * float(x[1]))
         tau = np.asarray(out.tau_total, dtype=float)
         for _ in range(sub):
             k1 = f(x, tau)
@@ -57,45 +59,32 @@ def _flight(parts, flight_energy: str, ticks: int = 120, sub: int = 4):
             k3 = f(x + 0.5 * h * k2, tau)
             k4 = f(x + h * k3, tau)
             x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return np.array(energies), float(np.max(np.abs(x[3:11] - q0[3:])))
+    return np.array(energies), np.array(trunk), float(np.max(np.abs(x[3:11] - q0[3:])))
 
 
 def test_com_flight_energy_is_conserved_while_the_legs_swing(parts):
-    e_com, travel = _flight(parts, "com")
-    e_trunk, _ = _flight(parts, "trunk")
+    e_com, e_trunk, travel = _flight(parts)
     assert travel > 0.3  # [rad] the legs really swing
-    assert e_com[0] == pytest.approx(e_trunk[0], abs=1e-12)  # the first flight tick: the trunk-based value
     # no force but gravity: the robot's (and the estimate's) energy is constant to the integrator's accuracy
     # (measured: 1e-11 J of 33 J) ...
     assert np.ptp(e_com) < 1e-9 * abs(e_com[0])
     # ... while the trunk moves against the centre of mass (measured: 0.034 J, 1e-3 of E)
-    assert np.ptp(e_trunk) > 1e-4 * abs(e_trunk[0])
+    assert np.ptp(e_trunk) > 1e-4 * abs(e_com[0])
 
 
 def test_flight_energy_restarts_from_the_trunk_value_each_flight():
-    fe = FlightEnergy("com", mass=4.0, g=10.0)
-    assert fe.uses_com
+    fe = FlightEnergy(mass=4.0, g=10.0)
     assert fe(12.0, z_c=0.3, vx_c=1.0, vz_c=0.0) == pytest.approx(12.0)
     # 0.1 m higher, 0.5 J of kinetic energy less: the same energy
     assert fe(99.0, z_c=0.4, vx_c=0.0, vz_c=0.0) == pytest.approx(12.0 + 4.0 - 2.0)
     fe.end_flight()
     assert fe(7.0, z_c=0.4, vx_c=0.0, vz_c=0.0) == pytest.approx(7.0)
-    trunk = FlightEnergy("trunk", mass=4.0, g=10.0)
-    assert not trunk.uses_com and trunk(5.5, 1.0, 2.0, 3.0) == 5.5
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    ({"model": "cog", "mass": 4.0, "g": 9.81}, "'cog'"),
-    ({"model": "com", "mass": 0.0, "g": 9.81}, "mass > 0"),
-    ({"model": "com", "mass": 4.0, "g": float("nan")}, "nan"),
+    ({"mass": 0.0, "g": 9.81}, "mass > 0"),
+    ({"mass": 4.0, "g": float("nan")}, "nan"),
 ])
-def test_bad_flight_energy_models_are_refused(kwargs, match):
+def test_bad_flight_energy_parameters_are_refused(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         FlightEnergy(**kwargs)
-
-
-def test_settings_refuse_an_unknown_flight_energy():
-    with pytest.raises(ParameterError, match="flight_energy.*'cog'"):
-        ControllerSettings(flight_energy="cog")
-    assert ControllerSettings().flight_energy == "com"
-    assert ControllerSettings(flight_energy="trunk").flight_energy == "trunk"

@@ -87,6 +87,7 @@ class WholeBodyController:
             follows from physics (``bind``) is bound to this robot and library (:func:`bind_schedule`).
         energy: Initial E^d [J] (also the initial target).
         direction: Direction of travel (+1 towards +x).
+        initial_group: Index of the stance group scheduled first (in the gait's groups of the robot description).
         emulate_springs: Baseline without physical springs (``springs=None``): these springs' reduced-model
             wrench ``-∂U_k/∂x_b`` is added to the QP's trunk wrench so that the motors track the same modal
             motion, and their potential is used for the energy.
@@ -111,6 +112,7 @@ class WholeBodyController:
         *,
         energy: float = 10.0,
         direction: int = 1,
+        initial_group: int = 0,
         emulate_springs: JointSprings | None = None,
     ) -> None:
         s = settings if settings is not None else preset("trot")
@@ -135,8 +137,9 @@ class WholeBodyController:
         self.legs: tuple[str, ...] = tuple(desc.leg_names)
         self._leg_idx = {leg: i for i, leg in enumerate(self.legs)}
         self.groups: tuple[tuple[str, ...], ...] = tuple(tuple(g) for g in desc.gaits[s.gait])
-        if s.initial_group >= len(self.groups):
-            raise ParameterError(f"initial_group {s.initial_group} is not one of the {len(self.groups)} stance groups")
+        if isinstance(initial_group, bool) or not isinstance(initial_group, int) or not 0 <= initial_group < len(self.groups):
+            raise ParameterError(f"initial_group must be the index of one of the {len(self.groups)} stance groups, "
+                                 f"got {initial_group!r}")
         is_front = np.array([desc.legs[n].end == "front" for n in self.legs])
         knee = np.array([1.0 if desc.legs[n].knee_points == "backward" else -1.0 for n in self.legs])
         self.l1, self.l2 = check_straight_legs(robot, self.legs)
@@ -187,8 +190,8 @@ class WholeBodyController:
                                 s.contact.force_threshold, self.direction, s.gait, float(self.reduced.params.g))
         self.swing.design = s.swing_for  # this run's swing design (a delay event redesigns it: _follow_delay)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
-                                    s.initial_group, g=float(self.reduced.params.g))
-        self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs())
+                                    initial_group, g=float(self.reduced.params.g))
+        self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs(s.qp.weights.force_axes))
         check_passive_axes(gm.manifold, s.qp.passive_axes)
         self.qp = default_stack(self.reduced.M_b, s.qp)
         if springs is None and emulate_springs is None:  # closed-chain pair geometry for the fallback (k = 0)
@@ -199,8 +202,8 @@ class WholeBodyController:
             geometry = springs if springs is not None else emulate_springs
         self.stance = StanceController(robot, self.groups, self.mode, self.qp, self.tau_limits,
                                        springs if springs is not None else emulate_springs, geometry, emulate_springs)
-        #: The energy reported in flight (``settings.flight_energy``).
-        self.flight_energy = FlightEnergy(s.flight_energy, self.stance.m_b, self.stance.g_acc)
+        #: The energy reported in flight (carried along the ballistic centre of mass).
+        self.flight_energy = FlightEnergy(self.stance.m_b, self.stance.g_acc)
         #: The estimators, updated once at the end of every tick (:mod:`wbc_modes.control.estimation`; by name).
         self.estimators = Estimators([self.ground, self.flight_energy, ObserverFeed(self.swing_torques),
                                       *([self.spring_estimate] if self.spring_estimate is not None else [])])
@@ -412,9 +415,8 @@ class WholeBodyController:
             vb = tick.v[:3]
             z_over = tick.q[1] - self.foot_radius - self.ground.height(tick.q[0])  # over the estimated ground
             energy = 0.5 * float(vb @ self.reduced.M_b @ vb) + self.stance.m_b * self.stance.g_acc * z_over + self._U_atk
-            if self.flight_energy.uses_com:  # carried along the ballistic centre of mass
-                _, z_c, vx_c, vz_c = self.robot.center_of_mass(tick.q, tick.v)
-                energy = self.flight_energy(energy, z_c, vx_c, vz_c)
+            _, z_c, vx_c, vz_c = self.robot.center_of_mass(tick.q, tick.v)  # carried along the ballistic CoM
+            energy = self.flight_energy(energy, z_c, vx_c, vz_c)
             clock.lap("energy")
         tau_motor = tau_stance + tau_swing
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction

@@ -6,7 +6,7 @@ flight the reduced model's legs are massless and held at the attack configuratio
 robot's centre of mass and ``E_trunk`` swings with them although no force but gravity acts (by about a tenth of
 E^d on the fast pronk: docs/guides/results.md, "Measurements behind the docstrings").
 
-``"com"`` (the default) carries the take-off value along the centre of mass instead: on the first flight tick
+The estimate carries the take-off value along the centre of mass instead: on the first flight tick
 ``E = E_trunk``; after it ``E = E_trunk(t_0) + ½ m (|v_c|² − |v_c(t_0)|²) + m g (z_c − z_c(t_0))`` with
 ``(z_c, v_c)`` the whole robot's centre of mass and ``m = M_b[0, 0]`` the reduced model's mass.  That is
 constant in a ballistic flight (the robot's centre of mass is), so the estimate only changes when something
@@ -23,27 +23,21 @@ from ..errors import ParameterError
 if TYPE_CHECKING:  # pragma: no cover
     from .estimation import TickRecord
 
-__all__ = ["FLIGHT_ENERGY_MODELS", "FlightEnergy"]
-
-#: The values of ``ControllerSettings.flight_energy``.
-FLIGHT_ENERGY_MODELS = ("com", "trunk")
+__all__ = ["FlightEnergy"]
 
 
 class FlightEnergy:
     """The flight energy estimate of one flight phase after another (see the module docstring).
 
     Args:
-        model: ``"com"`` or ``"trunk"``.
         mass: The reduced model's mass m [kg].
         g: Gravitational acceleration [m/s²].
     """
 
-    def __init__(self, model: str, mass: float, g: float) -> None:
-        if model not in FLIGHT_ENERGY_MODELS:
-            raise ParameterError(f"flight energy model must be one of {FLIGHT_ENERGY_MODELS}, got {model!r}")
+    def __init__(self, mass: float, g: float) -> None:
         if not mass > 0.0 or not g > 0.0:
             raise ParameterError(f"FlightEnergy needs mass > 0 [kg] and g > 0 [m/s^2], got {mass!r}, {g!r}")
-        self.model, self.mass, self.g = model, float(mass), float(g)
+        self.mass, self.g = float(mass), float(g)
         self._offset: float | None = None  # E_trunk(t_0) - the CoM's energy at t_0, None outside a flight
 
     #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation`).
@@ -59,26 +53,19 @@ class FlightEnergy:
         if record.stance:
             self._offset = None
 
-    @property
-    def uses_com(self) -> bool:
-        """Whether :meth:`__call__` needs the centre of mass (``"com"``)."""
-        return self.model == "com"
-
     def end_flight(self) -> None:
         """A stance tick: the next flight tick starts a new flight."""
         self._offset = None
 
-    def __call__(self, e_trunk: float, z_c: float = 0.0, vx_c: float = 0.0, vz_c: float = 0.0) -> float:
+    def __call__(self, e_trunk: float, z_c: float, vx_c: float, vz_c: float) -> float:
         """The energy reported on this flight tick [J].
 
         Args:
             e_trunk: The trunk-based estimate ``½ ẋ_bᵀ M_b ẋ_b + m g z + U_k(p_atk)`` [J].
-            z_c: The robot's centre-of-mass height [m] (``"com"`` only).
+            z_c: The robot's centre-of-mass height [m].
             vx_c: Its horizontal velocity [m/s].
             vz_c: Its vertical velocity [m/s].
         """
-        if self.model == "trunk":
-            return e_trunk
         e_c = 0.5 * self.mass * (vx_c * vx_c + vz_c * vz_c) + self.mass * self.g * z_c
         if self._offset is None:  # the first tick of this flight: continue from the trunk-based value
             self._offset = e_trunk - e_c

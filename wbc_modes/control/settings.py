@@ -144,14 +144,16 @@ class EnergySchedule:
 
 @dataclass(frozen=True)
 class ModeGains:
-    """Gains of the mode controller, eqs. (16)–(17) (paper §VI-C: K = 10 I, D = diag(13, 13, 30), γ = 10,
-    A = diag(1, 1e-3, 1, 1e-3)).
+    """Gains of the mode controller, eqs. (16)–(17) (paper §VI-C: K = 10 I, D = diag(13, 13, 30), γ = 10).
+
+    Eq. (16)'s GRF weight A (the paper's diag(1, 1e-3, 1, 1e-3)) is one with the torque QP's: the mode
+    controller's pseudo-inverse weighs each foot's (tangential, normal) force by
+    :attr:`TorqueQPWeights.force_axes <wbc_modes.control.qp.settings.TorqueQPWeights.force_axes>`.
 
     Attributes:
         K: Proportional gain: a scalar, the 3 diagonal entries, or a (3, 3) nested tuple [1/s²].
         D: Derivative gain, same forms [1/s].
         gamma: Energy-injection gain γ [1/(J s)].
-        A: GRF weight of the pseudo-inverse: 4 diagonal entries or a (4, 4) nested tuple.
         pitch_rate_decay: ρ in (0, 1), or ``None``.  With it the pitch damping follows each energy's plan:
             ``D_φφ = ln(1/ρ) / t_stance(E^d)``, so a pitch-rate error decays to ρ of itself within one planned
             stance (eq. 17's u_st = −M_b(K e + D ė) on the pitch alone), whatever the stance lasts; ``None``: D
@@ -166,14 +168,13 @@ class ModeGains:
     K: Any = (10.0, 10.0, 10.0)
     D: Any = (13.0, 13.0, 30.0)
     gamma: float = PAPER_GAINS["gamma"]
-    A: Any = (1.0, 1e-3, 1.0, 1e-3)
     pitch_rate_decay: float | None = None
     pitch_damping_ratio: float | None = None
 
     def __post_init__(self) -> None:
         from .mode_controller import _gain_matrix  # validates shape, finiteness, definiteness
 
-        for name, n in (("K", 3), ("D", 3), ("A", 4)):
+        for name, n in (("K", 3), ("D", 3)):
             m = _gain_matrix(getattr(self, name), f"ModeGains.{name}", n)
             object.__setattr__(self, name, tuple(map(tuple, m.tolist())))
         _positive(self, "gamma")
@@ -200,9 +201,15 @@ class ModeGains:
             K[2, 2] = (d / (2.0 * self.pitch_damping_ratio)) ** 2
         return K
 
-    def as_kwargs(self) -> dict[str, Any]:
-        """Keyword arguments of :class:`~wbc_modes.control.mode_controller.ModeController`."""
-        return {"K": self.stiffness(), "D": np.array(self.D), "gamma": self.gamma, "A": np.array(self.A)}
+    def as_kwargs(self, force_axes: tuple[float, float] = (1.0, 1e-3)) -> dict[str, Any]:
+        """Keyword arguments of :class:`~wbc_modes.control.mode_controller.ModeController`.
+
+        Args:
+            force_axes: Eq. (16)'s weight of a foot's (tangential, normal) force, the QP's
+                ``TorqueQPWeights.force_axes``: A = diag(force_axes, force_axes) over the two stance feet.
+        """
+        return {"K": self.stiffness(), "D": np.array(self.D), "gamma": self.gamma,
+                "A": np.diag(np.tile(np.asarray(force_axes, dtype=np.float64), 2))}
 
 
 @dataclass(frozen=True)
@@ -219,18 +226,12 @@ class ControllerSettings:
         mode: Mode-controller gains.
         joint_friction: Viscous joint friction b of the plant [N m s/rad] (paper 0.025), known to the QP.
         tau_limits: Motor torque limits (8,) [N m] (``None``: the robot description's).
-        initial_group: Index of the stance group scheduled first.
         ground: The ground the controller measures its heights from (:mod:`wbc_modes.control.ground`):
             ``"plane"`` (the line through the last stance's hind and front feet), ``"height"`` (their mean
             height) or ``"flat"`` (z = 0, the paper's).
         ground_stances: How many stances' footholds the ``"plane"`` is fitted to (this one and the ones before).
         roughness_stances: How many stances' footholds the ground's roughness (the RMS error with which the
             estimate predicted them, :class:`~wbc_modes.control.swing.reflexes.RoughnessMargin`) is measured over.
-        flight_energy: The reduced model's energy the controller reports in flight
-            (:mod:`wbc_modes.control.flight_energy`): ``"com"`` (the take-off value carried along the robot's
-            ballistic centre of mass, conserved as the robot's is) or ``"trunk"`` (the trunk's height and speed
-            with the legs at the attack configuration, which the swinging legs move).  Only reported: no control
-            law reads it.
         spring_adaptation: T_a, the window of the springs' k_α, k_r, r0 estimate [s]
             (:mod:`wbc_modes.control.spring_adapt`; 0: the model's springs are used as they are).
         spring_adaptation_settle: Time after a phase change before the estimate reads a tick [s].
@@ -265,11 +266,9 @@ class ControllerSettings:
     mode: ModeGains = field(default_factory=ModeGains)
     joint_friction: float = 0.025  # [N m s/rad]
     tau_limits: tuple[float, ...] | None = None  # [N m]
-    initial_group: int = 0
     ground: str = "plane"
     ground_stances: int = 2
     roughness_stances: int = 4
-    flight_energy: str = "com"
     spring_adaptation: float = 0.0  # [s]
     spring_adaptation_settle: float = 0.005  # [s]
     spring_adaptation_parameters: tuple[str, ...] = ("k_alpha", "k_r", "r0")
@@ -328,11 +327,6 @@ class ControllerSettings:
                 or self.roughness_stances < 1):
             raise ParameterError(
                 f"ControllerSettings.roughness_stances must be an integer >= 1, got {self.roughness_stances!r}")
-        from .flight_energy import FLIGHT_ENERGY_MODELS
-
-        if self.flight_energy not in FLIGHT_ENERGY_MODELS:
-            raise ParameterError(
-                f"ControllerSettings.flight_energy must be one of {FLIGHT_ENERGY_MODELS}, got {self.flight_energy!r}")
         from .spring_adapt import PARAMETERS
 
         est = self.spring_adaptation_parameters
@@ -342,8 +336,6 @@ class ControllerSettings:
         object.__setattr__(self, "spring_adaptation_parameters", tuple(est))
         if not isinstance(self.spring_matching, bool):
             raise ParameterError(f"ControllerSettings.spring_matching must be True or False, got {self.spring_matching!r}")
-        if not isinstance(self.initial_group, int) or self.initial_group < 0:
-            raise ParameterError(f"ControllerSettings.initial_group must be an index >= 0, got {self.initial_group!r}")
 
     def swing_for(self, energy: float) -> SwingSettings:
         """The swing settings at E^d = ``energy`` [J] (the schedule's, or the fixed ones)."""
@@ -367,7 +359,7 @@ def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> C
     changes some of its fields: :func:`~wbc_modes.control.swing.reflexes.reflexes_with`) or a tuple of settings;
     a field of one of those groups (``force_threshold``, ``kp``, ``mu``, ``K``, ``ramp_per_stride``, ...);
     ``fz_min``/``mu``/``save_dir``/... of the QP (``qp_save_dir`` too); a top-level field (``joint_friction``,
-    ``tau_limits``, ``initial_group``, ``swing_schedule`` — ``None`` switches the schedule off).  Swing fields
+    ``tau_limits``, ``swing_schedule`` — ``None`` switches the schedule off).  Swing fields
     apply on top of the schedule: the overridden values hold at every energy.
 
     Every key may be dotted (:mod:`wbc_modes.overrides`, the syntax of ``--set`` and of the sweep specs):

@@ -132,14 +132,15 @@ class PostureWrench:
     Args:
         model: The reduced model of four legs on the ground (the pronk's).
         settings: Gains and the hop's push.
+        A: Eq. (16)'s GRF weight (4, 4), the mode controller's (default: the paper's).
     """
 
-    def __init__(self, model: ReducedModel, settings: PostureSettings) -> None:
+    def __init__(self, model: ReducedModel, settings: PostureSettings, A: np.ndarray | None = None) -> None:
         self.model = model
         self.settings = settings
         self.K = np.array(settings.stiffness)
         self.D = np.zeros(3)  # [1/s], from the springs' stiffness at the equilibrium (:meth:`equilibrium`)
-        self._A_inv = np.linalg.inv(PAPER_GAINS["A"])
+        self._A_inv = np.linalg.inv(PAPER_GAINS["A"] if A is None else A)
         self._m = float(model.params.m)
         self._g = float(model.params.g)
         self._Mb = np.diag(model.M_b).copy()  # [kg, kg, kg m²]
@@ -208,7 +209,7 @@ class Posture:
             raise ParameterError(f"Posture needs the pronk's controller (one group of four legs), got gait {ctrl.gait!r}")
         self.ctrl = ctrl
         self.settings = settings if settings is not None else PostureSettings()
-        self.wrench = PostureWrench(ctrl.reduced, self.settings)
+        self.wrench = PostureWrench(ctrl.reduced, self.settings, ctrl.mode.A)
         self.group = ctrl.groups[0]
         st = ctrl.stance
         self.stance = StanceController(ctrl.robot, [self.group], self.wrench, ctrl.qp, ctrl.tau_limits,  # type: ignore[arg-type]

@@ -38,8 +38,8 @@ def _leg_ik(beta: float, r: float, knee_sign: float, l1: float, l2: float) -> tu
 @_jit
 def swing_targets(q: Array, pa: Array, phi: float, ret: float, modes: NDArray[np.int64], bl: Array, rl: Array,
                   use_clear: bool, clear: float, hips: Array, lift: Array, hold: NDArray[np.bool_],
-                  use_hold_angle: bool, h_ang: float, front: NDArray[np.bool_], beta_fix: Array, r_fix: Array,
-                  q_fix: Array, knee: Array, l1: float, l2: float, sweep_length: float, tuck_length: float, retract_to_q_fix: bool, qd: Array) -> None:
+                  use_hold_angle: bool, h_ang: float, front: NDArray[np.bool_], beta_fix: Array,
+                  knee: Array, l1: float, l2: float, sweep_length: float, tuck_length: float, qd: Array) -> None:
     """The targets ``qd`` (8,) and each leg's (β, r) in ``bl``, ``rl`` (4,) (given the current ones: stance legs
     keep them) of :meth:`FlightController.targets` before its rate limit (see :func:`rate_limit`); ``ret`` is the
     leg retraction [rad] (the caller's ``min(rate · max(t_td, 0), max)``)."""
@@ -71,10 +71,6 @@ def swing_targets(q: Array, pa: Array, phi: float, ret: float, modes: NDArray[np
         if use_hold_angle and mode != _ATTACK:
             bl[i], rl[i] = (h_ang if a >= 0.0 else -h_ang) - phi, sweep_length
         elif mode == _RETRACT:
-            if retract_to_q_fix:
-                bl[i], rl[i] = beta_fix[i], r_fix[i]
-                qd[2 * i], qd[2 * i + 1] = q_fix[2 * i], q_fix[2 * i + 1]
-                continue
             bl[i], rl[i] = beta_fix[i], tuck_length
         else:
             sgn = 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)

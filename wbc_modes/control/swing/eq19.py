@@ -9,7 +9,7 @@ equilibrium (K_p = 4.5 I, K_v = 0.1 I in the paper).  The target ``q_d`` follows
 keeps the feet clear of the ground (the paper's q_fix clears it by only 1-3 cm on this robot):
 
 * ``"retract"`` — the leg has just lifted off: tuck it short (``tuck_length`` ≈ 0.11 m hip-to-foot), at the
-  angle of q_fix (``retract_to_q_fix=True`` uses the paper's q_fix itself);
+  angle of q_fix;
 * ``"sweep"``   — released on the other pair's touch-down: swing forward at the attack angle but short
   (``sweep_length`` ≈ 0.12 m) while the other pair is in stance;
 * ``"attack"``  — after the other pair lifts off (pronk: once a leg has swung to within ``extend_angle_tol``
@@ -152,8 +152,7 @@ class FlightController:
         self.beta_fix: Array = beta_fix  # the start pose's tuck (WholeBodyController.initial_configuration)
         self.r_fix: Array = r_fix
         # the compiled targets' arrays (swing._targets_kernel): retraction mirrored for walking towards -x
-        self._beta_fix_a, self._r_fix_a = float(direction) * self.beta_fix, self.r_fix.copy()
-        self._q_fix_a, self._knee_a = self.q_fix.copy(), self.knee_signs.copy()
+        self._beta_fix_a, self._knee_a = float(direction) * self.beta_fix, self.knee_signs.copy()
         self._front_a = self.is_front.copy()
         self._zeros4, self._false4 = np.zeros(4), np.zeros(4, dtype=np.bool_)
 
@@ -313,8 +312,8 @@ class FlightController:
                       np.asarray(hip_heights, dtype=np.float64) if use_clear else z4,
                       np.asarray(lift, dtype=np.float64) if lift is not None else z4,
                       np.asarray(hold, dtype=np.bool_) if hold is not None else self._false4, has_hold, h_ang,
-                      self._front_a, self._beta_fix_a, self._r_fix_a, self._q_fix_a, self._knee_a, self.l1, self.l2,
-                      st.sweep_length, st.tuck_length, st.retract_to_q_fix, qd)
+                      self._front_a, self._beta_fix_a, self._knee_a, self.l1, self.l2,
+                      st.sweep_length, st.tuck_length, qd)
         if math.isfinite(st.target_rate) and t is not None:
             if self._q_cmd is None or self._t_last is None:
                 self._q_cmd = q.copy()

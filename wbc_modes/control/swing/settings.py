@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ...errors import ParameterError
-from .._checks import _bools, _nonneg, _optional_nonneg, _positive
+from .._checks import _nonneg, _optional_nonneg, _positive
 
 __all__ = ["SwingSchedule", "SwingSettings"]
 
@@ -27,7 +27,6 @@ class SwingSettings:
         kv: K_v of eq. (19) [N m s/rad] (paper 0.1; keep ≤ ≈ 0.1 at a 1 ms step with the paper's K_p).
         tuck_length: Hip-to-foot length of a retracted leg [m].
         sweep_length: Hip-to-foot length while sweeping forward during the other group's stance [m].
-        retract_to_q_fix: Retract to the paper's q_fix instead of the short tuck.
         retraction_rate: Leg retraction ω_ret [rad/s] (0: aim at α_atk directly).
         retraction_max: Largest angle added by leg retraction [rad].
         target_rate: Largest speed of the swing targets [rad/s] (``inf``: step targets).
@@ -55,7 +54,6 @@ class SwingSettings:
     kv: float = 0.1  # [N m s/rad]
     tuck_length: float = 0.11  # [m]
     sweep_length: float = 0.12  # [m]
-    retract_to_q_fix: bool = False
     retraction_rate: float = 0.0  # [rad/s]
     retraction_max: float = 0.3  # [rad]
     target_rate: float = math.inf  # [rad/s]
@@ -72,7 +70,6 @@ class SwingSettings:
         _optional_nonneg(self, "clearance", "hold_angle")
         if self.hold_angle is not None and not (math.isfinite(self.hold_angle) and self.hold_angle < math.pi / 2):
             raise ParameterError(f"SwingSettings.hold_angle must lie in [0, pi/2) [rad] or be None, got {self.hold_angle!r}")
-        _bools(self, "retract_to_q_fix")
         _nonneg(self, "observer_time_constant")
         _positive(self, "tuck_length", "sweep_length")
         if isinstance(self.target_rate, bool) or not (
