@@ -57,7 +57,7 @@ def test_default_rules_follow_the_settings():
 
 def test_touchdown_needs_every_scheduled_foot_for_the_dwell_then_force_takeoff_after_its_dwell():
     est = PhaseEstimator(TROT, LEGS, ENDS, ContactSettings(touchdown_dwell=0.002, takeoff_block=0.01,
-                                                           takeoff_dwell=0.003))
+                                                           takeoff_dwell=0.003, single_support_after=None))
     assert est.scheduled == ("FL", "HR")
     assert est.update(inp(0.0, [30, 0, 0, 0])) is None  # HR not loaded
     t_td = landed(est, 0.001)
@@ -268,7 +268,7 @@ def test_single_support_counts_a_continuous_load_and_ends_with_the_landed_foot()
 
 
 def test_without_single_support_a_lone_foot_never_lands_the_pair():
-    est = PhaseEstimator(TROT, LEGS, ENDS, ContactSettings())
+    est = PhaseEstimator(TROT, LEGS, ENDS, ContactSettings(single_support_after=None))
     assert all(est.update(inp(1e-3 * k, [30.0, 0, 0, 0])) is None for k in range(500))
     assert not est.in_stance and est.contacts == ()
 

@@ -189,7 +189,8 @@ def test_pitch_stiffness_gives_the_damping_ratio(zeta):
     assert np.array_equal(g.as_kwargs()["K"], K)
     D2 = g.damping(0.1) * 2.0  # K follows the damping it is given
     assert g.stiffness(D2)[2, 2] == pytest.approx((D2[2, 2] / (2.0 * zeta)) ** 2, rel=1e-12)
-    assert ModeGains().stiffness()[2, 2] == 10.0  # None: K as given
+    assert ModeGains(pitch_damping_ratio=None).stiffness()[2, 2] == 10.0  # None: K as given
+    assert ModeGains().pitch_damping_ratio == 1.0  # the default trot's: critically damped
 
 
 def test_pitch_stiffness_on_the_controller(model):

@@ -83,3 +83,12 @@ def test_run_merges_set_into_the_options_and_refuses_an_unknown_option(tmp_path,
     assert not json.loads(out.read_text()).get("error")
     assert main([*args, "--set", "baselin=true"]) == 2
     assert "'baselin' (did you mean 'baseline'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("energy", [10.0, 14.0, 19.0])
+def test_the_default_trot_is_the_class_defaults_but_its_swing_designed_from_each_energy(energy):
+    """The documented defaults are what runs: every setting of the default preset equals its class default except
+    the swing's, which the physics schedule designs from each energy's plan (the class defaults are eq. (19)'s
+    paper values, for settings without a schedule)."""
+    differ = [r.name for r in settings_rows(preset("trot"), energy) if r.value != r.default]
+    assert differ and all(n.startswith("swing.") for n in differ), differ

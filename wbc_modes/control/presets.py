@@ -12,11 +12,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from .qp import QPSettings
-from .settings import ContactSettings, ControllerSettings, SwingSettings
+from .settings import (
+    PITCH_DAMPING_RATIO,
+    SPRING_ADAPTATION_WINDOW,
+    ContactSettings,
+    ControllerSettings,
+    ModeGains,
+    SwingSettings,
+)
 from .swing.design import SwingDesign
 from .swing.reflexes import DEFAULT_REFLEXES
 
@@ -51,18 +59,6 @@ PRONK_SHORT_FLIGHT_ENERGY = 11.5  # [J]
 #: to stride).  ρ = 0.01 is what the paper's D gives its 14 J trot; the trot keeps the fixed D (its longer stances
 #: already decay).  Measurements: docs/guides/results.md.
 PITCH_RATE_DECAY = 0.01
-
-#: The trot's pitch damping ratio (``ModeGains.pitch_damping_ratio``): K_φφ = (D_φφ / 2ζ)² next to the paper's
-#: D_φφ = 30 s⁻¹, the pitch error of eq. (17) critically damped.  The paper's K = 10 is ζ = 4.7, so slow on the
-#: pitch *angle* that on rough ground the trunk's pitch wandered from stride to stride; the pronk keeps K = 10.
-#: Measurements: docs/guides/results.md, docs/robustness_notes.md.
-PITCH_DAMPING_RATIO = 1.0
-
-#: T_a, the window of the springs' k_α, k_r, r0 estimate (``ControllerSettings.spring_adaptation``,
-#: :mod:`wbc_modes.control.spring_adapt`) in the physics presets [s].  A least-squares fit needs no time to
-#: converge; the window is what averages the swing legs' torque errors under an actuation delay (each millimetre
-#: of r0 is k_r · 1 mm of force per leg).  Measurements: docs/guides/results.md.
-SPRING_ADAPTATION_WINDOW = 0.1  # [s]
 
 
 def trot_swing(energy: float) -> SwingSettings:
@@ -114,19 +110,30 @@ def _qp_for(contact: ContactSettings) -> QPSettings:
     return QPSettings(mu=0.8, fz_min=contact.force_threshold)
 
 
+#: What the anchored presets leave out of the defaults (they were measured before these were added): no flight
+#: rule, no single support, the model's springs as they are, the paper's fixed pitch stiffness, no reflexes.
+_ANCHORED_CONTACT: dict[str, Any] = {"takeoff_apex_margin": None, "single_support_after": None}
+_ANCHORED: dict[str, Any] = {"spring_adaptation": 0.0, "delay_adaptation": False,
+                             "mode": ModeGains(pitch_damping_ratio=None)}
+
+
 def trot_anchored() -> ControllerSettings:
     """The trot with the swing schedule measured at 10 / 14 J (:func:`trot_swing`): the paper's per-foot phase
-    rule with the stretch rule; QP bounds from the contact threshold."""
-    contact = ContactSettings(contact_rule="per_foot", stretch_margin=0.0)
-    return ControllerSettings(gait="trot", contact=contact, swing_schedule=trot_swing, qp=_qp_for(contact))
+    rule with the stretch rule; QP bounds from the contact threshold; none of the additions of
+    :func:`trot_physics` (``_ANCHORED``)."""
+    contact = ContactSettings(contact_rule="per_foot", stretch_margin=0.0, **_ANCHORED_CONTACT)
+    return ControllerSettings(gait="trot", contact=contact, swing_schedule=trot_swing, qp=_qp_for(contact),
+                              **_ANCHORED)
 
 
 def pronk_anchored() -> ControllerSettings:
     """The pronk with the swing schedule measured at 10 / 14 J (:func:`pronk_swing`, two regimes): per-end forces,
     no stretch rule (four legs at different lengths misfire it), and the take-off when the passive ground forces
-    leave the feasible set (eq. 15 on the robot)."""
-    contact = ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True)
-    return ControllerSettings(gait="pronk", contact=contact, swing_schedule=pronk_swing, qp=_qp_for(contact))
+    leave the feasible set (eq. 15 on the robot); none of the additions of :func:`pronk_physics`."""
+    contact = ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True,
+                              **_ANCHORED_CONTACT)
+    return ControllerSettings(gait="pronk", contact=contact, swing_schedule=pronk_swing, qp=_qp_for(contact),
+                              **_ANCHORED)
 
 
 class PhysicsSwingSchedule:
@@ -213,13 +220,12 @@ def trot_physics(design: SwingDesign | None = None, **overrides: object) -> Cont
     5 mm height field the 14 J trot held 26 of seeds 5–64 with neither, 44 with the flight rule, which dropped it
     on the +2 cm step (a landing whose second foot never loaded) and at μ = 0.4; with both 54 of 60, the step
     and μ = 0.4 held.  On level ground neither fires after the start (docs/robustness_notes.md).  Its pitch error is
-    critically damped (:data:`PITCH_DAMPING_RATIO`)."""
-    base = trot_anchored()
-    contact = replace(base.contact, takeoff_apex_margin=0.0, single_support_after=base.contact.takeoff_block)
-    return replace(base, swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides), contact=contact,
-                   swing_reflexes=DEFAULT_REFLEXES,
-                   mode=replace(base.mode, pitch_damping_ratio=PITCH_DAMPING_RATIO),
-                   spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
+    critically damped (:data:`~wbc_modes.control.settings.PITCH_DAMPING_RATIO`).  Everything but the gait, its
+    phase rule, the swing schedule and the reflexes is the settings' class defaults."""
+    contact = ContactSettings(contact_rule="per_foot", stretch_margin=0.0)
+    return ControllerSettings(gait="trot", contact=contact, qp=_qp_for(contact),
+                              swing_schedule=PhysicsSwingSchedule("trot", design, overrides=overrides),
+                              swing_reflexes=DEFAULT_REFLEXES)
 
 
 def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> ControllerSettings:
@@ -233,14 +239,16 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     pronk's front feet landing on the edge of a 2 cm step up while the hind end never reached the lower level
     were held at the attack length under the flight PD and the trunk vaulted over them; with the stance on them
     it crosses, and the 10 J pronk holds 25 of 25 seeds of the 5 mm height field (23 without; the 14 J 21 of
-    25 either way).  On level ground it never fires (docs/robustness_notes.md)."""
-    base = pronk_anchored()
-    return replace(base, swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
-                   swing_reflexes=DEFAULT_REFLEXES,
-                   contact=replace(base.contact, touchdown_window=base.contact.takeoff_block,
-                                   single_support_after=base.contact.takeoff_block),
-                   mode=replace(base.mode, pitch_rate_decay=PITCH_RATE_DECAY),
-                   spring_adaptation=SPRING_ADAPTATION_WINDOW, delay_adaptation=True)
+    25 either way).  On level ground it never fires (docs/robustness_notes.md).  No flight rule
+    (``takeoff_apex_margin`` = ``None``) and the paper's pitch stiffness; the rest are the class defaults."""
+    c0 = ContactSettings()
+    contact = ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True,
+                              touchdown_window=c0.takeoff_block, takeoff_apex_margin=None,
+                              single_support_after=c0.takeoff_block)
+    return ControllerSettings(gait="pronk", contact=contact, qp=_qp_for(contact),
+                              swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
+                              swing_reflexes=DEFAULT_REFLEXES,
+                              mode=ModeGains(pitch_rate_decay=PITCH_RATE_DECAY, pitch_damping_ratio=None))
 
 
 def trot() -> ControllerSettings:

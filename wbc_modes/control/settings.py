@@ -41,6 +41,8 @@ __all__ = [
     "ControllerSettings",
     "EnergySchedule",
     "ModeGains",
+    "PITCH_DAMPING_RATIO",
+    "SPRING_ADAPTATION_WINDOW",
     "SwingSchedule",
     "SwingSettings",
     "bind_schedule",
@@ -72,10 +74,11 @@ class ContactSettings:
         takeoff_feasibility: Also take off (ż > 0) when the *passive* ground forces of this tick (springs,
             gravity and friction alone, τ_motor = 0) leave the feasible set λ_z >= f_z,min, |λ_x| <= μ λ_z:
             eq. (15)'s take-off point measured on the full robot.
-        takeoff_apex_margin: A take-off needs a flight [m] (``None``: off): while the trunk's ballistic apex from
+        takeoff_apex_margin: A take-off needs a flight [m] (``None``: off; the trot preset's 0): while the trunk's ballistic apex from
             this tick is below the planned touch-down height minus this, the stretch rule waits for the stretched
             leg's foot to unload and the per-foot force rule needs every foot of the group unloaded (:func:`~wbc_modes.control.phase.flight_too_low`).
-        single_support_after: A stance on the landed feet of the group [s] (``None``: off): once a scheduled foot
+        single_support_after: A stance on the landed feet of the group [s] (``None``: off; the presets' 0.03, the
+            take-off block — the impact's bounce time): once a scheduled foot
             (per-end rule: an end) has been loaded above δ_z this long while another of the group is not, the stance
             begins on the loaded feet (the mode controller's wrench realised through them alone) and the late
             legs keep reaching for the ground under the flight controller until their feet load for
@@ -97,8 +100,8 @@ class ContactSettings:
     force_source: ForceSource = "sensor"
     contact_rule: ContactRule = "per_foot"
     takeoff_feasibility: bool = False
-    takeoff_apex_margin: float | None = None  # [m]
-    single_support_after: float | None = None  # [s]
+    takeoff_apex_margin: float | None = 0.0  # [m]
+    single_support_after: float | None = 0.03  # [s]
     bounce_fraction: float = 0.5
 
     def __post_init__(self) -> None:
@@ -142,6 +145,19 @@ class EnergySchedule:
         return out
 
 
+#: The trot's pitch damping ratio (``ModeGains.pitch_damping_ratio``): K_φφ = (D_φφ / 2ζ)² next to the paper's
+#: D_φφ = 30 s⁻¹, the pitch error of eq. (17) critically damped.  The paper's K = 10 is ζ = 4.7, so slow on the
+#: pitch *angle* that on rough ground the trunk's pitch wandered from stride to stride; the pronk keeps K = 10.
+#: Measurements: docs/guides/results.md, docs/robustness_notes.md.
+PITCH_DAMPING_RATIO = 1.0
+
+#: T_a, the window of the springs' k_α, k_r, r0 estimate (``ControllerSettings.spring_adaptation``,
+#: :mod:`wbc_modes.control.spring_adapt`) [s].  A least-squares fit needs no time to converge; the window is what
+#: averages the swing legs' torque errors under an actuation delay (each millimetre of r0 is k_r · 1 mm of force
+#: per leg).  Measurements: docs/guides/results.md.
+SPRING_ADAPTATION_WINDOW = 0.1  # [s]
+
+
 @dataclass(frozen=True)
 class ModeGains:
     """Gains of the mode controller, eqs. (16)–(17) (paper §VI-C: K = 10 I, D = diag(13, 13, 30), γ = 10).
@@ -169,7 +185,7 @@ class ModeGains:
     D: Any = (13.0, 13.0, 30.0)
     gamma: float = PAPER_GAINS["gamma"]
     pitch_rate_decay: float | None = None
-    pitch_damping_ratio: float | None = None
+    pitch_damping_ratio: float | None = PITCH_DAMPING_RATIO
 
     def __post_init__(self) -> None:
         from .mode_controller import _gain_matrix  # validates shape, finiteness, definiteness
@@ -233,7 +249,8 @@ class ControllerSettings:
         roughness_stances: How many stances' footholds the ground's roughness (the RMS error with which the
             estimate predicted them, :class:`~wbc_modes.control.swing.reflexes.RoughnessMargin`) is measured over.
         spring_adaptation: T_a, the window of the springs' k_α, k_r, r0 estimate [s]
-            (:mod:`wbc_modes.control.spring_adapt`; 0: the model's springs are used as they are).
+            (:mod:`wbc_modes.control.spring_adapt`; 0: the model's springs are used as they are; default
+            :data:`SPRING_ADAPTATION_WINDOW`).
         spring_adaptation_settle: Time after a phase change before the estimate reads a tick [s].
         delay_adaptation: With ``spring_adaptation``: estimate the actuation delay from the same residual
             (:mod:`wbc_modes.control.delay`) and, once it is confident, make the swing settings for it (a
@@ -269,10 +286,10 @@ class ControllerSettings:
     ground: str = "plane"
     ground_stances: int = 2
     roughness_stances: int = 4
-    spring_adaptation: float = 0.0  # [s]
+    spring_adaptation: float = SPRING_ADAPTATION_WINDOW  # [s]
     spring_adaptation_settle: float = 0.005  # [s]
     spring_adaptation_parameters: tuple[str, ...] = ("k_alpha", "k_r", "r0")
-    delay_adaptation: bool = False
+    delay_adaptation: bool = True
     delay_max_ticks: int = 4  # [ticks]
     delay_contrast: float = 4.0
     delay_min_samples: int = 10  # [ticks]

@@ -46,7 +46,10 @@ class QPSettings:
 
     Attributes:
         mu: Friction coefficient of the linearised cone (§VI-A planning margin: 0.8).
-        fz_min: Minimum normal force of every stance foot [N] (≥ 0).
+        fz_min: Minimum normal force of every stance foot [N] (≥ 0; default: the contact threshold δ_z,
+            ``ContactSettings.force_threshold``: a foot counts as loaded above δ_z, and the planned touch-down lies
+            where the springs' normal force rises from zero, so demanding more makes the stance motors push the
+            trunk while the feet load and unload).
         fz_max: Maximum normal force [N] (``inf``: none; > fz_min).
         weights: Objective weights.
         eps_abs: ProxQP absolute tolerance (> 0).
@@ -70,7 +73,7 @@ class QPSettings:
     """
 
     mu: float = 0.8
-    fz_min: float = 8.0  # [N]
+    fz_min: float = 5.0  # [N]
     fz_max: float = math.inf  # [N]
     weights: TorqueQPWeights = field(default_factory=TorqueQPWeights)
     eps_abs: float = 1e-9
