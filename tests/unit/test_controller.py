@@ -500,7 +500,7 @@ def test_the_swing_stage_holds_the_reflexes_by_name_configured_from_each_energys
     energy they are configured from its plan and the swing PD: the scuff lift is the clearance c, the late
     search grows from r_atk to the reach minus its margin at (L − r_atk) ω_n, ω_n = sqrt(K_p / I_leg)."""
     from wbc_modes.control.swing.design import SwingGeometry
-    from wbc_modes.control.swing.reflexes import LateSearch, ScuffSettings
+    from wbc_modes.control.swing.reflexes import LateSearch, ScuffSettings, build_reflex
 
     c = make(parts, "trot", 10.0)
     assert c.swing.reflex_names == ("roughness_margin", "rough_lift", "scuff", "late_search")
@@ -519,7 +519,7 @@ def test_the_swing_stage_holds_the_reflexes_by_name_configured_from_each_energys
     c.swing.add_reflex(removed)
     assert c.swing.reflex_names[-1] == "late_search"
     with pytest.raises(ParameterError, match="exists already"):
-        c.swing.add_reflex(ScuffSettings().build())
+        c.swing.add_reflex(build_reflex(ScuffSettings()))
     with pytest.raises(ParameterError, match="no swing reflex named 'skid'"):
         c.swing.remove_reflex("skid")
     bare = make(parts, "trot", 10.0, swing_reflexes={"scuff": None, "late_search": {"rate": 0.5}})

@@ -10,7 +10,7 @@ import pytest
 
 from wbc_modes.control.presets import preset, trot_anchored
 from wbc_modes.control.settings import with_overrides
-from wbc_modes.control.swing.design import LENGTH_MARGIN
+from wbc_modes.control.swing.settings import LENGTH_MARGIN
 from wbc_modes.control.swing.reflexes import (
     DEFAULT_REFLEXES,
     LateSearch,

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import ParameterError
+from .settings import GROUND_MODELS
 
 if TYPE_CHECKING:  # pragma: no cover
     from .estimation import TickRecord
@@ -41,7 +42,6 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["GROUND_MODELS", "MIN_BASE", "ROUGHNESS_STANCES", "STANCES", "GroundEstimate", "GroundModel"]
 
 GroundModel = Literal["flat", "height", "plane"]
-GROUND_MODELS: tuple[str, ...] = ("flat", "height", "plane")
 
 #: Shortest spread along x of the footholds from which a slope is estimated [m].
 MIN_BASE = 0.05

@@ -37,6 +37,7 @@ from ..errors import EnergyOutOfRangeError, NumericalError, ParameterError
 from ..modes.polynomial import PointEvaluator
 from ..reduced.model import ReducedModel
 from ._mode_kernel import OUT_SIZE, mode_command
+from .gains import PAPER_GAINS, gain_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..modes import Eigenmanifold
@@ -44,15 +45,6 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["PAPER_GAINS", "ModeCommand", "ModeController", "weighted_distribution"]
 
 Array = NDArray[np.float64]
-
-#: The paper's gains (§VI-C): K = 10 I, D = diag(13, 13, 30), γ = 10, A = diag(1, 1e-3, 1, 1e-3).
-PAPER_GAINS = {
-    "K": np.diag([10.0, 10.0, 10.0]),
-    "D": np.diag([13.0, 13.0, 30.0]),
-    "gamma": 10.0,
-    "A": np.diag([1.0, 1e-3, 1.0, 1e-3]),
-}
-
 
 class ModeCommand(NamedTuple):
     """One evaluation of the mode controller.
@@ -88,28 +80,6 @@ class ModeCommand(NamedTuple):
     grf_u: Array
     p: Array | None = None
     H: Array | None = None
-
-
-def _gain_matrix(value: ArrayLike, name: str, n: int) -> Array:
-    """Scalar, (n,) diagonal or (n, n) matrix -> symmetric positive definite (n, n), else ParameterError."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, a ({n},) diagonal or a ({n}, {n}) matrix, got {value!r}") from None
-    if arr.ndim == 0:
-        arr = float(arr) * np.eye(n)
-    elif arr.shape == (n,):
-        arr = np.diag(arr)
-    elif arr.shape != (n, n):
-        raise ParameterError(f"{name} must be a scalar, ({n},) or ({n}, {n}), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
-    if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-12):
-        raise ParameterError(f"{name} must be symmetric, got {arr.tolist()}")
-    eig = np.linalg.eigvalsh(arr)
-    if eig.min() <= 0.0:
-        raise ParameterError(f"{name} must be positive definite, got {arr.tolist()} (smallest eigenvalue {eig.min():.4g})")
-    return arr
 
 
 def weighted_distribution(
@@ -178,9 +148,9 @@ class ModeController:
     ) -> None:
         self.model = model
         self.manifold = manifold
-        self.K = _gain_matrix(K, "K", 3)
-        self.D = _gain_matrix(D, "D", 3)
-        self.A = _gain_matrix(A, "A", 4)
+        self.K = gain_matrix(K, "K", 3)
+        self.D = gain_matrix(D, "D", 3)
+        self.A = gain_matrix(A, "A", 4)
         self._A_inv = np.linalg.inv(self.A)
         self.gamma = positive(gamma, "gamma")
         self._MK = model.M_b @ self.K
@@ -204,14 +174,14 @@ class ModeController:
 
     def set_damping(self, D: ArrayLike) -> None:
         """Replace the derivative gain D of eq. (17) (same forms and checks as the constructor's), e.g. per E^d."""
-        self.D = _gain_matrix(D, "D", 3)
+        self.D = gain_matrix(D, "D", 3)
         self._MD = self.model.M_b @ self.D
         self._MD_f = self._MD.ravel().tolist()
         self._MD_a = self._MD.ravel().copy()
 
     def set_stiffness(self, K: ArrayLike) -> None:
         """Replace the proportional gain K of eq. (17) (same forms and checks as the constructor's)."""
-        self.K = _gain_matrix(K, "K", 3)
+        self.K = gain_matrix(K, "K", 3)
         self._MK = self.model.M_b @ self.K
         self._MK_f = self._MK.ravel().tolist()
         self._MK_a = self._MK.ravel().copy()

@@ -30,10 +30,10 @@ import numpy as np
 from ..errors import ParameterError
 from ..overrides import merge, nest, unknown_key
 from ._checks import _nonneg, _optional_nonneg, _positive
-from .mode_controller import PAPER_GAINS
-from .qp import QPSettings
+from .gains import PAPER_GAINS, gain_matrix
+from .qp.settings import QPSettings
 from .swing.path_settings import PathSettings
-from .swing.reflexes import ReflexSettings, known_reflexes, reflexes_with
+from .swing.reflex_settings import ReflexSettings, known_reflexes, reflex_settings_by_name, reflexes_with
 from .swing.settings import SwingSchedule, SwingSettings
 
 __all__ = [
@@ -41,7 +41,9 @@ __all__ = [
     "ControllerSettings",
     "EnergySchedule",
     "ModeGains",
+    "GROUND_MODELS",
     "PITCH_DAMPING_RATIO",
+    "SPRING_PARAMETERS",
     "SPRING_ADAPTATION_WINDOW",
     "SwingSchedule",
     "SwingSettings",
@@ -145,6 +147,14 @@ class EnergySchedule:
         return out
 
 
+#: The grounds the controller can measure its heights from (``ControllerSettings.ground``,
+#: :mod:`wbc_modes.control.ground`).
+GROUND_MODELS: tuple[str, ...] = ("flat", "height", "plane")
+
+#: The spring parameters the on-line estimate can fit (``ControllerSettings.spring_adaptation_parameters``,
+#: :mod:`wbc_modes.control.spring_adapt`).
+SPRING_PARAMETERS: tuple[str, ...] = ("k_alpha", "k_r", "r0")
+
 #: The trot's pitch damping ratio (``ModeGains.pitch_damping_ratio``): K_φφ = (D_φφ / 2ζ)² next to the paper's
 #: D_φφ = 30 s⁻¹, the pitch error of eq. (17) critically damped.  The paper's K = 10 is ζ = 4.7, so slow on the
 #: pitch *angle* that on rough ground the trunk's pitch wandered from stride to stride; the pronk keeps K = 10.
@@ -188,10 +198,8 @@ class ModeGains:
     pitch_damping_ratio: float | None = PITCH_DAMPING_RATIO
 
     def __post_init__(self) -> None:
-        from .mode_controller import _gain_matrix  # validates shape, finiteness, definiteness
-
         for name, n in (("K", 3), ("D", 3)):
-            m = _gain_matrix(getattr(self, name), f"ModeGains.{name}", n)
+            m = gain_matrix(getattr(self, name), f"ModeGains.{name}", n)
             object.__setattr__(self, name, tuple(map(tuple, m.tolist())))
         _positive(self, "gamma")
         rho = self.pitch_rate_decay
@@ -314,9 +322,10 @@ class ControllerSettings:
             raise ParameterError(f"ControllerSettings.swing_reflexes must be a tuple of reflex settings, got {refl!r}")
         refl = tuple(refl)
         names = [getattr(r, "name", None) for r in refl]
-        if any(not isinstance(n, str) or not callable(getattr(r, "build", None)) for n, r in zip(names, refl)):
+        if any(not isinstance(n, str) or n not in known_reflexes() or not isinstance(r, reflex_settings_by_name(n))
+               for n, r in zip(names, refl)):
             raise ParameterError(f"ControllerSettings.swing_reflexes holds something that is not a reflex's settings "
-                                 f"(a name and a build()): {refl!r}")
+                                 f"(one of {known_reflexes()}): {refl!r}")
         if len(set(names)) != len(names):
             raise ParameterError(f"ControllerSettings.swing_reflexes names a reflex twice: {names}")
         object.__setattr__(self, "swing_reflexes", refl)
@@ -334,8 +343,6 @@ class ControllerSettings:
             if lim.shape != (8,) or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
                 raise ParameterError(f"ControllerSettings.tau_limits must be 8 positive values [N m], got {self.tau_limits!r}")
             object.__setattr__(self, "tau_limits", tuple(float(x) for x in lim))
-        from .ground import GROUND_MODELS
-
         if self.ground not in GROUND_MODELS:
             raise ParameterError(f"ControllerSettings.ground must be one of {GROUND_MODELS}, got {self.ground!r}")
         if isinstance(self.ground_stances, bool) or not isinstance(self.ground_stances, int) or self.ground_stances < 1:
@@ -344,12 +351,11 @@ class ControllerSettings:
                 or self.roughness_stances < 1):
             raise ParameterError(
                 f"ControllerSettings.roughness_stances must be an integer >= 1, got {self.roughness_stances!r}")
-        from .spring_adapt import PARAMETERS
-
         est = self.spring_adaptation_parameters
-        if (isinstance(est, str) or not est or any(p not in PARAMETERS for p in est) or len(set(est)) != len(est)):
-            raise ParameterError(
-                f"ControllerSettings.spring_adaptation_parameters must be a non-empty subset of {PARAMETERS}, got {est!r}")
+        if (isinstance(est, str) or not est or any(p not in SPRING_PARAMETERS for p in est)
+                or len(set(est)) != len(est)):
+            raise ParameterError(f"ControllerSettings.spring_adaptation_parameters must be a non-empty subset of "
+                                 f"{SPRING_PARAMETERS}, got {est!r}")
         object.__setattr__(self, "spring_adaptation_parameters", tuple(est))
         if not isinstance(self.spring_matching, bool):
             raise ParameterError(f"ControllerSettings.spring_matching must be True or False, got {self.spring_matching!r}")

@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ._estimation_kernels import spring_fit, spring_record, spring_residual
+from .settings import SPRING_PARAMETERS
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.springs import JointSprings
@@ -60,7 +61,7 @@ __all__ = ["PARAMETERS", "PRIOR", "SpringEstimator"]
 Array = NDArray[np.float64]
 
 #: The parameters of eq. (1), in the order of its columns (``"r0"`` is the column of k_r r0).
-PARAMETERS = ("k_alpha", "k_r", "r0")
+PARAMETERS = SPRING_PARAMETERS
 #: ρ of eq. (3): (0.1 N m per-tick residual noise / 10 % prior)² [(N m)²].
 PRIOR = (0.1 / 0.1) ** 2
 

@@ -32,10 +32,12 @@ from .reflexes import (
     ScuffReflex,
     ScuffSettings,
     SwingReflex,
+    build_reflex,
 )
 from .settings import SwingSettings
 
 __all__ = [
+    "build_reflex",
     "DEFAULT_REFLEXES",
     "JointPath",
     "LateSearch",

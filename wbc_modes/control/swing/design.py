@@ -77,7 +77,7 @@ from numpy.typing import NDArray
 
 from ...errors import ParameterError
 from .._checks import _bools
-from .settings import SwingSettings
+from .settings import LENGTH_MARGIN, SwingSettings
 
 if TYPE_CHECKING:  # pragma: no cover
     from ...gait_plan import GaitPlan
@@ -108,8 +108,6 @@ DEFAULT_CLEARANCE = 0.02
 #: (measurements: docs/guides/results.md).
 RETRACTION_MATCH = {"trot": 0.0, "pronk": 0.7}
 
-#: Commanded swing lengths stay this far inside the leg's reach, |l1 − l2| + margin ≤ r ≤ l1 + l2 − margin [m].
-LENGTH_MARGIN = 0.02
 
 #: Hip-to-foot length of the typical swing configuration the leg inertia is taken at, over the leg's reach
 #: (0.19 m of the paper robot's 0.24 m: about its attack lengths, 0.19–0.20 m at 9.5–14 J).

@@ -15,7 +15,10 @@ from dataclasses import dataclass
 from ...errors import ParameterError
 from .._checks import _nonneg, _optional_nonneg, _positive
 
-__all__ = ["SwingSchedule", "SwingSettings"]
+__all__ = ["LENGTH_MARGIN", "SwingSchedule", "SwingSettings"]
+
+#: Commanded swing lengths stay this far inside the leg's reach, |l1 − l2| + margin ≤ r ≤ l1 + l2 − margin [m].
+LENGTH_MARGIN = 0.02
 
 
 @dataclass(frozen=True)

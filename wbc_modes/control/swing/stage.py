@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from ...errors import ParameterError
 from ...robot.kinematics import leg_ik, leg_polar_scalar
 from .eq19 import FlightController
-from .reflexes import ReflexContext, ReflexInputs, ReflexSettings, SwingAdjustment, SwingReflex
+from .reflexes import ReflexContext, ReflexInputs, ReflexSettings, SwingAdjustment, SwingReflex, build_reflex
 from .sensing import time_to_touchdown
 from .settings import SwingSettings
 from .torques import SwingTorques
@@ -110,10 +110,7 @@ class SwingStage:
         #: such as a new delay estimate replaces it: :meth:`redesign`).
         self.design: Callable[[float], SwingSettings] | None = None
         for s in reflexes:
-            build = getattr(s, "build", None)
-            if not callable(build):
-                raise ParameterError(f"a swing reflex's settings need a build() method, got {s!r}")
-            self.add_reflex(build())
+            self.add_reflex(build_reflex(s))
 
     # ------------------------------------------------------------------ reflexes
     @property
