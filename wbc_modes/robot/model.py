@@ -281,13 +281,12 @@ class RobotModel:
         fs = self.feet_of(feet)
         qp, vp = self._q(q), self._q(v, "v")
         m, d = self.model, self.data
-        M = pin.crba(m, d, qp).copy()  # CRBA fills the upper triangle
-        np.copyto(M, M.T, where=self._lower)
-        h = pin.nonLinearEffects(m, d, qp, vp).copy()
-        g = pin.computeGeneralizedGravity(m, d, qp).copy()
-        pin.forwardKinematics(m, d, qp, vp, self._zeros)
-        pin.computeJointJacobians(m, d, qp)
+        # one pass: CRBA (upper triangle), c(q, v) + g(q), g(q), the joint Jacobians and the kinematics at v̇ = 0
+        pin.computeAllTerms(m, d, qp, vp)
         pin.updateFramePlacements(m, d)
+        M = d.M.copy()
+        np.copyto(M, M.T, where=self._lower)
+        h, g = d.nle.copy(), d.g.copy()
         n = len(fs)
         J, Jdv, Jw = np.empty((2 * n, self.nv)), np.empty(2 * n), np.empty((n, self.nv))
         pos, vel = np.empty((n, 2)), np.empty((n, 2))
