@@ -37,8 +37,8 @@ from results_io import update_results  # noqa: E402
 
 def bare_pybullet(duration: float) -> dict[str, float]:
     """Step the robot's world with zero torques (no springs, no controller) for ``duration`` [s]."""
-    import robots
     from sim.world import PyBulletWorld
+    from wbc_modes.robot import description as robots
 
     desc = robots.load("elastic_quadruped")
     with PyBulletWorld(desc, dt=1e-3, springs=None) as world:

@@ -94,8 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--configs", type=int, default=24, help="stance configurations")
     ap.add_argument("--number", type=int, default=400, help="calls per timing")
     args = ap.parse_args(argv)
-    import robots
     from wbc_modes.robot import JointSprings, RobotModel
+    from wbc_modes.robot import description as robots
 
     desc = robots.load(args.robot)
     robot, springs = RobotModel(desc), JointSprings(desc)

@@ -316,7 +316,7 @@ def _say(*lines: str) -> None:
 def _check_robot(name: str) -> None:
     """A known robot name, or a folder / description file that ``robots.load`` reads (else one-line error)."""
     try:
-        import robots
+        from wbc_modes.robot import description as robots
     except ImportError:
         known: tuple[str, ...] = _KNOWN_ROBOTS
         robots = None  # type: ignore[assignment]

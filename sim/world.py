@@ -43,7 +43,7 @@ from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robots import RobotDescription
+    from wbc_modes.robot.description import RobotDescription
 
 __all__ = ["PyBulletWorld", "RobotState", "WorldConfig"]
 

@@ -35,8 +35,7 @@ from .errors import DesignInfeasibleError
 from .params import SagittalGeometry
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robots import RobotDescription
-
+    from .robot.description import RobotDescription
     from .robot.model import RobotModel
 
 __all__ = ["ConstraintMargin", "DesignEvaluation", "DesignSettings", "SpeedMap", "SpringDesign", "SpringDesigner",

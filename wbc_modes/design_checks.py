@@ -52,8 +52,7 @@ from .planning import GaitPlan, GaitPlanner, grf_margin
 from .reduced.model import ReducedModel
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robots import RobotDescription
-
+    from .robot.description import RobotDescription
     from .robot.model import RobotModel
 
 __all__ = ["ConstraintMargin", "DesignChecker", "DesignEvaluation", "DesignSettings", "SpeedMap"]
@@ -64,7 +63,7 @@ def _robot_model(robot: RobotModel | RobotDescription | str | os.PathLike[str]) 
     if isinstance(robot, RobotModel):
         return robot
     if isinstance(robot, (str, os.PathLike)):
-        import robots
+        from .robot import description as robots
 
         robot = robots.load(robot)
     return RobotModel(robot)

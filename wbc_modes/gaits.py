@@ -33,8 +33,7 @@ from .planning import GaitPlanner
 from .reduced.model import ReducedModel
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robots import RobotDescription
-
+    from .robot.description import RobotDescription
     from .robot.model import RobotModel
 
 __all__ = ["DEFAULT_ENERGY_RANGE", "GAIT_PAIRS", "GaitDefaults", "GaitLibrary", "GaitModel", "gait_defaults",
@@ -163,7 +162,7 @@ class GaitDefaults(NamedTuple):
 
 
 def _description(robot: RobotModel | RobotDescription | str) -> RobotDescription:
-    import robots
+    from .robot import description as robots
 
     if isinstance(robot, str):
         return robots.load(robot)

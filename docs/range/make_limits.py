@@ -16,9 +16,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-import robots  # after the path insert
 from wbc_modes.design_checks import DesignChecker
 from wbc_modes.gaits import library_for
+from wbc_modes.robot import description as robots  # after the path insert
 
 ENERGIES = (9.5, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20)  # [J]
 MU = 0.8  # the scenarios' planner (sim.scenarios.robot.PLANNER_MU)

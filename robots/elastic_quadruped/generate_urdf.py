@@ -250,10 +250,9 @@ def write_robot(parameters: Path, out_dir: Path, name: str | None = None) -> Pat
         ``out_dir``.
 
     Raises:
-        wbc_modes.errors.RobotDescriptionError: unreadable or invalid parameters.
+        ParameterFileError: unreadable or invalid parameters (the library's
+            ``wbc_modes.robot.description.generate_elastic_quadruped`` raises it as a RobotDescriptionError).
     """
-    from wbc_modes.errors import RobotDescriptionError
-
     try:
         user = load_parameters(Path(parameters))
         if name is None:
@@ -262,7 +261,7 @@ def write_robot(parameters: Path, out_dir: Path, name: str | None = None) -> Pat
         p = merge_parameters(user)
         desc = description_for(p, f"{name}.urdf", user.get("springs"))
     except (OSError, tomllib.TOMLDecodeError, ParameterFileError) as exc:
-        raise RobotDescriptionError(f"parameters file {str(parameters)!r}: {exc}") from exc
+        raise ParameterFileError(f"parameters file {str(parameters)!r}: {exc}") from exc
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.urdf").write_text(build_urdf(p))
@@ -280,14 +279,12 @@ def main(argv: list[str] | None = None) -> int:
     if (args.params is None) != (args.out is None) or (args.params is not None and args.check):
         ap.error("--params and --out go together (and not with --check)")
     if args.params is not None:
-        from wbc_modes.errors import RobotDescriptionError
-
         try:
             out = write_robot(args.params, args.out, args.name)
-        except (RobotDescriptionError, OSError) as exc:
+        except (ParameterFileError, OSError) as exc:
             print(f"{Path(__file__).name}: error: {exc}", file=sys.stderr)
             return 2
-        print(f"wrote {out / 'description.json'} (load it with robots.load({str(out)!r}))")
+        print(f"wrote {out / 'description.json'} (load it with wbc_modes.robot.description.load({str(out)!r}))")
         return 0
     text = build_urdf(load_parameters())
     if args.check:

@@ -381,7 +381,6 @@ class CommandsScenario(RobotScenario):
 
     def __init__(self, config: ScenarioConfig) -> None:
         Scenario.__init__(self, config)
-        import robots
         from sim.disturbances import Disturbances
         from sim.plant import DisturbedPlant
         from sim.world import PyBulletWorld
@@ -390,6 +389,7 @@ class CommandsScenario(RobotScenario):
         from wbc_modes.control.presets import preset
         from wbc_modes.control.settings import with_overrides
         from wbc_modes.gaits import gait_defaults, library_for
+        from wbc_modes.robot import description as robots
         from wbc_modes.robot.model import RobotModel
         from wbc_modes.robot.springs import JointSprings
 

@@ -153,10 +153,10 @@ class RobotScenario(Scenario):
 
     def __init__(self, config: ScenarioConfig) -> None:
         super().__init__(config)
-        import robots
         from sim.world import PyBulletWorld
         from wbc_modes.control.settings import EnergySchedule
         from wbc_modes.gaits import gait_defaults
+        from wbc_modes.robot import description as robots
         from wbc_modes.robot.model import RobotModel
         from wbc_modes.robot.springs import JointSprings
 

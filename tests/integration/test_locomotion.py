@@ -73,7 +73,7 @@ def drive(loco: LocomotionController, timeline: list[tuple[float, object]], dura
 
 @pytest.fixture(scope="module")
 def paper():
-    import robots
+    from wbc_modes.robot import description as robots
     from wbc_modes.robot.model import RobotModel
     from wbc_modes.robot.springs import JointSprings
 
@@ -141,7 +141,7 @@ def test_reverse_through_a_stop(paper):
 @pytest.mark.slow
 def test_another_robot_stands_trots_pronks_and_stops():
     """Solo8 (its description's springs): stand → trot → pronk → stop without a fall, ending standing."""
-    import robots
+    from wbc_modes.robot import description as robots
     from wbc_modes.robot.model import RobotModel
     from wbc_modes.robot.springs import JointSprings
 

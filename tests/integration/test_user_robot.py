@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-import robots
 from sim.cli import main
+from wbc_modes.robot import description as robots
 
 #: The user's parameters: the paper robot with a 1.5 kg trunk (1.25 kg), 0.14 m shanks and 12 N m knees.
 VARIANT = """

@@ -10,11 +10,11 @@ import pinocchio as pin
 import pybullet as pb
 import pytest
 
-import robots
 from sim import PyBulletWorld
 from sim.world import WorldConfig
 from wbc_modes.errors import ParameterError
 from wbc_modes.robot import JointSprings, RobotModel
+from wbc_modes.robot import description as robots
 
 RNG = np.random.default_rng(3)
 G = 9.81

@@ -14,6 +14,7 @@ PUBLIC_MODULES = [
     "wbc_modes.errors",
     "wbc_modes.robot",
     "wbc_modes.control",
+    "wbc_modes.robot.description",
     "robots",
     "sim",
     "sim.scenarios",
@@ -44,6 +45,23 @@ def test_library_never_imports_simulator_or_recorder():
         for banned in ("import pybullet", "from pybullet", "import rerun", "from rerun", "import matplotlib"):
             if banned in text:
                 offenders.append(f"{path.relative_to(root)}: {banned}")
+    assert not offenders, offenders
+
+
+def test_the_robot_descriptions_are_data_that_import_nothing_of_the_library():
+    """robots/ holds the descriptions (and the paper robot's URDF generator); the library reads them
+    (wbc_modes.robot.description): the arrow runs one way."""
+    import ast
+    import pathlib
+
+    import robots
+
+    offenders = []
+    for path in pathlib.Path(robots.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            offenders += [f"{path.name}: {n}" for n in names if n.split(".")[0] in ("wbc_modes", "sim")]
     assert not offenders, offenders
 
 

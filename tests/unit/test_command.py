@@ -21,7 +21,7 @@ from wbc_modes.errors import CommandError, NumericalError, ParameterError, WbcMo
 
 @pytest.fixture(scope="module")
 def robot():
-    import robots
+    from wbc_modes.robot import description as robots
     from wbc_modes.robot.model import RobotModel
 
     return RobotModel(robots.load("elastic_quadruped"))

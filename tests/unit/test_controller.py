@@ -9,7 +9,6 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.control.controller import ControlOutput, WholeBodyController
 from wbc_modes.control.presets import preset
 from wbc_modes.control.settings import with_overrides
@@ -18,6 +17,7 @@ from wbc_modes.control.tick import joint_torque_forces
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary
 from wbc_modes.params import SagittalParams
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings
 

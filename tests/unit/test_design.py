@@ -20,12 +20,12 @@ import math
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.design import DesignSettings, SpringDesigner, design_springs, evaluate_design
 from wbc_modes.errors import DesignInfeasibleError, ParameterError, WbcModesError
 from wbc_modes.gaits import GaitLibrary
 from wbc_modes.modes import ManifoldSettings
 from wbc_modes.params import GRAVITY, LegWorkspace, SagittalGeometry, SagittalParams
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings
 
@@ -309,9 +309,8 @@ def test_a1s_committed_springs_are_its_design_with_every_margin_met():
     """Issue 31's fallback robot: the planar A1 (robots/a1_planar, hip abduction locked), its swing legs held at
     the least-torque angle, has a design for 0.45-0.65 m/s with every margin >= 0 at 0.8 τ_max, checked at full
     accuracy; the description's springs are that design's (spring_design.json, written by ``wbc-modes design``)."""
-    from pathlib import Path
 
-    folder = Path(robots.__file__).resolve().parent / "a1_planar"
+    folder = robots.HERE / "a1_planar"
     desc, design = robots.load("a1_planar"), json.loads((folder / "spring_design.json").read_text())
     assert desc.gait["swing_hold"] == "least_torque"
     assert (design["request"]["v_min"], design["request"]["v_max"]) == (0.45, 0.65)

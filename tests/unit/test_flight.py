@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.control.settings import SwingSettings
 from wbc_modes.control.swing.eq19 import FlightController, flight_pd, time_to_touchdown
 from wbc_modes.control.swing.sensing import late_ends
 from wbc_modes.errors import ParameterError
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.kinematics import leg_fk, leg_ik, leg_ik_scalar, leg_polar, leg_polar_scalar
 
 DESC = robots.load("elastic_quadruped")

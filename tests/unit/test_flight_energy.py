@@ -9,12 +9,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import robots
 from wbc_modes.control.controller import WholeBodyController
 from wbc_modes.control.flight_energy import FlightEnergy
 from wbc_modes.control.presets import preset
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.errors import ParameterError
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.kinematics import (
     LegsKinematics,
     leg_fk,

@@ -9,12 +9,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.control.controller import WholeBodyController
 from wbc_modes.control.presets import PRONK_SHORT_FLIGHT_ENERGY, preset, pronk_swing
 from wbc_modes.control.settings import with_overrides
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.kinematics import leg_ik
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings

@@ -439,10 +439,10 @@ def test_robot_link_poses_equal_pinocchio_and_pybullet(tmp_path: Path) -> None:
     import pinocchio as pin
     import pybullet as pb
 
-    import robots
     from sim.recording import Recorder, read_rrd
     from sim.recording.scene import UrdfScene
     from sim.world import PyBulletWorld
+    from wbc_modes.robot import description as robots
 
     desc = robots.load("elastic_quadruped")
     names = tuple(desc.all_joint_names)

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.errors import RobotDescriptionError
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.kinematics import planar_legs
 
-ROOT = Path(robots.__file__).resolve().parent
+ROOT = robots.HERE
 
 
 def _generator():

@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.errors import ParameterError
 from wbc_modes.params import SagittalParams
 from wbc_modes.reduced.model import ReducedModel
 from wbc_modes.robot import RobotModel
+from wbc_modes.robot import description as robots
 
 RNG = np.random.default_rng(42)
 

@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import robots
 from sim.cli import main
 from wbc_modes.errors import RobotDescriptionError
 from wbc_modes.params import LegWorkspace, SagittalGeometry
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings
 
-GENERATOR = Path(robots.__file__).resolve().parent / "elastic_quadruped" / "generate_urdf.py"
+GENERATOR = robots.HERE / "elastic_quadruped" / "generate_urdf.py"
 
 #: A 20 % heavier trunk, 2 cm longer shanks, stronger knees and its own springs.
 VARIANT = """

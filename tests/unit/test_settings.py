@@ -144,12 +144,12 @@ def test_pitch_damping_follows_the_planned_stance(model):
     a fixed D."""
     import math
 
-    import robots
     from wbc_modes.control.controller import WholeBodyController
     from wbc_modes.control.presets import PITCH_RATE_DECAY, preset
     from wbc_modes.control.settings import ModeGains
     from wbc_modes.errors import ParameterError
     from wbc_modes.gaits import GaitLibrary
+    from wbc_modes.robot import description as robots
     from wbc_modes.robot.model import RobotModel
     from wbc_modes.robot.springs import JointSprings
 
@@ -196,9 +196,9 @@ def test_pitch_stiffness_gives_the_damping_ratio(zeta):
 def test_pitch_stiffness_on_the_controller(model):
     """The default trot's pitch is critically damped (ζ = 1: K_φφ = (30 / 2)² = 225 s⁻²); the pronk with the per-energy
     damping of its plan has K_φφ following D_φφ at every E^d; the pronk and anchored presets keep K = 10."""
-    import robots
     from wbc_modes.control.controller import WholeBodyController
     from wbc_modes.control.presets import preset
+    from wbc_modes.robot import description as robots
     from wbc_modes.robot.model import RobotModel
     from wbc_modes.robot.springs import JointSprings
 
@@ -224,9 +224,9 @@ def test_pitch_stiffness_on_the_controller(model):
 def test_the_active_pitch_pronk_and_the_controllers_check_of_passive_axes(model):
     """The pronk's ``active_pitch`` variant leaves only the pitch out of the passive motion, critically damped; the
     controller refuses ``passive_axes`` without x or z (the swing modes move along both) for either gait."""
-    import robots
     from wbc_modes.control.controller import WholeBodyController
     from wbc_modes.control.presets import preset
+    from wbc_modes.robot import description as robots
     from wbc_modes.robot.model import RobotModel
     from wbc_modes.robot.springs import JointSprings
 

@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.control.settings import ControllerSettings
 from wbc_modes.control.spring_adapt import PARAMETERS, PRIOR, SpringEstimator
 from wbc_modes.errors import ParameterError, WbcModesError
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.springs import JointSprings
 
 THETA = (10.0, 650.0, 650.0 * 0.21)  # Table I: k_α, k_r, k_r r0

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import robots
 from wbc_modes.errors import ParameterError
 from wbc_modes.params import SagittalParams
 from wbc_modes.reduced.model import ReducedModel
 from wbc_modes.robot import JointSprings, RobotModel
+from wbc_modes.robot import description as robots
 
 RNG = np.random.default_rng(7)
 
@@ -273,7 +273,7 @@ def test_modes_and_errors():
 
 
 def test_coordinates_equal_the_geometry_without_its_jacobian():
-    import robots
+    from wbc_modes.robot import description as robots
     from wbc_modes.robot.springs import JointSprings
 
     rng = np.random.default_rng(5)

@@ -10,7 +10,6 @@ import pytest
 
 from wbc_modes.control.presets import preset, trot_anchored
 from wbc_modes.control.settings import with_overrides
-from wbc_modes.control.swing.settings import LENGTH_MARGIN
 from wbc_modes.control.swing.reflexes import (
     DEFAULT_REFLEXES,
     LateSearch,
@@ -26,6 +25,7 @@ from wbc_modes.control.swing.reflexes import (
     SwingAdjustment,
     reflexes_with,
 )
+from wbc_modes.control.swing.settings import LENGTH_MARGIN
 from wbc_modes.errors import ParameterError, WbcModesError
 
 FRONT = [True, True, False, False]  # FL FR HL HR

@@ -107,10 +107,10 @@ def test_a_robot_description_chooses_its_swing_hold_for_the_controller_and_the_d
     """``gait.swing_hold`` in a description: the preset made for the robot flies it, the design tool checks it."""
     import json
 
-    import robots
     from wbc_modes.control.presets import preset
     from wbc_modes.design_checks import DesignChecker
     from wbc_modes.errors import RobotDescriptionError
+    from wbc_modes.robot import description as robots
 
     src = json.loads((robots.HERE / "elastic_quadruped" / "description.json").read_text())
     src["urdf"] = str(robots.HERE / "elastic_quadruped" / src["urdf"])
@@ -135,10 +135,10 @@ def test_a_robot_description_adds_the_feasibility_takeoff_to_its_gaits(tmp_path)
     value that is not a boolean is refused, named."""
     import json
 
-    import robots
     from wbc_modes.control.phase import PhaseEstimator
     from wbc_modes.control.presets import preset
     from wbc_modes.errors import RobotDescriptionError
+    from wbc_modes.robot import description as robots
 
     a1 = RobotModel("a1_planar")
     trot = preset("trot", robot=a1)

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-import robots
 from wbc_modes.control.settings import SwingSettings
 from wbc_modes.control.swing.eq19 import FlightController, flight_pd
 from wbc_modes.control.swing.torques import SwingTorques
 from wbc_modes.control.tick import TickState
+from wbc_modes.robot import description as robots
 
 DESC = robots.load("elastic_quadruped")
 LEGS = tuple(DESC.leg_names)

@@ -228,7 +228,7 @@ def test_bad_parameters_are_rejected():
 
 # ---------------------------------------------------------------------------------------------- real robot
 def _robot_problem(wrench, fz_min=8.0, mu=0.8):
-    import robots
+    from wbc_modes.robot import description as robots
     from wbc_modes.robot.model import RobotModel
     from wbc_modes.robot.springs import JointSprings
 
@@ -303,8 +303,8 @@ def test_changed_torque_limits_reach_the_warm_started_solver():
 def test_pseudo_inverse_torques_realise_the_trunk_wrench_on_the_real_robot():
     """§VI-C: τ_st = J_pqᵀ u_p gives the trunk the reduced model's wrench Hᵀ u_p (virtual work over the
     admissible motions, feet fixed on the ground: Φᵀ τ = Hᵀ u_p with Φ = ∂q_legs/∂x_b by finite differences)."""
-    import robots
     from wbc_modes import JointSprings, ReducedModel, RobotModel
+    from wbc_modes.robot import description as robots
 
     desc = robots.load("elastic_quadruped")
     robot, springs, red = RobotModel(desc), JointSprings(desc), ReducedModel()

@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ParameterError, RobotDescriptionError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robots import RobotDescription
+    from .description import RobotDescription
 
 __all__ = [
     "LegsKinematics",

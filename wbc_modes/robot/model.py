@@ -27,7 +27,7 @@ from ..params import GRAVITY, SagittalParams
 from .kinematics import PlanarLeg, planar_legs
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robots import RobotDescription
+    from .description import RobotDescription
 
 __all__ = ["LumpedInertia", "RobotDynamics", "RobotModel", "TrunkPose"]
 
@@ -110,7 +110,7 @@ class RobotModel:
 
     def __init__(self, desc: RobotDescription | str) -> None:
         if isinstance(desc, str):  # a robot name: robots.load(name)
-            import robots
+            from . import description as robots
 
             desc = robots.load(desc)
         self.desc = desc

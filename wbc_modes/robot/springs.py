@@ -68,7 +68,7 @@ from .spring_kernels import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robots import RobotDescription
+    from .description import RobotDescription
 
 __all__ = [
     "JointSprings",
