@@ -11,17 +11,26 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any, Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import ParameterError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .robot.kinematics import PlanarLeg
-
 __all__ = ["GRAVITY", "LegWorkspace", "SagittalGeometry", "SagittalParams"]
+
+
+class LegLike(Protocol):
+    """What :meth:`LegWorkspace.from_legs` reads of a leg (:class:`~wbc_modes.robot.kinematics.PlanarLeg` has
+    it); a protocol, so that the parameters do not import the kinematics that import them."""
+
+    name: str
+    lengths: tuple[float, float]
+    u1: Any
+    u2: Any
+    sigma: float
+    knee_forward: bool
 
 
 class RobotLike(Protocol):
@@ -192,7 +201,7 @@ class LegWorkspace:
         return (rr >= self.r_min) & (rr <= self.r_max) & (a >= self.alpha_min) & (a <= self.alpha_max)
 
     @classmethod
-    def from_legs(cls, legs: Iterable[PlanarLeg], limits: Mapping[str, tuple[tuple[float, float], tuple[float, float]]],
+    def from_legs(cls, legs: Iterable[LegLike], limits: Mapping[str, tuple[tuple[float, float], tuple[float, float]]],
                   n: int = 721) -> LegWorkspace:
         """The box from the legs' kinematics (lengths, σ, knee branch) and joint limits.
 

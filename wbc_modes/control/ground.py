@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import ParameterError
-from .settings import GROUND_MODELS
+from ._checks import GROUND_MODELS
 
 if TYPE_CHECKING:  # pragma: no cover
     from .estimation import TickRecord

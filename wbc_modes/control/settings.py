@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..overrides import merge, nest, unknown_key
-from ._checks import _nonneg, _optional_nonneg, _positive
+from ._checks import GROUND_MODELS, SPRING_PARAMETERS, _nonneg, _optional_nonneg, _positive
 from .gains import PAPER_GAINS, gain_matrix
 from .qp.settings import QPSettings
 from .swing.path_settings import PathSettings
@@ -146,14 +146,6 @@ class EnergySchedule:
             out.append(current)
         return out
 
-
-#: The grounds the controller can measure its heights from (``ControllerSettings.ground``,
-#: :mod:`wbc_modes.control.ground`).
-GROUND_MODELS: tuple[str, ...] = ("flat", "height", "plane")
-
-#: The spring parameters the on-line estimate can fit (``ControllerSettings.spring_adaptation_parameters``,
-#: :mod:`wbc_modes.control.spring_adapt`).
-SPRING_PARAMETERS: tuple[str, ...] = ("k_alpha", "k_r", "r0")
 
 #: The trot's pitch damping ratio (``ModeGains.pitch_damping_ratio``): K_φφ = (D_φφ / 2ζ)² next to the paper's
 #: D_φφ = 30 s⁻¹, the pitch error of eq. (17) critically damped.  The paper's K = 10 is ζ = 4.7, so slow on the

@@ -48,8 +48,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ParameterError
+from ._checks import SPRING_PARAMETERS
 from ._estimation_kernels import spring_fit, spring_record, spring_residual
-from .settings import SPRING_PARAMETERS
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.springs import JointSprings
