@@ -275,7 +275,7 @@ def test_legs_whose_joints_turn_the_other_way_are_driven_through_joint_signs(par
 
     solo = RobotModel(robots.load("solo8"))
     c = WholeBodyController(solo, None, None, parts[2], energy=10.0)
-    assert np.all(c._jsign == -1.0)
+    assert np.all(c.joint_signs == -1.0)
     q0 = c.initial_configuration(0.3)
     first = c.phase.scheduled_idx
     beta_atk, r_atk = c.flight.attack_polar(c.p_atk, 0.0, 0.0)
@@ -511,7 +511,7 @@ def test_the_swing_stage_holds_the_reflexes_by_name_configured_from_each_energys
     assert search.rate == pytest.approx((search.length - c.plan.r_atk) * omega)
     assert c.swing.reflex("scuff").lift == pytest.approx(sw.clearance)
     c.set_target(14.0, ramp_per_stride=10.0)
-    c._apply_energy(14.0)
+    c.begin(14.0)  # E^d = 14 J from the next tick
     assert search.rate == pytest.approx((search.length - c.plan.r_atk)
                                         * math.sqrt(c.settings.swing_for(14.0).kp / SwingGeometry.of(parts[0]).leg_inertia))
     removed = c.swing.remove_reflex("late_search")

@@ -161,7 +161,7 @@ def test_pitch_damping_follows_the_planned_stance(model):
         s = with_overrides(preset(gait), {"pitch_rate_decay": PITCH_RATE_DECAY})
         c = WholeBodyController(robot, springs, s, lib, energy=14.0)
         for e in (14.0, 15.0):
-            c._apply_energy(e)
+            c.begin(e)
             t_s = lib[gait].planner.touchdown(e).t_stance
             assert c.mode.D[2, 2] == pytest.approx(math.log(100.0) / t_s, rel=1e-12)
             assert c.mode.D[0, 0] == 13.0 and c.mode.D[1, 1] == 13.0
