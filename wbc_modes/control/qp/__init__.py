@@ -18,7 +18,7 @@ proxsuite's dense ProxQP.
 
 Example::
 
-    stack = default_stack(M_b, mu=0.8, fz_min=8.0)
+    stack = default_stack(M_b, mu=0.8, fz_min=5.0)
     problem = stack.build(QPInputs(M, h, J, Jdot_v, f_known, actuated_idx, wrench, tau_max, key=("HR", "FL")))
     solution = stack.solve(problem, fallback_tau=tau_pinv)
 """

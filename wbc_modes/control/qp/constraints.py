@@ -210,7 +210,7 @@ class NormalForceLimits(InequalityConstraint):
     constant_matrix = True
     constant_bounds = True
 
-    def __init__(self, fz_min: float = 8.0, fz_max: float = np.inf, name: str = "normal_force") -> None:
+    def __init__(self, fz_min: float = 5.0, fz_max: float = np.inf, name: str = "normal_force") -> None:
         super().__init__(name)
         self.fz_min = positive(fz_min, "NormalForceLimits.fz_min [N]", allow_zero=True)
         if not fz_max > self.fz_min:

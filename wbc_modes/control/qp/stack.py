@@ -334,7 +334,7 @@ def default_stack(M_b: ArrayLike, settings: QPSettings | None = None, *, base_id
 def build_torque_qp(
     M: ArrayLike, nle: ArrayLike, J: ArrayLike, Jdot_v: ArrayLike, f_known: ArrayLike, actuated_idx: ArrayLike,
     wrench: ArrayLike, tau_max: ArrayLike, M_b: ArrayLike, *, base_idx: Sequence[int] = (0, 1, 2),
-    mu: float = 0.8, fz_min: float = 8.0, fz_max: float = np.inf, weights: TorqueQPWeights | None = None,
+    mu: float = 0.8, fz_min: float = 5.0, fz_max: float = np.inf, weights: TorqueQPWeights | None = None,
     key: Hashable = None,
 ) -> TorqueQPProblem:
     """One-shot default stack (for inspection and tests); arguments as :class:`QPInputs` and :class:`QPSettings`.
