@@ -247,6 +247,21 @@ class RobotModel:
         c, vc = self.data.com[0], self.data.vcom[0]
         return float(c[0]), float(c[2]), float(vc[0]), float(vc[2])
 
+    def centroidal_pitch(self, q: ArrayLike, v: ArrayLike) -> tuple[Array, float, float, float]:
+        """The pitch row of the centroidal momentum map and what it gives (Pinocchio's ``ccrba``).
+
+        Returns:
+            ``(a, L, x_c, z_c)``: ``a`` (nv,) in ``q``'s order with ``L = a · v`` the whole robot's angular
+            momentum about its centre of mass in the pitch direction (about −y: φ > 0 nose up) [kg m²/s], and the
+            centre of mass (x, z) [m].  ``a[2]`` is the robot's pitch inertia about its centre of mass with the
+            joints held, ``-a[3:] / a[2]`` how far the trunk turns per radian of each joint in a flight
+            (L conserved).
+        """
+        pin.ccrba(self.model, self.data, self._q(q), self._q(v, "v"))
+        row = -np.asarray(self.data.Ag[4])[self.pin_index]
+        c = self.data.com[0]
+        return row, float(-self.data.hg.angular[1]), float(c[0]), float(c[2])
+
     def contact_jacobian(self, q: ArrayLike, feet: Iterable[str] | None = None) -> Array:
         """Contact Jacobian J_c (2n, nv): rows [x, z] of each foot's world-frame velocity (eq. 1)."""
         fs = self.feet_of(feet)

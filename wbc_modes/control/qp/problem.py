@@ -41,6 +41,9 @@ class QPInputs(NamedTuple):
         tau_max: Torque limits of those joints [N m] (n_a,) or a scalar.
         key: Contact configuration (default: ``(n_c, tuple(actuated_idx))``); the constant blocks and the
             warm-started solver are kept per key.
+        momentum: ``(arms, rate)``: the moment arms of the contact forces about the centre of mass (2 n_c,) [m]
+            and a target rate of the robot's pitch angular momentum [N m]
+            (:class:`~wbc_modes.control.qp.tasks.LandingMomentumTask`; None: no target this tick).
     """
 
     M: ArrayLike
@@ -52,6 +55,7 @@ class QPInputs(NamedTuple):
     wrench: ArrayLike
     tau_max: ArrayLike
     key: Hashable = None
+    momentum: tuple[ArrayLike, float] | None = None
 
 
 class PassiveSolution(NamedTuple):

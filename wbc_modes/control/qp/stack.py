@@ -262,7 +262,7 @@ class QPStack:
         fk = np.asarray(inputs.f_known, dtype=np.float64)
         jdv = np.asarray(inputs.Jdot_v, dtype=np.float64)
         w = np.asarray(inputs.wrench, dtype=np.float64)
-        inp = QPInputs(M, h, J, jdv, fk, act, w, tmax, key)
+        inp = QPInputs(M, h, J, jdv, fk, act, w, tmax, key, inputs.momentum)
         kc = self._cache.get(key)
         if (kc is None or kc.prob.n_v != n_v or kc.prob.n_c != n_c
                 or kc.prob.actuated_idx.tobytes() != act.tobytes()):  # (int arrays: equal bytes = equal entries)

@@ -46,6 +46,7 @@ from .problem import PassiveSolution, QPInputs
 __all__ = [
     "AccelerationRegularizationTask",
     "ContactForceTask",
+    "LandingMomentumTask",
     "Task",
     "TorqueRegularizationTask",
     "TrunkWrenchTask",
@@ -179,6 +180,51 @@ class TrunkWrenchTask(_GradientByAdd):
         target = self.M_b @ (qdd_p if self._all_passive else self._passive * qdd_p) + np.asarray(inputs.wrench,
                                                                                                  dtype=np.float64)
         g[self._base] += -self.M_b.T @ (self.weights * target)
+
+
+class LandingMomentumTask(_GradientByAdd):
+    """``½ w (aᵀλ − L̇*)²``: the contact forces' moment about the centre of mass at a target rate of the robot's
+    pitch angular momentum (``QPInputs.momentum = (a, L̇*)``; a tick without it adds nothing).
+
+    Gravity has no moment about the centre of mass, so ``L̇ = Σ (x_i − x_c) λ_z,i − (z_i − z_c) λ_x,i`` = ``aᵀλ``:
+    the one lever on the momentum a flight keeps.  The pronk's landing target
+    (:class:`~wbc_modes.control.landing.LandingPitch`) sets it in the stance's second half.
+
+    Args:
+        weight: w [1/(N m)²].
+        name: Name in the stack.
+    """
+
+    constant_hessian = False
+
+    def __init__(self, weight: float = 1000.0, name: str = "landing_momentum") -> None:
+        super().__init__(name)
+        self.weight = _weight(weight, "LandingMomentumTask.weight")
+
+    def _target(self, layout: QPLayout, inputs: QPInputs) -> tuple[Array, float] | None:
+        m = inputs.momentum
+        if m is None or self.weight == 0.0:
+            return None
+        arms = np.asarray(m[0], dtype=np.float64)
+        if arms.shape != (layout.n_lam,):
+            raise QPError(f"task {self.name!r}: momentum arms must have shape ({layout.n_lam},), got {arms.shape}")
+        return arms, float(m[1])
+
+    def hessian(self, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> Array:
+        H = np.zeros((layout.n, layout.n))
+        self.add_hessian(H, layout, inputs, passive)
+        return H
+
+    def add_hessian(self, H: Array, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> None:
+        tg = self._target(layout, inputs)
+        if tg is not None:
+            sl = layout.sl_lam
+            H[sl, sl] += self.weight * np.outer(tg[0], tg[0])
+
+    def add_gradient(self, g: Array, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> None:
+        tg = self._target(layout, inputs)
+        if tg is not None:
+            g[layout.sl_lam] += -self.weight * tg[1] * tg[0]
 
 
 class ContactForceTask(_GradientByAdd):
