@@ -42,6 +42,7 @@ __all__ = [
     "EnergySchedule",
     "ModeGains",
     "GROUND_MODELS",
+    "LandingPitchSettings",
     "PITCH_DAMPING_RATIO",
     "SPRING_PARAMETERS",
     "SPRING_ADAPTATION_WINDOW",
@@ -229,6 +230,29 @@ class ModeGains:
 
 
 @dataclass(frozen=True)
+class LandingPitchSettings:
+    """Settings of :class:`LandingPitch` (``ControllerSettings.landing_pitch``; ``None`` there: off).
+
+    Attributes:
+        weight: Weight of the momentum-rate error in the torque QP [1/(N m)²]: ten times the trunk wrench's
+            pitch row (100, ``TorqueQPWeights.task``), so that in the take-off half the landing target, not
+            eq. (17)'s φ ≡ 0, sets the pitch moment (A1 pronk at 0.55 m/s: max |φ| 2.40° at 100, 1.58° at 300,
+            1.71° at 1000; 0.45 / 0.65 m/s: 2.31 / 2.45° at 100, 1.36 / 1.45° at 1000).
+        min_horizon: Shortest time the remaining momentum error is spread over [s] (the stance outlasting
+            its plan: the target rate stays finite).
+    """
+
+    weight: float = 1000.0  # [1/(N m)²]
+    min_horizon: float = 0.02  # [s]
+
+    def __post_init__(self) -> None:
+        for name in ("weight", "min_horizon"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ParameterError(f"LandingPitchSettings.{name} must be finite and > 0, got {v!r}")
+
+
+@dataclass(frozen=True)
 class ControllerSettings:
     """Everything the whole-body controller is configured with (see the module docstring).
 
@@ -272,6 +296,8 @@ class ControllerSettings:
         swing_reflexes: The swing reflexes' settings, in the order the reflexes act (each names its reflex:
             :mod:`wbc_modes.control.swing.reflexes`; the physics presets hold
             :data:`~wbc_modes.control.swing.reflexes.DEFAULT_REFLEXES`).
+        landing_pitch: The stance's second half aims the robot's angular momentum at what lands the trunk level
+            after the flight's swing (:mod:`wbc_modes.control.landing`; ``None``: off).  The pronk presets'.
     """
 
     gait: str = "trot"
@@ -296,6 +322,7 @@ class ControllerSettings:
     spring_matching: bool = True
     swing_path: PathSettings | None = None
     swing_reflexes: tuple[ReflexSettings, ...] = ()
+    landing_pitch: LandingPitchSettings | None = None
 
     def __post_init__(self) -> None:
         if self.gait not in ("trot", "pronk"):
@@ -321,6 +348,9 @@ class ControllerSettings:
         if len(set(names)) != len(names):
             raise ParameterError(f"ControllerSettings.swing_reflexes names a reflex twice: {names}")
         object.__setattr__(self, "swing_reflexes", refl)
+        if self.landing_pitch is not None and not isinstance(self.landing_pitch, LandingPitchSettings):
+            raise ParameterError(
+                f"ControllerSettings.landing_pitch must be LandingPitchSettings or None, got {self.landing_pitch!r}")
         if self.swing_path is not None and not isinstance(self.swing_path, PathSettings):
             raise ParameterError(f"ControllerSettings.swing_path must be PathSettings or None, got {self.swing_path!r}")
         for name in ("delay_max_ticks", "delay_min_samples"):
@@ -413,6 +443,9 @@ def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> C
         owners = [g for g, cls in groups.items() if name in _field_names(cls)]
         if key == "swing_path" and isinstance(value, (dict, bool)):  # {field: value} or true: the default path
             value = (PathSettings(**value) if isinstance(value, dict) else PathSettings()) if value is not False else None
+        if key == "landing_pitch" and isinstance(value, (dict, bool)):  # {field: value} or true: the default
+            value = (LandingPitchSettings(**value) if isinstance(value, dict) else LandingPitchSettings()) \
+                if value is not False else None
         if key == "swing_reflexes" and isinstance(value, dict):  # by name, on top of the settings' reflexes
             value = reflexes_with(settings.swing_reflexes, value)
         if key in top_fields:

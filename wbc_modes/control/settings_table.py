@@ -2,7 +2,7 @@
 
 :func:`settings_rows` flattens a :class:`~wbc_modes.control.settings.ControllerSettings` into one row per field:
 the groups (``contact.*``, ``swing.*``, ``qp.*``, ``mode.*``, ``energy.*``), the top-level fields, the planned
-swing's (``swing_path.*``, when set) and each swing reflex's (``reflex.<name>.*``).  The swing settings of a
+swing's (``swing_path.*``, when set), the landing target's (``landing_pitch.*``, when set) and each swing reflex's (``reflex.<name>.*``).  The swing settings of a
 schedule are those of one energy (the schedule is what the controller applies).  Units come from the fields'
 ``# [unit]`` comments in the source (the project's convention).  ``wbc-modes settings`` prints the table.
 """
@@ -21,7 +21,7 @@ __all__ = ["SettingRow", "format_rows", "settings_rows"]
 
 _GROUPS = ("contact", "swing", "qp", "mode", "energy")
 #: Top-level fields that are not settings a user sets by value (the schedule is a function, the groups are rows).
-_NOT_VALUES = {"swing_schedule", "swing_reflexes", "swing_path", *_GROUPS}
+_NOT_VALUES = {"swing_schedule", "swing_reflexes", "swing_path", "landing_pitch", *_GROUPS}
 
 
 class SettingRow(NamedTuple):
@@ -92,6 +92,8 @@ def settings_rows(settings: ControllerSettings, energy: float | None = None) -> 
         out += _rows(f"{g}.", obj)
     if settings.swing_path is not None:
         out += _rows("swing_path.", settings.swing_path)
+    if settings.landing_pitch is not None:
+        out += _rows("landing_pitch.", settings.landing_pitch)
     for r in settings.swing_reflexes:
         if is_dataclass(r):
             out += _rows(f"reflex.{r.name}.", r)

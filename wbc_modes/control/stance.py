@@ -25,6 +25,7 @@ from .tick import StanceResult, TickState
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.model import RobotDynamics, RobotModel
     from ..robot.springs import JointSprings
+    from .landing import LandingTarget
     from .mode_controller import ModeController
     from .qp import QPStack
 
@@ -150,7 +151,8 @@ class StanceController:
         return e
 
     def __call__(self, tick: TickState, group: tuple[str, ...], dyn: RobotDynamics, tau_swing: Array,
-                 spring_mismatch: Array | None = None, contact: RobotDynamics | None = None) -> StanceResult:
+                 spring_mismatch: Array | None = None, contact: RobotDynamics | None = None,
+                 landing: LandingTarget | None = None) -> StanceResult:
         """The stance legs' torques of one tick (mode wrench → QP → τ), with the energy.
 
         p = h(x_b) of eq. (5) and H(x_b) of eq. (6) are computed once, by the mode controller, and reused for f_k
@@ -164,6 +166,8 @@ class StanceController:
                 (:mod:`wbc_modes.control.spring_adapt`; None: the model's).  The motors then also supply the
                 reduced model's spring wrench of the difference (u_k), so that the trunk feels the springs the
                 plan was made for.
+            landing: This tick's landing target (:class:`~wbc_modes.control.landing.LandingPitch`; None: none): the
+                QP's momentum task gets its rate, eq. (17)'s pitch damping its rate reference.
         """
         feet_legs, nh, act, _, _ = self._legs[group]
         cols, foot_rows = self._group_consts[group]
@@ -203,12 +207,18 @@ class StanceController:
             df = np.array([d_a * p[0], d_r * p[1] - d_r0, d_a * p[2], d_r * p[3] - d_r0])  # f_k(θ) − f_k(θ + Δθ)
             u_k = u_k + H.T @ df  # H^T Δf_k, eqs. (7), (11)
         wrench = wrench + u_k
+        momentum = None
+        if landing is not None:  # eq. (17)'s pitch damping about the landing target's rate, not φ̇ = 0
+            d_phi = self._Mb_diag[2] * float(self.mode.D[2, 2]) * landing.rate_shift
+            wrench = wrench + np.array([0.0, 0.0, d_phi])
+            u_st = u_st + np.array([0.0, 0.0, d_phi])
+            momentum = (landing.arms, landing.ldot)
         f = self._f_known
         f[:3] = 0.0
         f[3:] = tick.tau_spring + tick.tau_friction + tau_swing
         clock.lap("stance_other")
         prob = self.qp.build(QPInputs(qp_dyn.M, qp_dyn.h, qp_dyn.J, qp_dyn.Jdot_v, f, act, wrench,
-                                      self.tau_limits[cols], key=feet_legs))
+                                      self.tau_limits[cols], key=feet_legs, momentum=momentum))
         clock.lap("qp_build")
         sol = self.qp.solve(prob, fallback_tau=lambda: self._pseudo_inverse(tick.qj, u_p, group, act))
         clock.lap("qp_solve")
