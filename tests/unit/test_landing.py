@@ -154,3 +154,20 @@ def test_the_task_moves_the_contact_moment_towards_its_target():
     sol = stack.solve(stack.build(inp._replace(momentum=(arms, target))))
     assert sol.ok
     assert abs(float(arms @ sol.lam) - target) < 0.5 * abs(float(arms @ ref.lam) - target)
+
+
+def test_the_pronk_presets_land_level_and_the_trot_does_not(robot):
+    from wbc_modes.control.controller import WholeBodyController
+    from wbc_modes.robot.springs import JointSprings
+
+    assert preset("pronk").landing_pitch == LandingPitchSettings()
+    assert preset("trot").landing_pitch is None
+    springs = JointSprings(DESC)
+    c = WholeBodyController(robot, springs, preset("pronk"), energy=10.0)
+    assert c.landing is not None and "landing_momentum" in c.qp.names
+    t = WholeBodyController(robot, springs, preset("trot"), energy=10.0)
+    assert t.landing is None and "landing_momentum" not in t.qp.names
+    off = with_overrides(preset("pronk"), {"landing_pitch": None})
+    assert off.landing_pitch is None
+    assert with_overrides(preset("trot"), {"landing_pitch": True}).landing_pitch == LandingPitchSettings()
+    assert with_overrides(preset("pronk"), {"landing_pitch": {"weight": 300.0}}).landing_pitch.weight == 300.0

@@ -22,6 +22,7 @@ from .settings import (
     SPRING_ADAPTATION_WINDOW,
     ContactSettings,
     ControllerSettings,
+    LandingPitchSettings,
     ModeGains,
     SwingSettings,
 )
@@ -240,7 +241,13 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     were held at the attack length under the flight PD and the trunk vaulted over them; with the stance on them
     it crosses, and the 10 J pronk holds 25 of 25 seeds of the 5 mm height field (23 without; the 14 J 21 of
     25 either way).  On level ground it never fires (docs/robustness_notes.md).  No flight rule
-    (``takeoff_apex_margin`` = ``None``) and the paper's pitch stiffness; the rest are the class defaults."""
+    (``takeoff_apex_margin`` = ``None``) and the paper's pitch stiffness; the rest are the class defaults.
+
+    **The trunk lands level** (``landing_pitch``, :mod:`wbc_modes.control.landing`): the flight's swing turns the
+    trunk against the legs (angular momentum conserved; −2.3° per flight on the planar A1, −0.7° on the paper's
+    robot at 10 J), so the stance's second half aims the robot's angular momentum at what cancels that turn
+    over the flight.  A1 at 0.45 / 0.55 / 0.65 m/s (8 s): max |φ| 3.9 / 3.6 / 5.5° → 1.4 / 1.7 / 1.5°; the paper
+    robot at 10 / 14 J: 1.1 / 1.9° → 0.7 / 1.3°."""
     c0 = ContactSettings()
     contact = ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True,
                               touchdown_window=c0.takeoff_block, takeoff_apex_margin=None,
@@ -248,7 +255,8 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     return ControllerSettings(gait="pronk", contact=contact, qp=_qp_for(contact),
                               swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
                               swing_reflexes=DEFAULT_REFLEXES,
-                              mode=ModeGains(pitch_rate_decay=PITCH_RATE_DECAY, pitch_damping_ratio=None))
+                              mode=ModeGains(pitch_rate_decay=PITCH_RATE_DECAY, pitch_damping_ratio=None),
+                              landing_pitch=LandingPitchSettings())
 
 
 def trot() -> ControllerSettings:
