@@ -171,3 +171,6 @@ def test_the_pronk_presets_land_level_and_the_trot_does_not(robot):
     assert off.landing_pitch is None
     assert with_overrides(preset("trot"), {"landing_pitch": True}).landing_pitch == LandingPitchSettings()
     assert with_overrides(preset("pronk"), {"landing_pitch": {"weight": 300.0}}).landing_pitch.weight == 300.0
+    light = with_overrides(preset("pronk"), {"landing_pitch.weight": 300.0})
+    both = with_overrides(light, {"landing_pitch.min_horizon": 0.03}).landing_pitch  # a field on top of the others
+    assert (both.weight, both.min_horizon) == (300.0, 0.03)

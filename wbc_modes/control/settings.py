@@ -443,8 +443,9 @@ def with_overrides(settings: ControllerSettings, overrides: dict[str, Any]) -> C
         owners = [g for g, cls in groups.items() if name in _field_names(cls)]
         if key == "swing_path" and isinstance(value, (dict, bool)):  # {field: value} or true: the default path
             value = (PathSettings(**value) if isinstance(value, dict) else PathSettings()) if value is not False else None
-        if key == "landing_pitch" and isinstance(value, (dict, bool)):  # {field: value} or true: the default
-            value = (LandingPitchSettings(**value) if isinstance(value, dict) else LandingPitchSettings()) \
+        if key == "landing_pitch" and isinstance(value, (dict, bool)):  # {field: value} on top, true: the default
+            base_lp = settings.landing_pitch if settings.landing_pitch is not None else LandingPitchSettings()
+            value = (replace(base_lp, **value) if isinstance(value, dict) else LandingPitchSettings()) \
                 if value is not False else None
         if key == "swing_reflexes" and isinstance(value, dict):  # by name, on top of the settings' reflexes
             value = reflexes_with(settings.swing_reflexes, value)
