@@ -9,12 +9,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import robots
 from wbc_modes.control.landing import LandingPitch, LandingPitchSettings
 from wbc_modes.control.presets import preset
 from wbc_modes.control.qp import LandingMomentumTask, QPInputs, QPLayout, TorqueQPProblem, default_stack
 from wbc_modes.control.settings import with_overrides
 from wbc_modes.errors import ParameterError, QPError
+from wbc_modes.robot import description as robots
 from wbc_modes.robot.model import RobotModel
 
 DESC = robots.load("elastic_quadruped")

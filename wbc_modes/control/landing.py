@@ -4,17 +4,15 @@ In flight the whole robot's angular momentum about its centre of mass, L, is con
 from their take-off pose to the attack pose, and the trunk turns against them by the *geometric* angle
 ``G = -∫ a_q · dq / a_φ`` (``a`` the pitch row of the centroidal momentum map,
 :meth:`~wbc_modes.robot.model.RobotModel.centroidal_pitch`; ``a_φ`` the robot's pitch inertia about its centre
-of mass).  A stance that ends with L = 0 lands with ``φ_TD = φ_TO + G``.  On the planar A1 (legs 1.2 kg of its
-13.7 kg) the pronk's swing turns the trunk by −2.3° in every flight (measured −2.33° at 0.55 m/s, the centroidal
-map's integral along the flown path −2.28°, from the end poses −2.32°; L_TO contributes −0.05°), on the paper's
-robot by −0.74° at 10 J.  The A1 lands nose-down at −2.45°, front feet 6 ms before the hind ones, whose late
-search then strikes the ground at 0.6 m/s (1100 N, a braking impulse of 2.2 N s and −0.56 N m s of pitch
-momentum each landing): the pronk's −2° pitch bias and its 3.6–7.1° peaks (docs/guides/robots.md).
+of mass).  A stance that ends with L = 0 lands with ``φ_TD = φ_TO + G``: where the legs are a sizeable part of
+the robot's inertia (the planar A1's), that lands the pronk nose-down, its front feet first, and the hind end's
+late search strikes the ground hard, braking the robot and pitching it further (the measurements:
+docs/guides/robots.md, "The A1 pronk's pitch").
 
 :class:`LandingPitch` asks the stance for the momentum that lands the trunk level,
 ``L* = a_φ (−G − φ) / T_fl``, with G from the legs' current joint angles to the attack pose (the straight line
 in joint space: the end poses give the flown path's angle to 0.05°) and T_fl the last flight's measured
-duration (the plan's flight is what the swing cannot fly on the A1: 5.5 ms against ≈ 60 ms).  In the stance's
+duration (not the plan's: a torque-limited swing can need a longer flight than the plan has).  In the stance's
 second half (the trunk past its feet's midpoint; the first half recovers the touch-down's impulse) it gives
 
 * the torque QP a target rate ``L̇* = (L* − L) / τ`` over the stance time left τ (the plan's stance minus the
@@ -24,9 +22,7 @@ second half (the trunk past its feet's midpoint; the first half recovers the tou
 * eq. (17) a pitch-rate reference consistent with it, ``φ̇ + (L* − L) / a_φ``: the mode controller's pitch
   damping would otherwise resist the rotation the target asks for.
 
-No flight measured yet (the run's first stance): no target.  On level ground the A1's pronk then lands
-within 1.4° of level (max |φ| 3.6–5.5° → 1.4–1.7° over 0.45–0.65 m/s, 8 s) and the paper robot's within
-0.7° / 1.3° at 10 J / 14 J (from 1.1° / 1.9°) (docs/guides/robots.md).
+No flight measured yet (the run's first stance): no target.
 """
 
 from __future__ import annotations

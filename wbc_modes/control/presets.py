@@ -244,10 +244,8 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     (``takeoff_apex_margin`` = ``None``) and the paper's pitch stiffness; the rest are the class defaults.
 
     **The trunk lands level** (``landing_pitch``, :mod:`wbc_modes.control.landing`): the flight's swing turns the
-    trunk against the legs (angular momentum conserved; −2.3° per flight on the planar A1, −0.7° on the paper's
-    robot at 10 J), so the stance's second half aims the robot's angular momentum at what cancels that turn
-    over the flight.  A1 at 0.45 / 0.55 / 0.65 m/s (8 s): max |φ| 3.9 / 3.6 / 5.5° → 1.4 / 1.7 / 1.5°; the paper
-    robot at 10 / 14 J: 1.1 / 1.9° → 0.7 / 1.3°."""
+    trunk against the legs (angular momentum conserved), so the stance's second half aims the robot's angular momentum at what cancels that turn
+    over the flight (the measurements, on the A1 and the paper's robot: docs/guides/robots.md)."""
     c0 = ContactSettings()
     contact = ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True,
                               touchdown_window=c0.takeoff_block, takeoff_apex_margin=None,

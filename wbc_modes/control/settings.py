@@ -236,8 +236,7 @@ class LandingPitchSettings:
     Attributes:
         weight: Weight of the momentum-rate error in the torque QP [1/(N m)²]: ten times the trunk wrench's
             pitch row (100, ``TorqueQPWeights.task``), so that in the take-off half the landing target, not
-            eq. (17)'s φ ≡ 0, sets the pitch moment (A1 pronk at 0.55 m/s: max |φ| 2.40° at 100, 1.58° at 300,
-            1.71° at 1000; 0.45 / 0.65 m/s: 2.31 / 2.45° at 100, 1.36 / 1.45° at 1000).
+            eq. (17)'s φ ≡ 0, sets the pitch moment (the weights measured: docs/guides/robots.md).
         min_horizon: Shortest time the remaining momentum error is spread over [s] (the stance outlasting
             its plan: the target rate stays finite).
     """
