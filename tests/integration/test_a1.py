@@ -1,8 +1,8 @@
 """The planar A1 (robots/a1_planar, issue 31's fallback robot) on its designed springs: it trots and pronks.
 
 The 20 s runs at 0.45-0.65 m/s are the committed report ``docs/robots/a1_runs.json`` (``make a1``); here, slow,
-shorter runs of the same scenario check what that report shows: no fall, the energy tracked, the trot's pitch
-small, the speed loop holding a commanded speed.
+shorter runs of the same scenario check what that report shows: no fall, the energy tracked, the pitch within
+issue 31's 2.5° (the pronk's since it lands level: ``landing_pitch``), the speed loop holding a commanded speed.
 """
 
 from __future__ import annotations
@@ -32,5 +32,4 @@ def test_a1_runs_on_its_designed_springs_and_the_speed_loop_holds_the_command(ga
     assert not s["fell"], s["fall_reason"]
     assert s["energy_rms_error_rel"] <= 0.05
     assert s["mean_speed"] == pytest.approx(0.55, rel=0.05)
-    if gait == "trot":
-        assert s["max_abs_pitch_deg"] <= 2.5
+    assert s["max_abs_pitch_deg"] <= 2.5
