@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc_modes.control.landing import LandingPitch, LandingPitchSettings
+from wbc_modes.control.landing import LandingPitch, LandingPitchSettings, NoLanding
 from wbc_modes.control.presets import preset
 from wbc_modes.control.qp import LandingMomentumTask, QPInputs, QPLayout, TorqueQPProblem, default_stack
 from wbc_modes.control.settings import with_overrides
@@ -164,9 +164,9 @@ def test_the_pronk_presets_land_level_and_the_trot_does_not(robot):
     assert preset("trot").landing_pitch is None
     springs = JointSprings(DESC)
     c = WholeBodyController(robot, springs, preset("pronk"), energy=10.0)
-    assert c.landing is not None and "landing_momentum" in c.qp.names
+    assert isinstance(c.landing, LandingPitch) and "landing_momentum" in c.qp.names
     t = WholeBodyController(robot, springs, preset("trot"), energy=10.0)
-    assert t.landing is None and "landing_momentum" not in t.qp.names
+    assert isinstance(t.landing, NoLanding) and "landing_momentum" not in t.qp.names
     off = with_overrides(preset("pronk"), {"landing_pitch": None})
     assert off.landing_pitch is None
     assert with_overrides(preset("trot"), {"landing_pitch": True}).landing_pitch == LandingPitchSettings()

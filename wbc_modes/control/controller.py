@@ -35,7 +35,7 @@ from .delay import DelayEstimator
 from .estimation import Estimators, TickRecord
 from .flight_energy import FlightEnergy
 from .ground import GroundEstimate
-from .landing import LandingPitch
+from .landing import LandingPitch, NoLanding, landing_target
 from .mode_controller import ModeController
 from .phase import PhaseEstimator, PhaseInputs
 from .presets import preset
@@ -196,13 +196,11 @@ class WholeBodyController:
         check_passive_axes(gm.manifold, s.qp.passive_axes)
         self.qp = default_stack(self.reduced.M_b, s.qp)
         #: The stance's angular-momentum target that lands the trunk level (``settings.landing_pitch``, its QP task
-        #: ``landing_momentum``; None: off).
-        self.landing: LandingPitch | None = None
-        if s.landing_pitch is not None:
-            from .qp import LandingMomentumTask
-
-            self.landing = LandingPitch(s.landing_pitch, robot, self.legs, self.foot_radius, self.direction)
-            self.qp.add(LandingMomentumTask(s.landing_pitch.weight))
+        #: ``landing_momentum``; :class:`~wbc_modes.control.landing.NoLanding` without it).
+        self.landing: LandingPitch | NoLanding = landing_target(s.landing_pitch, robot, self.legs, self.foot_radius,
+                                                                self.direction)
+        for task in self.landing.qp_tasks():
+            self.qp.add(task)
         if springs is None and emulate_springs is None:  # closed-chain pair geometry for the fallback (k = 0)
             from ..robot.springs import JointSprings as _Springs
 
@@ -332,8 +330,7 @@ class WholeBodyController:
         self._tau_prev_total[:] = 0.0
         self.ticks = 0
         self.stance.n_mode_failures = 0
-        if self.landing is not None:
-            self.landing.reset()
+        self.landing.reset()
 
     def aim(self, p_atk: Sequence[float]) -> None:
         """Land the coming touch-down at the attack configuration ``p_atk`` = (α_h, r_h, α_f, r_f) in rad and m (eq. 15)
@@ -418,11 +415,7 @@ class WholeBodyController:
             dyn = self.stance.restrict(dyn_g, stance)
             clock.lap("robot_terms")
             se = self.spring_estimate
-            landing = None
-            if self.landing is not None:
-                landing = self.landing.target(tick.t, tick.q, tick.v, dyn.foot_pos,
-                                              float(np.mean(dyn_g.foot_pos[:, 0])), self.p_atk,
-                                              float(self.plan.t_stance))
+            landing = self.landing.stance_target(tick, dyn, dyn_g, self.p_atk, float(self.plan.t_stance))
             st = self.stance(tick, group, dyn_g, tau_swing,
                              se.relative if se is not None and self.settings.spring_matching else None, dyn,
                              landing)
@@ -525,8 +518,7 @@ class WholeBodyController:
 
     def _on_event(self, kind: str, idx: list[int], tick: TickState) -> None:
         """The swing stage's reaction to a phase transition of the legs ``idx`` (and the landing target's)."""
-        if self.landing is not None:
-            self.landing.event(kind, tick.t)
+        self.landing.event(kind, tick.t)
         self.swing.event(kind, idx, self.phase.contacts_idx, self.phase.scheduled_idx, tick.t, self._jsign * tick.qj,
                          self._jsign * tick.vj)
 

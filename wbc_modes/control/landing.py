@@ -36,9 +36,11 @@ from ..errors import ParameterError
 from .settings import LandingPitchSettings
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..robot.model import RobotModel
+    from ..robot.model import RobotDynamics, RobotModel
+    from .qp import LandingMomentumTask
+    from .tick import TickState
 
-__all__ = ["LandingPitch", "LandingPitchSettings", "LandingTarget"]
+__all__ = ["LandingPitch", "LandingPitchSettings", "LandingTarget", "NoLanding", "landing_target"]
 
 Array = NDArray[np.float64]
 
@@ -118,6 +120,18 @@ class LandingPitch:
             self._attack_key, self._attack_q = p, out
         return self._attack_q
 
+    def qp_tasks(self) -> list[LandingMomentumTask]:
+        """The torque-QP task this target sets (added to the controller's stack by name, ``landing_momentum``)."""
+        from .qp import LandingMomentumTask
+
+        return [LandingMomentumTask(self.settings.weight)]
+
+    def stance_target(self, tick: TickState, contact: RobotDynamics, group: RobotDynamics, p_atk: ArrayLike,
+                      t_stance: float) -> LandingTarget | None:
+        """:meth:`target` of a stance tick: the QP's feet ``contact``, the group's feet ``group`` (their midpoint)."""
+        return self.target(tick.t, tick.q, tick.v, contact.foot_pos, float(np.mean(group.foot_pos[:, 0])), p_atk,
+                           t_stance)
+
     def target(self, t: float, q: ArrayLike, v: ArrayLike, contact_points: ArrayLike, feet_x_mid: float,
                p_atk: ArrayLike, t_stance: float) -> LandingTarget | None:
         """This stance tick's target, or ``None`` (the stance's first half, or no flight measured yet).
@@ -147,3 +161,32 @@ class LandingPitch:
         arms[0::2] = -(pts[:, 1] - self.foot_radius - z_c)  # λ_x at the contact point, ρ below the centre
         arms[1::2] = pts[:, 0] - x_c  # λ_z
         return LandingTarget(arms, (L_star - L) / horizon, (L_star - L) / a_phi, L_star)
+
+
+class NoLanding:
+    """No landing target (``ControllerSettings.landing_pitch = None``): the stance as eq. (17) and the QP make it."""
+
+    name = "none"
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def event(self, kind: str, t: float) -> None:
+        """Nothing to measure."""
+
+    def qp_tasks(self) -> list[LandingMomentumTask]:
+        """No task."""
+        return []
+
+    def stance_target(self, tick: TickState, contact: RobotDynamics, group: RobotDynamics, p_atk: ArrayLike,
+                      t_stance: float) -> None:
+        """No target."""
+        return None
+
+
+def landing_target(settings: LandingPitchSettings | None, robot: RobotModel, legs: tuple[str, ...],
+                   foot_radius: float, direction: int = 1) -> LandingPitch | NoLanding:
+    """The landing target ``settings`` configure (:class:`NoLanding` for ``None``)."""
+    if settings is None:
+        return NoLanding()
+    return LandingPitch(settings, robot, legs, foot_radius, direction)
