@@ -49,13 +49,12 @@ def test_a_late_end_reaches_for_the_lower_ground_of_a_step_down() -> None:
     """A 2 cm step down under the 10 J pronk: the hind feet land on the upper level while the front feet are
     still in the air.  With the late-touch-down search (the ``late_search`` reflex, the default: the reach minus a
     margin, reached within one response time of the swing PD) the front legs extend and find the lower ground
-    (measured: no fall, 0.94 of the planned speed);
-    without it the trunk pitches forward onto the front knees (measured: a fall at 1.93 s, the pitch past 30°
-    before a knee touches; without the landing target, ``landing_pitch``, a knee on the ground at 1.56 s)."""
+    (measured: no fall, 0.92 of the planned speed);
+    without it the trunk pitches onto the front knees (measured: a fall at 1.56 s)."""
     search = _run("pronk", -0.02, {})
     wait = _run("pronk", -0.02, {"swing_reflexes": {"late_search": None}})
     assert search["fell"] is False and search["mean_speed"] > 0.8 * search["planned_speed"]
-    assert wait["fell"] is True and ("ground" in wait["fall_reason"] or "pitch" in wait["fall_reason"])
+    assert wait["fell"] is True and "ground" in wait["fall_reason"]
 
 
 @pytest.mark.slow  # ≥ 10 s on 2 cores: `make test-all`

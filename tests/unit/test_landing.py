@@ -156,21 +156,26 @@ def test_the_task_moves_the_contact_moment_towards_its_target():
     assert abs(float(arms @ sol.lam) - target) < 0.5 * abs(float(arms @ ref.lam) - target)
 
 
-def test_the_pronk_presets_land_level_and_the_trot_does_not(robot):
+def test_the_robots_description_says_where_the_pronk_lands_level(robot):
+    """``gait.landing_pitch`` (the planar A1's) adds the target to its pronk (not its trot); the paper robot's
+    presets hold none; an override adds it, changes a field or removes it."""
     from wbc_modes.control.controller import WholeBodyController
+    from wbc_modes.robot.model import RobotModel
     from wbc_modes.robot.springs import JointSprings
 
-    assert preset("pronk").landing_pitch == LandingPitchSettings()
-    assert preset("trot").landing_pitch is None
+    a1 = RobotModel(robots.load("a1_planar"))
+    assert preset("pronk", robot=a1).landing_pitch == LandingPitchSettings()
+    assert preset("trot", robot=a1).landing_pitch is None
+    assert preset("pronk").landing_pitch is None and preset("trot").landing_pitch is None
     springs = JointSprings(DESC)
-    c = WholeBodyController(robot, springs, preset("pronk"), energy=10.0)
+    on = with_overrides(preset("pronk"), {"landing_pitch": True})
+    c = WholeBodyController(robot, springs, on, energy=10.0)
     assert isinstance(c.landing, LandingPitch) and "landing_momentum" in c.qp.names
-    t = WholeBodyController(robot, springs, preset("trot"), energy=10.0)
+    t = WholeBodyController(robot, springs, preset("pronk"), energy=10.0)
     assert isinstance(t.landing, NoLanding) and "landing_momentum" not in t.qp.names
-    off = with_overrides(preset("pronk"), {"landing_pitch": None})
-    assert off.landing_pitch is None
+    assert with_overrides(on, {"landing_pitch": None}).landing_pitch is None
     assert with_overrides(preset("trot"), {"landing_pitch": True}).landing_pitch == LandingPitchSettings()
-    assert with_overrides(preset("pronk"), {"landing_pitch": {"weight": 300.0}}).landing_pitch.weight == 300.0
-    light = with_overrides(preset("pronk"), {"landing_pitch.weight": 300.0})
+    assert with_overrides(on, {"landing_pitch": {"weight": 300.0}}).landing_pitch.weight == 300.0
+    light = with_overrides(on, {"landing_pitch.weight": 300.0})
     both = with_overrides(light, {"landing_pitch.min_horizon": 0.03}).landing_pitch  # a field on top of the others
     assert (both.weight, both.min_horizon) == (300.0, 0.03)

@@ -243,9 +243,10 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     25 either way).  On level ground it never fires (docs/robustness_notes.md).  No flight rule
     (``takeoff_apex_margin`` = ``None``) and the paper's pitch stiffness; the rest are the class defaults.
 
-    **The trunk lands level** (``landing_pitch``, :mod:`wbc_modes.control.landing`): the flight's swing turns the
-    trunk against the legs (angular momentum conserved), so the stance's second half aims the robot's angular momentum at what cancels that turn
-    over the flight (the measurements, on the A1 and the paper's robot: docs/guides/robots.md)."""
+    On a robot whose legs' swing in flight turns its trunk (its description's ``gait.landing_pitch``,
+    :func:`for_robot`) the trunk lands level (``landing_pitch``, :mod:`wbc_modes.control.landing`).  Not on the
+    paper's robot: there it halves the pitch on level ground but slows the commanded pronk → trot switch
+    (docs/guides/robots.md)."""
     c0 = ContactSettings()
     contact = ContactSettings(contact_rule="per_end", stretch_margin=None, takeoff_feasibility=True,
                               touchdown_window=c0.takeoff_block, takeoff_apex_margin=None,
@@ -253,8 +254,7 @@ def pronk_physics(design: SwingDesign | None = None, **overrides: object) -> Con
     return ControllerSettings(gait="pronk", contact=contact, qp=_qp_for(contact),
                               swing_schedule=PhysicsSwingSchedule("pronk", design, overrides=overrides),
                               swing_reflexes=DEFAULT_REFLEXES,
-                              mode=ModeGains(pitch_rate_decay=PITCH_RATE_DECAY, pitch_damping_ratio=None),
-                              landing_pitch=LandingPitchSettings())
+                              mode=ModeGains(pitch_rate_decay=PITCH_RATE_DECAY, pitch_damping_ratio=None))
 
 
 def trot() -> ControllerSettings:
@@ -315,7 +315,8 @@ def for_robot(settings: ControllerSettings, robot: object) -> ControllerSettings
     """``settings`` (measured on the paper's robot) made for another robot: its swing hold (its description's
     ``gait.swing_hold``, :class:`~wbc_modes.control.swing.design.SwingDesign` ``hold``), its take-off rules
     (``gait.takeoff_feasibility``: also the take-off when the passive ground forces leave the feasible set,
-    ``ContactSettings.takeoff_feasibility``, in every gait) and its weight: the contact threshold δ_z
+    ``ContactSettings.takeoff_feasibility``, in every gait), its landing (``gait.landing_pitch``: the pronk lands
+    its trunk level, ``ControllerSettings.landing_pitch``) and its weight: the contact threshold δ_z
     and the QP's normal-force bounds are forces that the presets set against the paper robot's weight
     (:data:`PAPER_WEIGHT`; δ_z = 5 N is 11 % of it), so they scale by ``m g / PAPER_WEIGHT`` (≈ 1 for the
     paper's robot: its URDF's 4.53 kg).  Times, gains in 1/s², angles and lengths stay.
@@ -331,6 +332,8 @@ def for_robot(settings: ControllerSettings, robot: object) -> ControllerSettings
         settings = replace(settings, swing_schedule=sched.with_design(replace(sched.design, hold=hold)))
     if gait.get("takeoff_feasibility") and not settings.contact.takeoff_feasibility:  # eq. (15) on the robot
         settings = replace(settings, contact=replace(settings.contact, takeoff_feasibility=True))
+    if gait.get("landing_pitch") and settings.gait == "pronk" and settings.landing_pitch is None:  # lands level
+        settings = replace(settings, landing_pitch=LandingPitchSettings())
     scale = float(robot.total_mass) * float(robot.gravity_acc) / PAPER_WEIGHT  # type: ignore[attr-defined]
     if abs(scale - 1.0) < 1e-9:
         return settings

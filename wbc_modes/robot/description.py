@@ -101,7 +101,9 @@ class RobotDescription:
             ``ramp_per_stride`` [J], ``start_height`` of the trunk at rest at t = 0 [m]; and how its presets are
             adapted: ``swing_hold`` (``"attack"`` or ``"least_torque"``: the angle the swing legs are held at,
             ``SwingDesign.hold``), ``takeoff_feasibility`` (``true``: every gait also takes off when the passive
-            ground forces leave the feasible set, eq. (15) measured on the robot, as the pronk preset does).
+            ground forces leave the feasible set, eq. (15) measured on the robot, as the pronk preset does),
+            ``landing_pitch`` (``true``: the pronk lands its trunk level, :mod:`wbc_modes.control.landing`: for
+            legs heavy enough that their swing in flight turns the trunk).
         directory: Folder of the description files.
         comment: Free-text notes from the description file.
     """
@@ -260,7 +262,8 @@ def _reduced_model(d: Any, where: str) -> dict[str, float]:
 
 def _gait_block(d: Any, where: str) -> dict[str, Any]:
     """The optional ``gait`` block (see :class:`RobotDescription`), validated."""
-    keys = {"energy_range", "default_energy", "ramp_per_stride", "start_height", "swing_hold", "takeoff_feasibility"}
+    keys = {"energy_range", "default_energy", "ramp_per_stride", "start_height", "swing_hold", "takeoff_feasibility",
+            "landing_pitch"}
     if not isinstance(d, Mapping):
         raise RobotDescriptionError(f"{where}: gait must be an object with keys {sorted(keys)}, got {d!r}")
     unknown = sorted(set(d) - keys)
@@ -287,6 +290,10 @@ def _gait_block(d: Any, where: str) -> dict[str, Any]:
             raise RobotDescriptionError(f"{where}: gait.takeoff_feasibility must be true or false, got "
                                         f"{d['takeoff_feasibility']!r}")
         out["takeoff_feasibility"] = d["takeoff_feasibility"]
+    if "landing_pitch" in d:
+        if not isinstance(d["landing_pitch"], bool):
+            raise RobotDescriptionError(f"{where}: gait.landing_pitch must be true or false, got {d['landing_pitch']!r}")
+        out["landing_pitch"] = d["landing_pitch"]
     if "default_energy" in out and "energy_range" in out:
         lo, hi = out["energy_range"]
         if not lo <= out["default_energy"] <= hi:
