@@ -273,8 +273,11 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("settings", help="print every user-facing controller setting: value, default, unit, type")
     st.add_argument("gait", choices=("trot", "pronk"), help="the gait's preset")
     st.add_argument("--variant", default="default", help="the preset's variant (default: default)")
+    st.add_argument("--robot", default="elastic_quadruped", metavar="NAME|PATH",
+                    help="the robot the preset is made for: its weight, swing hold, take-off and landing rules, and "
+                         "the plans its swing settings follow (default: elastic_quadruped)")
     st.add_argument("--energy", type=_finite_float("energy"), default=None, metavar="E",
-                    help="the energy whose swing settings the schedule gives [J] (default: the gait's default)")
+                    help="the energy whose swing settings the schedule gives [J] (default: the robot's default)")
     st.add_argument("--option", action="append", type=_option, default=[], metavar="KEY=VALUE",
                     help='controller overrides, as for run (e.g. --option \'controller={"swing_path": true}\')')
     st.add_argument("--set", dest="set", type=_assignment, action="append", default=[], metavar="DOTTED.KEY=VALUE",
@@ -627,12 +630,17 @@ def _cmd_modes(args: argparse.Namespace) -> int:
 
 
 def _cmd_settings(args: argparse.Namespace) -> int:
-    from wbc_modes.control.presets import preset
-    from wbc_modes.control.settings import with_overrides
-    from wbc_modes.control.settings_table import format_rows, settings_rows
-    from wbc_modes.gaits import gait_defaults
+    from dataclasses import replace
 
-    s = preset(args.gait, args.variant)
+    from wbc_modes.control.presets import preset
+    from wbc_modes.control.settings import bind_schedule, with_overrides
+    from wbc_modes.control.settings_table import format_rows, settings_rows
+    from wbc_modes.gaits import gait_defaults, library_for
+    from wbc_modes.robot.description import load
+    from wbc_modes.robot.model import RobotModel
+
+    robot = RobotModel(load(args.robot))
+    s = preset(args.gait, args.variant, robot)
     for key, value in args.option:
         if key != "controller" or not isinstance(value, dict):
             raise ParameterError(f"settings takes --option controller={{...}} only, got {key}={value!r}")
@@ -640,8 +648,10 @@ def _cmd_settings(args: argparse.Namespace) -> int:
     sets = {k.removeprefix("controller."): v for k, v in args.set}
     if sets:
         s = with_overrides(s, sets)
-    energy = args.energy if args.energy is not None else float(gait_defaults("elastic_quadruped").default_energy)
-    _say(f"{args.gait} preset {args.variant!r}, swing settings at E^d = {energy:g} J:", format_rows(settings_rows(s, energy)))
+    s = replace(s, swing_schedule=bind_schedule(s.swing_schedule, robot, library_for(robot, s.qp.mu)))  # its plans
+    energy = args.energy if args.energy is not None else float(gait_defaults(robot).default_energy)
+    _say(f"{args.gait} preset {args.variant!r} for {robot.desc.name}, swing settings at E^d = {energy:g} J:",
+         format_rows(settings_rows(s, energy)))
     return EXIT_OK
 
 

@@ -45,7 +45,8 @@ def test_the_cli_prints_the_table_and_refuses_other_options(capsys):
 
     assert main(["settings", "pronk", "--energy", "14", "--option", 'controller={"swing_reflexes": {"scuff": null}}']) == 0
     out = capsys.readouterr().out
-    assert "pronk preset 'default', swing settings at E^d = 14 J" in out and "reflex.scuff" not in out
+    assert "pronk preset 'default' for elastic_quadruped, swing settings at E^d = 14 J" in out
+    assert "reflex.scuff" not in out
     assert "reflex.late_search.rate" in out and " settings (" in out.splitlines()[-1]
     assert main(["settings", "trot"]) == 0  # as the README shows it, and its reflex option as written there
     assert "reflex.scuff.hold" in capsys.readouterr().out
@@ -92,3 +93,21 @@ def test_the_default_trot_is_the_class_defaults_but_its_swing_designed_from_each
     paper values, for settings without a schedule)."""
     differ = [r.name for r in settings_rows(preset("trot"), energy) if r.value != r.default]
     assert differ and all(n.startswith("swing.") for n in differ), differ
+
+
+def test_the_cli_prints_another_robots_settings(capsys):
+    """``--robot``: the preset made for that robot (its weight-scaled forces, its take-off and landing rules) and its
+    swing settings from its own plans, at its default energy."""
+    from sim.cli import main
+    from wbc_modes.control.presets import preset
+    from wbc_modes.robot.description import load
+    from wbc_modes.robot.model import RobotModel
+
+    assert main(["settings", "pronk", "--robot", "a1_planar"]) == 0
+    out = capsys.readouterr().out
+    assert "pronk preset 'default' for a1_planar, swing settings at E^d = 31.5 J" in out
+    assert "landing_pitch.weight" in out  # the A1's description adds the landing target to its pronk
+    a1 = preset("pronk", robot=RobotModel(load("a1_planar")))
+    row = next(line for line in out.splitlines() if line.startswith("contact.force_threshold "))
+    assert row.split()[1] == f"{a1.contact.force_threshold:g}" and a1.contact.force_threshold > 5.0
+    assert main(["settings", "trot"]) == 0 and "landing_pitch" not in capsys.readouterr().out
