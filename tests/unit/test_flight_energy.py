@@ -30,10 +30,11 @@ def _flight(parts, ticks: int = 120, sub: int = 4):
     """Closed loop in Pinocchio: the trot controller in flight (no foot force) from a tucked, spinning start; each
     1 ms tick's joint torques (motor + spring + friction, as the controller reports them) held over ``sub`` RK4
     steps of the planar robot's forward dynamics (ABA).  Returns the reported energies, the trunk-based ones
-    (``½ ẋ_bᵀ M_b ẋ_b + m g z``, up to the constant U_k(p_atk)) and the joint travel."""
+    (``½ ẋ_bᵀ M_b ẋ_b + m g (z − ρ) + U_k(p_atk)`` over the level ground at z = 0) and the joint travel."""
     robot, springs, lib = parts
     c = WholeBodyController(robot, springs, preset("trot"), lib, energy=14.0)
     M_b, m_g = c.reduced.M_b, c.stance.m_b * c.stance.g_acc
+    u_atk = float(c.reduced.potential_p(c.p_atk))  # the reduced model's legs held at the attack configuration
     q = c.initial_configuration(0.6)
     rng = np.random.default_rng(3)
     v = np.concatenate([[1.2, 0.8, 0.3], rng.normal(scale=3.0, size=8)])  # legs flung away from their targets
@@ -51,7 +52,7 @@ def _flight(parts, ticks: int = 120, sub: int = 4):
         assert out.phase == "flight"
         energies.append(out.energy)
         vb = x[11:14]
-        trunk.append(0.5 * float(vb @ M_b @ vb) + m_g * float(x[1]))
+        trunk.append(0.5 * float(vb @ M_b @ vb) + m_g * (float(x[1]) - c.foot_radius) + u_atk)
         tau = np.asarray(out.tau_total, dtype=float)
         for _ in range(sub):
             k1 = f(x, tau)
@@ -65,11 +66,12 @@ def _flight(parts, ticks: int = 120, sub: int = 4):
 def test_com_flight_energy_is_conserved_while_the_legs_swing(parts):
     e_com, e_trunk, travel = _flight(parts)
     assert travel > 0.3  # [rad] the legs really swing
+    assert e_com[0] == pytest.approx(e_trunk[0], abs=1e-12)  # the first flight tick: the trunk-based value
     # no force but gravity: the robot's (and the estimate's) energy is constant to the integrator's accuracy
     # (measured: 1e-11 J of 33 J) ...
     assert np.ptp(e_com) < 1e-9 * abs(e_com[0])
     # ... while the trunk moves against the centre of mass (measured: 0.034 J, 1e-3 of E)
-    assert np.ptp(e_trunk) > 1e-4 * abs(e_com[0])
+    assert np.ptp(e_trunk) > 1e-4 * abs(e_trunk[0])
 
 
 def test_flight_energy_restarts_from_the_trunk_value_each_flight():

@@ -33,11 +33,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
+from .qp.tasks import LandingMomentumTask
 from .settings import LandingPitchSettings
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.model import RobotDynamics, RobotModel
-    from .qp import LandingMomentumTask
     from .tick import TickState
 
 __all__ = ["LandingPitch", "LandingPitchSettings", "LandingTarget", "NoLanding", "landing_target"]
@@ -122,8 +122,6 @@ class LandingPitch:
 
     def qp_tasks(self) -> list[LandingMomentumTask]:
         """The torque-QP task this target sets (added to the controller's stack by name, ``landing_momentum``)."""
-        from .qp import LandingMomentumTask
-
         return [LandingMomentumTask(self.settings.weight)]
 
     def stance_target(self, tick: TickState, contact: RobotDynamics, group: RobotDynamics, p_atk: ArrayLike,
