@@ -12,6 +12,7 @@ from wbc_modes.control._estimation_kernels import (
     spring_fit_reference,
     spring_residual,
     spring_residual_reference,
+    spring_update,
 )
 
 
@@ -59,6 +60,57 @@ def test_spring_fit_refuses_a_non_finite_residual_and_changes_nothing() -> None:
     # as the numpy it replaced (y W, NaN * 0 = NaN): a NaN on a row the weights drop refuses the tick too
     assert not spring_fit(y, p, np.array([1.0, 0.0, 1.0, 1.0]), False, 0.5, R, z, 1.0, -1.0, 1.0, x)
     assert np.array_equal(R, np.eye(2))
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("cols", [(0, 1, 2), (0, 2), (1,)])
+def test_the_fused_spring_update_equals_its_parts(seed: int, cols: tuple[int, ...]) -> None:
+    """One call of :func:`spring_update` = the rows' weights + :func:`spring_residual_reference` +
+    :func:`spring_fit_reference` + the estimate they give, bit for bit against the compiled parts."""
+    rng = np.random.default_rng(seed)
+    n, nv, k = 8, 11, len(cols)
+    m_rows, rest, v, v0 = rng.normal(size=(n, nv)), rng.normal(size=n), rng.normal(size=nv), rng.normal(size=nv)
+    stance = seed % 2 == 0
+    jt = rng.normal(size=(n, n)) if stance else np.zeros((0, 0))
+    forces = np.abs(rng.normal(size=(4, 2))) * 30.0
+    forces[rng.integers(0, 4), 1] = 0.5  # one foot unloaded, whatever its phase
+    feet = np.array([0, 3] if stance else [], dtype=np.int64)
+    loaded = 5.0
+    p = rng.normal(size=(n, k))
+    theta = np.array([2.0, 650.0, 160.0])
+    x = np.zeros(3)
+    x[list(cols)] = rng.normal(size=k) * 0.05
+    x_sel = x[list(cols)].copy()
+    A = rng.normal(size=(k + 2, k))
+    R, z = A.T @ A, rng.normal(size=k)
+    # the parts, as SpringEstimator.update combined them before
+    use = [f <= loaded for f in forces[:, 1]]
+    for i in feet:
+        use[i] = not use[i]
+    w_ref = np.repeat(np.array(use, dtype=float), 2)
+    y_ref = np.zeros(n)
+    spring_residual(m_rows, v, v0, 1e-3, rest, jt, stance, forces.ravel(), p, x_sel, y_ref)
+    R_ref, z_ref, x_fit_ref = R.copy(), z.copy(), np.zeros(k)
+    assert spring_fit(y_ref, p, w_ref, all(use), 0.999, R_ref, z_ref, 1.0, -0.5, 0.5, x_fit_ref)
+    x_ref = x.copy()
+    x_ref[list(cols)] = x_fit_ref
+    # the fused call
+    offset, theta_est, y, w, x_fit = np.zeros(3), np.zeros(3), np.zeros(n), np.zeros(n), np.zeros(k)
+    assert spring_update(m_rows, v, v0, 1e-3, rest, jt, stance, forces.ravel(), feet, loaded, p,
+                         np.array(cols, dtype=np.int64), theta, 0.999, R, z, 1.0, -0.5, 0.5, x, offset, theta_est,
+                         x_sel, y, w, x_fit)
+    assert np.array_equal(w, w_ref) and np.array_equal(y, y_ref)
+    assert np.array_equal(R, R_ref) and np.array_equal(z, z_ref) and np.array_equal(x, x_ref)
+    assert np.array_equal(x_sel, x_ref[list(cols)])
+    assert np.array_equal(offset, theta * x_ref) and np.array_equal(theta_est, theta + theta * x_ref)
+    # a non-finite residual: no estimate changes
+    before = (x.copy(), offset.copy(), R.copy())
+    v_bad = v.copy()
+    v_bad[0] = np.nan
+    assert not spring_update(m_rows, v_bad, v0, 1e-3, rest, jt, stance, forces.ravel(), feet, loaded, p,
+                             np.array(cols, dtype=np.int64), theta, 0.999, R, z, 1.0, -0.5, 0.5, x, offset,
+                             theta_est, x_sel, y, w, x_fit)
+    assert np.array_equal(x, before[0]) and np.array_equal(offset, before[1]) and np.array_equal(R, before[2])
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -67,6 +67,14 @@ def test_compute_bundles_the_same_terms(robot):
     assert np.allclose(d.foot_vel, robot.foot_velocities(q, v, ["HR", "FL"]))
 
 
+def test_mass_terms_bundle_m_h_and_the_centre_of_mass(robot):
+    for q, v, _ in _rand(robot, 2):
+        M, h, com = robot.mass_terms(q, v)
+        assert np.allclose(M, robot.mass_matrix(q), rtol=0, atol=1e-12) and np.array_equal(M, M.T)
+        assert np.allclose(h, robot.nonlinear_effects(q, v), rtol=0, atol=1e-12)
+        assert np.allclose(com, robot.center_of_mass(q, v), rtol=0, atol=1e-12)
+
+
 def test_contact_jacobian_matches_finite_differences(robot):
     eps = 1e-6
     for q, v, _ in _rand(robot):

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["delay_sums", "delay_sums_reference", "spring_fit", "spring_fit_reference", "spring_record",
-           "spring_record_reference", "spring_residual",
+           "spring_record_reference", "spring_residual", "spring_update",
            "spring_residual_reference"]
 
 Array = NDArray[np.float64]
@@ -118,6 +118,41 @@ def delay_sums(cmd: Array, residual: Array, weights: Array, lam: float, S: Array
         return False
     for d in range(nd):
         S[d] = S[d] * lam + s[d]
+    return True
+
+
+@_jit
+def spring_update(m_rows: Array, v: Array, v0: Array, dt: float, rest: Array, jt: Array, has_jt: bool,
+                  forces: Array, feet: NDArray[np.int64], loaded: float, p: Array, cols: NDArray[np.int64],
+                  theta: Array, lam: float, R: Array, z: Array, rho: float, lo: float, hi: float, x: Array,
+                  offset: Array, theta_est: Array, x_sel: Array, y: Array, w: Array, x_fit: Array) -> bool:
+    """One tick of the spring estimator in one call: the rows' weights, eq. (2)'s residual (:func:`spring_residual`),
+    eq. (3) (:func:`spring_fit`) and the estimate it gives.
+
+    ``w[2 i] = w[2 i + 1]`` = 1 for a leg whose foot is in the air and unloaded (``f_z <= loaded``) or in stance
+    (in ``feet``) and loaded, else 0; ``forces`` is the (n_legs, 2) force array raveled.  On a finite fit:
+    ``x[cols] = x_fit``, ``x_sel = x[cols]``, ``offset = θ x``, ``theta_est = θ + offset``; returns whether it
+    was.  ``y`` and ``w`` are left for the delay estimate (eq. 2 of :mod:`wbc_modes.control.delay`).
+    """
+    every = True
+    for leg in range(w.shape[0] // 2):
+        use = forces[2 * leg + 1] <= loaded  # in the air, unloaded
+        for a in range(feet.shape[0]):
+            if feet[a] == leg:  # in stance, loaded
+                use = not use
+        w[2 * leg] = 1.0 if use else 0.0
+        w[2 * leg + 1] = w[2 * leg]
+        every = every and use
+    spring_residual(m_rows, v, v0, dt, rest, jt, has_jt, forces, p, x_sel, y)
+    if not spring_fit(y, p, w, every, lam, R, z, rho, lo, hi, x_fit):
+        return False
+    for k in range(cols.shape[0]):
+        x[cols[k]] = x_fit[k]
+    for k in range(cols.shape[0]):
+        x_sel[k] = x[cols[k]]
+    for i in range(theta.shape[0]):
+        offset[i] = theta[i] * x[i]
+        theta_est[i] = theta[i] + offset[i]
     return True
 
 

@@ -425,7 +425,7 @@ class WholeBodyController:
             vb = tick.v[:3]
             z_over = tick.q[1] - self.foot_radius - self.ground.height(tick.q[0])  # over the estimated ground
             energy = 0.5 * float(vb @ self.reduced.M_b @ vb) + self.stance.m_b * self.stance.g_acc * z_over + self._U_atk
-            _, z_c, vx_c, vz_c = self.robot.center_of_mass(tick.q, tick.v)  # carried along the ballistic CoM
+            M_f, h_f, (_, z_c, vx_c, vz_c) = self.robot.mass_terms(tick.q, tick.v)  # one pass: M, h, the CoM
             energy = self.flight_energy(energy, z_c, vx_c, vz_c)
             clock.lap("energy")
         tau_motor = tau_stance + tau_swing
@@ -435,8 +435,7 @@ class WholeBodyController:
         est = self.estimators
         if len(est):
             if est.needs_dynamics:
-                M, h = ((dyn.M, dyn.h) if stance else
-                        (self.robot.mass_matrix(tick.q), self.robot.nonlinear_effects(tick.q, tick.v)))
+                M, h = (dyn.M, dyn.h) if stance else (M_f, h_f)
             else:
                 M = h = None
             est.end_tick(TickRecord(tick.t, tick.q, tick.v, self.phase.contacts_idx if stance else (),

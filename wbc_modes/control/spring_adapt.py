@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ._checks import SPRING_PARAMETERS
-from ._estimation_kernels import spring_fit, spring_record, spring_residual
+from ._estimation_kernels import spring_record, spring_update
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..robot.springs import JointSprings
@@ -109,6 +109,7 @@ class SpringEstimator:
         self.settle_time = float(settle_time)
         self.bounds = (lo, hi)
         self._x = np.zeros(3)
+        self._x_sel = np.zeros(len(self._cols))  # x̂ of the estimated parameters (eq. 3's unknowns)
         self._offset = np.zeros(3)  # θ x̂, and θ (1 + x̂): kept with x̂
         self._theta_est = th.copy()
         self._set_offset()
@@ -127,7 +128,7 @@ class SpringEstimator:
         self.samples = 0
         #: The actuation delay's estimate fed by this residual (:mod:`wbc_modes.control.delay`; None: none).
         self.delay: DelayEstimator | None = delay
-        self._prev: tuple[float, Array, Array, Array, Array, Array, list[int]] | None = None
+        self._prev: tuple[float, Array, Array, Array, Array | None, Array, NDArray[np.int64]] | None = None
 
     # ------------------------------------------------------------------ the estimate
     @property
@@ -230,7 +231,7 @@ class SpringEstimator:
         spring_record(v, M, h, tau_expected, J if stance else self._no_j, self._feet_arr(feet if stance else ()),
                       J_wy if stance and J_wy is not None else self._no_j, self.foot_radius, gradients,
                       self._cols_arr, self._scale, *b)
-        self._prev = (float(t), *b[:3], b[3] if stance else None, b[4], list(feet))
+        self._prev = (float(t), *b[:3], b[3] if stance else None, b[4], self._feet_arr(feet))
 
     def update(self, t: float, v: Array, forces: Array, phase_age: float, loaded: float) -> Array:
         """Eq. (3) with this tick's velocity and the sensed ground forces.
@@ -252,32 +253,18 @@ class SpringEstimator:
         dt = float(t) - t0
         if not dt > 0.0:
             return self.offset
-        fz = forces[:, 1].tolist()
-        use = [f <= loaded for f in fz]  # legs in the air, unloaded
-        for i in feet:  # stance legs, loaded
-            use[i] = not use[i]
         n = len(rest)
         if self._y.shape != (n,):
             self._y = np.zeros(n)
-        y = self._y
-        spring_residual(m_rows, v, v0, dt, rest, self._no_j if jt is None else jt, jt is not None,
-                        forces.ravel(), p, self._x_sel, y)  # eq. (2) and the fit's offset Φ̃ x̂
-        every = all(use)
-        w = self._w  # the rows' weights (preallocated): 0 on a leg whose foot holds an unknown force
-        if self.delay is not None or not every:
-            w[0::2] = use
-            w[1::2] = use
-        if self.delay is not None:  # the residual with the springs' estimate, on the rows eq. (3) uses
-            self.delay.update(y, w, dt)
-        lam = max(1.0 - dt / self.time_constant, 0.0)
         lo, hi = self.bounds
-        x = self._x_fit
-        if not spring_fit(y, p, w, every, lam, self._R, self._z, PRIOR, lo, hi, x):  # eq. (3)
-            return self.offset
-        for c, xi in zip(self._cols, x.tolist()):
-            self._x[c] = xi
-        self._set_offset()
-        self.samples += 1
+        fitted = spring_update(m_rows, v, v0, dt, rest, self._no_j if jt is None else jt, jt is not None,
+                               forces.ravel(), feet, float(loaded), p, self._cols_arr, self.theta,
+                               max(1.0 - dt / self.time_constant, 0.0), self._R, self._z, PRIOR, lo, hi, self._x,
+                               self._offset, self._theta_est, self._x_sel, self._y, self._w, self._x_fit)  # eqs. (2)-(3)
+        if self.delay is not None:  # the residual with the springs' estimate, on the rows eq. (3) uses
+            self.delay.update(self._y, self._w, dt)
+        if fitted:
+            self.samples += 1
         return self.offset
 
     def _feet_arr(self, feet: list[int] | tuple[int, ...]) -> NDArray[np.int64]:
@@ -289,6 +276,6 @@ class SpringEstimator:
         return a
 
     def _set_offset(self) -> None:
-        self._x_sel = self._x[self._cols_arr]
+        self._x_sel[:] = self._x[self._cols_arr]
         np.multiply(self.theta, self._x, out=self._offset)
         np.add(self.theta, self._offset, out=self._theta_est)

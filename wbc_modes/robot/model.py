@@ -247,6 +247,20 @@ class RobotModel:
         c, vc = self.data.com[0], self.data.vcom[0]
         return float(c[0]), float(c[2]), float(vc[0]), float(vc[2])
 
+    def mass_terms(self, q: ArrayLike, v: ArrayLike) -> tuple[Array, Array, tuple[float, float, float, float]]:
+        """M(q), h(q, v) of eq. (1) and the centre of mass ``(x, z, ẋ, ż)`` in one Pinocchio pass
+        (``computeAllTerms``, as :meth:`compute`): a flight tick's terms, without feet."""
+        m, d = self.model, self.data
+        pin.computeAllTerms(m, d, self._q(q), self._q(v, "v"))
+        M = d.M.copy()
+        np.copyto(M, M.T, where=self._lower)
+        h = d.nle.copy()
+        c, vc = d.com[0], d.vcom[0]
+        com = (float(c[0]), float(c[2]), float(vc[0]), float(vc[2]))
+        if not self._identity:
+            M, h = M[np.ix_(self.pin_index, self.pin_index)], h[self.pin_index]
+        return M, h, com
+
     def centroidal_pitch(self, q: ArrayLike, v: ArrayLike) -> tuple[Array, float, float, float]:
         """The pitch row of the centroidal momentum map and what it gives (Pinocchio's ``ccrba``).
 
