@@ -9,8 +9,8 @@ Stages, in the order of a stance tick: ``sense`` (joints, forces, the springs' t
 row), ``phase`` (the contact state machine, with the stance terms and passive margin when a take-off rule needs
 them), ``swing``, ``robot_terms`` (Pinocchio's M, h, J of the stance group, unless the phase computed them),
 ``mode_controller`` (eqs. 16–18), ``stance_other`` (f_k, the spring matching, the QP's known forces and the
-result's scatter), ``qp_build``, ``qp_solve``, ``energy`` (eq. 18; in flight the flight energy, with the one Pinocchio pass of M, h and the centre of mass),
-``estimators``, ``output``.
+result's scatter), ``qp_build``, ``qp_solve``, ``energy`` (eq. 18; in flight the flight energy, with the one
+Pinocchio pass of M, h and the centre of mass), ``estimators``, ``output``.
 """
 
 from __future__ import annotations
