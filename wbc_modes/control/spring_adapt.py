@@ -257,7 +257,8 @@ class SpringEstimator:
         if self._y.shape != (n,):
             self._y = np.zeros(n)
         lo, hi = self.bounds
-        fitted = spring_update(m_rows, v, v0, dt, rest, self._no_j if jt is None else jt, jt is not None,  # eqs. (2)-(3)
+        # eqs. (2)-(3) in one compiled call
+        fitted = spring_update(m_rows, v, v0, dt, rest, self._no_j if jt is None else jt, jt is not None,
                                forces.ravel(), feet, float(loaded), p, self._cols_arr, self.theta,
                                max(1.0 - dt / self.time_constant, 0.0), self._R, self._z, PRIOR, lo, hi, self._x,
                                self._offset, self._theta_est, self._x_sel, self._y, self._w, self._x_fit)
