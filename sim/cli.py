@@ -51,6 +51,7 @@ wbc-modes run SCENARIO   (reduced | trot | pronk | speed-change | commands | ...
 wbc-modes figures  [--outdir logs] [--only modes,planning,robot]
         every paper figure at once (Figs 3, 4, 6, 7, 8 and 10, 11, 13, 14) as PNGs
 wbc-modes design   --robot NAME|PATH --speeds VMIN VMAX [--mu 0.8] [--json PATH] [--plot PATH.png]
+                   [--grid 2] [--max-evaluations 24] [--n-final 3]
         choose the springs k_alpha, k_r, r0 for a speed range (paper §III): constraint margins, speed map,
         the description's own springs as the reference; an impossible request names the binding constraint
 wbc-modes settings trot|pronk [--variant default] [--energy E] [--option controller={...}] [--set swing.kp=6]
@@ -268,6 +269,15 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--mu", type=_finite_float("mu"), default=0.8, help="friction coefficient (default: 0.8)")
     ds.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the result as JSON")
     ds.add_argument("--plot", type=Path, default=None, metavar="PATH.png", help="speed maps and margins figure")
+    from wbc_modes.design_types import DesignSettings
+
+    budget = DesignSettings()
+    ds.add_argument("--grid", type=_positive_int, default=budget.grid, metavar="N",
+                    help=f"search grid points per spring variable (N³ evaluations; default: {budget.grid})")
+    ds.add_argument("--max-evaluations", type=_positive_int, default=budget.max_evaluations, metavar="N",
+                    help=f"search evaluations in all, grid + Nelder-Mead (default: {budget.max_evaluations})")
+    ds.add_argument("--n-final", type=_positive_int, default=budget.n_final, metavar="N",
+                    help=f"best designs of the search checked at full accuracy (default: {budget.n_final})")
     ds.set_defaults(func=_cmd_design)
 
     st = sub.add_parser("settings", help="print every user-facing controller setting: value, default, unit, type")
@@ -498,10 +508,13 @@ def _cmd_design(args: argparse.Namespace) -> int:
             check_writable(path)
     from sim.runner import write_json
     from wbc_modes.design import design_springs
+    from wbc_modes.design_types import DesignSettings
 
     _say(f"designing springs for {args.robot} at {v_min:g}-{v_max:g} m/s, mu = {args.mu:g} (tens of seconds)")
     try:
-        res = design_springs(args.robot, (v_min, v_max), args.mu)
+        res = design_springs(args.robot, (v_min, v_max), args.mu,
+                             settings=DesignSettings(grid=args.grid, max_evaluations=args.max_evaluations,
+                                                     n_final=args.n_final))
     except DesignInfeasibleError as exc:
         if args.json is not None and exc.evaluation is not None:
             write_json(args.json, {"error": str(exc), "constraint": exc.constraint,

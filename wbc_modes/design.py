@@ -51,7 +51,8 @@ class SpringDesign:
         evaluation: Its full-accuracy evaluation (constraints, margins, speed map).
         reference: The description's own springs (Table I for the paper's robot) by the same checker, or None.
         geometry: The robot's reduced-model geometry used.
-        request: v_min, v_max [m/s], μ.
+        request: v_min, v_max [m/s], μ and the search budget (grid, max_evaluations, n_final): what
+            ``wbc-modes design`` was asked.
         objective: What was optimised.
         n_evaluations: Objective calls of the search (grid + Nelder–Mead; repeated points are cached).
     """
@@ -157,7 +158,8 @@ class SpringDesigner(DesignChecker):
                 f"{b.limit:.4g} {b.units}, short by {-b.margin:.4g} {b.units}",
                 constraint=b.name, margin=b.margin, units=b.units, evaluation=ev)
         return SpringDesign(k_alpha, k_r, r0, ev, ref, self.geometry,
-                            {"v_min": self.v_min, "v_max": self.v_max, "mu": self.mu},
+                            {"v_min": self.v_min, "v_max": self.v_max, "mu": self.mu, "grid": S.grid,
+                             "max_evaluations": S.max_evaluations, "n_final": S.n_final},
                             "maximise the smallest normalised constraint margin", count[0])
 
 

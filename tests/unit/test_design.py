@@ -237,14 +237,15 @@ def test_cli_design_writes_json_and_figure(paper_design, monkeypatch, tmp_path, 
 
     seen = {}
 
-    def fake(robot, speeds, mu):
-        seen.update(robot=robot, speeds=speeds, mu=mu)
+    def fake(robot, speeds, mu, settings):
+        seen.update(robot=robot, speeds=speeds, mu=mu, settings=settings)
         return paper_design
 
     monkeypatch.setattr(design, "design_springs", fake)
     rc = main(["design", "--robot", "elastic_quadruped", "--speeds", "0.5", "1.1", "--json",
-               str(tmp_path / "d.json"), "--plot", str(tmp_path / "d.png")])
-    assert rc == 0 and seen == {"robot": "elastic_quadruped", "speeds": (0.5, 1.1), "mu": 0.8}
+               str(tmp_path / "d.json"), "--plot", str(tmp_path / "d.png"), "--max-evaluations", "30"])
+    assert rc == 0 and seen == {"robot": "elastic_quadruped", "speeds": (0.5, 1.1), "mu": 0.8,
+                                "settings": DesignSettings(max_evaluations=30)}  # the other budgets: defaults
     out = capsys.readouterr().out
     assert "design: k_alpha" in out and "reference" in out and "spring_torque" in out
     data = json.loads((tmp_path / "d.json").read_text())
@@ -307,13 +308,13 @@ def test_solo8_holds_its_flown_swing_only_with_the_whole_torque_and_half_the_cle
 
 def test_a1s_committed_springs_are_its_design_with_every_margin_met():
     """Issue 31's fallback robot: the planar A1 (robots/a1_planar, hip abduction locked), its swing legs held at
-    the least-torque angle, has a design for 0.45-0.65 m/s with every margin >= 0 at 0.8 τ_max, checked at full
+    the least-torque angle, has a design for 0.3-0.65 m/s with every margin >= 0 at 0.8 τ_max, checked at full
     accuracy; the description's springs are that design's (spring_design.json, written by ``wbc-modes design``)."""
 
     folder = robots.HERE / "a1_planar"
     desc, design = robots.load("a1_planar"), json.loads((folder / "spring_design.json").read_text())
     assert desc.gait["swing_hold"] == "least_torque"
-    assert (design["request"]["v_min"], design["request"]["v_max"]) == (0.45, 0.65)
+    assert (design["request"]["v_min"], design["request"]["v_max"]) == (0.3, 0.65)
     for k in ("k_alpha", "k_r", "r0"):
         assert desc.springs[k] == pytest.approx(design[k], rel=1e-5)
     ev = design["evaluation"]
@@ -324,9 +325,24 @@ def test_a1s_committed_springs_are_its_design_with_every_margin_met():
     assert sw["limit"] == pytest.approx(0.8 * 33.5) and sw["value"] <= sw["limit"]
 
 
-@pytest.mark.slow  # a design search (≈ 8 s, more on a cold cache)
-def test_a1s_design_search_finds_its_committed_springs():
-    res = design_springs("a1_planar", (0.45, 0.65), MU)
-    assert res.evaluation.feasible
+@pytest.mark.slow  # a design search (≈ 16 s, more on a cold cache)
+def test_a1s_design_search_finds_its_committed_springs(tmp_path):
+    """The command recorded in spring_design.json's request (the search budget included) makes it again."""
+    from sim.cli import main
+
+    req = json.loads((robots.HERE / "a1_planar" / "spring_design.json").read_text())["request"]
+    assert main(["design", "--robot", "a1_planar", "--speeds", str(req["v_min"]), str(req["v_max"]), "--grid",
+                 str(req["grid"]), "--max-evaluations", str(req["max_evaluations"]), "--n-final", str(req["n_final"]),
+                 "--json", str(tmp_path / "d.json")]) == 0
+    res = json.loads((tmp_path / "d.json").read_text())
+    assert res["evaluation"]["feasible"] and res["request"] == req
     d = robots.load("a1_planar").springs
-    assert (res.k_alpha, res.k_r, res.r0) == pytest.approx((d["k_alpha"], d["k_r"], d["r0"]), rel=1e-4)
+    assert (res["k_alpha"], res["k_r"], res["r0"]) == pytest.approx((d["k_alpha"], d["k_r"], d["r0"]), rel=1e-4)
+
+
+def test_the_design_command_takes_the_search_budget(capsys):
+    from sim.cli import main
+
+    for flag in ("--grid", "--max-evaluations", "--n-final"):
+        assert main(["design", "--robot", "a1_planar", "--speeds", "0.3", "0.65", flag, "0"]) != 0
+        assert f"argument {flag}: must be an integer >= 1, got '0'" in capsys.readouterr().err

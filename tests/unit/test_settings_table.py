@@ -105,7 +105,7 @@ def test_the_cli_prints_another_robots_settings(capsys):
 
     assert main(["settings", "pronk", "--robot", "a1_planar"]) == 0
     out = capsys.readouterr().out
-    assert "pronk preset 'default' for a1_planar, swing settings at E^d = 31.5 J" in out
+    assert "pronk preset 'default' for a1_planar, swing settings at E^d = 46.5 J" in out
     assert "landing_pitch.weight" in out  # the A1's description adds the landing target to its pronk
     a1 = preset("pronk", robot=RobotModel(load("a1_planar")))
     row = next(line for line in out.splitlines() if line.startswith("contact.force_threshold "))
