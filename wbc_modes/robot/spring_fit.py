@@ -19,7 +19,6 @@ from itertools import product
 from typing import Any, NamedTuple, Protocol
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
@@ -169,6 +168,8 @@ def fit_pair_polynomial(pair: FittablePair, degree: int = 7, n_fit: int = 4000, 
             m *= pw[:, v, Ej[:, v]]
         rows.append(m * coef / scale[j])
     A = np.concatenate(rows, axis=0)
+    import scipy.linalg  # slow to import: only when a polynomial is fitted
+
     c = scipy.linalg.lstsq(A, -tau.T.reshape(-1), lapack_driver="gelsy")[0]  # QR: faster than SVD
     # gradient coefficients in the same basis (plus constant) for fast evaluation
     full = np.vstack([np.zeros((1, 4), dtype=np.int64), E])

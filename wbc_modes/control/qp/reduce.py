@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dgesv
 
 from ...errors import ParameterError
 from .problem import TorqueQPProblem
@@ -128,6 +127,8 @@ class EqualityElimination:
         """``A_w [W | w0] = [A_τ | b]``: LAPACK dgesv in place on a Fortran-ordered copy of ``[A | b]``."""
         self._A_part[...] = problem.A
         self._b_part[...] = problem.b
+        from scipy.linalg.lapack import dgesv  # slow to import: only when a QP is reduced
+
         _, _, sol, info = dgesv(self._K, self._R, overwrite_a=1, overwrite_b=1)
         if info != 0:  # exactly singular A_w (e.g. a rank-deficient contact Jacobian)
             return False

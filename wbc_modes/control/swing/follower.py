@@ -25,7 +25,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import BSpline
 
 from ...errors import ParameterError
 from .leg_dynamics import JointPath, LegDynamics
@@ -68,6 +67,8 @@ class SolvedPath:
         self.degree = degree
         inner = np.linspace(0.0, 1.0, n - degree + 1)
         knots = np.concatenate([[0.0] * degree, inner, [1.0] * degree])
+        from scipy.interpolate import BSpline  # slow to import: only with a planned swing
+
         self._b = BSpline(knots, self.coefficients[:n], degree)
         self._r = BSpline(knots, self.coefficients[n:], degree)
 

@@ -47,8 +47,6 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import BSpline
-from scipy.optimize import minimize
 
 from ...errors import ParameterError
 from .leg_dynamics import LegDynamics
@@ -161,6 +159,8 @@ class PathCosts(NamedTuple):
 
 
 def _basis(knots: Array, k: int, n_c: int, t: Array) -> tuple[Array, Array, Array]:
+    from scipy.interpolate import BSpline  # slow to import: only when a path is planned
+
     spl = BSpline(knots, np.eye(n_c), k, extrapolate=False)
     out = []
     for d in range(3):
@@ -537,6 +537,8 @@ class SwingProblem:
         """
         st = self.starts() if starts is None else starts
         best: tuple[float, str, Array] | None = None
+        from scipy.optimize import minimize  # slow to import: only when a path is solved
+
         tried = []
         # scaled variables: angles in rad, lengths in dm (both O(1)); the objective in units of a start's
         scale = np.where(self._free < self.n_c, 1.0, 0.1)
@@ -582,6 +584,8 @@ class SwingPath:
         self.costs = problem.costs(self.coefficients)
         n = problem.n_c
         k = 5
+        from scipy.interpolate import BSpline
+
         self._beta = BSpline(problem.knots, self.coefficients[:n], k)
         self._r = BSpline(problem.knots, self.coefficients[n:], k)
 
