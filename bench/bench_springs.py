@@ -73,7 +73,7 @@ def first_call_s(robot_name: str) -> dict[str, float]:
     """Import + construction + first call in a fresh interpreter [s]."""
     code = (
         "import time; t0 = time.perf_counter()\n"
-        "import numpy as np, robots\n"
+        "import numpy as np\nfrom wbc_modes.robot import description as robots\n"
         "from wbc_modes.robot.springs import JointSprings\n"
         "t1 = time.perf_counter()\n"
         f"js = JointSprings(robots.load({robot_name!r}))\n"
