@@ -1,4 +1,5 @@
-# Fresh machine: `make demo` (set up + main job) and `make test` (set up + tests).
+# Fresh machine: `make demo` (set up + main job) and `make test` (set up + tests).  The set-up compiles the numba
+# kernels once (sim/warmup.py), so that the first runs load them instead of compiling them in every process.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -10,6 +11,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[sim,test,docs]"
+	env -u PYTHONDONTWRITEBYTECODE $(PY) -m sim.warmup
 	touch $(STAMP)
 
 venv: $(STAMP)
