@@ -37,12 +37,12 @@ def _variant(folder: Path, springs: dict[str, float] | None) -> Path:
     return robots.generate_elastic_quadruped(folder / "mine.toml", folder / "my_robot")
 
 
-def _trot(robot: Path, out: Path, duration: float) -> dict:
+def _trot(robot: Path, out: Path, duration: float, *extra: str) -> dict:
     """A trot at 0.9 m/s (the middle of the designed range) with the swing settings from physics: the
     anchored default preset holds constants measured on the paper robot at 10 / 14 J (on this robot at
     10.2 J it pitched by 18° and ran at 0.15 m/s, 10 s)."""
     assert main(["run", "trot", "--robot", str(robot), "--speed", "0.9", "--duration", str(duration),
-                 "--option", "preset=physics", "--no-record", "--json", str(out), "--no-progress"]) == 0
+                 "--option", "preset=physics", "--no-record", "--json", str(out), "--no-progress", *extra]) == 0
     return json.loads(out.read_text())
 
 
@@ -74,5 +74,20 @@ def test_design_then_trot_a_users_robot_from_the_command_line(tmp_path):
     springs = {k: round(float(d[k]), 4) for k in ("k_alpha", "k_r", "r0")}
     robot = _variant(tmp_path, springs)
     s = _trot(robot, tmp_path / "trot.json", 10.0)
+    _check(s)
+    assert 0.9 <= s["mean_speed"] / s["planned_speed"] <= 1.1
+
+
+@pytest.mark.slow
+def test_the_landing_descent_trots_the_design_of_today_at_its_plans_speed(tmp_path):
+    """The design tool's springs of today for the variant plan a 10.6 ms flight at 0.9 m/s; the sweep's 2 cm
+    clearance then lands the legs short, and the trot runs at 0.86 of the plan (the test above).  With the
+    landing descent (``swing.descent``: the clearance falls to zero over the other pair's planned second half
+    of stance) the legs reach their attack length when the plan lands them: within 10 % of the plan."""
+    robot = _variant(tmp_path, None)
+    assert main(["design", "--robot", str(robot), "--speeds", "0.5", "1.1", "--json", str(tmp_path / "d.json")]) == 0
+    d = json.loads((tmp_path / "d.json").read_text())
+    robot = _variant(tmp_path, {k: round(float(d[k]), 4) for k in ("k_alpha", "k_r", "r0")})
+    s = _trot(robot, tmp_path / "trot.json", 10.0, "--set", "controller.swing.descent=true")
     _check(s)
     assert 0.9 <= s["mean_speed"] / s["planned_speed"] <= 1.1

@@ -26,7 +26,8 @@ NAME = st.from_regex(r"[a-z][a-z0-9_]{0,8}", fullmatch=True)
 JSON_SCALAR = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
                         st.floats(allow_nan=False, allow_infinity=False, width=32), NAME)
 SETTINGS_CLASSES = (ContactSettings, EnergySchedule, ModeGains, SwingSettings, QPSettings, PathSettings,
-                    R.RoughnessMarginSettings, R.RoughLiftSettings, R.ScuffSettings, R.LateSearchSettings)
+                    R.RoughnessMarginSettings, R.RoughLiftSettings, R.ScuffSettings, R.LateSearchSettings,
+                    R.DescentSettings)
 NUMERIC = [(cls, f.name) for cls in SETTINGS_CLASSES for f in fields(cls)
            if isinstance(getattr(cls(), f.name), (int, float)) and not isinstance(getattr(cls(), f.name), bool)]
 TROT = presets.trot()
@@ -178,4 +179,4 @@ def test_the_committed_ablation_spec_removes_each_reflex_by_name():
     spec = load_spec(Path(__file__).resolve().parents[2] / "docs" / "ablation_reflexes.toml")
     removed = {next(iter(run_options(r["flat"])["controller"]["swing"])) for r in expand(spec)
                if False in run_options(r["flat"])["controller"]["swing"].values()}
-    assert removed == set(R.known_reflexes())
+    assert removed == {s.name for s in R.DEFAULT_REFLEXES}  # every reflex the presets hold (not the opt-in ones)

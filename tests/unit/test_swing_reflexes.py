@@ -12,6 +12,8 @@ from wbc_modes.control.presets import preset, trot_anchored
 from wbc_modes.control.settings import with_overrides
 from wbc_modes.control.swing.reflexes import (
     DEFAULT_REFLEXES,
+    Descent,
+    DescentSettings,
     LateSearch,
     LateSearchSettings,
     ReflexContext,
@@ -177,10 +179,62 @@ def test_the_search_rate_follows_the_plan_and_the_pd():
     lambda: ScuffSettings(factor=-1.0), lambda: ScuffSettings(hold=1), lambda: ScuffSettings(blocked_ratio=math.nan),
     lambda: RoughnessMarginSettings(factor=-0.1), lambda: RoughLiftSettings(radii=math.inf),
     lambda: LateSearchSettings(length_margin=0.0), lambda: LateSearchSettings(rate=-1.0),
-    lambda: LateSearchSettings(rate=True)])
+    lambda: LateSearchSettings(rate=True), lambda: DescentSettings(fraction=0.0),
+    lambda: DescentSettings(fraction=1.5), lambda: DescentSettings(fraction=math.nan)])
 def test_bad_reflex_settings_are_refused(bad):
     with pytest.raises(WbcModesError):
         bad()
+
+
+def test_the_descent_lowers_the_clearance_over_the_stances_planned_last_part():
+    """c(t) = c min(1, max(t_st − t, 0) / (fraction t_st)): nothing before the descent, then linear to zero at the
+    planned take-off and after it; nothing while the landing group flies, without ground-following lengths or
+    without a planned stance time."""
+    d = Descent(DescentSettings(fraction=0.5))
+    d.configure(CTX)  # c = 2 cm
+    t_st = 0.1  # [s]
+
+    def margin(age: float, flying: bool = False, t_stance: float = t_st, ctx: ReflexContext = CTX) -> float:
+        d.configure(ctx)
+        adj = adjustment()
+        adj.margin = 0.003  # e.g. a roughness margin before it: the descent subtracts from it
+        f = np.zeros((4, 2))
+        d(ReflexInputs(0.0, f, 5.0, 1, 0.0, flying, (1, 2), FRONT, age, t_stance), adj)
+        return adj.margin
+
+    assert margin(0.0) == 0.003 and margin(0.05) == 0.003  # the stance's first half: c
+    assert margin(0.075) == pytest.approx(0.003 - 0.02 * 0.5, abs=1e-15)  # half-way down
+    assert margin(0.1) == pytest.approx(0.003 - 0.02, abs=1e-15)  # the planned take-off: clearance 0 (+ roughness)
+    assert margin(0.13) == pytest.approx(0.003 - 0.02, abs=1e-15)  # a stance outlasting its plan stays at 0
+    assert margin(0.09, flying=True) == 0.003  # the landing group's own flight: the attack schedule, not this
+    assert margin(0.09, t_stance=math.inf) == 0.003
+    assert margin(0.09, ctx=CTX._replace(clearance=None)) == 0.003  # fixed lengths: nothing to lower
+    assert Descent().settings == DescentSettings(fraction=0.5) and "descent" not in [r.name for r in DEFAULT_REFLEXES]
+
+
+def test_the_descent_is_added_by_name_and_reaches_the_reflexes_inputs(monkeypatch):
+    """Added by an override like any reflex; in a run the swing stage hands it the time since the stance group's
+    touch-down (``inf`` in flight) and the plan's stance time."""
+    from sim.scenarios import ScenarioConfig, make_scenario
+
+    sc = make_scenario(ScenarioConfig("trot", energy=10.0, duration=0.35,
+                                      options={"qp_save_dir": None, "controller": {"swing.descent": True}}))
+    assert sc.ctrl.swing.reflex_names[-1] == "descent"
+    seen = []
+    orig = Descent.__call__
+
+    def spy(self, inp, adj):
+        seen.append((sc.ctrl.phase.in_stance, inp.stance_age, inp.stance_time))
+        return orig(self, inp, adj)
+
+    monkeypatch.setattr(Descent, "__call__", spy)
+    while sc.step():
+        pass
+    t_st = float(sc.ctrl.plan.t_stance)
+    assert len(seen) == 350 and all(ts == t_st for _, _, ts in seen)
+    in_stance = [a for st, a, _ in seen if st]
+    assert in_stance and all(0.0 <= a < 2 * t_st for a in in_stance)
+    assert all(math.isinf(a) for st, a, _ in seen if not st) and any(not st for st, _, _ in seen)
 
 
 def test_reflexes_are_added_removed_and_changed_by_name():

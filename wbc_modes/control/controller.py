@@ -408,7 +408,9 @@ class WholeBodyController:
         ev, group, stance = ph.event, ph.group, ph.stance
         clock.lap("phase")
         q_des, tau_swing, _ = self.swing(tick, SwingInputs(stance, not stance or self.phase.single_support,
-                                                           self.phase.scheduled_idx, self.p_atk, self.z_td))
+                                                           self.phase.scheduled_idx, self.p_atk, self.z_td,
+                                                           tick.t - self.phase.phase_start if stance else math.inf,
+                                                           float(self.plan.t_stance)))
         clock.lap("swing")
         if stance:
             dyn_g = ph.terms or self.stance.terms(tick, group)

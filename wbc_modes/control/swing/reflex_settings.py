@@ -19,6 +19,7 @@ from .settings import LENGTH_MARGIN
 
 __all__ = [
     "DEFAULT_REFLEXES",
+    "DescentSettings",
     "LateSearchSettings",
     "ReflexSettings",
     "RoughLiftSettings",
@@ -111,14 +112,34 @@ class LateSearchSettings:
             raise ParameterError(f"LateSearchSettings.rate must be > 0 [m/s] (inf: at once) or None, got {r!r}")
 
 
-ReflexSettings = RoughnessMarginSettings | RoughLiftSettings | ScuffSettings | LateSearchSettings
+@dataclass(frozen=True)
+class DescentSettings:
+    """The landing descent (not in the presets; added by name): in the other pair's stance the sweeping feet's
+    ground clearance c falls linearly to zero over the last ``fraction`` of that stance's planned time, so that
+    eq. (19)'s ground-following lengths reach the attack length at the planned take-off, not c short of it.
+
+    Attributes:
+        fraction: The part of the planned stance time t_st the descent takes (0 < fraction <= 1); ½: the
+            stance's second half, where the hips rise back to the take-off height.
+    """
+
+    name: ClassVar[str] = "descent"
+    fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        f = self.fraction
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 < f <= 1.0:
+            raise ParameterError(f"DescentSettings.fraction must lie in (0, 1], got {f!r}")
+
+
+ReflexSettings = RoughnessMarginSettings | RoughLiftSettings | ScuffSettings | LateSearchSettings | DescentSettings
 
 #: The reflexes of the physics presets, in the order they act (the roughness margin before the lift that reads it).
 DEFAULT_REFLEXES: tuple[ReflexSettings, ...] = (RoughnessMarginSettings(), RoughLiftSettings(), ScuffSettings(),
                                                 LateSearchSettings())
 
 _BY_NAME: dict[str, type] = {cls.name: cls for cls in (RoughnessMarginSettings, RoughLiftSettings, ScuffSettings,
-                                                       LateSearchSettings)}
+                                                       LateSearchSettings, DescentSettings)}
 
 
 def known_reflexes() -> tuple[str, ...]:

@@ -12,7 +12,9 @@ one :class:`SwingAdjustment` (in the order the stage holds them), which eq. (19)
 * :class:`ScuffReflex` — a swing foot that touches the ground lifts by a multiple of c while it stays loaded, and
   a blocked one keeps its angle while it lifts;
 * :class:`LateSearch` — an end of the landing group whose feet find no ground while another scheduled foot does
-  reaches for lower ground.
+  reaches for lower ground;
+* :class:`Descent` (not in the presets) — in the other pair's stance the sweeping feet's clearance falls to zero
+  over the stance's planned last part, so the landing legs reach their attack length when the plan lands them.
 
 Settings come from physics: the reflexes are configured at every energy from a :class:`ReflexContext` (the
 swing's clearance c, the plan's attack length, the swing PD's natural frequency, the leg's reach and the foot's
@@ -31,6 +33,7 @@ from numpy.typing import NDArray
 from ...errors import ParameterError
 from .reflex_settings import (
     DEFAULT_REFLEXES,
+    DescentSettings,
     LateSearchSettings,
     ReflexSettings,
     RoughLiftSettings,
@@ -44,6 +47,8 @@ from .sensing import late_ends
 
 __all__ = [
     "DEFAULT_REFLEXES",
+    "Descent",
+    "DescentSettings",
     "LateSearch",
     "LateSearchSettings",
     "ReflexContext",
@@ -98,6 +103,8 @@ class ReflexInputs(NamedTuple):
         flying: The scheduled group (or some of it) is landing: flight, or the late legs of a single support.
         scheduled: Indices of the legs scheduled to touch down.
         is_front: Per leg, whether it is a front leg (4,).
+        stance_age: Time since the stance group touched down [s] (``inf`` while flying).
+        stance_time: The plan's stance time t_st [s] (eq. 15).
     """
 
     t: float
@@ -108,6 +115,8 @@ class ReflexInputs(NamedTuple):
     flying: bool
     scheduled: tuple[int, ...]
     is_front: Sequence[bool]
+    stance_age: float = math.inf
+    stance_time: float = math.inf
 
 
 class SwingAdjustment:
@@ -312,8 +321,40 @@ class LateSearch:
 
 
 #: The reflex each settings class configures.
+# ---------------------------------------------------------------------------------------------- descent
+class Descent(_Stateless):
+    """The landing descent (:class:`DescentSettings`): over the last ``fraction`` · t_st of the other pair's
+    planned stance the sweeping feet's clearance falls linearly from c to zero,
+
+        c(t) = c · min(1, max(t_st − t, 0) / (fraction · t_st)),     t the time since that pair's touch-down,
+
+    so that eq. (19)'s ground-following lengths, ``(z_hip − ρ − c(t)) / cos α``, reach the attack length at the
+    planned take-off (the hips are back at the take-off height, which is the touch-down's), and the landing legs
+    need not extend by c within the flight.  A plan whose flight is short (near E*) lands the legs c short
+    otherwise: the trunk falls that much further, lands faster than planned and carries a vertical bounce the
+    plan has no energy for.  With ground-following lengths only; the roughness margin still adds to c(t)."""
+
+    name = DescentSettings.name
+
+    def __init__(self, settings: DescentSettings | None = None) -> None:
+        self.settings = settings if settings is not None else DescentSettings()
+        self._c: float | None = None
+
+    def configure(self, ctx: ReflexContext) -> None:
+        self._c = ctx.clearance
+
+    def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
+        c = self._c
+        if c is None or inp.flying or not math.isfinite(inp.stance_time):
+            return
+        span = self.settings.fraction * inp.stance_time  # [s]
+        left = inp.stance_time - inp.stance_age  # [s] to the planned take-off
+        if left < span:
+            adj.margin -= c * (1.0 - max(left, 0.0) / span)  # [m]
+
+
 _REFLEX_OF: dict[type, type] = {RoughnessMarginSettings: RoughnessMargin, RoughLiftSettings: RoughLift,
-                                ScuffSettings: ScuffReflex, LateSearchSettings: LateSearch}
+                                ScuffSettings: ScuffReflex, LateSearchSettings: LateSearch, DescentSettings: Descent}
 
 
 def build_reflex(settings: ReflexSettings) -> SwingReflex:

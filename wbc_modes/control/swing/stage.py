@@ -49,6 +49,8 @@ class SwingInputs(NamedTuple):
         scheduled: Indices of the legs scheduled to touch down.
         p_atk: The plan's attack configuration [α_h, r_h, α_f, r_f] (eq. 15).
         z_touchdown: The trunk's planned touch-down height over the feet [m] (eq. 15, plus ρ).
+        stance_age: Time since the stance group touched down [s] (``inf`` in flight).
+        stance_time: The plan's stance time t_st [s] (eq. 15).
     """
 
     stance: tuple[str, ...]
@@ -56,6 +58,8 @@ class SwingInputs(NamedTuple):
     scheduled: tuple[int, ...]
     p_atk: Array
     z_touchdown: float
+    stance_age: float = math.inf
+    stance_time: float = math.inf
 
 
 class SwingResult(NamedTuple):
@@ -248,7 +252,7 @@ class SwingStage:
         adj.clear(p_fly)
         if self._reflexes:
             rin = ReflexInputs(tick.t, tick.forces, self.threshold, self.direction, gr.roughness, flying,
-                               inp.scheduled, self._front_l)
+                               inp.scheduled, self._front_l, inp.stance_age, inp.stance_time)
             for r in self._reflexes.values():
                 r(rin, adj)
         hips = None
