@@ -179,37 +179,40 @@ def test_the_search_rate_follows_the_plan_and_the_pd():
     lambda: ScuffSettings(factor=-1.0), lambda: ScuffSettings(hold=1), lambda: ScuffSettings(blocked_ratio=math.nan),
     lambda: RoughnessMarginSettings(factor=-0.1), lambda: RoughLiftSettings(radii=math.inf),
     lambda: LateSearchSettings(length_margin=0.0), lambda: LateSearchSettings(rate=-1.0),
-    lambda: LateSearchSettings(rate=True), lambda: DescentSettings(fraction=0.0),
-    lambda: DescentSettings(fraction=1.5), lambda: DescentSettings(fraction=math.nan)])
+    lambda: LateSearchSettings(rate=True), lambda: DescentSettings(settling=0.0),
+    lambda: DescentSettings(settling=-1.0), lambda: DescentSettings(settling=math.nan)])
 def test_bad_reflex_settings_are_refused(bad):
     with pytest.raises(WbcModesError):
         bad()
 
 
-def test_the_descent_lowers_the_clearance_over_the_stances_planned_last_part():
-    """c(t) = c min(1, max(t_st − t, 0) / (fraction t_st)): nothing before the descent, then linear to zero at the
-    planned take-off and after it; nothing while the landing group flies, without ground-following lengths or
-    without a planned stance time."""
-    d = Descent(DescentSettings(fraction=0.5))
-    d.configure(CTX)  # c = 2 cm
+def test_the_descent_lowers_the_clearance_over_what_the_flight_leaves_of_the_pds_settling():
+    """c(t) = c min(1, max(t_st − t, 0) / T), T = min(max(n / (ζ ω_n) − t_fl, 0), t_st): nothing before the
+    descent, then linear to zero at the planned take-off and after it; no descent where the flight covers the
+    PD's settling, nothing while the landing group flies or without ground-following lengths."""
+    d = Descent(DescentSettings(settling=3.0))
+    ctx = CTX._replace(decay=20.0)  # ζ ω_n = 20 / s: the PD settles (n = 3) in 0.15 s
     t_st = 0.1  # [s]
 
-    def margin(age: float, flying: bool = False, t_stance: float = t_st, ctx: ReflexContext = CTX) -> float:
-        d.configure(ctx)
+    def margin(age: float, t_fl: float = 0.1, flying: bool = False, c: ReflexContext = ctx) -> float:
+        d.configure(c)
         adj = adjustment()
         adj.margin = 0.003  # e.g. a roughness margin before it: the descent subtracts from it
-        f = np.zeros((4, 2))
-        d(ReflexInputs(0.0, f, 5.0, 1, 0.0, flying, (1, 2), FRONT, age, t_stance), adj)
+        d(ReflexInputs(0.0, np.zeros((4, 2)), 5.0, 1, 0.0, flying, (1, 2), FRONT, age, t_st, t_fl), adj)
         return adj.margin
 
-    assert margin(0.0) == 0.003 and margin(0.05) == 0.003  # the stance's first half: c
+    d.configure(ctx)
+    assert d.span(t_st, 0.1) == pytest.approx(0.05) and d.span(t_st, 0.0) == t_st and d.span(t_st, 0.2) == 0.0
+    assert margin(0.0) == 0.003 and margin(0.05) == 0.003  # before the last 50 ms: c
     assert margin(0.075) == pytest.approx(0.003 - 0.02 * 0.5, abs=1e-15)  # half-way down
     assert margin(0.1) == pytest.approx(0.003 - 0.02, abs=1e-15)  # the planned take-off: clearance 0 (+ roughness)
     assert margin(0.13) == pytest.approx(0.003 - 0.02, abs=1e-15)  # a stance outlasting its plan stays at 0
+    assert margin(0.05, t_fl=0.0) == pytest.approx(0.003 - 0.02 * 0.5, abs=1e-15)  # no flight: the whole stance
+    assert margin(0.099, t_fl=0.2) == 0.003  # the flight covers the PD's settling: no descent
     assert margin(0.09, flying=True) == 0.003  # the landing group's own flight: the attack schedule, not this
-    assert margin(0.09, t_stance=math.inf) == 0.003
-    assert margin(0.09, ctx=CTX._replace(clearance=None)) == 0.003  # fixed lengths: nothing to lower
-    assert Descent().settings == DescentSettings(fraction=0.5) and "descent" not in [r.name for r in DEFAULT_REFLEXES]
+    assert margin(0.09, c=ctx._replace(clearance=None)) == 0.003  # fixed lengths: nothing to lower
+    assert margin(0.09, c=ctx._replace(decay=0.0)) == pytest.approx(0.003 - 0.02 * 0.9, abs=1e-15)  # undamped: all t_st
+    assert Descent().settings == DescentSettings(settling=3.0) and "descent" not in [r.name for r in DEFAULT_REFLEXES]
 
 
 def test_the_descent_is_added_by_name_and_reaches_the_reflexes_inputs(monkeypatch):

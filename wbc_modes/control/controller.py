@@ -410,7 +410,7 @@ class WholeBodyController:
         q_des, tau_swing, _ = self.swing(tick, SwingInputs(stance, not stance or self.phase.single_support,
                                                            self.phase.scheduled_idx, self.p_atk, self.z_td,
                                                            tick.t - self.phase.phase_start if stance else math.inf,
-                                                           float(self.plan.t_stance)))
+                                                           float(self.plan.t_stance), float(self.plan.t_flight)))
         clock.lap("swing")
         if stance:
             dyn_g = ph.terms or self.stance.terms(tick, group)

@@ -115,21 +115,20 @@ class LateSearchSettings:
 @dataclass(frozen=True)
 class DescentSettings:
     """The landing descent (not in the presets; added by name): in the other pair's stance the sweeping feet's
-    ground clearance c falls linearly to zero over the last ``fraction`` of that stance's planned time, so that
-    eq. (19)'s ground-following lengths reach the attack length at the planned take-off, not c short of it.
+    ground clearance c falls linearly to zero over the part of the swing PD's settling the planned flight does not
+    cover, so that eq. (19)'s ground-following lengths reach the attack length when the plan lands the legs, not
+    c short of it (:class:`~wbc_modes.control.swing.reflexes.Descent`).
 
     Attributes:
-        fraction: The part of the planned stance time t_st the descent takes (0 < fraction <= 1); ½: the
-            stance's second half, where the hips rise back to the take-off height.
+        settling: The PD's settling time in its envelope's time constants 1 / (ζ ω_n): 3, within e^(−3) = 5 % of
+            a step.
     """
 
     name: ClassVar[str] = "descent"
-    fraction: float = 0.5
+    settling: float = 3.0
 
     def __post_init__(self) -> None:
-        f = self.fraction
-        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 < f <= 1.0:
-            raise ParameterError(f"DescentSettings.fraction must lie in (0, 1], got {f!r}")
+        _positive(self, "settling")
 
 
 ReflexSettings = RoughnessMarginSettings | RoughLiftSettings | ScuffSettings | LateSearchSettings | DescentSettings

@@ -14,7 +14,8 @@ one :class:`SwingAdjustment` (in the order the stage holds them), which eq. (19)
 * :class:`LateSearch` — an end of the landing group whose feet find no ground while another scheduled foot does
   reaches for lower ground;
 * :class:`Descent` (not in the presets) — in the other pair's stance the sweeping feet's clearance falls to zero
-  over the stance's planned last part, so the landing legs reach their attack length when the plan lands them.
+  over the part of the swing PD's settling the planned flight does not cover, so the landing legs reach their
+  attack length when the plan lands them.
 
 Settings come from physics: the reflexes are configured at every energy from a :class:`ReflexContext` (the
 swing's clearance c, the plan's attack length, the swing PD's natural frequency, the leg's reach and the foot's
@@ -81,6 +82,7 @@ class ReflexContext(NamedTuple):
         reach: The leg's reach l1 + l2 [m].
         reach_min: The leg's shortest length |l1 − l2| [m].
         foot_radius: ρ [m].
+        decay: The rate of the swing PD's envelope on the leg, ζ ω_n = K_v / (2 I_leg) [1/s].
     """
 
     clearance: float | None
@@ -89,6 +91,7 @@ class ReflexContext(NamedTuple):
     reach: float
     reach_min: float
     foot_radius: float
+    decay: float = math.inf
 
 
 class ReflexInputs(NamedTuple):
@@ -105,6 +108,7 @@ class ReflexInputs(NamedTuple):
         is_front: Per leg, whether it is a front leg (4,).
         stance_age: Time since the stance group touched down [s] (``inf`` while flying).
         stance_time: The plan's stance time t_st [s] (eq. 15).
+        flight_time: The plan's flight time t_fl [s] (eq. 15).
     """
 
     t: float
@@ -117,6 +121,7 @@ class ReflexInputs(NamedTuple):
     is_front: Sequence[bool]
     stance_age: float = math.inf
     stance_time: float = math.inf
+    flight_time: float = 0.0
 
 
 class SwingAdjustment:
@@ -323,31 +328,39 @@ class LateSearch:
 #: The reflex each settings class configures.
 # ---------------------------------------------------------------------------------------------- descent
 class Descent(_Stateless):
-    """The landing descent (:class:`DescentSettings`): over the last ``fraction`` · t_st of the other pair's
-    planned stance the sweeping feet's clearance falls linearly from c to zero,
+    """The landing descent (:class:`DescentSettings`): the sweeping feet's clearance falls linearly from c to
+    zero over the last span T of the other pair's planned stance,
 
-        c(t) = c · min(1, max(t_st − t, 0) / (fraction · t_st)),     t the time since that pair's touch-down,
+        c(t) = c · min(1, max(t_st − t, 0) / T),     T = min(max(n / (ζ ω_n) − t_fl, 0), t_st),
 
-    so that eq. (19)'s ground-following lengths, ``(z_hip − ρ − c(t)) / cos α``, reach the attack length at the
-    planned take-off (the hips are back at the take-off height, which is the touch-down's), and the landing legs
-    need not extend by c within the flight.  A plan whose flight is short (near E*) lands the legs c short
-    otherwise: the trunk falls that much further, lands faster than planned and carries a vertical bounce the
-    plan has no energy for.  With ground-following lengths only; the roughness margin still adds to c(t)."""
+    t the time since that pair's touch-down.  Eq. (19)'s ground-following lengths, ``(z_hip − ρ − c(t)) / cos α``,
+    then reach the attack length at the planned take-off (the hips are back at the take-off height, which is the
+    touch-down's).  The swing PD closes a step to within e^(−n) of it in n / (ζ ω_n) (its envelope); the plan's
+    flight gives it t_fl of that after the take-off, and T is the rest.  A flight that long needs no descent
+    (T = 0); a short one (near E*) lands the legs c short otherwise: the trunk falls that much further, lands
+    faster than planned and carries a vertical bounce the plan has no energy for.  With ground-following lengths
+    only; the roughness margin still adds to c(t)."""
 
     name = DescentSettings.name
 
     def __init__(self, settings: DescentSettings | None = None) -> None:
         self.settings = settings if settings is not None else DescentSettings()
         self._c: float | None = None
+        self._settle = math.inf  # [s]
 
     def configure(self, ctx: ReflexContext) -> None:
         self._c = ctx.clearance
+        self._settle = self.settings.settling / ctx.decay if ctx.decay > 0 else math.inf  # [s] n / (ζ ω_n)
+
+    def span(self, stance_time: float, flight_time: float) -> float:
+        """T [s]: the part of the PD's settling the planned flight does not cover, at most the stance."""
+        return min(max(self._settle - flight_time, 0.0), stance_time)
 
     def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
         c = self._c
         if c is None or inp.flying or not math.isfinite(inp.stance_time):
             return
-        span = self.settings.fraction * inp.stance_time  # [s]
+        span = self.span(inp.stance_time, inp.flight_time)  # [s]
         left = inp.stance_time - inp.stance_age  # [s] to the planned take-off
         if left < span:
             adj.margin -= c * (1.0 - max(left, 0.0) / span)  # [m]

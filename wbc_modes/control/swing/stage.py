@@ -51,6 +51,7 @@ class SwingInputs(NamedTuple):
         z_touchdown: The trunk's planned touch-down height over the feet [m] (eq. 15, plus ρ).
         stance_age: Time since the stance group touched down [s] (``inf`` in flight).
         stance_time: The plan's stance time t_st [s] (eq. 15).
+        flight_time: The plan's flight time t_fl [s] (eq. 15).
     """
 
     stance: tuple[str, ...]
@@ -60,6 +61,7 @@ class SwingInputs(NamedTuple):
     z_touchdown: float
     stance_age: float = math.inf
     stance_time: float = math.inf
+    flight_time: float = 0.0
 
 
 class SwingResult(NamedTuple):
@@ -166,7 +168,8 @@ class SwingStage:
         fl = self.flight
         fl.apply(settings)
         self._ctx = ReflexContext(settings.clearance, float(r_atk), math.sqrt(settings.kp / self.leg_inertia),
-                                  fl.l1 + fl.l2, abs(fl.l1 - fl.l2), self.foot_radius)
+                                  fl.l1 + fl.l2, abs(fl.l1 - fl.l2), self.foot_radius,
+                                  settings.kv / (2.0 * self.leg_inertia))
         for r in self._reflexes.values():
             r.configure(self._ctx)
         if path is not False:
@@ -252,7 +255,7 @@ class SwingStage:
         adj.clear(p_fly)
         if self._reflexes:
             rin = ReflexInputs(tick.t, tick.forces, self.threshold, self.direction, gr.roughness, flying,
-                               inp.scheduled, self._front_l, inp.stance_age, inp.stance_time)
+                               inp.scheduled, self._front_l, inp.stance_age, inp.stance_time, inp.flight_time)
             for r in self._reflexes.values():
                 r(rin, adj)
         hips = None
