@@ -209,6 +209,7 @@ def test_the_descent_lowers_the_clearance_over_what_the_flight_leaves_of_the_pds
     assert margin(0.13) == pytest.approx(0.003 - 0.02, abs=1e-15)  # a stance outlasting its plan stays at 0
     assert margin(0.05, t_fl=0.0) == pytest.approx(0.003 - 0.02 * 0.5, abs=1e-15)  # no flight: the whole stance
     assert margin(0.099, t_fl=0.2) == 0.003  # the flight covers the PD's settling: no descent
+    assert margin(0.13, t_fl=0.2) == 0.003  # ... also in a stance that outlasts its plan (T = 0: no division)
     assert margin(0.09, flying=True) == 0.003  # the landing group's own flight: the attack schedule, not this
     assert margin(0.09, c=ctx._replace(clearance=None)) == 0.003  # fixed lengths: nothing to lower
     assert margin(0.09, c=ctx._replace(decay=0.0)) == pytest.approx(0.003 - 0.02 * 0.9, abs=1e-15)  # undamped: all t_st

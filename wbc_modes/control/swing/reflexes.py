@@ -362,7 +362,7 @@ class Descent(_Stateless):
             return
         span = self.span(inp.stance_time, inp.flight_time)  # [s]
         left = inp.stance_time - inp.stance_age  # [s] to the planned take-off
-        if left < span:
+        if span > 0.0 and left < span:  # (no descent, also in a stance outlasting its plan, where T = 0)
             adj.margin -= c * (1.0 - max(left, 0.0) / span)  # [m]
 
 
