@@ -4,13 +4,12 @@
 Every kernel is compiled with ``cache=True``: the machine code is written next to its module (``__pycache__``)
 and later processes load it.  Without this step the first processes after an install compile them instead —
 the first ``make demo``, or ``make test``, whose workers and commands each compile the kernels they reach until
-one of them has written the cache (on 2 cores, the suite of a clean checkout took 2 min 25 s with its kernels
-uncompiled against 1 min 40 s compiled).  It runs what reaches every kernel: the shooting of a short stretch of
-the swing manifold (into a temporary directory), a short trot and pronk of the paper's robot in the simulator
-(the tick's kernels, the plant's springs; their plans go into the user's cache, as a first run's would), and
-the reduced model's hybrid simulator.
+one of them has written the cache (the times: docs/guides/performance.md).  It runs what reaches every kernel:
+the shooting of a short stretch of the swing manifold (into a temporary directory), a short trot and pronk of the
+paper's robot in the simulator (the tick's kernels, the plant's springs; their plans go into the user's cache, as a
+first run's would), and the reduced model's hybrid simulator.
 
-Usage: ``python -m sim.warmup`` (≈ 25 s on 2 cores the first time, ≈ 3 s once compiled).
+Usage: ``python -m sim.warmup``.
 """
 
 from __future__ import annotations
