@@ -147,7 +147,9 @@ class DesignChecker:
                 cons.append(_c("gait_range", math.inf, 0.0, "N", True, 1.0,
                                f"no swing mode computed: {' '.join(str(exc).split())[:120]}"))
                 return done()
-            planner = GaitPlanner(model, man, mu=self.mu, rtol=1e-11 if full else 1e-8)
+            # the search plans on the grid of its own manifold's integration; the final check at the planner's own
+            grid = {} if full else {"steps_per_radian": S.search_manifold.steps_per_radian}
+            planner = GaitPlanner(model, man, mu=self.mu, **grid)
             table, marg = self._table(planner, full)
             if (not table or table[-1][1].speed >= 1.05 * self.v_max or not man.continuation["complete"]
                     or d_e >= cap):

@@ -16,9 +16,12 @@ the feet midpoint (``x_TD < 0``) and takes off in front of it (``x_TO = -x_TD > 
 ``s_x = sign(x_TD)`` is thus ``-direction`` for this mode; :attr:`GaitPlan.s_x` reports it.  The public
 ``direction`` argument always means the direction of travel (+1: towards +x).
 
-Planning is exact: it re-integrates the Newton-refined orbit of :meth:`Eigenmanifold.orbit` and locates
-the boundary of the feasible set by root finding.  Polynomial approximations x_TD(E), z_TD(E) (Fig. 6)
-are fitted on the manifold's stored orbits; ``speed(E)`` (Fig. 7) and its inverse are exact.
+Planning is exact: it re-integrates the Newton-refined orbit of :meth:`Eigenmanifold.orbit` over one period with
+the shooting's compiled fixed-step DOP853 (:func:`~wbc_modes.modes.shooting.integrate`), brackets the boundary of
+the feasible set on its steps and locates it by root finding on a single step from the bracket's start (the step
+of an 8th-order scheme is as accurate inside as at its end, so the root is as exact as the grid).  Polynomial
+approximations x_TD(E), z_TD(E) (Fig. 6) are fitted on the manifold's stored orbits; ``speed(E)`` (Fig. 7) and
+its inverse are exact.
 
 Feasible gaits need the turning points of the orbit to be *infeasible* (otherwise the feasible arc is
 the whole orbit and "where feasibility begins" is the turning point itself: zero vertical speed, no
@@ -53,7 +56,7 @@ __all__ = ["GaitPlan", "GaitPlanner", "TouchdownFit", "grf_margin"]
 
 Array = NDArray[np.float64]
 
-_PLAN_FORMAT = 2  # bump when GaitPlan or the planning changes (2: the compiled right-hand side of its integration)
+_PLAN_FORMAT = 3  # bump when GaitPlan or the planning changes (3: the compiled fixed-step re-integration)
 
 
 class GaitPlanner:
@@ -65,7 +68,11 @@ class GaitPlanner:
         mu: Friction coefficient between feet and ground (> 0, finite); the paper uses 1.0 for the reduced
             model and 0.8 as a safety margin on the full robot.
         fit_degree: Degree of the polynomial approximations x_TD(E), z_TD(E) (Fig. 6).
-        rtol: Relative tolerance of the orbit re-integration.
+        steps_per_radian: Fixed DOP853 steps of the orbit's re-integration per radian of the model's fastest
+            linear mode (> 0; :func:`~wbc_modes.modes.shooting.steps_for`).  The steps are also the grid that
+            brackets the feasible set's boundary, so this sets the shortest feasible or infeasible arc that is
+            seen (1/steps_per_radian of the fastest mode's radian); the integration error is at the orbit's own
+            (Newton) accuracy from 8 steps per radian on.
         cache: Keep plans on disk next to the manifold cache (:func:`~wbc_modes.modes.manifold.default_cache_dir`,
             ``plans/``), keyed by the model, manifold, μ, tolerance, energy and direction.
 
@@ -80,14 +87,13 @@ class GaitPlanner:
         mu: float = 1.0,
         *,
         fit_degree: int = 5,
-        rtol: float = 1e-11,
+        steps_per_radian: float = 32.0,
         cache: bool = True,
     ) -> None:
         mu_f = positive(mu, "mu")
         if int(fit_degree) != fit_degree or not 1 <= int(fit_degree) <= 12:
             raise ParameterError(f"fit_degree must be an integer in [1, 12], got {fit_degree!r}")
-        if not (0.0 < float(rtol) < 1e-3):
-            raise ParameterError(f"rtol must be in (0, 1e-3), got {rtol!r}")
+        spr = positive(steps_per_radian, "steps_per_radian")
         mode = getattr(manifold, "mode", "swing")
         if mode != "swing":
             raise ParameterError(f"GaitPlanner needs the swing eigenmanifold, got mode {mode!r}")
@@ -95,7 +101,7 @@ class GaitPlanner:
         self.manifold = manifold
         self.mu = mu_f
         self.fit_degree = int(fit_degree)
-        self.rtol = float(rtol)
+        self.steps_per_radian = spr
         self.cache = bool(cache)
         self._plans: dict[tuple[float, int], GaitPlan] = {}
         self._fits: dict[int, TouchdownFit] = {}
@@ -142,20 +148,34 @@ class GaitPlanner:
         return int(direction)
 
     # ------------------------------------------------------------------ orbit geometry
-    def _integrate(self, orbit: Orbit):  # type: ignore[no-untyped-def]
-        """Dense re-integration of one full period from the turning point (double support, eq. 7)."""
-        from scipy.integrate import solve_ivp  # slow to import: only when a plan is computed
+    def _period(self, orbit: Orbit) -> tuple[Array, Array]:
+        """One period of the orbit from its turning point (double support, eq. 7, u_p = 0) on the fixed-step grid
+        of :attr:`steps_per_radian`: times (n + 1,) [s] and states (n + 1, 6)."""
+        from .modes.shooting import integrate, steps_for
 
-        from .modes._shooting_kernel import double_support_rhs  # compiled eq. (7), u_p = 0
+        T = float(orbit.period)
+        n = steps_for(self.model, T, self.steps_per_radian)
+        y0 = np.asarray(orbit.states[0], dtype=float)
+        _, _, Ys, Vs = integrate(self.model, y0[None, :3, None], y0[None, 3:, None], np.array([T]), n, record=True)
+        assert Ys is not None and Vs is not None
+        return T / n * np.arange(n + 1), np.concatenate([Ys[:, 0], Vs[:, 0]], axis=1)
 
-        sol = solve_ivp(
-            double_support_rhs(self.model), (0.0, float(orbit.period)), np.asarray(orbit.states[0], dtype=float),
-            method="DOP853",
-            rtol=self.rtol, atol=self.rtol * 1e-2, dense_output=True,
-        )
-        if not sol.success:  # pragma: no cover - DOP853 on a smooth system
-            raise PlanningError(f"re-integration of the {orbit.energy:.6g} J orbit failed: {sol.message}")
-        return sol.sol
+    def _step(self, y: Array, tau: float) -> Array:
+        """The state ``tau`` [s] after ``y`` (6,): one DOP853 step of the grid's scheme (tau ≤ one grid step)."""
+        from .modes.shooting import integrate
+
+        if tau == 0.0:
+            return y.copy()
+        Y, V, _, _ = integrate(self.model, y[None, :3, None], y[None, 3:, None], np.array([tau]), 1)
+        return np.concatenate([Y[0, :, 0], V[0, :, 0]])
+
+    def _crossing(self, ts: Array, Y: Array, i: int) -> tuple[float, Array]:
+        """The time [s] and state where the GRF margin changes sign inside grid step ``i`` (bracketed)."""
+        from scipy.optimize import brentq
+
+        h = float(ts[1])  # the grid's step, T / n, as the integration took it: ``_step(Y[i], h)`` is ``Y[i + 1]``
+        tau = brentq(lambda s: float(self._margin_of(self._step(Y[i], s))), 0.0, h, xtol=1e-14)
+        return float(ts[i] + tau), self._step(Y[i], tau)
 
     def _margin_of(self, y: Array) -> Array:
         return grf_margin(self.model.grf(np.asarray(y)[..., :3]), self.mu)
@@ -212,12 +232,12 @@ class GaitPlanner:
         blob = json.dumps({"v": _PLAN_FORMAT, "n": NUMERICS_VERSION, "p": self.model.params.as_dict(),
                            "r": list(m.energy_range),
                            "s": getattr(getattr(m, "settings", None), "__dict__", None), "mu": self.mu,
-                           "rtol": self.rtol, "e": repr(float(energy)), "d": direction}, sort_keys=True)
+                           "spr": self.steps_per_radian, "e": repr(float(energy)), "d": direction}, sort_keys=True)
         key = hashlib.sha256(blob.encode()).hexdigest()[:20]
         return default_cache_dir() / "plans" / f"plan_{key}.json"
 
     def _cached_plan(self, energy: float, direction: int) -> GaitPlan:
-        """:meth:`_plan` through the disk cache (≈ 0.5 s to compute, ≈ 0.2 ms to load; exact round trip)."""
+        """:meth:`_plan` through the disk cache (an exact round trip: a loaded plan is the computed one to the bit)."""
         path = self._plan_path(energy, direction)
         if path is not None and path.is_file():
             try:
@@ -238,14 +258,11 @@ class GaitPlanner:
         return plan
 
     def _plan(self, energy: float, direction: int) -> GaitPlan:
-        from scipy.optimize import brentq
         model, mu = self.model, self.mu
         orb = self.manifold.orbit(energy)
         T = float(orb.period)
-        sol = self._integrate(orb)
-        n = 1200
-        ts = np.linspace(0.0, T, n + 1)
-        Y = sol(ts).T
+        ts, Y = self._period(orb)
+        n = len(ts) - 1
         marg = self._margin_of(Y)
         if np.all(marg >= 0.0):
             raise InfeasibleGaitError(
@@ -258,23 +275,19 @@ class GaitPlanner:
                 f"E^d = {energy:.6g} J, mu = {mu}: no point of the orbit satisfies |F_x| <= mu F_z, F_z >= 0"
             )
 
-        def g(t: float) -> float:
-            return float(self._margin_of(sol(t)))
-
         entry = exit_ = None
         for i in range(n):
             if marg[i] < 0.0 <= marg[i + 1]:  # the orbit enters the feasible set
-                t_in = brentq(g, ts[i], ts[i + 1], xtol=1e-14)
-                y_in = sol(t_in)
+                t_in, y_in = self._crossing(ts, Y, i)
                 if y_in[4] < 0.0 and np.sign(y_in[3]) == direction:
                     entry = (t_in, y_in)
                     # the first exit after the entry (wrapping around the period)
                     for j in list(range(i + 1, n)) + list(range(i)):
                         if marg[j] >= 0.0 > marg[j + 1]:
-                            t_out = brentq(g, ts[j], ts[j + 1], xtol=1e-14)
+                            t_out, y_out = self._crossing(ts, Y, j)
                             if t_out < t_in:
                                 t_out += T
-                            exit_ = (t_out, sol(t_out % T))
+                            exit_ = (t_out, y_out)
                             break
                     break
         if entry is None or exit_ is None:

@@ -73,6 +73,54 @@ def test_takeoff_is_the_mirror_image_and_timing_is_consistent(model, planner):
     assert plan.velocity == plan.speed > 0.0
 
 
+def _reference_plan(model, orbit, mu, direction):
+    """Eq. (15) by an independent route: scipy's adaptive DOP853 at rtol 1e-13 (dense output), the margin sampled
+    at 4000 points per period and its sign changes refined by brentq."""
+    from scipy.optimize import brentq
+
+    T = float(orbit.period)
+    sol = solve_ivp(lambda _t, y: np.concatenate([y[3:], model.accel_double_support(y[:3])]), (0.0, T),
+                    orbit.states[0], method="DOP853", rtol=1e-13, atol=1e-15, dense_output=True).sol
+    ts = np.linspace(0.0, T, 4001)
+    m = grf_margin(model.grf(sol(ts).T[:, :3]), mu)
+
+    def g(t):
+        return float(grf_margin(model.grf(sol(t)[:3]), mu))
+
+    for i in range(len(ts) - 1):
+        if m[i] < 0.0 <= m[i + 1]:
+            t_in = brentq(g, ts[i], ts[i + 1], xtol=1e-15)
+            y_in = sol(t_in)
+            if y_in[4] < 0.0 and np.sign(y_in[3]) == direction:
+                for j in list(range(i + 1, len(ts) - 1)) + list(range(i)):
+                    if m[j] >= 0.0 > m[j + 1]:
+                        t_out = brentq(g, ts[j], ts[j + 1], xtol=1e-15)
+                        return y_in, (t_out - t_in) % T
+    raise AssertionError("no feasible arc entered while falling")
+
+
+@pytest.mark.parametrize("mu", [1.0, 0.8])
+def test_the_planner_matches_an_independent_adaptive_plan(model, swing_manifold, mu):
+    """The compiled fixed-step re-integration and its step-wise root finding against scipy's adaptive DOP853 on the
+    model's own right-hand side, across the gait range and both directions: the touch-down state and the stance
+    time agree to the orbit's accuracy, on the default grid and on the 4× coarser one of a design search."""
+    for spr in (32.0, 8.0):
+        planner = GaitPlanner(model, swing_manifold, mu=mu, steps_per_radian=spr, cache=False)
+        lo, hi = planner.gait_energy_range
+        for energy in np.linspace(lo + 0.3, hi - 0.1, 4):
+            for d in (1, -1):
+                plan = planner.touchdown(float(energy), d)
+                y_ref, t_ref = _reference_plan(model, swing_manifold.orbit(float(energy)), mu, d)
+                np.testing.assert_allclose(np.concatenate([plan.x_b, plan.xdot_b]), y_ref, atol=1e-10, rtol=0)
+                assert plan.t_stance == pytest.approx(t_ref, abs=1e-11)
+
+
+@pytest.mark.parametrize("spr", [0.0, -8.0, float("nan"), float("inf"), "x"])
+def test_invalid_steps_per_radian(model, swing_manifold, spr):
+    with pytest.raises(ParameterError, match="steps_per_radian"):
+        GaitPlanner(model, swing_manifold, steps_per_radian=spr)
+
+
 def test_direction_minus_one_is_the_mirror_gait(planner):
     fwd, bwd = planner.touchdown(14.0, +1), planner.touchdown(14.0, -1)
     mirror = np.array([-1.0, 1.0, -1.0])
@@ -155,7 +203,7 @@ def test_errors_are_library_errors(planner):
 
 
 def test_plans_round_trip_through_the_disk_cache_exactly(model, swing_manifold, tmp_path, monkeypatch):
-    """Plans are kept on disk (start-up: ≈ 0.5 s per energy otherwise); a loaded plan is the computed one to
+    """Plans are kept on disk; a loaded plan is the computed one to
     the last bit, a damaged file is planned again, ``cache=False`` writes nothing."""
     from wbc_modes.planning import GaitPlanner
 
