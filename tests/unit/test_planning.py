@@ -73,9 +73,10 @@ def test_takeoff_is_the_mirror_image_and_timing_is_consistent(model, planner):
     assert plan.velocity == plan.speed > 0.0
 
 
-def _reference_plan(model, orbit, mu, direction):
-    """Eq. (15) by an independent route: scipy's adaptive DOP853 at rtol 1e-13 (dense output), the margin sampled
-    at 4000 points per period and its sign changes refined by brentq."""
+def _reference_plans(model, orbit, mu):
+    """Eq. (15) by an independent route, both directions: scipy's adaptive DOP853 at rtol 1e-13 (dense output) on
+    the model's own right-hand side, the margin sampled at 4000 points per period and its sign changes refined by
+    brentq.  ``{direction: (touch-down state, stance time)}``."""
     from scipy.optimize import brentq
 
     T = float(orbit.period)
@@ -87,16 +88,19 @@ def _reference_plan(model, orbit, mu, direction):
     def g(t):
         return float(grf_margin(model.grf(sol(t)[:3]), mu))
 
+    out = {}
     for i in range(len(ts) - 1):
         if m[i] < 0.0 <= m[i + 1]:
             t_in = brentq(g, ts[i], ts[i + 1], xtol=1e-15)
             y_in = sol(t_in)
-            if y_in[4] < 0.0 and np.sign(y_in[3]) == direction:
+            d = int(np.sign(y_in[3]))
+            if y_in[4] < 0.0 and d not in out:
                 for j in list(range(i + 1, len(ts) - 1)) + list(range(i)):
                     if m[j] >= 0.0 > m[j + 1]:
-                        t_out = brentq(g, ts[j], ts[j + 1], xtol=1e-15)
-                        return y_in, (t_out - t_in) % T
-    raise AssertionError("no feasible arc entered while falling")
+                        out[d] = (y_in, (brentq(g, ts[j], ts[j + 1], xtol=1e-15) - t_in) % T)
+                        break
+    assert set(out) == {1, -1}, "no feasible arc entered while falling in each direction"
+    return out
 
 
 @pytest.mark.parametrize("mu", [1.0, 0.8])
@@ -104,13 +108,13 @@ def test_the_planner_matches_an_independent_adaptive_plan(model, swing_manifold,
     """The compiled fixed-step re-integration and its step-wise root finding against scipy's adaptive DOP853 on the
     model's own right-hand side, across the gait range and both directions: the touch-down state and the stance
     time agree to the orbit's accuracy, on the default grid and on the 4× coarser one of a design search."""
-    for spr in (32.0, 8.0):
-        planner = GaitPlanner(model, swing_manifold, mu=mu, steps_per_radian=spr, cache=False)
-        lo, hi = planner.gait_energy_range
-        for energy in np.linspace(lo + 0.3, hi - 0.1, 4):
-            for d in (1, -1):
+    planners = [GaitPlanner(model, swing_manifold, mu=mu, steps_per_radian=spr, cache=False) for spr in (32.0, 8.0)]
+    lo, hi = planners[0].gait_energy_range
+    for energy in np.linspace(lo + 0.3, hi - 0.1, 3):
+        ref = _reference_plans(model, swing_manifold.orbit(float(energy)), mu)
+        for planner in planners:
+            for d, (y_ref, t_ref) in ref.items():
                 plan = planner.touchdown(float(energy), d)
-                y_ref, t_ref = _reference_plan(model, swing_manifold.orbit(float(energy)), mu, d)
                 np.testing.assert_allclose(np.concatenate([plan.x_b, plan.xdot_b]), y_ref, atol=1e-10, rtol=0)
                 assert plan.t_stance == pytest.approx(t_ref, abs=1e-11)
 

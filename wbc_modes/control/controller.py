@@ -249,7 +249,7 @@ class WholeBodyController:
 
     def set_target(self, energy: float, ramp_per_stride: float | None = None) -> None:
         """Aim E^d at ``energy`` [J]: it moves there by ``ramp_per_stride`` [J] (default: the settings') at
-        every touch-down.  Plans every energy of the ramp now (≈ 1 s for each not yet planned one).
+        every touch-down.  Plans every energy of the ramp now, so that none is planned inside the loop.
 
         Raises:
             EnergyOutOfRangeError: ``energy`` outside the gait's manifold.
