@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
+
+from .._compiled import F1, F2, I1, B, F, kernel
 
 __all__ = ["delay_sums", "delay_sums_reference", "spring_fit", "spring_fit_reference", "spring_record",
            "spring_record_reference", "spring_residual", "spring_update",
@@ -22,7 +23,7 @@ __all__ = ["delay_sums", "delay_sums_reference", "spring_fit", "spring_fit_refer
 
 Array = NDArray[np.float64]
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+_jit = kernel()  # helpers and kernels outside the tick: compiled at their first call
 
 
 @_jit
@@ -98,7 +99,7 @@ def spring_fit(y: Array, p: Array, w: Array, every: bool, lam: float, R: Array, 
     return True
 
 
-@_jit
+@kernel(F2, F1, F1, F, F1)
 def delay_sums(cmd: Array, residual: Array, weights: Array, lam: float, S: Array) -> bool:
     """Eq. (2) of :mod:`wbc_modes.control.delay`: ``S_d ← λ S_d + Σ_rows w (e + τ_0 − τ_d)²`` for every d.
 
@@ -121,7 +122,7 @@ def delay_sums(cmd: Array, residual: Array, weights: Array, lam: float, S: Array
     return True
 
 
-@_jit
+@kernel(F2, F1, F1, F, F1, F2, B, F1, I1, F, F2, I1, F1, F, F2, F1, F, F, F, F1, F1, F1, F1, F1, F1, F1)
 def spring_update(m_rows: Array, v: Array, v0: Array, dt: float, rest: Array, jt: Array, has_jt: bool,
                   forces: Array, feet: NDArray[np.int64], loaded: float, p: Array, cols: NDArray[np.int64],
                   theta: Array, lam: float, R: Array, z: Array, rho: float, lo: float, hi: float, x: Array,
@@ -182,7 +183,7 @@ def delay_sums_reference(cmd: Array, residual: Array, weights: Array, lam: float
     return lam * S + (r * r) @ weights
 
 
-@_jit
+@kernel(F1, F2, F1, F1, F2, I1, F2, F, F2, I1, F1, F1, F2, F1, F2, F2)
 def spring_record(v: Array, M: Array, h: Array, tau_expected: Array, J: Array, feet: NDArray[np.int64],
                   J_wy: Array, rho: float, grad: Array, cols: NDArray[np.int64], scale: Array, v0: Array,
                   m_rows: Array, rest: Array, jt: Array, p: Array) -> None:

@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from .._compiled import F1, F2, F, I, kernel
 from ..modes.polynomial import _evaluate
 
 __all__ = ["OUT_SIZE", "mode_command"]
@@ -28,7 +28,7 @@ Array = NDArray[np.float64]
 #: energy [19], grf_u [20:24], p [24:28], H row-major [28:40].
 OUT_SIZE = 40
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+_jit = kernel()  # helpers and kernels outside the tick: compiled at their first call
 
 
 @_jit
@@ -48,7 +48,7 @@ def _clamp(xi: float, xi_dot: float, xs: float, rs: float, th: Array, rho_b: Arr
     return u * c, w * c
 
 
-@_jit
+@kernel(F1, F1, F1, F1, F1, F1, F1, F1, F, F, F, F, F1, F1, F2, I, I, I, F1, F1, F1)
 def mode_command(q: Array, v: Array, feet: Array, prm: Array, MK: Array, MD: Array, Mb: Array, A_blocks: Array,
                  gamma: float, e_d: float, xs: float, rs: float, th: Array, rho_b: Array, table: Array, n: int,
                  m: int, master: int, inner: Array, S: Array, out: Array) -> bool:

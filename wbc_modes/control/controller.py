@@ -194,7 +194,7 @@ class WholeBodyController:
                                     initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs(s.qp.weights.force_axes))
         check_passive_axes(gm.manifold, s.qp.passive_axes)
-        self.qp = default_stack(self.reduced.M_b, s.qp)
+        self.qp = default_stack(self.reduced.M_b, s.qp).prepare()  # ProxQP loaded now, not in a tick
         #: The stance's angular-momentum target that lands the trunk level (``settings.landing_pitch``, its QP task
         #: ``landing_momentum``; :class:`~wbc_modes.control.landing.NoLanding` without it).
         self.landing: LandingPitch | NoLanding = landing_target(s.landing_pitch, robot, self.legs, self.foot_radius,

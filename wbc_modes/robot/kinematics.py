@@ -26,10 +26,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import TYPE_CHECKING, NamedTuple
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._compiled import F1, F, kernel
 from ..errors import ParameterError, RobotDescriptionError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -337,7 +337,7 @@ def leg_polar_scalar(t1: float, t2: float, l1: float = 0.12, l2: float = 0.12) -
     return math.atan2(fx, -fz), math.hypot(fx, fz)
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+@kernel(F1, F1, F, F, F1, F1)
 def legs_polar_compiled(q_joints: Array, signs: Array, l1: float, l2: float, beta: Array, r: Array) -> None:
     """:func:`leg_polar_scalar` of every leg (pairs of ``signs · q_joints``, (2 n,)) into ``beta``, ``r`` (n,), in
     one compiled call (the same formulas: β to every digit, r to an ulp — the C library's hypot; tested)."""

@@ -11,9 +11,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, NamedTuple
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
+
+from .._compiled import F1, F2, I2, B, kernel
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..params import SagittalParams
@@ -23,7 +24,7 @@ __all__ = ["PairConstants", "pair_spring_regressors", "pair_spring_scalar", "spr
            "regressors_compiled"]
 
 Array = NDArray[np.float64]
-_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")  # x / 0 -> inf, as numpy
+_jit = kernel()  # helpers and kernels outside the tick: compiled at their first call
 
 
 class PairConstants(NamedTuple):
@@ -149,7 +150,7 @@ _geometry_c = _jit(_pair_geometry_scalar)
 _torque_c = _jit(_pair_torque_scalar)
 
 
-@_jit
+@kernel(F1, F2, I2, B, F1)
 def springs_compiled(q: Array, consts: Array, idx: Array, want_torques: bool, tau: Array) -> float:
     """Every pair's :func:`pair_spring_scalar` at the joint angles ``q``: the torques into ``tau`` (zeroed
     first; each pair writes its own four joints) and the summed potential U [J] returned.
@@ -177,7 +178,7 @@ def springs_compiled(q: Array, consts: Array, idx: Array, want_torques: bool, ta
     return U
 
 
-@_jit
+@kernel(F1, F2, I2, F2)
 def regressors_compiled(q: Array, consts: Array, idx: Array, out: Array) -> bool:
     """Every pair's :func:`pair_spring_regressors` into ``out`` (n_joints, 3), row per joint: ∂τ/∂θ for
     θ = (k_α, k_r, k_r r0).  Returns False if an entry is not finite (a foot at its hip, a non-finite angle)."""

@@ -10,15 +10,16 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
+
+from ..._compiled import F1, F2, kernel
 
 __all__ = ["finite_problem", "passive_kkt_solve", "solution_residuals"]
 
 Array = NDArray[np.float64]
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+_jit = kernel()  # helpers and kernels outside the tick: compiled at their first call
 
 
 @_jit
@@ -38,7 +39,7 @@ def _finite_1d(a: Array) -> bool:
     return True
 
 
-@_jit
+@kernel(F2, F1, F2, F1, F2, F1, F1)
 def finite_problem(H: Array, g: Array, A: Array, b: Array, C: Array, l: Array, u: Array) -> bool:
     """No NaN or inf in H, g, A, b, C and no NaN in the bounds l, u (infinite bounds allowed)."""
     if not (_finite_2d(H) and _finite_1d(g) and _finite_2d(A) and _finite_1d(b) and _finite_2d(C)):
@@ -52,7 +53,7 @@ def finite_problem(H: Array, g: Array, A: Array, b: Array, C: Array, l: Array, u
     return True
 
 
-@_jit
+@kernel(F2, F1, F2, F1, F1, F1)
 def solution_residuals(A: Array, b: Array, C: Array, l: Array, u: Array, x: Array) -> tuple[float, float]:
     """``(max |A x − b|, largest violation of l <= C x <= u)`` (each 0 for no rows; a NaN entry gives NaN)."""
     res = 0.0
@@ -76,7 +77,7 @@ def solution_residuals(A: Array, b: Array, C: Array, l: Array, u: Array, x: Arra
     return res, viol
 
 
-@_jit
+@kernel(F2, F1, F2, F1, F1, F2, F1)
 def passive_kkt_solve(M: Array, h: Array, J: Array, Jdot_v: Array, f_known: Array, kkt: Array,
                       rhs: Array) -> Array:
     """:func:`wbc_modes.control.qp.problem.solve_passive`'s system filled and solved in one compiled call

@@ -174,10 +174,16 @@ class QPStack:
     # ------------------------------------------------------------------ solver
     @property
     def solver(self) -> TorqueQP:
-        """The warm-started solver (created on first use)."""
+        """The warm-started solver (created on first use, or by :meth:`prepare`)."""
         if self._solver is None:
             self._solver = self._solver_factory()
         return self._solver
+
+    def prepare(self) -> QPStack:
+        """Create the solver now (it loads ProxQP) rather than at the first :meth:`solve`: a controller prepares its
+        stack when it is built, so that no tick of its loop loads a library.  Returns the stack, for chaining."""
+        _ = self.solver
+        return self
 
     def reset(self) -> None:
         """Forget the per-key buffers and constant blocks, and the solver's ProxQP objects and warm starts."""

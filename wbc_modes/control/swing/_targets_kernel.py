@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
+
+from ..._compiled import BA1, F1, I1, B, F, kernel
 
 __all__ = ["MODE_CODES", "rate_limit", "swing_targets"]
 
@@ -23,7 +24,7 @@ Array = NDArray[np.float64]
 MODE_CODES = ("stance", "retract", "sweep", "attack")
 _STANCE, _RETRACT, _SWEEP, _ATTACK = 0, 1, 2, 3
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+_jit = kernel()  # helpers and kernels outside the tick: compiled at their first call
 
 
 @_jit
@@ -35,7 +36,7 @@ def _leg_ik(beta: float, r: float, knee_sign: float, l1: float, l2: float) -> tu
     return beta - math.atan2(l2 * math.sin(t2), l1 + l2 * math.cos(t2)), t2
 
 
-@_jit
+@kernel(F1, F1, F, F, I1, F1, F1, B, F, F1, F1, BA1, B, F, BA1, F1, F1, F, F, F, F, F1)
 def swing_targets(q: Array, pa: Array, phi: float, ret: float, modes: NDArray[np.int64], bl: Array, rl: Array,
                   use_clear: bool, clear: float, hips: Array, lift: Array, hold: NDArray[np.bool_],
                   use_hold_angle: bool, h_ang: float, front: NDArray[np.bool_], beta_fix: Array,
@@ -79,7 +80,7 @@ def swing_targets(q: Array, pa: Array, phi: float, ret: float, modes: NDArray[np
         qd[2 * i], qd[2 * i + 1] = _leg_ik(bl[i], rl[i], knee[i], l1, l2)
 
 
-@_jit
+@kernel(F1, F1, I1, B, F, F, F1, F1)
 def rate_limit(q: Array, qd: Array, modes: NDArray[np.int64], free_lift: bool, step: float, dt: float, cmd: Array,
                vd: Array) -> None:
     """The rate limit of :meth:`FlightController.targets`: ``cmd`` moves towards ``qd`` by at most ``step`` [rad]
