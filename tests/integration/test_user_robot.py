@@ -68,14 +68,26 @@ def test_designed_variant_trots_from_the_command_line(tmp_path):
 
 @pytest.mark.slow
 def test_design_then_trot_a_users_robot_from_the_command_line(tmp_path):
-    """Design → regenerate → a 10 s trot at 0.9 m/s, all from the command line.  The design's plan there has a
-    short flight (docs/guides/robots.md), and the landing descent of the presets (``swing.descent``) brings the
-    landing legs to their attack length when the plan lands them: within 10 % of the plan."""
     robot = _variant(tmp_path, None)
     assert main(["design", "--robot", str(robot), "--speeds", "0.5", "1.1", "--json", str(tmp_path / "d.json")]) == 0
     d = json.loads((tmp_path / "d.json").read_text())
     springs = {k: round(float(d[k]), 4) for k in ("k_alpha", "k_r", "r0")}
     robot = _variant(tmp_path, springs)
     s = _trot(robot, tmp_path / "trot.json", 10.0)
+    _check(s)
+    assert 0.9 <= s["mean_speed"] / s["planned_speed"] <= 1.1
+
+
+@pytest.mark.slow
+def test_the_landing_descent_trots_the_design_of_today_at_its_plans_speed(tmp_path):
+    """The design tool's springs of today for the variant plan a 10.6 ms flight at 0.9 m/s; the sweep's 2 cm
+    clearance then lands the legs short, and the trot runs at 0.86 of the plan (the test above).  With the
+    landing descent (``swing.descent``: the clearance falls to zero over the other pair's planned second half
+    of stance) the legs reach their attack length when the plan lands them: within 10 % of the plan."""
+    robot = _variant(tmp_path, None)
+    assert main(["design", "--robot", str(robot), "--speeds", "0.5", "1.1", "--json", str(tmp_path / "d.json")]) == 0
+    d = json.loads((tmp_path / "d.json").read_text())
+    robot = _variant(tmp_path, {k: round(float(d[k]), 4) for k in ("k_alpha", "k_r", "r0")})
+    s = _trot(robot, tmp_path / "trot.json", 10.0, "--set", "controller.swing.descent=true")
     _check(s)
     assert 0.9 <= s["mean_speed"] / s["planned_speed"] <= 1.1
