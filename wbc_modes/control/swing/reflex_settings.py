@@ -116,8 +116,8 @@ class LateSearchSettings:
 class DescentSettings:
     """The landing descent (in the physics presets; removed by name: ``swing.descent=false``): in the other pair's
     stance the sweeping feet's ground clearance c falls linearly to zero over the part of the swing PD's settling the
-    planned flight does not cover, so that eq. (19)'s ground-following lengths reach the attack length when the plan
-    lands the legs, not c short of it (:class:`~wbc_modes.control.swing.reflexes.Descent`).
+    planned flight does not cover, so that eq. (19)'s ground-following lengths reach the attack length when the plan lands the legs, not
+    c short of it (:class:`~wbc_modes.control.swing.reflexes.Descent`).
 
     Attributes:
         settling: The PD's settling time in its envelope's time constants 1 / (ζ ω_n): 3, within e^(−3) = 5 % of
