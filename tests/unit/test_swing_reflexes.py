@@ -188,8 +188,9 @@ def test_bad_reflex_settings_are_refused(bad):
 
 
 def test_the_descent_lowers_the_clearance_over_what_the_flight_leaves_of_the_pds_settling():
-    """c(t) = c min(1, max(t_st − t, 0) / T), T = min(max(n / (ζ ω_n) − t_fl, 0), t_st): nothing before the
-    descent, then linear to zero at the planned take-off and after it; no descent where the flight covers the
+    """c(t) = c min(1, |t_end − t| / T), T = min(max(n / (ζ ω_n) − t_fl, 0), t_st), t_end the plan's t_st until a
+    stance has ended, then the last complete stance's measured duration: nothing before the descent, then linear to
+    zero at the expected take-off and up again in a stance that outlasts it; no descent where the flight covers the
     PD's settling, nothing while the landing group flies or without ground-following lengths."""
     d = Descent(DescentSettings(settling=3.0))
     ctx = CTX._replace(decay=20.0)  # ζ ω_n = 20 / s: the PD settles (n = 3) in 0.15 s
@@ -203,17 +204,30 @@ def test_the_descent_lowers_the_clearance_over_what_the_flight_leaves_of_the_pds
         return adj.margin
 
     d.configure(ctx)
+    assert math.isnan(d.expected_end)
     assert d.span(t_st, 0.1) == pytest.approx(0.05) and d.span(t_st, 0.0) == t_st and d.span(t_st, 0.2) == 0.0
     assert margin(0.0) == 0.003 and margin(0.05) == 0.003  # before the last 50 ms: c
     assert margin(0.075) == pytest.approx(0.003 - 0.02 * 0.5, abs=1e-15)  # half-way down
     assert margin(0.1) == pytest.approx(0.003 - 0.02, abs=1e-15)  # the planned take-off: clearance 0 (+ roughness)
-    assert margin(0.13) == pytest.approx(0.003 - 0.02, abs=1e-15)  # a stance outlasting its plan stays at 0
+    assert margin(0.125) == pytest.approx(0.003 - 0.02 * 0.5, abs=1e-15)  # outlasting it: up again at that rate
+    assert margin(0.16) == 0.003  # ... and clear again after T
     assert margin(0.05, t_fl=0.0) == pytest.approx(0.003 - 0.02 * 0.5, abs=1e-15)  # no flight: the whole stance
     assert margin(0.099, t_fl=0.2) == 0.003  # the flight covers the PD's settling: no descent
     assert margin(0.13, t_fl=0.2) == 0.003  # ... also in a stance that outlasts its plan (T = 0: no division)
     assert margin(0.09, flying=True) == 0.003  # the landing group's own flight: the attack schedule, not this
     assert margin(0.09, c=ctx._replace(clearance=None)) == 0.003  # fixed lengths: nothing to lower
     assert margin(0.09, c=ctx._replace(decay=0.0)) == pytest.approx(0.003 - 0.02 * 0.9, abs=1e-15)  # undamped: all t_st
+    # a stance that ended after 0.2 s (the last age seen when the take-off comes): the next one expects that end
+    margin(0.2)
+    d.event("takeoff", True)
+    assert d.expected_end == 0.2
+    assert margin(0.1) == 0.003  # the plan's take-off is no longer the one expected
+    assert margin(0.175) == pytest.approx(0.003 - 0.02 * 0.5, abs=1e-15)
+    assert margin(0.2) == pytest.approx(0.003 - 0.02, abs=1e-15)
+    d.event("touchdown", False)  # a partial touch-down (single support) neither ends nor starts a stance
+    assert d.expected_end == 0.2
+    d.reset()
+    assert math.isnan(d.expected_end) and margin(0.1) == pytest.approx(0.003 - 0.02, abs=1e-15)
     assert Descent().settings == DescentSettings(settling=3.0) and DEFAULT_REFLEXES[-1] == DescentSettings()
 
 

@@ -327,19 +327,24 @@ class LateSearch:
 
 #: The reflex each settings class configures.
 # ---------------------------------------------------------------------------------------------- descent
-class Descent(_Stateless):
+class Descent:
     """The landing descent (:class:`DescentSettings`): the sweeping feet's clearance falls linearly from c to
-    zero over the last span T of the other pair's planned stance,
+    zero over the last span T before the other pair's take-off, and rises again at the same rate in a stance that
+    outlasts it,
 
-        c(t) = c · min(1, max(t_st − t, 0) / T),     T = min(max(n / (ζ ω_n) − t_fl, 0), t_st),
+        c(t) = c · min(1, |t_end − t| / T),     T = min(max(n / (ζ ω_n) − t_fl, 0), t_st),
 
-    t the time since that pair's touch-down.  Eq. (19)'s ground-following lengths, ``(z_hip − ρ − c(t)) / cos α``,
-    then reach the attack length at the planned take-off (the hips are back at the take-off height, which is the
+    t the time since that pair's touch-down, t_end the stance's expected end: the last complete stance's measured
+    duration (the plan's t_st before one ended).  Eq. (19)'s ground-following lengths, ``(z_hip − ρ − c(t)) /
+    cos α``, then reach the attack length at the take-off (the hips are back at the take-off height, which is the
     touch-down's).  The swing PD closes a step to within e^(−n) of it in n / (ζ ω_n) (its envelope); the plan's
     flight gives it t_fl of that after the take-off, and T is the rest.  A flight that long needs no descent
     (T = 0); a short one (near E*) lands the legs c short otherwise: the trunk falls that much further, lands
-    faster than planned and carries a vertical bounce the plan has no energy for.  With ground-following lengths
-    only; the roughness margin still adds to c(t)."""
+    faster than planned and carries a vertical bounce the plan has no energy for.  The expected end is measured
+    because a robot whose stances outlast the plan (a slow one, below its planned speed) would otherwise sweep with
+    its feet at zero clearance from the planned take-off on; a stance that outlasts even the measured one (a gait
+    switch's) sweeps them clear again.  With ground-following lengths only; the roughness margin still adds to
+    c(t)."""
 
     name = DescentSettings.name
 
@@ -347,10 +352,28 @@ class Descent(_Stateless):
         self.settings = settings if settings is not None else DescentSettings()
         self._c: float | None = None
         self._settle = math.inf  # [s]
+        self._age = math.nan  # [s] the current stance's age at the last tick
+        self._last = math.nan  # [s] the last complete stance's duration
 
     def configure(self, ctx: ReflexContext) -> None:
         self._c = ctx.clearance
         self._settle = self.settings.settling / ctx.decay if ctx.decay > 0 else math.inf  # [s] n / (ζ ω_n)
+
+    def reset(self) -> None:
+        """Forget the measured stance (a new run)."""
+        self._age = self._last = math.nan
+
+    def event(self, kind: str, complete: bool) -> None:
+        """A take-off ends the stance: its duration is the next one's expected end."""
+        if kind == "takeoff" and math.isfinite(self._age):
+            self._last = self._age
+        if kind == "takeoff" or (kind == "touchdown" and complete):
+            self._age = math.nan
+
+    @property
+    def expected_end(self) -> float:
+        """The last complete stance's duration [s] (``nan`` before one ended: the plan's is used)."""
+        return self._last
 
     def span(self, stance_time: float, flight_time: float) -> float:
         """T [s]: the part of the PD's settling the planned flight does not cover, at most the stance."""
@@ -358,12 +381,16 @@ class Descent(_Stateless):
 
     def __call__(self, inp: ReflexInputs, adj: SwingAdjustment) -> None:
         c = self._c
-        if c is None or inp.flying or not math.isfinite(inp.stance_time):
+        if inp.flying or not math.isfinite(inp.stance_age):
+            return
+        self._age = inp.stance_age
+        if c is None or not math.isfinite(inp.stance_time):
             return
         span = self.span(inp.stance_time, inp.flight_time)  # [s]
-        left = inp.stance_time - inp.stance_age  # [s] to the planned take-off
-        if span > 0.0 and left < span:  # (no descent, also in a stance outlasting its plan, where T = 0)
-            adj.margin -= c * (1.0 - max(left, 0.0) / span)  # [m]
+        end = self._last if math.isfinite(self._last) else inp.stance_time  # [s] the stance's expected end
+        left = end - inp.stance_age  # [s] to the expected take-off
+        if span > 0.0 and abs(left) < span:  # (no descent where T = 0)
+            adj.margin -= c * (1.0 - abs(left) / span)  # [m]
 
 
 _REFLEX_OF: dict[type, type] = {RoughnessMarginSettings: RoughnessMargin, RoughLiftSettings: RoughLift,
