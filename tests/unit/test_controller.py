@@ -503,7 +503,7 @@ def test_the_swing_stage_holds_the_reflexes_by_name_configured_from_each_energys
     from wbc_modes.control.swing.reflexes import LateSearch, ScuffSettings, build_reflex
 
     c = make(parts, "trot", 10.0)
-    assert c.swing.reflex_names == ("roughness_margin", "rough_lift", "scuff", "late_search", "descent")
+    assert c.swing.reflex_names == ("roughness_margin", "rough_lift", "scuff", "late_search")
     sw = c.settings.swing_for(10.0)
     omega = math.sqrt(sw.kp / SwingGeometry.of(parts[0]).leg_inertia)
     search = c.swing.reflex("late_search")
@@ -523,7 +523,7 @@ def test_the_swing_stage_holds_the_reflexes_by_name_configured_from_each_energys
     with pytest.raises(ParameterError, match="no swing reflex named 'skid'"):
         c.swing.remove_reflex("skid")
     bare = make(parts, "trot", 10.0, swing_reflexes={"scuff": None, "late_search": {"rate": 0.5}})
-    assert bare.swing.reflex_names == ("roughness_margin", "rough_lift", "late_search", "descent")
+    assert bare.swing.reflex_names == ("roughness_margin", "rough_lift", "late_search")
     assert bare.swing.reflex("late_search").rate == 0.5
     from sim.cli import _option  # the CLI's --option parses JSON: null removes a reflex
 

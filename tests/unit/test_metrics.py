@@ -26,11 +26,11 @@ FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "robot_summaries.js
 def _as_recorded(gait: str) -> dict:
     """The controller as recorded: level ground at z = 0, no scuff reflex, the swing damping without the
     one-tick delay bound (delay_ticks = 0 lets every recorded K_v through), the fixed pitch damping, no spring
-    adaptation, no late touch-down search, no flight rule, no single support, the paper's pitch stiffness, no
-    landing-pitch target and no landing descent — all eleven added to the defaults since, on purpose (measured in
-    wbc_modes.control.ground, wbc_modes.control.swing.design, wbc_modes.control.spring_adapt,
-    wbc_modes.control.phase, wbc_modes.control.landing, wbc_modes.control.swing.reflexes and
-    wbc_modes.control.presets); the fixture checks the metrics, not the controller."""
+    adaptation, no late touch-down search, no flight rule, no single support, the paper's pitch stiffness and no
+    landing-pitch target — all ten added to the defaults since, on purpose (measured in wbc_modes.control.ground,
+    wbc_modes.control.swing.design, wbc_modes.control.spring_adapt, wbc_modes.control.phase,
+    wbc_modes.control.landing and wbc_modes.control.presets); the fixture checks the metrics, not the
+    controller."""
     from wbc_modes.control.presets import PhysicsSwingSchedule
     from wbc_modes.control.swing.design import SwingDesign
 
@@ -38,8 +38,7 @@ def _as_recorded(gait: str) -> dict:
                            "pitch_damping_ratio": None,
                            "spring_adaptation": 0.0, "takeoff_apex_margin": None, "single_support_after": None,
                            "swing_schedule": PhysicsSwingSchedule(gait, SwingDesign(delay_ticks=0)),
-                           "swing_reflexes": {"scuff": None, "late_search": None, "descent": None},
-                           "landing_pitch": None}}
+                           "swing_reflexes": {"scuff": None, "late_search": None}, "landing_pitch": None}}
 
 
 #: (scenario, energy [J], duration [s], options) of the fixture's runs.

@@ -179,4 +179,4 @@ def test_the_committed_ablation_spec_removes_each_reflex_by_name():
     spec = load_spec(Path(__file__).resolve().parents[2] / "docs" / "ablation_reflexes.toml")
     removed = {next(iter(run_options(r["flat"])["controller"]["swing"])) for r in expand(spec)
                if False in run_options(r["flat"])["controller"]["swing"].values()}
-    assert removed == {s.name for s in R.DEFAULT_REFLEXES}  # every reflex the presets hold
+    assert removed == {s.name for s in R.DEFAULT_REFLEXES}  # every reflex the presets hold (not the opt-in ones)

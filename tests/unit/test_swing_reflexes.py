@@ -50,9 +50,8 @@ def test_the_class_defaults_are_the_physics_presets():
     """The presets hold every reflex with its class defaults (the design's rules), in the order they act; the
     measured presets (fixed lengths, no search) hold none."""
     assert preset("trot").swing_reflexes == DEFAULT_REFLEXES == preset("pronk").swing_reflexes
-    assert [s.name for s in DEFAULT_REFLEXES] == ["roughness_margin", "rough_lift", "scuff", "late_search", "descent"]
-    assert DEFAULT_REFLEXES == (RoughnessMarginSettings(), RoughLiftSettings(), ScuffSettings(), LateSearchSettings(),
-                                DescentSettings())
+    assert [s.name for s in DEFAULT_REFLEXES] == ["roughness_margin", "rough_lift", "scuff", "late_search"]
+    assert DEFAULT_REFLEXES == (RoughnessMarginSettings(), RoughLiftSettings(), ScuffSettings(), LateSearchSettings())
     assert RoughnessMarginSettings().factor == 3.0 and RoughLiftSettings().radii == 1.0
     assert ScuffSettings() == ScuffSettings(factor=1.0, hold=True, blocked_ratio=1.0)
     assert LateSearchSettings() == LateSearchSettings(length_margin=LENGTH_MARGIN, rate=None)
@@ -228,18 +227,16 @@ def test_the_descent_lowers_the_clearance_over_what_the_flight_leaves_of_the_pds
     assert d.expected_end == 0.2
     d.reset()
     assert math.isnan(d.expected_end) and margin(0.1) == pytest.approx(0.003 - 0.02, abs=1e-15)
-    assert Descent().settings == DescentSettings(settling=3.0) and DEFAULT_REFLEXES[-1] == DescentSettings()
+    assert Descent().settings == DescentSettings(settling=3.0) and "descent" not in [r.name for r in DEFAULT_REFLEXES]
 
 
-def test_the_descent_is_removed_by_name_and_reaches_the_reflexes_inputs(monkeypatch):
-    """In the presets, removed by an override like any reflex; in a run the swing stage hands it the time since the
-    stance group's touch-down (``inf`` in flight) and the plan's stance time."""
+def test_the_descent_is_added_by_name_and_reaches_the_reflexes_inputs(monkeypatch):
+    """Added by an override like any reflex; in a run the swing stage hands it the time since the stance group's
+    touch-down (``inf`` in flight) and the plan's stance time."""
     from sim.scenarios import ScenarioConfig, make_scenario
 
-    off = make_scenario(ScenarioConfig("trot", energy=10.0, duration=0.35,
-                                       options={"qp_save_dir": None, "controller": {"swing.descent": False}}))
-    assert "descent" not in off.ctrl.swing.reflex_names
-    sc = make_scenario(ScenarioConfig("trot", energy=10.0, duration=0.35, options={"qp_save_dir": None}))
+    sc = make_scenario(ScenarioConfig("trot", energy=10.0, duration=0.35,
+                                      options={"qp_save_dir": None, "controller": {"swing.descent": True}}))
     assert sc.ctrl.swing.reflex_names[-1] == "descent"
     seen = []
     orig = Descent.__call__
@@ -263,7 +260,7 @@ def test_reflexes_are_added_removed_and_changed_by_name():
     changes some of its fields, True adds one with its defaults; unknown names and fields are named."""
     base = DEFAULT_REFLEXES
     out = reflexes_with(base, {"scuff": {"hold": False}, "roughness_margin": None})
-    assert [s.name for s in out] == ["rough_lift", "scuff", "late_search", "descent"]
+    assert [s.name for s in out] == ["rough_lift", "scuff", "late_search"]
     assert out[1] == ScuffSettings(hold=False)
     assert [s.name for s in reflexes_with((), {"late_search": True})] == ["late_search"]
     assert reflexes_with(base, {"late_search": LateSearchSettings(rate=1.0)})[3].rate == 1.0
@@ -274,7 +271,7 @@ def test_reflexes_are_added_removed_and_changed_by_name():
     with pytest.raises(ParameterError, match="expected None, a bool"):
         reflexes_with(base, {"scuff": 3})
     s = with_overrides(preset("trot"), {"swing_reflexes": {"late_search": None}})
-    assert [r.name for r in s.swing_reflexes] == ["roughness_margin", "rough_lift", "scuff", "descent"]
+    assert [r.name for r in s.swing_reflexes] == ["roughness_margin", "rough_lift", "scuff"]
     assert with_overrides(preset("trot"), {"swing_reflexes": ()}).swing_reflexes == ()
     with pytest.raises(ParameterError, match="names a reflex twice"):
         with_overrides(preset("trot"), {"swing_reflexes": (ScuffSettings(), ScuffSettings())})

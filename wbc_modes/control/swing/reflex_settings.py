@@ -114,9 +114,9 @@ class LateSearchSettings:
 
 @dataclass(frozen=True)
 class DescentSettings:
-    """The landing descent (in the physics presets; removed by name: ``swing.descent=false``): in the other pair's
-    stance the sweeping feet's ground clearance c falls linearly to zero over the part of the swing PD's settling the
-    planned flight does not cover, so that eq. (19)'s ground-following lengths reach the attack length when the plan lands the legs, not
+    """The landing descent (not in the presets; added by name): in the other pair's stance the sweeping feet's
+    ground clearance c falls linearly to zero over the part of the swing PD's settling the planned flight does not
+    cover, so that eq. (19)'s ground-following lengths reach the attack length when the plan lands the legs, not
     c short of it (:class:`~wbc_modes.control.swing.reflexes.Descent`).
 
     Attributes:
@@ -135,7 +135,7 @@ ReflexSettings = RoughnessMarginSettings | RoughLiftSettings | ScuffSettings | L
 
 #: The reflexes of the physics presets, in the order they act (the roughness margin before the lift that reads it).
 DEFAULT_REFLEXES: tuple[ReflexSettings, ...] = (RoughnessMarginSettings(), RoughLiftSettings(), ScuffSettings(),
-                                                LateSearchSettings(), DescentSettings())
+                                                LateSearchSettings())
 
 _BY_NAME: dict[str, type] = {cls.name: cls for cls in (RoughnessMarginSettings, RoughLiftSettings, ScuffSettings,
                                                        LateSearchSettings, DescentSettings)}
