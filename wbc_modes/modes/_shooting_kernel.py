@@ -8,8 +8,9 @@ are the formulas of :meth:`~wbc_modes.reduced.model.ReducedModel.spring_gradient
 random states and the integration against the vectorised numpy loop it replaced, scipy's adaptive DOP853 and
 finite differences.
 
-:func:`double_support_rhs` is the same right-hand side for scipy's adaptive ``solve_ivp`` (the planner's dense
-re-integration of an orbit, eq. 15).  Both are compiled because the numpy loop's time is Python overhead on
+The planner re-integrates an orbit with the same fixed-step scheme (:meth:`~wbc_modes.planning.GaitPlanner.touchdown`,
+eq. 15); :func:`double_support_rhs` is the same right-hand side for scipy's adaptive ``solve_ivp`` (the design
+checks' stance arcs).  Both are compiled because the numpy loop's time is Python overhead on
 (B, 3, m)-arrays, 12 stages per step, not arithmetic (the design search's times with each:
 docs/guides/results.md, "Measurements behind the docstrings"); the results are the same to every digit.
 """
@@ -19,10 +20,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from .._compiled import kernel
 from ..reduced.model import _HIP_SIGN, ReducedModel
 
 __all__ = ["compiled_for", "deriv", "double_support_rhs", "integrate_batch", "integrate_numpy", "pack",
@@ -33,7 +34,7 @@ Array = NDArray[np.float64]
 # parameter layout: a, k_α, k_r, r0, M_b⁻¹ (3), g(z) (3), hip signs (2), feet [x_h, z_h, x_f, z_f]
 _N_PARAMS = 16
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")  # x / 0 -> inf, as numpy
+_jit = kernel()  # compiled at the first call: the shooting is not in the control tick
 
 
 
@@ -191,7 +192,7 @@ def rk4_double_support(model: ReducedModel, y0: Array, dt: float, n: int) -> tup
 def double_support_rhs(model: ReducedModel) -> Callable[[float, Array], Array]:
     """``f(t, y) = [ẋ_b, ẍ_b]`` of eq. (7) with u_p = 0 at the model's default feet, compiled: the right-hand
     side of :meth:`~wbc_modes.reduced.model.ReducedModel.accel_double_support` for scipy's ``solve_ivp``
-    (the planner's dense re-integration of an orbit)."""
+    (the design checks' stance arcs)."""
     if not compiled_for(model):
         return lambda _t, y: np.concatenate([y[3:], model.accel_double_support(y[:3])])
     prm = pack(model)

@@ -15,9 +15,10 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from .._compiled import kernel
 
 __all__ = ["PointEvaluator", "design", "monomials"]
 
@@ -102,7 +103,7 @@ class PointEvaluator:
         return out
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+@kernel()
 def _evaluate(u: float, w: float, table: Array, n: int, m: int, inner: Array, out: Array) -> None:
     """``out[o] = Σ_j w^j Σ_i u^i C[i, j, o]`` over the (n, n m) table of :class:`PointEvaluator` (compiled)."""
     nm = table.shape[1]
