@@ -8,8 +8,10 @@ of transport (over the plan's step).  Beside it the measured runs (their JSON su
 rigid baseline of ``--option baseline=true``).  Every number names the commit, settings and machine that made it.
 
 Run: ``python -m sim.efficiency_report [--energies 10 12] [--weights 1] [--clearances 0.005 0.015]
-[--run-energies 10 12] [--figures] [--runs RUN.json ...] [--bound-json docs/efficiency.json]`` (``make efficiency``:
-all of it, from the code as it is).
+[--run-energies 10 12] [--figures] [--runs RUN.json ...] [--bound-json docs/efficiency.json]
+[--relaxations none torque ...] [--relaxation-weights 1 20]`` (``make efficiency``: all of it, from the code as it
+is).  The "Which assumption binds" section (:func:`assumption_rows`) solves the problem again with each of its
+assumptions dropped (:data:`RELAXATIONS`) and sets each swing beside the runs' stance legs and rigid baseline.
 """
 
 from __future__ import annotations
@@ -27,7 +29,33 @@ from wbc_modes.errors import WbcModesError
 from wbc_modes.gaits import paper_library
 from wbc_modes.robot.model import RobotModel
 
-__all__ = ["bound_rows", "main", "provenance", "run_rows", "write_report"]
+__all__ = ["RELAXATIONS", "assumption_rows", "assumption_section", "bound_rows", "main", "provenance", "run_rows",
+           "write_report"]
+
+
+def _solve_row(robot: RobotModel, gm: Any, plan: Any, energy: float, settings: PathSettings,
+               **head: Any) -> dict[str, Any]:
+    """One row: the trot's swing problem of ``plan`` under ``settings`` solved, its costs as costs of transport."""
+    p = gm.model.params
+    wd = robot.total_mass * 9.81 * plan.stride
+    prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025, settings)
+    row: dict[str, Any] = {"energy": float(energy), **head, "abs_work_weight": float(settings.abs_work_weight),
+                           "pitch_max_deg": math.degrees(settings.pitch_max),
+                           "torque_fraction": settings.torque_fraction, "free_arrival": settings.free_arrival,
+                           "clearance_m": prob.clearance, "duration_s": prob.T}
+    try:
+        path = prob.solve()
+    except WbcModesError as exc:
+        row["feasible"] = False
+        row["reason"] = str(exc)[:300]
+    else:
+        c = path.costs
+        row.update(feasible=True, start=path.start, cot_electrical=c.electrical / wd,
+                   cot_abs_work=c.abs_work / wd, cot_positive_work=c.positive_work / wd,
+                   cot_copper=c.copper / wd, cot_compensation=c.compensation / wd, max_torque_Nm=c.max_torque,
+                   max_pitch_deg=math.degrees(c.max_pitch), min_clearance_m=c.min_clearance)
+    print(json.dumps(row), flush=True)
+    return row
 
 
 def bound_rows(energies: list[float], weights: list[float], pitch_max_deg: float = 0.5,
@@ -35,30 +63,49 @@ def bound_rows(energies: list[float], weights: list[float], pitch_max_deg: float
     """Solve the trot's swing problem at each energy, |work| weight and clearance (see the module docstring)."""
     robot = RobotModel("elastic_quadruped")
     gm = paper_library(0.8)["trot"]
-    p = gm.model.params
     rows = []
     for e in energies:
         plan = gm.planner.touchdown(float(e))
-        wd = robot.total_mass * 9.81 * plan.stride
         for w, cl in [(w, cl) for w in weights for cl in (clearances or [PathSettings().clearance])]:
             s = PathSettings(abs_work_weight=float(w), pitch_max=math.radians(pitch_max_deg),
                              max_iterations=max_iterations, clearance=cl)
-            prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025, s)
-            row: dict[str, Any] = {"energy": float(e), "abs_work_weight": float(w), "pitch_max_deg": pitch_max_deg,
-                                   "clearance_m": prob.clearance, "duration_s": prob.T}
-            try:
-                path = prob.solve()
-            except WbcModesError as exc:
-                row["feasible"] = False
-                row["reason"] = str(exc)[:300]
-            else:
-                c = path.costs
-                row.update(feasible=True, start=path.start, cot_electrical=c.electrical / wd,
-                           cot_abs_work=c.abs_work / wd, cot_positive_work=c.positive_work / wd,
-                           cot_copper=c.copper / wd, cot_compensation=c.compensation / wd, max_torque_Nm=c.max_torque,
-                           max_pitch_deg=math.degrees(c.max_pitch), min_clearance_m=c.min_clearance)
-            rows.append(row)
-            print(json.dumps(row), flush=True)
+            rows.append(_solve_row(robot, gm, plan, e, s))
+    return rows
+
+
+#: The swing problem's assumptions that :func:`assumption_rows` drops, one at a time and all together:
+#: name -> (what the row assumes instead, the :class:`PathSettings` fields that say so).
+RELAXATIONS: dict[str, tuple[str, dict[str, Any]]] = {
+    "none": ("as planned", {}),
+    "torque": ("|u| ≤ τ_max (not 0.8 τ_max: no room left for the PD)", {"torque_fraction": 1.0}),
+    "arrival": ("the leg's angle may still turn at touch-down (not at rest at p_atk)",
+                {"free_arrival": True, "hold_fraction": 0.0}),
+    "pitch": ("the legs' reaction may pitch the trunk by up to 30° in a flight (not 0.5°)",
+              {"pitch_max": math.radians(30.0)}),
+    "clearance": ("the foot may graze level ground (clearance 0)", {"clearance": 0.0}),
+}
+RELAXATIONS["all"] = ("all four dropped together",
+                      {k: v for _, (_, kw) in RELAXATIONS.items() for k, v in kw.items()})
+
+
+def assumption_rows(energies: list[float], weights: list[float], clearance: float = 0.005,
+                    relaxations: list[str] | None = None, max_iterations: int = 300) -> list[dict[str, Any]]:
+    """The swing problem at each energy and |work| weight with each of :data:`RELAXATIONS` (names; default all),
+    at ``clearance`` [m] (the "clearance" relaxation sets it to 0): which of its assumptions binds."""
+    names = list(RELAXATIONS) if relaxations is None else list(relaxations)
+    unknown = [n for n in names if n not in RELAXATIONS]
+    if unknown:
+        raise WbcModesError(f"unknown relaxations {unknown}; expected some of {sorted(RELAXATIONS)}")
+    robot = RobotModel("elastic_quadruped")
+    gm = paper_library(0.8)["trot"]
+    rows = []
+    for e in energies:
+        plan = gm.planner.touchdown(float(e))
+        for name in names:
+            for w in weights:
+                kw: dict[str, Any] = {"clearance": clearance, "abs_work_weight": float(w),
+                                      "max_iterations": max_iterations, **RELAXATIONS[name][1]}
+                rows.append(_solve_row(robot, gm, plan, e, PathSettings(**kw), relaxation=name))
     return rows
 
 
@@ -137,8 +184,99 @@ def run_rows(runs: list[Path]) -> list[dict[str, Any]]:
     return out
 
 
+#: Item 5's targets for the whole stride, elastic over rigid: |work| (≤ 0.7 at 10 J, ≤ 1.0 everywhere) and electrical.
+TARGETS = {"abs_work_10J": 0.7, "abs_work": 1.0, "electrical": 1.5}
+
+
+def _stride_ratios(row: dict[str, Any], measured: list[dict[str, Any]]) -> tuple[float, float] | None:
+    """The whole stride's cost with this swing over the rigid robot's, ``(|work|, electrical)``: the row's swing
+    (its electrical energy with its stance compensation) plus the stance legs' measured cost in the eq. (19)
+    run of the row's energy, over that run's rigid baseline; ``None`` without that run or a feasible row."""
+    if not row.get("feasible"):
+        return None
+    name = f"trot{row['energy']:g}_eq19"
+    el = next((m for m in measured if m["run"] == name and m["robot"] == "elastic"), None)
+    rg = next((m for m in measured if m["run"] == name and m["robot"] == "rigid"), None)
+    keys = ("cost_of_transport", "cost_of_transport_electrical", "cost_of_transport_stance",
+            "cost_of_transport_electrical_swing")
+    if el is None or rg is None or any(el.get(k) is None for k in keys) or any(rg.get(k) is None for k in keys[:2]):
+        return None
+    stance_elec = el["cost_of_transport_electrical"] - el["cost_of_transport_electrical_swing"]
+    work = (row["cot_abs_work"] + el["cost_of_transport_stance"]) / rg["cost_of_transport"]
+    elec = (row["cot_electrical"] + row["cot_compensation"] + stance_elec) / rg["cost_of_transport_electrical"]
+    return work, elec
+
+
+def assumption_section(rows: list[dict[str, Any]], measured: list[dict[str, Any]]) -> list[str]:
+    """The report's "Which assumption binds" section from :func:`assumption_rows` and the runs' rows."""
+    if not rows:
+        return []
+    c_mm = 1000 * next((r["clearance_m"] for r in rows if r.get("relaxation") != "clearance"), 0.0)
+    lines = [
+        "## Which assumption binds",
+        "",
+        "The swing problem above is solved again with each of its assumptions dropped, one at a time and all "
+        f"together, at {c_mm:.0f} mm of clearance and at two |work| weights (w = 1: a joule of |work| costs as much "
+        "as one from the battery; the largest w: close to the least |work| the family allows).  The last two "
+        "columns are the whole stride with that swing over the rigid robot: the row's swing (electrical with its "
+        "stance compensation) plus the stance legs' measured cost in the eq. (19) run of the same energy, over "
+        f"that run's rigid baseline.  Targets: |work| ≤ {TARGETS['abs_work_10J']:g} at 10 J and ≤ "
+        f"{TARGETS['abs_work']:g} everywhere, electrical ≤ {TARGETS['electrical']:g}.",
+        "",
+        "| E [J] | dropped | |work| weight | feasible | electrical | |work| | max τ [N m] | stride |work| / rigid "
+        "| stride electrical / rigid |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        head = f"| {r['energy']:g} | {r['relaxation']} | {r['abs_work_weight']:g} |"
+        if r.get("feasible"):
+            ratio = _stride_ratios(r, measured)
+            rs = ("– | –" if ratio is None else f"{ratio[0]:.2f} | {ratio[1]:.2f}")
+            lines.append(f"{head} yes | {r['cot_electrical']:.2f} | {r['cot_abs_work']:.2f} | "
+                         f"{r['max_torque_Nm']:.2f} | {rs} |")
+        else:
+            why = r["reason"].split("least margin")[-1].split("'")[0].strip()[:40]
+            lines.append(f"{head} no (least margin: {why}) | – | – | – | – | – |")
+    lines += ["", "Dropped: " + "; ".join(f"**{k}**: {v[0]}" for k, v in RELAXATIONS.items() if k != "none")
+              + ".", ""]
+    for e in sorted({r["energy"] for r in rows}):
+        mine = [r for r in rows if r["energy"] == e]
+        planned = [r for r in mine if r["relaxation"] == "none" and r.get("feasible")]
+        opens = sorted({r["relaxation"] for r in mine if r.get("feasible") and r["relaxation"] != "none"})
+        ratios = [(r, _stride_ratios(r, measured)) for r in mine]
+        ratios = [(r, x) for r, x in ratios if x is not None]
+        work_t = TARGETS["abs_work_10J"] if e <= 10.0 else TARGETS["abs_work"]
+        text = f"* **{e:g} J**: "
+        text += ("feasible as planned" if planned else
+                 "infeasible as planned" + (f"; feasible with {', '.join(opens)} dropped" if opens else
+                                            " and with every assumption dropped"))
+        if ratios:
+            rw, (ww, _) = min(ratios, key=lambda x: x[1][0])
+            re_, (_, ee) = min(ratios, key=lambda x: x[1][1])
+            both = [r for r, (w_, el_) in ratios if w_ <= work_t and el_ <= TARGETS["electrical"]]
+            text += (f"; least stride |work| / rigid {ww:.2f} ({rw['relaxation']}, w = {rw['abs_work_weight']:g}), "
+                     f"least electrical / rigid {ee:.2f} ({re_['relaxation']}, w = {re_['abs_work_weight']:g}); "
+                     f"one swing meeting both targets (|work| ≤ {work_t:g}, electrical ≤ {TARGETS['electrical']:g}): "
+                     + (", ".join(f"{r['relaxation']} at w = {r['abs_work_weight']:g}" for r in both) if both
+                        else "none"))
+        lines.append(text + ".")
+    return lines + ["", *OUTSIDE, ""]
+
+
+#: What no row of the section varies (the report's text after its findings).
+OUTSIDE = (
+    "What these rows still assume, and so do not bound: each row is the least cost *found* in its family (SLSQP "
+    "from several starts), a cost a swing can have, not a lower bound over every swing.  Outside every row: the "
+    "trunk rides the reduced model's mode (the legs' mass does not change the trunk's motion, so the swing cannot "
+    "trade energy with the trunk's oscillation); the motors do not regenerate (negative work is lost, the "
+    "electrical measure's max(·, 0)); a pair's two legs share one polar path; the plan's timing (its flights and "
+    "stance) is the mode's, not chosen for the swing.",
+)
+
+
 def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp: dict[str, str],
-                 figures: list[Path] | None = None, bound_stamp: dict[str, str] | None = None) -> None:
+                 figures: list[Path] | None = None, bound_stamp: dict[str, str] | None = None,
+                 assumptions: list[dict[str, Any]] | None = None) -> None:
     """``out`` (markdown) and ``out.with_suffix('.json')`` from the bound rows, the run summaries and figures
     (``bound_stamp``: the provenance of rows computed by an earlier report, when they are reused)."""
     bs = bound_stamp or stamp
@@ -183,13 +321,14 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
         for r in measured:
             lines.append(f"| {r['run']} | {r['robot']} | " + " | ".join(_fmt(r.get(k)) for k, _ in _RUN_KEYS) + " |")
         lines.append("")
+    lines += assumption_section(assumptions or [], measured)
     for f in figures or []:
         rel = f.relative_to(out.parent) if f.is_relative_to(out.parent) else f
         lines += [f"![{f.stem}]({rel.as_posix()})", ""]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
     out.with_suffix(".json").write_text(json.dumps({"provenance": stamp, "bound_provenance": bs, "bound": rows,
-                                                    "runs": measured}, indent=1))
+                                                    "assumptions": assumptions or [], "runs": measured}, indent=1))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -199,6 +338,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--clearances", type=float, nargs="+", default=[0.005, 0.01, 0.015, 0.02], help="[m]")
     ap.add_argument("--pitch-max", type=float, default=0.5, help="flight pitch bound [deg]")
     ap.add_argument("--max-iterations", type=int, default=300)
+    ap.add_argument("--relaxations", nargs="*", default=list(RELAXATIONS), choices=list(RELAXATIONS),
+                    help="the swing problem's assumptions to drop in the 'Which assumption binds' section")
+    ap.add_argument("--relaxation-energies", type=float, nargs="*", default=[10.0, 12.0, 14.0])
+    ap.add_argument("--relaxation-weights", type=float, nargs="+", default=[1.0, 20.0])
+    ap.add_argument("--relaxation-clearance", type=float, default=0.005, help="[m]")
     ap.add_argument("--runs", type=Path, nargs="*", default=[])
     ap.add_argument("--out", type=Path, default=Path("docs/efficiency.md"))
     ap.add_argument("--bound-json", type=Path, default=None,
@@ -214,8 +358,11 @@ def main(argv: list[str] | None = None) -> int:
     if a.bound_json is not None:
         prev = json.loads(a.bound_json.read_text())
         rows, bound_stamp = prev["bound"], prev.get("bound_provenance", prev.get("provenance"))
+        assumptions = prev.get("assumptions", [])
     else:
         rows = bound_rows(a.energies, a.weights, a.pitch_max, a.max_iterations, a.clearances)
+        assumptions = (assumption_rows(a.relaxation_energies, a.relaxation_weights, a.relaxation_clearance,
+                                       a.relaxations, a.max_iterations) if a.relaxations else [])
     runs = list(a.runs) + measured_runs(a.run_energies, a.out.with_suffix(""))
     figs = []
     if a.figures:
@@ -233,7 +380,7 @@ def main(argv: list[str] | None = None) -> int:
             figs.append(plot_cot_vs_energy(run_rows(runs), rows, fig_dir / "fig_cot_vs_energy.png", c,
                                            note=f"{note}; runs {', '.join(p.stem for p in runs)}; bound: swing "
                                                 f"problem at {1000 * c:.0f} mm"))
-    write_report(rows, runs, a.out, stamp, figs, bound_stamp)
+    write_report(rows, runs, a.out, stamp, figs, bound_stamp, assumptions)
     return 0
 
 

@@ -13,7 +13,7 @@ from wbc_modes.control.settings import ControllerSettings, with_overrides
 from wbc_modes.control.swing import JointPath, LegDynamics, PathSettings
 from wbc_modes.control.swing.follower import PlannedSwing, SolvedPath
 from wbc_modes.control.swing.path import build_problem, swing_timeline
-from wbc_modes.errors import ParameterError
+from wbc_modes.errors import ParameterError, WbcModesError
 from wbc_modes.gaits import paper_library
 from wbc_modes.robot.model import RobotModel
 
@@ -290,3 +290,33 @@ def test_a_free_arrival_frees_only_the_angles_rate_at_the_touch_down(robot, trot
         PathSettings(free_arrival=True)
     with pytest.raises(ParameterError, match="free_arrival must be True or False"):
         PathSettings(hold_fraction=0.0, free_arrival=1)  # type: ignore[arg-type]
+
+
+def test_which_assumption_binds_section_sets_each_swing_beside_the_runs_stance_and_rigid_baseline(tmp_path):
+    """The stride ratios are (swing + measured stance) / rigid, computed here by hand from the same numbers; the
+    relaxations reach the solver (a dropped torque margin is the row's torque fraction); an unknown name is an
+    error that names it."""
+    from sim.efficiency_report import RELAXATIONS, assumption_rows, assumption_section, run_rows
+
+    rows = assumption_rows([10.0], [1.0], clearance=0.005, relaxations=["none", "torque"], max_iterations=5)
+    assert [r["relaxation"] for r in rows] == ["none", "torque"]
+    assert rows[0]["torque_fraction"] == PathSettings().torque_fraction and rows[1]["torque_fraction"] == 1.0
+    assert RELAXATIONS["all"][1]["clearance"] == 0.0 and RELAXATIONS["all"][1]["free_arrival"] is True
+    with pytest.raises(WbcModesError, match="bogus"):
+        assumption_rows([10.0], [1.0], relaxations=["bogus"])
+    run = tmp_path / "trot10_eq19.json"
+    run.write_text(json.dumps({
+        "cost_of_transport": 1.2, "cost_of_transport_stance": 0.1, "cost_of_transport_electrical": 8.0,
+        "cost_of_transport_electrical_swing": 7.9,
+        "baseline_no_springs": {"cost_of_transport": 0.8, "cost_of_transport_electrical": 3.0,
+                                "cost_of_transport_stance": 0.7, "cost_of_transport_electrical_swing": 0.1}}))
+    fake = [{"energy": 10.0, "relaxation": "none", "abs_work_weight": 1.0, "clearance_m": 0.005, "feasible": True,
+             "cot_electrical": 4.0, "cot_abs_work": 0.5, "cot_compensation": 0.2, "max_torque_Nm": 7.0},
+            {"energy": 10.0, "relaxation": "torque", "abs_work_weight": 20.0, "clearance_m": 0.005,
+             "feasible": False, "reason": "no feasible ... least margin torque [N m] -1.5'), ..."}]
+    text = "\n".join(assumption_section(fake, run_rows([run])))
+    work, elec = (0.5 + 0.1) / 0.8, (4.0 + 0.2 + (8.0 - 7.9)) / 3.0
+    assert f"| 10 | none | 1 | yes | 4.00 | 0.50 | 7.00 | {work:.2f} | {elec:.2f} |" in text
+    assert "| 10 | torque | 20 | no (least margin: torque [N m] -1.5) |" in text
+    assert "one swing meeting both targets (|work| ≤ 0.7, electrical ≤ 1.5): none" in text  # 0.75 > 0.7
+    assert "feasible as planned" in text and "not a lower bound" in text
