@@ -112,7 +112,8 @@ def assumption_rows(energies: list[float], weights: list[float], clearance: floa
 _RUN_KEYS = (("cost_of_transport", "|work|"), ("cost_of_transport_positive_work_joints", "positive"),
              ("cost_of_transport_electrical", "electrical"), ("cost_of_transport_stance", "stance |work|"),
              ("cost_of_transport_swing", "swing |work|"), ("cost_of_transport_electrical_swing", "swing electrical"),
-             ("mean_speed", "speed [m/s]"), ("max_abs_pitch_deg", "max |φ| [°]"), ("energy_rms_error_rel", "E rms"))
+             ("mean_speed", "speed [m/s]"), ("max_abs_pitch_deg", "max |φ| [°]"), ("energy_rms_error_rel", "E rms"),
+             ("fell", "fell"))
 
 
 #: The method's equations (the report's "Method" section; the code: :mod:`wbc_modes.control.swing.path`,
@@ -346,7 +347,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=Path, nargs="*", default=[])
     ap.add_argument("--out", type=Path, default=Path("docs/efficiency.md"))
     ap.add_argument("--bound-json", type=Path, default=None,
-                    help="reuse the bound rows (and their provenance) of an earlier report's JSON")
+                    help="reuse the bound rows (and their provenance) of an earlier report's JSON, and its "
+                         "'Which assumption binds' rows if it has them")
     ap.add_argument("--run-energies", type=float, nargs="*", default=[],
                     help="run the trot at these energies (eq. 19 and the planned swing, with the rigid baseline)")
     ap.add_argument("--figures", action="store_true",
@@ -358,9 +360,11 @@ def main(argv: list[str] | None = None) -> int:
     if a.bound_json is not None:
         prev = json.loads(a.bound_json.read_text())
         rows, bound_stamp = prev["bound"], prev.get("bound_provenance", prev.get("provenance"))
-        assumptions = prev.get("assumptions", [])
+        assumptions = prev.get("assumptions") or None  # an older report's JSON without them: computed here
     else:
         rows = bound_rows(a.energies, a.weights, a.pitch_max, a.max_iterations, a.clearances)
+        assumptions = None
+    if assumptions is None:
         assumptions = (assumption_rows(a.relaxation_energies, a.relaxation_weights, a.relaxation_clearance,
                                        a.relaxations, a.max_iterations) if a.relaxations else [])
     runs = list(a.runs) + measured_runs(a.run_energies, a.out.with_suffix(""))
