@@ -97,6 +97,41 @@ def test_elimination_spans_the_equalities_exactly(gait):
     np.testing.assert_allclose(el.C @ y - el.l, p.C @ x - p.l, rtol=1e-12, atol=1e-9)
 
 
+@pytest.mark.parametrize("gait", GAITS)
+def test_the_compiled_elimination_equals_the_numpy_maths(gait):
+    """The compiled ``"torques"`` elimination against the same maths in numpy / scipy (an LU solve of
+    ``A_w [W | w0] = [A_τ | b]`` and the products of the reduced QP), within 1e-12 relative, on every recorded QP."""
+    import scipy.linalg
+
+    for p in recorded(gait)[::4]:
+        el = EqualityElimination(p)
+        assert el.reduce(p)
+        n_eq, n_y = p.n_eq, el.n_y
+        sol = scipy.linalg.solve(p.A[:, :n_eq], np.column_stack([p.A[:, n_eq:], p.b]))
+        E = np.zeros((p.n, n_y + 1))
+        E[:n_eq] = sol
+        E[n_eq:, :n_y] = -np.eye(n_y)
+        HE = p.H @ E
+        HE[:, -1] += p.g
+        G, CE = E.T @ HE, p.C @ E
+        for got, ref in ((el.E, E), (el.H, G[:n_y, :n_y]), (el.g, G[:n_y, -1]), (el.C, CE[:, :n_y]),
+                         (el.l, p.l - CE[:, -1]), (el.u, p.u - CE[:, -1])):
+            fin = np.isfinite(ref)
+            assert np.array_equal(fin, np.isfinite(got))
+            assert np.max(np.abs(got[fin] - ref[fin]), initial=0.0) <= 1e-12 * max(1.0, np.max(np.abs(ref[fin])))
+
+
+def test_a_singular_dynamics_block_is_not_reduced():
+    """An exactly singular ``A_w`` (a zero row of the contact Jacobian): ``reduce`` says so (the full solve)."""
+    p = recorded("trot")[5]
+    el = EqualityElimination(p)
+    A = p.A.copy()
+    A[-1, :] = 0.0
+    import dataclasses
+
+    assert not el.reduce(dataclasses.replace(p, A=A))
+
+
 def test_kinds_follow_the_equality_shape():
     p = recorded("trot")[0]
     assert elimination_kind(p) == "torques"

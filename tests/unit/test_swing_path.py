@@ -183,17 +183,32 @@ def test_follower_flies_each_swing_in_the_robots_last_swing_time(robot):
     assert 0 in ps.targets(2.3, q, qd, u)
     ps.join([0], 2.31)
     assert ps.liftoff[0] != ps.liftoff[0]
+    ps.event("touchdown", [1, 2], 2.32)
     # the lift-off offset decays to the path over the first flight
+    def on_path(leg: int, s: float) -> np.ndarray:  # the path's joints at path time s, from its own spline
+        return legs[leg].joints_from_polar(*(np.atleast_1d(x) for x in sp.polar(np.array([s])))).q[0]
+
     q0 = np.zeros(8)
-    q0[6:8] = ps._q[3][0] + np.array([0.05, -0.02])
+    q0[6:8] = on_path(3, 0.0) + np.array([0.05, -0.02])
     ps.event("takeoff", [3], 3.0, q0, np.zeros(8))
     ps.targets(3.0, q, qd, u)
     np.testing.assert_allclose(q[6:8], q0[6:8])
     ps.targets(3.0 + 0.2 * 0.3 / ps.rate + 1e-9, q, qd, u)
     k = int(round(0.2 * 0.3 / 1e-3))
-    np.testing.assert_allclose(q[6:8], ps._q[3][k], atol=1e-9)
-    ps.apply(None)  # no path at this energy: the swing schedule flies
-    assert ps.targets(3.01, q, qd, u) == []
+    np.testing.assert_allclose(q[6:8], on_path(3, k * 1e-3), atol=1e-9)
+    # another energy's path (or none) from now on: the leg in flight finishes the one it lifted off on
+    other = SolvedPath(0.3, np.concatenate([np.linspace(0.3, -0.3, n), np.full(n, 0.2)]), {"electrical": 1.0},
+                       np.zeros((11, 2)), np.array([0.0, 0.2, 0.8, 1.0]))
+    ps.apply(other)
+    assert ps.path is other and ps.flown(3) is sp
+    t1 = 3.0 + 0.15 / ps.rate
+    assert ps.targets(t1, q, qd, u) == [3]
+    np.testing.assert_allclose(q[6:8], on_path(3, round(0.15 / 1e-3) * 1e-3), atol=1e-9)
+    ps.apply(None)  # no path at this energy: the legs lifting off from now on fly the swing schedule
+    assert ps.active and ps.targets(3.01, q, qd, u) == [3]
+    ps.event("touchdown", [3], 3.25)
+    ps.event("takeoff", [0, 1], 3.3)
+    assert not ps.active and ps.targets(3.31, q, qd, u) == [] and ps.flown(0) is None
     ps.reset()
     assert np.all(np.isnan(ps.liftoff)) and ps.swing_duration is None
 

@@ -14,7 +14,8 @@ whose solution maps back exactly (``A (x0 + T y) = b`` up to rounding, whatever 
   from ``τ``.  With ``A = [A_w, A_τ]`` — for the default stack ``A_w`` is the KKT matrix
   ``[[M, -J_cᵀ], [J_c, 0]]`` of the passive solution (eq. 1 with τ = 0) and ``A_τ = [-S_aᵀ; 0]``::
 
-      A_w [W | w0] = [A_τ | b]   (one LU solve, n_a + 1 right-hand sides, in place on a copy of [A | b])
+      A_w [W | w0] = [A_τ | b]   (one LU solve, n_a + 1 right-hand sides; with the products below one compiled
+                                 call, :func:`~wbc_modes.control.qp._reduce_kernel.eliminate_torques`)
       x0 = [w0; 0] (the passive motion),   T = [W; -I],   y = -τ
 
   (the sign of ``y`` saves negating ``A_τ`` every tick).
@@ -99,11 +100,10 @@ class EqualityElimination:
         self.C = self._CE[:, :n_y]
         self.l, self.u = np.zeros(n_in), np.zeros(n_in)
         if kind == "torques":
-            self._KR = np.zeros((n_eq, n + 1), order="F")  # [A | b]; column slices stay Fortran-contiguous
-            self._K, self._R = self._KR[:, :n_eq], self._KR[:, n_eq:]
-            self._A_part, self._b_part = self._KR[:, :n], self._KR[:, n]
-            self._E_w = self.E[:n_eq]
-            self.E[n_eq:, :n_y] = -np.eye(n_y)
+            from ._reduce_kernel import eliminate_torques  # loaded once per process (TorqueQP(reduce=True) does)
+
+            self._eliminate = eliminate_torques
+            self.E[n_eq:, :n_y] = -np.eye(n_y)  # T = [W; -I], x0 = [w0; 0]: the bottom rows never change
 
     def reduce(self, problem: TorqueQPProblem) -> bool:
         """Compute ``[x0 | T]`` and the reduced QP of ``problem`` (same shape as the constructor's).
@@ -112,7 +112,14 @@ class EqualityElimination:
             ``False`` if the equalities cannot be eliminated this tick (singular ``A_w``, rank-deficient ``A``,
             non-finite data): solve the full problem instead.
         """
-        if not (self._torques(problem) if self.kind == "torques" else self._nullspace(problem)):
+        if self.kind == "torques":  # one compiled call (the products below included)
+            try:
+                self._eliminate(problem.A, problem.b, problem.H, problem.g, problem.C, problem.l, problem.u,
+                                  self.E, self._HE, self._G, self._CE, self.l, self.u)
+            except np.linalg.LinAlgError:  # exactly singular A_w (e.g. a rank-deficient contact Jacobian)
+                return False
+            return True
+        if not self._nullspace(problem):
             return False
         E, HE = self.E, self._HE
         np.dot(problem.H, E, out=HE)
@@ -121,18 +128,6 @@ class EqualityElimination:
         np.dot(problem.C, E, out=self._CE)  # [C T | C x0]
         np.subtract(problem.l, self._Cx0, out=self.l)
         np.subtract(problem.u, self._Cx0, out=self.u)
-        return True
-
-    def _torques(self, problem: TorqueQPProblem) -> bool:
-        """``A_w [W | w0] = [A_τ | b]``: LAPACK dgesv in place on a Fortran-ordered copy of ``[A | b]``."""
-        self._A_part[...] = problem.A
-        self._b_part[...] = problem.b
-        from scipy.linalg.lapack import dgesv  # slow to import: only when a QP is reduced
-
-        _, _, sol, info = dgesv(self._K, self._R, overwrite_a=1, overwrite_b=1)
-        if info != 0:  # exactly singular A_w (e.g. a rank-deficient contact Jacobian)
-            return False
-        self._E_w[...] = sol
         return True
 
     def _nullspace(self, problem: TorqueQPProblem) -> bool:

@@ -124,6 +124,8 @@ class TorqueQP:
         self.preconditioner = bool(preconditioner)
         self.reduce = bool(reduce)
         self.warm_restart_iterations = int(warm_restart_iterations)
+        if self.reduce:  # its compiled elimination, loaded now rather than at the first reduced solve (a tick)
+            from . import _reduce_kernel  # noqa: F401
         self._qps: dict[Hashable, tuple[Any, tuple[int, int, int], bytes]] = {}  # solver, dims, the l, u it holds
         self._reduced: dict[Hashable, tuple[Any, EqualityElimination]] = {}  # reduced solver, its workspace
         self._last_tau: dict[Hashable, Array] = {}

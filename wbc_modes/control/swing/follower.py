@@ -5,7 +5,8 @@ apart), cached on disk like the plans and manifolds, and between two nodes the s
 duration interpolated linearly (the boundary values, which the coefficients carry linearly, follow the plans
 between the nodes).  :class:`PlannedSwing` holds the current energy's tables (joint targets, their rates and the
 path's motor torque, per leg end) and each swing leg's lift-off time; a leg follows its path from its lift-off
-until the path ends (then the swing schedule's attack target takes over, with its late touch-down search)::
+until the path ends (then the swing schedule's attack target takes over, with its late touch-down search); a leg
+finishes the path it lifted off on, whatever energy the controller turns to meanwhile::
 
     τ = u*(s) + K_p (q*(s) − q) + K_v (q̇*(s) − q̇),     s = t − t_lift-off                     (19'')
 
@@ -21,7 +22,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -232,58 +233,81 @@ class PlannedSwing:
         self.liftoff = np.full(n, np.nan)
         #: The last completed swing's duration on the robot, lift-off to touch-down [s] (``None``: the path's).
         self.swing_duration: float | None = None
-        self.path: SolvedPath | None = None
-        self._q: list[Array] = []
-        self._qd: list[Array] = []
-        self._qdd: list[Array] = []
-        self._field = np.zeros((0, 2))
+        self._current: _Tables | None = None  # the path a leg lifting off now flies
+        self._flown: list[_Tables | None] = [None] * n  # per leg: the path it lifted off on, until it lands
         self._offset = np.zeros((n, 2, 2))  # per leg: (Δq, Δq̇) at lift-off, decaying over the first flight
 
+    @property
+    def path(self) -> SolvedPath | None:
+        """The path of the current energy: the one a leg lifting off now flies (``None``: eq. (19)'s schedule)."""
+        return None if self._current is None else self._current.path
+
+    @property
+    def active(self) -> bool:
+        """A path to fly: the current energy has one, or a leg in flight is still on the one it lifted off on."""
+        return self._current is not None or any(
+            f is not None and self.liftoff[i] == self.liftoff[i] for i, f in enumerate(self._flown))
+
+    def flown(self, i: int) -> SolvedPath | None:
+        """The path leg ``i`` flies (the one it lifted off on; ``None`` on the ground or on eq. (19)'s schedule)."""
+        f = self._flown[i]
+        return None if f is None or self.liftoff[i] != self.liftoff[i] else f.path
+
     def apply(self, path: SolvedPath | None) -> None:
-        """Fly ``path`` (the legs in flight go on, on the new path); ``None``: no path (the swing schedule
-        flies every leg; lift-offs and touch-downs are still followed)."""
+        """Fly ``path`` from the next lift-off on; ``None``: no path (the swing schedule flies the legs that
+        lift off from now on; lift-offs and touch-downs are still followed).  A leg in flight finishes the path it
+        lifted off on: that path is the boundary-value solution from its lift-off state to its plan's touch-down,
+        and another energy's path (possibly another family of solutions: other starts win at other energies)
+        taken over mid-swing would make its targets jump."""
         if path is not None and any(leg is None for leg in self.legs):
             raise ParameterError("PlannedSwing without leg dynamics cannot fly a path")
-        self.path = path
         if path is None:
+            self._current = None
             return
         T = path.duration
         t = np.arange(0.0, T + 0.5 * self.dt, self.dt)
         b, r, bd, rd, bdd, rdd = path.polar(t)
-        self._q, self._qd, self._qdd = [], [], []
+        q, qd, qdd = [], [], []
         for leg in self.legs:
             assert leg is not None
             jp = leg.joints_from_polar(b, r, bd, rd, bdd, rdd)
-            self._q.append(jp.q)
-            self._qd.append(jp.qd)
-            self._qdd.append(jp.qdd)
+            q.append(jp.q)
+            qd.append(jp.qd)
+            qdd.append(jp.qdd)
         grid = np.linspace(0.0, T, path.field.shape[0])
-        self._field = np.stack([np.interp(t, grid, path.field[:, k]) for k in range(2)], -1)
+        field = np.stack([np.interp(t, grid, path.field[:, k]) for k in range(2)], -1)
+        self._current = _Tables(path, q, qd, qdd, field)
 
     @property
     def rate(self) -> float:
-        """ṡ: the path's duration over the robot's last swing."""
-        if self.path is None or self.swing_duration is None:
+        """ṡ of the current path: its duration over the robot's last swing."""
+        return self._rate(self._current)
+
+    def _rate(self, tab: _Tables | None) -> float:
+        if tab is None or self.swing_duration is None:
             return 1.0
-        return self.path.duration / self.swing_duration
+        return tab.path.duration / self.swing_duration
 
     def event(self, kind: str, legs: Sequence[int], t: float, q: Array | None = None, qd: Array | None = None) -> None:
         """A phase event of ``legs`` at ``t`` [s] (``q``, ``qd``: the joints now, swing convention, (8,)):
-        ``"takeoff"`` starts the paths of those on the ground, ``"touchdown"`` ends those in flight (and keeps
-        the swing's duration).  A leg already in that state is left alone."""
+        ``"takeoff"`` starts the current path of those on the ground, ``"touchdown"`` ends those in flight (and
+        keeps the swing's duration).  A leg already in that state is left alone."""
         for i in legs:
             flying = self.liftoff[i] == self.liftoff[i]
             if kind == "touchdown" and flying:
                 self._land(i, t)
             elif kind != "touchdown" and not flying:
                 self.liftoff[i] = float(t)
+                self._flown[i] = self._current
                 self._start_offset(i, q, qd)
 
     def _land(self, i: int, t: float) -> None:
         d = float(t - self.liftoff[i])
-        if self.path is not None and 0.5 * self.path.duration < d < 2.0 * self.path.duration:
+        tab = self._flown[i]
+        if tab is not None and 0.5 * tab.path.duration < d < 2.0 * tab.path.duration:
             self.swing_duration = d  # a swing of this gait, not one cut by a start or a stumble
         self.liftoff[i] = np.nan
+        self._flown[i] = None
 
     def join(self, legs: Sequence[int], t: float) -> None:
         """``legs`` landed late, on their own (single support): their paths end."""
@@ -292,50 +316,55 @@ class PlannedSwing:
                 self._land(i, t)
 
     def leave(self, legs: Sequence[int], t: float) -> None:
-        """``legs`` bounced off the ground (single support): they hold their path's end again."""
+        """``legs`` bounced off the ground (single support): they hold their path's end again (the current
+        path's)."""
         for i in legs:
             if self.liftoff[i] != self.liftoff[i]:
                 self.liftoff[i] = float(t) - 10.0  # long past its path's end
+                self._flown[i] = self._current
                 self._offset[i] = 0.0
 
     def _start_offset(self, i: int, q: Array | None, qd: Array | None) -> None:
-        if q is None or not self._q:
+        tab = self._flown[i]
+        if q is None or tab is None:
             self._offset[i] = 0.0
             return
-        self._offset[i, 0] = np.asarray(q[2 * i:2 * i + 2]) - self._q[i][0]
-        self._offset[i, 1] = (np.zeros(2) if qd is None else np.asarray(qd[2 * i:2 * i + 2])) - self._qd[i][0] * self.rate
+        self._offset[i, 0] = np.asarray(q[2 * i:2 * i + 2]) - tab.q[i][0]
+        self._offset[i, 1] = ((np.zeros(2) if qd is None else np.asarray(qd[2 * i:2 * i + 2]))
+                              - tab.qd[i][0] * self._rate(tab))
 
     def reset(self) -> None:
         """No leg on a path (a new run)."""
         self.liftoff[:] = np.nan
+        self._flown = [None] * len(self.legs)
         self.swing_duration = None
 
     def path_time(self, i: int, t: float) -> tuple[float, float]:
-        """``(s, ṡ)`` of leg ``i`` at ``t`` [s] (held at the path's end: ṡ = 0)."""
-        assert self.path is not None
-        rate = self.rate
+        """``(s, ṡ)`` of leg ``i`` at ``t`` [s] on the path it flies (held at the path's end: ṡ = 0)."""
+        tab = self._flown[i]
+        assert tab is not None
+        rate = self._rate(tab)
         s = (t - self.liftoff[i]) * rate
-        if s >= self.path.duration:
-            return self.path.duration, 0.0
+        if s >= tab.path.duration:
+            return tab.path.duration, 0.0
         return s, rate
 
     def targets(self, t: float, q_des: Array, qd_des: Array, u_ff: Array) -> list[int]:
-        """Write the path targets of the legs in flight into ``q_des``, ``qd_des``, ``u_ff`` (8,) (the swing
-        kinematics' convention; ``q_des`` holds the other legs' angles) and return those legs."""
+        """Write the path targets of the legs in flight on a path into ``q_des``, ``qd_des``, ``u_ff`` (8,) (the
+        swing kinematics' convention; ``q_des`` holds the other legs' angles) and return those legs."""
         out: list[int] = []
-        if self.path is None:
-            return out
         acc = np.zeros(8)
         ks = []
-        T_b = float(self.path.segments[1] * self.path.duration) / self.rate  # the first flight, robot time [s]
         for i in range(len(self.legs)):
-            if self.liftoff[i] != self.liftoff[i]:
+            tab = self._flown[i]
+            if tab is None or self.liftoff[i] != self.liftoff[i]:
                 continue
             s, rate = self.path_time(i, t)
-            k = min(int(round(s / self.dt)), self._q[i].shape[0] - 1)
-            q = self._q[i][k]
-            qd = self._qd[i][k] * rate
-            qdd = self._qdd[i][k] * rate * rate
+            k = min(int(round(s / self.dt)), tab.q[i].shape[0] - 1)
+            q = tab.q[i][k]
+            qd = tab.qd[i][k] * rate
+            qdd = tab.qdd[i][k] * rate * rate
+            T_b = float(tab.path.segments[1] * tab.path.duration) / self._rate(tab)  # its first flight [s]
             x = (t - self.liftoff[i]) / T_b
             if x < 1.0 and self._offset[i].any():  # the lift-off offset, a cubic Hermite to 0
                 dq, dv = self._offset[i]
@@ -357,7 +386,18 @@ class PlannedSwing:
             sl = slice(2 * i, 2 * i + 2)
             jp = JointPath(q_des[None, sl], qd_des[None, sl], acc[None, sl])
             leg = self.legs[i]
-            assert leg is not None  # apply() refuses a path without them
-            u = leg.inverse_dynamics(jp, self._field[k:k + 1], None if spring is None else spring[None, sl])
+            tab = self._flown[i]
+            assert leg is not None and tab is not None  # apply() refuses a path without them
+            u = leg.inverse_dynamics(jp, tab.field[k:k + 1], None if spring is None else spring[None, sl])
             u_ff[sl] = u.motor[0]
         return out
+
+
+class _Tables(NamedTuple):
+    """One path on the tables' grid: per leg its joint targets, rates and accelerations, and the legs' field."""
+
+    path: SolvedPath
+    q: list[Array]
+    qd: list[Array]
+    qdd: list[Array]
+    field: Array

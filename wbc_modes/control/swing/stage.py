@@ -267,7 +267,7 @@ class SwingStage:
                         lift=adj.lift, hold=adj.hold, free_lift=adj.free_lift)
         ff = None
         on: list[int] = []
-        if self.planned.path is not None:  # the legs on their planned paths (eq. 19'')
+        if self.planned.active:  # the legs on their planned paths (eq. 19'')
             q_sw, qd_sw, u_sw = tg.q_des.copy(), np.zeros(8), np.zeros(8)
             on = self.planned.targets(tick.t, q_sw, qd_sw, u_sw)
             if on:
