@@ -269,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--mu", type=_finite_float("mu"), default=0.8, help="friction coefficient (default: 0.8)")
     ds.add_argument("--json", type=Path, default=None, metavar="PATH", help="write the result as JSON")
     ds.add_argument("--plot", type=Path, default=None, metavar="PATH.png", help="speed maps and margins figure")
-    from wbc_modes.design_types import DesignSettings
+    from wbc_modes.design.types import DesignSettings
 
     budget = DesignSettings()
     ds.add_argument("--grid", type=_positive_int, default=budget.grid, metavar="N",
@@ -508,7 +508,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
             check_writable(path)
     from sim.runner import write_json
     from wbc_modes.design import design_springs
-    from wbc_modes.design_types import DesignSettings
+    from wbc_modes.design.types import DesignSettings
 
     _say(f"designing springs for {args.robot} at {v_min:g}-{v_max:g} m/s, mu = {args.mu:g} (tens of seconds)")
     try:

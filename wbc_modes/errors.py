@@ -72,7 +72,7 @@ class SimulationError(WbcModesError, RuntimeError):
 
 
 class DesignInfeasibleError(WbcModesError, ValueError):
-    """No spring design (k_α, k_r, r0) meets a design request (:mod:`wbc_modes.design`, paper §III).
+    """No spring design (k_α, k_r, r0) meets a design request (:mod:`wbc_modes.design.search`, paper §III).
 
     Attributes:
         constraint: Name of the binding constraint at the best design found (e.g. ``"spring_torque"``).

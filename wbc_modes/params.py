@@ -3,7 +3,7 @@ from a robot description (:meth:`SagittalParams.from_robot`, :class:`SagittalGeo
 
 A robot gives the reduced model its *geometry* — trunk mass and pitch inertia (with what the legs add,
 §VI-A), the shoulder half-distance a, the legs' reachable polar coordinates — through Pinocchio; the spring
-constants k_α, k_r, r0 of eq. (10) are a design choice (:mod:`wbc_modes.design`).
+constants k_α, k_r, r0 of eq. (10) are a design choice (:mod:`wbc_modes.design.search`).
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from wbc_modes.design_checks import DesignChecker
+from wbc_modes.design.checks import DesignChecker
 from wbc_modes.gaits import library_for
 from wbc_modes.robot import description as robots  # after the path insert
 

@@ -1,4 +1,4 @@
-"""Figure of a spring design (:mod:`wbc_modes.design`, paper §III): speed maps and constraint margins.
+"""Figure of a spring design (:mod:`wbc_modes.design.search`, paper §III): speed maps and constraint margins.
 
 Left: the gait's speed against its energy (Fig. 7's map) for the design and for the reference springs (the
 description's, Table I for the paper's robot), with the requested speed band and each one's operating
@@ -30,7 +30,7 @@ def plot_design(result: SpringDesign, path: str | os.PathLike[str]) -> Path:
     """Write the design figure to ``path`` (PNG) and return it.
 
     Args:
-        result: A :class:`~wbc_modes.design.SpringDesign` (``design_springs(...)``).
+        result: A :class:`~wbc_modes.design.search.SpringDesign` (``design_springs(...)``).
         path: Output file; its folder is created.
 
     Raises:

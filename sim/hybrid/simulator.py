@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wbc_modes._validate import positive
-from wbc_modes.control.state_machine import ContactStateMachine
+from wbc_modes.control.phase.state_machine import ContactStateMachine
 from wbc_modes.errors import ParameterError, SimulationError
 from wbc_modes.reduced.model import ReducedModel
 

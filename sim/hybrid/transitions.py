@@ -7,8 +7,8 @@ Transitions are located as events of :mod:`sim.hybrid.dop853` (the event functio
   foot is pinned where it touched (foot positions update at every touch-down);
 * lift-off of a passive contact leg: its normal force would turn negative (``F_z = 0``), or it stretches
   past ``r_atk`` (the flight controller retracts it);
-* take-off from stance: the :class:`~wbc_modes.control.state_machine.ContactStateMachine` rule (a normal force below
-  δ_z or a leg longer than r_atk); both stance legs lift together;
+* take-off from stance: the :class:`~wbc_modes.control.phase.state_machine.ContactStateMachine` rule (a normal force
+  below δ_z or a leg longer than r_atk); both stance legs lift together;
 * touch-down of the state machine: both normal forces above δ_z for the dwell time (a deadline).
 
 Event thresholds are offset by ``event_bias`` (1e-9 of the unit) so that at a located event the state

@@ -9,9 +9,9 @@ Summary keys (:meth:`RobotScenario.summary`; *new* marks the keys added with :mo
 ``scenario, gait, springs, energy_target, planned_speed`` (*new*: the planner's speed at ``energy_target``
 [m/s]), ``requested_speed, duration, sim_time, strides, fell, fall_reason, ticks, wall_time_s,
 real_time_factor``, ``spring_estimate`` (the controller's final estimate of the plant's k_α, k_r and r0
-over its model's, :mod:`wbc_modes.control.spring_adapt`; None when it is off), ``actuation_delay_ticks`` (the
-actuation delay the controller's swing settings were last made for, :mod:`wbc_modes.control.delay`; 0 without the
-estimate) and ``energy_switch`` for a speed change.  With at least 2 ticks in the metrics window
+over its model's, :mod:`wbc_modes.control.estimation.spring_adapt`; None when it is off), ``actuation_delay_ticks`` (the
+actuation delay the controller's swing settings were last made for, :mod:`wbc_modes.control.estimation.delay`; 0
+without the estimate) and ``energy_switch`` for a speed change.  With at least 2 ticks in the metrics window
 (the ticks after the first :data:`TRANSIENT` = 2 s; the whole run if it is shorter than 4 s), over that window
 unless said otherwise:
 

@@ -1,8 +1,8 @@
 """Actuation latency on the full robot (PyBullet): the controller estimates the delay and designs its swing for it.
 
 The plant applies each motor command ``latency_ms`` late (``sensing.latency_ms``); the controller is never told.
-Its delay estimate (:mod:`wbc_modes.control.delay`, from the spring fit's torque residual) makes the swing PD's
-damping bound the loop's (its tick plus the actuation's, ``SwingDesign.delay_ticks``).  Each test runs the
+Its delay estimate (:mod:`wbc_modes.control.estimation.delay`, from the spring fit's torque residual) makes the swing
+PD's damping bound the loop's (its tick plus the actuation's, ``SwingDesign.delay_ticks``).  Each test runs the
 default controller and the same controller without the estimate (``delay_adaptation=False``).
 """
 

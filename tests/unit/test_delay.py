@@ -1,4 +1,5 @@
-"""DelayEstimator (wbc_modes.control.delay): the actuation delay from a torque residual, on synthetic data."""
+"""DelayEstimator (wbc_modes.control.estimation.delay): the actuation delay from a torque residual, on synthetic
+data."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from wbc_modes.control.delay import DelayEstimator
+from wbc_modes.control.estimation.delay import DelayEstimator
 from wbc_modes.errors import ParameterError
 
 DT = 1e-3

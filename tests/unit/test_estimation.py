@@ -1,6 +1,6 @@
-"""The controller's estimators behind one protocol (wbc_modes/control/estimation.py): by name, updated once at the
-end of the tick with that tick's record, their estimates inputs of the next tick; removing one leaves its
-estimate as it was; the run summary lists the ones that ran."""
+"""The controller's estimators behind one protocol (wbc_modes/control/estimation/estimators.py): by name, updated
+once at the end of the tick with that tick's record, their estimates inputs of the next tick; removing one leaves
+its estimate as it was; the run summary lists the ones that ran."""
 
 from __future__ import annotations
 

@@ -1,11 +1,11 @@
-"""The compiled estimator maths (:mod:`wbc_modes.control._estimation_kernels`) against the numpy they replaced."""
+"""The compiled estimator maths (:mod:`wbc_modes.control.estimation._kernels`) against the numpy they replaced."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wbc_modes.control._estimation_kernels import (
+from wbc_modes.control.estimation._kernels import (
     delay_sums,
     delay_sums_reference,
     spring_fit,
@@ -133,7 +133,7 @@ def test_delay_sums_equal_numpy(seed: int) -> None:
 @pytest.mark.parametrize("feet", [(), (0, 3), (1,), (0, 1, 2, 3)])
 @pytest.mark.parametrize("rho", [0.0, 0.02])
 def test_spring_record_equals_numpy(seed: int, feet: tuple[int, ...], rho: float) -> None:
-    from wbc_modes.control._estimation_kernels import spring_record, spring_record_reference
+    from wbc_modes.control.estimation._kernels import spring_record, spring_record_reference
 
     rng = np.random.default_rng(seed)
     n, nv = 8, 11

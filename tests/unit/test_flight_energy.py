@@ -1,5 +1,5 @@
-"""The flight energy the controller reports (wbc_modes.control.flight_energy): conserved in a ballistic flight
-integrated by Pinocchio while the controller swings the legs, where the trunk-based estimate is not."""
+"""The flight energy the controller reports (wbc_modes.control.estimation.flight_energy): conserved in a ballistic
+flight integrated by Pinocchio while the controller swings the legs, where the trunk-based estimate is not."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from wbc_modes.control.controller import WholeBodyController
-from wbc_modes.control.flight_energy import FlightEnergy
+from wbc_modes.control.estimation.flight_energy import FlightEnergy
 from wbc_modes.control.presets import preset
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary

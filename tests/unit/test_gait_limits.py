@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc_modes.design_checks import DesignChecker
+from wbc_modes.design.checks import DesignChecker
 from wbc_modes.gaits import GaitLibrary
 from wbc_modes.robot.model import RobotModel
 from wbc_modes.robot.springs import JointSprings

@@ -1,4 +1,4 @@
-"""The ground estimate from the stance feet (wbc_modes.control.ground)."""
+"""The ground estimate from the stance feet (wbc_modes.control.estimation.ground)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from wbc_modes.control.ground import MIN_BASE, GroundEstimate
+from wbc_modes.control.estimation.ground import MIN_BASE, GroundEstimate
 from wbc_modes.control.settings import ControllerSettings
 from wbc_modes.errors import ParameterError
 

@@ -27,8 +27,9 @@ def _as_recorded(gait: str) -> dict:
     """The controller as recorded: level ground at z = 0, no scuff reflex, the swing damping without the
     one-tick delay bound (delay_ticks = 0 lets every recorded K_v through), the fixed pitch damping, no spring
     adaptation, no late touch-down search, no flight rule, no single support, the paper's pitch stiffness and no
-    landing-pitch target — all ten added to the defaults since, on purpose (measured in wbc_modes.control.ground,
-    wbc_modes.control.swing.design, wbc_modes.control.spring_adapt, wbc_modes.control.phase,
+    landing-pitch target — all ten added to the defaults since, on purpose (measured in
+    wbc_modes.control.estimation.ground, wbc_modes.control.swing.design, wbc_modes.control.estimation.spring_adapt,
+    wbc_modes.control.phase.estimator,
     wbc_modes.control.landing and wbc_modes.control.presets); the fixture checks the metrics, not the
     controller."""
     from wbc_modes.control.presets import PhysicsSwingSchedule

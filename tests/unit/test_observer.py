@@ -1,11 +1,11 @@
-"""The swing legs' disturbance observer (wbc_modes.control.observer) against an independent plant."""
+"""The swing legs' disturbance observer (wbc_modes.control.estimation.observer) against an independent plant."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from wbc_modes.control.observer import SwingDisturbanceObserver
+from wbc_modes.control.estimation.observer import SwingDisturbanceObserver
 from wbc_modes.control.settings import SwingSettings
 from wbc_modes.errors import ParameterError
 from wbc_modes.robot.model import RobotModel

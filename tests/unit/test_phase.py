@@ -1,4 +1,5 @@
-"""PhaseEstimator (wbc_modes.control.phase): touch-down, take-off rules as objects, added / removed by name."""
+"""PhaseEstimator (wbc_modes.control.phase.estimator): touch-down, take-off rules as objects, added / removed by
+name."""
 
 from __future__ import annotations
 

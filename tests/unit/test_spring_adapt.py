@@ -1,4 +1,4 @@
-"""Spring-model adaptation (wbc_modes.control.spring_adapt): eq. (1) against the spring torques of other
+"""Spring-model adaptation (wbc_modes.control.estimation.spring_adapt): eq. (1) against the spring torques of other
 constants, eq. (3) on synthetic data whose answer is known (exact recovery, the window, gating, bounds, the
 prior), validation."""
 
@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
+from wbc_modes.control.estimation.spring_adapt import PARAMETERS, PRIOR, SpringEstimator
 from wbc_modes.control.settings import ControllerSettings
-from wbc_modes.control.spring_adapt import PARAMETERS, PRIOR, SpringEstimator
 from wbc_modes.errors import ParameterError, WbcModesError
 from wbc_modes.robot import description as robots
 from wbc_modes.robot.springs import JointSprings

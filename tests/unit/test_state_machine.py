@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from wbc_modes.control import ContactStateMachine
-from wbc_modes.control.state_machine import ContactEvent
+from wbc_modes.control.phase.state_machine import ContactEvent
 from wbc_modes.errors import ParameterError
 
 DT = 1e-3

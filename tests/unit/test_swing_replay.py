@@ -108,7 +108,7 @@ def test_a_robot_description_chooses_its_swing_hold_for_the_controller_and_the_d
     import json
 
     from wbc_modes.control.presets import preset
-    from wbc_modes.design_checks import DesignChecker
+    from wbc_modes.design.checks import DesignChecker
     from wbc_modes.errors import RobotDescriptionError
     from wbc_modes.robot import description as robots
 

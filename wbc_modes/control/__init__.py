@@ -2,7 +2,7 @@
 
 * :mod:`~wbc_modes.control.controller` — ``WholeBodyController``: the tick as a one-way pipeline;
 * :mod:`~wbc_modes.control.settings`, :mod:`~wbc_modes.control.presets` — typed frozen settings, trot / pronk;
-* :mod:`~wbc_modes.control.phase` — ``PhaseEstimator`` with take-off rules as objects (Fig. 5);
+* :mod:`~wbc_modes.control.phase.estimator` — ``PhaseEstimator`` with take-off rules as objects (Fig. 5);
 * :mod:`~wbc_modes.control.mode_controller` — ``ModeController``, eqs. (16)–(18);
 * :mod:`~wbc_modes.control.stance` — the mode wrench realised by the torque QP;
 * :mod:`~wbc_modes.control.swing` — the swing legs: eq. (19) and its schedule, the reflexes, the paths planned
@@ -14,8 +14,8 @@ Import the controller, settings, presets and phase estimator from their modules.
 """
 
 from .mode_controller import PAPER_GAINS, ModeCommand, ModeController, weighted_distribution
+from .phase.state_machine import PHASES, ContactEvent, ContactStateMachine
 from .qp import QPInputs, QPSettings, QPStack, TorqueQP, TorqueQPProblem, TorqueQPSolution, default_stack
-from .state_machine import PHASES, ContactEvent, ContactStateMachine
 
 __all__ = [
     "PAPER_GAINS",

@@ -10,11 +10,11 @@ from typing import Any
 from ..errors import ParameterError
 
 #: The grounds the controller can measure its heights from (``ControllerSettings.ground``,
-#: :mod:`wbc_modes.control.ground`).
+#: :mod:`wbc_modes.control.estimation.ground`).
 GROUND_MODELS: tuple[str, ...] = ("flat", "height", "plane")
 
 #: The spring parameters the on-line estimate can fit (``ControllerSettings.spring_adaptation_parameters``,
-#: :mod:`wbc_modes.control.spring_adapt`).
+#: :mod:`wbc_modes.control.estimation.spring_adapt`).
 SPRING_PARAMETERS: tuple[str, ...] = ("k_alpha", "k_r", "r0")
 
 

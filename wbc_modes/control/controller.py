@@ -31,19 +31,19 @@ from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, legs_polar_compiled
 from ._checks import check_passive_axes, check_straight_legs
-from .delay import DelayEstimator
-from .estimation import Estimators, TickRecord
-from .flight_energy import FlightEnergy
-from .ground import GroundEstimate
+from .estimation.delay import DelayEstimator
+from .estimation.estimators import Estimators, TickRecord
+from .estimation.flight_energy import FlightEnergy
+from .estimation.ground import GroundEstimate
+from .estimation.spring_adapt import SpringEstimator
 from .landing import LandingPitch, NoLanding, landing_target
 from .mode_controller import ModeController
-from .phase import PhaseEstimator, PhaseInputs
+from .phase.estimator import PhaseEstimator, PhaseInputs
 from .presets import preset
 from .profile import Clock, NullClock
 from .qp import default_stack
 from .settings import ControllerSettings, EnergySchedule, bind_schedule
 from .speed import SpeedLoop, SpeedLoopSettings
-from .spring_adapt import SpringEstimator
 from .stance import StanceController
 from .swing.design import SwingGeometry
 from .swing.eq19 import FlightController
@@ -157,8 +157,9 @@ class WholeBodyController:
         self.spring_estimate: SpringEstimator | None = None
         if s.spring_adaptation > 0.0 and springs is not None:
             p = springs.params
+            # the actuation delay from the same residual (estimation/delay.py)
             delay = (DelayEstimator(8, s.spring_adaptation, s.delay_max_ticks, s.delay_contrast, s.delay_min_samples)
-                     if s.delay_adaptation else None)  # the actuation delay from the same residual (control/delay.py)
+                     if s.delay_adaptation else None)
             self.spring_estimate = SpringEstimator((p.k_alpha, p.k_r, p.k_r * p.r0), s.spring_adaptation,
                                                    s.spring_adaptation_settle,
                                                    estimate=s.spring_adaptation_parameters,
@@ -211,7 +212,8 @@ class WholeBodyController:
                                        springs if springs is not None else emulate_springs, geometry, emulate_springs)
         #: The energy reported in flight (carried along the ballistic centre of mass).
         self.flight_energy = FlightEnergy(self.stance.m_b, self.stance.g_acc)
-        #: The estimators, updated once at the end of every tick (:mod:`wbc_modes.control.estimation`; by name).
+        #: The estimators, updated once at the end of every tick (:mod:`wbc_modes.control.estimation.estimators`; by
+        #: name).
         self.estimators = Estimators([self.ground, self.flight_energy, ObserverFeed(self.swing_torques),
                                       *([self.spring_estimate] if self.spring_estimate is not None else [])])
         #: Where each tick reports its stages (:meth:`profile`; the default measures nothing).

@@ -213,8 +213,8 @@ def trot_physics(design: SwingDesign | None = None, **overrides: object) -> Cont
     :data:`PITCH_RATE_DECAY`) and the springs' k_α, k_r and r0 estimated on line (:data:`SPRING_ADAPTATION_WINDOW`).
 
     Contact: the paper's per-foot rule with two additions for uneven ground (``ContactSettings``,
-    :mod:`wbc_modes.control.phase`).  **A take-off needs a flight** (``takeoff_apex_margin`` = 0: no stance ends
-    by the stretch or per-foot force rule while the trunk's ballistic apex is below the plan's touch-down height
+    :mod:`wbc_modes.control.phase.estimator`).  **A take-off needs a flight** (``takeoff_apex_margin`` = 0: no stance
+    ends by the stretch or per-foot force rule while the trunk's ballistic apex is below the plan's touch-down height
     and a foot still pushes) and **single support** (``single_support_after`` = the take-off block, the impact's
     bounce time: a foot of the pair loaded that long alone starts the stance on it, the late leg searches and
     joins; within the block a foot that bounces off leaves the contact set).  Either alone was not enough: on the

@@ -17,9 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import NumericalError, ParameterError
+from .phase.takeoff import passive_margin
 from .profile import Clock, NullClock
 from .qp import QPInputs, pseudo_inverse_torques, solve_passive
-from .takeoff import passive_margin
 from .tick import StanceResult, TickState
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -163,7 +163,7 @@ class StanceController:
             contact: The terms of the feet on the ground (:meth:`restrict`; None: every foot of the group): the
                 QP's contacts and motors; the group's other legs are swing legs (their torques in ``tau_swing``).
             spring_mismatch: The plant's springs over the model's, relative: x = Δθ/θ for θ = (k_α, k_r, k_r r0)
-                (:mod:`wbc_modes.control.spring_adapt`; None: the model's).  The motors then also supply the
+                (:mod:`wbc_modes.control.estimation.spring_adapt`; None: the model's).  The motors then also supply the
                 reduced model's spring wrench of the difference (u_k), so that the trunk feels the springs the
                 plan was made for.
             landing: This tick's landing target (:class:`~wbc_modes.control.landing.LandingPitch`; None: none): the

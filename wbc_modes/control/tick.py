@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .state_machine import ContactEvent
+    from .phase.state_machine import ContactEvent
 
 __all__ = ["ControlOutput", "PhaseResult", "RobotState", "StanceResult", "TickState", "TickTorques", "control_output",
            "joint_torque_forces"]

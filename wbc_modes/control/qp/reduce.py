@@ -100,7 +100,9 @@ class EqualityElimination:
         self.C = self._CE[:, :n_y]
         self.l, self.u = np.zeros(n_in), np.zeros(n_in)
         if kind == "torques":
-            from ._reduce_kernel import eliminate_torques  # loaded once per process (TorqueQP(reduce=True) does)
+            from ._reduce_kernel import (
+                eliminate_torques,  # loaded once per process (TorqueQP(reduce=True) does)
+            )
 
             self._eliminate = eliminate_torques
             self.E[n_eq:, :n_y] = -np.eye(n_y)  # T = [W; -I], x0 = [w0; 0]: the bottom rows never change

@@ -48,14 +48,14 @@ from the gait plan (eq. 15: touch-down state, t_stance, t_flight, speed) and the
   time of the PD, and the searched length is held until the touch-down.
 * **Roughness margin** (:class:`~wbc_modes.control.swing.reflexes.RoughnessMargin`, ``factor`` = 3): the ground
   estimate measures how well it predicted the recent footholds
-  (:attr:`~wbc_modes.control.ground.GroundEstimate.roughness`, the RMS error over the last 4 stances' footholds)
-  and the ground-following lengths clear the ground by c + 3 × that, three standard deviations of a random
+  (:attr:`~wbc_modes.control.estimation.ground.GroundEstimate.roughness`, the RMS error over the last 4 stances'
+  footholds) and the ground-following lengths clear the ground by c + 3 × that, three standard deviations of a random
   ground's heights about the line.  On level ground and on a slope it reads almost nothing.
 * **Rough-ground lift** (:class:`~wbc_modes.control.swing.reflexes.RoughLift`, at one foot radius ρ): on ground
   whose roughness margin exceeds ρ — bumps the foot's own rounding no longer rides over — a *shortening* knee
   target is not rate-limited: the leg shortens at the PD's pace (a rate-limited leg strikes the faces ahead of
   it after a low take-off); the rate limit keeps acting on the hips and on extension.
-* **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.observer`;
+* **Disturbance observer** (``SwingSettings.observer_time_constant``, :mod:`wbc_modes.control.estimation.observer`;
   opt-in, 0 here): the swing torque minus the joint torque the model does not explain; under an actuation
   delay the delayed torques look like a disturbance, so it is not the default.
 
@@ -201,7 +201,7 @@ class SwingDesign:
             a_n = 2 sin(π / (2 (2n + 1))) (n = 1: a = 1), the stability bound of explicit damping delayed by n
             ticks on the leg's fastest mode (:func:`damping_bound`).  With ``ControllerSettings.delay_adaptation``
             the controller remakes its schedule with 1 + the actuation delay it measured
-            (:mod:`wbc_modes.control.delay`, ``PhysicsSwingSchedule.for_delay``): the pronk under 2 ms.
+            (:mod:`wbc_modes.control.estimation.delay`, ``PhysicsSwingSchedule.for_delay``): the pronk under 2 ms.
     """
 
     clearance: float = DEFAULT_CLEARANCE  # [m]

@@ -102,7 +102,8 @@ class ReflexInputs(NamedTuple):
         forces: Sensed foot forces (4, 2) ``[f_x, f_z]`` [N].
         threshold: δ_z [N].
         direction: Direction of travel (±1).
-        roughness: The ground estimate's roughness [m] (:attr:`~wbc_modes.control.ground.GroundEstimate.roughness`).
+        roughness: The ground estimate's roughness [m]
+        (:attr:`~wbc_modes.control.estimation.ground.GroundEstimate.roughness`).
         flying: The scheduled group (or some of it) is landing: flight, or the late legs of a single support.
         scheduled: Indices of the legs scheduled to touch down.
         is_front: Per leg, whether it is a front leg (4,).

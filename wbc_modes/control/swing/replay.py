@@ -1,5 +1,5 @@
 """The swing the controller flies, replayed on an energy's plan: eq. (19)'s targets over one swing and the spring
-torques the motors hold there (the design tool's swing check, :mod:`wbc_modes.design_checks`).
+torques the motors hold there (the design tool's swing check, :mod:`wbc_modes.design.checks`).
 
 The swing pair of the trot lifts off at the take-off state of the plan (eq. 15) and lands at its touch-down state;
 in between its hips ride the trunk of the reduced model: ballistic in the two flights, the other pair's stance

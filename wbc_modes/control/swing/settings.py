@@ -48,7 +48,8 @@ class SwingSettings:
             other pair's stance costs the motors the springs' torque there, which depends on the angle
             (:class:`~wbc_modes.control.swing.design.SwingDesign` ``hold="least_torque"`` picks the angle whose
             hold costs least at the lowest hip height).
-        observer_time_constant: T_o of the swing legs' disturbance observer [s] (:mod:`wbc_modes.control.observer`:
+        observer_time_constant: T_o of the swing legs' disturbance observer [s]
+        (:mod:`wbc_modes.control.estimation.observer`:
             the joint torque the model does not explain, from the whole robot's dynamics, subtracted from eq. (19)
             on swing legs with unloaded feet; 0: off).
     """

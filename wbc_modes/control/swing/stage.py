@@ -31,7 +31,7 @@ from .settings import SwingSettings
 from .torques import SwingTorques
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..ground import GroundEstimate
+    from ..estimation.ground import GroundEstimate
     from ..tick import TickState
     from .follower import PlannedSwing, SolvedPath
 

@@ -3,7 +3,7 @@ observer's estimate, within the torque limits, zero on the stance legs.
 
 The targets come from :class:`~wbc_modes.control.swing.eq19.FlightController` (the swing schedule); this stage turns
 them into torques and owns what is kept from tick to tick for that: the swing-joint masks of each stance group and
-the swing legs' disturbance observer (:mod:`wbc_modes.control.observer`, built when
+the swing legs' disturbance observer (:mod:`wbc_modes.control.estimation.observer`, built when
 ``SwingSettings.observer_time_constant`` is set).
 """
 
@@ -15,12 +15,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ..observer import SwingDisturbanceObserver
+from ..estimation.observer import SwingDisturbanceObserver
 from ..tick import TickState
 from .eq19 import FlightController
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..estimation import TickRecord
+    from ..estimation.estimators import TickRecord
 
 __all__ = ["ObserverFeed", "SwingTorques"]
 
@@ -97,7 +97,7 @@ class SwingTorques:
 
 class ObserverFeed:
     """The swing disturbance observer's place among the controller's estimators (``"swing_observer"``,
-    :mod:`wbc_modes.control.estimation`): at the end of a tick it gives the observer of ``torques`` (when its
+    :mod:`wbc_modes.control.estimation.estimators`): at the end of a tick it gives the observer of ``torques`` (when its
     swing settings make one) this tick's whole-robot terms, which its next update compares the motion with."""
 
     name = "swing_observer"

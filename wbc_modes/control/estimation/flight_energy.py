@@ -18,10 +18,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .estimation import TickRecord
+    from .estimators import TickRecord
 
 __all__ = ["FlightEnergy"]
 
@@ -40,7 +40,7 @@ class FlightEnergy:
         self.mass, self.g = float(mass), float(g)
         self._offset: float | None = None  # E_trunk(t_0) - the CoM's energy at t_0, None outside a flight
 
-    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation`).
+    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation.estimators`).
     name = "flight_energy"
     needs_dynamics = False
 

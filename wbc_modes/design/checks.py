@@ -1,4 +1,4 @@
-"""The checker of the spring design tool (:mod:`wbc_modes.design`): every constraint of one design (§III–IV).
+"""The checker of the spring design tool (:mod:`wbc_modes.design.search`): every constraint of one design (§III–IV).
 
 The robot fixes the reduced model's geometry (m, I_b, a and the legs' workspace, :class:`SagittalGeometry`);
 the springs are free.  A design is checked by the planner of §IV on the swing eigenmanifold (eq. 13) of the
@@ -43,27 +43,27 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ._validate import positive
-from .design_types import ConstraintMargin, DesignEvaluation, DesignSettings, SpeedMap, _c
-from .errors import ConvergenceError, InfeasibleGaitError, ParameterError
-from .modes import compute_eigenmanifold
-from .params import SagittalGeometry
-from .planning import GaitPlan, GaitPlanner, grf_margin
-from .reduced.model import ReducedModel
+from .._validate import positive
+from ..errors import ConvergenceError, InfeasibleGaitError, ParameterError
+from ..modes import compute_eigenmanifold
+from ..params import SagittalGeometry
+from ..planning import GaitPlan, GaitPlanner, grf_margin
+from ..reduced.model import ReducedModel
+from .types import ConstraintMargin, DesignEvaluation, DesignSettings, SpeedMap, _c
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .robot.description import RobotDescription
-    from .robot.model import RobotModel
+    from ..robot.description import RobotDescription
+    from ..robot.model import RobotModel
 
 __all__ = ["ConstraintMargin", "DesignChecker", "DesignEvaluation", "DesignSettings", "SpeedMap"]
 
 def _robot_model(robot: RobotModel | RobotDescription | str | os.PathLike[str]) -> RobotModel:
-    from .robot.model import RobotModel
+    from ..robot.model import RobotModel
 
     if isinstance(robot, RobotModel):
         return robot
     if isinstance(robot, (str, os.PathLike)):
-        from .robot import description as robots
+        from ..robot import description as robots
 
         robot = robots.load(robot)
     return RobotModel(robot)
@@ -98,7 +98,7 @@ class DesignChecker:
         self.geometry = SagittalGeometry.from_robot(self.robot)
         self._limits = np.array(self.desc.torque_limit_vector())  # [N m], desc.joint_names order
         self._cache: dict[tuple[float, float, float, str], DesignEvaluation] = {}
-        from .control.swing.design import SwingDesign, SwingGeometry
+        from ..control.swing.design import SwingDesign, SwingGeometry
 
         self._swing_geometry = SwingGeometry.of(self.robot)  # the swing PD's leg inertia (Pinocchio)
         hold = self.settings.swing_hold or str(self.desc.gait.get("swing_hold", "attack"))  # what it flies
@@ -282,7 +282,7 @@ class DesignChecker:
         return out
 
     def _springs(self, k_alpha: float, k_r: float, r0: float):  # type: ignore[no-untyped-def]
-        from .robot.springs import JointSprings
+        from ..robot.springs import JointSprings
 
         return JointSprings(self.desc, k_alpha=k_alpha, k_r=k_r, r0=r0)
 
@@ -295,7 +295,7 @@ class DesignChecker:
 
     def _quantities(self, model: ReducedModel, plan: GaitPlan, springs: Any, gait: str = "trot") -> dict[str, float]:
         """Leg lengths and angles, touch-down load and spring torques along one stance (both directions)."""
-        from .modes._shooting_kernel import double_support_rhs  # eq. (7), u_p = 0, compiled
+        from ..modes._shooting_kernel import double_support_rhs  # eq. (7), u_p = 0, compiled
 
         sol = solve_ivp(double_support_rhs(model), (0.0, plan.t_stance), np.concatenate([plan.x_b, plan.xdot_b]),
                         rtol=1e-9, atol=1e-11, t_eval=np.linspace(0.0, plan.t_stance, self.settings.n_stance))
@@ -329,9 +329,9 @@ class DesignChecker:
         (:func:`~wbc_modes.control.swing.replay.flown_swing`, the settings of
         :func:`~wbc_modes.control.swing.design.swing_settings_from_plan`: the controller's own code), both
         walking directions being mirror images: ``(ratio, (|τ|, τ_max), r [m], t since lift-off [s])``."""
-        from .control.swing.design import swing_settings_from_plan
-        from .control.swing.path import stance_states
-        from .control.swing.replay import flown_swing
+        from ..control.swing.design import swing_settings_from_plan
+        from ..control.swing.path import stance_states
+        from ..control.swing.replay import flown_swing
 
         stance = stance_states(model, plan) if gait == "trot" else None  # the pronk swings within its flight
         st = swing_settings_from_plan(plan, model, self._swing_geometry, gait, self._swing_design, stance=stance,

@@ -1,4 +1,4 @@
-"""Result and settings types of the spring design tool (:mod:`wbc_modes.design`, :mod:`wbc_modes.design_checks`):
+"""Result and settings types of the spring design tool (:mod:`wbc_modes.design.search`, :mod:`wbc_modes.design.checks`):
 settings, one constraint's margin, the speed map and a design's evaluation."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .modes import ManifoldSettings
+from ..modes import ManifoldSettings
 
 __all__ = ["ConstraintMargin", "DesignEvaluation", "DesignSettings", "SpeedMap"]
 

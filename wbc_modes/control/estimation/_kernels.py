@@ -1,9 +1,9 @@
 """Compiled per-tick maths of the spring and delay estimators (numba, cached on disk).
 
-:func:`spring_residual` is eq. (2) of :mod:`wbc_modes.control.spring_adapt` plus its regression offset
+:func:`spring_residual` is eq. (2) of :mod:`wbc_modes.control.estimation.spring_adapt` plus its regression offset
 (``y = e + Φ̃ x̂``), :func:`spring_fit` its eq. (3) (the weighted, forgetting least-squares update, the solve of
-``(R + ρ I) x = z`` and the clip), :func:`delay_sums` eq. (2) of :mod:`wbc_modes.control.delay`.  They replace
-a dozen numpy calls on 8-vectors each, whose cost was Python overhead, not arithmetic; the Python maths they
+``(R + ρ I) x = z`` and the clip), :func:`delay_sums` eq. (2) of :mod:`wbc_modes.control.estimation.delay`.  They
+replace a dozen numpy calls on 8-vectors each, whose cost was Python overhead, not arithmetic; the Python maths they
 replaced stay beside them (``*_reference``) and ``tests/unit/test_estimation_kernels.py`` checks the two equal
 within 1e-12 at random inputs.
 """
@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from .._compiled import F1, F2, I1, B, F, kernel
+from ..._compiled import F1, F2, I1, B, F, kernel
 
 __all__ = ["delay_sums", "delay_sums_reference", "spring_fit", "spring_fit_reference", "spring_record",
            "spring_record_reference", "spring_residual", "spring_update",
@@ -101,7 +101,7 @@ def spring_fit(y: Array, p: Array, w: Array, every: bool, lam: float, R: Array, 
 
 @kernel(F2, F1, F1, F, F1)
 def delay_sums(cmd: Array, residual: Array, weights: Array, lam: float, S: Array) -> bool:
-    """Eq. (2) of :mod:`wbc_modes.control.delay`: ``S_d ← λ S_d + Σ_rows w (e + τ_0 − τ_d)²`` for every d.
+    """Eq. (2) of :mod:`wbc_modes.control.estimation.delay`: ``S_d ← λ S_d + Σ_rows w (e + τ_0 − τ_d)²`` for every d.
 
     Returns False, and changes nothing, when a sum is not finite.
     """
@@ -133,7 +133,7 @@ def spring_update(m_rows: Array, v: Array, v0: Array, dt: float, rest: Array, jt
     ``w[2 i] = w[2 i + 1]`` = 1 for a leg whose foot is in the air and unloaded (``f_z <= loaded``) or in stance
     (in ``feet``) and loaded, else 0; ``forces`` is the (n_legs, 2) force array raveled.  On a finite fit:
     ``x[cols] = x_fit``, ``x_sel = x[cols]``, ``offset = θ x``, ``theta_est = θ + offset``; returns whether it
-    was.  ``y`` and ``w`` are left for the delay estimate (eq. 2 of :mod:`wbc_modes.control.delay`).
+    was.  ``y`` and ``w`` are left for the delay estimate (eq. 2 of :mod:`wbc_modes.control.estimation.delay`).
     """
     every = True
     for leg in range(w.shape[0] // 2):

@@ -23,8 +23,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import NamedTuple
 
-from .._validate import positive
-from ..errors import ParameterError
+from ..._validate import positive
+from ...errors import ParameterError
 
 __all__ = ["PHASES", "ContactEvent", "ContactStateMachine"]
 
@@ -242,7 +242,7 @@ class ContactStateMachine:
 
     def touchdown(self, t: float, reason: str, trigger_legs: Sequence[str] = ()) -> ContactEvent | None:
         """Start the stance of the scheduled group at ``t`` for a reason decided outside (e.g. a stance on the
-        feet that have landed while the others are late: :class:`~wbc_modes.control.phase.PhaseEstimator`).
+        feet that have landed while the others are late: :class:`~wbc_modes.control.phase.estimator.PhaseEstimator`).
 
         Does nothing in stance.
 

@@ -1,8 +1,8 @@
 """Contact / phase estimation of the full robot (paper Fig. 5, §V-A) with explicit take-off rules.
 
-The :class:`~wbc_modes.control.state_machine.ContactStateMachine` keeps the phase and the stance-group
+The :class:`~wbc_modes.control.phase.state_machine.ContactStateMachine` keeps the phase and the stance-group
 schedule and decides the touch-downs (every scheduled foot loaded above δ_z for a dwell).  Whether a stance
-ends is decided by **take-off rules** (:mod:`wbc_modes.control.takeoff`: force, stretch, phase,
+ends is decided by **take-off rules** (:mod:`wbc_modes.control.phase.takeoff`: force, stretch, phase,
 feasibility, and the flight rule that a take-off needs a flight).
 
 Rules are added and removed by name at run time (``est.add_rule(rule)``, ``est.remove_rule("stretch")``,
@@ -30,7 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 from . import takeoff as _takeoff
 from .settings import ContactSettings
 from .state_machine import ContactEvent, ContactStateMachine

@@ -8,7 +8,7 @@ measurements (:class:`PhaseInputs`) and answer with the legs that trigger a take
 * :class:`FeasibilityTakeoff` — the passive ground forces of this tick (springs, gravity, friction; no motor)
   leave the feasible set while rising: eq. (15)'s take-off point measured on the robot.
 
-The :class:`~wbc_modes.control.phase.PhaseEstimator` runs them (added and removed by name) on the legs on
+The :class:`~wbc_modes.control.phase.estimator.PhaseEstimator` runs them (added and removed by name) on the legs on
 the ground.
 
 **A take-off needs a flight** (``ContactSettings.takeoff_apex_margin``, :func:`flight_too_low`; in the trot
@@ -20,7 +20,7 @@ the docstrings").  With the margin set the stretch rule waits for a stretched le
 and the per-foot force rule needs every foot of the group unloaded (the robot is airborne then anyway).  On
 level ground the apex clears z_TD by ż_TO² / 2g and the rules fire as before.  Alone it
 drops the 14 J trot on a 2 cm step up (a landing whose second foot never loads); the trot preset pairs it with
-single support (:mod:`wbc_modes.control.phase`; docs/robustness_notes.md).
+single support (:mod:`wbc_modes.control.phase.estimator`; docs/robustness_notes.md).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 
 __all__ = [
     "FeasibilityTakeoff",

@@ -1,6 +1,6 @@
 """The loop's actuation delay, estimated on line from the legs' torque balance.
 
-The spring estimator's residual (:mod:`wbc_modes.control.spring_adapt`, eq. 2) is the joint torque that acted
+The spring estimator's residual (:mod:`wbc_modes.control.estimation.spring_adapt`, eq. 2) is the joint torque that acted
 minus the one the controller expected, ``e_k = τ_applied,k-1 − τ_expected,k-1``.  The expected torque holds the
 motor torque commanded at tick k−1; a plant that applies its commands d ticks late applied the one of tick
 k−1−d instead, so
@@ -28,8 +28,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ParameterError
-from ._estimation_kernels import delay_sums
+from ...errors import ParameterError
+from ._kernels import delay_sums
 
 __all__ = ["DelayEstimator"]
 

@@ -33,11 +33,11 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import ParameterError
-from ._checks import GROUND_MODELS
+from ...errors import ParameterError
+from .._checks import GROUND_MODELS
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .estimation import TickRecord
+    from .estimators import TickRecord
 
 __all__ = ["GROUND_MODELS", "MIN_BASE", "ROUGHNESS_STANCES", "STANCES", "GroundEstimate", "GroundModel"]
 
@@ -100,7 +100,7 @@ class GroundEstimate:
         self._err2 = (0.0, 0)
         self._old_err2.clear()
 
-    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation`).
+    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation.estimators`).
     name = "ground"
     needs_dynamics = False
 

@@ -7,9 +7,9 @@ tick.  :class:`Estimators` holds them in order, by name (``add``, ``remove``, ``
 tasks and the take-off rules; the run summary lists the ones that ran.
 
 One measurement is taken earlier, on purpose: the spring estimator's regression row of tick k − 1 (eq. 2 of
-:mod:`~wbc_modes.control.spring_adapt`: M(q_{k−1}) (v_k − v_{k−1}) / Δt + h_{k−1} = τ_{k−1} + Jᵀ f) needs tick k's
-velocity and foot forces, and the springs' torques of tick k are evaluated with the estimate that row gives.  It
-is the sensing stage's (``SpringEstimator.update``), not a write into another object: completing the row at the
+:mod:`~wbc_modes.control.estimation.spring_adapt`: M(q_{k−1}) (v_k − v_{k−1}) / Δt + h_{k−1} = τ_{k−1} + Jᵀ f) needs
+tick k's velocity and foot forces, and the springs' torques of tick k are evaluated with the estimate that row gives.
+It is the sensing stage's (``SpringEstimator.update``), not a write into another object: completing the row at the
 end of tick k instead uses that estimate one tick later and changes the runs (docs/guides/results.md,
 "Measurements behind the docstrings"), so it stays where its input is.
 """
@@ -22,7 +22,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ParameterError
+from ...errors import ParameterError
 
 __all__ = ["Estimator", "Estimators", "TickRecord"]
 

@@ -2,7 +2,7 @@
 
 The robot fixes the reduced model's geometry (m, I_b, a and the legs' workspace,
 :class:`~wbc_modes.params.SagittalGeometry`); the springs are free.  Each candidate is checked by
-:class:`~wbc_modes.design_checks.DesignChecker` (stable upright equilibrium with margin, speed range covered
+:class:`~wbc_modes.design.checks.DesignChecker` (stable upright equilibrium with margin, speed range covered
 by the planner's gait range, touch-downs loaded inside the friction cone, attack and stance configurations in
 the leg workspace, spring torques within the motors' limits, pitch decoupling; its module docstring has the
 table), which gives every constraint a margin in its units and a dimensionless normalised margin.
@@ -30,13 +30,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from scipy.optimize import minimize
 
-from .design_checks import ConstraintMargin, DesignChecker, DesignEvaluation, DesignSettings, SpeedMap
-from .errors import DesignInfeasibleError
-from .params import SagittalGeometry
+from ..errors import DesignInfeasibleError
+from ..params import SagittalGeometry
+from .checks import ConstraintMargin, DesignChecker, DesignEvaluation, DesignSettings, SpeedMap
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .robot.description import RobotDescription
-    from .robot.model import RobotModel
+    from ..robot.description import RobotDescription
+    from ..robot.model import RobotModel
 
 __all__ = ["ConstraintMargin", "DesignEvaluation", "DesignSettings", "SpeedMap", "SpringDesign", "SpringDesigner",
            "design_springs", "evaluate_design"]
@@ -84,7 +84,7 @@ class SpringDesign:
 class SpringDesigner(DesignChecker):
     """The design problem of one robot, speed range and μ: the checker plus the search (:meth:`design`).
 
-    Constructed like :class:`~wbc_modes.design_checks.DesignChecker` (robot, speeds, μ, settings).
+    Constructed like :class:`~wbc_modes.design.checks.DesignChecker` (robot, speeds, μ, settings).
     """
 
     def from_search(self, y: np.ndarray) -> tuple[float, float, float]:

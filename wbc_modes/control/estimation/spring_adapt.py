@@ -47,14 +47,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ParameterError
-from ._checks import SPRING_PARAMETERS
-from ._estimation_kernels import spring_record, spring_update
+from ...errors import ParameterError
+from .._checks import SPRING_PARAMETERS
+from ._kernels import spring_record, spring_update
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..robot.springs import JointSprings
+    from ...robot.springs import JointSprings
     from .delay import DelayEstimator
-    from .estimation import TickRecord
+    from .estimators import TickRecord
 
 __all__ = ["PARAMETERS", "PRIOR", "SpringEstimator"]
 
@@ -126,7 +126,7 @@ class SpringEstimator:
         self._buf: tuple[Array, Array, Array, Array, Array] | None = None  # record's terms, reused every tick
         #: Ticks that entered eq. (3) since the last reset.
         self.samples = 0
-        #: The actuation delay's estimate fed by this residual (:mod:`wbc_modes.control.delay`; None: none).
+        #: The actuation delay's estimate fed by this residual (:mod:`wbc_modes.control.estimation.delay`; None: none).
         self.delay: DelayEstimator | None = delay
         self._prev: tuple[float, Array, Array, Array, Array | None, Array, NDArray[np.int64]] | None = None
 
@@ -182,7 +182,7 @@ class SpringEstimator:
             self.delay.reset()
 
     # ------------------------------------------------------------------ per tick
-    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation`); it reads M and h.
+    #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation.estimators`); it reads M and h.
     name = "springs"
     needs_dynamics = True
 
