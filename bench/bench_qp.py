@@ -133,11 +133,10 @@ def _profile_reduced(problems) -> dict[str, float]:
                                      "daqp_core_reduced": []}
     pc = time.perf_counter
     for p in problems:
-        entry = solver._reduced.get(p.key)
-        if entry is None:
+        qp, el = solver.proxqp(p.key, reduced=True), solver.elimination(p.key)
+        if qp is None or el is None:
             solver.solve(p)
             continue
-        qp, el = entry
         t0 = pc()
         el.reduce(p)
         t1 = pc()

@@ -264,6 +264,17 @@ class RobotScenario(Scenario):
         return self._t
 
     @property
+    def fell(self) -> bool:
+        """The run ended in a fall (or a failed controller or simulation step): the summary says why."""
+        return self._fell
+
+    @property
+    def last_output(self) -> Any:
+        """The controller's output of the last tick (:class:`~wbc_modes.control.tick.ControlOutput`; ``None``
+        before the first)."""
+        return self._last_out
+
+    @property
     def ticks(self) -> int:
         """Control ticks simulated so far (rows filled in the per-tick logs)."""
         return self._k

@@ -32,7 +32,7 @@ def test_estimate_finds_the_plants_rest_length_before_the_first_landing(factor: 
     assert k_r == pytest.approx(1.0, abs=0.01) and k_alpha == pytest.approx(1.0, abs=0.01)
     while sc.step():
         pass
-    assert sc.time == pytest.approx(0.5) and not sc._fell
+    assert sc.time == pytest.approx(0.5) and not sc.fell
     assert sc.ctrl.spring_estimate.factors[2] == pytest.approx(factor, abs=0.005)
 
 

@@ -112,7 +112,7 @@ def test_figures_10_11_13_14_from_a_short_run(tmp_path, saved_figures):
     assert [p.name for p in paths] == ["fig10_trunk.png", "fig11_energy.png", "fig13_torques.png", "fig14_grf.png"]
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    n = sc._k
+    n = sc.ticks
     t = sc.log_t[:n]
 
     def line(ax, k=0):

@@ -51,11 +51,11 @@ def test_the_controller_updates_its_estimators_once_per_tick_in_order():
     ctrl.estimators.add(counter)
     stance_ticks = 0
     while sc.step():
-        stance_ticks += bool(sc._last_out.stance_legs)
+        stance_ticks += bool(sc.last_output.stance_legs)
     assert counter.ticks == sc.ticks and counter.stance_ticks == stance_ticks > 100
     rec = counter.last
     # the record is this tick's: the state the controller read and the torques it sent
-    np.testing.assert_array_equal(rec.tau_motor, sc._last_out.tau_motor)
+    np.testing.assert_array_equal(rec.tau_motor, sc.last_output.tau_motor)
     assert rec.M is not None and rec.M.shape == (11, 11) and np.allclose(rec.M, rec.M.T)
     assert sc.summary()["estimators"] == ["ground", "flight_energy", "swing_observer", "springs", "counter"]
 

@@ -235,7 +235,7 @@ def test_coupled_A_takes_the_general_path_and_stays_optimal(model, swing_manifol
     A = np.diag([1.0, 1e-3, 1.0, 1e-3])
     A[0, 2] = A[2, 0] = 0.1  # couples the legs: no per-leg blocks
     c = ModeController(model, swing_manifold, 14.0, A=A)
-    assert not c._fast
+    assert not c.closed_form
     q, v = _off_mode_states(1)[0]
     cmd = c(q, v)
     np.testing.assert_allclose(cmd.u_p, weighted_distribution(model.H(q), model.J_xp(model.h(q)), cmd.wrench, A),

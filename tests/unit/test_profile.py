@@ -16,7 +16,7 @@ def test_a_profiled_run_reports_every_tick_and_its_stages():
     sc.ctrl.profile(clock)
     stance_ticks = 0
     while sc.step():
-        stance_ticks += bool(sc._last_out.stance_legs)
+        stance_ticks += bool(sc.last_output.stance_legs)
     assert len(clock.rows) == sc.ticks and sum(st for st, _, _ in clock.rows) == stance_ticks > 50
     for st, total, acc in clock.rows:
         assert math.isclose(sum(acc.values()), total, rel_tol=1e-9, abs_tol=1e-12)  # the laps partition it

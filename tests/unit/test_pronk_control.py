@@ -57,12 +57,13 @@ def test_fitted_attack_length_reaches_the_ground_from_the_hips(parts):
     c = make(parts, fit_attack_length=0.0)
     a = c.p_atk[0]
     z = 0.18  # lower than the plan's touch-down height: the fitted length is shorter than r_atk
-    hips = (z + c._hip_xz[0, 1], z + c._hip_xz[0, 1])  # level trunk: both hips at the same height
+    hip_z = float(c.robot.legs[c.legs[0]].hip[1])  # the first leg's hip in the trunk frame [m]
+    hips = (z + hip_z, z + hip_z)  # level trunk: both hips at the same height
     p = c.flight.fitted_attack(c.p_atk, hips, c.foot_radius, np.zeros(4))
     assert p[1] == pytest.approx(min(c.p_atk[1], (hips[0] - c.foot_radius) / math.cos(a)))
     assert p[1] < c.p_atk[1] and p[3] < c.p_atk[3]
     assert p[0] == c.p_atk[0] and p[2] == c.p_atk[2]  # angles unchanged
-    high = (0.30 + c._hip_xz[0, 1],) * 2  # high above the ground: r_atk itself
+    high = (0.30 + hip_z,) * 2  # high above the ground: r_atk itself
     assert np.allclose(c.flight.fitted_attack(c.p_atk, high, c.foot_radius, np.zeros(4)), c.p_atk)
     c = make(parts, fit_attack_length=None)  # off: the plan's r_atk at any height
     assert np.array_equal(c.flight.fitted_attack(c.p_atk, hips, c.foot_radius, np.zeros(4)), c.p_atk)

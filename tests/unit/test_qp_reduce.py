@@ -177,14 +177,13 @@ def test_reduced_solve_at_the_default_tolerance_passes_the_full_checks(gait):
 
 def test_a_user_equality_is_eliminated_generically():
     inp = generic_inputs(1)
-    stacks = [default_stack(M_B, fz_min=0.5) for _ in range(2)]
-    for stack, reduce in zip(stacks, (False, True)):
+    stacks = [default_stack(M_B, fz_min=0.5, solver=TorqueQP(eps_abs=1e-12, reduce=r)) for r in (False, True)]
+    for stack in stacks:
         stack.add(FixedTorque(2, 0.3))
-        stack._solver = TorqueQP(eps_abs=1e-12, reduce=reduce)
     sols = [stack.solve(stack.build(inp)) for stack in stacks]
     assert all(s.ok for s in sols)
     solver = stacks[1].solver
-    (_, el), = solver._reduced.values()
+    el = solver.elimination(stacks[1].build(inp).key)
     assert el.kind == "nullspace" and el.n_y == 3 and solver.n_reduced == 1
     assert sols[1].tau[2] == pytest.approx(0.3, abs=1e-9)
     xs = [np.concatenate([s.qdd, s.lam, s.tau]) for s in sols]
@@ -200,7 +199,7 @@ def test_infeasible_reduced_problem_falls_back_and_saves_the_full_problem(tmp_pa
     fb = np.array([0.1, -0.2, 0.3, -0.4])
     sol = qp.solve(prob, fallback_tau=fb)
     assert not sol.ok and sol.fallback == "given" and np.array_equal(sol.tau, fb)
-    assert qp.n_fallbacks == 1 and qp.n_saved == 1 and not qp._reduced
+    assert qp.n_fallbacks == 1 and qp.n_saved == 1 and qp.held(prob.key) == (False, False)
     loaded, meta = TorqueQPProblem.load(sol.saved)
     assert loaded.n_eq == prob.n_eq == 15  # the full problem, not the reduced one
     for name in ("H", "g", "A", "b", "C", "l", "u"):
@@ -231,7 +230,7 @@ def test_rank_deficient_equalities_are_solved_in_full():
     qp = TorqueQP(reduce=True)
     sol = qp.solve(prob)
     assert elimination_kind(prob) == "nullspace"
-    assert qp.n_reduced == 0 and prob.key in qp._qps and not qp._reduced  # the full ProxQP solved it
+    assert qp.n_reduced == 0 and qp.held(prob.key) == (True, False)  # the full ProxQP solved it
     assert sol.status != "PROXQP_NOT_RUN"
 
 

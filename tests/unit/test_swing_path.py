@@ -273,14 +273,14 @@ def test_path_cache_key_carries_the_settings_the_format_and_the_numerics(robot, 
 
     lib = paper_library(0.8)
     ps = follower.PathSchedule("trot", robot, lib, (10.0, 650.0, 0.21), 0.025, PathSettings())
-    k = ps._key(10.0, 1)
-    assert k == ps._key(10.0, 1) and k != ps._key(10.0, -1) and k != ps._key(11.0, 1)
+    k = ps.cache_key(10.0, 1)
+    assert k == ps.cache_key(10.0, 1) and k != ps.cache_key(10.0, -1) and k != ps.cache_key(11.0, 1)
     other = follower.PathSchedule("trot", robot, lib, (10.0, 650.0, 0.21), 0.025, PathSettings(clearance=0.01))
-    assert other._key(10.0, 1) != k
+    assert other.cache_key(10.0, 1) != k
     monkeypatch.setattr(manifold, "NUMERICS_VERSION", manifold.NUMERICS_VERSION + 1)
-    assert ps._key(10.0, 1) != k
+    assert ps.cache_key(10.0, 1) != k
     monkeypatch.setattr(follower, "PATH_FORMAT", follower.PATH_FORMAT + 1)
-    assert ps._key(10.0, 1) != k
+    assert ps.cache_key(10.0, 1) != k
 
 
 def test_a_free_arrival_frees_only_the_angles_rate_at_the_touch_down(robot, trot10):

@@ -187,6 +187,12 @@ class ModeController:
         self._MK_a = self._MK.ravel().copy()
 
     @property
+    def closed_form(self) -> bool:
+        """Whether a call takes the compiled per-leg path (diagonal M_b, A without coupling between the legs, the
+        reduced model itself): otherwise the general least-squares path, the same law."""
+        return self._fast
+
+    @property
     def energy_target(self) -> float:
         """E^d [J] (settable; validated against the manifold's range)."""
         return self._energy_target

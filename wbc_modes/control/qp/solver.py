@@ -141,6 +141,21 @@ class TorqueQP:
         self.n_saved = 0
         self.saved_paths: list[Path] = []
 
+    def held(self, key: Hashable) -> tuple[bool, bool]:
+        """Whether this solver holds a warm ProxQP for ``key`` in the full and in the reduced form."""
+        return key in self._qps, key in self._reduced
+
+    def elimination(self, key: Hashable) -> EqualityElimination | None:
+        """The reduced form's workspace of ``key`` (its last reduction), ``None`` if it holds none."""
+        entry = self._reduced.get(key)
+        return None if entry is None else entry[1]
+
+    def proxqp(self, key: Hashable, reduced: bool = False) -> Any:
+        """The warm ProxQP object this solver holds for ``key`` in that form (``None``: none), to inspect or to
+        time its ``update`` and ``solve`` apart (``bench/bench_qp.py``)."""
+        entry = (self._reduced if reduced else self._qps).get(key)
+        return None if entry is None else entry[0]
+
     def reset(self) -> None:
         """Forget every solver and warm start (counters are kept)."""
         self._qps.clear()

@@ -118,7 +118,9 @@ class PathSchedule:
                 self._legs[name] = LegDynamics.of(self.robot, name, *self.springs, friction=self.joint_friction)[0]
         return self._legs
 
-    def _key(self, energy: float, direction: int) -> str:
+    def cache_key(self, energy: float, direction: int) -> str:
+        """The disk cache's key of the path at ``energy`` and ``direction``: the code's path format, the
+        manifold numerics, the robot and its URDF, the springs, the friction, μ and the path settings."""
         s = self.settings
         from ...modes.manifold import NUMERICS_VERSION
 
@@ -137,7 +139,7 @@ class PathSchedule:
             return self._nodes[key]
         fname = None
         if self.cache_dir is not None:
-            fname = self.cache_dir / f"swing_path_{self._key(*key)}.npz"
+            fname = self.cache_dir / f"swing_path_{self.cache_key(*key)}.npz"
             if fname.with_suffix(".infeasible.txt").exists():
                 self.infeasible[key] = fname.with_suffix(".infeasible.txt").read_text()
                 self._nodes[key] = None
