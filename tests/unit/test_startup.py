@@ -13,7 +13,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 PROGRAM = """
 import sys
+from sim.cli import build_parser
 from sim.scenarios import ScenarioConfig, make_scenario
+build_parser()  # the command line's parser (its defaults read the design settings, not the design search)
 sc = make_scenario(ScenarioConfig("trot", energy=14.0, duration=0.05, options={"qp_save_dir": None}))
 while sc.step():
     pass

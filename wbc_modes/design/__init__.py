@@ -5,18 +5,14 @@
 * :mod:`~wbc_modes.design.checks` — ``DesignChecker``: every constraint of a candidate with its margin, the swing
   the controller flies included;
 * :mod:`~wbc_modes.design.types` — the settings and results both share.
+
+The names below load on first use: the search needs scipy's optimiser, which a process that only reads the design
+settings (the command line's parser) should not import.
 """
 
-from .search import (
-    ConstraintMargin,
-    DesignEvaluation,
-    DesignSettings,
-    SpeedMap,
-    SpringDesign,
-    SpringDesigner,
-    design_springs,
-    evaluate_design,
-)
+from .._lazy import lazy_attributes
 
 __all__ = ["ConstraintMargin", "DesignEvaluation", "DesignSettings", "SpeedMap", "SpringDesign", "SpringDesigner",
            "design_springs", "evaluate_design"]
+
+__getattr__, __dir__ = lazy_attributes(__name__, {n: ".search" for n in __all__}, globals())
