@@ -208,17 +208,22 @@ def _stride_ratios(row: dict[str, Any], measured: list[dict[str, Any]]) -> tuple
     return work, elec
 
 
-def assumption_section(rows: list[dict[str, Any]], measured: list[dict[str, Any]]) -> list[str]:
-    """The report's "Which assumption binds" section from :func:`assumption_rows` and the runs' rows."""
+def assumption_section(rows: list[dict[str, Any]], measured: list[dict[str, Any]],
+                       stamp: dict[str, str] | None = None) -> list[str]:
+    """The report's "Which assumption binds" section from :func:`assumption_rows` and the runs' rows (``stamp``:
+    the provenance of the rows)."""
     if not rows:
         return []
     c_mm = 1000 * next((r["clearance_m"] for r in rows if r.get("relaxation") != "clearance"), 0.0)
+    ws = sorted({float(r["abs_work_weight"]) for r in rows})
     lines = [
         "## Which assumption binds",
         "",
+        *([f"Computed at commit `{stamp['commit']}` on {stamp['machine']}, {stamp['date']}.", ""] if stamp else []),
         "The swing problem above is solved again with each of its assumptions dropped, one at a time and all "
-        f"together, at {c_mm:.0f} mm of clearance and at two |work| weights (w = 1: a joule of |work| costs as much "
-        "as one from the battery; the largest w: close to the least |work| the family allows).  The last two "
+        f"together, at {c_mm:.0f} mm of clearance and at the |work| weights w = {', '.join(f'{w:g}' for w in ws)} "
+        "(w = 1: a joule of |work| costs as much as one from the battery; the larger w, the closer to the least "
+        "|work| the family allows).  The last two "
         "columns are the whole stride with that swing over the rigid robot: the row's swing (electrical with its "
         "stance compensation) plus the stance legs' measured cost in the eq. (19) run of the same energy, over "
         f"that run's rigid baseline.  Targets: |work| ≤ {TARGETS['abs_work_10J']:g} at 10 J and ≤ "
@@ -277,7 +282,8 @@ OUTSIDE = (
 
 def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp: dict[str, str],
                  figures: list[Path] | None = None, bound_stamp: dict[str, str] | None = None,
-                 assumptions: list[dict[str, Any]] | None = None) -> None:
+                 assumptions: list[dict[str, Any]] | None = None,
+                 assumptions_stamp: dict[str, str] | None = None) -> None:
     """``out`` (markdown) and ``out.with_suffix('.json')`` from the bound rows, the run summaries and figures
     (``bound_stamp``: the provenance of rows computed by an earlier report, when they are reused)."""
     bs = bound_stamp or stamp
@@ -322,14 +328,16 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
         for r in measured:
             lines.append(f"| {r['run']} | {r['robot']} | " + " | ".join(_fmt(r.get(k)) for k, _ in _RUN_KEYS) + " |")
         lines.append("")
-    lines += assumption_section(assumptions or [], measured)
+    lines += assumption_section(assumptions or [], measured, assumptions_stamp or stamp)
     for f in figures or []:
         rel = f.relative_to(out.parent) if f.is_relative_to(out.parent) else f
         lines += [f"![{f.stem}]({rel.as_posix()})", ""]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
     out.with_suffix(".json").write_text(json.dumps({"provenance": stamp, "bound_provenance": bs, "bound": rows,
-                                                    "assumptions": assumptions or [], "runs": measured}, indent=1))
+                                                    "assumptions": assumptions or [],
+                                                    "assumptions_provenance": assumptions_stamp or stamp,
+                                                    "runs": measured}, indent=1))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -356,11 +364,13 @@ def main(argv: list[str] | None = None) -> int:
                          "and the cost of transport against the energy of the runs")
     a = ap.parse_args(argv)
     stamp = provenance()  # the code the numbers come from: as it is when they start
-    bound_stamp = None
+    bound_stamp = assumptions_stamp = None
     if a.bound_json is not None:
         prev = json.loads(a.bound_json.read_text())
         rows, bound_stamp = prev["bound"], prev.get("bound_provenance", prev.get("provenance"))
         assumptions = prev.get("assumptions") or None  # an older report's JSON without them: computed here
+        if assumptions is not None:
+            assumptions_stamp = prev.get("assumptions_provenance", prev.get("provenance"))
     else:
         rows = bound_rows(a.energies, a.weights, a.pitch_max, a.max_iterations, a.clearances)
         assumptions = None
@@ -384,7 +394,7 @@ def main(argv: list[str] | None = None) -> int:
             figs.append(plot_cot_vs_energy(run_rows(runs), rows, fig_dir / "fig_cot_vs_energy.png", c,
                                            note=f"{note}; runs {', '.join(p.stem for p in runs)}; bound: swing "
                                                 f"problem at {1000 * c:.0f} mm"))
-    write_report(rows, runs, a.out, stamp, figs, bound_stamp, assumptions)
+    write_report(rows, runs, a.out, stamp, figs, bound_stamp, assumptions, assumptions_stamp)
     return 0
 
 

@@ -334,4 +334,4 @@ def test_which_assumption_binds_section_sets_each_swing_beside_the_runs_stance_a
     assert f"| 10 | none | 1 | yes | 4.00 | 0.50 | 7.00 | {work:.2f} | {elec:.2f} |" in text
     assert "| 10 | torque | 20 | no (least margin: torque [N m] -1.5) |" in text
     assert "one swing meeting both targets (|work| ≤ 0.7, electrical ≤ 1.5): none" in text  # 0.75 > 0.7
-    assert "feasible as planned" in text and "not a lower bound" in text
+    assert "feasible as planned" in text and "not a lower bound" in text and "weights w = 1, 20 " in text
