@@ -63,7 +63,7 @@ reports: efficiency range a1 bench
 	$(PY) -m sim.reports --run --render
 
 # The swing's energy bound beside the measured elastic / rigid runs and figures (docs/efficiency.md, stamped with
-# its commit): ≈ 15 min on 2 cores.
+# its commit), and which of the swing problem's assumptions binds: ≈ 45 min on 2 cores.
 efficiency: $(STAMP)
 	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --run-energies 10 12 14 --figures
 

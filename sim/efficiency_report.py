@@ -9,7 +9,7 @@ rigid baseline of ``--option baseline=true``).  Every number names the commit, s
 
 Run: ``python -m sim.efficiency_report [--energies 10 12] [--weights 1] [--clearances 0.005 0.015]
 [--run-energies 10 12] [--figures] [--runs RUN.json ...] [--bound-json docs/efficiency.json]
-[--relaxations none torque ...] [--relaxation-weights 1 20]`` (``make efficiency``: all of it, from the code as it
+[--relaxations none torque ...] [--relaxation-weights 1 5 20]`` (``make efficiency``: all of it, from the code as it
 is).  The "Which assumption binds" section (:func:`assumption_rows`) solves the problem again with each of its
 assumptions dropped (:data:`RELAXATIONS`) and sets each swing beside the runs' stance legs and rigid baseline.
 """
@@ -350,7 +350,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--relaxations", nargs="*", default=list(RELAXATIONS), choices=list(RELAXATIONS),
                     help="the swing problem's assumptions to drop in the 'Which assumption binds' section")
     ap.add_argument("--relaxation-energies", type=float, nargs="*", default=[10.0, 12.0, 14.0])
-    ap.add_argument("--relaxation-weights", type=float, nargs="+", default=[1.0, 20.0])
+    ap.add_argument("--relaxation-weights", type=float, nargs="+", default=[1.0, 5.0, 20.0])
     ap.add_argument("--relaxation-clearance", type=float, default=0.005, help="[m]")
     ap.add_argument("--runs", type=Path, nargs="*", default=[])
     ap.add_argument("--out", type=Path, default=Path("docs/efficiency.md"))
