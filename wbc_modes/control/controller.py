@@ -38,7 +38,8 @@ from .estimation.ground import GroundEstimate
 from .estimation.spring_adapt import SpringEstimator
 from .landing import LandingPitch, NoLanding, landing_target
 from .mode_controller import ModeController
-from .phase.estimator import PhaseEstimator, PhaseInputs
+from .phase.estimator import PhaseEstimator
+from .phase.takeoff import PhaseInputs
 from .presets import preset
 from .profile import Clock, NullClock
 from .qp import default_stack

@@ -31,21 +31,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from ...errors import ParameterError
-from . import takeoff as _takeoff
 from .settings import ContactSettings
 from .state_machine import ContactEvent, ContactStateMachine
-from .takeoff import (  # noqa: F401 - re-exported
-    FeasibilityTakeoff,
-    ForceTakeoff,
-    PhaseInputs,
-    PhaseTakeoff,
-    StretchTakeoff,
-    TakeoffRule,
-    flight_too_low,
-    passive_margin,
-)
+from .takeoff import FeasibilityTakeoff, ForceTakeoff, PhaseInputs, StretchTakeoff, TakeoffRule
 
-__all__ = ["PhaseEstimator", *_takeoff.__all__]  # the rules re-exported from their module
+__all__ = ["PhaseEstimator"]  # the rules: their module, wbc_modes.control.phase.takeoff (and the package)
 
 
 class PhaseEstimator:
