@@ -290,3 +290,15 @@ def test_simulator_reproduces_the_recorded_reference(reference, case):
         assert rec["summary"][key] == rec_ref["summary"][key]
     for key in ("mean_speed", "energy_error_rel", "max_abs_pitch_deg", "u_p_to_spring_ratio", "max_friction_ratio"):
         assert rec["summary"][key] == pytest.approx(rec_ref["summary"][key], rel=0, abs=1e-9), key
+
+
+def test_the_reference_simulator_of_the_benchmark_still_loads():
+    """bench/bench_reduced.py times today's simulator against the scipy-based one of
+    ``record_hybrid_reference.REFERENCE_COMMIT``, loaded from git into today's package: the modules it imports
+    that moved since are imported from where they are now."""
+    ref = _reference_recorder()
+    root = Path(__file__).resolve().parents[2]
+    if subprocess.run(["git", "cat-file", "-e", f"{ref.REFERENCE_COMMIT}^{{commit}}"], cwd=root).returncode != 0:
+        pytest.skip(f"this checkout has no history back to {ref.REFERENCE_COMMIT}")
+    mod = ref.load_reference_module()
+    assert hasattr(mod, "HybridSimulator")
