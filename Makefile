@@ -65,7 +65,7 @@ reports: efficiency range a1 bench
 # The swing's energy bound beside the measured elastic / rigid runs and figures (docs/efficiency.md, stamped with
 # its commit), and which of the swing problem's assumptions binds: ≈ 45 min on 2 cores.
 efficiency: $(STAMP)
-	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --run-energies 10 12 14 --figures
+	$(PY) -m sim.efficiency_report --energies 10 11 12 14 --clearances 0.005 0.01 0.015 0.02 --run-energies 10 12 14 --path-weights 1 5 20 --figures
 
 # The planar A1's 20 s trots and pronks at 0.45-0.65 m/s, with and without the speed loop (docs/robots/a1_runs.json,
 # each row with its commit): ≈ 6 min on 2 cores.

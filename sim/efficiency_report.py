@@ -30,7 +30,7 @@ from wbc_modes.gaits import paper_library
 from wbc_modes.robot.model import RobotModel
 
 __all__ = ["RELAXATIONS", "assumption_rows", "assumption_section", "bound_rows", "main", "provenance", "run_rows",
-           "write_report"]
+           "run_swings", "write_report"]
 
 
 def _solve_row(robot: RobotModel, gm: Any, plan: Any, energy: float, settings: PathSettings,
@@ -153,15 +153,27 @@ def _fmt(v: Any) -> str:
     return f"{v:.3f}" if isinstance(v, float) else ("–" if v is None else str(v))
 
 
-def measured_runs(energies: list[float], out_dir: Path, duration: float = 10.0) -> list[Path]:
+def run_swings(path_weights: list[float] | None = None) -> list[tuple[str, dict[str, Any]]]:
+    """The runs' swings: ``(tag, controller overrides)``: eq. (19), then the planned swing at each |work| weight
+    (default 1; ``path`` for w = 1, ``pathw<w>`` otherwise)."""
+    out: list[tuple[str, dict[str, Any]]] = [("eq19", {})]
+    for w in path_weights or [1.0]:
+        out.append(("path", {"swing_path": True}) if w == 1.0 else
+                   (f"pathw{w:g}", {"swing_path": {"abs_work_weight": float(w)}}))
+    return out
+
+
+def measured_runs(energies: list[float], out_dir: Path, duration: float = 10.0,
+                  path_weights: list[float] | None = None) -> list[Path]:
     """Run the trot at each energy with the rigid baseline (at the elastic robot's speed), with eq. (19)'s swing
-    and with the planned one, and write each summary to ``out_dir/trot{E}_{eq19|path}.json``."""
+    and with the planned one at each |work| weight of ``path_weights`` (default: 1), and write each summary to
+    ``out_dir/trot{E}_{eq19|path|pathw<w>}.json`` (``path``: w = 1, the planned swing's default)."""
     from sim.scenarios import ScenarioConfig, make_scenario
 
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for e in energies:
-        for tag, ctrl in (("eq19", {}), ("path", {"swing_path": True})):
+        for tag, ctrl in run_swings(path_weights):
             opts: dict[str, Any] = {"baseline": True, "qp_save_dir": None, "controller": ctrl}
             sc = make_scenario(ScenarioConfig("trot", energy=float(e), duration=duration, options=opts))
             while sc.step():
@@ -352,6 +364,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--relaxation-energies", type=float, nargs="*", default=[10.0, 12.0, 14.0])
     ap.add_argument("--relaxation-weights", type=float, nargs="+", default=[1.0, 5.0, 20.0])
     ap.add_argument("--relaxation-clearance", type=float, default=0.005, help="[m]")
+    ap.add_argument("--path-weights", type=float, nargs="+", default=[1.0],
+                    help="the runs' planned swing at these |work| weights (1: the default swing path)")
     ap.add_argument("--runs", type=Path, nargs="*", default=[])
     ap.add_argument("--out", type=Path, default=Path("docs/efficiency.md"))
     ap.add_argument("--bound-json", type=Path, default=None,
@@ -377,7 +391,7 @@ def main(argv: list[str] | None = None) -> int:
     if assumptions is None:
         assumptions = (assumption_rows(a.relaxation_energies, a.relaxation_weights, a.relaxation_clearance,
                                        a.relaxations, a.max_iterations) if a.relaxations else [])
-    runs = list(a.runs) + measured_runs(a.run_energies, a.out.with_suffix(""))
+    runs = list(a.runs) + measured_runs(a.run_energies, a.out.with_suffix(""), path_weights=a.path_weights)
     figs = []
     if a.figures:
         from sim.figures.energy import run_leg_power

@@ -335,3 +335,14 @@ def test_which_assumption_binds_section_sets_each_swing_beside_the_runs_stance_a
     assert "| 10 | torque | 20 | no (least margin: torque [N m] -1.5) |" in text
     assert "one swing meeting both targets (|work| ≤ 0.7, electrical ≤ 1.5): none" in text  # 0.75 > 0.7
     assert "feasible as planned" in text and "not a lower bound" in text and "weights w = 1, 20 " in text
+
+
+def test_the_report_runs_the_planned_swing_at_each_work_weight_through_the_controllers_settings():
+    from sim.efficiency_report import run_swings
+
+    swings = run_swings([1.0, 20.0])
+    assert [t for t, _ in swings] == ["eq19", "path", "pathw20"]
+    s = with_overrides(ControllerSettings(), swings[2][1])
+    assert s.swing_path == PathSettings(abs_work_weight=20.0)
+    assert with_overrides(ControllerSettings(), swings[1][1]).swing_path == PathSettings()
+    assert with_overrides(ControllerSettings(), swings[0][1]).swing_path is None
