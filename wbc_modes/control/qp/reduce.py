@@ -100,9 +100,8 @@ class EqualityElimination:
         self.C = self._CE[:, :n_y]
         self.l, self.u = np.zeros(n_in), np.zeros(n_in)
         if kind == "torques":
-            from ._reduce_kernel import (
-                eliminate_torques,  # loaded once per process (TorqueQP(reduce=True) does)
-            )
+            # loaded once per process (a TorqueQP(reduce=True) does it at its construction)
+            from ._reduce_kernel import eliminate_torques
 
             self._eliminate = eliminate_torques
             self.E[n_eq:, :n_y] = -np.eye(n_y)  # T = [W; -I], x0 = [w0; 0]: the bottom rows never change

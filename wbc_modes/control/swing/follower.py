@@ -236,7 +236,8 @@ class PlannedSwing:
         #: The last completed swing's duration on the robot, lift-off to touch-down [s] (``None``: the path's).
         self.swing_duration: float | None = None
         self._current: _Tables | None = None  # the path a leg lifting off now flies
-        self._flown: list[_Tables | None] = [None] * n  # per leg: the path it lifted off on, until it lands
+        #: per leg: the path it lifted off on, until it lands (``None`` on the ground or on eq. (19)'s schedule)
+        self._flown: list[_Tables | None] = [None] * n
         self._offset = np.zeros((n, 2, 2))  # per leg: (Δq, Δq̇) at lift-off, decaying over the first flight
 
     @property
@@ -247,13 +248,12 @@ class PlannedSwing:
     @property
     def active(self) -> bool:
         """A path to fly: the current energy has one, or a leg in flight is still on the one it lifted off on."""
-        return self._current is not None or any(
-            f is not None and self.liftoff[i] == self.liftoff[i] for i, f in enumerate(self._flown))
+        return self._current is not None or any(f is not None for f in self._flown)
 
     def flown(self, i: int) -> SolvedPath | None:
         """The path leg ``i`` flies (the one it lifted off on; ``None`` on the ground or on eq. (19)'s schedule)."""
         f = self._flown[i]
-        return None if f is None or self.liftoff[i] != self.liftoff[i] else f.path
+        return None if f is None else f.path
 
     def apply(self, path: SolvedPath | None) -> None:
         """Fly ``path`` from the next lift-off on; ``None``: no path (the swing schedule flies the legs that
@@ -359,7 +359,7 @@ class PlannedSwing:
         ks = []
         for i in range(len(self.legs)):
             tab = self._flown[i]
-            if tab is None or self.liftoff[i] != self.liftoff[i]:
+            if tab is None:
                 continue
             s, rate = self.path_time(i, t)
             k = min(int(round(s / self.dt)), tab.q[i].shape[0] - 1)
