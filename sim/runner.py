@@ -268,7 +268,7 @@ class Runner:
         json_path: str | os.PathLike[str] | None = None,
         progress: bool | None = None,
         keep_log: bool = True,
-        flush_every: int = 1000,
+        flush_every: int = 4096,
         recorder_options: Mapping[str, Any] | None = None,
     ) -> None:
         if isinstance(scenario, Scenario):

@@ -300,6 +300,13 @@ class HybridSimulator(TransitionsMixin):
                       row)
         return row
 
+    def row(self) -> Array:
+        """A copy of the current history row (columns :data:`~sim.hybrid.history.COLUMNS`).
+
+        The cheap form of :meth:`instant` for per-frame consumers: one copy, whose slices are views.
+        """
+        return self._row_now().copy()
+
     def instant(self) -> Instant:
         """The simulator's values at the current time."""
         r = self._row_now()

@@ -64,6 +64,7 @@ class Column:
         "trail_dt",
         "trail_last_t",
         "width",
+        "write",
     )
 
     def __init__(self, path: str, spec: ChannelSpec, cap: int, force_scale: float, trail_dt: float) -> None:
@@ -76,7 +77,7 @@ class Column:
         self.every = int(spec.every)
         self.next_frame = 0
         self.cap = cap
-        self.times = np.empty(cap, dtype=float)
+        self.times: list[float] = []  # list appends: cheaper per frame than numpy item writes
         self.n = 0
         self.m = 0
         self.width = 0
@@ -90,6 +91,11 @@ class Column:
         self.trail_last_t = -math.inf
         self.on_send: Callable[[np.ndarray, np.ndarray], None] | None = None
         kind = spec.kind
+        #: The per-frame write of this kind (:meth:`put` without its dispatch on the kind).
+        self.write: Callable[[float, Any], bool] = (
+            self.put_numeric if kind in ("scalar", "vector", "transform")
+            else self.put_text if kind == "text" else self.put_rows
+        )
         if kind == "scalar":
             self.data = np.empty(cap, dtype=float)
         elif kind == "vector":
@@ -119,35 +125,53 @@ class Column:
             ``True`` when the buffer is full and must be sent.
         """
         kind = self.spec.kind
-        n = self.n
         if kind == "scalar" or kind == "vector" or kind == "transform":
-            self.data[n] = math.nan if value is None else value
-        elif kind == "text":
-            s = str(value)
-            if s == self.last_text:
-                return False
-            self.last_text = s
-            self.texts.append(s)
-        else:
-            rows = np.asarray([] if value is None else value, dtype=float).reshape(-1, self.width)
-            k = rows.shape[0]
-            m = self.m
-            if m + k > self.data.shape[0]:
-                grown = np.empty((max(2 * self.data.shape[0], m + k), self.width), dtype=float)
-                grown[:m] = self.data[:m]
-                self.data = grown
-            self.data[m : m + k] = rows
-            self.m = m + k
-            self.lengths[n] = k
-            if kind == "points" and t - self.trail_last_t >= self.trail_dt:
-                self.trail_last_t = t
-                while len(self.trail) < k:
-                    self.trail.append([])
-                for j in range(k):
-                    self.trail[j].append(rows[j].copy())
-        self.times[n] = t
-        self.n = n + 1
-        return self.n >= self.cap
+            return self.put_numeric(t, value)
+        if kind == "text":
+            return self.put_text(t, value)
+        return self.put_rows(t, value)
+
+    def put_numeric(self, t: float, value: Any) -> bool:
+        """:meth:`put` of a ``"scalar"``, ``"vector"`` or ``"transform"`` channel."""
+        n = self.n
+        self.data[n] = math.nan if value is None else value
+        self.times.append(t)
+        self.n = n = n + 1
+        return n >= self.cap
+
+    def put_text(self, t: float, value: Any) -> bool:
+        """:meth:`put` of a ``"text"`` channel: a row only when the text changes."""
+        s = str(value)
+        if s == self.last_text:
+            return False
+        self.last_text = s
+        self.texts.append(s)
+        self.times.append(t)
+        self.n = n = self.n + 1
+        return n >= self.cap
+
+    def put_rows(self, t: float, value: Any) -> bool:
+        """:meth:`put` of an ``"arrows"`` or ``"points"`` channel (any number of rows per frame)."""
+        rows = np.asarray([] if value is None else value, dtype=float).reshape(-1, self.width)
+        k = rows.shape[0]
+        m = self.m
+        if m + k > self.data.shape[0]:
+            grown = np.empty((max(2 * self.data.shape[0], m + k), self.width), dtype=float)
+            grown[:m] = self.data[:m]
+            self.data = grown
+        self.data[m : m + k] = rows
+        self.m = m + k
+        n = self.n
+        self.lengths[n] = k
+        if self.spec.kind == "points" and t - self.trail_last_t >= self.trail_dt:
+            self.trail_last_t = t
+            while len(self.trail) < k:
+                self.trail.append([])
+            for j in range(k):
+                self.trail[j].append(rows[j].copy())
+        self.times.append(t)
+        self.n = n = n + 1
+        return n >= self.cap
 
     # -- per batch: one send_columns -----------------------------------------------------------------
     def send(self, rec: Any, rr: Any) -> None:
@@ -161,7 +185,9 @@ class Column:
         if n == 0:
             return
         kind = self.spec.kind
-        index = [rr.TimeColumn(TIMELINE, duration=self.times[:n].copy())]
+        times = np.array(self.times, dtype=float)
+        self.times.clear()
+        index = [rr.TimeColumn(TIMELINE, duration=times)]
         if kind == "scalar" or kind == "vector":
             cols = rr.Scalars.columns(scalars=self.data[:n].copy())
         elif kind == "transform":
@@ -181,13 +207,13 @@ class Column:
                 cols = rr.Points3D.columns(positions=d.copy()).partition(lengths)
         rec.send_columns(self.path, indexes=index, columns=cols)
         if self.on_send is not None:
-            self.on_send(self.times[:n], self.data[:n])
+            self.on_send(times, self.data[:n])
         if kind == "points" and self.trail:
             strips = [np.asarray(s) for s in self.trail if len(s) >= 2]
             if strips:
                 rec.send_columns(
                     f"{self.path}/trail",
-                    indexes=[rr.TimeColumn(TIMELINE, duration=[float(self.times[n - 1])])],
+                    indexes=[rr.TimeColumn(TIMELINE, duration=[float(times[-1])])],
                     columns=rr.LineStrips3D.columns(strips=strips).partition([len(strips)]),
                 )
         self.n = 0

@@ -126,7 +126,7 @@ class Recorder:
         application_id: str = "wbc_modes",
         recording_name: str | None = None,
         urdf: str | os.PathLike[str] | None = None,
-        flush_every: int = 1000,
+        flush_every: int = 4096,
         force_scale: float = 0.005,
         trail_dt: float = 0.01,
         properties: Mapping[str, Any] | None = None,
@@ -238,7 +238,7 @@ class Recorder:
                 if frame_index < col.next_frame:
                     continue
                 col.next_frame = frame_index + col.every
-                if col.put(t, value):
+                if col.write(t, value):
                     col.send(self._rec, self._rr)
         except KeyError:
             raise SimulationError(

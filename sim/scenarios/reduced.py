@@ -144,9 +144,13 @@ class ReducedScenario(Scenario):
 
     def __init__(self, config: ScenarioConfig) -> None:
         super().__init__(config)
-        from sim.hybrid import HybridSimulator
+        from sim.hybrid import PHASES, HybridSimulator
+        from sim.hybrid.history import COLUMNS
         from wbc_modes.control import PAPER_GAINS, ModeController
         from wbc_modes.gaits import paper_library
+
+        self._phases = PHASES
+        self._cols = (COLUMNS["state"], COLUMNS["u_p"], COLUMNS["f_k"], COLUMNS["grf"])
 
         t_setup = time.perf_counter()
         opts = dict(config.options or {})
@@ -245,33 +249,33 @@ class ReducedScenario(Scenario):
         return True
 
     def frame(self) -> Frame:
-        ins = self.sim.instant()
-        q = ins.x_b
-        a = self.model.params.a
-        x, z, phi = float(q[0]), float(q[1]), float(q[2])
-        c, s = math.cos(phi), math.sin(phi)
-        hips = np.array([[x - a * c, 0.0, z - a * s], [x + a * c, 0.0, z + a * s]])
-        (fxh, fzh), (fxf, fzf) = ins.feet.tolist()
-        feet3 = np.array([[fxh, 0.0, fzh], [fxf, 0.0, fzf]])
-        k = self.arrow_scale
-        g = ins.grf.tolist()
-        arrows = np.array([[fxh, 0.0, fzh, g[0] * k, 0.0, g[1] * k], [fxf, 0.0, fzf, g[2] * k, 0.0, g[3] * k]])
-        nf = math.sqrt(sum(v * v for v in ins.f_k.tolist()))
-        ratio = math.sqrt(sum(v * v for v in ins.u_p.tolist())) / nf if (ins.phase == "stance" and nf > 0.0) else 0.0
-        return {
-            "trunk/state": np.concatenate([ins.x_b, ins.xdot_b]),
-            "energy/E": ins.energy,
-            "energy/E_target": ins.energy_target,
-            "contact/phase": ins.phase,
-            "control/u_p": ins.u_p,
-            "control/f_k": ins.f_k,
+        r = self.sim.row()  # one copy of the history row; the arrays below are views of it
+        (_, x, z, phi, _, _, _, _, _, _, fxh, fzh, fxf, fzf, _, _, _, _,
+         k0, k1, k2, k3, u0, u1, u2, u3, g0, g1, g2, g3, energy, phase, _, _, e_target) = r.tolist()
+        name = self._phases[int(phase)]
+        state, u_p, f_k, grf = self._cols
+        nf = math.sqrt(k0 * k0 + k1 * k1 + k2 * k2 + k3 * k3)
+        ratio = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2 + u3 * u3) / nf if (name == "stance" and nf > 0.0) else 0.0
+        frame: Frame = {
+            "trunk/state": r[state],
+            "energy/E": energy,
+            "energy/E_target": e_target,
+            "contact/phase": name,
+            "control/u_p": r[u_p],
+            "control/f_k": r[f_k],
             "control/u_p_to_spring_ratio": ratio,
-            "forces/grf": ins.grf,
-            "scene/trunk": np.array([x, 0.0, z, *_quat_pitch(phi)]),
-            "scene/feet": feet3,
-            "scene/hips": hips,
-            "scene/grf": arrows,
+            "forces/grf": r[grf],
         }
+        if (self._frame_index - 1) % self.scene_every:
+            return frame  # the 3-D scene only on the frames its channels keep (every ``scene_every``-th)
+        a = self.model.params.a
+        c, s = math.cos(phi), math.sin(phi)
+        k = self.arrow_scale
+        frame["scene/trunk"] = np.array([x, 0.0, z, *_quat_pitch(phi)])
+        frame["scene/feet"] = np.array([[fxh, 0.0, fzh], [fxf, 0.0, fzf]])
+        frame["scene/hips"] = np.array([[x - a * c, 0.0, z - a * s], [x + a * c, 0.0, z + a * s]])
+        frame["scene/grf"] = np.array([[fxh, 0.0, fzh, g0 * k, 0.0, g1 * k], [fxf, 0.0, fzf, g2 * k, 0.0, g3 * k]])
+        return frame
 
     def summary(self) -> dict[str, Any]:
         out: dict[str, Any] = {

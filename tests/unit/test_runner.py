@@ -222,6 +222,12 @@ def test_real_scenario_recording_equals_its_log(name: str, duration: float, tmp_
     assert result.summary["real_time_factor"] > 0
     ticks = result.summary["ticks"]
     assert_recording_matches_log(rrd, result.log, ticks, every_channel_filled=False)
+    if name == "reduced":  # the scene is built only on the frames its channels keep: one in ``scene_every``
+        from sim.recording import read_rrd
+
+        every = result.log.channels["scene/trunk"].every
+        assert result.log["scene/trunk"].frames == list(range(0, ticks, every))
+        assert len(read_rrd(rrd)["/scene/hips"].time) == len(range(0, ticks, every))
     if name == "trot":  # the robot in 3-D: URDF links moved by the joint states, forces at the feet, CoM
         from sim.recording import read_rrd
 
