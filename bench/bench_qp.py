@@ -4,9 +4,9 @@ The problems are every stance tick of a 2 s trot and pronk at 14 J (bench/data/q
 written by ``--record``; every 8th one also goes to tests/fixtures/ for tests/unit/test_qp_reduce.py).  Each
 solver runs over them in the recorded order, warm-started per contact key as in the control loop:
 
-* ``ours_full`` / ``ours_reduced`` — :class:`wbc_modes.control.qp.TorqueQP` with ``reduce=False`` / ``True``;
-  the time is the solution's ``solve_time`` (what the loop reports: reduction + ProxQP update + solve + map
-  back; the checks on the full x are not included);
+* ``ours_full`` / ``ours_reduced`` — :class:`wbc_modes.control.qp.TorqueQP` with ``reduce=False`` / ``True``
+  (the default); the time is the solution's ``solve_time`` (what the loop reports: the data check, reduction,
+  ProxQP update + solve, map back and the checks of the solution on the full problem);
 * ``daqp`` — ``qpsolvers.solve_qp(..., solver="daqp", primal_tol=1e-9, dual_tol=1e-12)`` on the full problem
   (equalities as equalities, ``l <= Cx <= u`` as ``G x <= h`` without the ±1e20 sides; conversion outside the
   timing); the time is the whole ``solve_qp`` call, and ``daqp_core`` is DAQP's own ``daqp.solve`` inside it;

@@ -236,7 +236,8 @@ def test_rank_deficient_equalities_are_solved_in_full():
 
 def test_settings_select_the_reduced_solver():
     assert default_stack(M_B, reduce=True).solver.reduce
-    assert not default_stack(M_B).solver.reduce
+    assert default_stack(M_B).solver.reduce  # the default (QPSettings.reduce)
+    assert not default_stack(M_B, reduce=False).solver.reduce
     with pytest.raises(ParameterError):
         QPSettings(reduce="yes")
 

@@ -143,10 +143,11 @@ def test_a_failed_solve_is_retried_in_the_other_form():
     assert other >= 1  # the retry was needed (ProxQP failed somewhere in one form)
 
 
-def test_warm_start_one_init_per_contact_set_and_fewer_iterations():
+@pytest.mark.parametrize("reduce", [True, False])
+def test_warm_start_one_init_per_contact_set_and_fewer_iterations(reduce):
     M, nle, J, jdv, fk = generic(6)
     builder = Builder(M_B, fz_min=0.0)
-    qp = TorqueQP()
+    qp = TorqueQP(reduce=reduce)
     iters = []
     for k in range(20):
         w = np.array([1.0, 2.0, 0.1]) * (1 + 0.01 * k)
@@ -155,15 +156,21 @@ def test_warm_start_one_init_per_contact_set_and_fewer_iterations():
         assert sol.ok
         iters.append(sol.iterations)
     assert qp.n_inits == 1
+    assert qp.n_reduced == (20 if reduce else 0)
     # a second contact configuration gets its own solver, the first one is kept
     prob2 = builder.build(M, nle, J[:2], jdv[:2], fk, ACT[:2], np.ones(3), 5.0, key=("FR",))
     assert qp.solve(prob2).ok
     prob = builder.build(M, nle, J, jdv, fk, ACT, np.ones(3), 5.0, key=("FL", "HR"))
     assert qp.solve(prob).ok
     assert qp.n_inits == 2
-    # cold start of the same last problem takes more iterations than the warm-started ones
-    cold = TorqueQP().solve(builder.build(M * 1.019, nle, J, jdv, fk, ACT, [1.19, 2.38, 0.119], 5.0, key="c"))
-    assert np.mean(iters[1:]) < cold.iterations
+    # cold start of the same last problem takes more iterations than the warm-started ones (the full form: the
+    # reduced 4-variable QP takes 2 either way)
+    cold = TorqueQP(reduce=reduce).solve(builder.build(M * 1.019, nle, J, jdv, fk, ACT, [1.19, 2.38, 0.119], 5.0,
+                                                       key="c"))
+    if reduce:
+        assert np.mean(iters[1:]) <= cold.iterations
+    else:
+        assert np.mean(iters[1:]) < cold.iterations
 
 
 def test_infeasible_problem_falls_back_is_counted_saved_and_replays(tmp_path):

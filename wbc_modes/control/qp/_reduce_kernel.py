@@ -1,8 +1,13 @@
 """The reduced QP's structured elimination in one compiled call (numba, cached on disk; :mod:`.reduce`).
 
-Its own module: the reduced QP is opt-in (``QPSettings.reduce``), so the kernel is loaded by a
-:class:`~wbc_modes.control.qp.TorqueQP` that reduces (at its construction), not by every process that imports the
-solver.  ``tests/unit/test_qp_reduce.py`` checks it against the same maths in numpy / scipy.
+Its own module: the kernel is loaded by a :class:`~wbc_modes.control.qp.TorqueQP` that reduces
+(``QPSettings.reduce``, the default; at its construction), not by every process that imports the solver.  ``tests/unit/test_qp_reduce.py`` checks it against the same maths in numpy / scipy.
+
+Written as loops rather than LAPACK / BLAS calls: the matrices are small (n_eq ≤ ~20, a handful of right-hand
+sides) and sparse (the QP's Hessian is nearly diagonal, each friction-cone or torque-limit row touches one or two
+variables, ``E``'s bottom rows are ``[-I | 0]``), so the calls' fixed costs (copies into Fortran order, workspace
+allocation, dispatch) were most of the elimination's time; the loops skip the zero entries and keep their inner
+loops contiguous (vectorisable axpy's, no reductions).
 """
 
 from __future__ import annotations
@@ -17,32 +22,81 @@ __all__ = ["eliminate_torques"]
 Array = NDArray[np.float64]
 
 
-@kernel(F2, F1, F2, F1, F2, F1, F1, F2, F2, F2, F2, F1, F1)
+@kernel(F2, F1, F2, F1, F2, F1, F1, F2, F2, F2, F2, F1, F1, F2)
 def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array, u: Array, E: Array, HE: Array,
-                      G: Array, CE: Array, l_y: Array, u_y: Array) -> None:
+                      G: Array, CE: Array, l_y: Array, u_y: Array, LU: Array) -> bool:
     """:class:`~wbc_modes.control.qp.reduce.EqualityElimination`'s ``"torques"`` reduction in one compiled call.
 
-    ``A = [A_w, A_τ]`` (n_eq, n), ``A_w`` square: ``A_w [W | w0] = [A_τ | b]`` (LAPACK's LU, as ``dgesv``) fills
-    the top n_eq rows of ``E = [T | x0]`` (its bottom rows, ``[-I | 0]``, are the caller's, set once); then
-    ``HE = H E`` with ``g`` added to its last column, ``G = Eᵀ HE``, ``CE = C E`` and the reduced bounds
-    ``l_y = l − C x0``, ``u_y = u − C x0``.  Raises ``np.linalg.LinAlgError`` for an exactly singular ``A_w``.
+    ``A = [A_w, A_τ]`` (n_eq, n), ``A_w`` square: ``A_w [W | w0] = [A_τ | b]`` by Gaussian elimination with
+    partial pivoting (LAPACK ``dgesv``'s algorithm, unblocked) fills the top n_eq rows of ``E = [T | x0]`` (its
+    bottom rows, ``[-I | 0]``, are the caller's, set once); then ``HE = H E`` with ``g`` added to its last column,
+    ``G = Eᵀ HE``, ``CE = C E`` and the reduced bounds ``l_y = l − C x0``, ``u_y = u − C x0``.
+
+    Args:
+        LU: Workspace (n_eq, n_eq + k), k = E's columns: ``[A_w | A_τ b]``, overwritten by the elimination.
+
+    Returns:
+        ``False`` (nothing else written) if ``A_w`` is exactly singular: a zero pivot, as ``dgesv``'s ``info > 0``.
     """
     n_eq, n = A.shape
     k = E.shape[1]
-    R = np.empty((n_eq, k))
-    for i in range(n_eq):
-        for j in range(k - 1):
-            R[i, j] = A[i, n_eq + j]
-        R[i, k - 1] = b[i]
-    sol = np.linalg.solve(np.ascontiguousarray(A[:, :n_eq]), R)
-    for i in range(n_eq):
+    w = n_eq + k
+    for i in range(n_eq):  # [A_w | A_τ | b]
+        for j in range(n):
+            LU[i, j] = A[i, j]
+        LU[i, w - 1] = b[i]
+    for c in range(n_eq):  # forward elimination, the right-hand sides along
+        p, best = c, abs(LU[c, c])
+        for r in range(c + 1, n_eq):
+            a = abs(LU[r, c])
+            if a > best:
+                p, best = r, a
+        if best == 0.0:
+            return False
+        if p != c:
+            for j in range(c, w):
+                LU[c, j], LU[p, j] = LU[p, j], LU[c, j]
+        piv = LU[c, c]
+        for r in range(c + 1, n_eq):
+            f = LU[r, c] / piv
+            if f != 0.0:
+                for j in range(c + 1, w):
+                    LU[r, j] -= f * LU[c, j]
+    for c in range(n_eq - 1, -1, -1):  # back substitution, row c of [W | w0] then its share out of the rows above
+        piv = LU[c, c]
         for j in range(k):
-            E[i, j] = sol[i, j]
-    np.dot(H, E, HE)
-    for i in range(n):
+            E[c, j] = LU[c, n_eq + j] / piv
+        for r in range(c):
+            f = LU[r, c]
+            if f != 0.0:
+                for j in range(k):
+                    LU[r, n_eq + j] -= f * E[c, j]
+    for i in range(n):  # HE = H E + [0 | g]
+        for j in range(k):
+            HE[i, j] = 0.0
+        for m in range(n):
+            h = H[i, m]
+            if h != 0.0:
+                for j in range(k):
+                    HE[i, j] += h * E[m, j]
         HE[i, k - 1] += g[i]
-    np.dot(E.T, HE, G)
-    np.dot(C, E, CE)
-    for i in range(C.shape[0]):
+    for a in range(k):  # G = Eᵀ HE
+        for j in range(k):
+            G[a, j] = 0.0
+    for i in range(n):
+        for a in range(k):
+            e = E[i, a]
+            if e != 0.0:
+                for j in range(k):
+                    G[a, j] += e * HE[i, j]
+    for i in range(C.shape[0]):  # CE = C E, the reduced bounds
+        for j in range(k):
+            CE[i, j] = 0.0
+        for m in range(n):
+            c_ = C[i, m]
+            if c_ != 0.0:
+                for j in range(k):
+                    CE[i, j] += c_ * E[m, j]
         l_y[i] = l[i] - CE[i, k - 1]
         u_y[i] = u[i] - CE[i, k - 1]
+    return True

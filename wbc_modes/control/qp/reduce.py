@@ -14,8 +14,9 @@ whose solution maps back exactly (``A (x0 + T y) = b`` up to rounding, whatever 
   from ``τ``.  With ``A = [A_w, A_τ]`` — for the default stack ``A_w`` is the KKT matrix
   ``[[M, -J_cᵀ], [J_c, 0]]`` of the passive solution (eq. 1 with τ = 0) and ``A_τ = [-S_aᵀ; 0]``::
 
-      A_w [W | w0] = [A_τ | b]   (one LU solve, n_a + 1 right-hand sides; with the products below one compiled
-                                 call, :func:`~wbc_modes.control.qp._reduce_kernel.eliminate_torques`)
+      A_w [W | w0] = [A_τ | b]   (Gaussian elimination with partial pivoting, n_a + 1 right-hand sides; with the
+                                 products below one compiled call, skipping the zero entries,
+                                 :func:`~wbc_modes.control.qp._reduce_kernel.eliminate_torques`)
       x0 = [w0; 0] (the passive motion),   T = [W; -I],   y = -τ
 
   (the sign of ``y`` saves negating ``A_τ`` every tick).
@@ -105,6 +106,7 @@ class EqualityElimination:
 
             self._eliminate = eliminate_torques
             self.E[n_eq:, :n_y] = -np.eye(n_y)  # T = [W; -I], x0 = [w0; 0]: the bottom rows never change
+            self._LU = np.zeros((n_eq, n_eq + k))  # the elimination's workspace [A_w | A_τ b]
 
     def reduce(self, problem: TorqueQPProblem) -> bool:
         """Compute ``[x0 | T]`` and the reduced QP of ``problem`` (same shape as the constructor's).
@@ -114,12 +116,8 @@ class EqualityElimination:
             non-finite data): solve the full problem instead.
         """
         if self.kind == "torques":  # one compiled call (the products below included)
-            try:
-                self._eliminate(problem.A, problem.b, problem.H, problem.g, problem.C, problem.l, problem.u,
-                                  self.E, self._HE, self._G, self._CE, self.l, self.u)
-            except np.linalg.LinAlgError:  # exactly singular A_w (e.g. a rank-deficient contact Jacobian)
-                return False
-            return True
+            return bool(self._eliminate(problem.A, problem.b, problem.H, problem.g, problem.C, problem.l, problem.u,
+                                        self.E, self._HE, self._G, self._CE, self.l, self.u, self._LU))
         if not self._nullspace(problem):
             return False
         E, HE = self.E, self._HE

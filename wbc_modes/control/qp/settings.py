@@ -63,7 +63,9 @@ class QPSettings:
         save_dir: Directory for failing problems (``None``: do not save).
         max_saved: Save at most this many failing problems per solver (≥ 0).
         reduce: Solve the QP with its equalities eliminated (:mod:`~wbc_modes.control.qp.reduce`, the n_a
-            torques as variables) instead of the full problem.
+            torques as variables) instead of the full problem (``False``): the same optimum, reached by a smaller
+            ProxQP problem (its solution lands closer to an exact active-set solver's than the full form's, both
+            within ``eps_abs``); a problem that cannot be reduced at a tick is solved in full.
         passive_axes: Per trunk axis (x, z, φ), whether the mode controller's wrench acts on top of the passive
             motion (``True``, eq. 17: the springs carry the mode, the wrench corrects it) or is the trunk's whole
             acceleration target (``False``: the motors cancel the passive motion along that axis;
@@ -82,7 +84,7 @@ class QPSettings:
     warm_restart_iterations: int = 50
     save_dir: str | Path | None = None
     max_saved: int = 20
-    reduce: bool = False
+    reduce: bool = True
     passive_axes: tuple[bool, bool, bool] = (True, True, True)
 
     def __post_init__(self) -> None:

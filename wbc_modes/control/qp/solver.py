@@ -5,9 +5,9 @@ configuration (``init`` once, then ``update`` + warm-started ``solve``), checks 
 dynamics residual of eq. 1, constraint violation) and on failure returns a documented fallback, counts it and
 saves the problem to an ``.npz`` that :func:`replay` re-solves.
 
-With ``reduce=True`` the equalities are eliminated first (:mod:`~wbc_modes.control.qp.reduce`): ProxQP solves
-the small inequality-only QP in ``y`` (the default stack: the n_a torques instead of n_v + 2 n_c + n_a
-variables with n_v + 2 n_c equalities) and ``x = x0 + T y`` is mapped back.  Everything else is unchanged:
+With ``reduce=True`` (the default) the equalities are eliminated first (:mod:`~wbc_modes.control.qp.reduce`):
+ProxQP solves the small inequality-only QP in ``y`` (the default stack: the n_a torques instead of
+n_v + 2 n_c + n_a variables with n_v + 2 n_c equalities) and ``x = x0 + T y`` is mapped back.  Everything else is unchanged:
 the checks run on the full ``x`` against the full problem, failures save the full problem, the same
 tolerances apply (to the reduced QP's residuals).
 
@@ -103,7 +103,7 @@ class TorqueQP:
         save_dir: str | Path | None = None,
         max_saved: int = 20,
         preconditioner: bool = False,
-        reduce: bool = False,
+        reduce: bool = True,
         warm_restart_iterations: int = 50,
     ) -> None:
         from .backend import load  # local: importing the package should not require the solver
