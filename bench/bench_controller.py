@@ -67,13 +67,15 @@ def cpp_floor(duration: float, energy: float) -> dict[str, Any]:
     """The C++ floor of a stance tick, timed in this process on the same run's stance ticks: Pinocchio's terms of
     the tick (``computeAllTerms`` + the stance feet's frame Jacobians, through its bindings) and ProxQP's
     ``update`` + warm-started ``solve`` of the same QPs (the raw proxsuite calls, as the controller's solver
-    sets them up: per contact key, ``eps_abs`` 1e-9, warm start from the previous result) [µs, medians]."""
+    sets them up: per contact key, ``eps_abs`` 1e-9, warm start from the previous result; the reduced QP the
+    loop's ProxQP solves when ``QPSettings.reduce`` is on, its elimination not counted) [µs, medians]."""
     import time
 
     import pinocchio as pin
 
     from wbc_modes.control.qp.backend import load
     from wbc_modes.control.qp.record import record_problems
+    from wbc_modes.control.qp.reduce import EqualityElimination, elimination_kind
 
     sc = _scenario(duration, energy)
     robot, ctrl = sc.ctrl.robot, sc.ctrl
@@ -95,26 +97,43 @@ def cpp_floor(duration: float, energy: float) -> dict[str, Any]:
             pin.getFrameJacobian(m, d, f, lwa)
         t_pin.append(time.perf_counter() - t0)
     ps = load()
+    reduce = ctrl.qp.solver.reduce
     qps: dict[Any, Any] = {}
+    els: dict[Any, Any] = {}
     t_qp = []
     for p in problems:
-        qp = qps.get(p.key)
+        # the QP ProxQP solves in the loop: the reduced one (QPSettings.reduce, the default) or the full one
+        el = None
+        if reduce and elimination_kind(p):
+            el = els.get(p.key)
+            if el is None:
+                el = els[p.key] = EqualityElimination(p)
+            if not el.reduce(p):
+                el = None
+        data = (el.H, el.g, None, None, el.C, el.l, el.u) if el is not None else (p.H, p.g, p.A, p.b, p.C, p.l, p.u)
+        k = (p.key, el is not None)
+        qp = qps.get(k)
         if qp is None:
-            qp = qps[p.key] = ps.proxqp.dense.QP(p.n, p.n_eq, p.n_in)
+            n = el.n_y if el is not None else p.n
+            qp = qps[k] = ps.proxqp.dense.QP(n, 0 if el is not None else p.n_eq, p.n_in)
             qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.verbose = ctrl.qp.solver.eps_abs, 0.0, False
             qp.settings.initial_guess = ps.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            qp.init(p.H, p.g, p.A, p.b, p.C, p.l, p.u, compute_preconditioner=False)
+            qp.init(*data, compute_preconditioner=False)
             qp.solve()
             continue
         t0 = time.perf_counter()
-        qp.update(g=p.g, A=p.A, b=p.b)
+        if el is not None:
+            qp.update(H=el.H, g=el.g, C=el.C, l=el.l, u=el.u)
+        else:
+            qp.update(g=p.g, A=p.A, b=p.b)
         qp.solve()
         t_qp.append(time.perf_counter() - t0)
     pin_us, qp_us = float(np.median(t_pin) * 1e6), float(np.median(t_qp) * 1e6)
     return {"pinocchio_terms_median_us": pin_us, "proxqp_update_solve_median_us": qp_us,
             "cpp_floor_us": pin_us + qp_us, "stance_ticks": len(ticks),
             "note": "same process, same run's stance ticks: computeAllTerms + updateFramePlacements + the stance "
-                    "feet's getFrameJacobian, and proxsuite's update + solve of the recorded QPs"}
+                    "feet's getFrameJacobian, and proxsuite's update + solve of the recorded QPs in the form the "
+                    "loop solves them (reduced: " + str(reduce) + ")"}
 
 
 def main(argv: list[str] | None = None) -> int:
