@@ -8,16 +8,17 @@ forces at 100 Hz, ~40 time series at 1 kHz) and a fixed per-tick workload standi
 controller (``--load-us``), plus a joint-state channel moving the elastic quadruped's URDF links
 (Pinocchio forward kinematics in the recorder, once per sent batch), so the number is comparable
 across machines and before the robot lands.
-Each configuration is run ``--repeat`` times alternating with / without; the best time counts.  The
-verdict uses CPU time of the whole process (all threads, so rerun's encoder and writer threads are
-charged to the recording): on a shared machine wall-clock RTF ratios swing with other jobs; the
-wall-clock ratio is reported next to it.
+Each scenario is run ``--repeat`` times alternating without / with; the verdict is the median over these pairs
+of each pair's CPU-time ratio (a pair's runs share that minute's machine).  CPU time of the whole process (all
+threads, so rerun's encoder and writer threads are charged to the recording): on a shared machine wall-clock RTF
+ratios swing with other jobs; the best-of wall-clock and CPU ratios are reported next to it.  The synthetic
+load is calibrated once per process, so that every run does the same work.
 
 Writes the ``"recording"`` section of ``bench/results.json`` (other sections untouched).
 
 Usage::
 
-    .venv/bin/python bench/bench_recording.py [--duration 5] [--repeat 3] [--load-us 500] \
+    .venv/bin/python bench/bench_recording.py [--duration 5] [--repeat 5] [--load-us 500] \
         [--scenario trot ...]
 """
 
@@ -59,6 +60,10 @@ URDF = HERE.parent / "robots" / "elastic_quadruped" / "elastic_quadruped.urdf"
 JOINTS = ("base_x", "base_z", "base_pitch", *(f"{leg}_{j}" for leg in LEGS for j in ("hip", "knee")))
 
 
+#: The synthetic load's solves per tick, by load [s]: calibrated once per process (SyntheticRobotScenario).
+_N_SOLVES: dict[float, int] = {}
+
+
 class SyntheticRobotScenario(Scenario):
     """1 kHz stand-in for the full-robot trot: realistic channels, fixed CPU load per tick."""
 
@@ -73,13 +78,17 @@ class SyntheticRobotScenario(Scenario):
         rng = np.random.default_rng(config.seed)
         self.A = rng.standard_normal((24, 24)) + 24 * np.eye(24)
         self.b = rng.standard_normal(24)
-        # Fixed work per tick (not a wall-clock wait), calibrated once, so CPU time is comparable.
-        n_cal = 2000
-        t0 = time.process_time()
-        for _ in range(n_cal):
-            np.linalg.solve(self.A, self.b)
-        per_solve = max((time.process_time() - t0) / n_cal, 1e-7)
-        self.n_solves = max(0, round(self.load_s / per_solve)) if self.load_s > 0 else 0
+        # Fixed work per tick (not a wall-clock wait), calibrated once per process and load, so that the runs
+        # with and without recording do the same work (a calibration per run drew another count each time: the
+        # machine's speed drifts, and the ratio compared different loads).
+        if self.load_s not in _N_SOLVES:
+            n_cal = 2000
+            t0 = time.process_time()
+            for _ in range(n_cal):
+                np.linalg.solve(self.A, self.b)
+            per_solve = max((time.process_time() - t0) / n_cal, 1e-7)
+            _N_SOLVES[self.load_s] = max(0, round(self.load_s / per_solve)) if self.load_s > 0 else 0
+        self.n_solves = _N_SOLVES[self.load_s]
 
     @property
     def time(self) -> float:
@@ -175,7 +184,8 @@ def _run(make: Any, record: Path | None) -> dict[str, Any]:
 
 
 def measure(label: str, make: Any, repeat: int, tmp: Path) -> dict[str, Any]:
-    """Best-of-``repeat`` wall time without and with recording (alternated to share the noise)."""
+    """``repeat`` alternated pairs of runs without and with recording: the verdict on the median of the pairs'
+    CPU-time ratios; best-of wall and CPU times beside it."""
     without, with_rec = [], []
     rrd = tmp / f"{label}.rrd"
     for _ in range(repeat):
@@ -187,11 +197,17 @@ def measure(label: str, make: Any, repeat: int, tmp: Path) -> dict[str, Any]:
     per_tick_us = (best_w["wall_time_s"] - best_wo["wall_time_s"]) / max(best_w["ticks"], 1) * 1e6
     cpu_wo = min(r["cpu_time_s"] for r in without)
     cpu_w = min(r["cpu_time_s"] for r in with_rec)
-    cpu_ratio = cpu_wo / cpu_w
+    # The verdict's ratio: the median over the alternated pairs of each pair's CPU-time ratio (a pair's two runs
+    # share the machine's state of that minute; the best-of ratio, kept beside it, swings with which runs were
+    # lucky: 0.62-0.82 for the reduced scenario in three runs of one hour at repeat 3).
+    pair_ratios = sorted(a["cpu_time_s"] / b["cpu_time_s"] for a, b in zip(without, with_rec))
+    cpu_ratio = float(np.median(pair_ratios))
     out = {
         "cpu_rtf_without_recording": min(without, key=lambda r: r["cpu_time_s"])["cpu_real_time_factor"],
         "cpu_rtf_with_recording": min(with_rec, key=lambda r: r["cpu_time_s"])["cpu_real_time_factor"],
         "cpu_rtf_ratio": cpu_ratio,
+        "cpu_rtf_ratio_pairs": pair_ratios,
+        "cpu_rtf_ratio_best_of": cpu_wo / cpu_w,
         "recording_cpu_us_per_tick": (cpu_w - cpu_wo) / max(best_w["ticks"], 1) * 1e6,
         "ticks": best_w["ticks"],
         "rtf_without_recording": best_wo["real_time_factor"],
@@ -243,7 +259,7 @@ def recorder_cost(duration: float, tmp: Path) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run (default 5)")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5, help="alternated pairs of runs per scenario (default 5)")
     ap.add_argument("--load-us", type=float, default=500.0, help="synthetic per-tick workload [us]")
     ap.add_argument(
         "--scenario",
