@@ -13,7 +13,11 @@ Merges the section ``"closed_loop"`` into bench/results.json:
   of those calls;
   ``startup_cold_cache_s``: the same with an empty cache (a fresh machine's first run: manifold and plans computed).
 
-    .venv/bin/python bench/bench_closed_loop.py [--duration 20]
+Each of the bare loop, the run and the recorded run is measured ``--repeat`` times (default 3), alternated in
+rounds, and the fastest of each kept (``rtf_rounds`` lists every round's): single runs on a shared machine
+crossed (the recorded run faster than the plain one).
+
+    .venv/bin/python bench/bench_closed_loop.py [--duration 20] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -96,10 +100,14 @@ def startup(n: int = 3, cache_dir: str | None = None) -> list[float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="rounds of (bare loop, run, recorded run), alternated; the fastest of each is kept")
     args = ap.parse_args()
-    bare = bare_pybullet(args.duration)
-    plain = closed_loop(args.duration, record=False)
-    rec = closed_loop(args.duration, record=True)
+    rounds = [(bare_pybullet(args.duration), closed_loop(args.duration, record=False),
+               closed_loop(args.duration, record=True)) for _ in range(max(1, args.repeat))]
+    bare = min((r[0] for r in rounds), key=lambda b: b["wall_time_s"])
+    plain = min((r[1] for r in rounds), key=lambda b: b["wall_time_s"])
+    rec = min((r[2] for r in rounds), key=lambda b: b["wall_time_s"])
     st = startup()
     with tempfile.TemporaryDirectory() as empty:
         cold = startup(1, empty)[0]  # a fresh machine: the manifold and the plans are computed first
@@ -107,6 +115,8 @@ def main() -> None:
     phys = plain["physics_step_time_median_s"]
     data = {
         "scenario": f"trot 14 J, {args.duration:g} s",
+        "rounds": len(rounds),
+        "rtf_rounds": [[r[1]["rtf"], r[2]["rtf"]] for r in rounds],
         "bare_pybullet": bare,
         "no_record": plain,
         "record": rec,
