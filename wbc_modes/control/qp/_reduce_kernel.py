@@ -22,6 +22,20 @@ __all__ = ["eliminate_torques"]
 Array = NDArray[np.float64]
 
 
+@kernel()
+def _sparse_product(A: Array, B: Array, out: Array) -> None:
+    """``out = A B`` skipping A's zero entries, row by row as axpy's over B's contiguous rows."""
+    k = B.shape[1]
+    for i in range(A.shape[0]):
+        for j in range(k):
+            out[i, j] = 0.0
+        for m in range(A.shape[1]):
+            a = A[i, m]
+            if a != 0.0:
+                for j in range(k):
+                    out[i, j] += a * B[m, j]
+
+
 @kernel(F2, F1, F2, F1, F2, F1, F1, F2, F2, F2, F2, F1, F1, F2)
 def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array, u: Array, E: Array, HE: Array,
                       G: Array, CE: Array, l_y: Array, u_y: Array, LU: Array) -> bool:
@@ -71,14 +85,8 @@ def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array
             if f != 0.0:
                 for j in range(k):
                     LU[r, n_eq + j] -= f * E[c, j]
-    for i in range(n):  # HE = H E + [0 | g]
-        for j in range(k):
-            HE[i, j] = 0.0
-        for m in range(n):
-            h = H[i, m]
-            if h != 0.0:
-                for j in range(k):
-                    HE[i, j] += h * E[m, j]
+    _sparse_product(H, E, HE)  # HE = H E + [0 | g]
+    for i in range(n):
         HE[i, k - 1] += g[i]
     for a in range(k):  # G = Eᵀ HE
         for j in range(k):
@@ -89,14 +97,8 @@ def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array
             if e != 0.0:
                 for j in range(k):
                     G[a, j] += e * HE[i, j]
-    for i in range(C.shape[0]):  # CE = C E, the reduced bounds
-        for j in range(k):
-            CE[i, j] = 0.0
-        for m in range(n):
-            c_ = C[i, m]
-            if c_ != 0.0:
-                for j in range(k):
-                    CE[i, j] += c_ * E[m, j]
+    _sparse_product(C, E, CE)  # CE = C E, the reduced bounds
+    for i in range(C.shape[0]):
         l_y[i] = l[i] - CE[i, k - 1]
         u_y[i] = u[i] - CE[i, k - 1]
     return True
