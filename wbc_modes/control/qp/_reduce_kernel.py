@@ -1,7 +1,8 @@
 """The reduced QP's structured elimination in one compiled call (numba, cached on disk; :mod:`.reduce`).
 
 Its own module: the kernel is loaded by a :class:`~wbc_modes.control.qp.TorqueQP` that reduces
-(``QPSettings.reduce``, the default; at its construction), not by every process that imports the solver.  ``tests/unit/test_qp_reduce.py`` checks it against the same maths in numpy / scipy.
+(``QPSettings.reduce``, the default; at its construction), not by every process that imports the solver.
+``tests/unit/test_qp_reduce.py`` checks it against the same maths in numpy / scipy.
 
 Written as loops rather than LAPACK / BLAS calls: the matrices are small (n_eq ≤ ~20, a handful of right-hand
 sides) and sparse (the QP's Hessian is nearly diagonal, each friction-cone or torque-limit row touches one or two

@@ -7,8 +7,8 @@ saves the problem to an ``.npz`` that :func:`replay` re-solves.
 
 With ``reduce=True`` (the default) the equalities are eliminated first (:mod:`~wbc_modes.control.qp.reduce`):
 ProxQP solves the small inequality-only QP in ``y`` (the default stack: the n_a torques instead of
-n_v + 2 n_c + n_a variables with n_v + 2 n_c equalities) and ``x = x0 + T y`` is mapped back.  Everything else is unchanged:
-the checks run on the full ``x`` against the full problem, failures save the full problem, the same
+n_v + 2 n_c + n_a variables with n_v + 2 n_c equalities) and ``x = x0 + T y`` is mapped back.  Everything else
+is unchanged: the checks run on the full ``x`` against the full problem, failures save the full problem, the same
 tolerances apply (to the reduced QP's residuals).
 
 Fallback (in this order):
