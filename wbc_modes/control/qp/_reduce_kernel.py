@@ -51,7 +51,8 @@ def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array
         LU: Workspace (n_eq, n_eq + k), k = E's columns: ``[A_w | A_τ b]``, overwritten by the elimination.
 
     Returns:
-        ``False`` (nothing else written) if ``A_w`` is exactly singular: a zero pivot, as ``dgesv``'s ``info > 0``.
+        ``False`` if ``A_w`` is exactly singular (a zero pivot, as ``dgesv``'s ``info > 0``): ``E`` and the
+        reduced QP are then left as they were.
     """
     n_eq, n = A.shape
     k = E.shape[1]
