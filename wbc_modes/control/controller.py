@@ -49,6 +49,7 @@ from .stance import StanceController
 from .swing.design import SwingGeometry
 from .swing.eq19 import FlightController
 from .swing.follower import PathSchedule, PlannedSwing
+from .swing.redesign import delay_follower
 from .swing.stage import SwingInputs, SwingStage
 from .swing.torques import ObserverFeed, SwingTorques
 from .tick import (
@@ -165,8 +166,6 @@ class WholeBodyController:
                                                    s.spring_adaptation_settle,
                                                    estimate=s.spring_adaptation_parameters,
                                                    foot_radius=self.foot_radius, delay=delay)
-        #: The actuation delay the swing settings are made for [ticks] (``settings.delay_adaptation``).
-        self.actuation_delay = 0
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.swing_torques = SwingTorques(self.flight, self.tau_limits, self._leg_idx)
@@ -191,7 +190,11 @@ class WholeBodyController:
         self.swing = SwingStage(self.flight, self.swing_torques, self.planned, self.ground, s.swing_reflexes,
                                 self._hip_xz, self._jsign, self.foot_radius, SwingGeometry.of(robot).leg_inertia,
                                 s.contact.force_threshold, self.direction, s.gait, float(self.reduced.params.g))
-        self.swing.design = s.swing_for  # this run's swing design (a delay event redesigns it: _follow_delay)
+        self.swing.design = s.swing_for  # this run's swing design (a delay event redesigns it: delay_redesign)
+        #: The swing stage's redesign for the loop's actuation delay (``settings.delay_adaptation``; a null object
+        #: without a delay estimator: :mod:`wbc_modes.control.swing.redesign`).
+        self.delay_redesign = delay_follower(self.spring_estimate.delay if self.spring_estimate is not None else None,
+                                             s.swing_schedule, self.swing)
         self.phase = PhaseEstimator(self.groups, self.legs, [desc.legs[n].end for n in self.legs], s.contact,
                                     initial_group, g=float(self.reduced.params.g))
         self.mode = ModeController(self.reduced, gm.manifold, energy, **s.mode.as_kwargs(s.qp.weights.force_axes))
@@ -303,14 +306,10 @@ class WholeBodyController:
         self.swing.apply(self.swing.settings_for(self.mode.energy_target), float(self.plan.r_atk),
                          self._path_for(self.mode.energy_target, self.direction))
 
-    def _follow_delay(self, ticks: int | None) -> None:
-        """A confident, new actuation delay estimate is an event: the swing stage is redesigned for the loop's
-        delay (a schedule with ``for_delay``: its tick + the actuation's); the settings stay as given."""
-        for_delay = getattr(self.settings.swing_schedule, "for_delay", None)
-        if ticks is None or ticks == self.actuation_delay or not callable(for_delay):
-            return
-        self.actuation_delay = ticks
-        self.swing.redesign(for_delay(1 + ticks), self.mode.energy_target, float(self.plan.r_atk))
+    @property
+    def actuation_delay(self) -> int:
+        """The actuation delay the swing settings are made for [ticks] (``settings.delay_adaptation``)."""
+        return self.delay_redesign.ticks
 
     def profile(self, clock: Clock | None) -> None:
         """Report every tick's stages to ``clock`` (e.g. a :class:`~wbc_modes.control.profile.StageClock`;
@@ -404,8 +403,7 @@ class WholeBodyController:
             self.reset(float(state.t))
         self.ticks += 1
         tick = self.sense(state)
-        if self.spring_estimate is not None and self.spring_estimate.delay is not None:
-            self._follow_delay(self.spring_estimate.delay.estimate)
+        self.delay_redesign(self.mode.energy_target, self.plan)  # a new confident delay estimate: an event
         clock.lap("sense")
         ph = self._update_phase(tick)
         ev, group, stance = ph.event, ph.group, ph.stance

@@ -16,7 +16,9 @@
 * :mod:`~wbc_modes.control.swing.path` — the swing's boundary-value problem per energy (least electrical energy
   and |work|, clearance, torque limits, flight pitch) and its solution;
 * :mod:`~wbc_modes.control.swing.follower` — the paths per energy (solved at nodes, cached, interpolated) and the
-  legs that fly them.
+  legs that fly them;
+* :mod:`~wbc_modes.control.swing.redesign` — the stage redesigned for the loop's actuation delay when its estimate
+  changes (an event; a null object without a delay estimator).
 """
 
 from .leg_dynamics import JointPath, LegDynamics, LegInverseDynamics
