@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from wbc_modes.control.controller import ControlOutput, WholeBodyController
+from wbc_modes.control.estimation.contact_forces import joint_torque_forces
 from wbc_modes.control.presets import preset
 from wbc_modes.control.settings import with_overrides
 from wbc_modes.control.swing.reflexes import RoughnessMarginSettings
-from wbc_modes.control.tick import joint_torque_forces
 from wbc_modes.errors import ParameterError
 from wbc_modes.gaits import GaitLibrary
 from wbc_modes.params import SagittalParams
@@ -229,6 +229,19 @@ def test_joint_torque_force_estimate_inverts_the_massless_leg_statics(parts):
         _, J = parts[0].legs[leg].fk(q[3 + 2 * i:5 + 2 * i])
         tau[2 * i:2 * i + 2] = -(R @ J).T @ lam[i]  # static balance τ + J_wᵀ λ = 0
     assert np.allclose(joint_torque_forces(c.robot, c.legs, q, tau), lam, atol=1e-9)
+    # the controller's source: an estimator that keeps the plant's torques of the tick at its end, read by the next
+    # tick's sense stage (zeros before the first tick)
+    src = c.contact_forces
+    assert "joint_torque_forces" in c.estimators.names and c.estimators["joint_torque_forces"] is src
+    state = SimpleNamespace(foot_forces=np.full((4, 2), 99.0))  # the sensors are not read
+    assert np.array_equal(src(state, q), np.zeros((4, 2)))
+    src.end_tick(SimpleNamespace(tau_total=tau))
+    assert np.allclose(src(state, q), lam, atol=1e-9)
+    src.reset()
+    assert np.array_equal(src(state, q), np.zeros((4, 2)))
+    sensed = make(parts)
+    assert "joint_torque_forces" not in sensed.estimators.names
+    assert np.array_equal(sensed.contact_forces(state, q), state.foot_forces)
 
 
 def test_the_legs_shorten_at_the_pds_pace_only_on_rough_ground(parts):

@@ -31,6 +31,7 @@ from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, legs_polar_compiled
 from ._checks import check_passive_axes, check_straight_legs
+from .estimation.contact_forces import JointTorqueForces, contact_forces
 from .estimation.delay import DelayEstimator
 from .estimation.estimators import Estimators, TickRecord
 from .estimation.flight_energy import FlightEnergy
@@ -59,7 +60,6 @@ from .tick import (
     TickState,
     TickTorques,
     control_output,
-    joint_torque_forces,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -218,8 +218,13 @@ class WholeBodyController:
         self.flight_energy = FlightEnergy(self.stance.m_b, self.stance.g_acc)
         #: The estimators, updated once at the end of every tick (:mod:`wbc_modes.control.estimation.estimators`; by
         #: name).
+        #: Where the sense stage reads the foot forces (``settings.contact.force_source``): the sensors, or the
+        #: previous tick's joint torques (then also an estimator).
+        self.contact_forces = contact_forces(s.contact.force_source, robot, self.legs)
         self.estimators = Estimators([self.ground, self.flight_energy, ObserverFeed(self.swing_torques),
-                                      *([self.spring_estimate] if self.spring_estimate is not None else [])])
+                                      *([self.spring_estimate] if self.spring_estimate is not None else []),
+                                      *([self.contact_forces] if isinstance(self.contact_forces, JointTorqueForces)
+                                        else [])])
         #: Where each tick reports its stages (:meth:`profile`; the default measures nothing).
         self.clock: Clock = NullClock()
         self.stance.clock = self.clock
@@ -228,7 +233,6 @@ class WholeBodyController:
         #: The loop that holds a commanded speed (:meth:`track_speed`; without a command it only measures).
         self.speed_loop = SpeedLoop(self.planner, None, self.direction)
         self._zeros8 = np.zeros(8)
-        self._tau_prev_total = np.zeros(8)
         self.ticks = 0
         self._apply_energy(float(energy))
 
@@ -329,7 +333,6 @@ class WholeBodyController:
         self.qp.reset()
         self.estimators.reset()
         self.speed_loop.meter.reset()
-        self._tau_prev_total[:] = 0.0
         self.ticks = 0
         self.stance.n_mode_failures = 0
         self.landing.reset()
@@ -433,7 +436,6 @@ class WholeBodyController:
             clock.lap("energy")
         tau_motor = tau_stance + tau_swing
         tau_total = tau_motor + tick.tau_spring + tick.tau_friction
-        self._tau_prev_total[:] = tau_total
         # ---- the estimators, once, at the end of the tick: their estimates are inputs of the next one
         est = self.estimators
         if len(est):
@@ -466,10 +468,7 @@ class WholeBodyController:
         q = np.asarray(state.q, dtype=np.float64)
         v = np.asarray(state.v, dtype=np.float64)
         qj, vj = q[3:], v[3:]
-        if self.settings.contact.force_source == "sensor":
-            forces = np.asarray(state.foot_forces, dtype=np.float64)
-        else:
-            forces = joint_torque_forces(self.robot, self.legs, q, self._tau_prev_total)
+        forces = self.contact_forces(state, q)  # the sensors', or estimated from the last tick's torques
         beta, r = np.empty(4), np.empty(4)
         legs_polar_compiled(qj, self._jsign, self.l1, self.l2, beta, r)  # each leg's (β, r), trunk frame
         se = self.spring_estimate

@@ -11,9 +11,7 @@
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
@@ -22,8 +20,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:  # pragma: no cover
     from .phase.state_machine import ContactEvent
 
-__all__ = ["ControlOutput", "PhaseResult", "RobotState", "StanceResult", "TickState", "TickTorques", "control_output",
-           "joint_torque_forces"]
+__all__ = ["ControlOutput", "PhaseResult", "RobotState", "StanceResult", "TickState", "TickTorques", "control_output"]
 
 Array = NDArray[np.float64]
 
@@ -233,26 +230,3 @@ def control_output(tick: TickState, phase: PhaseResult, stance: StanceResult | N
         q_des=q_des, p_atk=p_atk.copy(), tick_time=time.perf_counter() - t0, u_k=st.u_k if st else z3,
         ground=ground, stance_group=tuple(phase.group) if phase.group else tuple(phase.stance),
     )
-
-
-def joint_torque_forces(robot: Any, legs: Sequence[str], q: Array, tau_prev: Array) -> Array:
-    """Ground force on each foot (4, 2) [N] from the joint torques of the previous tick (massless-leg statics,
-    ``ContactSettings.force_source = "joint_torque"``): ``f = -(R J)^{-T} τ`` per leg, 0 where J is singular.
-
-    Args:
-        robot: The :class:`~wbc_modes.robot.model.RobotModel` (its planar legs' ``fk``).
-        legs: Leg names in the controller's order.
-        q: Generalised positions (11,).
-        tau_prev: Total joint torques of the previous tick (8,) [N m].
-    """
-    c, s = math.cos(q[2]), math.sin(q[2])
-    R = np.array([[c, -s], [s, c]])
-    out = np.zeros((4, 2))
-    leg_models: Mapping[str, Any] = robot.legs
-    for i, leg in enumerate(legs):
-        _, J = leg_models[leg].fk(q[3 + 2 * i:5 + 2 * i])
-        try:
-            out[i] = -np.linalg.solve((R @ J).T, tau_prev[2 * i:2 * i + 2])
-        except np.linalg.LinAlgError:
-            out[i] = 0.0
-    return out

@@ -6,7 +6,9 @@
 * :mod:`~wbc_modes.control.estimation.spring_adapt` — the plant's springs (eq. 1 of the module);
 * :mod:`~wbc_modes.control.estimation.delay` — the loop's actuation delay;
 * :mod:`~wbc_modes.control.estimation.observer` — the swing legs' disturbance observer;
-* :mod:`~wbc_modes.control.estimation.flight_energy` — the reduced model's energy in flight.
+* :mod:`~wbc_modes.control.estimation.flight_energy` — the reduced model's energy in flight;
+* :mod:`~wbc_modes.control.estimation.contact_forces` — where the foot forces come from: the sensors, or the
+  previous tick's joint torques (an estimator too).
 
 Only the protocol is imported here; the estimators load from their modules (their compiled kernels with them).
 """
