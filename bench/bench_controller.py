@@ -9,7 +9,11 @@ Runs the 14 J trot on the full robot in PyBullet for a few simulated seconds and
 3. the C++ floor (:func:`cpp_floor`): Pinocchio's terms and ProxQP's solve of the same run's stance ticks, timed
    in this process → ``tick_over_cpp_floor`` (the stance tick's median over it).
 
-    .venv/bin/python bench/bench_controller.py [--duration 5]
+Each of the three is measured ``--repeat`` times (default 3), alternated in rounds, and the fastest kept (the
+clean run with the lowest stance median, the profiled run with the lowest total, the lowest floor):
+``stance_median_us_rounds`` lists every round's.
+
+    .venv/bin/python bench/bench_controller.py [--duration 5] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -141,18 +145,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=5.0, help="simulated time per run [s]")
     ap.add_argument("--energy", type=float, default=14.0)
     ap.add_argument("--no-write", action="store_true", help="print only, do not update bench/results.json")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="rounds of (clean run, profiled run, C++ floor), alternated; the fastest of each is kept")
     args = ap.parse_args(argv)
 
-    sc, setup, wall = timed_run(lambda: _scenario(args.duration, args.energy))
+    runs, breakdowns, floors = [], [], []
+    for _ in range(max(1, args.repeat)):  # a shared machine's speed drifts: alternate, keep each one's fastest
+        sc, setup, wall = timed_run(lambda: _scenario(args.duration, args.energy))
+        n = sc.ticks
+        runs.append((float(np.median(sc.log_tick_time[:n][sc.log_stance[:n] > 0])), sc, setup, wall))
+        breakdowns.append(stage_breakdown(args.duration, args.energy))
+        floors.append(cpp_floor(args.duration, args.energy))
+    _, sc, setup, wall = min(runs, key=lambda r: r[0])
+    stages = min(breakdowns, key=lambda b: b["median_us"]["total"])
+    floor = min(floors, key=lambda f: f["cpp_floor_us"])
     n = sc.ticks
     tick = sc.log_tick_time[:n]
     stance = sc.log_stance[:n] > 0
     qp = sc.log_qp_time[:n][stance]
     s = sc.summary()
-    stages = stage_breakdown(args.duration, args.energy)
-    floor = cpp_floor(args.duration, args.energy)
     data = {
         "scenario": f"trot {args.energy:g} J",
+        "rounds": len(runs),
+        "stance_median_us_rounds": [r[0] * 1e6 for r in runs],
         "sim_time_s": float(n * sc.dt),
         "wall_time_s": wall,
         "setup_time_s": setup,
