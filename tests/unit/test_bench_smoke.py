@@ -24,3 +24,14 @@ def test_stage_breakdown_times_every_stage_through_the_public_hook():
     parts = sum(med[k] for k in bench_controller.STAGES)
     assert 0.7 * med["total"] < parts < 1.3 * med["total"], (parts, med["total"])
     assert med["qp_solve"] + med["qp_build"] < med["total"]
+
+
+def test_the_cpp_floor_times_the_qp_in_the_form_the_loop_solves():
+    """The floor's ProxQP part is the QP the controller's ProxQP solves: the reduced one by default."""
+    import bench_controller
+
+    res = bench_controller.cpp_floor(0.6, 14.0)
+    assert res["stance_ticks"] > 50
+    assert "(reduced: True)" in res["note"]
+    assert 0.0 < res["proxqp_update_solve_median_us"] and 0.0 < res["pinocchio_terms_median_us"]
+    assert res["cpp_floor_us"] == res["proxqp_update_solve_median_us"] + res["pinocchio_terms_median_us"]
