@@ -542,3 +542,19 @@ def test_the_swing_stage_holds_the_reflexes_by_name_configured_from_each_energys
 
     key, value = _option('controller={"swing_reflexes": {"scuff": null, "late_search": {"rate": 0.5}}}')
     assert key == "controller" and value == {"swing_reflexes": {"scuff": None, "late_search": {"rate": 0.5}}}
+
+
+def test_the_sense_stage_reads_the_springs_from_the_estimator_or_the_model(parts):
+    """With the spring estimator the sense stage's source is it; without (``spring_adaptation`` = 0) the model's
+    springs, through the estimator's null object: no update, no relative estimate, the model's torques."""
+    from wbc_modes.control.estimation.spring_adapt import ModelSpringTorques
+
+    on = make(parts)
+    assert on.spring_estimate is not None and on.spring_source is on.spring_estimate
+    off = make(parts, spring_adaptation=0.0)
+    assert off.spring_estimate is None and isinstance(off.spring_source, ModelSpringTorques)
+    q = stance_state(parts)
+    src = off.spring_source
+    assert src.update(0.0, np.zeros(11), np.zeros((4, 2)), 1.0, 5.0) is None and src.relative is None
+    assert np.array_equal(src.spring_torques(off.springs, q[3:]), parts[1].torques(q[3:]))
+    assert np.array_equal(src.spring_torques(None, q[3:]), np.zeros(8))

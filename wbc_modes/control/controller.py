@@ -36,7 +36,7 @@ from .estimation.delay import DelayEstimator
 from .estimation.estimators import Estimators, TickRecord
 from .estimation.flight_energy import FlightEnergy
 from .estimation.ground import GroundEstimate
-from .estimation.spring_adapt import SpringEstimator
+from .estimation.spring_adapt import ModelSpringTorques, SpringEstimator
 from .landing import LandingPitch, NoLanding, landing_target
 from .mode_controller import ModeController
 from .phase.estimator import PhaseEstimator
@@ -166,6 +166,9 @@ class WholeBodyController:
                                                    s.spring_adaptation_settle,
                                                    estimate=s.spring_adaptation_parameters,
                                                    foot_radius=self.foot_radius, delay=delay)
+        #: The plant's spring torques in the sense stage: the estimator's, or the model's (its null object).
+        self.spring_source: SpringEstimator | ModelSpringTorques = (
+            self.spring_estimate if self.spring_estimate is not None else ModelSpringTorques())
         self.flight = FlightController(knee, is_front, self._jsign * np.asarray(desc.q_fix_joints()),
                                        s.swing_for(energy), l1=self.l1, l2=self.l2, direction=self.direction)
         self.swing_torques = SwingTorques(self.flight, self.tau_limits, self._leg_idx)
@@ -420,11 +423,9 @@ class WholeBodyController:
             dyn_g = ph.terms or self.stance.terms(tick, group)
             dyn = self.stance.restrict(dyn_g, stance)
             clock.lap("robot_terms")
-            se = self.spring_estimate
             landing = self.landing.stance_target(tick, dyn, dyn_g, self.p_atk, float(self.plan.t_stance))
             st = self.stance(tick, group, dyn_g, tau_swing,
-                             se.relative if se is not None and self.settings.spring_matching else None, dyn,
-                             landing)
+                             self.spring_source.relative if self.settings.spring_matching else None, dyn, landing)
             tau_stance, energy = st.tau_stance, st.energy
         else:  # flight: the reduced model's legs are at p_atk, so its energy is E_flight + U_k(p_atk)
             st, tau_stance = None, self._zeros8
@@ -471,13 +472,10 @@ class WholeBodyController:
         forces = self.contact_forces(state, q)  # the sensors', or estimated from the last tick's torques
         beta, r = np.empty(4), np.empty(4)
         legs_polar_compiled(qj, self._jsign, self.l1, self.l2, beta, r)  # each leg's (β, r), trunk frame
-        se = self.spring_estimate
-        if se is None:
-            tau_spring = self.springs.torques(qj) if self.springs is not None else self._zeros8.copy()
-        else:  # the plant's springs θ + Δθ̂ (eq. 1 of spring_adapt), Δθ̂ up to the last tick
-            se.update(float(state.t), v, forces, float(state.t) - self.phase.phase_start,
-                      self.settings.contact.force_threshold)
-            tau_spring = se.spring_torques(self.springs, qj)
+        src = self.spring_source  # the plant's springs θ + Δθ̂ (eq. 1 of spring_adapt), Δθ̂ up to the last tick
+        src.update(float(state.t), v, forces, float(state.t) - self.phase.phase_start,
+                   self.settings.contact.force_threshold)
+        tau_spring = src.spring_torques(self.springs, qj)
         return TickState(float(state.t), q, v, qj, vj, forces, beta, r, tau_spring,
                          -self.settings.joint_friction * vj)
 
@@ -528,9 +526,7 @@ class WholeBodyController:
         js = self._jsign
         if self.springs is None:
             return np.zeros(8)
-        q = js * q_sw
-        se = self.spring_estimate
-        return js * (se.spring_torques(self.springs, q) if se is not None else self.springs.torques(q))
+        return js * self.spring_source.spring_torques(self.springs, js * q_sw)
 
     def leg_index(self, leg: str) -> int:
         """Index of ``leg`` in the controller's leg order (rows of ``foot_forces``, pairs of the joint vector)."""

@@ -56,7 +56,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .delay import DelayEstimator
     from .estimators import TickRecord
 
-__all__ = ["PARAMETERS", "PRIOR", "SpringEstimator"]
+__all__ = ["PARAMETERS", "PRIOR", "ModelSpringTorques", "SpringEstimator"]
 
 Array = NDArray[np.float64]
 
@@ -280,3 +280,22 @@ class SpringEstimator:
         self._x_sel[:] = self._x[self._cols_arr]
         np.multiply(self.theta, self._x, out=self._offset)
         np.add(self.theta, self._offset, out=self._theta_est)
+
+
+class ModelSpringTorques:
+    """The springs' torques of the controller's model, where no :class:`SpringEstimator` runs
+    (``ControllerSettings.spring_adaptation`` = 0): its null object in the sense stage, called the same way.
+
+    Attributes:
+        relative: ``None``: no estimate of the plant's springs over the model's (no spring matching).
+    """
+
+    relative = None
+
+    def update(self, t: float, v: Array, forces: Array, phase_age: float, loaded: float) -> None:
+        """Nothing to estimate."""
+        return None
+
+    def spring_torques(self, springs: JointSprings | None, q_joints: Array) -> Array:
+        """The model's spring torque τ_k(q) (8,) [N m]; zeros for a robot without springs."""
+        return springs.torques(q_joints) if springs is not None else np.zeros(len(q_joints))
