@@ -182,6 +182,9 @@ def main(argv: list[str] | None = None) -> int:
         "tick_stage_note": stages["note"],
         "cpp_floor": floor,
         "tick_over_cpp_floor": float(np.median(tick[stance]) * 1e6) / floor["cpp_floor_us"],
+        # the same-run reference: PyBullet's step in the very run whose ticks are timed (its median)
+        "physics_step_median_us_same_run": float(s["physics_step_time_median_s"]) * 1e6,
+        "stance_tick_over_physics_step": float(np.median(tick[stance])) / float(s["physics_step_time_median_s"]),
         "qp_solve": stats(qp),
         "qp_inits": int(sc.ctrl.qp.solver.n_inits),
         "qp_solves": int(sc.ctrl.qp.solver.n_solves),

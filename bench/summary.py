@@ -53,6 +53,12 @@ KEYS: dict[str, tuple[str, tuple[str, ...], str, str, str]] = {
 }
 
 
+#: Where a section keeps its same-run reference (the PyBullet step of the robot): measured in the timed run itself
+#: where the benchmark has one, else by the section's process when it wrote the section (``machine``).
+REFERENCE: dict[str, tuple[str, ...]] = {"controller": ("physics_step_median_us_same_run",),
+                                         "closed_loop": ("physics_step_median_us",)}
+
+
 def _get(d: Any, path: tuple[str, ...]) -> Any:
     for p in path:
         if not isinstance(d, dict) or p not in d:
@@ -86,6 +92,10 @@ def collect(results: dict[str, Any]) -> dict[str, Any]:
     #: the day each key's section was measured (sections are re-run one at a time, on different days)
     out["measured"] = {k: str(_get(results.get(sec), ("machine", "date")) or "")[:10] or None
                        for k, (sec, *_rest) in KEYS.items()}
+    #: each key's same-run reference: its section's physics step when the section was written [µs]
+    out["physics_step_us"] = {k: _get(results.get(sec), REFERENCE.get(sec, ()))
+                              or _get(results.get(sec), ("machine", "physics_step_us")) for k, (sec, *_rest) in
+                              KEYS.items()}
     out["status"] = {k: _status(out[k], KEYS[k][2]) for k in KEYS if _status(out[k], KEYS[k][2])}
     return out
 
@@ -96,15 +106,18 @@ def render(summary: dict[str, Any]) -> str:
     lines = [MARK[0], "",
              f"Measured by `make bench` on {m.get('cpus', '?')} cores, {m.get('machine', '?')}, Python "
              f"{m.get('python', '?')}, collected {m.get('date', '?')} (bench/results.json, section `summary`; each "
-             "row's section on the day it gives):", "",
-             "| quantity | measured | target | status | on |", "|---|---|---|---|---|"]
+             "row's section on the day it gives, beside the PyBullet step of the robot that section's run measured: "
+             "figures of different rows or machines compare by their ratio to it):", "",
+             "| quantity | measured | target | status | on | physics step |", "|---|---|---|---|---|---|"]
     for k, (_sec, _path, target, unit, what) in KEYS.items():
         v = summary.get(k)
         val = "—" if v is None else (f"{v:.3g} {unit}" if isinstance(v, (int, float)) else str(v))
         tgt = f"{target} {unit}".strip() if target else ""
         status = (summary.get("status") or {}).get(k) or _status(v, target)
         day = (summary.get("measured") or {}).get(k) or ""
-        lines.append(f"| {what} (`{k}`) | {val} | {tgt} | {status} | {day} |")
+        ref = (summary.get("physics_step_us") or {}).get(k)
+        ref_s = f"{ref:.0f} µs" if isinstance(ref, (int, float)) else ""
+        lines.append(f"| {what} (`{k}`) | {val} | {tgt} | {status} | {day} | {ref_s} |")
     stages = summary.get("tick_stage_us") or {}
     if stages:
         parts = ", ".join(f"{k} {v:.0f}" for k, v in stages.items() if k != "total" and v)
@@ -125,7 +138,7 @@ def main() -> None:
     args = ap.parse_args()
     results = json.loads(RESULTS.read_text())
     summary = collect(results)
-    update_results("summary", summary)
+    update_results("summary", summary, reference=False)
     summary["machine"] = machine()
     if args.page:
         text = PAGE.read_text()
@@ -134,7 +147,8 @@ def main() -> None:
             raise SystemExit(f"{PAGE}: no {MARK[0]} ... {MARK[1]} markers")
         results = json.loads(RESULTS.read_text())
         PAGE.write_text(text.replace(old, render(results["summary"])))
-    print(json.dumps({k: v for k, v in summary.items() if k not in ("tick_stage_us", "status", "measured")}, indent=1))
+    print(json.dumps({k: v for k, v in summary.items() if k not in ("tick_stage_us", "status", "measured",
+                                                                    "physics_step_us")}, indent=1))
 
 
 if __name__ == "__main__":
