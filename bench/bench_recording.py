@@ -299,11 +299,14 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             results["scenarios"][name] = measure(name, lambda cfg=cfg: make_scenario(cfg), args.repeat, tmp)
     results["meets_target"] = all(r["meets_target"] for r in results["scenarios"].values())
+    worst = min(results["scenarios"], key=lambda k: results["scenarios"][k]["cpu_rtf_ratio"])
+    results["min_cpu_rtf_ratio"] = results["scenarios"][worst]["cpu_rtf_ratio"]  # the headline (bench/summary.py)
+    results["min_cpu_rtf_ratio_scenario"] = worst
     if not args.no_write:
         from results_io import update_results
 
         print(f"results: {update_results('recording', results)}")
-    return 0 if results["meets_target"] else 1
+    return 0  # a missed target is a result (meets_target, the summary's status), as in every other benchmark
 
 
 if __name__ == "__main__":

@@ -43,6 +43,8 @@ KEYS: dict[str, tuple[str, tuple[str, ...], str, str, str]] = {
                               "… the full QP (`QPSettings(reduce=False)`)"),
     "rtf_no_record": ("closed_loop", ("rtf_no_record",), "≥ 6", "×", "real-time factor, 20 s trot 14 J"),
     "rtf_record": ("closed_loop", ("rtf_record",), "≥ 5", "×", "… with a Rerun recording"),
+    "recording_cpu_ratio": ("recording", ("min_cpu_rtf_ratio",), "≥ 0.7", "×",
+                            "CPU-time RTF with / without a recording, the worst scenario (bench_recording.py)"),
     "wall_over_bare": ("closed_loop", ("wall_over_bare",), "≤ 2", "×", "wall time over a bare PyBullet loop"),
     "reduced_rtf": ("reduced", ("reduced_rtf",), "≥ 50", "×", "reduced hybrid model (Fig. 8), 10 s at 14 J"),
     "eigenmanifold_s": ("modes", ("swing_family_compute_s", "median"), "≤ 2", "s",
