@@ -95,9 +95,8 @@ def collect(results: dict[str, Any]) -> dict[str, Any]:
     out["measured"] = {k: str(_get(results.get(sec), ("machine", "date")) or "")[:10] or None
                        for k, (sec, *_rest) in KEYS.items()}
     #: each key's same-run reference: its section's physics step when the section was written [µs]
-    out["physics_step_us"] = {k: _get(results.get(sec), REFERENCE.get(sec, ()))
-                              or _get(results.get(sec), ("machine", "physics_step_us")) for k, (sec, *_rest) in
-                              KEYS.items()}
+    out["physics_step_us"] = {k: _get(results.get(sec), REFERENCE.get(sec, ("machine", "physics_step_us")))
+                              for k, (sec, *_rest) in KEYS.items()}
     out["status"] = {k: _status(out[k], KEYS[k][2]) for k in KEYS if _status(out[k], KEYS[k][2])}
     return out
 
