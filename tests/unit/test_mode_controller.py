@@ -229,6 +229,12 @@ def test_the_compiled_path_equals_the_general_path_outside_the_domain_too(model,
     assert fast._call_floats([0.0, 0.3, 0.0], [0.1, 0.0, 0.0], hip, None) is None
     with pytest.raises(NumericalError), np.errstate(invalid="ignore", divide="ignore"):
         fast([0.0, 0.3, 0.0], [0.1, 0.0, 0.0], hip)
+    # a non-finite state (the kernel's own check) is left to the general path too
+    feet = [[-0.2, 0.0], [0.2, 0.0]]
+    for bad in ([float("nan"), 0.3, 0.0], [0.0, float("inf"), 0.0]):
+        assert fast._call_floats(bad, [0.1, 0.0, 0.0], feet, None) is None
+    assert fast._call_floats([0.0, 0.3, 0.0], [0.1, float("nan"), 0.0], feet, None) is None
+    assert fast._call_floats([0.0, 0.3, 0.0], [0.1, 0.0, 0.0], [[-0.2, float("nan")], [0.2, 0.0]], None) is None
 
 
 def test_coupled_A_takes_the_general_path_and_stays_optimal(model, swing_manifold):

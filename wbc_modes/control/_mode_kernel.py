@@ -66,9 +66,11 @@ def mode_command(q: Array, v: Array, feet: Array, prm: Array, MK: Array, MD: Arr
         inner, S: work arrays of the evaluator (n m,) and (m,).
 
     Returns:
-        True with ``out`` filled; False where the Python path returns None (a leg of zero length, S of eq. 16 not positive definite, a
-        singular leg): the caller then takes the general path, which reports it.
+        True with ``out`` filled; False where the Python path returns None (a non-finite state, a leg of zero length,
+        S of eq. 16 not positive definite, a singular leg): the caller then takes the general path, which reports it.
     """
+    if not math.isfinite(q[0] + q[1] + q[2] + v[0] + v[1] + v[2] + feet[0] + feet[1] + feet[2] + feet[3]):
+        return False  # a non-finite state: the general path reports it
     a, mass, I_b, g = prm[0], prm[1], prm[2], prm[3]
     ka, kr, r0 = prm[4], prm[5], prm[6]
     x, z, phi = q[0], q[1], q[2]

@@ -313,19 +313,19 @@ class ModeController:
         pt = getattr(self.manifold, "_point", None)
         if not isinstance(pt, PointEvaluator):
             return None
-        try:
-            q = np.array(x_b, dtype=np.float64)
-            v = np.array(xdot_b, dtype=np.float64)
+        try:  # (read only by the kernel: no copies; its finiteness check is the kernel's)
+            q = np.ascontiguousarray(x_b, dtype=np.float64)
+            v = np.ascontiguousarray(xdot_b, dtype=np.float64)
             if feet is None:
                 fl = self._default_feet_a
             else:
-                fl = np.array(feet, dtype=np.float64)
+                fl = np.ascontiguousarray(feet, dtype=np.float64)
                 if fl.shape != (2, 2):
                     return None
                 fl = fl.reshape(4)
         except (TypeError, ValueError):
             return None
-        if q.shape != (3,) or v.shape != (3,) or not math.isfinite(float(q.sum() + v.sum() + fl.sum())):
+        if q.shape != (3,) or v.shape != (3,):
             return None
         e_d = self._energy_target if energy_target is None else float(energy_target)
         k = self._kernel_args
