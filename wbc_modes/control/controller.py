@@ -31,9 +31,9 @@ from ..errors import ParameterError
 from ..gaits import GaitLibrary, library_for
 from ..robot.kinematics import leg_ik, legs_polar_compiled
 from ._checks import check_passive_axes, check_straight_legs
-from .estimation.contact_forces import JointTorqueForces, contact_forces
+from .estimation.contact_forces import contact_forces
 from .estimation.delay import DelayEstimator
-from .estimation.estimators import Estimators, TickRecord
+from .estimation.estimators import Estimator, Estimators, TickRecord
 from .estimation.flight_energy import FlightEnergy
 from .estimation.ground import GroundEstimate
 from .estimation.spring_adapt import ModelSpringTorques, SpringEstimator
@@ -219,15 +219,14 @@ class WholeBodyController:
                                        springs if springs is not None else emulate_springs, geometry, emulate_springs)
         #: The energy reported in flight (carried along the ballistic centre of mass).
         self.flight_energy = FlightEnergy(self.stance.m_b, self.stance.g_acc)
-        #: The estimators, updated once at the end of every tick (:mod:`wbc_modes.control.estimation.estimators`; by
-        #: name).
         #: Where the sense stage reads the foot forces (``settings.contact.force_source``): the sensors, or the
         #: previous tick's joint torques (then also an estimator).
         self.contact_forces = contact_forces(s.contact.force_source, robot, self.legs)
+        #: The estimators, updated once at the end of every tick (:mod:`wbc_modes.control.estimation.estimators`; by
+        #: name).
         self.estimators = Estimators([self.ground, self.flight_energy, ObserverFeed(self.swing_torques),
                                       *([self.spring_estimate] if self.spring_estimate is not None else []),
-                                      *([self.contact_forces] if isinstance(self.contact_forces, JointTorqueForces)
-                                        else [])])
+                                      *([self.contact_forces] if isinstance(self.contact_forces, Estimator) else [])])
         #: Where each tick reports its stages (:meth:`profile`; the default measures nothing).
         self.clock: Clock = NullClock()
         self.stance.clock = self.clock
