@@ -121,6 +121,29 @@ def test_the_compiled_elimination_equals_the_numpy_maths(gait):
             assert np.max(np.abs(got[fin] - ref[fin]), initial=0.0) <= 1e-12 * max(1.0, np.max(np.abs(ref[fin])))
 
 
+@pytest.mark.parametrize("gait", GAITS)
+def test_the_compiled_map_back_and_checks_equal_the_numpy_maths(gait):
+    """``expand_checked`` (the solver's map back of a reduced solution with its two checks, one compiled call)
+    against :meth:`EqualityElimination.expand` and the problem's own residual methods, within 1e-12 relative; a
+    non-finite ``y`` is reported as such, with infinite residuals."""
+    from wbc_modes.control.qp._kernels import expand_checked
+
+    rng = np.random.default_rng(1)
+    for p in recorded(gait)[::4]:
+        el = EqualityElimination(p)
+        assert el.reduce(p)
+        y = rng.normal(size=el.n_y) * 3.0
+        ref = el.expand(y).copy()
+        x = np.empty(p.n)
+        finite, res, viol = expand_checked(el.E, y, p.A, p.b, p.C, p.l, p.u, x)
+        assert finite
+        assert np.max(np.abs(x - ref)) <= 1e-12 * max(1.0, np.max(np.abs(ref)))
+        assert res == pytest.approx(p.dynamics_residual(ref), rel=1e-9, abs=1e-12)
+        assert viol == pytest.approx(p.inequality_violation(ref), rel=1e-12, abs=1e-12)
+        y[0] = np.nan
+        assert expand_checked(el.E, y, p.A, p.b, p.C, p.l, p.u, x) == (False, np.inf, np.inf)
+
+
 def test_a_singular_dynamics_block_is_not_reduced():
     """An exactly singular ``A_w`` (a zero row of the contact Jacobian): ``reduce`` says so (the full solve)."""
     p = recorded("trot")[5]

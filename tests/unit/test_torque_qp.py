@@ -339,10 +339,10 @@ def test_a_misled_warm_start_is_retried_cold_before_falling_back():
 
     class Misled(TorqueQP):
         def _attempt(self, problem, varying):
-            x, status, iters = super()._attempt(problem, varying)
+            x, status, iters, res, viol = super()._attempt(problem, varying)
             if self.n_solves == 1 and self.n_cold_retries == 0:  # the second solve's warm attempt "fails"
-                return x, "PROXQP_PRIMAL_INFEASIBLE", iters
-            return x, status, iters
+                return x, "PROXQP_PRIMAL_INFEASIBLE", iters, res, viol
+            return x, status, iters, res, viol
 
     M, nle, J, jdv, fk = generic(11)
     builder = Builder(M_B, fz_min=0.0)
@@ -360,8 +360,8 @@ def test_a_slow_warm_solve_is_kept_and_the_next_tick_starts_cold():
 
     class Slow(TorqueQP):
         def _attempt(self, problem, varying, reduce=None):
-            x, status, iters = super()._attempt(problem, varying, reduce)
-            return x, status, (400 if self.n_solves == 1 else iters)  # the second solve "needed" 400
+            x, status, iters, res, viol = super()._attempt(problem, varying, reduce)
+            return x, status, (400 if self.n_solves == 1 else iters), res, viol  # the second solve "needed" 400
 
     M, nle, J, jdv, fk = generic(11)
     builder = Builder(M_B, fz_min=0.0)

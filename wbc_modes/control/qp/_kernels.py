@@ -3,7 +3,9 @@
 :func:`finite_problem` is :func:`wbc_modes.control.qp.solver._finite` (every entry of H, g, A, b, C finite, no
 NaN in l, u) and :func:`solution_residuals` the two checks of a solution (:meth:`TorqueQPProblem.dynamics_residual`
 and :meth:`TorqueQPProblem.inequality_violation`) in one pass each, without the dozen numpy temporaries per tick
-the methods allocate.  ``tests/unit/test_torque_qp.py`` checks them against those methods.
+the methods allocate; :func:`expand_checked` is a reduced solution mapped back (``x = x0 + T y``,
+:meth:`~wbc_modes.control.qp.reduce.EqualityElimination.expand`) with both checks in the same call.
+``tests/unit/test_torque_qp.py`` and ``tests/unit/test_qp_reduce.py`` check them against those methods.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from numpy.typing import NDArray
 
 from ..._compiled import F1, F2, kernel
 
-__all__ = ["finite_problem", "passive_kkt_solve", "solution_residuals"]
+__all__ = ["expand_checked", "finite_problem", "passive_kkt_solve", "solution_residuals"]
 
 Array = NDArray[np.float64]
 
@@ -53,9 +55,8 @@ def finite_problem(H: Array, g: Array, A: Array, b: Array, C: Array, l: Array, u
     return True
 
 
-@kernel(F2, F1, F2, F1, F1, F1)
-def solution_residuals(A: Array, b: Array, C: Array, l: Array, u: Array, x: Array) -> tuple[float, float]:
-    """``(max |A x − b|, largest violation of l <= C x <= u)`` (each 0 for no rows; a NaN entry gives NaN)."""
+@_jit
+def _residuals(A: Array, b: Array, C: Array, l: Array, u: Array, x: Array) -> tuple[float, float]:
     res = 0.0
     for i in range(A.shape[0]):
         s = 0.0
@@ -75,6 +76,33 @@ def solution_residuals(A: Array, b: Array, C: Array, l: Array, u: Array, x: Arra
         if hi > viol or math.isnan(hi):
             viol = hi
     return res, viol
+
+
+@kernel(F2, F1, F2, F1, F1, F1)
+def solution_residuals(A: Array, b: Array, C: Array, l: Array, u: Array, x: Array) -> tuple[float, float]:
+    """``(max |A x − b|, largest violation of l <= C x <= u)`` (each 0 for no rows; a NaN entry gives NaN)."""
+    return _residuals(A, b, C, l, u, x)
+
+
+@kernel(F2, F1, F2, F1, F2, F1, F1, F1)
+def expand_checked(E: Array, y: Array, A: Array, b: Array, C: Array, l: Array, u: Array,
+                   x: Array) -> tuple[bool, float, float]:
+    """A reduced solution mapped back and checked in one call: ``x = T y + x0`` with ``E = [T | x0]`` written into
+    ``x``, then ``(every entry of x finite, max |A x − b|, largest violation of l <= C x <= u)`` as
+    :func:`solution_residuals` (the residuals are ``inf`` when x is not finite)."""
+    n_y = E.shape[1] - 1
+    finite = True
+    for i in range(E.shape[0]):
+        s = E[i, n_y]
+        for j in range(n_y):
+            s += E[i, j] * y[j]
+        x[i] = s
+        if not math.isfinite(s):
+            finite = False
+    if not finite:
+        return False, math.inf, math.inf
+    res, viol = _residuals(A, b, C, l, u, x)
+    return True, res, viol
 
 
 @kernel(F2, F1, F2, F1, F1, F2, F1)

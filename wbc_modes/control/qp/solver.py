@@ -20,6 +20,7 @@ Fallback (in this order):
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Collection, Hashable
 from pathlib import Path
@@ -30,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..._validate import positive
 from ...errors import ParameterError
-from ._kernels import finite_problem, solution_residuals
+from ._kernels import expand_checked, finite_problem, solution_residuals
 from .problem import TorqueQPProblem
 from .reduce import EqualityElimination, elimination_kind
 
@@ -240,8 +241,11 @@ class TorqueQP:
         return qp, el
 
     def _attempt(self, problem: TorqueQPProblem, varying: Collection[str],
-                 reduce: bool | None = None) -> tuple[Array | None, str, int]:
-        """One ProxQP solve (warm if this key has a solver): ``(x or None, status name, iterations)``.
+                 reduce: bool | None = None) -> tuple[Array | None, str, int, float, float]:
+        """One ProxQP solve (warm if this key has a solver) and its checks on the full problem:
+        ``(x or None, status name, iterations, dynamics residual, inequality violation)`` (residuals ``inf``
+        without a finite ``x``).  A reduced solve's ``x`` is its workspace's buffer (valid until the key's next
+        reduction: copy what is kept).
 
         ``reduce``: the form to solve (default: this solver's).
         """
@@ -250,24 +254,26 @@ class TorqueQP:
             if red is not None:
                 qp, el = red
                 res_ = qp.results
-                x = el.expand(res_.x).copy()
+                x = el.x
+                finite, res, viol = expand_checked(el.E, res_.x, problem.A, problem.b, problem.C, problem.l,
+                                                   problem.u, x)  # x = x0 + T y and both checks, compiled
                 self.n_reduced += 1
             else:
                 qp = self._solve_full(problem, varying)
                 res_ = qp.results
                 x = np.array(res_.x)
-            return x, res_.info.status.name, int(res_.info.iter)
+                finite = x.shape == (problem.n,) and bool(np.isfinite(x.sum()))
+                res, viol = (solution_residuals(problem.A, problem.b, problem.C, problem.l, problem.u, x)
+                             if finite else (math.inf, math.inf))
+            info = res_.info
+            return (x if finite else None), info.status.name, int(info.iter), res, viol
         except Exception as exc:  # noqa: BLE001 - a solver exception is a failed solve: the fallback handles it
             self._forget(problem.key)
-            return None, f"EXCEPTION: {exc}", 0
+            return None, f"EXCEPTION: {exc}", 0, math.inf, math.inf
 
-    def _check(self, problem: TorqueQPProblem, x: Array | None, status: str) -> tuple[float, float, bool]:
-        """``(dynamics residual, inequality violation, accepted)`` of a solution on the full problem."""
-        if x is not None and x.shape == (problem.n,) and np.isfinite(x.sum()):
-            res, viol = solution_residuals(problem.A, problem.b, problem.C, problem.l, problem.u, x)  # compiled
-        else:
-            res = viol = float("inf")
-        return res, viol, status == "PROXQP_SOLVED" and res <= self.accept_tol and viol <= self.accept_tol
+    def _accepted(self, x: Array | None, status: str, res: float, viol: float) -> bool:
+        """The solution passes: ProxQP solved it and its residuals on the full problem are within ``accept_tol``."""
+        return x is not None and status == "PROXQP_SOLVED" and res <= self.accept_tol and viol <= self.accept_tol
 
     def solve(
         self,
@@ -304,17 +310,17 @@ class TorqueQP:
             x, status, iters, res, viol, ok = None, NON_FINITE, 0, float("inf"), float("inf"), False
             warm = False
         else:
-            x, status, iters = self._attempt(problem, varying)
-            res, viol, ok = self._check(problem, x, status)
+            x, status, iters, res, viol = self._attempt(problem, varying)
+            ok = self._accepted(x, status, res, viol)
         if not ok and warm:  # a warm start can mislead ProxQP (e.g. "primal infeasible"): once more, cold
             self._forget(key)
             self.n_cold_retries += 1
-            x, status, iters = self._attempt(problem, varying)
-            res, viol, ok = self._check(problem, x, status)
+            x, status, iters, res, viol = self._attempt(problem, varying)
+            ok = self._accepted(x, status, res, viol)
         if not ok and status != NON_FINITE and (self.reduce or elimination_kind(problem)):  # its other form, cold
             self._forget(key)
-            x2, status2, iters2 = self._attempt(problem, varying, reduce=not self.reduce)
-            res2, viol2, ok2 = self._check(problem, x2, status2)
+            x2, status2, iters2, res2, viol2 = self._attempt(problem, varying, reduce=not self.reduce)
+            ok2 = self._accepted(x2, status2, res2, viol2)
             self._forget(key)  # next tick starts cold in this solver's own form
             if ok2:
                 self.n_other_form += 1
@@ -325,10 +331,11 @@ class TorqueQP:
             if warm and iters > self.warm_restart_iterations:  # a slow warm start: the next tick starts cold
                 self._forget(key)
                 self.n_warm_restarts += 1
-            qdd, lam, tau = problem.split(x)
-            tau = tau.copy()
+            n_v, n_w = problem.n_v, problem.n_v + 2 * problem.n_c  # x = [v̇, λ, τ]
+            tau = x[n_w:].copy()
             self._last_tau[key] = tau
-            return TorqueQPSolution(tau, qdd.copy(), lam.copy(), True, "", status, res, viol, iters, dt, "")
+            return TorqueQPSolution(tau, x[:n_v].copy(), x[n_v:n_w].copy(), True, "", status, res, viol, iters, dt,
+                                    "")
         # ---- failure: fallback, count, save, and re-initialise this key's solver next time
         self.n_fallbacks += 1
         self._forget(key)
