@@ -312,24 +312,22 @@ class RobotModel:
         m, d = self.model, self.data
         # one pass: CRBA (upper triangle), c(q, v) + g(q), g(q), the joint Jacobians and the kinematics at v̇ = 0
         pin.computeAllTerms(m, d, qp, vp)
-        pin.updateFramePlacements(m, d)
         M = d.M.copy()
         np.copyto(M, M.T, where=self._lower)
         h, g = d.nle.copy(), d.g.copy()
         n = len(fs)
         J, Jdv, Jw = np.empty((2 * n, self.nv)), np.empty(2 * n), np.empty((n, self.nv))
-        pos, vel = np.empty((n, 2)), np.empty((n, 2))
-        oMf, ids = d.oMf, self.foot_frame_ids
+        pos = np.empty((n, 2))
+        ids = self.foot_frame_ids
         for i, f in enumerate(fs):  # rows x, z of the linear part (and ω_y) by index: no fancy-indexed copies
             fid = ids[f]
+            p = pin.updateFramePlacement(m, d, fid).translation  # this frame only: the feet are all we read
+            pos[i, 0], pos[i, 1] = p[0], p[2]
             Jf = pin.getFrameJacobian(m, d, fid, _LWA)
             J[2 * i:2 * i + 2], Jw[i] = Jf[0:3:2], Jf[4]
             a = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear
             Jdv[2 * i], Jdv[2 * i + 1] = a[0], a[2]
-            p = oMf[fid].translation
-            pos[i, 0], pos[i, 1] = p[0], p[2]
-            lv = pin.getFrameVelocity(m, d, fid, _LWA).linear
-            vel[i, 0], vel[i, 1] = lv[0], lv[2]
+        vel = (J @ vp).reshape(n, 2)  # the feet's world-frame velocities [ẋ, ż], J_c v (Pinocchio's order)
         if not self._identity:
             M = M[np.ix_(self.pin_index, self.pin_index)]
             h, g, J, Jw = h[self.pin_index], g[self.pin_index], J[:, self.pin_index], Jw[:, self.pin_index]
