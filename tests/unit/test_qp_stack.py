@@ -293,6 +293,24 @@ def test_constraint_rows_are_the_dynamics_no_slip_cone_and_limits():
         assert np.max(np.abs(A @ xp - b)) < 1e-10
 
 
+def test_the_compiled_fills_refuse_inputs_that_do_not_fit_the_layout():
+    """The built-ins' per-tick rows and gradients are compiled loops that index without bounds checks: inputs of
+    another shape than the layout's are refused by name before they run (and views of any stride are taken)."""
+    _, _, inp, lay, passive, x = _context()
+    with pytest.raises(QPError, match="dynamics.*do not fit"):
+        DynamicsConstraint().rows(lay, inp._replace(J=inp.J[:2]))
+    with pytest.raises(QPError, match="no_slip.*do not fit"):
+        NoSlipConstraint().rows(lay, inp._replace(Jdot_v=inp.Jdot_v[:1]))
+    with pytest.raises(QPError, match="contact_force.*do not fit"):
+        ContactForceTask().gradient(lay, inp, PassiveSolution(passive.qdd, passive.lam[:2]))
+    with pytest.raises(ParameterError, match="base_idx.*out of range"):
+        TrunkWrenchTask(M_B, (0, 1, 40)).gradient(lay, inp, passive)
+    # a Fortran-ordered M (a transposed view) fills the same rows as the C-ordered one
+    A, b = DynamicsConstraint().rows(lay, inp)
+    A2, b2 = DynamicsConstraint().rows(lay, inp._replace(M=np.asfortranarray(inp.M), J=inp.J[:, ::1]))
+    assert np.array_equal(A, A2) and np.array_equal(b, b2)
+
+
 def test_a_task_returning_a_wrong_shape_is_reported():
     class Broken(JointAccelerationTask):
         def gradient(self, layout, inputs, passive):

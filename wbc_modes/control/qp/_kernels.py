@@ -1,4 +1,5 @@
-"""Compiled checks of a torque QP and its solution (numba, cached on disk).
+"""Compiled kernels of the torque QP: checks of a problem and its solution, and the rows and gradients the
+default stack refills every tick (numba, cached on disk).
 
 :func:`finite_problem` is :func:`wbc_modes.control.qp.solver._finite` (every entry of H, g, A, b, C finite, no
 NaN in l, u) and :func:`solution_residuals` the two checks of a solution (:meth:`TorqueQPProblem.dynamics_residual`
@@ -6,6 +7,13 @@ and :meth:`TorqueQPProblem.inequality_violation`) in one pass each, without the 
 the methods allocate; :func:`expand_checked` is a reduced solution mapped back (``x = x0 + T y``,
 :meth:`~wbc_modes.control.qp.reduce.EqualityElimination.expand`) with both checks in the same call.
 ``tests/unit/test_torque_qp.py`` and ``tests/unit/test_qp_reduce.py`` check them against those methods.
+
+The fills (:func:`fill_dynamics_rows`, :func:`fill_no_slip_rows`, :func:`add_trunk_wrench_gradient`,
+:func:`add_diagonal_gradient`) are the per-tick parts of the default stack's constraints and tasks
+(:mod:`~wbc_modes.control.qp.constraints`, :mod:`~wbc_modes.control.qp.tasks`), each one call instead of a
+handful of numpy slicings and temporaries; ``tests/unit/test_qp_stack.py`` checks the rows against eq. (1)
+written out, the gradients by finite differences of the tasks' costs, and whole problems against the stored
+builder of the paper's QP (``tests/fixtures/qp_reference``).
 """
 
 from __future__ import annotations
@@ -15,9 +23,18 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ..._compiled import F1, F2, kernel
+from ..._compiled import F1, F2, I1, I, kernel
 
-__all__ = ["expand_checked", "finite_problem", "passive_kkt_solve", "solution_residuals"]
+__all__ = [
+    "add_diagonal_gradient",
+    "add_trunk_wrench_gradient",
+    "expand_checked",
+    "fill_dynamics_rows",
+    "fill_no_slip_rows",
+    "finite_problem",
+    "passive_kkt_solve",
+    "solution_residuals",
+]
 
 Array = NDArray[np.float64]
 
@@ -124,3 +141,52 @@ def passive_kkt_solve(M: Array, h: Array, J: Array, Jdot_v: Array, f_known: Arra
             kkt[n_v + c, n_v + d] = 0.0
         rhs[n_v + c] = -Jdot_v[c]
     return np.linalg.solve(kkt, rhs)
+
+
+@kernel(F2, F1, F2, F2, F1, F1)
+def fill_dynamics_rows(A: Array, b: Array, M: Array, J: Array, f_known: Array, h: Array) -> None:
+    """Eq. (1)'s varying rows: ``A[:, :n_v] = M``, ``A[:, n_v:n_v + 2 n_c] = -J_cᵀ``, ``b = f_known - h`` (the
+    torque columns, constant, are the caller's)."""
+    n_v, m = M.shape[0], J.shape[0]
+    for i in range(n_v):
+        for j in range(n_v):
+            A[i, j] = M[i, j]
+        for c in range(m):
+            A[i, n_v + c] = -J[c, i]
+        b[i] = f_known[i] - h[i]
+
+
+@kernel(F2, F1, F2, F1)
+def fill_no_slip_rows(A: Array, b: Array, J: Array, Jdot_v: Array) -> None:
+    """The no-slip rows' varying part: ``A[:, :n_v] = J_c``, ``b = -J̇_c v``."""
+    for c in range(J.shape[0]):
+        for j in range(J.shape[1]):
+            A[c, j] = J[c, j]
+        b[c] = -Jdot_v[c]
+
+
+@kernel(F1, I1, F1, F2, F1, F1, F1)
+def add_trunk_wrench_gradient(g: Array, base: Array, qdd_passive: Array, M_b: Array, P: Array, W: Array,
+                              w: Array) -> None:
+    """``g[base] += -M_bᵀ (W ∘ (M_b (P ∘ v̇_b,p) + w))``, the trunk-wrench task's gradient (its docstring)."""
+    t0 = t1 = t2 = 0.0
+    for i in range(3):
+        s = 0.0
+        for j in range(3):
+            s += M_b[i, j] * (P[j] * qdd_passive[base[j]])
+        s = W[i] * (s + w[i])
+        if i == 0:
+            t0 = s
+        elif i == 1:
+            t1 = s
+        else:
+            t2 = s
+    for j in range(3):
+        g[base[j]] += -(M_b[0, j] * t0 + M_b[1, j] * t1 + M_b[2, j] * t2)
+
+
+@kernel(F1, I, F1, F1)
+def add_diagonal_gradient(g: Array, offset: int, d: Array, x: Array) -> None:
+    """``g[offset:offset + len(d)] += -d ∘ x``, a diagonal task's pull towards ``x``."""
+    for k in range(d.shape[0]):
+        g[offset + k] += -d[k] * x[k]

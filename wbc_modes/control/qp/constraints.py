@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from ..._validate import positive
 from ...errors import ParameterError, QPError
+from ._kernels import fill_dynamics_rows, fill_no_slip_rows
 from .layout import NO_BOUND, QPLayout, check_name
 from .problem import QPInputs
 
@@ -40,6 +41,11 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+
+
+def _c(a: object) -> Array:
+    """``a`` as the C-contiguous float64 array the compiled fills take (itself when it is one already)."""
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 class RowBlock(NamedTuple):
@@ -146,9 +152,11 @@ class DynamicsConstraint(_FilledRows, EqualityConstraint):
             act = np.asarray(inputs.actuated_idx, dtype=int)
             A[:, n_v:] = 0.0
             A[act, layout.tau()] = -1.0
-        A[:, :n_v] = inputs.M
-        A[:, layout.sl_lam] = -np.asarray(inputs.J).T
-        block.lo[:] = np.asarray(inputs.f_known, dtype=np.float64) - np.asarray(inputs.h, dtype=np.float64)
+        M, J, f, h = _c(inputs.M), _c(inputs.J), _c(inputs.f_known), _c(inputs.h)
+        if M.shape != (n_v, n_v) or J.shape != (layout.n_lam, n_v) or f.shape != (n_v,) or h.shape != (n_v,):
+            raise QPError(f"{self.name!r}: M {M.shape}, J {J.shape}, f_known {f.shape}, h {h.shape} do not fit "
+                          f"{layout}")
+        fill_dynamics_rows(A, block.lo, M, J, f, h)  # compiled
 
 
 class NoSlipConstraint(_FilledRows, EqualityConstraint):
@@ -163,8 +171,10 @@ class NoSlipConstraint(_FilledRows, EqualityConstraint):
     def fill(self, block: RowBlock, layout: QPLayout, inputs: QPInputs, first: bool) -> None:
         if first:
             block.matrix[:, layout.n_v:] = 0.0
-        block.matrix[:, :layout.n_v] = inputs.J
-        block.lo[:] = -np.asarray(inputs.Jdot_v, dtype=np.float64)
+        J, jdv = _c(inputs.J), _c(inputs.Jdot_v)
+        if J.shape != (layout.n_lam, layout.n_v) or jdv.shape != (layout.n_lam,):  # the kernel reads unchecked
+            raise QPError(f"{self.name!r}: J {J.shape}, J̇v {jdv.shape} do not fit {layout}")
+        fill_no_slip_rows(block.matrix, block.lo, J, jdv)  # compiled
 
 
 class FrictionCone(InequalityConstraint):

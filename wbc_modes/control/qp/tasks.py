@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..._validate import passive_axes_tuple, positive
 from ...errors import ParameterError, QPError
+from ._kernels import add_diagonal_gradient, add_trunk_wrench_gradient
 from .layout import QPLayout, check_name
 from .problem import PassiveSolution, QPInputs
 
@@ -151,16 +152,17 @@ class TrunkWrenchTask(_GradientByAdd):
         self.passive_axes = passive_axes_tuple(passive_axes, "TrunkWrenchTask.passive_axes")
         self._passive = np.array(self.passive_axes, dtype=np.float64)  # P's diagonal
         self._all_passive = all(self.passive_axes)
-        Mb = np.asarray(M_b, dtype=np.float64)
+        Mb = np.ascontiguousarray(M_b, dtype=np.float64)
         if Mb.shape != (3, 3) or not np.all(np.isfinite(Mb)):
             raise ParameterError(f"M_b must be a finite (3, 3) matrix, got shape {Mb.shape}")
-        bi = np.asarray(base_idx, dtype=int)
+        bi = np.ascontiguousarray(base_idx, dtype=np.int64)
         if bi.shape != (3,):
             raise ParameterError(f"base_idx must list 3 indices (x, z, phi), got {base_idx!r}")
         if len(weights) != 3:
             raise ParameterError(f"TrunkWrenchTask.weights needs 3 entries (x, z, phi), got {weights!r}")
         self.M_b = Mb
         self.base_idx = bi
+        self._base_range = (int(bi.min()), int(bi.max()))
         # a contiguous index range addresses v̇ and g as a (faster) slice; same entries
         contiguous = bool(np.all(np.diff(bi) == 1)) and bi[0] >= 0
         self._base: slice | NDArray[np.intp] = slice(int(bi[0]), int(bi[0]) + 3) if contiguous else bi
@@ -176,10 +178,11 @@ class TrunkWrenchTask(_GradientByAdd):
 
 
     def add_gradient(self, g: Array, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> None:
-        qdd_p = passive.qdd[self._base]
-        target = self.M_b @ (qdd_p if self._all_passive else self._passive * qdd_p) + np.asarray(inputs.wrench,
-                                                                                                 dtype=np.float64)
-        g[self._base] += -self.M_b.T @ (self.weights * target)
+        if self._base_range[1] >= passive.qdd.shape[0] or self._base_range[0] < 0:  # the kernel reads unchecked
+            raise ParameterError(f"base_idx {self.base_idx.tolist()} out of range for n_v = {passive.qdd.shape[0]}")
+        # g_b += -M_bᵀ W (M_b P v̇_b,p + w), one compiled call
+        add_trunk_wrench_gradient(g, self.base_idx, passive.qdd, self.M_b, self._passive, self.weights,
+                                  np.ascontiguousarray(inputs.wrench, dtype=np.float64))
 
 
 class LandingMomentumTask(_GradientByAdd):
@@ -263,7 +266,10 @@ class ContactForceTask(_GradientByAdd):
 
 
     def add_gradient(self, g: Array, layout: QPLayout, inputs: QPInputs, passive: PassiveSolution) -> None:
-        g[layout.sl_lam] += -self.diagonal(layout.n_c) * passive.lam
+        d = self.diagonal(layout.n_c)
+        if passive.lam.shape != d.shape or g.shape != (layout.n,):  # the kernel reads and writes unchecked
+            raise QPError(f"task {self.name!r}: λ_p {passive.lam.shape} and g {g.shape} do not fit {layout}")
+        add_diagonal_gradient(g, layout.n_v, d, passive.lam)  # g_λ += -w_f A λ_p
 
 
 class _DiagonalRegularization(Task):
