@@ -34,6 +34,11 @@ __all__ = ["StanceController", "StanceResult"]
 Array = NDArray[np.float64]
 
 
+def _grf_entries(legs: Sequence[int]) -> NDArray[np.intp]:
+    """The entries ``[2 i, 2 i + 1]`` of each leg ``i`` in the flattened (4, 2) ground forces, in ``legs``' order."""
+    return np.array([2 * i + k for i in legs for k in (0, 1)], dtype=np.intp)
+
+
 class StanceController:
     """Mode controller + torque QP for the stance groups of one gait.
 
@@ -82,11 +87,11 @@ class StanceController:
             self._legs[tuple(g)] = (feet, len(hind), act, pairs, tuple(pairs))
         self._f_known = np.zeros(robot.nv)
         self._leg_idx = {leg: i for i, leg in enumerate(desc.leg_names)}
-        # per group: motor columns in the 8 joints, the feet's rows of the (4, 2) GRF
-        self._group_consts = {g: (act - 3, np.array([self._leg_idx[leg] for leg in feet], dtype=np.intp))
+        # per group: motor columns in the 8 joints, the feet's entries of the (4, 2) GRF flattened
+        self._group_consts = {g: (act - 3, _grf_entries([self._leg_idx[leg] for leg in feet]))
                               for g, (feet, _, act, _, _) in self._legs.items()}
         #: per (group feet, contact feet): the contacts' positions in the group's feet, their rows of J, their
-        #: motor columns (generalised and in the 8 joints) and rows of the (4, 2) GRF
+        #: motor columns (generalised and in the 8 joints) and entries of the (4, 2) GRF flattened
         self._restrict: dict[tuple[tuple[str, ...], tuple[str, ...]],
                              tuple[list[int], list[int], Array, Array, NDArray[np.intp]]] = {}
         self._Mb_diag = tuple(float(m) for m in np.diag(self.reduced.M_b))
@@ -114,8 +119,7 @@ class StanceController:
             rows = [2 * i + k for i in feet for k in (0, 1)]
             legs = [dyn.feet[i] for i in feet]
             act = np.array(self.robot.leg_indices(legs), dtype=int)
-            c = self._restrict[key] = (feet, rows, act, act - 3,
-                                       np.array([self._leg_idx[leg] for leg in legs], dtype=np.intp))
+            c = self._restrict[key] = (feet, rows, act, act - 3, _grf_entries([self._leg_idx[leg] for leg in legs]))
         feet, rows = c[0], c[1]
         return dyn._replace(feet=tuple(dyn.feet[i] for i in feet), J=dyn.J[rows], Jdot_v=dyn.Jdot_v[rows],
                             foot_pos=dyn.foot_pos[feet], foot_vel=dyn.foot_vel[feet], J_wy=dyn.J_wy[feet])
@@ -224,8 +228,9 @@ class StanceController:
         clock.lap("qp_solve")
         tau_stance = np.zeros(8)
         tau_stance[cols] = sol.tau
-        grf = np.zeros((4, 2))
-        grf[foot_rows] = np.reshape(sol.lam[:2 * len(feet_legs)], (len(feet_legs), 2))
+        grf = np.zeros(8)
+        grf[foot_rows] = sol.lam[:foot_rows.size]  # [λ_x, λ_z] of each foot on the ground into its leg's row
+        grf = grf.reshape(4, 2)
         clock.lap("stance_other")
         energy = self.energy(tick, group, 0.5 * (zh + zf))
         clock.lap("energy")
