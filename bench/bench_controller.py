@@ -13,7 +13,7 @@ Each of the three is measured ``--repeat`` times (default 3), alternated in roun
 clean run with the lowest stance median, the profiled run with the lowest total, the lowest floor):
 ``stance_median_us_rounds`` lists every round's.
 
-    .venv/bin/python bench/bench_controller.py [--duration 5] [--repeat 3]
+    .venv/bin/python bench/bench_controller.py [--duration 20] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -142,7 +142,8 @@ def cpp_floor(duration: float, energy: float) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--duration", type=float, default=5.0, help="simulated time per run [s]")
+    ap.add_argument("--duration", type=float, default=20.0,
+                    help="simulated time per run [s] (issue 32 sets its targets on >= 20 s of ticks)")
     ap.add_argument("--energy", type=float, default=14.0)
     ap.add_argument("--no-write", action="store_true", help="print only, do not update bench/results.json")
     ap.add_argument("--repeat", type=int, default=3,
