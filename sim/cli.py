@@ -278,6 +278,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"search evaluations in all, grid + Nelder-Mead (default: {budget.max_evaluations})")
     ds.add_argument("--n-final", type=_positive_int, default=budget.n_final, metavar="N",
                     help=f"best designs of the search checked at full accuracy (default: {budget.n_final})")
+    ds.add_argument("--check", action="store_true",
+                    help="also trot the design on the full robot at the range's ends and middle, with the trot "
+                         "preset's take-off rules and with the feasibility take-off added, and propose the robot's "
+                         "gait.takeoff_feasibility (sim/design_check.py; 6 runs, about a minute)")
+    ds.add_argument("--check-duration", type=_finite_float("check duration"), default=6.0, metavar="T",
+                    help="simulated time of each --check run [s] (default: 6)")
     ds.set_defaults(func=_cmd_design)
 
     st = sub.add_parser("settings", help="print every user-facing controller setting: value, default, unit, type")
@@ -503,6 +509,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
         raise ParameterError(f"--speeds must satisfy 0 < VMIN < VMAX [m/s], got {v_min:g} {v_max:g}")
     if args.mu <= 0.0:
         raise ParameterError(f"--mu must be > 0, got {args.mu:g}")
+    if args.check and not args.check_duration > 2.0:
+        raise ParameterError(f"--check-duration must be > 2 s (the runs' metrics start at 2 s), got "
+                             f"{args.check_duration:g}")
     for path in (args.json, args.plot):
         if path is not None:
             check_writable(path)
@@ -542,6 +551,20 @@ def _cmd_design(args: argparse.Namespace) -> int:
         from sim.figures.design import plot_design
 
         _say(f"figure: {plot_design(res, args.plot)}")
+    if args.check:
+        from sim.design_check import check_design
+
+        speeds = (v_min, 0.5 * (v_min + v_max), v_max)
+        _say(f"check: the trot of this design on the full robot at {', '.join(f'{v:g}' for v in speeds)} m/s, "
+             f"{args.check_duration:g} s each (mean speed over the plan's after 2 s):")
+        chk = check_design(args.robot, {"k_alpha": res.k_alpha, "k_r": res.k_r, "r0": res.r0}, speeds,
+                           args.check_duration, say=_say)
+        rule = "true" if chk.takeoff_feasibility else "false"
+        _say(f"worst |v / v_plan - 1|: {chk.worst[False]:.3f} with the preset's take-off rules, {chk.worst[True]:.3f} "
+             f"with the feasibility take-off -> gait.takeoff_feasibility = {rule} (a generated variant's "
+             f"parameters file: [gait] takeoff_feasibility = {rule})")
+        if args.json is not None:
+            _say(f"result: {write_json(args.json, {**res.as_dict(), 'check': chk.as_dict()})}")
     return EXIT_OK
 
 

@@ -17,7 +17,9 @@ paper robot's values, unknown keys are an error), e.g. a 20 % heavier trunk and 
     length = 0.14
 
 plus an optional ``[springs]`` table (``k_alpha`` [N m/rad], ``k_r`` [N/m], ``r0`` [m]) for the description's
-default springs (otherwise Table I's; ``wbc-modes design --robot my_robot`` proposes some).
+default springs (otherwise Table I's; ``wbc-modes design --robot my_robot`` proposes some) and an optional
+``[gait]`` table, the description's ``gait`` block (e.g. ``takeoff_feasibility = true``, which
+``wbc-modes design --check`` proposes).
 
 The URDF is never edited by hand.  Its kinematic tree (all lengths in metres, angles in radians)::
 
@@ -194,10 +196,10 @@ def merge_parameters(user: dict[str, Any], base: dict[str, Any] | None = None) -
     """
     out = copy.deepcopy(base if base is not None else load_parameters())
     for table, values in user.items():
-        if table == "springs":
+        if table in ("springs", "gait"):
             continue
         if table not in out or not isinstance(values, dict):
-            raise ParameterFileError(f"unknown table [{table}]; tables are {sorted(out)} and [springs]")
+            raise ParameterFileError(f"unknown table [{table}]; tables are {sorted(out)}, [springs] and [gait]")
         for key, value in values.items():
             if key not in out[table]:
                 raise ParameterFileError(f"unknown key {key!r} in [{table}]; keys are {sorted(out[table])}")
@@ -213,9 +215,11 @@ def merge_parameters(user: dict[str, Any], base: dict[str, Any] | None = None) -
     return out
 
 
-def description_for(p: dict[str, Any], urdf_name: str, springs: dict[str, float] | None = None) -> dict[str, Any]:
+def description_for(p: dict[str, Any], urdf_name: str, springs: dict[str, float] | None = None,
+                    gait: dict[str, Any] | None = None) -> dict[str, Any]:
     """The ``description.json`` of the robot of parameters ``p`` (the package's, with masses, limits and springs
-    of ``p``)."""
+    of ``p``), with the ``gait`` block given (its keys are the description's ``gait`` entries, e.g.
+    ``takeoff_feasibility`` from ``wbc-modes design --check``; ``load`` checks them)."""
     with open(DESCRIPTION) as fh:
         d = json.load(fh)
     legs = p["shoulder"]["mass"] + p["thigh"]["mass"] + p["shank"]["mass"]
@@ -235,6 +239,10 @@ def description_for(p: dict[str, Any], urdf_name: str, springs: dict[str, float]
         if bad or not all(isinstance(v, (int, float)) and v > 0 for v in springs.values()):
             raise ParameterFileError(f"[springs] needs positive k_alpha, k_r, r0 only, got {springs!r}")
         d["springs"] = {k: float(springs[k]) for k in ("k_alpha", "k_r", "r0")}
+    if gait is not None:
+        if not isinstance(gait, dict):
+            raise ParameterFileError(f"[gait] must be a table, got {gait!r}")
+        d["gait"] = dict(gait)
     return d
 
 
@@ -259,7 +267,7 @@ def write_robot(parameters: Path, out_dir: Path, name: str | None = None) -> Pat
             name = str(user.get("robot", {}).get("name", Path(out_dir).name))
         user = {**user, "robot": {"name": name}}
         p = merge_parameters(user)
-        desc = description_for(p, f"{name}.urdf", user.get("springs"))
+        desc = description_for(p, f"{name}.urdf", user.get("springs"), user.get("gait"))
     except (OSError, tomllib.TOMLDecodeError, ParameterFileError) as exc:
         raise ParameterFileError(f"parameters file {str(parameters)!r}: {exc}") from exc
     out = Path(out_dir)

@@ -31,8 +31,9 @@ knee_effort = 12.0
 DESIGNED = {"k_alpha": 13.0, "k_r": 1063.0, "r0": 0.1792}
 
 
-def _variant(folder: Path, springs: dict[str, float] | None) -> Path:
+def _variant(folder: Path, springs: dict[str, float] | None, gait: dict[str, bool] | None = None) -> Path:
     text = VARIANT + ("" if springs is None else "[springs]\n" + "".join(f"{k} = {v!r}\n" for k, v in springs.items()))
+    text += "" if gait is None else "[gait]\n" + "".join(f"{k} = {str(v).lower()}\n" for k, v in gait.items())
     (folder / "mine.toml").write_text(text)
     return robots.generate_elastic_quadruped(folder / "mine.toml", folder / "my_robot")
 
@@ -68,11 +69,19 @@ def test_designed_variant_trots_from_the_command_line(tmp_path):
 
 @pytest.mark.slow
 def test_design_then_trot_a_users_robot_from_the_command_line(tmp_path):
+    """The user's chain: design with the full-robot check (``--check``: the trot of the design at 0.5, 0.8 and
+    1.1 m/s with each take-off rule set), the springs and the take-off rule it proposes into the parameters file,
+    regenerate, trot at 0.9 m/s."""
     robot = _variant(tmp_path, None)
-    assert main(["design", "--robot", str(robot), "--speeds", "0.5", "1.1", "--json", str(tmp_path / "d.json")]) == 0
+    assert main(["design", "--robot", str(robot), "--speeds", "0.5", "1.1", "--json", str(tmp_path / "d.json"),
+                 "--check"]) == 0
     d = json.loads((tmp_path / "d.json").read_text())
     springs = {k: round(float(d[k]), 4) for k in ("k_alpha", "k_r", "r0")}
-    robot = _variant(tmp_path, springs)
+    check = d["check"]
+    assert len(check["rows"]) == 6 and not any(r["fell"] for r in check["rows"])
+    worst = check["worst_deviation"]
+    assert check["gait"]["takeoff_feasibility"] == (worst["feasibility"] < worst["preset"])
+    robot = _variant(tmp_path, springs, check["gait"])
     s = _trot(robot, tmp_path / "trot.json", 10.0)
     _check(s)
     assert 0.9 <= s["mean_speed"] / s["planned_speed"] <= 1.1

@@ -90,6 +90,26 @@ def test_generator_command_line_and_bad_parameter_files(tmp_path):
         robots.generate_elastic_quadruped(tmp_path / "neg.toml", tmp_path / "neg")
 
 
+def test_a_variants_gait_table_is_its_descriptions_gait_block(tmp_path):
+    """``[gait]`` of a parameters file (e.g. ``wbc-modes design --check``'s take-off proposal) becomes the
+    description's ``gait`` block, which the presets made for the robot follow; ``load`` checks its entries."""
+    from wbc_modes.control.presets import preset
+
+    (tmp_path / "g.toml").write_text("[shank]\nlength = 0.14\n[gait]\ntakeoff_feasibility = true\n")
+    desc = robots.load(robots.generate_elastic_quadruped(tmp_path / "g.toml", tmp_path / "g"))
+    assert desc.gait == {"takeoff_feasibility": True}
+    assert preset("trot", robot=RobotModel(desc)).contact.takeoff_feasibility
+    (tmp_path / "plain.toml").write_text("[shank]\nlength = 0.14\n")
+    plain = robots.load(robots.generate_elastic_quadruped(tmp_path / "plain.toml", tmp_path / "plain"))
+    assert not preset("trot", robot=RobotModel(plain)).contact.takeoff_feasibility  # the paper's gait block dropped
+    (tmp_path / "bad.toml").write_text("[gait]\ntakeoff_feasibility = \"yes\"\n")
+    with pytest.raises(RobotDescriptionError, match="takeoff_feasibility.*'yes'"):
+        robots.load(robots.generate_elastic_quadruped(tmp_path / "bad.toml", tmp_path / "bad"))
+    (tmp_path / "scalar.toml").write_text("gait = 3\n")
+    with pytest.raises(RobotDescriptionError, match=r"\[gait\] must be a table"):
+        robots.generate_elastic_quadruped(tmp_path / "scalar.toml", tmp_path / "scalar")
+
+
 def test_package_names_still_load_and_bad_paths_are_named(tmp_path):
     assert robots.load("elastic_quadruped") is robots.load("elastic_quadruped")
     with pytest.raises(RobotDescriptionError, match="unknown robot 'bogus'.*known robots"):

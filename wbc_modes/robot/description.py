@@ -34,8 +34,8 @@ import robots as _data  # the data package: its folder
 from ..cache import default_cache_dir
 from ..errors import RobotDescriptionError
 
-__all__ = ["HERE", "LEG_NAMES", "LegDescription", "RobotDescription", "available", "example_robot_data_dir",
-           "generate_elastic_quadruped", "load"]
+__all__ = ["HERE", "LEG_NAMES", "LegDescription", "RobotDescription", "available", "description_file",
+           "example_robot_data_dir", "generate_elastic_quadruped", "load"]
 
 #: The robots/ data package's folder: one sub-folder per robot.
 HERE = _data.HERE
@@ -408,8 +408,13 @@ def available() -> tuple[str, ...]:
 _CACHE: dict[Any, RobotDescription] = {}
 
 
-def _description_file(robot: str) -> Path:
-    """The description file of a name (the package's folders) or of a folder / JSON file path."""
+def description_file(robot: str) -> Path:
+    """The description file of a name (the package's folders) or of a folder / JSON file path (what :func:`load`
+    reads), resolved.
+
+    Raises:
+        RobotDescriptionError: an unknown name, or a path without a description file.
+    """
     known = available()
     if robot in known:
         return HERE / robot / "description.json"
@@ -438,7 +443,7 @@ def load(robot: str | os.PathLike[str]) -> RobotDescription:
     name = os.fspath(robot)
     if not isinstance(name, str) or not name:
         raise RobotDescriptionError(f"robot must be a name or a path, got {robot!r}")
-    file = _description_file(name)
+    file = description_file(name)
     key = (str(file), file.stat().st_mtime_ns)  # a regenerated description is reloaded
     if key in _CACHE:
         return _CACHE[key]
@@ -469,7 +474,8 @@ def generate_elastic_quadruped(parameters: str | os.PathLike[str], out_dir: str 
 
     Runs ``robots/elastic_quadruped/generate_urdf.py`` (:func:`write_robot` there) on a user's parameters file:
     a TOML file with any subset of the tables of the package's ``parameters.toml`` (missing keys keep the
-    paper robot's values) and an optional ``[springs]`` table (k_alpha, k_r, r0).
+    paper robot's values), an optional ``[springs]`` table (k_alpha, k_r, r0) and an optional ``[gait]`` table
+    (the description's ``gait`` block, checked by :func:`load`; e.g. ``takeoff_feasibility``).
 
     Args:
         parameters: The user's parameters file.

@@ -1,0 +1,57 @@
+"""``wbc-modes design --check`` (sim/design_check.py): the design trotted on the full robot with each take-off rule
+set, and the rule it proposes for the robot's ``gait.takeoff_feasibility``."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sim.cli import main
+from sim.design_check import check_design, design_description
+from wbc_modes.errors import ParameterError
+from wbc_modes.robot import description as robots
+
+TABLE_I = {"k_alpha": 10.0, "k_r": 650.0, "r0": 0.21}
+
+
+def test_the_designs_description_is_a_copy_with_its_springs_and_without_its_spring_bound_gait(tmp_path):
+    """The copy keeps the robot's URDF where it is and its own gait choices; its springs are the design's, its
+    gait energies (they belong to the description's springs) and its take-off choice (the check's to make) go."""
+    springs = {"k_alpha": 11.5, "k_r": 900.0, "r0": 0.17}
+    path = design_description("elastic_quadruped", springs, tmp_path / "eq")
+    desc, orig = robots.load(path), robots.load("elastic_quadruped")
+    assert dict(desc.springs) == springs and desc.urdf == orig.urdf
+    assert "energy_range" in orig.gait and not {"energy_range", "default_energy"} & set(desc.gait)
+    assert {k: v for k, v in orig.gait.items() if k not in ("energy_range", "default_energy")} == dict(desc.gait)
+    a1 = robots.load(design_description("a1_planar", springs, tmp_path / "a1"))  # a wrapped example-robot-data URDF
+    assert robots.load("a1_planar").gait["takeoff_feasibility"] and "takeoff_feasibility" not in a1.gait
+    assert a1.gait["swing_hold"] == "least_torque" and a1.gait["landing_pitch"] is True
+    with pytest.raises(ParameterError, match="k_alpha, k_r and r0"):
+        design_description("elastic_quadruped", {"k_alpha": 1.0}, tmp_path / "bad")
+
+
+def test_check_arguments_are_refused_before_any_run():
+    with pytest.raises(ParameterError, match="speeds > 0"):
+        check_design("elastic_quadruped", TABLE_I, [])
+    with pytest.raises(ParameterError, match="speeds > 0"):
+        check_design("elastic_quadruped", TABLE_I, [0.5, -1.0])
+    with pytest.raises(ParameterError, match="duration must be > 2 s"):
+        check_design("elastic_quadruped", TABLE_I, [0.7], duration=1.0)
+    assert main(["design", "--robot", "elastic_quadruped", "--speeds", "0.5", "1.1", "--check",
+                 "--check-duration", "1"]) != 0  # before the design's search runs
+
+
+def test_a_short_check_runs_both_rule_sets_and_chooses_the_closer_to_the_plan():
+    """One speed, 2.5 s per run (the check's runs are the real controller in PyBullet: no fall, a speed near the
+    plan); the choice is the rule set whose worst run is closer to its plan."""
+    seen: list[str] = []
+    chk = check_design("elastic_quadruped", TABLE_I, [0.7], duration=2.5, say=seen.append)
+    assert [r.takeoff_feasibility for r in chk.rows] == [False, True] and len(seen) == 2
+    for r in chk.rows:
+        assert not r.fell and 0.5 < r.ratio < 1.5 and r.speed == 0.7
+        assert r.ratio == pytest.approx(r.mean_speed / r.planned_speed)
+    assert chk.worst == {f: abs(r.ratio - 1.0) for f, r in zip((False, True), chk.rows)}
+    assert chk.takeoff_feasibility == (chk.worst[True] < chk.worst[False])
+    d = json.loads(json.dumps(chk.as_dict()))
+    assert d["gait"] == {"takeoff_feasibility": chk.takeoff_feasibility} and len(d["rows"]) == 2
