@@ -122,31 +122,9 @@ def expand_checked(E: Array, y: Array, A: Array, b: Array, C: Array, l: Array, u
     return True, res, viol
 
 
-@kernel(F2, F1, F2, F1, F1, F2, F1)
-def passive_kkt_solve(M: Array, h: Array, J: Array, Jdot_v: Array, f_known: Array, kkt: Array,
-                      rhs: Array) -> Array:
-    """:func:`wbc_modes.control.qp.problem.solve_passive`'s system filled and solved in one compiled call
-    (LAPACK's LU, as ``np.linalg.solve``); raises ``np.linalg.LinAlgError`` on a singular system."""
-    n_v, m = M.shape[0], J.shape[0]
-    for i in range(n_v):
-        for j in range(n_v):
-            kkt[i, j] = M[i, j]
-        for c in range(m):
-            kkt[i, n_v + c] = -J[c, i]
-        rhs[i] = f_known[i] - h[i]
-    for c in range(m):
-        for j in range(n_v):
-            kkt[n_v + c, j] = J[c, j]
-        for d in range(m):
-            kkt[n_v + c, n_v + d] = 0.0
-        rhs[n_v + c] = -Jdot_v[c]
-    return np.linalg.solve(kkt, rhs)
-
-
-@kernel(F2, F1, F2, F2, F1, F1)
-def fill_dynamics_rows(A: Array, b: Array, M: Array, J: Array, f_known: Array, h: Array) -> None:
-    """Eq. (1)'s varying rows: ``A[:, :n_v] = M``, ``A[:, n_v:n_v + 2 n_c] = -J_cᵀ``, ``b = f_known - h`` (the
-    torque columns, constant, are the caller's)."""
+@_jit
+def _dynamics_block(A: Array, b: Array, M: Array, J: Array, f_known: Array, h: Array) -> None:
+    """``A[:, :n_v] = M``, ``A[:, n_v:n_v + 2 n_c] = -J_cᵀ``, ``b = f_known - h`` (eq. 1's rows with τ apart)."""
     n_v, m = M.shape[0], J.shape[0]
     for i in range(n_v):
         for j in range(n_v):
@@ -156,13 +134,40 @@ def fill_dynamics_rows(A: Array, b: Array, M: Array, J: Array, f_known: Array, h
         b[i] = f_known[i] - h[i]
 
 
-@kernel(F2, F1, F2, F1)
-def fill_no_slip_rows(A: Array, b: Array, J: Array, Jdot_v: Array) -> None:
-    """The no-slip rows' varying part: ``A[:, :n_v] = J_c``, ``b = -J̇_c v``."""
+@_jit
+def _no_slip_block(A: Array, b: Array, J: Array, Jdot_v: Array) -> None:
+    """``A[:, :n_v] = J_c``, ``b = -J̇_c v`` (the no-slip rows)."""
     for c in range(J.shape[0]):
         for j in range(J.shape[1]):
             A[c, j] = J[c, j]
         b[c] = -Jdot_v[c]
+
+
+@kernel(F2, F1, F2, F1, F1, F2, F1)
+def passive_kkt_solve(M: Array, h: Array, J: Array, Jdot_v: Array, f_known: Array, kkt: Array,
+                      rhs: Array) -> Array:
+    """:func:`wbc_modes.control.qp.problem.solve_passive`'s system filled and solved in one compiled call
+    (LAPACK's LU, as ``np.linalg.solve``); raises ``np.linalg.LinAlgError`` on a singular system."""
+    n_v, m = M.shape[0], J.shape[0]
+    _dynamics_block(kkt[:n_v], rhs[:n_v], M, J, f_known, h)
+    _no_slip_block(kkt[n_v:], rhs[n_v:], J, Jdot_v)
+    for c in range(m):
+        for d in range(m):
+            kkt[n_v + c, n_v + d] = 0.0
+    return np.linalg.solve(kkt, rhs)
+
+
+@kernel(F2, F1, F2, F2, F1, F1)
+def fill_dynamics_rows(A: Array, b: Array, M: Array, J: Array, f_known: Array, h: Array) -> None:
+    """Eq. (1)'s varying rows: ``A[:, :n_v] = M``, ``A[:, n_v:n_v + 2 n_c] = -J_cᵀ``, ``b = f_known - h`` (the
+    torque columns, constant, are the caller's)."""
+    _dynamics_block(A, b, M, J, f_known, h)
+
+
+@kernel(F2, F1, F2, F1)
+def fill_no_slip_rows(A: Array, b: Array, J: Array, Jdot_v: Array) -> None:
+    """The no-slip rows' varying part: ``A[:, :n_v] = J_c``, ``b = -J̇_c v``."""
+    _no_slip_block(A, b, J, Jdot_v)
 
 
 @kernel(F1, I1, F1, F2, F1, F1, F1)
