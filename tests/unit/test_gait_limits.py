@@ -75,3 +75,21 @@ def test_the_range_limits_table_of_the_docs():
     assert len(rows) == 24  # 9.5 J and every integer energy 10-20 J, both gaits
     violated = {(r[1].strip(), float(r[2])) for r in rows if "violated" in r[-2]}
     assert violated == {("trot", e) for e in (14.0, 15.0, 16.0, 17.0, 18.0, 19.0, 20.0)} | {("pronk", 19.0)}
+
+
+@pytest.mark.slow
+def test_no_swing_reaches_the_attack_at_20_j_with_the_paper_springs():
+    """``python docs/range/make_top_swing.py --energies 20`` (docs/range.md, issue 31's item 7): the planned swing's
+    problem finds no path at 20 J as planned, with the full τ_max, or with all four assumptions dropped, and the
+    hind hip's static spring torque at the attack exceeds τ_max."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "docs/range/make_top_swing.py", "--energies", "20"], cwd=root,
+                         capture_output=True, text=True, check=True, timeout=1200).stdout
+    row = next(r for r in out.splitlines() if r.startswith("| 20 |")).split("|")
+    spring, limit = (float(v) for v in row[2].replace("(", " ").replace(")", " ").split())
+    assert spring > limit == 10.0
+    assert all("none found" in cell for cell in row[3:6])
