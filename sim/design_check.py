@@ -24,7 +24,7 @@ from __future__ import annotations
 import json
 import math
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -143,7 +143,7 @@ def _trot(description: Path, speed: float, duration: float, feasibility: bool) -
 
 
 def check_design(robot: str, springs: dict[str, float], speeds: Sequence[float], duration: float = 6.0,
-                 say: Any = None) -> DesignCheck:
+                 say: Callable[[str], object] | None = None) -> DesignCheck:
     """Trot the design on the full robot at ``speeds`` with each take-off rule set and choose one (module
     docstring).
 

@@ -151,7 +151,6 @@ class TrunkWrenchTask(_GradientByAdd):
         super().__init__(name)
         self.passive_axes = passive_axes_tuple(passive_axes, "TrunkWrenchTask.passive_axes")
         self._passive = np.array(self.passive_axes, dtype=np.float64)  # P's diagonal
-        self._all_passive = all(self.passive_axes)
         Mb = np.ascontiguousarray(M_b, dtype=np.float64)
         if Mb.shape != (3, 3) or not np.all(np.isfinite(Mb)):
             raise ParameterError(f"M_b must be a finite (3, 3) matrix, got shape {Mb.shape}")
@@ -163,9 +162,6 @@ class TrunkWrenchTask(_GradientByAdd):
         self.M_b = Mb
         self.base_idx = bi
         self._base_range = (int(bi.min()), int(bi.max()))
-        # a contiguous index range addresses v̇ and g as a (faster) slice; same entries
-        contiguous = bool(np.all(np.diff(bi) == 1)) and bi[0] >= 0
-        self._base: slice | NDArray[np.intp] = slice(int(bi[0]), int(bi[0]) + 3) if contiguous else bi
         self.weights = np.array([_weight(w, "TrunkWrenchTask.weights") for w in weights])
         self._MtWM = Mb.T @ (np.diag(self.weights) @ Mb)  # M_bᵀ W M_b
 
