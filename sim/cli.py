@@ -279,9 +279,10 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--n-final", type=_positive_int, default=budget.n_final, metavar="N",
                     help=f"best designs of the search checked at full accuracy (default: {budget.n_final})")
     ds.add_argument("--check", action="store_true",
-                    help="also trot the design on the full robot at the range's ends and middle, with the trot "
-                         "preset's take-off rules and with the feasibility take-off added, and propose the robot's "
-                         "gait.takeoff_feasibility (sim/design_check.py; 6 runs, about a minute)")
+                    help="also run the design on the full robot at the range's ends and middle: the trot with the "
+                         "trot preset's take-off rules and with the feasibility take-off added, the pronk with its "
+                         "preset; propose the robot's gait.takeoff_feasibility (sim/design_check.py; 9 runs, about "
+                         "30 s)")
     ds.add_argument("--check-duration", type=_finite_float("check duration"), default=6.0, metavar="T",
                     help="simulated time of each --check run [s] (default: 6)")
     ds.set_defaults(func=_cmd_design)
@@ -555,14 +556,14 @@ def _cmd_design(args: argparse.Namespace) -> int:
         from sim.design_check import check_design
 
         speeds = (v_min, 0.5 * (v_min + v_max), v_max)
-        _say(f"check: the trot of this design on the full robot at {', '.join(f'{v:g}' for v in speeds)} m/s, "
+        _say(f"check: this design's trot and pronk on the full robot at {', '.join(f'{v:g}' for v in speeds)} m/s, "
              f"{args.check_duration:g} s each (mean speed over the plan's after 2 s):")
         chk = check_design(args.robot, {"k_alpha": res.k_alpha, "k_r": res.k_r, "r0": res.r0}, speeds,
                            args.check_duration, say=_say)
         rule = "true" if chk.takeoff_feasibility else "false"
-        _say(f"worst |v / v_plan - 1|: {chk.worst[False]:.3f} with the preset's take-off rules, {chk.worst[True]:.3f} "
-             f"with the feasibility take-off -> gait.takeoff_feasibility = {rule} (a generated variant's "
-             f"parameters file: [gait] takeoff_feasibility = {rule})")
+        _say(f"worst |v / v_plan - 1| of the trot: {chk.worst[False]:.3f} with the preset's take-off rules, "
+             f"{chk.worst[True]:.3f} with the feasibility take-off -> gait.takeoff_feasibility = {rule} (a generated "
+             f"variant's parameters file: [gait] takeoff_feasibility = {rule}); of the pronk: {chk.worst_pronk:.3f}")
         if args.json is not None:
             _say(f"result: {write_json(args.json, {**res.as_dict(), 'check': chk.as_dict()})}")
     return EXIT_OK

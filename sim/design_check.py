@@ -11,10 +11,12 @@ the orbit the robot settles on (docs/guides/robots.md).  :func:`check_design` ru
   once with the trot preset's take-off rules (a foot unloaded, a leg stretched past r_atk) and once with the
   take-off when the passive ground forces leave the friction cone added (``ContactSettings.takeoff_feasibility``,
   eq. 15 measured on the robot: the pronk's rule);
+* the pronk at the same speeds with its preset (which takes off by the feasibility rule already): reported, not
+  part of the choice;
 * per run the mean speed over the plan's, the largest pitch, the energy's RMS error and whether it fell.
 
-The rule set whose worst run is closest to its plan (the largest ``|v / v_plan - 1|``, a fall counting as
-infinitely far) is the one to give the robot: ``gait.takeoff_feasibility`` in its description (``[gait]
+The trot's rule set whose worst run is closest to its plan (the largest ``|v / v_plan - 1|``, a fall counting
+as infinitely far) is the one to give the robot: ``gait.takeoff_feasibility`` in its description (``[gait]
 takeoff_feasibility = true`` in a generated variant's parameters file), which every gait's preset then follows
 (:func:`wbc_modes.control.presets.for_robot`).  Ties keep the preset's rules.
 """
@@ -39,8 +41,10 @@ class DesignCheckRow:
     """One trot of the check.
 
     Attributes:
+        gait: ``"trot"`` or ``"pronk"``.
         speed: Commanded speed [m/s] (the planner's energy for it).
-        takeoff_feasibility: The take-off when the passive forces leave the friction cone was added.
+        takeoff_feasibility: The take-off when the passive forces leave the friction cone was added (the pronk's
+            preset has it: always True there).
         energy: E^d of the run [J].
         planned_speed: The plan's speed at E^d [m/s].
         mean_speed: Measured mean speed after the first 2 s [m/s].
@@ -50,6 +54,7 @@ class DesignCheckRow:
         fell: The run fell.
     """
 
+    gait: str
     speed: float
     takeoff_feasibility: bool
     energy: float
@@ -71,21 +76,25 @@ class DesignCheck:
     """The check's runs and its choice (:func:`check_design`).
 
     Attributes:
-        rows: Every run, the preset's rules first.
+        rows: Every run: the trot with the preset's rules, with the feasibility take-off, then the pronk.
         takeoff_feasibility: The choice: add the feasibility take-off (``gait.takeoff_feasibility``).
-        worst: The worst deviation ``|v / v_plan - 1|`` of each rule set, ``{False: preset, True: feasibility}``.
+        worst: The trot's worst deviation ``|v / v_plan - 1|`` of each rule set, ``{False: preset, True:
+            feasibility}``.
+        worst_pronk: The pronk's worst deviation (``nan`` without pronk rows).
         duration: Simulated time per run [s].
     """
 
     rows: tuple[DesignCheckRow, ...]
     takeoff_feasibility: bool
     worst: dict[bool, float]
+    worst_pronk: float
     duration: float
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         return {"duration_s": self.duration, "rows": [asdict(r) for r in self.rows],
-                "worst_deviation": {"preset": self.worst[False], "feasibility": self.worst[True]},
+                "worst_deviation": {"preset": self.worst[False], "feasibility": self.worst[True],
+                                    "pronk": self.worst_pronk},
                 "gait": {"takeoff_feasibility": self.takeoff_feasibility}}
 
 
@@ -125,34 +134,35 @@ def design_description(robot: str, springs: dict[str, float], folder: Path) -> P
     return out
 
 
-def _trot(description: Path, speed: float, duration: float, feasibility: bool) -> DesignCheckRow:
+def _run(description: Path, gait: str, speed: float, duration: float, feasibility: bool) -> DesignCheckRow:
     from sim.scenarios import ScenarioConfig, make_scenario
 
     options: dict[str, Any] = {"qp_save_dir": None}
-    if feasibility:
+    if feasibility and gait == "trot":
         options["controller"] = {"contact": {"takeoff_feasibility": True}}
-    sc = make_scenario(ScenarioConfig("trot", speed=speed, duration=duration, robot=str(description),
+    sc = make_scenario(ScenarioConfig(gait, speed=speed, duration=duration, robot=str(description),
                                       options=options))
     while sc.step():
         pass
     s = sc.summary()
     ratio = float(s["mean_speed"]) / float(s["planned_speed"]) if s["planned_speed"] else math.nan
-    return DesignCheckRow(float(speed), bool(feasibility), float(s["energy_target"]), float(s["planned_speed"]),
+    return DesignCheckRow(gait, float(speed), bool(feasibility), float(s["energy_target"]), float(s["planned_speed"]),
                           float(s["mean_speed"]), ratio, float(s["max_abs_pitch_deg"]),
                           float(s["energy_rms_error_rel"]), bool(s["fell"]))
 
 
 def check_design(robot: str, springs: dict[str, float], speeds: Sequence[float], duration: float = 6.0,
-                 say: Callable[[str], object] | None = None) -> DesignCheck:
-    """Trot the design on the full robot at ``speeds`` with each take-off rule set and choose one (module
-    docstring).
+                 say: Callable[[str], object] | None = None, pronk: bool = True) -> DesignCheck:
+    """Trot the design on the full robot at ``speeds`` with each take-off rule set and choose one, and pronk it
+    (module docstring).
 
     Args:
         robot: The robot the design is for (a name or a path, as ``wbc-modes design --robot``).
         springs: The design's ``{"k_alpha", "k_r", "r0"}``.
-        speeds: The speeds to trot at [m/s] (``wbc-modes design --check``: the range's ends and middle).
+        speeds: The speeds to run at [m/s] (``wbc-modes design --check``: the range's ends and middle).
         duration: Simulated time per run [s] (> 2: the metrics start at 2 s).
         say: A function printing one line per run (``None``: quiet).
+        pronk: Also pronk at ``speeds`` (reported, not part of the choice).
 
     Raises:
         ParameterError: no speed, a speed <= 0 or a duration <= 2 s.
@@ -165,13 +175,18 @@ def check_design(robot: str, springs: dict[str, float], speeds: Sequence[float],
     rows: list[DesignCheckRow] = []
     with tempfile.TemporaryDirectory(prefix="wbc_design_check_") as tmp:
         desc = design_description(robot, springs, Path(tmp))
-        for feasibility in (False, True):
+        runs = [("trot", False), ("trot", True)] + ([("pronk", True)] if pronk else [])
+        for gait, feasibility in runs:
+            label = f"{gait} {'preset' if gait == 'pronk' or not feasibility else '+feasibility'}"
             for v in speeds:
-                row = _trot(desc, v, duration, feasibility)
+                row = _run(desc, gait, v, duration, feasibility)
                 rows.append(row)
                 if say is not None:
-                    say(f"  {'feasibility' if feasibility else 'preset':<11} {v:6.3g} m/s: {row.ratio:6.3f} of the "
-                        f"plan, max |pitch| {row.max_abs_pitch_deg:.2f} deg, energy RMS "
-                        f"{100 * row.energy_rms_error_rel:.1f} %{', FELL' if row.fell else ''}")
-    worst = {f: max(r.deviation for r in rows if r.takeoff_feasibility is f) for f in (False, True)}
-    return DesignCheck(tuple(rows), worst[True] < worst[False], worst, float(duration))
+                    say(f"  {label:<17} {v:6.3g} m/s: {row.ratio:6.3f} of the plan, max |pitch| "
+                        f"{row.max_abs_pitch_deg:.2f} deg, energy RMS {100 * row.energy_rms_error_rel:.1f} %"
+                        f"{', FELL' if row.fell else ''}")
+    trot = [r for r in rows if r.gait == "trot"]
+    worst = {f: max(r.deviation for r in trot if r.takeoff_feasibility is f) for f in (False, True)}
+    pronks = [r.deviation for r in rows if r.gait == "pronk"]
+    return DesignCheck(tuple(rows), worst[True] < worst[False], worst, max(pronks) if pronks else math.nan,
+                       float(duration))

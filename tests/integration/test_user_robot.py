@@ -70,15 +70,15 @@ def test_designed_variant_trots_from_the_command_line(tmp_path):
 @pytest.mark.slow
 def test_design_then_trot_a_users_robot_from_the_command_line(tmp_path):
     """The user's chain: design with the full-robot check (``--check``: the trot of the design at 0.5, 0.8 and
-    1.1 m/s with each take-off rule set), the springs and the take-off rule it proposes into the parameters file,
-    regenerate, trot at 0.9 m/s."""
+    1.1 m/s with each take-off rule set, and its pronk), the springs and the take-off rule it proposes into the
+    parameters file, regenerate, trot at 0.9 m/s."""
     robot = _variant(tmp_path, None)
     assert main(["design", "--robot", str(robot), "--speeds", "0.5", "1.1", "--json", str(tmp_path / "d.json"),
                  "--check"]) == 0
     d = json.loads((tmp_path / "d.json").read_text())
     springs = {k: round(float(d[k]), 4) for k in ("k_alpha", "k_r", "r0")}
     check = d["check"]
-    assert len(check["rows"]) == 6 and not any(r["fell"] for r in check["rows"])
+    assert len(check["rows"]) == 9 and not any(r["fell"] for r in check["rows"])
     worst = check["worst_deviation"]
     assert check["gait"]["takeoff_feasibility"] == (worst["feasibility"] < worst["preset"])
     robot = _variant(tmp_path, springs, check["gait"])

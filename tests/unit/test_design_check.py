@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from sim.cli import main
@@ -47,11 +48,15 @@ def test_a_short_check_runs_both_rule_sets_and_chooses_the_closer_to_the_plan():
     plan); the choice is the rule set whose worst run is closer to its plan."""
     seen: list[str] = []
     chk = check_design("elastic_quadruped", TABLE_I, [0.7], duration=2.5, say=seen.append)
-    assert [r.takeoff_feasibility for r in chk.rows] == [False, True] and len(seen) == 2
+    assert [(r.gait, r.takeoff_feasibility) for r in chk.rows] == [("trot", False), ("trot", True), ("pronk", True)]
+    assert len(seen) == 3
     for r in chk.rows:
         assert not r.fell and 0.5 < r.ratio < 1.5 and r.speed == 0.7
         assert r.ratio == pytest.approx(r.mean_speed / r.planned_speed)
     assert chk.worst == {f: abs(r.ratio - 1.0) for f, r in zip((False, True), chk.rows)}
+    assert chk.worst_pronk == abs(chk.rows[2].ratio - 1.0)
     assert chk.takeoff_feasibility == (chk.worst[True] < chk.worst[False])
     d = json.loads(json.dumps(chk.as_dict()))
-    assert d["gait"] == {"takeoff_feasibility": chk.takeoff_feasibility} and len(d["rows"]) == 2
+    assert d["gait"] == {"takeoff_feasibility": chk.takeoff_feasibility} and len(d["rows"]) == 3
+    trot_only = check_design("elastic_quadruped", TABLE_I, [0.7], duration=2.5, pronk=False)
+    assert [r.gait for r in trot_only.rows] == ["trot", "trot"] and np.isnan(trot_only.worst_pronk)
