@@ -559,14 +559,25 @@ def _cmd_design(args: argparse.Namespace) -> int:
         _say(f"check: this design's trot and pronk on the full robot at {', '.join(f'{v:g}' for v in speeds)} m/s, "
              f"{args.check_duration:g} s each (mean speed over the plan's after 2 s):")
         chk = check_design(args.robot, {"k_alpha": res.k_alpha, "k_r": res.k_r, "r0": res.r0}, speeds,
-                           args.check_duration, say=_say)
+                           args.check_duration, say=_say, energy_top=_speed_map_top(res.evaluation.speed_map))
         rule = "true" if chk.takeoff_feasibility else "false"
+        er = chk.gait.get("energy_range")
+        er_text = "" if er is None else f", energy_range = [{er[0]:.6g}, {er[1]:.6g}]"
         _say(f"worst |v / v_plan - 1| of the trot: {chk.worst[False]:.3f} with the preset's take-off rules, "
-             f"{chk.worst[True]:.3f} with the feasibility take-off -> gait.takeoff_feasibility = {rule} (a generated "
-             f"variant's parameters file: [gait] takeoff_feasibility = {rule}); of the pronk: {chk.worst_pronk:.3f}")
+             f"{chk.worst[True]:.3f} with the feasibility take-off; of the pronk: {chk.worst_pronk:.3f}")
+        _say(f"proposed gait block (the description's \"gait\", a generated variant's [gait] table; the JSON's "
+             f"check.gait): takeoff_feasibility = {rule}{er_text}")
         if args.json is not None:
             _say(f"result: {write_json(args.json, {**res.as_dict(), 'check': chk.as_dict()})}")
     return EXIT_OK
+
+
+def _speed_map_top(speed_map: Any) -> float | None:
+    """The top energy of a design's speed map [J] (``None`` without a map): its check plans on the design's
+    manifold range up to it (:func:`sim.design_check.design_description`)."""
+    if speed_map is None or not len(speed_map.energies):
+        return None
+    return float(speed_map.energies[-1])
 
 
 #: The main job: the paper's fast trot on the full robot (§VI-C).

@@ -5,8 +5,9 @@ flies, replayed on each energy's plan.  What it cannot see is how far the full r
 near the gait's threshold energy E* the plan's flights are a few milliseconds, and how a stance ends then decides
 the orbit the robot settles on (docs/guides/robots.md).  :func:`check_design` runs the controller itself:
 
-* a copy of the robot's description with the designed springs (its URDF where it was; nothing in the package is
-  edited), in a temporary folder;
+* a copy of the robot's description with the designed springs and, as its gait energies, the design's (its speed
+  map's, from the gait threshold E* up: the description's own belong to its own springs); its URDF where it was,
+  nothing in the package edited; in a temporary folder;
 * the trot at the lowest, middle and highest speed of the designed range, ``duration`` seconds each from rest,
   once with the trot preset's take-off rules (a foot unloaded, a leg stretched past r_atk) and once with the
   take-off when the passive ground forces leave the friction cone added (``ContactSettings.takeoff_feasibility``,
@@ -18,7 +19,8 @@ the orbit the robot settles on (docs/guides/robots.md).  :func:`check_design` ru
 The trot's rule set whose worst run is closest to its plan (the largest ``|v / v_plan - 1|``, a fall counting
 as infinitely far) is the one to give the robot: ``gait.takeoff_feasibility`` in its description (``[gait]
 takeoff_feasibility = true`` in a generated variant's parameters file), which every gait's preset then follows
-(:func:`wbc_modes.control.presets.for_robot`).  Ties keep the preset's rules.
+(:func:`wbc_modes.control.presets.for_robot`).  Ties keep the preset's rules.  The proposed ``gait`` block holds
+the energy range the check ran on too.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from wbc_modes.errors import ParameterError
 
@@ -52,6 +56,7 @@ class DesignCheckRow:
         max_abs_pitch_deg: Largest |φ| after the first 2 s [°].
         energy_rms_error_rel: RMS of the energy error over E^d.
         fell: The run fell.
+        error: Why the run was not made (a speed the copy's planner does not reach; "" for a run).
     """
 
     gait: str
@@ -64,10 +69,13 @@ class DesignCheckRow:
     max_abs_pitch_deg: float
     energy_rms_error_rel: float
     fell: bool
+    error: str = ""
 
     @property
     def deviation(self) -> float:
-        """``|ratio - 1|``, infinite for a fall."""
+        """``|ratio - 1|``, infinite for a fall; ``nan`` for a run not made (left out of the worst)."""
+        if self.error:
+            return math.nan
         return math.inf if self.fell or not math.isfinite(self.ratio) else abs(self.ratio - 1.0)
 
 
@@ -82,6 +90,8 @@ class DesignCheck:
             feasibility}``.
         worst_pronk: The pronk's worst deviation (``nan`` without pronk rows).
         duration: Simulated time per run [s].
+        energy_range: The gait energies the runs' copy had [J] (``None``: the fallbacks of
+            :func:`wbc_modes.gaits.gait_defaults`).
     """
 
     rows: tuple[DesignCheckRow, ...]
@@ -89,13 +99,22 @@ class DesignCheck:
     worst: dict[bool, float]
     worst_pronk: float
     duration: float
+    energy_range: tuple[float, float] | None = None
+
+    @property
+    def gait(self) -> dict[str, Any]:
+        """The proposed ``gait`` block of the robot's description: the take-off choice and the energy range."""
+        out: dict[str, Any] = {"takeoff_feasibility": self.takeoff_feasibility}
+        if self.energy_range is not None:
+            out["energy_range"] = [float(self.energy_range[0]), float(self.energy_range[1])]
+        return out
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         return {"duration_s": self.duration, "rows": [asdict(r) for r in self.rows],
                 "worst_deviation": {"preset": self.worst[False], "feasibility": self.worst[True],
                                     "pronk": self.worst_pronk},
-                "gait": {"takeoff_feasibility": self.takeoff_feasibility}}
+                "gait": self.gait}
 
 
 #: The description's gait entries that belong to its own springs (the design's come from its plans, as a
@@ -103,11 +122,19 @@ class DesignCheck:
 _SPRING_BOUND_GAIT = ("energy_range", "default_energy", "takeoff_feasibility")
 
 
-def design_description(robot: str, springs: dict[str, float], folder: Path) -> Path:
+def design_description(robot: str, springs: dict[str, float], folder: Path,
+                       energy_top: float | None = None) -> Path:
     """A copy of ``robot``'s description with ``springs`` (k_alpha, k_r, r0), written into ``folder`` as
     ``description.json``: its URDF stays where it is (an absolute ``urdf``; a wrapped ``urdf_source`` is wrapped
     again in ``folder``), its gait energies and take-off choice are left out (:data:`_SPRING_BOUND_GAIT`: the
     design's energies come from its own plans), its other gait choices (swing hold, landing) kept.
+
+    With ``energy_top`` [J] (the top of the design's speed map) its ``gait.energy_range`` is the swing manifold's
+    range the design tool computed the gait on, ``E_eq + 0.01 ΔE … E_eq + ΔE`` with ``ΔE = energy_top - E_eq``
+    (:class:`wbc_modes.design.checks.DesignChecker`; E_eq the copy's equilibrium energy, eq. 18, the higher of its
+    trot's and its pronk's, whose manifolds share the range): the copy then plans every speed of the design's map,
+    its gait threshold E* included.  ``None``: the fallbacks of
+    :func:`wbc_modes.gaits.gait_defaults`, which may begin above E*.
 
     Returns:
         The copy's path (``wbc_modes.robot.description.load`` reads it).
@@ -120,28 +147,53 @@ def design_description(robot: str, springs: dict[str, float], folder: Path) -> P
     if "urdf" in d:
         d["urdf"] = str((file.parent / str(d["urdf"])).resolve())
     gait = {k: v for k, v in dict(d.get("gait", {})).items() if k not in _SPRING_BOUND_GAIT}
-    if gait:
-        d["gait"] = gait
-    else:
-        d.pop("gait", None)
     bad = sorted(set(springs) ^ {"k_alpha", "k_r", "r0"})
     if bad:
         raise ParameterError(f"springs need k_alpha, k_r and r0, got {sorted(springs)}")
     d["springs"] = {k: float(springs[k]) for k in ("k_alpha", "k_r", "r0")}
     folder.mkdir(parents=True, exist_ok=True)
     out = folder / "description.json"
-    out.write_text(json.dumps(d, indent=2) + "\n")
+
+    def write() -> None:
+        if gait:
+            d["gait"] = gait
+        else:
+            d.pop("gait", None)
+        out.write_text(json.dumps(d, indent=2) + "\n")
+
+    write()
+    if energy_top is not None:  # the design tool's manifold range, from the copy's own equilibrium energy
+        from wbc_modes.gaits import GaitLibrary, reduced_params
+        from wbc_modes.reduced.model import ReducedModel
+
+        lib = GaitLibrary(reduced_params(str(out)))  # (no manifold computed: its gaits' parameters only)
+        e_eq = 0.0  # the higher of the gaits' equilibrium energies (the pronk's doubled springs raise it) [J]
+        for g in ("trot", "pronk"):
+            model = ReducedModel(lib.params_for(g))
+            e_eq = max(e_eq, float(model.energy(model.equilibrium(), np.zeros(3))))
+        top = float(energy_top)
+        if not (math.isfinite(top) and top > e_eq):
+            raise ParameterError(f"energy_top must be above the design's equilibrium energy {e_eq:.6g} J, got "
+                                 f"{energy_top!r}")
+        gait["energy_range"] = [e_eq + 0.01 * (top - e_eq), top]
+        write()
     return out
 
 
 def _run(description: Path, gait: str, speed: float, duration: float, feasibility: bool) -> DesignCheckRow:
     from sim.scenarios import ScenarioConfig, make_scenario
+    from wbc_modes.errors import PlanningError
 
     options: dict[str, Any] = {"qp_save_dir": None}
     if feasibility and gait == "trot":
         options["controller"] = {"contact": {"takeoff_feasibility": True}}
-    sc = make_scenario(ScenarioConfig(gait, speed=speed, duration=duration, robot=str(description),
-                                      options=options))
+    try:
+        sc = make_scenario(ScenarioConfig(gait, speed=speed, duration=duration, robot=str(description),
+                                          options=options))
+    except PlanningError as exc:  # the run's planner does not reach this speed (e.g. just below its v(E*))
+        nan = math.nan
+        return DesignCheckRow(gait, float(speed), bool(feasibility), nan, nan, nan, nan, nan, nan, False,
+                              " ".join(str(exc).split()))
     while sc.step():
         pass
     s = sc.summary()
@@ -152,7 +204,8 @@ def _run(description: Path, gait: str, speed: float, duration: float, feasibilit
 
 
 def check_design(robot: str, springs: dict[str, float], speeds: Sequence[float], duration: float = 6.0,
-                 say: Callable[[str], object] | None = None, pronk: bool = True) -> DesignCheck:
+                 say: Callable[[str], object] | None = None, pronk: bool = True,
+                 energy_top: float | None = None) -> DesignCheck:
     """Trot the design on the full robot at ``speeds`` with each take-off rule set and choose one, and pronk it
     (module docstring).
 
@@ -163,6 +216,8 @@ def check_design(robot: str, springs: dict[str, float], speeds: Sequence[float],
         duration: Simulated time per run [s] (> 2: the metrics start at 2 s).
         say: A function printing one line per run (``None``: quiet).
         pronk: Also pronk at ``speeds`` (reported, not part of the choice).
+        energy_top: The top of the design's speed map [J] (:func:`design_description`: the copy's gait energies
+            are then the design's manifold range; ``None``: the fallbacks, which may not reach every speed).
 
     Raises:
         ParameterError: no speed, a speed <= 0 or a duration <= 2 s.
@@ -174,19 +229,28 @@ def check_design(robot: str, springs: dict[str, float], speeds: Sequence[float],
         raise ParameterError(f"check_design's duration must be > 2 s (its metrics start at 2 s), got {duration!r}")
     rows: list[DesignCheckRow] = []
     with tempfile.TemporaryDirectory(prefix="wbc_design_check_") as tmp:
-        desc = design_description(robot, springs, Path(tmp))
+        desc = design_description(robot, springs, Path(tmp), energy_top)
+        from wbc_modes.robot import description as robots
+
+        er_list = robots.load(desc).gait.get("energy_range")
         runs = [("trot", False), ("trot", True)] + ([("pronk", True)] if pronk else [])
         for gait, feasibility in runs:
             label = f"{gait} {'preset' if gait == 'pronk' or not feasibility else '+feasibility'}"
             for v in speeds:
                 row = _run(desc, gait, v, duration, feasibility)
                 rows.append(row)
-                if say is not None:
+                if say is not None and row.error:
+                    say(f"  {label:<17} {v:6.3g} m/s: not run ({row.error})")
+                elif say is not None:
                     say(f"  {label:<17} {v:6.3g} m/s: {row.ratio:6.3f} of the plan, max |pitch| "
                         f"{row.max_abs_pitch_deg:.2f} deg, energy RMS {100 * row.energy_rms_error_rel:.1f} %"
                         f"{', FELL' if row.fell else ''}")
-    trot = [r for r in rows if r.gait == "trot"]
-    worst = {f: max(r.deviation for r in trot if r.takeoff_feasibility is f) for f in (False, True)}
-    pronks = [r.deviation for r in rows if r.gait == "pronk"]
+    trot = [r for r in rows if r.gait == "trot" and not r.error]
+    worst = {f: max((r.deviation for r in trot if r.takeoff_feasibility is f), default=math.nan) for f in (False, True)}
+    if not trot:
+        raise ParameterError(f"check_design: the copy's planner reaches none of the speeds {speeds} m/s: "
+                             f"{rows[0].error}")
+    pronks = [r.deviation for r in rows if r.gait == "pronk" and not r.error]
+    er = None if er_list is None or energy_top is None else (float(er_list[0]), float(er_list[1]))
     return DesignCheck(tuple(rows), worst[True] < worst[False], worst, max(pronks) if pronks else math.nan,
-                       float(duration))
+                       float(duration), er)

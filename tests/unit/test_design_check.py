@@ -30,6 +30,19 @@ def test_the_designs_description_is_a_copy_with_its_springs_and_without_its_spri
     assert a1.gait["swing_hold"] == "least_torque" and a1.gait["landing_pitch"] is True
     with pytest.raises(ParameterError, match="k_alpha, k_r and r0"):
         design_description("elastic_quadruped", {"k_alpha": 1.0}, tmp_path / "bad")
+    # the design tool's manifold range as the copy's gait energies: E_eq + 0.01 ΔE … the speed map's top
+    from wbc_modes.gaits import GaitLibrary, library_for, reduced_params
+    from wbc_modes.reduced.model import ReducedModel
+
+    ranged_path = design_description("elastic_quadruped", springs, tmp_path / "r", 16.0)
+    lo, hi = robots.load(ranged_path).gait["energy_range"]
+    lib = GaitLibrary(reduced_params(str(ranged_path)))
+    models = [ReducedModel(lib.params_for(g)) for g in ("trot", "pronk")]
+    e_eq = max(float(m.energy(m.equilibrium(), np.zeros(3))) for m in models)  # both gaits' manifolds share it
+    assert hi == 16.0 and lo == pytest.approx(e_eq + 0.01 * (16.0 - e_eq))
+    assert library_for(str(ranged_path)).planner("trot").gait_energy_range[0] > lo  # E* inside the copy's range
+    with pytest.raises(ParameterError, match="energy_top must be above"):
+        design_description("elastic_quadruped", springs, tmp_path / "r2", 1.0)
 
 
 def test_check_arguments_are_refused_before_any_run():
@@ -58,5 +71,6 @@ def test_a_short_check_runs_both_rule_sets_and_chooses_the_closer_to_the_plan():
     assert chk.takeoff_feasibility == (chk.worst[True] < chk.worst[False])
     d = json.loads(json.dumps(chk.as_dict()))
     assert d["gait"] == {"takeoff_feasibility": chk.takeoff_feasibility} and len(d["rows"]) == 3
-    trot_only = check_design("elastic_quadruped", TABLE_I, [0.7], duration=2.5, pronk=False)
+    trot_only = check_design("elastic_quadruped", TABLE_I, [0.7], duration=2.5, pronk=False, energy_top=14.0)
     assert [r.gait for r in trot_only.rows] == ["trot", "trot"] and np.isnan(trot_only.worst_pronk)
+    assert trot_only.gait["energy_range"][1] == 14.0 and trot_only.gait["takeoff_feasibility"] in (True, False)
