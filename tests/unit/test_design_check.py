@@ -71,6 +71,11 @@ def test_a_short_check_runs_both_rule_sets_and_chooses_the_closer_to_the_plan():
     assert chk.takeoff_feasibility == (chk.worst[True] < chk.worst[False])
     d = json.loads(json.dumps(chk.as_dict()))
     assert d["gait"] == {"takeoff_feasibility": chk.takeoff_feasibility} and len(d["rows"]) == 3
-    trot_only = check_design("elastic_quadruped", TABLE_I, [0.7], duration=2.5, pronk=False, energy_top=14.0)
-    assert [r.gait for r in trot_only.rows] == ["trot", "trot"] and np.isnan(trot_only.worst_pronk)
+    # a speed below the gait's slowest is reported as not run and left out of the choice
+    trot_only = check_design("elastic_quadruped", TABLE_I, [0.05, 0.7], duration=2.5, pronk=False, energy_top=14.0)
+    assert [(r.gait, r.speed, bool(r.error)) for r in trot_only.rows] == [
+        ("trot", 0.05, True), ("trot", 0.7, False), ("trot", 0.05, True), ("trot", 0.7, False)]
+    assert "outside the speeds" in trot_only.rows[0].error and np.isnan(trot_only.rows[0].deviation)
+    assert trot_only.worst == {f: trot_only.rows[2 * f + 1].deviation for f in (False, True)}
+    assert np.isnan(trot_only.worst_pronk)
     assert trot_only.gait["energy_range"][1] == 14.0 and trot_only.gait["takeoff_feasibility"] in (True, False)
