@@ -35,7 +35,9 @@ from typing import Any
 
 import numpy as np
 
+from wbc_modes.design.checks import MANIFOLD_LOW_FRACTION
 from wbc_modes.errors import ParameterError
+from wbc_modes.robot import description as robots
 
 __all__ = ["DesignCheck", "DesignCheckRow", "check_design", "design_description"]
 
@@ -130,17 +132,16 @@ def design_description(robot: str, springs: dict[str, float], folder: Path,
     design's energies come from its own plans), its other gait choices (swing hold, landing) kept.
 
     With ``energy_top`` [J] (the top of the design's speed map) its ``gait.energy_range`` is the swing manifold's
-    range the design tool computed the gait on, ``E_eq + 0.01 ΔE … E_eq + ΔE`` with ``ΔE = energy_top - E_eq``
-    (:class:`wbc_modes.design.checks.DesignChecker`; E_eq the copy's equilibrium energy, eq. 18, the higher of its
-    trot's and its pronk's, whose manifolds share the range): the copy then plans every speed of the design's map,
-    its gait threshold E* included.  ``None``: the fallbacks of
+    range the design tool computed the gait on, ``E_eq + f ΔE … E_eq + ΔE`` with ``ΔE = energy_top - E_eq`` and
+    ``f`` its :data:`~wbc_modes.design.checks.MANIFOLD_LOW_FRACTION` (:class:`wbc_modes.design.checks.DesignChecker`;
+    E_eq the copy's equilibrium energy, eq. 18, the higher of its trot's and its pronk's, whose manifolds share the
+    range): the copy then plans every speed of the design's map, its gait threshold E* included.  ``None``: the
+    fallbacks of
     :func:`wbc_modes.gaits.gait_defaults`, which may begin above E*.
 
     Returns:
         The copy's path (``wbc_modes.robot.description.load`` reads it).
     """
-    from wbc_modes.robot import description as robots
-
     file = robots.description_file(robot)
     with open(file) as fh:
         d = json.load(fh)
@@ -175,7 +176,7 @@ def design_description(robot: str, springs: dict[str, float], folder: Path,
         if not (math.isfinite(top) and top > e_eq):
             raise ParameterError(f"energy_top must be above the design's equilibrium energy {e_eq:.6g} J, got "
                                  f"{energy_top!r}")
-        gait["energy_range"] = [e_eq + 0.01 * (top - e_eq), top]
+        gait["energy_range"] = [e_eq + MANIFOLD_LOW_FRACTION * (top - e_eq), top]
         write()
     return out
 
@@ -230,9 +231,7 @@ def check_design(robot: str, springs: dict[str, float], speeds: Sequence[float],
     rows: list[DesignCheckRow] = []
     with tempfile.TemporaryDirectory(prefix="wbc_design_check_") as tmp:
         desc = design_description(robot, springs, Path(tmp), energy_top)
-        from wbc_modes.robot import description as robots
-
-        er_list = robots.load(desc).gait.get("energy_range")
+        er_list = robots.load(desc).gait.get("energy_range")  # the copy's (None: the fallbacks)
         runs = [("trot", False), ("trot", True)] + ([("pronk", True)] if pronk else [])
         for gait, feasibility in runs:
             label = f"{gait} {'preset' if gait == 'pronk' or not feasibility else '+feasibility'}"
@@ -251,6 +250,6 @@ def check_design(robot: str, springs: dict[str, float], speeds: Sequence[float],
         raise ParameterError(f"check_design: the copy's planner reaches none of the speeds {speeds} m/s: "
                              f"{rows[0].error}")
     pronks = [r.deviation for r in rows if r.gait == "pronk" and not r.error]
-    er = None if er_list is None or energy_top is None else (float(er_list[0]), float(er_list[1]))
+    er = None if er_list is None else (float(er_list[0]), float(er_list[1]))
     return DesignCheck(tuple(rows), worst[True] < worst[False], worst, max(pronks) if pronks else math.nan,
                        float(duration), er)

@@ -39,7 +39,7 @@ def test_the_designs_description_is_a_copy_with_its_springs_and_without_its_spri
     lib = GaitLibrary(reduced_params(str(ranged_path)))
     models = [ReducedModel(lib.params_for(g)) for g in ("trot", "pronk")]
     e_eq = max(float(m.energy(m.equilibrium(), np.zeros(3))) for m in models)  # both gaits' manifolds share it
-    assert hi == 16.0 and lo == pytest.approx(e_eq + 0.01 * (16.0 - e_eq))
+    assert hi == 16.0 and lo == pytest.approx(e_eq + 0.01 * (16.0 - e_eq))  # the design tool's 1 % of ΔE
     assert library_for(str(ranged_path)).planner("trot").gait_energy_range[0] > lo  # E* inside the copy's range
     with pytest.raises(ParameterError, match="energy_top must be above"):
         design_description("elastic_quadruped", springs, tmp_path / "r2", 1.0)
@@ -78,4 +78,5 @@ def test_a_short_check_runs_both_rule_sets_and_chooses_the_closer_to_the_plan():
     assert "outside the speeds" in trot_only.rows[0].error and np.isnan(trot_only.rows[0].deviation)
     assert trot_only.worst == {f: trot_only.rows[2 * f + 1].deviation for f in (False, True)}
     assert np.isnan(trot_only.worst_pronk)
-    assert trot_only.gait["energy_range"][1] == 14.0 and trot_only.gait["takeoff_feasibility"] in (True, False)
+    assert trot_only.gait == {"takeoff_feasibility": trot_only.worst[True] < trot_only.worst[False],
+                              "energy_range": list(trot_only.energy_range)} and trot_only.energy_range[1] == 14.0

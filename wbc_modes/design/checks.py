@@ -55,7 +55,12 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..robot.description import RobotDescription
     from ..robot.model import RobotModel
 
-__all__ = ["ConstraintMargin", "DesignChecker", "DesignEvaluation", "DesignSettings", "SpeedMap"]
+__all__ = ["MANIFOLD_LOW_FRACTION", "ConstraintMargin", "DesignChecker", "DesignEvaluation", "DesignSettings",
+           "SpeedMap"]
+
+#: The swing manifold a design is checked on spans ``E_eq + MANIFOLD_LOW_FRACTION ΔE … E_eq + ΔE``: from just
+#: above the equilibrium energy (where the mode's orbits shrink to a point) up to the design's energy budget.
+MANIFOLD_LOW_FRACTION = 0.01
 
 def _robot_model(robot: RobotModel | RobotDescription | str | os.PathLike[str]) -> RobotModel:
     from ..robot.model import RobotModel
@@ -141,7 +146,8 @@ class DesignChecker:
         for _ in range(3):
             d_e = min(max(budget * 0.5 * G.m * self.v_max**2, 0.5), cap)
             try:
-                man = compute_eigenmanifold(model, "swing", (e_eq + 0.01 * d_e, e_eq + d_e), allow_partial=True,
+                man = compute_eigenmanifold(model, "swing", (e_eq + MANIFOLD_LOW_FRACTION * d_e, e_eq + d_e),
+                                            allow_partial=True,
                                             settings=S.final_manifold if full else S.search_manifold)
             except (ConvergenceError, ValueError) as exc:  # the continuation broke down (ValueError: see report)
                 cons.append(_c("gait_range", math.inf, 0.0, "N", True, 1.0,

@@ -170,22 +170,21 @@ def fill_no_slip_rows(A: Array, b: Array, J: Array, Jdot_v: Array) -> None:
     _no_slip_block(A, b, J, Jdot_v)
 
 
+@_jit
+def _weighted_target(M_b: Array, P: Array, qdd_passive: Array, base: Array, W: Array, w: Array, i: int) -> float:
+    """Row ``i`` of ``W ∘ (M_b (P ∘ v̇_b,p) + w)``."""
+    s = (M_b[i, 0] * (P[0] * qdd_passive[base[0]]) + M_b[i, 1] * (P[1] * qdd_passive[base[1]])
+         + M_b[i, 2] * (P[2] * qdd_passive[base[2]]))
+    return W[i] * (s + w[i])
+
+
 @kernel(F1, I1, F1, F2, F1, F1, F1)
 def add_trunk_wrench_gradient(g: Array, base: Array, qdd_passive: Array, M_b: Array, P: Array, W: Array,
                               w: Array) -> None:
     """``g[base] += -M_bᵀ (W ∘ (M_b (P ∘ v̇_b,p) + w))``, the trunk-wrench task's gradient (its docstring)."""
-    t0 = t1 = t2 = 0.0
-    for i in range(3):
-        s = 0.0
-        for j in range(3):
-            s += M_b[i, j] * (P[j] * qdd_passive[base[j]])
-        s = W[i] * (s + w[i])
-        if i == 0:
-            t0 = s
-        elif i == 1:
-            t1 = s
-        else:
-            t2 = s
+    t0 = _weighted_target(M_b, P, qdd_passive, base, W, w, 0)
+    t1 = _weighted_target(M_b, P, qdd_passive, base, W, w, 1)
+    t2 = _weighted_target(M_b, P, qdd_passive, base, W, w, 2)
     for j in range(3):
         g[base[j]] += -(M_b[0, j] * t0 + M_b[1, j] * t1 + M_b[2, j] * t2)
 
