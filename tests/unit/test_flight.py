@@ -405,3 +405,23 @@ def test_every_legs_polar_coordinates_in_one_compiled_call_equal_the_scalar_form
         ref = [leg_polar_scalar(signs[2 * i] * q[2 * i], signs[2 * i + 1] * q[2 * i + 1], 0.12, 0.13) for i in range(4)]
         np.testing.assert_array_equal(beta, [b for b, _ in ref])
         np.testing.assert_allclose(r, [x for _, x in ref], rtol=2.3e-16, atol=0)
+
+
+def test_the_compiled_eq19_torques_equal_the_pd_clipped_and_masked():
+    """The one-pass kernel of SwingTorques equals eq. (19) with numpy, its clip to the limits and the stance mask,
+    bit for bit, on random states with torques beyond the limits and a NaN passing through."""
+    from wbc_modes.control.swing._targets_kernel import eq19_torques
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        kp, kv = rng.uniform(0, 40, 8), rng.uniform(0, 2, 8)
+        q_des, q, qd, tau_k = rng.normal(0, 1, 8), rng.normal(0, 1, 8), rng.normal(0, 5, 8), rng.normal(0, 5, 8)
+        lim, mask = rng.uniform(1, 20, 8), rng.integers(0, 2, 8).astype(float)
+        out = np.empty(8)
+        eq19_torques(kp, kv, q_des, q, qd, tau_k, lim, mask, out)
+        ref = np.minimum(np.maximum(flight_pd(q, qd, q_des, -tau_k, kp, kv), -lim), lim) * mask
+        assert np.array_equal(out, ref)
+        assert np.any(np.abs(flight_pd(q, qd, q_des, -tau_k, kp, kv)) > lim)  # the clip is exercised
+    q[2] = math.nan
+    eq19_torques(kp, kv, q_des, q, qd, tau_k, lim, np.ones(8), out)
+    assert math.isnan(out[2]) and np.isfinite(np.delete(out, 2)).all()

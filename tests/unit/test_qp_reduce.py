@@ -121,6 +121,48 @@ def test_the_compiled_elimination_equals_the_numpy_maths(gait):
             assert np.max(np.abs(got[fin] - ref[fin]), initial=0.0) <= 1e-12 * max(1.0, np.max(np.abs(ref[fin])))
 
 
+def test_the_stacks_passive_solve_is_the_elimination_the_solver_takes():
+    """The default stack factorises eq. (1)'s KKT matrix once a tick: its passive solution is the elimination's w0
+    (against LAPACK's solve of the KKT system, 1e-12 relative), the problem carries ``[W | w0]``, and the solver's
+    reduction from it equals its own elimination of the same problem (1e-12); a copy keeps the basis, a saved
+    problem does not (it is derived), and a stack with a user equality leaves it ``None``."""
+    import scipy.linalg
+
+    for seed in range(5):
+        inp = generic_inputs(seed)
+        stack = default_stack(M_B, fz_min=0.5)
+        p = stack.build(inp)
+        assert p.kkt_basis is not None and p.kkt_basis.shape == (p.n_eq, p.n_a + 1)
+        n_eq = p.n_eq
+        kkt = np.block([[inp.M, -inp.J.T], [inp.J, np.zeros((4, 4))]])
+        ref = scipy.linalg.solve(kkt, np.concatenate([inp.f_known - inp.h, -inp.Jdot_v]))
+        got = np.concatenate([p.qdd_passive, p.lam_passive])
+        assert np.max(np.abs(got - ref)) <= 1e-12 * np.max(np.abs(ref))
+        W = scipy.linalg.solve(p.A[:, :n_eq], np.column_stack([p.A[:, n_eq:], p.b]))
+        assert np.max(np.abs(p.kkt_basis - W)) <= 1e-12 * np.max(np.abs(W))
+        with_basis, without = EqualityElimination(p), EqualityElimination(p)
+        q = p.copy()
+        assert np.array_equal(q.kkt_basis, p.kkt_basis) and q.kkt_basis is not p.kkt_basis
+        q.kkt_basis = None
+        assert with_basis.reduce(p) and without.reduce(q)
+        for a, b in ((with_basis.E, without.E), (with_basis.H, without.H), (with_basis.g, without.g),
+                     (with_basis.C, without.C), (with_basis.l, without.l), (with_basis.u, without.u)):
+            assert np.max(np.abs(a - b), initial=0.0) <= 1e-12 * max(1.0, np.max(np.abs(b), initial=0.0))
+    stack.add(FixedTorque(2, 0.3))
+    assert stack.build(inp).kkt_basis is None
+
+
+def test_a_saved_problem_leaves_its_basis_behind(tmp_path):
+    p = default_stack(M_B, fz_min=0.5).build(generic_inputs(2))
+    assert p.kkt_basis is not None
+    loaded, _ = TorqueQPProblem.load(p.save(tmp_path / "p.npz"))
+    assert loaded.kkt_basis is None and np.array_equal(loaded.A, p.A)
+    seq, _ = load_problems(save_problems(tmp_path / "seq.npz", [p.copy()]))
+    assert seq[0].kkt_basis is None and np.array_equal(seq[0].b, p.b)
+    el = EqualityElimination(loaded)
+    assert el.reduce(loaded)
+
+
 @pytest.mark.parametrize("gait", GAITS)
 def test_the_compiled_map_back_and_checks_equal_the_numpy_maths(gait):
     """``expand_checked`` (the solver's map back of a reduced solution with its two checks, one compiled call)

@@ -70,10 +70,10 @@ def test_scuff_lifts_a_loaded_or_blocked_foot_by_factor_clearances():
     rx.configure(CTX)
     adj = adjustment()
     rx(inputs(f), adj)
-    assert adj.lift == pytest.approx([0.02, 0.02, 0.02, 0.0]) and adj.hold == [False, False, True, False]
+    assert adj.lift == pytest.approx([0.02, 0.02, 0.02, 0.0]) and adj.hold.tolist() == [False, False, True, False]
     adj = adjustment()
     rx(inputs(-f * np.array([1.0, -1.0]), direction=-1), adj)  # walking towards -x: the mirror image
-    assert adj.lift == pytest.approx([0.02, 0.02, 0.02, 0.0]) and adj.hold == [False, False, True, False]
+    assert adj.lift == pytest.approx([0.02, 0.02, 0.02, 0.0]) and adj.hold.tolist() == [False, False, True, False]
     sc, bl = ScuffReflex(ScuffSettings(blocked_ratio=0.5)).scuffs(f, 1, 5.0)
     assert bl.tolist() == [False, True, True, False] and sc.tolist() == [True, True, True, False]
     for settings in (ScuffSettings(hold=False), ScuffSettings(factor=2.0)):
@@ -82,12 +82,12 @@ def test_scuff_lifts_a_loaded_or_blocked_foot_by_factor_clearances():
         adj = adjustment()
         rx(inputs(f), adj)
         assert adj.lift == pytest.approx([0.02 * settings.factor] * 3 + [0.0])
-        assert adj.hold == [False, False, settings.hold, False]
+        assert adj.hold.tolist() == [False, False, settings.hold, False]
     fixed = ScuffReflex()
     fixed.configure(CTX._replace(clearance=None))  # fixed tuck / sweep lengths: nothing to lift from
     adj = adjustment()
     fixed(inputs(f), adj)
-    assert adj.lift == [0.0] * 4 and adj.hold == [False] * 4
+    assert adj.lift.tolist() == [0.0] * 4 and adj.hold.tolist() == [False] * 4
 
 
 def test_the_roughness_margin_and_the_rough_lift():

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from ..._compiled import F1, F2, kernel
 
-__all__ = ["eliminate_torques"]
+__all__ = ["eliminate_torques", "reduce_from_basis", "torque_basis"]
 
 Array = NDArray[np.float64]
 
@@ -37,25 +37,23 @@ def _sparse_product(A: Array, B: Array, out: Array) -> None:
                     out[i, j] += a * B[m, j]
 
 
-@kernel(F2, F1, F2, F1, F2, F1, F1, F2, F2, F2, F2, F1, F1, F2)
-def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array, u: Array, E: Array, HE: Array,
-                      G: Array, CE: Array, l_y: Array, u_y: Array, LU: Array) -> bool:
-    """:class:`~wbc_modes.control.qp.reduce.EqualityElimination`'s ``"torques"`` reduction in one compiled call.
+@kernel(F2, F1, F2, F2)
+def torque_basis(A: Array, b: Array, LU: Array, out: Array) -> bool:
+    """``A_w [W | w0] = [A_τ | b]`` for ``A = [A_w, A_τ]`` (n_eq, n) with ``A_w`` square: Gaussian elimination with
+    partial pivoting (LAPACK ``dgesv``'s algorithm, unblocked) into ``out`` (n_eq, n − n_eq + 1).
 
-    ``A = [A_w, A_τ]`` (n_eq, n), ``A_w`` square: ``A_w [W | w0] = [A_τ | b]`` by Gaussian elimination with
-    partial pivoting (LAPACK ``dgesv``'s algorithm, unblocked) fills the top n_eq rows of ``E = [T | x0]`` (its
-    bottom rows, ``[-I | 0]``, are the caller's, set once); then ``HE = H E`` with ``g`` added to its last column,
-    ``G = Eᵀ HE``, ``CE = C E`` and the reduced bounds ``l_y = l − C x0``, ``u_y = u − C x0``.
+    For the default stack's equalities (dynamics then no-slip) ``A_w`` is the KKT matrix ``[[M, −J_cᵀ], [J_c, 0]]``
+    and ``w0`` the passive solution of eq. (1) with τ = 0; ``[W; −I]`` spans the torques' effect.
 
     Args:
-        LU: Workspace (n_eq, n_eq + k), k = E's columns: ``[A_w | A_τ b]``, overwritten by the elimination.
+        LU: Workspace (n_eq, n + 1): ``[A_w | A_τ b]``, overwritten by the elimination.
 
     Returns:
-        ``False`` if ``A_w`` is exactly singular (a zero pivot, as ``dgesv``'s ``info > 0``): ``E`` and the
-        reduced QP are then left as they were.
+        ``False`` if ``A_w`` is exactly singular (a zero pivot, as ``dgesv``'s ``info > 0``): ``out`` is then left
+        as it was.
     """
     n_eq, n = A.shape
-    k = E.shape[1]
+    k = n - n_eq + 1
     w = n_eq + k
     for i in range(n_eq):  # [A_w | A_τ | b]
         for j in range(n):
@@ -81,12 +79,22 @@ def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array
     for c in range(n_eq - 1, -1, -1):  # back substitution, row c of [W | w0] then its share out of the rows above
         piv = LU[c, c]
         for j in range(k):
-            E[c, j] = LU[c, n_eq + j] / piv
+            out[c, j] = LU[c, n_eq + j] / piv
         for r in range(c):
             f = LU[r, c]
             if f != 0.0:
                 for j in range(k):
-                    LU[r, n_eq + j] -= f * E[c, j]
+                    LU[r, n_eq + j] -= f * out[c, j]
+    return True
+
+
+@kernel()
+def _reduced_products(H: Array, g: Array, C: Array, l: Array, u: Array, E: Array, HE: Array, G: Array, CE: Array,
+                      l_y: Array, u_y: Array) -> None:
+    """``HE = H E`` with ``g`` added to its last column, ``G = Eᵀ HE``, ``CE = C E`` and the reduced bounds
+    ``l_y = l − C x0``, ``u_y = u − C x0`` (``E = [T | x0]``)."""
+    n = E.shape[0]
+    k = E.shape[1]
     _sparse_product(H, E, HE)  # HE = H E + [0 | g]
     for i in range(n):
         HE[i, k - 1] += g[i]
@@ -103,4 +111,36 @@ def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array
     for i in range(C.shape[0]):
         l_y[i] = l[i] - CE[i, k - 1]
         u_y[i] = u[i] - CE[i, k - 1]
+
+
+@kernel(F2, F1, F2, F1, F2, F1, F1, F2, F2, F2, F2, F1, F1, F2)
+def eliminate_torques(A: Array, b: Array, H: Array, g: Array, C: Array, l: Array, u: Array, E: Array, HE: Array,
+                      G: Array, CE: Array, l_y: Array, u_y: Array, LU: Array) -> bool:
+    """:class:`~wbc_modes.control.qp.reduce.EqualityElimination`'s ``"torques"`` reduction in one compiled call.
+
+    ``A = [A_w, A_τ]`` (n_eq, n), ``A_w`` square: :func:`torque_basis` fills the top n_eq rows of ``E = [T | x0]``
+    (its bottom rows, ``[-I | 0]``, are the caller's, set once); then ``HE = H E`` with ``g`` added to its last
+    column, ``G = Eᵀ HE``, ``CE = C E`` and the reduced bounds ``l_y = l − C x0``, ``u_y = u − C x0``.
+
+    Args:
+        LU: Workspace (n_eq, n_eq + k), k = E's columns: ``[A_w | A_τ b]``, overwritten by the elimination.
+
+    Returns:
+        ``False`` if ``A_w`` is exactly singular (a zero pivot, as ``dgesv``'s ``info > 0``): ``E`` and the
+        reduced QP are then left as they were.
+    """
+    if not torque_basis(A, b, LU, E[:A.shape[0]]):
+        return False
+    _reduced_products(H, g, C, l, u, E, HE, G, CE, l_y, u_y)
     return True
+
+
+@kernel(F2, F2, F1, F2, F1, F1, F2, F2, F2, F2, F1, F1)
+def reduce_from_basis(basis: Array, H: Array, g: Array, C: Array, l: Array, u: Array, E: Array, HE: Array,
+                      G: Array, CE: Array, l_y: Array, u_y: Array) -> None:
+    """:func:`eliminate_torques` with the elimination already made (``basis`` = ``[W | w0]``, n_eq rows, from
+    :func:`torque_basis`, e.g. by the stack that built the problem): copied into E's top rows, then the products."""
+    for i in range(basis.shape[0]):
+        for j in range(basis.shape[1]):
+            E[i, j] = basis[i, j]
+    _reduced_products(H, g, C, l, u, E, HE, G, CE, l_y, u_y)

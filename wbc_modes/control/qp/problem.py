@@ -108,6 +108,11 @@ def solve_passive(M: Array, h: Array, J: Array, Jdot_v: Array, f_known: Array,
         return np.linalg.lstsq(kkt, rhs, rcond=None)[0]
 
 
+#: The problem's fields derived from its equalities: not saved (:meth:`TorqueQPProblem.save`,
+#: :func:`~wbc_modes.control.qp.record.save_problems`), ``None`` when loaded.
+DERIVED_FIELDS = ("kkt_basis",)
+
+
 @dataclass
 class TorqueQPProblem:
     """One torque QP in ProxQP's dense form: min ½xᵀHx + gᵀx s.t. Ax = b, l <= Cx <= u.
@@ -131,6 +136,12 @@ class TorqueQPProblem:
         mu: Friction coefficient of the cone (``inf`` if the stack has none).
         fz_min: Minimum normal force [N].
         tau_max: Torque limits [N m] (n_a,).
+        kkt_basis: ``A_w⁻¹ [A_τ | b]`` (n_eq, n_a + 1) when the equalities are the KKT rows ``A = [A_w, A_τ]``
+            (dynamics then no-slip, as the default stack builds them): ``[W | w0]``, ``w0`` the passive solution.
+            The stack's by-product of the passive solve, which the solver's elimination
+            (:class:`~wbc_modes.control.qp.reduce.EqualityElimination`) uses instead of eliminating again; it
+            holds for ``A`` and ``b`` as built (set it to ``None`` after changing them).  Not saved: a loaded
+            problem has ``None``, and the solver eliminates itself.
     """
 
     H: Array
@@ -151,6 +162,7 @@ class TorqueQPProblem:
     mu: float = 0.8
     fz_min: float = 0.0
     tau_max: Array = field(default_factory=lambda: np.zeros(0))
+    kkt_basis: Array | None = None
 
     # ------------------------------------------------------------------ layout
     @functools.cached_property
@@ -214,6 +226,8 @@ class TorqueQPProblem:
         data: dict[str, Any] = {}
         for f in fields(self):
             v = getattr(self, f.name)
+            if f.name in DERIVED_FIELDS:  # recomputed by the solver from A and b
+                continue
             if f.name == "key":
                 data["key"] = np.array(repr(v))
             else:
@@ -230,6 +244,8 @@ class TorqueQPProblem:
             with np.load(Path(path), allow_pickle=False) as z:
                 kw: dict[str, Any] = {}
                 for f in fields(cls):
+                    if f.name in DERIVED_FIELDS:
+                        continue
                     v = z[f.name]
                     if f.name in ("n_v", "n_c", "n_a"):
                         kw[f.name] = int(v)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import QPError
-from .problem import QPInputs, TorqueQPProblem
+from .problem import DERIVED_FIELDS, QPInputs, TorqueQPProblem
 
 __all__ = ["load_problems", "record_problems", "save_problems"]
 
@@ -44,7 +44,8 @@ def save_problems(path: str | Path, problems: Sequence[TorqueQPProblem], **meta:
         order[i] = (list(groups).index(_group_of(p)), len(members))
         members.append(p)
     data: dict[str, Any] = {"order": order, "n_groups": np.array(len(groups))}
-    array_fields = [f.name for f in fields(TorqueQPProblem) if f.name not in (*_INTS, *_SCALARS, "key")]
+    array_fields = [f.name for f in fields(TorqueQPProblem) if f.name not in (*_INTS, *_SCALARS, "key",
+                                                                              *DERIVED_FIELDS)]
     for k, (gk, members) in enumerate(groups.items()):
         data[f"g{k}/key"] = np.array(gk[0])
         data[f"g{k}/dims"] = np.array(gk[1:4])
@@ -67,7 +68,7 @@ def load_problems(path: str | Path) -> tuple[list[TorqueQPProblem], dict[str, ob
     try:
         with np.load(Path(path), allow_pickle=False) as z:
             order = z["order"]
-            names = [f.name for f in fields(TorqueQPProblem) if f.name not in (*_INTS, "key")]
+            names = [f.name for f in fields(TorqueQPProblem) if f.name not in (*_INTS, "key", *DERIVED_FIELDS)]
             groups = []
             for k in range(int(z["n_groups"])):
                 cols = {name: z[f"g{k}/{name}"] for name in names}

@@ -19,7 +19,10 @@ whose solution maps back exactly (``A (x0 + T y) = b`` up to rounding, whatever 
                                  :func:`~wbc_modes.control.qp._reduce_kernel.eliminate_torques`)
       x0 = [w0; 0] (the passive motion),   T = [W; -I],   y = -τ
 
-  (the sign of ``y`` saves negating ``A_τ`` every tick).
+  (the sign of ``y`` saves negating ``A_τ`` every tick).  The stack that builds the default QP makes this
+  elimination already, as its passive solve (:attr:`~wbc_modes.control.qp.TorqueQPProblem.kkt_basis`): then only
+  the products are left (:func:`~wbc_modes.control.qp._reduce_kernel.reduce_from_basis`), the KKT matrix is
+  factorised once per tick.
 * ``"nullspace"`` (generic: any other equality block, e.g. a user's extra equality constraint): the SVD of
   ``A``; ``T`` an orthonormal basis of its null space, ``x0`` the minimum-norm solution.
 
@@ -102,9 +105,10 @@ class EqualityElimination:
         self.l, self.u = np.zeros(n_in), np.zeros(n_in)
         if kind == "torques":
             # loaded once per process (a TorqueQP(reduce=True) does it at its construction)
-            from ._reduce_kernel import eliminate_torques
+            from ._reduce_kernel import eliminate_torques, reduce_from_basis
 
             self._eliminate = eliminate_torques
+            self._from_basis = reduce_from_basis
             self.E[n_eq:, :n_y] = -np.eye(n_y)  # T = [W; -I], x0 = [w0; 0]: the bottom rows never change
             self._LU = np.zeros((n_eq, n_eq + k))  # the elimination's workspace [A_w | A_τ b]
 
@@ -116,6 +120,11 @@ class EqualityElimination:
             non-finite data): solve the full problem instead.
         """
         if self.kind == "torques":  # one compiled call (the products below included)
+            basis = problem.kkt_basis
+            if basis is not None and basis.shape == (problem.n_eq, self.n_y + 1):  # eliminated by the stack
+                self._from_basis(basis, problem.H, problem.g, problem.C, problem.l, problem.u, self.E, self._HE,
+                                 self._G, self._CE, self.l, self.u)
+                return True
             return bool(self._eliminate(problem.A, problem.b, problem.H, problem.g, problem.C, problem.l, problem.u,
                                         self.E, self._HE, self._G, self._CE, self.l, self.u, self._LU))
         if not self._nullspace(problem):

@@ -3,8 +3,10 @@
 :meth:`QPStack.build` turns :class:`~wbc_modes.control.qp.QPInputs` into an inspectable
 :class:`~wbc_modes.control.qp.TorqueQPProblem`; :meth:`QPStack.solve` hands it to the warm-started
 :class:`~wbc_modes.control.qp.TorqueQP`.  Per contact key the buffers are allocated once and the parts the items
-declare constant (Hessians, constant rows and bounds) are written once; every tick only the passive solution
-(one KKT solve, eq. 1 with τ = 0), the varying gradients and the varying rows are refilled.
+declare constant (Hessians, constant rows and bounds) are written once; every tick only the varying rows, the
+passive solution (one KKT solve, eq. 1 with τ = 0; for the default stack's equalities the same elimination gives
+the reduced QP's basis, :attr:`~wbc_modes.control.qp.TorqueQPProblem.kkt_basis`) and the varying gradients are
+refilled.
 
 Equality rows are the equality constraints' rows in stack order, inequality rows likewise; the default stack
 (:func:`default_stack`) is the paper's QP (§VI-A): dynamics then no-slip rows; friction cone (2 per foot),
@@ -21,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import ParameterError
+from ._reduce_kernel import torque_basis
 from .constraints import (
     Constraint,
     DynamicsConstraint,
@@ -52,15 +55,18 @@ class _KeyCache:
     """Buffers and constant blocks of one contact key."""
 
     __slots__ = ("layout", "prob", "H_const", "g_const", "kkt", "rhs", "blocks", "varying_rows",
-                 "varying_h", "varying_g", "fresh")
+                 "varying_h", "varying_g", "fresh", "basis", "lu")
 
     def __init__(self, layout: QPLayout, prob: TorqueQPProblem, blocks: list[tuple[Constraint, RowBlock]],
-                 tasks: Sequence[Task], separate_h: bool) -> None:
+                 tasks: Sequence[Task], separate_h: bool, kkt_rows: bool) -> None:
         m = layout.n_v + layout.n_lam
         self.layout, self.prob, self.blocks = layout, prob, blocks
         self.H_const = np.zeros((layout.n, layout.n)) if separate_h else prob.H
         self.g_const = np.zeros(layout.n)
         self.kkt, self.rhs = np.zeros((m, m)), np.zeros(m)
+        # the equalities are the KKT rows: the passive solve is their elimination [W | w0] (TorqueQPProblem.kkt_basis)
+        self.basis = np.zeros((m, layout.n_a + 1)) if kkt_rows else None
+        self.lu = np.zeros((m, layout.n + 1)) if kkt_rows else None
         self.varying_rows = [(c, b) for c, b in blocks if not (c.constant_matrix and c.constant_bounds)]
         self.varying_h = [t for t in tasks if not t.constant_hessian]
         self.varying_g = [t for t in tasks if not t.constant_gradient]
@@ -169,6 +175,8 @@ class QPStack:
         self._varying = frozenset(
             (["H"] if any(not t.constant_hessian for t in self._tasks) else [])
             + (["C"] if any(not c.constant_matrix for c in self._in) else []))
+        #: the equality rows are eq. (1)'s KKT system (the default stack's dynamics then no-slip rows, exactly)
+        self._kkt_rows = tuple(type(c) for c in self._eq) == (DynamicsConstraint, NoSlipConstraint)
         self.reset()
 
     # ------------------------------------------------------------------ solver
@@ -226,15 +234,14 @@ class QPStack:
         for c in self._in:
             sl = rows[c.name][1]
             blocks.append((c, RowBlock(prob.C[sl], prob.l[sl], prob.u[sl])))
-        kc = _KeyCache(layout, prob, blocks, self._tasks, separate_h="H" in self._varying)
+        kc = _KeyCache(layout, prob, blocks, self._tasks, separate_h="H" in self._varying,
+                       kkt_rows=self._kkt_rows and layout.n_a > 0)
         self._cache[key] = kc
         return kc
 
-    def _first_fill(self, kc: _KeyCache, inp: QPInputs, passive: PassiveSolution) -> None:
-        """Write the blocks that are constant per key (once per key)."""
+    def _first_fill(self, kc: _KeyCache, passive: PassiveSolution, inp: QPInputs) -> None:
+        """Write the tasks' parts that are constant per key (once per key, after its rows)."""
         lay = kc.layout
-        for c, blk in kc.blocks:
-            c.fill(blk, lay, inp, True)
         for t in self._tasks:
             if t.constant_hessian:
                 t.add_hessian(kc.H_const, lay, inp, passive)
@@ -274,18 +281,27 @@ class QPStack:
                 or kc.prob.actuated_idx.tobytes() != act.tobytes()):  # (int arrays: equal bytes = equal entries)
             kc = self._allocate(key, QPLayout(n_v, n_c, act.size), act, np.array(tmax))
         prob, lay = kc.prob, kc.layout
-        # passive solution (τ = 0), once per tick, shared by the tasks
-        sol = solve_passive(M, h, J, jdv, fk, kc.kkt, kc.rhs)
+        if kc.fresh:  # every row once, then only the varying ones
+            for c, blk in kc.blocks:
+                c.fill(blk, lay, inp, True)
+        else:
+            for c, blk in kc.varying_rows:
+                c.fill(blk, lay, inp, False)
+        # passive solution (τ = 0), once per tick, shared by the tasks: with the KKT rows, as their elimination
+        # A_w [W | w0] = [A_τ | b] (w0 the passive solution), which the solver's reduction then takes as it is
+        prob.kkt_basis = None
+        if kc.basis is not None and torque_basis(prob.A, prob.b, kc.lu, kc.basis):
+            sol = kc.basis[:, -1]
+            prob.kkt_basis = kc.basis
+        else:  # another equality block, or a singular KKT matrix (least squares)
+            sol = solve_passive(M, h, J, jdv, fk, kc.kkt, kc.rhs)
         prob.qdd_passive[:] = sol[:n_v]
         prob.lam_passive[:] = sol[n_v:]
         passive = PassiveSolution(prob.qdd_passive, prob.lam_passive)
         prob.wrench[:] = w
         prob.tau_max[:] = tmax
         if kc.fresh:
-            self._first_fill(kc, inp, passive)
-        else:
-            for c, blk in kc.varying_rows:
-                c.fill(blk, lay, inp, False)
+            self._first_fill(kc, passive, inp)
         if kc.varying_h:
             prob.H[:] = kc.H_const
             for t in kc.varying_h:

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from ..._compiled import BA1, F1, I1, B, F, kernel
 
-__all__ = ["MODE_CODES", "rate_limit", "swing_targets"]
+__all__ = ["MODE_CODES", "eq19_torques", "rate_limit", "swing_targets"]
 
 Array = NDArray[np.float64]
 
@@ -97,3 +97,19 @@ def rate_limit(q: Array, qd: Array, modes: NDArray[np.int64], free_lift: bool, s
             cmd[j] += dq
             vd[j] = dq / dt if dt > 0.0 else 0.0
         qd[j] = cmd[j]
+
+
+@kernel(F1, F1, F1, F1, F1, F1, F1, F1, F1)
+def eq19_torques(kp: Array, kv: Array, q_des: Array, q: Array, qd: Array, tau_spring: Array, lim: Array,
+                 mask: Array, out: Array) -> None:
+    """Eq. (19) on every joint, clipped to the motors' limits and masked to the swing legs, in one pass:
+    ``out = clip(K_p (q_d − q) − K_v q̇ + ∂U_k/∂q, −lim, lim) · mask`` with ∂U_k/∂q = −τ_spring (elementwise, the
+    same operations in the same order as :meth:`~wbc_modes.control.swing.eq19.FlightController.torques` followed
+    by the clip and the mask, so bit for bit the same)."""
+    for j in range(q.shape[0]):
+        t = kp[j] * (q_des[j] - q[j]) - kv[j] * qd[j] + (-tau_spring[j])
+        if t > lim[j]:  # (a NaN passes through, as through np.minimum / np.maximum)
+            t = lim[j]
+        elif t < -lim[j]:
+            t = -lim[j]
+        out[j] = t * mask[j]

@@ -88,6 +88,15 @@ class SwingSchedule:
     def __init__(self, n_legs: int = 4) -> None:
         self.mode = ["attack"] * n_legs
         self.since = np.zeros(n_legs)
+        self._codes: dict[tuple[str, ...], NDArray[np.int64]] = {}  # the compiled targets' codes, per mode tuple
+
+    def codes(self) -> NDArray[np.int64]:
+        """The legs' modes as the compiled targets' codes (:data:`MODE_CODES`; a cached array: do not write)."""
+        key = tuple(self.mode)
+        c = self._codes.get(key)
+        if c is None:
+            c = self._codes[key] = np.array([_MODE_CODE[m] for m in key], dtype=np.int64)
+        return c
 
     def set(self, legs: Sequence[int], mode: str, t: float) -> None:
         if mode not in (*SWING_MODES, "stance"):
@@ -301,8 +310,7 @@ class FlightController:
             bl, rl = np.array([b for b, _ in pol]), np.array([r for _, r in pol])
         else:
             bl, rl = np.array(polar[0], dtype=np.float64), np.array(polar[1], dtype=np.float64)
-        modes = self.schedule.mode
-        codes = np.array([_MODE_CODE[m] for m in modes], dtype=np.int64)
+        codes = self.schedule.codes()
         (has_clear, clear), (has_hold, h_ang) = self._clear_k, self._hold_k
         use_clear = has_clear and hip_heights is not None
         z4 = self._zeros4

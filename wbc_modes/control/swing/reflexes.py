@@ -140,17 +140,16 @@ class SwingAdjustment:
 
     def __init__(self) -> None:
         self.margin = 0.0
-        self.lift = [0.0, 0.0, 0.0, 0.0]
-        self.hold = [False, False, False, False]
+        self.lift: Array = np.zeros(4)  # (arrays, as the compiled targets take them)
+        self.hold: NDArray[np.bool_] = np.zeros(4, dtype=np.bool_)
         self.free_lift = False
         self.attack: Array = np.zeros(4)
 
     def clear(self, attack: Array) -> None:
         """A new tick: nothing changed yet, ``attack`` the planned (fitted) attack configuration."""
         self.margin = 0.0
-        for i in range(4):
-            self.lift[i] = 0.0
-            self.hold[i] = False
+        self.lift.fill(0.0)
+        self.hold.fill(False)
         self.free_lift = False
         self.attack = attack
 

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from ..estimation.observer import SwingDisturbanceObserver
 from ..tick import TickState
+from ._targets_kernel import eq19_torques
 from .eq19 import FlightController
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -76,13 +77,21 @@ class SwingTorques:
         """
         fs = self.flight.settings
         mask = self.mask(stance)
+        lim = self.tau_limits
+        T_o = fs.observer_time_constant
+        if path is None and not T_o > 0.0:  # eq. (19) alone: PD, spring, clip and mask in one compiled pass
+            if self.observer is not None:
+                self.observer = None
+            fl = self.flight
+            out = np.empty(8)
+            eq19_torques(fl.kp, fl.kv, q_des, tick.qj, tick.vj, tick.tau_spring, lim, mask, out)
+            return out
         f_k = -tick.tau_spring  # f_k = ∂U/∂q = -τ_spring at the measured q (eq. 19)
         tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
         if path is not None:  # eq. (19''): the path's motor torque, the PD on the error only
             on, qd_des, u_ff = path
             fl = self.flight
             tau_fly = np.where(on, u_ff + fl.kp * (q_des - tick.qj) + fl.kv * (qd_des - tick.vj), tau_fly)
-        T_o = fs.observer_time_constant
         if T_o > 0.0:  # minus the torque the model does not explain, on swing legs with unloaded feet
             obs = self.observer
             if obs is None or obs.time_constant != T_o:
@@ -91,7 +100,6 @@ class SwingTorques:
             tau_fly = tau_fly - obs.update(tick.t, tick.v, (mask > 0) & free)
         elif self.observer is not None:
             self.observer = None
-        lim = self.tau_limits
         return np.minimum(np.maximum(tau_fly, -lim), lim) * mask  # np.clip's values, without its wrapper
 
 
