@@ -16,12 +16,14 @@ from typing import Any
 import numba
 from numba import types as _t
 
-__all__ = ["B", "BA1", "F", "F1", "F2", "I", "I1", "I2", "kernel"]
+__all__ = ["B", "BA1", "F", "F1", "F2", "F2A", "I", "I1", "I2", "kernel"]
 
 #: Scalars: float64, int64, bool.
 F, I, B = _t.float64, _t.int64, _t.boolean
 #: C-contiguous arrays: float64 (1-D, 2-D), int64 (1-D, 2-D), bool (1-D).
 F1, F2, I1, I2, BA1 = _t.float64[::1], _t.float64[:, ::1], _t.int64[::1], _t.int64[:, ::1], _t.boolean[::1]
+#: A float64 matrix of any layout (Pinocchio's bindings hand out Eigen's matrices column-major, views row-major).
+F2A = _t.float64[:, :]
 
 
 def kernel(*signature: Any) -> Callable[[Callable[..., Any]], Any]:

@@ -182,3 +182,16 @@ def test_errors_name_the_bad_value(eq):
     with pytest.raises(ParameterError, match="unknown foot 'XX'"):
         eq.foot_positions(np.zeros(11), ["XX"])
     assert eq.feet_of(["FL_foot", "HR"]) == ("FL", "HR")
+
+
+def test_the_compiled_symmetrisation_mirrors_the_upper_triangle_of_any_layout():
+    """M from CRBA's upper triangle: the kernel equals numpy's mirror bit for bit on column- and row-major input,
+    whatever the lower triangle held, and returns a new C-ordered array."""
+    from wbc_modes.robot._model_kernel import symmetric_from_upper
+
+    rng = np.random.default_rng(0)
+    for order in ("F", "C"):
+        A = np.array(rng.normal(size=(11, 11)), order=order)
+        ref = np.triu(A) + np.triu(A, 1).T
+        out = symmetric_from_upper(A)
+        assert np.array_equal(out, ref) and out.flags["C_CONTIGUOUS"] and not np.shares_memory(out, A)

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, RobotDescriptionError
 from ..params import GRAVITY, SagittalParams
+from ._model_kernel import symmetric_from_upper
 from .kinematics import PlanarLeg, planar_legs
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -140,7 +141,6 @@ class RobotModel:
         self.total_mass = float(pin.computeTotalMass(self.model))
         self.gravity_acc = GRAVITY
         self._zeros = np.zeros(self.nv)
-        self._lower = np.tril(np.ones((self.nv, self.nv), dtype=bool), -1)  # strictly lower triangle (M symmetric)
         self._feet: dict[tuple[str, ...], tuple[str, ...]] = {}  # feet_of of the tuples asked before
 
     def __repr__(self) -> str:
@@ -205,8 +205,7 @@ class RobotModel:
     # ------------------------------------------------------------------ dynamics (eq. 1)
     def mass_matrix(self, q: ArrayLike) -> Array:
         """Joint-space inertia M(q) (nv, nv) of eq. (1) (CRBA, symmetrised)."""
-        M = pin.crba(self.model, self.data, self._q(q)).copy()  # CRBA fills the upper triangle
-        np.copyto(M, M.T, where=self._lower)
+        M = symmetric_from_upper(pin.crba(self.model, self.data, self._q(q)))  # CRBA fills the upper triangle
         return M if self._identity else M[np.ix_(self.pin_index, self.pin_index)]
 
     def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> Array:
@@ -252,8 +251,7 @@ class RobotModel:
         (``computeAllTerms``, as :meth:`compute`): a flight tick's terms, without feet."""
         m, d = self.model, self.data
         pin.computeAllTerms(m, d, self._q(q), self._q(v, "v"))
-        M = d.M.copy()
-        np.copyto(M, M.T, where=self._lower)
+        M = symmetric_from_upper(d.M)  # CRBA's upper triangle, mirrored
         h = d.nle.copy()
         c, vc = d.com[0], d.vcom[0]
         com = (float(c[0]), float(c[2]), float(vc[0]), float(vc[2]))
@@ -312,8 +310,7 @@ class RobotModel:
         m, d = self.model, self.data
         # one pass: CRBA (upper triangle), c(q, v) + g(q), g(q), the joint Jacobians and the kinematics at v̇ = 0
         pin.computeAllTerms(m, d, qp, vp)
-        M = d.M.copy()
-        np.copyto(M, M.T, where=self._lower)
+        M = symmetric_from_upper(d.M)  # CRBA's upper triangle, mirrored
         h, g = d.nle.copy(), d.g.copy()
         n = len(fs)
         J, Jdv, Jw = np.empty((2 * n, self.nv)), np.empty(2 * n), np.empty((n, self.nv))
