@@ -23,14 +23,16 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from sim.provenance import provenance
 from wbc_modes.control.swing.path import PathSettings, build_problem
 from wbc_modes.errors import WbcModesError
 from wbc_modes.gaits import paper_library
 from wbc_modes.robot.model import RobotModel
 
-__all__ = ["RELAXATIONS", "assumption_rows", "assumption_section", "bound_rows", "main", "provenance", "run_rows",
-           "run_swings", "write_report"]
+__all__ = ["RELAXATIONS", "assumption_rows", "assumption_section", "bound_rows", "copper_rows", "copper_section",
+           "main", "provenance", "run_rows", "run_swings", "write_report"]
 
 
 def _solve_row(robot: RobotModel, gm: Any, plan: Any, energy: float, settings: PathSettings,
@@ -107,6 +109,128 @@ def assumption_rows(energies: list[float], weights: list[float], clearance: floa
                                       "max_iterations": max_iterations, **RELAXATIONS[name][1]}
                 rows.append(_solve_row(robot, gm, plan, e, PathSettings(**kw), relaxation=name))
     return rows
+
+
+#: The swing's segments and the pair's joints of :func:`copper_rows` (in the problem's order).
+SEGMENTS = ("first flight", "other pair's stance", "last flight")
+JOINTS = ("hind hip", "hind knee", "front hip", "front knee")
+
+
+def copper_rows(energies: list[float], relaxations: list[str], clearance: float = 0.005,
+                control_points: list[int] | None = None, max_iterations: int = 300) -> list[dict[str, Any]]:
+    """Where the found swing's copper goes: per energy and relaxation (:data:`RELAXATIONS`), the least-cost path
+    (|work| weight 1) solved with each number of spline control points (default: the settings'), its copper per
+    segment of the swing and joint of the pair (as a cost of transport), and in the other pair's stance the
+    radial spring force k_r (r0 − r) a swing leg holds against the stance legs' (the reduced model's stance,
+    eq. 7, its legs' r from eq. 5)."""
+    from wbc_modes.control.swing.path import stance_states
+
+    robot = RobotModel("elastic_quadruped")
+    gm = paper_library(0.8)["trot"]
+    p = gm.model.params
+    rows = []
+    for e in energies:
+        plan = gm.planner.touchdown(float(e))
+        wd = robot.total_mass * 9.81 * plan.stride
+        _, xs, _ = stance_states(gm.model, plan)
+        r_st = np.array([np.asarray(gm.model.h(x[:3]), dtype=float)[[1, 3]] for x in xs])  # the stance legs' r
+        f_stance = float(np.mean(p.k_r * (p.r0 - r_st)))
+        for name in relaxations:
+            for ncp in control_points or [PathSettings().control_points]:
+                kw: dict[str, Any] = {"clearance": clearance, "abs_work_weight": 1.0, "control_points": int(ncp),
+                                      "max_iterations": max_iterations, **RELAXATIONS[name][1]}
+                prob = build_problem(robot, gm.model, plan, "trot", (p.k_alpha, p.k_r, p.r0), 0.025,
+                                     PathSettings(**kw))
+                row: dict[str, Any] = {"energy": float(e), "relaxation": name, "control_points": int(ncp),
+                                       "clearance_m": prob.clearance, "r0_m": float(p.r0), "k_r": float(p.k_r),
+                                       "stance_radial_force_N": f_stance,
+                                       "lowest_stance_hip_m": float(prob.timeline.z_hip[~prob.timeline.flight].min()),
+                                       "highest_hip_m": float(prob.timeline.z_hip.max()), "k_alpha": float(p.k_alpha)}
+                try:
+                    path = prob.solve()
+                except WbcModesError as exc:
+                    row.update(feasible=False, reason=str(exc)[:300])
+                    rows.append(row)
+                    print(json.dumps(row), flush=True)
+                    continue
+                ev = prob.evaluate(path.coefficients)
+                tl, dt = prob.timeline, prob.dt
+                U = np.concatenate([tq.motor for tq in ev["torques"]], axis=1)  # (N, 4) in JOINTS' order
+                cop = prob.loss * U * U
+                first = tl.t <= tl.flights[0][1] + 1e-12
+                last = tl.t >= tl.flights[-1][0] - 1e-12
+                segs = (first & ~last, ~tl.flight, last & ~first)
+                table = [[float(np.sum(cop[m, j] * dt[m])) / wd for j in range(4)] for m in segs]
+                other = ~tl.flight
+                r_sw = np.asarray(ev["r"])[other]
+                row.update(feasible=True, cot_electrical=path.costs.electrical / wd, cot_copper=path.costs.copper / wd,
+                           cot_abs_work=path.costs.abs_work / wd, copper_cot=table,
+                           swing_radial_force_N=float(np.mean(p.k_r * (p.r0 - r_sw))),
+                           longest_swing_leg_m=float(r_sw.max()))
+                rows.append(row)
+                print(json.dumps({k: v for k, v in row.items() if k != "copper_cot"}), flush=True)
+    return rows
+
+
+def copper_section(rows: list[dict[str, Any]], stamp: dict[str, str] | None = None) -> list[str]:
+    """The report's "Where the copper goes" section from :func:`copper_rows`."""
+    if not rows:
+        return []
+    r0 = rows[0]
+    lines = [
+        "## Where the copper goes",
+        "",
+        *([f"Computed at commit `{stamp['commit']}` on {stamp['machine']}, {stamp['date']}.", ""] if stamp else []),
+        "The least-cost swing of the rows above (|work| weight 1, "
+        f"{1000 * r0['clearance_m']:.0f} mm of clearance unless dropped) split by segment of the swing and joint of "
+        "the pair, as a cost of transport (the copper loss ∫ R u²/k_t² dt over m g × stride); and, in the other "
+        "pair's stance, the radial spring force k_r (r0 − r) a swing leg holds beside the stance legs' (their mean "
+        "over that stance).",
+        "",
+        "| E [J] | dropped | control points | electrical | copper | " + " | ".join(
+            f"{s}: {j}" for s in SEGMENTS for j in JOINTS) + " | swing leg's radial force [N] | stance legs' [N] "
+        "| longest swing leg / r0 [m] | lowest hip [m] |",
+        "|---|---|---|---|---|" + "---|" * (len(SEGMENTS) * len(JOINTS)) + "---|---|---|---|",
+    ]
+    for r in rows:
+        head = f"| {r['energy']:g} | {r['relaxation']} | {r['control_points']} |"
+        longest = f"{r['longest_swing_leg_m']:.3f}" if r.get("feasible") else "–"
+        tail = f" {r['stance_radial_force_N']:.1f} | {longest} / {r['r0_m']:.3f} | {r['lowest_stance_hip_m']:.3f} |"
+        if not r.get("feasible"):
+            lines.append(f"{head} no | – |" + " – |" * (len(SEGMENTS) * len(JOINTS)) + " – |" + tail)
+            continue
+        cells = " | ".join(f"{v:.2f}" for seg in r["copper_cot"] for v in seg)
+        lines.append(f"{head} {r['cot_electrical']:.2f} | {r['cot_copper']:.2f} | {cells} | "
+                     f"{r['swing_radial_force_N']:.1f} |" + tail)
+    feas = [r for r in rows if r.get("feasible")]
+    for (e, name), group in sorted({(r["energy"], r["relaxation"]): [q for q in feas if q["energy"] == r["energy"]
+                                    and q["relaxation"] == r["relaxation"]] for r in feas}.items()):
+        if len({q["control_points"] for q in group}) > 1:
+            el = [q["cot_electrical"] for q in group]
+            lines += ["", f"* With {', '.join(str(q['control_points']) for q in group)} control points the "
+                      f"{e:g} J swing ({name}) costs {', '.join(f'{v:.2f}' for v in el)} (electrical): within "
+                      f"{100 * (max(el) - min(el)) / min(el):.0f} % of each other, so a richer path family finds no "
+                      "cheaper swing there (each is still a local optimum from the same starts)."]
+    if feas:
+        share = [sum(r["copper_cot"][1][j] for j in (1, 3)) / r["cot_copper"] for r in feas]
+        z_max = max(r["highest_hip_m"] for r in rows)
+        c = min(r["clearance_m"] for r in rows)
+        ang = math.acos(min((z_max - c) / r0["r0_m"], 1.0))
+        lines += ["", f"* The knees in the other pair's stance carry {100 * min(share):.0f}–{100 * max(share):.0f} % "
+                  "of the copper in every feasible row, holding the radial spring compressed: the swing legs' "
+                  f"mean radial force there is {min(r['swing_radial_force_N'] for r in feas):.0f}–"
+                  f"{max(r['swing_radial_force_N'] for r in feas):.0f} N, the stance legs' "
+                  f"{min(r['stance_radial_force_N'] for r in rows):.0f}–"
+                  f"{max(r['stance_radial_force_N'] for r in rows):.0f} N.  Whatever the path, a swing foot above "
+                  "the ground the stance feet stand on is, at the stance legs' angle, shorter than the stance legs, "
+                  "so its radial spring pushes at least as hard as theirs, which carry the trunk.  To be at rest "
+                  f"length instead (r0 = {r0['r0_m']:.3f} m) with its foot {1000 * c:.0f} mm over the ground under "
+                  f"a hip at most {z_max:.3f} m high, a leg must lean at least acos((z − c)/r0) = "
+                  f"{math.degrees(ang):.0f}° from the vertical, where the angular spring alone asks "
+                  f"k_α × {ang:.2f} rad = {r0['k_alpha'] * ang:.1f} N m of the hip.  This is the parallel springs' "
+                  "own cost: the springs that carry the trunk in stance are the springs the swing legs hold, and a "
+                  "swing path can only trade the knee's share against the hip's.", ""]
+    return lines
 
 
 _RUN_KEYS = (("cost_of_transport", "|work|"), ("cost_of_transport_positive_work_joints", "positive"),
@@ -295,7 +419,8 @@ OUTSIDE = (
 def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp: dict[str, str],
                  figures: list[Path] | None = None, bound_stamp: dict[str, str] | None = None,
                  assumptions: list[dict[str, Any]] | None = None,
-                 assumptions_stamp: dict[str, str] | None = None) -> None:
+                 assumptions_stamp: dict[str, str] | None = None, copper: list[dict[str, Any]] | None = None,
+                 copper_stamp: dict[str, str] | None = None) -> None:
     """``out`` (markdown) and ``out.with_suffix('.json')`` from the bound rows, the run summaries and figures
     (``bound_stamp``: the provenance of rows computed by an earlier report, when they are reused)."""
     bs = bound_stamp or stamp
@@ -341,6 +466,7 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
             lines.append(f"| {r['run']} | {r['robot']} | " + " | ".join(_fmt(r.get(k)) for k, _ in _RUN_KEYS) + " |")
         lines.append("")
     lines += assumption_section(assumptions or [], measured, assumptions_stamp or stamp)
+    lines += copper_section(copper or [], copper_stamp or stamp)
     for f in figures or []:
         rel = f.relative_to(out.parent) if f.is_relative_to(out.parent) else f
         lines += [f"![{f.stem}]({rel.as_posix()})", ""]
@@ -349,6 +475,8 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
     out.with_suffix(".json").write_text(json.dumps({"provenance": stamp, "bound_provenance": bs, "bound": rows,
                                                     "assumptions": assumptions or [],
                                                     "assumptions_provenance": assumptions_stamp or stamp,
+                                                    "copper": copper or [],
+                                                    "copper_provenance": copper_stamp or stamp,
                                                     "runs": measured}, indent=1))
 
 
@@ -364,6 +492,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--relaxation-energies", type=float, nargs="*", default=[10.0, 12.0, 14.0])
     ap.add_argument("--relaxation-weights", type=float, nargs="+", default=[1.0, 5.0, 20.0])
     ap.add_argument("--relaxation-clearance", type=float, default=0.005, help="[m]")
+    ap.add_argument("--copper-energies", type=float, nargs="*", default=[10.0, 12.0, 14.0],
+                    help="the 'Where the copper goes' section's energies (its relaxations: none and all)")
+    ap.add_argument("--copper-control-points", type=int, nargs="+", default=[26, 40, 60],
+                    help="spline control points of that section's first energy, as planned (the others: 26)")
     ap.add_argument("--path-weights", type=float, nargs="+", default=[1.0],
                     help="the runs' planned swing at these |work| weights (1: the default swing path)")
     ap.add_argument("--runs", type=Path, nargs="*", default=[])
@@ -378,9 +510,13 @@ def main(argv: list[str] | None = None) -> int:
                          "and the cost of transport against the energy of the runs")
     a = ap.parse_args(argv)
     stamp = provenance()  # the code the numbers come from: as it is when they start
-    bound_stamp = assumptions_stamp = None
+    bound_stamp = assumptions_stamp = copper_stamp = None
+    copper = None
     if a.bound_json is not None:
         prev = json.loads(a.bound_json.read_text())
+        copper = prev.get("copper") or None
+        if copper is not None:
+            copper_stamp = prev.get("copper_provenance", prev.get("provenance"))
         rows, bound_stamp = prev["bound"], prev.get("bound_provenance", prev.get("provenance"))
         assumptions = prev.get("assumptions") or None  # an older report's JSON without them: computed here
         if assumptions is not None:
@@ -391,6 +527,11 @@ def main(argv: list[str] | None = None) -> int:
     if assumptions is None:
         assumptions = (assumption_rows(a.relaxation_energies, a.relaxation_weights, a.relaxation_clearance,
                                        a.relaxations, a.max_iterations) if a.relaxations else [])
+    if copper is None and a.copper_energies:
+        e0, rest = a.copper_energies[0], a.copper_energies[1:]
+        copper = (copper_rows([e0], ["none"], a.relaxation_clearance, a.copper_control_points, a.max_iterations)
+                  + copper_rows([e0], ["all"], a.relaxation_clearance, None, a.max_iterations)
+                  + copper_rows(rest, ["none", "all"], a.relaxation_clearance, None, a.max_iterations))
     runs = list(a.runs) + measured_runs(a.run_energies, a.out.with_suffix(""), path_weights=a.path_weights)
     figs = []
     if a.figures:
@@ -408,7 +549,7 @@ def main(argv: list[str] | None = None) -> int:
             figs.append(plot_cot_vs_energy(run_rows(runs), rows, fig_dir / "fig_cot_vs_energy.png", c,
                                            note=f"{note}; runs {', '.join(p.stem for p in runs)}; bound: swing "
                                                 f"problem at {1000 * c:.0f} mm"))
-    write_report(rows, runs, a.out, stamp, figs, bound_stamp, assumptions, assumptions_stamp)
+    write_report(rows, runs, a.out, stamp, figs, bound_stamp, assumptions, assumptions_stamp, copper, copper_stamp)
     return 0
 
 
