@@ -12,7 +12,7 @@ import pytest
 from wbc_modes.control.settings import ControllerSettings, with_overrides
 from wbc_modes.control.swing import JointPath, LegDynamics, PathSettings
 from wbc_modes.control.swing.follower import PlannedSwing, SolvedPath
-from wbc_modes.control.swing.path import build_problem, swing_timeline
+from wbc_modes.control.swing.path import build_problem, stance_states, swing_timeline
 from wbc_modes.errors import ParameterError, WbcModesError
 from wbc_modes.gaits import paper_library
 from wbc_modes.robot.model import RobotModel
@@ -335,6 +335,40 @@ def test_which_assumption_binds_section_sets_each_swing_beside_the_runs_stance_a
     assert "| 10 | torque | 20 | no (least margin: torque [N m] -1.5) |" in text
     assert "one swing meeting both targets (|work| ≤ 0.7, electrical ≤ 1.5): none" in text  # 0.75 > 0.7
     assert "feasible as planned" in text and "not a lower bound" in text and "weights w = 1, 20 " in text
+
+
+def test_the_copper_rows_add_up_to_the_paths_copper_and_the_section_states_what_they_show():
+    """copper_rows splits the solved path's copper by segment and joint: the twelve entries sum to the path's own
+    copper; the radial forces are k_r (r0 − r) of the path and of the reduced model's stance; the section prints
+    each row, the control-point comparison and the lean a leg at rest length would need (acos((z − c)/r0))."""
+    from sim.efficiency_report import copper_rows, copper_section
+
+    rows = copper_rows([10.0], ["none"], clearance=0.005, control_points=[26, 30], max_iterations=5)
+    assert [r["control_points"] for r in rows] == [26, 30]
+    for r in rows:
+        assert r["feasible"] or "reason" in r
+        if r["feasible"]:
+            assert sum(map(sum, r["copper_cot"])) == pytest.approx(r["cot_copper"], rel=1e-9)
+            assert r["swing_radial_force_N"] > 0.0 and r["longest_swing_leg_m"] < r["r0_m"]
+    gm = paper_library(0.8)["trot"]
+    plan, p = gm.planner.touchdown(10.0), gm.model.params
+    _, xs, _ = stance_states(gm.model, plan)
+    r_st = np.array([[gm.model.h(x[:3])[1], gm.model.h(x[:3])[3]] for x in xs])  # eq. (5) along eq. (7)'s stance
+    assert rows[0]["stance_radial_force_N"] == pytest.approx(p.k_r * (p.r0 - r_st.mean()), rel=1e-12)
+    assert 20.0 < rows[0]["stance_radial_force_N"] < 30.0  # the trunk's weight shared by a pair, about
+    fake = [{"energy": 10.0, "relaxation": "none", "control_points": n, "clearance_m": 0.005, "r0_m": 0.21,
+             "k_r": 650.0, "k_alpha": 10.0, "stance_radial_force_N": 24.0, "lowest_stance_hip_m": 0.16,
+             "highest_hip_m": 0.18, "feasible": True, "cot_electrical": el, "cot_copper": 2.0,
+             "cot_abs_work": 0.7, "copper_cot": [[0.1, 0.1, 0.1, 0.1], [0.1, 0.6, 0.1, 0.6], [0.1, 0.0, 0.0, 0.0]],
+             "swing_radial_force_N": 30.0, "longest_swing_leg_m": 0.176} for n, el in ((26, 4.0), (40, 4.2))]
+    fake.append({**fake[0], "energy": 12.0, "feasible": False, "reason": "no"})
+    text = "\n".join(copper_section(fake))
+    assert "| 10 | none | 26 | 4.00 | 2.00 | 0.10 | 0.10 | 0.10 | 0.10 | 0.10 | 0.60 |" in text
+    assert "| 12 | none | 26 | no | – |" in text and "– / 0.210" in text
+    assert "within 5 % of each other" in text  # (4.2 − 4.0) / 4.0
+    assert "carry 60–60 %" in text  # (0.6 + 0.6) / 2.0
+    ang = math.acos((0.18 - 0.005) / 0.21)
+    assert f"{math.degrees(ang):.0f}° from the vertical" in text and f"{10.0 * ang:.1f} N m of the hip" in text
 
 
 def test_the_report_runs_the_planned_swing_at_each_work_weight_through_the_controllers_settings():
