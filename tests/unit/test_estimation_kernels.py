@@ -129,6 +129,29 @@ def test_delay_sums_equal_numpy(seed: int) -> None:
     assert np.array_equal(S, S1)
 
 
+def test_the_delay_decision_equals_pythons_min_on_every_case():
+    """The compiled decision against Python's ``min`` (the code it replaced): random sums, ties (the first least
+    wins), a runner-up at exactly the contrast, zeros and NaN; and the history shift against numpy's."""
+    from wbc_modes.control.estimation._kernels import delay_decision, delay_decision_reference, shift_in
+
+    rng = np.random.default_rng(0)
+    cases = [list(np.abs(rng.normal(size=5)) * 10.0 ** rng.integers(-3, 3, size=5)) for _ in range(300)]
+    cases += [[1.0, 1.0, 5.0, 6.0, 7.0], [2.0, 1.0, 4.0, 4.0, 9.0], [0.0, 0.0, 1.0, 1.0, 1.0],
+              [1.0, 0.0, 3.0, 3.0, 3.0], [float("nan"), 1.0, 5.0, 6.0, 7.0], [1.0, float("nan"), 5.0, 6.0, 0.1],
+              [0.25, 1.0, 1.0, 2.0, 3.0], [0.0, 5.0, 5.0, 5.0, 5.0]]
+    found = set()
+    for S in cases:
+        got = delay_decision(np.array(S), 4.0)
+        assert got == delay_decision_reference(S, 4.0), S
+        found.add(got >= 0)
+    assert found == {True, False}  # both outcomes exercised
+    assert delay_decision(np.array([3.0]), 4.0) == -1
+    h = rng.normal(size=(5, 8))
+    ref = np.concatenate([[np.arange(8.0)], h[:-1]])
+    shift_in(h, np.arange(8.0))
+    assert np.array_equal(h, ref)
+
+
 @pytest.mark.parametrize("seed", range(3))
 @pytest.mark.parametrize("feet", [(), (0, 3), (1,), (0, 1, 2, 3)])
 @pytest.mark.parametrize("rho", [0.0, 0.02])

@@ -17,9 +17,9 @@ from numpy.typing import NDArray
 
 from ..._compiled import F1, F2, I1, B, F, kernel
 
-__all__ = ["delay_sums", "delay_sums_reference", "spring_fit", "spring_fit_reference", "spring_record",
-           "spring_record_reference", "spring_residual", "spring_update",
-           "spring_residual_reference"]
+__all__ = ["delay_decision", "delay_decision_reference", "delay_sums", "delay_sums_reference", "shift_in",
+           "spring_fit", "spring_fit_reference", "spring_record", "spring_record_reference", "spring_residual",
+           "spring_residual_reference", "spring_update"]
 
 Array = NDArray[np.float64]
 
@@ -120,6 +120,48 @@ def delay_sums(cmd: Array, residual: Array, weights: Array, lam: float, S: Array
     for d in range(nd):
         S[d] = S[d] * lam + s[d]
     return True
+
+
+@kernel(F1, F)
+def delay_decision(S: Array, contrast: float) -> int:
+    """The delay estimate's decision (:mod:`wbc_modes.control.estimation.delay`): ``d`` = the first index of the
+    least S_d, returned if the runner-up (the least of the others) is positive and at least ``contrast`` × S_d,
+    else −1 (not confident).  The comparisons of Python's ``min`` (strict ``<``, first wins), so the same
+    answer for every input, ties and NaN included (:func:`delay_decision_reference`)."""
+    n = S.shape[0]
+    d = 0
+    for i in range(1, n):
+        if S[i] < S[d]:
+            d = i
+    first = True
+    runner = 0.0
+    for i in range(n):
+        if i == d:
+            continue
+        if first:
+            runner, first = S[i], False
+        elif S[i] < runner:
+            runner = S[i]
+    if first:  # a single d: no runner-up (Python's min of an empty list raises)
+        return -1
+    return d if (runner > 0.0 and runner >= contrast * S[d]) else -1
+
+
+def delay_decision_reference(S: list[float], contrast: float) -> int:
+    """:func:`delay_decision` in Python (the test's oracle)."""
+    d = min(range(len(S)), key=S.__getitem__)
+    runner_up = min(S[:d] + S[d + 1:])
+    return d if runner_up > 0.0 and runner_up >= contrast * S[d] else -1
+
+
+@kernel(F2, F1)
+def shift_in(history: Array, row: Array) -> None:
+    """``history`` (newest first) one row older: rows move down by one, ``row`` becomes row 0."""
+    for i in range(history.shape[0] - 1, 0, -1):
+        for j in range(history.shape[1]):
+            history[i, j] = history[i - 1, j]
+    for j in range(history.shape[1]):
+        history[0, j] = row[j]
 
 
 @kernel(F2, F1, F1, F, F1, F2, B, F1, I1, F, F2, I1, F1, F, F2, F1, F, F, F, F1, F1, F1, F1, F1, F1, F1)

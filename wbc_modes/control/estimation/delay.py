@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import ParameterError
-from ._kernels import delay_sums
+from ._kernels import delay_decision, delay_sums, shift_in
 
 __all__ = ["DelayEstimator"]
 
@@ -82,8 +82,9 @@ class DelayEstimator:
 
     def command(self, tau_motor: Array) -> None:
         """Keep this tick's commanded motor torque (n_joints,) [N m] (the newest of the history)."""
-        self._cmd[1:] = self._cmd[:-1]
-        self._cmd[0] = tau_motor
+        if tau_motor.shape != self._cmd.shape[1:]:  # (the kernel reads unchecked)
+            raise ParameterError(f"tau_motor must have shape {self._cmd.shape[1:]}, got {tau_motor.shape}")
+        shift_in(self._cmd, tau_motor)  # compiled: the history one tick older, this tick's first
         self._n_cmd += 1
 
     def update(self, residual: Array, weights: Array, dt: float) -> None:
@@ -96,12 +97,8 @@ class DelayEstimator:
         if not delay_sums(self._cmd, residual, weights, max(1.0 - float(dt) / self.time_constant, 0.0), self._S):
             return  # eqs. (1)-(2), compiled
         self.samples += 1
-        self._estimate = self._decide(self._S.tolist()) if self.samples >= self.min_samples else None
-
-    def _decide(self, S: list[float]) -> int | None:
-        d = min(range(len(S)), key=S.__getitem__)
-        runner_up = min(S[:d] + S[d + 1:])
-        return d if runner_up > 0.0 and runner_up >= self.contrast * S[d] else None
+        d = delay_decision(self._S, self.contrast) if self.samples >= self.min_samples else -1  # compiled
+        self._estimate = d if d >= 0 else None
 
     @property
     def mean_squares(self) -> Array:
