@@ -117,3 +117,97 @@ def test_bad_settings():
         GroundEstimate("plane", RHO, roughness_stances=0)
     with pytest.raises(ParameterError, match="ControllerSettings.roughness_stances"):
         ControllerSettings(roughness_stances=True)  # type: ignore[arg-type]
+
+
+class _PythonGround:
+    """The Python ``GroundEstimate.update`` the compiled fit replaced (the oracle, as it was at ed917a5)."""
+
+    def __init__(self, model: str, foot_radius: float, stances: int = 2, roughness_stances: int = 4) -> None:
+        from collections import deque
+
+        self.model, self.stances, self.foot_radius = model, stances, foot_radius
+        self.z0 = self.x0 = self.slope = self.roughness = 0.0
+        self._cur: list = []
+        self._stance: object = None
+        self._prev: deque = deque(maxlen=stances - 1)
+        self._pred = (0.0, 0.0, 0.0)
+        self._err2 = (0.0, 0)
+        self._old_err2: deque = deque(maxlen=roughness_stances - 1)
+
+    def update(self, feet, stance=None) -> None:
+        from wbc_modes.control.estimation.ground import MIN_BASE
+
+        if self.model == "flat":
+            return
+        f = np.asarray(feet, dtype=np.float64)
+        rho = self.foot_radius
+        pts = []
+        for x, z in f.tolist():
+            if not (math.isfinite(x) and math.isfinite(z)):
+                return
+            pts.append((float(x), float(z) - rho))
+        if stance != self._stance:
+            if self._stance is not None:
+                if self.stances > 1:
+                    self._prev.append(self._cur)
+                if self._old_err2.maxlen:
+                    self._old_err2.append(self._err2)
+            self._pred = (self.x0, self.z0, self.slope)
+        self._stance, self._cur = stance, pts
+        px, pz, ps = self._pred
+        self._err2 = (sum([(z - pz - ps * (x - px)) ** 2 for x, z in pts]), len(pts))
+        e2, n_e = self._err2
+        for old_e2, old_n in self._old_err2:
+            e2 += old_e2
+            n_e += old_n
+        self.roughness = math.sqrt(e2 / n_e)
+        if self.model == "plane":
+            allp = [p for old in self._prev for p in old] + pts if self._prev else pts
+            sx = sz = 0.0
+            lo = hi = allp[0][0]
+            for x, z in allp:
+                sx += x
+                sz += z
+                lo = min(lo, x)
+                hi = max(hi, x)
+            n = len(allp)
+            xm, zm = sx / n, sz / n
+            sxx = sxz = 0.0
+            for x, z in allp:
+                dx = x - xm
+                sxx += dx * dx
+                sxz += dx * (z - zm)
+            if hi - lo >= MIN_BASE and sxx > 0.0:
+                self.x0, self.z0, self.slope = xm, zm, sxz / sxx
+                return
+        n = len(pts)
+        sx = sz = 0.0
+        for x, z in pts:
+            sx += x
+            sz += z
+        self.x0, self.z0, self.slope = sx / n, sz / n, 0.0
+
+
+@pytest.mark.parametrize("model", ["height", "plane"])
+@pytest.mark.parametrize("stances", [1, 2, 3])
+def test_the_compiled_fit_equals_the_python_loop_bit_for_bit(model, stances):
+    """Random walks of stances (2 or 4 feet, a few ticks each, on slopes and bumps, a foot spread below MIN_BASE,
+    a non-finite foot now and then): the estimate, slope and roughness equal the Python loop's exactly."""
+    rng = np.random.default_rng(stances)
+    new, old = GroundEstimate(model, 0.02, stances=stances), _PythonGround(model, 0.02, stances=stances)
+    x, sloped = 0.0, False
+    for k in range(60):
+        n = 4 if k % 7 == 0 else 2
+        spread = 0.02 if k % 11 == 0 else 0.5
+        xs = x + rng.uniform(0.0, spread, n)
+        for tick in range(3):
+            feet = np.column_stack([xs, 0.1 * xs + rng.normal(0, 0.004, n) + 0.02])
+            if rng.random() < 0.05:
+                feet[rng.integers(n), rng.integers(2)] = np.nan
+            new.update(feet, stance=float(k))
+            old.update(feet, stance=float(k))
+            got = (new.x0, new.z0, new.slope, new.roughness)
+            assert got == (old.x0, old.z0, old.slope, old.roughness), (k, tick)
+            sloped |= new.slope != 0.0
+        x += 0.3
+    assert new.roughness > 0.0 and sloped == (model == "plane")  # both branches of the fit exercised

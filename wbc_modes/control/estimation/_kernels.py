@@ -15,9 +15,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ..._compiled import F1, F2, I1, B, F, kernel
+from ..._compiled import F1, F2, I1, B, F, I, kernel
 
-__all__ = ["delay_decision", "delay_decision_reference", "delay_sums", "delay_sums_reference", "shift_in",
+__all__ = ["delay_decision", "delay_decision_reference", "delay_sums", "delay_sums_reference", "ground_fit",
+           "shift_in",
            "spring_fit", "spring_fit_reference", "spring_record", "spring_record_reference", "spring_residual",
            "spring_residual_reference", "spring_update"]
 
@@ -119,6 +120,69 @@ def delay_sums(cmd: Array, residual: Array, weights: Array, lam: float, S: Array
         return False
     for d in range(nd):
         S[d] = S[d] * lam + s[d]
+    return True
+
+
+@kernel(F2, F2, F, F, F, F, F1, I, I, F, F1, F2)
+def ground_fit(prev: Array, feet: Array, rho: float, px: float, pz: float, ps: float, old_e2: Array, old_n: int,
+               plane: int, min_base: float, out: Array, cur: Array) -> bool:
+    """One stance tick of :class:`~wbc_modes.control.estimation.ground.GroundEstimate` (its ``update`` after the
+    stance bookkeeping), in the order of the Python sums it replaced (so bit for bit the same floats).
+
+    Args:
+        prev: The earlier stances' ground points (m, 2) [m], oldest first (their feet's centres less ρ).
+        feet: This tick's stance feet's centres (n, 2) [m].
+        rho: The foot radius ρ [m].
+        px, pz, ps: The estimate before this stance (x0, z0, slope): the footholds' prediction.
+        old_e2: The earlier stances' sums of squared prediction errors [m²], oldest first; ``old_n``: their count.
+        plane: 1: the least-squares line through ``prev`` and this stance's points (if they spread
+            ``min_base`` along x), 0: this stance's mean height.
+        out: ``[x0, z0, slope, this stance's squared-error sum, roughness]`` (5,).
+        cur: This stance's ground points, written into its first n rows (at least (n, 2)).
+
+    Returns:
+        ``False`` (and ``out``, ``cur`` unchanged) if a foot is not finite.
+    """
+    n = feet.shape[0]
+    for i in range(n):
+        if not (math.isfinite(feet[i, 0]) and math.isfinite(feet[i, 1])):
+            return False
+    for i in range(n):
+        cur[i, 0], cur[i, 1] = feet[i, 0], feet[i, 1] - rho
+    e2 = 0.0
+    for i in range(n):
+        d = (feet[i, 1] - rho) - pz - ps * (feet[i, 0] - px)
+        e2 += d * d
+    tot = e2
+    for j in range(old_e2.shape[0]):
+        tot += old_e2[j]
+    out[3] = e2
+    out[4] = math.sqrt(tot / (n + old_n))
+    if plane:
+        m = prev.shape[0]
+        sx = sz = 0.0
+        lo = hi = prev[0, 0] if m > 0 else feet[0, 0]
+        for i in range(m + n):
+            x, z = (prev[i, 0], prev[i, 1]) if i < m else (feet[i - m, 0], feet[i - m, 1] - rho)
+            sx += x
+            sz += z
+            lo = min(lo, x)
+            hi = max(hi, x)
+        xm, zm = sx / (m + n), sz / (m + n)
+        sxx = sxz = 0.0
+        for i in range(m + n):
+            x, z = (prev[i, 0], prev[i, 1]) if i < m else (feet[i - m, 0], feet[i - m, 1] - rho)
+            dx = x - xm
+            sxx += dx * dx
+            sxz += dx * (z - zm)
+        if hi - lo >= min_base and sxx > 0.0:
+            out[0], out[1], out[2] = xm, zm, sxz / sxx
+            return True
+    sx = sz = 0.0
+    for i in range(n):
+        sx += feet[i, 0]
+        sz += feet[i, 1] - rho
+    out[0], out[1], out[2] = sx / n, sz / n, 0.0
     return True
 
 

@@ -26,7 +26,6 @@ of it (``SwingSettings.roughness_margin``).
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from typing import TYPE_CHECKING, Literal
 
@@ -35,6 +34,7 @@ from numpy.typing import ArrayLike
 
 from ...errors import ParameterError
 from .._checks import GROUND_MODELS
+from ._kernels import ground_fit
 
 if TYPE_CHECKING:  # pragma: no cover
     from .estimators import TickRecord
@@ -45,6 +45,8 @@ GroundModel = Literal["flat", "height", "plane"]
 
 #: Shortest spread along x of the footholds from which a slope is estimated [m].
 MIN_BASE = 0.05
+#: No ground points (an empty (0, 2) array; never written).
+_NO_POINTS = np.zeros((0, 2))
 #: Stances whose footholds the plane is fitted to (default).
 STANCES = 2
 #: Stances whose footholds' prediction errors the roughness is the RMS of (default).
@@ -81,24 +83,29 @@ class GroundEstimate:
         self.z0 = 0.0  # [m] ground height at x0
         self.x0 = 0.0  # [m]
         self.slope = 0.0  # dz/dx
-        self._cur: list[tuple[float, float]] = []  # ground points (x, z_g) of this stance [m]
+        self._cur = np.zeros((4, 2))  # ground points (x, z_g) of this stance in its first _n_cur rows [m]
+        self._n_cur = 0
         self._stance: object = None  # the stance whose feet are self._cur
-        self._prev: deque[list[tuple[float, float]]] = deque(maxlen=stances - 1)  # those of the stances before
+        self._prev: deque[np.ndarray] = deque(maxlen=stances - 1)  # those of the stances before
+        self._prev_pts = _NO_POINTS  # the same, one array (oldest first): the compiled fit's input
         self.roughness = 0.0  # [m] RMS prediction error of the recent footholds
         self._pred = (0.0, 0.0, 0.0)  # (x0, z0, slope) of the estimate before this stance
         self._err2 = (0.0, 0)  # sum of this stance's footholds' squared prediction errors [m^2], their count
         self._old_err2: deque[tuple[float, int]] = deque(maxlen=roughness_stances - 1)  # those of the stances before
+        self._old_e2, self._old_n = np.zeros(0), 0  # the same as the compiled fit takes them
+        self._out = np.zeros(5)
 
     def reset(self, z0: float = 0.0) -> None:
         """Level ground at height ``z0`` [m] (a run's start: the ground the robot starts over)."""
         self.z0, self.x0, self.slope = float(z0), 0.0, 0.0
         self._stance = None
         self._prev.clear()
-        self._cur = []
+        self._prev_pts, self._n_cur = _NO_POINTS, 0
         self.roughness = 0.0
         self._pred = (0.0, self.z0, 0.0)
         self._err2 = (0.0, 0)
         self._old_err2.clear()
+        self._old_e2, self._old_n = np.zeros(0), 0
 
     #: Its name among the controller's estimators (:mod:`wbc_modes.control.estimation.estimators`).
     name = "ground"
@@ -110,7 +117,8 @@ class GroundEstimate:
             self.update(record.foot_pos, record.phase_start)
 
     def update(self, feet: ArrayLike, stance: object = None) -> None:
-        """Measure the ground under the stance feet (plain floats: a handful of points, every stance tick).
+        """Measure the ground under the stance feet (one compiled call, :func:`~wbc_modes.control.estimation.
+        _kernels.ground_fit`, every stance tick; the stances' bookkeeping here, when a stance begins).
 
         Args:
             feet: World (x, z) of the stance feet's centres (n, 2) [m].
@@ -119,56 +127,32 @@ class GroundEstimate:
         """
         if self.model == "flat":
             return
-        f = feet if isinstance(feet, np.ndarray) else np.asarray(feet, dtype=np.float64)
-        if f.ndim != 2 or f.shape[1] != 2:
+        f = np.ascontiguousarray(feet, dtype=np.float64)
+        if f.ndim != 2 or f.shape[1] != 2 or f.shape[0] == 0:
             return
-        rho = self.foot_radius
-        pts = []
-        for x, z in f.tolist():
-            if not (math.isfinite(x) and math.isfinite(z)):  # a non-finite state: keep the estimate
-                return
-            pts.append((float(x), float(z) - rho))
         if stance != self._stance:  # a new stance: its footholds are predicted by the estimate before it
+            if not np.isfinite(f).all():  # a non-finite state: keep the estimate (and the stances)
+                return
             if self._stance is not None:
                 if self.stances > 1:
-                    self._prev.append(self._cur)
+                    self._prev.append(self._cur[:self._n_cur].copy())
+                    self._prev_pts = np.concatenate(list(self._prev)) if self._prev else _NO_POINTS
                 if self._old_err2.maxlen:
                     self._old_err2.append(self._err2)
+                    self._old_e2 = np.array([e for e, _ in self._old_err2])
+                    self._old_n = sum(k for _, k in self._old_err2)
             self._pred = (self.x0, self.z0, self.slope)
-        self._stance, self._cur = stance, pts
         px, pz, ps = self._pred
-        self._err2 = (sum([(z - pz - ps * (x - px)) ** 2 for x, z in pts]), len(pts))
-        e2, n_e = self._err2
-        for old_e2, old_n in self._old_err2:
-            e2 += old_e2
-            n_e += old_n
-        self.roughness = math.sqrt(e2 / n_e)
-        # sums in one pass each (left to right, as sum() adds): the same floats as separate sums
-        if self.model == "plane":
-            allp = [p for old in self._prev for p in old] + pts if self._prev else pts
-            sx = sz = 0.0
-            lo = hi = allp[0][0]
-            for x, z in allp:
-                sx += x
-                sz += z
-                lo = min(lo, x)
-                hi = max(hi, x)
-            n = len(allp)
-            xm, zm = sx / n, sz / n
-            sxx = sxz = 0.0
-            for x, z in allp:
-                dx = x - xm
-                sxx += dx * dx
-                sxz += dx * (z - zm)
-            if hi - lo >= MIN_BASE and sxx > 0.0:
-                self.x0, self.z0, self.slope = xm, zm, sxz / sxx
-                return
-        n = len(pts)
-        sx = sz = 0.0
-        for x, z in pts:
-            sx += x
-            sz += z
-        self.x0, self.z0, self.slope = sx / n, sz / n, 0.0
+        out, n = self._out, f.shape[0]
+        if n > self._cur.shape[0]:
+            self._cur = np.zeros((n, 2))
+        if not ground_fit(self._prev_pts, f, self.foot_radius, px, pz, ps, self._old_e2, self._old_n,
+                          int(self.model == "plane"), MIN_BASE, out, self._cur):  # (this stance's points: _cur)
+            return  # a non-finite foot: keep the estimate
+        self._stance, self._n_cur = stance, n
+        self._err2 = (float(out[3]), n)
+        self.roughness = float(out[4])
+        self.x0, self.z0, self.slope = float(out[0]), float(out[1]), float(out[2])
 
     def height(self, x: float) -> float:
         """z_g(x) [m]."""
