@@ -172,8 +172,10 @@ def copper_rows(energies: list[float], relaxations: list[str], clearance: float 
     return rows
 
 
-def copper_section(rows: list[dict[str, Any]], stamp: dict[str, str] | None = None) -> list[str]:
-    """The report's "Where the copper goes" section from :func:`copper_rows`."""
+def copper_section(rows: list[dict[str, Any]], stamp: dict[str, str] | None = None,
+                   measured: list[dict[str, Any]] | None = None) -> list[str]:
+    """The report's "Where the copper goes" section from :func:`copper_rows` (``measured``: the runs' rows,
+    :func:`run_rows`, for the rigid robot's stance electrical cost beside the swing knees' copper)."""
     if not rows:
         return []
     r0 = rows[0]
@@ -230,6 +232,19 @@ def copper_section(rows: list[dict[str, Any]], stamp: dict[str, str] | None = No
                   f"k_α × {ang:.2f} rad = {r0['k_alpha'] * ang:.1f} N m of the hip.  This is the parallel springs' "
                   "own cost: the springs that carry the trunk in stance are the springs the swing legs hold, and a "
                   "swing path can only trade the knee's share against the hip's.", ""]
+        beside = []
+        for e in sorted({r["energy"] for r in feas}):
+            rg = next((m for m in measured or [] if m["run"] == f"trot{e:g}_eq19" and m["robot"] == "rigid"), None)
+            if rg is None or rg.get("cost_of_transport_electrical") is None:
+                continue
+            st = rg["cost_of_transport_electrical"] - (rg.get("cost_of_transport_electrical_swing") or 0.0)
+            knees = [sum(r["copper_cot"][1][j] for j in (1, 3)) for r in feas if r["energy"] == e]
+            lo, hi = f"{min(knees):.2f}", f"{max(knees):.2f}"
+            beside.append(f"{e:g} J: {lo if lo == hi else lo + '–' + hi} against {st:.2f}")
+        if beside:
+            lines += ["* The same load, carried in the other phase: the swing knees' copper in the other pair's "
+                      "stance beside the rigid robot's whole stance electrical cost (its eq. (19) run's baseline, "
+                      "whose stance motors carry the trunk the springs carry here): " + "; ".join(beside) + ".", ""]
     return lines
 
 
@@ -466,7 +481,7 @@ def write_report(rows: list[dict[str, Any]], runs: list[Path], out: Path, stamp:
             lines.append(f"| {r['run']} | {r['robot']} | " + " | ".join(_fmt(r.get(k)) for k, _ in _RUN_KEYS) + " |")
         lines.append("")
     lines += assumption_section(assumptions or [], measured, assumptions_stamp or stamp)
-    lines += copper_section(copper or [], copper_stamp or stamp)
+    lines += copper_section(copper or [], copper_stamp or stamp, measured)
     for f in figures or []:
         rel = f.relative_to(out.parent) if f.is_relative_to(out.parent) else f
         lines += [f"![{f.stem}]({rel.as_posix()})", ""]

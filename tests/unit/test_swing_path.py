@@ -362,7 +362,10 @@ def test_the_copper_rows_add_up_to_the_paths_copper_and_the_section_states_what_
              "cot_abs_work": 0.7, "copper_cot": [[0.1, 0.1, 0.1, 0.1], [0.1, 0.6, 0.1, 0.6], [0.1, 0.0, 0.0, 0.0]],
              "swing_radial_force_N": 30.0, "longest_swing_leg_m": 0.176} for n, el in ((26, 4.0), (40, 4.2))]
     fake.append({**fake[0], "energy": 12.0, "feasible": False, "reason": "no"})
-    text = "\n".join(copper_section(fake))
+    measured = [{"run": "trot10_eq19", "robot": "rigid", "cost_of_transport_electrical": 3.0,
+                 "cost_of_transport_electrical_swing": 0.1}]
+    text = "\n".join(copper_section(fake, None, measured))
+    assert "10 J: 1.20 against 2.90." in text  # the knees' 0.6 + 0.6 beside the rigid stance's 3.0 − 0.1
     assert "| 10 | none | 26 | 4.00 | 2.00 | 0.10 | 0.10 | 0.10 | 0.10 | 0.10 | 0.60 |" in text
     assert "| 12 | none | 26 | no | – |" in text and "– / 0.210" in text
     assert "within 5 % of each other" in text  # (4.2 − 4.0) / 4.0
