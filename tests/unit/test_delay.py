@@ -63,6 +63,13 @@ def test_reset_forgets_and_a_short_history_reads_nothing():
     assert est.samples == 0
 
 
+def test_a_command_of_the_wrong_length_is_refused_by_its_shape():
+    est = DelayEstimator(8, 0.1)
+    est.command(list(range(8)))  # any sequence of 8 torques
+    with pytest.raises(ParameterError, match=r"tau_motor must have shape \(8,\), got \(7,\)"):
+        est.command(np.zeros(7))
+
+
 @pytest.mark.parametrize("kw, match", [
     ({"time_constant": 0.0}, "time constant"), ({"time_constant": math.nan}, "time constant"),
     ({"max_ticks": 0}, "max_ticks"), ({"max_ticks": 2.5}, "max_ticks"), ({"contrast": 1.0}, "contrast"),

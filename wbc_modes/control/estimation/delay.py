@@ -82,9 +82,10 @@ class DelayEstimator:
 
     def command(self, tau_motor: Array) -> None:
         """Keep this tick's commanded motor torque (n_joints,) [N m] (the newest of the history)."""
-        if tau_motor.shape != self._cmd.shape[1:]:  # (the kernel reads unchecked)
-            raise ParameterError(f"tau_motor must have shape {self._cmd.shape[1:]}, got {tau_motor.shape}")
-        shift_in(self._cmd, tau_motor)  # compiled: the history one tick older, this tick's first
+        tau = np.ascontiguousarray(tau_motor, dtype=np.float64)
+        if tau.shape != self._cmd.shape[1:]:  # (the kernel reads unchecked)
+            raise ParameterError(f"tau_motor must have shape {self._cmd.shape[1:]}, got {tau.shape}")
+        shift_in(self._cmd, tau)  # compiled: the history one tick older, this tick's first
         self._n_cmd += 1
 
     def update(self, residual: Array, weights: Array, dt: float) -> None:
