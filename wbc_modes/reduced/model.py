@@ -87,8 +87,10 @@ class ReducedModel:
         self.M_b_inv: Array = np.diag([1.0 / p.m, 1.0 / p.m, 1.0 / p.I_b])
         self.gravity_force: Array = np.array([0.0, p.m * p.g, 0.0])  # g(z) of eq. (7) [N]
         self.default_feet: Array = np.array([[-p.a, 0.0], [p.a, 0.0]])  # [m], eq. (5) frame
-        self._p_stiffness = np.array([p.k_alpha, p.k_r, p.k_alpha, p.k_r])  # eq. (10) in p order
-        self._p_rest = np.array([0.0, p.r0, 0.0, p.r0])
+        #: Eq. (10)'s stiffness and rest value of each leg coordinate, in p's order (α_h, r_h, α_f, r_f): f_k =
+        #: −p_stiffness (p − p_rest) [N m/rad, N/m], [rad, m] (read only).
+        self.p_stiffness: Array = np.array([p.k_alpha, p.k_r, p.k_alpha, p.k_r])
+        self.p_rest: Array = np.array([0.0, p.r0, 0.0, p.r0])
 
     def __repr__(self) -> str:
         return f"ReducedModel({self.params!r})"
@@ -209,7 +211,7 @@ class ReducedModel:
 
     def spring_forces_p(self, p: ArrayLike) -> Array:
         """Spring forces f_k = -∂U_k/∂p = (τ_k,h, f_k,h, τ_k,f, f_k,f) [N m, N, N m, N], eqs. (10)–(11)."""
-        return -self._p_stiffness * (np.asarray(p, dtype=float) - self._p_rest)
+        return -self.p_stiffness * (np.asarray(p, dtype=float) - self.p_rest)
 
     def potential(self, x_b: ArrayLike, feet: ArrayLike | None = None) -> Array:
         """Elastic potential U_k(h(x_b)) [J], eq. (10) composed with eq. (5)."""
