@@ -87,7 +87,7 @@ class StanceController:
             pairs = [k for k, pr in enumerate(desc.diagonal_pairs) if set(pr) <= set(g)]
             self._legs[tuple(g)] = (feet, len(hind), act, pairs, tuple(pairs))
         self._f_known = np.zeros(robot.nv)
-        self._zeros3 = np.zeros(3)  # (read only: the kernel's x without spring matching)
+        self._zeros3, self._zeros43 = np.zeros(3), np.zeros((4, 3))  # (read only: the stance kernel's defaults)
         self._leg_idx = {leg: i for i, leg in enumerate(desc.leg_names)}
         # per group: motor columns in the 8 joints, the feet's entries of the (4, 2) GRF flattened
         self._group_consts = {g: (act - 3, _grf_entries([self._leg_idx[leg] for leg in feet]))
@@ -202,31 +202,19 @@ class StanceController:
             H = None  # singular: no matching either (the legs are asked nothing this tick)
         clock.lap("mode_controller")
         x = spring_mismatch
-        f = self._f_known
         rm = self.reduced
-        if self.emulate_springs is None and H is not None:  # the lines below in one compiled call
-            k = rm.params
-            f_k, u_k, w = np.empty(4), np.empty(3), np.empty(3)
-            stance_terms(np.ascontiguousarray(p, dtype=np.float64), rm.p_stiffness, rm.p_rest,
-                         np.ascontiguousarray(H, dtype=np.float64), x is not None,
-                         self._zeros3 if x is None else np.ascontiguousarray(x, dtype=np.float64), k.k_alpha, k.k_r,
-                         k.r0, np.ascontiguousarray(wrench, dtype=np.float64), tick.tau_spring, tick.tau_friction,
-                         tau_swing, f_k, u_k, w, f)
-            wrench = w
-        else:  # the rigid baseline's emulated springs, or a singular leg geometry (no matching)
-            f_k = rm.spring_forces_p(p)
-            u_k = np.zeros(3)
-            if self.emulate_springs is not None:  # baseline: the motors also provide the springs' wrench
-                u_k = rm.spring_force_xb(q[:3], feet)
-            if x is not None and H is not None:  # the plant's springs differ: the motors make up the model's
-                k = rm.params
-                d_a, d_r = float(x[0]) * k.k_alpha, float(x[1]) * k.k_r
-                d_r0 = float(x[2]) * k.k_r * k.r0
-                df = np.array([d_a * p[0], d_r * p[1] - d_r0, d_a * p[2], d_r * p[3] - d_r0])  # f_k(θ) − f_k(θ+Δθ)
-                u_k = u_k + H.T @ df  # H^T Δf_k, eqs. (7), (11)
-            wrench = wrench + u_k
-            f[:3] = 0.0
-            f[3:] = tick.tau_spring + tick.tau_friction + tau_swing
+        k = rm.params
+        u_base = self._zeros3  # the rigid baseline: the motors also provide the springs' wrench
+        if self.emulate_springs is not None:
+            u_base = np.ascontiguousarray(rm.spring_force_xb(q[:3], feet), dtype=np.float64)
+        match = x is not None and H is not None  # the plant's springs differ: the motors make up the model's
+        f_k, u_k, w = np.empty(4), np.empty(3), np.empty(3)
+        stance_terms(np.ascontiguousarray(p, dtype=np.float64), rm.p_stiffness, rm.p_rest,
+                     np.ascontiguousarray(H, dtype=np.float64) if match else self._zeros43, match,
+                     np.ascontiguousarray(x, dtype=np.float64) if match else self._zeros3, k.k_alpha, k.k_r, k.r0,
+                     u_base, np.ascontiguousarray(wrench, dtype=np.float64), tick.tau_spring, tick.tau_friction,
+                     tau_swing, f_k, u_k, w, self._f_known)  # eqs. (10)-(11), Hᵀ Δf_k (eqs. 7, 11), f_known
+        wrench, f = w, self._f_known
         momentum = None
         if landing is not None:  # eq. (17)'s pitch damping about the landing target's rate, not φ̇ = 0
             d_phi = self._Mb_diag[2] * float(self.mode.D[2, 2]) * landing.rate_shift
