@@ -55,7 +55,7 @@ class _KeyCache:
     """Buffers and constant blocks of one contact key."""
 
     __slots__ = ("layout", "prob", "H_const", "g_const", "kkt", "rhs", "blocks", "varying_rows",
-                 "varying_h", "varying_g", "fresh", "basis", "lu")
+                 "varying_h", "varying_g", "fresh", "kkt_rows", "basis", "lu")
 
     def __init__(self, layout: QPLayout, prob: TorqueQPProblem, blocks: list[tuple[Constraint, RowBlock]],
                  tasks: Sequence[Task], separate_h: bool, kkt_rows: bool) -> None:
@@ -65,8 +65,9 @@ class _KeyCache:
         self.g_const = np.zeros(layout.n)
         self.kkt, self.rhs = np.zeros((m, m)), np.zeros(m)
         # the equalities are the KKT rows: the passive solve is their elimination [W | w0] (TorqueQPProblem.kkt_basis)
-        self.basis = np.zeros((m, layout.n_a + 1)) if kkt_rows else None
-        self.lu = np.zeros((m, layout.n + 1)) if kkt_rows else None
+        self.kkt_rows = kkt_rows
+        self.basis = np.zeros((m, layout.n_a + 1) if kkt_rows else (0, 0))
+        self.lu = np.zeros((m, layout.n + 1) if kkt_rows else (0, 0))
         self.varying_rows = [(c, b) for c, b in blocks if not (c.constant_matrix and c.constant_bounds)]
         self.varying_h = [t for t in tasks if not t.constant_hessian]
         self.varying_g = [t for t in tasks if not t.constant_gradient]
@@ -290,7 +291,7 @@ class QPStack:
         # passive solution (τ = 0), once per tick, shared by the tasks: with the KKT rows, as their elimination
         # A_w [W | w0] = [A_τ | b] (w0 the passive solution), which the solver's reduction then takes as it is
         prob.kkt_basis = None
-        if kc.basis is not None and torque_basis(prob.A, prob.b, kc.lu, kc.basis):
+        if kc.kkt_rows and torque_basis(prob.A, prob.b, kc.lu, kc.basis):
             sol = kc.basis[:, -1]
             prob.kkt_basis = kc.basis
         else:  # another equality block, or a singular KKT matrix (least squares)

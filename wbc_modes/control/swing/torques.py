@@ -78,19 +78,18 @@ class SwingTorques:
         fs = self.flight.settings
         mask = self.mask(stance)
         lim = self.tau_limits
+        fl = self.flight
         T_o = fs.observer_time_constant
-        if path is None and not T_o > 0.0:  # eq. (19) alone: PD, spring, clip and mask in one compiled pass
-            if self.observer is not None:
-                self.observer = None
-            fl = self.flight
-            out = np.empty(8)
-            eq19_torques(fl.kp, fl.kv, q_des, tick.qj, tick.vj, tick.tau_spring, lim, mask, out)
-            return out
+        if not T_o > 0.0:  # no observer (its estimate is forgotten)
+            self.observer = None
+            if path is None:  # eq. (19) alone: PD, spring, clip and mask in one compiled pass
+                out = np.empty(8)
+                eq19_torques(fl.kp, fl.kv, q_des, tick.qj, tick.vj, tick.tau_spring, lim, mask, out)
+                return out
         f_k = -tick.tau_spring  # f_k = ∂U/∂q = -τ_spring at the measured q (eq. 19)
-        tau_fly = self.flight.torques(tick.qj, tick.vj, q_des, f_k)
+        tau_fly = fl.torques(tick.qj, tick.vj, q_des, f_k)
         if path is not None:  # eq. (19''): the path's motor torque, the PD on the error only
             on, qd_des, u_ff = path
-            fl = self.flight
             tau_fly = np.where(on, u_ff + fl.kp * (q_des - tick.qj) + fl.kv * (qd_des - tick.vj), tau_fly)
         if T_o > 0.0:  # minus the torque the model does not explain, on swing legs with unloaded feet
             obs = self.observer
@@ -98,8 +97,6 @@ class SwingTorques:
                 self.observer = obs = SwingDisturbanceObserver(8, T_o, self.tau_limits)
             free = np.repeat(tick.forces[:, 1] <= force_threshold, 2)
             tau_fly = tau_fly - obs.update(tick.t, tick.v, (mask > 0) & free)
-        elif self.observer is not None:
-            self.observer = None
         return np.minimum(np.maximum(tau_fly, -lim), lim) * mask  # np.clip's values, without its wrapper
 
 
