@@ -345,11 +345,10 @@ def test_the_copper_rows_add_up_to_the_paths_copper_and_the_section_states_what_
 
     rows = copper_rows([10.0], ["none"], clearance=0.005, control_points=[26, 30], max_iterations=5)
     assert [r["control_points"] for r in rows] == [26, 30]
-    for r in rows:
-        assert r["feasible"] or "reason" in r
-        if r["feasible"]:
-            assert sum(map(sum, r["copper_cot"])) == pytest.approx(r["cot_copper"], rel=1e-9)
-            assert r["swing_radial_force_N"] > 0.0 and r["longest_swing_leg_m"] < r["r0_m"]
+    for r in rows:  # (both feasible at 10 J even with 5 SLSQP iterations: the checks below always run)
+        assert r["feasible"], r.get("reason")
+        assert sum(map(sum, r["copper_cot"])) == pytest.approx(r["cot_copper"], rel=1e-9)
+        assert r["swing_radial_force_N"] > 0.0 and r["longest_swing_leg_m"] < r["r0_m"]
     gm = paper_library(0.8)["trot"]
     plan, p = gm.planner.touchdown(10.0), gm.model.params
     _, xs, _ = stance_states(gm.model, plan)
